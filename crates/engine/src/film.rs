@@ -1,1 +1,614 @@
-//! In progress.
+//! Narrow-groove averaged gap flow, rupture radius and viscous torque of one gap
+//! (MODEL.md §3–§4, paper §2.1).
+//!
+//! A gap is an axisymmetric averaged film on a uniform radial grid. The clearance may vary
+//! linearly with radius (a tilted plate seen by one circumferential strip, §5.1):
+//! h(r) = offset + slope·r.
+
+use crate::groove::{GrooveLocal, GrooveShape};
+use crate::squeeze::{self, SqueezeIntegrals, SqueezeScratch};
+use std::f64::consts::TAU;
+
+/// Everything about the oil and the speeds that a film solve needs (SI units).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FilmConditions {
+    pub viscosity_pa_s: f64,
+    pub density_kg_m3: f64,
+    pub air_viscosity_pa_s: f64,
+    /// 2σ·cos θ_c, so that the meniscus pressure is p_σ = −this / h (§4, paper Eq. 8).
+    pub meniscus_coefficient_n_m: f64,
+    /// ω₁, steel plates.
+    pub steel_speed_rad_s: f64,
+    /// ω₂, friction plate.
+    pub plate_speed_rad_s: f64,
+    /// Q, supply flow of this gap per 2π of circumference (§0).
+    pub flow_m3_s: f64,
+    /// c_pump (§3).
+    pub pump_coefficient: f64,
+}
+
+impl FilmConditions {
+    /// A = 3ω₁² + 4ω₁ω₂ + 3ω₂², the centrifugal inertia of the Couette profile (§3).
+    fn inertia(&self) -> f64 {
+        let (w1, w2) = (self.steel_speed_rad_s, self.plate_speed_rad_s);
+        3.0 * w1 * w1 + 4.0 * w1 * w2 + 3.0 * w2 * w2
+    }
+
+    /// |Δω| = |ω₂ − ω₁|.
+    pub fn slip_rad_s(&self) -> f64 {
+        (self.plate_speed_rad_s - self.steel_speed_rad_s).abs()
+    }
+}
+
+/// A clearance that varies linearly with radius: h(r) = offset + slope·r.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Clearance {
+    pub offset_m: f64,
+    pub slope: f64,
+}
+
+impl Clearance {
+    pub fn uniform(h: f64) -> Self {
+        Self { offset_m: h, slope: 0.0 }
+    }
+
+    pub fn at(&self, r: f64) -> f64 {
+        self.offset_m + self.slope * r
+    }
+}
+
+/// The radial grid of a design with the groove fields at its nodes, computed once per design
+/// (they do not depend on the clearance or the speed).
+#[derive(Debug, Clone)]
+pub struct RadialGrid {
+    r: Vec<f64>,
+    dr: f64,
+    nodes: Vec<GrooveLocal>,
+    groove: Option<GrooveShape>,
+}
+
+impl RadialGrid {
+    /// `n ≥ 3` uniform nodes on [r_i, r_o].
+    pub fn new(r_i: f64, r_o: f64, n: usize, groove: Option<GrooveShape>) -> Self {
+        let dr = (r_o - r_i) / (n - 1) as f64;
+        let r: Vec<f64> =
+            (0..n).map(|j| if j == n - 1 { r_o } else { r_i + j as f64 * dr }).collect();
+        let nodes = r.iter().map(|&x| local_groove(groove.as_ref(), x)).collect();
+        Self { r, dr, nodes, groove }
+    }
+
+    pub fn radii(&self) -> &[f64] {
+        &self.r
+    }
+
+    pub fn groove(&self) -> Option<&GrooveShape> {
+        self.groove.as_ref()
+    }
+
+    fn depth(&self) -> f64 {
+        self.groove.as_ref().map_or(0.0, |g| g.depth_m)
+    }
+}
+
+fn local_groove(groove: Option<&GrooveShape>, r: f64) -> GrooveLocal {
+    groove.map_or(GrooveLocal::LAND, |g| g.local(r))
+}
+
+/// Which part of §4 applies to the gap.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FilmRegime {
+    /// Q ≥ Q_r(r_o): the film is full up to the outer rim.
+    Full,
+    /// The film ruptures at r_i < r_e < r_o.
+    Ruptured,
+    /// No root of Q_r = Q: the whole gap is two-phase (r_e = r_i).
+    Aerated,
+}
+
+/// The solved film of one gap (MODEL.md §4), with the pressure integrals that §5.1 needs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FilmSolution {
+    pub regime: FilmRegime,
+    pub rupture_radius_m: f64,
+    pub inlet_pressure_pa: f64,
+    /// φ_air at r_o (0 in full film).
+    pub air_fraction_outer: f64,
+    /// ∫[r_i, r_e] 2πμ|Δω| r³⟨1/h⟩ dr.
+    pub torque_film_nm: f64,
+    /// ∫[r_e, r_o] 2πμ_mix|Δω| r³⟨1/h⟩ dr.
+    pub torque_two_phase_nm: f64,
+    /// ∫ p_s·r dr over [r_i, r_e] (the static pressure, zero gauge beyond r_e).
+    pub pressure_force: f64,
+    /// ∫ p_s·r² dr over [r_i, r_e].
+    pub pressure_moment: f64,
+    /// Unit solutions of (M2) with the local viscosity of this film.
+    pub squeeze: SqueezeIntegrals,
+}
+
+impl FilmSolution {
+    pub fn torque_nm(&self) -> f64 {
+        self.torque_film_nm + self.torque_two_phase_nm
+    }
+}
+
+/// Averaged film properties at one radius (§3).
+#[derive(Debug, Clone, Copy)]
+struct Local {
+    /// k_r = a∥cos²β + a⊥sin²β with the oil viscosity.
+    conductance: f64,
+    /// dP₀/dr = ρAr/10 + c_pump·U·sinβ·cosβ·ΔH/(2k_r).
+    source: f64,
+    /// dR/dr = 1/(2πr·k_r).
+    resistance: f64,
+    /// ⟨1/h⟩ = (1−γ)/h₁ + γ/h₂.
+    shear: f64,
+}
+
+/// Reusable buffers for film solves: one per worker thread, never per radial node.
+#[derive(Debug, Default, Clone)]
+pub struct FilmScratch {
+    source: Vec<f64>,
+    resistance: Vec<f64>,
+    p0: Vec<f64>,
+    big_r: Vec<f64>,
+    shear: Vec<f64>,
+    conductance: Vec<f64>,
+    squeeze: SqueezeScratch,
+}
+
+/// Solves one gap (MODEL.md §3–§4) and the unit squeeze problems (§5.1) for it.
+pub struct FilmSolver<'a> {
+    pub grid: &'a RadialGrid,
+    pub conditions: FilmConditions,
+}
+
+impl FilmSolver<'_> {
+    /// Local averaged properties at radius r with land clearance h (MODEL.md §3).
+    fn local(&self, r: f64, h: f64, g: GrooveLocal) -> Local {
+        let c = &self.conditions;
+        let mu = c.viscosity_pa_s;
+        let gamma = g.fraction;
+        let h1 = h;
+        let h2 = h + self.grid.depth();
+        let a1 = h1 * h1 * h1 / (12.0 * mu);
+        let a2 = h2 * h2 * h2 / (12.0 * mu);
+        let parallel = (1.0 - gamma) * a1 + gamma * a2;
+        let series = 1.0 / ((1.0 - gamma) / a1 + gamma / a2);
+        let (sin_b, cos_b) = (g.sin_beta, g.cos_beta);
+        let conductance = parallel * cos_b * cos_b + series * sin_b * sin_b;
+        let mean_h = (1.0 - gamma) * h1 + gamma * h2;
+        let inv2 = (1.0 - gamma) / (h1 * h1) + gamma / (h2 * h2);
+        let inv3 = (1.0 - gamma) / (h1 * h1 * h1) + gamma / (h2 * h2 * h2);
+        let pumping_film = mean_h - inv2 / inv3;
+        let u = (c.steel_speed_rad_s - c.plate_speed_rad_s) * r;
+        let source = c.density_kg_m3 * c.inertia() * r / 10.0
+            + c.pump_coefficient * u * sin_b * cos_b * pumping_film / (2.0 * conductance);
+        Local {
+            conductance,
+            source,
+            resistance: 1.0 / (TAU * r * conductance),
+            shear: (1.0 - gamma) / h1 + gamma / h2,
+        }
+    }
+
+    /// Meniscus pressure p_σ = −2σcos θ_c / h at the interface (§4, paper Eq. 8).
+    fn meniscus_pressure(&self, h: f64) -> f64 {
+        -self.conditions.meniscus_coefficient_n_m / h
+    }
+
+    /// Solves the gap with clearance `h` (MODEL.md §4).
+    pub fn solve(&self, h: Clearance, scratch: &mut FilmScratch) -> FilmSolution {
+        let r = &self.grid.r;
+        let n = r.len();
+        let dr = self.grid.dr;
+        let c = self.conditions;
+        let q = c.flow_m3_s;
+        let mu = c.viscosity_pa_s;
+        let slip = c.slip_rad_s();
+
+        let FilmScratch { source, resistance, p0, big_r, shear, conductance, squeeze } = scratch;
+        for buf in [&mut *source, &mut *resistance, &mut *p0, &mut *big_r, &mut *shear, &mut *conductance] {
+            buf.clear();
+        }
+        for j in 0..n {
+            let local = self.local(r[j], h.at(r[j]), self.grid.nodes[j]);
+            source.push(local.source);
+            resistance.push(local.resistance);
+            shear.push(local.shear);
+            conductance.push(local.conductance);
+        }
+        // Cumulative trapezoid sums P₀(r_j), R(r_j) from r_i (§3).
+        p0.push(0.0);
+        big_r.push(0.0);
+        for j in 1..n {
+            p0.push(p0[j - 1] + 0.5 * (source[j - 1] + source[j]) * dr);
+            big_r.push(big_r[j - 1] + 0.5 * (resistance[j - 1] + resistance[j]) * dr);
+        }
+        // Q_r(r) = (P₀(r) − p_σ)/R(r) (§4, paper Eq. 14); +∞ at r_i.
+        let required = |j: usize| -> f64 {
+            if j == 0 {
+                f64::INFINITY
+            } else {
+                (p0[j] - self.meniscus_pressure(h.at(r[j]))) / big_r[j]
+            }
+        };
+        // P₀, R and the local properties between nodes: the cumulative sum to node j plus
+        // one trapezoid from r_j to x with the integrand evaluated at x itself (§4).
+        let between = |j: usize, x: f64| -> (f64, f64, Local) {
+            let g = local_groove(self.grid.groove.as_ref(), x);
+            let local = self.local(x, h.at(x), g);
+            let w = x - r[j];
+            (
+                p0[j] + 0.5 * (source[j] + local.source) * w,
+                big_r[j] + 0.5 * (resistance[j] + local.resistance) * w,
+                local,
+            )
+        };
+
+        let outer_required = required(n - 1);
+        // (regime, node below r_e, r_e, inlet pressure)
+        let (regime, cell, r_e, p_in) = if q >= outer_required {
+            let p_in = q * big_r[n - 1] - p0[n - 1] + self.meniscus_pressure(h.at(r[n - 1]));
+            (FilmRegime::Full, n - 2, r[n - 1], p_in)
+        } else {
+            // The stable root: the largest r < r_o where Q_r rises through Q. Scan down from
+            // the rim for the first node with Q_r ≤ Q, then Brent inside that cell.
+            match (1..n - 1).rev().find(|&j| required(j) - q <= 0.0) {
+                Some(j) => {
+                    let f = |x: f64| {
+                        let (p, big, _) = between(j, x);
+                        (p - self.meniscus_pressure(h.at(x))) / big - q
+                    };
+                    let root = brent(f, r[j], r[j + 1], 1e-9 * r[j + 1]);
+                    (FilmRegime::Ruptured, j, root, 0.0)
+                }
+                None => (FilmRegime::Aerated, 0, r[0], 0.0),
+            }
+        };
+
+        // Air fraction φ_air = 1 − Q/Q_r, clipped to [0, 1] (§4, paper Eq. 15), and the
+        // mixed viscosity μ_mix = φ·μ_air + (1−φ)·μ (paper Eq. 13).
+        let air = |required: f64| (1.0 - q / required).clamp(0.0, 1.0);
+        let mixed = |phi: f64| phi * c.air_viscosity_pa_s + (1.0 - phi) * mu;
+        let air_fraction_outer = if regime == FilmRegime::Full { 0.0 } else { air(outer_required) };
+
+        // Viscous torque (paper Eqs. 12, 16), trapezoid with the cell containing r_e split.
+        let torque_density = |x: f64, viscosity: f64, shear: f64| {
+            TAU * viscosity * slip * x * x * x * shear
+        };
+        let (_, _, at_e) = between(cell, r_e);
+        // At r_e the film is just full (φ = 0) except when fully aerated, where Q_r(r_i) = ∞.
+        let mu_at_e = if regime == FilmRegime::Aerated { mixed(1.0) } else { mu };
+        let film_e = torque_density(r_e, mu, at_e.shear);
+        let mixed_e = torque_density(r_e, mu_at_e, at_e.shear);
+        let static_pressure = |j: usize| p_in + p0[j] - q * big_r[j];
+        // Nodes inside the full film carry μ; beyond r_e they carry μ_mix (and so does the
+        // conductance that (M2) uses, §5.1). At r_i itself Q_r = ∞, so φ_air = 1 there.
+        let in_film = |j: usize| match regime {
+            FilmRegime::Full => true,
+            FilmRegime::Ruptured => j <= cell,
+            FilmRegime::Aerated => false,
+        };
+        let mut torque_film = 0.0;
+        let mut torque_two_phase = 0.0;
+        let mut pressure_force = 0.0;
+        let mut pressure_moment = 0.0;
+        for j in 0..n {
+            let local_mu = if in_film(j) { mu } else { mixed(air(required(j))) };
+            conductance[j] *= mu / local_mu;
+            // Reuse `shear` to hold the torque density of node j with its local viscosity.
+            shear[j] = torque_density(r[j], local_mu, shear[j]);
+        }
+        // Whole cells below the split cell are full film; whole cells above are two-phase.
+        for j in 0..cell {
+            if regime == FilmRegime::Aerated {
+                break;
+            }
+            torque_film += 0.5 * (shear[j] + shear[j + 1]) * dr;
+            let (pa, pb) = (static_pressure(j), static_pressure(j + 1));
+            pressure_force += 0.5 * (pa * r[j] + pb * r[j + 1]) * dr;
+            pressure_moment += 0.5 * (pa * r[j] * r[j] + pb * r[j + 1] * r[j + 1]) * dr;
+        }
+        if regime != FilmRegime::Full {
+            for j in cell + 1..n - 1 {
+                torque_two_phase += 0.5 * (shear[j] + shear[j + 1]) * dr;
+            }
+        }
+        // The split cell [r_cell, r_e] ∪ [r_e, r_cell+1].
+        if regime != FilmRegime::Aerated {
+            let w = r_e - r[cell];
+            torque_film += 0.5 * (shear[cell] + film_e) * w;
+            let pa = static_pressure(cell);
+            let pe = if regime == FilmRegime::Full {
+                static_pressure(n - 1)
+            } else {
+                self.meniscus_pressure(h.at(r_e))
+            };
+            pressure_force += 0.5 * (pa * r[cell] + pe * r_e) * w;
+            pressure_moment += 0.5 * (pa * r[cell] * r[cell] + pe * r_e * r_e) * w;
+        }
+        if regime != FilmRegime::Full {
+            let next = cell + 1;
+            torque_two_phase += 0.5 * (mixed_e + shear[next]) * (r[next] - r_e);
+        }
+        let squeeze = squeeze::unit_solutions(r, conductance, squeeze);
+        FilmSolution {
+            regime,
+            rupture_radius_m: r_e,
+            inlet_pressure_pa: p_in,
+            air_fraction_outer,
+            torque_film_nm: torque_film,
+            torque_two_phase_nm: torque_two_phase,
+            pressure_force,
+            pressure_moment,
+            squeeze,
+        }
+    }
+}
+
+/// Brent's root finder on a bracket [a, b] with f(a) ≤ 0 < f(b) (or any sign change), to an
+/// absolute abscissa tolerance `tol`. Returns the bracket end nearest the root if f is not
+/// finite somewhere (never loops: at most 200 iterations).
+fn brent(f: impl Fn(f64) -> f64, a: f64, b: f64, tol: f64) -> f64 {
+    let (mut a, mut b) = (a, b);
+    let (mut fa, mut fb) = (f(a), f(b));
+    if fa == 0.0 {
+        return a;
+    }
+    if fb == 0.0 {
+        return b;
+    }
+    let (mut c, mut fc) = (a, fa);
+    let mut d = b - a;
+    let mut e = d;
+    for _ in 0..200 {
+        if (fb > 0.0) == (fc > 0.0) {
+            c = a;
+            fc = fa;
+            d = b - a;
+            e = d;
+        }
+        if fc.abs() < fb.abs() {
+            a = b;
+            b = c;
+            c = a;
+            fa = fb;
+            fb = fc;
+            fc = fa;
+        }
+        let tol1 = 2.0 * f64::EPSILON * b.abs() + 0.5 * tol;
+        let m = 0.5 * (c - b);
+        if m.abs() <= tol1 || fb == 0.0 || !fb.is_finite() {
+            return b;
+        }
+        if e.abs() >= tol1 && fa.abs() > fb.abs() {
+            let s = fb / fa;
+            let (mut p, mut q);
+            if a == c {
+                p = 2.0 * m * s;
+                q = 1.0 - s;
+            } else {
+                let qa = fa / fc;
+                let r = fb / fc;
+                p = s * (2.0 * m * qa * (qa - r) - (b - a) * (r - 1.0));
+                q = (qa - 1.0) * (r - 1.0) * (s - 1.0);
+            }
+            if p > 0.0 {
+                q = -q;
+            } else {
+                p = -p;
+            }
+            if 2.0 * p < (3.0 * m * q - (tol1 * q).abs()).min((e * q).abs()) {
+                e = d;
+                d = p / q;
+            } else {
+                d = m;
+                e = m;
+            }
+        } else {
+            d = m;
+            e = m;
+        }
+        a = b;
+        fa = fb;
+        b += if d.abs() > tol1 { d } else { tol1.copysign(m) };
+        fb = f(b);
+    }
+    b
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::design::{Grooves, InitialProfile};
+    use crate::oil::OilGrade;
+    use std::f64::consts::PI;
+
+    const R_I: f64 = 0.070;
+    const R_O: f64 = 0.100;
+    const H: f64 = 0.2e-3;
+
+    fn conditions(rpm: f64) -> FilmConditions {
+        let oil = OilGrade::reference();
+        FilmConditions {
+            viscosity_pa_s: oil.dynamic_viscosity_pa_s(40.0),
+            density_kg_m3: oil.density_kg_m3(40.0),
+            air_viscosity_pa_s: 1.8e-5,
+            meniscus_coefficient_n_m: 2.0 * 0.030 * 30f64.to_radians().cos(),
+            steel_speed_rad_s: 0.0,
+            plate_speed_rad_s: crate::rpm_to_rad_s(rpm),
+            flow_m3_s: 1.5e-3 / 60.0 / 4.0,
+            pump_coefficient: 0.06,
+        }
+    }
+
+    fn smooth(n: usize) -> RadialGrid {
+        RadialGrid::new(R_I, R_O, n, None)
+    }
+
+    fn solve(grid: &RadialGrid, c: FilmConditions) -> FilmSolution {
+        FilmSolver { grid, conditions: c }.solve(Clearance::uniform(H), &mut FilmScratch::default())
+    }
+
+    /// Smooth-gap closed forms of §3: P₀(r) = ρA(r² − r_i²)/20, R(r) = 6μ ln(r/r_i)/(πh³).
+    fn closed_p0(c: &FilmConditions, r: f64) -> f64 {
+        c.density_kg_m3 * c.inertia() * (r * r - R_I * R_I) / 20.0
+    }
+    fn closed_r(c: &FilmConditions, r: f64) -> f64 {
+        6.0 * c.viscosity_pa_s * (r / R_I).ln() / (PI * H * H * H)
+    }
+    fn meniscus(c: &FilmConditions) -> f64 {
+        -c.meniscus_coefficient_n_m / H
+    }
+
+    #[test]
+    fn smooth_full_film_torque_matches_closed_form() {
+        let c = conditions(300.0);
+        let s = solve(&smooth(201), c);
+        assert_eq!(s.regime, FilmRegime::Full);
+        let exact =
+            PI * c.viscosity_pa_s * c.slip_rad_s() * (R_O.powi(4) - R_I.powi(4)) / (2.0 * H);
+        assert!((s.torque_nm() / exact - 1.0).abs() < 1e-3, "{} vs {}", s.torque_nm(), exact);
+        assert_eq!(s.torque_two_phase_nm, 0.0);
+        assert_eq!(s.rupture_radius_m, R_O);
+    }
+
+    #[test]
+    fn averaged_flow_reduces_to_the_classical_smooth_formula() {
+        // Q = −πr h³/(6μ)·dp/dr + πρr²h³A/(60μ) ⇔ k_r = h³/(12μ) and dP₀/dr = ρAr/10.
+        let c = conditions(900.0);
+        let grid = smooth(11);
+        let solver = FilmSolver { grid: &grid, conditions: c };
+        for &r in grid.radii() {
+            let l = solver.local(r, H, GrooveLocal::LAND);
+            let dpdr = 1234.5; // any pressure gradient
+            let q_m1 = TAU * r * (-l.conductance * (dpdr - l.source));
+            let mu = c.viscosity_pa_s;
+            let q_classical = -PI * r * H.powi(3) / (6.0 * mu) * dpdr
+                + PI * c.density_kg_m3 * r * r * H.powi(3) * c.inertia() / (60.0 * mu);
+            assert!((q_m1 / q_classical - 1.0).abs() < 1e-12);
+        }
+        // And the full-film inlet pressure integrates it: p_in = Q·R(r_o) − P₀(r_o) + p_σ.
+        let s = solve(&smooth(401), c);
+        let expected = c.flow_m3_s * closed_r(&c, R_O) - closed_p0(&c, R_O) + meniscus(&c);
+        assert_eq!(s.regime, FilmRegime::Full);
+        assert!((s.inlet_pressure_pa / expected - 1.0).abs() < 1e-4);
+    }
+
+    #[test]
+    fn smooth_rupture_radius_solves_the_closed_form_balance() {
+        // Independent root of (P₀(r) − p_σ)/R(r) = Q by bisection on the closed forms.
+        for rpm in [1700.0, 2500.0, 4000.0] {
+            let c = conditions(rpm);
+            let f = |r: f64| (closed_p0(&c, r) - meniscus(&c)) / closed_r(&c, r) - c.flow_m3_s;
+            let (mut lo, mut hi) = (R_I + 1e-6, R_O);
+            assert!(f(hi) > 0.0);
+            // The largest root: scan down from the rim for a sign change, then bisect.
+            let mut x = R_O;
+            while f(x) > 0.0 && x > R_I + 1e-4 {
+                x -= 1e-4;
+            }
+            if f(x) <= 0.0 {
+                lo = x;
+                hi = x + 1e-4;
+                for _ in 0..100 {
+                    let mid = 0.5 * (lo + hi);
+                    if f(mid) > 0.0 { hi = mid } else { lo = mid }
+                }
+            }
+            let s = solve(&smooth(401), c);
+            if s.regime == FilmRegime::Ruptured {
+                assert!((s.rupture_radius_m - hi).abs() < 2e-6, "{rpm}: {} vs {}", s.rupture_radius_m, hi);
+                assert_eq!(s.inlet_pressure_pa, 0.0);
+            } else {
+                assert_eq!(s.regime, FilmRegime::Aerated);
+                assert!(f(x) > 0.0, "closed form has a root but solver found none at {rpm}");
+            }
+        }
+    }
+
+    #[test]
+    fn rupture_onset_speed_matches_closed_form() {
+        // Full film ends where ρ·3ω²(r_o² − r_i²)/20 − p_σ = Q·R(r_o).
+        let c0 = conditions(0.0);
+        let lhs = c0.flow_m3_s * closed_r(&c0, R_O) + meniscus(&c0);
+        let omega = (lhs * 20.0 / (3.0 * c0.density_kg_m3 * (R_O * R_O - R_I * R_I))).sqrt();
+        let rpm = crate::rad_s_to_rpm(omega);
+        assert_eq!(solve(&smooth(401), conditions(rpm * 0.995)).regime, FilmRegime::Full);
+        let above = solve(&smooth(401), conditions(rpm * 1.005));
+        assert_eq!(above.regime, FilmRegime::Ruptured);
+        assert!(above.rupture_radius_m < R_O && above.rupture_radius_m > 0.095);
+    }
+
+    #[test]
+    fn invariants_hold_over_speed_and_smooth_rupture_recedes() {
+        let grids = [
+            smooth(201),
+            RadialGrid::new(R_I, R_O, 201, Some(GrooveShape::new(&Grooves::radial(), R_I, R_O).unwrap())),
+            RadialGrid::new(R_I, R_O, 201, Some(GrooveShape::new(&Grooves::spiral70(), R_I, R_O).unwrap())),
+        ];
+        for (g, grid) in grids.iter().enumerate() {
+            let mut last_re = R_O;
+            for k in 1..=120 {
+                let s = solve(grid, conditions(50.0 * k as f64));
+                assert!((R_I..=R_O).contains(&s.rupture_radius_m));
+                assert!((0.0..=1.0).contains(&s.air_fraction_outer));
+                assert!(s.torque_film_nm >= 0.0 && s.torque_two_phase_nm >= 0.0);
+                assert!(s.inlet_pressure_pa >= 0.0);
+                if g == 0 {
+                    assert!(s.rupture_radius_m <= last_re + 1e-12, "r_e grew at {} rpm", 50 * k);
+                    last_re = s.rupture_radius_m;
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn mirroring_the_groove_reverses_the_pumping() {
+        // θ → −θ flips β and so sinβ·cosβ; k_r is unchanged. In full film the inlet pressure
+        // is Q·R − P₀ + p_σ with P₀ = centrifugal + pumping, so the pumping parts cancel.
+        let spiral = Grooves { offsets_rad: [0.05, 0.1, 0.12, 0.2], ..Grooves::spiral70() };
+        let nodes: Vec<(f64, f64)> = (0..=20)
+            .map(|k| {
+                let r = R_I + (R_O - R_I) * k as f64 / 20.0;
+                (r, -(70f64.to_radians().tan()) * (r / R_I).ln())
+            })
+            .collect();
+        let mirrored_nodes: Vec<(f64, f64)> = nodes.iter().map(|&(r, t)| (r, -t)).collect();
+        let general = Grooves { initial: InitialProfile::Nodes(nodes), offsets_rad: spiral.offsets_rad, ..spiral.clone() };
+        let mirrored = Grooves {
+            initial: InitialProfile::Nodes(mirrored_nodes),
+            offsets_rad: spiral.offsets_rad.map(|o| -o),
+            ..spiral.clone()
+        };
+        let grid = |g: &Grooves| RadialGrid::new(R_I, R_O, 201, Some(GrooveShape::new(g, R_I, R_O).unwrap()));
+        let (a, b) = (grid(&general), grid(&mirrored));
+        let c = conditions(400.0);
+        let no_pump = FilmConditions { pump_coefficient: 0.0, ..c };
+        let pa = solve(&a, c).inlet_pressure_pa;
+        let pb = solve(&b, c).inlet_pressure_pa;
+        let p0 = solve(&a, no_pump).inlet_pressure_pa;
+        assert!((pa - p0).abs() > 1.0, "pumping should matter: {pa} vs {p0}");
+        assert!(((pa - p0) + (pb - p0)).abs() < 1e-9 * p0.abs(), "{pa} {pb} {p0}");
+        // Trailing spirals (β < 0) pump outward: they need more flow and rupture earlier.
+        assert!(pa < p0);
+    }
+
+    #[test]
+    fn radial_grid_converges() {
+        let groove = || Some(GrooveShape::new(&Grooves::radial(), R_I, R_O).unwrap());
+        for rpm in [300.0, 700.0, 1500.0, 3000.0] {
+            let coarse = solve(&RadialGrid::new(R_I, R_O, 201, groove()), conditions(rpm)).torque_nm();
+            let fine = solve(&RadialGrid::new(R_I, R_O, 401, groove()), conditions(rpm)).torque_nm();
+            assert!((coarse / fine - 1.0).abs() < 5e-3, "{rpm}: {coarse} vs {fine}");
+        }
+    }
+
+    #[test]
+    fn brent_finds_roots_to_tolerance() {
+        let root = brent(|x| x * x - 2.0, 0.0, 2.0, 1e-12);
+        assert!((root - 2f64.sqrt()).abs() < 1e-11);
+        let root = brent(|x| (x - 0.3).powi(3), -1.0, 1.0, 1e-12);
+        assert!((root - 0.3).abs() < 1e-4);
+    }
+}
