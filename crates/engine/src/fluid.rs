@@ -1,1 +1,286 @@
-//! In progress.
+//! Fluid forces on one friction plate from its two gaps, and the linearised stiffness and
+//! damping at static equilibrium (MODEL.md §5.1).
+//!
+//! The circumference is cut into N_θ strips centred at θ_j = (j + ½)Δθ; each strip sees a
+//! clearance that is linear in r (rigid plate) and is solved as an axisymmetric gap (§3–4) plus
+//! the squeeze-and-wedge pressure (M2). Strips with bit-identical clearance profiles give
+//! identical solutions, so solves are memoised per plate state: with the exactly symmetric
+//! angle table below, the ±tilt, upper/lower and α/β perturbations share most of their solves.
+
+use crate::film::{Clearance, FilmScratch, FilmSolution, FilmSolver};
+use nalgebra::Matrix3;
+use std::collections::HashMap;
+use std::f64::consts::{PI, TAU};
+
+/// Generalised coordinates (z, α, β) or their rates.
+pub type Dofs = [f64; 3];
+
+/// sin(m·π/n) computed from the canonical angle in [0, π/2], so that angles related by the
+/// symmetries of the circle give bit-identical values (and hence identical strip clearances).
+fn sin_pi_fraction(m: i64, n: i64) -> f64 {
+    let mut m = m.rem_euclid(2 * n);
+    let mut sign = 1.0;
+    if m >= n {
+        m -= n;
+        sign = -1.0;
+    }
+    if 2 * m > n {
+        m = n - m;
+    }
+    sign * (m as f64 * PI / n as f64).sin()
+}
+
+/// (sin θ_j, cos θ_j) for θ_j = (j + ½)·2π/N_θ = (4j + 2)·π/(2N_θ).
+pub fn strip_angles(strips: usize) -> Vec<(f64, f64)> {
+    let n = 2 * strips as i64;
+    (0..strips as i64)
+        .map(|j| (sin_pi_fraction(4 * j + 2, n), sin_pi_fraction(4 * j + 2 + strips as i64, n)))
+        .collect()
+}
+
+/// The two gaps of one plate at one speed, with a memo of strip solves.
+pub struct PlateFluid<'a> {
+    solver: FilmSolver<'a>,
+    lower_clearance_m: f64,
+    upper_clearance_m: f64,
+    /// ω_m = (ω₁ + ω₂)/2, the wedge speed of (M2).
+    mean_speed_rad_s: f64,
+    angles: &'a [(f64, f64)],
+    scratch: FilmScratch,
+    memo: HashMap<(u64, u64), FilmSolution>,
+}
+
+impl<'a> PlateFluid<'a> {
+    pub fn new(
+        solver: FilmSolver<'a>,
+        lower_clearance_m: f64,
+        upper_clearance_m: f64,
+        angles: &'a [(f64, f64)],
+    ) -> Self {
+        let c = solver.conditions;
+        Self {
+            mean_speed_rad_s: 0.5 * (c.steel_speed_rad_s + c.plate_speed_rad_s),
+            solver,
+            lower_clearance_m,
+            upper_clearance_m,
+            angles,
+            scratch: FilmScratch::default(),
+            memo: HashMap::new(),
+        }
+    }
+
+    /// The film of a gap with clearance `h`, memoised on its exact bits.
+    pub fn film(&mut self, h: Clearance) -> FilmSolution {
+        let key = (h.offset_m.to_bits(), h.slope.to_bits());
+        if let Some(s) = self.memo.get(&key) {
+            return *s;
+        }
+        let s = self.solver.solve(h, &mut self.scratch);
+        self.memo.insert(key, s);
+        s
+    }
+
+    /// Lower and upper clearances of the axisymmetric state with axial displacement z.
+    pub fn axisymmetric_gaps(&self, z: f64) -> (Clearance, Clearance) {
+        (
+            Clearance::uniform(self.lower_clearance_m + z),
+            Clearance::uniform(self.upper_clearance_m - z),
+        )
+    }
+
+    /// Force and moments (F_z, M_x, M_y) on the plate at state q with rates q̇ (§5.1):
+    /// F_z = Σ_j ∫(p_l − p_u) r dr Δθ, M_x = Σ_j ∫(p_l − p_u) r sinθ_j r dr Δθ,
+    /// M_y = −Σ_j ∫(p_l − p_u) r cosθ_j r dr Δθ, with p = p_s + p_d.
+    pub fn forces(&mut self, q: Dofs, rate: Dofs) -> Dofs {
+        let [z, alpha, beta] = q;
+        let [z_dot, alpha_dot, beta_dot] = rate;
+        let d_theta = TAU / self.angles.len() as f64;
+        let mut out = [0.0; 3];
+        for idx in 0..self.angles.len() {
+            let (s, c) = self.angles[idx];
+            // w = z + (α sinθ − β cosθ)·r; h_l = h_l0 + w, h_u = h_u0 − w.
+            let tilt = alpha * s - beta * c;
+            let lower = self.film(Clearance { offset_m: self.lower_clearance_m + z, slope: tilt });
+            let upper = self.film(Clearance { offset_m: self.upper_clearance_m - z, slope: -tilt });
+            // Source of (M2) for the lower gap: ∂w/∂t + ω_m ∂w/∂θ = c₀ + c₁ r; the upper gap
+            // has the opposite source.
+            let c0 = z_dot;
+            let c1 = (alpha_dot * s - beta_dot * c) + self.mean_speed_rad_s * (alpha * c + beta * s);
+            let (dyn_l_f, dyn_l_m) = lower.squeeze.combine(c0, c1);
+            let (dyn_u_f, dyn_u_m) = upper.squeeze.combine(-c0, -c1);
+            let net_force = (lower.pressure_force + dyn_l_f) - (upper.pressure_force + dyn_u_f);
+            let net_moment = (lower.pressure_moment + dyn_l_m) - (upper.pressure_moment + dyn_u_m);
+            out[0] += net_force * d_theta;
+            out[1] += net_moment * s * d_theta;
+            out[2] -= net_moment * c * d_theta;
+        }
+        out
+    }
+
+    /// Static equilibrium z_eq with zero tilt (§5.1): 0 for equal clearances, otherwise Newton
+    /// on F_z(z) = 0 from z = 0, halving any step that would close a gap.
+    pub fn equilibrium_z(&mut self, clearance_scale_m: f64) -> f64 {
+        if self.lower_clearance_m == self.upper_clearance_m {
+            return 0.0;
+        }
+        let step = 1e-3 * clearance_scale_m;
+        let min_gap = 1e-6 * clearance_scale_m;
+        let mut z = 0.0;
+        for _ in 0..60 {
+            let f = self.forces([z, 0.0, 0.0], [0.0; 3])[0];
+            let k = -(self.forces([z + step, 0.0, 0.0], [0.0; 3])[0]
+                - self.forces([z - step, 0.0, 0.0], [0.0; 3])[0])
+                / (2.0 * step);
+            if f == 0.0 || k == 0.0 || !k.is_finite() {
+                break;
+            }
+            let mut dz = f / k;
+            let closes = |z_new: f64| {
+                self.lower_clearance_m + z_new <= min_gap || self.upper_clearance_m - z_new <= min_gap
+            };
+            let mut halvings = 0;
+            while closes(z + dz) && halvings < 60 {
+                dz *= 0.5;
+                halvings += 1;
+            }
+            z += dz;
+            if dz.abs() < 1e-10 * clearance_scale_m {
+                break;
+            }
+        }
+        z
+    }
+
+    /// K_ij = −∂F_i/∂q_j by central differences (steps 1e-3·h₀ in z, 1e-3·h₀/r_o in tilt) and
+    /// C_ij = −∂F_i/∂q̇_j from unit-velocity squeeze solves, at q_eq = (z_eq, 0, 0) (§5.1).
+    pub fn stiffness_damping(
+        &mut self,
+        z_eq: f64,
+        clearance_scale_m: f64,
+        outer_radius_m: f64,
+    ) -> (Matrix3<f64>, Matrix3<f64>) {
+        let steps = [
+            1e-3 * clearance_scale_m,
+            1e-3 * clearance_scale_m / outer_radius_m,
+            1e-3 * clearance_scale_m / outer_radius_m,
+        ];
+        let q_eq = [z_eq, 0.0, 0.0];
+        let base = self.forces(q_eq, [0.0; 3]);
+        let mut k = Matrix3::zeros();
+        let mut c = Matrix3::zeros();
+        for j in 0..3 {
+            let (mut plus, mut minus) = (q_eq, q_eq);
+            plus[j] += steps[j];
+            minus[j] -= steps[j];
+            let fp = self.forces(plus, [0.0; 3]);
+            let fm = self.forces(minus, [0.0; 3]);
+            let mut unit = [0.0; 3];
+            unit[j] = 1.0;
+            let fv = self.forces(q_eq, unit);
+            for i in 0..3 {
+                k[(i, j)] = -(fp[i] - fm[i]) / (2.0 * steps[j]);
+                c[(i, j)] = -(fv[i] - base[i]);
+            }
+        }
+        (k, c)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::film::{FilmConditions, RadialGrid};
+    use crate::oil::OilGrade;
+
+    const R_I: f64 = 0.070;
+    const R_O: f64 = 0.100;
+    const H: f64 = 0.2e-3;
+
+    fn conditions(rpm: f64) -> FilmConditions {
+        let oil = OilGrade::reference();
+        FilmConditions {
+            viscosity_pa_s: oil.dynamic_viscosity_pa_s(40.0),
+            density_kg_m3: oil.density_kg_m3(40.0),
+            air_viscosity_pa_s: 1.8e-5,
+            meniscus_coefficient_n_m: 2.0 * 0.030 * 30f64.to_radians().cos(),
+            steel_speed_rad_s: 0.0,
+            plate_speed_rad_s: crate::rpm_to_rad_s(rpm),
+            flow_m3_s: 1.5e-3 / 60.0 / 4.0,
+            pump_coefficient: 0.06,
+        }
+    }
+
+    #[test]
+    fn strip_angles_are_exact_and_symmetric() {
+        for n in [4usize, 12, 36, 37] {
+            let a = strip_angles(n);
+            for (j, &(s, c)) in a.iter().enumerate() {
+                let theta = (j as f64 + 0.5) * TAU / n as f64;
+                assert!((s - theta.sin()).abs() < 1e-15 && (c - theta.cos()).abs() < 1e-15);
+            }
+        }
+        let a = strip_angles(36);
+        assert_eq!(a[0].0, -a[18].0);
+        assert_eq!(a[0].0, a[17].0);
+        assert_eq!(a[0].1, a[9].0);
+    }
+
+    #[test]
+    fn smooth_full_film_damping_matches_the_annulus_formula() {
+        let grid = RadialGrid::new(R_I, R_O, 201, None);
+        let c = conditions(300.0);
+        let angles = strip_angles(36);
+        let mut plate = PlateFluid::new(FilmSolver { grid: &grid, conditions: c }, H, H, &angles);
+        let (_, damping) = plate.stiffness_damping(0.0, H, R_O);
+        let mu = c.viscosity_pa_s;
+        let a2 = R_O * R_O - R_I * R_I;
+        let per_gap = 3.0 * PI * mu / (2.0 * H.powi(3))
+            * (R_O.powi(4) - R_I.powi(4) - a2 * a2 / (R_O / R_I).ln());
+        let czz = damping[(0, 0)];
+        assert!((czz / (2.0 * per_gap) - 1.0).abs() < 0.01, "{czz} vs {}", 2.0 * per_gap);
+    }
+
+    #[test]
+    fn wedge_gives_cross_coupled_tilt_stiffness() {
+        let groove = crate::groove::GrooveShape::new(&crate::design::Grooves::radial(), R_I, R_O).unwrap();
+        for (grid, rpm) in [
+            (RadialGrid::new(R_I, R_O, 201, None), 300.0),
+            (RadialGrid::new(R_I, R_O, 201, Some(groove)), 900.0),
+        ] {
+            let c = conditions(rpm);
+            let angles = strip_angles(36);
+            let mut plate = PlateFluid::new(FilmSolver { grid: &grid, conditions: c }, H, H, &angles);
+            let (k, damping) = plate.stiffness_damping(0.0, H, R_O);
+            let omega_m = 0.5 * c.plate_speed_rad_s;
+            let expected = omega_m * damping[(1, 1)];
+            assert!((k[(1, 2)] / expected - 1.0).abs() < 0.01, "K_ab {} vs {}", k[(1, 2)], expected);
+            assert!((k[(2, 1)] / -expected - 1.0).abs() < 0.01, "K_ba {} vs {}", k[(2, 1)], -expected);
+            // Axisymmetry: equal direct tilt terms, no z–tilt coupling.
+            let scale = k.abs().max();
+            assert!((k[(1, 1)] - k[(2, 2)]).abs() <= 1e-9 * scale, "{k}");
+            assert!(k[(0, 1)].abs() <= 1e-9 * scale && k[(1, 0)].abs() <= 1e-9 * scale, "{k}");
+        }
+    }
+
+    #[test]
+    fn full_film_axial_stiffness_restores() {
+        let grid = RadialGrid::new(R_I, R_O, 201, None);
+        let angles = strip_angles(36);
+        let mut plate = PlateFluid::new(FilmSolver { grid: &grid, conditions: conditions(300.0) }, H, H, &angles);
+        let (k, _) = plate.stiffness_damping(0.0, H, R_O);
+        assert!(k[(0, 0)] > 0.0);
+    }
+
+    #[test]
+    fn unequal_clearances_find_a_force_free_equilibrium() {
+        let grid = RadialGrid::new(R_I, R_O, 201, None);
+        let angles = strip_angles(12);
+        let mut plate =
+            PlateFluid::new(FilmSolver { grid: &grid, conditions: conditions(500.0) }, 0.15e-3, 0.25e-3, &angles);
+        let z = plate.equilibrium_z(H);
+        assert!(z > 0.0 && z < 0.1e-3, "z_eq = {z}");
+        let f = plate.forces([z, 0.0, 0.0], [0.0; 3])[0];
+        let f0 = plate.forces([0.0, 0.0, 0.0], [0.0; 3])[0];
+        assert!(f.abs() < 1e-6 * f0.abs(), "{f} vs {f0}");
+    }
+}
