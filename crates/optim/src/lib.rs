@@ -1,1 +1,35 @@
-pub fn x(){}
+//! Generic, deterministic optimisation for the groove design pipeline of `MODEL.md` §7:
+//! optimal Latin hypercube, sensitivity analysis, elliptical-basis surrogate, NSGA-II,
+//! multi-island GA and front indicators.
+//!
+//! The crate knows nothing about clutches: the groove problem, the surrogate and the test
+//! problems all implement [`Problem`]. No I/O, no async. All random numbers come from the
+//! crate's own [`Rng`] and are drawn serially on the calling thread; only problem
+//! evaluations run in parallel (rayon, order-preserving), so a seed gives the same result
+//! whatever the number of threads.
+//!
+//! Module map:
+//! - [`problem`]: the [`Problem`] trait and parallel batch evaluation.
+//! - [`rng`]: SplitMix64-seeded xoshiro256**.
+//! - [`operators`]: pymoo's SBX, polynomial mutation, non-dominated sorting, crowding.
+//! - [`nsga2`]: NSGA-II with pymoo 0.6 defaults.
+//! - [`indicators`]: exact 2-D hypervolume and IGD.
+//! - [`testproblems`]: ZDT1–3, Branin, SRN, sphere, Rosenbrock.
+
+pub mod error;
+pub mod indicators;
+pub mod nsga2;
+pub mod operators;
+pub mod problem;
+pub mod rng;
+pub mod testproblems;
+
+pub use error::OptimError;
+pub use indicators::{hypervolume_2d, igd, non_dominated};
+pub use nsga2::{nsga2, Control, GenerationRecord, Individual, Nsga2Config, Nsga2Result};
+pub use operators::{PolynomialMutation, Sbx};
+pub use problem::{
+    dominates, evaluate_batch, validate_problem, EvaluatedDesign, Evaluation, EvaluationError,
+    Problem, Variable,
+};
+pub use rng::Rng;
