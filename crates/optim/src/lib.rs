@@ -11,6 +11,9 @@
 //! Module map:
 //! - [`problem`]: the [`Problem`] trait and parallel batch evaluation.
 //! - [`rng`]: SplitMix64-seeded xoshiro256**.
+//! - [`lhs`]: optimal (maximin) Latin hypercube.
+//! - [`sensitivity`]: standardised regression coefficients and Spearman correlations.
+//! - [`surrogate`]: elliptical-basis-function networks with cross-validated quality.
 //! - [`operators`]: pymoo's SBX, polynomial mutation, non-dominated sorting, crowding.
 //! - [`nsga2`]: NSGA-II with pymoo 0.6 defaults.
 //! - [`indicators`]: exact 2-D hypervolume and IGD.
@@ -18,14 +21,20 @@
 
 pub mod error;
 pub mod indicators;
+pub mod lhs;
 pub mod nsga2;
 pub mod operators;
 pub mod problem;
 pub mod rng;
+pub mod sensitivity;
+pub mod surrogate;
 pub mod testproblems;
 
 pub use error::OptimError;
 pub use indicators::{hypervolume_2d, igd, non_dominated};
+pub use lhs::{
+    min_distance, optimal_latin_hypercube, random_latin_hypercube, LatinHypercube, LhsConfig,
+};
 pub use nsga2::{nsga2, Control, GenerationRecord, Individual, Nsga2Config, Nsga2Result};
 pub use operators::{PolynomialMutation, Sbx};
 pub use problem::{
@@ -33,3 +42,5 @@ pub use problem::{
     Problem, Variable,
 };
 pub use rng::Rng;
+pub use sensitivity::{sensitivity, spearman, Sensitivity};
+pub use surrogate::{EbfModel, Surrogate, SurrogateConfig, SurrogateProblem, SurrogateQuality};

@@ -145,6 +145,17 @@ pub fn validate_problem<P: Problem + ?Sized>(problem: &P) -> Result<(), OptimErr
             "the problem has no objectives".into(),
         ));
     }
+    validate_variables(problem.variables())
+}
+
+/// Checks that there is at least one variable, finite bounds with lower < upper and an integer inside the bounds of every integer
+/// variable.
+pub(crate) fn validate_variables(vars: &[Variable]) -> Result<(), OptimError> {
+    if vars.is_empty() {
+        return Err(OptimError::InvalidData(
+            "the problem has no variables".into(),
+        ));
+    }
     for (index, v) in vars.iter().enumerate() {
         if !v.lower.is_finite() || !v.upper.is_finite() {
             return Err(OptimError::InvalidVariable {
