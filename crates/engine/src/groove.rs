@@ -73,6 +73,23 @@ impl GrooveShape {
     /// Builds the centreline of MODEL.md §2 for a pack of radii `r_i < r_o`. Rejects a design
     /// whose formulas break (γ ≥ 1 somewhere, a general curve not covering [r_g, r_o], …).
     pub fn new(g: &Grooves, r_i: f64, r_o: f64) -> Result<Self, DesignError> {
+        let shape = Self::geometry_only(g, r_i, r_o)?;
+        let (gamma_max, r_at) = shape.max_fraction();
+        if gamma_max >= 1.0 {
+            return Err(DesignError::new(
+                "grooves.width_mm",
+                format!(
+                    "grooves cover the whole circumference (γ = {gamma_max:.3} ≥ 1 at r = {:.2} mm); use fewer or narrower grooves",
+                    r_at * 1e3
+                ),
+            ));
+        }
+        Ok(shape)
+    }
+
+    /// The centreline alone, without the γ < 1 check that the flow model needs: the
+    /// optimiser uses it to grade an overlapping design by its constraint violations.
+    pub fn geometry_only(g: &Grooves, r_i: f64, r_o: f64) -> Result<Self, DesignError> {
         if g.count == 0 {
             return Err(DesignError::new("grooves.count", "must be at least 1"));
         }
@@ -96,7 +113,7 @@ impl GrooveShape {
             .collect();
         let centreline = NaturalSpline::new(&nodes)
             .map_err(|_| DesignError::new("grooves.dam_ratio", "leaves no room for the groove"))?;
-        let shape = Self {
+        Ok(Self {
             count: f64::from(g.count),
             depth_m: g.depth_m,
             width_m: g.width_m,
@@ -104,18 +121,7 @@ impl GrooveShape {
             root_radius_m: r_g,
             outer_radius_m: r_o,
             centreline,
-        };
-        let (gamma_max, r_at) = shape.max_fraction();
-        if gamma_max >= 1.0 {
-            return Err(DesignError::new(
-                "grooves.width_mm",
-                format!(
-                    "grooves cover the whole circumference (γ = {gamma_max:.3} ≥ 1 at r = {:.2} mm); use fewer or narrower grooves",
-                    r_at * 1e3
-                ),
-            ));
-        }
-        Ok(shape)
+        })
     }
 
     /// β(r) = atan(r·dθ_c/dr), positive leaning toward +θ as r grows (MODEL.md §2).
