@@ -1,0 +1,1 @@
+//! The optimisation pipeline of MODEL.md §7 (in progress).
