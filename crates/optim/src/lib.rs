@@ -16,11 +16,13 @@
 //! - [`surrogate`]: elliptical-basis-function networks with cross-validated quality.
 //! - [`operators`]: pymoo's SBX, polynomial mutation, non-dominated sorting, crowding.
 //! - [`nsga2`]: NSGA-II with pymoo 0.6 defaults.
+//! - [`island`]: multi-island GA on weighted sums of normalised objectives.
 //! - [`indicators`]: exact 2-D hypervolume and IGD.
 //! - [`testproblems`]: ZDT1–3, Branin, SRN, sphere, Rosenbrock.
 
 pub mod error;
 pub mod indicators;
+pub mod island;
 pub mod lhs;
 pub mod nsga2;
 pub mod operators;
@@ -32,6 +34,9 @@ pub mod testproblems;
 
 pub use error::OptimError;
 pub use indicators::{hypervolume_2d, igd, non_dominated};
+pub use island::{
+    island_ga, IslandConfig, IslandRecord, IslandResult, ScalarIndividual, Scalarisation,
+};
 pub use lhs::{
     min_distance, optimal_latin_hypercube, random_latin_hypercube, LatinHypercube, LhsConfig,
 };

@@ -3,7 +3,10 @@
 use std::time::Instant;
 
 use wetclutch_optim::testproblems::{Srn, Zdt, ZdtKind};
-use wetclutch_optim::{igd, nsga2, Control, Nsga2Config, Nsga2Result};
+use wetclutch_optim::{
+    igd, nsga2, Control, Evaluation, EvaluationError, Nsga2Config, Nsga2Result, OptimError,
+    Problem, Variable,
+};
 
 fn run_zdt(kind: ZdtKind, seed: u64) -> (Nsga2Result, f64) {
     let problem = Zdt::new(kind, 30);
@@ -46,4 +49,212 @@ fn zdt3_igd() {
     let (_, d) = run_zdt(ZdtKind::Zdt3, 1);
     eprintln!("ZDT3 IGD = {d:.5}");
     assert!(d <= 0.008, "ZDT3 IGD {d}");
+}
+
+fn small_zdt1_run(seed: u64) -> Nsga2Result {
+    let config = Nsga2Config {
+        population: 40,
+        generations: 30,
+        seed,
+        hypervolume_reference: Some(vec![1.1, 1.1]),
+        ..Default::default()
+    };
+    nsga2(&Zdt::new(ZdtKind::Zdt1, 10), &config, &mut |_| {
+        Control::Continue
+    })
+    .expect("valid run")
+}
+
+#[test]
+fn same_seed_same_result_with_one_and_two_threads() {
+    let pool = |n| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .expect("thread pool")
+    };
+    let one = pool(1).install(|| small_zdt1_run(7));
+    let two = pool(2).install(|| small_zdt1_run(7));
+    assert_eq!(one, two);
+    // Debug prints every f64 in its shortest round-trip form: equal strings mean equal bits.
+    assert_eq!(format!("{one:?}"), format!("{two:?}"));
+    assert_ne!(one, small_zdt1_run(8));
+}
+
+#[test]
+fn history_hypervolume_grows_and_observer_can_cancel() {
+    let result = small_zdt1_run(3);
+    let hv: Vec<f64> = result
+        .history
+        .iter()
+        .map(|r| r.hypervolume.expect("reference given"))
+        .collect();
+    // NSGA-II is elitist: the first front never loses dominated area. ZDT1's front bounds the
+    // hypervolume by 1.1² − ∫₀¹ (1 − √f) df − 0.1·(1 + 0) … i.e. 1.21 − 1/3 = 0.8767.
+    assert!(hv.windows(2).all(|w| w[1] >= w[0] - 1e-12), "{hv:?}");
+    assert!(*hv.last().expect("30 generations") < 1.21 - 1.0 / 3.0);
+    assert_eq!(
+        result
+            .history
+            .iter()
+            .map(|r| r.generation)
+            .collect::<Vec<_>>(),
+        (1..=30).collect::<Vec<_>>()
+    );
+
+    let mut seen = 0;
+    let config = Nsga2Config {
+        population: 20,
+        generations: 50,
+        ..Default::default()
+    };
+    let cancelled = nsga2(&Zdt::new(ZdtKind::Zdt1, 5), &config, &mut |r| {
+        seen = r.generation;
+        if r.generation == 5 {
+            Control::Cancel
+        } else {
+            Control::Continue
+        }
+    });
+    assert_eq!(cancelled, Err(OptimError::Cancelled { generation: 5 }));
+    assert_eq!(seen, 5);
+}
+
+#[test]
+fn constrained_srn_ends_feasible_on_the_known_pareto_set() {
+    let config = Nsga2Config {
+        population: 100,
+        generations: 100,
+        seed: 2,
+        ..Default::default()
+    };
+    let result = nsga2(&Srn::default(), &config, &mut |_| Control::Continue).expect("valid run");
+    assert!(
+        result.history[0].feasible < 100,
+        "the random start should contain infeasible designs"
+    );
+    assert!(result.population.iter().all(|i| i.is_feasible()));
+    for i in &result.population {
+        let g = Srn::constraints(&i.x);
+        assert!(g[0] <= 0.0 && g[1] <= 0.0);
+    }
+    // Away from the constraint boundaries SRN's front is where f1 + f2 = 2 + (x1 − 2)² + 9x1
+    // is minimal, i.e. the line x1 = −2.5 (Srinivas & Deb 1994; the circle x1² + x2² = 225
+    // adds a boundary piece with x1 ∈ [−5, −2.5]). There f1 + f2 exceeds its minimum −0.25 by
+    // (x1 + 2.5)², which must be small against the front's extent (≈ 200 in each objective):
+    // below 5 everywhere (a distance of at most 1.8 % of the extent from the line) and below
+    // 0.5 for the median point. The front is a line, along which dominance pushes slowly.
+    let front = result.pareto_front();
+    let interior: Vec<f64> = front
+        .iter()
+        .filter(|i| Srn::constraints(&i.x).iter().all(|g| *g < -1.0))
+        .map(|i| i.objectives[0] + i.objectives[1] + 0.25)
+        .collect();
+    let mut excess = interior.clone();
+    excess.sort_by(f64::total_cmp);
+    assert!(interior.len() * 2 > front.len());
+    assert!(
+        excess[0] >= -1e-9 && excess[excess.len() - 1] < 5.0,
+        "{excess:?}"
+    );
+    assert!(excess[excess.len() / 2] < 0.5, "{excess:?}");
+}
+
+struct MixedInteger {
+    vars: Vec<Variable>,
+}
+
+impl Problem for MixedInteger {
+    fn variables(&self) -> &[Variable] {
+        &self.vars
+    }
+    fn n_objectives(&self) -> usize {
+        2
+    }
+    fn evaluate(&self, x: &[f64]) -> Result<Evaluation, EvaluationError> {
+        // Integer count n ∈ [1, 10] and a continuous x: f1 = (n − 3.2)² + x², f2 = (x − 1)² + n.
+        if x[0].fract() != 0.0 {
+            return Err(EvaluationError(format!("{} is not rounded", x[0])));
+        }
+        Ok(Evaluation::unconstrained(vec![
+            (x[0] - 3.2).powi(2) + x[1] * x[1],
+            (x[1] - 1.0).powi(2) + x[0],
+        ]))
+    }
+}
+
+#[test]
+fn integer_variables_are_rounded_and_dyn_problem_works() {
+    let problem = MixedInteger {
+        vars: vec![
+            Variable::integer(1.0, 10.0),
+            Variable::continuous(-2.0, 2.0),
+        ],
+    };
+    let dynamic: &dyn Problem = &problem;
+    let config = Nsga2Config {
+        population: 24,
+        generations: 20,
+        ..Default::default()
+    };
+    let result = nsga2(dynamic, &config, &mut |_| Control::Continue).expect("valid run");
+    assert!(result.population.iter().all(|i| i.x[0].fract() == 0.0));
+    assert_eq!(result.population.len(), 24);
+    for i in &result.population {
+        assert!(i.rank < 24 && i.crowding >= 0.0);
+    }
+}
+
+#[test]
+fn invalid_parameters_are_typed_errors() {
+    let zdt = Zdt::new(ZdtKind::Zdt1, 3);
+    let run = |config: Nsga2Config| nsga2(&zdt, &config, &mut |_| Control::Continue);
+    assert!(matches!(
+        run(Nsga2Config {
+            population: 3,
+            ..Default::default()
+        }),
+        Err(OptimError::InvalidParameter {
+            name: "population",
+            ..
+        })
+    ));
+    assert!(run(Nsga2Config {
+        generations: 0,
+        ..Default::default()
+    })
+    .is_err());
+    let mut bad = Nsga2Config::default();
+    bad.crossover.eta = f64::NAN;
+    assert!(run(bad).is_err());
+    let mut bad = Nsga2Config::default();
+    bad.mutation.variable_probability = Some(1.5);
+    assert!(run(bad).is_err());
+    assert!(run(Nsga2Config {
+        hypervolume_reference: Some(vec![1.0]),
+        ..Default::default()
+    })
+    .is_err());
+    let bad_bounds = MixedInteger {
+        vars: vec![
+            Variable::continuous(1.0, 0.0),
+            Variable::continuous(0.0, 1.0),
+        ],
+    };
+    assert!(matches!(
+        nsga2(&bad_bounds, &Nsga2Config::default(), &mut |_| {
+            Control::Continue
+        }),
+        Err(OptimError::InvalidVariable { index: 0, .. })
+    ));
+    let nan_bounds = MixedInteger {
+        vars: vec![
+            Variable::continuous(f64::NAN, 1.0),
+            Variable::continuous(0.0, 1.0),
+        ],
+    };
+    assert!(nsga2(&nan_bounds, &Nsga2Config::default(), &mut |_| {
+        Control::Continue
+    })
+    .is_err());
 }
