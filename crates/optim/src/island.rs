@@ -3,7 +3,7 @@
 //! Whitley et al. ("The island model genetic algorithm", 1998) as found in Isight's MIGA.
 //!
 //! Each island is an elitist (μ+λ) GA: binary tournament by Deb's feasibility rules, SBX and
-//! polynomial mutation (the operators of [`crate::nsga2`]), integers rounded, offspring that
+//! polynomial mutation (the operators of [`crate::nsga2`](mod@crate::nsga2)), integers rounded, offspring that
 //! duplicate a member or another offspring dropped, and survival of the best μ of parents and
 //! offspring. Every `migration_interval` generations each island sends copies of its best
 //! `round(migration_rate · island_population)` members to the next island of a ring, where
@@ -122,7 +122,7 @@ pub struct IslandConfig {
     pub islands: usize,
     /// Members per island (≥ 4).
     pub island_population: usize,
-    /// Generations, the initial population counting as the first (as in [`crate::nsga2`]).
+    /// Generations, the initial population counting as the first (as in [`crate::nsga2`](mod@crate::nsga2)).
     pub generations: usize,
     /// Generations between migrations (≥ 1).
     pub migration_interval: usize,
@@ -332,6 +332,10 @@ fn offspring(
     config: &IslandConfig,
 ) -> Vec<Vec<f64>> {
     let n = island.len();
+    if n == 0 {
+        // Only possible when the design space holds fewer distinct designs than islands.
+        return Vec::new();
+    }
     let tournament = |rng: &mut Rng| {
         let (a, b) = (rng.below(n), rng.below(n));
         match island[a].compare(&island[b]) {

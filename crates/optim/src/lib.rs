@@ -12,10 +12,10 @@
 //! - [`problem`]: the [`Problem`] trait and parallel batch evaluation.
 //! - [`rng`]: SplitMix64-seeded xoshiro256**.
 //! - [`lhs`]: optimal (maximin) Latin hypercube.
-//! - [`sensitivity`]: standardised regression coefficients and Spearman correlations.
+//! - [`sensitivity`](mod@sensitivity): standardised regression coefficients and Spearman correlations.
 //! - [`surrogate`]: elliptical-basis-function networks with cross-validated quality.
 //! - [`operators`]: pymoo's SBX, polynomial mutation, non-dominated sorting, crowding.
-//! - [`nsga2`]: NSGA-II with pymoo 0.6 defaults.
+//! - [`nsga2`](mod@nsga2): NSGA-II with pymoo 0.6 defaults.
 //! - [`island`]: multi-island GA on weighted sums of normalised objectives.
 //! - [`indicators`]: exact 2-D hypervolume and IGD.
 //! - [`testproblems`]: ZDT1–3, Branin, SRN, sphere, Rosenbrock.
@@ -49,3 +49,26 @@ pub use problem::{
 pub use rng::Rng;
 pub use sensitivity::{sensitivity, spearman, Sensitivity};
 pub use surrogate::{EbfModel, Surrogate, SurrogateConfig, SurrogateProblem, SurrogateQuality};
+
+#[cfg(test)]
+mod tests {
+    use serde::{de::DeserializeOwned, Serialize};
+
+    /// Compile-time check that every stored artefact can be written as JSON by the service.
+    fn storable<T: Serialize + DeserializeOwned + Clone + std::fmt::Debug>() {}
+
+    #[test]
+    fn result_types_are_storable() {
+        storable::<super::EvaluatedDesign>();
+        storable::<super::LatinHypercube>();
+        storable::<super::Sensitivity>();
+        storable::<super::Surrogate>();
+        storable::<super::Nsga2Result>();
+        storable::<super::Nsga2Config>();
+        storable::<super::IslandResult>();
+        storable::<super::IslandConfig>();
+        storable::<super::Scalarisation>();
+        storable::<super::SurrogateConfig>();
+        storable::<super::LhsConfig>();
+    }
+}

@@ -162,6 +162,10 @@ fn validate_config(config: &Nsga2Config, n_obj: usize) -> Result<(), OptimError>
 /// with [`OptimError::Cancelled`]. Random numbers are drawn serially from one [`Rng`] seeded
 /// with `config.seed`, and each generation's offspring are evaluated in parallel, so the
 /// result depends on the seed only, never on the number of rayon threads.
+///
+/// The run ends early, with a shorter history, if a generation cannot produce a single
+/// offspring that is not a duplicate (a design space with fewer distinct designs than the
+/// population).
 pub fn nsga2<P: Problem + ?Sized>(
     problem: &P,
     config: &Nsga2Config,

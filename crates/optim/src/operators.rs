@@ -214,23 +214,25 @@ pub fn crowding_distance(objectives: &[&[f64]]) -> Vec<f64> {
         .collect();
     let m = objectives[0].len();
     let mut cd = vec![0.0; unique.len()];
-    for k in 0..m {
-        let mut order: Vec<usize> = (0..unique.len()).collect();
+    let columns = (0..m).map(|k| {
+        unique
+            .iter()
+            .map(|&i| objectives[i][k])
+            .collect::<Vec<f64>>()
+    });
+    for column in columns {
+        let mut order: Vec<usize> = (0..column.len()).collect();
         // Stable sort, as pymoo's mergesort.
-        order.sort_by(|&a, &b| objectives[unique[a]][k].total_cmp(&objectives[unique[b]][k]));
-        let value = |pos: usize| objectives[unique[order[pos]]][k];
+        order.sort_by(|&a, &b| column[a].total_cmp(&column[b]));
+        let value = |pos: usize| column[order[pos]];
         let norm = value(order.len() - 1) - value(0);
         for pos in 0..order.len() {
-            let gap = if pos == 0 || pos + 1 == order.len() {
-                if norm > 0.0 {
-                    f64::INFINITY
-                } else {
-                    0.0
-                }
-            } else if norm > 0.0 {
-                (value(pos + 1) - value(pos - 1)) / norm
-            } else {
+            let gap = if norm <= 0.0 {
                 0.0
+            } else if pos == 0 || pos + 1 == order.len() {
+                f64::INFINITY
+            } else {
+                (value(pos + 1) - value(pos - 1)) / norm
             };
             cd[order[pos]] += gap;
         }

@@ -182,3 +182,54 @@ fn surrogate_pipeline_recovers_the_zdt1_front_and_is_thread_independent() {
     assert!(d < 0.05, "IGD {d}");
     assert_eq!(pool(1).install(|| pipeline(5)), (front, best));
 }
+
+/// One binary variable: two distinct designs only, fewer than islands or population.
+struct Coin {
+    vars: [Variable; 1],
+}
+
+impl Problem for Coin {
+    fn variables(&self) -> &[Variable] {
+        &self.vars
+    }
+    fn n_objectives(&self) -> usize {
+        2
+    }
+    fn evaluate(&self, x: &[f64]) -> Result<Evaluation, EvaluationError> {
+        Ok(Evaluation::unconstrained(vec![x[0], 1.0 - x[0]]))
+    }
+}
+
+#[test]
+fn tiny_design_spaces_do_not_hang_or_panic() {
+    let coin = Coin {
+        vars: [Variable::integer(0.0, 1.0)],
+    };
+    let r = nsga2(
+        &coin,
+        &Nsga2Config {
+            generations: 5,
+            ..Default::default()
+        },
+        &mut |_| Control::Continue,
+    )
+    .expect("valid run");
+    assert_eq!(r.population.len(), 2);
+    assert_eq!(r.pareto_front().len(), 2);
+    let s = Scalarisation {
+        weights: vec![1.0, 0.0],
+        ideal: vec![0.0, 0.0],
+        nadir: vec![1.0, 1.0],
+    };
+    let r = island_ga(
+        &coin,
+        &s,
+        &IslandConfig {
+            generations: 5,
+            ..Default::default()
+        },
+        &mut |_| Control::Continue,
+    )
+    .expect("valid run");
+    assert_eq!(r.best.x, vec![0.0]);
+}
