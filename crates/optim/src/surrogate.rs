@@ -48,7 +48,7 @@ impl Default for SurrogateConfig {
         Self {
             folds: 5,
             seed: 0,
-            width_factors: vec![0.5, 1.0, 2.0, 4.0, 8.0],
+            width_factors: vec![0.5, 1.0, 2.0, 4.0, 8.0, 16.0],
             ridges: vec![1e-10, 1e-8, 1e-6, 1e-4, 1e-2],
             refinement_passes: 2,
         }
