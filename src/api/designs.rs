@@ -1,0 +1,106 @@
+//! Stored designs.
+
+use axum::extract::{Path, State};
+use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
+use axum::Json;
+use serde::Deserialize;
+use utoipa::IntoParams;
+
+use super::design_source::{engine_check, to_engine};
+use super::error::{ApiError, ApiResult, Problem};
+use super::extract::{ApiJson, ApiQuery};
+use super::views::{CreateDesignRequest, DesignPage, DesignView};
+use super::{page_params, AppState};
+use crate::spec::FieldError;
+
+/// Stores a design (validated, every default filled in).
+#[utoipa::path(post, path = "/v1/designs", tag = "designs", request_body = CreateDesignRequest,
+    responses(
+        (status = 201, body = DesignView, headers(("Location" = String, description = "/v1/designs/{id}"))),
+        (status = 400, body = Problem, content_type = "application/problem+json"),
+        (status = 415, body = Problem, content_type = "application/problem+json"),
+        (status = 422, body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn create_design(
+    State(state): State<AppState>,
+    ApiJson(req): ApiJson<CreateDesignRequest>,
+) -> ApiResult<(StatusCode, HeaderMap, Json<DesignView>)> {
+    if req.design.is_some() && req.preset.is_some() {
+        return Err(ApiError::Invalid(vec![
+            FieldError::new("design", "give either design or preset"),
+            FieldError::new("preset", "give either design or preset"),
+        ]));
+    }
+    if let Some(name) = &req.name {
+        if name.chars().count() > 200 {
+            return Err(ApiError::invalid_field("name", "at most 200 characters"));
+        }
+    }
+    let design = match req.preset {
+        Some(p) => p.design(),
+        None => req.design.unwrap_or_default(),
+    };
+    engine_check(to_engine(&design)?).await?;
+    let row = state
+        .store
+        .insert_design(req.name.as_deref(), &design)
+        .await?;
+    let mut headers = HeaderMap::new();
+    if let Ok(v) = HeaderValue::from_str(&format!("/v1/designs/{}", row.id)) {
+        headers.insert(header::LOCATION, v);
+    }
+    Ok((StatusCode::CREATED, headers, Json(row.into())))
+}
+
+/// One stored design.
+#[utoipa::path(get, path = "/v1/designs/{id}", tag = "designs",
+    params(("id" = String, Path, description = "Design id")),
+    responses(
+        (status = 200, body = DesignView),
+        (status = 404, body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn get_design(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> ApiResult<Json<DesignView>> {
+    let row = state
+        .store
+        .get_design(&id)
+        .await?
+        .ok_or_else(|| ApiError::NotFound(format!("design `{id}`")))?;
+    Ok(Json(row.into()))
+}
+
+#[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+pub struct DesignListParams {
+    /// Page size, 1..=100 (default 20).
+    pub limit: Option<String>,
+    /// `next_cursor` of the previous page.
+    pub cursor: Option<String>,
+}
+
+/// Stored designs, newest first.
+#[utoipa::path(get, path = "/v1/designs", tag = "designs", params(DesignListParams),
+    responses(
+        (status = 200, body = DesignPage),
+        (status = 400, body = Problem, content_type = "application/problem+json"),
+        (status = 422, body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn list_designs(
+    State(state): State<AppState>,
+    ApiQuery(q): ApiQuery<DesignListParams>,
+) -> ApiResult<Json<DesignPage>> {
+    let (limit, before) = page_params(q.limit.as_deref(), q.cursor.as_deref())?;
+    let mut rows = state.store.list_designs(limit + 1, before).await?;
+    let next_cursor = if rows.len() > limit as usize {
+        rows.truncate(limit as usize);
+        rows.last().map(|r| r.seq.to_string())
+    } else {
+        None
+    };
+    Ok(Json(DesignPage {
+        items: rows.into_iter().map(DesignView::from).collect(),
+        next_cursor,
+    }))
+}

@@ -1,0 +1,77 @@
+//! One design at one speed, synchronously.
+
+use std::panic::AssertUnwindSafe;
+
+use axum::extract::State;
+use axum::Json;
+use wetclutch_engine::SweepError;
+
+use super::design_source::{resolve, to_engine};
+use super::error::{ApiError, ApiResult, Problem};
+use super::extract::ApiJson;
+use super::views::{EvaluateRequest, EvaluateResponse};
+use super::AppState;
+use crate::jobs::sweep::design_error_fields;
+use crate::report::PointRecord;
+use crate::spec::validate::limits::MAX_SPEED_RPM;
+use crate::spec::FieldError;
+
+/// Evaluates the pack at one speed (MODEL.md §5.3, §6) and answers with the point.
+#[utoipa::path(post, path = "/v1/evaluate", tag = "sweeps", request_body = EvaluateRequest,
+    responses(
+        (status = 200, body = EvaluateResponse),
+        (status = 400, body = Problem, content_type = "application/problem+json"),
+        (status = 415, body = Problem, content_type = "application/problem+json"),
+        (status = 422, body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn evaluate(
+    State(state): State<AppState>,
+    ApiJson(req): ApiJson<EvaluateRequest>,
+) -> ApiResult<Json<EvaluateResponse>> {
+    let rpm = req.speed_rpm;
+    let speed_error = if !rpm.is_finite() {
+        Some("must be a finite number".to_string())
+    } else if rpm <= 0.0 || rpm > MAX_SPEED_RPM {
+        Some(format!(
+            "must be greater than 0 and at most {MAX_SPEED_RPM}"
+        ))
+    } else {
+        None
+    };
+    let resolved = resolve(&state, req.design, req.design_id, req.preset).await;
+    let design = resolved.and_then(|r| to_engine(&r.design));
+    let design = match (design, speed_error) {
+        (Ok(d), None) => d,
+        (Ok(_), Some(msg)) => return Err(ApiError::invalid_field("speed_rpm", msg)),
+        (Err(ApiError::Invalid(mut errs)), Some(msg)) => {
+            errs.push(FieldError::new("speed_rpm", msg));
+            return Err(ApiError::Invalid(errs));
+        }
+        (Err(e), _) => return Err(e),
+    };
+    let result = tokio::task::spawn_blocking(move || {
+        std::panic::catch_unwind(AssertUnwindSafe(|| {
+            wetclutch_engine::evaluate_speed(&design, rpm)
+        }))
+    })
+    .await
+    .map_err(|e| ApiError::Internal(format!("evaluation task: {e}")))?;
+    match result {
+        Ok(Ok(p)) => {
+            let point = PointRecord::from(&p);
+            if let Some(col) = point.non_finite_column() {
+                return Err(ApiError::invalid_field(
+                    "design",
+                    format!("the model produced a non-finite {col} for this design"),
+                ));
+            }
+            Ok(Json(EvaluateResponse { point }))
+        }
+        Ok(Err(SweepError::Invalid(e))) => Err(ApiError::Invalid(vec![design_error_fields(&e)])),
+        Ok(Err(e @ SweepError::NonFinite { .. })) => {
+            Err(ApiError::invalid_field("design", e.to_string()))
+        }
+        Ok(Err(SweepError::Cancelled)) => Err(ApiError::Internal("evaluation cancelled".into())),
+        Err(_) => Err(ApiError::Internal("the engine panicked".into())),
+    }
+}

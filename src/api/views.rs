@@ -1,0 +1,209 @@
+//! Request and response bodies of the API (their OpenAPI schemas come from these types).
+
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use crate::jobs::JobError;
+use crate::report::{PointRecord, SummaryRecord};
+use crate::spec::{DesignSpec, Preset};
+use crate::store::designs::DesignRow;
+use crate::store::jobs::{JobRow, JobState};
+
+/// `POST /v1/sweeps`: a design (inline, stored or preset; default: the reference design) and
+/// its speeds, either a range (default 100…6000 rpm in 100 rpm steps) or a list.
+#[derive(Debug, Clone, Default, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SweepRequest {
+    pub design: Option<DesignSpec>,
+    /// Id of a stored design.
+    pub design_id: Option<String>,
+    pub preset: Option<Preset>,
+    /// First speed of the range [rpm].
+    pub from_rpm: Option<f64>,
+    /// Last speed of the range [rpm], included when on the grid.
+    pub to_rpm: Option<f64>,
+    /// Step of the range [rpm].
+    pub step_rpm: Option<f64>,
+    /// Explicit speeds [rpm] instead of a range (at most 10 000).
+    pub speeds_rpm: Option<Vec<f64>>,
+}
+
+/// `POST /v1/evaluate`: one design at one speed, answered synchronously.
+#[derive(Debug, Clone, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct EvaluateRequest {
+    pub design: Option<DesignSpec>,
+    pub design_id: Option<String>,
+    pub preset: Option<Preset>,
+    /// Friction-plate speed [rpm].
+    pub speed_rpm: f64,
+}
+
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct EvaluateResponse {
+    pub point: PointRecord,
+}
+
+/// `POST /v1/designs`.
+#[derive(Debug, Clone, Default, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CreateDesignRequest {
+    /// A label for people (at most 200 characters).
+    pub name: Option<String>,
+    /// The design; missing fields default to the reference design.
+    pub design: Option<DesignSpec>,
+    /// Start from a preset instead (exclusive with `design`).
+    pub preset: Option<Preset>,
+}
+
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct DesignView {
+    pub id: String,
+    pub name: Option<String>,
+    /// The design with every default filled in.
+    pub design: DesignSpec,
+    /// RFC 3339 UTC.
+    pub created_at: String,
+}
+
+impl From<DesignRow> for DesignView {
+    fn from(r: DesignRow) -> Self {
+        Self {
+            id: r.id,
+            name: r.name,
+            design: r.design,
+            created_at: r.created_at,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct DesignPage {
+    pub items: Vec<DesignView>,
+    /// Pass as `cursor` for the next (older) page; null on the last page.
+    pub next_cursor: Option<String>,
+}
+
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct PresetView {
+    pub name: Preset,
+    pub design: DesignSpec,
+}
+
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct ProgressView {
+    /// Completed fraction in [0, 1].
+    pub fraction: f64,
+    pub message: String,
+}
+
+/// Hypermedia links of a job.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct JobLinks {
+    #[serde(rename = "self")]
+    pub self_: String,
+    pub events: String,
+    pub cancel: String,
+    /// The results, once the job succeeded.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub result: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub csv: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub svg: Option<String>,
+}
+
+/// A job of any kind.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct JobView {
+    pub id: String,
+    /// `sweep` (more kinds may follow).
+    pub kind: String,
+    pub state: JobState,
+    pub progress: ProgressView,
+    /// Attempts started so far (a crashed worker's attempt counts).
+    pub attempt: i64,
+    pub max_attempts: i64,
+    pub cancel_requested: bool,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub design_id: Option<String>,
+    /// Why the job failed.
+    pub error: Option<JobError>,
+    pub created_at: String,
+    pub started_at: Option<String>,
+    pub finished_at: Option<String>,
+    pub updated_at: String,
+    pub links: JobLinks,
+}
+
+impl From<&JobRow> for JobView {
+    fn from(r: &JobRow) -> Self {
+        let base = format!("/v1/jobs/{}", r.id);
+        let succeeded = r.state == JobState::Succeeded;
+        let (result, csv, svg) = match (r.kind.as_str(), succeeded) {
+            ("sweep", true) => (
+                Some(format!("/v1/sweeps/{}", r.id)),
+                Some(format!("/v1/sweeps/{}/curve.csv", r.id)),
+                Some(format!("/v1/sweeps/{}/curve.svg", r.id)),
+            ),
+            _ => (None, None, None),
+        };
+        let error = r.error.as_ref().map(|e| {
+            serde_json::from_str::<JobError>(e).unwrap_or_else(|_| JobError {
+                message: e.clone(),
+                errors: vec![],
+            })
+        });
+        Self {
+            id: r.id.clone(),
+            kind: r.kind.clone(),
+            state: r.state,
+            progress: ProgressView {
+                fraction: r.progress,
+                message: r.progress_message.clone(),
+            },
+            attempt: r.attempt,
+            max_attempts: r.max_attempts,
+            cancel_requested: r.cancel_requested,
+            design_id: r.design_id.clone(),
+            error,
+            created_at: r.created_at.clone(),
+            started_at: r.started_at.clone(),
+            finished_at: r.finished_at.clone(),
+            updated_at: r.updated_at.clone(),
+            links: JobLinks {
+                events: format!("{base}/events"),
+                cancel: format!("{base}/cancel"),
+                self_: base,
+                result,
+                csv,
+                svg,
+            },
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct JobPage {
+    pub items: Vec<JobView>,
+    /// Pass as `cursor` for the next (older) page; null on the last page.
+    pub next_cursor: Option<String>,
+}
+
+/// A finished sweep: its design, speeds, summary and points (same fields as the CSV).
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct SweepView {
+    pub id: String,
+    pub design: DesignSpec,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub design_id: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub preset: Option<Preset>,
+    pub summary: SummaryRecord,
+    pub points: Vec<PointRecord>,
+}
+
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct Health {
+    pub status: String,
+}

@@ -1,0 +1,178 @@
+//! Results in user units, shared by the CLI, the API and the store: one [`PointRecord`] per
+//! speed (the columns of the CSV, in its order) and a [`SummaryRecord`] per sweep.
+
+pub mod csv;
+pub mod svg;
+
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+use wetclutch_engine::{SpeedPoint, Sweep, SweepSummary};
+
+/// The result at one speed for the whole pack (MODEL.md §6), in the CSV's units. Rupture radius
+/// and inlet pressure are those of the lower gap of the first plate at equilibrium; stiffness and
+/// damping those of the first plate, both gaps together.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct PointRecord {
+    pub speed_rpm: f64,
+    pub torque_total_nm: f64,
+    pub torque_viscous_nm: f64,
+    pub torque_film_nm: f64,
+    pub torque_two_phase_nm: f64,
+    pub torque_collision_nm: f64,
+    pub torque_collision_peak_nm: f64,
+    pub power_loss_w: f64,
+    pub rupture_radius_mm: f64,
+    pub inlet_pressure_pa: f64,
+    pub air_fraction_outer: f64,
+    pub rim_approach_um: f64,
+    pub stability_margin_per_s: f64,
+    /// 1 when the plate rubs (contact force in the last half of the simulation), else 0.
+    #[schema(minimum = 0, maximum = 1)]
+    pub contact: u8,
+    pub k_zz_n_m: f64,
+    pub c_zz_n_s_m: f64,
+    pub k_aa_nm_rad: f64,
+    pub c_aa_nm_s_rad: f64,
+}
+
+/// The CSV header, exactly as the engine issue defines it.
+pub const CSV_HEADER: &str = "speed_rpm,torque_total_nm,torque_viscous_nm,torque_film_nm,torque_two_phase_nm,torque_collision_nm,torque_collision_peak_nm,power_loss_w,rupture_radius_mm,inlet_pressure_pa,air_fraction_outer,rim_approach_um,stability_margin_per_s,contact,k_zz_n_m,c_zz_n_s_m,k_aa_nm_rad,c_aa_nm_s_rad";
+
+impl From<&SpeedPoint> for PointRecord {
+    fn from(p: &SpeedPoint) -> Self {
+        Self {
+            speed_rpm: p.speed_rpm,
+            torque_total_nm: p.torque_total_nm,
+            torque_viscous_nm: p.torque_viscous_nm,
+            torque_film_nm: p.torque_film_nm,
+            torque_two_phase_nm: p.torque_two_phase_nm,
+            torque_collision_nm: p.torque_collision_nm,
+            torque_collision_peak_nm: p.torque_collision_peak_nm,
+            power_loss_w: p.power_loss_w,
+            rupture_radius_mm: p.rupture_radius_m * 1e3,
+            inlet_pressure_pa: p.inlet_pressure_pa,
+            air_fraction_outer: p.air_fraction_outer,
+            rim_approach_um: p.rim_approach_m * 1e6,
+            stability_margin_per_s: p.stability_margin_per_s,
+            contact: u8::from(p.contact),
+            k_zz_n_m: p.k_zz_n_m,
+            c_zz_n_s_m: p.c_zz_n_s_m,
+            k_aa_nm_rad: p.k_aa_nm_rad,
+            c_aa_nm_s_rad: p.c_aa_nm_s_rad,
+        }
+    }
+}
+
+impl PointRecord {
+    /// The numeric columns in CSV order (`contact` as 0/1).
+    pub fn values(&self) -> [f64; 18] {
+        [
+            self.speed_rpm,
+            self.torque_total_nm,
+            self.torque_viscous_nm,
+            self.torque_film_nm,
+            self.torque_two_phase_nm,
+            self.torque_collision_nm,
+            self.torque_collision_peak_nm,
+            self.power_loss_w,
+            self.rupture_radius_mm,
+            self.inlet_pressure_pa,
+            self.air_fraction_outer,
+            self.rim_approach_um,
+            self.stability_margin_per_s,
+            f64::from(self.contact),
+            self.k_zz_n_m,
+            self.c_zz_n_s_m,
+            self.k_aa_nm_rad,
+            self.c_aa_nm_s_rad,
+        ]
+    }
+
+    /// The first column whose value is NaN or infinite, if any.
+    pub fn non_finite_column(&self) -> Option<&'static str> {
+        CSV_HEADER
+            .split(',')
+            .zip(self.values())
+            .find(|(_, v)| !v.is_finite())
+            .map(|(n, _)| n)
+    }
+}
+
+/// Per-sweep results (MODEL.md §6).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct SummaryRecord {
+    /// T_s, peak viscous torque of the dedicated low-speed scan [N·m].
+    pub peak_low_speed_torque_nm: f64,
+    /// Speed of T_s [rpm].
+    pub peak_low_speed_rpm: f64,
+    /// n_c, critical rubbing speed [rpm]; null when no sweep speed rubs.
+    pub critical_rubbing_rpm: Option<f64>,
+    /// T at the highest sweep speed [N·m].
+    pub torque_at_max_speed_nm: f64,
+    /// Arithmetic mean of the power loss over the sweep points [W].
+    pub mean_power_loss_w: f64,
+    /// ψ, effective contact area coefficient (1 for a smooth plate).
+    pub contact_area_coefficient: f64,
+}
+
+impl From<&SweepSummary> for SummaryRecord {
+    fn from(s: &SweepSummary) -> Self {
+        Self {
+            peak_low_speed_torque_nm: s.peak_low_speed_torque_nm,
+            peak_low_speed_rpm: s.peak_low_speed_rpm,
+            critical_rubbing_rpm: s.critical_rubbing_rpm,
+            torque_at_max_speed_nm: s.torque_at_max_speed_nm,
+            mean_power_loss_w: s.mean_power_loss_w,
+            contact_area_coefficient: s.contact_area_coefficient,
+        }
+    }
+}
+
+impl SummaryRecord {
+    pub fn non_finite_field(&self) -> Option<&'static str> {
+        let fields = [
+            ("peak_low_speed_torque_nm", self.peak_low_speed_torque_nm),
+            ("peak_low_speed_rpm", self.peak_low_speed_rpm),
+            (
+                "critical_rubbing_rpm",
+                self.critical_rubbing_rpm.unwrap_or(0.0),
+            ),
+            ("torque_at_max_speed_nm", self.torque_at_max_speed_nm),
+            ("mean_power_loss_w", self.mean_power_loss_w),
+            ("contact_area_coefficient", self.contact_area_coefficient),
+        ];
+        fields
+            .into_iter()
+            .find(|(_, v)| !v.is_finite())
+            .map(|(n, _)| n)
+    }
+}
+
+/// A sweep's results: summary and points in ascending speed order (the CLI's JSON output).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct SweepReport {
+    pub summary: SummaryRecord,
+    pub points: Vec<PointRecord>,
+}
+
+impl From<&Sweep> for SweepReport {
+    fn from(s: &Sweep) -> Self {
+        Self {
+            summary: (&s.summary).into(),
+            points: s.points.iter().map(PointRecord::from).collect(),
+        }
+    }
+}
+
+impl SweepReport {
+    /// Names the first NaN or infinite value, if any: such a sweep is a failure, never a result.
+    pub fn non_finite(&self) -> Option<String> {
+        if let Some(f) = self.summary.non_finite_field() {
+            return Some(format!("summary.{f}"));
+        }
+        self.points.iter().find_map(|p| {
+            p.non_finite_column()
+                .map(|c| format!("{c} at {} rpm", p.speed_rpm))
+        })
+    }
+}

@@ -1,0 +1,180 @@
+//! `wetclutch serve`: the HTTP server and the worker pool on one SQLite database, with graceful
+//! shutdown (stop claiming, let running jobs finish within the grace period, release the rest).
+
+use std::future::Future;
+use std::net::SocketAddr;
+use std::time::Duration;
+
+use anyhow::Context;
+use tokio::sync::watch;
+
+use crate::api::{self, AppState, HttpConfig};
+use crate::jobs::worker::{WorkerConfig, WorkerPool};
+use crate::jobs::Executors;
+use crate::store::Store;
+
+fn default_workers() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// Configuration of `wetclutch serve`; every flag is also a `WETCLUTCH_*` environment variable.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ServeConfig {
+    /// Address to listen on.
+    #[arg(long, env = "WETCLUTCH_LISTEN", default_value = "127.0.0.1:8080")]
+    pub listen: String,
+    /// SQLite database URL; the file is created if missing.
+    #[arg(
+        long,
+        env = "WETCLUTCH_DATABASE",
+        default_value = "sqlite://wetclutch.db"
+    )]
+    pub database: String,
+    /// Number of job workers (default: number of cores).
+    #[arg(long, env = "WETCLUTCH_WORKERS", default_value_t = default_workers())]
+    pub workers: usize,
+    /// Seconds running jobs may take to finish at shutdown before they are released.
+    #[arg(long, env = "WETCLUTCH_SHUTDOWN_GRACE_S", default_value_t = 30)]
+    pub shutdown_grace_s: u64,
+    /// Seconds a job's lease lasts without a heartbeat (a crashed worker's job is retried after this).
+    #[arg(long, env = "WETCLUTCH_LEASE_S", default_value_t = 30)]
+    pub lease_s: u64,
+    /// Attempts per job before it is marked failed.
+    #[arg(long, env = "WETCLUTCH_MAX_ATTEMPTS", default_value_t = 3, value_parser = clap::value_parser!(i64).range(1..=100))]
+    pub max_attempts: i64,
+    /// Allowed CORS origins, comma-separated (default: none, no CORS headers).
+    #[arg(long, env = "WETCLUTCH_CORS_ORIGINS", value_delimiter = ',')]
+    pub cors_origins: Vec<String>,
+    /// Seconds before a request without a response is answered 408.
+    #[arg(long, env = "WETCLUTCH_REQUEST_TIMEOUT_S", default_value_t = 30)]
+    pub request_timeout_s: u64,
+}
+
+impl ServeConfig {
+    /// Defaults with the given database and listen address (used by tests and tools).
+    pub fn new(database: impl Into<String>, listen: impl Into<String>) -> Self {
+        Self {
+            listen: listen.into(),
+            database: database.into(),
+            workers: default_workers(),
+            shutdown_grace_s: 30,
+            lease_s: 30,
+            max_attempts: 3,
+            cors_origins: vec![],
+            request_timeout_s: 30,
+        }
+    }
+}
+
+/// A bound, ready-to-run service.
+pub struct Application {
+    listener: tokio::net::TcpListener,
+    router: axum::Router,
+    pool: WorkerPool,
+    store: Store,
+    shutdown: watch::Sender<bool>,
+    addr: SocketAddr,
+}
+
+impl Application {
+    /// Opens the database (running migrations), reaps leases left by a crash, starts the
+    /// workers and binds the listener.
+    pub async fn build(cfg: &ServeConfig) -> anyhow::Result<Application> {
+        let store = Store::open(&cfg.database, 8)
+            .await
+            .with_context(|| format!("opening {}", cfg.database))?;
+        let workers = WorkerConfig {
+            workers: cfg.workers.max(1),
+            lease: Duration::from_secs(cfg.lease_s.max(1)),
+            shutdown_grace: Duration::from_secs(cfg.shutdown_grace_s),
+            reap_interval: Duration::from_secs(cfg.lease_s.clamp(1, 5)),
+            ..WorkerConfig::default()
+        };
+        let pool = WorkerPool::start(store.clone(), Executors::standard(), workers).await?;
+        let (shutdown, shutdown_rx) = watch::channel(false);
+        let state = AppState {
+            store: store.clone(),
+            notify: pool.notifier(),
+            shutdown: shutdown_rx,
+            max_attempts: cfg.max_attempts,
+            events_poll: Duration::from_millis(200),
+        };
+        let http = HttpConfig {
+            cors_origins: cfg
+                .cors_origins
+                .iter()
+                .map(|s| s.trim().to_string())
+                .filter(|s| !s.is_empty())
+                .collect(),
+            request_timeout: Duration::from_secs(cfg.request_timeout_s.max(1)),
+        };
+        let router = api::router(state, &http);
+        let listener = tokio::net::TcpListener::bind(&cfg.listen)
+            .await
+            .with_context(|| format!("binding {}", cfg.listen))?;
+        let addr = listener.local_addr()?;
+        Ok(Application {
+            listener,
+            router,
+            pool,
+            store,
+            shutdown,
+            addr,
+        })
+    }
+
+    pub fn local_addr(&self) -> SocketAddr {
+        self.addr
+    }
+
+    pub fn store(&self) -> Store {
+        self.store.clone()
+    }
+
+    /// Serves until `signal` completes, then shuts down gracefully.
+    pub async fn run_until(
+        self,
+        signal: impl Future<Output = ()> + Send + 'static,
+    ) -> anyhow::Result<()> {
+        let Application {
+            listener,
+            router,
+            pool,
+            store,
+            shutdown,
+            addr,
+        } = self;
+        tracing::info!(%addr, "listening");
+        let serve = axum::serve(listener, router).with_graceful_shutdown(async move {
+            signal.await;
+            tracing::info!("shutting down: no new jobs; running jobs get the grace period");
+            let _ = shutdown.send(true);
+        });
+        let served = serve.await;
+        pool.shutdown().await;
+        store.close().await;
+        served.context("serving HTTP")
+    }
+}
+
+/// Completes on SIGINT or SIGTERM.
+pub async fn shutdown_signal() {
+    let ctrl_c = async {
+        let _ = tokio::signal::ctrl_c().await;
+    };
+    #[cfg(unix)]
+    let term = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut s) => {
+                s.recv().await;
+            }
+            Err(_) => std::future::pending::<()>().await,
+        }
+    };
+    #[cfg(not(unix))]
+    let term = std::future::pending::<()>();
+    tokio::select! {
+        _ = ctrl_c => {}
+        _ = term => {}
+    }
+}

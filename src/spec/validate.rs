@@ -1,0 +1,532 @@
+//! Validation of a design at the boundary: every offending field is named by its path in the
+//! design schema (`geometry.outer_radius_mm`), with a reason a user can act on.
+//!
+//! The limits here are "sane ranges": they keep the engine's formulas defined and its cost
+//! bounded. Physical feasibility beyond that (γ < 1 along a curved groove, …) is the engine's
+//! call, reported as `wetclutch_engine::DesignError` with a field in the same terms.
+
+use serde::Serialize;
+use utoipa::ToSchema;
+
+use super::{DesignSpec, InitialProfileSpec};
+
+/// One invalid field: its path in the request and what is wrong with it.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, ToSchema)]
+pub struct FieldError {
+    /// Path of the field, e.g. `design.geometry.outer_radius_mm`.
+    pub field: String,
+    /// Why the value is rejected, e.g. `must be greater than geometry.inner_radius_mm`.
+    pub message: String,
+}
+
+impl FieldError {
+    pub fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
+        Self {
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+
+    /// The same error with `prefix.` in front of the field (`design.` in API requests).
+    pub fn prefixed(mut self, prefix: &str) -> Self {
+        if !prefix.is_empty() {
+            self.field = if self.field.is_empty() {
+                prefix.to_string()
+            } else if self.field.starts_with('[') {
+                format!("{prefix}{}", self.field)
+            } else {
+                format!("{prefix}.{}", self.field)
+            };
+        }
+        self
+    }
+
+    /// Names the field of a serde error (type mismatch, unknown field, missing value). For an
+    /// unknown field the path points at its parent, so the field's own name is appended.
+    pub fn from_serde_path(
+        prefix: &str,
+        e: &serde_path_to_error::Error<serde_json::Error>,
+    ) -> Self {
+        let mut path = e.path().to_string();
+        if path == "." {
+            path.clear();
+        }
+        let inner = e.inner();
+        let msg = inner.to_string();
+        // serde_json appends " at line L column C"; keep the message, the field names the place.
+        let msg = match msg.rfind(" at line ") {
+            Some(i) => msg[..i].to_string(),
+            None => msg,
+        };
+        if let Some(rest) = msg.strip_prefix("unknown field `") {
+            if let Some(end) = rest.find('`') {
+                let name = &rest[..end];
+                // Newer serde_path_to_error versions already end the path with the field.
+                let ends_with_name = path == name || path.ends_with(&format!(".{name}"));
+                if !ends_with_name {
+                    path = if path.is_empty() {
+                        name.to_string()
+                    } else {
+                        format!("{path}.{name}")
+                    };
+                }
+                return FieldError::new(path, "unknown field").prefixed(prefix);
+            }
+        }
+        FieldError::new(path, msg).prefixed(prefix)
+    }
+}
+
+impl std::fmt::Display for FieldError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.field, self.message)
+    }
+}
+
+/// Collects field errors while walking a request.
+#[derive(Default)]
+pub(crate) struct Errors(pub(crate) Vec<FieldError>);
+
+impl Errors {
+    pub(crate) fn push(&mut self, field: impl Into<String>, message: impl Into<String>) {
+        self.0.push(FieldError::new(field, message));
+    }
+
+    /// A finite number within [min, max] (inclusive bounds; `open_min` makes the lower bound
+    /// strict). Returns whether the value passed.
+    pub(crate) fn number(
+        &mut self,
+        field: &str,
+        v: f64,
+        min: f64,
+        open_min: bool,
+        max: f64,
+    ) -> bool {
+        if !v.is_finite() {
+            self.push(field, "must be a finite number");
+            false
+        } else if open_min && v <= min {
+            self.push(field, format!("must be greater than {min}"));
+            false
+        } else if !open_min && v < min {
+            self.push(field, format!("must be at least {min}"));
+            false
+        } else if v > max {
+            self.push(field, format!("must be at most {max}"));
+            false
+        } else {
+            true
+        }
+    }
+
+    pub(crate) fn count(&mut self, field: &str, v: u32, min: u32, max: u32) -> bool {
+        if v < min || v > max {
+            self.push(field, format!("must be between {min} and {max}"));
+            false
+        } else {
+            true
+        }
+    }
+}
+
+/// Upper bounds that keep a single evaluation's cost and the formulas sane.
+pub mod limits {
+    pub const MAX_RADIUS_MM: f64 = 5000.0;
+    pub const MAX_CLEARANCE_MM: f64 = 10.0;
+    pub const FRICTION_PLATES: (u32, u32) = (1, 20);
+    pub const GROOVE_COUNT: (u32, u32) = (1, 200);
+    pub const RADIAL_NODES: (u32, u32) = (3, 4001);
+    pub const STRIPS: (u32, u32) = (4, 720);
+    pub const REVOLUTIONS: (u32, u32) = (1, 1000);
+    pub const MAX_PROFILE_NODES: usize = 1000;
+    pub const MAX_SPEED_RPM: f64 = 100_000.0;
+}
+
+impl DesignSpec {
+    /// Checks every field; paths are relative to the design object (`geometry.clearance_mm`).
+    pub fn validate(&self) -> Result<(), Vec<FieldError>> {
+        use limits::*;
+        let mut e = Errors::default();
+        let g = &self.geometry;
+        let ri_ok = e.number(
+            "geometry.inner_radius_mm",
+            g.inner_radius_mm,
+            0.0,
+            true,
+            MAX_RADIUS_MM,
+        );
+        let ro_ok = e.number(
+            "geometry.outer_radius_mm",
+            g.outer_radius_mm,
+            0.0,
+            true,
+            MAX_RADIUS_MM,
+        );
+        let radii_ok = ri_ok && ro_ok && {
+            if g.outer_radius_mm <= g.inner_radius_mm {
+                e.push(
+                    "geometry.outer_radius_mm",
+                    "must be greater than geometry.inner_radius_mm",
+                );
+                false
+            } else {
+                true
+            }
+        };
+        let plates_ok = e.count(
+            "geometry.friction_plates",
+            g.friction_plates,
+            FRICTION_PLATES.0,
+            FRICTION_PLATES.1,
+        );
+        e.number(
+            "geometry.clearance_mm",
+            g.clearance_mm,
+            0.0,
+            true,
+            MAX_CLEARANCE_MM,
+        );
+        if let Some(list) = &g.clearances_mm {
+            if plates_ok && list.len() != 2 * g.friction_plates as usize {
+                e.push(
+                    "geometry.clearances_mm",
+                    format!(
+                        "must have 2 × geometry.friction_plates = {} values, has {}",
+                        2 * g.friction_plates,
+                        list.len()
+                    ),
+                );
+            }
+            for (i, &h) in list
+                .iter()
+                .enumerate()
+                .take(2 * FRICTION_PLATES.1 as usize + 1)
+            {
+                e.number(
+                    &format!("geometry.clearances_mm[{i}]"),
+                    h,
+                    0.0,
+                    true,
+                    MAX_CLEARANCE_MM,
+                );
+            }
+        }
+        e.number(
+            "geometry.plate_thickness_mm",
+            g.plate_thickness_mm,
+            0.0,
+            true,
+            1000.0,
+        );
+        e.number(
+            "geometry.plate_density_kg_m3",
+            g.plate_density_kg_m3,
+            0.0,
+            true,
+            50_000.0,
+        );
+
+        if let Some(gr) = &self.grooves {
+            e.count("grooves.count", gr.count, GROOVE_COUNT.0, GROOVE_COUNT.1);
+            e.number("grooves.depth_mm", gr.depth_mm, 0.0, true, 100.0);
+            let width_ok = e.number("grooves.width_mm", gr.width_mm, 0.0, true, 1000.0);
+            let dam_ok = gr.dam_ratio.is_finite() && (0.0..1.0).contains(&gr.dam_ratio);
+            if !dam_ok {
+                e.push("grooves.dam_ratio", "must be a finite number in [0, 1)");
+            }
+            if radii_ok && dam_ok {
+                let r_g =
+                    g.inner_radius_mm + gr.dam_ratio * (g.outer_radius_mm - g.inner_radius_mm);
+                // γ(r_g) ≥ N_g·w_g/(2π·r_g) whatever the groove angle, so this is necessary for γ < 1.
+                if width_ok && f64::from(gr.count) * gr.width_mm >= std::f64::consts::TAU * r_g {
+                    e.push(
+                        "grooves.width_mm",
+                        format!(
+                            "grooves.count × width_mm must be less than the circumference at the groove root ({:.3} mm)",
+                            std::f64::consts::TAU * r_g
+                        ),
+                    );
+                }
+                if let InitialProfileSpec::Nodes(nodes) = &gr.profile.initial {
+                    validate_nodes(&mut e, nodes, r_g, g.outer_radius_mm);
+                }
+            } else if let InitialProfileSpec::Nodes(nodes) = &gr.profile.initial {
+                validate_nodes(&mut e, nodes, f64::NAN, f64::NAN);
+            }
+            for (i, &phi) in gr.profile.offsets_deg.iter().enumerate() {
+                e.number(
+                    &format!("grooves.profile.offsets_deg[{i}]"),
+                    phi,
+                    -180.0,
+                    false,
+                    180.0,
+                );
+            }
+        }
+
+        let o = &self.oil;
+        e.number("oil.temperature_c", o.temperature_c, -60.0, false, 400.0);
+        // Walther's log10(log10(ν + 0.7)) needs ν + 0.7 > 1.
+        let nu40_ok = e.number("oil.nu40_mm2_s", o.nu40_mm2_s, 0.3, true, 1e6);
+        let nu100_ok = e.number("oil.nu100_mm2_s", o.nu100_mm2_s, 0.3, true, 1e6);
+        if nu40_ok && nu100_ok && o.nu100_mm2_s >= o.nu40_mm2_s {
+            e.push("oil.nu100_mm2_s", "must be less than oil.nu40_mm2_s");
+        }
+        e.number("oil.density15_kg_m3", o.density15_kg_m3, 0.0, true, 5000.0);
+        if let Some(mu) = o.viscosity_pa_s {
+            e.number("oil.viscosity_pa_s", mu, 0.0, true, 1e3);
+        }
+        if let Some(rho) = o.density_kg_m3 {
+            e.number("oil.density_kg_m3", rho, 0.0, true, 5000.0);
+        }
+        e.number(
+            "oil.surface_tension_n_m",
+            o.surface_tension_n_m,
+            0.0,
+            false,
+            10.0,
+        );
+        e.number(
+            "oil.contact_angle_deg",
+            o.contact_angle_deg,
+            0.0,
+            false,
+            180.0,
+        );
+        e.number(
+            "oil.air_viscosity_pa_s",
+            o.air_viscosity_pa_s,
+            0.0,
+            true,
+            1.0,
+        );
+
+        let op = &self.operation;
+        e.number(
+            "operation.supply_flow_l_min",
+            op.supply_flow_l_min,
+            0.0,
+            true,
+            1e4,
+        );
+        e.number(
+            "operation.steel_speed_rpm",
+            op.steel_speed_rpm,
+            -MAX_SPEED_RPM,
+            false,
+            MAX_SPEED_RPM,
+        );
+
+        let d = &self.dynamics;
+        e.number("dynamics.wobble_mrad", d.wobble_mrad, 0.0, false, 1000.0);
+        e.number("dynamics.axial_force_n", d.axial_force_n, 0.0, false, 1e7);
+        e.number("dynamics.axial_order", d.axial_order, 0.0, true, 100.0);
+        e.number(
+            "dynamics.contact_stiffness_n_m",
+            d.contact_stiffness_n_m,
+            0.0,
+            true,
+            1e13,
+        );
+        e.number(
+            "dynamics.contact_damping_n_s_m",
+            d.contact_damping_n_s_m,
+            0.0,
+            false,
+            1e10,
+        );
+        e.number(
+            "dynamics.friction_coefficient",
+            d.friction_coefficient,
+            0.0,
+            false,
+            10.0,
+        );
+
+        let m = &self.model;
+        e.number(
+            "model.pump_coefficient",
+            m.pump_coefficient,
+            0.0,
+            false,
+            100.0,
+        );
+        e.count(
+            "model.radial_nodes",
+            m.radial_nodes,
+            RADIAL_NODES.0,
+            RADIAL_NODES.1,
+        );
+        e.count("model.strips", m.strips, STRIPS.0, STRIPS.1);
+        e.count(
+            "model.revolutions",
+            m.revolutions,
+            REVOLUTIONS.0,
+            REVOLUTIONS.1,
+        );
+        e.number(
+            "model.low_speed_max_rpm",
+            m.low_speed_max_rpm,
+            10.0,
+            false,
+            MAX_SPEED_RPM,
+        );
+
+        if e.0.is_empty() {
+            // Quantities derived from several fields must be usable too.
+            let oil = self.engine_oil();
+            if !(oil.viscosity_pa_s.is_finite() && oil.viscosity_pa_s > 0.0) {
+                e.push(
+                    "oil.temperature_c",
+                    "the oil grade gives no finite positive viscosity at this temperature",
+                );
+            }
+            if !(oil.density_kg_m3.is_finite() && oil.density_kg_m3 > 0.0) {
+                e.push(
+                    "oil.temperature_c",
+                    "the oil grade gives no positive density at this temperature",
+                );
+            }
+        }
+        if e.0.is_empty() {
+            Ok(())
+        } else {
+            Err(e.0)
+        }
+    }
+}
+
+fn validate_nodes(e: &mut Errors, nodes: &[[f64; 2]], r_g: f64, r_o: f64) {
+    use limits::MAX_PROFILE_NODES;
+    let field = "grooves.profile.initial";
+    if nodes.len() < 2 {
+        e.push(
+            field,
+            "a general curve needs at least 2 [r_mm, theta_deg] nodes",
+        );
+        return;
+    }
+    if nodes.len() > MAX_PROFILE_NODES {
+        e.push(field, format!("at most {MAX_PROFILE_NODES} nodes"));
+        return;
+    }
+    let mut ok = true;
+    for (i, n) in nodes.iter().enumerate() {
+        ok &= e.number(
+            &format!("{field}[{i}][0]"),
+            n[0],
+            0.0,
+            true,
+            limits::MAX_RADIUS_MM,
+        );
+        ok &= e.number(
+            &format!("{field}[{i}][1]"),
+            n[1],
+            -36_000.0,
+            false,
+            36_000.0,
+        );
+    }
+    if !ok {
+        return;
+    }
+    if let Some(i) = nodes.windows(2).position(|w| w[1][0] <= w[0][0]) {
+        e.push(
+            format!("{field}[{}][0]", i + 1),
+            "radii must be strictly increasing",
+        );
+        return;
+    }
+    if r_g.is_finite() && r_o.is_finite() {
+        let (first, last) = (nodes[0][0], nodes[nodes.len() - 1][0]);
+        let tol = 1e-9 * r_o;
+        if first > r_g + tol || last < r_o - tol {
+            e.push(
+                field,
+                format!("must cover the grooved band [{r_g} mm, {r_o} mm]; covers [{first} mm, {last} mm]"),
+            );
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::spec::{GroovesSpec, ProfileSpec};
+
+    fn fields(d: &DesignSpec) -> Vec<String> {
+        d.validate()
+            .err()
+            .unwrap_or_default()
+            .into_iter()
+            .map(|e| e.field)
+            .collect()
+    }
+
+    #[test]
+    fn presets_are_valid() {
+        for p in crate::spec::Preset::ALL {
+            assert_eq!(p.design().validate(), Ok(()), "{p}");
+        }
+    }
+
+    #[test]
+    fn reversed_radii_name_the_outer_radius() {
+        let mut d = DesignSpec::default();
+        d.geometry.outer_radius_mm = 60.0;
+        let errs = d.validate().unwrap_err();
+        assert_eq!(errs[0].field, "geometry.outer_radius_mm");
+        assert_eq!(
+            errs[0].message,
+            "must be greater than geometry.inner_radius_mm"
+        );
+    }
+
+    #[test]
+    fn every_offending_field_is_named() {
+        let mut d = DesignSpec::default();
+        d.geometry.clearance_mm = 0.0;
+        d.model.radial_nodes = 2;
+        d.oil.nu40_mm2_s = f64::NAN;
+        d.geometry.clearances_mm = Some(vec![0.2; 3]);
+        let f = fields(&d);
+        for want in [
+            "geometry.clearance_mm",
+            "model.radial_nodes",
+            "oil.nu40_mm2_s",
+            "geometry.clearances_mm",
+        ] {
+            assert!(f.iter().any(|x| x == want), "{want} missing from {f:?}");
+        }
+    }
+
+    #[test]
+    fn general_curve_must_cover_the_band() {
+        let mut d = DesignSpec {
+            grooves: Some(GroovesSpec {
+                profile: ProfileSpec {
+                    initial: InitialProfileSpec::Nodes(vec![[70.0, 0.0], [90.0, 5.0]]),
+                    offsets_deg: [0.0; 4],
+                },
+                ..GroovesSpec::default()
+            }),
+            ..DesignSpec::default()
+        };
+        assert_eq!(fields(&d), vec!["grooves.profile.initial"]);
+        if let Some(g) = d.grooves.as_mut() {
+            g.profile.initial =
+                InitialProfileSpec::Nodes(vec![[70.0, 0.0], [85.0, 1.0], [100.0, 5.0]]);
+        }
+        assert_eq!(d.validate(), Ok(()));
+    }
+
+    #[test]
+    fn too_many_grooves_for_the_circumference() {
+        let mut d = DesignSpec::default();
+        if let Some(g) = d.grooves.as_mut() {
+            g.count = 200;
+            g.width_mm = 3.0;
+        }
+        assert_eq!(fields(&d), vec!["grooves.width_mm"]);
+    }
+}

@@ -1,0 +1,272 @@
+//! The `jobs` table: one durable row per job of any kind (state machine
+//! queued → running → succeeded | failed | cancelled). Claiming and leasing live in
+//! `crate::jobs::queue`; this module holds creation, lookup, listing and cancellation.
+
+use serde::{Deserialize, Serialize};
+use sqlx::Row;
+use utoipa::ToSchema;
+
+use super::{Store, StoreError, StoreResult, NOW};
+
+/// Lifecycle state of a job.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum JobState {
+    Queued,
+    Running,
+    Succeeded,
+    Failed,
+    Cancelled,
+}
+
+impl JobState {
+    pub const ALL: [JobState; 5] = [
+        JobState::Queued,
+        JobState::Running,
+        JobState::Succeeded,
+        JobState::Failed,
+        JobState::Cancelled,
+    ];
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            JobState::Queued => "queued",
+            JobState::Running => "running",
+            JobState::Succeeded => "succeeded",
+            JobState::Failed => "failed",
+            JobState::Cancelled => "cancelled",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<JobState> {
+        JobState::ALL.into_iter().find(|st| st.as_str() == s)
+    }
+
+    /// Succeeded, failed or cancelled: the job will not change any more.
+    pub fn is_terminal(self) -> bool {
+        matches!(
+            self,
+            JobState::Succeeded | JobState::Failed | JobState::Cancelled
+        )
+    }
+}
+
+/// A job as stored, without its request body.
+#[derive(Debug, Clone)]
+pub struct JobRow {
+    pub seq: i64,
+    pub id: String,
+    pub kind: String,
+    pub state: JobState,
+    pub design_id: Option<String>,
+    pub progress: f64,
+    pub progress_message: String,
+    pub attempt: i64,
+    pub max_attempts: i64,
+    pub cancel_requested: bool,
+    /// JSON `{"message": …, "errors": [...]}` when the job failed.
+    pub error: Option<String>,
+    pub created_at: String,
+    pub started_at: Option<String>,
+    pub finished_at: Option<String>,
+    pub updated_at: String,
+}
+
+/// The columns of [`JobRow`].
+pub(crate) const JOB_COLUMNS: &str =
+    "seq, id, kind, state, design_id, progress, progress_message, attempt, \
+     max_attempts, cancel_requested, error, created_at, started_at, finished_at, updated_at";
+
+pub(crate) fn job_from_row(row: &sqlx::sqlite::SqliteRow) -> StoreResult<JobRow> {
+    let state: String = row.try_get("state")?;
+    Ok(JobRow {
+        seq: row.try_get("seq")?,
+        id: row.try_get("id")?,
+        kind: row.try_get("kind")?,
+        state: JobState::parse(&state)
+            .ok_or_else(|| StoreError::Corrupt(format!("job state `{state}`")))?,
+        design_id: row.try_get("design_id")?,
+        progress: row.try_get("progress")?,
+        progress_message: row.try_get("progress_message")?,
+        attempt: row.try_get("attempt")?,
+        max_attempts: row.try_get("max_attempts")?,
+        cancel_requested: row.try_get::<i64, _>("cancel_requested")? != 0,
+        error: row.try_get("error")?,
+        created_at: row.try_get("created_at")?,
+        started_at: row.try_get("started_at")?,
+        finished_at: row.try_get("finished_at")?,
+        updated_at: row.try_get("updated_at")?,
+    })
+}
+
+/// A job to enqueue.
+#[derive(Debug, Clone)]
+pub struct NewJob<'a> {
+    pub kind: &'a str,
+    /// Normalised request JSON; for an idempotent replay it must equal the stored one.
+    pub request: &'a str,
+    pub design_id: Option<&'a str>,
+    pub priority: i64,
+    pub max_attempts: i64,
+    pub idempotency_key: Option<&'a str>,
+}
+
+/// What enqueueing did.
+#[derive(Debug)]
+pub enum Enqueued {
+    Created(JobRow),
+    /// The idempotency key was seen before with the same request: the existing job.
+    Replayed(JobRow),
+    /// The idempotency key was seen before with a different request.
+    KeyConflict(JobRow),
+}
+
+/// What a cancellation request did.
+#[derive(Debug)]
+pub enum CancelOutcome {
+    /// A queued job, now cancelled.
+    Cancelled(JobRow),
+    /// A running job, asked to stop; its worker ends it at the next speed point.
+    Requested(JobRow),
+    /// Already finished; nothing changed.
+    AlreadyFinished(JobRow),
+    NotFound,
+}
+
+/// Filter and page of `GET /v1/jobs`.
+#[derive(Debug, Clone, Default)]
+pub struct JobFilter<'a> {
+    pub state: Option<JobState>,
+    pub kind: Option<&'a str>,
+    pub limit: u32,
+    /// Exclusive upper bound on `seq` (the cursor); newest first.
+    pub before_seq: Option<i64>,
+}
+
+impl Store {
+    pub async fn enqueue(&self, job: &NewJob<'_>) -> StoreResult<Enqueued> {
+        let id = uuid::Uuid::now_v7().to_string();
+        let row = sqlx::query(&format!(
+            "INSERT INTO jobs (id, kind, state, priority, request, design_id, max_attempts, idempotency_key, \
+                               created_at, updated_at, progress_message) \
+             VALUES (?, ?, 'queued', ?, ?, ?, ?, ?, {NOW}, {NOW}, 'queued') \
+             ON CONFLICT (idempotency_key) DO NOTHING RETURNING {JOB_COLUMNS}"
+        ))
+        .bind(&id)
+        .bind(job.kind)
+        .bind(job.priority)
+        .bind(job.request)
+        .bind(job.design_id)
+        .bind(job.max_attempts)
+        .bind(job.idempotency_key)
+        .fetch_optional(self.writer())
+        .await?;
+        if let Some(row) = row {
+            return Ok(Enqueued::Created(job_from_row(&row)?));
+        }
+        let key = job
+            .idempotency_key
+            .ok_or_else(|| StoreError::Corrupt("insert ignored without a key".into()))?;
+        let row = sqlx::query(&format!(
+            "SELECT {JOB_COLUMNS}, request FROM jobs WHERE idempotency_key = ?"
+        ))
+        .bind(key)
+        .fetch_one(self.writer())
+        .await?;
+        let request: String = row.try_get("request")?;
+        let existing = job_from_row(&row)?;
+        if existing.kind == job.kind && request == job.request {
+            Ok(Enqueued::Replayed(existing))
+        } else {
+            Ok(Enqueued::KeyConflict(existing))
+        }
+    }
+
+    pub async fn get_job(&self, id: &str) -> StoreResult<Option<JobRow>> {
+        let row = sqlx::query(&format!("SELECT {JOB_COLUMNS} FROM jobs WHERE id = ?"))
+            .bind(id)
+            .fetch_optional(self.reader())
+            .await?;
+        row.as_ref().map(job_from_row).transpose()
+    }
+
+    /// The stored request JSON of a job.
+    pub async fn get_job_request(&self, id: &str) -> StoreResult<Option<String>> {
+        Ok(sqlx::query_scalar("SELECT request FROM jobs WHERE id = ?")
+            .bind(id)
+            .fetch_optional(self.reader())
+            .await?)
+    }
+
+    /// Newest first.
+    pub async fn list_jobs(&self, f: &JobFilter<'_>) -> StoreResult<Vec<JobRow>> {
+        let rows = sqlx::query(&format!(
+            "SELECT {JOB_COLUMNS} FROM jobs WHERE seq < ? AND (? IS NULL OR state = ?) AND (? IS NULL OR kind = ?) \
+             ORDER BY seq DESC LIMIT ?"
+        ))
+        .bind(f.before_seq.unwrap_or(i64::MAX))
+        .bind(f.state.map(JobState::as_str))
+        .bind(f.state.map(JobState::as_str))
+        .bind(f.kind)
+        .bind(f.kind)
+        .bind(i64::from(f.limit))
+        .fetch_all(self.reader())
+        .await?;
+        rows.iter().map(job_from_row).collect()
+    }
+
+    /// Cancels a queued job at once, or flags a running one for cooperative cancellation.
+    pub async fn cancel_job(&self, id: &str) -> StoreResult<CancelOutcome> {
+        let queued = sqlx::query(&format!(
+            "UPDATE jobs SET state = 'cancelled', cancel_requested = 1, finished_at = {NOW}, updated_at = {NOW}, \
+                    progress_message = 'cancelled before it started' \
+             WHERE id = ? AND state = 'queued' RETURNING {JOB_COLUMNS}"
+        ))
+        .bind(id)
+        .fetch_optional(self.writer())
+        .await?;
+        if let Some(row) = queued {
+            return Ok(CancelOutcome::Cancelled(job_from_row(&row)?));
+        }
+        let running = sqlx::query(&format!(
+            "UPDATE jobs SET cancel_requested = 1, updated_at = {NOW} \
+             WHERE id = ? AND state = 'running' RETURNING {JOB_COLUMNS}"
+        ))
+        .bind(id)
+        .fetch_optional(self.writer())
+        .await?;
+        if let Some(row) = running {
+            return Ok(CancelOutcome::Requested(job_from_row(&row)?));
+        }
+        let row = sqlx::query(&format!("SELECT {JOB_COLUMNS} FROM jobs WHERE id = ?"))
+            .bind(id)
+            .fetch_optional(self.writer())
+            .await?;
+        Ok(match row {
+            Some(row) => CancelOutcome::AlreadyFinished(job_from_row(&row)?),
+            None => CancelOutcome::NotFound,
+        })
+    }
+
+    /// Number of jobs per state.
+    pub async fn count_jobs_by_state(&self) -> StoreResult<Vec<(String, i64)>> {
+        let rows = sqlx::query("SELECT state, COUNT(*) AS n FROM jobs GROUP BY state")
+            .fetch_all(self.reader())
+            .await?;
+        rows.iter()
+            .map(|r| Ok((r.try_get("state")?, r.try_get("n")?)))
+            .collect()
+    }
+}
+
+impl Store {
+    /// The id of the job that holds an idempotency key.
+    pub async fn find_by_idempotency_key(&self, key: &str) -> StoreResult<Option<String>> {
+        Ok(
+            sqlx::query_scalar("SELECT id FROM jobs WHERE idempotency_key = ?")
+                .bind(key)
+                .fetch_optional(self.reader())
+                .await?,
+        )
+    }
+}
