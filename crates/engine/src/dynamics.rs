@@ -36,6 +36,8 @@
 //! - Invalid input (non-finite numbers, m ≤ 0, I_d ≤ 0, r_o ≤ 0, h₀ ≤ 0) returns NaN numbers
 //!   and false flags instead of panicking; the sweep validates designs before calling.
 
+use std::cell::Cell;
+
 use nalgebra::{Complex, Matrix3, Vector3};
 
 use crate::ode::{dopri5, Dopri5Options, Dopri5Report};
@@ -343,8 +345,9 @@ fn hessenberg<const N: usize>(a: &mut [[f64; N]; N]) {
                 let y = a[i][m - 1] / x;
                 if y != 0.0 {
                     a[i][m - 1] = 0.0;
-                    for j in m..N {
-                        a[i][j] -= y * a[m][j];
+                    let pivot = a[m];
+                    for (v, pv) in a[i].iter_mut().zip(pivot).skip(m) {
+                        *v -= y * pv;
                     }
                     for row in a.iter_mut() {
                         row[m] += y * row[i];
@@ -356,7 +359,8 @@ fn hessenberg<const N: usize>(a: &mut [[f64; N]; N]) {
 }
 
 /// Francis double-shift QR on an upper Hessenberg matrix (EISPACK `hqr`), eigenvalues only.
-#[allow(clippy::many_single_char_names)]
+// Index arithmetic over several rows at once, kept as in the published algorithm.
+#[allow(clippy::many_single_char_names, clippy::needless_range_loop)]
 fn hessenberg_qr<const N: usize>(mut a: [[f64; N]; N]) -> Option<[Complex<f64>; N]> {
     let mut wr = [0.0; N];
     let mut wi = [0.0; N];
@@ -545,7 +549,7 @@ struct ContactForce {
 }
 
 /// The plate of one simulation, in plain arrays for an allocation-free right-hand side.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 struct Plate {
     inv_mass: [f64; 3],
     stiffness: [[f64; 3]; 3],
@@ -564,6 +568,8 @@ struct Plate {
     omega_a: f64,
     /// Step cap in contact: a tenth of the contact period (module docs).
     contact_step: f64,
+    /// Last (t, sin ω₂t, cos ω₂t): DOPRI5 evaluates its last two stages at the same time.
+    phase: Cell<(f64, f64, f64)>,
 }
 
 impl Plate {
@@ -586,6 +592,7 @@ impl Plate {
             f_a: p.axial_force_n,
             omega_a: axial_frequency(p),
             contact_step,
+            phase: Cell::new((f64::NAN, 0.0, 1.0)),
         }
     }
 
@@ -649,7 +656,11 @@ impl Plate {
 
     /// Excitation `F_exc(t) = (F_a·sin(n_a ω₂ t), M_C·cos ω₂t, M_C·sin ω₂t)` (MODEL.md §5.2).
     fn excitation(&self, t: f64) -> [f64; 3] {
-        let (s, c) = (self.omega * t).sin_cos();
+        let (t_last, mut s, mut c) = self.phase.get();
+        if t != t_last {
+            (s, c) = (self.omega * t).sin_cos();
+            self.phase.set((t, s, c));
+        }
         let axial = if self.f_a != 0.0 {
             self.f_a * (self.omega_a * t).sin()
         } else {
@@ -733,9 +744,14 @@ impl Stats {
         let torque = plate.torque(&c);
         let half_dt = 0.5 * (t - self.t_prev);
         self.torque_integral += half_dt * (self.torque_prev + torque);
-        for i in 0..3 {
-            self.force_integral[i] += half_dt * (self.force_prev[i] + c.generalised[i]);
-            self.q_integral[i] += half_dt * (self.q_prev[i] + y[i]);
+        for (i, (f, q)) in self
+            .force_integral
+            .iter_mut()
+            .zip(&mut self.q_integral)
+            .enumerate()
+        {
+            *f += half_dt * (self.force_prev[i] + c.generalised[i]);
+            *q += half_dt * (self.q_prev[i] + y[i]);
         }
         self.torque_peak = self.torque_peak.max(torque);
         self.contact |= c.upper + c.lower > 0.0;

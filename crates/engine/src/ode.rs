@@ -125,11 +125,20 @@ mod tableau {
     pub const E7: f64 = -1.0 / 40.0;
 }
 
-/// `y + h·Σ a_j k_j` for up to five stages (unused coefficients are zero).
-fn stage<const N: usize>(y: &[f64; N], h: f64, a: [f64; 5], k: [&[f64; N]; 5]) -> [f64; N] {
+/// `y + h·Σ a_j k_j` over the S previous stages.
+#[inline(always)]
+fn stage<const N: usize, const S: usize>(
+    y: &[f64; N],
+    h: f64,
+    a: [f64; S],
+    k: [&[f64; N]; S],
+) -> [f64; N] {
     let mut out = *y;
     for (i, o) in out.iter_mut().enumerate() {
-        let s = a[0] * k[0][i] + a[1] * k[1][i] + a[2] * k[2][i] + a[3] * k[3][i] + a[4] * k[4][i];
+        let mut s = 0.0;
+        for j in 0..S {
+            s += a[j] * k[j][i];
+        }
         *o += h * s;
     }
     out
@@ -246,8 +255,8 @@ where
             initial_step(&mut rhs, t, &y, &k1, opts, cap, &mut report.evaluations)
         }
     };
-    // Lund stabilisation memory err_old (Hairer: facold = 1e-4 initially).
-    let mut err_old: f64 = 1e-4;
+    // Lund stabilisation memory err_old^β (Hairer: facold = 1e-4 initially).
+    let mut err_old_pow = 1e-4_f64.powf(opts.beta);
     let mut last_rejected = false;
     let expo = 0.2 - 0.75 * opts.beta;
     let mut attempts = 0usize;
@@ -277,14 +286,13 @@ where
             break;
         }
         attempts += 1;
-        let z = [0.0; N];
-        let y2 = stage(&y, h, [A21, 0.0, 0.0, 0.0, 0.0], [&k1, &z, &z, &z, &z]);
+        let y2 = stage(&y, h, [A21], [&k1]);
         let k2 = rhs(t + C2 * h, &y2);
-        let y3 = stage(&y, h, [A31, A32, 0.0, 0.0, 0.0], [&k1, &k2, &z, &z, &z]);
+        let y3 = stage(&y, h, [A31, A32], [&k1, &k2]);
         let k3 = rhs(t + C3 * h, &y3);
-        let y4 = stage(&y, h, [A41, A42, A43, 0.0, 0.0], [&k1, &k2, &k3, &z, &z]);
+        let y4 = stage(&y, h, [A41, A42, A43], [&k1, &k2, &k3]);
         let k4 = rhs(t + C4 * h, &y4);
-        let y5 = stage(&y, h, [A51, A52, A53, A54, 0.0], [&k1, &k2, &k3, &k4, &z]);
+        let y5 = stage(&y, h, [A51, A52, A53, A54], [&k1, &k2, &k3, &k4]);
         let k5 = rhs(t + C5 * h, &y5);
         let y6 = stage(&y, h, [A61, A62, A63, A64, A65], [&k1, &k2, &k3, &k4, &k5]);
         let t_new = if last { t_end } else { t + h };
@@ -306,13 +314,13 @@ where
         if err.is_finite() && err <= 1.0 && all_finite(&k7) {
             // Accepted (Hairer dopri5.f: fac = fac11/facold^β, clamped, h_new = h/fac).
             let fac11 = err.powf(expo);
-            let fac = (fac11 / err_old.powf(opts.beta) / opts.safety)
-                .clamp(1.0 / opts.fac_max, 1.0 / opts.fac_min);
+            let fac =
+                (fac11 / err_old_pow / opts.safety).clamp(1.0 / opts.fac_max, 1.0 / opts.fac_min);
             let mut h_new = h / fac;
             if last_rejected {
                 h_new = h_new.min(h);
             }
-            err_old = err.max(1e-4);
+            err_old_pow = err.max(1e-4).powf(opts.beta);
             last_rejected = false;
             t = t_new;
             y = y_new;
