@@ -313,14 +313,16 @@ where
         let err = (sum / N as f64).sqrt();
         if err.is_finite() && err <= 1.0 && all_finite(&k7) {
             // Accepted (Hairer dopri5.f: fac = fac11/facold^β, clamped, h_new = h/fac).
-            let fac11 = err.powf(expo);
+            // err^expo and err^β from one logarithm (err clamped away from 0 first).
+            let ln_err = err.max(1e-300).ln();
+            let fac11 = (expo * ln_err).exp();
             let fac =
                 (fac11 / err_old_pow / opts.safety).clamp(1.0 / opts.fac_max, 1.0 / opts.fac_min);
             let mut h_new = h / fac;
             if last_rejected {
                 h_new = h_new.min(h);
             }
-            err_old_pow = err.max(1e-4).powf(opts.beta);
+            err_old_pow = (opts.beta * ln_err.max(1e-4_f64.ln())).exp();
             last_rejected = false;
             t = t_new;
             y = y_new;
