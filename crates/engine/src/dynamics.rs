@@ -7,8 +7,10 @@
 //!
 //! [`plate_response`] is the per-speed evaluation of MODEL.md §5.3 steps 1–3:
 //!
-//! 1. linear steady response to the unbalance couple and the axial force ([`PlateDynamicsResult::rim_approach_m`]);
-//! 2. eigenvalues of the first-order system ([`PlateDynamicsResult::stability_margin_per_s`]);
+//! 1. linear steady response to the unbalance couple and the axial force
+//!    ([`PlateDynamicsResult::rim_approach_m`]);
+//! 2. eigenvalues of the first-order system
+//!    ([`PlateDynamicsResult::stability_margin_per_s`]);
 //! 3. when step 1 predicts contact or step 2 instability, a nonlinear rub-impact simulation
 //!    with the linear fluid forces and the contact law of paper Eqs 18–19, from which the
 //!    collision torque T_c (paper Eq. 21) is averaged over the last half.
@@ -31,10 +33,20 @@
 //! - The simulation stops after 5 million step attempts, on a non-finite state or on step-size
 //!   underflow; the statistics then cover the part of the last half that was integrated (or,
 //!   when the run stopped before the last half, all that was integrated).
+//! - N_rev = 0 simulates nothing: T_c (mean and peak) and the contact flag are those of the
+//!   start state.
 //! - ω₂ = 0 has no revolution period; the "revolution" is then one contact period
 //!   2π√(m/k_s) (one second when k_s ≤ 0).
 //! - Invalid input (non-finite numbers, m ≤ 0, I_d ≤ 0, r_o ≤ 0, h₀ ≤ 0) returns NaN numbers
 //!   and false flags instead of panicking; the sweep validates designs before calling.
+//!
+//! Cost: in persistent contact the step is at most a tenth of the contact period (≈ 5e-5 s for
+//! m = 0.314 kg, k_s = 5e7 N/m) and in practice about half that, because the velocity
+//! tolerance ω₂·rtol·h₀ is tight for the fast contact modes; 40 revolutions at 350 rad/s take
+//! ≈ 30 000 steps. The rim contact is a cone in (α, β): when the plate rests in contact with
+//! its tilt decaying to zero (no unbalance), the moment direction flips through zero tilt, the
+//! tilt chatters about 0 at the tolerance level and the step count grows by an order of
+//! magnitude (the 5-million-attempt guard bounds it).
 
 use std::cell::Cell;
 
@@ -282,7 +294,7 @@ fn real_eigenvalues<const N: usize>(mut a: [[f64; N]; N]) -> Option<[Complex<f64
 /// Parlett–Reinsch balancing by exact powers of 2 (a similarity: eigenvalues unchanged).
 fn balance<const N: usize>(a: &mut [[f64; N]; N]) {
     const RADIX: f64 = 2.0;
-    // Each sweep strictly reduces the row/column norms; the cap only guards the proof.
+    // Balancing converges in a few sweeps; the cap only guards against non-termination.
     for _ in 0..100 {
         let mut done = true;
         for i in 0..N {
