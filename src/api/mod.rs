@@ -161,16 +161,17 @@ pub fn router(state: AppState, http: &HttpConfig) -> Router {
         .merge(Scalar::with_url("/docs", doc))
         .fallback(not_found)
         .with_state(state)
-        .layer(axum::middleware::from_fn(problem_for_bare_errors))
         .layer(DefaultBodyLimit::max(BODY_LIMIT_BYTES))
         .layer(tower_http::limit::RequestBodyLimitLayer::new(
             BODY_LIMIT_BYTES,
         ))
-        .layer(CompressionLayer::new())
         .layer(TimeoutLayer::with_status_code(
             StatusCode::REQUEST_TIMEOUT,
             http.request_timeout,
-        ));
+        ))
+        // Outside the layers that answer on their own (413, 408), inside compression.
+        .layer(axum::middleware::from_fn(problem_for_bare_errors))
+        .layer(CompressionLayer::new());
     if !http.cors_origins.is_empty() {
         let origins: Vec<HeaderValue> = http
             .cors_origins

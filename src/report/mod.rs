@@ -38,8 +38,44 @@ pub struct PointRecord {
 /// The CSV header, exactly as the engine issue defines it.
 pub const CSV_HEADER: &str = "speed_rpm,torque_total_nm,torque_viscous_nm,torque_film_nm,torque_two_phase_nm,torque_collision_nm,torque_collision_peak_nm,power_loss_w,rupture_radius_mm,inlet_pressure_pa,air_fraction_outer,rim_approach_um,stability_margin_per_s,contact,k_zz_n_m,c_zz_n_s_m,k_aa_nm_rad,c_aa_nm_s_rad";
 
+/// −0 becomes +0: the sign of a zero carries no physics, and SQLite does not keep it.
+fn nz(x: f64) -> f64 {
+    if x == 0.0 {
+        0.0
+    } else {
+        x
+    }
+}
+
 impl From<&SpeedPoint> for PointRecord {
     fn from(p: &SpeedPoint) -> Self {
+        let r = Self::from_engine(p);
+        let v = r.values().map(nz);
+        Self {
+            speed_rpm: v[0],
+            torque_total_nm: v[1],
+            torque_viscous_nm: v[2],
+            torque_film_nm: v[3],
+            torque_two_phase_nm: v[4],
+            torque_collision_nm: v[5],
+            torque_collision_peak_nm: v[6],
+            power_loss_w: v[7],
+            rupture_radius_mm: v[8],
+            inlet_pressure_pa: v[9],
+            air_fraction_outer: v[10],
+            rim_approach_um: v[11],
+            stability_margin_per_s: v[12],
+            contact: r.contact,
+            k_zz_n_m: v[14],
+            c_zz_n_s_m: v[15],
+            k_aa_nm_rad: v[16],
+            c_aa_nm_s_rad: v[17],
+        }
+    }
+}
+
+impl PointRecord {
+    fn from_engine(p: &SpeedPoint) -> Self {
         Self {
             speed_rpm: p.speed_rpm,
             torque_total_nm: p.torque_total_nm,
@@ -61,9 +97,7 @@ impl From<&SpeedPoint> for PointRecord {
             c_aa_nm_s_rad: p.c_aa_nm_s_rad,
         }
     }
-}
 
-impl PointRecord {
     /// The numeric columns in CSV order (`contact` as 0/1).
     pub fn values(&self) -> [f64; 18] {
         [

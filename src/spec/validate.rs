@@ -58,6 +58,17 @@ impl FieldError {
             Some(i) => msg[..i].to_string(),
             None => msg,
         };
+        if let Some(rest) = msg.strip_prefix("missing field `") {
+            if let Some(end) = rest.find('`') {
+                let name = &rest[..end];
+                let path = if path.is_empty() {
+                    name.to_string()
+                } else {
+                    format!("{path}.{name}")
+                };
+                return FieldError::new(path, "is required").prefixed(prefix);
+            }
+        }
         if let Some(rest) = msg.strip_prefix("unknown field `") {
             if let Some(end) = rest.find('`') {
                 let name = &rest[..end];

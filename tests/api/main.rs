@@ -1,0 +1,10 @@
+//! Service tests: a real server on 127.0.0.1:0 with a temporary SQLite database, over HTTP.
+
+mod cli;
+mod durability;
+mod helpers;
+mod jobs;
+mod load;
+mod openapi;
+mod sweeps;
+mod validation;
