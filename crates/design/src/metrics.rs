@@ -20,7 +20,10 @@ pub struct ObjectiveSettings {
 
 impl Default for ObjectiveSettings {
     fn default() -> Self {
-        Self { low_speed_max_rpm: 2000.0, max_rpm: 5000.0 }
+        Self {
+            low_speed_max_rpm: 2000.0,
+            max_rpm: 5000.0,
+        }
     }
 }
 
@@ -58,14 +61,27 @@ pub fn constraints(design: &Design, limits: &GrooveLimits) -> Vec<Constraint> {
         Ok(shape) => shape
             .constraints(limits)
             .into_iter()
-            .map(|c| Constraint { name: c.name.to_string(), value: c.value, limit: c.limit, violation: c.violation })
+            .map(|c| Constraint {
+                name: c.name.to_string(),
+                value: c.value,
+                limit: c.limit,
+                violation: c.violation,
+            })
             .collect(),
-        Err(e) => vec![Constraint { name: format!("valid_geometry ({e})"), value: 1.0, limit: 0.0, violation: 1.0 }],
+        Err(e) => vec![Constraint {
+            name: format!("valid_geometry ({e})"),
+            value: 1.0,
+            limit: 0.0,
+            violation: 1.0,
+        }],
     }
 }
 
 /// T_s and T_high of a pack (the two objectives of MODEL.md §7).
-pub fn objectives(pack: &Pack, settings: &ObjectiveSettings) -> Result<(f64, f64, f64), SweepError> {
+pub fn objectives(
+    pack: &Pack,
+    settings: &ObjectiveSettings,
+) -> Result<(f64, f64, f64), SweepError> {
     let (peak, peak_rpm) = pack.peak_low_speed();
     let high = pack.evaluate(settings.max_rpm)?.torque_total_nm;
     Ok((peak, peak_rpm, high))
@@ -83,7 +99,11 @@ pub fn evaluate_metrics(
     let sweep = pack.sweep(&grid, &())?;
     // T_high is the total torque at max_rpm alone; reuse the sweep's point when the grid
     // contains that speed exactly (the evaluation is deterministic, so it is the same number).
-    let torque_high_nm = match sweep.points.iter().find(|p| p.speed_rpm == settings.max_rpm) {
+    let torque_high_nm = match sweep
+        .points
+        .iter()
+        .find(|p| p.speed_rpm == settings.max_rpm)
+    {
         Some(p) => p.torque_total_nm,
         None => pack.evaluate(settings.max_rpm)?.torque_total_nm,
     };

@@ -13,8 +13,13 @@ use wetclutch_optim::{Evaluation, EvaluationError, Problem, Variable};
 pub const INVALID_OBJECTIVE_NM: f64 = 1e6;
 
 /// Names of the constraint violations, in order.
-pub const CONSTRAINT_NAMES: [&str; 5] =
-    ["contact_area_min", "contact_area_max", "groove_fraction_max", "groove_angle_max", "valid_model"];
+pub const CONSTRAINT_NAMES: [&str; 5] = [
+    "contact_area_min",
+    "contact_area_max",
+    "groove_fraction_max",
+    "groove_angle_max",
+    "valid_model",
+];
 
 /// Which variables a run optimises (paper §4.3's two groups, or all eight).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -75,7 +80,14 @@ impl GrooveProblem {
         let mut base = base.clone();
         base.model.low_speed_max_rpm = settings.low_speed_max_rpm;
         let variables = bounds.variables()[stage.indices()].to_vec();
-        Self { base, initial, limits, settings, stage, variables }
+        Self {
+            base,
+            initial,
+            limits,
+            settings,
+            stage,
+            variables,
+        }
     }
 
     /// The design of stage vector `x`.
@@ -88,8 +100,16 @@ impl GrooveProblem {
     /// The violations of §2 plus `valid_model` (1 when the formulas break), from geometry.
     pub fn violations(&self, design: &Design, model_valid: bool) -> Vec<f64> {
         let c = metrics::constraints(design, &self.limits);
-        let mut v: Vec<f64> = if c.len() == 4 { c.iter().map(|c| c.violation).collect() } else { vec![0.0; 4] };
-        v.push(if model_valid && c.len() == 4 { 0.0 } else { 1.0 });
+        let mut v: Vec<f64> = if c.len() == 4 {
+            c.iter().map(|c| c.violation).collect()
+        } else {
+            vec![0.0; 4]
+        };
+        v.push(if model_valid && c.len() == 4 {
+            0.0
+        } else {
+            1.0
+        });
         v
     }
 }
@@ -113,7 +133,9 @@ impl Problem for GrooveProblem {
             .map_err(wetclutch_engine::SweepError::from)
             .and_then(|pack| metrics::objectives(&pack, &self.settings));
         Ok(match objectives {
-            Ok((peak, _, high)) => Evaluation::new(vec![peak, high], self.violations(&design, true)),
+            Ok((peak, _, high)) => {
+                Evaluation::new(vec![peak, high], self.violations(&design, true))
+            }
             Err(_) => Evaluation::new(
                 vec![INVALID_OBJECTIVE_NM, INVALID_OBJECTIVE_NM],
                 self.violations(&design, false),
@@ -145,7 +167,9 @@ mod tests {
     fn stages_select_their_variables() {
         assert_eq!(problem(Stage::Joint).variables().len(), 8);
         assert_eq!(problem(Stage::Structure).variables().len(), 4);
-        let p = problem(Stage::Profile { structure: [18.0, 0.5, 3.0, 0.0] });
+        let p = problem(Stage::Profile {
+            structure: [18.0, 0.5, 3.0, 0.0],
+        });
         assert_eq!(p.variables().len(), 4);
         let g = p.design(&[1.0, 2.0, 3.0, 4.0]).grooves.unwrap();
         assert_eq!(g.count, 18);
@@ -160,15 +184,24 @@ mod tests {
         d.grooves = Some(wetclutch_engine::Grooves::radial());
         let pack = Pack::new(&d).unwrap();
         assert_eq!(e.objectives[0], pack.peak_low_speed().0);
-        assert_eq!(e.objectives[1], pack.evaluate(5000.0).unwrap().torque_total_nm);
-        assert!(e.violations.iter().all(|&v| v == 0.0), "radial is feasible: {:?}", e.violations);
+        assert_eq!(
+            e.objectives[1],
+            pack.evaluate(5000.0).unwrap().torque_total_nm
+        );
+        assert!(
+            e.violations.iter().all(|&v| v == 0.0),
+            "radial is feasible: {:?}",
+            e.violations
+        );
     }
 
     #[test]
     fn overlapping_grooves_are_infeasible_not_fatal() {
         let p = problem(Stage::Joint);
         // 36 wide grooves bent to ±45° offsets overlap somewhere (γ ≥ 1) or at least violate.
-        let e = p.evaluate(&[36.0, 0.8, 4.0, 0.0, 45.0, -45.0, 45.0, -45.0]).unwrap();
+        let e = p
+            .evaluate(&[36.0, 0.8, 4.0, 0.0, 45.0, -45.0, 45.0, -45.0])
+            .unwrap();
         assert!(e.violations.iter().sum::<f64>() > 0.0);
         assert!(e.objectives.iter().all(|o| o.is_finite()));
     }

@@ -73,7 +73,10 @@ impl GrooveBounds {
                 return Err((name, "bounds must be finite".into()));
             }
             if lo >= hi {
-                return Err((name, format!("lower bound {lo} must be below upper bound {hi}")));
+                return Err((
+                    name,
+                    format!("lower bound {lo} must be below upper bound {hi}"),
+                ));
             }
             if lo < min || hi > max {
                 return Err((name, format!("bounds must lie within [{min}, {max}]")));
@@ -137,11 +140,20 @@ mod tests {
     #[test]
     fn bounds_are_checked() {
         assert!(GrooveBounds::default().validate().is_ok());
-        let reversed = GrooveBounds { groove_width_mm: [4.0, 1.5], ..Default::default() };
+        let reversed = GrooveBounds {
+            groove_width_mm: [4.0, 1.5],
+            ..Default::default()
+        };
         assert_eq!(reversed.validate().unwrap_err().0, "groove_width_mm");
-        let nan = GrooveBounds { dam_ratio: [f64::NAN, 0.5], ..Default::default() };
+        let nan = GrooveBounds {
+            dam_ratio: [f64::NAN, 0.5],
+            ..Default::default()
+        };
         assert_eq!(nan.validate().unwrap_err().0, "dam_ratio");
-        let no_integer = GrooveBounds { groove_count: [12.2, 12.8], ..Default::default() };
+        let no_integer = GrooveBounds {
+            groove_count: [12.2, 12.8],
+            ..Default::default()
+        };
         assert_eq!(no_integer.validate().unwrap_err().0, "groove_count");
     }
 }

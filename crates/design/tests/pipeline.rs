@@ -4,14 +4,20 @@
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use wetclutch_design::{
-    optimize, Mode, OptimizationRequest, OptimizationResult, PipelineError, PipelineObserver, Strategy,
+    optimize, Mode, OptimizationRequest, OptimizationResult, PipelineError, PipelineObserver,
+    Strategy,
 };
 use wetclutch_engine::{Design, ModelOptions};
 
 /// The reference design with a coarser grid and fewer revolutions, so a run takes seconds.
 fn quick_base() -> Design {
     Design {
-        model: ModelOptions { radial_nodes: 61, strips: 12, revolutions: 12, ..ModelOptions::default() },
+        model: ModelOptions {
+            radial_nodes: 61,
+            strips: 12,
+            revolutions: 12,
+            ..ModelOptions::default()
+        },
         ..Design::default()
     }
 }
@@ -44,7 +50,11 @@ fn check_consistency(r: &OptimizationResult, request: &OptimizationRequest) {
         assert!(stage.knee < stage.pareto.len());
         assert!(stage.history.len() <= request.generations);
         for p in &stage.pareto {
-            let m = p.design.metrics.as_ref().expect("front designs are evaluated");
+            let m = p
+                .design
+                .metrics
+                .as_ref()
+                .expect("front designs are evaluated");
             assert!(m.feasible, "front designs are feasible");
             if let (Some(s), Some(e)) = (p.surrogate_objectives, p.relative_error) {
                 let t = p.design.objectives().unwrap();
@@ -85,7 +95,10 @@ fn sequential_surrogate_run_is_consistent_and_beats_radial_on_peak_torque() {
     assert_eq!(r.stages[1].variables.len(), 4);
     // The profile stage keeps the structure of the first stage's knee.
     let structure = &r.stages[0].pareto[r.stages[0].knee].design.variables.0[..4];
-    assert!(r.stages[1].pareto.iter().all(|p| &p.design.variables.0[..4] == structure));
+    assert!(r.stages[1]
+        .pareto
+        .iter()
+        .all(|p| &p.design.variables.0[..4] == structure));
     check_consistency(&r, &request);
     let radial = r.comparison.iter().find(|c| c.label == "radial").unwrap();
     assert!(r.knee.design.feasible());
@@ -109,7 +122,10 @@ fn same_seed_gives_identical_results_on_one_and_two_threads() {
     };
     let (a, b) = (run(1), run(2));
     check_consistency(&a, &request);
-    assert_eq!(serde_json::to_string(&a).unwrap(), serde_json::to_string(&b).unwrap());
+    assert_eq!(
+        serde_json::to_string(&a).unwrap(),
+        serde_json::to_string(&b).unwrap()
+    );
 }
 
 #[test]
@@ -118,13 +134,19 @@ fn direct_mode_runs_nsga_on_the_true_model() {
     let request = OptimizationRequest {
         population: 8,
         generations: 4,
-        bounds: wetclutch_design::GrooveBounds { offset_deg: [-8.0, 8.0], ..Default::default() },
+        bounds: wetclutch_design::GrooveBounds {
+            offset_deg: [-8.0, 8.0],
+            ..Default::default()
+        },
         ..small(Strategy::Joint, Mode::Direct, 5)
     };
     let r = optimize(&request, &()).expect("run completes");
     let stage = r.final_stage();
     assert!(stage.samples.is_empty() && stage.surrogate.is_none());
-    assert!(stage.pareto.iter().all(|p| p.surrogate_objectives.is_none()));
+    assert!(stage
+        .pareto
+        .iter()
+        .all(|p| p.surrogate_objectives.is_none()));
     assert!(r.true_evaluations >= 8);
     check_consistency(&r, &request);
 }
@@ -148,7 +170,11 @@ impl PipelineObserver for CancelAfter {
 
 #[test]
 fn cancellation_stops_the_run() {
-    let observer = CancelAfter { calls: AtomicUsize::new(0), after: 5, fired: AtomicBool::new(false) };
+    let observer = CancelAfter {
+        calls: AtomicUsize::new(0),
+        after: 5,
+        fired: AtomicBool::new(false),
+    };
     let r = optimize(&small(Strategy::Joint, Mode::Surrogate, 1), &observer);
     assert_eq!(r.unwrap_err(), PipelineError::Cancelled);
 }
@@ -156,12 +182,33 @@ fn cancellation_stops_the_run() {
 #[test]
 fn bad_requests_name_the_field() {
     let cases = [
-        (OptimizationRequest { samples: 3, ..OptimizationRequest::default() }, "samples"),
-        (OptimizationRequest { population: 2, ..OptimizationRequest::default() }, "population"),
-        (OptimizationRequest { generations: 0, ..OptimizationRequest::default() }, "generations"),
         (
             OptimizationRequest {
-                bounds: wetclutch_design::GrooveBounds { groove_depth_mm: [0.8, 0.2], ..Default::default() },
+                samples: 3,
+                ..OptimizationRequest::default()
+            },
+            "samples",
+        ),
+        (
+            OptimizationRequest {
+                population: 2,
+                ..OptimizationRequest::default()
+            },
+            "population",
+        ),
+        (
+            OptimizationRequest {
+                generations: 0,
+                ..OptimizationRequest::default()
+            },
+            "generations",
+        ),
+        (
+            OptimizationRequest {
+                bounds: wetclutch_design::GrooveBounds {
+                    groove_depth_mm: [0.8, 0.2],
+                    ..Default::default()
+                },
                 ..OptimizationRequest::default()
             },
             "bounds.groove_depth_mm",

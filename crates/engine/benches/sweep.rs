@@ -30,16 +30,27 @@ fn main() {
         ("spiral70", Some(Grooves::spiral70())),
         ("smooth", None),
     ] {
-        let design = Design { grooves, ..Design::default() };
+        let design = Design {
+            grooves,
+            ..Design::default()
+        };
         let pack = Pack::new(&design).expect("reference design is valid");
         for threads in [1, 2] {
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("pool");
             let (median, min) = time(15, || {
                 pool.install(|| black_box(pack.sweep(&speeds, &()).expect("sweep")));
             });
-            println!("{name:9} sweep 60 points, {threads} thread(s): median {median:?}, min {min:?}");
+            println!(
+                "{name:9} sweep 60 points, {threads} thread(s): median {median:?}, min {min:?}"
+            );
         }
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool");
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .expect("pool");
         pool.install(|| {
             let (scan, _) = time(15, || {
                 black_box(pack.peak_low_speed());

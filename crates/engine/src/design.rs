@@ -74,7 +74,10 @@ impl Grooves {
 
     /// The `spiral70` preset of MODEL.md §2: as `radial`, on the 70° log spiral.
     pub fn spiral70() -> Self {
-        Self { initial: InitialProfile::Spiral70, ..Self::radial() }
+        Self {
+            initial: InitialProfile::Spiral70,
+            ..Self::radial()
+        }
     }
 }
 
@@ -116,7 +119,10 @@ pub struct Operation {
 
 impl Default for Operation {
     fn default() -> Self {
-        Self { supply_flow_m3_s: 1.5e-3 / 60.0, steel_speed_rad_s: 0.0 }
+        Self {
+            supply_flow_m3_s: 1.5e-3 / 60.0,
+            steel_speed_rad_s: 0.0,
+        }
     }
 }
 

@@ -16,7 +16,10 @@ pub struct DesignError {
 
 impl DesignError {
     pub fn new(field: impl Into<String>, reason: impl Into<String>) -> Self {
-        Self { field: field.into(), reason: reason.into() }
+        Self {
+            field: field.into(),
+            reason: reason.into(),
+        }
     }
 }
 
@@ -29,5 +32,8 @@ pub enum SweepError {
     Cancelled,
     /// The model produced NaN or infinity; a defect or an extreme design, never a result.
     #[error("the model produced a non-finite {quantity} at {speed_rpm} rpm")]
-    NonFinite { quantity: &'static str, speed_rpm: f64 },
+    NonFinite {
+        quantity: &'static str,
+        speed_rpm: f64,
+    },
 }

@@ -49,7 +49,10 @@ pub struct Clearance {
 
 impl Clearance {
     pub fn uniform(h: f64) -> Self {
-        Self { offset_m: h, slope: 0.0 }
+        Self {
+            offset_m: h,
+            slope: 0.0,
+        }
     }
 
     pub fn at(&self, r: f64) -> f64 {
@@ -71,10 +74,19 @@ impl RadialGrid {
     /// `n ≥ 3` uniform nodes on [r_i, r_o].
     pub fn new(r_i: f64, r_o: f64, n: usize, groove: Option<GrooveShape>) -> Self {
         let dr = (r_o - r_i) / (n - 1) as f64;
-        let r: Vec<f64> =
-            (0..n).map(|j| if j == n - 1 { r_o } else { r_i + j as f64 * dr }).collect();
-        let nodes = r.iter().map(|&x| local_groove(groove.as_ref(), x)).collect();
-        Self { r, dr, nodes, groove }
+        let r: Vec<f64> = (0..n)
+            .map(|j| if j == n - 1 { r_o } else { r_i + j as f64 * dr })
+            .collect();
+        let nodes = r
+            .iter()
+            .map(|&x| local_groove(groove.as_ref(), x))
+            .collect();
+        Self {
+            r,
+            dr,
+            nodes,
+            groove,
+        }
     }
 
     pub fn radii(&self) -> &[f64] {
@@ -206,12 +218,27 @@ impl FilmSolver<'_> {
         let mu = c.viscosity_pa_s;
         let slip = c.slip_rad_s();
 
-        let FilmScratch { source, resistance, p0, big_r, shear, conductance, squeeze } = scratch;
-        for buf in [&mut *source, &mut *resistance, &mut *p0, &mut *big_r, &mut *shear, &mut *conductance] {
+        let FilmScratch {
+            source,
+            resistance,
+            p0,
+            big_r,
+            shear,
+            conductance,
+            squeeze,
+        } = scratch;
+        for buf in [
+            &mut *source,
+            &mut *resistance,
+            &mut *p0,
+            &mut *big_r,
+            &mut *shear,
+            &mut *conductance,
+        ] {
             buf.clear();
         }
-        for j in 0..n {
-            let local = self.local(r[j], h.at(r[j]), self.grid.nodes[j]);
+        for (&rj, &groove) in r.iter().zip(&self.grid.nodes) {
+            let local = self.local(rj, h.at(rj), groove);
             source.push(local.source);
             resistance.push(local.resistance);
             shear.push(local.shear);
@@ -270,15 +297,22 @@ impl FilmSolver<'_> {
         // mixed viscosity μ_mix = φ·μ_air + (1−φ)·μ (paper Eq. 13).
         let air = |required: f64| (1.0 - q / required).clamp(0.0, 1.0);
         let mixed = |phi: f64| phi * c.air_viscosity_pa_s + (1.0 - phi) * mu;
-        let air_fraction_outer = if regime == FilmRegime::Full { 0.0 } else { air(outer_required) };
+        let air_fraction_outer = if regime == FilmRegime::Full {
+            0.0
+        } else {
+            air(outer_required)
+        };
 
         // Viscous torque (paper Eqs. 12, 16), trapezoid with the cell containing r_e split.
-        let torque_density = |x: f64, viscosity: f64, shear: f64| {
-            TAU * viscosity * slip * x * x * x * shear
-        };
+        let torque_density =
+            |x: f64, viscosity: f64, shear: f64| TAU * viscosity * slip * x * x * x * shear;
         let (_, _, at_e) = between(cell, r_e);
         // At r_e the film is just full (φ = 0) except when fully aerated, where Q_r(r_i) = ∞.
-        let mu_at_e = if regime == FilmRegime::Aerated { mixed(1.0) } else { mu };
+        let mu_at_e = if regime == FilmRegime::Aerated {
+            mixed(1.0)
+        } else {
+            mu
+        };
         let film_e = torque_density(r_e, mu, at_e.shear);
         let mixed_e = torque_density(r_e, mu_at_e, at_e.shear);
         let static_pressure = |j: usize| p_in + p0[j] - q * big_r[j];
@@ -294,7 +328,11 @@ impl FilmSolver<'_> {
         let mut pressure_force = 0.0;
         let mut pressure_moment = 0.0;
         for j in 0..n {
-            let local_mu = if in_film(j) { mu } else { mixed(air(required(j))) };
+            let local_mu = if in_film(j) {
+                mu
+            } else {
+                mixed(air(required(j)))
+            };
             conductance[j] *= mu / local_mu;
             // Reuse `shear` to hold the torque density of node j with its local viscosity.
             shear[j] = torque_density(r[j], local_mu, shear[j]);
@@ -447,7 +485,11 @@ mod tests {
     }
 
     fn solve(grid: &RadialGrid, c: FilmConditions) -> FilmSolution {
-        FilmSolver { grid, conditions: c }.solve(Clearance::uniform(H), &mut FilmScratch::default())
+        FilmSolver {
+            grid,
+            conditions: c,
+        }
+        .solve(Clearance::uniform(H), &mut FilmScratch::default())
     }
 
     /// Smooth-gap closed forms of §3: P₀(r) = ρA(r² − r_i²)/20, R(r) = 6μ ln(r/r_i)/(πh³).
@@ -468,7 +510,12 @@ mod tests {
         assert_eq!(s.regime, FilmRegime::Full);
         let exact =
             PI * c.viscosity_pa_s * c.slip_rad_s() * (R_O.powi(4) - R_I.powi(4)) / (2.0 * H);
-        assert!((s.torque_nm() / exact - 1.0).abs() < 1e-3, "{} vs {}", s.torque_nm(), exact);
+        assert!(
+            (s.torque_nm() / exact - 1.0).abs() < 1e-3,
+            "{} vs {}",
+            s.torque_nm(),
+            exact
+        );
         assert_eq!(s.torque_two_phase_nm, 0.0);
         assert_eq!(s.rupture_radius_m, R_O);
     }
@@ -478,7 +525,10 @@ mod tests {
         // Q = −πr h³/(6μ)·dp/dr + πρr²h³A/(60μ) ⇔ k_r = h³/(12μ) and dP₀/dr = ρAr/10.
         let c = conditions(900.0);
         let grid = smooth(11);
-        let solver = FilmSolver { grid: &grid, conditions: c };
+        let solver = FilmSolver {
+            grid: &grid,
+            conditions: c,
+        };
         for &r in grid.radii() {
             let l = solver.local(r, H, GrooveLocal::LAND);
             let dpdr = 1234.5; // any pressure gradient
@@ -501,28 +551,38 @@ mod tests {
         for rpm in [1700.0, 2500.0, 4000.0] {
             let c = conditions(rpm);
             let f = |r: f64| (closed_p0(&c, r) - meniscus(&c)) / closed_r(&c, r) - c.flow_m3_s;
-            let (mut lo, mut hi) = (R_I + 1e-6, R_O);
-            assert!(f(hi) > 0.0);
+            assert!(f(R_O) > 0.0);
             // The largest root: scan down from the rim for a sign change, then bisect.
             let mut x = R_O;
             while f(x) > 0.0 && x > R_I + 1e-4 {
                 x -= 1e-4;
             }
+            let (mut lo, mut hi) = (x, x + 1e-4);
             if f(x) <= 0.0 {
-                lo = x;
-                hi = x + 1e-4;
                 for _ in 0..100 {
                     let mid = 0.5 * (lo + hi);
-                    if f(mid) > 0.0 { hi = mid } else { lo = mid }
+                    if f(mid) > 0.0 {
+                        hi = mid
+                    } else {
+                        lo = mid
+                    }
                 }
             }
             let s = solve(&smooth(401), c);
             if s.regime == FilmRegime::Ruptured {
-                assert!((s.rupture_radius_m - hi).abs() < 2e-6, "{rpm}: {} vs {}", s.rupture_radius_m, hi);
+                assert!(
+                    (s.rupture_radius_m - hi).abs() < 2e-6,
+                    "{rpm}: {} vs {}",
+                    s.rupture_radius_m,
+                    hi
+                );
                 assert_eq!(s.inlet_pressure_pa, 0.0);
             } else {
                 assert_eq!(s.regime, FilmRegime::Aerated);
-                assert!(f(x) > 0.0, "closed form has a root but solver found none at {rpm}");
+                assert!(
+                    f(x) > 0.0,
+                    "closed form has a root but solver found none at {rpm}"
+                );
             }
         }
     }
@@ -534,7 +594,10 @@ mod tests {
         let lhs = c0.flow_m3_s * closed_r(&c0, R_O) + meniscus(&c0);
         let omega = (lhs * 20.0 / (3.0 * c0.density_kg_m3 * (R_O * R_O - R_I * R_I))).sqrt();
         let rpm = crate::rad_s_to_rpm(omega);
-        assert_eq!(solve(&smooth(401), conditions(rpm * 0.995)).regime, FilmRegime::Full);
+        assert_eq!(
+            solve(&smooth(401), conditions(rpm * 0.995)).regime,
+            FilmRegime::Full
+        );
         let above = solve(&smooth(401), conditions(rpm * 1.005));
         assert_eq!(above.regime, FilmRegime::Ruptured);
         assert!(above.rupture_radius_m < R_O && above.rupture_radius_m > 0.095);
@@ -544,8 +607,18 @@ mod tests {
     fn invariants_hold_over_speed_and_smooth_rupture_recedes() {
         let grids = [
             smooth(201),
-            RadialGrid::new(R_I, R_O, 201, Some(GrooveShape::new(&Grooves::radial(), R_I, R_O).unwrap())),
-            RadialGrid::new(R_I, R_O, 201, Some(GrooveShape::new(&Grooves::spiral70(), R_I, R_O).unwrap())),
+            RadialGrid::new(
+                R_I,
+                R_O,
+                201,
+                Some(GrooveShape::new(&Grooves::radial(), R_I, R_O).unwrap()),
+            ),
+            RadialGrid::new(
+                R_I,
+                R_O,
+                201,
+                Some(GrooveShape::new(&Grooves::spiral70(), R_I, R_O).unwrap()),
+            ),
         ];
         for (g, grid) in grids.iter().enumerate() {
             let mut last_re = R_O;
@@ -556,7 +629,11 @@ mod tests {
                 assert!(s.torque_film_nm >= 0.0 && s.torque_two_phase_nm >= 0.0);
                 assert!(s.inlet_pressure_pa >= 0.0);
                 if g == 0 {
-                    assert!(s.rupture_radius_m <= last_re + 1e-12, "r_e grew at {} rpm", 50 * k);
+                    assert!(
+                        s.rupture_radius_m <= last_re + 1e-12,
+                        "r_e grew at {} rpm",
+                        50 * k
+                    );
                     last_re = s.rupture_radius_m;
                 }
             }
@@ -567,7 +644,10 @@ mod tests {
     fn mirroring_the_groove_reverses_the_pumping() {
         // θ → −θ flips β and so sinβ·cosβ; k_r is unchanged. In full film the inlet pressure
         // is Q·R − P₀ + p_σ with P₀ = centrifugal + pumping, so the pumping parts cancel.
-        let spiral = Grooves { offsets_rad: [0.05, 0.1, 0.12, 0.2], ..Grooves::spiral70() };
+        let spiral = Grooves {
+            offsets_rad: [0.05, 0.1, 0.12, 0.2],
+            ..Grooves::spiral70()
+        };
         let nodes: Vec<(f64, f64)> = (0..=20)
             .map(|k| {
                 let r = R_I + (R_O - R_I) * k as f64 / 20.0;
@@ -575,21 +655,33 @@ mod tests {
             })
             .collect();
         let mirrored_nodes: Vec<(f64, f64)> = nodes.iter().map(|&(r, t)| (r, -t)).collect();
-        let general = Grooves { initial: InitialProfile::Nodes(nodes), offsets_rad: spiral.offsets_rad, ..spiral.clone() };
+        let general = Grooves {
+            initial: InitialProfile::Nodes(nodes),
+            offsets_rad: spiral.offsets_rad,
+            ..spiral.clone()
+        };
         let mirrored = Grooves {
             initial: InitialProfile::Nodes(mirrored_nodes),
             offsets_rad: spiral.offsets_rad.map(|o| -o),
             ..spiral.clone()
         };
-        let grid = |g: &Grooves| RadialGrid::new(R_I, R_O, 201, Some(GrooveShape::new(g, R_I, R_O).unwrap()));
+        let grid = |g: &Grooves| {
+            RadialGrid::new(R_I, R_O, 201, Some(GrooveShape::new(g, R_I, R_O).unwrap()))
+        };
         let (a, b) = (grid(&general), grid(&mirrored));
         let c = conditions(400.0);
-        let no_pump = FilmConditions { pump_coefficient: 0.0, ..c };
+        let no_pump = FilmConditions {
+            pump_coefficient: 0.0,
+            ..c
+        };
         let pa = solve(&a, c).inlet_pressure_pa;
         let pb = solve(&b, c).inlet_pressure_pa;
         let p0 = solve(&a, no_pump).inlet_pressure_pa;
         assert!((pa - p0).abs() > 1.0, "pumping should matter: {pa} vs {p0}");
-        assert!(((pa - p0) + (pb - p0)).abs() < 1e-9 * p0.abs(), "{pa} {pb} {p0}");
+        assert!(
+            ((pa - p0) + (pb - p0)).abs() < 1e-9 * p0.abs(),
+            "{pa} {pb} {p0}"
+        );
         // Trailing spirals (β < 0) pump outward: they need more flow and rupture earlier.
         assert!(pa < p0);
     }
@@ -598,9 +690,14 @@ mod tests {
     fn radial_grid_converges() {
         let groove = || Some(GrooveShape::new(&Grooves::radial(), R_I, R_O).unwrap());
         for rpm in [300.0, 700.0, 1500.0, 3000.0] {
-            let coarse = solve(&RadialGrid::new(R_I, R_O, 201, groove()), conditions(rpm)).torque_nm();
-            let fine = solve(&RadialGrid::new(R_I, R_O, 401, groove()), conditions(rpm)).torque_nm();
-            assert!((coarse / fine - 1.0).abs() < 5e-3, "{rpm}: {coarse} vs {fine}");
+            let coarse =
+                solve(&RadialGrid::new(R_I, R_O, 201, groove()), conditions(rpm)).torque_nm();
+            let fine =
+                solve(&RadialGrid::new(R_I, R_O, 401, groove()), conditions(rpm)).torque_nm();
+            assert!(
+                (coarse / fine - 1.0).abs() < 5e-3,
+                "{rpm}: {coarse} vs {fine}"
+            );
         }
     }
 

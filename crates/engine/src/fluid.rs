@@ -34,7 +34,12 @@ fn sin_pi_fraction(m: i64, n: i64) -> f64 {
 pub fn strip_angles(strips: usize) -> Vec<(f64, f64)> {
     let n = 2 * strips as i64;
     (0..strips as i64)
-        .map(|j| (sin_pi_fraction(4 * j + 2, n), sin_pi_fraction(4 * j + 2 + strips as i64, n)))
+        .map(|j| {
+            (
+                sin_pi_fraction(4 * j + 2, n),
+                sin_pi_fraction(4 * j + 2 + strips as i64, n),
+            )
+        })
         .collect()
 }
 
@@ -100,12 +105,19 @@ impl<'a> PlateFluid<'a> {
             let (s, c) = self.angles[idx];
             // w = z + (α sinθ − β cosθ)·r; h_l = h_l0 + w, h_u = h_u0 − w.
             let tilt = alpha * s - beta * c;
-            let lower = self.film(Clearance { offset_m: self.lower_clearance_m + z, slope: tilt });
-            let upper = self.film(Clearance { offset_m: self.upper_clearance_m - z, slope: -tilt });
+            let lower = self.film(Clearance {
+                offset_m: self.lower_clearance_m + z,
+                slope: tilt,
+            });
+            let upper = self.film(Clearance {
+                offset_m: self.upper_clearance_m - z,
+                slope: -tilt,
+            });
             // Source of (M2) for the lower gap: ∂w/∂t + ω_m ∂w/∂θ = c₀ + c₁ r; the upper gap
             // has the opposite source.
             let c0 = z_dot;
-            let c1 = (alpha_dot * s - beta_dot * c) + self.mean_speed_rad_s * (alpha * c + beta * s);
+            let c1 =
+                (alpha_dot * s - beta_dot * c) + self.mean_speed_rad_s * (alpha * c + beta * s);
             let (dyn_l_f, dyn_l_m) = lower.squeeze.combine(c0, c1);
             let (dyn_u_f, dyn_u_m) = upper.squeeze.combine(-c0, -c1);
             let net_force = (lower.pressure_force + dyn_l_f) - (upper.pressure_force + dyn_u_f);
@@ -136,7 +148,8 @@ impl<'a> PlateFluid<'a> {
             }
             let mut dz = f / k;
             let closes = |z_new: f64| {
-                self.lower_clearance_m + z_new <= min_gap || self.upper_clearance_m - z_new <= min_gap
+                self.lower_clearance_m + z_new <= min_gap
+                    || self.upper_clearance_m - z_new <= min_gap
             };
             let mut halvings = 0;
             while closes(z + dz) && halvings < 60 {
@@ -230,35 +243,69 @@ mod tests {
         let grid = RadialGrid::new(R_I, R_O, 201, None);
         let c = conditions(300.0);
         let angles = strip_angles(36);
-        let mut plate = PlateFluid::new(FilmSolver { grid: &grid, conditions: c }, H, H, &angles);
+        let mut plate = PlateFluid::new(
+            FilmSolver {
+                grid: &grid,
+                conditions: c,
+            },
+            H,
+            H,
+            &angles,
+        );
         let (_, damping) = plate.stiffness_damping(0.0, H, R_O);
         let mu = c.viscosity_pa_s;
         let a2 = R_O * R_O - R_I * R_I;
         let per_gap = 3.0 * PI * mu / (2.0 * H.powi(3))
             * (R_O.powi(4) - R_I.powi(4) - a2 * a2 / (R_O / R_I).ln());
         let czz = damping[(0, 0)];
-        assert!((czz / (2.0 * per_gap) - 1.0).abs() < 0.01, "{czz} vs {}", 2.0 * per_gap);
+        assert!(
+            (czz / (2.0 * per_gap) - 1.0).abs() < 0.01,
+            "{czz} vs {}",
+            2.0 * per_gap
+        );
     }
 
     #[test]
     fn wedge_gives_cross_coupled_tilt_stiffness() {
-        let groove = crate::groove::GrooveShape::new(&crate::design::Grooves::radial(), R_I, R_O).unwrap();
+        let groove =
+            crate::groove::GrooveShape::new(&crate::design::Grooves::radial(), R_I, R_O).unwrap();
         for (grid, rpm) in [
             (RadialGrid::new(R_I, R_O, 201, None), 300.0),
             (RadialGrid::new(R_I, R_O, 201, Some(groove)), 900.0),
         ] {
             let c = conditions(rpm);
             let angles = strip_angles(36);
-            let mut plate = PlateFluid::new(FilmSolver { grid: &grid, conditions: c }, H, H, &angles);
+            let mut plate = PlateFluid::new(
+                FilmSolver {
+                    grid: &grid,
+                    conditions: c,
+                },
+                H,
+                H,
+                &angles,
+            );
             let (k, damping) = plate.stiffness_damping(0.0, H, R_O);
             let omega_m = 0.5 * c.plate_speed_rad_s;
             let expected = omega_m * damping[(1, 1)];
-            assert!((k[(1, 2)] / expected - 1.0).abs() < 0.01, "K_ab {} vs {}", k[(1, 2)], expected);
-            assert!((k[(2, 1)] / -expected - 1.0).abs() < 0.01, "K_ba {} vs {}", k[(2, 1)], -expected);
+            assert!(
+                (k[(1, 2)] / expected - 1.0).abs() < 0.01,
+                "K_ab {} vs {}",
+                k[(1, 2)],
+                expected
+            );
+            assert!(
+                (k[(2, 1)] / -expected - 1.0).abs() < 0.01,
+                "K_ba {} vs {}",
+                k[(2, 1)],
+                -expected
+            );
             // Axisymmetry: equal direct tilt terms, no z–tilt coupling.
             let scale = k.abs().max();
             assert!((k[(1, 1)] - k[(2, 2)]).abs() <= 1e-9 * scale, "{k}");
-            assert!(k[(0, 1)].abs() <= 1e-9 * scale && k[(1, 0)].abs() <= 1e-9 * scale, "{k}");
+            assert!(
+                k[(0, 1)].abs() <= 1e-9 * scale && k[(1, 0)].abs() <= 1e-9 * scale,
+                "{k}"
+            );
         }
     }
 
@@ -266,7 +313,15 @@ mod tests {
     fn full_film_axial_stiffness_restores() {
         let grid = RadialGrid::new(R_I, R_O, 201, None);
         let angles = strip_angles(36);
-        let mut plate = PlateFluid::new(FilmSolver { grid: &grid, conditions: conditions(300.0) }, H, H, &angles);
+        let mut plate = PlateFluid::new(
+            FilmSolver {
+                grid: &grid,
+                conditions: conditions(300.0),
+            },
+            H,
+            H,
+            &angles,
+        );
         let (k, _) = plate.stiffness_damping(0.0, H, R_O);
         assert!(k[(0, 0)] > 0.0);
     }
@@ -275,8 +330,15 @@ mod tests {
     fn unequal_clearances_find_a_force_free_equilibrium() {
         let grid = RadialGrid::new(R_I, R_O, 201, None);
         let angles = strip_angles(12);
-        let mut plate =
-            PlateFluid::new(FilmSolver { grid: &grid, conditions: conditions(500.0) }, 0.15e-3, 0.25e-3, &angles);
+        let mut plate = PlateFluid::new(
+            FilmSolver {
+                grid: &grid,
+                conditions: conditions(500.0),
+            },
+            0.15e-3,
+            0.25e-3,
+            &angles,
+        );
         let z = plate.equilibrium_z(H);
         assert!(z > 0.0 && z < 0.1e-3, "z_eq = {z}");
         let f = plate.forces([z, 0.0, 0.0], [0.0; 3])[0];

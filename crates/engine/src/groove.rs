@@ -24,7 +24,11 @@ pub struct GrooveLocal {
 
 impl GrooveLocal {
     /// A land with no groove (smooth plate or dam).
-    pub const LAND: Self = Self { fraction: 0.0, sin_beta: 0.0, cos_beta: 1.0 };
+    pub const LAND: Self = Self {
+        fraction: 0.0,
+        sin_beta: 0.0,
+        cos_beta: 1.0,
+    };
 }
 
 /// The groove pattern of a friction plate, ready to be evaluated at any radius.
@@ -99,14 +103,21 @@ impl GrooveShape {
             return Err(DesignError::new("grooves.dam_ratio", "must be in [0, 1)"));
         }
         if g.offsets_rad.iter().any(|o| !o.is_finite()) {
-            return Err(DesignError::new("grooves.profile.offsets_deg", "must be finite"));
+            return Err(DesignError::new(
+                "grooves.profile.offsets_deg",
+                "must be finite",
+            ));
         }
         let r_g = r_i + g.dam_ratio * (r_o - r_i);
         let initial = initial_profile(&g.initial, r_g, r_o)?;
         // Profile nodes r_k = r_g + k(r_o − r_g)/4; node 0 is the root, nodes 1..4 offset.
         let nodes: Vec<(f64, f64)> = (0..5)
             .map(|k| {
-                let r = if k == 4 { r_o } else { r_g + k as f64 * (r_o - r_g) / 4.0 };
+                let r = if k == 4 {
+                    r_o
+                } else {
+                    r_g + k as f64 * (r_o - r_g) / 4.0
+                };
                 let offset = if k == 0 { 0.0 } else { g.offsets_rad[k - 1] };
                 (r, initial(r) + offset)
             })
@@ -170,14 +181,17 @@ impl GrooveShape {
 
     /// Largest γ along the groove and where it occurs.
     pub fn max_fraction(&self) -> (f64, f64) {
-        self.samples()
-            .map(|r| (self.local(r).fraction, r))
-            .fold((0.0, self.root_radius_m), |best, s| if s.0 > best.0 { s } else { best })
+        self.samples().map(|r| (self.local(r).fraction, r)).fold(
+            (0.0, self.root_radius_m),
+            |best, s| if s.0 > best.0 { s } else { best },
+        )
     }
 
     /// Largest |β| along the groove [rad].
     pub fn max_abs_angle_rad(&self) -> f64 {
-        self.samples().map(|r| self.angle_rad(r).abs()).fold(0.0, f64::max)
+        self.samples()
+            .map(|r| self.angle_rad(r).abs())
+            .fold(0.0, f64::max)
     }
 
     /// The optimisation constraints of MODEL.md §2 with their violations (0 when met).
@@ -275,11 +289,18 @@ mod tests {
 
     #[test]
     fn radial_groove_fraction_and_contact_area_match_closed_forms() {
-        let g = Grooves { dam_ratio: 0.2, ..Grooves::radial() };
+        let g = Grooves {
+            dam_ratio: 0.2,
+            ..Grooves::radial()
+        };
         let s = GrooveShape::new(&g, R_I, R_O).unwrap();
         let r_g = R_I + 0.2 * (R_O - R_I);
         for r in [0.075, 0.08, 0.09, 0.1] {
-            let expected = if r < r_g { 0.0 } else { 18.0 * 3e-3 / (TAU * r) };
+            let expected = if r < r_g {
+                0.0
+            } else {
+                18.0 * 3e-3 / (TAU * r)
+            };
             assert!((s.local(r).fraction - expected).abs() < 1e-14, "r = {r}");
             assert!(s.angle_rad(r).abs() < 1e-15);
         }
@@ -311,7 +332,15 @@ mod tests {
         assert!(s.centreline_rad(R_I).abs() < 1e-14);
         // A general curve that is a straight line in (r, θ) reproduces the same line.
         let line = InitialProfile::Nodes(vec![(0.06, -0.2), (0.11, 0.3)]);
-        let s = GrooveShape::new(&Grooves { initial: line, ..Grooves::radial() }, R_I, R_O).unwrap();
+        let s = GrooveShape::new(
+            &Grooves {
+                initial: line,
+                ..Grooves::radial()
+            },
+            R_I,
+            R_O,
+        )
+        .unwrap();
         let theta = |r: f64| -0.2 + (r - 0.06) * 10.0;
         assert!((s.centreline_rad(0.085) - theta(0.085)).abs() < 1e-12);
         assert!((s.angle_rad(0.085) - (0.085f64 * 10.0).atan()).abs() < 1e-12);
@@ -319,17 +348,39 @@ mod tests {
 
     #[test]
     fn rejects_broken_designs_with_named_fields() {
-        let wide = Grooves { count: 200, width_m: 4e-3, ..Grooves::radial() };
-        assert_eq!(GrooveShape::new(&wide, R_I, R_O).unwrap_err().field, "grooves.width_mm");
+        let wide = Grooves {
+            count: 200,
+            width_m: 4e-3,
+            ..Grooves::radial()
+        };
+        assert_eq!(
+            GrooveShape::new(&wide, R_I, R_O).unwrap_err().field,
+            "grooves.width_mm"
+        );
         let short = Grooves {
             initial: InitialProfile::Nodes(vec![(0.08, 0.0), (0.1, 0.1)]),
             ..Grooves::radial()
         };
-        assert_eq!(GrooveShape::new(&short, R_I, R_O).unwrap_err().field, "grooves.profile.initial");
-        let dam = Grooves { dam_ratio: 1.0, ..Grooves::radial() };
-        assert_eq!(GrooveShape::new(&dam, R_I, R_O).unwrap_err().field, "grooves.dam_ratio");
-        let depth = Grooves { depth_m: f64::NAN, ..Grooves::radial() };
-        assert_eq!(GrooveShape::new(&depth, R_I, R_O).unwrap_err().field, "grooves.depth_mm");
+        assert_eq!(
+            GrooveShape::new(&short, R_I, R_O).unwrap_err().field,
+            "grooves.profile.initial"
+        );
+        let dam = Grooves {
+            dam_ratio: 1.0,
+            ..Grooves::radial()
+        };
+        assert_eq!(
+            GrooveShape::new(&dam, R_I, R_O).unwrap_err().field,
+            "grooves.dam_ratio"
+        );
+        let depth = Grooves {
+            depth_m: f64::NAN,
+            ..Grooves::radial()
+        };
+        assert_eq!(
+            GrooveShape::new(&depth, R_I, R_O).unwrap_err().field,
+            "grooves.depth_mm"
+        );
     }
 
     #[test]
@@ -338,7 +389,10 @@ mod tests {
         let c = s.constraints(&GrooveLimits::default());
         let psi = c.iter().find(|c| c.name == "contact_area_min").unwrap();
         assert_eq!(psi.violation, 0.0);
-        let strict = GrooveLimits { contact_area_max: 0.5, ..GrooveLimits::default() };
+        let strict = GrooveLimits {
+            contact_area_max: 0.5,
+            ..GrooveLimits::default()
+        };
         let c = s.constraints(&strict);
         let max = c.iter().find(|c| c.name == "contact_area_max").unwrap();
         assert!((max.violation - (max.value - 0.5)).abs() < 1e-15 && max.violation > 0.0);

@@ -29,7 +29,9 @@ pub mod sweep;
 
 pub use design::*;
 pub use error::{DesignError, SweepError};
-pub use sweep::{evaluate_speed, speed_grid, sweep, Pack, SpeedPoint, Sweep, SweepObserver, SweepSummary};
+pub use sweep::{
+    evaluate_speed, speed_grid, sweep, Pack, SpeedPoint, Sweep, SweepObserver, SweepSummary,
+};
 
 /// Converts revolutions per minute to rad/s.
 pub fn rpm_to_rad_s(rpm: f64) -> f64 {

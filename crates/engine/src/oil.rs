@@ -13,7 +13,11 @@ const KELVIN: f64 = 273.15;
 impl OilGrade {
     /// The reference ATF of MODEL.md §1.
     pub fn reference() -> Self {
-        Self { nu40_mm2_s: 35.0, nu100_mm2_s: 7.5, density15_kg_m3: 850.0 }
+        Self {
+            nu40_mm2_s: 35.0,
+            nu100_mm2_s: 7.5,
+            density15_kg_m3: 850.0,
+        }
     }
 
     /// Kinematic viscosity ν [mm²/s] at `temperature_c` by Walther/ASTM D341 (§1):

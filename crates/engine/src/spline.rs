@@ -104,7 +104,11 @@ fn three_moment_solve(x: &[f64], y: &[f64]) -> Vec<f64> {
         rhs[i] -= factor * rhs[i - 1];
     }
     for i in (0..interior).rev() {
-        let next = if i + 1 < interior { moments[i + 2] } else { 0.0 };
+        let next = if i + 1 < interior {
+            moments[i + 2]
+        } else {
+            0.0
+        };
         moments[i + 1] = (rhs[i] - upper[i] * next) / diag[i];
     }
     moments
@@ -154,14 +158,20 @@ mod tests {
 
     #[test]
     fn moments_satisfy_the_three_moment_equations() {
-        let nodes = [(-1.0, -1.0), (-0.4, 0.2), (0.1, 0.5), (0.7, -0.3), (1.0, 1.0)];
+        let nodes = [
+            (-1.0, -1.0),
+            (-0.4, 0.2),
+            (0.1, 0.5),
+            (0.7, -0.3),
+            (1.0, 1.0),
+        ];
         let s = NaturalSpline::new(&nodes).unwrap();
         let m = s.moments();
         for k in 1..4 {
             let (h0, h1) = (nodes[k].0 - nodes[k - 1].0, nodes[k + 1].0 - nodes[k].0);
             let lhs = h0 * m[k - 1] + 2.0 * (h0 + h1) * m[k] + h1 * m[k + 1];
-            let rhs = 6.0
-                * ((nodes[k + 1].1 - nodes[k].1) / h1 - (nodes[k].1 - nodes[k - 1].1) / h0);
+            let rhs =
+                6.0 * ((nodes[k + 1].1 - nodes[k].1) / h1 - (nodes[k].1 - nodes[k - 1].1) / h0);
             assert!((lhs - rhs).abs() < 1e-12, "equation {k}");
         }
         // Second derivative is continuous: the curvature from both sides of a node agrees.
@@ -186,8 +196,17 @@ mod tests {
 
     #[test]
     fn rejects_bad_node_lists() {
-        assert_eq!(NaturalSpline::new(&[(0.0, 1.0)]), Err(SplineError::TooFewNodes));
-        assert_eq!(NaturalSpline::new(&[(0.0, 1.0), (0.0, 2.0)]), Err(SplineError::NotIncreasing));
-        assert_eq!(NaturalSpline::new(&[(0.0, f64::NAN), (1.0, 2.0)]), Err(SplineError::NonFinite));
+        assert_eq!(
+            NaturalSpline::new(&[(0.0, 1.0)]),
+            Err(SplineError::TooFewNodes)
+        );
+        assert_eq!(
+            NaturalSpline::new(&[(0.0, 1.0), (0.0, 2.0)]),
+            Err(SplineError::NotIncreasing)
+        );
+        assert_eq!(
+            NaturalSpline::new(&[(0.0, f64::NAN), (1.0, 2.0)]),
+            Err(SplineError::NonFinite)
+        );
     }
 }

@@ -41,7 +41,12 @@ pub fn unit_solutions(r: &[f64], k_r: &[f64], scratch: &mut SqueezeScratch) -> S
     let n = r.len();
     debug_assert!(n >= 3 && k_r.len() == n);
     let dr = r[1] - r[0];
-    let SqueezeScratch { face, diag, rhs_uniform, rhs_linear } = scratch;
+    let SqueezeScratch {
+        face,
+        diag,
+        rhs_uniform,
+        rhs_linear,
+    } = scratch;
     face.clear();
     face.extend((0..n - 1).map(|j| 0.5 * (r[j] * k_r[j] + r[j + 1] * k_r[j + 1])));
     let m = n - 2; // interior unknowns p_1..p_{n−2}
@@ -62,8 +67,11 @@ pub fn unit_solutions(r: &[f64], k_r: &[f64], scratch: &mut SqueezeScratch) -> S
         rhs_linear[i] -= factor * rhs_linear[i - 1];
     }
     for i in (0..m).rev() {
-        let (next_u, next_l) =
-            if i + 1 < m { (rhs_uniform[i + 1], rhs_linear[i + 1]) } else { (0.0, 0.0) };
+        let (next_u, next_l) = if i + 1 < m {
+            (rhs_uniform[i + 1], rhs_linear[i + 1])
+        } else {
+            (0.0, 0.0)
+        };
         rhs_uniform[i] = (rhs_uniform[i] - face[i + 1] * next_u) / diag[i];
         rhs_linear[i] = (rhs_linear[i] - face[i + 1] * next_l) / diag[i];
     }
@@ -88,7 +96,9 @@ mod tests {
     use super::*;
 
     fn grid(n: usize) -> Vec<f64> {
-        (0..n).map(|j| 0.07 + 0.03 * j as f64 / (n - 1) as f64).collect()
+        (0..n)
+            .map(|j| 0.07 + 0.03 * j as f64 / (n - 1) as f64)
+            .collect()
     }
 
     #[test]
@@ -109,7 +119,12 @@ mod tests {
         let r = grid(201);
         let ks = vec![k; r.len()];
         let out = unit_solutions(&r, &ks, &mut SqueezeScratch::default());
-        assert!((out.uniform_force / reference - 1.0).abs() < 1e-4, "{} {}", out.uniform_force, reference);
+        assert!(
+            (out.uniform_force / reference - 1.0).abs() < 1e-4,
+            "{} {}",
+            out.uniform_force,
+            reference
+        );
     }
 
     #[test]

@@ -77,7 +77,6 @@ pub trait SweepObserver: Sync {
 /// An observer that reports nothing and never cancels.
 impl SweepObserver for () {}
 
-
 /// Step of the dedicated T_s scan (MODEL.md §6).
 const PEAK_SCAN_STEP_RPM: f64 = 10.0;
 
@@ -122,8 +121,14 @@ impl Pack {
         validate(design)?;
         let g = &design.geometry;
         let (r_i, r_o) = (g.inner_radius_m, g.outer_radius_m);
-        let groove = design.grooves.as_ref().map(|gr| GrooveShape::new(gr, r_i, r_o)).transpose()?;
-        let contact_area_coefficient = groove.as_ref().map_or(1.0, GrooveShape::contact_area_coefficient);
+        let groove = design
+            .grooves
+            .as_ref()
+            .map(|gr| GrooveShape::new(gr, r_i, r_o))
+            .transpose()?;
+        let contact_area_coefficient = groove
+            .as_ref()
+            .map_or(1.0, GrooveShape::contact_area_coefficient);
         let grid = RadialGrid::new(r_i, r_o, design.model.radial_nodes, groove);
         let (plates, clearance_scale_m) = distinct_plates(design);
         // §5.2: m = ρ_p π (r_o² − r_i²) t_p, I_p = m (r_o² + r_i²)/2, I_d = I_p/2 + m t_p²/12.
@@ -164,7 +169,9 @@ impl Pack {
             viscosity_pa_s: d.oil.viscosity_pa_s,
             density_kg_m3: d.oil.density_kg_m3,
             air_viscosity_pa_s: d.oil.air_viscosity_pa_s,
-            meniscus_coefficient_n_m: 2.0 * d.oil.surface_tension_n_m * d.oil.contact_angle_rad.cos(),
+            meniscus_coefficient_n_m: 2.0
+                * d.oil.surface_tension_n_m
+                * d.oil.contact_angle_rad.cos(),
             steel_speed_rad_s: d.operation.steel_speed_rad_s,
             plate_speed_rad_s: rpm_to_rad_s(rpm),
             flow_m3_s: d.operation.supply_flow_m3_s / (2.0 * f64::from(d.geometry.friction_plates)),
@@ -175,16 +182,23 @@ impl Pack {
     /// Viscous torque N_f·(T_v,u + T_v,l) of the pack at the nominal clearances (§6), the
     /// quantity whose peak is T_s.
     pub fn viscous_torque_nominal(&self, rpm: f64) -> f64 {
-        let solver = FilmSolver { grid: &self.grid, conditions: self.conditions(rpm) };
+        let solver = FilmSolver {
+            grid: &self.grid,
+            conditions: self.conditions(rpm),
+        };
         let mut scratch = FilmScratch::default();
         self.plates
             .iter()
             .map(|p| {
-                let lower = solver.solve(Clearance::uniform(p.lower_m), &mut scratch).torque_nm();
+                let lower = solver
+                    .solve(Clearance::uniform(p.lower_m), &mut scratch)
+                    .torque_nm();
                 let upper = if p.upper_m == p.lower_m {
                     lower
                 } else {
-                    solver.solve(Clearance::uniform(p.upper_m), &mut scratch).torque_nm()
+                    solver
+                        .solve(Clearance::uniform(p.upper_m), &mut scratch)
+                        .torque_nm()
                 };
                 f64::from(p.count) * (lower + upper)
             })
@@ -195,7 +209,9 @@ impl Pack {
     /// 10 rpm to `low_speed_max_rpm` (§6), independent of any sweep grid. Ties keep the lowest
     /// speed.
     pub fn peak_low_speed(&self) -> (f64, f64) {
-        let n = (self.design.model.low_speed_max_rpm / PEAK_SCAN_STEP_RPM).floor().max(1.0) as usize;
+        let n = (self.design.model.low_speed_max_rpm / PEAK_SCAN_STEP_RPM)
+            .floor()
+            .max(1.0) as usize;
         let torques: Vec<(f64, f64)> = (1..=n)
             .into_par_iter()
             .map(|k| {
@@ -203,13 +219,24 @@ impl Pack {
                 (self.viscous_torque_nominal(rpm), rpm)
             })
             .collect();
-        torques.into_iter().fold((f64::NEG_INFINITY, 0.0), |best, t| if t.0 > best.0 { t } else { best })
+        torques
+            .into_iter()
+            .fold((f64::NEG_INFINITY, 0.0), |best, t| {
+                if t.0 > best.0 {
+                    t
+                } else {
+                    best
+                }
+            })
     }
 
     /// One distinct plate at one speed: equilibrium, K and C, films, dynamics (§5.1–5.3).
     fn plate_at(&self, plate: &PlateGaps, conditions: FilmConditions) -> PlateAtSpeed {
         let d = &self.design;
-        let solver = FilmSolver { grid: &self.grid, conditions };
+        let solver = FilmSolver {
+            grid: &self.grid,
+            conditions,
+        };
         let mut fluid = PlateFluid::new(solver, plate.lower_m, plate.upper_m, &self.angles);
         let h0 = self.clearance_scale_m;
         let r_o = d.geometry.outer_radius_m;
@@ -259,7 +286,11 @@ impl Pack {
             return Err(DesignError::new("speed_rpm", "must be a positive finite speed").into());
         }
         let conditions = self.conditions(rpm);
-        let per_plate: Vec<PlateAtSpeed> = self.plates.iter().map(|p| self.plate_at(p, conditions)).collect();
+        let per_plate: Vec<PlateAtSpeed> = self
+            .plates
+            .iter()
+            .map(|p| self.plate_at(p, conditions))
+            .collect();
         let first = &per_plate[0];
         let mut point = SpeedPoint {
             speed_rpm: rpm,
@@ -284,11 +315,14 @@ impl Pack {
         for (plate, at) in self.plates.iter().zip(&per_plate) {
             let n = f64::from(plate.count);
             point.torque_film_nm += n * (at.lower.torque_film_nm + at.upper.torque_film_nm);
-            point.torque_two_phase_nm += n * (at.lower.torque_two_phase_nm + at.upper.torque_two_phase_nm);
+            point.torque_two_phase_nm +=
+                n * (at.lower.torque_two_phase_nm + at.upper.torque_two_phase_nm);
             point.torque_collision_nm += n * at.response.collision_torque_mean_nm;
             point.torque_collision_peak_nm += n * at.response.collision_torque_peak_nm;
             point.rim_approach_m = point.rim_approach_m.max(at.response.rim_approach_m);
-            point.stability_margin_per_s = point.stability_margin_per_s.max(at.response.stability_margin_per_s);
+            point.stability_margin_per_s = point
+                .stability_margin_per_s
+                .max(at.response.stability_margin_per_s);
             point.contact |= at.response.contact;
         }
         // §6: T = Σ_plates [T_v,upper + T_v,lower + T_c], P = T·|Δω|.
@@ -324,13 +358,21 @@ impl Pack {
     /// Sweeps `speeds_rpm` (sorted ascending in the result) on the current rayon pool, then
     /// computes the summary (§6). Each point is independent and the reduction order is fixed,
     /// so the result is bit-identical whatever the number of threads.
-    pub fn sweep(&self, speeds_rpm: &[f64], observer: &dyn SweepObserver) -> Result<Sweep, SweepError> {
+    pub fn sweep(
+        &self,
+        speeds_rpm: &[f64],
+        observer: &dyn SweepObserver,
+    ) -> Result<Sweep, SweepError> {
         if speeds_rpm.is_empty() {
             return Err(DesignError::new("speeds_rpm", "needs at least one speed").into());
         }
         let mut speeds = speeds_rpm.to_vec();
         if let Some(bad) = speeds.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
-            return Err(DesignError::new("speeds_rpm", format!("{bad} is not a positive finite speed")).into());
+            return Err(DesignError::new(
+                "speeds_rpm",
+                format!("{bad} is not a positive finite speed"),
+            )
+            .into());
         }
         speeds.sort_by(f64::total_cmp);
         let done = AtomicUsize::new(0);
@@ -357,11 +399,15 @@ impl Pack {
             peak_low_speed_rpm: peak_rpm,
             critical_rubbing_rpm: critical,
             torque_at_max_speed_nm: last.torque_total_nm,
-            mean_power_loss_w: points.iter().map(|p| p.power_loss_w).sum::<f64>() / points.len() as f64,
+            mean_power_loss_w: points.iter().map(|p| p.power_loss_w).sum::<f64>()
+                / points.len() as f64,
             contact_area_coefficient: self.contact_area_coefficient,
         };
         if !peak.is_finite() {
-            return Err(SweepError::NonFinite { quantity: "peak low-speed torque", speed_rpm: peak_rpm });
+            return Err(SweepError::NonFinite {
+                quantity: "peak low-speed torque",
+                speed_rpm: peak_rpm,
+            });
         }
         Ok(Sweep { points, summary })
     }
@@ -374,7 +420,11 @@ pub fn evaluate_speed(design: &Design, speed_rpm: f64) -> Result<SpeedPoint, Swe
 
 /// Sweeps the given speeds (any order; the result is sorted ascending) in parallel on the
 /// current rayon pool. The result is bit-identical whatever the number of threads.
-pub fn sweep(design: &Design, speeds_rpm: &[f64], observer: &dyn SweepObserver) -> Result<Sweep, SweepError> {
+pub fn sweep(
+    design: &Design,
+    speeds_rpm: &[f64],
+    observer: &dyn SweepObserver,
+) -> Result<Sweep, SweepError> {
     Pack::new(design)?.sweep(speeds_rpm, observer)
 }
 
@@ -397,7 +447,10 @@ fn check_finite(p: &SpeedPoint) -> Result<(), SweepError> {
         ("damping", p.c_zz_n_s_m + p.c_aa_nm_s_rad),
     ];
     match fields.iter().find(|(_, v)| !v.is_finite()) {
-        Some((quantity, _)) => Err(SweepError::NonFinite { quantity, speed_rpm: p.speed_rpm }),
+        Some((quantity, _)) => Err(SweepError::NonFinite {
+            quantity,
+            speed_rpm: p.speed_rpm,
+        }),
         None => Ok(()),
     }
 }
@@ -406,16 +459,30 @@ fn check_finite(p: &SpeedPoint) -> Result<(), SweepError> {
 fn distinct_plates(design: &Design) -> (Vec<PlateGaps>, f64) {
     let g = &design.geometry;
     match &g.clearances_m {
-        None => (vec![PlateGaps { lower_m: g.clearance_m, upper_m: g.clearance_m, count: g.friction_plates }], g.clearance_m),
+        None => (
+            vec![PlateGaps {
+                lower_m: g.clearance_m,
+                upper_m: g.clearance_m,
+                count: g.friction_plates,
+            }],
+            g.clearance_m,
+        ),
         Some(list) => {
             let mean = list.iter().sum::<f64>() / list.len() as f64;
             let mut plates: Vec<PlateGaps> = Vec::new();
             // Plate k has h_l0 = h[2k], h_u0 = h[2k+1] (§6); first-seen order is kept so that
             // plate 0 of the pack is plates[0].
             for pair in list.chunks_exact(2) {
-                match plates.iter_mut().find(|p| p.lower_m == pair[0] && p.upper_m == pair[1]) {
+                match plates
+                    .iter_mut()
+                    .find(|p| p.lower_m == pair[0] && p.upper_m == pair[1])
+                {
                     Some(p) => p.count += 1,
-                    None => plates.push(PlateGaps { lower_m: pair[0], upper_m: pair[1], count: 1 }),
+                    None => plates.push(PlateGaps {
+                        lower_m: pair[0],
+                        upper_m: pair[1],
+                        count: 1,
+                    }),
                 }
             }
             (plates, mean)
@@ -437,21 +504,34 @@ fn validate(d: &Design) -> Result<(), DesignError> {
     positive(g.inner_radius_m, "geometry.inner_radius_mm")?;
     positive(g.outer_radius_m, "geometry.outer_radius_mm")?;
     if g.inner_radius_m >= g.outer_radius_m {
-        return Err(DesignError::new("geometry.outer_radius_mm", "must be greater than inner_radius_mm"));
+        return Err(DesignError::new(
+            "geometry.outer_radius_mm",
+            "must be greater than inner_radius_mm",
+        ));
     }
     if g.friction_plates == 0 {
-        return Err(DesignError::new("geometry.friction_plates", "must be at least 1"));
+        return Err(DesignError::new(
+            "geometry.friction_plates",
+            "must be at least 1",
+        ));
     }
     positive(g.clearance_m, "geometry.clearance_mm")?;
     if let Some(list) = &g.clearances_m {
         if list.len() != 2 * g.friction_plates as usize {
             return Err(DesignError::new(
                 "geometry.clearances_mm",
-                format!("needs 2·friction_plates = {} values, got {}", 2 * g.friction_plates, list.len()),
+                format!(
+                    "needs 2·friction_plates = {} values, got {}",
+                    2 * g.friction_plates,
+                    list.len()
+                ),
             ));
         }
         if list.iter().any(|h| !(h.is_finite() && *h > 0.0)) {
-            return Err(DesignError::new("geometry.clearances_mm", "every clearance must be positive and finite"));
+            return Err(DesignError::new(
+                "geometry.clearances_mm",
+                "every clearance must be positive and finite",
+            ));
         }
     }
     positive(g.plate_thickness_m, "geometry.plate_thickness_mm")?;
@@ -461,21 +541,33 @@ fn validate(d: &Design) -> Result<(), DesignError> {
     positive(o.density_kg_m3, "oil.density_kg_m3")?;
     positive(o.air_viscosity_pa_s, "oil.air_viscosity_pa_s")?;
     if !(o.surface_tension_n_m.is_finite() && o.surface_tension_n_m >= 0.0) {
-        return Err(DesignError::new("oil.surface_tension_n_m", "must be a non-negative finite number"));
+        return Err(DesignError::new(
+            "oil.surface_tension_n_m",
+            "must be a non-negative finite number",
+        ));
     }
     if !(o.contact_angle_rad.is_finite() && (0.0..=PI).contains(&o.contact_angle_rad)) {
-        return Err(DesignError::new("oil.contact_angle_deg", "must be between 0 and 180"));
+        return Err(DesignError::new(
+            "oil.contact_angle_deg",
+            "must be between 0 and 180",
+        ));
     }
     positive(d.operation.supply_flow_m3_s, "operation.supply_flow_l_min")?;
     if !d.operation.steel_speed_rad_s.is_finite() {
-        return Err(DesignError::new("operation.steel_speed_rpm", "must be finite"));
+        return Err(DesignError::new(
+            "operation.steel_speed_rpm",
+            "must be finite",
+        ));
     }
     let dy = &d.dynamics;
     let non_negative = |v: f64, field: &str| {
         if v.is_finite() && v >= 0.0 {
             Ok(())
         } else {
-            Err(DesignError::new(field, "must be a non-negative finite number"))
+            Err(DesignError::new(
+                field,
+                "must be a non-negative finite number",
+            ))
         }
     };
     non_negative(dy.wobble_rad, "dynamics.wobble_mrad")?;
@@ -489,7 +581,10 @@ fn validate(d: &Design) -> Result<(), DesignError> {
         return Err(DesignError::new("model.pump_coefficient", "must be finite"));
     }
     if m.radial_nodes < 3 {
-        return Err(DesignError::new("model.radial_nodes", "needs at least 3 nodes"));
+        return Err(DesignError::new(
+            "model.radial_nodes",
+            "needs at least 3 nodes",
+        ));
     }
     if m.strips < 4 {
         return Err(DesignError::new("model.strips", "needs at least 4 strips"));
@@ -498,7 +593,10 @@ fn validate(d: &Design) -> Result<(), DesignError> {
         return Err(DesignError::new("model.revolutions", "must be at least 1"));
     }
     if !(m.low_speed_max_rpm.is_finite() && m.low_speed_max_rpm >= PEAK_SCAN_STEP_RPM) {
-        return Err(DesignError::new("model.low_speed_max_rpm", "must be at least 10 rpm"));
+        return Err(DesignError::new(
+            "model.low_speed_max_rpm",
+            "must be at least 10 rpm",
+        ));
     }
     Ok(())
 }

@@ -4,7 +4,10 @@
 use wetclutch_engine::{speed_grid, sweep, Design, Grooves, ModelOptions, Pack, Sweep};
 
 fn design(grooves: Option<Grooves>) -> Design {
-    Design { grooves, ..Design::default() }
+    Design {
+        grooves,
+        ..Design::default()
+    }
 }
 
 fn reference_sweep(grooves: Option<Grooves>) -> Sweep {
@@ -23,13 +26,22 @@ fn sweep_invariants_hold_for_every_preset() {
         for p in &s.points {
             assert!((r_i..=r_o).contains(&p.rupture_radius_m), "{p:?}");
             assert!((0.0..=1.0).contains(&p.air_fraction_outer), "{p:?}");
-            assert!(p.torque_film_nm >= 0.0 && p.torque_two_phase_nm >= 0.0, "{p:?}");
-            assert!(p.torque_collision_nm >= 0.0 && p.torque_collision_peak_nm >= p.torque_collision_nm);
+            assert!(
+                p.torque_film_nm >= 0.0 && p.torque_two_phase_nm >= 0.0,
+                "{p:?}"
+            );
+            assert!(
+                p.torque_collision_nm >= 0.0 && p.torque_collision_peak_nm >= p.torque_collision_nm
+            );
             let sum = p.torque_film_nm + p.torque_two_phase_nm + p.torque_collision_nm;
             assert!((p.torque_total_nm - sum).abs() <= 1e-12 * sum);
             assert!(p.inlet_pressure_pa >= 0.0);
             if smooth {
-                assert!(p.rupture_radius_m <= last_re, "r_e grew at {} rpm", p.speed_rpm);
+                assert!(
+                    p.rupture_radius_m <= last_re,
+                    "r_e grew at {} rpm",
+                    p.speed_rpm
+                );
                 last_re = p.rupture_radius_m;
             }
         }
@@ -50,10 +62,19 @@ fn reference_design_behaves_as_the_paper_describes() {
     let radial = reference_sweep(Some(Grooves::radial()));
     let spiral = reference_sweep(Some(Grooves::spiral70()));
     let peak_rpm = radial.summary.peak_low_speed_rpm;
-    assert!((400.0..=1200.0).contains(&peak_rpm), "radial peak at {peak_rpm} rpm");
+    assert!(
+        (400.0..=1200.0).contains(&peak_rpm),
+        "radial peak at {peak_rpm} rpm"
+    );
     let ratio = spiral.summary.peak_low_speed_torque_nm / radial.summary.peak_low_speed_torque_nm;
-    assert!((ratio - 0.75).abs() <= 0.05, "spiral/radial peak ratio {ratio}");
-    let nc = radial.summary.critical_rubbing_rpm.expect("radial rubs below 6000 rpm");
+    assert!(
+        (ratio - 0.75).abs() <= 0.05,
+        "spiral/radial peak ratio {ratio}"
+    );
+    let nc = radial
+        .summary
+        .critical_rubbing_rpm
+        .expect("radial rubs below 6000 rpm");
     assert!((2500.0..=4500.0).contains(&nc), "radial n_c = {nc}");
     // A trailing spiral pumps oil out and raises the rubbing threshold (paper §4.4).
     assert!(spiral.summary.critical_rubbing_rpm.unwrap_or(f64::INFINITY) > nc);
@@ -62,9 +83,15 @@ fn reference_design_behaves_as_the_paper_describes() {
 #[test]
 fn doubling_radial_nodes_changes_peak_torque_by_less_than_half_a_percent() {
     for grooves in [None, Some(Grooves::radial()), Some(Grooves::spiral70())] {
-        let coarse = Pack::new(&design(grooves.clone())).unwrap().peak_low_speed().0;
+        let coarse = Pack::new(&design(grooves.clone()))
+            .unwrap()
+            .peak_low_speed()
+            .0;
         let fine = Design {
-            model: ModelOptions { radial_nodes: 401, ..ModelOptions::default() },
+            model: ModelOptions {
+                radial_nodes: 401,
+                ..ModelOptions::default()
+            },
             ..design(grooves)
         };
         let fine = Pack::new(&fine).unwrap().peak_low_speed().0;
@@ -77,10 +104,17 @@ fn doubling_strips_changes_critical_speed_by_less_than_two_percent() {
     let grid = speed_grid(2000.0, 5000.0, 100.0);
     let nc = |strips: usize| {
         let d = Design {
-            model: ModelOptions { strips, ..ModelOptions::default() },
+            model: ModelOptions {
+                strips,
+                ..ModelOptions::default()
+            },
             ..design(Some(Grooves::radial()))
         };
-        sweep(&d, &grid, &()).unwrap().summary.critical_rubbing_rpm.expect("rubs")
+        sweep(&d, &grid, &())
+            .unwrap()
+            .summary
+            .critical_rubbing_rpm
+            .expect("rubs")
     };
     let (coarse, fine) = (nc(36), nc(72));
     assert!((coarse / fine - 1.0).abs() < 0.02, "n_c {coarse} vs {fine}");
@@ -102,7 +136,10 @@ fn sweep_is_bit_identical_on_one_and_two_threads() {
     // Bit-identical, not merely equal under PartialEq's float comparison.
     for (a, b) in one.points.iter().zip(&two.points) {
         assert_eq!(a.torque_total_nm.to_bits(), b.torque_total_nm.to_bits());
-        assert_eq!(a.stability_margin_per_s.to_bits(), b.stability_margin_per_s.to_bits());
+        assert_eq!(
+            a.stability_margin_per_s.to_bits(),
+            b.stability_margin_per_s.to_bits()
+        );
     }
 }
 
@@ -110,7 +147,10 @@ fn sweep_is_bit_identical_on_one_and_two_threads() {
 fn identical_plates_are_counted_and_a_clearance_list_is_read_per_plate() {
     let base = design(Some(Grooves::radial()));
     let one = Design {
-        geometry: wetclutch_engine::Geometry { friction_plates: 1, ..base.geometry.clone() },
+        geometry: wetclutch_engine::Geometry {
+            friction_plates: 1,
+            ..base.geometry.clone()
+        },
         operation: wetclutch_engine::Operation {
             supply_flow_m3_s: base.operation.supply_flow_m3_s / 2.0,
             ..base.operation.clone()
@@ -123,7 +163,10 @@ fn identical_plates_are_counted_and_a_clearance_list_is_read_per_plate() {
     assert!((p2.torque_total_nm / (2.0 * p1.torque_total_nm) - 1.0).abs() < 1e-12);
     // An explicit list of equal clearances is the same pack.
     let listed = Design {
-        geometry: wetclutch_engine::Geometry { clearances_m: Some(vec![0.2e-3; 4]), ..base.geometry.clone() },
+        geometry: wetclutch_engine::Geometry {
+            clearances_m: Some(vec![0.2e-3; 4]),
+            ..base.geometry.clone()
+        },
         ..base.clone()
     };
     assert_eq!(Pack::new(&listed).unwrap().evaluate(700.0).unwrap(), p2);
@@ -144,25 +187,40 @@ fn invalid_designs_are_rejected_with_the_field_named() {
     let cases: Vec<(Design, &str)> = vec![
         (
             Design {
-                geometry: wetclutch_engine::Geometry { inner_radius_m: 0.1, ..Default::default() },
+                geometry: wetclutch_engine::Geometry {
+                    inner_radius_m: 0.1,
+                    ..Default::default()
+                },
                 ..Design::default()
             },
             "geometry.outer_radius_mm",
         ),
         (
             Design {
-                geometry: wetclutch_engine::Geometry { clearance_m: -1e-4, ..Default::default() },
+                geometry: wetclutch_engine::Geometry {
+                    clearance_m: -1e-4,
+                    ..Default::default()
+                },
                 ..Design::default()
             },
             "geometry.clearance_mm",
         ),
         (
-            Design { model: ModelOptions { radial_nodes: 2, ..Default::default() }, ..Design::default() },
+            Design {
+                model: ModelOptions {
+                    radial_nodes: 2,
+                    ..Default::default()
+                },
+                ..Design::default()
+            },
             "model.radial_nodes",
         ),
         (
             Design {
-                oil: wetclutch_engine::Oil { viscosity_pa_s: f64::NAN, ..Default::default() },
+                oil: wetclutch_engine::Oil {
+                    viscosity_pa_s: f64::NAN,
+                    ..Default::default()
+                },
                 ..Design::default()
             },
             "oil.viscosity_pa_s",
