@@ -1,6 +1,8 @@
 //! The squeeze-and-wedge Reynolds equation (M2) of MODEL.md §5.1:
 //!
-//!     (1/r)·d/dr( r·k_r·dp_d/dr ) = s(r),     p_d(r_i) = p_d(r_o) = 0,
+//! ```text
+//! (1/r)·d/dr( r·k_r·dp_d/dr ) = s(r),     p_d(r_i) = p_d(r_o) = 0,
+//! ```
 //!
 //! with s(r) = ∂h/∂t + ω_m·∂h/∂θ. For a strip of a rigid plate s is affine in r, s = c₀ + c₁·r,
 //! so p_d = c₀·P₁ + c₁·P_r with the two unit solutions (s ≡ 1 and s ≡ r). Only the integrals of
