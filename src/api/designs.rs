@@ -75,6 +75,7 @@ pub async fn get_design(
 #[into_params(parameter_in = Query)]
 pub struct DesignListParams {
     /// Page size, 1..=100 (default 20).
+    #[param(value_type = Option<u32>, minimum = 1, maximum = 100)]
     pub limit: Option<String>,
     /// `next_cursor` of the previous page.
     pub cursor: Option<String>,

@@ -6,5 +6,6 @@ mod helpers;
 mod jobs;
 mod load;
 mod openapi;
+mod queue;
 mod sweeps;
 mod validation;
