@@ -26,7 +26,7 @@ use tower_http::compression::CompressionLayer;
 use tower_http::cors::{AllowOrigin, CorsLayer};
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
 use tower_http::timeout::TimeoutLayer;
-use tower_http::trace::TraceLayer;
+use tower_http::trace::{DefaultOnResponse, TraceLayer};
 use utoipa::OpenApi;
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
@@ -190,12 +190,23 @@ pub fn router(state: AppState, http: &HttpConfig) -> Router {
                 .expose_headers([header::LOCATION, x_request_id.clone()]),
         );
     }
+    let trace = TraceLayer::new_for_http()
+        .make_span_with(request_span)
+        .on_response(DefaultOnResponse::new().level(tracing::Level::INFO));
     app.layer(PropagateRequestIdLayer::new(x_request_id.clone()))
-        .layer(TraceLayer::new_for_http().make_span_with(|req: &axum::http::Request<Body>| {
-            let id = req.headers().get("x-request-id").and_then(|v| v.to_str().ok()).unwrap_or("-");
-            tracing::info_span!("http", request_id = %id, method = %req.method(), path = %req.uri().path())
-        }))
+        .layer(trace)
         .layer(SetRequestIdLayer::new(x_request_id, MakeRequestUuid))
+}
+
+/// The span of one request: its id (from `x-request-id`), method and path, so every log line
+/// of the request carries them.
+fn request_span(req: &axum::http::Request<Body>) -> tracing::Span {
+    let id = req
+        .headers()
+        .get("x-request-id")
+        .and_then(|v| v.to_str().ok())
+        .unwrap_or("-");
+    tracing::info_span!("http", request_id = %id, method = %req.method(), path = %req.uri().path())
 }
 
 /// `limit` (1..=100, default 20) and `cursor` (an opaque position from `next_cursor`).

@@ -15,6 +15,8 @@ pub fn small_design() -> Value {
 pub struct TestApp {
     pub base: String,
     pub client: reqwest::Client,
+    /// The app's database (it lives as long as the TestApp).
+    pub db_url: String,
     stop: Option<tokio::sync::oneshot::Sender<()>>,
     handle: Option<tokio::task::JoinHandle<anyhow::Result<()>>>,
     _dir: TempDir,
@@ -40,6 +42,7 @@ pub async fn spawn_app_with(configure: impl FnOnce(&mut ServeConfig)) -> TestApp
     }));
     TestApp {
         base,
+        db_url,
         client: reqwest::Client::builder()
             .timeout(Duration::from_secs(60))
             .build()
@@ -110,14 +113,15 @@ impl TestApp {
             .await
     }
 
-    /// Stops the server gracefully.
-    pub async fn stop(mut self) {
+    /// Stops the server gracefully; returns its directory, so the database outlives it.
+    pub async fn stop(mut self) -> TempDir {
         if let Some(tx) = self.stop.take() {
             let _ = tx.send(());
         }
         if let Some(h) = self.handle.take() {
             let _ = tokio::time::timeout(Duration::from_secs(30), h).await;
         }
+        self._dir
     }
 }
 

@@ -3,6 +3,7 @@
 mod cli;
 mod durability;
 mod helpers;
+mod http;
 mod jobs;
 mod load;
 mod openapi;
