@@ -541,3 +541,93 @@ mod tests {
         assert_eq!(fields(&d), vec!["grooves.width_mm"]);
     }
 }
+
+#[cfg(test)]
+mod props {
+    use proptest::prelude::*;
+
+    use crate::spec::{DesignSpec, GroovesSpec, InitialProfileSpec, ProfileSpec};
+
+    /// Ordinary values, boundaries and the non-finite ones.
+    fn num(lo: f64, hi: f64) -> impl Strategy<Value = f64> {
+        prop_oneof![
+            6 => lo..hi,
+            1 => Just(0.0),
+            1 => Just(-0.0),
+            1 => Just(f64::NAN),
+            1 => Just(f64::INFINITY),
+            1 => Just(f64::NEG_INFINITY),
+            1 => any::<f64>(),
+        ]
+    }
+
+    const SECTIONS: [&str; 6] = [
+        "geometry.",
+        "grooves.",
+        "oil.",
+        "operation.",
+        "dynamics.",
+        "model.",
+    ];
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(3000))]
+
+        /// Validation never panics; a rejection names fields of the schema; an accepted design
+        /// converts to an engine design with finite, positive scales.
+        #[test]
+        fn validation_is_total_and_names_fields(
+            ri in num(0.0, 200.0), ro in num(0.0, 200.0), h in num(0.0, 2.0),
+            plates in 0u32..25, list_len in prop::option::of(0usize..50),
+            count in 0u32..250, width in num(0.0, 20.0), depth in num(0.0, 2.0), dam in num(-0.2, 1.2),
+            nodes in prop::option::of(prop::collection::vec((num(0.0, 200.0), num(-90.0, 90.0)), 0..6)),
+            nu40 in num(0.0, 100.0), nu100 in num(0.0, 100.0), temp in num(-80.0, 450.0),
+            radial_nodes in 0u32..5000, strips in 0u32..800, revolutions in 0u32..1200,
+            flow in num(0.0, 10.0), smooth in any::<bool>(),
+        ) {
+            let mut d = DesignSpec::default();
+            d.geometry.inner_radius_mm = ri;
+            d.geometry.outer_radius_mm = ro;
+            d.geometry.clearance_mm = h;
+            d.geometry.friction_plates = plates;
+            d.geometry.clearances_mm = list_len.map(|n| vec![0.2; n]);
+            d.grooves = (!smooth).then(|| GroovesSpec {
+                count,
+                width_mm: width,
+                depth_mm: depth,
+                dam_ratio: dam,
+                profile: ProfileSpec {
+                    initial: nodes.map_or(InitialProfileSpec::Radial, |n| {
+                        InitialProfileSpec::Nodes(n.into_iter().map(|(r, t)| [r, t]).collect())
+                    }),
+                    offsets_deg: [0.0; 4],
+                },
+            });
+            d.oil.nu40_mm2_s = nu40;
+            d.oil.nu100_mm2_s = nu100;
+            d.oil.temperature_c = temp;
+            d.model.radial_nodes = radial_nodes;
+            d.model.strips = strips;
+            d.model.revolutions = revolutions;
+            d.operation.supply_flow_l_min = flow;
+            match d.to_engine() {
+                Ok(e) => {
+                    prop_assert!(e.geometry.inner_radius_m > 0.0);
+                    prop_assert!(e.geometry.outer_radius_m > e.geometry.inner_radius_m);
+                    prop_assert!(e.geometry.clearance_m > 0.0 && e.geometry.clearance_m.is_finite());
+                    prop_assert!(e.oil.viscosity_pa_s > 0.0 && e.oil.viscosity_pa_s.is_finite());
+                    prop_assert!(e.oil.density_kg_m3 > 0.0 && e.oil.density_kg_m3.is_finite());
+                    prop_assert!(e.operation.supply_flow_m3_s > 0.0);
+                    prop_assert!((3..=4001).contains(&e.model.radial_nodes));
+                }
+                Err(errors) => {
+                    prop_assert!(!errors.is_empty());
+                    for err in errors {
+                        prop_assert!(SECTIONS.iter().any(|s| err.field.starts_with(s)), "{}", err);
+                        prop_assert!(!err.message.is_empty());
+                    }
+                }
+            }
+        }
+    }
+}
