@@ -14,8 +14,17 @@ struct Cli {
     /// Log filter (tracing EnvFilter syntax), e.g. `info` or `wetclutch=debug`.
     #[arg(long, env = "WETCLUTCH_LOG", default_value = "info", global = true)]
     log: String,
+    /// Log line format: `text` for people, `json` (one object per line) for log collectors.
+    #[arg(long, env = "WETCLUTCH_LOG_FORMAT", value_enum, default_value_t = LogFormat::Text, global = true)]
+    log_format: LogFormat,
     #[command(subcommand)]
     command: Command,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum LogFormat {
+    Text,
+    Json,
 }
 
 #[derive(Subcommand)]
@@ -30,11 +39,21 @@ enum Command {
 
 fn main() {
     let cli = Cli::parse();
-    tracing_subscriber::fmt()
-        .with_env_filter(EnvFilter::try_new(&cli.log).unwrap_or_else(|_| EnvFilter::new("info")))
-        .with_writer(std::io::stderr)
-        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
-        .init();
+    let filter = EnvFilter::try_new(&cli.log).unwrap_or_else(|_| EnvFilter::new("info"));
+    let logs = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr);
+    match cli.log_format {
+        LogFormat::Text => logs
+            .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
+            .init(),
+        // Span fields (request_id, job_id) are flattened into each line's object.
+        LogFormat::Json => logs
+            .json()
+            .flatten_event(true)
+            .with_current_span(true)
+            .init(),
+    }
     let code = match cli.command {
         Command::Serve(cfg) => serve(cfg),
         Command::Sweep(args) => match wetclutch::cli::run_sweep(&args) {

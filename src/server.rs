@@ -8,9 +8,11 @@ use std::time::Duration;
 use anyhow::Context;
 use tokio::sync::watch;
 
+use crate::api::auth::{is_public_listen, ApiTokens};
+use crate::api::limits::Limits;
 use crate::api::{self, AppState, HttpConfig};
 use crate::jobs::worker::{WorkerConfig, WorkerPool};
-use crate::jobs::Executors;
+use crate::jobs::{prune, Executors};
 use crate::store::Store;
 
 fn default_workers() -> usize {
@@ -30,7 +32,7 @@ pub struct ServeConfig {
         default_value = "sqlite://wetclutch.db"
     )]
     pub database: String,
-    /// Number of job workers (default: number of cores).
+    /// Number of job workers (default: number of cores; 0: serve the API only).
     #[arg(long, env = "WETCLUTCH_WORKERS", default_value_t = default_workers())]
     pub workers: usize,
     /// Seconds running jobs may take to finish at shutdown before they are released.
@@ -48,6 +50,27 @@ pub struct ServeConfig {
     /// Seconds before a request without a response is answered 408.
     #[arg(long, env = "WETCLUTCH_REQUEST_TIMEOUT_S", default_value_t = 30)]
     pub request_timeout_s: u64,
+    /// Bearer token required on every /v1 route (repeatable; the environment variable takes a
+    /// comma-separated list). Without tokens the service only binds loopback addresses.
+    #[arg(
+        long = "api-token",
+        env = "WETCLUTCH_API_TOKENS",
+        value_delimiter = ',',
+        hide_env_values = true
+    )]
+    pub api_tokens: Vec<String>,
+    /// Allow binding a non-loopback address without API tokens (anyone who can reach it may use it).
+    #[arg(long, env = "WETCLUTCH_INSECURE_PUBLIC")]
+    pub insecure_public: bool,
+    /// Queued jobs at which new submissions are answered 429 with Retry-After.
+    #[arg(long, env = "WETCLUTCH_MAX_QUEUED", default_value_t = 1000, value_parser = clap::value_parser!(i64).range(1..))]
+    pub max_queued: i64,
+    /// Seconds one POST /v1/evaluate may compute before it is answered 504.
+    #[arg(long, env = "WETCLUTCH_EVALUATE_TIMEOUT_S", default_value_t = 10, value_parser = clap::value_parser!(u64).range(1..))]
+    pub evaluate_timeout_s: u64,
+    /// Delete finished jobs and their results this many days after they finished (default: keep forever).
+    #[arg(long, env = "WETCLUTCH_RETAIN_DAYS", value_parser = clap::value_parser!(u32).range(1..))]
+    pub retain_days: Option<u32>,
 }
 
 impl ServeConfig {
@@ -62,6 +85,11 @@ impl ServeConfig {
             max_attempts: 3,
             cors_origins: vec![],
             request_timeout_s: 30,
+            api_tokens: vec![],
+            insecure_public: false,
+            max_queued: 1000,
+            evaluate_timeout_s: 10,
+            retain_days: None,
         }
     }
 }
@@ -80,11 +108,19 @@ impl Application {
     /// Opens the database (running migrations), reaps leases left by a crash, starts the
     /// workers and binds the listener.
     pub async fn build(cfg: &ServeConfig) -> anyhow::Result<Application> {
+        let tokens = ApiTokens::new(&cfg.api_tokens);
+        if !tokens.is_enabled() && !cfg.insecure_public && is_public_listen(&cfg.listen) {
+            anyhow::bail!(
+                "refusing to listen on {} without API tokens: anyone who can reach it could use the service. \
+                 Give --api-token (or WETCLUTCH_API_TOKENS), listen on 127.0.0.1, or pass --insecure-public",
+                cfg.listen
+            );
+        }
         let store = Store::open(&cfg.database, 8)
             .await
             .with_context(|| format!("opening {}", cfg.database))?;
         let workers = WorkerConfig {
-            workers: cfg.workers.max(1),
+            workers: cfg.workers,
             lease: Duration::from_secs(cfg.lease_s.max(1)),
             shutdown_grace: Duration::from_secs(cfg.shutdown_grace_s),
             reap_interval: Duration::from_secs(cfg.lease_s.clamp(1, 5)),
@@ -98,7 +134,15 @@ impl Application {
             shutdown: shutdown_rx,
             max_attempts: cfg.max_attempts,
             events_poll: Duration::from_millis(200),
+            limits: Limits::new(
+                cfg.max_queued,
+                Duration::from_secs(cfg.evaluate_timeout_s.max(1)),
+                default_workers(),
+            ),
         };
+        if let Some(days) = cfg.retain_days {
+            prune::spawn(store.clone(), days, shutdown.subscribe());
+        }
         let http = HttpConfig {
             cors_origins: cfg
                 .cors_origins
@@ -107,6 +151,7 @@ impl Application {
                 .filter(|s| !s.is_empty())
                 .collect(),
             request_timeout: Duration::from_secs(cfg.request_timeout_s.max(1)),
+            tokens,
         };
         let router = api::router(state, &http);
         let listener = tokio::net::TcpListener::bind(&cfg.listen)

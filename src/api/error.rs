@@ -67,6 +67,15 @@ pub enum ApiError {
     /// The database is busy, locked or full: 503.
     #[error("unavailable: {0}")]
     Unavailable(String),
+    /// The job queue holds `max_queued` jobs: 429 with `Retry-After`.
+    #[error("the job queue is full ({max_queued} queued)")]
+    QueueFull { max_queued: i64, retry_after_s: u64 },
+    /// A compute budget is exhausted for now (every evaluation slot busy): 503 with `Retry-After`.
+    #[error("busy: {0}")]
+    Busy(String),
+    /// A synchronous computation overran its time budget: 504.
+    #[error("timed out: {0}")]
+    Timeout(String),
     #[error("internal error: {0}")]
     Internal(String),
 }
@@ -102,6 +111,17 @@ impl ApiError {
                 StatusCode::SERVICE_UNAVAILABLE,
                 "unavailable",
                 "Service unavailable",
+            ),
+            ApiError::QueueFull { .. } => (
+                StatusCode::TOO_MANY_REQUESTS,
+                "queue-full",
+                "Job queue full",
+            ),
+            ApiError::Busy(_) => (StatusCode::SERVICE_UNAVAILABLE, "busy", "Busy"),
+            ApiError::Timeout(_) => (
+                StatusCode::GATEWAY_TIMEOUT,
+                "timeout",
+                "Computation timed out",
             ),
             ApiError::Internal(_) => (
                 StatusCode::INTERNAL_SERVER_ERROR,
@@ -146,6 +166,11 @@ pub fn problem_response(
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
         let (status, slug, title) = self.parts();
+        let retry_after = match &self {
+            ApiError::QueueFull { retry_after_s, .. } => Some(*retry_after_s),
+            ApiError::Unavailable(_) | ApiError::Busy(_) => Some(1),
+            _ => None,
+        };
         let (detail, errors) = match self {
             ApiError::BadRequest { detail, errors } => (Some(detail), errors),
             ApiError::Invalid(errors) => {
@@ -168,6 +193,16 @@ impl IntoResponse for ApiError {
                     vec![],
                 )
             }
+            ApiError::QueueFull {
+                max_queued,
+                retry_after_s,
+            } => (
+                Some(format!(
+                    "{max_queued} jobs are queued (--max-queued); retry in {retry_after_s} s"
+                )),
+                vec![],
+            ),
+            ApiError::Busy(d) | ApiError::Timeout(d) => (Some(d), vec![]),
             ApiError::Internal(d) => {
                 tracing::error!(detail = %d, "internal error");
                 (None, vec![])
@@ -180,9 +215,9 @@ impl IntoResponse for ApiError {
             detail,
             errors.into_iter().map(ProblemField::from).collect(),
         );
-        if status == StatusCode::SERVICE_UNAVAILABLE {
+        if let Some(s) = retry_after {
             resp.headers_mut()
-                .insert(header::RETRY_AFTER, HeaderValue::from_static("1"));
+                .insert(header::RETRY_AFTER, HeaderValue::from(s));
         }
         resp
     }

@@ -16,7 +16,8 @@ use crate::report::PointRecord;
 use crate::spec::validate::limits::MAX_SPEED_RPM;
 use crate::spec::FieldError;
 
-/// Evaluates the pack at one speed (MODEL.md §5.3, §6) and answers with the point.
+/// Evaluates the pack at one speed (MODEL.md §5.3, §6) and answers with the point. The engine
+/// runs on a blocking thread under the evaluation budget (`--evaluate-timeout-s`).
 #[utoipa::path(post, path = "/v1/evaluate", tag = "sweeps", request_body = EvaluateRequest,
     responses(
         (status = 200, body = EvaluateResponse),
@@ -49,13 +50,15 @@ pub async fn evaluate(
         }
         (Err(e), _) => return Err(e),
     };
-    let result = tokio::task::spawn_blocking(move || {
-        std::panic::catch_unwind(AssertUnwindSafe(|| {
-            wetclutch_engine::evaluate_speed(&design, rpm)
-        }))
-    })
-    .await
-    .map_err(|e| ApiError::Internal(format!("evaluation task: {e}")))?;
+    let result = state
+        .limits
+        .run_evaluation(move || {
+            std::panic::catch_unwind(AssertUnwindSafe(|| {
+                wetclutch_engine::evaluate_speed(&design, rpm)
+            }))
+        })
+        .await?;
+    super::metrics::metrics().add_engine_evaluations(1);
     match result {
         Ok(Ok(p)) => {
             let point = PointRecord::from(&p);

@@ -35,6 +35,7 @@ pub async fn get_job(
         .get_job(&id)
         .await?
         .ok_or_else(|| ApiError::NotFound(format!("job `{id}`")))?;
+    let row = super::integrity::checked(&state, row).await?;
     Ok(Json(JobView::from(&row)))
 }
 

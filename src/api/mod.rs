@@ -1,13 +1,17 @@
 //! The HTTP API (axum 0.8): routes under `/v1`, RFC 9457 errors, OpenAPI 3.1 generated from
 //! the handlers (utoipa), served at `/openapi.json` with a Scalar docs page at `/docs`.
 
+pub mod auth;
 pub mod design_source;
 pub mod designs;
 pub mod error;
 pub mod evaluate;
 pub mod extract;
 pub mod health;
+pub mod integrity;
 pub mod jobs;
+pub mod limits;
+pub mod metrics;
 pub mod presets;
 pub mod sweeps;
 pub mod views;
@@ -49,6 +53,8 @@ pub struct AppState {
     pub max_attempts: i64,
     /// How often an event stream looks for changes.
     pub events_poll: Duration,
+    /// Queue bound and compute budgets.
+    pub limits: limits::Limits,
 }
 
 /// HTTP-layer settings.
@@ -57,6 +63,8 @@ pub struct HttpConfig {
     /// Allowed CORS origins; empty: no CORS headers at all.
     pub cors_origins: Vec<String>,
     pub request_timeout: Duration,
+    /// Bearer tokens of the `/v1` routes; empty: no access control.
+    pub tokens: auth::ApiTokens,
 }
 
 #[derive(OpenApi)]
@@ -97,7 +105,16 @@ fn api_router() -> OpenApiRouter<AppState> {
 
 /// The OpenAPI document, as generated from the handlers.
 pub fn openapi() -> utoipa::openapi::OpenApi {
-    api_router().split_for_parts().1
+    let mut doc = api_router().split_for_parts().1;
+    document_hardening(&mut doc);
+    doc
+}
+
+/// Adds what the handlers' annotations do not state: the bearer scheme with its 401s, and the
+/// 429/503/504 answers of the budgets.
+fn document_hardening(doc: &mut utoipa::openapi::OpenApi) {
+    auth::document_security(doc);
+    limits::document_limits(doc);
 }
 
 /// The document as committed in `openapi/openapi.json` (pretty JSON, trailing newline).
@@ -147,7 +164,8 @@ async fn not_found() -> ApiError {
 
 /// The complete application router with every layer.
 pub fn router(state: AppState, http: &HttpConfig) -> Router {
-    let (router, doc) = api_router().split_for_parts();
+    let (router, mut doc) = api_router().split_for_parts();
+    document_hardening(&mut doc);
     let doc_json = openapi_json();
     let x_request_id = HeaderName::from_static("x-request-id");
     let mut app = router
@@ -159,7 +177,12 @@ pub fn router(state: AppState, http: &HttpConfig) -> Router {
             }),
         )
         .merge(Scalar::with_url("/docs", doc))
+        .route("/metrics", axum::routing::get(metrics::serve_metrics))
         .fallback(not_found)
+        .layer(axum::middleware::from_fn_with_state(
+            state.clone(),
+            limits::queue_guard,
+        ))
         .with_state(state)
         .layer(DefaultBodyLimit::max(BODY_LIMIT_BYTES))
         .layer(tower_http::limit::RequestBodyLimitLayer::new(
@@ -171,7 +194,13 @@ pub fn router(state: AppState, http: &HttpConfig) -> Router {
         ))
         // Outside the layers that answer on their own (413, 408), inside compression.
         .layer(axum::middleware::from_fn(problem_for_bare_errors))
-        .layer(CompressionLayer::new());
+        .layer(axum::middleware::from_fn_with_state(
+            http.tokens.clone(),
+            auth::require_token,
+        ))
+        .layer(CompressionLayer::new())
+        .layer(axum::middleware::from_fn(metrics::record))
+        .layer(axum::middleware::from_fn(scope_request_id));
     if !http.cors_origins.is_empty() {
         let origins: Vec<HeaderValue> = http
             .cors_origins
@@ -207,6 +236,20 @@ fn request_span(req: &axum::http::Request<Body>) -> tracing::Span {
         .and_then(|v| v.to_str().ok())
         .unwrap_or("-");
     tracing::info_span!("http", request_id = %id, method = %req.method(), path = %req.uri().path())
+}
+
+/// Runs the request with its `x-request-id` in [`crate::store::jobs::REQUEST_ID`], so a job it
+/// creates stores the id and the job's log lines can be linked to the request.
+async fn scope_request_id(req: Request, next: Next) -> Response {
+    let id = req
+        .headers()
+        .get("x-request-id")
+        .and_then(|v| v.to_str().ok())
+        .unwrap_or("-")
+        .to_string();
+    crate::store::jobs::REQUEST_ID
+        .scope(id, next.run(req))
+        .await
 }
 
 /// `limit` (1..=100, default 20) and `cursor` (an opaque position from `next_cursor`).

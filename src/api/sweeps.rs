@@ -57,6 +57,7 @@ pub async fn create_sweep(
         req.step_rpm,
         req.speeds_rpm.as_deref(),
     );
+    let points = speeds.as_ref().map_or(0, |s| s.speeds().len());
     let resolved = resolve(&state, req.design, req.design_id, req.preset).await;
     let design = resolved.and_then(|r| to_engine(&r.design).map(|d| (r, d)));
     let (resolved, engine_design) = match (design, speeds) {
@@ -68,6 +69,7 @@ pub async fn create_sweep(
         (Ok(_), Err(errs)) => return Err(ApiError::Invalid(errs)),
         (Err(e), _) => return Err(e),
     };
+    super::limits::check_grid_budget(&resolved.design, points)?;
     let stored = SweepJobRequest {
         preset: resolved.preset,
         design_id: resolved.design_id.clone(),
@@ -153,10 +155,14 @@ async fn load(state: &AppState, id: &str) -> ApiResult<(SweepJobRequest, SweepRe
             job.state.as_str()
         )));
     }
-    let report =
-        state.store.get_sweep_report(id).await?.ok_or_else(|| {
-            ApiError::Internal(format!("succeeded sweep {id} has no stored results"))
-        })?;
+    if let Some(problem) = state.store.sweep_results_problem(id).await? {
+        return Err(ApiError::Conflict(format!("sweep `{id}`: {problem}")));
+    }
+    let report = state
+        .store
+        .get_sweep_report(id)
+        .await?
+        .ok_or_else(|| ApiError::Conflict(format!("sweep `{id}` has no stored results")))?;
     let request = state.store.get_job_request(id).await?.unwrap_or_default();
     let request: SweepJobRequest = serde_json::from_str(&request)
         .map_err(|e| ApiError::Internal(format!("sweep request: {e}")))?;

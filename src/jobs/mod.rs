@@ -5,6 +5,7 @@
 //! [`JobExecutor`] (how to run the request, and how to write its results, in their own table,
 //! inside the success transaction) and registering it in [`Executors`].
 
+pub mod prune;
 pub mod queue;
 pub mod sweep;
 pub mod worker;

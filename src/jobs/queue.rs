@@ -26,6 +26,8 @@ pub struct Claimed {
     pub attempt: i64,
     pub max_attempts: i64,
     pub owner: String,
+    /// The `x-request-id` of the submission, for the job's log lines.
+    pub request_id: Option<String>,
 }
 
 /// Claims the next queued job among `kinds`, leasing it to `owner` for `lease_ms`.
@@ -43,7 +45,7 @@ pub async fn claim(
          WHERE seq = (SELECT seq FROM jobs WHERE state = 'queued' AND kind IN (SELECT value FROM json_each(?)) \
                       ORDER BY priority DESC, seq LIMIT 1) \
            AND state = 'queued' \
-         RETURNING id, kind, request, attempt, max_attempts"
+         RETURNING id, kind, request, attempt, max_attempts, request_id"
     ))
     .bind(owner)
     .bind(now_ms() + lease_ms)
@@ -58,6 +60,7 @@ pub async fn claim(
         attempt: row.try_get("attempt")?,
         max_attempts: row.try_get("max_attempts")?,
         owner: owner.to_string(),
+        request_id: row.try_get("request_id")?,
     };
     sqlx::query(&format!(
         "INSERT INTO job_attempts (job_id, attempt, worker, started_at) VALUES (?, ?, ?, {NOW}) \

@@ -54,6 +54,7 @@ pub struct ProgressObserver<'a>(pub &'a Progress);
 
 impl SweepObserver for ProgressObserver<'_> {
     fn point_done(&self, done: usize, total: usize) {
+        crate::api::metrics::metrics().add_engine_evaluations(1);
         self.0.point_done(done, total);
     }
     fn cancelled(&self) -> bool {

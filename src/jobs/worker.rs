@@ -94,7 +94,8 @@ impl WorkerPool {
             stop: stop_rx,
             abort: abort_rx,
         };
-        let workers = (0..cfg.workers.max(1))
+        // Zero workers is an API-only process: jobs wait for a pool elsewhere on the database.
+        let workers = (0..cfg.workers)
             .map(|i| {
                 let owner = format!("{}:{}:{i}", std::process::id(), &process[..12]);
                 let ctx = ctx.clone();
@@ -103,7 +104,7 @@ impl WorkerPool {
             .collect();
         let reaper = tokio::spawn(reaper_loop(ctx));
         info!(
-            workers = cfg.workers.max(1),
+            workers = cfg.workers,
             lease_s = cfg.lease.as_secs_f64(),
             "worker pool started"
         );
@@ -181,7 +182,8 @@ async fn worker_loop(ctx: Ctx, owner: String) {
         .await
         {
             Ok(Some(job)) => {
-                let span = tracing::info_span!("job", job_id = %job.id, kind = %job.kind, attempt = job.attempt);
+                let span = tracing::info_span!("job", job_id = %job.id, kind = %job.kind, attempt = job.attempt,
+                    request_id = job.request_id.as_deref().unwrap_or("-"));
                 run_job(&ctx, job).instrument(span).await;
                 continue;
             }
@@ -264,6 +266,9 @@ async fn run_job(ctx: &Ctx, job: Claimed) {
             }
         }
     };
+    if let Ok((_, outcome)) = &verdict {
+        crate::api::metrics::metrics().record_job(&job.kind, outcome, elapsed_s);
+    }
     match verdict {
         Ok((true, outcome)) => info!(outcome, elapsed_s, "job finished"),
         Ok((false, outcome)) => warn!(

@@ -99,6 +99,13 @@ pub(crate) fn job_from_row(row: &sqlx::sqlite::SqliteRow) -> StoreResult<JobRow>
     })
 }
 
+tokio::task_local! {
+    /// The `x-request-id` of the HTTP request being served, set by the API's middleware.
+    /// [`Store::enqueue`] stores it with the job, so every kind of job carries the id of the
+    /// request that created it without each handler passing it along.
+    pub static REQUEST_ID: String;
+}
+
 /// A job to enqueue.
 #[derive(Debug, Clone)]
 pub struct NewJob<'a> {
@@ -148,8 +155,8 @@ impl Store {
         let id = uuid::Uuid::now_v7().to_string();
         let row = sqlx::query(&format!(
             "INSERT INTO jobs (id, kind, state, priority, request, design_id, max_attempts, idempotency_key, \
-                               created_at, updated_at, progress_message) \
-             VALUES (?, ?, 'queued', ?, ?, ?, ?, ?, {NOW}, {NOW}, 'queued') \
+                               created_at, updated_at, progress_message, request_id) \
+             VALUES (?, ?, 'queued', ?, ?, ?, ?, ?, {NOW}, {NOW}, 'queued', ?) \
              ON CONFLICT (idempotency_key) DO NOTHING RETURNING {JOB_COLUMNS}"
         ))
         .bind(&id)
@@ -159,6 +166,7 @@ impl Store {
         .bind(job.design_id)
         .bind(job.max_attempts)
         .bind(job.idempotency_key)
+        .bind(REQUEST_ID.try_with(String::clone).ok())
         .fetch_optional(self.writer())
         .await?;
         if let Some(row) = row {

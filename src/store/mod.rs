@@ -6,6 +6,7 @@
 
 pub mod designs;
 pub mod jobs;
+pub mod maintenance;
 pub mod sweeps;
 
 use std::str::FromStr;
@@ -34,6 +35,9 @@ pub enum StoreError {
     Migrate(#[from] sqlx::migrate::MigrateError),
     #[error("stored data is corrupt: {0}")]
     Corrupt(String),
+    /// The database records migrations this binary does not know.
+    #[error("{0}")]
+    NewerSchema(String),
 }
 
 impl StoreError {
@@ -83,6 +87,7 @@ impl Store {
             .acquire_timeout(Duration::from_secs(10))
             .connect_with(base.clone())
             .await?;
+        maintenance::check_not_newer(&write).await?;
         sqlx::migrate!("./migrations").run(&write).await?;
         let read = SqlitePoolOptions::new()
             .max_connections(read_connections.max(1))

@@ -2,6 +2,7 @@
 
 mod cli;
 mod durability;
+mod hardening;
 mod helpers;
 mod http;
 mod jobs;
