@@ -5,6 +5,7 @@
 //! [`JobExecutor`] (how to run the request, and how to write its results, in their own table,
 //! inside the success transaction) and registering it in [`Executors`].
 
+pub mod optimization;
 pub mod prune;
 pub mod queue;
 pub mod sweep;
@@ -27,6 +28,9 @@ pub struct Progress {
     done: AtomicUsize,
     total: AtomicUsize,
     message: Mutex<String>,
+    /// Progress of a job not counted in speed points (an optimisation): a fraction in [0, 1]
+    /// that replaces `done / total` and the speed-point wording of the message.
+    fraction: Mutex<Option<f64>>,
     /// The user asked to cancel (set by the heartbeat from `jobs.cancel_requested`).
     cancel: AtomicBool,
     /// The worker must stop without a verdict (shutdown past its grace, or the lease was lost).
@@ -49,8 +53,24 @@ impl Progress {
         }
     }
 
+    /// Reports progress as a fraction with its message. Reports from parallel threads may
+    /// arrive out of order, so the fraction never goes back.
+    pub fn set_fraction(&self, fraction: f64, msg: &str) {
+        if let Ok(mut f) = self.fraction.lock() {
+            let next = fraction.clamp(0.0, 1.0);
+            if f.is_none_or(|prev| next >= prev) {
+                *f = Some(next);
+                self.set_message(msg);
+            }
+        }
+    }
+
     /// Fraction in [0, 1] and a human-readable message.
     pub fn snapshot(&self) -> (f64, String) {
+        if let Some(fraction) = self.fraction.lock().ok().and_then(|f| *f) {
+            let msg = self.message.lock().map(|m| m.clone()).unwrap_or_default();
+            return (fraction, msg);
+        }
         let done = self.done.load(Ordering::Relaxed);
         let total = self.total.load(Ordering::Relaxed);
         let fraction = if total == 0 {
@@ -155,6 +175,7 @@ impl Executors {
     pub fn standard() -> Self {
         let mut e = Executors::default();
         e.register(Arc::new(sweep::SweepExecutor));
+        e.register(Arc::new(optimization::OptimizationExecutor));
         e
     }
 

@@ -7,6 +7,7 @@
 pub mod designs;
 pub mod jobs;
 pub mod maintenance;
+pub mod optimizations;
 pub mod sweeps;
 
 use std::str::FromStr;

@@ -1,0 +1,192 @@
+//! Results of `optimization` jobs: a row with the summary, knee, comparison and rendered
+//! CSV/SVG, and one row per pipeline stage with its JSON artefacts, so each retrieval route
+//! reads only what it serves.
+
+use sqlx::{Row, SqliteConnection};
+
+use super::{Store, StoreError, StoreResult, NOW};
+use crate::report::pareto::{Artefacts, OptimizationSummary};
+
+/// Writes an optimisation's artefacts inside the caller's transaction. A retried job
+/// overwrites the results of an earlier attempt (the stages go with them by cascade).
+pub async fn write_optimization_results(
+    conn: &mut SqliteConnection,
+    job_id: &str,
+    attempt: i64,
+    a: &Artefacts,
+) -> StoreResult<()> {
+    sqlx::query("DELETE FROM optimization_results WHERE job_id = ?")
+        .bind(job_id)
+        .execute(&mut *conn)
+        .await?;
+    let summary =
+        serde_json::to_string(&a.summary).map_err(|e| StoreError::Corrupt(e.to_string()))?;
+    sqlx::query(&format!(
+        "INSERT INTO optimization_results (job_id, attempt, strategy, mode, seed, true_evaluations, \
+             stage_count, summary, knee, comparison, pareto_csv, pareto_svg, comparison_svg, created_at) \
+         VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, {NOW})"
+    ))
+    .bind(job_id)
+    .bind(attempt)
+    .bind(&a.summary.strategy)
+    .bind(&a.summary.mode)
+    // SQLite integers are signed 64-bit: the seed is stored by its bits.
+    .bind(a.summary.seed as i64)
+    .bind(a.summary.true_evaluations as i64)
+    .bind(a.stages.len() as i64)
+    .bind(summary)
+    .bind(&a.knee_json)
+    .bind(&a.comparison_json)
+    .bind(&a.pareto_csv)
+    .bind(&a.pareto_svg)
+    .bind(&a.comparison_svg)
+    .execute(&mut *conn)
+    .await?;
+    for (idx, s) in a.stages.iter().enumerate() {
+        sqlx::query(
+            "INSERT INTO optimization_stages (job_id, idx, name, variables, samples, screened_out, \
+                 sensitivity, surrogate, pareto, history, hypervolume_reference, scalarised, knee) \
+             VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+        )
+        .bind(job_id)
+        .bind(idx as i64)
+        .bind(&s.name)
+        .bind(&s.variables_json)
+        .bind(&s.samples_json)
+        .bind(s.screened_out as i64)
+        .bind(&s.sensitivity_json)
+        .bind(&s.surrogate_json)
+        .bind(&s.pareto_json)
+        .bind(&s.history_json)
+        .bind(&s.hypervolume_reference_json)
+        .bind(&s.scalarised_json)
+        .bind(s.knee as i64)
+        .execute(&mut *conn)
+        .await?;
+    }
+    Ok(())
+}
+
+/// A stored artefact of the whole run.
+#[derive(Debug, Clone, Copy)]
+pub enum RunArtefact {
+    Knee,
+    Comparison,
+    ParetoCsv,
+    ParetoSvg,
+    ComparisonSvg,
+}
+
+impl RunArtefact {
+    fn column(self) -> &'static str {
+        match self {
+            RunArtefact::Knee => "knee",
+            RunArtefact::Comparison => "comparison",
+            RunArtefact::ParetoCsv => "pareto_csv",
+            RunArtefact::ParetoSvg => "pareto_svg",
+            RunArtefact::ComparisonSvg => "comparison_svg",
+        }
+    }
+}
+
+/// A stored JSON artefact of each stage.
+#[derive(Debug, Clone, Copy)]
+pub enum StageArtefact {
+    Samples,
+    Sensitivity,
+    Pareto,
+    History,
+}
+
+/// One stage's requested artefact with the stage's identity, JSON parsed.
+#[derive(Debug, Clone)]
+pub struct StageRow {
+    pub name: String,
+    pub variables: serde_json::Value,
+    pub screened_out: i64,
+    pub knee: i64,
+    /// The requested artefact.
+    pub value: serde_json::Value,
+    /// Pareto only: the hypervolume reference and the scalarised optima.
+    pub extra: Option<(serde_json::Value, serde_json::Value)>,
+}
+
+fn parse(text: &str, what: &str) -> StoreResult<serde_json::Value> {
+    serde_json::from_str(text).map_err(|e| StoreError::Corrupt(format!("{what}: {e}")))
+}
+
+impl Store {
+    /// The stored summary, or `None` if the job has no results (yet).
+    pub async fn get_optimization_summary(
+        &self,
+        job_id: &str,
+    ) -> StoreResult<Option<OptimizationSummary>> {
+        let row = sqlx::query("SELECT summary FROM optimization_results WHERE job_id = ?")
+            .bind(job_id)
+            .fetch_optional(self.reader())
+            .await?;
+        row.map(|r| {
+            let text: String = r.try_get("summary")?;
+            serde_json::from_str(&text)
+                .map_err(|e| StoreError::Corrupt(format!("optimisation summary: {e}")))
+        })
+        .transpose()
+    }
+
+    /// One stored artefact of the run as text.
+    pub async fn get_optimization_artefact(
+        &self,
+        job_id: &str,
+        what: RunArtefact,
+    ) -> StoreResult<Option<String>> {
+        let row = sqlx::query(&format!(
+            "SELECT {} AS v FROM optimization_results WHERE job_id = ?",
+            what.column()
+        ))
+        .bind(job_id)
+        .fetch_optional(self.reader())
+        .await?;
+        row.map(|r| r.try_get::<String, _>("v").map_err(StoreError::from))
+            .transpose()
+    }
+
+    /// One artefact of every stage, in run order.
+    pub async fn get_optimization_stages(
+        &self,
+        job_id: &str,
+        what: StageArtefact,
+    ) -> StoreResult<Vec<StageRow>> {
+        let column = match what {
+            StageArtefact::Samples => "samples",
+            StageArtefact::Sensitivity => "sensitivity",
+            StageArtefact::Pareto => "pareto",
+            StageArtefact::History => "history",
+        };
+        let rows = sqlx::query(&format!(
+            "SELECT name, variables, screened_out, knee, hypervolume_reference, scalarised, \
+                 {column} AS v FROM optimization_stages WHERE job_id = ? ORDER BY idx"
+        ))
+        .bind(job_id)
+        .fetch_all(self.reader())
+        .await?;
+        rows.iter()
+            .map(|r| {
+                let extra = match what {
+                    StageArtefact::Pareto => Some((
+                        parse(&r.try_get::<String, _>("hypervolume_reference")?, column)?,
+                        parse(&r.try_get::<String, _>("scalarised")?, column)?,
+                    )),
+                    _ => None,
+                };
+                Ok(StageRow {
+                    name: r.try_get("name")?,
+                    variables: parse(&r.try_get::<String, _>("variables")?, "variables")?,
+                    screened_out: r.try_get("screened_out")?,
+                    knee: r.try_get("knee")?,
+                    value: parse(&r.try_get::<String, _>("v")?, column)?,
+                    extra,
+                })
+            })
+            .collect()
+    }
+}
