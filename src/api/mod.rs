@@ -12,6 +12,7 @@ pub mod integrity;
 pub mod jobs;
 pub mod limits;
 pub mod metrics;
+pub mod optimizations;
 pub mod presets;
 pub mod sweeps;
 pub mod views;
@@ -79,6 +80,7 @@ pub struct HttpConfig {
         (name = "designs", description = "Presets and stored designs"),
         (name = "sweeps", description = "Speed sweeps and single-speed evaluation"),
         (name = "jobs", description = "Durable jobs of every kind"),
+        (name = "optimizations", description = "Groove optimisation jobs (MODEL.md §7) and their stored artefacts"),
     ),
     components(schemas(error::Problem, error::ProblemField))
 )]
@@ -101,6 +103,17 @@ fn api_router() -> OpenApiRouter<AppState> {
         .routes(routes!(jobs::get_job))
         .routes(routes!(jobs::cancel_job))
         .routes(routes!(jobs::job_events))
+        .routes(routes!(optimizations::create_optimization))
+        .routes(routes!(optimizations::get_optimization))
+        .routes(routes!(optimizations::get_samples))
+        .routes(routes!(optimizations::get_sensitivity))
+        .routes(routes!(optimizations::get_pareto))
+        .routes(routes!(optimizations::get_pareto_csv))
+        .routes(routes!(optimizations::get_pareto_svg))
+        .routes(routes!(optimizations::get_history))
+        .routes(routes!(optimizations::get_comparison))
+        .routes(routes!(optimizations::get_comparison_svg))
+        .routes(routes!(optimizations::save_front_design))
 }
 
 /// The OpenAPI document, as generated from the handlers.

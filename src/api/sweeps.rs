@@ -106,14 +106,19 @@ pub async fn create_sweep(
     Ok(accepted(&row, replayed))
 }
 
-fn key_conflict() -> ApiError {
+pub(crate) fn key_conflict() -> ApiError {
     ApiError::invalid_field(
         "Idempotency-Key",
         "was already used for a different request",
     )
 }
 
-async fn replay(state: &AppState, id: String, kind: &str, request: &str) -> ApiResult<Response> {
+pub(crate) async fn replay(
+    state: &AppState,
+    id: String,
+    kind: &str,
+    request: &str,
+) -> ApiResult<Response> {
     let row = state
         .store
         .get_job(&id)
@@ -126,7 +131,7 @@ async fn replay(state: &AppState, id: String, kind: &str, request: &str) -> ApiR
     Ok(accepted(&row, true))
 }
 
-fn accepted(row: &crate::store::jobs::JobRow, replayed: bool) -> Response {
+pub(crate) fn accepted(row: &crate::store::jobs::JobRow, replayed: bool) -> Response {
     let view = JobView::from(row);
     let mut resp = (StatusCode::ACCEPTED, Json(view)).into_response();
     if let Ok(v) = HeaderValue::from_str(&format!("/v1/jobs/{}", row.id)) {

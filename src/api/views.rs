@@ -117,7 +117,7 @@ pub struct JobLinks {
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct JobView {
     pub id: String,
-    /// `sweep` (more kinds may follow).
+    /// `sweep` or `optimization`.
     pub kind: String,
     pub state: JobState,
     pub progress: ProgressView,
@@ -145,6 +145,11 @@ impl From<&JobRow> for JobView {
                 Some(format!("/v1/sweeps/{}", r.id)),
                 Some(format!("/v1/sweeps/{}/curve.csv", r.id)),
                 Some(format!("/v1/sweeps/{}/curve.svg", r.id)),
+            ),
+            ("optimization", true) => (
+                Some(format!("/v1/optimizations/{}", r.id)),
+                Some(format!("/v1/optimizations/{}/pareto.csv", r.id)),
+                Some(format!("/v1/optimizations/{}/pareto.svg", r.id)),
             ),
             _ => (None, None, None),
         };

@@ -1,0 +1,518 @@
+//! Optimisation jobs (MODEL.md §7): submission, the stored artefacts of every stage, and saving
+//! a front design as a stored design. An optimisation's id is its job's id.
+
+use axum::extract::{Path, State};
+use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
+use axum::response::{IntoResponse, Response};
+use axum::Json;
+use serde::{Deserialize, Serialize};
+use serde_json::{json, Value};
+use utoipa::ToSchema;
+
+use super::design_source::{engine_check, resolve, to_engine};
+use super::error::{ApiError, ApiResult, Problem};
+use super::extract::ApiJson;
+use super::sweeps::{accepted, idempotency_key, key_conflict, replay};
+use super::views::DesignView;
+use super::AppState;
+use crate::jobs::optimization::{
+    BoundsSpec, ConstraintsSpec, IslandsSpec, ModeSpec, ObjectivesSpec, OptimizationJobRequest,
+    OptimizationSettings, StrategySpec, KIND,
+};
+use crate::report::pareto::OptimizationSummary;
+use crate::spec::{DesignSpec, GroovesSpec, InitialProfileSpec, Preset, ProfileSpec};
+use crate::store::jobs::{Enqueued, JobState, NewJob};
+use crate::store::optimizations::{RunArtefact, StageArtefact, StageRow};
+
+/// `POST /v1/optimizations`: a base design (inline, stored or preset; default: the reference
+/// design) whose grooves are optimised, and the pipeline settings. Every field is optional.
+///
+/// Budget limits (422 naming the field): samples 10…1000 (surrogate mode; ignored in direct
+/// mode), population 4…500, generations 1…1000, population × generations ≤ 200 000 in surrogate
+/// mode (surrogate evaluations) and ≤ 20 000 in direct mode (true-model evaluations), islands
+/// 1…16.
+#[derive(Debug, Clone, Default, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct OptimizationRequestBody {
+    /// The base design (geometry, oil, operation, dynamics, model options).
+    pub design: Option<DesignSpec>,
+    /// Id of a stored base design.
+    pub design_id: Option<String>,
+    /// A preset base design.
+    pub preset: Option<Preset>,
+    pub bounds: Option<BoundsSpec>,
+    pub constraints: Option<ConstraintsSpec>,
+    pub objectives: Option<ObjectivesSpec>,
+    /// Default `sequential`.
+    pub strategy: Option<StrategySpec>,
+    /// Default `surrogate`.
+    pub mode: Option<ModeSpec>,
+    /// Latin-hypercube samples per stage, 10…1000 (default 150); true-model evaluations.
+    #[schema(minimum = 10, maximum = 1000)]
+    pub samples: Option<u32>,
+    /// NSGA-II population, 4…500 (default 100).
+    #[schema(minimum = 4, maximum = 500)]
+    pub population: Option<u32>,
+    /// NSGA-II generations, 1…1000 (default 200); population × generations ≤ 200 000
+    /// (surrogate mode) or ≤ 20 000 (direct mode).
+    #[schema(minimum = 1, maximum = 1000)]
+    pub generations: Option<u32>,
+    /// Seed of every random choice (default 1): the same request and seed give the same numbers.
+    pub seed: Option<u64>,
+    pub islands: Option<IslandsSpec>,
+}
+
+impl OptimizationRequestBody {
+    fn settings(&self) -> OptimizationSettings {
+        let d = OptimizationSettings::default();
+        OptimizationSettings {
+            bounds: self.bounds.unwrap_or(d.bounds),
+            constraints: self.constraints.unwrap_or(d.constraints),
+            objectives: self.objectives.unwrap_or(d.objectives),
+            strategy: self.strategy.unwrap_or(d.strategy),
+            mode: self.mode.unwrap_or(d.mode),
+            samples: self.samples.unwrap_or(d.samples),
+            population: self.population.unwrap_or(d.population),
+            generations: self.generations.unwrap_or(d.generations),
+            seed: self.seed.unwrap_or(d.seed),
+            islands: self.islands.unwrap_or(d.islands),
+        }
+    }
+}
+
+/// Links to every artefact of an optimisation.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct OptimizationLinks {
+    #[serde(rename = "self")]
+    pub self_: String,
+    pub job: String,
+    pub samples: String,
+    pub sensitivity: String,
+    pub pareto: String,
+    pub pareto_csv: String,
+    pub pareto_svg: String,
+    pub history: String,
+    pub comparison: String,
+    pub comparison_svg: String,
+    /// POST here to save the knee as a stored design.
+    pub save_knee: String,
+}
+
+/// A finished optimisation: settings, per-stage summary with surrogate quality, the knee
+/// design with its true metrics, the comparison in brief, and links to the full artefacts.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct OptimizationView {
+    pub id: String,
+    pub state: JobState,
+    #[serde(flatten)]
+    pub summary: OptimizationSummary,
+    pub links: OptimizationLinks,
+}
+
+/// Queues an optimisation. Answers 202 with the job and `Location: /v1/jobs/{id}`; a repeated
+/// `Idempotency-Key` with the same request answers with the existing job.
+#[utoipa::path(post, path = "/v1/optimizations", tag = "optimizations",
+    request_body = OptimizationRequestBody,
+    params(("Idempotency-Key" = Option<String>, Header, description = "Repeat-safe submission key")),
+    responses(
+        (status = 202, body = super::views::JobView, headers(("Location" = String, description = "/v1/jobs/{id}"))),
+        (status = 400, body = Problem, content_type = "application/problem+json"),
+        (status = 413, body = Problem, content_type = "application/problem+json"),
+        (status = 415, body = Problem, content_type = "application/problem+json"),
+        (status = 422, body = Problem, content_type = "application/problem+json",
+            description = "Invalid field or budget limit exceeded (samples ≤ 1000, population ≤ 500, generations ≤ 1000, population × generations ≤ 200 000 in surrogate mode and ≤ 20 000 in direct mode)"),
+    ))]
+pub async fn create_optimization(
+    State(state): State<AppState>,
+    headers: HeaderMap,
+    ApiJson(req): ApiJson<OptimizationRequestBody>,
+) -> ApiResult<Response> {
+    let key = idempotency_key(&headers)?;
+    let settings = req.settings();
+    let resolved = match resolve(&state, req.design, req.design_id, req.preset).await {
+        Ok(r) => r,
+        Err(ApiError::Invalid(mut errs)) => {
+            errs.extend(settings.validate());
+            return Err(ApiError::Invalid(errs));
+        }
+        Err(e) => return Err(e),
+    };
+    let engine_design = match to_engine(&resolved.design) {
+        Ok(d) => d,
+        Err(ApiError::Invalid(mut errs)) => {
+            errs.extend(settings.validate());
+            return Err(ApiError::Invalid(errs));
+        }
+        Err(e) => return Err(e),
+    };
+    let settings_errors = settings.validate();
+    if !settings_errors.is_empty() {
+        return Err(ApiError::Invalid(settings_errors));
+    }
+    let stored = OptimizationJobRequest {
+        preset: resolved.preset,
+        design_id: resolved.design_id.clone(),
+        design: resolved.design,
+        settings,
+    };
+    let request = serde_json::to_string(&stored).map_err(|e| ApiError::Internal(e.to_string()))?;
+    if let Some(k) = &key {
+        if let Some(existing) = state.store.find_by_idempotency_key(k).await? {
+            return replay(&state, existing, KIND, &request).await;
+        }
+    }
+    engine_check(engine_design.clone()).await?;
+    // The pipeline's own checks (bounds, the base design's pack) on a blocking thread.
+    let check_settings = stored.settings.clone();
+    tokio::task::spawn_blocking(move || check_settings.to_pipeline(engine_design).map(|_| ()))
+        .await
+        .map_err(|e| ApiError::Internal(e.to_string()))?
+        .map_err(ApiError::Invalid)?;
+    let new = NewJob {
+        kind: KIND,
+        request: &request,
+        design_id: resolved.design_id.as_deref(),
+        priority: 0,
+        max_attempts: state.max_attempts,
+        idempotency_key: key.as_deref(),
+    };
+    let (row, replayed) = match state.store.enqueue(&new).await? {
+        Enqueued::Created(row) => {
+            state.notify.notify_one();
+            (row, false)
+        }
+        Enqueued::Replayed(row) => (row, true),
+        Enqueued::KeyConflict(_) => return Err(key_conflict()),
+    };
+    Ok(accepted(&row, replayed))
+}
+
+/// The job of a succeeded optimisation: 404 if there is no such optimisation, 409 (naming the
+/// state) until it has succeeded.
+async fn succeeded(state: &AppState, id: &str) -> ApiResult<JobState> {
+    let job = state
+        .store
+        .get_job(id)
+        .await?
+        .filter(|j| j.kind == KIND)
+        .ok_or_else(|| ApiError::NotFound(format!("optimisation `{id}`")))?;
+    if job.state != JobState::Succeeded {
+        return Err(ApiError::Conflict(format!(
+            "optimisation `{id}` is {}; its results exist once it has succeeded",
+            job.state.as_str()
+        )));
+    }
+    Ok(job.state)
+}
+
+fn missing(id: &str) -> ApiError {
+    ApiError::Internal(format!("succeeded optimisation {id} has no stored results"))
+}
+
+async fn run_artefact(state: &AppState, id: &str, what: RunArtefact) -> ApiResult<String> {
+    succeeded(state, id).await?;
+    state
+        .store
+        .get_optimization_artefact(id, what)
+        .await?
+        .ok_or_else(|| missing(id))
+}
+
+async fn stages(state: &AppState, id: &str, what: StageArtefact) -> ApiResult<Vec<StageRow>> {
+    succeeded(state, id).await?;
+    let rows = state.store.get_optimization_stages(id, what).await?;
+    if rows.is_empty() {
+        return Err(missing(id));
+    }
+    Ok(rows)
+}
+
+fn links(id: &str) -> OptimizationLinks {
+    let base = format!("/v1/optimizations/{id}");
+    OptimizationLinks {
+        job: format!("/v1/jobs/{id}"),
+        samples: format!("{base}/samples"),
+        sensitivity: format!("{base}/sensitivity"),
+        pareto: format!("{base}/pareto"),
+        pareto_csv: format!("{base}/pareto.csv"),
+        pareto_svg: format!("{base}/pareto.svg"),
+        history: format!("{base}/history"),
+        comparison: format!("{base}/comparison"),
+        comparison_svg: format!("{base}/comparison.svg"),
+        save_knee: String::new(),
+        self_: base,
+    }
+}
+
+/// Summary of a finished optimisation: per stage the front size, screened-out samples and
+/// surrogate quality (cross-validated R², RMSE), the knee design with its variables and true
+/// metrics, the comparison in brief, true-model evaluations spent, and links.
+#[utoipa::path(get, path = "/v1/optimizations/{id}", tag = "optimizations",
+    params(("id" = String, Path, description = "Optimisation (job) id")),
+    responses(
+        (status = 200, body = OptimizationView),
+        (status = 404, body = Problem, content_type = "application/problem+json"),
+        (status = 409, body = Problem, content_type = "application/problem+json", description = "Not succeeded (yet); the detail names the state"),
+    ))]
+pub async fn get_optimization(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> ApiResult<Json<OptimizationView>> {
+    let job_state = succeeded(&state, &id).await?;
+    let summary = state
+        .store
+        .get_optimization_summary(&id)
+        .await?
+        .ok_or_else(|| missing(&id))?;
+    let mut links = links(&id);
+    links.save_knee = format!(
+        "/v1/optimizations/{id}/pareto/{}/design",
+        summary.knee.index
+    );
+    Ok(Json(OptimizationView {
+        id,
+        state: job_state,
+        summary,
+        links,
+    }))
+}
+
+fn stage_list(id: &str, rows: Vec<StageRow>, key: &str) -> Value {
+    let stages: Vec<Value> = rows
+        .into_iter()
+        .map(|r| {
+            let mut v = json!({"stage": r.name, "variables": r.variables});
+            v[key] = r.value;
+            if key == "samples" {
+                v["screened_out"] = json!(r.screened_out);
+            }
+            if let Some((reference, scalarised)) = r.extra {
+                v["knee"] = json!(r.knee);
+                v["hypervolume_reference"] = reference;
+                v["scalarised"] = scalarised;
+            }
+            v
+        })
+        .collect();
+    json!({"id": id, "stages": stages})
+}
+
+/// The Latin-hypercube samples of every stage with their true-model metrics (empty in direct
+/// mode) and the number screened out by geometry.
+#[utoipa::path(get, path = "/v1/optimizations/{id}/samples", tag = "optimizations",
+    params(("id" = String, Path, description = "Optimisation (job) id")),
+    responses(
+        (status = 200, body = Object, description = "`{id, stages: [{stage, variables, samples: [{variables, metrics, error}], screened_out}]}`"),
+        (status = 404, body = Problem, content_type = "application/problem+json"),
+        (status = 409, body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn get_samples(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> ApiResult<Json<Value>> {
+    let rows = stages(&state, &id, StageArtefact::Samples).await?;
+    Ok(Json(stage_list(&id, rows, "samples")))
+}
+
+/// Sensitivity of each objective to each variable of every stage: standardised regression
+/// coefficients and Spearman rank correlations (null in direct mode).
+#[utoipa::path(get, path = "/v1/optimizations/{id}/sensitivity", tag = "optimizations",
+    params(("id" = String, Path, description = "Optimisation (job) id")),
+    responses(
+        (status = 200, body = Object, description = "`{id, stages: [{stage, variables, sensitivity: {variables, objectives, src, spearman, linear_r2}}]}`"),
+        (status = 404, body = Problem, content_type = "application/problem+json"),
+        (status = 409, body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn get_sensitivity(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> ApiResult<Json<Value>> {
+    let rows = stages(&state, &id, StageArtefact::Sensitivity).await?;
+    Ok(Json(stage_list(&id, rows, "sensitivity")))
+}
+
+/// The verified Pareto front of every stage: variables, true metrics (objectives, constraints,
+/// n_c, mean power loss), surrogate objectives and relative error (null in direct mode), rank
+/// and crowding (null: infinite, an end of the front); plus the knee index, the hypervolume
+/// reference and the island-GA optima of the scalarisations.
+#[utoipa::path(get, path = "/v1/optimizations/{id}/pareto", tag = "optimizations",
+    params(("id" = String, Path, description = "Optimisation (job) id")),
+    responses(
+        (status = 200, body = Object, description = "`{id, stages: [{stage, variables, pareto: [...], knee, hypervolume_reference, scalarised}]}`"),
+        (status = 404, body = Problem, content_type = "application/problem+json"),
+        (status = 409, body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn get_pareto(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> ApiResult<Json<Value>> {
+    let rows = stages(&state, &id, StageArtefact::Pareto).await?;
+    Ok(Json(stage_list(&id, rows, "pareto")))
+}
+
+/// Per NSGA-II generation of every stage: evaluations, feasible designs, front size and
+/// hypervolume.
+#[utoipa::path(get, path = "/v1/optimizations/{id}/history", tag = "optimizations",
+    params(("id" = String, Path, description = "Optimisation (job) id")),
+    responses(
+        (status = 200, body = Object, description = "`{id, stages: [{stage, variables, history: [{generation, evaluations, feasible, front_size, hypervolume}]}]}`"),
+        (status = 404, body = Problem, content_type = "application/problem+json"),
+        (status = 409, body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn get_history(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> ApiResult<Json<Value>> {
+    let rows = stages(&state, &id, StageArtefact::History).await?;
+    Ok(Json(stage_list(&id, rows, "history")))
+}
+
+/// The knee design's sweep against `radial`, `spiral70` and five random feasible samples
+/// (paper Table 4, Figure 12): metrics, curves and the % change of the optimum against each.
+#[utoipa::path(get, path = "/v1/optimizations/{id}/comparison", tag = "optimizations",
+    params(("id" = String, Path, description = "Optimisation (job) id")),
+    responses(
+        (status = 200, body = Object, description = "`{id, comparison: [{label, variables, metrics, curve: [{speed_rpm, torque_total_nm, torque_viscous_nm, torque_collision_nm}], optimum_change_pct}]}`, `optimum` first"),
+        (status = 404, body = Problem, content_type = "application/problem+json"),
+        (status = 409, body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn get_comparison(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> ApiResult<Json<Value>> {
+    let text = run_artefact(&state, &id, RunArtefact::Comparison).await?;
+    let comparison: Value = serde_json::from_str(&text)
+        .map_err(|e| ApiError::Internal(format!("stored comparison: {e}")))?;
+    Ok(Json(json!({"id": id, "comparison": comparison})))
+}
+
+fn text_response(body: String, content_type: &'static str, filename: Option<String>) -> Response {
+    let mut resp = ([(header::CONTENT_TYPE, content_type)], body).into_response();
+    if let Some(v) =
+        filename.and_then(|f| HeaderValue::from_str(&format!("attachment; filename=\"{f}\"")).ok())
+    {
+        resp.headers_mut().insert(header::CONTENT_DISPOSITION, v);
+    }
+    resp
+}
+
+/// Every stage's front as CSV, one row per design in the order of `/pareto`: stage, index, the
+/// eight variables, true and surrogate T_s and T_high with relative errors (empty in direct
+/// mode), constraint values, rank, crowding (`inf` at the ends), n_c (empty if none), mean
+/// power loss, feasible.
+#[utoipa::path(get, path = "/v1/optimizations/{id}/pareto.csv", tag = "optimizations",
+    params(("id" = String, Path, description = "Optimisation (job) id")),
+    responses(
+        (status = 200, body = String, content_type = "text/csv"),
+        (status = 404, body = Problem, content_type = "application/problem+json"),
+        (status = 409, body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn get_pareto_csv(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> ApiResult<Response> {
+    let csv = run_artefact(&state, &id, RunArtefact::ParetoCsv).await?;
+    Ok(text_response(
+        csv,
+        "text/csv; charset=utf-8",
+        Some(format!("pareto-{id}.csv")),
+    ))
+}
+
+/// The final front as points (T_s against T_high) with the stage's feasible samples, `radial`,
+/// `spiral70` and the knee marked.
+#[utoipa::path(get, path = "/v1/optimizations/{id}/pareto.svg", tag = "optimizations",
+    params(("id" = String, Path, description = "Optimisation (job) id")),
+    responses(
+        (status = 200, body = String, content_type = "image/svg+xml"),
+        (status = 404, body = Problem, content_type = "application/problem+json"),
+        (status = 409, body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn get_pareto_svg(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> ApiResult<Response> {
+    let svg = run_artefact(&state, &id, RunArtefact::ParetoSvg).await?;
+    Ok(text_response(svg, "image/svg+xml", None))
+}
+
+/// Total drag torque against speed of the optimum, `radial`, `spiral70` and the random
+/// feasible designs.
+#[utoipa::path(get, path = "/v1/optimizations/{id}/comparison.svg", tag = "optimizations",
+    params(("id" = String, Path, description = "Optimisation (job) id")),
+    responses(
+        (status = 200, body = String, content_type = "image/svg+xml"),
+        (status = 404, body = Problem, content_type = "application/problem+json"),
+        (status = 409, body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn get_comparison_svg(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> ApiResult<Response> {
+    let svg = run_artefact(&state, &id, RunArtefact::ComparisonSvg).await?;
+    Ok(text_response(svg, "image/svg+xml", None))
+}
+
+/// The base design with the grooves of an eight-variable vector (MODEL.md §7 units), the
+/// initial profile of the base and the objectives' low-speed scan, so that a sweep of the
+/// saved design reproduces the stored T_s.
+fn front_design(req: &OptimizationJobRequest, x: [f64; 8]) -> DesignSpec {
+    let mut design = req.design.clone();
+    let initial = design
+        .grooves
+        .as_ref()
+        .map_or(InitialProfileSpec::Radial, |g| g.profile.initial.clone());
+    design.grooves = Some(GroovesSpec {
+        count: x[0].round().max(1.0) as u32,
+        depth_mm: x[1],
+        width_mm: x[2],
+        dam_ratio: x[3],
+        profile: ProfileSpec {
+            initial,
+            offsets_deg: [x[4], x[5], x[6], x[7]],
+        },
+    });
+    design.model.low_speed_max_rpm = req.settings.objectives.low_speed_max_rpm;
+    design
+}
+
+/// Saves design `k` of the final stage's front (the base design with that groove) as a stored
+/// design, which can then be swept with `POST /v1/sweeps {"design_id": …}`.
+#[utoipa::path(post, path = "/v1/optimizations/{id}/pareto/{k}/design", tag = "optimizations",
+    params(
+        ("id" = String, Path, description = "Optimisation (job) id"),
+        ("k" = usize, Path, description = "Index in the final stage's front (0-based)"),
+    ),
+    responses(
+        (status = 201, body = DesignView, headers(("Location" = String, description = "/v1/designs/{id}"))),
+        (status = 404, body = Problem, content_type = "application/problem+json", description = "No such optimisation, or k out of range"),
+        (status = 409, body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn save_front_design(
+    State(state): State<AppState>,
+    Path((id, k)): Path<(String, String)>,
+) -> ApiResult<(StatusCode, HeaderMap, Json<DesignView>)> {
+    let rows = stages(&state, &id, StageArtefact::Pareto).await?;
+    let front = rows.last().map(|r| &r.value).ok_or_else(|| missing(&id))?;
+    let out_of_range = || ApiError::NotFound(format!("front design `{k}` of optimisation `{id}`"));
+    let index: usize = k.parse().map_err(|_| out_of_range())?;
+    let entry = front.get(index).ok_or_else(out_of_range)?;
+    let x: [f64; 8] = serde_json::from_value(entry["variables"].clone())
+        .map_err(|e| ApiError::Internal(format!("stored front variables: {e}")))?;
+    let request = state
+        .store
+        .get_job_request(&id)
+        .await?
+        .ok_or_else(|| missing(&id))?;
+    let request: OptimizationJobRequest = serde_json::from_str(&request)
+        .map_err(|e| ApiError::Internal(format!("optimisation request: {e}")))?;
+    let design = front_design(&request, x);
+    engine_check(to_engine(&design)?).await?;
+    let name = format!("optimisation {id} front design {index}");
+    let row = state.store.insert_design(Some(&name), &design).await?;
+    let mut headers = HeaderMap::new();
+    if let Ok(v) = HeaderValue::from_str(&format!("/v1/designs/{}", row.id)) {
+        headers.insert(header::LOCATION, v);
+    }
+    Ok((StatusCode::CREATED, headers, Json(row.into())))
+}
