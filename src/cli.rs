@@ -1,4 +1,7 @@
 //! `wetclutch sweep`: one sweep of a preset or a design file, written to stdout as CSV or JSON.
+//! [`optimize`]: `wetclutch optimize`.
+
+pub mod optimize;
 
 use std::path::PathBuf;
 

@@ -33,6 +33,8 @@ enum Command {
     Serve(wetclutch::server::ServeConfig),
     /// Sweep one design over a speed range and print the curve (CSV or JSON) on stdout.
     Sweep(wetclutch::cli::SweepArgs),
+    /// Optimise the grooves of a design (MODEL.md §7) and print the result (JSON or Pareto CSV).
+    Optimize(wetclutch::cli::optimize::OptimizeArgs),
     /// Print the OpenAPI document on stdout.
     Openapi,
 }
@@ -79,12 +81,37 @@ fn main() {
                 e.exit_code()
             }
         },
+        Command::Optimize(args) => emit(wetclutch::cli::optimize::run_optimize(&args)),
         Command::Openapi => {
             print!("{}", wetclutch::api::openapi_json());
             0
         }
     };
     std::process::exit(code);
+}
+
+/// Writes a command's output to stdout, or its error to stderr; returns the exit code.
+fn emit(result: Result<String, wetclutch::cli::CliError>) -> i32 {
+    use std::io::Write;
+    match result {
+        Ok(out) => {
+            let mut stdout = std::io::stdout().lock();
+            match stdout.write_all(out.as_bytes()).and_then(|_| stdout.flush()) {
+                Ok(()) => 0,
+                Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => 0,
+                Err(e) => {
+                    eprintln!("error: writing the output: {e}");
+                    1
+                }
+            }
+        }
+        Err(e) => {
+            for line in e.lines() {
+                eprintln!("{line}");
+            }
+            e.exit_code()
+        }
+    }
 }
 
 fn serve(cfg: wetclutch::server::ServeConfig) -> i32 {

@@ -1,0 +1,164 @@
+//! `wetclutch optimize`: the groove optimisation of MODEL.md §7 run locally, with the same
+//! request schema and validation as `POST /v1/optimizations`. The result goes to stdout (the
+//! whole `OptimizationResult` as JSON, or the Pareto CSV), progress to stderr as log lines.
+
+use std::path::PathBuf;
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use wetclutch_design::{PipelineError, PipelineObserver};
+
+use super::{CliError, Format};
+use crate::jobs::optimization::{
+    pipeline_field_error, ModeSpec, OptimizationSettings, StrategySpec,
+};
+use crate::report::pareto::pareto_csv;
+use crate::spec::{parse_design_json, FieldError, Preset};
+
+/// Arguments of `wetclutch optimize`; every flag is also a `WETCLUTCH_*` environment variable.
+#[derive(Debug, Clone, clap::Args)]
+pub struct OptimizeArgs {
+    /// Base design preset: smooth, radial or spiral70 (default: the reference design, radial).
+    #[arg(long, env = "WETCLUTCH_PRESET", conflicts_with = "design")]
+    pub preset: Option<Preset>,
+    /// Base design JSON file (the API's `design` object; missing fields take the reference values).
+    #[arg(long, env = "WETCLUTCH_DESIGN")]
+    pub design: Option<PathBuf>,
+    /// sequential (structure, then profile) or joint (all eight variables).
+    #[arg(long, env = "WETCLUTCH_STRATEGY", value_enum, default_value_t = Strategy::Sequential)]
+    pub strategy: Strategy,
+    /// surrogate (LHS → surrogate → NSGA-II → verification) or direct (NSGA-II on the true model).
+    #[arg(long, env = "WETCLUTCH_MODE", value_enum, default_value_t = Mode::Surrogate)]
+    pub mode: Mode,
+    /// Latin-hypercube samples per stage (10..=1000; surrogate mode).
+    #[arg(long, env = "WETCLUTCH_SAMPLES", default_value_t = 150)]
+    pub samples: u32,
+    /// NSGA-II population (4..=500).
+    #[arg(long, env = "WETCLUTCH_POPULATION", default_value_t = 100)]
+    pub population: u32,
+    /// NSGA-II generations (1..=1000; population × generations ≤ 200000 surrogate, ≤ 20000 direct).
+    #[arg(long, env = "WETCLUTCH_GENERATIONS", default_value_t = 200)]
+    pub generations: u32,
+    /// Seed of every random choice.
+    #[arg(long, env = "WETCLUTCH_SEED", default_value_t = 1)]
+    pub seed: u64,
+    /// json: the whole result with every artefact; csv: the Pareto fronts.
+    #[arg(long, env = "WETCLUTCH_FORMAT", value_enum, default_value_t = Format::Json)]
+    pub format: Format,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Strategy {
+    Sequential,
+    Joint,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Mode {
+    Surrogate,
+    Direct,
+}
+
+/// Settings fields that are command-line flags are named as flags in errors.
+fn flag_name(e: FieldError) -> FieldError {
+    match e.field.as_str() {
+        "samples" | "population" | "generations" | "seed" | "strategy" | "mode" => FieldError {
+            field: format!("--{}", e.field),
+            message: e.message,
+        },
+        _ => e,
+    }
+}
+
+/// Logs progress to stderr at most every two seconds, and at every change of step.
+struct StderrProgress {
+    last: Mutex<(Instant, String)>,
+}
+
+impl PipelineObserver for StderrProgress {
+    fn progress(&self, fraction: f64, message: &str) {
+        let Ok(mut last) = self.last.lock() else {
+            return;
+        };
+        // The step is the message up to its counter ("structure samples: 3 of 40 …").
+        let step = message.split(':').next().unwrap_or(message).to_string();
+        if last.0.elapsed() >= Duration::from_secs(2) || step != last.1 {
+            tracing::info!(percent = (100.0 * fraction).round() as u32, "{message}");
+            *last = (Instant::now(), step);
+        }
+    }
+}
+
+/// Runs the optimisation and renders it.
+pub fn run_optimize(args: &OptimizeArgs) -> Result<String, CliError> {
+    let (spec, source_name) = match (&args.design, args.preset) {
+        (Some(path), _) => {
+            let text = std::fs::read_to_string(path).map_err(|error| CliError::Read {
+                path: path.display().to_string(),
+                error,
+            })?;
+            let name = format!("design file {}", path.display());
+            let spec = parse_design_json(&text).map_err(|e| CliError::Invalid {
+                source_name: name.clone(),
+                errors: vec![e],
+            })?;
+            (spec, name)
+        }
+        (None, Some(p)) => (p.design(), format!("preset {p}")),
+        (None, None) => (Preset::Radial.design(), "reference design".to_string()),
+    };
+    let settings = OptimizationSettings {
+        strategy: match args.strategy {
+            Strategy::Sequential => StrategySpec::Sequential,
+            Strategy::Joint => StrategySpec::Joint,
+        },
+        mode: match args.mode {
+            Mode::Surrogate => ModeSpec::Surrogate,
+            Mode::Direct => ModeSpec::Direct,
+        },
+        samples: args.samples,
+        population: args.population,
+        generations: args.generations,
+        seed: args.seed,
+        ..OptimizationSettings::default()
+    };
+    let invalid = |errors: Vec<FieldError>| CliError::Invalid {
+        source_name: format!("optimisation of the {source_name}"),
+        errors: errors.into_iter().map(flag_name).collect(),
+    };
+    let base = spec.to_engine().map_err(|errs| {
+        let mut errs: Vec<FieldError> = errs.into_iter().map(|e| e.prefixed("design")).collect();
+        errs.extend(settings.validate());
+        invalid(errs)
+    })?;
+    let request = settings.to_pipeline(base).map_err(invalid)?;
+    tracing::info!(
+        strategy = ?request.strategy,
+        mode = ?request.mode,
+        samples = request.samples,
+        population = request.population,
+        generations = request.generations,
+        seed = request.seed,
+        "optimisation started"
+    );
+    let observer = StderrProgress {
+        last: Mutex::new((Instant::now(), String::new())),
+    };
+    let result = wetclutch_design::optimize(&request, &observer).map_err(|e| match e {
+        PipelineError::Invalid { .. } => invalid(vec![pipeline_field_error(&e)]),
+        other => CliError::Engine(other.to_string()),
+    })?;
+    tracing::info!(
+        true_evaluations = result.true_evaluations,
+        "optimisation finished"
+    );
+    Ok(match args.format {
+        Format::Csv => pareto_csv(&result),
+        Format::Json => {
+            let mut s = serde_json::to_string_pretty(&result)
+                .map_err(|e| CliError::Engine(e.to_string()))?;
+            s.push('\n');
+            s
+        }
+    })
+}
