@@ -8,6 +8,7 @@ mod http;
 mod jobs;
 mod load;
 mod openapi;
+mod optimizations;
 mod queue;
 mod sweeps;
 mod validation;

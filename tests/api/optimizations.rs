@@ -1,0 +1,663 @@
+//! Optimisation jobs over HTTP: a small run end to end with every artefact route checked for
+//! consistency, saving a front design and sweeping it, 404/409, a table of bad requests
+//! (budget limits included), cancellation of a running optimisation, and `wetclutch optimize`.
+
+use std::process::Command;
+use std::time::Duration;
+
+use serde_json::{json, Value};
+use wetclutch::report::pareto::pareto_csv_header;
+
+use crate::helpers::{spawn_app, TestApp};
+
+/// A coarse model so that a small optimisation runs in seconds in the dev profile.
+fn coarse_design() -> Value {
+    json!({"model": {"radial_nodes": 61, "strips": 12, "revolutions": 12}})
+}
+
+const GENERATIONS: u64 = 12;
+
+fn small_optimisation() -> Value {
+    json!({
+        "design": coarse_design(),
+        "strategy": "sequential",
+        "mode": "surrogate",
+        "samples": 40,
+        "population": 16,
+        "generations": GENERATIONS,
+        "seed": 7
+    })
+}
+
+async fn submit(app: &TestApp, body: &Value, key: Option<&str>) -> reqwest::Response {
+    let mut req = app.client.post(app.url("/v1/optimizations")).json(body);
+    if let Some(k) = key {
+        req = req.header("Idempotency-Key", k);
+    }
+    req.send().await.expect("POST /v1/optimizations")
+}
+
+async fn get_text(app: &TestApp, path: &str, content_type: &str) -> String {
+    let resp = app.get(path).await;
+    assert_eq!(resp.status(), 200, "GET {path}");
+    let ct = resp
+        .headers()
+        .get("content-type")
+        .and_then(|v| v.to_str().ok())
+        .unwrap_or("")
+        .to_string();
+    assert!(ct.starts_with(content_type), "GET {path}: {ct}");
+    resp.text().await.expect("body")
+}
+
+async fn problem(resp: reqwest::Response, status: u16) -> Value {
+    assert_eq!(resp.status(), status);
+    let ct = resp
+        .headers()
+        .get("content-type")
+        .and_then(|v| v.to_str().ok())
+        .unwrap_or("")
+        .to_string();
+    assert!(ct.starts_with("application/problem+json"), "{ct}");
+    resp.json().await.expect("problem json")
+}
+
+/// The SVG is well-formed XML with an `svg` root.
+fn assert_svg(text: &str) {
+    let doc = roxmltree::Document::parse(text).expect("SVG parses as XML");
+    assert_eq!(doc.root_element().tag_name().name(), "svg");
+}
+
+/// A CSV cell as a number (`None` for an empty cell; `inf` parses as infinity).
+fn num(cell: &str) -> Option<f64> {
+    (!cell.is_empty()).then(|| cell.parse().expect("number"))
+}
+
+/// A JSON number, `None` for null.
+fn jnum(v: &Value) -> Option<f64> {
+    v.as_f64()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_small_optimisation_completes_and_every_artefact_agrees() {
+    let app = spawn_app().await;
+    let body = small_optimisation();
+    let resp = submit(&app, &body, Some("opt-e2e")).await;
+    assert_eq!(resp.status(), 202);
+    let location = resp.headers()["location"].to_str().unwrap().to_string();
+    let job: Value = resp.json().await.unwrap();
+    let id = job["id"].as_str().unwrap().to_string();
+    assert_eq!(location, format!("/v1/jobs/{id}"));
+    assert_eq!(job["kind"], "optimization");
+
+    // Before it has succeeded: 409 naming the state.
+    let p = problem(app.get(&format!("/v1/optimizations/{id}")).await, 409).await;
+    let detail = p["detail"].as_str().unwrap();
+    assert!(
+        detail.contains("queued") || detail.contains("running"),
+        "{detail}"
+    );
+
+    let done = app
+        .wait_job(&id, Duration::from_secs(240), crate::helpers::is_terminal)
+        .await;
+    assert_eq!(done["state"], "succeeded", "{done}");
+    assert_eq!(done["progress"]["fraction"], 1.0);
+    assert_eq!(done["links"]["result"], format!("/v1/optimizations/{id}"));
+
+    // The same key and body replay the job.
+    let again = submit(&app, &body, Some("opt-e2e")).await;
+    assert_eq!(again.status(), 202);
+    assert_eq!(again.headers()["idempotent-replayed"], "true");
+    assert_eq!(again.json::<Value>().await.unwrap()["id"], id.as_str());
+
+    // Summary.
+    let s = app.get_json(&format!("/v1/optimizations/{id}")).await;
+    assert_eq!(s["state"], "succeeded");
+    assert_eq!(s["strategy"], "sequential");
+    assert_eq!(s["mode"], "surrogate");
+    assert_eq!(s["seed"], 7);
+    let stages = s["stages"].as_array().unwrap();
+    assert_eq!(stages.len(), 2);
+    assert_eq!(stages[0]["name"], "structure");
+    assert_eq!(stages[1]["name"], "profile");
+    for st in stages {
+        assert_eq!(st["samples"], 40);
+        assert!(st["front_size"].as_u64().unwrap() >= 1);
+        let fits = st["surrogate"].as_array().unwrap();
+        assert_eq!(fits.len(), 2);
+        for f in fits {
+            assert!(f["cv_r2"].as_f64().unwrap().is_finite());
+            assert!(f["cv_rmse"].as_f64().unwrap() >= 0.0);
+        }
+    }
+    let knee = &s["knee"];
+    assert_eq!(knee["stage"], "profile");
+    assert!(knee["metrics"]["feasible"].as_bool().unwrap());
+    let knee_index = knee["index"].as_u64().unwrap() as usize;
+    assert!(knee_index < stages[1]["front_size"].as_u64().unwrap() as usize);
+    assert!(s["true_evaluations"].as_u64().unwrap() >= 80);
+    assert_eq!(
+        s["links"]["save_knee"],
+        format!("/v1/optimizations/{id}/pareto/{knee_index}/design")
+    );
+
+    // Pareto JSON: the knee of the summary is in the final front.
+    let pareto = app
+        .get_json(&format!("/v1/optimizations/{id}/pareto"))
+        .await;
+    let pstages = pareto["stages"].as_array().unwrap();
+    assert_eq!(pstages.len(), 2);
+    let final_front = pstages[1]["pareto"].as_array().unwrap();
+    assert_eq!(final_front.len() as u64, stages[1]["front_size"]);
+    assert_eq!(pstages[1]["knee"], knee_index as u64);
+    let knee_entry = &final_front[knee_index];
+    let names = wetclutch_design::VARIABLE_NAMES;
+    for (k, name) in names.iter().enumerate() {
+        assert_eq!(
+            knee_entry["variables"][k], knee["variables"][name],
+            "{name}"
+        );
+    }
+    assert_eq!(
+        knee_entry["metrics"]["peak_low_speed_torque_nm"],
+        knee["metrics"]["peak_low_speed_torque_nm"]
+    );
+
+    // Pareto CSV agrees with the JSON row by row.
+    let csv = get_text(
+        &app,
+        &format!("/v1/optimizations/{id}/pareto.csv"),
+        "text/csv",
+    )
+    .await;
+    let mut lines = csv.lines();
+    let header = pareto_csv_header();
+    assert_eq!(lines.next(), Some(header.as_str()));
+    let cols: Vec<&str> = header.split(',').collect();
+    let col = |name: &str| cols.iter().position(|c| *c == name).unwrap();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let json_rows: Vec<(&str, usize, &Value)> = pstages
+        .iter()
+        .flat_map(|st| {
+            let name = st["stage"].as_str().unwrap();
+            st["pareto"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .enumerate()
+                .map(move |(i, p)| (name, i, p))
+        })
+        .collect();
+    assert_eq!(rows.len(), json_rows.len());
+    for (row, (stage, i, p)) in rows.iter().zip(&json_rows) {
+        assert_eq!(row.len(), cols.len());
+        assert_eq!(row[0], *stage);
+        assert_eq!(row[1], i.to_string());
+        for k in 0..8 {
+            assert_eq!(
+                num(row[2 + k]),
+                jnum(&p["variables"][k]),
+                "{stage} {i} var {k}"
+            );
+        }
+        let m = &p["metrics"];
+        assert_eq!(
+            num(row[col("peak_low_speed_torque_nm")]),
+            jnum(&m["peak_low_speed_torque_nm"])
+        );
+        assert_eq!(num(row[col("torque_high_nm")]), jnum(&m["torque_high_nm"]));
+        assert_eq!(
+            num(row[col("surrogate_peak_low_speed_torque_nm")]),
+            jnum(&p["surrogate_objectives"][0])
+        );
+        assert_eq!(
+            num(row[col("relative_error_torque_high")]),
+            jnum(&p["relative_error"][1])
+        );
+        assert_eq!(
+            num(row[col("critical_rubbing_rpm")]),
+            jnum(&m["critical_rubbing_rpm"])
+        );
+        assert_eq!(
+            num(row[col("mean_power_loss_w")]),
+            jnum(&m["mean_power_loss_w"])
+        );
+        assert_eq!(row[col("rank")], p["rank"].to_string());
+        // An infinite crowding distance is null in JSON and `inf` in CSV.
+        match jnum(&p["crowding"]) {
+            Some(c) => assert_eq!(num(row[col("crowding")]), Some(c)),
+            None => assert_eq!(row[col("crowding")], "inf"),
+        }
+        assert_eq!(row[col("feasible")], "1");
+        assert_eq!(num(row[col("constraint_violation")]), Some(0.0));
+    }
+
+    // Samples, sensitivity, history.
+    let samples = app
+        .get_json(&format!("/v1/optimizations/{id}/samples"))
+        .await;
+    for st in samples["stages"].as_array().unwrap() {
+        assert_eq!(st["samples"].as_array().unwrap().len(), 40);
+        assert!(st["screened_out"].as_u64().is_some());
+    }
+    let sens = app
+        .get_json(&format!("/v1/optimizations/{id}/sensitivity"))
+        .await;
+    for st in sens["stages"].as_array().unwrap() {
+        let src = st["sensitivity"]["src"].as_array().unwrap();
+        assert_eq!(src.len(), 2, "one row per objective");
+        assert_eq!(
+            src[0].as_array().unwrap().len(),
+            4,
+            "one per stage variable"
+        );
+        assert_eq!(st["sensitivity"]["spearman"].as_array().unwrap().len(), 2);
+    }
+    let history = app
+        .get_json(&format!("/v1/optimizations/{id}/history"))
+        .await;
+    for st in history["stages"].as_array().unwrap() {
+        let h = st["history"].as_array().unwrap();
+        assert!(
+            !h.is_empty() && h.len() as u64 <= GENERATIONS,
+            "{}",
+            h.len()
+        );
+        for g in h {
+            assert!(g["feasible"].as_u64().unwrap() <= 16);
+            assert!(g["hypervolume"].as_f64().unwrap() >= 0.0);
+        }
+    }
+
+    // Comparison: optimum, radial, spiral70 first; the optimum is the knee.
+    let cmp = app
+        .get_json(&format!("/v1/optimizations/{id}/comparison"))
+        .await;
+    let entries = cmp["comparison"].as_array().unwrap();
+    let labels: Vec<&str> = entries
+        .iter()
+        .map(|e| e["label"].as_str().unwrap())
+        .collect();
+    assert_eq!(&labels[..3], ["optimum", "radial", "spiral70"]);
+    assert!(labels[3..].iter().all(|l| l.starts_with("random-")));
+    assert_eq!(entries[0]["variables"], knee_entry["variables"]);
+    assert_eq!(
+        entries[0]["optimum_change_pct"]["peak_low_speed_torque"],
+        0.0
+    );
+    for e in entries {
+        assert!(!e["curve"].as_array().unwrap().is_empty());
+    }
+    assert_eq!(s["comparison"].as_array().unwrap().len(), entries.len());
+
+    // SVGs.
+    for path in ["pareto.svg", "comparison.svg"] {
+        let svg = get_text(
+            &app,
+            &format!("/v1/optimizations/{id}/{path}"),
+            "image/svg+xml",
+        )
+        .await;
+        assert_svg(&svg);
+    }
+    let svg = get_text(
+        &app,
+        &format!("/v1/optimizations/{id}/pareto.svg"),
+        "image/svg+xml",
+    )
+    .await;
+    for label in ["radial", "spiral70", "knee"] {
+        assert!(svg.contains(label), "pareto.svg lacks {label}");
+    }
+
+    // Save the knee as a design and sweep it: its T_s is the stored one.
+    let resp = app
+        .client
+        .post(app.url(&format!(
+            "/v1/optimizations/{id}/pareto/{knee_index}/design"
+        )))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(resp.status(), 201);
+    let loc = resp.headers()["location"].to_str().unwrap().to_string();
+    let design: Value = resp.json().await.unwrap();
+    let design_id = design["id"].as_str().unwrap();
+    assert_eq!(loc, format!("/v1/designs/{design_id}"));
+    let grooves = &design["design"]["grooves"];
+    assert_eq!(
+        grooves["count"].as_f64(),
+        knee["variables"]["groove_count"].as_f64()
+    );
+    assert_eq!(grooves["depth_mm"], knee["variables"]["groove_depth_mm"]);
+    assert_eq!(
+        grooves["profile"]["offsets_deg"][3],
+        knee["variables"]["offset4_deg"]
+    );
+    let sweep = app
+        .submit_sweep(&json!({"design_id": design_id, "speeds_rpm": [500.0, 1000.0]}))
+        .await;
+    let v = app.wait_terminal(&sweep).await;
+    assert_eq!(v["state"], "succeeded", "{v}");
+    let swept = app.get_json(&format!("/v1/sweeps/{sweep}")).await;
+    let t_s = swept["summary"]["peak_low_speed_torque_nm"]
+        .as_f64()
+        .unwrap();
+    let stored = knee["metrics"]["peak_low_speed_torque_nm"]
+        .as_f64()
+        .unwrap();
+    assert!(
+        (t_s - stored).abs() <= 1e-9 * stored.abs(),
+        "swept T_s {t_s} vs stored {stored}"
+    );
+
+    // 404s: k out of range, not a number, unknown ids, a sweep's id.
+    for k in ["999", "-1", "knee"] {
+        let resp = app
+            .client
+            .post(app.url(&format!("/v1/optimizations/{id}/pareto/{k}/design")))
+            .send()
+            .await
+            .unwrap();
+        problem(resp, 404).await;
+    }
+    for path in [
+        "/v1/optimizations/no-such-id".to_string(),
+        "/v1/optimizations/no-such-id/pareto.csv".to_string(),
+        format!("/v1/optimizations/{sweep}"),
+    ] {
+        problem(app.get(&path).await, 404).await;
+    }
+    app.stop().await;
+}
+
+struct Bad {
+    name: &'static str,
+    body: Value,
+    status: u16,
+    field: &'static str,
+}
+
+fn bad(name: &'static str, body: Value, field: &'static str) -> Bad {
+    Bad {
+        name,
+        body,
+        status: 422,
+        field,
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bad_optimisation_requests_name_the_field() {
+    let app = spawn_app().await;
+    let cases = vec![
+        bad("unknown field", json!({"sample": 40}), "sample"),
+        bad("zero samples", json!({"samples": 0}), "samples"),
+        bad("too few samples", json!({"samples": 5}), "samples"),
+        bad("too many samples", json!({"samples": 5000}), "samples"),
+        bad(
+            "negative population",
+            json!({"population": -1}),
+            "population",
+        ),
+        bad(
+            "population over the limit",
+            json!({"population": 501}),
+            "population",
+        ),
+        bad("zero generations", json!({"generations": 0}), "generations"),
+        bad(
+            "generations over the limit",
+            json!({"generations": 1001}),
+            "generations",
+        ),
+        bad(
+            "surrogate budget",
+            json!({"population": 500, "generations": 500}),
+            "generations",
+        ),
+        bad(
+            "direct budget",
+            json!({"mode": "direct", "population": 100, "generations": 300}),
+            "population",
+        ),
+        bad("unknown strategy", json!({"strategy": "both"}), "strategy"),
+        bad("unknown mode", json!({"mode": "fast"}), "mode"),
+        bad("seed of the wrong type", json!({"seed": "one"}), "seed"),
+        bad(
+            "reversed bounds",
+            json!({"bounds": {"groove_depth_mm": [0.8, 0.2]}}),
+            "bounds.groove_depth_mm",
+        ),
+        bad(
+            "negative dam ratio",
+            json!({"bounds": {"dam_ratio": [-0.5, 0.5]}}),
+            "bounds.dam_ratio",
+        ),
+        bad(
+            "unknown bound",
+            json!({"bounds": {"offsets_deg": [0, 1]}}),
+            "bounds.offsets_deg",
+        ),
+        bad(
+            "contact area above one",
+            json!({"constraints": {"contact_area_min": 1.5}}),
+            "constraints.contact_area_min",
+        ),
+        bad(
+            "zero groove angle",
+            json!({"constraints": {"groove_angle_max_deg": 0}}),
+            "constraints.groove_angle_max_deg",
+        ),
+        bad(
+            "zero max speed",
+            json!({"objectives": {"max_rpm": 0}}),
+            "objectives.max_rpm",
+        ),
+        bad(
+            "negative low-speed limit",
+            json!({"objectives": {"low_speed_max_rpm": -5}}),
+            "objectives.low_speed_max_rpm",
+        ),
+        bad(
+            "zero islands",
+            json!({"islands": {"islands": 0}}),
+            "islands.islands",
+        ),
+        bad(
+            "migration rate above one",
+            json!({"islands": {"migration_rate": 2.0}}),
+            "islands.migration_rate",
+        ),
+        bad(
+            "non-physical base design",
+            json!({"design": {"geometry": {"clearance_mm": -0.2}}}),
+            "design.geometry.clearance_mm",
+        ),
+        bad(
+            "unknown design id",
+            json!({"design_id": "nope"}),
+            "design_id",
+        ),
+        bad(
+            "design and preset",
+            json!({"design": {}, "preset": "radial"}),
+            "design",
+        ),
+        Bad {
+            name: "infinite bound",
+            body: Value::Null,
+            status: 400,
+            field: "",
+        },
+    ];
+    assert!(cases.len() >= 8);
+    for c in &cases {
+        let resp = if c.status == 400 {
+            app.client
+                .post(app.url("/v1/optimizations"))
+                .header("content-type", "application/json")
+                .body(r#"{"bounds": {"groove_width_mm": [1.5, 1e999]}}"#)
+                .send()
+                .await
+                .unwrap()
+        } else {
+            submit(&app, &c.body, None).await
+        };
+        assert_eq!(resp.status(), c.status, "{}", c.name);
+        let p: Value = resp.json().await.unwrap();
+        if !c.field.is_empty() {
+            let fields: Vec<&str> = p["errors"]
+                .as_array()
+                .unwrap_or_else(|| panic!("{}: no errors list in {p}", c.name))
+                .iter()
+                .map(|e| e["field"].as_str().unwrap())
+                .collect();
+            assert!(
+                fields.contains(&c.field),
+                "{}: expected {} in {fields:?} ({p})",
+                c.name,
+                c.field
+            );
+        }
+    }
+    // Budget errors name the limit.
+    let p: Value = submit(
+        &app,
+        &json!({"mode": "direct", "population": 100, "generations": 300}),
+        None,
+    )
+    .await
+    .json()
+    .await
+    .unwrap();
+    assert!(
+        p["errors"][0]["message"]
+            .as_str()
+            .unwrap()
+            .contains("20000"),
+        "{p}"
+    );
+    assert_eq!(app.get("/healthz").await.status(), 200);
+    let jobs = app.get_json("/v1/jobs?kind=optimization").await;
+    assert!(
+        jobs["items"].as_array().unwrap().is_empty(),
+        "nothing was queued"
+    );
+    app.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_running_optimisation_can_be_cancelled() {
+    let app = spawn_app().await;
+    // The default resolution and budget: minutes of work.
+    let resp = submit(&app, &json!({"preset": "radial", "seed": 3}), None).await;
+    assert_eq!(resp.status(), 202);
+    let id = resp.json::<Value>().await.unwrap()["id"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let v = app
+        .wait_job(&id, Duration::from_secs(60), |v| {
+            v["state"] == "running" && v["progress"]["fraction"].as_f64().unwrap_or(0.0) > 0.0
+        })
+        .await;
+    let message = v["progress"]["message"].as_str().unwrap();
+    assert!(message.contains("structure"), "{message}");
+    let resp = app
+        .client
+        .post(app.url(&format!("/v1/jobs/{id}/cancel")))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(
+        resp.status(),
+        202,
+        "cancellation of a running job is requested"
+    );
+    let v = app
+        .wait_job(&id, Duration::from_secs(60), crate::helpers::is_terminal)
+        .await;
+    assert_eq!(v["state"], "cancelled", "{v}");
+    let p = problem(app.get(&format!("/v1/optimizations/{id}")).await, 409).await;
+    assert!(p["detail"].as_str().unwrap().contains("cancelled"));
+    app.stop().await;
+}
+
+fn wetclutch(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_wetclutch"))
+        .args(args)
+        .env("WETCLUTCH_LOG", "warn")
+        .env_remove("WETCLUTCH_FORMAT")
+        .env_remove("WETCLUTCH_PRESET")
+        .env_remove("WETCLUTCH_DESIGN")
+        .output()
+        .expect("run wetclutch")
+}
+
+#[test]
+fn cli_optimize_prints_the_result_with_a_knee() {
+    let dir = tempfile::tempdir().unwrap();
+    let design = dir.path().join("coarse.json");
+    std::fs::write(&design, coarse_design().to_string()).unwrap();
+    let design = design.display().to_string();
+    let tiny = [
+        "optimize",
+        "--design",
+        &design,
+        "--strategy",
+        "joint",
+        "--samples",
+        "30",
+        "--population",
+        "12",
+        "--generations",
+        "5",
+        "--seed",
+        "1",
+    ];
+    let out = wetclutch(&[&tiny[..], &["--format", "json"]].concat());
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let r: Value = serde_json::from_slice(&out.stdout).expect("stdout is JSON");
+    assert_eq!(r["strategy"], "joint");
+    assert_eq!(r["seed"], 1);
+    assert!(r["knee"]["metrics"]["feasible"].as_bool().unwrap());
+    assert_eq!(r["comparison"][0]["label"], "optimum");
+    assert!(r["true_evaluations"].as_u64().unwrap() >= 30);
+
+    let out = wetclutch(&[&tiny[..], &["--format", "csv"]].concat());
+    assert!(out.status.success());
+    let csv = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(csv.lines().next(), Some(pareto_csv_header().as_str()));
+    let front = r["stages"][0]["pareto"].as_array().unwrap().len();
+    assert_eq!(csv.lines().count(), 1 + front, "same seed, same front");
+}
+
+#[test]
+fn cli_optimize_rejects_invalid_values_naming_the_flag() {
+    let out = wetclutch(&["optimize", "--preset", "radial", "--samples", "5"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--samples"), "{err}");
+    assert!(out.stdout.is_empty());
+    let out = wetclutch(&[
+        "optimize",
+        "--mode",
+        "direct",
+        "--population",
+        "200",
+        "--generations",
+        "200",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--population") && err.contains("20000"),
+        "{err}"
+    );
+}
