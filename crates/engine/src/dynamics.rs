@@ -52,6 +52,7 @@ use std::cell::Cell;
 
 use nalgebra::{Complex, Matrix3, Vector3};
 
+use crate::design::Dynamics;
 use crate::ode::{dopri5, Dopri5Options, Dopri5Report};
 
 /// Relative tolerance of the rub-impact simulation (MODEL.md §5.3 step 3).
@@ -119,12 +120,12 @@ fn input_is_valid(p: &PlateDynamicsInput) -> bool {
         p.lower_clearance_m,
         p.clearance_scale_m,
         p.outer_radius_m,
-        p.wobble_rad,
-        p.axial_force_n,
-        p.axial_order,
-        p.contact_stiffness_n_m,
-        p.contact_damping_n_s_m,
-        p.friction_coefficient,
+        p.dynamics.wobble_rad,
+        p.dynamics.axial_force_n,
+        p.dynamics.axial_order,
+        p.dynamics.contact_stiffness_n_m,
+        p.dynamics.contact_damping_n_s_m,
+        p.dynamics.friction_coefficient,
     ];
     scalars.iter().all(|x| x.is_finite())
         && p.stiffness.iter().all(|x| x.is_finite())
@@ -152,12 +153,14 @@ fn mass_diagonal(p: &PlateDynamicsInput) -> [f64; 3] {
 
 /// Unbalance couple amplitude `M_C = (I_p − I_d)·ω₂²·ε` (MODEL.md §5.2, paper Eq. 20).
 fn unbalance_couple(p: &PlateDynamicsInput) -> f64 {
-    (p.polar_inertia_kg_m2 - p.diametral_inertia_kg_m2) * p.plate_speed_rad_s.powi(2) * p.wobble_rad
+    (p.polar_inertia_kg_m2 - p.diametral_inertia_kg_m2)
+        * p.plate_speed_rad_s.powi(2)
+        * p.dynamics.wobble_rad
 }
 
 /// Frequency `n_a·ω₂` of the axial excitation (MODEL.md §5.2).
 fn axial_frequency(p: &PlateDynamicsInput) -> f64 {
-    p.axial_order * p.plate_speed_rad_s
+    p.dynamics.axial_order * p.plate_speed_rad_s
 }
 
 /// One harmonic forcing and its steady complex amplitude, q = Re(X·e^{iΩt}).
@@ -223,9 +226,9 @@ fn linear_response(p: &PlateDynamicsInput) -> LinearResponse {
             Vector3::new(zero, Complex::new(m_c, 0.0), Complex::new(0.0, -m_c)),
         ),
         (
-            p.axial_force_n != 0.0 && omega_a != 0.0,
+            p.dynamics.axial_force_n != 0.0 && omega_a != 0.0,
             omega_a,
-            Vector3::new(Complex::new(0.0, -p.axial_force_n), zero, zero),
+            Vector3::new(Complex::new(0.0, -p.dynamics.axial_force_n), zero, zero),
         ),
     ];
     let mut out = LinearResponse {
@@ -596,12 +599,12 @@ impl Plate {
             h_upper: p.upper_clearance_m,
             h_lower: p.lower_clearance_m,
             r_o: p.outer_radius_m,
-            k_s: p.contact_stiffness_n_m,
-            c_s: p.contact_damping_n_s_m,
-            friction: p.friction_coefficient,
+            k_s: p.dynamics.contact_stiffness_n_m,
+            c_s: p.dynamics.contact_damping_n_s_m,
+            friction: p.dynamics.friction_coefficient,
             omega: p.plate_speed_rad_s,
             m_c: unbalance_couple(p),
-            f_a: p.axial_force_n,
+            f_a: p.dynamics.axial_force_n,
             omega_a: axial_frequency(p),
             contact_step,
             phase: Cell::new((0.0, 0.0, 1.0)),
@@ -830,8 +833,8 @@ fn simulate(p: &PlateDynamicsInput, linear: &LinearResponse) -> Simulation {
     let h0 = p.clearance_scale_m;
     let r_o = p.outer_radius_m;
     let omega = p.plate_speed_rad_s.abs();
-    let contact_period = if p.contact_stiffness_n_m > 0.0 {
-        std::f64::consts::TAU * (p.mass_kg / p.contact_stiffness_n_m).sqrt()
+    let contact_period = if p.dynamics.contact_stiffness_n_m > 0.0 {
+        std::f64::consts::TAU * (p.mass_kg / p.dynamics.contact_stiffness_n_m).sqrt()
     } else {
         1.0
     };
@@ -913,15 +916,8 @@ pub struct PlateDynamicsInput {
     /// h₀, the clearance scale for tolerances and the start kick (§0).
     pub clearance_scale_m: f64,
     pub outer_radius_m: f64,
-    /// ε, dynamic unbalance inclination.
-    pub wobble_rad: f64,
-    /// F_a, axial excitation amplitude.
-    pub axial_force_n: f64,
-    /// n_a, axial excitation order.
-    pub axial_order: f64,
-    pub contact_stiffness_n_m: f64,
-    pub contact_damping_n_s_m: f64,
-    pub friction_coefficient: f64,
+    /// Unbalance ε, axial excitation F_a and n_a, contact k_s and c_s, friction f (§5.2).
+    pub dynamics: Dynamics,
     /// N_rev, revolutions to simulate when a simulation is needed.
     pub revolutions: u32,
 }
@@ -967,12 +963,7 @@ mod tests {
             lower_clearance_m: 0.2e-3,
             clearance_scale_m: 0.2e-3,
             outer_radius_m: r_o,
-            wobble_rad: 8e-3,
-            axial_force_n: 0.0,
-            axial_order: 1.0,
-            contact_stiffness_n_m: 5e7,
-            contact_damping_n_s_m: 200.0,
-            friction_coefficient: 0.12,
+            dynamics: Dynamics::default(),
             revolutions: 40,
         }
     }
@@ -1006,9 +997,9 @@ mod tests {
     #[test]
     fn single_dof_axial_linear_amplitude_matches_closed_form() {
         let mut p = plate();
-        p.wobble_rad = 0.0;
-        p.axial_force_n = 10.0;
-        p.axial_order = 2.0;
+        p.dynamics.wobble_rad = 0.0;
+        p.dynamics.axial_force_n = 10.0;
+        p.dynamics.axial_order = 2.0;
         let (m, k, c) = (p.mass_kg, p.stiffness[(0, 0)], p.damping[(0, 0)]);
         let w = 2.0 * p.plate_speed_rad_s;
         let lin = linear_response(&p);
@@ -1032,7 +1023,8 @@ mod tests {
         p.stiffness = diag(2e5, k, k);
         p.damping = diag(50.0, c, c);
         let w = p.plate_speed_rad_s;
-        let m_c = (p.polar_inertia_kg_m2 - p.diametral_inertia_kg_m2) * w * w * p.wobble_rad;
+        let m_c =
+            (p.polar_inertia_kg_m2 - p.diametral_inertia_kg_m2) * w * w * p.dynamics.wobble_rad;
         let xa = Complex::new(m_c, 0.0)
             / Complex::new(
                 k + (p.polar_inertia_kg_m2 - p.diametral_inertia_kg_m2) * w * w,
@@ -1049,7 +1041,7 @@ mod tests {
         p.stiffness = Matrix3::zeros();
         p.damping = Matrix3::zeros();
         let lin = linear_response(&p);
-        let want = p.outer_radius_m * p.wobble_rad;
+        let want = p.outer_radius_m * p.dynamics.wobble_rad;
         assert!((lin.rim_approach_m - want).abs() <= 1e-12 * want);
     }
 
@@ -1203,8 +1195,8 @@ mod tests {
         p.upper_clearance_m = 1.0;
         p.lower_clearance_m = 1.0;
         p.equilibrium_z_m = 1e-5;
-        p.axial_force_n = 20.0;
-        p.axial_order = 3.0;
+        p.dynamics.axial_force_n = 20.0;
+        p.dynamics.axial_order = 3.0;
         p.plate_speed_rad_s = 451.0;
         p.stiffness = Matrix3::new(2e5, 30.0, -20.0, 5.0, 300.0, 80.0, -3.0, -80.0, 300.0);
         p.damping = diag(80.0, 0.5, 0.5);
@@ -1288,8 +1280,8 @@ mod tests {
                                 assert_eq!(f, 0.0);
                                 checked.0 += 1;
                             } else {
-                                let law = (p.contact_stiffness_n_m * delta
-                                    + p.contact_damping_n_s_m * rate)
+                                let law = (p.dynamics.contact_stiffness_n_m * delta
+                                    + p.dynamics.contact_damping_n_s_m * rate)
                                     .max(0.0);
                                 assert_eq!(f, law);
                                 checked.1 += 1;
@@ -1310,11 +1302,11 @@ mod tests {
         // With c_s = 0 the generalised contact force is −∂V/∂q with V = ½k_s(δ_u₊² + δ_l₊²):
         // an independent check of the application points and the moment arms.
         let mut p = plate();
-        p.contact_damping_n_s_m = 0.0;
+        p.dynamics.contact_damping_n_s_m = 0.0;
         let plate = Plate::new(&p, 1e-5);
         let potential = |q: [f64; 3]| {
             let (du, dl, _, _, _) = plate.approach(&[q[0], q[1], q[2], 0.0, 0.0, 0.0]);
-            0.5 * p.contact_stiffness_n_m * (du.max(0.0).powi(2) + dl.max(0.0).powi(2))
+            0.5 * p.dynamics.contact_stiffness_n_m * (du.max(0.0).powi(2) + dl.max(0.0).powi(2))
         };
         let r = p.outer_radius_m;
         for q in [
@@ -1347,10 +1339,10 @@ mod tests {
         // Equilibrium pressed 0.1 mm into the upper plate, no excitation: the plate settles where
         // K_zz·(z_eq − z) = k_s·(z − h_u0), so F_c,u = K_zz·k_s·(z_eq − h_u0)/(K_zz + k_s).
         let mut p = plate();
-        p.wobble_rad = 0.0;
+        p.dynamics.wobble_rad = 0.0;
         p.equilibrium_z_m = p.upper_clearance_m + 1e-4;
         p.damping = diag(50.0, 0.5, 0.5);
-        let (k, ks) = (p.stiffness[(0, 0)], p.contact_stiffness_n_m);
+        let (k, ks) = (p.stiffness[(0, 0)], p.dynamics.contact_stiffness_n_m);
         let force = k * ks * 1e-4 / (k + ks);
         let r = plate_response(&p);
         assert!(r.contact);
@@ -1360,7 +1352,7 @@ mod tests {
         // add, k_s·r_o·atol_α (0.01 N here, 5e-4 of the force). The peak also sees the
         // contact damping of the chatter velocity: 1e-3 of the force.
         let noise = ks * p.outer_radius_m * RTOL * p.clearance_scale_m / p.outer_radius_m;
-        let to_torque = p.friction_coefficient * p.outer_radius_m;
+        let to_torque = p.dynamics.friction_coefficient * p.outer_radius_m;
         let want = to_torque * force;
         let got = r.collision_torque_mean_nm;
         assert!(
@@ -1379,8 +1371,8 @@ mod tests {
         // ∫F_con dt = M·Δq̇ + (C+G)·Δq + K·(∫q dt − q_eq·T) − ∫F_exc dt over [t₁, t₂]
         // (the equations of motion integrated in time; F_exc integrated in closed form).
         let mut p = plate();
-        p.axial_force_n = 5.0;
-        p.axial_order = 2.0;
+        p.dynamics.axial_force_n = 5.0;
+        p.dynamics.axial_order = 2.0;
         p.equilibrium_z_m = 2e-5;
         p.stiffness = Matrix3::new(2e5, 10.0, 0.0, 0.0, 50.0, 20.0, 0.0, -20.0, 50.0);
         let lin = linear_response(&p);
@@ -1399,7 +1391,7 @@ mod tests {
             unbalance_couple(&p),
         );
         let exc = [
-            p.axial_force_n * ((wa * t1).cos() - (wa * t2).cos()) / wa,
+            p.dynamics.axial_force_n * ((wa * t1).cos() - (wa * t2).cos()) / wa,
             m_c * ((w * t2).sin() - (w * t1).sin()) / w,
             m_c * ((w * t1).cos() - (w * t2).cos()) / w,
         ];
@@ -1407,7 +1399,8 @@ mod tests {
         let mass = mass_diagonal(&p);
         let cg = p.damping + gyroscopic(&p);
         let q_eq = [p.equilibrium_z_m, 0.0, 0.0];
-        let normal_integral = s.torque_integral / (p.friction_coefficient * p.outer_radius_m);
+        let normal_integral =
+            s.torque_integral / (p.dynamics.friction_coefficient * p.outer_radius_m);
         for i in 0..3 {
             let mut rhs = mass[i] * (y2[3 + i] - y1[3 + i]) - exc[i];
             for j in 0..3 {
@@ -1431,7 +1424,7 @@ mod tests {
         assert!(a.contact && a.collision_torque_mean_nm > 0.0);
         assert_eq!(a, plate_response(&p), "two calls must be bit-identical");
         let mut q = p.clone();
-        q.friction_coefficient *= 2.0;
+        q.dynamics.friction_coefficient *= 2.0;
         let b = plate_response(&q);
         assert_eq!(b.contact, a.contact);
         assert!(
@@ -1447,7 +1440,7 @@ mod tests {
     #[test]
     fn quiet_stable_plate_is_not_simulated() {
         let mut p = plate();
-        p.wobble_rad = 1e-4;
+        p.dynamics.wobble_rad = 1e-4;
         let r = plate_response(&p);
         assert!(r.rim_approach_m < p.upper_clearance_m && !r.unstable);
         assert_eq!(
@@ -1470,7 +1463,7 @@ mod tests {
         let r = plate_response(&p);
         assert!(r.contact && r.collision_torque_mean_nm.is_finite() && !r.unstable);
         // Nothing forces it: stable, no contact, nothing simulated.
-        p.wobble_rad = 0.0;
+        p.dynamics.wobble_rad = 0.0;
         let r = plate_response(&p);
         assert_eq!(
             (r.rim_approach_m, r.contact, r.collision_torque_mean_nm),
@@ -1481,13 +1474,13 @@ mod tests {
         assert!(!plate_response(&p).contact);
         // Undamped axial resonance K_zz = m·Ω²: singular or near-singular, treated as contact.
         p.plate_speed_rad_s = 400.0;
-        p.axial_force_n = 1.0;
+        p.dynamics.axial_force_n = 1.0;
         p.stiffness = diag(p.mass_kg * 400.0 * 400.0, 0.0, 0.0);
         let r = plate_response(&p);
         assert!(r.rim_approach_m > p.upper_clearance_m && r.collision_torque_mean_nm.is_finite());
         // Zero revolutions and no contact stiffness.
         p.revolutions = 0;
-        p.contact_stiffness_n_m = 0.0;
+        p.dynamics.contact_stiffness_n_m = 0.0;
         assert!(plate_response(&p).collision_torque_mean_nm.is_finite());
         // Invalid input: NaN numbers, no panic.
         p.mass_kg = f64::NAN;

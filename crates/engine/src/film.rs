@@ -455,30 +455,34 @@ fn brent(f: impl Fn(f64) -> f64, a: f64, b: f64, tol: f64) -> f64 {
     b
 }
 
+/// Film conditions of one gap of the reference design (MODEL.md §8: reference oil at 40 °C,
+/// 1.5 L/min over 4 gaps, steel at rest) at `rpm`, for this crate's tests.
+#[cfg(test)]
+pub(crate) fn reference_conditions(rpm: f64) -> FilmConditions {
+    let oil = crate::oil::OilGrade::reference();
+    FilmConditions {
+        viscosity_pa_s: oil.dynamic_viscosity_pa_s(40.0),
+        density_kg_m3: oil.density_kg_m3(40.0),
+        air_viscosity_pa_s: 1.8e-5,
+        meniscus_coefficient_n_m: 2.0 * 0.030 * 30f64.to_radians().cos(),
+        steel_speed_rad_s: 0.0,
+        plate_speed_rad_s: crate::rpm_to_rad_s(rpm),
+        flow_m3_s: 1.5e-3 / 60.0 / 4.0,
+        pump_coefficient: 0.06,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::design::{Grooves, InitialProfile};
-    use crate::oil::OilGrade;
     use std::f64::consts::PI;
 
     const R_I: f64 = 0.070;
     const R_O: f64 = 0.100;
     const H: f64 = 0.2e-3;
 
-    fn conditions(rpm: f64) -> FilmConditions {
-        let oil = OilGrade::reference();
-        FilmConditions {
-            viscosity_pa_s: oil.dynamic_viscosity_pa_s(40.0),
-            density_kg_m3: oil.density_kg_m3(40.0),
-            air_viscosity_pa_s: 1.8e-5,
-            meniscus_coefficient_n_m: 2.0 * 0.030 * 30f64.to_radians().cos(),
-            steel_speed_rad_s: 0.0,
-            plate_speed_rad_s: crate::rpm_to_rad_s(rpm),
-            flow_m3_s: 1.5e-3 / 60.0 / 4.0,
-            pump_coefficient: 0.06,
-        }
-    }
+    use super::reference_conditions as conditions;
 
     fn smooth(n: usize) -> RadialGrid {
         RadialGrid::new(R_I, R_O, n, None)

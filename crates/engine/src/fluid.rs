@@ -202,25 +202,30 @@ impl<'a> PlateFluid<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::film::{FilmConditions, RadialGrid};
-    use crate::oil::OilGrade;
+    use crate::film::RadialGrid;
 
     const R_I: f64 = 0.070;
     const R_O: f64 = 0.100;
     const H: f64 = 0.2e-3;
 
-    fn conditions(rpm: f64) -> FilmConditions {
-        let oil = OilGrade::reference();
-        FilmConditions {
-            viscosity_pa_s: oil.dynamic_viscosity_pa_s(40.0),
-            density_kg_m3: oil.density_kg_m3(40.0),
-            air_viscosity_pa_s: 1.8e-5,
-            meniscus_coefficient_n_m: 2.0 * 0.030 * 30f64.to_radians().cos(),
-            steel_speed_rad_s: 0.0,
-            plate_speed_rad_s: crate::rpm_to_rad_s(rpm),
-            flow_m3_s: 1.5e-3 / 60.0 / 4.0,
-            pump_coefficient: 0.06,
-        }
+    use crate::film::reference_conditions as conditions;
+
+    /// The plate of the reference pack on `grid` at `rpm` with the given gaps.
+    fn reference_plate<'a>(
+        grid: &'a RadialGrid,
+        rpm: f64,
+        gaps: (f64, f64),
+        angles: &'a [(f64, f64)],
+    ) -> PlateFluid<'a> {
+        PlateFluid::new(
+            FilmSolver {
+                grid,
+                conditions: conditions(rpm),
+            },
+            gaps.0,
+            gaps.1,
+            angles,
+        )
     }
 
     #[test]
@@ -243,15 +248,7 @@ mod tests {
         let grid = RadialGrid::new(R_I, R_O, 201, None);
         let c = conditions(300.0);
         let angles = strip_angles(36);
-        let mut plate = PlateFluid::new(
-            FilmSolver {
-                grid: &grid,
-                conditions: c,
-            },
-            H,
-            H,
-            &angles,
-        );
+        let mut plate = reference_plate(&grid, 300.0, (H, H), &angles);
         let (_, damping) = plate.stiffness_damping(0.0, H, R_O);
         let mu = c.viscosity_pa_s;
         let a2 = R_O * R_O - R_I * R_I;
@@ -275,15 +272,7 @@ mod tests {
         ] {
             let c = conditions(rpm);
             let angles = strip_angles(36);
-            let mut plate = PlateFluid::new(
-                FilmSolver {
-                    grid: &grid,
-                    conditions: c,
-                },
-                H,
-                H,
-                &angles,
-            );
+            let mut plate = reference_plate(&grid, rpm, (H, H), &angles);
             let (k, damping) = plate.stiffness_damping(0.0, H, R_O);
             let omega_m = 0.5 * c.plate_speed_rad_s;
             let expected = omega_m * damping[(1, 1)];
@@ -313,15 +302,7 @@ mod tests {
     fn full_film_axial_stiffness_restores() {
         let grid = RadialGrid::new(R_I, R_O, 201, None);
         let angles = strip_angles(36);
-        let mut plate = PlateFluid::new(
-            FilmSolver {
-                grid: &grid,
-                conditions: conditions(300.0),
-            },
-            H,
-            H,
-            &angles,
-        );
+        let mut plate = reference_plate(&grid, 300.0, (H, H), &angles);
         let (k, _) = plate.stiffness_damping(0.0, H, R_O);
         assert!(k[(0, 0)] > 0.0);
     }
@@ -330,15 +311,7 @@ mod tests {
     fn unequal_clearances_find_a_force_free_equilibrium() {
         let grid = RadialGrid::new(R_I, R_O, 201, None);
         let angles = strip_angles(12);
-        let mut plate = PlateFluid::new(
-            FilmSolver {
-                grid: &grid,
-                conditions: conditions(500.0),
-            },
-            0.15e-3,
-            0.25e-3,
-            &angles,
-        );
+        let mut plate = reference_plate(&grid, 500.0, (0.15e-3, 0.25e-3), &angles);
         let z = plate.equilibrium_z(H);
         assert!(z > 0.0 && z < 0.1e-3, "z_eq = {z}");
         let f = plate.forces([z, 0.0, 0.0], [0.0; 3])[0];

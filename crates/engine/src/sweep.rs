@@ -257,12 +257,7 @@ impl Pack {
             lower_clearance_m: plate.lower_m,
             clearance_scale_m: h0,
             outer_radius_m: r_o,
-            wobble_rad: d.dynamics.wobble_rad,
-            axial_force_n: d.dynamics.axial_force_n,
-            axial_order: d.dynamics.axial_order,
-            contact_stiffness_n_m: d.dynamics.contact_stiffness_n_m,
-            contact_damping_n_s_m: d.dynamics.contact_damping_n_s_m,
-            friction_coefficient: d.dynamics.friction_coefficient,
+            dynamics: d.dynamics.clone(),
             revolutions: d.model.revolutions,
         };
         PlateAtSpeed {
