@@ -120,7 +120,7 @@ proptest! {
                     for err in errors {
                         let f = without_indices(&err.field);
                         prop_assert!(
-                            paths.iter().any(|p| *p == f),
+                            paths.contains(&f),
                             "rejection names `{}`, not a schema field: {} in {text}", err.field, err.message
                         );
                         prop_assert!(!err.message.is_empty());
