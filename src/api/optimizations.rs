@@ -23,6 +23,7 @@ use crate::report::pareto::OptimizationSummary;
 use crate::spec::{DesignSpec, GroovesSpec, InitialProfileSpec, Preset, ProfileSpec};
 use crate::store::jobs::{Enqueued, JobState, NewJob};
 use crate::store::optimizations::{RunArtefact, StageArtefact, StageRow};
+use wetclutch_design::metrics::REPORT_GRID_STEP_RPM;
 
 /// `POST /v1/optimizations`: a base design (inline, stored or preset; default: the reference
 /// design) whose grooves are optimised, and the pipeline settings. Every field is optional.
@@ -149,6 +150,10 @@ pub async fn create_optimization(
     if !settings_errors.is_empty() {
         return Err(ApiError::Invalid(settings_errors));
     }
+    // Every true-model evaluation sweeps the 100 rpm reporting grid up to max_rpm: the grid
+    // budget of a sweep applies to each.
+    let report_points = (settings.objectives.max_rpm / REPORT_GRID_STEP_RPM).floor() as usize;
+    super::limits::check_grid_budget(&resolved.design, report_points)?;
     let stored = OptimizationJobRequest {
         preset: resolved.preset,
         design_id: resolved.design_id.clone(),

@@ -476,6 +476,11 @@ async fn bad_optimisation_requests_name_the_field() {
             "design.geometry.clearance_mm",
         ),
         bad(
+            "grid budget of each evaluation",
+            json!({"design": {"model": {"radial_nodes": 4001, "strips": 720}}}),
+            "design.model",
+        ),
+        bad(
             "unknown design id",
             json!({"design_id": "nope"}),
             "design_id",
