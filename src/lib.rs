@@ -6,7 +6,7 @@
 //! - [`store`]: SQLite storage (designs, jobs, results).
 //! - [`jobs`]: the durable queue, worker pool and job executors.
 //! - [`api`]: the axum HTTP API and its OpenAPI document.
-//! - [`server`]: `wetclutch serve`; [`cli`]: `wetclutch sweep`.
+//! - [`server`]: `wetclutch serve`; [`cli`]: `wetclutch sweep` and `wetclutch optimize`.
 //!
 //! The physics lives in the `wetclutch-engine` crate, which knows nothing of HTTP or SQL.
 

@@ -1,7 +1,7 @@
 //! Durable background jobs: the queue (claiming, leasing, heartbeat, reaper), the worker pool
 //! and one executor per job kind.
 //!
-//! A kind is a string in the `jobs` table (`sweep` today). Adding a kind means writing a
+//! A kind is a string in the `jobs` table (`sweep`, `optimization`). Adding one means writing a
 //! [`JobExecutor`] (how to run the request, and how to write its results, in their own table,
 //! inside the success transaction) and registering it in [`Executors`].
 
