@@ -666,3 +666,63 @@ fn cli_optimize_rejects_invalid_values_naming_the_flag() {
         "{err}"
     );
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_direct_optimisation_has_no_samples_and_no_surrogate_columns() {
+    let app = spawn_app().await;
+    let body = json!({
+        "design": coarse_design(),
+        "strategy": "joint",
+        "mode": "direct",
+        "population": 8,
+        "generations": 3,
+        "seed": 2
+    });
+    let resp = submit(&app, &body, None).await;
+    assert_eq!(resp.status(), 202);
+    let id = resp.json::<Value>().await.unwrap()["id"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let done = app
+        .wait_job(&id, Duration::from_secs(240), crate::helpers::is_terminal)
+        .await;
+    assert_eq!(done["state"], "succeeded", "{done}");
+    let s = app.get_json(&format!("/v1/optimizations/{id}")).await;
+    assert_eq!(s["mode"], "direct");
+    assert_eq!(s["stages"][0]["name"], "joint");
+    assert_eq!(s["stages"][0]["samples"], 0);
+    assert!(s["stages"][0]["surrogate"].as_array().unwrap().is_empty());
+    assert!(s["knee"]["surrogate_objectives"].is_null());
+    let sens = app
+        .get_json(&format!("/v1/optimizations/{id}/sensitivity"))
+        .await;
+    assert!(sens["stages"][0]["sensitivity"].is_null());
+    let csv = get_text(
+        &app,
+        &format!("/v1/optimizations/{id}/pareto.csv"),
+        "text/csv",
+    )
+    .await;
+    let header = pareto_csv_header();
+    let cols: Vec<&str> = header.split(',').collect();
+    let surrogate = cols
+        .iter()
+        .position(|c| *c == "surrogate_peak_low_speed_torque_nm")
+        .unwrap();
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert_eq!(
+        rows.len() as u64,
+        s["stages"][0]["front_size"].as_u64().unwrap()
+    );
+    for row in rows {
+        let cells: Vec<&str> = row.split(',').collect();
+        assert_eq!(cells[0], "joint");
+        assert!(
+            cells[surrogate..surrogate + 4].iter().all(|c| c.is_empty()),
+            "{row}"
+        );
+        assert!(num(cells[2 + 8]).unwrap() > 0.0, "T_s");
+    }
+    app.stop().await;
+}
