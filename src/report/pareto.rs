@@ -475,7 +475,8 @@ pub fn pareto_svg(r: &OptimizationResult, title: &str) -> Result<String, String>
             .configure_series_labels()
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
+            // Baselines sit upper right and optima lower left: the free corner is lower right.
+            .position(SeriesLabelPosition::LowerRight)
             .draw()
             .map_err(|x| e(&x))?;
         root.present().map_err(|x| e(&x))?;
