@@ -12,6 +12,7 @@ pub mod integrity;
 pub mod jobs;
 pub mod limits;
 pub mod metrics;
+pub mod openapi_extras;
 pub mod optimizations;
 pub mod presets;
 pub mod sweeps;
@@ -123,11 +124,12 @@ pub fn openapi() -> utoipa::openapi::OpenApi {
     doc
 }
 
-/// Adds what the handlers' annotations do not state: the bearer scheme with its 401s, and the
-/// 429/503/504 answers of the budgets.
+/// Adds what the handlers' annotations do not state: the bearer scheme with its 401s, the
+/// 429/503/504 answers of the budgets, the job links and the event schema.
 fn document_hardening(doc: &mut utoipa::openapi::OpenApi) {
     auth::document_security(doc);
     limits::document_limits(doc);
+    openapi_extras::document_extras(doc);
 }
 
 /// The document as committed in `openapi/openapi.json` (pretty JSON, trailing newline).
