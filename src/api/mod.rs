@@ -134,7 +134,8 @@ fn document_hardening(doc: &mut utoipa::openapi::OpenApi) {
 
 /// The document as committed in `openapi/openapi.json` (pretty JSON, trailing newline).
 pub fn openapi_json() -> String {
-    let mut s = serde_json::to_string_pretty(&openapi()).unwrap_or_default();
+    let s = serde_json::to_string_pretty(&openapi()).unwrap_or_default();
+    let mut s = openapi_extras::fix_link_keys(&s);
     s.push('\n');
     s
 }

@@ -75,3 +75,10 @@ fn describe_events(op: &mut utoipa::openapi::path::Operation) {
             .into(),
     );
 }
+
+/// utoipa 5 serialises a Link's `operation_id` in snake case, which OpenAPI tools reject; this
+/// renames it to the specification's `operationId`. On the text, so the document keeps its field
+/// order: the key `operation_id` occurs nowhere else (operations use `operationId`).
+pub fn fix_link_keys(doc: &str) -> String {
+    doc.replace("\"operation_id\":", "\"operationId\":")
+}

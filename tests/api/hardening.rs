@@ -396,3 +396,39 @@ async fn a_sweep_over_the_grid_budget_is_refused_naming_the_limit() {
     );
     app.stop().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_locked_database_answers_503_not_500() {
+    use sqlx::Connection;
+    let app = spawn_app_with(|c| c.workers = 0).await;
+    let path = app.db_url.trim_start_matches("sqlite://").to_string();
+    let mut other = sqlx::SqliteConnection::connect(&format!("sqlite://{path}"))
+        .await
+        .expect("second connection");
+    // Another process holds the write lock for longer than the service's busy timeout (5 s).
+    sqlx::query("BEGIN EXCLUSIVE")
+        .execute(&mut other)
+        .await
+        .expect("lock");
+    let resp = app.post_json("/v1/designs", &json!({"design": {}})).await;
+    assert_eq!(resp.status(), 503);
+    assert!(resp.headers().get("retry-after").is_some());
+    let body: Value = resp.json().await.expect("problem");
+    assert_eq!(body["status"], 503);
+    assert!(
+        !body.to_string().contains("database is locked"),
+        "no internals in the answer: {body}"
+    );
+    sqlx::query("ROLLBACK")
+        .execute(&mut other)
+        .await
+        .expect("unlock");
+    other.close().await.expect("close");
+    assert_eq!(
+        app.post_json("/v1/designs", &json!({"design": {}}))
+            .await
+            .status(),
+        201
+    );
+    app.stop().await;
+}
