@@ -4,8 +4,8 @@
 # generated cases in all, and the checks not_a_server_error, status_code_conformance,
 # content_type_conformance and response_schema_conformance. Exits non-zero on any failure.
 #
-# The virtualenv lives under the cargo target directory (never committed); the server is the
-# release binary if built, else the debug one, on a free loopback port with a temporary database.
+# The virtualenv lives under the cargo target directory (never committed); the server runs on a
+# free loopback port with a temporary database and an API token, which schemathesis sends.
 # Only if PyPI cannot be reached does the script skip, loudly, with exit code 0.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
@@ -38,8 +38,11 @@ if [ ! -x "$VENV/bin/schemathesis" ]; then
 fi
 "$VENV/bin/schemathesis" --version
 
-BIN="$TARGET/release/wetclutch"
-if [ ! -x "$BIN" ] || [ "$BIN" -ot "$TARGET/debug/wetclutch" ]; then
+# The debug binary (already built by `cargo test`); SCHEMATHESIS_PROFILE=release for the release one.
+if [ "${SCHEMATHESIS_PROFILE:-debug}" = release ]; then
+    cargo build --quiet --release --bin wetclutch
+    BIN="$TARGET/release/wetclutch"
+else
     cargo build --quiet --bin wetclutch
     BIN="$TARGET/debug/wetclutch"
 fi
