@@ -49,7 +49,7 @@ fn main() {
         LogFormat::Text => logs
             .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
             .init(),
-        // Span fields (request_id, job_id) are flattened into each line's object.
+        // Event fields at the top level; the current span's (request_id, job_id) under `span`.
         LogFormat::Json => logs
             .json()
             .flatten_event(true)
