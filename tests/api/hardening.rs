@@ -432,3 +432,65 @@ async fn a_locked_database_answers_503_not_500() {
     );
     app.stop().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn retention_prunes_old_finished_jobs_but_keeps_saved_fronts_and_live_jobs() {
+    use wetclutch::store::jobs::{Enqueued, NewJob};
+    let dir = tempfile::tempdir().expect("tempdir");
+    let url = format!("sqlite://{}", dir.path().join("r.db").display());
+    let store = wetclutch::store::Store::open(&url, 1).await.expect("open");
+    let mut ids = vec![];
+    for (i, kind) in ["sweep", "optimization", "sweep", "sweep"]
+        .iter()
+        .enumerate()
+    {
+        let request = format!("{{\"n\":{i}}}");
+        let job = NewJob {
+            kind,
+            request: &request,
+            design_id: None,
+            priority: 0,
+            max_attempts: 3,
+            idempotency_key: None,
+        };
+        match store.enqueue(&job).await.expect("enqueue") {
+            Enqueued::Created(row) => ids.push(row.id),
+            other => panic!("{other:?}"),
+        }
+    }
+    // 0: finished long ago; 1: finished long ago but a front design was saved from it;
+    // 2: finished recently; 3: still queued.
+    for (id, finished) in [
+        (&ids[0], "2000-01-01T00:00:00.000Z"),
+        (&ids[1], "2000-01-01T00:00:00.000Z"),
+    ] {
+        sqlx::query("UPDATE jobs SET state = 'succeeded', finished_at = ? WHERE id = ?")
+            .bind(finished)
+            .bind(id)
+            .execute(store.writer())
+            .await
+            .expect("age");
+    }
+    sqlx::query("UPDATE jobs SET state = 'failed', finished_at = strftime('%Y-%m-%dT%H:%M:%fZ','now') WHERE id = ?")
+        .bind(&ids[2])
+        .execute(store.writer())
+        .await
+        .expect("recent");
+    store
+        .insert_design(
+            Some(&format!("optimisation {} front design 0", ids[1])),
+            &wetclutch::spec::DesignSpec::default(),
+        )
+        .await
+        .expect("design");
+    let pruned = store.prune_finished(30).await.expect("prune");
+    assert_eq!(pruned.jobs, 1);
+    assert!(store.get_job(&ids[0]).await.expect("get").is_none());
+    for id in &ids[1..] {
+        assert!(
+            store.get_job(id).await.expect("get").is_some(),
+            "{id} pruned"
+        );
+    }
+    store.close().await;
+}
