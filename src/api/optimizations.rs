@@ -12,7 +12,7 @@ use utoipa::ToSchema;
 use super::design_source::{engine_check, resolve, to_engine};
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::ApiJson;
-use super::sweeps::{accepted, idempotency_key, key_conflict, replay};
+use super::sweeps::{enqueue, idempotency_key, replay};
 use super::views::DesignView;
 use super::AppState;
 use crate::jobs::optimization::{
@@ -21,7 +21,7 @@ use crate::jobs::optimization::{
 };
 use crate::report::pareto::OptimizationSummary;
 use crate::spec::{DesignSpec, GroovesSpec, InitialProfileSpec, Preset, ProfileSpec};
-use crate::store::jobs::{Enqueued, JobState, NewJob};
+use crate::store::jobs::JobState;
 use crate::store::optimizations::{RunArtefact, StageArtefact, StageRow};
 use wetclutch_design::metrics::REPORT_GRID_STEP_RPM;
 
@@ -173,23 +173,14 @@ pub async fn create_optimization(
         .await
         .map_err(|e| ApiError::Internal(e.to_string()))?
         .map_err(ApiError::Invalid)?;
-    let new = NewJob {
-        kind: KIND,
-        request: &request,
-        design_id: resolved.design_id.as_deref(),
-        priority: 0,
-        max_attempts: state.max_attempts,
-        idempotency_key: key.as_deref(),
-    };
-    let (row, replayed) = match state.store.enqueue(&new).await? {
-        Enqueued::Created(row) => {
-            state.notify.notify_one();
-            (row, false)
-        }
-        Enqueued::Replayed(row) => (row, true),
-        Enqueued::KeyConflict(_) => return Err(key_conflict()),
-    };
-    Ok(accepted(&row, replayed))
+    enqueue(
+        &state,
+        KIND,
+        &request,
+        resolved.design_id.as_deref(),
+        key.as_deref(),
+    )
+    .await
 }
 
 /// The job of a succeeded optimisation: 404 if there is no such optimisation, 409 (naming the

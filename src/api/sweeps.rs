@@ -87,13 +87,34 @@ pub async fn create_sweep(
         }
     }
     engine_check(engine_design).await?;
+    enqueue(
+        &state,
+        KIND,
+        &request,
+        resolved.design_id.as_deref(),
+        key.as_deref(),
+    )
+    .await
+}
+
+/// Queues a job of `kind` for the normalised `request` and answers 202 with it and its
+/// `Location`. A repeated Idempotency-Key returns the job it first created (checked again here,
+/// atomically with the insert, for submissions that race); the same key with another request is
+/// a conflict.
+pub(crate) async fn enqueue(
+    state: &AppState,
+    kind: &'static str,
+    request: &str,
+    design_id: Option<&str>,
+    key: Option<&str>,
+) -> ApiResult<Response> {
     let new = NewJob {
-        kind: KIND,
-        request: &request,
-        design_id: resolved.design_id.as_deref(),
+        kind,
+        request,
+        design_id,
         priority: 0,
         max_attempts: state.max_attempts,
-        idempotency_key: key.as_deref(),
+        idempotency_key: key,
     };
     let (row, replayed) = match state.store.enqueue(&new).await? {
         Enqueued::Created(row) => {
@@ -106,7 +127,7 @@ pub async fn create_sweep(
     Ok(accepted(&row, replayed))
 }
 
-pub(crate) fn key_conflict() -> ApiError {
+fn key_conflict() -> ApiError {
     ApiError::invalid_field(
         "Idempotency-Key",
         "was already used for a different request",
@@ -131,7 +152,7 @@ pub(crate) async fn replay(
     Ok(accepted(&row, true))
 }
 
-pub(crate) fn accepted(row: &crate::store::jobs::JobRow, replayed: bool) -> Response {
+fn accepted(row: &crate::store::jobs::JobRow, replayed: bool) -> Response {
     let view = JobView::from(row);
     let mut resp = (StatusCode::ACCEPTED, Json(view)).into_response();
     if let Ok(v) = HeaderValue::from_str(&format!("/v1/jobs/{}", row.id)) {
