@@ -6,7 +6,7 @@ pub mod optimize;
 use std::path::PathBuf;
 
 use crate::report::{csv::to_csv, SweepReport};
-use crate::spec::{parse_design_json, FieldError, Preset, SpeedSpec};
+use crate::spec::{parse_design_json, DesignSpec, FieldError, Preset, SpeedSpec};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Format {
@@ -78,9 +78,13 @@ impl CliError {
     }
 }
 
-/// Runs the sweep and renders it.
-pub fn run_sweep(args: &SweepArgs) -> Result<String, CliError> {
-    let (spec, source_name) = match (&args.design, args.preset) {
+/// The design of a `--design` file, else of a `--preset`, else the reference design, with a
+/// name for error messages.
+pub(crate) fn load_design(
+    design: Option<&std::path::Path>,
+    preset: Option<Preset>,
+) -> Result<(DesignSpec, String), CliError> {
+    match (design, preset) {
         (Some(path), _) => {
             let text = std::fs::read_to_string(path).map_err(|error| CliError::Read {
                 path: path.display().to_string(),
@@ -91,11 +95,16 @@ pub fn run_sweep(args: &SweepArgs) -> Result<String, CliError> {
                 source_name: name.clone(),
                 errors: vec![e],
             })?;
-            (spec, name)
+            Ok((spec, name))
         }
-        (None, Some(p)) => (p.design(), format!("preset {p}")),
-        (None, None) => (Preset::Radial.design(), "reference design".to_string()),
-    };
+        (None, Some(p)) => Ok((p.design(), format!("preset {p}"))),
+        (None, None) => Ok((Preset::Radial.design(), "reference design".to_string())),
+    }
+}
+
+/// Runs the sweep and renders it.
+pub fn run_sweep(args: &SweepArgs) -> Result<String, CliError> {
+    let (spec, source_name) = load_design(args.design.as_deref(), args.preset)?;
     let speeds = SpeedSpec::from_parts(args.from_rpm, args.to_rpm, args.step_rpm, None);
     let design = spec.to_engine();
     let (design, speeds) = match (design, speeds) {

@@ -13,7 +13,7 @@ use crate::jobs::optimization::{
     pipeline_field_error, ModeSpec, OptimizationSettings, StrategySpec,
 };
 use crate::report::pareto::pareto_csv;
-use crate::spec::{parse_design_json, FieldError, Preset};
+use crate::spec::{FieldError, Preset};
 
 /// Arguments of `wetclutch optimize`; every flag is also a `WETCLUTCH_*` environment variable.
 #[derive(Debug, Clone, clap::Args)]
@@ -91,22 +91,7 @@ impl PipelineObserver for StderrProgress {
 
 /// Runs the optimisation and renders it.
 pub fn run_optimize(args: &OptimizeArgs) -> Result<String, CliError> {
-    let (spec, source_name) = match (&args.design, args.preset) {
-        (Some(path), _) => {
-            let text = std::fs::read_to_string(path).map_err(|error| CliError::Read {
-                path: path.display().to_string(),
-                error,
-            })?;
-            let name = format!("design file {}", path.display());
-            let spec = parse_design_json(&text).map_err(|e| CliError::Invalid {
-                source_name: name.clone(),
-                errors: vec![e],
-            })?;
-            (spec, name)
-        }
-        (None, Some(p)) => (p.design(), format!("preset {p}")),
-        (None, None) => (Preset::Radial.design(), "reference design".to_string()),
-    };
+    let (spec, source_name) = super::load_design(args.design.as_deref(), args.preset)?;
     let settings = OptimizationSettings {
         strategy: match args.strategy {
             Strategy::Sequential => StrategySpec::Sequential,
