@@ -58,29 +58,7 @@ fn main() {
     }
     let code = match cli.command {
         Command::Serve(cfg) => serve(cfg),
-        Command::Sweep(args) => match wetclutch::cli::run_sweep(&args) {
-            Ok(out) => {
-                use std::io::Write;
-                let mut stdout = std::io::stdout().lock();
-                match stdout
-                    .write_all(out.as_bytes())
-                    .and_then(|_| stdout.flush())
-                {
-                    Ok(()) => 0,
-                    Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => 0,
-                    Err(e) => {
-                        eprintln!("error: writing the output: {e}");
-                        1
-                    }
-                }
-            }
-            Err(e) => {
-                for line in e.lines() {
-                    eprintln!("{line}");
-                }
-                e.exit_code()
-            }
-        },
+        Command::Sweep(args) => emit(wetclutch::cli::run_sweep(&args)),
         Command::Optimize(args) => emit(wetclutch::cli::optimize::run_optimize(&args)),
         Command::Openapi => {
             print!("{}", wetclutch::api::openapi_json());
