@@ -17,6 +17,10 @@ use sqlx::Row;
 use super::{JobError, JobOutput};
 use crate::store::{now_ms, Store, StoreResult, NOW};
 
+/// The lease predicate of every write a worker makes to its running job: the row must still be
+/// running under this worker's lease and attempt. Binds, in order: id, owner, attempt.
+const HELD: &str = "id = ? AND state = 'running' AND lease_owner = ? AND attempt = ?";
+
 /// A job this worker holds the lease of.
 #[derive(Debug, Clone)]
 pub struct Claimed {
@@ -94,7 +98,7 @@ pub async fn heartbeat(
 ) -> StoreResult<Beat> {
     let row = sqlx::query(&format!(
         "UPDATE jobs SET lease_until = ?, progress = ?, progress_message = ?, updated_at = {NOW} \
-         WHERE id = ? AND state = 'running' AND lease_owner = ? AND attempt = ? RETURNING cancel_requested"
+         WHERE {HELD} RETURNING cancel_requested"
     ))
     .bind(now_ms() + lease_ms)
     .bind(fraction)
@@ -137,7 +141,7 @@ pub async fn succeed(store: &Store, job: &Claimed, output: &dyn JobOutput) -> St
     let updated = sqlx::query(&format!(
         "UPDATE jobs SET state = 'succeeded', progress = 1, progress_message = 'done', lease_owner = NULL, \
                 lease_until = NULL, error = NULL, finished_at = {NOW}, updated_at = {NOW} \
-         WHERE id = ? AND state = 'running' AND lease_owner = ? AND attempt = ?"
+         WHERE {HELD}"
     ))
     .bind(&job.id)
     .bind(&job.owner)
@@ -170,7 +174,7 @@ async fn end(
     let updated = sqlx::query(&format!(
         "UPDATE jobs SET state = ?, progress_message = ?, error = ?, lease_owner = NULL, lease_until = NULL, \
                 finished_at = {NOW}, updated_at = {NOW} \
-         WHERE id = ? AND state = 'running' AND lease_owner = ? AND attempt = ?"
+         WHERE {HELD}"
     ))
     .bind(state)
     .bind(message)
@@ -209,7 +213,7 @@ pub async fn retry_or_fail(store: &Store, job: &Claimed, message: &str) -> Store
     let updated = sqlx::query(&format!(
         "UPDATE jobs SET state = 'queued', progress = 0, progress_message = ?, lease_owner = NULL, lease_until = NULL, \
                 updated_at = {NOW} \
-         WHERE id = ? AND state = 'running' AND lease_owner = ? AND attempt = ?"
+         WHERE {HELD}"
     ))
     .bind(format!("retrying: {message}"))
     .bind(&job.id)
@@ -233,7 +237,7 @@ pub async fn release(store: &Store, job: &Claimed) -> StoreResult<bool> {
                 finished_at = CASE WHEN cancel_requested = 1 THEN {NOW} ELSE NULL END, \
                 attempt = MAX(attempt - 1, 0), progress = 0, progress_message = 'released at shutdown', \
                 lease_owner = NULL, lease_until = NULL, updated_at = {NOW} \
-         WHERE id = ? AND state = 'running' AND lease_owner = ? AND attempt = ?"
+         WHERE {HELD}"
     ))
     .bind(&job.id)
     .bind(&job.owner)
