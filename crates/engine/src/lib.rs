@@ -11,7 +11,7 @@
 //! - [`film`]: narrow-groove averaged gap flow, rupture radius and viscous torque (§3–4).
 //! - [`squeeze`]: the squeeze-and-wedge Reynolds equation (M2) (§5.1).
 //! - [`fluid`]: strip-wise fluid forces, stiffness and damping of a plate (§5.1).
-//! - [`ode`]: adaptive Dormand–Prince 5(4) integrator.
+//! - [`numerics`]: eigenvalues, Dormand–Prince 5(4), Brent (general numerics, no physics).
 //! - [`dynamics`]: plate equations of motion, linear response, stability, rub-impact (§5.2–5.3).
 //! - [`sweep`]: per-speed evaluation of a pack and the speed sweep (§5.3 step 4, §6).
 
@@ -21,7 +21,7 @@ pub mod error;
 pub mod film;
 pub mod fluid;
 pub mod groove;
-pub mod ode;
+pub mod numerics;
 pub mod oil;
 pub mod spline;
 pub mod squeeze;
