@@ -20,6 +20,8 @@ pub fn write_row(out: &mut String, p: &PointRecord) {
             let _ = write!(out, "{v}");
         }
     }
+    out.push(',');
+    out.push_str(p.rub_solver.as_str());
 }
 
 /// The whole curve: header plus rows, each line ended by `\n`.
@@ -37,6 +39,7 @@ pub fn to_csv(points: &[PointRecord]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::report::RubSolverUsed;
 
     fn point(speed: f64) -> PointRecord {
         PointRecord {
@@ -58,6 +61,7 @@ mod tests {
             c_zz_n_s_m: 2e3,
             k_aa_nm_rad: 3e2,
             c_aa_nm_s_rad: 4.0,
+            rub_solver: RubSolverUsed::SteadyWhirl,
         }
     }
 
@@ -67,13 +71,10 @@ mod tests {
         let csv = to_csv(&pts);
         let mut lines = csv.lines();
         assert_eq!(lines.next(), Some(CSV_HEADER));
-        let cells: Vec<f64> = lines
-            .next()
-            .unwrap()
-            .split(',')
-            .map(|c| c.parse().unwrap())
-            .collect();
-        assert_eq!(cells.len(), 18);
+        let row: Vec<&str> = lines.next().unwrap().split(',').collect();
+        assert_eq!(row.len(), 19);
+        assert_eq!(row[18], "steady_whirl");
+        let cells: Vec<f64> = row[..18].iter().map(|c| c.parse().unwrap()).collect();
         assert_eq!(cells, pts[0].values());
         assert_eq!(csv.lines().count(), 3);
         assert!(csv.lines().nth(1).unwrap().contains(",1,"));

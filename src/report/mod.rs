@@ -7,7 +7,7 @@ pub mod svg;
 
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
-use wetclutch_engine::{SpeedPoint, Sweep, SweepSummary};
+use wetclutch_engine::{ContactBand, RubPath, SpeedPoint, Sweep, SweepSummary};
 
 /// The result at one speed for the whole pack (MODEL.md §6), in the CSV's units. Rupture radius
 /// and inlet pressure are those of the lower gap of the first plate at equilibrium; stiffness and
@@ -34,10 +34,51 @@ pub struct PointRecord {
     pub c_zz_n_s_m: f64,
     pub k_aa_nm_rad: f64,
     pub c_aa_nm_s_rad: f64,
+    /// Which path of MODEL.md §5.3 produced the collision torque.
+    pub rub_solver: RubSolverUsed,
 }
 
-/// The CSV header, exactly as the engine issue defines it.
-pub const CSV_HEADER: &str = "speed_rpm,torque_total_nm,torque_viscous_nm,torque_film_nm,torque_two_phase_nm,torque_collision_nm,torque_collision_peak_nm,power_loss_w,rupture_radius_mm,inlet_pressure_pa,air_fraction_outer,rim_approach_um,stability_margin_per_s,contact,k_zz_n_m,c_zz_n_s_m,k_aa_nm_rad,c_aa_nm_s_rad";
+/// Which path of MODEL.md §5.3 produced a point's collision torque: `none` (no contact by the
+/// linear response and stable: nothing to compute), `steady_whirl` (the fixed point of step
+/// 3a) or `simulated` (the rub-impact simulation of step 3; for a pack of unequal plates, when
+/// any plate was simulated).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum RubSolverUsed {
+    None,
+    SteadyWhirl,
+    Simulated,
+}
+
+impl RubSolverUsed {
+    /// The name in the CSV column and the store.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RubSolverUsed::None => "none",
+            RubSolverUsed::SteadyWhirl => "steady_whirl",
+            RubSolverUsed::Simulated => "simulated",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Self> {
+        [Self::None, Self::SteadyWhirl, Self::Simulated]
+            .into_iter()
+            .find(|v| v.as_str() == name)
+    }
+}
+
+impl From<RubPath> for RubSolverUsed {
+    fn from(p: RubPath) -> Self {
+        match p {
+            RubPath::None => RubSolverUsed::None,
+            RubPath::SteadyWhirl => RubSolverUsed::SteadyWhirl,
+            RubPath::Simulated => RubSolverUsed::Simulated,
+        }
+    }
+}
+
+/// The CSV header: the engine issue's columns, then `rub_solver` (MODEL.md §5.3 step 3a).
+pub const CSV_HEADER: &str = "speed_rpm,torque_total_nm,torque_viscous_nm,torque_film_nm,torque_two_phase_nm,torque_collision_nm,torque_collision_peak_nm,power_loss_w,rupture_radius_mm,inlet_pressure_pa,air_fraction_outer,rim_approach_um,stability_margin_per_s,contact,k_zz_n_m,c_zz_n_s_m,k_aa_nm_rad,c_aa_nm_s_rad,rub_solver";
 
 /// −0 becomes +0: the sign of a zero carries no physics, and SQLite does not keep it.
 fn nz(x: f64) -> f64 {
@@ -71,6 +112,7 @@ impl From<&SpeedPoint> for PointRecord {
             c_zz_n_s_m: v[15],
             k_aa_nm_rad: v[16],
             c_aa_nm_s_rad: v[17],
+            rub_solver: r.rub_solver,
         }
     }
 }
@@ -96,10 +138,11 @@ impl PointRecord {
             c_zz_n_s_m: p.c_zz_n_s_m,
             k_aa_nm_rad: p.k_aa_nm_rad,
             c_aa_nm_s_rad: p.c_aa_nm_s_rad,
+            rub_solver: p.rub_solver.into(),
         }
     }
 
-    /// The numeric columns in CSV order (`contact` as 0/1).
+    /// The numeric columns in CSV order (`contact` as 0/1), all but the last (`rub_solver`).
     pub fn values(&self) -> [f64; 18] {
         [
             self.speed_rpm,
@@ -123,7 +166,7 @@ impl PointRecord {
         ]
     }
 
-    /// The first column whose value is NaN or infinite, if any.
+    /// The first numeric column whose value is NaN or infinite, if any.
     pub fn non_finite_column(&self) -> Option<&'static str> {
         CSV_HEADER
             .split(',')
@@ -133,15 +176,41 @@ impl PointRecord {
     }
 }
 
-/// Per-sweep results (MODEL.md §6).
+/// A band of speeds in which the plate touches a steel plate, [from, to] (MODEL.md §5.3
+/// step 4), found to 1 rpm independently of the sweep's speeds.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct ContactBandRecord {
+    /// First speed of the band with contact [rpm].
+    pub from_rpm: f64,
+    /// Last speed of the band with contact, or the highest sweep speed for a band still open
+    /// there [rpm].
+    pub to_rpm: f64,
+}
+
+impl From<&ContactBand> for ContactBandRecord {
+    fn from(b: &ContactBand) -> Self {
+        Self {
+            from_rpm: b.from_rpm,
+            to_rpm: b.to_rpm,
+        }
+    }
+}
+
+/// Per-sweep results (MODEL.md §5.3 step 4, §6).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct SummaryRecord {
     /// T_s, peak viscous torque of the dedicated low-speed scan [N·m].
     pub peak_low_speed_torque_nm: f64,
     /// Speed of T_s [rpm].
     pub peak_low_speed_rpm: f64,
-    /// n_c, critical rubbing speed [rpm]; null when no sweep speed rubs.
+    /// n_c, the critical rubbing speed: the lowest speed at which the plate touches (the start
+    /// of the first contact band) [rpm]; null when nothing touches up to the highest speed.
     pub critical_rubbing_rpm: Option<f64>,
+    /// The sustained rubbing speed: the start of the contact band still open at the highest
+    /// sweep speed (the paper's rubbing onset) [rpm]; null when the highest speed does not rub.
+    pub sustained_rubbing_rpm: Option<f64>,
+    /// Every band of contact up to the highest sweep speed, in ascending speed.
+    pub contact_bands: Vec<ContactBandRecord>,
     /// T at the highest sweep speed [N·m].
     pub torque_at_max_speed_nm: f64,
     /// Arithmetic mean of the power loss over the sweep points [W].
@@ -156,6 +225,12 @@ impl From<&SweepSummary> for SummaryRecord {
             peak_low_speed_torque_nm: s.peak_low_speed_torque_nm,
             peak_low_speed_rpm: s.peak_low_speed_rpm,
             critical_rubbing_rpm: s.critical_rubbing_rpm,
+            sustained_rubbing_rpm: s.sustained_rubbing_rpm,
+            contact_bands: s
+                .contact_bands
+                .iter()
+                .map(ContactBandRecord::from)
+                .collect(),
             torque_at_max_speed_nm: s.torque_at_max_speed_nm,
             mean_power_loss_w: s.mean_power_loss_w,
             contact_area_coefficient: s.contact_area_coefficient,
@@ -171,6 +246,10 @@ impl SummaryRecord {
             (
                 "critical_rubbing_rpm",
                 self.critical_rubbing_rpm.unwrap_or(0.0),
+            ),
+            (
+                "sustained_rubbing_rpm",
+                self.sustained_rubbing_rpm.unwrap_or(0.0),
             ),
             ("torque_at_max_speed_nm", self.torque_at_max_speed_nm),
             ("mean_power_loss_w", self.mean_power_loss_w),

@@ -1,5 +1,6 @@
 //! The drag-torque curve as SVG (plotters): total, viscous and collision torque against speed,
-//! with the critical rubbing speed n_c marked.
+//! the contact bands shaded, the critical rubbing speed n_c (first contact) and the sustained
+//! rubbing speed marked (MODEL.md §5.3 step 4).
 
 use plotters::prelude::*;
 
@@ -47,6 +48,26 @@ pub fn to_svg(
             .y_desc("drag torque [N·m]")
             .draw()
             .map_err(|e| e.to_string())?;
+        // Contact bands behind the curves; a band a few rpm wide still gets a visible sliver.
+        let band_fill = RGBColor(255, 170, 170).mix(0.45);
+        let min_width = (x_max - x_min) / 300.0;
+        let bands = summary
+            .contact_bands
+            .iter()
+            .filter(|b| b.from_rpm.is_finite() && b.to_rpm.is_finite())
+            .map(|b| {
+                let to = b.to_rpm.max(b.from_rpm + min_width);
+                Rectangle::new([(b.from_rpm, 0.0), (to, y_max)], band_fill.filled())
+            });
+        if !summary.contact_bands.is_empty() {
+            chart
+                .draw_series(bands)
+                .map_err(|e| e.to_string())?
+                .label("contact bands")
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 18, y + 5)], band_fill.filled())
+                });
+        }
         type Column = fn(&PointRecord) -> f64;
         let series: [(&str, RGBColor, Column); 3] = [
             ("total", BLACK, |p| p.torque_total_nm),
@@ -67,15 +88,28 @@ pub fn to_svg(
                     PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
                 });
         }
-        if let Some(nc) = summary.critical_rubbing_rpm.filter(|v| v.is_finite()) {
+        let marks = [
+            (summary.critical_rubbing_rpm, "first contact n_c", RED),
+            (
+                summary.sustained_rubbing_rpm,
+                "sustained rubbing",
+                RGBColor(130, 0, 130),
+            ),
+        ];
+        for (speed, name, color) in marks {
+            let Some(rpm) = speed.filter(|v| v.is_finite()) else {
+                continue;
+            };
             chart
                 .draw_series(LineSeries::new(
-                    [(nc, 0.0), (nc, y_max)],
-                    RED.stroke_width(1),
+                    [(rpm, 0.0), (rpm, y_max)],
+                    color.stroke_width(1),
                 ))
                 .map_err(|e| e.to_string())?
-                .label(format!("n_c = {nc:.0} rpm"))
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], RED.stroke_width(1)));
+                .label(format!("{name} = {rpm:.0} rpm"))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(1))
+                });
         }
         chart
             .configure_series_labels()
@@ -92,13 +126,25 @@ pub fn to_svg(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::report::{ContactBandRecord, RubSolverUsed};
 
     #[test]
     fn renders_an_svg_document() {
         let summary = SummaryRecord {
             peak_low_speed_torque_nm: 1.0,
             peak_low_speed_rpm: 500.0,
-            critical_rubbing_rpm: Some(300.0),
+            critical_rubbing_rpm: Some(150.0),
+            sustained_rubbing_rpm: Some(300.0),
+            contact_bands: vec![
+                ContactBandRecord {
+                    from_rpm: 150.0,
+                    to_rpm: 160.0,
+                },
+                ContactBandRecord {
+                    from_rpm: 300.0,
+                    to_rpm: 400.0,
+                },
+            ],
             torque_at_max_speed_nm: 0.5,
             mean_power_loss_w: 10.0,
             contact_area_coefficient: 0.8,
@@ -124,11 +170,16 @@ mod tests {
                 c_zz_n_s_m: 0.0,
                 k_aa_nm_rad: 0.0,
                 c_aa_nm_s_rad: 0.0,
+                rub_solver: RubSolverUsed::None,
             })
             .collect();
         let svg = to_svg(&pts, &summary, "test").unwrap();
         assert!(svg.starts_with("<svg"), "{}", &svg[..40.min(svg.len())]);
-        assert!(svg.contains("n_c = 300 rpm"));
+        assert!(svg.contains("first contact n_c = 150 rpm"));
+        assert!(svg.contains("sustained rubbing = 300 rpm"));
+        // One shaded rectangle per band besides the legend's.
+        let shaded = svg.matches(r##"fill="#FFAAAA""##).count();
+        assert!(shaded >= 2, "{shaded} shaded rectangles");
         assert!(to_svg(&[], &summary, "empty").is_ok());
     }
 }

@@ -94,6 +94,7 @@ impl DesignSpec {
                 strips: m.strips as usize,
                 revolutions: m.revolutions,
                 low_speed_max_rpm: m.low_speed_max_rpm,
+                rub_solver: m.rub_solver.into(),
             },
         })
     }

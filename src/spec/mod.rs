@@ -258,6 +258,11 @@ pub struct ModelSpec {
     /// Upper end of the dedicated low-speed peak scan T_s [rpm].
     #[schema(default = 2000.0)]
     pub low_speed_max_rpm: f64,
+    /// How the collision torque of a point that may rub is computed (MODEL.md §5.3 steps
+    /// 3–3a): `auto` solves the steady synchronous whirl directly where it applies and is
+    /// stable, and simulates everywhere else; `simulate` always runs the rub-impact simulation.
+    #[schema(default = "auto")]
+    pub rub_solver: RubSolverSpec,
 }
 
 impl Default for ModelSpec {
@@ -268,6 +273,25 @@ impl Default for ModelSpec {
             strips: 36,
             revolutions: 40,
             low_speed_max_rpm: 2000.0,
+            rub_solver: RubSolverSpec::Auto,
+        }
+    }
+}
+
+/// `model.rub_solver`: the steady-whirl fast path where it applies, or always the simulation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum RubSolverSpec {
+    #[default]
+    Auto,
+    Simulate,
+}
+
+impl From<RubSolverSpec> for wetclutch_engine::RubSolver {
+    fn from(s: RubSolverSpec) -> Self {
+        match s {
+            RubSolverSpec::Auto => wetclutch_engine::RubSolver::Auto,
+            RubSolverSpec::Simulate => wetclutch_engine::RubSolver::Simulate,
         }
     }
 }

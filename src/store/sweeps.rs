@@ -4,7 +4,7 @@
 use sqlx::{Row, SqliteConnection};
 
 use super::{Store, StoreError, StoreResult, NOW};
-use crate::report::{PointRecord, SummaryRecord, SweepReport};
+use crate::report::{ContactBandRecord, PointRecord, RubSolverUsed, SummaryRecord, SweepReport};
 
 /// Writes a sweep's results inside the caller's transaction. A retried job overwrites the
 /// results of an earlier attempt rather than adding to them.
@@ -21,8 +21,9 @@ pub async fn write_sweep_results(
     let s = &report.summary;
     sqlx::query(&format!(
         "INSERT INTO sweep_results (job_id, attempt, point_count, peak_low_speed_torque_nm, peak_low_speed_rpm, \
-             critical_rubbing_rpm, torque_at_max_speed_nm, mean_power_loss_w, contact_area_coefficient, created_at) \
-         VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, {NOW})"
+             critical_rubbing_rpm, sustained_rubbing_rpm, contact_bands, torque_at_max_speed_nm, mean_power_loss_w, \
+             contact_area_coefficient, created_at) \
+         VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, {NOW})"
     ))
     .bind(job_id)
     .bind(attempt)
@@ -30,18 +31,20 @@ pub async fn write_sweep_results(
     .bind(s.peak_low_speed_torque_nm)
     .bind(s.peak_low_speed_rpm)
     .bind(s.critical_rubbing_rpm)
+    .bind(s.sustained_rubbing_rpm)
+    .bind(serde_json::to_string(&s.contact_bands).map_err(|e| StoreError::Corrupt(e.to_string()))?)
     .bind(s.torque_at_max_speed_nm)
     .bind(s.mean_power_loss_w)
     .bind(s.contact_area_coefficient)
     .execute(&mut *conn)
     .await?;
-    // Multi-row inserts of 40 points (18 columns + 2 keys = 20 binds each, under SQLite's limit).
+    // Multi-row inserts of 40 points (19 columns + 2 keys = 21 binds each, under SQLite's limit).
     for (chunk_no, chunk) in report.points.chunks(40).enumerate() {
         let mut qb = sqlx::QueryBuilder::new(
             "INSERT INTO sweep_points (job_id, idx, speed_rpm, torque_total_nm, torque_viscous_nm, torque_film_nm, \
              torque_two_phase_nm, torque_collision_nm, torque_collision_peak_nm, power_loss_w, rupture_radius_mm, \
              inlet_pressure_pa, air_fraction_outer, rim_approach_um, stability_margin_per_s, contact, k_zz_n_m, \
-             c_zz_n_s_m, k_aa_nm_rad, c_aa_nm_s_rad) ",
+             c_zz_n_s_m, k_aa_nm_rad, c_aa_nm_s_rad, rub_solver) ",
         );
         qb.push_values(chunk.iter().enumerate(), |mut b, (i, p)| {
             b.push_bind(job_id)
@@ -63,7 +66,8 @@ pub async fn write_sweep_results(
                 .push_bind(p.k_zz_n_m)
                 .push_bind(p.c_zz_n_s_m)
                 .push_bind(p.k_aa_nm_rad)
-                .push_bind(p.c_aa_nm_s_rad);
+                .push_bind(p.c_aa_nm_s_rad)
+                .push_bind(p.rub_solver.as_str());
         });
         qb.build().execute(&mut *conn).await?;
     }
@@ -72,6 +76,9 @@ pub async fn write_sweep_results(
 
 fn point_from_row(r: &sqlx::sqlite::SqliteRow) -> StoreResult<PointRecord> {
     let contact: i64 = r.try_get("contact")?;
+    let rub_solver: String = r.try_get("rub_solver")?;
+    let rub_solver = RubSolverUsed::from_name(&rub_solver)
+        .ok_or_else(|| StoreError::Corrupt(format!("unknown rub_solver {rub_solver:?}")))?;
     Ok(PointRecord {
         speed_rpm: r.try_get("speed_rpm")?,
         torque_total_nm: r.try_get("torque_total_nm")?,
@@ -91,6 +98,7 @@ fn point_from_row(r: &sqlx::sqlite::SqliteRow) -> StoreResult<PointRecord> {
         c_zz_n_s_m: r.try_get("c_zz_n_s_m")?,
         k_aa_nm_rad: r.try_get("k_aa_nm_rad")?,
         c_aa_nm_s_rad: r.try_get("c_aa_nm_s_rad")?,
+        rub_solver,
     })
 }
 
@@ -109,6 +117,11 @@ impl Store {
             peak_low_speed_torque_nm: s.try_get("peak_low_speed_torque_nm")?,
             peak_low_speed_rpm: s.try_get("peak_low_speed_rpm")?,
             critical_rubbing_rpm: s.try_get("critical_rubbing_rpm")?,
+            sustained_rubbing_rpm: s.try_get("sustained_rubbing_rpm")?,
+            contact_bands: serde_json::from_str::<Vec<ContactBandRecord>>(
+                &s.try_get::<String, _>("contact_bands")?,
+            )
+            .map_err(|e| StoreError::Corrupt(format!("sweep {job_id} contact bands: {e}")))?,
             torque_at_max_speed_nm: s.try_get("torque_at_max_speed_nm")?,
             mean_power_loss_w: s.try_get("mean_power_loss_w")?,
             contact_area_coefficient: s.try_get("contact_area_coefficient")?,

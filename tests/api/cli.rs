@@ -48,9 +48,10 @@ fn csv_sweep_prints_the_header_and_one_row_per_speed() {
         .collect();
     assert_eq!(speeds, [100.0, 300.0, 500.0]);
     for l in &lines[1..] {
-        assert_eq!(l.split(',').count(), 18);
-        let contact = l.split(',').nth(13).unwrap();
-        assert!(contact == "0" || contact == "1");
+        let cells: Vec<&str> = l.split(',').collect();
+        assert_eq!(cells.len(), 19);
+        assert!(cells[13] == "0" || cells[13] == "1");
+        assert!(["none", "steady_whirl", "simulated"].contains(&cells[18]));
     }
 }
 

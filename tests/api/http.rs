@@ -78,7 +78,9 @@ async fn shutdown_releases_a_job_that_outlives_the_grace_period() {
     .await;
     let id = app
         .submit_sweep(
-            &json!({"preset": "radial", "from_rpm": 1.0, "to_rpm": 10000.0, "step_rpm": 1.0}),
+            // Minutes of work: 10 000 speeds, every rubbing one simulated.
+            &json!({"design": {"model": {"rub_solver": "simulate"}},
+                    "from_rpm": 1.0, "to_rpm": 10000.0, "step_rpm": 1.0}),
         )
         .await;
     app.wait_job(&id, Duration::from_secs(30), |v| v["state"] == "running")

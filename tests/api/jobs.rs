@@ -9,8 +9,10 @@ use serde_json::{json, Value};
 use crate::helpers::{small_design, spawn_app, spawn_app_with};
 
 /// A sweep that runs for many seconds: 10 000 speed points at the default resolution.
+/// A sweep that runs for minutes: 10 000 speeds, every rubbing one simulated.
 fn long_sweep() -> Value {
-    json!({"preset": "radial", "from_rpm": 1.0, "to_rpm": 10000.0, "step_rpm": 1.0})
+    json!({"design": {"model": {"rub_solver": "simulate"}},
+           "from_rpm": 1.0, "to_rpm": 10000.0, "step_rpm": 1.0})
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

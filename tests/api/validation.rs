@@ -180,6 +180,11 @@ fn cases() -> Vec<Case> {
             "design.model.revolutions",
         ),
         design(
+            "unknown rub solver",
+            json!({"model": {"rub_solver": "fast"}}),
+            "design.model.rub_solver",
+        ),
+        design(
             "too many grooves",
             json!({"grooves": {"count": 201}}),
             "design.grooves.count",

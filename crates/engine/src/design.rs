@@ -156,6 +156,39 @@ impl Default for Dynamics {
     }
 }
 
+/// How the collision torque of a point that may rub is computed (MODEL.md §5.3 steps 3–3a).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RubSolver {
+    /// The steady-whirl fixed point of step 3a where it applies, the simulation of step 3
+    /// everywhere else.
+    #[default]
+    Auto,
+    /// Always the simulation of step 3 (the reference).
+    Simulate,
+}
+
+/// Which path of MODEL.md §5.3 produced a point's collision torque.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum RubPath {
+    /// No contact by step 1 and stable by step 2: T_c = 0, nothing simulated.
+    None,
+    /// The rotating-frame fixed point of step 3a.
+    SteadyWhirl,
+    /// The rub-impact simulation of step 3.
+    Simulated,
+}
+
+impl RubPath {
+    /// The name used in the CSV column and the JSON field `rub_solver`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RubPath::None => "none",
+            RubPath::SteadyWhirl => "steady_whirl",
+            RubPath::Simulated => "simulated",
+        }
+    }
+}
+
 /// Numerical and calibration options (MODEL.md §3–§6).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelOptions {
@@ -169,6 +202,8 @@ pub struct ModelOptions {
     pub revolutions: u32,
     /// Upper end of the dedicated T_s scan (§6).
     pub low_speed_max_rpm: f64,
+    /// Steady-whirl fast path where it applies, or always the simulation (§5.3 step 3a).
+    pub rub_solver: RubSolver,
 }
 
 impl Default for ModelOptions {
@@ -179,6 +214,7 @@ impl Default for ModelOptions {
             strips: 36,
             revolutions: 40,
             low_speed_max_rpm: 2000.0,
+            rub_solver: RubSolver::Auto,
         }
     }
 }

@@ -13,8 +13,10 @@
 //! - [`fluid`]: strip-wise fluid forces, stiffness and damping of a plate (§5.1).
 //! - [`numerics`]: eigenvalues, Dormand–Prince 5(4), Brent (general numerics, no physics).
 //! - [`dynamics`]: plate equations of motion, linear response, stability, rub-impact (§5.2–5.3).
-//! - [`sweep`]: per-speed evaluation of a pack and the speed sweep (§5.3 step 4, §6).
+//! - [`sweep`]: per-speed evaluation of a pack and the speed sweep (§5.3, §6).
+//! - [`bands`]: contact bands and the rubbing speeds, independent of the sweep grid (§5.3 step 4).
 
+pub mod bands;
 pub mod design;
 pub mod dynamics;
 pub mod error;
@@ -27,6 +29,7 @@ pub mod spline;
 pub mod squeeze;
 pub mod sweep;
 
+pub use bands::ContactBand;
 pub use design::*;
 pub use error::{DesignError, SweepError};
 pub use sweep::{

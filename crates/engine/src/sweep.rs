@@ -1,11 +1,12 @@
-//! Per-speed evaluation of a pack and the speed sweep (MODEL.md §5.3 step 4, §6).
+//! Per-speed evaluation of a pack and the speed sweep (MODEL.md §5.3, §6).
 //!
 //! A [`Pack`] is a validated design with everything that does not depend on speed computed
 //! once: the radial grid with its groove fields, the strip angles, the plate inertia and the
 //! distinct plates (plates with identical gaps are evaluated once and counted N times).
 
-use crate::design::Design;
-use crate::dynamics::{plate_response, PlateDynamicsInput};
+use crate::bands::{contact_bands, rubbing_speeds, ContactBand, PointState, Probe};
+use crate::design::{Design, RubPath};
+use crate::dynamics::{plate_response_with, Detail, PlateDynamicsInput};
 use crate::error::{DesignError, SweepError};
 use crate::film::{Clearance, FilmConditions, FilmScratch, FilmSolution, FilmSolver, RadialGrid};
 use crate::fluid::{strip_angles, PlateFluid};
@@ -38,16 +39,25 @@ pub struct SpeedPoint {
     pub c_zz_n_s_m: f64,
     pub k_aa_nm_rad: f64,
     pub c_aa_nm_s_rad: f64,
+    /// The path of MODEL.md §5.3 that produced T_c: the most expensive one over the plates
+    /// (none < steady whirl < simulated).
+    pub rub_solver: RubPath,
 }
 
-/// Summary of a sweep (MODEL.md §6).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Summary of a sweep (MODEL.md §5.3 step 4, §6).
+#[derive(Debug, Clone, PartialEq)]
 pub struct SweepSummary {
     /// T_s, from the dedicated viscous-only scan at the nominal clearances.
     pub peak_low_speed_torque_nm: f64,
     pub peak_low_speed_rpm: f64,
-    /// n_c, bisected to 1 rpm; `None` when no sweep speed rubs.
+    /// n_c, the start of the first contact band (the lowest speed with contact, to 1 rpm);
+    /// `None` when nothing touches up to the highest sweep speed.
     pub critical_rubbing_rpm: Option<f64>,
+    /// The start of the contact band still open at the highest sweep speed (the paper's
+    /// rubbing onset); `None` when the highest speed does not rub.
+    pub sustained_rubbing_rpm: Option<f64>,
+    /// Every band of contact up to the highest sweep speed, found independently of the grid.
+    pub contact_bands: Vec<ContactBand>,
     /// T at the highest sweep speed.
     pub torque_at_max_speed_nm: f64,
     /// Arithmetic mean of P over the sweep points.
@@ -231,7 +241,12 @@ impl Pack {
     }
 
     /// One distinct plate at one speed: equilibrium, K and C, films, dynamics (§5.1–5.3).
-    fn plate_at(&self, plate: &PlateGaps, conditions: FilmConditions) -> PlateAtSpeed {
+    fn plate_at(
+        &self,
+        plate: &PlateGaps,
+        conditions: FilmConditions,
+        detail: Detail,
+    ) -> PlateAtSpeed {
         let d = &self.design;
         let solver = FilmSolver {
             grid: &self.grid,
@@ -259,11 +274,12 @@ impl Pack {
             outer_radius_m: r_o,
             dynamics: d.dynamics.clone(),
             revolutions: d.model.revolutions,
+            rub_solver: d.model.rub_solver,
         };
         PlateAtSpeed {
             lower,
             upper,
-            response: plate_response(&input),
+            response: plate_response_with(&input, detail),
             k_zz: k[(0, 0)],
             c_zz: c[(0, 0)],
             k_aa: k[(1, 1)],
@@ -277,6 +293,11 @@ impl Pack {
     /// bound: their peaks need not coincide in time), and the rim approach and stability
     /// margin are the worst plate's.
     pub fn evaluate(&self, rpm: f64) -> Result<SpeedPoint, SweepError> {
+        self.evaluate_with_state(rpm).map(|(point, _)| point)
+    }
+
+    /// [`Self::evaluate`] and the state that the band search compares (MODEL.md §5.3 step 4).
+    fn evaluate_with_state(&self, rpm: f64) -> Result<(SpeedPoint, PointState), SweepError> {
         if !(rpm.is_finite() && rpm > 0.0) {
             return Err(DesignError::new("speed_rpm", "must be a positive finite speed").into());
         }
@@ -284,7 +305,7 @@ impl Pack {
         let per_plate: Vec<PlateAtSpeed> = self
             .plates
             .iter()
-            .map(|p| self.plate_at(p, conditions))
+            .map(|p| self.plate_at(p, conditions, Detail::Full))
             .collect();
         let first = &per_plate[0];
         let mut point = SpeedPoint {
@@ -306,6 +327,12 @@ impl Pack {
             c_zz_n_s_m: first.c_zz,
             k_aa_nm_rad: first.k_aa,
             c_aa_nm_s_rad: first.c_aa,
+            rub_solver: RubPath::None,
+        };
+        let mut state = PointState {
+            regimes: Vec::with_capacity(2 * per_plate.len()),
+            unstable: false,
+            contact: false,
         };
         for (plate, at) in self.plates.iter().zip(&per_plate) {
             let n = f64::from(plate.count);
@@ -319,40 +346,51 @@ impl Pack {
                 .stability_margin_per_s
                 .max(at.response.stability_margin_per_s);
             point.contact |= at.response.contact;
+            point.rub_solver = point.rub_solver.max(at.response.rub_path);
+            state.regimes.extend([at.lower.regime, at.upper.regime]);
+            state.unstable |= at.response.unstable;
         }
+        state.contact = point.contact;
         // §6: T = Σ_plates [T_v,upper + T_v,lower + T_c], P = T·|Δω|.
         point.torque_viscous_nm = point.torque_film_nm + point.torque_two_phase_nm;
         point.torque_total_nm = point.torque_viscous_nm + point.torque_collision_nm;
         point.power_loss_w = point.torque_total_nm * conditions.slip_rad_s();
         check_finite(&point)?;
-        Ok(point)
+        Ok((point, state))
     }
 
-    /// n_c (§5.3 step 4): the lowest of the sorted `points` with contact, bisected against the
-    /// point below it to 1 rpm; n_c is the upper end of the final bracket. A rubbing first
-    /// point has nothing below it and is its own n_c.
-    pub fn critical_rubbing_speed(&self, points: &[SpeedPoint]) -> Result<Option<f64>, SweepError> {
-        let Some(first) = points.iter().position(|p| p.contact) else {
-            return Ok(None);
+    /// The contact flag alone at `rpm` (MODEL.md §5.3), as the band search computes it: equal
+    /// to [`Self::evaluate`]'s, but a simulated plate stops at its first contact of the last
+    /// half.
+    pub fn touches(&self, rpm: f64) -> Result<bool, SweepError> {
+        if !(rpm.is_finite() && rpm > 0.0) {
+            return Err(DesignError::new("speed_rpm", "must be a positive finite speed").into());
+        }
+        Ok(self.probe(rpm).contact)
+    }
+
+    /// The state that the band search compares at `rpm` (MODEL.md §5.3 step 4), computing the
+    /// contact flag only: a simulated plate stops at its first contact of the last half.
+    fn probe(&self, rpm: f64) -> PointState {
+        let conditions = self.conditions(rpm);
+        let mut state = PointState {
+            regimes: Vec::with_capacity(2 * self.plates.len()),
+            unstable: false,
+            contact: false,
         };
-        if first == 0 {
-            return Ok(Some(points[0].speed_rpm));
+        for plate in &self.plates {
+            let at = self.plate_at(plate, conditions, Detail::ContactOnly);
+            state.regimes.extend([at.lower.regime, at.upper.regime]);
+            state.unstable |= at.response.unstable;
+            state.contact |= at.response.contact;
         }
-        let (mut lo, mut hi) = (points[first - 1].speed_rpm, points[first].speed_rpm);
-        while hi - lo > 1.0 {
-            let mid = 0.5 * (lo + hi);
-            if self.evaluate(mid)?.contact {
-                hi = mid;
-            } else {
-                lo = mid;
-            }
-        }
-        Ok(Some(hi))
+        state
     }
 
     /// Sweeps `speeds_rpm` (sorted ascending in the result) on the current rayon pool, then
-    /// computes the summary (§6). Each point is independent and the reduction order is fixed,
-    /// so the result is bit-identical whatever the number of threads.
+    /// computes the summary (§5.3 step 4, §6): T_s from its own scan, and the contact bands
+    /// refined between the sweep speeds. Each point is independent and the reduction order is
+    /// fixed, so the result is bit-identical whatever the number of threads.
     pub fn sweep(
         &self,
         speeds_rpm: &[f64],
@@ -372,13 +410,13 @@ impl Pack {
         speeds.sort_by(f64::total_cmp);
         let done = AtomicUsize::new(0);
         let total = speeds.len();
-        let points = speeds
+        let evaluated = speeds
             .par_iter()
             .map(|&rpm| {
                 if observer.cancelled() {
                     return Err(SweepError::Cancelled);
                 }
-                let point = self.evaluate(rpm)?;
+                let point = self.evaluate_with_state(rpm)?;
                 observer.point_done(done.fetch_add(1, Ordering::Relaxed) + 1, total);
                 Ok(point)
             })
@@ -386,13 +424,29 @@ impl Pack {
         if observer.cancelled() {
             return Err(SweepError::Cancelled);
         }
+        let (points, grid): (Vec<SpeedPoint>, Vec<Probe>) = evaluated
+            .into_iter()
+            .map(|(point, state)| {
+                let speed_rpm = point.speed_rpm;
+                (point, Probe { speed_rpm, state })
+            })
+            .unzip();
         let (peak, peak_rpm) = self.peak_low_speed();
-        let critical = self.critical_rubbing_speed(&points)?;
+        let probe = |rpm: f64| {
+            if observer.cancelled() {
+                return Err(SweepError::Cancelled);
+            }
+            Ok(self.probe(rpm))
+        };
+        let bands = contact_bands(&grid, &probe)?;
         let last = points[points.len() - 1];
+        let (critical, sustained) = rubbing_speeds(&bands, last.speed_rpm);
         let summary = SweepSummary {
             peak_low_speed_torque_nm: peak,
             peak_low_speed_rpm: peak_rpm,
             critical_rubbing_rpm: critical,
+            sustained_rubbing_rpm: sustained,
+            contact_bands: bands,
             torque_at_max_speed_nm: last.torque_total_nm,
             mean_power_loss_w: points.iter().map(|p| p.power_loss_w).sum::<f64>()
                 / points.len() as f64,

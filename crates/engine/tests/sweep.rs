@@ -50,10 +50,27 @@ fn sweep_invariants_hold_for_every_preset() {
         assert_eq!(s.summary.torque_at_max_speed_nm, last.torque_total_nm);
         let mean = s.points.iter().map(|p| p.power_loss_w).sum::<f64>() / 60.0;
         assert!((s.summary.mean_power_loss_w - mean).abs() <= 1e-12 * mean);
-        if let Some(nc) = s.summary.critical_rubbing_rpm {
-            let first = s.points.iter().find(|p| p.contact).unwrap();
-            assert!(nc <= first.speed_rpm && nc > first.speed_rpm - 100.0);
+        // Every grid point with contact lies in a band; bands are ordered and disjoint; n_c
+        // is the first band's start and the sustained speed the start of a band open at the top.
+        let bands = &s.summary.contact_bands;
+        for p in s.points.iter().filter(|p| p.contact) {
+            assert!(
+                bands
+                    .iter()
+                    .any(|b| (b.from_rpm..=b.to_rpm).contains(&p.speed_rpm)),
+                "{} rpm touches outside {bands:?}",
+                p.speed_rpm
+            );
         }
+        for pair in bands.windows(2) {
+            assert!(pair[0].to_rpm < pair[1].from_rpm, "{bands:?}");
+        }
+        assert_eq!(
+            s.summary.critical_rubbing_rpm,
+            bands.first().map(|b| b.from_rpm)
+        );
+        let top = bands.last().filter(|_| last.contact);
+        assert_eq!(s.summary.sustained_rubbing_rpm, top.map(|b| b.from_rpm));
     }
 }
 
@@ -71,13 +88,20 @@ fn reference_design_behaves_as_the_paper_describes() {
         (ratio - 0.75).abs() <= 0.05,
         "spiral/radial peak ratio {ratio}"
     );
-    let nc = radial
+    // The paper's rubbing onset is the sustained rubbing speed (MODEL.md §5.3 step 4).
+    let onset = radial
         .summary
-        .critical_rubbing_rpm
+        .sustained_rubbing_rpm
         .expect("radial rubs below 6000 rpm");
-    assert!((2500.0..=4500.0).contains(&nc), "radial n_c = {nc}");
+    assert!((2500.0..=4500.0).contains(&onset), "radial onset {onset}");
     // A trailing spiral pumps oil out and raises the rubbing threshold (paper §4.4).
-    assert!(spiral.summary.critical_rubbing_rpm.unwrap_or(f64::INFINITY) > nc);
+    assert!(
+        spiral
+            .summary
+            .sustained_rubbing_rpm
+            .unwrap_or(f64::INFINITY)
+            > onset
+    );
 }
 
 #[test]
@@ -100,7 +124,7 @@ fn doubling_radial_nodes_changes_peak_torque_by_less_than_half_a_percent() {
 }
 
 #[test]
-fn doubling_strips_changes_critical_speed_by_less_than_two_percent() {
+fn doubling_strips_changes_sustained_rubbing_speed_by_less_than_two_percent() {
     let grid = speed_grid(2000.0, 5000.0, 100.0);
     let nc = |strips: usize| {
         let d = Design {
@@ -113,11 +137,14 @@ fn doubling_strips_changes_critical_speed_by_less_than_two_percent() {
         sweep(&d, &grid, &())
             .unwrap()
             .summary
-            .critical_rubbing_rpm
+            .sustained_rubbing_rpm
             .expect("rubs")
     };
     let (coarse, fine) = (nc(36), nc(72));
-    assert!((coarse / fine - 1.0).abs() < 0.02, "n_c {coarse} vs {fine}");
+    assert!(
+        (coarse / fine - 1.0).abs() < 0.02,
+        "onset {coarse} vs {fine}"
+    );
 }
 
 #[test]

@@ -47,25 +47,47 @@
 //! tilt chatters about 0 at the tolerance level and the step count grows by an order of
 //! magnitude (the 5-million-attempt guard bounds it).
 
-//! Module map: [`linear`] (steps 1–2), [`rub`] (step 3, the simulation).
+//! Module map: [`linear`] (steps 1–2), [`rub`] (step 3, the simulation), [`whirl`] (step 3a,
+//! the steady-whirl fast path).
 
 mod linear;
 mod rub;
+mod whirl;
 
 use nalgebra::Matrix3;
 
-use crate::design::Dynamics;
+use crate::design::{Dynamics, RubPath, RubSolver};
 use linear::{linear_response, stability};
 use rub::simulate;
+use whirl::steady_whirl;
 
 /// Instability threshold relative to the largest eigenvalue modulus (MODEL.md §5.3 step 2).
 const UNSTABLE_REL: f64 = 1e-9;
 
-/// The per-speed plate dynamics of MODEL.md §5.3 steps 1–3 for one friction plate.
+/// How much of a point's collision torque the caller needs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Detail {
+    /// T_c (mean and peak) and the contact flag.
+    Full,
+    /// The contact flag only (the band search of §5.3 step 4): a simulation ends at its first
+    /// contact in the last half, and T_c is then not meaningful.
+    ContactOnly,
+}
+
+/// The per-speed plate dynamics of MODEL.md §5.3 steps 1–3a for one friction plate: with
+/// [`RubSolver::Auto`] a point that may rub takes the steady whirl of step 3a where it applies
+/// and is stable, and the simulation of step 3 otherwise; [`RubSolver::Simulate`] always
+/// simulates.
 ///
 /// Never panics, allocates nothing per integration step, and is deterministic (no threads, no
 /// randomness): the same input gives a bit-identical result.
 pub fn plate_response(input: &PlateDynamicsInput) -> PlateDynamicsResult {
+    plate_response_with(input, Detail::Full)
+}
+
+/// [`plate_response`] computing only what `detail` asks for; with [`Detail::ContactOnly`] the
+/// torques of a simulated point are those of the part simulated until the flag was known.
+pub fn plate_response_with(input: &PlateDynamicsInput, detail: Detail) -> PlateDynamicsResult {
     if !input_is_valid(input) {
         return PlateDynamicsResult {
             rim_approach_m: f64::NAN,
@@ -74,6 +96,7 @@ pub fn plate_response(input: &PlateDynamicsInput) -> PlateDynamicsResult {
             contact: false,
             collision_torque_mean_nm: f64::NAN,
             collision_torque_peak_nm: f64::NAN,
+            rub_path: RubPath::None,
         };
     }
     let linear = linear_response(input);
@@ -91,15 +114,27 @@ pub fn plate_response(input: &PlateDynamicsInput) -> PlateDynamicsResult {
         contact: false,
         collision_torque_mean_nm: 0.0,
         collision_torque_peak_nm: 0.0,
+        rub_path: RubPath::None,
     };
     if no_contact && !unstable {
         // MODEL.md §5.3 step 3: nothing to simulate.
         return result;
     }
-    let sim = simulate(input, &linear);
+    if input.rub_solver == RubSolver::Auto {
+        if let Some(whirl) = steady_whirl(input, &linear) {
+            let torque = whirl.collision_torque_nm(input);
+            result.contact = whirl.contact();
+            result.collision_torque_mean_nm = torque;
+            result.collision_torque_peak_nm = torque;
+            result.rub_path = RubPath::SteadyWhirl;
+            return result;
+        }
+    }
+    let sim = simulate(input, &linear, detail);
     result.contact = sim.contact();
     result.collision_torque_mean_nm = sim.torque_mean();
     result.collision_torque_peak_nm = sim.torque_peak();
+    result.rub_path = RubPath::Simulated;
     result
 }
 
@@ -186,6 +221,8 @@ pub struct PlateDynamicsInput {
     pub dynamics: Dynamics,
     /// N_rev, revolutions to simulate when a simulation is needed.
     pub revolutions: u32,
+    /// Steady-whirl fast path where it applies, or always the simulation (§5.3 step 3a).
+    pub rub_solver: RubSolver,
 }
 
 /// Response of one plate at one speed (MODEL.md §5.3).
@@ -197,12 +234,15 @@ pub struct PlateDynamicsResult {
     pub stability_margin_per_s: f64,
     /// True when λ_max > 1e-9·max|λ|.
     pub unstable: bool,
-    /// True when a contact force acted in the last half of the simulation.
+    /// True when a contact force acted in the last half of the simulation, or the steady
+    /// whirl presses on a steel plate.
     pub contact: bool,
     /// Time-mean of T_c over the last half (0 when nothing was simulated).
     pub collision_torque_mean_nm: f64,
     /// Peak of T_c over the last half.
     pub collision_torque_peak_nm: f64,
+    /// Which path produced T_c: none needed, the steady whirl, or the simulation.
+    pub rub_path: RubPath,
 }
 
 #[cfg(test)]
@@ -232,6 +272,8 @@ pub(crate) mod test_support {
             outer_radius_m: r_o,
             dynamics: Dynamics::default(),
             revolutions: 40,
+            // The tests of the simulation test the reference path itself.
+            rub_solver: RubSolver::Simulate,
         }
     }
 

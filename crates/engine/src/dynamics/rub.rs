@@ -2,10 +2,13 @@
 //! and the contact law of paper Eqs 18–19 (see the parent module's docs for the choices made).
 
 use std::cell::Cell;
+use std::ops::ControlFlow;
 
 use super::linear::LinearResponse;
-use super::{axial_frequency, gyroscopic, mass_diagonal, unbalance_couple, PlateDynamicsInput};
-use crate::numerics::ode::{dopri5, Dopri5Options, Dopri5Report};
+use super::{
+    axial_frequency, gyroscopic, mass_diagonal, unbalance_couple, Detail, PlateDynamicsInput,
+};
+use crate::numerics::ode::{dopri5, dopri5_until, Dopri5Options, Dopri5Report};
 
 /// Relative tolerance of the rub-impact simulation (MODEL.md §5.3 step 3).
 const RTOL: f64 = 1e-6;
@@ -307,10 +310,24 @@ impl Simulation {
     }
 }
 
+/// The stationary-frame right-hand side of step 3 at (t, y), for the tests of the steady whirl
+/// (which check their turning-frame equations against it).
+#[cfg(test)]
+pub(super) fn stationary_rhs(p: &PlateDynamicsInput, t: f64, y: &[f64; 6]) -> [f64; 6] {
+    Plate::new(p, 1.0).rhs(t, y)
+}
+
 /// Step 3 of MODEL.md §5.3: integrates the nonlinear equations for N_rev revolutions from the
 /// linear steady state at t = 0 plus the tilt kick δα = 0.01·h₀/r_o, and averages T_c over the
 /// last half (module docs for the runaway guard and ω₂ = 0).
-pub(super) fn simulate(p: &PlateDynamicsInput, linear: &LinearResponse) -> Simulation {
+///
+/// With [`Detail::ContactOnly`] the run ends at the first contact of the last half: the contact
+/// flag is then known, and the steps taken until then are those of the full run.
+pub(super) fn simulate(
+    p: &PlateDynamicsInput,
+    linear: &LinearResponse,
+    detail: Detail,
+) -> Simulation {
     let h0 = p.clearance_scale_m;
     let r_o = p.outer_radius_m;
     let omega = p.plate_speed_rad_s.abs();
@@ -353,14 +370,27 @@ pub(super) fn simulate(p: &PlateDynamicsInput, linear: &LinearResponse) -> Simul
         first.add(&plate, t, y)
     });
     let attempts = r1.accepted_steps + r1.rejected_steps;
+    let stop_at_contact = detail == Detail::ContactOnly;
     let (stats, y_start, end) = if r1.t >= t_half && attempts < MAX_ATTEMPTS {
         let mut second = Stats::new(&plate, r1.t, &r1.y);
+        if stop_at_contact && second.contact {
+            return Simulation {
+                stats: second,
+                y_start: r1.y,
+                end: r1,
+            };
+        }
         let mut opts2 = opts;
         opts2.max_attempts = MAX_ATTEMPTS - attempts;
         opts2.initial_step =
             (r1.next_step.is_finite() && r1.next_step > 0.0).then_some(r1.next_step);
-        let r2 = dopri5(rhs, r1.t, r1.y, t_end, &opts2, cap, |t, y| {
-            second.add(&plate, t, y)
+        let r2 = dopri5_until(rhs, r1.t, r1.y, t_end, &opts2, cap, |t, y| {
+            second.add(&plate, t, y);
+            if stop_at_contact && second.contact {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
         });
         (second, r1.y, r2)
     } else {
@@ -406,7 +436,7 @@ mod tests {
         p.stiffness = Matrix3::new(2e5, 30.0, -20.0, 5.0, 300.0, 80.0, -3.0, -80.0, 300.0);
         p.damping = diag(80.0, 0.5, 0.5);
         let lin = linear_response(&p);
-        let sim = simulate(&p, &lin);
+        let sim = simulate(&p, &lin, Detail::Full);
         assert!(!sim.stats.contact);
         assert_eq!(sim.stats.torque_peak, 0.0);
         let t = sim.end.t;
@@ -585,7 +615,7 @@ mod tests {
             lin.rim_approach_m > p.upper_clearance_m,
             "the case must rub"
         );
-        let sim = simulate(&p, &lin);
+        let sim = simulate(&p, &lin, Detail::Full);
         let s = &sim.stats;
         assert!(s.contact && s.torque_peak > 0.0);
         let (t1, t2) = (s.t_start, s.t_prev);

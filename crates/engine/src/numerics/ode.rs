@@ -21,6 +21,8 @@
 //! attempt) and an observer that sees every accepted step; dense output is not provided.
 //! Integration runs forward only (`t_end ≥ t0`).
 
+use std::ops::ControlFlow;
+
 /// Tolerances and controller constants of [`dopri5`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Dopri5Options<const N: usize> {
@@ -71,6 +73,8 @@ pub enum Dopri5Status {
     StepSizeUnderflow,
     /// The right-hand side at the current state, or the step size, is not finite.
     NonFinite,
+    /// The observer asked to stop (see [`dopri5_until`]).
+    Stopped,
 }
 
 /// Outcome of [`dopri5`]: the last accepted state and some statistics.
@@ -213,6 +217,30 @@ where
 /// Never panics; a non-finite right-hand side, step budget exhaustion or step underflow stop
 /// the run and are reported in [`Dopri5Report::status`] together with the last accepted state.
 pub fn dopri5<const N: usize, F, H, O>(
+    rhs: F,
+    t0: f64,
+    y0: [f64; N],
+    t_end: f64,
+    opts: &Dopri5Options<N>,
+    max_step: H,
+    mut observer: O,
+) -> Dopri5Report<N>
+where
+    F: FnMut(f64, &[f64; N]) -> [f64; N],
+    H: FnMut(f64, &[f64; N]) -> f64,
+    O: FnMut(f64, &[f64; N]),
+{
+    dopri5_until(rhs, t0, y0, t_end, opts, max_step, |t, y| {
+        observer(t, y);
+        ControlFlow::Continue(())
+    })
+}
+
+/// [`dopri5`] with an observer that may end the run after any accepted step by returning
+/// `ControlFlow::Break(())` (status [`Dopri5Status::Stopped`]): for callers that only need to
+/// know whether something happens, and can tell as soon as it does. The steps taken until then
+/// are exactly those of [`dopri5`].
+pub fn dopri5_until<const N: usize, F, H, O>(
     mut rhs: F,
     t0: f64,
     y0: [f64; N],
@@ -224,7 +252,7 @@ pub fn dopri5<const N: usize, F, H, O>(
 where
     F: FnMut(f64, &[f64; N]) -> [f64; N],
     H: FnMut(f64, &[f64; N]) -> f64,
-    O: FnMut(f64, &[f64; N]),
+    O: FnMut(f64, &[f64; N]) -> ControlFlow<()>,
 {
     use tableau::*;
     let mut report = Dopri5Report {
@@ -328,8 +356,11 @@ where
             y = y_new;
             k1 = k7;
             report.accepted_steps += 1;
-            observer(t, &y);
             h = h_new;
+            if observer(t, &y).is_break() {
+                report.status = Dopri5Status::Stopped;
+                break;
+            }
         } else {
             // Rejected: shrink by err^(−1/5)·safety, at most by fac_min; a NaN error shrinks
             // by fac_min.
