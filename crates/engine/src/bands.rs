@@ -2,17 +2,28 @@
 //!
 //! Contact comes in bands of speed: the high-speed band where the unbalance overcomes the
 //! aerated film (the paper's rubbing onset), and narrow bands at the rupture fold, a few rpm
-//! wide, that a coarse grid steps over. Between two neighbouring grid speeds whose
-//! [`PointState`] differs — the film state of a gap (full ↔ ruptured ↔ aerated), the sign of
-//! the stability margin, or the contact flag — the interval is bisected, recursively on both
-//! halves wherever the states still differ, until it is at most [`RESOLUTION_RPM`] wide.
-//! Where the states at both ends of an interval agree, nothing inside is looked at: a band that
-//! opens and closes again between two equal states without any change of film or stability is
-//! not found (the film and stability changes are what bring the fold bands to light).
+//! wide, that a coarse grid steps over. The search refines between two neighbouring grid
+//! speeds wherever their states differ — the film state of a gap (full ↔ ruptured ↔ aerated),
+//! the sign of the stability margin, or the contact flag — and bisects every change to
+//! [`RESOLUTION_RPM`], at whole rpm. It runs in two passes, because a contact flag costs a
+//! rub-impact simulation wherever neither step 1–2 nor the steady whirl settle it:
 //!
-//! Intervals are independent, so they are refined in parallel (rayon); every evaluation is
-//! deterministic and the results are merged in speed order, so the bands are bit-identical on
-//! any number of threads.
+//! 1. **Without simulating.** Every interval whose [`Signature`]s differ is bisected with
+//!    probes that stop short of the simulation: film states, stability, and the contact flag
+//!    where it is known without simulating (no contact by step 1 and stable, or the steady
+//!    whirl), "needs a simulation" elsewhere.
+//! 2. **Contact flags.** At both sides of every change found in pass 1, a flag that needs the
+//!    simulation is computed (the simulation stops at its first contact of the last half).
+//!    Between two neighbouring known flags that differ — with only unsimulated points between
+//!    them — the contact flag itself is bisected, with simulations.
+//!
+//! Where the states at both ends of an interval agree, nothing inside is looked at: a band that
+//! opens and closes between two equal states without any change of film or stability is not
+//! found. Intervals are independent, so each pass runs them in parallel (rayon); every
+//! evaluation is deterministic and results are merged in speed order, so the bands are
+//! bit-identical on any number of threads.
+
+use rayon::prelude::*;
 
 use crate::error::SweepError;
 use crate::film::FilmRegime;
@@ -29,68 +40,150 @@ pub struct ContactBand {
     pub to_rpm: f64,
 }
 
-/// What the band search compares between speeds: the film state of every gap at
-/// equilibrium (plate by plate, lower then upper), whether any plate is unstable, and whether
-/// any plate touches.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct PointState {
-    pub regimes: Vec<FilmRegime>,
-    pub unstable: bool,
-    pub contact: bool,
+/// The contact flag as far as it is known without simulating.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ContactState {
+    Known(bool),
+    /// Step 3's simulation decides.
+    NeedsSimulation,
 }
 
-/// One evaluated speed of the band search.
+/// What the band search compares between speeds in pass 1: the film state of every gap at
+/// equilibrium (plate by plate, lower then upper), whether any plate is unstable, and the
+/// contact flag as far as it is known without simulating.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Signature {
+    pub regimes: Vec<FilmRegime>,
+    pub unstable: bool,
+    pub contact: ContactState,
+}
+
+/// One evaluated speed of the band search: its signature and its contact flag, once known.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Probe {
     pub speed_rpm: f64,
-    pub state: PointState,
+    pub signature: Signature,
+    pub contact: Option<bool>,
 }
 
-/// The bands of contact up to the highest of the sorted `grid` speeds, refining between grid
-/// neighbours with `probe` (module docs). `probe(rpm)` evaluates the pack at one speed.
-pub fn contact_bands<F>(grid: &[Probe], probe: &F) -> Result<Vec<ContactBand>, SweepError>
-where
-    F: Fn(f64) -> Result<PointState, SweepError> + Sync,
-{
-    use rayon::prelude::*;
+impl Probe {
+    /// A probe of pass 1, whose flag is known unless it needs the simulation.
+    pub fn new(speed_rpm: f64, signature: Signature) -> Self {
+        let contact = match signature.contact {
+            ContactState::Known(c) => Some(c),
+            ContactState::NeedsSimulation => None,
+        };
+        Self {
+            speed_rpm,
+            signature,
+            contact,
+        }
+    }
+}
+
+/// How the search evaluates the pack at one speed.
+pub trait Prober: Sync {
+    /// The signature at `rpm`, without simulating (pass 1).
+    fn signature(&self, rpm: f64) -> Result<Signature, SweepError>;
+    /// The contact flag at `rpm`, simulating if need be (pass 2).
+    fn touches(&self, rpm: f64) -> Result<bool, SweepError>;
+}
+
+/// The bands of contact up to the highest of the sorted `grid` speeds (whose contact flags
+/// are all known), refining between grid neighbours (module docs).
+pub fn contact_bands(grid: &[Probe], prober: &impl Prober) -> Result<Vec<ContactBand>, SweepError> {
+    // Pass 1: film and stability changes, and contact where it is known cheaply.
     let refined: Vec<Vec<Probe>> = grid
         .par_windows(2)
-        .map(|pair| refine(&pair[0], &pair[1], probe))
+        .map(|pair| refine_signature(&pair[0], &pair[1], prober))
         .collect::<Result<_, _>>()?;
-    let mut speeds: Vec<(f64, bool)> = Vec::with_capacity(grid.len());
+    let mut probes: Vec<Probe> = Vec::with_capacity(grid.len());
     for (i, g) in grid.iter().enumerate() {
-        speeds.push((g.speed_rpm, g.state.contact));
+        probes.push(g.clone());
         if let Some(inner) = refined.get(i) {
-            speeds.extend(inner.iter().map(|p| (p.speed_rpm, p.state.contact)));
+            probes.extend(inner.iter().cloned());
+        }
+    }
+    // Pass 2a: flags on both sides of every change.
+    let unresolved: Vec<usize> = (0..probes.len())
+        .filter(|&i| probes[i].contact.is_none())
+        .filter(|&i| {
+            let differs = |j: usize| probes[j].signature != probes[i].signature;
+            (i > 0 && differs(i - 1)) || (i + 1 < probes.len() && differs(i + 1))
+        })
+        .collect();
+    let flags: Vec<bool> = unresolved
+        .par_iter()
+        .map(|&i| prober.touches(probes[i].speed_rpm))
+        .collect::<Result<_, _>>()?;
+    for (&i, flag) in unresolved.iter().zip(flags) {
+        probes[i].contact = Some(flag);
+    }
+    // Pass 2b: the contact flag between neighbouring known flags that differ.
+    let known: Vec<(f64, bool)> = probes
+        .iter()
+        .filter_map(|p| p.contact.map(|c| (p.speed_rpm, c)))
+        .collect();
+    let inner: Vec<Vec<(f64, bool)>> = known
+        .par_windows(2)
+        .map(|pair| refine_contact(pair[0], pair[1], prober))
+        .collect::<Result<_, _>>()?;
+    let mut speeds: Vec<(f64, bool)> = Vec::with_capacity(known.len());
+    for (i, k) in known.iter().enumerate() {
+        speeds.push(*k);
+        if let Some(more) = inner.get(i) {
+            speeds.extend(more.iter().copied());
         }
     }
     Ok(bands_of(&speeds))
 }
 
-/// The probes strictly between `lo` and `hi`, in ascending speed, from bisecting while the
-/// states differ and the interval is wider than [`RESOLUTION_RPM`]. Probes are at whole rpm
-/// (an interval wider than 1 rpm always holds one), so band ends are whole speeds that a 1 rpm
-/// scan would also visit.
-fn refine<F>(lo: &Probe, hi: &Probe, probe: &F) -> Result<Vec<Probe>, SweepError>
-where
-    F: Fn(f64) -> Result<PointState, SweepError> + Sync,
-{
-    if lo.state == hi.state || hi.speed_rpm - lo.speed_rpm <= RESOLUTION_RPM {
+/// Pass 1: the probes strictly between `lo` and `hi`, in ascending speed, from bisecting while
+/// the signatures differ and the interval is wider than [`RESOLUTION_RPM`].
+fn refine_signature(
+    lo: &Probe,
+    hi: &Probe,
+    prober: &impl Prober,
+) -> Result<Vec<Probe>, SweepError> {
+    if lo.signature == hi.signature || hi.speed_rpm - lo.speed_rpm <= RESOLUTION_RPM {
         return Ok(Vec::new());
     }
     let speed_rpm = whole_midpoint(lo.speed_rpm, hi.speed_rpm);
-    let mid = Probe {
-        speed_rpm,
-        state: probe(speed_rpm)?,
-    };
-    let (left, right) = rayon::join(|| refine(lo, &mid, probe), || refine(&mid, hi, probe));
+    let mid = Probe::new(speed_rpm, prober.signature(speed_rpm)?);
+    let (left, right) = rayon::join(
+        || refine_signature(lo, &mid, prober),
+        || refine_signature(&mid, hi, prober),
+    );
     let mut out = left?;
     out.push(mid);
     out.extend(right?);
     Ok(out)
 }
 
-/// A whole speed strictly inside (lo, hi), near its middle; `hi − lo > 1`.
+/// Pass 2b: the (speed, flag) pairs strictly between `lo` and `hi` from bisecting the contact
+/// flag while it differs and the interval is wider than [`RESOLUTION_RPM`].
+fn refine_contact(
+    lo: (f64, bool),
+    hi: (f64, bool),
+    prober: &impl Prober,
+) -> Result<Vec<(f64, bool)>, SweepError> {
+    if lo.1 == hi.1 || hi.0 - lo.0 <= RESOLUTION_RPM {
+        return Ok(Vec::new());
+    }
+    let rpm = whole_midpoint(lo.0, hi.0);
+    let mid = (rpm, prober.touches(rpm)?);
+    let (left, right) = rayon::join(
+        || refine_contact(lo, mid, prober),
+        || refine_contact(mid, hi, prober),
+    );
+    let mut out = left?;
+    out.push(mid);
+    out.extend(right?);
+    Ok(out)
+}
+
+/// A whole speed strictly inside (lo, hi), near its middle; `hi − lo > 1`. Probes at whole
+/// rpm make band ends whole speeds that a 1 rpm scan would also visit.
 fn whole_midpoint(lo: f64, hi: f64) -> f64 {
     let mid = (0.5 * (lo + hi)).floor();
     if mid > lo {
@@ -149,13 +242,61 @@ mod tests {
     use super::*;
     use std::sync::atomic::{AtomicUsize, Ordering};
 
-    /// A state that changes only through contact, for synthetic band layouts.
-    fn state(contact: bool) -> PointState {
-        PointState {
-            regimes: vec![FilmRegime::Aerated],
-            unstable: false,
-            contact,
+    /// A synthetic pack: contact on [619.3, 626.2] (a fold band of unstable points whose flag
+    /// needs the simulation, where the film state also changes at 626.6) and from 3277.4 on
+    /// (known without simulating). It counts what it is asked.
+    struct Synthetic {
+        signatures: AtomicUsize,
+        simulations: AtomicUsize,
+    }
+
+    impl Synthetic {
+        fn new() -> Self {
+            Self {
+                signatures: AtomicUsize::new(0),
+                simulations: AtomicUsize::new(0),
+            }
         }
+
+        fn unstable(rpm: f64) -> bool {
+            (619.3..=626.2).contains(&rpm)
+        }
+    }
+
+    impl Prober for Synthetic {
+        fn signature(&self, rpm: f64) -> Result<Signature, SweepError> {
+            self.signatures.fetch_add(1, Ordering::Relaxed);
+            let unstable = Self::unstable(rpm);
+            Ok(Signature {
+                regimes: vec![if rpm < 626.6 {
+                    FilmRegime::Ruptured
+                } else {
+                    FilmRegime::Aerated
+                }],
+                unstable,
+                contact: if unstable {
+                    ContactState::NeedsSimulation
+                } else {
+                    ContactState::Known(rpm >= 3277.4)
+                },
+            })
+        }
+
+        fn touches(&self, rpm: f64) -> Result<bool, SweepError> {
+            self.simulations.fetch_add(1, Ordering::Relaxed);
+            Ok(Self::unstable(rpm) || rpm >= 3277.4)
+        }
+    }
+
+    fn grid(p: &Synthetic) -> Vec<Probe> {
+        (1..=60)
+            .map(|k| {
+                let rpm = 100.0 * k as f64;
+                let mut probe = Probe::new(rpm, p.signature(rpm).unwrap());
+                probe.contact = Some(p.touches(rpm).unwrap());
+                probe
+            })
+            .collect()
     }
 
     #[test]
@@ -188,52 +329,70 @@ mod tests {
     }
 
     #[test]
-    fn refinement_brackets_band_ends_to_one_rpm_and_finds_fold_bands() {
-        // A synthetic pack: contact on [619.3, 626.2] (a fold band, where the film state also
-        // changes at 626.6) and from 3277.4 on. The grid (every 100 rpm) sees only the second.
-        let contact = |rpm: f64| (619.3..=626.2).contains(&rpm) || rpm >= 3277.4;
-        let regime = |rpm: f64| {
-            if rpm < 626.6 {
-                FilmRegime::Ruptured
-            } else {
-                FilmRegime::Aerated
-            }
-        };
-        let calls = AtomicUsize::new(0);
-        let probe = |rpm: f64| {
-            calls.fetch_add(1, Ordering::Relaxed);
-            Ok(PointState {
-                regimes: vec![regime(rpm)],
-                unstable: false,
-                contact: contact(rpm),
-            })
-        };
-        let grid: Vec<Probe> = (1..=60)
-            .map(|k| {
-                let rpm = 100.0 * k as f64;
-                Probe {
-                    speed_rpm: rpm,
-                    state: probe(rpm).unwrap(),
+    fn fold_bands_between_grid_speeds_are_found_with_few_simulations() {
+        let p = Synthetic::new();
+        let grid = grid(&p);
+        p.signatures.store(0, Ordering::Relaxed);
+        p.simulations.store(0, Ordering::Relaxed);
+        let bands = contact_bands(&grid, &p).unwrap();
+        // The whole speeds a 1 rpm scan would report: 620–626 and from 3278.
+        assert_eq!(
+            bands,
+            vec![
+                ContactBand {
+                    from_rpm: 620.0,
+                    to_rpm: 626.0
+                },
+                ContactBand {
+                    from_rpm: 3278.0,
+                    to_rpm: 6000.0
                 }
+            ]
+        );
+        assert_eq!(rubbing_speeds(&bands, 6000.0), (Some(620.0), Some(3278.0)));
+        // Bisection, not a scan; and only the fold band's two ends are simulated.
+        assert!(p.signatures.load(Ordering::Relaxed) <= 30);
+        assert_eq!(p.simulations.load(Ordering::Relaxed), 2);
+    }
+
+    #[test]
+    fn a_flag_change_inside_a_run_of_simulated_points_is_bisected() {
+        // Unstable on [400, 700] everywhere, but only [530, 700] reaches contact in the
+        // simulation: pass 1 sees one run of unsimulated points between the grid speed 500
+        // (no contact) and the run's end (contact); pass 2 finds where contact starts.
+        struct Slow;
+        impl Prober for Slow {
+            fn signature(&self, rpm: f64) -> Result<Signature, SweepError> {
+                let unstable = (400.0..=700.0).contains(&rpm);
+                Ok(Signature {
+                    regimes: vec![FilmRegime::Ruptured],
+                    unstable,
+                    contact: if unstable {
+                        ContactState::NeedsSimulation
+                    } else {
+                        ContactState::Known(false)
+                    },
+                })
+            }
+            fn touches(&self, rpm: f64) -> Result<bool, SweepError> {
+                Ok((530.0..=700.0).contains(&rpm))
+            }
+        }
+        let grid: Vec<Probe> = [300.0, 500.0, 800.0]
+            .iter()
+            .map(|&rpm| {
+                let mut p = Probe::new(rpm, Slow.signature(rpm).unwrap());
+                p.contact = Some(Slow.touches(rpm).unwrap());
+                p
             })
             .collect();
-        calls.store(0, Ordering::Relaxed);
-        let bands = contact_bands(&grid, &probe).unwrap();
-        assert_eq!(bands.len(), 2, "{bands:?}");
-        let (fold, high) = (bands[0], bands[1]);
-        // The whole speeds a 1 rpm scan would report: 620–626 and from 3278.
-        assert_eq!((fold.from_rpm, fold.to_rpm), (620.0, 626.0), "{fold:?}");
-        assert_eq!(high.from_rpm, 3278.0);
-        assert_eq!(high.to_rpm, 6000.0);
+        let bands = contact_bands(&grid, &Slow).unwrap();
         assert_eq!(
-            rubbing_speeds(&bands, 6000.0),
-            (Some(fold.from_rpm), Some(high.from_rpm))
-        );
-        // Bisection, not a scan: a handful of probes per changing interval.
-        assert!(
-            calls.load(Ordering::Relaxed) <= 40,
-            "{} probes",
-            calls.load(Ordering::Relaxed)
+            bands,
+            vec![ContactBand {
+                from_rpm: 530.0,
+                to_rpm: 700.0
+            }]
         );
     }
 
@@ -253,20 +412,23 @@ mod tests {
 
     #[test]
     fn equal_states_at_both_ends_are_not_refined() {
-        let probe = |_: f64| -> Result<PointState, SweepError> { panic!("must not be probed") };
-        let grid = [
-            Probe {
-                speed_rpm: 100.0,
-                state: state(true),
-            },
-            Probe {
-                speed_rpm: 200.0,
-                state: state(true),
-            },
-        ];
-        let bands = contact_bands(&grid, &probe).unwrap();
+        struct Never;
+        impl Prober for Never {
+            fn signature(&self, _: f64) -> Result<Signature, SweepError> {
+                panic!("must not be probed")
+            }
+            fn touches(&self, _: f64) -> Result<bool, SweepError> {
+                panic!("must not be simulated")
+            }
+        }
+        let state = Signature {
+            regimes: vec![FilmRegime::Aerated],
+            unstable: false,
+            contact: ContactState::Known(true),
+        };
+        let grid = [Probe::new(100.0, state.clone()), Probe::new(200.0, state)];
         assert_eq!(
-            bands,
+            contact_bands(&grid, &Never).unwrap(),
             vec![ContactBand {
                 from_rpm: 100.0,
                 to_rpm: 200.0

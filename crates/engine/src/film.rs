@@ -176,31 +176,36 @@ pub struct FilmSolver<'a> {
 }
 
 impl FilmSolver<'_> {
-    /// Local averaged properties at radius r with land clearance h (MODEL.md §3).
+    /// Local averaged properties at radius r with land clearance h (MODEL.md §3). Written with
+    /// the reciprocals 1/h₁, 1/h₂ and 1/k_r, so that a node costs four divisions.
     fn local(&self, r: f64, h: f64, g: GrooveLocal) -> Local {
         let c = &self.conditions;
         let mu = c.viscosity_pa_s;
         let gamma = g.fraction;
+        let land = 1.0 - gamma;
         let h1 = h;
         let h2 = h + self.grid.depth();
-        let a1 = h1 * h1 * h1 / (12.0 * mu);
-        let a2 = h2 * h2 * h2 / (12.0 * mu);
-        let parallel = (1.0 - gamma) * a1 + gamma * a2;
-        let series = 1.0 / ((1.0 - gamma) / a1 + gamma / a2);
+        let (inv1, inv2) = (1.0 / h1, 1.0 / h2);
+        let (inv1_sq, inv2_sq) = (inv1 * inv1, inv2 * inv2);
+        let (inv1_cu, inv2_cu) = (inv1_sq * inv1, inv2_sq * inv2);
+        // a = h³/(12μ): a∥ = (1−γ)a₁ + γa₂, a⊥ = 1/((1−γ)/a₁ + γ/a₂).
+        let parallel = (land * h1 * h1 * h1 + gamma * h2 * h2 * h2) / (12.0 * mu);
+        let inv3 = land * inv1_cu + gamma * inv2_cu;
+        let series = 1.0 / (12.0 * mu * inv3);
         let (sin_b, cos_b) = (g.sin_beta, g.cos_beta);
         let conductance = parallel * cos_b * cos_b + series * sin_b * sin_b;
-        let mean_h = (1.0 - gamma) * h1 + gamma * h2;
-        let inv2 = (1.0 - gamma) / (h1 * h1) + gamma / (h2 * h2);
-        let inv3 = (1.0 - gamma) / (h1 * h1 * h1) + gamma / (h2 * h2 * h2);
-        let pumping_film = mean_h - inv2 / inv3;
+        let inv_conductance = 1.0 / conductance;
+        let mean_h = land * h1 + gamma * h2;
+        let inv2_mean = land * inv1_sq + gamma * inv2_sq;
+        let pumping_film = mean_h - inv2_mean / inv3;
         let u = (c.steel_speed_rad_s - c.plate_speed_rad_s) * r;
         let source = c.density_kg_m3 * c.inertia() * r / 10.0
-            + c.pump_coefficient * u * sin_b * cos_b * pumping_film / (2.0 * conductance);
+            + 0.5 * c.pump_coefficient * u * sin_b * cos_b * pumping_film * inv_conductance;
         Local {
             conductance,
             source,
-            resistance: 1.0 / (TAU * r * conductance),
-            shear: (1.0 - gamma) / h1 + gamma / h2,
+            resistance: inv_conductance / (TAU * r),
+            shear: land * inv1 + gamma * inv2,
         }
     }
 

@@ -61,21 +61,20 @@ pub fn unit_solutions(r: &[f64], k_r: &[f64], scratch: &mut SqueezeScratch) -> S
         rhs_uniform.push(r[j] * dr * dr);
         rhs_linear.push(r[j] * r[j] * dr * dr);
     }
-    // Forward sweep: sub-diagonal of row i is face[i] (coupling p_{j−1}), super is face[i+1].
+    // Forward sweep: sub-diagonal of row i is face[i] (coupling p_{j−1}), super is face[i+1];
+    // `diag` ends up holding the reciprocals of the eliminated pivots.
+    diag[0] = 1.0 / diag[0];
     for i in 1..m {
-        let factor = face[i] / diag[i - 1];
-        diag[i] -= factor * face[i];
+        let factor = face[i] * diag[i - 1];
+        diag[i] = 1.0 / (diag[i] - factor * face[i]);
         rhs_uniform[i] -= factor * rhs_uniform[i - 1];
         rhs_linear[i] -= factor * rhs_linear[i - 1];
     }
-    for i in (0..m).rev() {
-        let (next_u, next_l) = if i + 1 < m {
-            (rhs_uniform[i + 1], rhs_linear[i + 1])
-        } else {
-            (0.0, 0.0)
-        };
-        rhs_uniform[i] = (rhs_uniform[i] - face[i + 1] * next_u) / diag[i];
-        rhs_linear[i] = (rhs_linear[i] - face[i + 1] * next_l) / diag[i];
+    rhs_uniform[m - 1] *= diag[m - 1];
+    rhs_linear[m - 1] *= diag[m - 1];
+    for i in (0..m - 1).rev() {
+        rhs_uniform[i] = (rhs_uniform[i] - face[i + 1] * rhs_uniform[i + 1]) * diag[i];
+        rhs_linear[i] = (rhs_linear[i] - face[i + 1] * rhs_linear[i + 1]) * diag[i];
     }
     // Trapezoid integrals; the boundary values are zero, so only interior nodes contribute.
     let mut out = SqueezeIntegrals::default();

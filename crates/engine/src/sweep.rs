@@ -4,11 +4,15 @@
 //! once: the radial grid with its groove fields, the strip angles, the plate inertia and the
 //! distinct plates (plates with identical gaps are evaluated once and counted N times).
 
-use crate::bands::{contact_bands, rubbing_speeds, ContactBand, PointState, Probe};
+use crate::bands::{
+    contact_bands, rubbing_speeds, ContactBand, ContactState, Probe, Prober, Signature,
+};
 use crate::design::{Design, RubPath};
 use crate::dynamics::{plate_response_with, Detail, PlateDynamicsInput};
 use crate::error::{DesignError, SweepError};
-use crate::film::{Clearance, FilmConditions, FilmScratch, FilmSolution, FilmSolver, RadialGrid};
+use crate::film::{
+    Clearance, FilmConditions, FilmRegime, FilmScratch, FilmSolution, FilmSolver, RadialGrid,
+};
 use crate::fluid::{strip_angles, PlateFluid};
 use crate::groove::GrooveShape;
 use crate::rpm_to_rad_s;
@@ -293,11 +297,11 @@ impl Pack {
     /// bound: their peaks need not coincide in time), and the rim approach and stability
     /// margin are the worst plate's.
     pub fn evaluate(&self, rpm: f64) -> Result<SpeedPoint, SweepError> {
-        self.evaluate_with_state(rpm).map(|(point, _)| point)
+        self.evaluate_probe(rpm).map(|(point, _)| point)
     }
 
-    /// [`Self::evaluate`] and the state that the band search compares (MODEL.md §5.3 step 4).
-    fn evaluate_with_state(&self, rpm: f64) -> Result<(SpeedPoint, PointState), SweepError> {
+    /// [`Self::evaluate`] as a probe of the band search (MODEL.md §5.3 step 4).
+    fn evaluate_probe(&self, rpm: f64) -> Result<(SpeedPoint, Probe), SweepError> {
         if !(rpm.is_finite() && rpm > 0.0) {
             return Err(DesignError::new("speed_rpm", "must be a positive finite speed").into());
         }
@@ -329,11 +333,7 @@ impl Pack {
             c_aa_nm_s_rad: first.c_aa,
             rub_solver: RubPath::None,
         };
-        let mut state = PointState {
-            regimes: Vec::with_capacity(2 * per_plate.len()),
-            unstable: false,
-            contact: false,
-        };
+        let mut signature = SignatureBuilder::new(per_plate.len());
         for (plate, at) in self.plates.iter().zip(&per_plate) {
             let n = f64::from(plate.count);
             point.torque_film_nm += n * (at.lower.torque_film_nm + at.upper.torque_film_nm);
@@ -347,16 +347,16 @@ impl Pack {
                 .max(at.response.stability_margin_per_s);
             point.contact |= at.response.contact;
             point.rub_solver = point.rub_solver.max(at.response.rub_path);
-            state.regimes.extend([at.lower.regime, at.upper.regime]);
-            state.unstable |= at.response.unstable;
+            signature.add(at);
         }
-        state.contact = point.contact;
         // §6: T = Σ_plates [T_v,upper + T_v,lower + T_c], P = T·|Δω|.
         point.torque_viscous_nm = point.torque_film_nm + point.torque_two_phase_nm;
         point.torque_total_nm = point.torque_viscous_nm + point.torque_collision_nm;
         point.power_loss_w = point.torque_total_nm * conditions.slip_rad_s();
         check_finite(&point)?;
-        Ok((point, state))
+        let mut probe = Probe::new(rpm, signature.finish());
+        probe.contact = Some(point.contact);
+        Ok((point, probe))
     }
 
     /// The contact flag alone at `rpm` (MODEL.md §5.3), as the band search computes it: equal
@@ -366,25 +366,22 @@ impl Pack {
         if !(rpm.is_finite() && rpm > 0.0) {
             return Err(DesignError::new("speed_rpm", "must be a positive finite speed").into());
         }
-        Ok(self.probe(rpm).contact)
+        let conditions = self.conditions(rpm);
+        Ok(self.plates.iter().any(|p| {
+            self.plate_at(p, conditions, Detail::ContactOnly)
+                .response
+                .contact
+        }))
     }
 
-    /// The state that the band search compares at `rpm` (MODEL.md §5.3 step 4), computing the
-    /// contact flag only: a simulated plate stops at its first contact of the last half.
-    fn probe(&self, rpm: f64) -> PointState {
+    /// The band search's signature at `rpm` without simulating (MODEL.md §5.3 step 4).
+    fn signature(&self, rpm: f64) -> Signature {
         let conditions = self.conditions(rpm);
-        let mut state = PointState {
-            regimes: Vec::with_capacity(2 * self.plates.len()),
-            unstable: false,
-            contact: false,
-        };
+        let mut signature = SignatureBuilder::new(self.plates.len());
         for plate in &self.plates {
-            let at = self.plate_at(plate, conditions, Detail::ContactOnly);
-            state.regimes.extend([at.lower.regime, at.upper.regime]);
-            state.unstable |= at.response.unstable;
-            state.contact |= at.response.contact;
+            signature.add(&self.plate_at(plate, conditions, Detail::NoSimulation));
         }
-        state
+        signature.finish()
     }
 
     /// Sweeps `speeds_rpm` (sorted ascending in the result) on the current rayon pool, then
@@ -416,7 +413,7 @@ impl Pack {
                 if observer.cancelled() {
                     return Err(SweepError::Cancelled);
                 }
-                let point = self.evaluate_with_state(rpm)?;
+                let point = self.evaluate_probe(rpm)?;
                 observer.point_done(done.fetch_add(1, Ordering::Relaxed) + 1, total);
                 Ok(point)
             })
@@ -424,21 +421,15 @@ impl Pack {
         if observer.cancelled() {
             return Err(SweepError::Cancelled);
         }
-        let (points, grid): (Vec<SpeedPoint>, Vec<Probe>) = evaluated
-            .into_iter()
-            .map(|(point, state)| {
-                let speed_rpm = point.speed_rpm;
-                (point, Probe { speed_rpm, state })
-            })
-            .unzip();
+        let (points, grid): (Vec<SpeedPoint>, Vec<Probe>) = evaluated.into_iter().unzip();
         let (peak, peak_rpm) = self.peak_low_speed();
-        let probe = |rpm: f64| {
-            if observer.cancelled() {
-                return Err(SweepError::Cancelled);
-            }
-            Ok(self.probe(rpm))
-        };
-        let bands = contact_bands(&grid, &probe)?;
+        let bands = contact_bands(
+            &grid,
+            &PackProber {
+                pack: self,
+                observer,
+            },
+        )?;
         let last = points[points.len() - 1];
         let (critical, sustained) = rubbing_speeds(&bands, last.speed_rpm);
         let summary = SweepSummary {
@@ -459,6 +450,77 @@ impl Pack {
             });
         }
         Ok(Sweep { points, summary })
+    }
+}
+
+/// The band search's view of a pack, polling the sweep's cancellation before every probe.
+struct PackProber<'a> {
+    pack: &'a Pack,
+    observer: &'a dyn SweepObserver,
+}
+
+impl PackProber<'_> {
+    fn check(&self) -> Result<(), SweepError> {
+        if self.observer.cancelled() {
+            Err(SweepError::Cancelled)
+        } else {
+            Ok(())
+        }
+    }
+}
+
+impl Prober for PackProber<'_> {
+    fn signature(&self, rpm: f64) -> Result<Signature, SweepError> {
+        self.check()?;
+        Ok(self.pack.signature(rpm))
+    }
+
+    fn touches(&self, rpm: f64) -> Result<bool, SweepError> {
+        self.check()?;
+        self.pack.touches(rpm)
+    }
+}
+
+/// Collects a pack's [`Signature`] plate by plate: every gap's film state, any plate unstable,
+/// and contact known without simulating when some plate is known to touch (the pack then
+/// touches), or when no plate needed the simulation.
+struct SignatureBuilder {
+    regimes: Vec<FilmRegime>,
+    unstable: bool,
+    touches: bool,
+    needs_simulation: bool,
+}
+
+impl SignatureBuilder {
+    fn new(plates: usize) -> Self {
+        Self {
+            regimes: Vec::with_capacity(2 * plates),
+            unstable: false,
+            touches: false,
+            needs_simulation: false,
+        }
+    }
+
+    fn add(&mut self, at: &PlateAtSpeed) {
+        self.regimes.extend([at.lower.regime, at.upper.regime]);
+        self.unstable |= at.response.unstable;
+        if at.response.rub_path == RubPath::Simulated {
+            self.needs_simulation = true;
+        } else {
+            self.touches |= at.response.contact;
+        }
+    }
+
+    fn finish(self) -> Signature {
+        Signature {
+            regimes: self.regimes,
+            unstable: self.unstable,
+            contact: if self.touches || !self.needs_simulation {
+                ContactState::Known(self.touches)
+            } else {
+                ContactState::NeedsSimulation
+            },
+        }
     }
 }
 

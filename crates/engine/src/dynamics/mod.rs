@@ -72,6 +72,10 @@ pub enum Detail {
     /// The contact flag only (the band search of §5.3 step 4): a simulation ends at its first
     /// contact in the last half, and T_c is then not meaningful.
     ContactOnly,
+    /// Everything short of the simulation (the band search's first pass): a point that needs
+    /// step 3 comes back with `rub_path` [`RubPath::Simulated`], NaN torques and no meaningful
+    /// contact flag.
+    NoSimulation,
 }
 
 /// The per-speed plate dynamics of MODEL.md §5.3 steps 1–3a for one friction plate: with
@@ -130,11 +134,16 @@ pub fn plate_response_with(input: &PlateDynamicsInput, detail: Detail) -> PlateD
             return result;
         }
     }
+    result.rub_path = RubPath::Simulated;
+    if detail == Detail::NoSimulation {
+        result.collision_torque_mean_nm = f64::NAN;
+        result.collision_torque_peak_nm = f64::NAN;
+        return result;
+    }
     let sim = simulate(input, &linear, detail);
     result.contact = sim.contact();
     result.collision_torque_mean_nm = sim.torque_mean();
     result.collision_torque_peak_nm = sim.torque_peak();
-    result.rub_path = RubPath::Simulated;
     result
 }
 
