@@ -1,6 +1,7 @@
 //! Test problems with known optima, public so that the service's tests can use them too:
-//! ZDT1–3 (Zitzler, Deb & Thiele 2000), Branin on [0, 1]², SRN (Srinivas & Deb 1994, a
-//! constrained bi-objective problem), and the sphere and Rosenbrock functions.
+//! ZDT1–3 (Zitzler, Deb & Thiele 2000), DTLZ2 (Deb, Thiele, Laumanns & Zitzler 2002, any
+//! number of objectives), Branin on [0, 1]², SRN (Srinivas & Deb 1994, a constrained
+//! bi-objective problem), and the sphere and Rosenbrock functions.
 
 use std::f64::consts::PI;
 
@@ -96,6 +97,109 @@ impl Problem for Zdt {
         let g = 1.0 + 9.0 / (n - 1) as f64 * x[1..].iter().sum::<f64>();
         Ok(Evaluation::unconstrained(vec![f1, g * self.h(f1, g)]))
     }
+}
+
+/// DTLZ2 with `m` objectives and `n` variables in [0, 1], as pymoo writes it: the first
+/// m − 1 variables x₁… place a point on the sphere, the other k = n − m + 1 set its distance
+/// through g = Σ_{i ≥ m} (x_i − ½)², and
+///
+///   f_j = (1 + g) · Π_{i ≤ m−j} cos(x_i π/2) · sin(x_{m−j+1} π/2)   (no sine for j = 1).
+///
+/// The Pareto set is x_i = ½ for i ≥ m (g = 0); the front is the part of the unit sphere in
+/// the positive orthant.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Dtlz2 {
+    objectives: usize,
+    variables: Vec<Variable>,
+}
+
+impl Dtlz2 {
+    /// DTLZ2 with `m ≥ 2` objectives and `n ≥ m` variables (smaller values are raised to
+    /// these minima); the usual choice is k = n − m + 1 = 10, e.g. `Dtlz2::new(3, 12)`.
+    pub fn new(m: usize, n: usize) -> Self {
+        let m = m.max(2);
+        Self {
+            objectives: m,
+            variables: vec![Variable::continuous(0.0, 1.0); n.max(m)],
+        }
+    }
+
+    /// pymoo's DTLZ2 front for a given number of Das–Dennis partitions: the reference
+    /// directions of [`das_dennis`] scaled onto the unit sphere.
+    pub fn pareto_front(&self, partitions: usize) -> Vec<Vec<f64>> {
+        das_dennis(self.objectives, partitions)
+            .into_iter()
+            .map(|d| {
+                let norm = d.iter().map(|v| v * v).sum::<f64>().sqrt();
+                d.iter().map(|v| v / norm).collect()
+            })
+            .collect()
+    }
+}
+
+impl Problem for Dtlz2 {
+    fn variables(&self) -> &[Variable] {
+        &self.variables
+    }
+    fn n_objectives(&self) -> usize {
+        self.objectives
+    }
+    fn evaluate(&self, x: &[f64]) -> Result<Evaluation, EvaluationError> {
+        let m = self.objectives;
+        let (position, distance) = x.split_at(m - 1);
+        let g: f64 = distance.iter().map(|v| (v - 0.5).powi(2)).sum();
+        let angle = |v: f64| v * PI / 2.0;
+        let objectives = (0..m)
+            .map(|j| {
+                let cosines: f64 = position[..m - 1 - j]
+                    .iter()
+                    .map(|&v| angle(v).cos())
+                    .product();
+                let sine = if j > 0 {
+                    angle(position[m - 1 - j]).sin()
+                } else {
+                    1.0
+                };
+                (1.0 + g) * cosines * sine
+            })
+            .collect();
+        Ok(Evaluation::unconstrained(objectives))
+    }
+}
+
+/// Das & Dennis's (1998) structured reference directions, as pymoo's `das-dennis`: every
+/// point of the unit simplex in `m` dimensions whose coordinates are multiples of
+/// 1/`partitions`, C(partitions + m − 1, m − 1) of them (91 for m = 3 and 12 partitions), in
+/// pymoo's order. Zero partitions give the simplex centre alone.
+pub fn das_dennis(m: usize, partitions: usize) -> Vec<Vec<f64>> {
+    fn fill(out: &mut Vec<Vec<f64>>, prefix: &mut Vec<usize>, left: usize, m: usize, h: usize) {
+        if prefix.len() + 1 == m {
+            prefix.push(left);
+            out.push(prefix.iter().map(|&c| c as f64 / h as f64).collect());
+            prefix.pop();
+            return;
+        }
+        for c in 0..=left {
+            prefix.push(c);
+            fill(out, prefix, left - c, m, h);
+            prefix.pop();
+        }
+    }
+    if m == 0 {
+        return Vec::new();
+    }
+    if partitions == 0 {
+        return vec![vec![1.0 / m as f64; m]];
+    }
+    let mut out = Vec::new();
+    fill(
+        &mut out,
+        &mut Vec::with_capacity(m),
+        partitions,
+        m,
+        partitions,
+    );
+    out
 }
 
 /// The Branin function with its inputs normalised to [0, 1]²: x1 = 15u − 5, x2 = 15v.
@@ -261,6 +365,94 @@ mod tests {
             .evaluate(&x)
             .expect("ZDT1 never fails");
         assert_eq!(e.objectives, vec![0.25, 0.5]);
+    }
+
+    #[test]
+    fn dtlz2_objectives_lie_on_spheres_of_radius_one_plus_g() {
+        // Σ f_j² = (1 + g)² follows from cos² + sin² = 1 applied from the last angle inward.
+        let p = Dtlz2::new(3, 12);
+        let mut rng = crate::rng::Rng::new(8);
+        for _ in 0..100 {
+            let x: Vec<f64> = (0..12).map(|_| rng.next_f64()).collect();
+            let g: f64 = x[2..].iter().map(|v| (v - 0.5).powi(2)).sum();
+            let f = p.evaluate(&x).expect("DTLZ2 never fails").objectives;
+            let radius2: f64 = f.iter().map(|v| v * v).sum();
+            assert!((radius2 - (1.0 + g).powi(2)).abs() < 1e-12, "{x:?}");
+            assert!(f.iter().all(|v| *v >= 0.0));
+        }
+        // On the Pareto set (x_i = ½ for i ≥ 3) the corners of the front: x1 = 1 gives f3 = 1,
+        // x1 = 0 and x2 = 0 give f1 = 1.
+        let mut x = vec![0.5; 12];
+        x[0] = 0.0;
+        x[1] = 0.0;
+        assert_eq!(
+            p.evaluate(&x).expect("valid").objectives,
+            vec![1.0, 0.0, 0.0]
+        );
+        x[0] = 1.0;
+        let f = p.evaluate(&x).expect("valid").objectives;
+        assert!(f[0].abs() < 1e-15 && f[1] == 0.0 && f[2] == 1.0, "{f:?}");
+        assert_eq!((p.variables().len(), p.n_objectives()), (12, 3));
+    }
+
+    #[test]
+    fn dtlz2_matches_pymoo() {
+        // pymoo 0.6.2: get_problem("dtlz2", n_var=12, n_obj=3).evaluate(X) for designs drawn
+        // by numpy's default_rng(0).
+        let x = [
+            0.6369616873214543,
+            0.2697867137638703,
+            0.04097352393619469,
+            0.016527635528529094,
+            0.8132702392002724,
+            0.9127555772777217,
+            0.6066357757671799,
+            0.7294965609839984,
+            0.5436249914654229,
+            0.9350724237877682,
+            0.8158535541215322,
+            0.002738500170148095,
+        ];
+        let pymoo = [1.1393097305234228, 0.5139586189221971, 1.9488617812419593];
+        let f = Dtlz2::new(3, 12).evaluate(&x).expect("valid").objectives;
+        for (a, b) in f.iter().zip(pymoo) {
+            assert!((a - b).abs() < 1e-14, "{f:?} vs {pymoo:?}");
+        }
+    }
+
+    #[test]
+    fn das_dennis_directions_and_the_dtlz2_front() {
+        // C(h + m − 1, m − 1) points on the simplex.
+        assert_eq!(das_dennis(3, 12).len(), 91);
+        assert_eq!(das_dennis(2, 5).len(), 6);
+        assert_eq!(das_dennis(4, 3).len(), 20);
+        assert_eq!(das_dennis(3, 0), vec![vec![1.0 / 3.0; 3]]);
+        let dirs = das_dennis(3, 12);
+        // pymoo's order starts at (0, 0, 1) and ends at (1, 0, 0).
+        assert_eq!(dirs[0], vec![0.0, 0.0, 1.0]);
+        assert_eq!(dirs[1], vec![0.0, 1.0 / 12.0, 11.0 / 12.0]);
+        assert_eq!(dirs[90], vec![1.0, 0.0, 0.0]);
+        for (i, d) in dirs.iter().enumerate() {
+            assert!((d.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+            assert!(d
+                .iter()
+                .all(|v| (v * 12.0 - (v * 12.0).round()).abs() < 1e-12));
+            assert!(dirs[..i].iter().all(|e| e != d), "repeated direction {d:?}");
+        }
+        let front = Dtlz2::new(3, 12).pareto_front(12);
+        assert_eq!(front.len(), 91);
+        for (p, d) in front.iter().zip(&dirs) {
+            // The direction scaled to unit length, so on the unit sphere.
+            let norm = d.iter().map(|v| v * v).sum::<f64>().sqrt();
+            assert!(p.iter().zip(d).all(|(a, b)| (a - b / norm).abs() < 1e-15));
+            assert!((p.iter().map(|v| v * v).sum::<f64>() - 1.0).abs() < 1e-12);
+        }
+        // pymoo's front for 12 partitions: its 6th point is (0, 5/12, 7/12) / |…|.
+        let fifth = [0.0, 0.5812381937190965, 0.813733471206735];
+        assert!(front[5]
+            .iter()
+            .zip(fifth)
+            .all(|(a, b)| (a - b).abs() < 1e-15));
     }
 
     #[test]
