@@ -17,8 +17,8 @@
 //! - [`operators`]: pymoo's SBX, polynomial mutation, non-dominated sorting, crowding.
 //! - [`nsga2`](mod@nsga2): NSGA-II with pymoo 0.6 defaults.
 //! - [`island`]: multi-island GA on weighted sums of normalised objectives.
-//! - [`indicators`]: exact 2-D hypervolume and IGD.
-//! - [`testproblems`]: ZDT1–3, Branin, SRN, sphere, Rosenbrock.
+//! - [`indicators`]: exact 2-D and 3-D hypervolume and IGD.
+//! - [`testproblems`]: ZDT1–3, DTLZ2, Branin, SRN, sphere, Rosenbrock.
 
 pub mod error;
 pub mod indicators;
@@ -33,7 +33,7 @@ pub mod surrogate;
 pub mod testproblems;
 
 pub use error::OptimError;
-pub use indicators::{hypervolume_2d, igd, non_dominated};
+pub use indicators::{hypervolume, hypervolume_2d, hypervolume_3d, igd, non_dominated};
 pub use island::{
     island_ga, IslandConfig, IslandRecord, IslandResult, ScalarIndividual, Scalarisation,
 };

@@ -10,7 +10,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{invalid, OptimError};
-use crate::indicators::hypervolume_2d;
+use crate::indicators::hypervolume;
 use crate::operators::{
     crowding_distance, is_duplicate, non_dominated_fronts, PolynomialMutation, Sbx,
 };
@@ -34,7 +34,8 @@ pub struct Nsga2Config {
     /// Drop offspring identical to a member of the population or to another offspring
     /// (pymoo `eliminate_duplicates=True`).
     pub eliminate_duplicates: bool,
-    /// Reference point of the per-generation hypervolume (two objectives only).
+    /// Reference point of the per-generation hypervolume, one coordinate per objective (two
+    /// or three objectives: the exact hypervolume of [`crate::indicators::hypervolume`]).
     pub hypervolume_reference: Option<Vec<f64>>,
 }
 
@@ -141,16 +142,21 @@ fn validate_config(config: &Nsga2Config, n_obj: usize) -> Result<(), OptimError>
     config.crossover.validate()?;
     config.mutation.validate()?;
     if let Some(r) = &config.hypervolume_reference {
-        if n_obj != 2 {
+        if !(2..=3).contains(&n_obj) {
             return Err(invalid(
                 "hypervolume_reference",
-                format!("the exact hypervolume needs two objectives, the problem has {n_obj}"),
+                format!(
+                    "the exact hypervolume needs two or three objectives, the problem has {n_obj}"
+                ),
             ));
         }
-        if r.len() != 2 || r.iter().any(|v| !v.is_finite()) {
+        if r.len() != n_obj || r.iter().any(|v| !v.is_finite()) {
             return Err(invalid(
                 "hypervolume_reference",
-                "must be two finite numbers",
+                format!(
+                    "must be {n_obj} finite numbers, one per objective, got {}",
+                    r.len()
+                ),
             ));
         }
     }
@@ -232,7 +238,7 @@ fn record(
         .map(|i| i.objectives.clone())
         .collect();
     let hypervolume = match &config.hypervolume_reference {
-        Some(r) => Some(hypervolume_2d(&front, r)?),
+        Some(r) => Some(hypervolume(&front, r)?),
         None => None,
     };
     Ok(GenerationRecord {

@@ -1,11 +1,12 @@
-//! NSGA-II against analytic Pareto fronts (MODEL.md §7; issue 4's bounds on the IGD).
+//! NSGA-II against analytic Pareto fronts (MODEL.md §7; issue 4's bounds on the IGD, issue
+//! 9's on DTLZ2 with three objectives).
 
 use std::time::Instant;
 
-use wetclutch_optim::testproblems::{Srn, Zdt, ZdtKind};
+use wetclutch_optim::testproblems::{Dtlz2, Srn, Zdt, ZdtKind};
 use wetclutch_optim::{
-    igd, nsga2, Control, Evaluation, EvaluationError, Nsga2Config, Nsga2Result, OptimError,
-    Problem, Variable,
+    hypervolume, igd, nsga2, Control, Evaluation, EvaluationError, Nsga2Config, Nsga2Result,
+    OptimError, Problem, Variable,
 };
 
 fn run_zdt(kind: ZdtKind, seed: u64) -> (Nsga2Result, f64) {
@@ -51,6 +52,56 @@ fn zdt3_igd() {
     assert!(d <= 0.008, "ZDT3 IGD {d}");
 }
 
+fn run_dtlz2(seed: u64) -> (Nsga2Result, f64) {
+    let problem = Dtlz2::new(3, 12);
+    let config = Nsga2Config {
+        population: 100,
+        generations: 250,
+        seed,
+        hypervolume_reference: Some(vec![1.1; 3]),
+        ..Default::default()
+    };
+    let result = nsga2(&problem, &config, &mut |_| Control::Continue).expect("valid run");
+    let front: Vec<Vec<f64>> = result
+        .pareto_front()
+        .iter()
+        .map(|i| i.objectives.clone())
+        .collect();
+    // pymoo's reference front: 91 Das–Dennis directions (12 partitions) on the unit sphere.
+    let d = igd(&front, &problem.pareto_front(12)).expect("non-empty fronts");
+    (result, d)
+}
+
+#[test]
+fn dtlz2_igd_with_three_objectives() {
+    // Issue 9: IGD ≤ 0.08 (pymoo 0.6.2 on this machine: median 0.072 over seeds 1–11, at most
+    // 0.078).
+    for seed in 1..=5 {
+        let (result, d) = run_dtlz2(seed);
+        eprintln!("DTLZ2 seed {seed}: IGD = {d:.5}");
+        assert!(d <= 0.08, "DTLZ2 seed {seed}: IGD {d}");
+        assert_eq!(result.evaluations, 25_000);
+        assert_eq!(result.history.len(), 250);
+        // Every DTLZ2 objective vector has norm 1 + g ≥ 1, so no front dominates any point
+        // inside the unit ball: the hypervolume w.r.t. (1.1, 1.1, 1.1) stays below
+        // 1.1³ − π/6 (the box less an eighth of the ball), and the search must gain on the
+        // random start.
+        let hv: Vec<f64> = result
+            .history
+            .iter()
+            .map(|r| r.hypervolume.expect("reference given"))
+            .collect();
+        assert!(hv[249] < 1.331 - std::f64::consts::PI / 6.0, "{}", hv[249]);
+        assert!(hv[249] > hv[0], "{hv:?}");
+        let front: Vec<Vec<f64>> = result
+            .pareto_front()
+            .iter()
+            .map(|i| i.objectives.clone())
+            .collect();
+        assert_eq!(hypervolume(&front, &[1.1; 3]), Ok(hv[249]));
+    }
+}
+
 fn small_zdt1_run(seed: u64) -> Nsga2Result {
     let config = Nsga2Config {
         population: 40,
@@ -79,6 +130,32 @@ fn same_seed_same_result_with_one_and_two_threads() {
     // Debug prints every f64 in its shortest round-trip form: equal strings mean equal bits.
     assert_eq!(format!("{one:?}"), format!("{two:?}"));
     assert_ne!(one, small_zdt1_run(8));
+}
+
+fn small_dtlz2_run(seed: u64) -> Nsga2Result {
+    let config = Nsga2Config {
+        population: 40,
+        generations: 30,
+        seed,
+        hypervolume_reference: Some(vec![1.5; 3]),
+        ..Default::default()
+    };
+    nsga2(&Dtlz2::new(3, 12), &config, &mut |_| Control::Continue).expect("valid run")
+}
+
+#[test]
+fn three_objective_run_is_the_same_with_one_and_two_threads() {
+    let pool = |n| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .expect("thread pool")
+    };
+    let one = pool(1).install(|| small_dtlz2_run(7));
+    let two = pool(2).install(|| small_dtlz2_run(7));
+    assert_eq!(format!("{one:?}"), format!("{two:?}"));
+    assert!(one.history.iter().all(|r| r.hypervolume.is_some()));
+    assert_ne!(one, small_dtlz2_run(8));
 }
 
 #[test]
@@ -235,6 +312,32 @@ fn invalid_parameters_are_typed_errors() {
         ..Default::default()
     })
     .is_err());
+    // Three objectives need a reference of three coordinates; four objectives have no exact
+    // hypervolume here.
+    let dtlz2 = |m: usize, reference: Vec<f64>| {
+        let config = Nsga2Config {
+            hypervolume_reference: Some(reference),
+            generations: 2,
+            ..Default::default()
+        };
+        nsga2(&Dtlz2::new(m, 12), &config, &mut |_| Control::Continue)
+    };
+    assert!(matches!(
+        dtlz2(3, vec![1.1, 1.1]),
+        Err(OptimError::InvalidParameter {
+            name: "hypervolume_reference",
+            ..
+        })
+    ));
+    assert!(matches!(
+        dtlz2(4, vec![1.1; 4]),
+        Err(OptimError::InvalidParameter {
+            name: "hypervolume_reference",
+            ..
+        })
+    ));
+    assert!(dtlz2(3, vec![1.1; 3]).is_ok());
+    assert!(dtlz2(4, Vec::new()).is_err());
     let bad_bounds = MixedInteger {
         vars: vec![
             Variable::continuous(1.0, 0.0),
