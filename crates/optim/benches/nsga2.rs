@@ -1,11 +1,14 @@
 //! Wall time of NSGA-II on ZDT1 (30 variables, population 100, 250 generations: issue 9's
-//! target is ≤ 35 ms per run in release), as the median of repeated runs over several seeds.
+//! target is ≤ 35 ms per run in release) and on DTLZ2 (3 objectives, 12 variables, with the
+//! per-generation 3-D hypervolume), as the median of repeated runs over several seeds, and of
+//! the sort and crowding distance of one survival step (200 points).
 //! Run with `cargo bench -p wetclutch-optim`; `RUNS=<n>` changes the number of runs.
 
 use std::time::Instant;
 
-use wetclutch_optim::testproblems::{Zdt, ZdtKind};
-use wetclutch_optim::{nsga2, Control, Nsga2Config, Problem};
+use wetclutch_optim::operators::{crowding_distance, non_dominated_fronts};
+use wetclutch_optim::testproblems::{Dtlz2, Zdt, ZdtKind};
+use wetclutch_optim::{nsga2, Control, Nsga2Config, Problem, Rng};
 
 /// Median and spread (min, max) of the wall time in milliseconds of `runs` NSGA-II runs, seeds
 /// cycling over 1..=5, after one warm-up run.
@@ -45,4 +48,46 @@ fn main() {
     };
     let (median, min, max) = time_runs(&zdt1, &config, runs);
     println!("nsga2 ZDT1 30 vars 100 x 250: median {median:.2} ms (min {min:.2}, max {max:.2})");
+    let dtlz2 = Dtlz2::new(3, 12);
+    let config = Nsga2Config {
+        hypervolume_reference: Some(vec![1.5; 3]),
+        ..config
+    };
+    let (median, min, max) = time_runs(&dtlz2, &config, runs);
+    println!(
+        "nsga2 DTLZ2 3 obj 12 vars 100 x 250 with hypervolume: median {median:.2} ms \
+         (min {min:.2}, max {max:.2})"
+    );
+    for m in [2, 3] {
+        let (sort, crowding) = time_survival_parts(m, 2000);
+        println!(
+            "200 random points, {m} objectives: non-dominated sort {sort:.2} µs, \
+             crowding distance of all {crowding:.2} µs (medians)"
+        );
+    }
+}
+
+/// Median microseconds of sorting 200 uniformly random points into fronts and of the
+/// crowding distance over all of them, each repeated `repeats` times on fresh points.
+fn time_survival_parts(m: usize, repeats: usize) -> (f64, f64) {
+    let mut rng = Rng::new(1);
+    let mut sort = Vec::with_capacity(repeats);
+    let mut crowding = Vec::with_capacity(repeats);
+    for _ in 0..repeats {
+        let points: Vec<Vec<f64>> = (0..200)
+            .map(|_| (0..m).map(|_| rng.next_f64()).collect())
+            .collect();
+        let refs: Vec<&[f64]> = points.iter().map(|p| p.as_slice()).collect();
+        let start = Instant::now();
+        std::hint::black_box(non_dominated_fronts(&refs, 100));
+        sort.push(start.elapsed().as_secs_f64() * 1e6);
+        let start = Instant::now();
+        std::hint::black_box(crowding_distance(&refs));
+        crowding.push(start.elapsed().as_secs_f64() * 1e6);
+    }
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    (median(&mut sort), median(&mut crowding))
 }

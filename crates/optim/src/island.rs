@@ -18,9 +18,10 @@ use std::cmp::Ordering;
 
 use serde::{Deserialize, Serialize};
 
+use crate::duplicates::is_duplicate;
 use crate::error::{check_probability, invalid, OptimError};
 use crate::nsga2::{random_unique_designs, Control};
-use crate::operators::{is_duplicate, PolynomialMutation, Sbx};
+use crate::operators::{PolynomialMutation, Sbx};
 use crate::problem::{evaluate_prepared, validate_problem, EvaluatedDesign, Problem, Variable};
 use crate::rng::Rng;
 

@@ -14,16 +14,20 @@
 //! - [`lhs`]: optimal (maximin) Latin hypercube.
 //! - [`sensitivity`](mod@sensitivity): standardised regression coefficients and Spearman correlations.
 //! - [`surrogate`]: elliptical-basis-function networks with cross-validated quality.
-//! - [`operators`]: pymoo's SBX, polynomial mutation, non-dominated sorting, crowding.
+//! - [`operators`]: pymoo's SBX, polynomial mutation, crowding.
+//! - [`nondominated`]: non-dominated sorting into Pareto fronts.
+//! - `duplicates` (internal): pymoo's duplicate elimination with a sorted design set.
 //! - [`nsga2`](mod@nsga2): NSGA-II with pymoo 0.6 defaults.
 //! - [`island`]: multi-island GA on weighted sums of normalised objectives.
 //! - [`indicators`]: exact 2-D and 3-D hypervolume and IGD.
 //! - [`testproblems`]: ZDT1–3, DTLZ2, Branin, SRN, sphere, Rosenbrock.
 
+mod duplicates;
 pub mod error;
 pub mod indicators;
 pub mod island;
 pub mod lhs;
+pub mod nondominated;
 pub mod nsga2;
 pub mod operators;
 pub mod problem;

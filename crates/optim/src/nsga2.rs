@@ -9,11 +9,11 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::duplicates::DesignSet;
 use crate::error::{invalid, OptimError};
 use crate::indicators::hypervolume;
-use crate::operators::{
-    crowding_distance, is_duplicate, non_dominated_fronts, PolynomialMutation, Sbx,
-};
+use crate::nondominated::non_dominated_fronts;
+use crate::operators::{crowding_distance, PolynomialMutation, Sbx};
 use crate::problem::{evaluate_prepared, validate_problem, EvaluatedDesign, Problem, Variable};
 use crate::rng::Rng;
 
@@ -260,11 +260,15 @@ pub(crate) fn random_unique_designs(
     unique: bool,
 ) -> Vec<Vec<f64>> {
     let mut designs: Vec<Vec<f64>> = Vec::with_capacity(count);
+    let mut drawn = DesignSet::new(vars);
     for _ in 0..MAX_MATING_ROUNDS {
         while designs.len() < count {
             let x: Vec<f64> = vars.iter().map(|v| v.from_unit(rng.next_f64())).collect();
-            if unique && designs.iter().any(|d| is_duplicate(d, &x)) {
-                break;
+            if unique {
+                if drawn.contains(&x) {
+                    break;
+                }
+                drawn.insert(&x);
             }
             designs.push(x);
         }
@@ -318,7 +322,9 @@ fn select_parents(rng: &mut Rng, pop: &[Individual], n_matings: usize) -> Vec<(u
 
 /// pymoo's `Mating` loop: select, cross (all first children, then all second children, as
 /// pymoo orders them), mutate and round, drop duplicates, and repeat until `population`
-/// offspring exist or [`MAX_MATING_ROUNDS`] rounds have passed.
+/// offspring exist or [`MAX_MATING_ROUNDS`] rounds have passed. A child is a duplicate if it
+/// duplicates a member of the population, an offspring of an earlier round or an earlier
+/// child of its own round; all of them are in one [`DesignSet`].
 fn mate(
     rng: &mut Rng,
     vars: &[Variable],
@@ -327,6 +333,12 @@ fn mate(
 ) -> Vec<Vec<f64>> {
     let target = config.population;
     let mut offspring: Vec<Vec<f64>> = Vec::with_capacity(target);
+    let mut seen = DesignSet::new(vars);
+    if config.eliminate_duplicates {
+        for p in pop {
+            seen.insert(&p.x);
+        }
+    }
     for _ in 0..MAX_MATING_ROUNDS {
         let remaining = target - offspring.len();
         let parents = select_parents(rng, pop, remaining.div_ceil(2));
@@ -343,17 +355,17 @@ fn mate(
             config.mutation.mutate(rng, vars, child);
         }
         if config.eliminate_duplicates {
-            let mut kept: Vec<Vec<f64>> = Vec::with_capacity(batch.len());
-            for child in batch {
-                let duplicate = kept.iter().any(|k| is_duplicate(k, &child))
-                    || pop.iter().any(|p| is_duplicate(&p.x, &child))
-                    || offspring.iter().any(|o| is_duplicate(o, &child));
+            batch.retain(|child| {
+                let duplicate = seen.contains(child);
                 if !duplicate {
-                    kept.push(child);
+                    seen.insert(child);
                 }
-            }
-            batch = kept;
+                !duplicate
+            });
         }
+        // Children kept beyond `remaining` were in `seen` while later children of the same
+        // round were checked, as when each child was compared with the kept ones before it;
+        // this round then fills the offspring and is the last.
         batch.truncate(remaining);
         offspring.extend(batch);
         if offspring.len() >= target {
@@ -425,3 +437,6 @@ pub(crate) fn survive(pop: Vec<Individual>, n: usize, rng: &mut Rng) -> Vec<Indi
         })
         .collect()
 }
+
+#[cfg(test)]
+mod reference_tests;

@@ -6,8 +6,11 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check_probability, invalid, OptimError};
-use crate::problem::{dominates, Variable};
+use crate::problem::Variable;
 use crate::rng::Rng;
+
+use crate::nondominated::lexicographic;
+pub use crate::nondominated::non_dominated_fronts;
 
 /// Crowding distance given to boundary points. pymoo replaces their infinite distance by
 /// 1e14; doing the same keeps every stored value finite (JSON has no infinity).
@@ -158,48 +161,6 @@ impl PolynomialMutation {
     }
 }
 
-/// Fast non-dominated sorting (Deb et al. 2002). Returns the fronts as index lists (indices in
-/// ascending order inside a front); sorting stops once at least `stop_after` points are ranked,
-/// as pymoo's `n_stop_if_ranked` does.
-pub fn non_dominated_fronts(objectives: &[&[f64]], stop_after: usize) -> Vec<Vec<usize>> {
-    let n = objectives.len();
-    let mut dominated_by_count = vec![0usize; n];
-    let mut dominates_list: Vec<Vec<usize>> = vec![Vec::new(); n];
-    for i in 0..n {
-        for j in (i + 1)..n {
-            if dominates(objectives[i], objectives[j]) {
-                dominates_list[i].push(j);
-                dominated_by_count[j] += 1;
-            } else if dominates(objectives[j], objectives[i]) {
-                dominates_list[j].push(i);
-                dominated_by_count[i] += 1;
-            }
-        }
-    }
-    let mut fronts = Vec::new();
-    let mut current: Vec<usize> = (0..n).filter(|&i| dominated_by_count[i] == 0).collect();
-    let mut ranked = 0;
-    while !current.is_empty() {
-        ranked += current.len();
-        let mut next = Vec::new();
-        for &i in &current {
-            for &j in &dominates_list[i] {
-                dominated_by_count[j] -= 1;
-                if dominated_by_count[j] == 0 {
-                    next.push(j);
-                }
-            }
-        }
-        next.sort_unstable();
-        fronts.push(current);
-        if ranked >= stop_after {
-            break;
-        }
-        current = next;
-    }
-    fronts
-}
-
 /// pymoo's crowding distance (`calc_crowding_distance` with duplicate filtering): for each
 /// objective the gap between a point's two neighbours, normalised by the objective's range,
 /// averaged over objectives. Boundary points get [`BOUNDARY_CROWDING`]; exact duplicates in
@@ -209,9 +170,7 @@ pub fn crowding_distance(objectives: &[&[f64]]) -> Vec<f64> {
     if n <= 2 {
         return vec![BOUNDARY_CROWDING; n];
     }
-    let unique: Vec<usize> = (0..n)
-        .filter(|&i| (0..i).all(|j| objectives[i] != objectives[j]))
-        .collect();
+    let unique = first_occurrences(objectives);
     let m = objectives[0].len();
     let mut cd = vec![0.0; unique.len()];
     let columns = (0..m).map(|k| {
@@ -245,10 +204,21 @@ pub fn crowding_distance(objectives: &[&[f64]]) -> Vec<f64> {
     out
 }
 
-/// pymoo's `DefaultDuplicateElimination` test: two designs are duplicates if their Euclidean
-/// distance is at most 1e-16.
-pub(crate) fn is_duplicate(a: &[f64], b: &[f64]) -> bool {
-    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>() <= 1e-32
+/// The indices, ascending, of the points that equal (`==`) no earlier point. In
+/// lexicographic order the points equal to one another are adjacent and, the sort being
+/// stable, the earliest of them comes first; a point with NaN equals nothing.
+fn first_occurrences(objectives: &[&[f64]]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..objectives.len()).collect();
+    order.sort_by(|&a, &b| lexicographic(objectives[a], objectives[b]));
+    let mut first = vec![false; objectives.len()];
+    let mut leader: Option<usize> = None;
+    for &i in &order {
+        if leader.is_none_or(|l| objectives[l] != objectives[i]) {
+            first[i] = true;
+            leader = Some(i);
+        }
+    }
+    (0..objectives.len()).filter(|&i| first[i]).collect()
 }
 
 #[cfg(test)]
