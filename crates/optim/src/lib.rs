@@ -20,12 +20,14 @@
 //! - [`nsga2`](mod@nsga2): NSGA-II with pymoo 0.6 defaults.
 //! - [`island`]: multi-island GA on weighted sums of normalised objectives.
 //! - [`indicators`]: exact 2-D and 3-D hypervolume and IGD.
+//! - [`knee`]: the knee of a front for any number of objectives.
 //! - [`testproblems`]: ZDT1–3, DTLZ2, Branin, SRN, sphere, Rosenbrock.
 
 mod duplicates;
 pub mod error;
 pub mod indicators;
 pub mod island;
+pub mod knee;
 pub mod lhs;
 pub mod nondominated;
 pub mod nsga2;
@@ -41,6 +43,7 @@ pub use indicators::{hypervolume, hypervolume_2d, hypervolume_3d, igd, non_domin
 pub use island::{
     island_ga, IslandConfig, IslandRecord, IslandResult, ScalarIndividual, Scalarisation,
 };
+pub use knee::knee_index;
 pub use lhs::{
     min_distance, optimal_latin_hypercube, random_latin_hypercube, LatinHypercube, LhsConfig,
 };
