@@ -440,3 +440,67 @@ pub(crate) fn survive(pop: Vec<Individual>, n: usize, rng: &mut Rng) -> Vec<Indi
 
 #[cfg(test)]
 mod reference_tests;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn member(objectives: [f64; 3], total_violation: f64) -> Individual {
+        Individual {
+            x: vec![objectives[0]],
+            objectives: objectives.to_vec(),
+            violations: vec![total_violation],
+            total_violation,
+            rank: usize::MAX,
+            crowding: -1.0,
+        }
+    }
+
+    #[test]
+    fn survival_with_three_objectives_and_constraint_domination() {
+        // Feasible: a = (0, 1, 1), b = (1, 0, 1), c = (1, 1, 0) are mutually non-dominated;
+        // d = (1, 1, 1) is dominated by each of them; e = (2, 2, 2) by d. Infeasible: f and g
+        // violate by 0.5, h by 2, and each would dominate every feasible point.
+        let pop = vec![
+            member([1.0, 1.0, 1.0], 0.0),
+            member([-9.0, -9.0, -9.0], 2.0),
+            member([0.0, 1.0, 1.0], 0.0),
+            member([-9.0, -8.0, -9.0], 0.5),
+            member([1.0, 0.0, 1.0], 0.0),
+            member([2.0, 2.0, 2.0], 0.0),
+            member([-8.0, -9.0, -9.0], 0.5),
+            member([1.0, 1.0, 0.0], 0.0),
+        ];
+        let mut rng = Rng::new(1);
+        let kept = survive(pop.clone(), 8, &mut rng);
+        let ranks: Vec<(Vec<f64>, usize)> = kept
+            .iter()
+            .map(|i| (i.objectives.clone(), i.rank))
+            .collect();
+        // Feasible fronts first, in index order within a front; then the infeasible members
+        // by violation, equal violations sharing a rank.
+        assert_eq!(
+            ranks,
+            vec![
+                (vec![0.0, 1.0, 1.0], 0),
+                (vec![1.0, 0.0, 1.0], 0),
+                (vec![1.0, 1.0, 0.0], 0),
+                (vec![1.0, 1.0, 1.0], 1),
+                (vec![2.0, 2.0, 2.0], 2),
+                (vec![-9.0, -8.0, -9.0], 3),
+                (vec![-8.0, -9.0, -9.0], 3),
+                (vec![-9.0, -9.0, -9.0], 4),
+            ]
+        );
+        // A front of three is all boundary points; single-member fronts too; infeasible 0.
+        let crowding: Vec<f64> = kept.iter().map(|i| i.crowding).collect();
+        assert_eq!(&crowding[..5], &[crate::operators::BOUNDARY_CROWDING; 5]);
+        assert_eq!(&crowding[5..], &[0.0; 3]);
+        // With room for two, the first front is cut; with room for six, one infeasible member
+        // with the smallest violation enters (the earlier of the tie after the stable sort).
+        let two = survive(pop.clone(), 2, &mut rng);
+        assert!(two.iter().all(|i| i.rank == 0 && i.is_feasible()));
+        let six = survive(pop, 6, &mut rng);
+        assert_eq!(six[5].objectives, vec![-9.0, -8.0, -9.0]);
+    }
+}
