@@ -36,34 +36,48 @@ fn main() {
         .and_then(|v| v.parse().ok())
         .filter(|&n| n > 0)
         .unwrap_or(21);
+    // Case filters as with other bench harnesses (`cargo bench -p wetclutch-optim -- zdt1`);
+    // cargo's own `--bench` flag is not one.
+    let filters: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with("--"))
+        .collect();
+    let selected = |case: &str| filters.is_empty() || filters.iter().any(|f| case.contains(f));
     println!(
         "rayon threads: {}, {runs} runs per case",
         rayon::current_num_threads()
     );
-    let zdt1 = Zdt::new(ZdtKind::Zdt1, 30);
     let config = Nsga2Config {
         population: 100,
         generations: 250,
         ..Default::default()
     };
-    let (median, min, max) = time_runs(&zdt1, &config, runs);
-    println!("nsga2 ZDT1 30 vars 100 x 250: median {median:.2} ms (min {min:.2}, max {max:.2})");
-    let dtlz2 = Dtlz2::new(3, 12);
-    let config = Nsga2Config {
-        hypervolume_reference: Some(vec![1.5; 3]),
-        ..config
-    };
-    let (median, min, max) = time_runs(&dtlz2, &config, runs);
-    println!(
-        "nsga2 DTLZ2 3 obj 12 vars 100 x 250 with hypervolume: median {median:.2} ms \
-         (min {min:.2}, max {max:.2})"
-    );
-    for m in [2, 3] {
-        let (sort, crowding) = time_survival_parts(m, 2000);
+    if selected("zdt1") {
+        let (median, min, max) = time_runs(&Zdt::new(ZdtKind::Zdt1, 30), &config, runs);
         println!(
-            "200 random points, {m} objectives: non-dominated sort {sort:.2} µs, \
-             crowding distance of all {crowding:.2} µs (medians)"
+            "zdt1: nsga2 ZDT1 30 vars 100 x 250: median {median:.2} ms \
+             (min {min:.2}, max {max:.2})"
         );
+    }
+    if selected("dtlz2") {
+        let config = Nsga2Config {
+            hypervolume_reference: Some(vec![1.5; 3]),
+            ..config
+        };
+        let (median, min, max) = time_runs(&Dtlz2::new(3, 12), &config, runs);
+        println!(
+            "dtlz2: nsga2 DTLZ2 3 obj 12 vars 100 x 250 with hypervolume: median {median:.2} ms \
+             (min {min:.2}, max {max:.2})"
+        );
+    }
+    if selected("survival") {
+        for m in [2, 3] {
+            let (sort, crowding) = time_survival_parts(m, 2000);
+            println!(
+                "survival: 200 random points, {m} objectives: non-dominated sort {sort:.2} µs, \
+                 crowding distance of all {crowding:.2} µs (medians)"
+            );
+        }
     }
 }
 

@@ -47,13 +47,13 @@ pub(crate) struct DesignSet {
 }
 
 impl DesignSet {
-    /// An empty set for designs of `vars`.
-    pub(crate) fn new(vars: &[Variable]) -> Self {
+    /// An empty set for designs of `vars`, with room for `capacity` of them.
+    pub(crate) fn new(vars: &[Variable], capacity: usize) -> Self {
         Self {
             key: vars.iter().position(|v| !v.integer).unwrap_or(0),
             dimensions: vars.len(),
-            coordinates: Vec::new(),
-            sorted: Vec::new(),
+            coordinates: Vec::with_capacity(capacity * vars.len()),
+            sorted: Vec::with_capacity(capacity),
         }
     }
 

@@ -5,8 +5,9 @@
 use crate::error::OptimError;
 use crate::problem::dominates;
 
-fn check_points(points: &[Vec<f64>], dims: usize, what: &str) -> Result<(), OptimError> {
+fn check_points<T: AsRef<[f64]>>(points: &[T], dims: usize, what: &str) -> Result<(), OptimError> {
     for (i, p) in points.iter().enumerate() {
+        let p = p.as_ref();
         if p.len() != dims {
             return Err(OptimError::InvalidData(format!(
                 "{what} point {i} has {} coordinates, expected {dims}",
@@ -26,6 +27,10 @@ fn check_points(points: &[Vec<f64>], dims: usize, what: &str) -> Result<(), Opti
 /// area dominated by the set and bounded by the reference point. Points that do not strictly
 /// dominate the reference in both objectives contribute nothing. An empty set has volume 0.
 pub fn hypervolume_2d(points: &[Vec<f64>], reference: &[f64]) -> Result<f64, OptimError> {
+    exact_2d(points, reference)
+}
+
+fn exact_2d<T: AsRef<[f64]>>(points: &[T], reference: &[f64]) -> Result<f64, OptimError> {
     if reference.len() != 2 || reference.iter().any(|r| !r.is_finite()) {
         return Err(OptimError::InvalidData(
             "the hypervolume reference point must have two finite coordinates".into(),
@@ -34,6 +39,7 @@ pub fn hypervolume_2d(points: &[Vec<f64>], reference: &[f64]) -> Result<f64, Opt
     check_points(points, 2, "hypervolume")?;
     let mut inside: Vec<[f64; 2]> = points
         .iter()
+        .map(|p| p.as_ref())
         .filter(|p| p[0] < reference[0] && p[1] < reference[1])
         .map(|p| [p[0], p[1]])
         .collect();
@@ -61,6 +67,10 @@ pub fn hypervolume_2d(points: &[Vec<f64>], reference: &[f64]) -> Result<f64, Opt
 /// seen so far. That region is kept as a staircase of mutually non-dominated (f1, f2) points,
 /// updated per point and measured per slice, O(n²) for n points.
 pub fn hypervolume_3d(points: &[Vec<f64>], reference: &[f64]) -> Result<f64, OptimError> {
+    exact_3d(points, reference)
+}
+
+fn exact_3d<T: AsRef<[f64]>>(points: &[T], reference: &[f64]) -> Result<f64, OptimError> {
     if reference.len() != 3 || reference.iter().any(|r| !r.is_finite()) {
         return Err(OptimError::InvalidData(
             "the hypervolume reference point must have three finite coordinates".into(),
@@ -69,6 +79,7 @@ pub fn hypervolume_3d(points: &[Vec<f64>], reference: &[f64]) -> Result<f64, Opt
     check_points(points, 3, "hypervolume")?;
     let mut inside: Vec<[f64; 3]> = points
         .iter()
+        .map(|p| p.as_ref())
         .filter(|p| p.iter().zip(reference).all(|(v, r)| v < r))
         .map(|p| [p[0], p[1], p[2]])
         .collect();
@@ -120,9 +131,17 @@ impl Staircase {
 /// Exact hypervolume for two or three objectives ([`hypervolume_2d`], [`hypervolume_3d`]),
 /// chosen by the dimension of `reference`.
 pub fn hypervolume(points: &[Vec<f64>], reference: &[f64]) -> Result<f64, OptimError> {
+    hypervolume_of(points, reference)
+}
+
+/// [`hypervolume`] of points given as any slices (NSGA-II's history passes borrowed rows).
+pub(crate) fn hypervolume_of<T: AsRef<[f64]>>(
+    points: &[T],
+    reference: &[f64],
+) -> Result<f64, OptimError> {
     match reference.len() {
-        2 => hypervolume_2d(points, reference),
-        3 => hypervolume_3d(points, reference),
+        2 => exact_2d(points, reference),
+        3 => exact_3d(points, reference),
         n => Err(OptimError::InvalidData(format!(
             "the exact hypervolume is available for two or three objectives, the reference \
              point has {n} coordinates"

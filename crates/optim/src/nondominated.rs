@@ -11,39 +11,42 @@
 //! have decreasing f2, so only the last one added can be the first to dominate a later
 //! point: each test is one comparison, and the sort costs O(n log n).
 
-use std::cmp::Ordering;
-
 use crate::problem::dominates;
 
-/// An objective value as dominance sees it: −0 and +0 are the same value.
-fn canonical(v: f64) -> f64 {
-    if v == 0.0 {
-        0.0
+/// An integer that orders like `f64::total_cmp` does on `v` after −0 is made +0, the value
+/// as dominance sees it (NaN, never produced by a checked evaluation, sorts by its bits).
+pub(crate) fn order_key(v: f64) -> u64 {
+    let bits = if v == 0.0 { 0 } else { v.to_bits() };
+    if bits >> 63 == 1 {
+        !bits
     } else {
-        v
+        bits | (1 << 63)
     }
 }
 
-/// Lexicographic order of objective vectors, with −0 and +0 equal as dominance sees them.
-/// NaN (never produced by a checked evaluation) is ordered by `total_cmp`, which keeps the
-/// order total so that sorting cannot fail.
-pub(crate) fn lexicographic(a: &[f64], b: &[f64]) -> Ordering {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| canonical(*x).total_cmp(&canonical(*y)))
-        .find(|o| o.is_ne())
-        .unwrap_or(Ordering::Equal)
+/// The points' first `m` objectives as [`order_key`]s, point `i` at `[i * m..(i + 1) * m]`:
+/// comparing two such slices is the lexicographic order of the points, with −0 and +0 equal.
+/// (A point with fewer objectives, against the callers' contract, gets the key of 0 for the
+/// missing ones rather than a panic.)
+fn lexicographic_keys(objectives: &[&[f64]], m: usize) -> Vec<u64> {
+    objectives
+        .iter()
+        .flat_map(|o| (0..m).map(|k| order_key(o.get(k).copied().unwrap_or(0.0))))
+        .collect()
 }
 
 /// The rank (front index, 0 for the non-dominated points) of every point.
 fn ranks(objectives: &[&[f64]]) -> Vec<usize> {
-    if objectives.first().is_some_and(|o| o.len() == 2) {
+    let m = objectives.first().map_or(0, |o| o.len());
+    if objectives.iter().all(|o| o.len() == 2) {
         return ranks_two_objectives(objectives);
     }
+    let keys = lexicographic_keys(objectives, m);
+    let key = |i: usize| &keys[i * m..(i + 1) * m];
     let mut order: Vec<usize> = (0..objectives.len()).collect();
     // Points that compare equal are equal in every objective and share a rank whatever their
     // order, so the sort need not be stable.
-    order.sort_unstable_by(|&a, &b| lexicographic(objectives[a], objectives[b]));
+    order.sort_unstable_by(|&a, &b| key(a).cmp(key(b)));
     // ENS-BS with every member of a front tested, newest first (the most likely to dominate).
     let mut fronts: Vec<Vec<usize>> = Vec::new();
     let mut rank = vec![0; objectives.len()];
@@ -64,24 +67,25 @@ fn ranks(objectives: &[&[f64]]) -> Vec<usize> {
 }
 
 /// ENS-BS for two objectives, where each front is represented by its newest member; the
-/// points are sorted as copied (f1, f2, index) triples rather than through their indices.
+/// points are sorted as (key, key, index) triples rather than through their indices.
 fn ranks_two_objectives(objectives: &[&[f64]]) -> Vec<usize> {
-    let mut points: Vec<(f64, f64, usize)> = objectives
+    let mut points: Vec<(u64, u64, usize)> = objectives
         .iter()
         .enumerate()
-        .map(|(i, o)| (canonical(o[0]), canonical(o[1]), i))
+        .map(|(i, o)| (order_key(o[0]), order_key(o[1]), i))
         .collect();
-    points.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    points.sort_unstable();
     let mut newest: Vec<[f64; 2]> = Vec::new();
     let mut rank = vec![0; objectives.len()];
-    for (f1, f2, i) in points {
-        let k = newest.partition_point(|q| dominates(q, &[f1, f2]));
+    for (_, _, p) in points {
+        let f = [objectives[p][0], objectives[p][1]];
+        let k = newest.partition_point(|q| dominates(q, &f));
         if k == newest.len() {
-            newest.push([f1, f2]);
+            newest.push(f);
         } else {
-            newest[k] = [f1, f2];
+            newest[k] = f;
         }
-        rank[i] = k;
+        rank[p] = k;
     }
     rank
 }

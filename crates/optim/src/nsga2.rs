@@ -11,9 +11,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::duplicates::DesignSet;
 use crate::error::{invalid, OptimError};
-use crate::indicators::hypervolume;
+use crate::indicators::hypervolume_of;
 use crate::nondominated::non_dominated_fronts;
-use crate::operators::{crowding_distance, PolynomialMutation, Sbx};
+use crate::operators::{crowding_distance, total_order_key, PolynomialMutation, Sbx};
 use crate::problem::{evaluate_prepared, validate_problem, EvaluatedDesign, Problem, Variable};
 use crate::rng::Rng;
 
@@ -232,13 +232,13 @@ fn record(
     population: &[Individual],
     config: &Nsga2Config,
 ) -> Result<GenerationRecord, OptimError> {
-    let front: Vec<Vec<f64>> = population
+    let front: Vec<&[f64]> = population
         .iter()
         .filter(|i| i.rank == 0 && i.is_feasible())
-        .map(|i| i.objectives.clone())
+        .map(|i| i.objectives.as_slice())
         .collect();
     let hypervolume = match &config.hypervolume_reference {
-        Some(r) => Some(hypervolume(&front, r)?),
+        Some(r) => Some(hypervolume_of(&front, r)?),
         None => None,
     };
     Ok(GenerationRecord {
@@ -260,7 +260,7 @@ pub(crate) fn random_unique_designs(
     unique: bool,
 ) -> Vec<Vec<f64>> {
     let mut designs: Vec<Vec<f64>> = Vec::with_capacity(count);
-    let mut drawn = DesignSet::new(vars);
+    let mut drawn = DesignSet::new(vars, count);
     for _ in 0..MAX_MATING_ROUNDS {
         while designs.len() < count {
             let x: Vec<f64> = vars.iter().map(|v| v.from_unit(rng.next_f64())).collect();
@@ -333,7 +333,7 @@ fn mate(
 ) -> Vec<Vec<f64>> {
     let target = config.population;
     let mut offspring: Vec<Vec<f64>> = Vec::with_capacity(target);
-    let mut seen = DesignSet::new(vars);
+    let mut seen = DesignSet::new(vars, pop.len() + 2 * target);
     if config.eliminate_duplicates {
         for p in pop {
             seen.insert(&p.x);
@@ -405,10 +405,20 @@ pub(crate) fn survive(pop: Vec<Individual>, n: usize, rng: &mut Rng) -> Vec<Indi
         let cd = crowding_distance(&front_objectives);
         let room = keep_feasible - chosen.len();
         let order: Vec<usize> = if front.len() > room {
-            let mut order = rng.permutation(front.len());
-            order.sort_by(|&a, &b| cd[b].total_cmp(&cd[a]));
-            order.truncate(room);
-            order
+            // Descending crowding, ties in the order of a random permutation (a stable sort
+            // of the permutation, done as an unstable sort on (key, position) pairs).
+            let permutation = rng.permutation(front.len());
+            let mut keyed: Vec<(u64, usize)> = permutation
+                .iter()
+                .enumerate()
+                .map(|(position, &j)| (!total_order_key(cd[j]), position))
+                .collect();
+            keyed.sort_unstable();
+            keyed
+                .into_iter()
+                .take(room)
+                .map(|(_, position)| permutation[position])
+                .collect()
         } else {
             (0..front.len()).collect()
         };

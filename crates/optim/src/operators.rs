@@ -9,8 +9,8 @@ use crate::error::{check_probability, invalid, OptimError};
 use crate::problem::Variable;
 use crate::rng::Rng;
 
-use crate::nondominated::lexicographic;
 pub use crate::nondominated::non_dominated_fronts;
+use crate::nondominated::order_key;
 
 /// Crowding distance given to boundary points. pymoo replaces their infinite distance by
 /// 1e14; doing the same keeps every stored value finite (JSON has no infinity).
@@ -173,29 +173,13 @@ pub fn crowding_distance(objectives: &[&[f64]]) -> Vec<f64> {
     let unique = first_occurrences(objectives);
     let m = objectives[0].len();
     let mut cd = vec![0.0; unique.len()];
-    let columns = (0..m).map(|k| {
-        unique
-            .iter()
-            .map(|&i| objectives[i][k])
-            .collect::<Vec<f64>>()
+    let mut column: Vec<f64> = Vec::with_capacity(unique.len());
+    let mut order: Vec<(u64, usize)> = Vec::with_capacity(unique.len());
+    (0..m).for_each(|k| {
+        column.clear();
+        column.extend(unique.iter().map(|&i| objectives[i][k]));
+        add_gaps(&column, &mut order, &mut cd);
     });
-    for column in columns {
-        let mut order: Vec<usize> = (0..column.len()).collect();
-        // Stable sort, as pymoo's mergesort.
-        order.sort_by(|&a, &b| column[a].total_cmp(&column[b]));
-        let value = |pos: usize| column[order[pos]];
-        let norm = value(order.len() - 1) - value(0);
-        for pos in 0..order.len() {
-            let gap = if norm <= 0.0 {
-                0.0
-            } else if pos == 0 || pos + 1 == order.len() {
-                f64::INFINITY
-            } else {
-                (value(pos + 1) - value(pos - 1)) / norm
-            };
-            cd[order[pos]] += gap;
-        }
-    }
     let mut out = vec![0.0; n];
     for (u, &i) in unique.iter().enumerate() {
         let d = cd[u] / m as f64;
@@ -204,18 +188,59 @@ pub fn crowding_distance(objectives: &[&[f64]]) -> Vec<f64> {
     out
 }
 
-/// The indices, ascending, of the points that equal (`==`) no earlier point. In
-/// lexicographic order the points equal to one another are adjacent and, the sort being
-/// stable, the earliest of them comes first; a point with NaN equals nothing.
+/// Adds to `cd` each value's gap between its neighbours in one objective, normalised by the
+/// objective's range (infinite at the ends); `order` is scratch space.
+fn add_gaps(column: &[f64], order: &mut Vec<(u64, usize)>, cd: &mut [f64]) {
+    // Sorted by value, equal values in their order (as pymoo's stable mergesort).
+    order.clear();
+    order.extend(
+        column
+            .iter()
+            .enumerate()
+            .map(|(pos, &v)| (total_order_key(v), pos)),
+    );
+    order.sort_unstable();
+    let value = |rank: usize| column[order[rank].1];
+    let norm = value(order.len() - 1) - value(0);
+    for rank in 0..order.len() {
+        let gap = if norm <= 0.0 {
+            0.0
+        } else if rank == 0 || rank + 1 == order.len() {
+            f64::INFINITY
+        } else {
+            (value(rank + 1) - value(rank - 1)) / norm
+        };
+        cd[order[rank].1] += gap;
+    }
+}
+
+/// An integer that orders exactly like `f64::total_cmp` on `v`.
+pub(crate) fn total_order_key(v: f64) -> u64 {
+    let bits = v.to_bits();
+    if bits >> 63 == 1 {
+        !bits
+    } else {
+        bits | (1 << 63)
+    }
+}
+
+/// The indices, ascending, of the points that equal (`==`) no earlier point. Equal points
+/// have the same first objective, so only points in one run of equal first objectives (by
+/// [`order_key`], which identifies −0 and +0 as `==` does) are compared, each with the
+/// earlier ones of its run; a point with NaN equals nothing.
 fn first_occurrences(objectives: &[&[f64]]) -> Vec<usize> {
-    let mut order: Vec<usize> = (0..objectives.len()).collect();
-    order.sort_by(|&a, &b| lexicographic(objectives[a], objectives[b]));
-    let mut first = vec![false; objectives.len()];
-    let mut leader: Option<usize> = None;
-    for &i in &order {
-        if leader.is_none_or(|l| objectives[l] != objectives[i]) {
-            first[i] = true;
-            leader = Some(i);
+    let mut order: Vec<(u64, usize)> = objectives
+        .iter()
+        .enumerate()
+        .map(|(i, o)| (o.first().map_or(0, |&v| order_key(v)), i))
+        .collect();
+    order.sort_unstable();
+    let mut first = vec![true; objectives.len()];
+    for run in order.chunk_by(|a, b| a.0 == b.0) {
+        for (r, &(_, i)) in run.iter().enumerate() {
+            first[i] = run[..r]
+                .iter()
+                .all(|&(_, j)| objectives[j] != objectives[i]);
         }
     }
     (0..objectives.len()).filter(|&i| first[i]).collect()

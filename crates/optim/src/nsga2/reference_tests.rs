@@ -370,7 +370,7 @@ fn design_set_answers_as_the_linear_scan() {
             vec![Variable::continuous(-1.0, 1.0); 3]
         };
         for &scale in &scales {
-            let mut set = DesignSet::new(&vars);
+            let mut set = DesignSet::new(&vars, 0);
             let mut members: Vec<Vec<f64>> = Vec::new();
             for _ in 0..600 {
                 let candidate: Vec<f64> = if members.is_empty() || rng.chance(0.2) {
