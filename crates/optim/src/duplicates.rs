@@ -57,6 +57,16 @@ impl DesignSet {
         }
     }
 
+    /// Adds every design of `designs` at once (whether or not they duplicate one another),
+    /// sorting once instead of inserting each in order.
+    pub(crate) fn extend<'a>(&mut self, designs: impl IntoIterator<Item = &'a [f64]>) {
+        for x in designs {
+            self.sorted.push((x[self.key], self.sorted.len()));
+            self.coordinates.extend_from_slice(x);
+        }
+        self.sorted.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+    }
+
     fn member(&self, i: usize) -> &[f64] {
         &self.coordinates[i * self.dimensions..(i + 1) * self.dimensions]
     }

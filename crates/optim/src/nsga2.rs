@@ -335,9 +335,7 @@ fn mate(
     let mut offspring: Vec<Vec<f64>> = Vec::with_capacity(target);
     let mut seen = DesignSet::new(vars, pop.len() + 2 * target);
     if config.eliminate_duplicates {
-        for p in pop {
-            seen.insert(&p.x);
-        }
+        seen.extend(pop.iter().map(|p| p.x.as_slice()));
     }
     for _ in 0..MAX_MATING_ROUNDS {
         let remaining = target - offspring.len();

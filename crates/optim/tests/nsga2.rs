@@ -312,6 +312,32 @@ fn invalid_parameters_are_typed_errors() {
         ..Default::default()
     })
     .is_err());
+    let bad_bounds = MixedInteger {
+        vars: vec![
+            Variable::continuous(1.0, 0.0),
+            Variable::continuous(0.0, 1.0),
+        ],
+    };
+    assert!(matches!(
+        nsga2(&bad_bounds, &Nsga2Config::default(), &mut |_| {
+            Control::Continue
+        }),
+        Err(OptimError::InvalidVariable { index: 0, .. })
+    ));
+    let nan_bounds = MixedInteger {
+        vars: vec![
+            Variable::continuous(f64::NAN, 1.0),
+            Variable::continuous(0.0, 1.0),
+        ],
+    };
+    assert!(nsga2(&nan_bounds, &Nsga2Config::default(), &mut |_| {
+        Control::Continue
+    })
+    .is_err());
+}
+
+#[test]
+fn hypervolume_reference_must_fit_the_objectives() {
     // Three objectives need a reference of three coordinates; four objectives have no exact
     // hypervolume here.
     let dtlz2 = |m: usize, reference: Vec<f64>| {
@@ -338,26 +364,4 @@ fn invalid_parameters_are_typed_errors() {
     ));
     assert!(dtlz2(3, vec![1.1; 3]).is_ok());
     assert!(dtlz2(4, Vec::new()).is_err());
-    let bad_bounds = MixedInteger {
-        vars: vec![
-            Variable::continuous(1.0, 0.0),
-            Variable::continuous(0.0, 1.0),
-        ],
-    };
-    assert!(matches!(
-        nsga2(&bad_bounds, &Nsga2Config::default(), &mut |_| {
-            Control::Continue
-        }),
-        Err(OptimError::InvalidVariable { index: 0, .. })
-    ));
-    let nan_bounds = MixedInteger {
-        vars: vec![
-            Variable::continuous(f64::NAN, 1.0),
-            Variable::continuous(0.0, 1.0),
-        ],
-    };
-    assert!(nsga2(&nan_bounds, &Nsga2Config::default(), &mut |_| {
-        Control::Continue
-    })
-    .is_err());
 }

@@ -370,10 +370,26 @@ fn design_set_answers_as_the_linear_scan() {
             vec![Variable::continuous(-1.0, 1.0); 3]
         };
         for &scale in &scales {
+            // The set starts from a bulk of designs (some repeated), as mating's does from the
+            // population, and then grows one design at a time.
+            let mut members: Vec<Vec<f64>> = (0..40)
+                .map(|_| {
+                    vars.iter()
+                        .map(|v| {
+                            if v.integer {
+                                rng.below(4) as f64
+                            } else {
+                                scale * (2.0 * rng.next_f64() - 1.0)
+                            }
+                        })
+                        .collect()
+                })
+                .collect();
+            members.extend(members[..10].to_vec());
             let mut set = DesignSet::new(&vars, 0);
-            let mut members: Vec<Vec<f64>> = Vec::new();
+            set.extend(members.iter().map(|m| m.as_slice()));
             for _ in 0..600 {
-                let candidate: Vec<f64> = if members.is_empty() || rng.chance(0.2) {
+                let candidate: Vec<f64> = if rng.chance(0.2) {
                     vars.iter()
                         .map(|v| {
                             if v.integer {
