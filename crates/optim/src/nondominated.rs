@@ -13,15 +13,21 @@
 
 use crate::problem::dominates;
 
-/// An integer that orders like `f64::total_cmp` does on `v` after −0 is made +0, the value
-/// as dominance sees it (NaN, never produced by a checked evaluation, sorts by its bits).
-pub(crate) fn order_key(v: f64) -> u64 {
-    let bits = if v == 0.0 { 0 } else { v.to_bits() };
+/// An integer that orders exactly like `f64::total_cmp` on `v`: sorting by it is sorting by
+/// `total_cmp`, with plain integer comparisons.
+pub(crate) fn total_order_key(v: f64) -> u64 {
+    let bits = v.to_bits();
     if bits >> 63 == 1 {
         !bits
     } else {
         bits | (1 << 63)
     }
+}
+
+/// [`total_order_key`] of `v` as dominance sees it: −0 and +0 are one value (NaN, never
+/// produced by a checked evaluation, sorts by its bits).
+pub(crate) fn order_key(v: f64) -> u64 {
+    total_order_key(if v == 0.0 { 0.0 } else { v })
 }
 
 /// The points' first `m` objectives as [`order_key`]s, point `i` at `[i * m..(i + 1) * m]`:

@@ -12,8 +12,8 @@ use serde::{Deserialize, Serialize};
 use crate::duplicates::DesignSet;
 use crate::error::{invalid, OptimError};
 use crate::indicators::hypervolume_of;
-use crate::nondominated::non_dominated_fronts;
-use crate::operators::{crowding_distance, total_order_key, PolynomialMutation, Sbx};
+use crate::nondominated::{non_dominated_fronts, total_order_key};
+use crate::operators::{crowding_distance, PolynomialMutation, Sbx};
 use crate::problem::{evaluate_prepared, validate_problem, EvaluatedDesign, Problem, Variable};
 use crate::rng::Rng;
 

@@ -10,7 +10,7 @@ use crate::problem::Variable;
 use crate::rng::Rng;
 
 pub use crate::nondominated::non_dominated_fronts;
-use crate::nondominated::order_key;
+use crate::nondominated::{order_key, total_order_key};
 
 /// Crowding distance given to boundary points. pymoo replaces their infinite distance by
 /// 1e14; doing the same keeps every stored value finite (JSON has no infinity).
@@ -211,16 +211,6 @@ fn add_gaps(column: &[f64], order: &mut Vec<(u64, usize)>, cd: &mut [f64]) {
             (value(rank + 1) - value(rank - 1)) / norm
         };
         cd[order[rank].1] += gap;
-    }
-}
-
-/// An integer that orders exactly like `f64::total_cmp` on `v`.
-pub(crate) fn total_order_key(v: f64) -> u64 {
-    let bits = v.to_bits();
-    if bits >> 63 == 1 {
-        !bits
-    } else {
-        bits | (1 << 63)
     }
 }
 
