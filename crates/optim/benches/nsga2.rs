@@ -2,7 +2,8 @@
 //! target is ≤ 35 ms per run in release) and on DTLZ2 (3 objectives, 12 variables, with the
 //! per-generation 3-D hypervolume), as the median of repeated runs over several seeds, and of
 //! the sort and crowding distance of one survival step (200 points).
-//! Run with `cargo bench -p wetclutch-optim`; `RUNS=<n>` changes the number of runs.
+//! Run with `cargo bench -p wetclutch-optim`; `RUNS=<n>` changes the number of runs, and
+//! `cargo bench -p wetclutch-optim -- zdt1` (or `dtlz2`, `survival`) runs one case.
 
 use std::time::Instant;
 
