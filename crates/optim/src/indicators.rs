@@ -4,6 +4,7 @@
 
 use crate::error::OptimError;
 use crate::problem::dominates;
+use crate::staircase::Staircase;
 
 fn check_points<T: AsRef<[f64]>>(points: &[T], dims: usize, what: &str) -> Result<(), OptimError> {
     for (i, p) in points.iter().enumerate() {
@@ -84,48 +85,16 @@ fn exact_3d<T: AsRef<[f64]>>(points: &[T], reference: &[f64]) -> Result<f64, Opt
         .map(|p| [p[0], p[1], p[2]])
         .collect();
     inside.sort_by(|a, b| a[2].total_cmp(&b[2]));
-    let mut staircase = Staircase::default();
+    let mut staircase = Staircase::new();
     let mut volume = 0.0;
     for (i, p) in inside.iter().enumerate() {
-        staircase.insert(p[0], p[1]);
+        staircase.insert(p[0], p[1], ());
         let next_f3 = inside.get(i + 1).map_or(reference[2], |q| q[2]);
         if next_f3 > p[2] {
             volume += staircase.area(reference[0], reference[1]) * (next_f3 - p[2]);
         }
     }
     Ok(volume)
-}
-
-/// The mutually non-dominated points of a 2-D set, in increasing f1 and so decreasing f2.
-#[derive(Default)]
-struct Staircase {
-    steps: Vec<[f64; 2]>,
-}
-
-impl Staircase {
-    /// Adds (f1, f2) unless a step dominates or equals it, removing the steps it dominates.
-    fn insert(&mut self, f1: f64, f2: f64) {
-        // The last step with a smaller or equal f1 has the smallest f2 of those steps.
-        let after = self.steps.partition_point(|s| s[0] <= f1);
-        if after > 0 && self.steps[after - 1][1] <= f2 {
-            return;
-        }
-        // Steps from the first with f1 ≥ the new f1 on, while their f2 is not smaller, are
-        // dominated by the new point (equal f1 with larger f2 included).
-        let from = self.steps.partition_point(|s| s[0] < f1);
-        let to = from + self.steps[from..].partition_point(|s| s[1] >= f2);
-        self.steps.splice(from..to, [[f1, f2]]);
-    }
-
-    /// The area dominated by the steps inside the box bounded by (r1, r2).
-    fn area(&self, r1: f64, r2: f64) -> f64 {
-        let mut area = 0.0;
-        for (k, s) in self.steps.iter().enumerate() {
-            let right = self.steps.get(k + 1).map_or(r1, |n| n[0]);
-            area += (right - s[0]) * (r2 - s[1]);
-        }
-        area
-    }
 }
 
 /// Exact hypervolume for two or three objectives ([`hypervolume_2d`], [`hypervolume_3d`]),

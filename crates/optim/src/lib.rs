@@ -20,6 +20,7 @@
 //! - [`nsga2`](mod@nsga2): NSGA-II with pymoo 0.6 defaults.
 //! - [`island`]: multi-island GA on weighted sums of normalised objectives.
 //! - [`indicators`]: exact 2-D and 3-D hypervolume and IGD.
+//! - `staircase` (internal): the sorted 2-D non-dominated set behind both 3-D algorithms.
 //! - [`knee`]: the knee of a front for any number of objectives.
 //! - [`testproblems`]: ZDT1–3, DTLZ2, Branin, SRN, sphere, Rosenbrock.
 
@@ -35,6 +36,7 @@ pub mod operators;
 pub mod problem;
 pub mod rng;
 pub mod sensitivity;
+mod staircase;
 pub mod surrogate;
 pub mod testproblems;
 

@@ -9,9 +9,13 @@
 //! point's own and for none after it (dominance is transitive), so that front is found by
 //! binary search. With two objectives the members of a front, in the order they were added,
 //! have decreasing f2, so only the last one added can be the first to dominate a later
-//! point: each test is one comparison, and the sort costs O(n log n).
+//! point: each test is one comparison, and the sort costs O(n log n). With three objectives
+//! each front keeps the 2-D staircase of its members' (f2, f3) and a test is a binary search
+//! in it; with more, every member of the front is tested (O(M n²) when all points share one
+//! front, as Deb's sort always costs).
 
 use crate::problem::dominates;
+use crate::staircase::Staircase;
 
 /// An integer that orders exactly like `f64::total_cmp` on `v`: sorting by it is sorting by
 /// `total_cmp`, with plain integer comparisons.
@@ -46,6 +50,9 @@ fn ranks(objectives: &[&[f64]]) -> Vec<usize> {
     let m = objectives.first().map_or(0, |o| o.len());
     if objectives.iter().all(|o| o.len() == 2) {
         return ranks_two_objectives(objectives);
+    }
+    if objectives.iter().all(|o| o.len() == 3) {
+        return ranks_three_objectives(objectives);
     }
     let keys = lexicographic_keys(objectives, m);
     let key = |i: usize| &keys[i * m..(i + 1) * m];
@@ -91,6 +98,40 @@ fn ranks_two_objectives(objectives: &[&[f64]]) -> Vec<usize> {
         } else {
             newest[k] = f;
         }
+        rank[p] = k;
+    }
+    rank
+}
+
+/// ENS-BS for three objectives, where each front is represented by the staircase of its
+/// members' (f2, f3), tagged with the smallest f1 at each step. A point is visited after every
+/// point that is lexicographically smaller, so each member q of a front has q1 ≤ p1, and q
+/// dominates p exactly when (q2, q3) ≤ (p2, p3) and q ≠ p. The step with the largest f2 ≤ p2
+/// has the smallest f3 of the front's members with f2 ≤ p2: p is dominated if that f3 is
+/// below p3, or equal with a smaller f2, or equal in both with a smaller f1. Members whose
+/// projection another member's dominates or equals are not needed: that member dominates
+/// every point they dominate (or, with an equal projection and f1, is the same point).
+fn ranks_three_objectives(objectives: &[&[f64]]) -> Vec<usize> {
+    let mut points: Vec<([u64; 3], usize)> = objectives
+        .iter()
+        .enumerate()
+        .map(|(i, o)| ([order_key(o[0]), order_key(o[1]), order_key(o[2])], i))
+        .collect();
+    points.sort_unstable();
+    let mut fronts: Vec<Staircase<f64>> = Vec::new();
+    let mut rank = vec![0; objectives.len()];
+    for (_, p) in points {
+        let f = objectives[p];
+        let dominated_by = |front: &Staircase<f64>| {
+            front
+                .lowest_up_to(f[1])
+                .is_some_and(|&(q2, q3, q1)| q3 < f[2] || (q3 == f[2] && (q2 < f[1] || q1 < f[0])))
+        };
+        let k = fronts.partition_point(dominated_by);
+        if k == fronts.len() {
+            fronts.push(Staircase::new());
+        }
+        fronts[k].insert(f[1], f[2], f[0]);
         rank[p] = k;
     }
     rank
