@@ -339,7 +339,7 @@ fn crowding_matches_the_pairwise_duplicate_filter() {
 }
 
 #[test]
-fn design_set_answers_as_the_linear_scan() {
+fn design_set_and_pairwise_test_answer_as_the_linear_scan() {
     let mut rng = Rng::new(17);
     // Perturbations around and across the threshold of a distance of 1e-16, subnormal ones,
     // and coordinates where the spacing of doubles is coarser (1e4) or comparable to the
@@ -412,6 +412,13 @@ fn design_set_answers_as_the_linear_scan() {
                     }
                     c
                 };
+                // The pairwise test itself (which the island GA uses directly) agrees too.
+                for m in &members {
+                    assert_eq!(
+                        crate::duplicates::is_duplicate(m, &candidate),
+                        reference_is_duplicate(m, &candidate)
+                    );
+                }
                 let expected = members
                     .iter()
                     .any(|m| reference_is_duplicate(m, &candidate));
