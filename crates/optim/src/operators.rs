@@ -10,7 +10,7 @@ use crate::problem::Variable;
 use crate::rng::Rng;
 
 pub use crate::nondominated::non_dominated_fronts;
-use crate::nondominated::{order_key, total_order_key};
+use crate::nondominated::total_order_key;
 
 /// Crowding distance given to boundary points. pymoo replaces their infinite distance by
 /// 1e14; doing the same keeps every stored value finite (JSON has no infinity).
@@ -170,15 +170,38 @@ pub fn crowding_distance(objectives: &[&[f64]]) -> Vec<f64> {
     if n <= 2 {
         return vec![BOUNDARY_CROWDING; n];
     }
-    let unique = first_occurrences(objectives);
     let m = objectives[0].len();
+    // Every point by its first objective, ties by index: this finds the repeated points and,
+    // restricted to the others, is already the first objective's sorted order.
+    let mut by_first: Vec<(u64, usize)> = objectives
+        .iter()
+        .enumerate()
+        .map(|(i, o)| (o.first().map_or(0, |&v| total_order_key(v)), i))
+        .collect();
+    by_first.sort_unstable();
+    let first = first_occurrences(objectives, &by_first);
+    let unique: Vec<usize> = (0..n).filter(|&i| first[i]).collect();
+    let mut position = vec![0; n];
+    for (pos, &i) in unique.iter().enumerate() {
+        position[i] = pos;
+    }
     let mut cd = vec![0.0; unique.len()];
-    let mut column: Vec<f64> = Vec::with_capacity(unique.len());
-    let mut order: Vec<(u64, usize)> = Vec::with_capacity(unique.len());
+    let mut order: Vec<usize> = by_first
+        .iter()
+        .filter(|&&(_, i)| first[i])
+        .map(|&(_, i)| position[i])
+        .collect();
+    let mut keyed: Vec<(u64, usize)> = Vec::with_capacity(unique.len());
     (0..m).for_each(|k| {
-        column.clear();
-        column.extend(unique.iter().map(|&i| objectives[i][k]));
-        add_gaps(&column, &mut order, &mut cd);
+        let value = |pos: usize| objectives[unique[pos]][k];
+        if k > 0 {
+            keyed.clear();
+            keyed.extend((0..unique.len()).map(|pos| (total_order_key(value(pos)), pos)));
+            keyed.sort_unstable();
+            order.clear();
+            order.extend(keyed.iter().map(|&(_, pos)| pos));
+        }
+        add_gaps(&value, &order, &mut cd);
     });
     let mut out = vec![0.0; n];
     for (u, &i) in unique.iter().enumerate() {
@@ -188,52 +211,39 @@ pub fn crowding_distance(objectives: &[&[f64]]) -> Vec<f64> {
     out
 }
 
-/// Adds to `cd` each value's gap between its neighbours in one objective, normalised by the
-/// objective's range (infinite at the ends); `order` is scratch space.
-fn add_gaps(column: &[f64], order: &mut Vec<(u64, usize)>, cd: &mut [f64]) {
-    // Sorted by value, equal values in their order (as pymoo's stable mergesort).
-    order.clear();
-    order.extend(
-        column
-            .iter()
-            .enumerate()
-            .map(|(pos, &v)| (total_order_key(v), pos)),
-    );
-    order.sort_unstable();
-    let value = |rank: usize| column[order[rank].1];
-    let norm = value(order.len() - 1) - value(0);
+/// Adds to `cd` each point's gap between its neighbours in one objective, normalised by the
+/// objective's range (infinite at the ends). `order` lists the points by increasing value,
+/// equal values in their order (as pymoo's stable mergesort).
+fn add_gaps(value: &dyn Fn(usize) -> f64, order: &[usize], cd: &mut [f64]) {
+    let at = |rank: usize| value(order[rank]);
+    let norm = at(order.len() - 1) - at(0);
     for rank in 0..order.len() {
         let gap = if norm <= 0.0 {
             0.0
         } else if rank == 0 || rank + 1 == order.len() {
             f64::INFINITY
         } else {
-            (value(rank + 1) - value(rank - 1)) / norm
+            (at(rank + 1) - at(rank - 1)) / norm
         };
-        cd[order[rank].1] += gap;
+        cd[order[rank]] += gap;
     }
 }
 
-/// The indices, ascending, of the points that equal (`==`) no earlier point. Equal points
-/// have the same first objective, so only points in one run of equal first objectives (by
-/// [`order_key`], which identifies −0 and +0 as `==` does) are compared, each with the
-/// earlier ones of its run; a point with NaN equals nothing.
-fn first_occurrences(objectives: &[&[f64]]) -> Vec<usize> {
-    let mut order: Vec<(u64, usize)> = objectives
-        .iter()
-        .enumerate()
-        .map(|(i, o)| (o.first().map_or(0, |&v| order_key(v)), i))
-        .collect();
-    order.sort_unstable();
+/// Whether each point equals (`==`) no point of smaller index. Equal points have equal first
+/// objectives, so only points in one run of equal first objectives in `by_first` (the
+/// points sorted by it) are compared; −0 and +0, equal under `==`, are adjacent in that
+/// order; a point with NaN equals nothing.
+fn first_occurrences(objectives: &[&[f64]], by_first: &[(u64, usize)]) -> Vec<bool> {
     let mut first = vec![true; objectives.len()];
-    for run in order.chunk_by(|a, b| a.0 == b.0) {
-        for (r, &(_, i)) in run.iter().enumerate() {
-            first[i] = run[..r]
+    let leading = |i: usize| objectives[i].first();
+    for run in by_first.chunk_by(|a, b| leading(a.1) == leading(b.1)) {
+        for &(_, i) in run {
+            first[i] = run
                 .iter()
-                .all(|&(_, j)| objectives[j] != objectives[i]);
+                .all(|&(_, j)| j >= i || objectives[j] != objectives[i]);
         }
     }
-    (0..objectives.len()).filter(|&i| first[i]).collect()
+    first
 }
 
 #[cfg(test)]
