@@ -14,29 +14,38 @@
 //! - [`lhs`]: optimal (maximin) Latin hypercube.
 //! - [`sensitivity`](mod@sensitivity): standardised regression coefficients and Spearman correlations.
 //! - [`surrogate`]: elliptical-basis-function networks with cross-validated quality.
-//! - [`operators`]: pymoo's SBX, polynomial mutation, non-dominated sorting, crowding.
+//! - [`operators`]: pymoo's SBX, polynomial mutation, crowding.
+//! - [`nondominated`]: non-dominated sorting into Pareto fronts.
+//! - `duplicates` (internal): pymoo's duplicate elimination with a sorted design set.
 //! - [`nsga2`](mod@nsga2): NSGA-II with pymoo 0.6 defaults.
 //! - [`island`]: multi-island GA on weighted sums of normalised objectives.
-//! - [`indicators`]: exact 2-D hypervolume and IGD.
-//! - [`testproblems`]: ZDT1–3, Branin, SRN, sphere, Rosenbrock.
+//! - [`indicators`]: exact 2-D and 3-D hypervolume and IGD.
+//! - `staircase` (internal): the sorted 2-D non-dominated set behind both 3-D algorithms.
+//! - [`knee`]: the knee of a front for any number of objectives.
+//! - [`testproblems`]: ZDT1–3, DTLZ2, Branin, SRN, sphere, Rosenbrock.
 
+mod duplicates;
 pub mod error;
 pub mod indicators;
 pub mod island;
+pub mod knee;
 pub mod lhs;
+pub mod nondominated;
 pub mod nsga2;
 pub mod operators;
 pub mod problem;
 pub mod rng;
 pub mod sensitivity;
+mod staircase;
 pub mod surrogate;
 pub mod testproblems;
 
 pub use error::OptimError;
-pub use indicators::{hypervolume_2d, igd, non_dominated};
+pub use indicators::{hypervolume, hypervolume_2d, hypervolume_3d, igd, non_dominated};
 pub use island::{
     island_ga, IslandConfig, IslandRecord, IslandResult, ScalarIndividual, Scalarisation,
 };
+pub use knee::knee_index;
 pub use lhs::{
     min_distance, optimal_latin_hypercube, random_latin_hypercube, LatinHypercube, LhsConfig,
 };

@@ -9,11 +9,11 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::duplicates::DesignSet;
 use crate::error::{invalid, OptimError};
-use crate::indicators::hypervolume_2d;
-use crate::operators::{
-    crowding_distance, is_duplicate, non_dominated_fronts, PolynomialMutation, Sbx,
-};
+use crate::indicators::hypervolume_of;
+use crate::nondominated::{non_dominated_fronts, total_order_key};
+use crate::operators::{crowding_distance, PolynomialMutation, Sbx};
 use crate::problem::{evaluate_prepared, validate_problem, EvaluatedDesign, Problem, Variable};
 use crate::rng::Rng;
 
@@ -34,7 +34,8 @@ pub struct Nsga2Config {
     /// Drop offspring identical to a member of the population or to another offspring
     /// (pymoo `eliminate_duplicates=True`).
     pub eliminate_duplicates: bool,
-    /// Reference point of the per-generation hypervolume (two objectives only).
+    /// Reference point of the per-generation hypervolume, one coordinate per objective (two
+    /// or three objectives: the exact hypervolume of [`crate::indicators::hypervolume`]).
     pub hypervolume_reference: Option<Vec<f64>>,
 }
 
@@ -141,16 +142,21 @@ fn validate_config(config: &Nsga2Config, n_obj: usize) -> Result<(), OptimError>
     config.crossover.validate()?;
     config.mutation.validate()?;
     if let Some(r) = &config.hypervolume_reference {
-        if n_obj != 2 {
+        if !(2..=3).contains(&n_obj) {
             return Err(invalid(
                 "hypervolume_reference",
-                format!("the exact hypervolume needs two objectives, the problem has {n_obj}"),
+                format!(
+                    "the exact hypervolume needs two or three objectives, the problem has {n_obj}"
+                ),
             ));
         }
-        if r.len() != 2 || r.iter().any(|v| !v.is_finite()) {
+        if r.len() != n_obj || r.iter().any(|v| !v.is_finite()) {
             return Err(invalid(
                 "hypervolume_reference",
-                "must be two finite numbers",
+                format!(
+                    "must be {n_obj} finite numbers, one per objective, got {}",
+                    r.len()
+                ),
             ));
         }
     }
@@ -226,13 +232,13 @@ fn record(
     population: &[Individual],
     config: &Nsga2Config,
 ) -> Result<GenerationRecord, OptimError> {
-    let front: Vec<Vec<f64>> = population
+    let front: Vec<&[f64]> = population
         .iter()
         .filter(|i| i.rank == 0 && i.is_feasible())
-        .map(|i| i.objectives.clone())
+        .map(|i| i.objectives.as_slice())
         .collect();
     let hypervolume = match &config.hypervolume_reference {
-        Some(r) => Some(hypervolume_2d(&front, r)?),
+        Some(r) => Some(hypervolume_of(&front, r)?),
         None => None,
     };
     Ok(GenerationRecord {
@@ -254,11 +260,15 @@ pub(crate) fn random_unique_designs(
     unique: bool,
 ) -> Vec<Vec<f64>> {
     let mut designs: Vec<Vec<f64>> = Vec::with_capacity(count);
+    let mut drawn = DesignSet::new(vars, count);
     for _ in 0..MAX_MATING_ROUNDS {
         while designs.len() < count {
             let x: Vec<f64> = vars.iter().map(|v| v.from_unit(rng.next_f64())).collect();
-            if unique && designs.iter().any(|d| is_duplicate(d, &x)) {
-                break;
+            if unique {
+                if drawn.contains(&x) {
+                    break;
+                }
+                drawn.insert(&x);
             }
             designs.push(x);
         }
@@ -312,7 +322,9 @@ fn select_parents(rng: &mut Rng, pop: &[Individual], n_matings: usize) -> Vec<(u
 
 /// pymoo's `Mating` loop: select, cross (all first children, then all second children, as
 /// pymoo orders them), mutate and round, drop duplicates, and repeat until `population`
-/// offspring exist or [`MAX_MATING_ROUNDS`] rounds have passed.
+/// offspring exist or [`MAX_MATING_ROUNDS`] rounds have passed. A child is a duplicate if it
+/// duplicates a member of the population, an offspring of an earlier round or an earlier
+/// child of its own round; all of them are in one [`DesignSet`].
 fn mate(
     rng: &mut Rng,
     vars: &[Variable],
@@ -321,6 +333,10 @@ fn mate(
 ) -> Vec<Vec<f64>> {
     let target = config.population;
     let mut offspring: Vec<Vec<f64>> = Vec::with_capacity(target);
+    let mut seen = DesignSet::new(vars, pop.len() + 2 * target);
+    if config.eliminate_duplicates {
+        seen.extend(pop.iter().map(|p| p.x.as_slice()));
+    }
     for _ in 0..MAX_MATING_ROUNDS {
         let remaining = target - offspring.len();
         let parents = select_parents(rng, pop, remaining.div_ceil(2));
@@ -337,17 +353,17 @@ fn mate(
             config.mutation.mutate(rng, vars, child);
         }
         if config.eliminate_duplicates {
-            let mut kept: Vec<Vec<f64>> = Vec::with_capacity(batch.len());
-            for child in batch {
-                let duplicate = kept.iter().any(|k| is_duplicate(k, &child))
-                    || pop.iter().any(|p| is_duplicate(&p.x, &child))
-                    || offspring.iter().any(|o| is_duplicate(o, &child));
+            batch.retain(|child| {
+                let duplicate = seen.contains(child);
                 if !duplicate {
-                    kept.push(child);
+                    seen.insert(child);
                 }
-            }
-            batch = kept;
+                !duplicate
+            });
         }
+        // Children kept beyond `remaining` were in `seen` while later children of the same
+        // round were checked, as when each child was compared with the kept ones before it;
+        // this round then fills the offspring and is the last.
         batch.truncate(remaining);
         offspring.extend(batch);
         if offspring.len() >= target {
@@ -387,10 +403,20 @@ pub(crate) fn survive(pop: Vec<Individual>, n: usize, rng: &mut Rng) -> Vec<Indi
         let cd = crowding_distance(&front_objectives);
         let room = keep_feasible - chosen.len();
         let order: Vec<usize> = if front.len() > room {
-            let mut order = rng.permutation(front.len());
-            order.sort_by(|&a, &b| cd[b].total_cmp(&cd[a]));
-            order.truncate(room);
-            order
+            // Descending crowding, ties in the order of a random permutation (a stable sort
+            // of the permutation, done as an unstable sort on (key, position) pairs).
+            let permutation = rng.permutation(front.len());
+            let mut keyed: Vec<(u64, usize)> = permutation
+                .iter()
+                .enumerate()
+                .map(|(position, &j)| (!total_order_key(cd[j]), position))
+                .collect();
+            keyed.sort_unstable();
+            keyed
+                .into_iter()
+                .take(room)
+                .map(|(_, position)| permutation[position])
+                .collect()
         } else {
             (0..front.len()).collect()
         };
@@ -418,4 +444,71 @@ pub(crate) fn survive(pop: Vec<Individual>, n: usize, rng: &mut Rng) -> Vec<Indi
             })
         })
         .collect()
+}
+
+#[cfg(test)]
+mod reference_tests;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn member(objectives: [f64; 3], total_violation: f64) -> Individual {
+        Individual {
+            x: vec![objectives[0]],
+            objectives: objectives.to_vec(),
+            violations: vec![total_violation],
+            total_violation,
+            rank: usize::MAX,
+            crowding: -1.0,
+        }
+    }
+
+    #[test]
+    fn survival_with_three_objectives_and_constraint_domination() {
+        // Feasible: a = (0, 1, 1), b = (1, 0, 1), c = (1, 1, 0) are mutually non-dominated;
+        // d = (1, 1, 1) is dominated by each of them; e = (2, 2, 2) by d. Infeasible: f and g
+        // violate by 0.5, h by 2, and each would dominate every feasible point.
+        let pop = vec![
+            member([1.0, 1.0, 1.0], 0.0),
+            member([-9.0, -9.0, -9.0], 2.0),
+            member([0.0, 1.0, 1.0], 0.0),
+            member([-9.0, -8.0, -9.0], 0.5),
+            member([1.0, 0.0, 1.0], 0.0),
+            member([2.0, 2.0, 2.0], 0.0),
+            member([-8.0, -9.0, -9.0], 0.5),
+            member([1.0, 1.0, 0.0], 0.0),
+        ];
+        let mut rng = Rng::new(1);
+        let kept = survive(pop.clone(), 8, &mut rng);
+        let ranks: Vec<(Vec<f64>, usize)> = kept
+            .iter()
+            .map(|i| (i.objectives.clone(), i.rank))
+            .collect();
+        // Feasible fronts first, in index order within a front; then the infeasible members
+        // by violation, equal violations sharing a rank.
+        assert_eq!(
+            ranks,
+            vec![
+                (vec![0.0, 1.0, 1.0], 0),
+                (vec![1.0, 0.0, 1.0], 0),
+                (vec![1.0, 1.0, 0.0], 0),
+                (vec![1.0, 1.0, 1.0], 1),
+                (vec![2.0, 2.0, 2.0], 2),
+                (vec![-9.0, -8.0, -9.0], 3),
+                (vec![-8.0, -9.0, -9.0], 3),
+                (vec![-9.0, -9.0, -9.0], 4),
+            ]
+        );
+        // A front of three is all boundary points; single-member fronts too; infeasible 0.
+        let crowding: Vec<f64> = kept.iter().map(|i| i.crowding).collect();
+        assert_eq!(&crowding[..5], &[crate::operators::BOUNDARY_CROWDING; 5]);
+        assert_eq!(&crowding[5..], &[0.0; 3]);
+        // With room for two, the first front is cut; with room for six, one infeasible member
+        // with the smallest violation enters (the earlier of the tie after the stable sort).
+        let two = survive(pop.clone(), 2, &mut rng);
+        assert!(two.iter().all(|i| i.rank == 0 && i.is_feasible()));
+        let six = survive(pop, 6, &mut rng);
+        assert_eq!(six[5].objectives, vec![-9.0, -8.0, -9.0]);
+    }
 }

@@ -6,8 +6,11 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check_probability, invalid, OptimError};
-use crate::problem::{dominates, Variable};
+use crate::problem::Variable;
 use crate::rng::Rng;
+
+pub use crate::nondominated::non_dominated_fronts;
+use crate::nondominated::total_order_key;
 
 /// Crowding distance given to boundary points. pymoo replaces their infinite distance by
 /// 1e14; doing the same keeps every stored value finite (JSON has no infinity).
@@ -158,48 +161,6 @@ impl PolynomialMutation {
     }
 }
 
-/// Fast non-dominated sorting (Deb et al. 2002). Returns the fronts as index lists (indices in
-/// ascending order inside a front); sorting stops once at least `stop_after` points are ranked,
-/// as pymoo's `n_stop_if_ranked` does.
-pub fn non_dominated_fronts(objectives: &[&[f64]], stop_after: usize) -> Vec<Vec<usize>> {
-    let n = objectives.len();
-    let mut dominated_by_count = vec![0usize; n];
-    let mut dominates_list: Vec<Vec<usize>> = vec![Vec::new(); n];
-    for i in 0..n {
-        for j in (i + 1)..n {
-            if dominates(objectives[i], objectives[j]) {
-                dominates_list[i].push(j);
-                dominated_by_count[j] += 1;
-            } else if dominates(objectives[j], objectives[i]) {
-                dominates_list[j].push(i);
-                dominated_by_count[i] += 1;
-            }
-        }
-    }
-    let mut fronts = Vec::new();
-    let mut current: Vec<usize> = (0..n).filter(|&i| dominated_by_count[i] == 0).collect();
-    let mut ranked = 0;
-    while !current.is_empty() {
-        ranked += current.len();
-        let mut next = Vec::new();
-        for &i in &current {
-            for &j in &dominates_list[i] {
-                dominated_by_count[j] -= 1;
-                if dominated_by_count[j] == 0 {
-                    next.push(j);
-                }
-            }
-        }
-        next.sort_unstable();
-        fronts.push(current);
-        if ranked >= stop_after {
-            break;
-        }
-        current = next;
-    }
-    fronts
-}
-
 /// pymoo's crowding distance (`calc_crowding_distance` with duplicate filtering): for each
 /// objective the gap between a point's two neighbours, normalised by the objective's range,
 /// averaged over objectives. Boundary points get [`BOUNDARY_CROWDING`]; exact duplicates in
@@ -209,34 +170,39 @@ pub fn crowding_distance(objectives: &[&[f64]]) -> Vec<f64> {
     if n <= 2 {
         return vec![BOUNDARY_CROWDING; n];
     }
-    let unique: Vec<usize> = (0..n)
-        .filter(|&i| (0..i).all(|j| objectives[i] != objectives[j]))
-        .collect();
     let m = objectives[0].len();
-    let mut cd = vec![0.0; unique.len()];
-    let columns = (0..m).map(|k| {
-        unique
-            .iter()
-            .map(|&i| objectives[i][k])
-            .collect::<Vec<f64>>()
-    });
-    for column in columns {
-        let mut order: Vec<usize> = (0..column.len()).collect();
-        // Stable sort, as pymoo's mergesort.
-        order.sort_by(|&a, &b| column[a].total_cmp(&column[b]));
-        let value = |pos: usize| column[order[pos]];
-        let norm = value(order.len() - 1) - value(0);
-        for pos in 0..order.len() {
-            let gap = if norm <= 0.0 {
-                0.0
-            } else if pos == 0 || pos + 1 == order.len() {
-                f64::INFINITY
-            } else {
-                (value(pos + 1) - value(pos - 1)) / norm
-            };
-            cd[order[pos]] += gap;
-        }
+    // Every point by its first objective, ties by index: this finds the repeated points and,
+    // restricted to the others, is already the first objective's sorted order.
+    let mut by_first: Vec<(u64, usize)> = objectives
+        .iter()
+        .enumerate()
+        .map(|(i, o)| (o.first().map_or(0, |&v| total_order_key(v)), i))
+        .collect();
+    by_first.sort_unstable();
+    let first = first_occurrences(objectives, &by_first);
+    let unique: Vec<usize> = (0..n).filter(|&i| first[i]).collect();
+    let mut position = vec![0; n];
+    for (pos, &i) in unique.iter().enumerate() {
+        position[i] = pos;
     }
+    let mut cd = vec![0.0; unique.len()];
+    let mut order: Vec<usize> = by_first
+        .iter()
+        .filter(|&&(_, i)| first[i])
+        .map(|&(_, i)| position[i])
+        .collect();
+    let mut keyed: Vec<(u64, usize)> = Vec::with_capacity(unique.len());
+    (0..m).for_each(|k| {
+        let value = |pos: usize| objectives[unique[pos]][k];
+        if k > 0 {
+            keyed.clear();
+            keyed.extend((0..unique.len()).map(|pos| (total_order_key(value(pos)), pos)));
+            keyed.sort_unstable();
+            order.clear();
+            order.extend(keyed.iter().map(|&(_, pos)| pos));
+        }
+        add_gaps(&value, &order, &mut cd);
+    });
     let mut out = vec![0.0; n];
     for (u, &i) in unique.iter().enumerate() {
         let d = cd[u] / m as f64;
@@ -245,10 +211,39 @@ pub fn crowding_distance(objectives: &[&[f64]]) -> Vec<f64> {
     out
 }
 
-/// pymoo's `DefaultDuplicateElimination` test: two designs are duplicates if their Euclidean
-/// distance is at most 1e-16.
-pub(crate) fn is_duplicate(a: &[f64], b: &[f64]) -> bool {
-    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>() <= 1e-32
+/// Adds to `cd` each point's gap between its neighbours in one objective, normalised by the
+/// objective's range (infinite at the ends). `order` lists the points by increasing value,
+/// equal values in their order (as pymoo's stable mergesort).
+fn add_gaps(value: &dyn Fn(usize) -> f64, order: &[usize], cd: &mut [f64]) {
+    let at = |rank: usize| value(order[rank]);
+    let norm = at(order.len() - 1) - at(0);
+    for rank in 0..order.len() {
+        let gap = if norm <= 0.0 {
+            0.0
+        } else if rank == 0 || rank + 1 == order.len() {
+            f64::INFINITY
+        } else {
+            (at(rank + 1) - at(rank - 1)) / norm
+        };
+        cd[order[rank]] += gap;
+    }
+}
+
+/// Whether each point equals (`==`) no point of smaller index. Equal points have equal first
+/// objectives, so only points in one run of equal first objectives in `by_first` (the
+/// points sorted by it) are compared; −0 and +0, equal under `==`, are adjacent in that
+/// order; a point with NaN equals nothing.
+fn first_occurrences(objectives: &[&[f64]], by_first: &[(u64, usize)]) -> Vec<bool> {
+    let mut first = vec![true; objectives.len()];
+    let leading = |i: usize| objectives[i].first();
+    for run in by_first.chunk_by(|a, b| leading(a.1) == leading(b.1)) {
+        for &(_, i) in run {
+            first[i] = run
+                .iter()
+                .all(|&(_, j)| j >= i || objectives[j] != objectives[i]);
+        }
+    }
+    first
 }
 
 #[cfg(test)]
