@@ -69,7 +69,7 @@ impl OptimizationRequestBody {
         OptimizationSettings {
             bounds: self.bounds.unwrap_or(d.bounds),
             constraints: self.constraints.unwrap_or(d.constraints),
-            objectives: self.objectives.unwrap_or(d.objectives),
+            objectives: self.objectives.clone().unwrap_or(d.objectives),
             strategy: self.strategy.unwrap_or(d.strategy),
             mode: self.mode.unwrap_or(d.mode),
             samples: self.samples.unwrap_or(d.samples),
@@ -95,8 +95,9 @@ pub struct OptimizationLinks {
     pub history: String,
     pub comparison: String,
     pub comparison_svg: String,
-    /// POST here to save the knee as a stored design.
-    pub save_knee: String,
+    /// POST here to save the knee as a stored design; null when the final stage has no
+    /// feasible verified design.
+    pub save_knee: Option<String>,
 }
 
 /// A finished optimisation: settings, per-stage summary with surrogate quality, the knee
@@ -235,7 +236,7 @@ fn links(id: &str) -> OptimizationLinks {
         history: format!("{base}/history"),
         comparison: format!("{base}/comparison"),
         comparison_svg: format!("{base}/comparison.svg"),
-        save_knee: String::new(),
+        save_knee: None,
         self_: base,
     }
 }
@@ -261,10 +262,10 @@ pub async fn get_optimization(
         .await?
         .ok_or_else(|| missing(&id))?;
     let mut links = links(&id);
-    links.save_knee = format!(
-        "/v1/optimizations/{id}/pareto/{}/design",
-        summary.knee.index
-    );
+    links.save_knee = summary
+        .knee
+        .index
+        .map(|k| format!("/v1/optimizations/{id}/pareto/{k}/design"));
     Ok(Json(OptimizationView {
         id,
         state: job_state,
@@ -282,10 +283,11 @@ fn stage_list(id: &str, rows: Vec<StageRow>, key: &str) -> Value {
             if key == "samples" {
                 v["screened_out"] = json!(r.screened_out);
             }
-            if let Some((reference, scalarised)) = r.extra {
+            if let Some(extra) = r.extra {
                 v["knee"] = json!(r.knee);
-                v["hypervolume_reference"] = reference;
-                v["scalarised"] = scalarised;
+                v["rejected"] = extra.rejected;
+                v["hypervolume_reference"] = extra.hypervolume_reference;
+                v["scalarised"] = extra.scalarised;
             }
             v
         })

@@ -6,11 +6,12 @@ use std::path::PathBuf;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-use wetclutch_design::{PipelineError, PipelineObserver};
+use wetclutch_design::{Objective, PipelineError, PipelineObserver};
 
 use super::{CliError, Format};
 use crate::jobs::optimization::{
-    pipeline_field_error, ModeSpec, OptimizationSettings, StrategySpec,
+    pipeline_field_error, ConstraintsSpec, ModeSpec, ObjectivesSpec, OptimizationSettings,
+    StrategySpec, SustainedLimitSpec,
 };
 use crate::report::pareto::pareto_csv;
 use crate::spec::{FieldError, Preset};
@@ -42,6 +43,20 @@ pub struct OptimizeArgs {
     /// Seed of every random choice.
     #[arg(long, env = "WETCLUTCH_SEED", default_value_t = 1)]
     pub seed: u64,
+    /// Two or three objectives, comma-separated: peak_low_speed_torque, torque_high,
+    /// mean_power_loss, critical_rubbing_speed.
+    #[arg(long, env = "WETCLUTCH_OBJECTIVES", value_delimiter = ',', value_parser = parse_objective,
+          default_value = "peak_low_speed_torque,torque_high")]
+    pub objectives: Vec<Objective>,
+    /// Least first-contact speed of the optimum [rpm], or `off` (the default).
+    #[arg(long, env = "WETCLUTCH_CRITICAL_RUBBING_MIN_RPM", value_parser = parse_optional_rpm,
+          default_value = "off")]
+    pub critical_rubbing_min_rpm: OptionalRpm,
+    /// Least sustained rubbing speed of the optimum [rpm], `base_design` (the default: the base
+    /// design's own, with its own grooves) or `off`.
+    #[arg(long, env = "WETCLUTCH_SUSTAINED_RUBBING_MIN_RPM", value_parser = parse_sustained_limit,
+          default_value = "base_design")]
+    pub sustained_rubbing_min_rpm: SustainedLimitSpec,
     /// json: the whole result with every artefact; csv: the Pareto fronts.
     #[arg(long, env = "WETCLUTCH_FORMAT", value_enum, default_value_t = Format::Json)]
     pub format: Format,
@@ -59,14 +74,52 @@ pub enum Mode {
     Direct,
 }
 
+fn parse_objective(s: &str) -> Result<Objective, String> {
+    Objective::from_name(s.trim()).ok_or_else(|| {
+        let names: Vec<&str> = Objective::ALL.iter().map(|o| o.name()).collect();
+        format!("unknown objective {s:?}; one of {}", names.join(", "))
+    })
+}
+
+fn parse_rpm(s: &str) -> Result<f64, String> {
+    s.trim()
+        .parse::<f64>()
+        .map_err(|_| format!("{s:?} is not a speed in rpm"))
+}
+
+/// A limit that may be switched off (`off`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OptionalRpm(pub Option<f64>);
+
+fn parse_optional_rpm(s: &str) -> Result<OptionalRpm, String> {
+    match s.trim() {
+        "off" => Ok(OptionalRpm(None)),
+        other => parse_rpm(other).map(|rpm| OptionalRpm(Some(rpm))),
+    }
+}
+
+fn parse_sustained_limit(s: &str) -> Result<SustainedLimitSpec, String> {
+    match s.trim() {
+        "off" => Ok(SustainedLimitSpec::Off),
+        "base_design" => Ok(SustainedLimitSpec::BaseDesign),
+        other => parse_rpm(other).map(SustainedLimitSpec::Rpm),
+    }
+}
+
 /// Settings fields that are command-line flags are named as flags in errors.
 fn flag_name(e: FieldError) -> FieldError {
-    match e.field.as_str() {
-        "samples" | "population" | "generations" | "seed" | "strategy" | "mode" => FieldError {
-            field: format!("--{}", e.field),
-            message: e.message,
-        },
-        _ => e,
+    let flag = match e.field.as_str() {
+        "samples" | "population" | "generations" | "seed" | "strategy" | "mode" => {
+            format!("--{}", e.field)
+        }
+        "objectives.names" => "--objectives".into(),
+        "constraints.critical_rubbing_min_rpm" => "--critical-rubbing-min-rpm".into(),
+        "constraints.sustained_rubbing_min_rpm" => "--sustained-rubbing-min-rpm".into(),
+        _ => return e,
+    };
+    FieldError {
+        field: flag,
+        message: e.message,
     }
 }
 
@@ -105,6 +158,15 @@ pub fn run_optimize(args: &OptimizeArgs) -> Result<String, CliError> {
         population: args.population,
         generations: args.generations,
         seed: args.seed,
+        objectives: ObjectivesSpec {
+            names: args.objectives.clone(),
+            ..ObjectivesSpec::default()
+        },
+        constraints: ConstraintsSpec {
+            critical_rubbing_min_rpm: args.critical_rubbing_min_rpm.0,
+            sustained_rubbing_min_rpm: args.sustained_rubbing_min_rpm,
+            ..ConstraintsSpec::default()
+        },
         ..OptimizationSettings::default()
     };
     let invalid = |errors: Vec<FieldError>| CliError::Invalid {

@@ -10,9 +10,10 @@ use futures::future::BoxFuture;
 use serde::{Deserialize, Serialize};
 use sqlx::SqliteConnection;
 use utoipa::ToSchema;
+use wetclutch_design::objectives::validate_objectives;
 use wetclutch_design::{
-    GrooveBounds, IslandSettings, Mode, ObjectiveSettings, OptimizationRequest, PipelineError,
-    PipelineObserver, Strategy,
+    GrooveBounds, IslandSettings, LimitRequest, Mode, Objective, ObjectiveSettings,
+    OptimizationRequest, PipelineError, PipelineObserver, Strategy, DEFAULT_OBJECTIVES,
 };
 use wetclutch_engine::groove::GrooveLimits;
 use wetclutch_engine::{Design, InitialProfile, SweepError};
@@ -89,7 +90,102 @@ impl Default for BoundsSpec {
     }
 }
 
-/// Limits of the groove constraints (MODEL.md §2).
+/// The sustained-rubbing limit of a request (MODEL.md §7): a speed [rpm], `"base_design"` (the
+/// default: the base design's own sustained rubbing speed, with its own grooves, up to
+/// max_rpm), or `null` (off).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum SustainedLimitSpec {
+    #[default]
+    BaseDesign,
+    Off,
+    Rpm(f64),
+}
+
+/// The JSON word for [`SustainedLimitSpec::BaseDesign`].
+const BASE_DESIGN: &str = "base_design";
+
+impl Serialize for SustainedLimitSpec {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            SustainedLimitSpec::BaseDesign => s.serialize_str(BASE_DESIGN),
+            SustainedLimitSpec::Off => s.serialize_none(),
+            SustainedLimitSpec::Rpm(rpm) => s.serialize_f64(*rpm),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for SustainedLimitSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl serde::de::Visitor<'_> for Visitor {
+            type Value = SustainedLimitSpec;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                write!(f, "a speed in rpm, \"{BASE_DESIGN}\" or null")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Self::Value, E> {
+                Ok(SustainedLimitSpec::Rpm(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Self::Value, E> {
+                Ok(SustainedLimitSpec::Rpm(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Self::Value, E> {
+                Ok(SustainedLimitSpec::Rpm(v as f64))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Self::Value, E> {
+                if v == BASE_DESIGN {
+                    Ok(SustainedLimitSpec::BaseDesign)
+                } else {
+                    Err(E::invalid_value(serde::de::Unexpected::Str(v), &self))
+                }
+            }
+            fn visit_unit<E: serde::de::Error>(self) -> Result<Self::Value, E> {
+                Ok(SustainedLimitSpec::Off)
+            }
+            fn visit_none<E: serde::de::Error>(self) -> Result<Self::Value, E> {
+                Ok(SustainedLimitSpec::Off)
+            }
+        }
+        d.deserialize_any(Visitor)
+    }
+}
+
+impl utoipa::PartialSchema for SustainedLimitSpec {
+    fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
+        use utoipa::openapi::schema::{ObjectBuilder, OneOfBuilder, Type};
+        OneOfBuilder::new()
+            .item(
+                ObjectBuilder::new()
+                    .schema_type(Type::Number)
+                    .exclusive_minimum(Some(0.0)),
+            )
+            .item(
+                ObjectBuilder::new()
+                    .schema_type(Type::String)
+                    .enum_values(Some([BASE_DESIGN])),
+            )
+            .item(ObjectBuilder::new().schema_type(Type::Null))
+            .description(Some(
+                "The sustained rubbing speed of every front design must be at least this [rpm]; \
+                 `base_design` (the default) is the base design's own sustained rubbing speed with \
+                 its own grooves; null switches the constraint off. At most objectives.max_rpm.",
+            ))
+            .into()
+    }
+}
+
+impl ToSchema for SustainedLimitSpec {}
+
+impl From<SustainedLimitSpec> for LimitRequest {
+    fn from(s: SustainedLimitSpec) -> Self {
+        match s {
+            SustainedLimitSpec::BaseDesign => LimitRequest::Default,
+            SustainedLimitSpec::Off => LimitRequest::Off,
+            SustainedLimitSpec::Rpm(rpm) => LimitRequest::Rpm(rpm),
+        }
+    }
+}
+
+/// Limits of the groove constraints (MODEL.md §2) and of the rubbing threshold (§7).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct ConstraintsSpec {
@@ -101,6 +197,12 @@ pub struct ConstraintsSpec {
     pub groove_fraction_max: f64,
     /// Largest groove angle β to the radial direction [deg], default 80.
     pub groove_angle_max_deg: f64,
+    /// The first-contact speed n_c of every front design must be at least this [rpm]; default
+    /// null (off): every grooved plate touches in a narrow band at its rupture fold, at the
+    /// drag peak, which the paper does not report. At most objectives.max_rpm.
+    #[schema(nullable, exclusive_minimum = 0)]
+    pub critical_rubbing_min_rpm: Option<f64>,
+    pub sustained_rubbing_min_rpm: SustainedLimitSpec,
 }
 
 impl Default for ConstraintsSpec {
@@ -111,17 +213,25 @@ impl Default for ConstraintsSpec {
             contact_area_max: l.contact_area_max,
             groove_fraction_max: l.groove_fraction_max,
             groove_angle_max_deg: l.groove_angle_max_rad.to_degrees(),
+            critical_rubbing_min_rpm: None,
+            sustained_rubbing_min_rpm: SustainedLimitSpec::BaseDesign,
         }
     }
 }
 
-/// Speeds of the two objectives (MODEL.md §7).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+/// The objectives and the speeds they are taken at (MODEL.md §7).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct ObjectivesSpec {
+    /// Two or three distinct objectives, default the paper's two: `peak_low_speed_torque`
+    /// (minimised), `torque_high` (minimised), `mean_power_loss` (minimised) and
+    /// `critical_rubbing_speed` (maximised; no contact up to max_rpm ranks above every speed).
+    #[schema(min_items = 2, max_items = 3)]
+    pub names: Vec<Objective>,
     /// T_s is the viscous peak on 10…low_speed_max_rpm [rpm], default 2000.
     pub low_speed_max_rpm: f64,
-    /// T_high is the total torque at max_rpm [rpm], default 5000; n_c is sought up to it.
+    /// T_high is the total torque at max_rpm [rpm], default 5000; the contact bands and the
+    /// mean power loss are taken up to it.
     pub max_rpm: f64,
 }
 
@@ -129,6 +239,7 @@ impl Default for ObjectivesSpec {
     fn default() -> Self {
         let s = ObjectiveSettings::default();
         Self {
+            names: DEFAULT_OBJECTIVES.to_vec(),
             low_speed_max_rpm: s.low_speed_max_rpm,
             max_rpm: s.max_rpm,
         }
@@ -308,6 +419,36 @@ impl OptimizationSettings {
             100.0,
             20_000.0,
         );
+        if let Err(reason) = validate_objectives(&o.names) {
+            errors.push(FieldError::new("objectives.names", reason));
+        }
+        let limits = [
+            (
+                "constraints.critical_rubbing_min_rpm",
+                c.critical_rubbing_min_rpm,
+            ),
+            (
+                "constraints.sustained_rubbing_min_rpm",
+                match c.sustained_rubbing_min_rpm {
+                    SustainedLimitSpec::Rpm(rpm) => Some(rpm),
+                    _ => None,
+                },
+            ),
+        ];
+        for (field, limit) in limits {
+            let Some(rpm) = limit else { continue };
+            if !(rpm.is_finite() && rpm > 0.0) {
+                errors.push(FieldError::new(field, "must be a positive speed [rpm]"));
+            } else if o.max_rpm.is_finite() && rpm > o.max_rpm {
+                errors.push(FieldError::new(
+                    field,
+                    format!(
+                        "must be at most objectives.max_rpm ({} rpm): rubbing is only known up to there",
+                        o.max_rpm
+                    ),
+                ));
+            }
+        }
         let i = &self.islands;
         if !(1..=MAX_ISLANDS).contains(&i.islands) {
             errors.push(FieldError::new(
@@ -371,6 +512,11 @@ impl OptimizationSettings {
                 low_speed_max_rpm: self.objectives.low_speed_max_rpm,
                 max_rpm: self.objectives.max_rpm,
             },
+            objectives: self.objectives.names.clone(),
+            critical_rubbing_min_rpm: c
+                .critical_rubbing_min_rpm
+                .map_or(LimitRequest::Off, LimitRequest::Rpm),
+            sustained_rubbing_min_rpm: c.sustained_rubbing_min_rpm.into(),
             strategy: match self.strategy {
                 StrategySpec::Sequential => Strategy::Sequential,
                 StrategySpec::Joint => Strategy::Joint,

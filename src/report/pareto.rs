@@ -11,32 +11,52 @@ use std::fmt::Write;
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
-use wetclutch_design::{ComparisonEntry, OptimizationResult, ParetoDesign, VARIABLE_NAMES};
+use wetclutch_design::{
+    ComparisonEntry, DesignMetrics, Objective, OptimizationResult, ParetoDesign, Rejection,
+    RubbingLimitsReport, StageResult, VerificationSummary, VARIABLE_NAMES,
+};
 
-/// Columns of the Pareto CSV after `stage,index` and the eight variables.
-const PARETO_VALUE_COLUMNS: [&str; 15] = [
+use super::ContactBandRecord;
+
+/// True-model columns of the Pareto CSV, after `stage,index,status` and the eight variables.
+const METRIC_COLUMNS: [&str; 5] = [
     "peak_low_speed_torque_nm",
     "torque_high_nm",
-    "surrogate_peak_low_speed_torque_nm",
-    "surrogate_torque_high_nm",
-    "relative_error_peak_low_speed_torque",
-    "relative_error_torque_high",
+    "mean_power_loss_w",
+    "critical_rubbing_rpm",
+    "sustained_rubbing_rpm",
+];
+
+/// Constraint and search columns, after the surrogate columns.
+const TAIL_COLUMNS: [&str; 7] = [
     "contact_area_coefficient",
     "groove_fraction",
     "groove_angle_deg",
     "constraint_violation",
     "rank",
     "crowding",
-    "critical_rubbing_rpm",
-    "mean_power_loss_w",
     "feasible",
 ];
 
-/// The header of `/pareto.csv` and `wetclutch optimize --format csv`.
-pub fn pareto_csv_header() -> String {
-    let mut cols = vec!["stage", "index"];
-    cols.extend(VARIABLE_NAMES);
-    cols.extend(PARETO_VALUE_COLUMNS);
+/// The header of `/pareto.csv` and `wetclutch optimize --format csv` for a run with these
+/// objectives: `stage,index,status`, the eight variables, the true metrics, the surrogate's
+/// value and its relative error for each objective, then the constraints, rank, crowding and
+/// feasibility.
+pub fn pareto_csv_header(objectives: &[Objective]) -> String {
+    let mut cols: Vec<String> = ["stage", "index", "status"].map(String::from).to_vec();
+    cols.extend(VARIABLE_NAMES.map(String::from));
+    cols.extend(METRIC_COLUMNS.map(String::from));
+    cols.extend(
+        objectives
+            .iter()
+            .map(|o| format!("surrogate_{}", o.column())),
+    );
+    cols.extend(
+        objectives
+            .iter()
+            .map(|o| format!("relative_error_{}", o.name())),
+    );
+    cols.extend(TAIL_COLUMNS.map(String::from));
     cols.join(",")
 }
 
@@ -48,58 +68,79 @@ fn cell(out: &mut String, v: Option<f64>) {
     }
 }
 
-/// Every stage's front, one row per design in stored order: stage name, index in the stage's
-/// front, the eight variables, true and surrogate objectives with the relative error, the
-/// constraint values (ψ, γ_max, β_max in degrees, summed violation), rank, crowding, n_c (empty
-/// if it never rubs up to max_rpm), mean power loss and feasibility (1/0).
+/// The status column of a verified design: on the front, or why not.
+fn status(p: &ParetoDesign) -> &'static str {
+    match p.rejected {
+        None => "front",
+        Some(Rejection::Infeasible) => "infeasible",
+        Some(Rejection::Dominated) => "dominated",
+        Some(Rejection::Invalid) => "invalid",
+    }
+}
+
+fn csv_row(out: &mut String, stage: &str, index: usize, p: &ParetoDesign, k: usize) {
+    let _ = write!(out, "{stage},{index},{}", status(p));
+    for v in p.design.variables.0 {
+        cell(out, Some(v));
+    }
+    let m = p.design.metrics.as_ref();
+    let constraint = |name: &str| {
+        m.and_then(|m| m.constraints.iter().find(|c| c.name == name))
+            .and_then(|c| c.value)
+    };
+    cell(out, m.map(|m| m.peak_low_speed_torque_nm));
+    cell(out, m.map(|m| m.torque_high_nm));
+    cell(out, m.map(|m| m.mean_power_loss_w));
+    cell(out, m.and_then(|m| m.critical_rubbing_rpm));
+    cell(out, m.and_then(|m| m.sustained_rubbing_rpm));
+    for j in 0..k {
+        cell(out, p.surrogate_objectives.as_ref().map(|s| s[j]));
+    }
+    for j in 0..k {
+        cell(out, p.relative_error.as_ref().map(|e| e[j]));
+    }
+    cell(out, m.map(|m| m.contact_area_coefficient));
+    cell(out, constraint("groove_fraction_max"));
+    cell(out, constraint("groove_angle_max").map(f64::to_degrees));
+    cell(
+        out,
+        m.map(|m| m.constraints.iter().map(|c| c.violation).sum()),
+    );
+    let _ = write!(out, ",{}", p.rank);
+    cell(out, Some(p.crowding));
+    let _ = write!(out, ",{}", u8::from(p.design.feasible()));
+    out.push('\n');
+}
+
+/// Every stage's verified designs, one row each: the served front in stored order
+/// (`status` = `front`, `index` its position in the stage's front), then the other verified
+/// candidates (`infeasible`, `dominated` or `invalid`, `index` their position among them).
+/// A rubbing speed is empty when the design does not touch up to max_rpm.
 pub fn pareto_csv(result: &OptimizationResult) -> String {
-    let mut out = pareto_csv_header();
+    let k = result.objectives.len();
+    let mut out = pareto_csv_header(&result.objectives);
     out.push('\n');
     for stage in &result.stages {
-        for (k, p) in stage.pareto.iter().enumerate() {
-            let _ = write!(out, "{},{k}", stage.name);
-            for v in p.design.variables.0 {
-                cell(&mut out, Some(v));
-            }
-            let m = p.design.metrics.as_ref();
-            let constraint = |name: &str| {
-                m.and_then(|m| m.constraints.iter().find(|c| c.name == name))
-                    .map(|c| c.value)
-            };
-            cell(&mut out, m.map(|m| m.peak_low_speed_torque_nm));
-            cell(&mut out, m.map(|m| m.torque_high_nm));
-            cell(&mut out, p.surrogate_objectives.map(|s| s[0]));
-            cell(&mut out, p.surrogate_objectives.map(|s| s[1]));
-            cell(&mut out, p.relative_error.map(|e| e[0]));
-            cell(&mut out, p.relative_error.map(|e| e[1]));
-            cell(&mut out, m.map(|m| m.contact_area_coefficient));
-            cell(&mut out, constraint("groove_fraction_max"));
-            cell(
-                &mut out,
-                constraint("groove_angle_max").map(f64::to_degrees),
-            );
-            cell(
-                &mut out,
-                m.map(|m| m.constraints.iter().map(|c| c.violation).sum()),
-            );
-            let _ = write!(out, ",{}", p.rank);
-            cell(&mut out, Some(p.crowding));
-            cell(&mut out, m.and_then(|m| m.critical_rubbing_rpm));
-            cell(&mut out, m.map(|m| m.mean_power_loss_w));
-            let _ = write!(out, ",{}", u8::from(p.design.feasible()));
-            out.push('\n');
+        for (i, p) in stage.pareto.iter().enumerate() {
+            csv_row(&mut out, &stage.name, i, p, k);
+        }
+        for (i, p) in stage.rejected.iter().enumerate() {
+            csv_row(&mut out, &stage.name, i, p, k);
         }
     }
     out
 }
 
-/// Surrogate fit of one objective (cross-validated).
+/// Cross-validated fit of one surrogate output.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct SurrogateFit {
-    pub objective: String,
+    /// The objective's column name, or the rubbing speed a constraint limits.
+    pub output: String,
+    /// `objective` or `constraint`.
+    pub role: String,
     /// k-fold cross-validated R².
     pub cv_r2: f64,
-    /// k-fold cross-validated RMSE [N·m].
+    /// k-fold cross-validated RMSE, in the output's unit.
     pub cv_rmse: f64,
     pub folds: usize,
 }
@@ -115,11 +156,13 @@ pub struct StageSummary {
     pub samples: usize,
     /// Sampled designs discarded by geometry before evaluation (grooves overlap).
     pub screened_out: usize,
-    /// Verified, feasible designs of the front.
+    /// Verified designs on the served front (feasible and non-dominated on the true model).
     pub front_size: usize,
-    /// Index of the knee in this stage's front.
-    pub knee_index: usize,
-    /// Surrogate quality per objective (empty in direct mode).
+    /// How the verification of the search's candidates went.
+    pub verification: VerificationSummary,
+    /// Index of the knee in this stage's front; null when no verified design is feasible.
+    pub knee_index: Option<usize>,
+    /// Surrogate quality per objective and constrained rubbing speed (empty in direct mode).
     pub surrogate: Vec<SurrogateFit>,
     /// NSGA-II generations recorded (the initial population included).
     pub generations: usize,
@@ -163,40 +206,75 @@ pub struct MetricsSummary {
     pub peak_low_speed_rpm: f64,
     /// T_high, the total torque at max_rpm [N·m].
     pub torque_high_nm: f64,
-    /// n_c from the 100 rpm reporting sweep; null if it never rubs up to max_rpm.
+    /// n_c, the first speed with contact up to max_rpm [rpm]; null if nothing touches.
     pub critical_rubbing_rpm: Option<f64>,
+    /// Start of the contact band open at max_rpm [rpm]; null if max_rpm does not rub.
+    pub sustained_rubbing_rpm: Option<f64>,
+    /// Every contact band up to max_rpm.
+    pub contact_bands: Vec<ContactBandRecord>,
+    /// Mean power loss over the 100 rpm grid up to max_rpm [W].
     pub mean_power_loss_w: f64,
     /// ψ.
     pub contact_area_coefficient: f64,
     pub feasible: bool,
 }
 
-/// The knee of the final front.
+impl From<&DesignMetrics> for MetricsSummary {
+    fn from(m: &DesignMetrics) -> Self {
+        Self {
+            peak_low_speed_torque_nm: m.peak_low_speed_torque_nm,
+            peak_low_speed_rpm: m.peak_low_speed_rpm,
+            torque_high_nm: m.torque_high_nm,
+            critical_rubbing_rpm: m.critical_rubbing_rpm,
+            sustained_rubbing_rpm: m.sustained_rubbing_rpm,
+            contact_bands: m
+                .contact_bands
+                .iter()
+                .map(|b| ContactBandRecord {
+                    from_rpm: b.from_rpm,
+                    to_rpm: b.to_rpm,
+                })
+                .collect(),
+            mean_power_loss_w: m.mean_power_loss_w,
+            contact_area_coefficient: m.contact_area_coefficient,
+            feasible: m.feasible,
+        }
+    }
+}
+
+/// The answer of the final stage: the knee of its front.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct KneeSummary {
     pub stage: String,
-    /// Index in the final stage's front (`POST …/pareto/{index}/design` saves it).
-    pub index: usize,
+    /// Index in the final stage's front (`POST …/pareto/{index}/design` saves it); null when
+    /// no verified design is feasible and the answer is the least-violating one.
+    pub index: Option<usize>,
     pub variables: GrooveVariables,
     pub metrics: MetricsSummary,
-    /// The surrogate's [T_s, T_high] (null in direct mode).
-    pub surrogate_objectives: Option<[f64; 2]>,
+    /// The surrogate's objectives, in the run's order (null in direct mode).
+    pub surrogate_objectives: Option<Vec<f64>>,
     /// (surrogate − true)/true per objective (null in direct mode).
-    pub relative_error: Option<[f64; 2]>,
+    pub relative_error: Option<Vec<f64>>,
 }
 
-/// % change of the optimum against one comparison design: 100·(optimum − entry)/entry.
+/// One design of the comparison (paper Table 4) and the % change of the optimum against it:
+/// 100·(optimum − this)/this.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct ComparisonSummary {
     /// `optimum`, `radial`, `spiral70`, `random-1` … `random-5`.
     pub label: String,
     pub peak_low_speed_torque_nm: f64,
     pub torque_high_nm: f64,
+    pub mean_power_loss_w: f64,
     pub critical_rubbing_rpm: Option<f64>,
+    pub sustained_rubbing_rpm: Option<f64>,
     pub change_peak_low_speed_torque_pct: f64,
     pub change_torque_high_pct: f64,
-    /// Null where n_c is undefined on either side.
+    pub change_mean_power_loss_pct: f64,
+    /// Null where either side does not touch up to max_rpm.
     pub change_critical_rubbing_speed_pct: Option<f64>,
+    /// Null where either side does not rub at max_rpm.
+    pub change_sustained_rubbing_speed_pct: Option<f64>,
 }
 
 /// The stored summary of a run (everything the `GET /v1/optimizations/{id}` view shows apart
@@ -208,27 +286,19 @@ pub struct OptimizationSummary {
     /// `surrogate` or `direct`.
     pub mode: String,
     pub seed: u64,
-    /// The two minimised objectives.
-    pub objectives: Vec<String>,
-    /// Names of the constraint violations.
+    /// The optimised objectives, in order.
+    pub objectives: Vec<Objective>,
+    /// Names of the constraint violations, in order.
     pub constraints: Vec<String>,
+    /// The rubbing limits the run used, and where they came from.
+    pub rubbing_limits: RubbingLimitsReport,
+    /// The base design with its own grooves.
+    pub base: MetricsSummary,
     pub stages: Vec<StageSummary>,
     pub knee: KneeSummary,
     pub comparison: Vec<ComparisonSummary>,
     /// True-model evaluations spent.
     pub true_evaluations: usize,
-}
-
-fn metrics_summary(p: &ParetoDesign) -> Option<MetricsSummary> {
-    p.design.metrics.as_ref().map(|m| MetricsSummary {
-        peak_low_speed_torque_nm: m.peak_low_speed_torque_nm,
-        peak_low_speed_rpm: m.peak_low_speed_rpm,
-        torque_high_nm: m.torque_high_nm,
-        critical_rubbing_rpm: m.critical_rubbing_rpm,
-        mean_power_loss_w: m.mean_power_loss_w,
-        contact_area_coefficient: m.contact_area_coefficient,
-        feasible: m.feasible,
-    })
 }
 
 fn enum_name<T: Serialize>(v: &T) -> String {
@@ -238,10 +308,45 @@ fn enum_name<T: Serialize>(v: &T) -> String {
         .unwrap_or_default()
 }
 
+fn stage_summary(s: &StageResult) -> StageSummary {
+    StageSummary {
+        name: s.name.clone(),
+        variables: s.variables.clone(),
+        samples: s.samples.len(),
+        screened_out: s.screened_out,
+        front_size: s.pareto.len(),
+        verification: s.verification,
+        knee_index: s.knee,
+        surrogate: s
+            .surrogate
+            .as_ref()
+            .map(|q| {
+                q.outputs
+                    .iter()
+                    .map(|o| SurrogateFit {
+                        output: o.name.clone(),
+                        role: o.role.clone(),
+                        cv_r2: o.quality.cv_r2,
+                        cv_rmse: o.quality.cv_rmse,
+                        folds: o.quality.folds,
+                    })
+                    .collect()
+            })
+            .unwrap_or_default(),
+        generations: s.history.len(),
+        final_hypervolume: s.history.last().and_then(|h| h.hypervolume),
+    }
+}
+
 impl OptimizationSummary {
     pub fn new(r: &OptimizationResult) -> Result<Self, String> {
         let last = r.final_stage();
-        let knee_metrics = metrics_summary(&r.knee)
+        let knee_metrics = r
+            .knee
+            .design
+            .metrics
+            .as_ref()
+            .map(MetricsSummary::from)
             .ok_or_else(|| "the knee has no true-model metrics".to_string())?;
         Ok(Self {
             strategy: enum_name(&r.strategy),
@@ -249,43 +354,16 @@ impl OptimizationSummary {
             seed: r.seed,
             objectives: r.objectives.clone(),
             constraints: r.constraints.clone(),
-            stages: r
-                .stages
-                .iter()
-                .map(|s| StageSummary {
-                    name: s.name.clone(),
-                    variables: s.variables.clone(),
-                    samples: s.samples.len(),
-                    screened_out: s.screened_out,
-                    front_size: s.pareto.len(),
-                    knee_index: s.knee,
-                    surrogate: s
-                        .surrogate
-                        .as_ref()
-                        .map(|q| {
-                            q.objectives
-                                .iter()
-                                .zip(&q.quality)
-                                .map(|(o, q)| SurrogateFit {
-                                    objective: o.clone(),
-                                    cv_r2: q.cv_r2,
-                                    cv_rmse: q.cv_rmse,
-                                    folds: q.folds,
-                                })
-                                .collect()
-                        })
-                        .unwrap_or_default(),
-                    generations: s.history.len(),
-                    final_hypervolume: s.history.last().and_then(|h| h.hypervolume),
-                })
-                .collect(),
+            rubbing_limits: r.rubbing_limits,
+            base: (&r.base).into(),
+            stages: r.stages.iter().map(stage_summary).collect(),
             knee: KneeSummary {
                 stage: last.name.clone(),
                 index: last.knee,
                 variables: r.knee.design.variables.0.into(),
                 metrics: knee_metrics,
-                surrogate_objectives: r.knee.surrogate_objectives,
-                relative_error: r.knee.relative_error,
+                surrogate_objectives: r.knee.surrogate_objectives.clone(),
+                relative_error: r.knee.relative_error.clone(),
             },
             comparison: r
                 .comparison
@@ -294,10 +372,16 @@ impl OptimizationSummary {
                     label: c.label.clone(),
                     peak_low_speed_torque_nm: c.metrics.peak_low_speed_torque_nm,
                     torque_high_nm: c.metrics.torque_high_nm,
+                    mean_power_loss_w: c.metrics.mean_power_loss_w,
                     critical_rubbing_rpm: c.metrics.critical_rubbing_rpm,
+                    sustained_rubbing_rpm: c.metrics.sustained_rubbing_rpm,
                     change_peak_low_speed_torque_pct: c.optimum_change_pct.peak_low_speed_torque,
                     change_torque_high_pct: c.optimum_change_pct.torque_high,
+                    change_mean_power_loss_pct: c.optimum_change_pct.mean_power_loss,
                     change_critical_rubbing_speed_pct: c.optimum_change_pct.critical_rubbing_speed,
+                    change_sustained_rubbing_speed_pct: c
+                        .optimum_change_pct
+                        .sustained_rubbing_speed,
                 })
                 .collect(),
             true_evaluations: r.true_evaluations,
@@ -315,10 +399,12 @@ pub struct StageArtefacts {
     pub sensitivity_json: String,
     pub surrogate_json: String,
     pub pareto_json: String,
+    /// The verified candidates not on the front, each with its rejection (JSON).
+    pub rejected_json: String,
     pub history_json: String,
     pub hypervolume_reference_json: String,
     pub scalarised_json: String,
-    pub knee: usize,
+    pub knee: Option<usize>,
 }
 
 /// Everything stored for a succeeded optimisation.
@@ -352,6 +438,7 @@ impl Artefacts {
                     sensitivity_json: json(&s.sensitivity)?,
                     surrogate_json: json(&s.surrogate)?,
                     pareto_json: json(&s.pareto)?,
+                    rejected_json: json(&s.rejected)?,
                     history_json: json(&s.history)?,
                     hypervolume_reference_json: json(&s.hypervolume_reference)?,
                     scalarised_json: json(&s.scalarised)?,
@@ -359,13 +446,23 @@ impl Artefacts {
                 })
             })
             .collect::<Result<Vec<_>, String>>()?;
+        let title = match r.objectives.as_slice() {
+            [a, b, c] => format!(
+                "Pareto front: {} against {}, coloured by {}",
+                label(*a),
+                label(*b),
+                label(*c)
+            ),
+            [a, b, ..] => format!("Pareto front: {} against {}", label(*a), label(*b)),
+            _ => "Pareto front".to_string(),
+        };
         Ok(Self {
             summary: OptimizationSummary::new(r)?,
             stages,
             knee_json: json(&r.knee)?,
             comparison_json: json(&r.comparison)?,
             pareto_csv: pareto_csv(r),
-            pareto_svg: pareto_svg(r, "Pareto front: low-speed peak T_s against T_high")?,
+            pareto_svg: pareto_svg(r, &title)?,
             comparison_svg: comparison_svg(
                 &r.comparison,
                 "Drag torque of the optimum against known and random grooves",
@@ -374,99 +471,206 @@ impl Artefacts {
     }
 }
 
-/// [T_s, T_high] of a design evaluated on the true model.
-fn objectives_of(m: &wetclutch_design::DesignMetrics) -> (f64, f64) {
-    (m.peak_low_speed_torque_nm, m.torque_high_nm)
+/// A short label of an objective for plots.
+fn label(o: Objective) -> &'static str {
+    match o {
+        Objective::PeakLowSpeedTorque => "T_s",
+        Objective::TorqueHigh => "T_high",
+        Objective::MeanPowerLoss => "mean power loss",
+        Objective::CriticalRubbingSpeed => "n_c",
+    }
 }
 
-/// The final front (T_s against T_high) as points, with the final stage's feasible samples
-/// for context, `radial`, `spiral70` and the knee marked.
+/// An axis title: what the objective is, and its unit.
+fn axis_title(o: Objective) -> String {
+    let what = match o {
+        Objective::PeakLowSpeedTorque => "T_s, peak low-speed viscous torque",
+        Objective::TorqueHigh => "T_high, total torque at max speed",
+        Objective::MeanPowerLoss => "mean power loss",
+        Objective::CriticalRubbingSpeed => "n_c, first-contact speed (higher is better)",
+    };
+    format!("{what} [{}]", o.unit())
+}
+
+/// A colour on a perceptually ordered blue → yellow scale (viridis' ends and middle).
+fn scale_colour(t: f64) -> RGBColor {
+    let stops = [
+        (68.0, 1.0, 84.0),
+        (33.0, 145.0, 140.0),
+        (253.0, 231.0, 37.0),
+    ];
+    let t = t.clamp(0.0, 1.0) * 2.0;
+    let (i, f) = if t >= 2.0 {
+        (1, 1.0)
+    } else {
+        (t as usize, t.fract())
+    };
+    let (a, b) = (stops[i], stops[i + 1]);
+    let mix = |x: f64, y: f64| (x + (y - x) * f).round() as u8;
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+/// A design's first two objectives (and third, if any) in their units.
+fn plotted(r: &OptimizationResult, m: &DesignMetrics) -> Vec<f64> {
+    let max_rpm = r
+        .comparison
+        .first()
+        .map_or(5000.0, |c| c.curve.last().map_or(5000.0, |p| p.speed_rpm));
+    r.objectives.iter().map(|o| o.value(m, max_rpm)).collect()
+}
+
+/// The final front of the first two objectives, zoomed on the front (with the feasible
+/// samples that fall in the window): `radial` and `spiral70` are drawn where they are when
+/// they fall in the window, and otherwise as arrows at its edge pointing at them, with their
+/// values. With three objectives the front's colour is the third, with a colour bar.
 pub fn pareto_svg(r: &OptimizationResult, title: &str) -> Result<String, String> {
     let last = r.final_stage();
-    let front: Vec<(f64, f64)> = last
+    let front: Vec<Vec<f64>> = last
         .pareto
         .iter()
-        .filter_map(|p| p.design.metrics.as_ref().map(objectives_of))
+        .filter_map(|p| p.design.metrics.as_ref().map(|m| plotted(r, m)))
         .collect();
-    let samples: Vec<(f64, f64)> = last
+    let knee = r.knee.design.metrics.as_ref().map(|m| plotted(r, m));
+    let samples: Vec<Vec<f64>> = last
         .samples
         .iter()
         .filter(|s| s.feasible())
-        .filter_map(|s| s.metrics.as_ref().map(objectives_of))
+        .filter_map(|s| s.metrics.as_ref().map(|m| plotted(r, m)))
         .collect();
-    let baseline = |label: &str| {
+    let baseline = |name: &str| {
         r.comparison
             .iter()
-            .find(|c| c.label == label)
-            .map(|c| objectives_of(&c.metrics))
+            .find(|c| c.label == name)
+            .map(|c| plotted(r, &c.metrics))
     };
-    let radial = baseline("radial");
-    let spiral = baseline("spiral70");
-    let knee = r.knee.design.metrics.as_ref().map(objectives_of);
-    let all: Vec<(f64, f64)> = front
-        .iter()
-        .chain(&samples)
-        .copied()
-        .chain(radial)
-        .chain(spiral)
-        .filter(|(x, y)| x.is_finite() && y.is_finite())
-        .collect();
-    let span = |f: fn(&(f64, f64)) -> f64| {
-        let lo = all.iter().map(f).fold(f64::INFINITY, f64::min);
-        let hi = all.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
+    // The window: the front and the knee, padded; a single point gets a window of its own size.
+    let focus: Vec<&Vec<f64>> = front.iter().chain(knee.iter()).collect();
+    let span = |k: usize| {
+        let lo = focus.iter().map(|p| p[k]).fold(f64::INFINITY, f64::min);
+        let hi = focus.iter().map(|p| p[k]).fold(f64::NEG_INFINITY, f64::max);
         if !(lo.is_finite() && hi.is_finite()) {
             return (0.0, 1.0);
         }
-        let pad = ((hi - lo) * 0.08).max(hi.abs() * 0.02).max(1e-6);
+        let pad = ((hi - lo) * 0.15).max(hi.abs() * 0.05).max(1e-6);
         (lo - pad, hi + pad)
     };
-    let (x0, x1) = span(|p| p.0);
-    let (y0, y1) = span(|p| p.1);
+    let (x0, x1) = span(0);
+    let (y0, y1) = span(1);
+    let inside = |p: &[f64]| (x0..=x1).contains(&p[0]) && (y0..=y1).contains(&p[1]);
+    let third = (r.objectives.len() == 3).then(|| {
+        let lo = front.iter().map(|p| p[2]).fold(f64::INFINITY, f64::min);
+        let hi = front.iter().map(|p| p[2]).fold(f64::NEG_INFINITY, f64::max);
+        (lo, if hi > lo { hi } else { lo + 1.0 })
+    });
     let mut out = String::new();
     {
         let e = |e: &dyn std::fmt::Display| e.to_string();
-        let root = SVGBackend::with_string(&mut out, (900, 600)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut out, (960, 600)).into_drawing_area();
         root.fill(&WHITE).map_err(|x| e(&x))?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(title, ("sans-serif", 22))
+        let (plot, bar) = if third.is_some() {
+            root.split_horizontally(860)
+        } else {
+            root.split_horizontally(960)
+        };
+        let mut chart = ChartBuilder::on(&plot)
+            .caption(title, ("sans-serif", 20))
             .margin(16)
             .x_label_area_size(44)
-            .y_label_area_size(64)
+            .y_label_area_size(70)
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(|x| e(&x))?;
         chart
             .configure_mesh()
-            .x_desc("T_s, peak low-speed viscous torque [N·m]")
-            .y_desc("T_high, total torque at max speed [N·m]")
+            .x_desc(axis_title(r.objectives[0]))
+            .y_desc(axis_title(r.objectives[1]))
             .draw()
             .map_err(|x| e(&x))?;
         let grey = RGBColor(170, 170, 170);
         chart
-            .draw_series(samples.iter().map(|&p| Circle::new(p, 2, grey.filled())))
+            .draw_series(
+                samples
+                    .iter()
+                    .filter(|p| inside(p))
+                    .map(|p| Circle::new((p[0], p[1]), 2, grey.filled())),
+            )
             .map_err(|x| e(&x))?
             .label(format!("feasible samples ({})", last.name))
             .legend(move |(x, y)| Circle::new((x + 9, y), 2, grey.filled()));
+        let colour = |p: &[f64]| match third {
+            Some((lo, hi)) => scale_colour((p[2] - lo) / (hi - lo)),
+            None => BLUE,
+        };
         chart
-            .draw_series(front.iter().map(|&p| Circle::new(p, 4, BLUE.filled())))
+            .draw_series(
+                front
+                    .iter()
+                    .map(|p| Circle::new((p[0], p[1]), 5, colour(p).filled())),
+            )
             .map_err(|x| e(&x))?
             .label(format!("verified Pareto front ({} designs)", front.len()))
             .legend(|(x, y)| Circle::new((x + 9, y), 4, BLUE.filled()));
-        let marks = [
-            (radial, "radial", BLACK),
-            (spiral, "spiral70", RGBColor(0, 140, 0)),
-        ];
-        for (point, label, color) in marks {
-            if let Some(p) = point {
+        let units = [r.objectives[0].unit(), r.objectives[1].unit()];
+        for (name, colour) in [("radial", BLACK), ("spiral70", RGBColor(0, 140, 0))] {
+            let Some(p) = baseline(name) else { continue };
+            if inside(&p) {
                 chart
-                    .draw_series(std::iter::once(TriangleMarker::new(p, 8, color.filled())))
+                    .draw_series(std::iter::once(TriangleMarker::new(
+                        (p[0], p[1]),
+                        8,
+                        colour.filled(),
+                    )))
                     .map_err(|x| e(&x))?
-                    .label(label)
-                    .legend(move |(x, y)| TriangleMarker::new((x + 9, y), 6, color.filled()));
+                    .label(name)
+                    .legend(move |(x, y)| TriangleMarker::new((x + 9, y), 6, colour.filled()));
+                continue;
             }
-        }
-        if let Some(k) = knee {
+            // An arrow from inside the window to its edge, in the baseline's direction.
+            let centre = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+            let (dx, dy) = ((p[0] - centre.0) / (x1 - x0), (p[1] - centre.1) / (y1 - y0));
+            let reach = 0.47 / dx.abs().max(dy.abs()).max(1e-12);
+            let tip = (
+                centre.0 + dx * reach * (x1 - x0),
+                centre.1 + dy * reach * (y1 - y0),
+            );
+            let tail = (
+                centre.0 + dx * reach * 0.8 * (x1 - x0),
+                centre.1 + dy * reach * 0.8 * (y1 - y0),
+            );
             chart
-                .draw_series(std::iter::once(Circle::new(k, 8, RED.stroke_width(3))))
+                .draw_series(std::iter::once(PathElement::new(
+                    vec![tail, tip],
+                    colour.stroke_width(2),
+                )))
+                .map_err(|x| e(&x))?
+                .label(format!(
+                    "{name} at ({:.3} {}, {:.3} {}), outside: arrow",
+                    p[0], units[0], p[1], units[1]
+                ))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2))
+                });
+            chart
+                .draw_series(std::iter::once(TriangleMarker::new(
+                    tip,
+                    6,
+                    colour.filled(),
+                )))
+                .map_err(|x| e(&x))?;
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    name.to_string(),
+                    tail,
+                    ("sans-serif", 14).into_font().color(&colour),
+                )))
+                .map_err(|x| e(&x))?;
+        }
+        if let Some(k) = &knee {
+            chart
+                .draw_series(std::iter::once(Circle::new(
+                    (k[0], k[1]),
+                    9,
+                    RED.stroke_width(3),
+                )))
                 .map_err(|x| e(&x))?
                 .label("knee")
                 .legend(|(x, y)| Circle::new((x + 9, y), 6, RED.stroke_width(2)));
@@ -475,10 +679,37 @@ pub fn pareto_svg(r: &OptimizationResult, title: &str) -> Result<String, String>
             .configure_series_labels()
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
-            // Baselines sit upper right and optima lower left: the free corner is lower right.
-            .position(SeriesLabelPosition::LowerRight)
+            .position(SeriesLabelPosition::UpperRight)
             .draw()
             .map_err(|x| e(&x))?;
+        if let Some((lo, hi)) = third {
+            let o = r.objectives[2];
+            let mut bar_chart = ChartBuilder::on(&bar)
+                .margin_top(60)
+                .margin_bottom(60)
+                .margin_right(8)
+                .y_label_area_size(60)
+                .caption(format!("{} [{}]", label(o), o.unit()), ("sans-serif", 14))
+                .build_cartesian_2d(0.0..1.0, lo..hi)
+                .map_err(|x| e(&x))?;
+            bar_chart
+                .configure_mesh()
+                .disable_x_mesh()
+                .disable_x_axis()
+                .y_labels(6)
+                .draw()
+                .map_err(|x| e(&x))?;
+            let steps = 64;
+            bar_chart
+                .draw_series((0..steps).map(|i| {
+                    let (a, b) = (i as f64 / steps as f64, (i + 1) as f64 / steps as f64);
+                    Rectangle::new(
+                        [(0.0, lo + a * (hi - lo)), (1.0, lo + b * (hi - lo))],
+                        scale_colour(a).filled(),
+                    )
+                }))
+                .map_err(|x| e(&x))?;
+        }
         root.present().map_err(|x| e(&x))?;
     }
     Ok(out)
@@ -574,12 +805,31 @@ mod tests {
     use super::*;
 
     #[test]
-    fn header_names_the_eight_variables_in_order() {
-        let h = pareto_csv_header();
+    fn header_names_the_variables_and_follows_the_objectives() {
+        let objectives = [
+            Objective::PeakLowSpeedTorque,
+            Objective::TorqueHigh,
+            Objective::CriticalRubbingSpeed,
+        ];
+        let h = pareto_csv_header(&objectives);
         let cols: Vec<&str> = h.split(',').collect();
-        assert_eq!(cols.len(), 2 + 8 + PARETO_VALUE_COLUMNS.len());
-        assert_eq!(&cols[2..10], &VARIABLE_NAMES);
-        assert_eq!(cols[0], "stage");
+        assert_eq!(
+            cols.len(),
+            3 + 8 + METRIC_COLUMNS.len() + 2 * objectives.len() + TAIL_COLUMNS.len()
+        );
+        assert_eq!(&cols[..3], &["stage", "index", "status"]);
+        assert_eq!(&cols[3..11], &VARIABLE_NAMES);
+        assert!(cols.contains(&"surrogate_critical_rubbing_rpm"));
+        assert!(cols.contains(&"relative_error_critical_rubbing_speed"));
+        assert!(!pareto_csv_header(&objectives[..2]).contains("critical_rubbing_speed"));
+    }
+
+    #[test]
+    fn the_colour_scale_runs_from_dark_blue_to_yellow() {
+        assert_eq!(scale_colour(0.0), RGBColor(68, 1, 84));
+        assert_eq!(scale_colour(1.0), RGBColor(253, 231, 37));
+        assert_eq!(scale_colour(0.5), RGBColor(33, 145, 140));
+        assert_eq!(scale_colour(-1.0), scale_colour(0.0));
     }
 
     #[test]

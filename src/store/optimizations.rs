@@ -45,8 +45,8 @@ pub async fn write_optimization_results(
     for (idx, s) in a.stages.iter().enumerate() {
         sqlx::query(
             "INSERT INTO optimization_stages (job_id, idx, name, variables, samples, screened_out, \
-                 sensitivity, surrogate, pareto, history, hypervolume_reference, scalarised, knee) \
-             VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                 sensitivity, surrogate, pareto, rejected, history, hypervolume_reference, scalarised, knee) \
+             VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
         )
         .bind(job_id)
         .bind(idx as i64)
@@ -57,10 +57,11 @@ pub async fn write_optimization_results(
         .bind(&s.sensitivity_json)
         .bind(&s.surrogate_json)
         .bind(&s.pareto_json)
+        .bind(&s.rejected_json)
         .bind(&s.history_json)
         .bind(&s.hypervolume_reference_json)
         .bind(&s.scalarised_json)
-        .bind(s.knee as i64)
+        .bind(s.knee.map(|k| k as i64))
         .execute(&mut *conn)
         .await?;
     }
@@ -104,11 +105,21 @@ pub struct StageRow {
     pub name: String,
     pub variables: serde_json::Value,
     pub screened_out: i64,
-    pub knee: i64,
+    /// Index of the knee in the stage's front; `None` without a feasible verified design.
+    pub knee: Option<i64>,
     /// The requested artefact.
     pub value: serde_json::Value,
-    /// Pareto only: the hypervolume reference and the scalarised optima.
-    pub extra: Option<(serde_json::Value, serde_json::Value)>,
+    /// Pareto only: the rejected candidates, the hypervolume reference and the scalarised
+    /// optima.
+    pub extra: Option<ParetoExtras>,
+}
+
+/// What a stage's front is served with.
+#[derive(Debug, Clone)]
+pub struct ParetoExtras {
+    pub rejected: serde_json::Value,
+    pub hypervolume_reference: serde_json::Value,
+    pub scalarised: serde_json::Value,
 }
 
 fn parse(text: &str, what: &str) -> StoreResult<serde_json::Value> {
@@ -163,7 +174,7 @@ impl Store {
             StageArtefact::History => "history",
         };
         let rows = sqlx::query(&format!(
-            "SELECT name, variables, screened_out, knee, hypervolume_reference, scalarised, \
+            "SELECT name, variables, screened_out, knee, rejected, hypervolume_reference, scalarised, \
                  {column} AS v FROM optimization_stages WHERE job_id = ? ORDER BY idx"
         ))
         .bind(job_id)
@@ -172,10 +183,14 @@ impl Store {
         rows.iter()
             .map(|r| {
                 let extra = match what {
-                    StageArtefact::Pareto => Some((
-                        parse(&r.try_get::<String, _>("hypervolume_reference")?, column)?,
-                        parse(&r.try_get::<String, _>("scalarised")?, column)?,
-                    )),
+                    StageArtefact::Pareto => Some(ParetoExtras {
+                        rejected: parse(&r.try_get::<String, _>("rejected")?, "rejected")?,
+                        hypervolume_reference: parse(
+                            &r.try_get::<String, _>("hypervolume_reference")?,
+                            "hypervolume_reference",
+                        )?,
+                        scalarised: parse(&r.try_get::<String, _>("scalarised")?, "scalarised")?,
+                    }),
                     _ => None,
                 };
                 Ok(StageRow {

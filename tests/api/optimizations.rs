@@ -7,6 +7,7 @@ use std::time::Duration;
 
 use serde_json::{json, Value};
 use wetclutch::report::pareto::pareto_csv_header;
+use wetclutch_design::DEFAULT_OBJECTIVES;
 
 use crate::helpers::{spawn_app, TestApp};
 
@@ -121,11 +122,29 @@ async fn a_small_optimisation_completes_and_every_artefact_agrees() {
     assert_eq!(stages.len(), 2);
     assert_eq!(stages[0]["name"], "structure");
     assert_eq!(stages[1]["name"], "profile");
+    // The default rubbing limit is the base design's own sustained rubbing speed.
+    assert_eq!(s["rubbing_limits"]["sustained_source"], "base_design");
+    assert_eq!(
+        s["rubbing_limits"]["sustained_rubbing_min_rpm"],
+        s["base"]["sustained_rubbing_rpm"]
+    );
+    assert!(s["rubbing_limits"]["critical_rubbing_min_rpm"].is_null());
+    assert_eq!(
+        s["objectives"],
+        json!(["peak_low_speed_torque", "torque_high"])
+    );
+    // A stage's served front may be empty when no verified candidate meets the rubbing limit
+    // (its answer is then the least-violating one); the final stage's answer here is feasible.
+    assert!(stages[1]["front_size"].as_u64().unwrap() >= 1);
     for st in stages {
         assert_eq!(st["samples"], 40);
-        assert!(st["front_size"].as_u64().unwrap() >= 1);
+        assert_eq!(st["verification"]["on_front"], st["front_size"]);
+        assert_eq!(st["knee_index"].is_null(), st["front_size"] == 0);
+        // One surrogate per objective and one for the constrained sustained rubbing speed.
         let fits = st["surrogate"].as_array().unwrap();
-        assert_eq!(fits.len(), 2);
+        assert_eq!(fits.len(), 3);
+        assert_eq!(fits[2]["output"], "sustained_rubbing_rpm");
+        assert_eq!(fits[2]["role"], "constraint");
         for f in fits {
             assert!(f["cv_r2"].as_f64().unwrap().is_finite());
             assert!(f["cv_rmse"].as_f64().unwrap() >= 0.0);
@@ -172,20 +191,19 @@ async fn a_small_optimisation_completes_and_every_artefact_agrees() {
     )
     .await;
     let mut lines = csv.lines();
-    let header = pareto_csv_header();
+    let header = pareto_csv_header(&DEFAULT_OBJECTIVES);
     assert_eq!(lines.next(), Some(header.as_str()));
     let cols: Vec<&str> = header.split(',').collect();
     let col = |name: &str| cols.iter().position(|c| *c == name).unwrap();
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    // Per stage: the served front, then the other verified candidates.
     let json_rows: Vec<(&str, usize, &Value)> = pstages
         .iter()
         .flat_map(|st| {
             let name = st["stage"].as_str().unwrap();
-            st["pareto"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .enumerate()
+            let listed = |key: &str| st[key].as_array().unwrap().iter().enumerate();
+            listed("pareto")
+                .chain(listed("rejected"))
                 .map(move |(i, p)| (name, i, p))
         })
         .collect();
@@ -194,9 +212,11 @@ async fn a_small_optimisation_completes_and_every_artefact_agrees() {
         assert_eq!(row.len(), cols.len());
         assert_eq!(row[0], *stage);
         assert_eq!(row[1], i.to_string());
+        let status = p["rejected"].as_str().unwrap_or("front");
+        assert_eq!(row[2], status);
         for k in 0..8 {
             assert_eq!(
-                num(row[2 + k]),
+                num(row[3 + k]),
                 jnum(&p["variables"][k]),
                 "{stage} {i} var {k}"
             );
@@ -220,6 +240,10 @@ async fn a_small_optimisation_completes_and_every_artefact_agrees() {
             jnum(&m["critical_rubbing_rpm"])
         );
         assert_eq!(
+            num(row[col("sustained_rubbing_rpm")]),
+            jnum(&m["sustained_rubbing_rpm"])
+        );
+        assert_eq!(
             num(row[col("mean_power_loss_w")]),
             jnum(&m["mean_power_loss_w"])
         );
@@ -229,8 +253,14 @@ async fn a_small_optimisation_completes_and_every_artefact_agrees() {
             Some(c) => assert_eq!(num(row[col("crowding")]), Some(c)),
             None => assert_eq!(row[col("crowding")], "inf"),
         }
-        assert_eq!(row[col("feasible")], "1");
-        assert_eq!(num(row[col("constraint_violation")]), Some(0.0));
+        if status == "front" {
+            assert_eq!(row[col("feasible")], "1");
+            assert_eq!(num(row[col("constraint_violation")]), Some(0.0));
+        }
+        if status == "infeasible" {
+            assert_eq!(row[col("feasible")], "0");
+            assert!(num(row[col("constraint_violation")]).unwrap() > 0.0);
+        }
     }
 
     // Samples, sensitivity, history.
@@ -246,13 +276,13 @@ async fn a_small_optimisation_completes_and_every_artefact_agrees() {
         .await;
     for st in sens["stages"].as_array().unwrap() {
         let src = st["sensitivity"]["src"].as_array().unwrap();
-        assert_eq!(src.len(), 2, "one row per objective");
+        assert_eq!(src.len(), 3, "one row per objective and constrained speed");
         assert_eq!(
             src[0].as_array().unwrap().len(),
             4,
             "one per stage variable"
         );
-        assert_eq!(st["sensitivity"]["spearman"].as_array().unwrap().len(), 2);
+        assert_eq!(st["sensitivity"]["spearman"].as_array().unwrap().len(), 3);
     }
     let history = app
         .get_json(&format!("/v1/optimizations/{id}/history"))
@@ -461,6 +491,46 @@ async fn bad_optimisation_requests_name_the_field() {
             "objectives.low_speed_max_rpm",
         ),
         bad(
+            "one objective",
+            json!({"objectives": {"names": ["torque_high"]}}),
+            "objectives.names",
+        ),
+        bad(
+            "four objectives",
+            json!({"objectives": {"names": ["peak_low_speed_torque", "torque_high", "mean_power_loss", "critical_rubbing_speed"]}}),
+            "objectives.names",
+        ),
+        bad(
+            "an objective twice",
+            json!({"objectives": {"names": ["torque_high", "torque_high"]}}),
+            "objectives.names",
+        ),
+        bad(
+            "unknown objective",
+            json!({"objectives": {"names": ["torque_high", "noise"]}}),
+            "objectives.names[1]",
+        ),
+        bad(
+            "sustained limit above max_rpm",
+            json!({"constraints": {"sustained_rubbing_min_rpm": 6000}}),
+            "constraints.sustained_rubbing_min_rpm",
+        ),
+        bad(
+            "first-contact limit above max_rpm",
+            json!({"objectives": {"max_rpm": 3000}, "constraints": {"critical_rubbing_min_rpm": 3500}}),
+            "constraints.critical_rubbing_min_rpm",
+        ),
+        bad(
+            "negative sustained limit",
+            json!({"constraints": {"sustained_rubbing_min_rpm": -10}}),
+            "constraints.sustained_rubbing_min_rpm",
+        ),
+        bad(
+            "sustained limit an unknown word",
+            json!({"constraints": {"sustained_rubbing_min_rpm": "radial"}}),
+            "constraints.sustained_rubbing_min_rpm",
+        ),
+        bad(
             "zero islands",
             json!({"islands": {"islands": 0}}),
             "islands.islands",
@@ -638,9 +708,13 @@ fn cli_optimize_prints_the_result_with_a_knee() {
     let out = wetclutch(&[&tiny[..], &["--format", "csv"]].concat());
     assert!(out.status.success());
     let csv = String::from_utf8(out.stdout).unwrap();
-    assert_eq!(csv.lines().next(), Some(pareto_csv_header().as_str()));
-    let front = r["stages"][0]["pareto"].as_array().unwrap().len();
-    assert_eq!(csv.lines().count(), 1 + front, "same seed, same front");
+    assert_eq!(
+        csv.lines().next(),
+        Some(pareto_csv_header(&DEFAULT_OBJECTIVES).as_str())
+    );
+    let verified = r["stages"][0]["pareto"].as_array().unwrap().len()
+        + r["stages"][0]["rejected"].as_array().unwrap().len();
+    assert_eq!(csv.lines().count(), 1 + verified, "same seed, same front");
 }
 
 #[test]
@@ -665,6 +739,27 @@ fn cli_optimize_rejects_invalid_values_naming_the_flag() {
         err.contains("--population") && err.contains("20000"),
         "{err}"
     );
+    for (args, flag) in [
+        (&["--objectives", "torque_high"][..], "--objectives"),
+        (&["--objectives", "torque_high,noise"][..], "--objectives"),
+        (
+            &["--sustained-rubbing-min-rpm", "9000"][..],
+            "--sustained-rubbing-min-rpm",
+        ),
+        (
+            &["--critical-rubbing-min-rpm=-3"][..],
+            "--critical-rubbing-min-rpm",
+        ),
+        (
+            &["--sustained-rubbing-min-rpm", "soon"][..],
+            "--sustained-rubbing-min-rpm",
+        ),
+    ] {
+        let out = wetclutch(&[&["optimize", "--preset", "radial"][..], args].concat());
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(flag), "{args:?}: {err}");
+    }
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -704,16 +799,22 @@ async fn a_direct_optimisation_has_no_samples_and_no_surrogate_columns() {
         "text/csv",
     )
     .await;
-    let header = pareto_csv_header();
+    let header = pareto_csv_header(&DEFAULT_OBJECTIVES);
     let cols: Vec<&str> = header.split(',').collect();
     let surrogate = cols
         .iter()
         .position(|c| *c == "surrogate_peak_low_speed_torque_nm")
         .unwrap();
+    let t_s = cols
+        .iter()
+        .position(|c| *c == "peak_low_speed_torque_nm")
+        .unwrap();
     let rows: Vec<&str> = csv.lines().skip(1).collect();
     assert_eq!(
         rows.len() as u64,
-        s["stages"][0]["front_size"].as_u64().unwrap()
+        s["stages"][0]["verification"]["candidates"]
+            .as_u64()
+            .unwrap()
     );
     for row in rows {
         let cells: Vec<&str> = row.split(',').collect();
@@ -722,7 +823,9 @@ async fn a_direct_optimisation_has_no_samples_and_no_surrogate_columns() {
             cells[surrogate..surrogate + 4].iter().all(|c| c.is_empty()),
             "{row}"
         );
-        assert!(num(cells[2 + 8]).unwrap() > 0.0, "T_s");
+        if cells[2] != "invalid" {
+            assert!(num(cells[t_s]).unwrap() > 0.0, "T_s");
+        }
     }
     app.stop().await;
 }

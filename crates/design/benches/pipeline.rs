@@ -27,30 +27,55 @@ fn report(name: &str, request: &OptimizationRequest, runs: usize) {
         median(times),
         result.true_evaluations
     );
+    let rpm = |v: Option<f64>| v.map_or("none".to_string(), |n| format!("{n:.0} rpm"));
+    let pct = |v: Option<f64>| v.map_or("–".to_string(), |p| format!("{p:+.1} %"));
+    println!(
+        "  rubbing limits: sustained {} ({:?}), first contact {} ({:?})",
+        rpm(result.rubbing_limits.sustained_rubbing_min_rpm),
+        result.rubbing_limits.sustained_source,
+        rpm(result.rubbing_limits.critical_rubbing_min_rpm),
+        result.rubbing_limits.critical_source
+    );
     for c in &result.comparison {
+        let (m, d) = (&c.metrics, &c.optimum_change_pct);
         println!(
-            "  {:9} T_s {:.3} N·m  T(5000) {:.3} N·m  n_c {:>8}  feasible {}  optimum vs this: T_s {:+.1} %, T_high {:+.1} %",
+            "  {:9} T_s {:.3} N·m  T(5000) {:.3} N·m  P {:.0} W  n_c {:>8}  sustained {:>8}  feasible {}  optimum vs this: T_s {:+.1} %, T_high {:+.1} %, P {:+.1} %, n_c {}, sustained {}",
             c.label,
-            c.metrics.peak_low_speed_torque_nm,
-            c.metrics.torque_high_nm,
-            c.metrics.critical_rubbing_rpm.map_or("none".to_string(), |n| format!("{n:.0} rpm")),
-            c.metrics.feasible,
-            c.optimum_change_pct.peak_low_speed_torque,
-            c.optimum_change_pct.torque_high,
+            m.peak_low_speed_torque_nm,
+            m.torque_high_nm,
+            m.mean_power_loss_w,
+            rpm(m.critical_rubbing_rpm),
+            rpm(m.sustained_rubbing_rpm),
+            m.feasible,
+            d.peak_low_speed_torque,
+            d.torque_high,
+            d.mean_power_loss,
+            pct(d.critical_rubbing_speed),
+            pct(d.sustained_rubbing_speed),
         );
     }
     for s in &result.stages {
         let quality = s.surrogate.as_ref().map(|q| {
-            q.quality
+            q.outputs
                 .iter()
-                .map(|x| format!("R² {:.3} RMSE {:.4}", x.cv_r2, x.cv_rmse))
+                .map(|x| {
+                    format!(
+                        "{} R² {:.3} RMSE {:.4}",
+                        x.name, x.quality.cv_r2, x.quality.cv_rmse
+                    )
+                })
                 .collect::<Vec<_>>()
                 .join(", ")
         });
+        let v = &s.verification;
         println!(
-            "  stage {:9} front {:3} designs, screened out {:5}, surrogate {}",
+            "  stage {:9} front {:3} of {} verified ({} infeasible, {} dominated, {} invalid), screened out {:5}, surrogate {}",
             s.name,
             s.pareto.len(),
+            v.candidates,
+            v.infeasible,
+            v.dominated,
+            v.invalid,
             s.screened_out,
             quality.unwrap_or_else(|| "none".into())
         );

@@ -4,16 +4,28 @@
 //!
 //! Module map:
 //! - [`variables`]: the eight groove variables, their bounds and the mapping to a design.
-//! - [`metrics`]: everything reported for one groove design (objectives, n_c, power, ψ, constraints).
-//! - [`problem`]: the groove problem as an `optim::Problem`, true model or surrogate.
-//! - [`pipeline`]: LHS → sensitivity → surrogate → NSGA-II → verification → comparison.
+//! - [`objectives`]: the objectives a run may name, and how they are minimised.
+//! - [`metrics`]: everything reported for one groove design (objectives, contact bands and
+//!   rubbing speeds, power, ψ, constraints).
+//! - [`problem`]: the formulation and the groove problem as an `optim::Problem`.
+//! - [`pipeline`]: LHS → sensitivity → surrogates → NSGA-II → verification → comparison.
 
 pub mod metrics;
+pub mod objectives;
 pub mod pipeline;
 pub mod problem;
 pub mod variables;
 
-pub use metrics::{evaluate_metrics, DesignMetrics, ObjectiveSettings};
-pub use pipeline::*;
-pub use problem::{GrooveProblem, Stage};
+pub use metrics::{
+    evaluate_metrics, Band, Constraint, DesignMetrics, ObjectiveSettings, RubbingLimits,
+};
+pub use objectives::{Objective, DEFAULT_OBJECTIVES};
+pub use pipeline::{
+    optimize, validate, ChangePct, ComparisonEntry, CurvePoint, EvaluatedGroove, IslandSettings,
+    LimitRequest, LimitSource, Mode, OptimizationRequest, OptimizationResult, ParetoDesign,
+    PipelineError, PipelineObserver, Rejection, RubbingLimitsReport, ScalarisedOptimum,
+    SensitivityReport, StageResult, Strategy, SurrogateOutput, SurrogateReport,
+    VerificationSummary,
+};
+pub use problem::{Formulation, GrooveProblem, Stage};
 pub use variables::{GrooveBounds, GrooveVector, VARIABLE_NAMES};

@@ -1,12 +1,13 @@
-//! Everything reported for one groove design (MODEL.md §7 "Objectives"): T_s, T_high, and for
-//! reporting n_c and the mean power loss from a sweep on a 100 rpm grid up to max_rpm, plus ψ
-//! and the constraint values.
+//! Everything reported for one groove design (MODEL.md §7 "Objectives", "Rubbing threshold"):
+//! T_s, T_high, and from a sweep on a 100 rpm grid up to max_rpm the contact bands with the
+//! first-contact and sustained rubbing speeds and the mean power loss, plus ψ and the
+//! constraint values.
 
 use serde::{Deserialize, Serialize};
 use wetclutch_engine::groove::{GrooveLimits, GrooveShape};
 use wetclutch_engine::{speed_grid, Design, Pack, SweepError};
 
-/// Step of the reporting sweep that gives n_c and the mean power loss (MODEL.md §7).
+/// Step of the reporting sweep that gives the bands and the mean power loss (MODEL.md §7).
 pub const REPORT_GRID_STEP_RPM: f64 = 100.0;
 
 /// Speeds at which the objectives are taken.
@@ -14,7 +15,7 @@ pub const REPORT_GRID_STEP_RPM: f64 = 100.0;
 pub struct ObjectiveSettings {
     /// T_s is the viscous peak on 10…low_speed_max_rpm (MODEL.md §6); default 2000.
     pub low_speed_max_rpm: f64,
-    /// T_high = T(max_rpm); default 5000.
+    /// T_high = T(max_rpm), and the top of the reporting sweep; default 5000.
     pub max_rpm: f64,
 }
 
@@ -27,13 +28,102 @@ impl Default for ObjectiveSettings {
     }
 }
 
-/// One constraint of MODEL.md §2 with its value, limit and violation (0 = met).
+impl ObjectiveSettings {
+    /// The reporting grid 100, 200, … max_rpm.
+    pub fn report_grid(&self) -> Vec<f64> {
+        speed_grid(REPORT_GRID_STEP_RPM, self.max_rpm, REPORT_GRID_STEP_RPM)
+    }
+}
+
+/// The rubbing-threshold constraints of MODEL.md §7, resolved to speeds: a design's rubbing
+/// speed must be at least the limit; a speed that does not exist up to max_rpm satisfies
+/// every limit; `None` switches a constraint off.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct RubbingLimits {
+    /// On the first-contact speed n_c.
+    pub critical_min_rpm: Option<f64>,
+    /// On the sustained rubbing speed.
+    pub sustained_min_rpm: Option<f64>,
+}
+
+/// A design's rubbing speeds up to max_rpm (MODEL.md §5.3 step 4); `None` where there is no
+/// such contact.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RubbingSpeeds {
+    /// n_c, the first speed with contact.
+    pub critical_rpm: Option<f64>,
+    /// The start of the band open at max_rpm.
+    pub sustained_rpm: Option<f64>,
+}
+
+/// Name of the first-contact constraint.
+pub const CRITICAL_RUBBING_CONSTRAINT: &str = "critical_rubbing_min_rpm";
+/// Name of the sustained-rubbing constraint.
+pub const SUSTAINED_RUBBING_CONSTRAINT: &str = "sustained_rubbing_min_rpm";
+
+impl RubbingLimits {
+    /// The active constraints' names, in the order of [`Self::constraints`].
+    pub fn names(&self) -> Vec<&'static str> {
+        [
+            (self.critical_min_rpm, CRITICAL_RUBBING_CONSTRAINT),
+            (self.sustained_min_rpm, SUSTAINED_RUBBING_CONSTRAINT),
+        ]
+        .into_iter()
+        .filter_map(|(limit, name)| limit.map(|_| name))
+        .collect()
+    }
+
+    /// The active constraints at the given speeds: violation (limit − speed)/limit where the
+    /// speed is below its limit, 0 otherwise (relative, so that it weighs like the geometric
+    /// constraints in constraint-domination).
+    pub fn constraints(&self, speeds: RubbingSpeeds) -> Vec<Constraint> {
+        [
+            (
+                self.critical_min_rpm,
+                speeds.critical_rpm,
+                CRITICAL_RUBBING_CONSTRAINT,
+            ),
+            (
+                self.sustained_min_rpm,
+                speeds.sustained_rpm,
+                SUSTAINED_RUBBING_CONSTRAINT,
+            ),
+        ]
+        .into_iter()
+        .filter_map(|(limit, speed, name)| {
+            let limit = limit?;
+            Some(Constraint {
+                name: name.to_string(),
+                value: speed,
+                limit,
+                violation: speed.map_or(0.0, |s| ((limit - s) / limit).max(0.0)),
+            })
+        })
+        .collect()
+    }
+
+    /// Whether any constraint needs the first-contact speed (the whole band search).
+    pub fn needs_critical(&self) -> bool {
+        self.critical_min_rpm.is_some()
+    }
+}
+
+/// One constraint with its value, limit and violation (0 = met). Geometric constraints
+/// (MODEL.md §2) always have a value; a rubbing speed has none when the design does not touch
+/// up to max_rpm.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Constraint {
     pub name: String,
-    pub value: f64,
+    pub value: Option<f64>,
     pub limit: f64,
     pub violation: f64,
+}
+
+/// A band of speeds with contact (MODEL.md §5.3 step 4) [rpm].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Band {
+    pub from_rpm: f64,
+    pub to_rpm: f64,
 }
 
 /// The true-model figures of one design.
@@ -43,15 +133,21 @@ pub struct DesignMetrics {
     pub peak_low_speed_rpm: f64,
     /// Total torque at max_rpm.
     pub torque_high_nm: f64,
-    /// From the 100 rpm reporting sweep; `None` if it never rubs up to max_rpm.
+    /// n_c, the first speed with contact up to max_rpm; `None` if nothing touches.
     pub critical_rubbing_rpm: Option<f64>,
+    /// Start of the contact band open at max_rpm; `None` if max_rpm does not rub.
+    pub sustained_rubbing_rpm: Option<f64>,
+    /// Every contact band up to max_rpm.
+    pub contact_bands: Vec<Band>,
     pub mean_power_loss_w: f64,
     pub contact_area_coefficient: f64,
+    /// The geometric constraints, then the active rubbing constraints.
     pub constraints: Vec<Constraint>,
     pub feasible: bool,
 }
 
-/// The constraint values of a design's grooves (a smooth plate has ψ = 1 and no groove).
+/// The geometric constraint values of a design's grooves (MODEL.md §2; a smooth plate has
+/// ψ = 1 and no groove, hence none).
 pub fn constraints(design: &Design, limits: &GrooveLimits) -> Vec<Constraint> {
     let Some(g) = &design.grooves else {
         return Vec::new();
@@ -63,21 +159,21 @@ pub fn constraints(design: &Design, limits: &GrooveLimits) -> Vec<Constraint> {
             .into_iter()
             .map(|c| Constraint {
                 name: c.name.to_string(),
-                value: c.value,
+                value: Some(c.value),
                 limit: c.limit,
                 violation: c.violation,
             })
             .collect(),
         Err(e) => vec![Constraint {
             name: format!("valid_geometry ({e})"),
-            value: 1.0,
+            value: Some(1.0),
             limit: 0.0,
             violation: 1.0,
         }],
     }
 }
 
-/// T_s and T_high of a pack (the two objectives of MODEL.md §7).
+/// T_s (and its speed) and T_high of a pack (the paper's two objectives, MODEL.md §7).
 pub fn objectives(
     pack: &Pack,
     settings: &ObjectiveSettings,
@@ -88,15 +184,16 @@ pub fn objectives(
 }
 
 /// All reported figures of `design` (which already carries `low_speed_max_rpm` in its model
-/// options): objectives, the 100 rpm reporting sweep up to max_rpm, ψ and constraints.
+/// options): the reporting sweep up to max_rpm with its contact bands (T_s comes from its
+/// dedicated scan), T_high, ψ, and the geometric and rubbing constraints.
 pub fn evaluate_metrics(
     design: &Design,
     settings: &ObjectiveSettings,
     limits: &GrooveLimits,
+    rubbing: &RubbingLimits,
 ) -> Result<DesignMetrics, SweepError> {
     let pack = Pack::new(design)?;
-    let grid = speed_grid(REPORT_GRID_STEP_RPM, settings.max_rpm, REPORT_GRID_STEP_RPM);
-    let sweep = pack.sweep(&grid, &())?;
+    let sweep = pack.sweep(&settings.report_grid(), &())?;
     // T_high is the total torque at max_rpm alone; reuse the sweep's point when the grid
     // contains that speed exactly (the evaluation is deterministic, so it is the same number).
     let torque_high_nm = match sweep
@@ -107,16 +204,90 @@ pub fn evaluate_metrics(
         Some(p) => p.torque_total_nm,
         None => pack.evaluate(settings.max_rpm)?.torque_total_nm,
     };
-    let constraints = constraints(design, limits);
+    let s = &sweep.summary;
+    let mut constraints = constraints(design, limits);
+    constraints.extend(rubbing.constraints(RubbingSpeeds {
+        critical_rpm: s.critical_rubbing_rpm,
+        sustained_rpm: s.sustained_rubbing_rpm,
+    }));
     let feasible = constraints.iter().all(|c| c.violation == 0.0);
     Ok(DesignMetrics {
-        peak_low_speed_torque_nm: sweep.summary.peak_low_speed_torque_nm,
-        peak_low_speed_rpm: sweep.summary.peak_low_speed_rpm,
+        peak_low_speed_torque_nm: s.peak_low_speed_torque_nm,
+        peak_low_speed_rpm: s.peak_low_speed_rpm,
         torque_high_nm,
-        critical_rubbing_rpm: sweep.summary.critical_rubbing_rpm,
-        mean_power_loss_w: sweep.summary.mean_power_loss_w,
+        critical_rubbing_rpm: s.critical_rubbing_rpm,
+        sustained_rubbing_rpm: s.sustained_rubbing_rpm,
+        contact_bands: s
+            .contact_bands
+            .iter()
+            .map(|b| Band {
+                from_rpm: b.from_rpm,
+                to_rpm: b.to_rpm,
+            })
+            .collect(),
+        mean_power_loss_w: s.mean_power_loss_w,
         contact_area_coefficient: pack.contact_area_coefficient(),
         constraints,
         feasible,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rubbing_constraints_are_relative_and_no_contact_meets_any_limit() {
+        let limits = RubbingLimits {
+            critical_min_rpm: None,
+            sustained_min_rpm: Some(3000.0),
+        };
+        assert_eq!(limits.names(), vec![SUSTAINED_RUBBING_CONSTRAINT]);
+        let speeds = |c: Option<f64>, s: Option<f64>| RubbingSpeeds {
+            critical_rpm: c,
+            sustained_rpm: s,
+        };
+        let c = limits.constraints(speeds(Some(600.0), Some(2400.0)));
+        assert_eq!(c.len(), 1);
+        assert!((c[0].violation - 0.2).abs() < 1e-15);
+        assert_eq!(
+            limits.constraints(speeds(Some(600.0), Some(3500.0)))[0].violation,
+            0.0
+        );
+        assert_eq!(limits.constraints(speeds(None, None))[0].violation, 0.0);
+        assert_eq!(limits.constraints(speeds(None, None))[0].value, None);
+        assert!(RubbingLimits::default()
+            .constraints(speeds(Some(1.0), Some(1.0)))
+            .is_empty());
+    }
+
+    #[test]
+    fn metrics_carry_the_reporting_sweep_of_the_engine() {
+        let mut d = Design::default();
+        d.model.radial_nodes = 61;
+        d.model.strips = 12;
+        let settings = ObjectiveSettings::default();
+        let limits = RubbingLimits {
+            critical_min_rpm: Some(1000.0),
+            sustained_min_rpm: Some(4000.0),
+        };
+        let m = evaluate_metrics(&d, &settings, &GrooveLimits::default(), &limits).unwrap();
+        let sweep = Pack::new(&d)
+            .unwrap()
+            .sweep(&settings.report_grid(), &())
+            .unwrap();
+        assert_eq!(m.critical_rubbing_rpm, sweep.summary.critical_rubbing_rpm);
+        assert_eq!(m.sustained_rubbing_rpm, sweep.summary.sustained_rubbing_rpm);
+        assert_eq!(m.contact_bands.len(), sweep.summary.contact_bands.len());
+        assert_eq!(m.mean_power_loss_w, sweep.summary.mean_power_loss_w);
+        // radial touches at its fold (≈ 620 rpm) and from ≈ 3300 rpm: both limits are violated.
+        let rubbing: Vec<&Constraint> = m
+            .constraints
+            .iter()
+            .filter(|c| c.name.contains("rubbing"))
+            .collect();
+        assert_eq!(rubbing.len(), 2);
+        assert!(rubbing.iter().all(|c| c.violation > 0.0), "{rubbing:?}");
+        assert!(!m.feasible);
+    }
 }

@@ -1,25 +1,139 @@
-//! The groove problem of MODEL.md §7 as an [`wetclutch_optim::Problem`]: minimise
-//! [T_s, T_high] over the groove variables of one stage, subject to the constraints of §2.
+//! The groove problem of MODEL.md §7 as an [`wetclutch_optim::Problem`]: minimise two or three
+//! objectives over the groove variables of one stage, subject to the geometric constraints of
+//! §2 and the rubbing-threshold constraints of §7.
 
-use crate::metrics::{self, ObjectiveSettings};
+use crate::metrics::{self, DesignMetrics, ObjectiveSettings, RubbingLimits, RubbingSpeeds};
+use crate::objectives::Objective;
 use crate::variables::{GrooveBounds, GrooveVector};
 use wetclutch_engine::groove::GrooveLimits;
-use wetclutch_engine::{Design, InitialProfile, Pack};
+use wetclutch_engine::{Design, InitialProfile, Pack, SweepError};
 use wetclutch_optim::{Evaluation, EvaluationError, Problem, Variable};
 
 /// Objective value given to a design whose formulas break (γ ≥ 1, a non-finite result). It is
 /// also infeasible by its `valid_model` violation, so constraint-domination never compares
-/// this value with a real torque; it only keeps the objective vector finite.
-pub const INVALID_OBJECTIVE_NM: f64 = 1e6;
+/// this value with a real one; it only keeps the objective vector finite.
+pub const INVALID_OBJECTIVE: f64 = 1e6;
 
-/// Names of the constraint violations, in order.
-pub const CONSTRAINT_NAMES: [&str; 5] = [
+/// Names of the geometric constraint violations and of model validity, in order; the active
+/// rubbing constraints follow them.
+pub const GEOMETRY_CONSTRAINT_NAMES: [&str; 5] = [
     "contact_area_min",
     "contact_area_max",
     "groove_fraction_max",
     "groove_angle_max",
     "valid_model",
 ];
+
+/// What a run optimises and under which constraints: the same for the true model and the
+/// surrogate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Formulation {
+    pub objectives: Vec<Objective>,
+    pub settings: ObjectiveSettings,
+    pub limits: GrooveLimits,
+    pub rubbing: RubbingLimits,
+}
+
+impl Formulation {
+    /// Every constraint's name, in the order of [`Self::violations`].
+    pub fn constraint_names(&self) -> Vec<String> {
+        GEOMETRY_CONSTRAINT_NAMES
+            .iter()
+            .copied()
+            .chain(self.rubbing.names())
+            .map(String::from)
+            .collect()
+    }
+
+    /// The objectives of `m` in their units, in the run's order.
+    pub fn values(&self, m: &DesignMetrics) -> Vec<f64> {
+        self.objectives
+            .iter()
+            .map(|o| o.value(m, self.settings.max_rpm))
+            .collect()
+    }
+
+    /// The values the optimisers minimise (maximised objectives negated).
+    pub fn minimised(&self, values: &[f64]) -> Vec<f64> {
+        self.objectives
+            .iter()
+            .zip(values)
+            .map(|(o, &v)| o.minimised(v))
+            .collect()
+    }
+
+    /// Whether an evaluation needs the whole reporting sweep with its bands (the mean power
+    /// loss or the first-contact speed), rather than T_s, T_high and the sustained rubbing
+    /// speed alone.
+    pub fn needs_reporting_sweep(&self) -> bool {
+        self.rubbing.needs_critical()
+            || self
+                .objectives
+                .iter()
+                .any(|o| *o == Objective::MeanPowerLoss || o.needs_bands())
+    }
+
+    /// The violations of §2, `valid_model` (1 when the formulas break) and the active rubbing
+    /// constraints at the design's rubbing speeds (first contact, sustained).
+    pub fn violations(
+        &self,
+        design: &Design,
+        model_valid: bool,
+        rubbing: RubbingSpeeds,
+    ) -> Vec<f64> {
+        let c = metrics::constraints(design, &self.limits);
+        let geometric = c.len() == 4;
+        let mut v: Vec<f64> = if geometric {
+            c.iter().map(|c| c.violation).collect()
+        } else {
+            vec![0.0; 4]
+        };
+        v.push(if model_valid && geometric { 0.0 } else { 1.0 });
+        v.extend(
+            self.rubbing
+                .constraints(rubbing)
+                .iter()
+                .map(|c| c.violation),
+        );
+        v
+    }
+
+    /// The objective values and rubbing speeds of a design for the search on the true model:
+    /// the reporting sweep when the formulation needs it, otherwise T_s, T_high and, when
+    /// constrained, the sustained rubbing speed from a top-down band search (exactly the
+    /// sweep's, MODEL.md §5.3 step 4).
+    pub fn search_figures(&self, design: &Design) -> Result<(Vec<f64>, RubbingSpeeds), SweepError> {
+        if self.needs_reporting_sweep() {
+            let m = metrics::evaluate_metrics(design, &self.settings, &self.limits, &self.rubbing)?;
+            let rubbing = RubbingSpeeds {
+                critical_rpm: m.critical_rubbing_rpm,
+                sustained_rpm: m.sustained_rubbing_rpm,
+            };
+            return Ok((self.values(&m), rubbing));
+        }
+        let pack = Pack::new(design)?;
+        let (peak, _, high) = metrics::objectives(&pack, &self.settings)?;
+        let values = self
+            .objectives
+            .iter()
+            .map(|o| match o {
+                Objective::PeakLowSpeedTorque => peak,
+                _ => high,
+            })
+            .collect();
+        let sustained_rpm = match self.rubbing.sustained_min_rpm {
+            Some(_) => pack.sustained_rubbing_speed(&self.settings.report_grid(), &())?,
+            None => None,
+        };
+        Ok((
+            values,
+            RubbingSpeeds {
+                critical_rpm: None,
+                sustained_rpm,
+            },
+        ))
+    }
+}
 
 /// Which variables a run optimises (paper §4.3's two groups, or all eight).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -62,8 +176,7 @@ pub struct GrooveProblem {
     /// Geometry, oil, operation, dynamics and model options; its grooves are replaced.
     pub base: Design,
     pub initial: InitialProfile,
-    pub limits: GrooveLimits,
-    pub settings: ObjectiveSettings,
+    pub formulation: Formulation,
     pub stage: Stage,
     variables: Vec<Variable>,
 }
@@ -73,18 +186,16 @@ impl GrooveProblem {
         base: &Design,
         initial: InitialProfile,
         bounds: &GrooveBounds,
-        limits: GrooveLimits,
-        settings: ObjectiveSettings,
+        formulation: Formulation,
         stage: Stage,
     ) -> Self {
         let mut base = base.clone();
-        base.model.low_speed_max_rpm = settings.low_speed_max_rpm;
+        base.model.low_speed_max_rpm = formulation.settings.low_speed_max_rpm;
         let variables = bounds.variables()[stage.indices()].to_vec();
         Self {
             base,
             initial,
-            limits,
-            settings,
+            formulation,
             stage,
             variables,
         }
@@ -96,22 +207,6 @@ impl GrooveProblem {
         d.grooves = Some(self.stage.full(x).grooves(&self.initial));
         d
     }
-
-    /// The violations of §2 plus `valid_model` (1 when the formulas break), from geometry.
-    pub fn violations(&self, design: &Design, model_valid: bool) -> Vec<f64> {
-        let c = metrics::constraints(design, &self.limits);
-        let mut v: Vec<f64> = if c.len() == 4 {
-            c.iter().map(|c| c.violation).collect()
-        } else {
-            vec![0.0; 4]
-        };
-        v.push(if model_valid && c.len() == 4 {
-            0.0
-        } else {
-            1.0
-        });
-        v
-    }
 }
 
 impl Problem for GrooveProblem {
@@ -120,25 +215,23 @@ impl Problem for GrooveProblem {
     }
 
     fn n_objectives(&self) -> usize {
-        2
+        self.formulation.objectives.len()
     }
 
     fn n_constraints(&self) -> usize {
-        CONSTRAINT_NAMES.len()
+        GEOMETRY_CONSTRAINT_NAMES.len() + self.formulation.rubbing.names().len()
     }
 
     fn evaluate(&self, x: &[f64]) -> Result<Evaluation, EvaluationError> {
         let design = self.design(x);
-        let objectives = Pack::new(&design)
-            .map_err(wetclutch_engine::SweepError::from)
-            .and_then(|pack| metrics::objectives(&pack, &self.settings));
-        Ok(match objectives {
-            Ok((peak, _, high)) => {
-                Evaluation::new(vec![peak, high], self.violations(&design, true))
+        let f = &self.formulation;
+        Ok(match f.search_figures(&design) {
+            Ok((values, rubbing)) => {
+                Evaluation::new(f.minimised(&values), f.violations(&design, true, rubbing))
             }
             Err(_) => Evaluation::new(
-                vec![INVALID_OBJECTIVE_NM, INVALID_OBJECTIVE_NM],
-                self.violations(&design, false),
+                vec![INVALID_OBJECTIVE; f.objectives.len()],
+                f.violations(&design, false, RubbingSpeeds::default()),
             ),
         })
     }
@@ -147,8 +240,18 @@ impl Problem for GrooveProblem {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::objectives::DEFAULT_OBJECTIVES;
 
-    fn problem(stage: Stage) -> GrooveProblem {
+    fn formulation(objectives: &[Objective], rubbing: RubbingLimits) -> Formulation {
+        Formulation {
+            objectives: objectives.to_vec(),
+            settings: ObjectiveSettings::default(),
+            limits: GrooveLimits::default(),
+            rubbing,
+        }
+    }
+
+    fn problem(stage: Stage, f: Formulation) -> GrooveProblem {
         let mut base = Design::default();
         base.model.radial_nodes = 61;
         base.model.strips = 12;
@@ -157,19 +260,22 @@ mod tests {
             &base,
             InitialProfile::Radial,
             &GrooveBounds::default(),
-            GrooveLimits::default(),
-            ObjectiveSettings::default(),
+            f,
             stage,
         )
     }
 
     #[test]
     fn stages_select_their_variables() {
-        assert_eq!(problem(Stage::Joint).variables().len(), 8);
-        assert_eq!(problem(Stage::Structure).variables().len(), 4);
-        let p = problem(Stage::Profile {
-            structure: [18.0, 0.5, 3.0, 0.0],
-        });
+        let f = formulation(&DEFAULT_OBJECTIVES, RubbingLimits::default());
+        assert_eq!(problem(Stage::Joint, f.clone()).variables().len(), 8);
+        assert_eq!(problem(Stage::Structure, f.clone()).variables().len(), 4);
+        let p = problem(
+            Stage::Profile {
+                structure: [18.0, 0.5, 3.0, 0.0],
+            },
+            f,
+        );
         assert_eq!(p.variables().len(), 4);
         let g = p.design(&[1.0, 2.0, 3.0, 4.0]).grooves.unwrap();
         assert_eq!(g.count, 18);
@@ -178,7 +284,12 @@ mod tests {
 
     #[test]
     fn the_radial_preset_evaluates_to_its_engine_figures() {
-        let p = problem(Stage::Structure);
+        let rubbing = RubbingLimits {
+            critical_min_rpm: None,
+            sustained_min_rpm: Some(4000.0),
+        };
+        let p = problem(Stage::Structure, formulation(&DEFAULT_OBJECTIVES, rubbing));
+        assert_eq!(p.n_constraints(), 6);
         let e = p.evaluate(&[18.0, 0.5, 3.0, 0.0]).unwrap();
         let mut d = p.base.clone();
         d.grooves = Some(wetclutch_engine::Grooves::radial());
@@ -188,16 +299,51 @@ mod tests {
             e.objectives[1],
             pack.evaluate(5000.0).unwrap().torque_total_nm
         );
+        // Geometrically feasible; rubs from its sustained onset, below the 4000 rpm limit.
         assert!(
-            e.violations.iter().all(|&v| v == 0.0),
-            "radial is feasible: {:?}",
+            e.violations[..5].iter().all(|&v| v == 0.0),
+            "{:?}",
             e.violations
+        );
+        let onset = pack
+            .sweep(&ObjectiveSettings::default().report_grid(), &())
+            .unwrap()
+            .summary
+            .sustained_rubbing_rpm
+            .expect("radial rubs below 5000 rpm");
+        assert_eq!(e.violations[5], (4000.0 - onset) / 4000.0);
+    }
+
+    #[test]
+    fn three_objectives_come_from_the_reporting_sweep_with_the_speed_maximised() {
+        let objectives = [
+            Objective::PeakLowSpeedTorque,
+            Objective::MeanPowerLoss,
+            Objective::CriticalRubbingSpeed,
+        ];
+        let f = formulation(&objectives, RubbingLimits::default());
+        assert!(f.needs_reporting_sweep());
+        let p = problem(Stage::Structure, f);
+        let e = p.evaluate(&[18.0, 0.5, 3.0, 0.0]).unwrap();
+        let m = metrics::evaluate_metrics(
+            &p.design(&[18.0, 0.5, 3.0, 0.0]),
+            &ObjectiveSettings::default(),
+            &GrooveLimits::default(),
+            &RubbingLimits::default(),
+        )
+        .unwrap();
+        assert_eq!(e.objectives[0], m.peak_low_speed_torque_nm);
+        assert_eq!(e.objectives[1], m.mean_power_loss_w);
+        assert_eq!(
+            e.objectives[2],
+            -m.critical_rubbing_rpm.expect("radial touches")
         );
     }
 
     #[test]
     fn overlapping_grooves_are_infeasible_not_fatal() {
-        let p = problem(Stage::Joint);
+        let f = formulation(&DEFAULT_OBJECTIVES, RubbingLimits::default());
+        let p = problem(Stage::Joint, f);
         // 36 wide grooves bent to ±45° offsets overlap somewhere (γ ≥ 1) or at least violate.
         let e = p
             .evaluate(&[36.0, 0.8, 4.0, 0.0, 45.0, -45.0, 45.0, -45.0])

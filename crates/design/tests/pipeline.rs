@@ -4,10 +4,11 @@
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use wetclutch_design::{
-    optimize, Mode, OptimizationRequest, OptimizationResult, PipelineError, PipelineObserver,
-    Strategy,
+    optimize, LimitRequest, LimitSource, Mode, Objective, OptimizationRequest, OptimizationResult,
+    PipelineError, PipelineObserver, Rejection, Strategy,
 };
 use wetclutch_engine::{Design, ModelOptions};
+use wetclutch_optim::dominates;
 
 /// The reference design with a coarser grid and fewer revolutions, so a run takes seconds.
 fn quick_base() -> Design {
@@ -35,35 +36,77 @@ fn small(strategy: Strategy, mode: Mode, seed: u64) -> OptimizationRequest {
     }
 }
 
+/// The objectives the optimisers minimise (maximised ones negated).
+fn minimised(r: &OptimizationResult, values: &[f64]) -> Vec<f64> {
+    r.objectives
+        .iter()
+        .zip(values)
+        .map(|(o, &v)| if o.is_maximised() { -v } else { v })
+        .collect()
+}
+
 fn check_consistency(r: &OptimizationResult, request: &OptimizationRequest) {
+    let k = request.objectives.len();
+    let rubbing_outputs = r
+        .constraints
+        .iter()
+        .filter(|c| c.contains("rubbing"))
+        .count();
     for stage in &r.stages {
         if request.mode == Mode::Surrogate {
             assert_eq!(stage.samples.len(), request.samples, "{}", stage.name);
-            let q = &stage.surrogate.as_ref().expect("surrogate report").quality;
-            assert_eq!(q.len(), 2);
+            let outputs = &stage.surrogate.as_ref().expect("surrogate report").outputs;
+            assert_eq!(outputs.len(), k + rubbing_outputs);
+            assert!(outputs[..k].iter().all(|o| o.role == "objective"));
+            assert!(outputs[k..].iter().all(|o| o.role == "constraint"));
             let s = stage.sensitivity.as_ref().expect("sensitivity");
-            assert_eq!(s.values.src.len(), 2);
+            assert_eq!(s.values.src.len(), k + rubbing_outputs);
             assert_eq!(s.values.src[0].len(), stage.variables.len());
-            assert_eq!(stage.scalarised.len(), 3);
+            assert_eq!(stage.scalarised.len(), k + 1);
         }
-        assert!(!stage.pareto.is_empty());
-        assert!(stage.knee < stage.pareto.len());
+        assert_eq!(stage.hypervolume_reference.len(), k);
+        match stage.knee {
+            Some(knee) => assert!(knee < stage.pareto.len()),
+            None => assert!(stage.pareto.is_empty() && stage.fallback.is_some()),
+        }
         assert!(stage.history.len() <= request.generations);
-        for p in &stage.pareto {
+        let v = &stage.verification;
+        assert_eq!(v.candidates, stage.pareto.len() + stage.rejected.len());
+        assert_eq!(v.on_front, stage.pareto.len());
+        assert_eq!(v.infeasible + v.dominated + v.invalid, stage.rejected.len());
+        let front: Vec<Vec<f64>> = stage
+            .pareto
+            .iter()
+            .map(|p| minimised(r, p.design.objectives.as_ref().expect("evaluated")))
+            .collect();
+        for (i, p) in stage.pareto.iter().enumerate() {
             let m = p
                 .design
                 .metrics
                 .as_ref()
                 .expect("front designs are evaluated");
-            assert!(m.feasible, "front designs are feasible");
-            if let (Some(s), Some(e)) = (p.surrogate_objectives, p.relative_error) {
-                let t = p.design.objectives().unwrap();
-                for k in 0..2 {
-                    assert!((e[k] - (s[k] - t[k]) / t[k]).abs() < 1e-12);
+            assert!(m.feasible, "front designs are feasible on the true model");
+            assert_eq!(p.rejected, None);
+            // Non-dominated on the true metrics.
+            assert!(front.iter().all(|q| !dominates(q, &front[i])));
+            if let (Some(s), Some(e)) = (&p.surrogate_objectives, &p.relative_error) {
+                let t = p.design.objectives.as_ref().unwrap();
+                for j in 0..k {
+                    assert!((e[j] - (s[j] - t[j]) / t[j]).abs() < 1e-12);
                 }
             }
         }
-        // The front is non-dominated on its surrogate values (NSGA-II rank 0).
+        for p in &stage.rejected {
+            match p.rejected.expect("marked") {
+                Rejection::Infeasible => assert!(!p.design.feasible()),
+                Rejection::Invalid => assert!(p.design.metrics.is_none()),
+                Rejection::Dominated => {
+                    let o = minimised(r, p.design.objectives.as_ref().unwrap());
+                    assert!(front.iter().any(|q| dominates(q, &o)));
+                }
+            }
+        }
+        // Candidates come from NSGA-II's first front (rank 0).
         assert!(stage.pareto.iter().all(|p| p.rank == 0));
     }
     // Comparison: optimum, radial, spiral70 and up to five random feasible samples.
@@ -82,8 +125,31 @@ fn check_consistency(r: &OptimizationResult, request: &OptimizationRequest) {
             assert!(c.metrics.feasible);
         }
     }
-    let knee = r.final_stage().pareto[r.final_stage().knee].clone();
-    assert_eq!(knee, r.knee);
+    assert_eq!(r.final_stage().answer(), &r.knee);
+}
+
+/// Every served front design meets the run's rubbing limits on the true model.
+fn assert_front_meets_rubbing_limits(r: &OptimizationResult) {
+    let limits = r.rubbing_limits;
+    for stage in &r.stages {
+        for p in &stage.pareto {
+            let m = p.design.metrics.as_ref().unwrap();
+            if let (Some(limit), Some(s)) =
+                (limits.sustained_rubbing_min_rpm, m.sustained_rubbing_rpm)
+            {
+                assert!(
+                    s >= limit,
+                    "{}: sustained rubbing from {s} < {limit}",
+                    stage.name
+                );
+            }
+            if let (Some(limit), Some(c)) =
+                (limits.critical_rubbing_min_rpm, m.critical_rubbing_rpm)
+            {
+                assert!(c >= limit, "{}: first contact at {c} < {limit}", stage.name);
+            }
+        }
+    }
 }
 
 #[test]
@@ -94,12 +160,20 @@ fn sequential_surrogate_run_is_consistent_and_beats_radial_on_peak_torque() {
     assert_eq!(r.stages[0].variables.len(), 4);
     assert_eq!(r.stages[1].variables.len(), 4);
     // The profile stage keeps the structure of the first stage's knee.
-    let structure = &r.stages[0].pareto[r.stages[0].knee].design.variables.0[..4];
+    let structure = &r.stages[0].answer().design.variables.0[..4];
     assert!(r.stages[1]
         .pareto
         .iter()
         .all(|p| &p.design.variables.0[..4] == structure));
     check_consistency(&r, &request);
+    // The default limit is the base design's own sustained rubbing speed.
+    assert_eq!(r.rubbing_limits.sustained_source, LimitSource::BaseDesign);
+    assert_eq!(
+        r.rubbing_limits.sustained_rubbing_min_rpm,
+        r.base.sustained_rubbing_rpm
+    );
+    assert_eq!(r.rubbing_limits.critical_source, LimitSource::Off);
+    assert_front_meets_rubbing_limits(&r);
     let radial = r.comparison.iter().find(|c| c.label == "radial").unwrap();
     assert!(r.knee.design.feasible());
     assert!(
@@ -107,6 +181,88 @@ fn sequential_surrogate_run_is_consistent_and_beats_radial_on_peak_torque() {
         "knee T_s {} vs radial {}",
         r.comparison[0].metrics.peak_low_speed_torque_nm,
         radial.metrics.peak_low_speed_torque_nm
+    );
+}
+
+#[test]
+fn without_rubbing_limits_the_front_rubs_early_and_the_default_limit_stops_it() {
+    let off = OptimizationRequest {
+        critical_rubbing_min_rpm: LimitRequest::Off,
+        sustained_rubbing_min_rpm: LimitRequest::Off,
+        ..small(Strategy::Sequential, Mode::Surrogate, 7)
+    };
+    let unconstrained = optimize(&off, &()).expect("run completes");
+    check_consistency(&unconstrained, &off);
+    let base_onset = unconstrained
+        .base
+        .sustained_rubbing_rpm
+        .expect("the radial base design rubs below 5000 rpm");
+    let earlier = |r: &OptimizationResult| {
+        r.final_stage()
+            .pareto
+            .iter()
+            .filter(|p| {
+                p.design
+                    .metrics
+                    .as_ref()
+                    .and_then(|m| m.sustained_rubbing_rpm)
+                    .is_some_and(|s| s < base_onset)
+            })
+            .count()
+    };
+    assert!(
+        earlier(&unconstrained) > 0,
+        "without limits the optimiser trades the rubbing threshold away"
+    );
+    let default = small(Strategy::Sequential, Mode::Surrogate, 7);
+    let constrained = optimize(&default, &()).expect("run completes");
+    check_consistency(&constrained, &default);
+    assert_eq!(earlier(&constrained), 0);
+    assert_front_meets_rubbing_limits(&constrained);
+}
+
+#[test]
+fn both_rubbing_limits_are_met_by_the_served_front() {
+    let request = OptimizationRequest {
+        critical_rubbing_min_rpm: LimitRequest::Rpm(300.0),
+        sustained_rubbing_min_rpm: LimitRequest::Rpm(3000.0),
+        ..small(Strategy::Joint, Mode::Surrogate, 5)
+    };
+    let r = optimize(&request, &()).expect("run completes");
+    assert_eq!(r.rubbing_limits.critical_rubbing_min_rpm, Some(300.0));
+    assert_eq!(r.rubbing_limits.sustained_rubbing_min_rpm, Some(3000.0));
+    assert_eq!(r.constraints.len(), 7);
+    check_consistency(&r, &request);
+    assert_front_meets_rubbing_limits(&r);
+}
+
+#[test]
+fn three_objectives_are_deterministic_on_one_and_two_threads() {
+    let request = OptimizationRequest {
+        objectives: vec![
+            Objective::PeakLowSpeedTorque,
+            Objective::TorqueHigh,
+            Objective::CriticalRubbingSpeed,
+        ],
+        ..small(Strategy::Joint, Mode::Surrogate, 4)
+    };
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| optimize(&request, &()).expect("run completes"))
+    };
+    let (a, b) = (run(1), run(2));
+    check_consistency(&a, &request);
+    assert!(a
+        .final_stage()
+        .history
+        .iter()
+        .all(|g| g.hypervolume.is_some()));
+    assert_eq!(
+        serde_json::to_string(&a).unwrap(),
+        serde_json::to_string(&b).unwrap()
     );
 }
 
@@ -212,6 +368,41 @@ fn bad_requests_name_the_field() {
                 ..OptimizationRequest::default()
             },
             "bounds.groove_depth_mm",
+        ),
+        (
+            OptimizationRequest {
+                objectives: vec![Objective::TorqueHigh],
+                ..OptimizationRequest::default()
+            },
+            "objectives.names",
+        ),
+        (
+            OptimizationRequest {
+                objectives: vec![Objective::TorqueHigh, Objective::TorqueHigh],
+                ..OptimizationRequest::default()
+            },
+            "objectives.names",
+        ),
+        (
+            OptimizationRequest {
+                objectives: Objective::ALL.to_vec(),
+                ..OptimizationRequest::default()
+            },
+            "objectives.names",
+        ),
+        (
+            OptimizationRequest {
+                sustained_rubbing_min_rpm: LimitRequest::Rpm(5001.0),
+                ..OptimizationRequest::default()
+            },
+            "constraints.sustained_rubbing_min_rpm",
+        ),
+        (
+            OptimizationRequest {
+                critical_rubbing_min_rpm: LimitRequest::Rpm(-1.0),
+                ..OptimizationRequest::default()
+            },
+            "constraints.critical_rubbing_min_rpm",
         ),
     ];
     for (request, field) in cases {

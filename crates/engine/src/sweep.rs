@@ -451,6 +451,57 @@ impl Pack {
         }
         Ok(Sweep { points, summary })
     }
+
+    /// The sustained rubbing speed of a sweep of `speeds_rpm` (MODEL.md §5.3 step 4) without
+    /// sweeping all of them: the points are evaluated from the top down to the highest one
+    /// without contact, and the band search runs on that stretch only. The refinement of an
+    /// interval depends on nothing outside it, so this is exactly the
+    /// [`SweepSummary::sustained_rubbing_rpm`] of [`Self::sweep`] on the same speeds.
+    pub fn sustained_rubbing_speed(
+        &self,
+        speeds_rpm: &[f64],
+        observer: &dyn SweepObserver,
+    ) -> Result<Option<f64>, SweepError> {
+        let mut speeds = speeds_rpm.to_vec();
+        if let Some(bad) = speeds.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
+            return Err(DesignError::new(
+                "speeds_rpm",
+                format!("{bad} is not a positive finite speed"),
+            )
+            .into());
+        }
+        speeds.sort_by(f64::total_cmp);
+        let Some(&top) = speeds.last() else {
+            return Err(DesignError::new("speeds_rpm", "needs at least one speed").into());
+        };
+        let mut stretch: Vec<Probe> = Vec::new();
+        for &rpm in speeds.iter().rev() {
+            if observer.cancelled() {
+                return Err(SweepError::Cancelled);
+            }
+            let mut probe = Probe::new(rpm, self.signature(rpm));
+            if probe.contact.is_none() {
+                probe.contact = Some(self.touches(rpm)?);
+            }
+            let touches = probe.contact == Some(true);
+            stretch.push(probe);
+            if !touches {
+                break;
+            }
+        }
+        stretch.reverse();
+        if stretch.last().and_then(|p| p.contact) != Some(true) {
+            return Ok(None);
+        }
+        let bands = contact_bands(
+            &stretch,
+            &PackProber {
+                pack: self,
+                observer,
+            },
+        )?;
+        Ok(rubbing_speeds(&bands, top).1)
+    }
 }
 
 /// The band search's view of a pack, polling the sweep's cancellation before every probe.

@@ -83,6 +83,12 @@ fn preset_bands_equal_a_one_rpm_scan_on_every_grid() {
                 got.contact_bands
             );
             assert_eq!(got.critical_rubbing_rpm, Some(want[0].from_rpm), "{name}");
+            let grid = speed_grid(FROM_RPM, TO_RPM, step);
+            assert_eq!(
+                pack.sustained_rubbing_speed(&grid, &()).unwrap(),
+                got.sustained_rubbing_rpm,
+                "{name}: the top-down search"
+            );
             let top = want.last().filter(|b| b.to_rpm == TO_RPM);
             assert_eq!(got.sustained_rubbing_rpm, top.map(|b| b.from_rpm), "{name}");
         }

@@ -1,0 +1,85 @@
+//! Verification of a stage's candidates (MODEL.md §7 stage 5): the true model decides. The
+//! served front is the non-dominated subset of the feasible verified designs on their true
+//! objectives; the others are kept with the reason they are not on it. The knee is the front
+//! member nearest the ideal point in objectives normalised over the front.
+
+use wetclutch_optim::{dominates, knee_index};
+
+use super::{ParetoDesign, Rejection, VerificationSummary};
+use crate::problem::Formulation;
+
+/// A stage's verified candidates, classified.
+pub(super) struct Verified {
+    pub front: Vec<ParetoDesign>,
+    pub rejected: Vec<ParetoDesign>,
+    pub summary: VerificationSummary,
+    pub knee: Option<usize>,
+    pub fallback: Option<ParetoDesign>,
+}
+
+/// Classifies `candidates` on their true metrics (module docs).
+pub(super) fn classify(candidates: Vec<ParetoDesign>, formulation: &Formulation) -> Verified {
+    let minimised = |p: &ParetoDesign| {
+        p.design
+            .objectives
+            .as_ref()
+            .map(|v| formulation.minimised(v))
+    };
+    let feasible: Vec<Vec<f64>> = candidates
+        .iter()
+        .filter(|p| p.design.feasible())
+        .filter_map(minimised)
+        .collect();
+    let mut summary = VerificationSummary {
+        candidates: candidates.len(),
+        ..VerificationSummary::default()
+    };
+    let fallback = feasible
+        .is_empty()
+        .then(|| {
+            candidates
+                .iter()
+                .min_by(|a, b| {
+                    a.design
+                        .total_violation()
+                        .total_cmp(&b.design.total_violation())
+                })
+                .cloned()
+        })
+        .flatten();
+    let (mut front, mut rejected) = (Vec::new(), Vec::new());
+    for mut p in candidates {
+        let reason = match minimised(&p) {
+            None => Some(Rejection::Invalid),
+            Some(_) if !p.design.feasible() => Some(Rejection::Infeasible),
+            Some(o) if feasible.iter().any(|q| dominates(q, &o)) => Some(Rejection::Dominated),
+            Some(_) => None,
+        };
+        match reason {
+            None => {
+                summary.on_front += 1;
+                front.push(p);
+            }
+            Some(r) => {
+                match r {
+                    Rejection::Invalid => summary.invalid += 1,
+                    Rejection::Infeasible => summary.infeasible += 1,
+                    Rejection::Dominated => summary.dominated += 1,
+                }
+                p.rejected = Some(r);
+                rejected.push(p);
+            }
+        }
+    }
+    let key = |p: &ParetoDesign| minimised(p).map_or(f64::INFINITY, |o| o[0]);
+    front.sort_by(|a, b| key(a).total_cmp(&key(b)));
+    let objectives: Vec<Vec<f64>> = front.iter().filter_map(minimised).collect();
+    let knee = knee_index(&objectives).ok();
+    Verified {
+        front,
+        rejected,
+        summary,
+        knee,
+        fallback,
+    }
+}

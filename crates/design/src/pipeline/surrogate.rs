@@ -1,0 +1,313 @@
+//! A stage in surrogate mode (MODEL.md §7 stages 1–5): samples on the true model, sensitivity,
+//! surrogates for the objectives and the constrained rubbing speeds, NSGA-II and the island GA
+//! on the surrogates, and verification of the candidates on the true model.
+
+use wetclutch_engine::Pack;
+use wetclutch_optim::{
+    island_ga, optimal_latin_hypercube, random_latin_hypercube, sensitivity, Control, Evaluation,
+    EvaluationError, IslandConfig, LhsConfig, Problem, Scalarisation, Surrogate, SurrogateConfig,
+    Variable,
+};
+
+use super::{
+    hypervolume_reference, EvaluatedGroove, ParetoDesign, PipelineError, Run, ScalarisedOptimum,
+    SensitivityReport, StageSearch, SurrogateOutput, SurrogateReport,
+};
+use crate::metrics::{DesignMetrics, RubbingSpeeds, CRITICAL_RUBBING_CONSTRAINT};
+use crate::objectives::no_contact_score;
+use crate::problem::{Formulation, GrooveProblem};
+
+/// Latin hypercubes drawn at most to find `samples` designs the model can evaluate.
+const MAX_SAMPLE_BATCHES: usize = 200;
+
+/// The rubbing speed a rubbing constraint limits, as a surrogate output (no contact up to
+/// max_rpm scored as [`no_contact_score`]).
+fn rubbing_output(name: &str, m: &DesignMetrics, max_rpm: f64) -> f64 {
+    let speed = if name == CRITICAL_RUBBING_CONSTRAINT {
+        m.critical_rubbing_rpm
+    } else {
+        m.sustained_rubbing_rpm
+    };
+    speed.unwrap_or_else(|| no_contact_score(max_rpm))
+}
+
+/// The name of the speed behind a rubbing constraint.
+fn rubbing_output_name(constraint: &str) -> &'static str {
+    if constraint == CRITICAL_RUBBING_CONSTRAINT {
+        "critical_rubbing_rpm"
+    } else {
+        "sustained_rubbing_rpm"
+    }
+}
+
+/// The groove problem on the surrogates: objectives predicted (first outputs), geometric
+/// constraints exact, rubbing constraints on the predicted speeds (last outputs), where a
+/// prediction at or above the no-contact score counts as no contact.
+struct SurrogateGrooveProblem<'a> {
+    surrogate: &'a Surrogate,
+    problem: &'a GrooveProblem,
+}
+
+impl SurrogateGrooveProblem<'_> {
+    fn formulation(&self) -> &Formulation {
+        &self.problem.formulation
+    }
+
+    /// Predicted rubbing speeds in the order of the rubbing constraints, and as
+    /// [`RubbingSpeeds`] for the constraint check.
+    fn rubbing(&self, outputs: &[f64]) -> (Vec<f64>, RubbingSpeeds) {
+        let f = self.formulation();
+        let k = f.objectives.len();
+        let none = no_contact_score(f.settings.max_rpm);
+        let speeds = outputs[k..].to_vec();
+        let as_speed = |v: f64| (v < none).then_some(v);
+        let mut predicted = RubbingSpeeds::default();
+        for (name, &v) in f.rubbing.names().iter().zip(&speeds) {
+            if *name == CRITICAL_RUBBING_CONSTRAINT {
+                predicted.critical_rpm = as_speed(v);
+            } else {
+                predicted.sustained_rpm = as_speed(v);
+            }
+        }
+        (speeds, predicted)
+    }
+}
+
+impl Problem for SurrogateGrooveProblem<'_> {
+    fn variables(&self) -> &[Variable] {
+        self.problem.variables()
+    }
+
+    fn n_objectives(&self) -> usize {
+        self.formulation().objectives.len()
+    }
+
+    fn n_constraints(&self) -> usize {
+        self.problem.n_constraints()
+    }
+
+    fn evaluate(&self, x: &[f64]) -> Result<Evaluation, EvaluationError> {
+        let outputs = self
+            .surrogate
+            .predict(x)
+            .map_err(|e| EvaluationError(e.to_string()))?;
+        let f = self.formulation();
+        let k = f.objectives.len();
+        let (_, rubbing) = self.rubbing(&outputs);
+        Ok(Evaluation::new(
+            f.minimised(&outputs[..k]),
+            f.violations(&self.problem.design(x), true, rubbing),
+        ))
+    }
+}
+
+/// Stages 1–5 of one stage in surrogate mode.
+pub(super) fn search(
+    run: &Run,
+    problem: &GrooveProblem,
+    name: &str,
+    names: &[String],
+    seed: u64,
+    span: (f64, f64),
+) -> Result<StageSearch, PipelineError> {
+    let r = run.request;
+    let f = run.formulation;
+    let at = |fraction: f64| span.0 + (span.1 - span.0) * fraction;
+    // 1. Optimal Latin hypercube on the true model. Designs whose formulas break (γ ≥ 1:
+    // grooves that overlap) cannot be evaluated; they are screened out by geometry alone
+    // (microseconds) and further, plain Latin hypercubes are drawn until `samples` valid designs
+    // are found (MODEL.md's ±45° offsets make most random profiles of many wide grooves
+    // overlap: for 36 × 4 mm grooves only about one profile in a hundred is valid).
+    run.observer.progress(
+        at(0.0),
+        &format!("{name}: Latin hypercube of {} samples", r.samples),
+    );
+    let mut xs: Vec<Vec<f64>> = Vec::with_capacity(r.samples);
+    let mut drawn = 0;
+    for batch in 0..MAX_SAMPLE_BATCHES as u64 {
+        if xs.len() >= r.samples {
+            break;
+        }
+        run.check_cancel()?;
+        let unit = if batch == 0 {
+            optimal_latin_hypercube(&LhsConfig::new(r.samples, names.len(), seed))?.points
+        } else {
+            random_latin_hypercube(r.samples, names.len(), seed.wrapping_add(batch))?
+        };
+        let vars = problem.variables();
+        for u in unit {
+            let x: Vec<f64> = u.iter().zip(vars).map(|(&u, v)| v.from_unit(u)).collect();
+            drawn += 1;
+            if xs.len() < r.samples && Pack::new(&problem.design(&x)).is_ok() {
+                xs.push(x);
+            }
+        }
+    }
+    let samples = run.evaluate_all(
+        problem,
+        &xs,
+        (at(0.0), at(0.45)),
+        &format!("{name} samples"),
+    )?;
+    // Training data: the objectives, then the rubbing speeds the constraints limit.
+    let rubbing_names = f.rubbing.names();
+    let max_rpm = f.settings.max_rpm;
+    let (train_x, train_y): (Vec<Vec<f64>>, Vec<Vec<f64>>) = xs
+        .iter()
+        .zip(&samples)
+        .filter_map(|(x, s)| {
+            let m = s.metrics.as_ref()?;
+            let mut y = f.values(m);
+            y.extend(rubbing_names.iter().map(|n| rubbing_output(n, m, max_rpm)));
+            Some((x.clone(), y))
+        })
+        .unzip();
+    if train_x.len() < 10 {
+        return Err(PipelineError::Invalid {
+            field: "bounds".into(),
+            reason: format!(
+                "{name}: only {} of {drawn} sampled designs can be evaluated ({}); narrow the offset bounds or use fewer or narrower grooves",
+                train_x.len(),
+                samples
+                    .iter()
+                    .find_map(|s| s.error.clone())
+                    .unwrap_or_else(|| "grooves overlap".into())
+            ),
+        });
+    }
+    let output_names: Vec<String> = f
+        .objectives
+        .iter()
+        .map(|o| o.column().to_string())
+        .chain(
+            rubbing_names
+                .iter()
+                .map(|n| rubbing_output_name(n).to_string()),
+        )
+        .collect();
+    // 2. Sensitivity of every output.
+    let sensitivity_report = SensitivityReport {
+        variables: names.to_vec(),
+        objectives: output_names.clone(),
+        values: sensitivity(&train_x, &train_y)?,
+    };
+    // 3. Surrogates.
+    run.check_cancel()?;
+    run.observer
+        .progress(at(0.45), &format!("{name}: fitting the surrogates"));
+    let config = SurrogateConfig {
+        seed,
+        ..SurrogateConfig::default()
+    };
+    let surrogate = Surrogate::fit(problem.variables(), &train_x, &train_y, &config)?;
+    let k = f.objectives.len();
+    let surrogate_report = SurrogateReport {
+        outputs: output_names
+            .iter()
+            .zip(&surrogate.quality)
+            .enumerate()
+            .map(|(i, (name, quality))| SurrogateOutput {
+                name: name.clone(),
+                role: if i < k { "objective" } else { "constraint" }.into(),
+                quality: quality.clone(),
+            })
+            .collect(),
+        training_samples: train_x.len(),
+    };
+    // 4. NSGA-II on the surrogates with the exact geometry constraints.
+    let train_min: Vec<Vec<f64>> = train_y.iter().map(|y| f.minimised(&y[..k])).collect();
+    let reference = hypervolume_reference(&train_min);
+    let on_surrogate = SurrogateGrooveProblem {
+        surrogate: &surrogate,
+        problem,
+    };
+    let (front, history, _) =
+        run.nsga(&on_surrogate, seed, &reference, (at(0.5), at(0.65)), name)?;
+    // Scalarisations by the island GA: each objective alone, and all with equal weights.
+    let mut weights: Vec<Vec<f64>> = (0..k)
+        .map(|i| (0..k).map(|j| f64::from(u8::from(i == j))).collect())
+        .collect();
+    weights.push(vec![1.0 / k as f64; k]);
+    let mut scalar_runs = Vec::new();
+    for (j, w) in weights.iter().enumerate() {
+        run.check_cancel()?;
+        let s = Scalarisation::from_samples(w.clone(), &train_min)?;
+        let islands = IslandConfig {
+            islands: r.islands.islands,
+            island_population: (r.population / r.islands.islands.max(1)).max(4),
+            generations: r.generations,
+            migration_interval: r.islands.migration_interval,
+            migration_rate: r.islands.migration_rate,
+            seed: seed.wrapping_add(101 + j as u64),
+            ..IslandConfig::default()
+        };
+        let best = island_ga(&on_surrogate, &s, &islands, &mut |_| {
+            if run.observer.cancelled() {
+                Control::Cancel
+            } else {
+                Control::Continue
+            }
+        })?
+        .best;
+        scalar_runs.push((w.clone(), best.x));
+    }
+    // 5. Verification on the true model.
+    let front_x: Vec<Vec<f64>> = front.iter().map(|i| i.x.clone()).collect();
+    let verified = run.evaluate_all(
+        problem,
+        &front_x,
+        (at(0.65), at(0.95)),
+        &format!("{name} front verification"),
+    )?;
+    let prediction = |x: &[f64]| -> Result<Vec<f64>, PipelineError> { Ok(surrogate.predict(x)?) };
+    let candidates = front
+        .iter()
+        .zip(verified)
+        .map(|(ind, design)| {
+            let outputs = prediction(&ind.x)?;
+            let predicted = outputs[..k].to_vec();
+            let (rubbing, _) = on_surrogate.rubbing(&outputs);
+            let relative_error = design
+                .objectives
+                .as_ref()
+                .map(|t| predicted.iter().zip(t).map(|(p, t)| (p - t) / t).collect());
+            Ok(ParetoDesign {
+                design,
+                surrogate_objectives: Some(predicted),
+                relative_error,
+                surrogate_rubbing_rpm: Some(rubbing),
+                rank: ind.rank,
+                crowding: ind.crowding,
+                rejected: None,
+            })
+        })
+        .collect::<Result<Vec<_>, PipelineError>>()?;
+    let scalar_x: Vec<Vec<f64>> = scalar_runs.iter().map(|s| s.1.clone()).collect();
+    let scalar_true: Vec<EvaluatedGroove> = run.evaluate_all(
+        problem,
+        &scalar_x,
+        (at(0.95), at(1.0)),
+        &format!("{name} scalarised optima"),
+    )?;
+    let scalarised = scalar_runs
+        .into_iter()
+        .zip(scalar_true)
+        .map(|((weights, x), design)| {
+            Ok(ScalarisedOptimum {
+                weights,
+                surrogate_objectives: prediction(&x)?[..k].to_vec(),
+                design,
+            })
+        })
+        .collect::<Result<Vec<_>, PipelineError>>()?;
+    Ok(StageSearch {
+        samples,
+        screened_out: drawn - xs.len(),
+        sensitivity: Some(sensitivity_report),
+        surrogate: Some(surrogate_report),
+        candidates,
+        history,
+        hypervolume_reference: reference,
+        scalarised,
+    })
+}
