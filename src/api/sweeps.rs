@@ -11,7 +11,7 @@ use super::extract::ApiJson;
 use super::views::{JobView, SweepRequest, SweepView};
 use super::AppState;
 use crate::jobs::sweep::{SweepJobRequest, KIND};
-use crate::report::{csv::to_csv, svg::to_svg, SweepReport};
+use crate::report::{csv::to_csv, plots::curve_svg, SweepReport};
 use crate::spec::SpeedSpec;
 use crate::store::jobs::{Enqueued, JobState, NewJob};
 
@@ -257,9 +257,10 @@ pub async fn get_sweep_svg(
 ) -> ApiResult<Response> {
     let (_, report) = load(&state, &id).await?;
     let title = format!("Drag torque, sweep {}", &id[..id.len().min(13)]);
-    let svg = tokio::task::spawn_blocking(move || to_svg(&report.points, &report.summary, &title))
-        .await
-        .map_err(|e| ApiError::Internal(e.to_string()))?
-        .map_err(ApiError::Internal)?;
+    let svg =
+        tokio::task::spawn_blocking(move || curve_svg(&report.points, &report.summary, &title))
+            .await
+            .map_err(|e| ApiError::Internal(e.to_string()))?
+            .map_err(ApiError::Internal)?;
     Ok(([(header::CONTENT_TYPE, "image/svg+xml")], svg).into_response())
 }

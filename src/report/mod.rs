@@ -3,7 +3,7 @@
 
 pub mod csv;
 pub mod pareto;
-pub mod svg;
+pub mod plots;
 
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;

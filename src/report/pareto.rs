@@ -1,5 +1,6 @@
 //! The stored artefacts of an optimisation (MODEL.md §7): the summary, per-stage JSON, the
-//! Pareto front as CSV, and the SVG plots of the front and of the comparison curves (plotters).
+//! Pareto front as CSV, and the SVG plots of the front and of the comparison curves
+//! ([`super::plots`]).
 //!
 //! Everything is rendered once, when the job succeeds, and stored: a front can be audited and
 //! downloaded later exactly as it was computed, without re-running or re-rendering anything.
@@ -8,14 +9,14 @@
 
 use std::fmt::Write;
 
-use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 use wetclutch_design::{
-    ComparisonEntry, DesignMetrics, Objective, OptimizationResult, ParetoDesign, Rejection,
-    RubbingLimitsReport, StageResult, VerificationSummary, VARIABLE_NAMES,
+    DesignMetrics, Objective, OptimizationResult, ParetoDesign, Rejection, RubbingLimitsReport,
+    StageResult, VerificationSummary, VARIABLE_NAMES,
 };
 
+use super::plots::{comparison_svg, pareto_svg, pareto_title};
 use super::ContactBandRecord;
 
 /// True-model columns of the Pareto CSV, after `stage,index,status` and the eight variables.
@@ -446,358 +447,19 @@ impl Artefacts {
                 })
             })
             .collect::<Result<Vec<_>, String>>()?;
-        let title = match r.objectives.as_slice() {
-            [a, b, c] => format!(
-                "Pareto front: {} against {}, coloured by {}",
-                label(*a),
-                label(*b),
-                label(*c)
-            ),
-            [a, b, ..] => format!("Pareto front: {} against {}", label(*a), label(*b)),
-            _ => "Pareto front".to_string(),
-        };
         Ok(Self {
             summary: OptimizationSummary::new(r)?,
             stages,
             knee_json: json(&r.knee)?,
             comparison_json: json(&r.comparison)?,
             pareto_csv: pareto_csv(r),
-            pareto_svg: pareto_svg(r, &title)?,
+            pareto_svg: pareto_svg(r, &pareto_title(&r.objectives))?,
             comparison_svg: comparison_svg(
                 &r.comparison,
                 "Drag torque of the optimum against known and random grooves",
             )?,
         })
     }
-}
-
-/// A short label of an objective for plots.
-fn label(o: Objective) -> &'static str {
-    match o {
-        Objective::PeakLowSpeedTorque => "T_s",
-        Objective::TorqueHigh => "T_high",
-        Objective::MeanPowerLoss => "mean power loss",
-        Objective::CriticalRubbingSpeed => "n_c",
-    }
-}
-
-/// An axis title: what the objective is, and its unit.
-fn axis_title(o: Objective) -> String {
-    let what = match o {
-        Objective::PeakLowSpeedTorque => "T_s, peak low-speed viscous torque",
-        Objective::TorqueHigh => "T_high, total torque at max speed",
-        Objective::MeanPowerLoss => "mean power loss",
-        Objective::CriticalRubbingSpeed => "n_c, first-contact speed (higher is better)",
-    };
-    format!("{what} [{}]", o.unit())
-}
-
-/// A colour on a perceptually ordered blue → yellow scale (viridis' ends and middle).
-fn scale_colour(t: f64) -> RGBColor {
-    let stops = [
-        (68.0, 1.0, 84.0),
-        (33.0, 145.0, 140.0),
-        (253.0, 231.0, 37.0),
-    ];
-    let t = t.clamp(0.0, 1.0) * 2.0;
-    let (i, f) = if t >= 2.0 {
-        (1, 1.0)
-    } else {
-        (t as usize, t.fract())
-    };
-    let (a, b) = (stops[i], stops[i + 1]);
-    let mix = |x: f64, y: f64| (x + (y - x) * f).round() as u8;
-    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
-}
-
-/// A design's first two objectives (and third, if any) in their units.
-fn plotted(r: &OptimizationResult, m: &DesignMetrics) -> Vec<f64> {
-    let max_rpm = r
-        .comparison
-        .first()
-        .map_or(5000.0, |c| c.curve.last().map_or(5000.0, |p| p.speed_rpm));
-    r.objectives.iter().map(|o| o.value(m, max_rpm)).collect()
-}
-
-/// The final front of the first two objectives, zoomed on the front (with the feasible
-/// samples that fall in the window): `radial` and `spiral70` are drawn where they are when
-/// they fall in the window, and otherwise as arrows at its edge pointing at them, with their
-/// values. With three objectives the front's colour is the third, with a colour bar.
-pub fn pareto_svg(r: &OptimizationResult, title: &str) -> Result<String, String> {
-    let last = r.final_stage();
-    let front: Vec<Vec<f64>> = last
-        .pareto
-        .iter()
-        .filter_map(|p| p.design.metrics.as_ref().map(|m| plotted(r, m)))
-        .collect();
-    let knee = r.knee.design.metrics.as_ref().map(|m| plotted(r, m));
-    let samples: Vec<Vec<f64>> = last
-        .samples
-        .iter()
-        .filter(|s| s.feasible())
-        .filter_map(|s| s.metrics.as_ref().map(|m| plotted(r, m)))
-        .collect();
-    let baseline = |name: &str| {
-        r.comparison
-            .iter()
-            .find(|c| c.label == name)
-            .map(|c| plotted(r, &c.metrics))
-    };
-    // The window: the front and the knee, padded; a single point gets a window of its own size.
-    let focus: Vec<&Vec<f64>> = front.iter().chain(knee.iter()).collect();
-    let span = |k: usize| {
-        let lo = focus.iter().map(|p| p[k]).fold(f64::INFINITY, f64::min);
-        let hi = focus.iter().map(|p| p[k]).fold(f64::NEG_INFINITY, f64::max);
-        if !(lo.is_finite() && hi.is_finite()) {
-            return (0.0, 1.0);
-        }
-        let pad = ((hi - lo) * 0.15).max(hi.abs() * 0.05).max(1e-6);
-        (lo - pad, hi + pad)
-    };
-    let (x0, x1) = span(0);
-    let (y0, y1) = span(1);
-    let inside = |p: &[f64]| (x0..=x1).contains(&p[0]) && (y0..=y1).contains(&p[1]);
-    let third = (r.objectives.len() == 3).then(|| {
-        let lo = front.iter().map(|p| p[2]).fold(f64::INFINITY, f64::min);
-        let hi = front.iter().map(|p| p[2]).fold(f64::NEG_INFINITY, f64::max);
-        (lo, if hi > lo { hi } else { lo + 1.0 })
-    });
-    let mut out = String::new();
-    {
-        let e = |e: &dyn std::fmt::Display| e.to_string();
-        let root = SVGBackend::with_string(&mut out, (960, 600)).into_drawing_area();
-        root.fill(&WHITE).map_err(|x| e(&x))?;
-        let (plot, bar) = if third.is_some() {
-            root.split_horizontally(860)
-        } else {
-            root.split_horizontally(960)
-        };
-        let mut chart = ChartBuilder::on(&plot)
-            .caption(title, ("sans-serif", 20))
-            .margin(16)
-            .x_label_area_size(44)
-            .y_label_area_size(70)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(|x| e(&x))?;
-        chart
-            .configure_mesh()
-            .x_desc(axis_title(r.objectives[0]))
-            .y_desc(axis_title(r.objectives[1]))
-            .draw()
-            .map_err(|x| e(&x))?;
-        let grey = RGBColor(170, 170, 170);
-        chart
-            .draw_series(
-                samples
-                    .iter()
-                    .filter(|p| inside(p))
-                    .map(|p| Circle::new((p[0], p[1]), 2, grey.filled())),
-            )
-            .map_err(|x| e(&x))?
-            .label(format!("feasible samples ({})", last.name))
-            .legend(move |(x, y)| Circle::new((x + 9, y), 2, grey.filled()));
-        let colour = |p: &[f64]| match third {
-            Some((lo, hi)) => scale_colour((p[2] - lo) / (hi - lo)),
-            None => BLUE,
-        };
-        chart
-            .draw_series(
-                front
-                    .iter()
-                    .map(|p| Circle::new((p[0], p[1]), 5, colour(p).filled())),
-            )
-            .map_err(|x| e(&x))?
-            .label(format!("verified Pareto front ({} designs)", front.len()))
-            .legend(|(x, y)| Circle::new((x + 9, y), 4, BLUE.filled()));
-        let units = [r.objectives[0].unit(), r.objectives[1].unit()];
-        for (name, colour) in [("radial", BLACK), ("spiral70", RGBColor(0, 140, 0))] {
-            let Some(p) = baseline(name) else { continue };
-            if inside(&p) {
-                chart
-                    .draw_series(std::iter::once(TriangleMarker::new(
-                        (p[0], p[1]),
-                        8,
-                        colour.filled(),
-                    )))
-                    .map_err(|x| e(&x))?
-                    .label(name)
-                    .legend(move |(x, y)| TriangleMarker::new((x + 9, y), 6, colour.filled()));
-                continue;
-            }
-            // An arrow from inside the window to its edge, in the baseline's direction.
-            let centre = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
-            let (dx, dy) = ((p[0] - centre.0) / (x1 - x0), (p[1] - centre.1) / (y1 - y0));
-            let reach = 0.47 / dx.abs().max(dy.abs()).max(1e-12);
-            let tip = (
-                centre.0 + dx * reach * (x1 - x0),
-                centre.1 + dy * reach * (y1 - y0),
-            );
-            let tail = (
-                centre.0 + dx * reach * 0.8 * (x1 - x0),
-                centre.1 + dy * reach * 0.8 * (y1 - y0),
-            );
-            chart
-                .draw_series(std::iter::once(PathElement::new(
-                    vec![tail, tip],
-                    colour.stroke_width(2),
-                )))
-                .map_err(|x| e(&x))?
-                .label(format!(
-                    "{name} at ({:.3} {}, {:.3} {}), outside: arrow",
-                    p[0], units[0], p[1], units[1]
-                ))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2))
-                });
-            chart
-                .draw_series(std::iter::once(TriangleMarker::new(
-                    tip,
-                    6,
-                    colour.filled(),
-                )))
-                .map_err(|x| e(&x))?;
-            chart
-                .draw_series(std::iter::once(Text::new(
-                    name.to_string(),
-                    tail,
-                    ("sans-serif", 14).into_font().color(&colour),
-                )))
-                .map_err(|x| e(&x))?;
-        }
-        if let Some(k) = &knee {
-            chart
-                .draw_series(std::iter::once(Circle::new(
-                    (k[0], k[1]),
-                    9,
-                    RED.stroke_width(3),
-                )))
-                .map_err(|x| e(&x))?
-                .label("knee")
-                .legend(|(x, y)| Circle::new((x + 9, y), 6, RED.stroke_width(2)));
-        }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(|x| e(&x))?;
-        if let Some((lo, hi)) = third {
-            let o = r.objectives[2];
-            let mut bar_chart = ChartBuilder::on(&bar)
-                .margin_top(60)
-                .margin_bottom(60)
-                .margin_right(8)
-                .y_label_area_size(60)
-                .caption(format!("{} [{}]", label(o), o.unit()), ("sans-serif", 14))
-                .build_cartesian_2d(0.0..1.0, lo..hi)
-                .map_err(|x| e(&x))?;
-            bar_chart
-                .configure_mesh()
-                .disable_x_mesh()
-                .disable_x_axis()
-                .y_labels(6)
-                .draw()
-                .map_err(|x| e(&x))?;
-            let steps = 64;
-            bar_chart
-                .draw_series((0..steps).map(|i| {
-                    let (a, b) = (i as f64 / steps as f64, (i + 1) as f64 / steps as f64);
-                    Rectangle::new(
-                        [(0.0, lo + a * (hi - lo)), (1.0, lo + b * (hi - lo))],
-                        scale_colour(a).filled(),
-                    )
-                }))
-                .map_err(|x| e(&x))?;
-        }
-        root.present().map_err(|x| e(&x))?;
-    }
-    Ok(out)
-}
-
-/// Total drag torque against speed of every comparison entry (paper Figure 12): the optimum
-/// thick, the presets in colour, the random feasible designs thin and grey.
-pub fn comparison_svg(entries: &[ComparisonEntry], title: &str) -> Result<String, String> {
-    let finite = |v: f64| if v.is_finite() { v } else { 0.0 };
-    let points = || entries.iter().flat_map(|c| c.curve.iter());
-    let x0 = points()
-        .map(|p| finite(p.speed_rpm))
-        .fold(f64::INFINITY, f64::min);
-    let x1 = points()
-        .map(|p| finite(p.speed_rpm))
-        .fold(f64::NEG_INFINITY, f64::max);
-    let (x0, x1) = if x0.is_finite() && x1 > x0 {
-        (x0, x1)
-    } else {
-        (0.0, 1.0)
-    };
-    let y1 = points()
-        .map(|p| finite(p.torque_total_nm))
-        .fold(0.0_f64, f64::max)
-        .max(1e-6)
-        * 1.08;
-    let mut out = String::new();
-    {
-        let e = |e: &dyn std::fmt::Display| e.to_string();
-        let root = SVGBackend::with_string(&mut out, (900, 560)).into_drawing_area();
-        root.fill(&WHITE).map_err(|x| e(&x))?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(title, ("sans-serif", 22))
-            .margin(16)
-            .x_label_area_size(44)
-            .y_label_area_size(64)
-            .build_cartesian_2d(x0..x1, 0.0..y1)
-            .map_err(|x| e(&x))?;
-        chart
-            .configure_mesh()
-            .x_desc("friction plate speed [rpm]")
-            .y_desc("total drag torque [N·m]")
-            .draw()
-            .map_err(|x| e(&x))?;
-        let mut random_labelled = false;
-        // Random designs first, so the optimum and the presets are drawn on top.
-        let order = entries
-            .iter()
-            .filter(|c| c.label.starts_with("random"))
-            .chain(entries.iter().filter(|c| !c.label.starts_with("random")));
-        for c in order {
-            let (color, width) = match c.label.as_str() {
-                "optimum" => (RED, 3),
-                "radial" => (BLACK, 2),
-                "spiral70" => (RGBColor(0, 140, 0), 2),
-                _ => (RGBColor(170, 170, 170), 1),
-            };
-            let series = chart
-                .draw_series(LineSeries::new(
-                    c.curve
-                        .iter()
-                        .map(|p| (finite(p.speed_rpm), finite(p.torque_total_nm))),
-                    color.stroke_width(width),
-                ))
-                .map_err(|x| e(&x))?;
-            let label = if c.label.starts_with("random") {
-                if random_labelled {
-                    continue;
-                }
-                random_labelled = true;
-                "random feasible designs".to_string()
-            } else {
-                c.label.clone()
-            };
-            series.label(label).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(width))
-            });
-        }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(|x| e(&x))?;
-        root.present().map_err(|x| e(&x))?;
-    }
-    Ok(out)
 }
 
 #[cfg(test)]
@@ -822,19 +484,5 @@ mod tests {
         assert!(cols.contains(&"surrogate_critical_rubbing_rpm"));
         assert!(cols.contains(&"relative_error_critical_rubbing_speed"));
         assert!(!pareto_csv_header(&objectives[..2]).contains("critical_rubbing_speed"));
-    }
-
-    #[test]
-    fn the_colour_scale_runs_from_dark_blue_to_yellow() {
-        assert_eq!(scale_colour(0.0), RGBColor(68, 1, 84));
-        assert_eq!(scale_colour(1.0), RGBColor(253, 231, 37));
-        assert_eq!(scale_colour(0.5), RGBColor(33, 145, 140));
-        assert_eq!(scale_colour(-1.0), scale_colour(0.0));
-    }
-
-    #[test]
-    fn an_empty_comparison_renders() {
-        let svg = comparison_svg(&[], "empty").unwrap();
-        assert!(svg.starts_with("<svg"));
     }
 }

@@ -343,6 +343,7 @@ pub fn optimize(
         mode: request.mode,
         seed: request.seed,
         objectives: request.objectives.clone(),
+        settings: request.settings,
         constraints: formulation.constraint_names(),
         rubbing_limits,
         base,

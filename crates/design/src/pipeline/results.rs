@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use wetclutch_optim::{GenerationRecord, Sensitivity, SurrogateQuality};
 
 use super::{Mode, Strategy};
-use crate::metrics::DesignMetrics;
+use crate::metrics::{DesignMetrics, ObjectiveSettings};
 use crate::objectives::Objective;
 use crate::variables::GrooveVector;
 
@@ -229,6 +229,8 @@ pub struct OptimizationResult {
     pub seed: u64,
     /// The optimised objectives, in order.
     pub objectives: Vec<Objective>,
+    /// The speeds the objectives were taken at.
+    pub settings: ObjectiveSettings,
     /// Names of the constraint violations, in order (geometry, model validity, rubbing).
     pub constraints: Vec<String>,
     pub rubbing_limits: RubbingLimitsReport,
