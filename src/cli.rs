@@ -6,7 +6,7 @@ pub mod optimize;
 use std::path::PathBuf;
 
 use crate::report::{csv::to_csv, SweepReport};
-use crate::spec::{parse_design_json, DesignSpec, FieldError, Preset, SpeedSpec};
+use crate::spec::{parse_design_json, DesignSpec, FieldError, Preset, SpeedFieldNames, SpeedSpec};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Format {
@@ -105,17 +105,19 @@ pub(crate) fn load_design(
 /// Runs the sweep and renders it.
 pub fn run_sweep(args: &SweepArgs) -> Result<String, CliError> {
     let (spec, source_name) = load_design(args.design.as_deref(), args.preset)?;
-    let speeds = SpeedSpec::from_parts(args.from_rpm, args.to_rpm, args.step_rpm, None);
+    let speeds = SpeedSpec::from_named_parts(
+        args.from_rpm,
+        args.to_rpm,
+        args.step_rpm,
+        None,
+        SpeedFieldNames::FLAGS,
+    );
     let design = spec.to_engine();
     let (design, speeds) = match (design, speeds) {
         (Ok(d), Ok(s)) => (d, s.speeds()),
         (d, s) => {
             let mut errors: Vec<FieldError> = d.err().unwrap_or_default();
-            // Speed flags are named as on the command line.
-            errors.extend(s.err().unwrap_or_default().into_iter().map(|e| FieldError {
-                field: format!("--{}", e.field.replace('_', "-")),
-                message: e.message.replace("from_rpm", "--from-rpm"),
-            }));
+            errors.extend(s.err().unwrap_or_default());
             return Err(CliError::Invalid {
                 source_name,
                 errors,

@@ -23,7 +23,7 @@ use crate::report::pareto::OptimizationSummary;
 use crate::spec::{DesignSpec, GroovesSpec, InitialProfileSpec, Preset, ProfileSpec};
 use crate::store::jobs::JobState;
 use crate::store::optimizations::{RunArtefact, StageArtefact, StageRow};
-use wetclutch_design::metrics::REPORT_GRID_STEP_RPM;
+use wetclutch_groove::metrics::REPORT_GRID_STEP_RPM;
 
 /// `POST /v1/optimizations`: a base design (inline, stored or preset; default: the reference
 /// design) whose grooves are optimised, and the pipeline settings. Every field is optional.

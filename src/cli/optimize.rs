@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-use wetclutch_design::{Objective, PipelineError, PipelineObserver};
+use wetclutch_groove::{Objective, PipelineError, PipelineObserver};
 
 use super::{CliError, Format};
 use crate::jobs::optimization::{
@@ -191,7 +191,7 @@ pub fn run_optimize(args: &OptimizeArgs) -> Result<String, CliError> {
     let observer = StderrProgress {
         last: Mutex::new((Instant::now(), String::new())),
     };
-    let result = wetclutch_design::optimize(&request, &observer).map_err(|e| match e {
+    let result = wetclutch_groove::optimize(&request, &observer).map_err(|e| match e {
         PipelineError::Invalid { .. } => invalid(vec![pipeline_field_error(&e)]),
         other => CliError::Engine(other.to_string()),
     })?;

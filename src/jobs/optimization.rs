@@ -1,5 +1,5 @@
 //! The `optimization` job kind: the groove optimisation of MODEL.md §7 run by
-//! `wetclutch_design::optimize`, with every artefact stored for audit.
+//! `wetclutch_groove::optimize`, with every artefact stored for audit.
 //!
 //! The request schema here is shared by `POST /v1/optimizations` and `wetclutch optimize`, so
 //! both validate the same way and name the same fields. The budget limits keep one job's cost
@@ -10,13 +10,13 @@ use futures::future::BoxFuture;
 use serde::{Deserialize, Serialize};
 use sqlx::SqliteConnection;
 use utoipa::ToSchema;
-use wetclutch_design::objectives::validate_objectives;
-use wetclutch_design::{
+use wetclutch_engine::groove::GrooveLimits;
+use wetclutch_engine::{Design, InitialProfile, SweepError};
+use wetclutch_groove::objectives::validate_objectives;
+use wetclutch_groove::{
     GrooveBounds, IslandSettings, LimitRequest, Mode, Objective, ObjectiveSettings,
     OptimizationRequest, PipelineError, PipelineObserver, Strategy, DEFAULT_OBJECTIVES,
 };
-use wetclutch_engine::groove::GrooveLimits;
-use wetclutch_engine::{Design, InitialProfile, SweepError};
 
 use super::{FieldErrorDto, JobError, JobExecutor, JobFailure, JobOutput, Progress};
 use crate::report::pareto::Artefacts;
@@ -535,7 +535,7 @@ impl OptimizationSettings {
             },
             seed: self.seed,
         };
-        wetclutch_design::validate(&request).map_err(|e| vec![pipeline_field_error(&e)])?;
+        wetclutch_groove::validate(&request).map_err(|e| vec![pipeline_field_error(&e)])?;
         Ok(request)
     }
 }
@@ -612,7 +612,7 @@ impl JobExecutor for OptimizationExecutor {
             .to_pipeline()
             .map_err(|errs| permanent("invalid optimisation request".into(), errs))?;
         progress.set_fraction(0.0, "starting");
-        match wetclutch_design::optimize(&pipeline, &ProgressObserver(progress)) {
+        match wetclutch_groove::optimize(&pipeline, &ProgressObserver(progress)) {
             Ok(result) => {
                 let artefacts = Artefacts::new(&result)
                     .map_err(|e| permanent(format!("rendering the artefacts: {e}"), vec![]))?;

@@ -4,14 +4,14 @@
 //!
 //! Everything is rendered once, when the job succeeds, and stored: a front can be audited and
 //! downloaded later exactly as it was computed, without re-running or re-rendering anything.
-//! JSON is serde's rendering of `wetclutch_design`'s types, as `wetclutch optimize` prints it;
+//! JSON is serde's rendering of `wetclutch_groove`'s types, as `wetclutch optimize` prints it;
 //! an infinite crowding distance (the ends of a front) becomes `null` there and `inf` in CSV.
 
 use std::fmt::Write;
 
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
-use wetclutch_design::{
+use wetclutch_groove::{
     DesignMetrics, Objective, OptimizationResult, ParetoDesign, Rejection, RubbingLimitsReport,
     StageResult, VerificationSummary, VARIABLE_NAMES,
 };

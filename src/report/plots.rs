@@ -7,7 +7,7 @@
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use wetclutch_design::{ComparisonEntry, DesignMetrics, Objective, OptimizationResult};
+use wetclutch_groove::{ComparisonEntry, DesignMetrics, Objective, OptimizationResult};
 
 use super::{PointRecord, SummaryRecord};
 

@@ -12,7 +12,7 @@ pub mod speeds;
 pub mod validate;
 
 pub use profile::InitialProfileSpec;
-pub use speeds::{SpeedRange, SpeedSpec};
+pub use speeds::{SpeedFieldNames, SpeedRange, SpeedSpec};
 pub use validate::FieldError;
 
 use serde::{Deserialize, Serialize};

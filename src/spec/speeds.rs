@@ -32,6 +32,32 @@ pub enum SpeedSpec {
     List(Vec<f64>),
 }
 
+/// How the speed fields are called where they come from, for errors that name them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SpeedFieldNames {
+    pub from: &'static str,
+    pub to: &'static str,
+    pub step: &'static str,
+    pub list: &'static str,
+}
+
+impl SpeedFieldNames {
+    /// The request's fields.
+    pub const REQUEST: SpeedFieldNames = SpeedFieldNames {
+        from: "from_rpm",
+        to: "to_rpm",
+        step: "step_rpm",
+        list: "speeds_rpm",
+    };
+    /// The command line's flags.
+    pub const FLAGS: SpeedFieldNames = SpeedFieldNames {
+        from: "--from-rpm",
+        to: "--to-rpm",
+        step: "--step-rpm",
+        list: "--speeds-rpm",
+    };
+}
+
 impl SpeedSpec {
     /// Builds the speed spec from the optional request fields (names as in the request), and
     /// checks it: finite, positive, at most 100 000 rpm, at most 10 000 points, no duplicates.
@@ -41,41 +67,58 @@ impl SpeedSpec {
         step_rpm: Option<f64>,
         speeds_rpm: Option<&[f64]>,
     ) -> Result<SpeedSpec, Vec<FieldError>> {
+        Self::from_named_parts(
+            from_rpm,
+            to_rpm,
+            step_rpm,
+            speeds_rpm,
+            SpeedFieldNames::REQUEST,
+        )
+    }
+
+    /// [`Self::from_parts`] with errors that name the fields as `names` does.
+    pub fn from_named_parts(
+        from_rpm: Option<f64>,
+        to_rpm: Option<f64>,
+        step_rpm: Option<f64>,
+        speeds_rpm: Option<&[f64]>,
+        names: SpeedFieldNames,
+    ) -> Result<SpeedSpec, Vec<FieldError>> {
+        let n = names;
         let mut e = Errors::default();
         let any_range = from_rpm.is_some() || to_rpm.is_some() || step_rpm.is_some();
         if let Some(list) = speeds_rpm {
             if any_range {
-                for (name, v) in [
-                    ("from_rpm", from_rpm),
-                    ("to_rpm", to_rpm),
-                    ("step_rpm", step_rpm),
-                ] {
+                for (name, v) in [(n.from, from_rpm), (n.to, to_rpm), (n.step, step_rpm)] {
                     if v.is_some() {
                         e.push(
                             name,
-                            "give either speeds_rpm or from_rpm/to_rpm/step_rpm, not both",
+                            format!(
+                                "give either {} or {}/{}/{}, not both",
+                                n.list, n.from, n.to, n.step
+                            ),
                         );
                     }
                 }
                 return Err(e.0);
             }
             if list.is_empty() {
-                e.push("speeds_rpm", "must not be empty");
+                e.push(n.list, "must not be empty");
             } else if list.len() > MAX_SPEED_POINTS {
                 e.push(
-                    "speeds_rpm",
+                    n.list,
                     format!("at most {MAX_SPEED_POINTS} speeds, got {}", list.len()),
                 );
             } else {
                 for (i, &v) in list.iter().enumerate() {
-                    e.number(&format!("speeds_rpm[{i}]"), v, 0.0, true, MAX_SPEED_RPM);
+                    e.number(&format!("{}[{i}]", n.list), v, 0.0, true, MAX_SPEED_RPM);
                 }
                 if e.0.is_empty() {
                     let mut sorted: Vec<(f64, usize)> = list.iter().copied().zip(0..).collect();
                     sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
                     if let Some(w) = sorted.windows(2).find(|w| w[0].0 == w[1].0) {
                         e.push(
-                            format!("speeds_rpm[{}]", w[0].1.max(w[1].1)),
+                            format!("{}[{}]", n.list, w[0].1.max(w[1].1)),
                             "duplicate speed",
                         );
                     }
@@ -92,17 +135,17 @@ impl SpeedSpec {
             to_rpm: to_rpm.unwrap_or(DEFAULT_RANGE.to_rpm),
             step_rpm: step_rpm.unwrap_or(DEFAULT_RANGE.step_rpm),
         };
-        let from_ok = e.number("from_rpm", r.from_rpm, 0.0, true, MAX_SPEED_RPM);
-        let to_ok = e.number("to_rpm", r.to_rpm, 0.0, true, MAX_SPEED_RPM);
-        let step_ok = e.number("step_rpm", r.step_rpm, 0.0, true, MAX_SPEED_RPM);
+        let from_ok = e.number(n.from, r.from_rpm, 0.0, true, MAX_SPEED_RPM);
+        let to_ok = e.number(n.to, r.to_rpm, 0.0, true, MAX_SPEED_RPM);
+        let step_ok = e.number(n.step, r.step_rpm, 0.0, true, MAX_SPEED_RPM);
         if from_ok && to_ok && r.to_rpm < r.from_rpm {
-            e.push("to_rpm", "must not be less than from_rpm");
+            e.push(n.to, format!("must not be less than {}", n.from));
         }
         if e.0.is_empty() && from_ok && to_ok && step_ok {
             let n = range_len(&r);
             if n > MAX_SPEED_POINTS as f64 {
                 e.push(
-                    "step_rpm",
+                    names.step,
                     format!("the range has {n} points; at most {MAX_SPEED_POINTS} are allowed"),
                 );
             }

@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use serde_json::{json, Value};
 use wetclutch::report::pareto::pareto_csv_header;
-use wetclutch_design::DEFAULT_OBJECTIVES;
+use wetclutch_groove::DEFAULT_OBJECTIVES;
 
 use crate::helpers::{spawn_app, TestApp};
 
@@ -171,7 +171,7 @@ async fn a_small_optimisation_completes_and_every_artefact_agrees() {
     assert_eq!(final_front.len() as u64, stages[1]["front_size"]);
     assert_eq!(pstages[1]["knee"], knee_index as u64);
     let knee_entry = &final_front[knee_index];
-    let names = wetclutch_design::VARIABLE_NAMES;
+    let names = wetclutch_groove::VARIABLE_NAMES;
     for (k, name) in names.iter().enumerate() {
         assert_eq!(
             knee_entry["variables"][k], knee["variables"][name],

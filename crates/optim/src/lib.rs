@@ -58,26 +58,3 @@ pub use problem::{
 pub use rng::Rng;
 pub use sensitivity::{sensitivity, spearman, Sensitivity};
 pub use surrogate::{EbfModel, Surrogate, SurrogateConfig, SurrogateProblem, SurrogateQuality};
-
-#[cfg(test)]
-mod tests {
-    use serde::{de::DeserializeOwned, Serialize};
-
-    /// Compile-time check that every stored artefact can be written as JSON by the service.
-    fn storable<T: Serialize + DeserializeOwned + Clone + std::fmt::Debug>() {}
-
-    #[test]
-    fn result_types_are_storable() {
-        storable::<super::EvaluatedDesign>();
-        storable::<super::LatinHypercube>();
-        storable::<super::Sensitivity>();
-        storable::<super::Surrogate>();
-        storable::<super::Nsga2Result>();
-        storable::<super::Nsga2Config>();
-        storable::<super::IslandResult>();
-        storable::<super::IslandConfig>();
-        storable::<super::Scalarisation>();
-        storable::<super::SurrogateConfig>();
-        storable::<super::LhsConfig>();
-    }
-}

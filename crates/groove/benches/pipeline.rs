@@ -1,11 +1,11 @@
-//! `cargo bench -p wetclutch-design`: wall time of the optimisation pipeline of MODEL.md §7 on
+//! `cargo bench -p wetclutch-groove`: wall time of the optimisation pipeline of MODEL.md §7 on
 //! the reference design, end to end: the default surrogate run (sequential, 150 samples,
 //! population 100, 200 generations, verification of every front design) and a direct run
 //! (population 64, 50 generations). Each configuration runs `BENCH_RUNS` times (default 1;
 //! a run takes minutes on two cores) and the median is printed, with the figures of the knee.
 
 use std::time::{Duration, Instant};
-use wetclutch_design::{optimize, Mode, OptimizationRequest, OptimizationResult, Strategy};
+use wetclutch_groove::{optimize, Mode, OptimizationRequest, OptimizationResult, Strategy};
 
 fn median(mut d: Vec<Duration>) -> Duration {
     d.sort();

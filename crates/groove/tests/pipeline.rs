@@ -3,11 +3,11 @@
 //! direct mode, cancellation and request validation.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use wetclutch_design::{
+use wetclutch_engine::{Design, ModelOptions};
+use wetclutch_groove::{
     optimize, LimitRequest, LimitSource, Mode, Objective, OptimizationRequest, OptimizationResult,
     PipelineError, PipelineObserver, Rejection, Strategy,
 };
-use wetclutch_engine::{Design, ModelOptions};
 use wetclutch_optim::dominates;
 
 /// The reference design with a coarser grid and fewer revolutions, so a run takes seconds.
@@ -290,7 +290,7 @@ fn direct_mode_runs_nsga_on_the_true_model() {
     let request = OptimizationRequest {
         population: 8,
         generations: 4,
-        bounds: wetclutch_design::GrooveBounds {
+        bounds: wetclutch_groove::GrooveBounds {
             offset_deg: [-8.0, 8.0],
             ..Default::default()
         },
@@ -361,7 +361,7 @@ fn bad_requests_name_the_field() {
         ),
         (
             OptimizationRequest {
-                bounds: wetclutch_design::GrooveBounds {
+                bounds: wetclutch_groove::GrooveBounds {
                     groove_depth_mm: [0.8, 0.2],
                     ..Default::default()
                 },
