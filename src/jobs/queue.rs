@@ -2,7 +2,7 @@
 //!
 //! - **Claim**: one atomic `UPDATE … WHERE seq = (SELECT … LIMIT 1) RETURNING`, which moves the
 //!   oldest highest-priority queued job of a kind this worker can run to `running`, increments
-//!   `attempt` and sets the lease.
+//!   `attempt` and sets the lease, committed with the attempt's audit row in one transaction.
 //! - **Heartbeat**: while the job runs its lease is extended and its progress persisted; the
 //!   same statement reads `cancel_requested`. A heartbeat that matches no row means the lease
 //!   was lost (reaped), and the worker abandons the run.
@@ -10,11 +10,16 @@
 //!   a worker that lost its lease can never overwrite the verdict of a later attempt. Results
 //!   are written in the same transaction as `succeeded`.
 //! - **Reaper**: expired leases go back to the queue until `max_attempts` is reached, then fail.
+//!
+//! Every transition reports its commit's outcome (the rule of [`crate::store::writes`]): a
+//! claim or heartbeat that was not committed must never look like one that was, or two workers
+//! could believe they own one job.
 
 use serde_json::json;
-use sqlx::Row;
+use sqlx::{Connection, Row, SqliteConnection};
 
 use super::{JobError, JobOutput};
+use crate::store::writes::{returning, returning_at_most_one};
 use crate::store::{now_ms, Store, StoreResult, NOW};
 
 /// The lease predicate of every write a worker makes to its running job: the row must still be
@@ -41,22 +46,39 @@ pub async fn claim(
     owner: &str,
     lease_ms: i64,
 ) -> StoreResult<Option<Claimed>> {
+    let mut conn = store.write_connection().await?;
+    let outcome = claim_next(&mut conn, kinds, owner, lease_ms).await;
+    conn.settle(outcome)
+}
+
+async fn claim_next(
+    conn: &mut SqliteConnection,
+    kinds: &[&str],
+    owner: &str,
+    lease_ms: i64,
+) -> StoreResult<Option<Claimed>> {
     let kinds_json = serde_json::to_string(kinds).unwrap_or_else(|_| "[]".into());
-    let row = sqlx::query(&format!(
-        "UPDATE jobs SET state = 'running', attempt = attempt + 1, lease_owner = ?, lease_until = ?, \
-                started_at = COALESCE(started_at, {NOW}), updated_at = {NOW}, progress = 0, \
-                progress_message = 'started', error = NULL \
-         WHERE seq = (SELECT seq FROM jobs WHERE state = 'queued' AND kind IN (SELECT value FROM json_each(?)) \
-                      ORDER BY priority DESC, seq LIMIT 1) \
-           AND state = 'queued' \
-         RETURNING id, kind, request, attempt, max_attempts, request_id"
-    ))
-    .bind(owner)
-    .bind(now_ms() + lease_ms)
-    .bind(kinds_json)
-    .fetch_optional(store.writer())
+    let mut tx = conn.begin().await?;
+    let row = returning_at_most_one(
+        sqlx::query(&format!(
+            "UPDATE jobs SET state = 'running', attempt = attempt + 1, lease_owner = ?, lease_until = ?, \
+                    started_at = COALESCE(started_at, {NOW}), updated_at = {NOW}, progress = 0, \
+                    progress_message = 'started', error = NULL \
+             WHERE seq = (SELECT seq FROM jobs WHERE state = 'queued' AND kind IN (SELECT value FROM json_each(?)) \
+                          ORDER BY priority DESC, seq LIMIT 1) \
+               AND state = 'queued' \
+             RETURNING id, kind, request, attempt, max_attempts, request_id"
+        ))
+        .bind(owner)
+        .bind(now_ms() + lease_ms)
+        .bind(kinds_json),
+        &mut *tx,
+    )
     .await?;
-    let Some(row) = row else { return Ok(None) };
+    let Some(row) = row else {
+        tx.rollback().await?;
+        return Ok(None);
+    };
     let claimed = Claimed {
         id: row.try_get("id")?,
         kind: row.try_get("kind")?,
@@ -74,8 +96,9 @@ pub async fn claim(
     .bind(&claimed.id)
     .bind(claimed.attempt)
     .bind(owner)
-    .execute(store.writer())
+    .execute(&mut *tx)
     .await?;
+    tx.commit().await?;
     Ok(Some(claimed))
 }
 
@@ -96,18 +119,21 @@ pub async fn heartbeat(
     fraction: f64,
     message: &str,
 ) -> StoreResult<Beat> {
-    let row = sqlx::query(&format!(
-        "UPDATE jobs SET lease_until = ?, progress = ?, progress_message = ?, updated_at = {NOW} \
-         WHERE {HELD} RETURNING cancel_requested"
-    ))
-    .bind(now_ms() + lease_ms)
-    .bind(fraction)
-    .bind(message)
-    .bind(&job.id)
-    .bind(&job.owner)
-    .bind(job.attempt)
-    .fetch_optional(store.writer())
-    .await?;
+    let row = store
+        .observed(returning_at_most_one(
+            sqlx::query(&format!(
+                "UPDATE jobs SET lease_until = ?, progress = ?, progress_message = ?, updated_at = {NOW} \
+                 WHERE {HELD} RETURNING cancel_requested"
+            ))
+            .bind(now_ms() + lease_ms)
+            .bind(fraction)
+            .bind(message)
+            .bind(&job.id)
+            .bind(&job.owner)
+            .bind(job.attempt),
+            store.writer(),
+        ))
+        .await?;
     Ok(match row {
         Some(r) => Beat::Held {
             cancel: r.try_get::<i64, _>("cancel_requested")? != 0,
@@ -137,7 +163,17 @@ async fn finish_attempt(
 /// Marks the job succeeded and writes its results, in one transaction. Returns false (and
 /// writes nothing) if this worker no longer holds the lease.
 pub async fn succeed(store: &Store, job: &Claimed, output: &dyn JobOutput) -> StoreResult<bool> {
-    let mut tx = store.writer().begin().await?;
+    let mut conn = store.write_connection().await?;
+    let outcome = commit_success(&mut conn, job, output).await;
+    conn.settle(outcome)
+}
+
+async fn commit_success(
+    conn: &mut SqliteConnection,
+    job: &Claimed,
+    output: &dyn JobOutput,
+) -> StoreResult<bool> {
+    let mut tx = conn.begin().await?;
     let updated = sqlx::query(&format!(
         "UPDATE jobs SET state = 'succeeded', progress = 1, progress_message = 'done', lease_owner = NULL, \
                 lease_until = NULL, error = NULL, finished_at = {NOW}, updated_at = {NOW} \
@@ -167,10 +203,22 @@ async fn end(
     message: &str,
     error: Option<&JobError>,
 ) -> StoreResult<bool> {
+    let mut conn = store.write_connection().await?;
+    let outcome = commit_end(&mut conn, job, state, message, error).await;
+    conn.settle(outcome)
+}
+
+async fn commit_end(
+    conn: &mut SqliteConnection,
+    job: &Claimed,
+    state: &str,
+    message: &str,
+    error: Option<&JobError>,
+) -> StoreResult<bool> {
     let error_json = error.map(|e| {
         serde_json::to_string(e).unwrap_or_else(|_| json!({"message": e.message}).to_string())
     });
-    let mut tx = store.writer().begin().await?;
+    let mut tx = conn.begin().await?;
     let updated = sqlx::query(&format!(
         "UPDATE jobs SET state = ?, progress_message = ?, error = ?, lease_owner = NULL, lease_until = NULL, \
                 finished_at = {NOW}, updated_at = {NOW} \
@@ -209,7 +257,17 @@ pub async fn retry_or_fail(store: &Store, job: &Claimed, message: &str) -> Store
         };
         return fail(store, job, &err).await;
     }
-    let mut tx = store.writer().begin().await?;
+    let mut conn = store.write_connection().await?;
+    let outcome = commit_requeue(&mut conn, job, message).await;
+    conn.settle(outcome)
+}
+
+async fn commit_requeue(
+    conn: &mut SqliteConnection,
+    job: &Claimed,
+    message: &str,
+) -> StoreResult<bool> {
+    let mut tx = conn.begin().await?;
     let updated = sqlx::query(&format!(
         "UPDATE jobs SET state = 'queued', progress = 0, progress_message = ?, lease_owner = NULL, lease_until = NULL, \
                 updated_at = {NOW} \
@@ -231,7 +289,13 @@ pub async fn retry_or_fail(store: &Store, job: &Claimed, message: &str) -> Store
 
 /// Gives an unfinished job back to the queue without counting the attempt (graceful shutdown).
 pub async fn release(store: &Store, job: &Claimed) -> StoreResult<bool> {
-    let mut tx = store.writer().begin().await?;
+    let mut conn = store.write_connection().await?;
+    let outcome = commit_release(&mut conn, job).await;
+    conn.settle(outcome)
+}
+
+async fn commit_release(conn: &mut SqliteConnection, job: &Claimed) -> StoreResult<bool> {
+    let mut tx = conn.begin().await?;
     let updated = sqlx::query(&format!(
         "UPDATE jobs SET state = CASE WHEN cancel_requested = 1 THEN 'cancelled' ELSE 'queued' END, \
                 finished_at = CASE WHEN cancel_requested = 1 THEN {NOW} ELSE NULL END, \
@@ -255,9 +319,16 @@ pub async fn release(store: &Store, job: &Claimed) -> StoreResult<bool> {
 /// Requeues (or fails, after `max_attempts`; or cancels, if asked) every running job whose
 /// lease has expired. Returns how many jobs it touched.
 pub async fn reap(store: &Store) -> StoreResult<u64> {
+    let mut conn = store.write_connection().await?;
+    let outcome = commit_reap(&mut conn).await;
+    conn.settle(outcome)
+}
+
+async fn commit_reap(conn: &mut SqliteConnection) -> StoreResult<u64> {
     let now = now_ms();
-    let mut tx = store.writer().begin().await?;
-    let rows = sqlx::query(&format!(
+    let mut tx = conn.begin().await?;
+    let rows = returning(
+        sqlx::query(&format!(
         "UPDATE jobs SET \
             state = CASE WHEN cancel_requested = 1 THEN 'cancelled' \
                          WHEN attempt >= max_attempts THEN 'failed' ELSE 'queued' END, \
@@ -273,8 +344,9 @@ pub async fn reap(store: &Store) -> StoreResult<u64> {
          WHERE state = 'running' AND lease_until < ? \
          RETURNING id, attempt"
     ))
-    .bind(now)
-    .fetch_all(&mut *tx)
+    .bind(now),
+        &mut *tx,
+    )
     .await?;
     for r in &rows {
         let id: String = r.try_get("id")?;

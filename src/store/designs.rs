@@ -2,6 +2,7 @@
 
 use sqlx::Row;
 
+use super::writes::returning_at_most_one;
 use super::{Store, StoreError, StoreResult, NOW};
 use crate::spec::DesignSpec;
 
@@ -34,14 +35,18 @@ impl Store {
     ) -> StoreResult<DesignRow> {
         let id = uuid::Uuid::now_v7().to_string();
         let spec = serde_json::to_string(design).map_err(|e| StoreError::Corrupt(e.to_string()))?;
-        let row = sqlx::query(&format!(
-            "INSERT INTO designs (id, name, spec, created_at) VALUES (?, ?, ?, {NOW}) RETURNING *"
-        ))
-        .bind(&id)
-        .bind(name)
-        .bind(spec)
-        .fetch_one(self.writer())
-        .await?;
+        let row = self
+            .observed(returning_at_most_one(
+                sqlx::query(&format!(
+                    "INSERT INTO designs (id, name, spec, created_at) VALUES (?, ?, ?, {NOW}) RETURNING *"
+                ))
+                .bind(&id)
+                .bind(name)
+                .bind(spec),
+                self.writer(),
+            ))
+            .await?
+            .ok_or_else(|| StoreError::Corrupt("an insert returned no row".into()))?;
         from_row(&row)
     }
 

@@ -3,9 +3,10 @@
 //! `crate::jobs::queue`; this module holds creation, lookup, listing and cancellation.
 
 use serde::{Deserialize, Serialize};
-use sqlx::Row;
+use sqlx::{Connection, Row, SqliteConnection};
 use utoipa::ToSchema;
 
+use super::writes::returning_at_most_one;
 use super::{Store, StoreError, StoreResult, NOW};
 
 /// Lifecycle state of a job.
@@ -52,7 +53,7 @@ impl JobState {
 }
 
 /// A job as stored, without its request body.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct JobRow {
     pub seq: i64,
     pub id: String,
@@ -152,22 +153,28 @@ pub struct JobFilter<'a> {
 
 impl Store {
     pub async fn enqueue(&self, job: &NewJob<'_>) -> StoreResult<Enqueued> {
+        self.observed(self.insert_job(job)).await
+    }
+
+    async fn insert_job(&self, job: &NewJob<'_>) -> StoreResult<Enqueued> {
         let id = uuid::Uuid::now_v7().to_string();
-        let row = sqlx::query(&format!(
-            "INSERT INTO jobs (id, kind, state, priority, request, design_id, max_attempts, idempotency_key, \
-                               created_at, updated_at, progress_message, request_id) \
-             VALUES (?, ?, 'queued', ?, ?, ?, ?, ?, {NOW}, {NOW}, 'queued', ?) \
-             ON CONFLICT (idempotency_key) DO NOTHING RETURNING {JOB_COLUMNS}"
-        ))
-        .bind(&id)
-        .bind(job.kind)
-        .bind(job.priority)
-        .bind(job.request)
-        .bind(job.design_id)
-        .bind(job.max_attempts)
-        .bind(job.idempotency_key)
-        .bind(REQUEST_ID.try_with(String::clone).ok())
-        .fetch_optional(self.writer())
+        let row = returning_at_most_one(
+            sqlx::query(&format!(
+                "INSERT INTO jobs (id, kind, state, priority, request, design_id, max_attempts, idempotency_key, \
+                                   created_at, updated_at, progress_message, request_id) \
+                 VALUES (?, ?, 'queued', ?, ?, ?, ?, ?, {NOW}, {NOW}, 'queued', ?) \
+                 ON CONFLICT (idempotency_key) DO NOTHING RETURNING {JOB_COLUMNS}"
+            ))
+            .bind(&id)
+            .bind(job.kind)
+            .bind(job.priority)
+            .bind(job.request)
+            .bind(job.design_id)
+            .bind(job.max_attempts)
+            .bind(job.idempotency_key)
+            .bind(REQUEST_ID.try_with(String::clone).ok()),
+            self.writer(),
+        )
         .await?;
         if let Some(row) = row {
             return Ok(Enqueued::Created(job_from_row(&row)?));
@@ -225,37 +232,56 @@ impl Store {
 
     /// Cancels a queued job at once, or flags a running one for cooperative cancellation.
     pub async fn cancel_job(&self, id: &str) -> StoreResult<CancelOutcome> {
-        let queued = sqlx::query(&format!(
-            "UPDATE jobs SET state = 'cancelled', cancel_requested = 1, finished_at = {NOW}, updated_at = {NOW}, \
-                    progress_message = 'cancelled before it started' \
-             WHERE id = ? AND state = 'queued' RETURNING {JOB_COLUMNS}"
-        ))
-        .bind(id)
-        .fetch_optional(self.writer())
-        .await?;
-        if let Some(row) = queued {
-            return Ok(CancelOutcome::Cancelled(job_from_row(&row)?));
-        }
-        let running = sqlx::query(&format!(
-            "UPDATE jobs SET cancel_requested = 1, updated_at = {NOW} \
-             WHERE id = ? AND state = 'running' RETURNING {JOB_COLUMNS}"
-        ))
-        .bind(id)
-        .fetch_optional(self.writer())
-        .await?;
-        if let Some(row) = running {
-            return Ok(CancelOutcome::Requested(job_from_row(&row)?));
-        }
-        let row = sqlx::query(&format!("SELECT {JOB_COLUMNS} FROM jobs WHERE id = ?"))
-            .bind(id)
-            .fetch_optional(self.writer())
-            .await?;
-        Ok(match row {
-            Some(row) => CancelOutcome::AlreadyFinished(job_from_row(&row)?),
-            None => CancelOutcome::NotFound,
-        })
+        let mut conn = self.write_connection().await?;
+        let outcome = cancel(&mut conn, id).await;
+        conn.settle(outcome)
     }
+}
 
+/// One transaction, so the outcome reported is the one committed.
+async fn cancel(conn: &mut SqliteConnection, id: &str) -> StoreResult<CancelOutcome> {
+    let mut tx = conn.begin().await?;
+    let queued = returning_at_most_one(
+            sqlx::query(&format!(
+                "UPDATE jobs SET state = 'cancelled', cancel_requested = 1, finished_at = {NOW}, updated_at = {NOW}, \
+                        progress_message = 'cancelled before it started' \
+                 WHERE id = ? AND state = 'queued' RETURNING {JOB_COLUMNS}"
+            ))
+            .bind(id),
+            &mut *tx,
+        )
+        .await?;
+    let outcome = if let Some(row) = queued {
+        CancelOutcome::Cancelled(job_from_row(&row)?)
+    } else {
+        let running = returning_at_most_one(
+            sqlx::query(&format!(
+                "UPDATE jobs SET cancel_requested = 1, updated_at = {NOW} \
+                     WHERE id = ? AND state = 'running' RETURNING {JOB_COLUMNS}"
+            ))
+            .bind(id),
+            &mut *tx,
+        )
+        .await?;
+        match running {
+            Some(row) => CancelOutcome::Requested(job_from_row(&row)?),
+            None => {
+                let row = sqlx::query(&format!("SELECT {JOB_COLUMNS} FROM jobs WHERE id = ?"))
+                    .bind(id)
+                    .fetch_optional(&mut *tx)
+                    .await?;
+                match row {
+                    Some(row) => CancelOutcome::AlreadyFinished(job_from_row(&row)?),
+                    None => CancelOutcome::NotFound,
+                }
+            }
+        }
+    };
+    tx.commit().await?;
+    Ok(outcome)
+}
+
+impl Store {
     /// Number of jobs per state.
     pub async fn count_jobs_by_state(&self) -> StoreResult<Vec<(String, i64)>> {
         let rows = sqlx::query("SELECT state, COUNT(*) AS n FROM jobs GROUP BY state")

@@ -57,27 +57,35 @@ impl Store {
         let cutoff = format!("-{retain_days} days");
         let mut pruned = Pruned::default();
         loop {
-            let n = sqlx::query(
-                "DELETE FROM jobs WHERE seq IN ( \
-                    SELECT seq FROM jobs j \
-                    WHERE j.state IN ('succeeded', 'failed', 'cancelled') \
-                      AND j.finished_at IS NOT NULL \
-                      AND j.finished_at < strftime('%Y-%m-%dT%H:%M:%fZ', 'now', ?) \
-                      AND NOT EXISTS (SELECT 1 FROM designs d \
-                                      WHERE d.name LIKE 'optimisation ' || j.id || ' front design %') \
-                    LIMIT 500)",
-            )
-            .bind(&cutoff)
-            .execute(self.writer())
-            .await?
-            .rows_affected();
+            let n = self.observed(self.prune_batch(&cutoff)).await?;
             pruned.jobs += n;
-            if n < 500 {
+            if n < PRUNE_BATCH {
                 return Ok(pruned);
             }
         }
     }
+
+    /// Deletes up to [`PRUNE_BATCH`] prunable jobs finished before `now + cutoff`.
+    async fn prune_batch(&self, cutoff: &str) -> StoreResult<u64> {
+        Ok(sqlx::query(
+            "DELETE FROM jobs WHERE seq IN ( \
+                SELECT seq FROM jobs j \
+                WHERE j.state IN ('succeeded', 'failed', 'cancelled') \
+                  AND j.finished_at IS NOT NULL \
+                  AND j.finished_at < strftime('%Y-%m-%dT%H:%M:%fZ', 'now', ?) \
+                  AND NOT EXISTS (SELECT 1 FROM designs d \
+                                  WHERE d.name LIKE 'optimisation ' || j.id || ' front design %') \
+                LIMIT 500)",
+        )
+        .bind(cutoff)
+        .execute(self.writer())
+        .await?
+        .rows_affected())
+    }
 }
+
+/// Jobs one pruning statement deletes at most (the `LIMIT` above).
+const PRUNE_BATCH: u64 = 500;
 
 /// Versions of the migrations compiled into this binary.
 fn known_versions() -> Vec<i64> {

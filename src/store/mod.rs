@@ -3,19 +3,28 @@
 //! The database runs in WAL mode with foreign keys on and a busy timeout. All writes go through
 //! one single-connection pool, so the service's own writers never contend for SQLite's lock;
 //! reads use a separate pool that WAL lets run alongside the writer.
+//!
+//! Every write reports its commit's outcome (see [`writes`] for the rule and why), and goes
+//! through [`Store::observed`], which counts the failures by kind for `/metrics`.
 
 pub mod designs;
 pub mod jobs;
 pub mod maintenance;
 pub mod optimizations;
 pub mod sweeps;
+pub mod writes;
 
+use std::future::Future;
 use std::str::FromStr;
+use std::sync::Arc;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use sqlx::sqlite::{
     SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions, SqliteSynchronous,
 };
+
+use writes::WriteHealth;
+pub use writes::{Writability, WriteConnection, WriteFailureKind};
 
 /// Current time as RFC 3339 UTC with milliseconds, computed by SQLite.
 pub(crate) const NOW: &str = "strftime('%Y-%m-%dT%H:%M:%fZ','now')";
@@ -44,18 +53,8 @@ pub enum StoreError {
 impl StoreError {
     /// The database is busy, locked, full or unreachable: a temporary condition (503), not a bug.
     pub fn is_unavailable(&self) -> bool {
-        match self {
-            StoreError::Sqlx(
-                sqlx::Error::PoolTimedOut | sqlx::Error::PoolClosed | sqlx::Error::Io(_),
-            ) => true,
-            StoreError::Sqlx(sqlx::Error::Database(db)) => {
-                let code = db.code().map(|c| c.to_string()).unwrap_or_default();
-                // SQLITE_BUSY (5), SQLITE_LOCKED (6), SQLITE_NOMEM (7), SQLITE_IOERR (10), SQLITE_FULL (13)
-                let primary = code.parse::<i32>().map(|c| c & 0xff).unwrap_or(-1);
-                matches!(primary, 5 | 6 | 7 | 10 | 13)
-            }
-            _ => false,
-        }
+        WriteFailureKind::of(self).is_some()
+            || matches!(self, StoreError::Sqlx(sqlx::Error::PoolClosed))
     }
 
     /// A UNIQUE constraint failed.
@@ -66,11 +65,26 @@ impl StoreError {
 
 pub type StoreResult<T> = Result<T, StoreError>;
 
+/// The write of [`Store::probe_write`].
+async fn rewrite_user_version(conn: &mut sqlx::SqliteConnection) -> StoreResult<()> {
+    use sqlx::Connection;
+    let mut tx = conn.begin().await?;
+    let version: i64 = sqlx::query_scalar("PRAGMA user_version")
+        .fetch_one(&mut *tx)
+        .await?;
+    sqlx::query(&format!("PRAGMA user_version = {version}"))
+        .execute(&mut *tx)
+        .await?;
+    tx.commit().await?;
+    Ok(())
+}
+
 /// Handle to the database: one writer pool and one reader pool on the same file.
 #[derive(Clone, Debug)]
 pub struct Store {
     write: SqlitePool,
     read: SqlitePool,
+    writes: Arc<WriteHealth>,
 }
 
 impl Store {
@@ -95,7 +109,11 @@ impl Store {
             .acquire_timeout(Duration::from_secs(10))
             .connect_with(base.read_only(true))
             .await?;
-        Ok(Store { write, read })
+        Ok(Store {
+            write,
+            read,
+            writes: Arc::default(),
+        })
     }
 
     /// The pool every write goes through.
@@ -108,10 +126,63 @@ impl Store {
         &self.read
     }
 
-    /// Readiness: the database answers a query.
+    /// The database answers a query.
     pub async fn ping(&self) -> StoreResult<()> {
         sqlx::query("SELECT 1").execute(&self.read).await?;
         Ok(())
+    }
+
+    /// Awaits a write of the service and counts its failure, if any, by kind.
+    pub async fn observed<T>(&self, write: impl Future<Output = StoreResult<T>>) -> StoreResult<T> {
+        let outcome = write.await;
+        if let Err(e) = &outcome {
+            self.writes.record(e);
+        }
+        outcome
+    }
+
+    /// The writer connection for one transaction (see [`WriteConnection`]).
+    pub async fn write_connection(&self) -> StoreResult<WriteConnection> {
+        let conn = self
+            .observed(async { Ok(self.write.acquire().await?) })
+            .await?;
+        Ok(WriteConnection::new(conn, self.writes.clone()))
+    }
+
+    /// Failed writes of `kind` since the store was opened.
+    pub fn write_failures(&self, kind: WriteFailureKind) -> u64 {
+        self.writes.failures(kind)
+    }
+
+    /// Can the database take a write now? A real write, reused for [`writes::PROBE_REUSE`].
+    pub async fn writability(&self) -> Writability {
+        self.writes
+            .probed(async {
+                match tokio::time::timeout(writes::PROBE_TIMEOUT, self.probe_write()).await {
+                    Ok(Ok(())) => Writability::Writable,
+                    Ok(Err(e)) => Writability::Refused {
+                        kind: WriteFailureKind::of(&e),
+                        detail: e.to_string(),
+                    },
+                    Err(_) => Writability::Refused {
+                        kind: Some(WriteFailureKind::Busy),
+                        detail: format!(
+                            "the writer was not free within {} s",
+                            writes::PROBE_TIMEOUT.as_secs_f64()
+                        ),
+                    },
+                }
+            })
+            .await
+    }
+
+    /// Commits a transaction that rewrites the database header's `user_version` with its own
+    /// value: the content does not change, but the page is appended to the write-ahead log
+    /// like any other write's, so the probe fails exactly when real writes would.
+    async fn probe_write(&self) -> StoreResult<()> {
+        let mut conn = WriteConnection::new(self.write.acquire().await?, self.writes.clone());
+        let outcome = rewrite_user_version(&mut conn).await;
+        conn.discard_if_failed(outcome)
     }
 
     /// Checkpoints the WAL into the main file and closes both pools.

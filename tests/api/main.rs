@@ -10,5 +10,7 @@ mod load;
 mod openapi;
 mod optimizations;
 mod queue;
+mod store_faults;
 mod sweeps;
+mod tmpfs;
 mod validation;

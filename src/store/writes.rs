@@ -1,0 +1,242 @@
+//! Writes whose outcome is known: the rule for statements that return rows, the kinds of write
+//! failure (counted for `/metrics`), and the write probe behind `/readyz`.
+//!
+//! **The rule.** In autocommit mode SQLite commits a statement when it finishes it, and in WAL
+//! mode the commit is where a full disk shows up (the changed pages are appended to the log
+//! then). sqlx's `fetch_one`/`fetch_optional` return the first row of `INSERT/UPDATE …
+//! RETURNING` and reset the statement without finishing it, dropping the commit's error (sqlx
+//! issue #2099): the caller sees a row that was never stored. So a writing statement that
+//! returns rows is always read through [`returning`], which steps it to completion, and a
+//! write of several statements runs in a transaction whose `commit` is awaited and checked, on
+//! a [`WriteConnection`].
+//!
+//! **Failed transactions.** When a COMMIT fails for lack of space, SQLite has already rolled
+//! the transaction back, so the ROLLBACK sqlx issues when the transaction is dropped fails too,
+//! and sqlx's count of open transactions on that connection stays one too high. Its next
+//! "transaction" then begins with a SAVEPOINT, and a rollback of it (`ROLLBACK TO`) leaves a
+//! real transaction open, in which every later write is silently held back, never committed.
+//! A connection whose transaction failed is therefore closed, never reused.
+
+use std::ops::{Deref, DerefMut};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use sqlx::pool::PoolConnection;
+use sqlx::sqlite::{Sqlite, SqliteArguments, SqliteConnection, SqliteRow};
+use sqlx::Executor;
+
+use super::{StoreError, StoreResult};
+
+/// Why the database refused a write.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WriteFailureKind {
+    /// The disk (or the memory SQLite needs) is exhausted: `SQLITE_FULL`, `SQLITE_NOMEM`.
+    Full,
+    /// The operating system failed a read or write: `SQLITE_IOERR_*`, or sqlx's I/O error.
+    Io,
+    /// Another connection holds the lock past the busy timeout, or the single writer
+    /// connection stayed taken past the pool's acquire timeout.
+    Busy,
+}
+
+impl WriteFailureKind {
+    pub const ALL: [WriteFailureKind; 3] = [
+        WriteFailureKind::Full,
+        WriteFailureKind::Io,
+        WriteFailureKind::Busy,
+    ];
+
+    /// The kind of a store error, or `None` for errors that are not the database refusing
+    /// writes (a constraint, corrupt data, a closed pool at shutdown).
+    pub fn of(e: &StoreError) -> Option<WriteFailureKind> {
+        match e {
+            StoreError::Sqlx(sqlx::Error::PoolTimedOut) => Some(WriteFailureKind::Busy),
+            StoreError::Sqlx(sqlx::Error::Io(_)) => Some(WriteFailureKind::Io),
+            StoreError::Sqlx(sqlx::Error::Database(db)) => {
+                // Extended result codes carry the primary code in their low byte.
+                let primary = db
+                    .code()
+                    .and_then(|c| c.parse::<i32>().ok())
+                    .map(|c| c & 0xff)?;
+                match primary {
+                    // SQLITE_BUSY, SQLITE_LOCKED
+                    5 | 6 => Some(WriteFailureKind::Busy),
+                    // SQLITE_NOMEM, SQLITE_FULL
+                    7 | 13 => Some(WriteFailureKind::Full),
+                    // SQLITE_IOERR
+                    10 => Some(WriteFailureKind::Io),
+                    _ => None,
+                }
+            }
+            _ => None,
+        }
+    }
+
+    /// The label of the kind in metrics.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            WriteFailureKind::Full => "full",
+            WriteFailureKind::Io => "io",
+            WriteFailureKind::Busy => "busy",
+        }
+    }
+
+    /// What an operator or client is told, without SQLite's internals.
+    pub fn describe(self) -> &'static str {
+        match self {
+            WriteFailureKind::Full => "the disk is full",
+            WriteFailureKind::Io => "the disk reports I/O errors",
+            WriteFailureKind::Busy => "it is locked by another connection",
+        }
+    }
+
+    fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// Runs a writing statement that returns rows and returns them all once SQLite has finished
+/// it, so an error from its commit (autocommit) or from any later step reaches the caller.
+pub async fn returning<'c, 'q, E>(
+    query: sqlx::query::Query<'q, Sqlite, SqliteArguments<'q>>,
+    executor: E,
+) -> StoreResult<Vec<SqliteRow>>
+where
+    E: Executor<'c, Database = Sqlite>,
+    'q: 'c,
+{
+    Ok(query.fetch_all(executor).await?)
+}
+
+/// [`returning`] for a statement that affects at most one row.
+pub async fn returning_at_most_one<'c, 'q, E>(
+    query: sqlx::query::Query<'q, Sqlite, SqliteArguments<'q>>,
+    executor: E,
+) -> StoreResult<Option<SqliteRow>>
+where
+    E: Executor<'c, Database = Sqlite>,
+    'q: 'c,
+{
+    let mut rows = returning(query, executor).await?;
+    if rows.len() > 1 {
+        return Err(StoreError::Corrupt(format!(
+            "a single-row write affected {} rows",
+            rows.len()
+        )));
+    }
+    Ok(rows.pop())
+}
+
+/// The writer connection, taken for one transaction (see the module's notes on failed
+/// transactions). Run the transaction on it, then hand its outcome to [`WriteConnection::settle`].
+pub struct WriteConnection {
+    conn: PoolConnection<Sqlite>,
+    health: Arc<WriteHealth>,
+}
+
+impl WriteConnection {
+    pub(super) fn new(conn: PoolConnection<Sqlite>, health: Arc<WriteHealth>) -> Self {
+        Self { conn, health }
+    }
+
+    /// Returns the transaction's outcome, counting a failure by kind; after a failure the
+    /// connection is closed rather than returned to the pool.
+    pub fn settle<T>(self, outcome: StoreResult<T>) -> StoreResult<T> {
+        if let Err(e) = &outcome {
+            self.health.record(e);
+        }
+        self.discard_if_failed(outcome)
+    }
+
+    /// [`WriteConnection::settle`] without counting (the probe is not a write of the service).
+    pub(super) fn discard_if_failed<T>(mut self, outcome: StoreResult<T>) -> StoreResult<T> {
+        if outcome.is_err() {
+            self.conn.close_on_drop();
+        }
+        outcome
+    }
+}
+
+impl Deref for WriteConnection {
+    type Target = SqliteConnection;
+    fn deref(&self) -> &SqliteConnection {
+        &self.conn
+    }
+}
+
+impl DerefMut for WriteConnection {
+    fn deref_mut(&mut self) -> &mut SqliteConnection {
+        &mut self.conn
+    }
+}
+
+/// The outcome of a write probe.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Writability {
+    Writable,
+    /// The probe failed; `kind` is `None` for an error of no known kind.
+    Refused {
+        kind: Option<WriteFailureKind>,
+        detail: String,
+    },
+}
+
+impl Writability {
+    /// The reason a client is given, without SQLite's internals.
+    pub fn reason(&self) -> Option<String> {
+        match self {
+            Writability::Writable => None,
+            Writability::Refused { kind: Some(k), .. } => {
+                Some(format!("the database cannot take writes: {}", k.describe()))
+            }
+            Writability::Refused { kind: None, .. } => {
+                Some("the database cannot take writes".to_string())
+            }
+        }
+    }
+}
+
+/// How long a probe's answer is reused: readiness checks and scrapes may come often, and each
+/// probe is a (tiny) write through the single writer.
+pub const PROBE_REUSE: Duration = Duration::from_secs(1);
+/// Longest a probe may wait for the writer before the database counts as busy.
+pub const PROBE_TIMEOUT: Duration = Duration::from_secs(2);
+
+/// Per-store write bookkeeping: failures by kind, and the last probe.
+#[derive(Debug, Default)]
+pub struct WriteHealth {
+    failures: [AtomicU64; 3],
+    last_probe: tokio::sync::Mutex<Option<(Instant, Writability)>>,
+}
+
+impl WriteHealth {
+    /// Counts a failed write of the service (not of the probe) if it is of a known kind.
+    pub fn record(&self, e: &StoreError) {
+        if let Some(kind) = WriteFailureKind::of(e) {
+            self.failures[kind.index()].fetch_add(1, Ordering::Relaxed);
+        }
+    }
+
+    /// Failed writes of `kind` since the store was opened.
+    pub fn failures(&self, kind: WriteFailureKind) -> u64 {
+        self.failures[kind.index()].load(Ordering::Relaxed)
+    }
+
+    /// The last probe's answer if it is recent, else the answer of `probe`, remembered.
+    /// Concurrent callers wait for one probe rather than each running their own.
+    pub async fn probed<F>(&self, probe: F) -> Writability
+    where
+        F: std::future::Future<Output = Writability>,
+    {
+        let mut last = self.last_probe.lock().await;
+        if let Some((at, answer)) = last.as_ref() {
+            if at.elapsed() < PROBE_REUSE {
+                return answer.clone();
+            }
+        }
+        let answer = probe.await;
+        *last = Some((Instant::now(), answer.clone()));
+        answer
+    }
+}
