@@ -8,9 +8,13 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use crate::spec::FieldError;
-use crate::store::StoreError;
+use crate::store::{StoreError, WriteFailureKind};
 
 pub const PROBLEM_JSON: &str = "application/problem+json";
+
+/// Seconds a client is told to wait when the database cannot write (disk full, I/O errors):
+/// space does not come back within a second.
+pub const UNWRITABLE_RETRY_AFTER_S: u64 = 5;
 
 /// An RFC 9457 problem document.
 #[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
@@ -64,9 +68,16 @@ pub enum ApiError {
     UnsupportedMediaType(String),
     #[error("request body too large")]
     PayloadTooLarge,
-    /// The database is busy, locked or full: 503.
-    #[error("unavailable: {0}")]
-    Unavailable(String),
+    /// The database is busy, locked, full or failing (`kind`, if known): 503 with `Retry-After`.
+    /// `internal` is logged, never sent.
+    #[error("unavailable: {internal}")]
+    Unavailable {
+        kind: Option<WriteFailureKind>,
+        internal: String,
+    },
+    /// `/readyz`: the service cannot do its work; the reason is sent. 503.
+    #[error("not ready: {0}")]
+    NotReady(String),
     /// The job queue holds `max_queued` jobs: 429 with `Retry-After`.
     #[error("the job queue is full ({max_queued} queued)")]
     QueueFull { max_queued: i64, retry_after_s: u64 },
@@ -107,11 +118,12 @@ impl ApiError {
                 "payload-too-large",
                 "Request body too large",
             ),
-            ApiError::Unavailable(_) => (
+            ApiError::Unavailable { .. } => (
                 StatusCode::SERVICE_UNAVAILABLE,
                 "unavailable",
                 "Service unavailable",
             ),
+            ApiError::NotReady(_) => (StatusCode::SERVICE_UNAVAILABLE, "not-ready", "Not ready"),
             ApiError::QueueFull { .. } => (
                 StatusCode::TOO_MANY_REQUESTS,
                 "queue-full",
@@ -135,7 +147,10 @@ impl ApiError {
 impl From<StoreError> for ApiError {
     fn from(e: StoreError) -> Self {
         if e.is_unavailable() {
-            ApiError::Unavailable(e.to_string())
+            ApiError::Unavailable {
+                kind: WriteFailureKind::of(&e),
+                internal: e.to_string(),
+            }
         } else {
             ApiError::Internal(e.to_string())
         }
@@ -168,7 +183,11 @@ impl IntoResponse for ApiError {
         let (status, slug, title) = self.parts();
         let retry_after = match &self {
             ApiError::QueueFull { retry_after_s, .. } => Some(*retry_after_s),
-            ApiError::Unavailable(_) | ApiError::Busy(_) => Some(1),
+            ApiError::Unavailable {
+                kind: Some(WriteFailureKind::Full | WriteFailureKind::Io),
+                ..
+            } => Some(UNWRITABLE_RETRY_AFTER_S),
+            ApiError::Unavailable { .. } | ApiError::Busy(_) | ApiError::NotReady(_) => Some(1),
             _ => None,
         };
         let (detail, errors) = match self {
@@ -186,13 +205,18 @@ impl IntoResponse for ApiError {
             ApiError::NotFound(what) => (Some(format!("{what} not found")), vec![]),
             ApiError::Conflict(d) | ApiError::UnsupportedMediaType(d) => (Some(d), vec![]),
             ApiError::PayloadTooLarge => (Some("the request body exceeds 1 MiB".into()), vec![]),
-            ApiError::Unavailable(d) => {
-                tracing::warn!(detail = %d, "answering 503");
-                (
-                    Some("the database is temporarily unavailable; retry later".into()),
-                    vec![],
-                )
+            ApiError::Unavailable { kind, internal } => {
+                tracing::warn!(detail = %internal, "answering 503");
+                let detail = match kind {
+                    Some(k @ (WriteFailureKind::Full | WriteFailureKind::Io)) => format!(
+                        "the database cannot take writes: {}; retry in {UNWRITABLE_RETRY_AFTER_S} s",
+                        k.describe()
+                    ),
+                    _ => "the database is temporarily unavailable; retry later".into(),
+                };
+                (Some(detail), vec![])
             }
+            ApiError::NotReady(reason) => (Some(reason), vec![]),
             ApiError::QueueFull {
                 max_queued,
                 retry_after_s,

@@ -6,6 +6,7 @@ use axum::Json;
 use super::error::{ApiError, ApiResult, Problem};
 use super::views::Health;
 use super::AppState;
+use crate::store::Writability;
 
 /// Liveness: the process answers.
 #[utoipa::path(get, path = "/healthz", tag = "health", responses((status = 200, body = Health)))]
@@ -15,17 +16,27 @@ pub async fn healthz() -> Json<Health> {
     })
 }
 
-/// Readiness: the database answers.
+/// Readiness: the database answers and takes writes.
+///
+/// Writability is checked with a real write, at most one per second. Not ready is a 503 whose
+/// `detail` gives the reason; it turns ready by itself once the database takes writes again
+/// (space freed, lock released).
 #[utoipa::path(get, path = "/readyz", tag = "health", responses(
     (status = 200, body = Health),
     (status = 503, body = Problem, content_type = "application/problem+json"),
 ))]
 pub async fn readyz(State(state): State<AppState>) -> ApiResult<Json<Health>> {
-    state
-        .store
-        .ping()
-        .await
-        .map_err(|e| ApiError::Unavailable(e.to_string()))?;
+    if let Err(e) = state.store.ping().await {
+        tracing::warn!(error = %e, "not ready: the database cannot be read");
+        return Err(ApiError::NotReady("the database cannot be read".into()));
+    }
+    let writability = state.store.writability().await;
+    if let (Some(reason), Writability::Refused { detail, .. }) =
+        (writability.reason(), &writability)
+    {
+        tracing::warn!(%detail, "not ready: {reason}");
+        return Err(ApiError::NotReady(reason));
+    }
     Ok(Json(Health {
         status: "ready".into(),
     }))

@@ -4,7 +4,9 @@
 //! Request counts and latencies are labelled by route template (`/v1/jobs/{id}`), never by the
 //! raw path, so the number of series stays bounded whatever clients send. Job counts by state
 //! and the queue depth are read from the database at scrape time, so they are true across
-//! restarts and across several processes on one database.
+//! restarts and across several processes on one database. Failed writes are counted by the
+//! store, by kind (full, io, busy), and whether the database takes writes is probed at scrape
+//! time.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -19,6 +21,7 @@ use axum::response::{IntoResponse, Response};
 
 use super::error::ApiError;
 use super::AppState;
+use crate::store::{Store, Writability, WriteFailureKind};
 
 /// Upper bounds [s] of the request latency histogram.
 const REQUEST_BUCKETS_S: [f64; 12] = [
@@ -131,8 +134,8 @@ impl Metrics {
         self.queue_rejections.fetch_add(1, Ordering::Relaxed);
     }
 
-    /// The text exposition, with the database-derived job gauges.
-    fn render(&self, jobs_by_state: &[(String, i64)]) -> String {
+    /// The text exposition, with the database-derived job gauges and write health.
+    fn render(&self, jobs_by_state: &[(String, i64)], db: &DatabaseWrites) -> String {
         let mut out = String::with_capacity(8192);
         out.push_str("# HELP wetclutch_http_requests_total HTTP requests by method, route template and status.\n");
         out.push_str("# TYPE wetclutch_http_requests_total counter\n");
@@ -192,6 +195,17 @@ impl Metrics {
                 );
             }
         }
+        out.push_str("# HELP wetclutch_db_write_failures_total Writes the database refused, by kind: full (no space), io (I/O error), busy (locked, or the writer taken too long).\n");
+        out.push_str("# TYPE wetclutch_db_write_failures_total counter\n");
+        for (kind, n) in &db.failures {
+            let _ = writeln!(
+                out,
+                "wetclutch_db_write_failures_total{{kind=\"{kind}\"}} {n}"
+            );
+        }
+        out.push_str("# HELP wetclutch_db_writable 1 if the database took a probe write (at most 1 s old), else 0.\n");
+        out.push_str("# TYPE wetclutch_db_writable gauge\n");
+        let _ = writeln!(out, "wetclutch_db_writable {}", u8::from(db.writable));
         out.push_str(
             "# HELP wetclutch_engine_evaluations_total Speed points evaluated by the engine.\n",
         );
@@ -202,6 +216,25 @@ impl Metrics {
             self.engine_evaluations.load(Ordering::Relaxed)
         );
         out
+    }
+}
+
+/// The store's write health at scrape time.
+struct DatabaseWrites {
+    /// Failed writes by kind label.
+    failures: Vec<(&'static str, u64)>,
+    writable: bool,
+}
+
+impl DatabaseWrites {
+    async fn of(store: &Store) -> Self {
+        Self {
+            failures: WriteFailureKind::ALL
+                .iter()
+                .map(|k| (k.as_str(), store.write_failures(*k)))
+                .collect(),
+            writable: store.writability().await == Writability::Writable,
+        }
     }
 }
 
@@ -240,7 +273,7 @@ pub async fn serve_metrics(State(state): State<AppState>) -> Response {
                 header::CONTENT_TYPE,
                 "text/plain; version=0.0.4; charset=utf-8",
             )],
-            metrics().render(&by_state),
+            metrics().render(&by_state, &DatabaseWrites::of(&state.store).await),
         )
             .into_response(),
         Err(e) => ApiError::from(e).into_response(),
@@ -258,7 +291,11 @@ mod tests {
         m.record_request("GET", "/v1/jobs/{id}", 200, 0.2);
         m.record_job("sweep", "succeeded", 1.5);
         m.add_engine_evaluations(7);
-        let text = m.render(&[("queued".into(), 4), ("succeeded".into(), 9)]);
+        let db = DatabaseWrites {
+            failures: vec![("full", 3), ("io", 0), ("busy", 1)],
+            writable: false,
+        };
+        let text = m.render(&[("queued".into(), 4), ("succeeded".into(), 9)], &db);
         assert!(text.contains(
             "wetclutch_http_requests_total{method=\"GET\",route=\"/v1/jobs/{id}\",status=\"200\"} 2"
         ));
@@ -272,6 +309,9 @@ mod tests {
         assert!(text.contains("wetclutch_jobs{state=\"failed\"} 0"));
         assert!(text.contains("wetclutch_queue_depth 4"));
         assert!(text.contains("wetclutch_engine_evaluations_total 7"));
+        assert!(text.contains("wetclutch_db_write_failures_total{kind=\"full\"} 3"));
+        assert!(text.contains("wetclutch_db_write_failures_total{kind=\"busy\"} 1"));
+        assert!(text.contains("wetclutch_db_writable 0"));
         assert!(text.contains(
             "wetclutch_job_duration_seconds_count{kind=\"sweep\",outcome=\"succeeded\"} 1"
         ));

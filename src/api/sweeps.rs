@@ -44,6 +44,9 @@ pub fn idempotency_key(headers: &HeaderMap) -> ApiResult<Option<String>> {
         (status = 413, body = Problem, content_type = "application/problem+json"),
         (status = 415, body = Problem, content_type = "application/problem+json"),
         (status = 422, body = Problem, content_type = "application/problem+json"),
+        (status = 503, body = Problem, content_type = "application/problem+json",
+            description = "The database cannot take the job now (disk full, I/O errors, locked); nothing was queued",
+            headers(("Retry-After" = String, description = "Seconds to wait before retrying"))),
     ))]
 pub async fn create_sweep(
     State(state): State<AppState>,
