@@ -5,6 +5,7 @@
 //! [`JobExecutor`] (how to run the request, and how to write its results, in their own table,
 //! inside the success transaction) and registering it in [`Executors`].
 
+pub mod lease;
 pub mod optimization;
 pub mod prune;
 pub mod queue;

@@ -333,8 +333,8 @@ async fn commit_reap(conn: &mut SqliteConnection) -> StoreResult<u64> {
             state = CASE WHEN cancel_requested = 1 THEN 'cancelled' \
                          WHEN attempt >= max_attempts THEN 'failed' ELSE 'queued' END, \
             error = CASE WHEN cancel_requested = 0 AND attempt >= max_attempts \
-                         THEN json_object('message', 'the worker stopped responding (lease expired) on each of ' \
-                                                     || attempt || ' attempts') \
+                         THEN json_object('message', 'the lease expired on each of ' || attempt \
+                                                     || ' attempts (the worker stopped responding, or the database refused its writes)') \
                          ELSE error END, \
             finished_at = CASE WHEN cancel_requested = 1 OR attempt >= max_attempts THEN {NOW} ELSE NULL END, \
             progress_message = CASE WHEN cancel_requested = 1 THEN 'cancelled' \

@@ -2,6 +2,13 @@
 //! and the reaper. Engine work runs on blocking threads (the engine itself uses the rayon
 //! pool), never on the async reactor, and inside `catch_unwind`, so a panicking job fails
 //! alone and the worker survives.
+//!
+//! When the database cannot take writes (disk full, I/O errors, locked): a failed claim is
+//! retried with a backoff; a run whose heartbeats keep failing stops before its lease runs out
+//! ([`super::lease`]) and is run again once the reaper can requeue it; a verdict that cannot be
+//! written is retried with a backoff, heartbeating in between, while the lease is held, and
+//! otherwise left to the reaper. A job is therefore never marked succeeded without its results
+//! (they are one transaction), never lost, and never run by two workers at once.
 
 use std::panic::AssertUnwindSafe;
 use std::sync::Arc;
@@ -11,9 +18,16 @@ use tokio::sync::{watch, Notify};
 use tokio::task::JoinHandle;
 use tracing::{error, info, warn, Instrument};
 
+use super::lease::{Backoff, LeaseClock};
 use super::queue::{self, Beat, Claimed};
-use super::{Executors, JobError, JobFailure, Progress};
-use crate::store::Store;
+use super::{Executors, JobError, JobFailure, JobOutput, Progress};
+use crate::store::{now_ms, Store, StoreError, StoreResult, WriteFailureKind};
+
+/// First delay before a failed claim or verdict write is retried; it doubles up to
+/// [`WRITE_RETRY_MAX`].
+const WRITE_RETRY_FIRST: Duration = Duration::from_millis(250);
+/// Longest delay between retries of a failed claim or verdict write.
+const WRITE_RETRY_MAX: Duration = Duration::from_secs(4);
 
 /// Tuning of the pool.
 #[derive(Debug, Clone)]
@@ -169,26 +183,32 @@ async fn reaper_loop(ctx: Ctx) {
 
 async fn worker_loop(ctx: Ctx, owner: String) {
     let mut stop = ctx.stop.clone();
+    let lease_ms = ctx.cfg.lease.as_millis() as i64;
+    let mut backoff = Backoff::new(WRITE_RETRY_FIRST, WRITE_RETRY_MAX);
     loop {
         if *stop.borrow() {
             return;
         }
-        match queue::claim(
-            &ctx.store,
-            &ctx.kinds,
-            &owner,
-            ctx.cfg.lease.as_millis() as i64,
-        )
-        .await
-        {
+        // The claim sets the lease from its own, later clock reading: this bound is safe.
+        let until = now_ms() + lease_ms;
+        match queue::claim(&ctx.store, &ctx.kinds, &owner, lease_ms).await {
             Ok(Some(job)) => {
+                backoff.reset();
                 let span = tracing::info_span!("job", job_id = %job.id, kind = %job.kind, attempt = job.attempt,
                     request_id = job.request_id.as_deref().unwrap_or("-"));
-                run_job(&ctx, job).instrument(span).await;
+                let lease = Arc::new(LeaseClock::new(until, lease_ms));
+                run_job(&ctx, job, lease).instrument(span).await;
                 continue;
             }
-            Ok(None) => {}
-            Err(e) => warn!(error = %e, worker = %owner, "claim failed"),
+            Ok(None) => backoff.reset(),
+            Err(e) => {
+                let delay = backoff.next_delay();
+                warn!(error = %e, worker = %owner, retry_in_s = delay.as_secs_f64(), "claim failed");
+                tokio::select! {
+                    _ = tokio::time::sleep(delay) => continue,
+                    _ = stop.wait_for(|s| *s) => return,
+                }
+            }
         }
         tokio::select! {
             _ = ctx.notify.notified() => {}
@@ -208,11 +228,16 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
     }
 }
 
-async fn run_job(ctx: &Ctx, job: Claimed) {
+async fn run_job(ctx: &Ctx, job: Claimed, lease: Arc<LeaseClock>) {
     info!("job started");
     let started = std::time::Instant::now();
     let progress = Arc::new(Progress::default());
-    let heartbeat = tokio::spawn(heartbeat_loop(ctx.clone(), job.clone(), progress.clone()));
+    let heartbeat = tokio::spawn(heartbeat_loop(
+        ctx.clone(),
+        job.clone(),
+        progress.clone(),
+        lease.clone(),
+    ));
     let result = match ctx.executors.get(&job.kind).cloned() {
         None => Err(JobFailure::Transient(format!(
             "no executor for kind `{}`",
@@ -239,38 +264,20 @@ async fn run_job(ctx: &Ctx, job: Claimed) {
         }
     };
     heartbeat.abort();
+    if let Err(JobFailure::Permanent(err)) = &result {
+        warn!(error = %err.message, "job failed");
+    }
+    let verdict = record_verdict(ctx, &job, &result, &lease).await;
     let elapsed_s = started.elapsed().as_secs_f64();
-    let verdict = match result {
-        Ok(output) => queue::succeed(&ctx.store, &job, output.as_ref())
-            .await
-            .map(|ok| (ok, "succeeded")),
-        Err(JobFailure::Cancelled) => queue::cancelled(&ctx.store, &job)
-            .await
-            .map(|ok| (ok, "cancelled")),
-        Err(JobFailure::Permanent(err)) => {
-            warn!(error = %err.message, "job failed");
-            queue::fail(&ctx.store, &job, &err)
-                .await
-                .map(|ok| (ok, "failed"))
-        }
-        Err(JobFailure::Transient(msg)) => queue::retry_or_fail(&ctx.store, &job, &msg)
-            .await
-            .map(|ok| (ok, "retry")),
-        Err(JobFailure::Aborted) => {
-            if *ctx.abort.borrow() {
-                queue::release(&ctx.store, &job)
-                    .await
-                    .map(|ok| (ok, "released"))
-            } else {
-                Ok((false, "abandoned"))
-            }
-        }
-    };
     if let Ok((_, outcome)) = &verdict {
         crate::api::metrics::metrics().record_job(&job.kind, outcome, elapsed_s);
     }
     match verdict {
         Ok((true, outcome)) => info!(outcome, elapsed_s, "job finished"),
+        Ok((false, "abandoned")) => warn!(
+            elapsed_s,
+            "run stopped without a verdict; the job runs again once its lease expires"
+        ),
         Ok((false, outcome)) => warn!(
             outcome,
             elapsed_s, "lease lost before the verdict; another attempt owns the job"
@@ -281,7 +288,80 @@ async fn run_job(ctx: &Ctx, job: Claimed) {
     }
 }
 
-async fn heartbeat_loop(ctx: Ctx, job: Claimed, progress: Arc<Progress>) {
+/// Writes the verdict of a run; returns whether it was recorded and the outcome's name. A
+/// write the database refused (full, I/O, busy) is retried with a backoff while the lease is
+/// held, extending the lease between tries; a success that cannot be stored for another
+/// reason is a failed attempt, retried within `max_attempts`.
+async fn record_verdict(
+    ctx: &Ctx,
+    job: &Claimed,
+    result: &Result<Box<dyn JobOutput>, JobFailure>,
+    lease: &LeaseClock,
+) -> StoreResult<(bool, &'static str)> {
+    let mut backoff = Backoff::new(WRITE_RETRY_FIRST, WRITE_RETRY_MAX);
+    loop {
+        let e = match write_verdict(ctx, job, result).await {
+            Err(e) if WriteFailureKind::of(&e).is_some() => e,
+            Err(e) if result.is_ok() => {
+                error!(error = %e, "the results could not be stored; retrying the job");
+                let message = format!("the results could not be stored: {e}");
+                return queue::retry_or_fail(&ctx.store, job, &message)
+                    .await
+                    .map(|ok| (ok, "retry"));
+            }
+            other => return other,
+        };
+        let delay = backoff.next_delay();
+        if *ctx.abort.borrow() || lease.remaining_ms() <= delay.as_millis() as i64 {
+            return Err(e);
+        }
+        warn!(error = %e, retry_in_s = delay.as_secs_f64(), "the database refused the verdict; retrying");
+        tokio::time::sleep(delay).await;
+        let until = now_ms() + lease.lease_ms();
+        match queue::heartbeat(
+            &ctx.store,
+            job,
+            lease.lease_ms(),
+            1.0,
+            "storing the results",
+        )
+        .await
+        {
+            Ok(Beat::Held { .. }) => lease.confirm(until),
+            Ok(Beat::Lost) => return Ok((false, "lost")),
+            Err(_) => {}
+        }
+    }
+}
+
+/// One try at writing the verdict of `result`.
+async fn write_verdict(
+    ctx: &Ctx,
+    job: &Claimed,
+    result: &Result<Box<dyn JobOutput>, JobFailure>,
+) -> Result<(bool, &'static str), StoreError> {
+    let store = &ctx.store;
+    match result {
+        Ok(output) => queue::succeed(store, job, output.as_ref())
+            .await
+            .map(|ok| (ok, "succeeded")),
+        Err(JobFailure::Cancelled) => queue::cancelled(store, job)
+            .await
+            .map(|ok| (ok, "cancelled")),
+        Err(JobFailure::Permanent(err)) => {
+            queue::fail(store, job, err).await.map(|ok| (ok, "failed"))
+        }
+        Err(JobFailure::Transient(msg)) => queue::retry_or_fail(store, job, msg)
+            .await
+            .map(|ok| (ok, "retry")),
+        Err(JobFailure::Aborted) if *ctx.abort.borrow() => {
+            queue::release(store, job).await.map(|ok| (ok, "released"))
+        }
+        Err(JobFailure::Aborted) => Ok((false, "abandoned")),
+    }
+}
+
+async fn heartbeat_loop(ctx: Ctx, job: Claimed, progress: Arc<Progress>, lease: Arc<LeaseClock>) {
     let mut abort = ctx.abort.clone();
     let period = ctx
         .cfg
@@ -303,16 +383,10 @@ async fn heartbeat_loop(ctx: Ctx, job: Claimed, progress: Arc<Progress>) {
             }
         }
         let (fraction, message) = progress.snapshot();
-        match queue::heartbeat(
-            &ctx.store,
-            &job,
-            ctx.cfg.lease.as_millis() as i64,
-            fraction,
-            &message,
-        )
-        .await
-        {
+        let until = now_ms() + lease.lease_ms();
+        match queue::heartbeat(&ctx.store, &job, lease.lease_ms(), fraction, &message).await {
             Ok(Beat::Held { cancel }) => {
+                lease.confirm(until);
                 if cancel && !progress.cancel_requested() {
                     info!("cancellation requested");
                     progress.request_cancel();
@@ -320,6 +394,12 @@ async fn heartbeat_loop(ctx: Ctx, job: Claimed, progress: Arc<Progress>) {
             }
             Ok(Beat::Lost) => {
                 warn!("lease lost; abandoning this attempt");
+                progress.request_abort();
+                return;
+            }
+            Err(e) if lease.must_stop() => {
+                warn!(error = %e, remaining_ms = lease.remaining_ms(),
+                    "heartbeats keep failing and the lease is running out; stopping this attempt");
                 progress.request_abort();
                 return;
             }

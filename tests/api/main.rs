@@ -14,3 +14,4 @@ mod store_faults;
 mod sweeps;
 mod tmpfs;
 mod validation;
+mod worker_faults;
