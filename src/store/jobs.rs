@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use sqlx::{Connection, Row, SqliteConnection};
 use utoipa::ToSchema;
 
-use super::writes::returning_at_most_one;
+use super::writes::{returning_at_most_one, WriteOutcome};
 use super::{Store, StoreError, StoreResult, NOW};
 
 /// Lifecycle state of a job.
@@ -129,6 +129,12 @@ pub enum Enqueued {
     KeyConflict(JobRow),
 }
 
+impl WriteOutcome for Enqueued {
+    fn changed(&self) -> bool {
+        matches!(self, Enqueued::Created(_))
+    }
+}
+
 /// What a cancellation request did.
 #[derive(Debug)]
 pub enum CancelOutcome {
@@ -139,6 +145,15 @@ pub enum CancelOutcome {
     /// Already finished; nothing changed.
     AlreadyFinished(JobRow),
     NotFound,
+}
+
+impl WriteOutcome for CancelOutcome {
+    fn changed(&self) -> bool {
+        matches!(
+            self,
+            CancelOutcome::Cancelled(_) | CancelOutcome::Requested(_)
+        )
+    }
 }
 
 /// Filter and page of `GET /v1/jobs`.

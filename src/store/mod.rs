@@ -24,7 +24,7 @@ use sqlx::sqlite::{
 };
 
 use writes::WriteHealth;
-pub use writes::{Writability, WriteConnection, WriteFailureKind};
+pub use writes::{Writability, WriteConnection, WriteFailureKind, WriteOutcome};
 
 /// Current time as RFC 3339 UTC with milliseconds, computed by SQLite.
 pub(crate) const NOW: &str = "strftime('%Y-%m-%dT%H:%M:%fZ','now')";
@@ -97,6 +97,13 @@ impl Store {
             .synchronous(SqliteSynchronous::Normal)
             .foreign_keys(true)
             .busy_timeout(Duration::from_secs(5));
+        let dir = base.get_filename().parent().map(|d| {
+            if d.as_os_str().is_empty() {
+                ".".into()
+            } else {
+                d.to_path_buf()
+            }
+        });
         let write = SqlitePoolOptions::new()
             .max_connections(1)
             .acquire_timeout(Duration::from_secs(10))
@@ -112,7 +119,7 @@ impl Store {
         Ok(Store {
             write,
             read,
-            writes: Arc::default(),
+            writes: Arc::new(WriteHealth::new(dir)),
         })
     }
 
@@ -132,12 +139,13 @@ impl Store {
         Ok(())
     }
 
-    /// Awaits a write of the service and counts its failure, if any, by kind.
-    pub async fn observed<T>(&self, write: impl Future<Output = StoreResult<T>>) -> StoreResult<T> {
+    /// Awaits a write of the service and notes its outcome in the write health.
+    pub async fn observed<T: WriteOutcome>(
+        &self,
+        write: impl Future<Output = StoreResult<T>>,
+    ) -> StoreResult<T> {
         let outcome = write.await;
-        if let Err(e) = &outcome {
-            self.writes.record(e);
-        }
+        self.writes.note(&outcome);
         outcome
     }
 
@@ -154,10 +162,11 @@ impl Store {
         self.writes.failures(kind)
     }
 
-    /// Can the database take a write now? A real write, reused for [`writes::PROBE_REUSE`].
+    /// Can the database take a write now? A real write (reused for [`writes::PROBE_REUSE`]),
+    /// and the standing refusal of the service's last failed write, if not yet overcome.
     pub async fn writability(&self) -> Writability {
         self.writes
-            .probed(async {
+            .writability(async {
                 match tokio::time::timeout(writes::PROBE_TIMEOUT, self.probe_write()).await {
                     Ok(Ok(())) => Writability::Writable,
                     Ok(Err(e)) => Writability::Refused {

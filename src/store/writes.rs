@@ -18,8 +18,9 @@
 //! A connection whose transaction failed is therefore closed, never reused.
 
 use std::ops::{Deref, DerefMut};
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use sqlx::pool::PoolConnection;
@@ -140,12 +141,10 @@ impl WriteConnection {
         Self { conn, health }
     }
 
-    /// Returns the transaction's outcome, counting a failure by kind; after a failure the
-    /// connection is closed rather than returned to the pool.
-    pub fn settle<T>(self, outcome: StoreResult<T>) -> StoreResult<T> {
-        if let Err(e) = &outcome {
-            self.health.record(e);
-        }
+    /// Returns the transaction's outcome, noting it in the store's write health; after a
+    /// failure the connection is closed rather than returned to the pool.
+    pub fn settle<T: WriteOutcome>(self, outcome: StoreResult<T>) -> StoreResult<T> {
+        self.health.note(&outcome);
         self.discard_if_failed(outcome)
     }
 
@@ -171,11 +170,42 @@ impl DerefMut for WriteConnection {
     }
 }
 
-/// The outcome of a write probe.
+/// Whether a successful write changed the database. Committing a write that changed nothing
+/// (a claim with an empty queue) needs no space, so it proves nothing about the disk.
+pub trait WriteOutcome {
+    fn changed(&self) -> bool;
+}
+
+impl WriteOutcome for bool {
+    fn changed(&self) -> bool {
+        *self
+    }
+}
+
+impl WriteOutcome for u64 {
+    fn changed(&self) -> bool {
+        *self > 0
+    }
+}
+
+impl<T> WriteOutcome for Option<T> {
+    fn changed(&self) -> bool {
+        self.is_some()
+    }
+}
+
+/// Taking the writer connection changes nothing (its failure is a busy database).
+impl WriteOutcome for sqlx::pool::PoolConnection<Sqlite> {
+    fn changed(&self) -> bool {
+        false
+    }
+}
+
+/// Can the database take a write now?
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Writability {
     Writable,
-    /// The probe failed; `kind` is `None` for an error of no known kind.
+    /// `kind` is `None` for an error of no known kind; `detail` is for the log.
     Refused {
         kind: Option<WriteFailureKind>,
         detail: String,
@@ -202,19 +232,61 @@ impl Writability {
 pub const PROBE_REUSE: Duration = Duration::from_secs(1);
 /// Longest a probe may wait for the writer before the database counts as busy.
 pub const PROBE_TIMEOUT: Duration = Duration::from_secs(2);
+/// Space the database's filesystem must have free again before a write refused for lack of
+/// space counts as overcome without a write having succeeded since: enough for several
+/// submissions and sweep results (tens of kB each in write-ahead log frames).
+pub const RECOVERED_FREE_BYTES: u64 = 256 * 1024;
 
-/// Per-store write bookkeeping: failures by kind, and the last probe.
-#[derive(Debug, Default)]
+/// Per-store write bookkeeping: failures by kind, the standing refusal, the last probe.
+///
+/// The probe alone cannot tell that the disk is full: a transaction that failed for lack of
+/// space leaves the log's file grown by the frames it managed to write, and a write as small as
+/// the probe's fits there. So a write refused for lack of space stands until a write that
+/// changed the database commits, or until the filesystem has [`RECOVERED_FREE_BYTES`] free.
+/// An I/O or lock refusal stands until the probe succeeds.
+#[derive(Debug)]
 pub struct WriteHealth {
     failures: [AtomicU64; 3],
+    refusal: Mutex<Option<(WriteFailureKind, String)>>,
     last_probe: tokio::sync::Mutex<Option<(Instant, Writability)>>,
+    /// The directory of the database file, whose filesystem's free space is checked.
+    dir: Option<PathBuf>,
 }
 
 impl WriteHealth {
-    /// Counts a failed write of the service (not of the probe) if it is of a known kind.
-    pub fn record(&self, e: &StoreError) {
+    pub fn new(dir: Option<PathBuf>) -> Self {
+        Self {
+            failures: Default::default(),
+            refusal: Mutex::new(None),
+            last_probe: tokio::sync::Mutex::new(None),
+            dir,
+        }
+    }
+
+    /// Counts a failed write of the service (not of the probe) if it is of a known kind, and
+    /// remembers it as the standing refusal.
+    fn record_failure(&self, e: &StoreError) {
         if let Some(kind) = WriteFailureKind::of(e) {
             self.failures[kind.index()].fetch_add(1, Ordering::Relaxed);
+            if let Ok(mut r) = self.refusal.lock() {
+                *r = Some((kind, e.to_string()));
+            }
+        }
+    }
+
+    /// Notes the outcome of a write of the service.
+    pub fn note<T: WriteOutcome>(&self, outcome: &StoreResult<T>) {
+        match outcome {
+            Ok(v) if v.changed() => self.record_change(),
+            Ok(_) => {}
+            Err(e) => self.record_failure(e),
+        }
+    }
+
+    /// A write that changed the database committed: the database takes writes.
+    fn record_change(&self) {
+        if let Ok(mut r) = self.refusal.lock() {
+            *r = None;
         }
     }
 
@@ -223,20 +295,68 @@ impl WriteHealth {
         self.failures[kind.index()].load(Ordering::Relaxed)
     }
 
-    /// The last probe's answer if it is recent, else the answer of `probe`, remembered.
-    /// Concurrent callers wait for one probe rather than each running their own.
-    pub async fn probed<F>(&self, probe: F) -> Writability
+    /// The standing refusal if the probe's answer does not overcome it.
+    fn standing_refusal(&self) -> Option<Writability> {
+        let mut refusal = self.refusal.lock().ok()?;
+        let (kind, detail) = refusal.clone()?;
+        let space_back = || {
+            self.dir
+                .as_deref()
+                .and_then(available_bytes)
+                .is_none_or(|free| free >= RECOVERED_FREE_BYTES)
+        };
+        if kind == WriteFailureKind::Full && !space_back() {
+            return Some(Writability::Refused {
+                kind: Some(kind),
+                detail,
+            });
+        }
+        *refusal = None;
+        None
+    }
+
+    /// The answer of `probe` (a recent one is reused; concurrent callers wait for one probe),
+    /// then the standing refusal, if the probe succeeded and does not overcome it.
+    pub async fn writability<F>(&self, probe: F) -> Writability
     where
         F: std::future::Future<Output = Writability>,
     {
-        let mut last = self.last_probe.lock().await;
-        if let Some((at, answer)) = last.as_ref() {
-            if at.elapsed() < PROBE_REUSE {
-                return answer.clone();
+        let probed = {
+            let mut last = self.last_probe.lock().await;
+            match last.as_ref() {
+                Some((at, answer)) if at.elapsed() < PROBE_REUSE => answer.clone(),
+                _ => {
+                    let answer = probe.await;
+                    *last = Some((Instant::now(), answer.clone()));
+                    answer
+                }
             }
+        };
+        match probed {
+            Writability::Writable => self.standing_refusal().unwrap_or(Writability::Writable),
+            refused => refused,
         }
-        let answer = probe.await;
-        *last = Some((Instant::now(), answer.clone()));
-        answer
     }
+}
+
+/// Bytes an unprivileged writer may still use on the filesystem holding `dir`.
+#[cfg(unix)]
+fn available_bytes(dir: &Path) -> Option<u64> {
+    use std::os::unix::ffi::OsStrExt;
+    let path = std::ffi::CString::new(dir.as_os_str().as_bytes()).ok()?;
+    let mut s = std::mem::MaybeUninit::<libc::statvfs>::uninit();
+    // SAFETY: `path` is NUL-terminated and `s` is valid for a write of one `statvfs`, which
+    // the call fills completely when it returns 0.
+    let s = unsafe {
+        if libc::statvfs(path.as_ptr(), s.as_mut_ptr()) != 0 {
+            return None;
+        }
+        s.assume_init()
+    };
+    Some((s.f_bavail as u64).saturating_mul(s.f_frsize as u64))
+}
+
+#[cfg(not(unix))]
+fn available_bytes(_: &Path) -> Option<u64> {
+    None
 }

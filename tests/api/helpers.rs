@@ -29,6 +29,21 @@ pub async fn spawn_app() -> TestApp {
 pub async fn spawn_app_with(configure: impl FnOnce(&mut ServeConfig)) -> TestApp {
     let dir = tempfile::tempdir().expect("tempdir");
     let db_url = format!("sqlite://{}", dir.path().join("test.db").display());
+    spawn_app_in(dir, db_url, configure).await
+}
+
+/// The application on the database at `db_url` (for instance on a filesystem the test
+/// mounted); `dir` lives as long as the app.
+pub async fn spawn_app_on(db_url: &str, configure: impl FnOnce(&mut ServeConfig)) -> TestApp {
+    let dir = tempfile::tempdir().expect("tempdir");
+    spawn_app_in(dir, db_url.to_string(), configure).await
+}
+
+async fn spawn_app_in(
+    dir: TempDir,
+    db_url: String,
+    configure: impl FnOnce(&mut ServeConfig),
+) -> TestApp {
     let mut cfg = ServeConfig::new(db_url.clone(), "127.0.0.1:0");
     cfg.workers = 2;
     cfg.lease_s = 5;
