@@ -1,5 +1,8 @@
 //! `wetclutch serve`: the HTTP server and the worker pool on one SQLite database, with graceful
 //! shutdown (stop claiming, let running jobs finish within the grace period, release the rest).
+//! [`connections`]: the accept loop with its header timeout and connection limit.
+
+mod connections;
 
 use std::future::Future;
 use std::net::SocketAddr;
@@ -14,6 +17,11 @@ use crate::api::{self, AppState, HttpConfig};
 use crate::jobs::worker::{WorkerConfig, WorkerPool};
 use crate::jobs::{prune, Executors};
 use crate::store::Store;
+use connections::ConnectionLimits;
+
+/// File descriptors kept for everything but client connections: the database and its log and
+/// shared-memory files for each pooled connection, the listener, logs.
+const RESERVED_FDS: usize = 64;
 
 fn default_workers() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
@@ -71,6 +79,14 @@ pub struct ServeConfig {
     /// Delete finished jobs and their results this many days after they finished (default: keep forever).
     #[arg(long, env = "WETCLUTCH_RETAIN_DAYS", value_parser = clap::value_parser!(u32).range(1..))]
     pub retain_days: Option<u32>,
+    /// Seconds a connection may take to send a complete request head (after opening, or between
+    /// keep-alive requests) before it is closed.
+    #[arg(long, env = "WETCLUTCH_HEADER_TIMEOUT_S", default_value_t = 10, value_parser = clap::value_parser!(u64).range(1..))]
+    pub header_timeout_s: u64,
+    /// Open connections at most; at the limit the longest-idle one is closed to admit a new one
+    /// (lowered to fit the file-descriptor limit).
+    #[arg(long, env = "WETCLUTCH_MAX_CONNECTIONS", default_value_t = 4096, value_parser = clap::value_parser!(u64).range(1..))]
+    pub max_connections: u64,
 }
 
 impl ServeConfig {
@@ -90,6 +106,8 @@ impl ServeConfig {
             max_queued: 1000,
             evaluate_timeout_s: 10,
             retain_days: None,
+            header_timeout_s: 10,
+            max_connections: 4096,
         }
     }
 }
@@ -98,6 +116,7 @@ impl ServeConfig {
 pub struct Application {
     listener: tokio::net::TcpListener,
     router: axum::Router,
+    limits: ConnectionLimits,
     pool: WorkerPool,
     store: Store,
     shutdown: watch::Sender<bool>,
@@ -158,9 +177,16 @@ impl Application {
             .await
             .with_context(|| format!("binding {}", cfg.listen))?;
         let addr = listener.local_addr()?;
+        let limits = ConnectionLimits {
+            header_timeout: Duration::from_secs(cfg.header_timeout_s.max(1)),
+            max_connections: fitting_connections(
+                usize::try_from(cfg.max_connections).unwrap_or(usize::MAX),
+            ),
+        };
         Ok(Application {
             listener,
             router,
+            limits,
             pool,
             store,
             shutdown,
@@ -184,22 +210,79 @@ impl Application {
         let Application {
             listener,
             router,
+            limits,
             pool,
             store,
             shutdown,
             addr,
         } = self;
-        tracing::info!(%addr, "listening");
-        let serve = axum::serve(listener, router).with_graceful_shutdown(async move {
+        tracing::info!(
+            %addr,
+            header_timeout_s = limits.header_timeout.as_secs(),
+            max_connections = limits.max_connections,
+            "listening"
+        );
+        connections::serve(listener, router, limits, async move {
             signal.await;
             tracing::info!("shutting down: no new jobs; running jobs get the grace period");
             let _ = shutdown.send(true);
-        });
-        let served = serve.await;
+        })
+        .await;
         pool.shutdown().await;
         store.close().await;
-        served.context("serving HTTP")
+        Ok(())
     }
+}
+
+/// `wanted` connections, or fewer if the process's file-descriptor limit (raised to its hard
+/// limit first, as far as allowed) cannot hold them besides [`RESERVED_FDS`]: a connection
+/// limit above the descriptor limit would let clients exhaust the descriptors after all.
+fn fitting_connections(wanted: usize) -> usize {
+    let Some(fds) = raise_fd_limit() else {
+        return wanted;
+    };
+    let fitting = fds.saturating_sub(RESERVED_FDS).max(1);
+    if wanted > fitting {
+        tracing::warn!(
+            wanted,
+            fitting,
+            fd_limit = fds,
+            "--max-connections lowered to fit the file-descriptor limit (raise `ulimit -n`)"
+        );
+        fitting
+    } else {
+        wanted
+    }
+}
+
+/// Raises the soft limit on open files to the hard limit; returns the soft limit in force.
+#[cfg(unix)]
+fn raise_fd_limit() -> Option<usize> {
+    let mut lim = libc::rlimit {
+        rlim_cur: 0,
+        rlim_max: 0,
+    };
+    // SAFETY: getrlimit and setrlimit only read and write the struct passed.
+    unsafe {
+        if libc::getrlimit(libc::RLIMIT_NOFILE, &mut lim) != 0 {
+            return None;
+        }
+        if lim.rlim_cur < lim.rlim_max {
+            let raised = libc::rlimit {
+                rlim_cur: lim.rlim_max,
+                rlim_max: lim.rlim_max,
+            };
+            if libc::setrlimit(libc::RLIMIT_NOFILE, &raised) == 0 {
+                lim = raised;
+            }
+        }
+    }
+    usize::try_from(lim.rlim_cur).ok()
+}
+
+#[cfg(not(unix))]
+fn raise_fd_limit() -> Option<usize> {
+    None
 }
 
 /// Completes on SIGINT or SIGTERM.

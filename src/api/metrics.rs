@@ -93,6 +93,36 @@ pub struct Metrics {
     jobs: Mutex<BTreeMap<(String, String), Histogram>>,
     engine_evaluations: AtomicU64,
     queue_rejections: AtomicU64,
+    connections_open: AtomicU64,
+    /// By [`ConnectionClose`].
+    connections_closed: [AtomicU64; 3],
+}
+
+/// Why the server closed a connection by its limits (`crate::server`'s connection handling).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ConnectionClose {
+    /// No complete request head within the header timeout.
+    HeaderTimeout,
+    /// The longest-idle connection, closed to make room at the connection limit.
+    Evicted,
+    /// At the limit with no idle connection to close: the new one is closed at once.
+    Refused,
+}
+
+impl ConnectionClose {
+    const ALL: [ConnectionClose; 3] = [
+        ConnectionClose::HeaderTimeout,
+        ConnectionClose::Evicted,
+        ConnectionClose::Refused,
+    ];
+
+    fn as_str(self) -> &'static str {
+        match self {
+            ConnectionClose::HeaderTimeout => "header_timeout",
+            ConnectionClose::Evicted => "evicted",
+            ConnectionClose::Refused => "refused",
+        }
+    }
 }
 
 static METRICS: LazyLock<Metrics> = LazyLock::new(Metrics::default);
@@ -129,6 +159,24 @@ impl Metrics {
         self.engine_evaluations.fetch_add(n, Ordering::Relaxed);
     }
 
+    /// A connection was accepted and is being served.
+    pub fn connection_opened(&self) {
+        self.connections_open.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// A served connection ended, closed by a limit if `closed` says so.
+    pub fn connection_ended(&self, closed: Option<ConnectionClose>) {
+        self.connections_open.fetch_sub(1, Ordering::Relaxed);
+        if let Some(c) = closed {
+            self.connection_closed(c);
+        }
+    }
+
+    /// The server closed a connection by one of its limits.
+    pub fn connection_closed(&self, why: ConnectionClose) {
+        self.connections_closed[why as usize].fetch_add(1, Ordering::Relaxed);
+    }
+
     /// A submission was refused because the queue was full.
     pub fn add_queue_rejection(&self) {
         self.queue_rejections.fetch_add(1, Ordering::Relaxed);
@@ -158,6 +206,23 @@ impl Metrics {
                     &format!("route=\"{}\"", escape(route)),
                 );
             }
+        }
+        out.push_str("# HELP wetclutch_http_connections Open HTTP connections.\n");
+        out.push_str("# TYPE wetclutch_http_connections gauge\n");
+        let _ = writeln!(
+            out,
+            "wetclutch_http_connections {}",
+            self.connections_open.load(Ordering::Relaxed)
+        );
+        out.push_str("# HELP wetclutch_http_connections_closed_total Connections closed by the server's limits: header_timeout (no complete request head within --header-timeout-s), evicted (the longest idle, to make room at --max-connections), refused (at the limit with none idle).\n");
+        out.push_str("# TYPE wetclutch_http_connections_closed_total counter\n");
+        for why in ConnectionClose::ALL {
+            let _ = writeln!(
+                out,
+                "wetclutch_http_connections_closed_total{{reason=\"{}\"}} {}",
+                why.as_str(),
+                self.connections_closed[why as usize].load(Ordering::Relaxed)
+            );
         }
         out.push_str("# HELP wetclutch_jobs Stored jobs by state.\n");
         out.push_str("# TYPE wetclutch_jobs gauge\n");
@@ -291,6 +356,10 @@ mod tests {
         m.record_request("GET", "/v1/jobs/{id}", 200, 0.2);
         m.record_job("sweep", "succeeded", 1.5);
         m.add_engine_evaluations(7);
+        m.connection_opened();
+        m.connection_opened();
+        m.connection_ended(Some(ConnectionClose::HeaderTimeout));
+        m.connection_closed(ConnectionClose::Refused);
         let db = DatabaseWrites {
             failures: vec![("full", 3), ("io", 0), ("busy", 1)],
             writable: false,
@@ -312,6 +381,12 @@ mod tests {
         assert!(text.contains("wetclutch_db_write_failures_total{kind=\"full\"} 3"));
         assert!(text.contains("wetclutch_db_write_failures_total{kind=\"busy\"} 1"));
         assert!(text.contains("wetclutch_db_writable 0"));
+        assert!(text.contains("wetclutch_http_connections 1\n"));
+        assert!(
+            text.contains("wetclutch_http_connections_closed_total{reason=\"header_timeout\"} 1")
+        );
+        assert!(text.contains("wetclutch_http_connections_closed_total{reason=\"evicted\"} 0"));
+        assert!(text.contains("wetclutch_http_connections_closed_total{reason=\"refused\"} 1"));
         assert!(text.contains(
             "wetclutch_job_duration_seconds_count{kind=\"sweep\",outcome=\"succeeded\"} 1"
         ));
