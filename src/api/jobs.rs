@@ -1,6 +1,7 @@
 //! Jobs of every kind: state, listing, cancellation and a Server-Sent Events stream.
 
 use std::convert::Infallible;
+use std::sync::Arc;
 use std::time::Duration;
 
 use axum::extract::{Path, State};
@@ -10,14 +11,13 @@ use axum::response::{IntoResponse, Response};
 use axum::Json;
 use futures::Stream;
 use serde::Deserialize;
-use tokio_stream::wrappers::ReceiverStream;
 use utoipa::IntoParams;
 
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::ApiQuery;
 use super::views::{JobPage, JobView};
 use super::{page_params, AppState};
-use crate::store::jobs::{CancelOutcome, JobFilter, JobState};
+use crate::store::jobs::{CancelOutcome, JobFilter, JobRow, JobState};
 
 /// A job's state, progress, attempt, timestamps, error and links.
 #[utoipa::path(get, path = "/v1/jobs/{id}", tag = "jobs",
@@ -165,37 +165,47 @@ pub async fn job_events(
         .get_job(&id)
         .await?
         .ok_or_else(|| ApiError::NotFound(format!("job `{id}`")))?;
-    let (tx, rx) = tokio::sync::mpsc::channel::<Result<Event, Infallible>>(16);
-    let store = state.store.clone();
-    let mut shutdown = state.shutdown.clone();
-    let poll = state.events_poll;
-    tokio::spawn(async move {
-        let mut last = first;
-        let to_event = |name: &str, row: &crate::store::jobs::JobRow| {
-            let view = JobView::from(row);
-            Event::default()
-                .event(name)
-                .id(row.updated_at.clone())
-                .json_data(&view)
-                .unwrap_or_else(|_| Event::default().comment("serialisation failed"))
-        };
-        if tx.send(Ok(to_event("state", &last))).await.is_err() || last.state.is_terminal() {
-            return;
+    let follow = Follow {
+        rx: state.store.follow_job(first.clone(), state.events_poll),
+        shutdown: state.shutdown.clone(),
+        last: None,
+        pending: Some(first),
+    };
+    let events = futures::stream::unfold(follow, |mut f| async move {
+        let (name, row) = f.next().await?;
+        Some((Ok(to_event(name, &row)), f))
+    });
+    Ok(Sse::new(events).keep_alive(KeepAlive::new().interval(Duration::from_secs(15))))
+}
+
+/// One event stream: the rows of the store's change feed, turned into events.
+struct Follow {
+    rx: tokio::sync::watch::Receiver<Arc<JobRow>>,
+    shutdown: tokio::sync::watch::Receiver<bool>,
+    /// The row of the last event sent; `None` before the first.
+    last: Option<JobRow>,
+    /// The row of the first event, read by the handler.
+    pending: Option<JobRow>,
+}
+
+impl Follow {
+    /// The next event's name and row, or `None` when the stream ends: after a terminal
+    /// state, when the job disappears, or at shutdown.
+    async fn next(&mut self) -> Option<(&'static str, JobRow)> {
+        if self.last.as_ref().is_some_and(|l| l.state.is_terminal()) {
+            return None;
+        }
+        if let Some(first) = self.pending.take() {
+            self.last = Some(first.clone());
+            return Some(("state", first));
         }
         loop {
             tokio::select! {
-                _ = tokio::time::sleep(poll) => {}
-                _ = shutdown.wait_for(|s| *s) => return,
-                _ = tx.closed() => return,
+                changed = self.rx.changed() => changed.ok()?,
+                _ = self.shutdown.wait_for(|s| *s) => return None,
             }
-            let row = match store.get_job(&id).await {
-                Ok(Some(row)) => row,
-                Ok(None) => return,
-                Err(e) => {
-                    tracing::warn!(error = %e, "events: job lookup failed");
-                    continue;
-                }
-            };
+            let row = JobRow::clone(&self.rx.borrow_and_update());
+            let last = self.last.as_ref()?;
             let name = if row.state != last.state {
                 "state"
             } else if row.progress != last.progress
@@ -206,13 +216,16 @@ pub async fn job_events(
             } else {
                 continue;
             };
-            let terminal = row.state.is_terminal();
-            if tx.send(Ok(to_event(name, &row))).await.is_err() || terminal {
-                return;
-            }
-            last = row;
+            self.last = Some(row.clone());
+            return Some((name, row));
         }
-    });
-    Ok(Sse::new(ReceiverStream::new(rx))
-        .keep_alive(KeepAlive::new().interval(Duration::from_secs(15))))
+    }
+}
+
+fn to_event(name: &str, row: &JobRow) -> Event {
+    Event::default()
+        .event(name)
+        .id(row.updated_at.clone())
+        .json_data(JobView::from(row))
+        .unwrap_or_else(|_| Event::default().comment("serialisation failed"))
 }

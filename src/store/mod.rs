@@ -8,6 +8,7 @@
 //! through [`Store::observed`], which counts the failures by kind for `/metrics`.
 
 pub mod designs;
+pub mod feed;
 pub mod jobs;
 pub mod maintenance;
 pub mod optimizations;
@@ -85,6 +86,7 @@ pub struct Store {
     write: SqlitePool,
     read: SqlitePool,
     writes: Arc<WriteHealth>,
+    feed: Arc<feed::JobFeed>,
 }
 
 impl Store {
@@ -111,6 +113,7 @@ impl Store {
             .await?;
         maintenance::check_not_newer(&write).await?;
         sqlx::migrate!("./migrations").run(&write).await?;
+        let feed = Arc::new(feed::JobFeed::new(base.clone().read_only(true)));
         let read = SqlitePoolOptions::new()
             .max_connections(read_connections.max(1))
             .acquire_timeout(Duration::from_secs(10))
@@ -120,6 +123,7 @@ impl Store {
             write,
             read,
             writes: Arc::new(WriteHealth::new(dir)),
+            feed,
         })
     }
 
@@ -131,6 +135,16 @@ impl Store {
     /// The pool for reads.
     pub fn reader(&self) -> &SqlitePool {
         &self.read
+    }
+
+    /// Follows a job's changes through the store's one change feed (see [`feed`]), polling
+    /// every `poll`; `current` is the row as the caller just read it.
+    pub fn follow_job(
+        &self,
+        current: jobs::JobRow,
+        poll: Duration,
+    ) -> tokio::sync::watch::Receiver<Arc<jobs::JobRow>> {
+        self.feed.follow(current, poll)
     }
 
     /// The database answers a query.

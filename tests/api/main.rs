@@ -3,6 +3,7 @@
 mod cli;
 mod disk_full;
 mod durability;
+mod events;
 mod hardening;
 mod helpers;
 mod http;
