@@ -113,6 +113,16 @@ async fn a_full_disk_loses_no_acknowledged_job_and_recovers_by_itself() {
         .await
         .unwrap();
     assert_eq!(stored as usize, accepted.len(), "only the 202s are stored");
+    let unfinished: i64 =
+        sqlx::query_scalar("SELECT COUNT(*) FROM jobs WHERE state <> 'succeeded'")
+            .fetch_one(&db)
+            .await
+            .unwrap();
+    eprintln!("{unfinished} acknowledged jobs not yet succeeded when the disk was full");
+    assert!(
+        unfinished > 0,
+        "the workers kept up: nothing is left for the recovery to run"
+    );
 
     // Space comes back: ready again and every job succeeds, with no manual step.
     fs.resize(32 * MIB);
