@@ -12,10 +12,11 @@
 //!
 //! **Failed transactions.** When a COMMIT fails for lack of space, SQLite has already rolled
 //! the transaction back, so the ROLLBACK sqlx issues when the transaction is dropped fails too,
-//! and sqlx's count of open transactions on that connection stays one too high. Its next
-//! "transaction" then begins with a SAVEPOINT, and a rollback of it (`ROLLBACK TO`) leaves a
-//! real transaction open, in which every later write is silently held back, never committed.
-//! A connection whose transaction failed is therefore closed, never reused.
+//! and sqlx's count of open transactions on that connection stays one too high: its next
+//! "transaction" begins with a SAVEPOINT instead of BEGIN. On a connection in that state,
+//! writes were seen (`tests/api/store_faults.rs`) to report success and be visible to the
+//! writer, yet never reach any other connection. A connection whose transaction failed is
+//! therefore closed, never reused.
 
 use std::ops::{Deref, DerefMut};
 use std::path::{Path, PathBuf};
