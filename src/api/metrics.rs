@@ -4,7 +4,9 @@
 //! Request counts and latencies are labelled by route template (`/v1/jobs/{id}`), never by the
 //! raw path, so the number of series stays bounded whatever clients send. Job counts by state
 //! and the queue depth are read from the database at scrape time, so they are true across
-//! restarts and across several processes on one database.
+//! restarts and across several processes on one database. Failed writes are counted by the
+//! store, by kind (full, io, busy), and whether the database takes writes is probed at scrape
+//! time.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -19,6 +21,7 @@ use axum::response::{IntoResponse, Response};
 
 use super::error::ApiError;
 use super::AppState;
+use crate::store::{Store, Writability, WriteFailureKind};
 
 /// Upper bounds [s] of the request latency histogram.
 const REQUEST_BUCKETS_S: [f64; 12] = [
@@ -90,6 +93,36 @@ pub struct Metrics {
     jobs: Mutex<BTreeMap<(String, String), Histogram>>,
     engine_evaluations: AtomicU64,
     queue_rejections: AtomicU64,
+    connections_open: AtomicU64,
+    /// By [`ConnectionClose`].
+    connections_closed: [AtomicU64; 3],
+}
+
+/// Why the server closed a connection by its limits (`crate::server`'s connection handling).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ConnectionClose {
+    /// No complete request head within the header timeout.
+    HeaderTimeout,
+    /// The longest-idle connection, closed to make room at the connection limit.
+    Evicted,
+    /// At the limit with no idle connection to close: the new one is closed at once.
+    Refused,
+}
+
+impl ConnectionClose {
+    const ALL: [ConnectionClose; 3] = [
+        ConnectionClose::HeaderTimeout,
+        ConnectionClose::Evicted,
+        ConnectionClose::Refused,
+    ];
+
+    fn as_str(self) -> &'static str {
+        match self {
+            ConnectionClose::HeaderTimeout => "header_timeout",
+            ConnectionClose::Evicted => "evicted",
+            ConnectionClose::Refused => "refused",
+        }
+    }
 }
 
 static METRICS: LazyLock<Metrics> = LazyLock::new(Metrics::default);
@@ -126,13 +159,31 @@ impl Metrics {
         self.engine_evaluations.fetch_add(n, Ordering::Relaxed);
     }
 
+    /// A connection was accepted and is being served.
+    pub fn connection_opened(&self) {
+        self.connections_open.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// A served connection ended, closed by a limit if `closed` says so.
+    pub fn connection_ended(&self, closed: Option<ConnectionClose>) {
+        self.connections_open.fetch_sub(1, Ordering::Relaxed);
+        if let Some(c) = closed {
+            self.connection_closed(c);
+        }
+    }
+
+    /// The server closed a connection by one of its limits.
+    pub fn connection_closed(&self, why: ConnectionClose) {
+        self.connections_closed[why as usize].fetch_add(1, Ordering::Relaxed);
+    }
+
     /// A submission was refused because the queue was full.
     pub fn add_queue_rejection(&self) {
         self.queue_rejections.fetch_add(1, Ordering::Relaxed);
     }
 
-    /// The text exposition, with the database-derived job gauges.
-    fn render(&self, jobs_by_state: &[(String, i64)]) -> String {
+    /// The text exposition, with the database-derived job gauges and write health.
+    fn render(&self, jobs_by_state: &[(String, i64)], db: &DatabaseWrites) -> String {
         let mut out = String::with_capacity(8192);
         out.push_str("# HELP wetclutch_http_requests_total HTTP requests by method, route template and status.\n");
         out.push_str("# TYPE wetclutch_http_requests_total counter\n");
@@ -155,6 +206,23 @@ impl Metrics {
                     &format!("route=\"{}\"", escape(route)),
                 );
             }
+        }
+        out.push_str("# HELP wetclutch_http_connections Open HTTP connections.\n");
+        out.push_str("# TYPE wetclutch_http_connections gauge\n");
+        let _ = writeln!(
+            out,
+            "wetclutch_http_connections {}",
+            self.connections_open.load(Ordering::Relaxed)
+        );
+        out.push_str("# HELP wetclutch_http_connections_closed_total Connections closed by the server's limits: header_timeout (no complete request head within --header-timeout-s), evicted (the longest idle, to make room at --max-connections), refused (at the limit with none idle).\n");
+        out.push_str("# TYPE wetclutch_http_connections_closed_total counter\n");
+        for why in ConnectionClose::ALL {
+            let _ = writeln!(
+                out,
+                "wetclutch_http_connections_closed_total{{reason=\"{}\"}} {}",
+                why.as_str(),
+                self.connections_closed[why as usize].load(Ordering::Relaxed)
+            );
         }
         out.push_str("# HELP wetclutch_jobs Stored jobs by state.\n");
         out.push_str("# TYPE wetclutch_jobs gauge\n");
@@ -192,6 +260,17 @@ impl Metrics {
                 );
             }
         }
+        out.push_str("# HELP wetclutch_db_write_failures_total Writes the database refused, by kind: full (no space), io (I/O error), busy (locked, or the writer taken too long).\n");
+        out.push_str("# TYPE wetclutch_db_write_failures_total counter\n");
+        for (kind, n) in &db.failures {
+            let _ = writeln!(
+                out,
+                "wetclutch_db_write_failures_total{{kind=\"{kind}\"}} {n}"
+            );
+        }
+        out.push_str("# HELP wetclutch_db_writable 1 if the database took a probe write (at most 1 s old), else 0.\n");
+        out.push_str("# TYPE wetclutch_db_writable gauge\n");
+        let _ = writeln!(out, "wetclutch_db_writable {}", u8::from(db.writable));
         out.push_str(
             "# HELP wetclutch_engine_evaluations_total Speed points evaluated by the engine.\n",
         );
@@ -202,6 +281,25 @@ impl Metrics {
             self.engine_evaluations.load(Ordering::Relaxed)
         );
         out
+    }
+}
+
+/// The store's write health at scrape time.
+struct DatabaseWrites {
+    /// Failed writes by kind label.
+    failures: Vec<(&'static str, u64)>,
+    writable: bool,
+}
+
+impl DatabaseWrites {
+    async fn of(store: &Store) -> Self {
+        Self {
+            failures: WriteFailureKind::ALL
+                .iter()
+                .map(|k| (k.as_str(), store.write_failures(*k)))
+                .collect(),
+            writable: store.writability().await == Writability::Writable,
+        }
     }
 }
 
@@ -240,7 +338,7 @@ pub async fn serve_metrics(State(state): State<AppState>) -> Response {
                 header::CONTENT_TYPE,
                 "text/plain; version=0.0.4; charset=utf-8",
             )],
-            metrics().render(&by_state),
+            metrics().render(&by_state, &DatabaseWrites::of(&state.store).await),
         )
             .into_response(),
         Err(e) => ApiError::from(e).into_response(),
@@ -258,7 +356,15 @@ mod tests {
         m.record_request("GET", "/v1/jobs/{id}", 200, 0.2);
         m.record_job("sweep", "succeeded", 1.5);
         m.add_engine_evaluations(7);
-        let text = m.render(&[("queued".into(), 4), ("succeeded".into(), 9)]);
+        m.connection_opened();
+        m.connection_opened();
+        m.connection_ended(Some(ConnectionClose::HeaderTimeout));
+        m.connection_closed(ConnectionClose::Refused);
+        let db = DatabaseWrites {
+            failures: vec![("full", 3), ("io", 0), ("busy", 1)],
+            writable: false,
+        };
+        let text = m.render(&[("queued".into(), 4), ("succeeded".into(), 9)], &db);
         assert!(text.contains(
             "wetclutch_http_requests_total{method=\"GET\",route=\"/v1/jobs/{id}\",status=\"200\"} 2"
         ));
@@ -272,6 +378,15 @@ mod tests {
         assert!(text.contains("wetclutch_jobs{state=\"failed\"} 0"));
         assert!(text.contains("wetclutch_queue_depth 4"));
         assert!(text.contains("wetclutch_engine_evaluations_total 7"));
+        assert!(text.contains("wetclutch_db_write_failures_total{kind=\"full\"} 3"));
+        assert!(text.contains("wetclutch_db_write_failures_total{kind=\"busy\"} 1"));
+        assert!(text.contains("wetclutch_db_writable 0"));
+        assert!(text.contains("wetclutch_http_connections 1\n"));
+        assert!(
+            text.contains("wetclutch_http_connections_closed_total{reason=\"header_timeout\"} 1")
+        );
+        assert!(text.contains("wetclutch_http_connections_closed_total{reason=\"evicted\"} 0"));
+        assert!(text.contains("wetclutch_http_connections_closed_total{reason=\"refused\"} 1"));
         assert!(text.contains(
             "wetclutch_job_duration_seconds_count{kind=\"sweep\",outcome=\"succeeded\"} 1"
         ));

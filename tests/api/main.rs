@@ -1,7 +1,9 @@
 //! Service tests: a real server on 127.0.0.1:0 with a temporary SQLite database, over HTTP.
 
 mod cli;
+mod disk_full;
 mod durability;
+mod events;
 mod hardening;
 mod helpers;
 mod http;
@@ -10,5 +12,8 @@ mod load;
 mod openapi;
 mod optimizations;
 mod queue;
+mod store_faults;
 mod sweeps;
+mod tmpfs;
 mod validation;
+mod worker_faults;

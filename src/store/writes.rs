@@ -1,0 +1,363 @@
+//! Writes whose outcome is known: the rule for statements that return rows, the kinds of write
+//! failure (counted for `/metrics`), and the write probe behind `/readyz`.
+//!
+//! **The rule.** In autocommit mode SQLite commits a statement when it finishes it, and in WAL
+//! mode the commit is where a full disk shows up (the changed pages are appended to the log
+//! then). sqlx's `fetch_one`/`fetch_optional` return the first row of `INSERT/UPDATE …
+//! RETURNING` and reset the statement without finishing it, dropping the commit's error (sqlx
+//! issue #2099): the caller sees a row that was never stored. So a writing statement that
+//! returns rows is always read through [`returning`], which steps it to completion, and a
+//! write of several statements runs in a transaction whose `commit` is awaited and checked, on
+//! a [`WriteConnection`].
+//!
+//! **Failed transactions.** When a COMMIT fails for lack of space, SQLite has already rolled
+//! the transaction back, so the ROLLBACK sqlx issues when the transaction is dropped fails too,
+//! and sqlx's count of open transactions on that connection stays one too high: its next
+//! "transaction" begins with a SAVEPOINT instead of BEGIN. On a connection in that state,
+//! writes were seen (`tests/api/store_faults.rs`) to report success and be visible to the
+//! writer, yet never reach any other connection. A connection whose transaction failed is
+//! therefore closed, never reused.
+
+use std::ops::{Deref, DerefMut};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use sqlx::pool::PoolConnection;
+use sqlx::sqlite::{Sqlite, SqliteArguments, SqliteConnection, SqliteRow};
+use sqlx::Executor;
+
+use super::{StoreError, StoreResult};
+
+/// Why the database refused a write.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WriteFailureKind {
+    /// The disk (or the memory SQLite needs) is exhausted: `SQLITE_FULL`, `SQLITE_NOMEM`.
+    Full,
+    /// The operating system failed a read or write: `SQLITE_IOERR_*`, or sqlx's I/O error.
+    Io,
+    /// Another connection holds the lock past the busy timeout, or the single writer
+    /// connection stayed taken past the pool's acquire timeout.
+    Busy,
+}
+
+impl WriteFailureKind {
+    pub const ALL: [WriteFailureKind; 3] = [
+        WriteFailureKind::Full,
+        WriteFailureKind::Io,
+        WriteFailureKind::Busy,
+    ];
+
+    /// The kind of a store error, or `None` for errors that are not the database refusing
+    /// writes (a constraint, corrupt data, a closed pool at shutdown).
+    pub fn of(e: &StoreError) -> Option<WriteFailureKind> {
+        match e {
+            StoreError::Sqlx(sqlx::Error::PoolTimedOut) => Some(WriteFailureKind::Busy),
+            StoreError::Sqlx(sqlx::Error::Io(_)) => Some(WriteFailureKind::Io),
+            StoreError::Sqlx(sqlx::Error::Database(db)) => {
+                // Extended result codes carry the primary code in their low byte.
+                let primary = db
+                    .code()
+                    .and_then(|c| c.parse::<i32>().ok())
+                    .map(|c| c & 0xff)?;
+                match primary {
+                    // SQLITE_BUSY, SQLITE_LOCKED
+                    5 | 6 => Some(WriteFailureKind::Busy),
+                    // SQLITE_NOMEM, SQLITE_FULL
+                    7 | 13 => Some(WriteFailureKind::Full),
+                    // SQLITE_IOERR
+                    10 => Some(WriteFailureKind::Io),
+                    _ => None,
+                }
+            }
+            _ => None,
+        }
+    }
+
+    /// The label of the kind in metrics.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            WriteFailureKind::Full => "full",
+            WriteFailureKind::Io => "io",
+            WriteFailureKind::Busy => "busy",
+        }
+    }
+
+    /// What an operator or client is told, without SQLite's internals.
+    pub fn describe(self) -> &'static str {
+        match self {
+            WriteFailureKind::Full => "the disk is full",
+            WriteFailureKind::Io => "the disk reports I/O errors",
+            WriteFailureKind::Busy => "it is locked by another connection",
+        }
+    }
+
+    fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// Runs a writing statement that returns rows and returns them all once SQLite has finished
+/// it, so an error from its commit (autocommit) or from any later step reaches the caller.
+pub async fn returning<'c, 'q, E>(
+    query: sqlx::query::Query<'q, Sqlite, SqliteArguments<'q>>,
+    executor: E,
+) -> StoreResult<Vec<SqliteRow>>
+where
+    E: Executor<'c, Database = Sqlite>,
+    'q: 'c,
+{
+    Ok(query.fetch_all(executor).await?)
+}
+
+/// [`returning`] for a statement that affects at most one row.
+pub async fn returning_at_most_one<'c, 'q, E>(
+    query: sqlx::query::Query<'q, Sqlite, SqliteArguments<'q>>,
+    executor: E,
+) -> StoreResult<Option<SqliteRow>>
+where
+    E: Executor<'c, Database = Sqlite>,
+    'q: 'c,
+{
+    let mut rows = returning(query, executor).await?;
+    if rows.len() > 1 {
+        return Err(StoreError::Corrupt(format!(
+            "a single-row write affected {} rows",
+            rows.len()
+        )));
+    }
+    Ok(rows.pop())
+}
+
+/// The writer connection, taken for one transaction (see the module's notes on failed
+/// transactions). Run the transaction on it, then hand its outcome to [`WriteConnection::settle`].
+pub struct WriteConnection {
+    conn: PoolConnection<Sqlite>,
+    health: Arc<WriteHealth>,
+}
+
+impl WriteConnection {
+    pub(super) fn new(conn: PoolConnection<Sqlite>, health: Arc<WriteHealth>) -> Self {
+        Self { conn, health }
+    }
+
+    /// Returns the transaction's outcome, noting it in the store's write health; after a
+    /// failure the connection is closed rather than returned to the pool.
+    pub fn settle<T: WriteOutcome>(self, outcome: StoreResult<T>) -> StoreResult<T> {
+        self.health.note(&outcome);
+        self.discard_if_failed(outcome)
+    }
+
+    /// [`WriteConnection::settle`] without counting (the probe is not a write of the service).
+    pub(super) fn discard_if_failed<T>(mut self, outcome: StoreResult<T>) -> StoreResult<T> {
+        if outcome.is_err() {
+            self.conn.close_on_drop();
+        }
+        outcome
+    }
+}
+
+impl Deref for WriteConnection {
+    type Target = SqliteConnection;
+    fn deref(&self) -> &SqliteConnection {
+        &self.conn
+    }
+}
+
+impl DerefMut for WriteConnection {
+    fn deref_mut(&mut self) -> &mut SqliteConnection {
+        &mut self.conn
+    }
+}
+
+/// Whether a successful write changed the database. Committing a write that changed nothing
+/// (a claim with an empty queue) needs no space, so it proves nothing about the disk.
+pub trait WriteOutcome {
+    fn changed(&self) -> bool;
+}
+
+impl WriteOutcome for bool {
+    fn changed(&self) -> bool {
+        *self
+    }
+}
+
+impl WriteOutcome for u64 {
+    fn changed(&self) -> bool {
+        *self > 0
+    }
+}
+
+impl<T> WriteOutcome for Option<T> {
+    fn changed(&self) -> bool {
+        self.is_some()
+    }
+}
+
+/// Taking the writer connection changes nothing (its failure is a busy database).
+impl WriteOutcome for sqlx::pool::PoolConnection<Sqlite> {
+    fn changed(&self) -> bool {
+        false
+    }
+}
+
+/// Can the database take a write now?
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Writability {
+    Writable,
+    /// `kind` is `None` for an error of no known kind; `detail` is for the log.
+    Refused {
+        kind: Option<WriteFailureKind>,
+        detail: String,
+    },
+}
+
+impl Writability {
+    /// The reason a client is given, without SQLite's internals.
+    pub fn reason(&self) -> Option<String> {
+        match self {
+            Writability::Writable => None,
+            Writability::Refused { kind: Some(k), .. } => {
+                Some(format!("the database cannot take writes: {}", k.describe()))
+            }
+            Writability::Refused { kind: None, .. } => {
+                Some("the database cannot take writes".to_string())
+            }
+        }
+    }
+}
+
+/// How long a probe's answer is reused: readiness checks and scrapes may come often, and each
+/// probe is a (tiny) write through the single writer.
+pub const PROBE_REUSE: Duration = Duration::from_secs(1);
+/// Longest a probe may wait for the writer before the database counts as busy.
+pub const PROBE_TIMEOUT: Duration = Duration::from_secs(2);
+/// Space the database's filesystem must have free again before a write refused for lack of
+/// space counts as overcome without a write having succeeded since: enough for several
+/// submissions and sweep results (tens of kB each in write-ahead log frames).
+pub const RECOVERED_FREE_BYTES: u64 = 256 * 1024;
+
+/// Per-store write bookkeeping: failures by kind, the standing refusal, the last probe.
+///
+/// The probe alone cannot tell that the disk is full: a transaction that failed for lack of
+/// space leaves the log's file grown by the frames it managed to write, and a write as small as
+/// the probe's fits there. So a write refused for lack of space stands until a write that
+/// changed the database commits, or until the filesystem has [`RECOVERED_FREE_BYTES`] free.
+/// An I/O or lock refusal stands until the probe succeeds.
+#[derive(Debug)]
+pub struct WriteHealth {
+    failures: [AtomicU64; 3],
+    refusal: Mutex<Option<(WriteFailureKind, String)>>,
+    last_probe: tokio::sync::Mutex<Option<(Instant, Writability)>>,
+    /// The directory of the database file, whose filesystem's free space is checked.
+    dir: Option<PathBuf>,
+}
+
+impl WriteHealth {
+    pub fn new(dir: Option<PathBuf>) -> Self {
+        Self {
+            failures: Default::default(),
+            refusal: Mutex::new(None),
+            last_probe: tokio::sync::Mutex::new(None),
+            dir,
+        }
+    }
+
+    /// Counts a failed write of the service (not of the probe) if it is of a known kind, and
+    /// remembers it as the standing refusal.
+    fn record_failure(&self, e: &StoreError) {
+        if let Some(kind) = WriteFailureKind::of(e) {
+            self.failures[kind.index()].fetch_add(1, Ordering::Relaxed);
+            if let Ok(mut r) = self.refusal.lock() {
+                *r = Some((kind, e.to_string()));
+            }
+        }
+    }
+
+    /// Notes the outcome of a write of the service.
+    pub fn note<T: WriteOutcome>(&self, outcome: &StoreResult<T>) {
+        match outcome {
+            Ok(v) if v.changed() => self.record_change(),
+            Ok(_) => {}
+            Err(e) => self.record_failure(e),
+        }
+    }
+
+    /// A write that changed the database committed: the database takes writes.
+    fn record_change(&self) {
+        if let Ok(mut r) = self.refusal.lock() {
+            *r = None;
+        }
+    }
+
+    /// Failed writes of `kind` since the store was opened.
+    pub fn failures(&self, kind: WriteFailureKind) -> u64 {
+        self.failures[kind.index()].load(Ordering::Relaxed)
+    }
+
+    /// The standing refusal if the probe's answer does not overcome it.
+    fn standing_refusal(&self) -> Option<Writability> {
+        let mut refusal = self.refusal.lock().ok()?;
+        let (kind, detail) = refusal.clone()?;
+        let space_back = || {
+            self.dir
+                .as_deref()
+                .and_then(available_bytes)
+                .is_none_or(|free| free >= RECOVERED_FREE_BYTES)
+        };
+        if kind == WriteFailureKind::Full && !space_back() {
+            return Some(Writability::Refused {
+                kind: Some(kind),
+                detail,
+            });
+        }
+        *refusal = None;
+        None
+    }
+
+    /// The answer of `probe` (a recent one is reused; concurrent callers wait for one probe),
+    /// then the standing refusal, if the probe succeeded and does not overcome it.
+    pub async fn writability<F>(&self, probe: F) -> Writability
+    where
+        F: std::future::Future<Output = Writability>,
+    {
+        let probed = {
+            let mut last = self.last_probe.lock().await;
+            match last.as_ref() {
+                Some((at, answer)) if at.elapsed() < PROBE_REUSE => answer.clone(),
+                _ => {
+                    let answer = probe.await;
+                    *last = Some((Instant::now(), answer.clone()));
+                    answer
+                }
+            }
+        };
+        match probed {
+            Writability::Writable => self.standing_refusal().unwrap_or(Writability::Writable),
+            refused => refused,
+        }
+    }
+}
+
+/// Bytes an unprivileged writer may still use on the filesystem holding `dir`.
+#[cfg(unix)]
+fn available_bytes(dir: &Path) -> Option<u64> {
+    use std::os::unix::ffi::OsStrExt;
+    let path = std::ffi::CString::new(dir.as_os_str().as_bytes()).ok()?;
+    let mut s = std::mem::MaybeUninit::<libc::statvfs>::uninit();
+    // SAFETY: `path` is NUL-terminated and `s` is valid for a write of one `statvfs`, which
+    // the call fills completely when it returns 0.
+    let s = unsafe {
+        if libc::statvfs(path.as_ptr(), s.as_mut_ptr()) != 0 {
+            return None;
+        }
+        s.assume_init()
+    };
+    Some((s.f_bavail as u64).saturating_mul(s.f_frsize as u64))
+}
+
+#[cfg(not(unix))]
+fn available_bytes(_: &Path) -> Option<u64> {
+    None
+}
