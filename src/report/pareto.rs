@@ -20,12 +20,15 @@ use super::plots::{comparison_svg, pareto_svg, pareto_title};
 use super::ContactBandRecord;
 
 /// True-model columns of the Pareto CSV, after `stage,index,status` and the eight variables.
-const METRIC_COLUMNS: [&str; 5] = [
+/// `reporting_sweep` is 1 where the design's reporting sweep was computed (the served front):
+/// only then are `critical_rubbing_rpm` and `mean_power_loss_w` known.
+const METRIC_COLUMNS: [&str; 6] = [
     "peak_low_speed_torque_nm",
     "torque_high_nm",
-    "mean_power_loss_w",
-    "critical_rubbing_rpm",
     "sustained_rubbing_rpm",
+    "reporting_sweep",
+    "critical_rubbing_rpm",
+    "mean_power_loss_w",
 ];
 
 /// Constraint and search columns, after the surrogate columns.
@@ -89,11 +92,13 @@ fn csv_row(out: &mut String, stage: &str, index: usize, p: &ParetoDesign, k: usi
         m.and_then(|m| m.constraints.iter().find(|c| c.name == name))
             .and_then(|c| c.value)
     };
+    let sweep = m.and_then(|m| m.sweep.as_ref());
     cell(out, m.map(|m| m.peak_low_speed_torque_nm));
     cell(out, m.map(|m| m.torque_high_nm));
-    cell(out, m.map(|m| m.mean_power_loss_w));
-    cell(out, m.and_then(|m| m.critical_rubbing_rpm));
     cell(out, m.and_then(|m| m.sustained_rubbing_rpm));
+    let _ = write!(out, ",{}", u8::from(sweep.is_some()));
+    cell(out, sweep.and_then(|s| s.critical_rubbing_rpm));
+    cell(out, sweep.map(|s| s.mean_power_loss_w));
     for j in 0..k {
         cell(out, p.surrogate_objectives.as_ref().map(|s| s[j]));
     }
@@ -116,7 +121,8 @@ fn csv_row(out: &mut String, stage: &str, index: usize, p: &ParetoDesign, k: usi
 /// Every stage's verified designs, one row each: the served front in stored order
 /// (`status` = `front`, `index` its position in the stage's front), then the other verified
 /// candidates (`infeasible`, `dominated` or `invalid`, `index` their position among them).
-/// A rubbing speed is empty when the design does not touch up to max_rpm.
+/// A rubbing speed is empty when the design does not touch up to max_rpm; the first contact and
+/// the mean power loss are empty too where `reporting_sweep` is 0 (not computed).
 pub fn pareto_csv(result: &OptimizationResult) -> String {
     let k = result.objectives.len();
     let mut out = pareto_csv_header(&result.objectives);
@@ -221,14 +227,16 @@ pub struct MetricsSummary {
 }
 
 impl From<&DesignMetrics> for MetricsSummary {
+    /// The summary of a reported design (the knee and the base design always are).
     fn from(m: &DesignMetrics) -> Self {
+        let sweep = m.reported();
         Self {
             peak_low_speed_torque_nm: m.peak_low_speed_torque_nm,
             peak_low_speed_rpm: m.peak_low_speed_rpm,
             torque_high_nm: m.torque_high_nm,
-            critical_rubbing_rpm: m.critical_rubbing_rpm,
+            critical_rubbing_rpm: sweep.critical_rubbing_rpm,
             sustained_rubbing_rpm: m.sustained_rubbing_rpm,
-            contact_bands: m
+            contact_bands: sweep
                 .contact_bands
                 .iter()
                 .map(|b| ContactBandRecord {
@@ -236,7 +244,7 @@ impl From<&DesignMetrics> for MetricsSummary {
                     to_rpm: b.to_rpm,
                 })
                 .collect(),
-            mean_power_loss_w: m.mean_power_loss_w,
+            mean_power_loss_w: sweep.mean_power_loss_w,
             contact_area_coefficient: m.contact_area_coefficient,
             feasible: m.feasible,
         }
@@ -373,8 +381,8 @@ impl OptimizationSummary {
                     label: c.label.clone(),
                     peak_low_speed_torque_nm: c.metrics.peak_low_speed_torque_nm,
                     torque_high_nm: c.metrics.torque_high_nm,
-                    mean_power_loss_w: c.metrics.mean_power_loss_w,
-                    critical_rubbing_rpm: c.metrics.critical_rubbing_rpm,
+                    mean_power_loss_w: c.metrics.reported().mean_power_loss_w,
+                    critical_rubbing_rpm: c.metrics.critical_rubbing_rpm(),
                     sustained_rubbing_rpm: c.metrics.sustained_rubbing_rpm,
                     change_peak_low_speed_torque_pct: c.optimum_change_pct.peak_low_speed_torque,
                     change_torque_high_pct: c.optimum_change_pct.torque_high,

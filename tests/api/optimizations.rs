@@ -235,9 +235,15 @@ async fn a_small_optimisation_completes_and_every_artefact_agrees() {
             num(row[col("relative_error_torque_high")]),
             jnum(&p["relative_error"][1])
         );
+        // The served front has its reporting sweep; the other candidates do not.
+        assert_eq!(
+            row[col("reporting_sweep")],
+            if status == "front" { "1" } else { "0" }
+        );
+        assert_eq!(m["sweep"].is_null(), status != "front");
         assert_eq!(
             num(row[col("critical_rubbing_rpm")]),
-            jnum(&m["critical_rubbing_rpm"])
+            jnum(&m["sweep"]["critical_rubbing_rpm"])
         );
         assert_eq!(
             num(row[col("sustained_rubbing_rpm")]),
@@ -245,7 +251,7 @@ async fn a_small_optimisation_completes_and_every_artefact_agrees() {
         );
         assert_eq!(
             num(row[col("mean_power_loss_w")]),
-            jnum(&m["mean_power_loss_w"])
+            jnum(&m["sweep"]["mean_power_loss_w"])
         );
         assert_eq!(row[col("rank")], p["rank"].to_string());
         // An infinite crowding distance is null in JSON and `inf` in CSV.

@@ -1,7 +1,16 @@
 //! Everything reported for one groove design (MODEL.md §7 "Objectives", "Rubbing threshold"):
-//! T_s, T_high, and from a sweep on a 100 rpm grid up to max_rpm the contact bands with the
-//! first-contact and sustained rubbing speeds and the mean power loss, plus ψ and the
-//! constraint values.
+//! T_s, T_high, the sustained rubbing speed, ψ and the constraint values; and, from the
+//! reporting sweep on a 100 rpm grid up to max_rpm, the contact bands with the first-contact
+//! speed and the mean power loss.
+//!
+//! Two levels of detail ([`Detail`]), because the reporting sweep's band search can cost a
+//! design a second where T_s, T_high and the sustained rubbing speed cost milliseconds: the
+//! band search must simulate the plate wherever it is unstable (at the rupture folds, and over
+//! wide unstable bands of designs with a dam), and a design can have dozens of such points.
+//! The sustained rubbing speed is exact at both levels (a top-down band search, MODEL.md §5.3
+//! step 4). A run asks for the reporting sweep of every design whenever its objectives or
+//! constraints need the first contact or the mean power loss, and otherwise of the designs it
+//! reports as results: the served fronts, the knee and the comparison.
 
 use serde::{Deserialize, Serialize};
 use wetclutch_engine::groove::{GrooveLimits, GrooveShape};
@@ -126,6 +135,26 @@ pub struct Band {
     pub to_rpm: f64,
 }
 
+/// How much of a design's figures to compute (module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Detail {
+    /// T_s, T_high, the sustained rubbing speed, ψ and the constraints.
+    Search,
+    /// Also the reporting sweep: contact bands, first contact, mean power loss.
+    Report,
+}
+
+/// The figures of the reporting sweep (MODEL.md §5.3 step 4, §6).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepFigures {
+    /// n_c, the first speed with contact up to max_rpm; `None` if nothing touches.
+    pub critical_rubbing_rpm: Option<f64>,
+    /// Every contact band up to max_rpm.
+    pub contact_bands: Vec<Band>,
+    /// Mean power loss over the reporting grid.
+    pub mean_power_loss_w: f64,
+}
+
 /// The true-model figures of one design.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DesignMetrics {
@@ -133,17 +162,29 @@ pub struct DesignMetrics {
     pub peak_low_speed_rpm: f64,
     /// Total torque at max_rpm.
     pub torque_high_nm: f64,
-    /// n_c, the first speed with contact up to max_rpm; `None` if nothing touches.
-    pub critical_rubbing_rpm: Option<f64>,
     /// Start of the contact band open at max_rpm; `None` if max_rpm does not rub.
     pub sustained_rubbing_rpm: Option<f64>,
-    /// Every contact band up to max_rpm.
-    pub contact_bands: Vec<Band>,
-    pub mean_power_loss_w: f64,
+    /// The reporting sweep's figures; `None` for a design evaluated at [`Detail::Search`].
+    pub sweep: Option<SweepFigures>,
     pub contact_area_coefficient: f64,
     /// The geometric constraints, then the active rubbing constraints.
     pub constraints: Vec<Constraint>,
     pub feasible: bool,
+}
+
+impl DesignMetrics {
+    /// n_c, known only with the reporting sweep.
+    pub fn critical_rubbing_rpm(&self) -> Option<f64> {
+        self.sweep.as_ref().and_then(|s| s.critical_rubbing_rpm)
+    }
+
+    /// The reporting sweep's figures; a formulation that needs them asks for them
+    /// ([`crate::problem::Formulation::detail`]), so a missing sweep there is a bug.
+    pub fn reported(&self) -> &SweepFigures {
+        self.sweep
+            .as_ref()
+            .expect("the formulation computes the reporting sweep of every design it needs it for")
+    }
 }
 
 /// The geometric constraint values of a design's grooves (MODEL.md §2; a smooth plate has
@@ -183,49 +224,52 @@ pub fn objectives(
     Ok((peak, peak_rpm, high))
 }
 
-/// All reported figures of `design` (which already carries `low_speed_max_rpm` in its model
-/// options): the reporting sweep up to max_rpm with its contact bands (T_s comes from its
-/// dedicated scan), T_high, ψ, and the geometric and rubbing constraints.
+/// The figures of `design` (which already carries `low_speed_max_rpm` in its model options)
+/// at `detail`: T_s from its dedicated scan, T_high at max_rpm, the sustained rubbing speed up
+/// to max_rpm, ψ, the geometric and rubbing constraints, and with [`Detail::Report`] the
+/// reporting sweep. The figures the two levels share are the same numbers.
 pub fn evaluate_metrics(
     design: &Design,
     settings: &ObjectiveSettings,
     limits: &GrooveLimits,
     rubbing: &RubbingLimits,
+    detail: Detail,
 ) -> Result<DesignMetrics, SweepError> {
     let pack = Pack::new(design)?;
-    let sweep = pack.sweep(&settings.report_grid(), &())?;
-    // T_high is the total torque at max_rpm alone; reuse the sweep's point when the grid
-    // contains that speed exactly (the evaluation is deterministic, so it is the same number).
-    let torque_high_nm = match sweep
-        .points
-        .iter()
-        .find(|p| p.speed_rpm == settings.max_rpm)
-    {
-        Some(p) => p.torque_total_nm,
-        None => pack.evaluate(settings.max_rpm)?.torque_total_nm,
+    let grid = settings.report_grid();
+    let (peak, peak_rpm) = pack.peak_low_speed();
+    let torque_high_nm = pack.evaluate(settings.max_rpm)?.torque_total_nm;
+    let (sustained, sweep) = match detail {
+        Detail::Search => (pack.sustained_rubbing_speed(&grid, &())?, None),
+        Detail::Report => {
+            let s = pack.sweep(&grid, &())?.summary;
+            let figures = SweepFigures {
+                critical_rubbing_rpm: s.critical_rubbing_rpm,
+                contact_bands: s
+                    .contact_bands
+                    .iter()
+                    .map(|b| Band {
+                        from_rpm: b.from_rpm,
+                        to_rpm: b.to_rpm,
+                    })
+                    .collect(),
+                mean_power_loss_w: s.mean_power_loss_w,
+            };
+            (s.sustained_rubbing_rpm, Some(figures))
+        }
     };
-    let s = &sweep.summary;
     let mut constraints = constraints(design, limits);
     constraints.extend(rubbing.constraints(RubbingSpeeds {
-        critical_rpm: s.critical_rubbing_rpm,
-        sustained_rpm: s.sustained_rubbing_rpm,
+        critical_rpm: sweep.as_ref().and_then(|s| s.critical_rubbing_rpm),
+        sustained_rpm: sustained,
     }));
     let feasible = constraints.iter().all(|c| c.violation == 0.0);
     Ok(DesignMetrics {
-        peak_low_speed_torque_nm: s.peak_low_speed_torque_nm,
-        peak_low_speed_rpm: s.peak_low_speed_rpm,
+        peak_low_speed_torque_nm: peak,
+        peak_low_speed_rpm: peak_rpm,
         torque_high_nm,
-        critical_rubbing_rpm: s.critical_rubbing_rpm,
-        sustained_rubbing_rpm: s.sustained_rubbing_rpm,
-        contact_bands: s
-            .contact_bands
-            .iter()
-            .map(|b| Band {
-                from_rpm: b.from_rpm,
-                to_rpm: b.to_rpm,
-            })
-            .collect(),
-        mean_power_loss_w: s.mean_power_loss_w,
+        sustained_rubbing_rpm: sustained,
+        sweep,
         contact_area_coefficient: pack.contact_area_coefficient(),
         constraints,
         feasible,
@@ -271,15 +315,45 @@ mod tests {
             critical_min_rpm: Some(1000.0),
             sustained_min_rpm: Some(4000.0),
         };
-        let m = evaluate_metrics(&d, &settings, &GrooveLimits::default(), &limits).unwrap();
-        let sweep = Pack::new(&d)
-            .unwrap()
-            .sweep(&settings.report_grid(), &())
-            .unwrap();
-        assert_eq!(m.critical_rubbing_rpm, sweep.summary.critical_rubbing_rpm);
+        let m = evaluate_metrics(
+            &d,
+            &settings,
+            &GrooveLimits::default(),
+            &limits,
+            Detail::Report,
+        )
+        .unwrap();
+        let pack = Pack::new(&d).unwrap();
+        let sweep = pack.sweep(&settings.report_grid(), &()).unwrap();
+        let r = m.reported();
+        assert_eq!(r.critical_rubbing_rpm, sweep.summary.critical_rubbing_rpm);
         assert_eq!(m.sustained_rubbing_rpm, sweep.summary.sustained_rubbing_rpm);
-        assert_eq!(m.contact_bands.len(), sweep.summary.contact_bands.len());
-        assert_eq!(m.mean_power_loss_w, sweep.summary.mean_power_loss_w);
+        assert_eq!(r.contact_bands.len(), sweep.summary.contact_bands.len());
+        assert_eq!(r.mean_power_loss_w, sweep.summary.mean_power_loss_w);
+        assert_eq!(
+            m.peak_low_speed_torque_nm,
+            sweep.summary.peak_low_speed_torque_nm
+        );
+        assert_eq!(
+            m.torque_high_nm,
+            pack.evaluate(5000.0).unwrap().torque_total_nm
+        );
+        // The search level shares every figure it has, and omits the reporting sweep.
+        let search = evaluate_metrics(
+            &d,
+            &settings,
+            &GrooveLimits::default(),
+            &RubbingLimits {
+                critical_min_rpm: None,
+                ..limits
+            },
+            Detail::Search,
+        )
+        .unwrap();
+        assert_eq!(search.sweep, None);
+        assert_eq!(search.peak_low_speed_torque_nm, m.peak_low_speed_torque_nm);
+        assert_eq!(search.torque_high_nm, m.torque_high_nm);
+        assert_eq!(search.sustained_rubbing_rpm, m.sustained_rubbing_rpm);
         // radial touches at its fold (≈ 620 rpm) and from ≈ 3300 rpm: both limits are violated.
         let rubbing: Vec<&Constraint> = m
             .constraints

@@ -77,13 +77,14 @@ impl Objective {
     }
 
     /// The objective's value in its unit; n_c without contact up to `max_rpm` is reported as
-    /// [`no_contact_score`].
+    /// [`no_contact_score`]. The mean power loss and n_c need the design's reporting sweep.
     pub fn value(self, m: &DesignMetrics, max_rpm: f64) -> f64 {
         match self {
             Objective::PeakLowSpeedTorque => m.peak_low_speed_torque_nm,
             Objective::TorqueHigh => m.torque_high_nm,
-            Objective::MeanPowerLoss => m.mean_power_loss_w,
+            Objective::MeanPowerLoss => m.reported().mean_power_loss_w,
             Objective::CriticalRubbingSpeed => m
+                .reported()
                 .critical_rubbing_rpm
                 .unwrap_or_else(|| no_contact_score(max_rpm)),
         }

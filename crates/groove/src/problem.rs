@@ -2,11 +2,13 @@
 //! objectives over the groove variables of one stage, subject to the geometric constraints of
 //! §2 and the rubbing-threshold constraints of §7.
 
-use crate::metrics::{self, DesignMetrics, ObjectiveSettings, RubbingLimits, RubbingSpeeds};
+use crate::metrics::{
+    self, DesignMetrics, Detail, ObjectiveSettings, RubbingLimits, RubbingSpeeds,
+};
 use crate::objectives::Objective;
 use crate::variables::{GrooveBounds, GrooveVector};
 use wetclutch_engine::groove::GrooveLimits;
-use wetclutch_engine::{Design, InitialProfile, Pack, SweepError};
+use wetclutch_engine::{Design, InitialProfile, SweepError};
 use wetclutch_optim::{Evaluation, EvaluationError, Problem, Variable};
 
 /// Objective value given to a design whose formulas break (γ ≥ 1, a non-finite result). It is
@@ -62,15 +64,19 @@ impl Formulation {
             .collect()
     }
 
-    /// Whether an evaluation needs the whole reporting sweep with its bands (the mean power
-    /// loss or the first-contact speed), rather than T_s, T_high and the sustained rubbing
-    /// speed alone.
-    pub fn needs_reporting_sweep(&self) -> bool {
-        self.rubbing.needs_critical()
+    /// The detail every evaluation of the run needs: the reporting sweep when an objective or
+    /// a constraint uses the first contact or the mean power loss, otherwise the search level.
+    pub fn detail(&self) -> Detail {
+        let needs_sweep = self.rubbing.needs_critical()
             || self
                 .objectives
                 .iter()
-                .any(|o| *o == Objective::MeanPowerLoss || o.needs_bands())
+                .any(|o| *o == Objective::MeanPowerLoss || o.needs_bands());
+        if needs_sweep {
+            Detail::Report
+        } else {
+            Detail::Search
+        }
     }
 
     /// The violations of §2, `valid_model` (1 when the formulas break) and the active rubbing
@@ -98,40 +104,24 @@ impl Formulation {
         v
     }
 
-    /// The objective values and rubbing speeds of a design for the search on the true model:
-    /// the reporting sweep when the formulation needs it, otherwise T_s, T_high and, when
-    /// constrained, the sustained rubbing speed from a top-down band search (exactly the
-    /// sweep's, MODEL.md §5.3 step 4).
-    pub fn search_figures(&self, design: &Design) -> Result<(Vec<f64>, RubbingSpeeds), SweepError> {
-        if self.needs_reporting_sweep() {
-            let m = metrics::evaluate_metrics(design, &self.settings, &self.limits, &self.rubbing)?;
-            let rubbing = RubbingSpeeds {
-                critical_rpm: m.critical_rubbing_rpm,
-                sustained_rpm: m.sustained_rubbing_rpm,
-            };
-            return Ok((self.values(&m), rubbing));
-        }
-        let pack = Pack::new(design)?;
-        let (peak, _, high) = metrics::objectives(&pack, &self.settings)?;
-        let values = self
-            .objectives
-            .iter()
-            .map(|o| match o {
-                Objective::PeakLowSpeedTorque => peak,
-                _ => high,
-            })
-            .collect();
-        let sustained_rpm = match self.rubbing.sustained_min_rpm {
-            Some(_) => pack.sustained_rubbing_speed(&self.settings.report_grid(), &())?,
-            None => None,
+    /// The full figures of a design at [`Self::detail`] or `at_least`, whichever is more.
+    pub fn metrics(&self, design: &Design, at_least: Detail) -> Result<DesignMetrics, SweepError> {
+        let detail = if at_least == Detail::Report {
+            Detail::Report
+        } else {
+            self.detail()
         };
-        Ok((
-            values,
-            RubbingSpeeds {
-                critical_rpm: None,
-                sustained_rpm,
-            },
-        ))
+        metrics::evaluate_metrics(design, &self.settings, &self.limits, &self.rubbing, detail)
+    }
+
+    /// The objective values and rubbing speeds of a design for the search on the true model.
+    pub fn search_figures(&self, design: &Design) -> Result<(Vec<f64>, RubbingSpeeds), SweepError> {
+        let m = self.metrics(design, Detail::Search)?;
+        let rubbing = RubbingSpeeds {
+            critical_rpm: m.critical_rubbing_rpm(),
+            sustained_rpm: m.sustained_rubbing_rpm,
+        };
+        Ok((self.values(&m), rubbing))
     }
 }
 
@@ -241,6 +231,7 @@ impl Problem for GrooveProblem {
 mod tests {
     use super::*;
     use crate::objectives::DEFAULT_OBJECTIVES;
+    use wetclutch_engine::Pack;
 
     fn formulation(objectives: &[Objective], rubbing: RubbingLimits) -> Formulation {
         Formulation {
@@ -322,7 +313,7 @@ mod tests {
             Objective::CriticalRubbingSpeed,
         ];
         let f = formulation(&objectives, RubbingLimits::default());
-        assert!(f.needs_reporting_sweep());
+        assert_eq!(f.detail(), Detail::Report);
         let p = problem(Stage::Structure, f);
         let e = p.evaluate(&[18.0, 0.5, 3.0, 0.0]).unwrap();
         let m = metrics::evaluate_metrics(
@@ -330,13 +321,14 @@ mod tests {
             &ObjectiveSettings::default(),
             &GrooveLimits::default(),
             &RubbingLimits::default(),
+            Detail::Report,
         )
         .unwrap();
         assert_eq!(e.objectives[0], m.peak_low_speed_torque_nm);
-        assert_eq!(e.objectives[1], m.mean_power_loss_w);
+        assert_eq!(e.objectives[1], m.reported().mean_power_loss_w);
         assert_eq!(
             e.objectives[2],
-            -m.critical_rubbing_rpm.expect("radial touches")
+            -m.critical_rubbing_rpm().expect("radial touches")
         );
     }
 

@@ -86,6 +86,10 @@ fn check_consistency(r: &OptimizationResult, request: &OptimizationRequest) {
                 .as_ref()
                 .expect("front designs are evaluated");
             assert!(m.feasible, "front designs are feasible on the true model");
+            assert!(
+                m.sweep.is_some(),
+                "front designs have their reporting sweep"
+            );
             assert_eq!(p.rejected, None);
             // Non-dominated on the true metrics.
             assert!(front.iter().all(|q| !dominates(q, &front[i])));
@@ -95,6 +99,9 @@ fn check_consistency(r: &OptimizationResult, request: &OptimizationRequest) {
                     assert!((e[j] - (s[j] - t[j]) / t[j]).abs() < 1e-12);
                 }
             }
+        }
+        if let Some(f) = &stage.fallback {
+            assert!(f.design.metrics.as_ref().unwrap().sweep.is_some());
         }
         for p in &stage.rejected {
             match p.rejected.expect("marked") {
@@ -121,6 +128,7 @@ fn check_consistency(r: &OptimizationResult, request: &OptimizationRequest) {
             / c.metrics.peak_low_speed_torque_nm;
         assert!((c.optimum_change_pct.peak_low_speed_torque - expected).abs() < 1e-9);
         assert_eq!(c.curve.len(), 50, "100 rpm grid to 5000 rpm");
+        assert!(c.metrics.sweep.is_some(), "{}", c.label);
         if c.label.starts_with("random") {
             assert!(c.metrics.feasible);
         }
@@ -144,7 +152,7 @@ fn assert_front_meets_rubbing_limits(r: &OptimizationResult) {
                 );
             }
             if let (Some(limit), Some(c)) =
-                (limits.critical_rubbing_min_rpm, m.critical_rubbing_rpm)
+                (limits.critical_rubbing_min_rpm, m.critical_rubbing_rpm())
             {
                 assert!(c >= limit, "{}: first contact at {c} < {limit}", stage.name);
             }

@@ -11,7 +11,7 @@ use super::{
     stage_salt, ChangePct, ComparisonEntry, CurvePoint, EvaluatedGroove, ParetoDesign,
     PipelineError, Run, StageResult, RANDOM_BASELINES,
 };
-use crate::metrics::{self, DesignMetrics};
+use crate::metrics::{DesignMetrics, Detail};
 use crate::variables::GrooveVector;
 
 /// 100·(optimum − other)/other.
@@ -27,8 +27,11 @@ fn change(optimum: &DesignMetrics, other: &DesignMetrics) -> ChangePct {
             other.peak_low_speed_torque_nm,
         ),
         torque_high: pct(optimum.torque_high_nm, other.torque_high_nm),
-        mean_power_loss: pct(optimum.mean_power_loss_w, other.mean_power_loss_w),
-        critical_rubbing_speed: speed(optimum.critical_rubbing_rpm, other.critical_rubbing_rpm),
+        mean_power_loss: pct(
+            optimum.reported().mean_power_loss_w,
+            other.reported().mean_power_loss_w,
+        ),
+        critical_rubbing_speed: speed(optimum.critical_rubbing_rpm(), other.critical_rubbing_rpm()),
         sustained_rubbing_speed: speed(optimum.sustained_rubbing_rpm, other.sustained_rubbing_rpm),
     }
 }
@@ -71,7 +74,7 @@ pub(super) fn compare(
             let mut d = r.base.clone();
             d.model.low_speed_max_rpm = f.settings.low_speed_max_rpm;
             d.grooves = Some(grooves.clone());
-            let m = metrics::evaluate_metrics(&d, &f.settings, &f.limits, &f.rubbing)?;
+            let m = f.metrics(&d, Detail::Report)?;
             let sweep = Pack::new(&d).map_err(SweepError::from)?.sweep(&grid, &())?;
             let curve = sweep
                 .points
@@ -105,6 +108,7 @@ pub(super) fn compare(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::metrics::SweepFigures;
 
     fn metrics(
         ts: f64,
@@ -116,10 +120,12 @@ mod tests {
             peak_low_speed_torque_nm: ts,
             peak_low_speed_rpm: 600.0,
             torque_high_nm: 1.0,
-            critical_rubbing_rpm: critical,
             sustained_rubbing_rpm: sustained,
-            contact_bands: Vec::new(),
-            mean_power_loss_w: power,
+            sweep: Some(SweepFigures {
+                critical_rubbing_rpm: critical,
+                contact_bands: Vec::new(),
+                mean_power_loss_w: power,
+            }),
             contact_area_coefficient: 0.8,
             constraints: Vec::new(),
             feasible: true,

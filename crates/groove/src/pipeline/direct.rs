@@ -6,6 +6,7 @@ use std::sync::atomic::Ordering;
 use wetclutch_engine::Grooves;
 
 use super::{ParetoDesign, PipelineError, Run, StageSearch};
+use crate::metrics::Detail;
 use crate::problem::GrooveProblem;
 
 /// NSGA-II on the true model for one stage. Its evaluations compute what the formulation needs
@@ -22,7 +23,7 @@ pub(super) fn search(
     let at = |fraction: f64| span.0 + (span.1 - span.0) * fraction;
     // Without samples, a reference from the radial preset keeps the hypervolume history
     // meaningful: each minimised objective of radial plus its magnitude (twice a torque).
-    let radial = run.baseline(Grooves::radial())?;
+    let radial = run.baseline(Grooves::radial(), Detail::Search)?;
     let reference: Vec<f64> = f
         .minimised(&f.values(&radial))
         .iter()
@@ -35,6 +36,7 @@ pub(super) fn search(
     let verified = run.evaluate_all(
         problem,
         &front_x,
+        Detail::Search,
         (at(0.7), at(1.0)),
         &format!("{name} front metrics"),
     )?;

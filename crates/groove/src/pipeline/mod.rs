@@ -36,7 +36,7 @@ mod front;
 pub mod results;
 mod surrogate;
 
-use crate::metrics::{self, DesignMetrics, ObjectiveSettings, RubbingLimits};
+use crate::metrics::{self, DesignMetrics, Detail, ObjectiveSettings, RubbingLimits};
 use crate::objectives::{validate_objectives, Objective, DEFAULT_OBJECTIVES};
 use crate::problem::{Formulation, GrooveProblem, Stage};
 use crate::variables::GrooveBounds;
@@ -307,6 +307,7 @@ pub fn optimize(
         &request.settings,
         &request.limits,
         &RubbingLimits::default(),
+        Detail::Report,
     )?;
     let (rubbing, rubbing_limits) = rubbing_limits(request, &base);
     let formulation = Formulation {
@@ -395,12 +396,13 @@ impl Run<'_> {
         )
     }
 
-    /// Full true-model metrics of many designs in parallel (order kept), with progress over
-    /// `span` of the run.
+    /// True-model metrics of many designs at `detail` or more (the formulation's), in
+    /// parallel (order kept), with progress over `span` of the run.
     fn evaluate_all(
         &self,
         problem: &GrooveProblem,
         designs: &[Vec<f64>],
+        detail: Detail,
         span: (f64, f64),
         what: &str,
     ) -> Result<Vec<EvaluatedGroove>, PipelineError> {
@@ -410,7 +412,7 @@ impl Run<'_> {
             .par_iter()
             .map(|x| {
                 self.check_cancel()?;
-                let out = self.evaluate_one(problem, x);
+                let out = self.evaluate_one(problem, x, detail);
                 let k = done.fetch_add(1, Ordering::Relaxed) + 1;
                 let fraction = span.0 + (span.1 - span.0) * k as f64 / total as f64;
                 self.observer.progress(
@@ -422,20 +424,21 @@ impl Run<'_> {
             .collect()
     }
 
-    fn evaluate_one(&self, problem: &GrooveProblem, x: &[f64]) -> EvaluatedGroove {
+    fn evaluate_one(&self, problem: &GrooveProblem, x: &[f64], detail: Detail) -> EvaluatedGroove {
         self.evaluations.fetch_add(1, Ordering::Relaxed);
         let variables = problem.stage.full(x);
-        self.evaluate_design(&problem.design(x), variables)
+        self.evaluate_design(&problem.design(x), variables, detail)
     }
 
-    /// The full metrics of one design in the run's formulation.
+    /// The metrics of one design in the run's formulation, at `detail` or more.
     fn evaluate_design(
         &self,
         design: &Design,
         variables: crate::variables::GrooveVector,
+        detail: Detail,
     ) -> EvaluatedGroove {
         let f = self.formulation;
-        match metrics::evaluate_metrics(design, &f.settings, &f.limits, &f.rubbing) {
+        match f.metrics(design, detail) {
             Ok(m) => EvaluatedGroove {
                 variables,
                 objectives: Some(f.values(&m)),
@@ -469,7 +472,35 @@ impl Run<'_> {
             Mode::Surrogate => surrogate::search(self, &problem, name, &names, seed, span)?,
             Mode::Direct => direct::search(self, &problem, name, seed, span)?,
         };
-        let verified = front::classify(search.candidates, self.formulation);
+        let mut verified = front::classify(search.candidates, self.formulation);
+        // The designs the stage reports as its answer get the reporting sweep.
+        self.observer.progress(
+            span.1,
+            &format!("{name}: contact bands of the front designs"),
+        );
+        let with_sweep = |designs: &mut Vec<ParetoDesign>| -> Result<(), PipelineError> {
+            let xs: Vec<Vec<f64>> = designs
+                .iter()
+                .map(|p| p.design.variables.0[stage.indices()].to_vec())
+                .collect();
+            let reported = self.evaluate_all(
+                &problem,
+                &xs,
+                Detail::Report,
+                (span.1, span.1),
+                &format!("{name} front"),
+            )?;
+            for (p, r) in designs.iter_mut().zip(reported) {
+                p.design = r;
+            }
+            Ok(())
+        };
+        with_sweep(&mut verified.front)?;
+        if let Some(fallback) = verified.fallback.take() {
+            let mut one = vec![fallback];
+            with_sweep(&mut one)?;
+            verified.fallback = one.pop();
+        }
         Ok(StageResult {
             name: name.into(),
             variables: names,
@@ -539,18 +570,13 @@ impl Run<'_> {
         Ok((front, result.history, result.evaluations))
     }
 
-    /// The full metrics of the base design with `grooves`.
-    fn baseline(&self, grooves: Grooves) -> Result<DesignMetrics, PipelineError> {
+    /// The metrics of the base design with `grooves`, at `detail` or more.
+    fn baseline(&self, grooves: Grooves, detail: Detail) -> Result<DesignMetrics, PipelineError> {
         let f = self.formulation;
         let mut d = self.request.base.clone();
         d.model.low_speed_max_rpm = f.settings.low_speed_max_rpm;
         d.grooves = Some(grooves);
-        Ok(metrics::evaluate_metrics(
-            &d,
-            &f.settings,
-            &f.limits,
-            &f.rubbing,
-        )?)
+        Ok(f.metrics(&d, detail)?)
     }
 }
 

@@ -92,7 +92,8 @@ pub struct SurrogateOutput {
 }
 
 /// The surrogates of a stage (MODEL.md §7 stage 3): one per objective and one per rubbing
-/// speed that a constraint limits.
+/// speed that a constraint limits. A constrained speed enters the search less its
+/// cross-validated RMSE (a margin against the surrogate's error at the constraint boundary).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SurrogateReport {
     pub outputs: Vec<SurrogateOutput>,

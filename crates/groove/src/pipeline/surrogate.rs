@@ -13,7 +13,7 @@ use super::{
     hypervolume_reference, EvaluatedGroove, ParetoDesign, PipelineError, Run, ScalarisedOptimum,
     SensitivityReport, StageSearch, SurrogateOutput, SurrogateReport,
 };
-use crate::metrics::{DesignMetrics, RubbingSpeeds, CRITICAL_RUBBING_CONSTRAINT};
+use crate::metrics::{DesignMetrics, Detail, RubbingSpeeds, CRITICAL_RUBBING_CONSTRAINT};
 use crate::objectives::no_contact_score;
 use crate::problem::{Formulation, GrooveProblem};
 
@@ -24,7 +24,7 @@ const MAX_SAMPLE_BATCHES: usize = 200;
 /// max_rpm scored as [`no_contact_score`]).
 fn rubbing_output(name: &str, m: &DesignMetrics, max_rpm: f64) -> f64 {
     let speed = if name == CRITICAL_RUBBING_CONSTRAINT {
-        m.critical_rubbing_rpm
+        m.critical_rubbing_rpm()
     } else {
         m.sustained_rubbing_rpm
     };
@@ -43,9 +43,17 @@ fn rubbing_output_name(constraint: &str) -> &'static str {
 /// The groove problem on the surrogates: objectives predicted (first outputs), geometric
 /// constraints exact, rubbing constraints on the predicted speeds (last outputs), where a
 /// prediction at or above the no-contact score counts as no contact.
+///
+/// A rubbing speed enters the constraint less its surrogate's cross-validated RMSE: NSGA-II
+/// drives designs onto the predicted boundary of a constraint, where an unbiased surrogate is
+/// wrong half of the time, so without a margin about half of the verified front fails the limit
+/// on the true model (in the default run without it, every one of the 116 verified candidates
+/// did). One RMSE makes a predicted boundary design a likely feasible one.
 struct SurrogateGrooveProblem<'a> {
     surrogate: &'a Surrogate,
     problem: &'a GrooveProblem,
+    /// The margin of each rubbing output [rpm], in the order of the rubbing constraints.
+    margins: Vec<f64>,
 }
 
 impl SurrogateGrooveProblem<'_> {
@@ -53,23 +61,23 @@ impl SurrogateGrooveProblem<'_> {
         &self.problem.formulation
     }
 
-    /// Predicted rubbing speeds in the order of the rubbing constraints, and as
-    /// [`RubbingSpeeds`] for the constraint check.
+    /// Predicted rubbing speeds in the order of the rubbing constraints, and, less their
+    /// margins, as [`RubbingSpeeds`] for the constraint check.
     fn rubbing(&self, outputs: &[f64]) -> (Vec<f64>, RubbingSpeeds) {
         let f = self.formulation();
         let k = f.objectives.len();
         let none = no_contact_score(f.settings.max_rpm);
         let speeds = outputs[k..].to_vec();
-        let as_speed = |v: f64| (v < none).then_some(v);
-        let mut predicted = RubbingSpeeds::default();
-        for (name, &v) in f.rubbing.names().iter().zip(&speeds) {
+        let mut cautious = RubbingSpeeds::default();
+        for ((name, &v), margin) in f.rubbing.names().iter().zip(&speeds).zip(&self.margins) {
+            let speed = (v < none).then_some(v - margin);
             if *name == CRITICAL_RUBBING_CONSTRAINT {
-                predicted.critical_rpm = as_speed(v);
+                cautious.critical_rpm = speed;
             } else {
-                predicted.sustained_rpm = as_speed(v);
+                cautious.sustained_rpm = speed;
             }
         }
-        (speeds, predicted)
+        (speeds, cautious)
     }
 }
 
@@ -146,6 +154,7 @@ pub(super) fn search(
     let samples = run.evaluate_all(
         problem,
         &xs,
+        Detail::Search,
         (at(0.0), at(0.45)),
         &format!("{name} samples"),
     )?;
@@ -220,6 +229,7 @@ pub(super) fn search(
     let on_surrogate = SurrogateGrooveProblem {
         surrogate: &surrogate,
         problem,
+        margins: surrogate.quality[k..].iter().map(|q| q.cv_rmse).collect(),
     };
     let (front, history, _) =
         run.nsga(&on_surrogate, seed, &reference, (at(0.5), at(0.65)), name)?;
@@ -256,6 +266,7 @@ pub(super) fn search(
     let verified = run.evaluate_all(
         problem,
         &front_x,
+        Detail::Search,
         (at(0.65), at(0.95)),
         &format!("{name} front verification"),
     )?;
@@ -286,6 +297,7 @@ pub(super) fn search(
     let scalar_true: Vec<EvaluatedGroove> = run.evaluate_all(
         problem,
         &scalar_x,
+        Detail::Search,
         (at(0.95), at(1.0)),
         &format!("{name} scalarised optima"),
     )?;
