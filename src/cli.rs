@@ -6,7 +6,9 @@ pub mod optimize;
 use std::path::PathBuf;
 
 use crate::report::{csv::to_csv, SweepReport};
-use crate::spec::{parse_design_json, DesignSpec, FieldError, Preset, SpeedFieldNames, SpeedSpec};
+use crate::schema::{
+    parse_design_json, DesignSpec, FieldError, Preset, SpeedFieldNames, SpeedSpec,
+};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Format {

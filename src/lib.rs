@@ -1,6 +1,6 @@
 //! wetclutch: wet-clutch drag-torque prediction as a library, a CLI and an HTTP service.
 //!
-//! - [`spec`]: the user-facing design schema (units in every field name), validation, presets,
+//! - [`schema`]: the user-facing design schema (units in every field name), validation, presets,
 //!   and the one conversion to the engine's SI `Design`.
 //! - [`report`]: results in user units: CSV, JSON shapes and the SVG plot.
 //! - [`store`]: SQLite storage (designs, jobs, results).
@@ -14,6 +14,6 @@ pub mod api;
 pub mod cli;
 pub mod jobs;
 pub mod report;
+pub mod schema;
 pub mod server;
-pub mod spec;
 pub mod store;

@@ -6,7 +6,7 @@
 
 use proptest::prelude::*;
 use serde_json::{json, Map, Value};
-use wetclutch::spec::{parse_design_json, DesignSpec};
+use wetclutch::schema::{parse_design_json, DesignSpec};
 
 /// Numbers at and around the validator's limits, plus the extremes of f64.
 const BOUNDARIES: [f64; 22] = [

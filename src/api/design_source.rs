@@ -8,7 +8,7 @@ use wetclutch_engine::{Design, SweepError};
 use super::error::{ApiError, ApiResult};
 use super::AppState;
 use crate::jobs::sweep::design_error_fields;
-use crate::spec::{DesignSpec, FieldError, Preset};
+use crate::schema::{DesignSpec, FieldError, Preset};
 
 /// Speed at which the engine is asked to judge a design: low enough that nothing rubs and the
 /// evaluation is cheap. Validity of a design does not depend on speed.

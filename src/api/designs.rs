@@ -11,7 +11,7 @@ use super::error::{ApiError, ApiResult, Problem};
 use super::extract::{ApiJson, ApiQuery};
 use super::views::{CreateDesignRequest, DesignPage, DesignView};
 use super::{page_params, AppState};
-use crate::spec::FieldError;
+use crate::schema::FieldError;
 
 /// Stores a design (validated, every default filled in).
 #[utoipa::path(post, path = "/v1/designs", tag = "designs", request_body = CreateDesignRequest,

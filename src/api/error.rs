@@ -7,7 +7,7 @@ use axum::response::{IntoResponse, Response};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use crate::spec::FieldError;
+use crate::schema::FieldError;
 use crate::store::{StoreError, WriteFailureKind};
 
 pub const PROBLEM_JSON: &str = "application/problem+json";

@@ -13,8 +13,8 @@ use super::views::{EvaluateRequest, EvaluateResponse};
 use super::AppState;
 use crate::jobs::sweep::design_error_fields;
 use crate::report::PointRecord;
-use crate::spec::validate::limits::MAX_SPEED_RPM;
-use crate::spec::FieldError;
+use crate::schema::validate::limits::MAX_SPEED_RPM;
+use crate::schema::FieldError;
 
 /// Evaluates the pack at one speed (MODEL.md §5.3, §6) and answers with the point. The engine
 /// runs on a blocking thread under the evaluation budget (`--evaluate-timeout-s`).

@@ -7,7 +7,7 @@ use axum::http::request::Parts;
 use serde::de::DeserializeOwned;
 
 use super::error::ApiError;
-use crate::spec::FieldError;
+use crate::schema::FieldError;
 
 /// A JSON body. Not JSON: 400; wrong type or unknown field: 422 with the field's path.
 pub struct ApiJson<T>(pub T);

@@ -71,7 +71,7 @@ pub async fn list_jobs(
         Some(s) => match JobState::parse(s) {
             Some(st) => Some(st),
             None => {
-                errors.push(crate::spec::FieldError::new(
+                errors.push(crate::schema::FieldError::new(
                     "state",
                     "must be one of queued, running, succeeded, failed, cancelled",
                 ));
@@ -82,7 +82,7 @@ pub async fn list_jobs(
     let kind = q.kind.as_deref().filter(|k| !k.is_empty());
     if let Some(k) = kind {
         if k.len() > 64 {
-            errors.push(crate::spec::FieldError::new(
+            errors.push(crate::schema::FieldError::new(
                 "kind",
                 "at most 64 characters",
             ));

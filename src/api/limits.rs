@@ -12,7 +12,7 @@ use tokio::sync::Semaphore;
 
 use super::error::{ApiError, ApiResult};
 use super::AppState;
-use crate::spec::{DesignSpec, FieldError};
+use crate::schema::{DesignSpec, FieldError};
 
 /// Largest radial_nodes × strips × speed points of one sweep. The engine's work per speed point
 /// grows with the grid, so this bounds a job's cost: the reference grid (201 × 36) may sweep up

@@ -276,7 +276,7 @@ pub fn page_params(limit: Option<&str>, cursor: Option<&str>) -> ApiResult<(u32,
         Some(s) => match s.parse::<u32>() {
             Ok(n) if (1..=100).contains(&n) => n,
             _ => {
-                errors.push(crate::spec::FieldError::new(
+                errors.push(crate::schema::FieldError::new(
                     "limit",
                     "must be an integer between 1 and 100",
                 ));
@@ -289,7 +289,7 @@ pub fn page_params(limit: Option<&str>, cursor: Option<&str>) -> ApiResult<(u32,
         Some(s) => match s.parse::<i64>() {
             Ok(n) if n > 0 => Some(n),
             _ => {
-                errors.push(crate::spec::FieldError::new(
+                errors.push(crate::schema::FieldError::new(
                     "cursor",
                     "is not a cursor this API returned",
                 ));

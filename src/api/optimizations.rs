@@ -20,7 +20,7 @@ use crate::jobs::optimization::{
     OptimizationSettings, StrategySpec, KIND,
 };
 use crate::report::pareto::OptimizationSummary;
-use crate::spec::{DesignSpec, GroovesSpec, InitialProfileSpec, Preset, ProfileSpec};
+use crate::schema::{DesignSpec, GroovesSpec, InitialProfileSpec, Preset, ProfileSpec};
 use crate::store::jobs::JobState;
 use crate::store::optimizations::{RunArtefact, StageArtefact, StageRow};
 use wetclutch_groove::metrics::REPORT_GRID_STEP_RPM;

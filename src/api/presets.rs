@@ -5,7 +5,7 @@ use axum::Json;
 
 use super::error::{ApiError, ApiResult, Problem};
 use super::views::PresetView;
-use crate::spec::Preset;
+use crate::schema::Preset;
 
 /// The presets.
 #[utoipa::path(get, path = "/v1/presets", tag = "designs", responses((status = 200, body = Vec<PresetView>)))]

@@ -12,7 +12,7 @@ use super::views::{JobView, SweepRequest, SweepView};
 use super::AppState;
 use crate::jobs::sweep::{SweepJobRequest, KIND};
 use crate::report::{csv::to_csv, plots::curve_svg, SweepReport};
-use crate::spec::SpeedSpec;
+use crate::schema::SpeedSpec;
 use crate::store::jobs::{Enqueued, JobState, NewJob};
 
 pub const IDEMPOTENCY_KEY: &str = "idempotency-key";

@@ -5,7 +5,7 @@ use utoipa::ToSchema;
 
 use crate::jobs::JobError;
 use crate::report::{PointRecord, SummaryRecord};
-use crate::spec::{DesignSpec, Preset};
+use crate::schema::{DesignSpec, Preset};
 use crate::store::designs::DesignRow;
 use crate::store::jobs::{JobRow, JobState};
 

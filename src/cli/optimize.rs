@@ -14,7 +14,7 @@ use crate::jobs::optimization::{
     StrategySpec, SustainedLimitSpec,
 };
 use crate::report::pareto::pareto_csv;
-use crate::spec::{FieldError, Preset};
+use crate::schema::{FieldError, Preset};
 
 /// Arguments of `wetclutch optimize`; every flag is also a `WETCLUTCH_*` environment variable.
 #[derive(Debug, Clone, clap::Args)]

@@ -20,7 +20,7 @@ use futures::future::BoxFuture;
 use serde::Serialize;
 use sqlx::SqliteConnection;
 
-use crate::spec::FieldError;
+use crate::schema::FieldError;
 use crate::store::StoreResult;
 
 /// Shared between a running job's engine thread and its heartbeat: progress out, stop in.

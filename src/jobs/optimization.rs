@@ -20,7 +20,7 @@ use wetclutch_groove::{
 
 use super::{FieldErrorDto, JobError, JobExecutor, JobFailure, JobOutput, Progress};
 use crate::report::pareto::Artefacts;
-use crate::spec::{DesignSpec, FieldError, Preset};
+use crate::schema::{DesignSpec, FieldError, Preset};
 use crate::store::optimizations::write_optimization_results;
 use crate::store::StoreResult;
 

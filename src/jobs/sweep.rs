@@ -7,7 +7,7 @@ use wetclutch_engine::{SweepError, SweepObserver};
 
 use super::{FieldErrorDto, JobError, JobExecutor, JobFailure, JobOutput, Progress};
 use crate::report::SweepReport;
-use crate::spec::{DesignSpec, FieldError, Preset, SpeedSpec};
+use crate::schema::{DesignSpec, FieldError, Preset, SpeedSpec};
 use crate::store::sweeps::write_sweep_results;
 use crate::store::StoreResult;
 

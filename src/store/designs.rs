@@ -4,7 +4,7 @@ use sqlx::Row;
 
 use super::writes::returning_at_most_one;
 use super::{Store, StoreError, StoreResult, NOW};
-use crate::spec::DesignSpec;
+use crate::schema::DesignSpec;
 
 #[derive(Debug, Clone)]
 pub struct DesignRow {

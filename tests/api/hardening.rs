@@ -479,7 +479,7 @@ async fn retention_prunes_old_finished_jobs_but_keeps_saved_fronts_and_live_jobs
     store
         .insert_design(
             Some(&format!("optimisation {} front design 0", ids[1])),
-            &wetclutch::spec::DesignSpec::default(),
+            &wetclutch::schema::DesignSpec::default(),
         )
         .await
         .expect("design");

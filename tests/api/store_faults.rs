@@ -116,7 +116,7 @@ async fn every_returning_write_reports_a_failed_commit_and_leaves_nothing_behind
     assert_full(
         "insert_design",
         store
-            .insert_design(Some("x"), &wetclutch::spec::DesignSpec::default())
+            .insert_design(Some("x"), &wetclutch::schema::DesignSpec::default())
             .await
             .map(|_| ()),
     );
@@ -197,7 +197,7 @@ async fn every_returning_write_reports_a_failed_commit_and_leaves_nothing_behind
         Enqueued::Created(_)
     ));
     store
-        .insert_design(Some("x"), &wetclutch::spec::DesignSpec::default())
+        .insert_design(Some("x"), &wetclutch::schema::DesignSpec::default())
         .await
         .unwrap();
     assert_eq!(count(&store, "jobs").await, jobs_before + 1);

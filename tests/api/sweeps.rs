@@ -72,7 +72,7 @@ async fn sweep_runs_to_completion_and_its_csv_matches_the_engine() {
         .starts_with("text/csv"));
     let csv = resp.text().await.unwrap();
     assert_eq!(csv.lines().next(), Some(CSV_HEADER));
-    let spec = wetclutch::spec::parse_design_json(&design.to_string()).unwrap();
+    let spec = wetclutch::schema::parse_design_json(&design.to_string()).unwrap();
     let engine_design = spec.to_engine().unwrap();
     let speeds: Vec<f64> = (1..=8).map(|i| 500.0 * i as f64).collect();
     let expected = wetclutch_engine::sweep(&engine_design, &speeds, &()).unwrap();
@@ -157,7 +157,7 @@ async fn presets_stored_designs_explicit_speeds_and_evaluate() {
     assert_eq!(resp.status(), 200);
     let v: Value = resp.json().await.unwrap();
     let point: wetclutch::report::PointRecord = serde_json::from_value(v["point"].clone()).unwrap();
-    let d = wetclutch::spec::parse_design_json(&small_design().to_string())
+    let d = wetclutch::schema::parse_design_json(&small_design().to_string())
         .unwrap()
         .to_engine()
         .unwrap();

@@ -25,7 +25,7 @@ use std::time::{Duration, Instant};
 use wetclutch::jobs::sweep::{SweepExecutor, SweepJobRequest};
 use wetclutch::jobs::worker::{WorkerConfig, WorkerPool};
 use wetclutch::jobs::{Executors, JobExecutor, JobFailure, JobOutput, Progress};
-use wetclutch::spec::DesignSpec;
+use wetclutch::schema::DesignSpec;
 use wetclutch::store::jobs::{Enqueued, JobState, NewJob};
 use wetclutch::store::{now_ms, Store, WriteFailureKind};
 

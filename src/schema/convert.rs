@@ -103,7 +103,7 @@ impl DesignSpec {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::spec::Preset;
+    use crate::schema::Preset;
 
     fn close(a: f64, b: f64) -> bool {
         (a - b).abs() <= 1e-12 * a.abs().max(b.abs())

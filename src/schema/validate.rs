@@ -463,7 +463,7 @@ fn validate_nodes(e: &mut Errors, nodes: &[[f64; 2]], r_g: f64, r_o: f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::spec::{GroovesSpec, ProfileSpec};
+    use crate::schema::{GroovesSpec, ProfileSpec};
 
     fn fields(d: &DesignSpec) -> Vec<String> {
         d.validate()
@@ -476,7 +476,7 @@ mod tests {
 
     #[test]
     fn presets_are_valid() {
-        for p in crate::spec::Preset::ALL {
+        for p in crate::schema::Preset::ALL {
             assert_eq!(p.design().validate(), Ok(()), "{p}");
         }
     }
@@ -546,7 +546,7 @@ mod tests {
 mod props {
     use proptest::prelude::*;
 
-    use crate::spec::{DesignSpec, GroovesSpec, InitialProfileSpec, ProfileSpec};
+    use crate::schema::{DesignSpec, GroovesSpec, InitialProfileSpec, ProfileSpec};
 
     /// Ordinary values, boundaries and the non-finite ones.
     fn num(lo: f64, hi: f64) -> impl Strategy<Value = f64> {
