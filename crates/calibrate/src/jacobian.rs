@@ -126,3 +126,130 @@ pub(crate) fn torque_jacobian(
         excluded: flipped - one_sided,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::request::{CalibrationOptions, CalibrationRequest, Experiment, Measurement};
+    use crate::residuals::residual_jacobian;
+    use crate::uncertainty::uncertainty;
+    use crate::validate::Problem;
+    use crate::ParameterSpec;
+    use wetclutch_engine::{Design, Grooves, Pack};
+
+    /// `spiral70` on a coarse grid with pump 0.09 and wobble 6 mrad. Just below its rupture
+    /// fold it has a narrow contact band (MODEL.md §5.3 step 4) whose start moves down as the
+    /// pump coefficient grows; inside the band the collision torque rises by ≈ 9 N·m per rpm.
+    fn spiral(pump: f64) -> Design {
+        let mut d = Design {
+            grooves: Some(Grooves::spiral70()),
+            ..Design::default()
+        };
+        d.model.radial_nodes = 101;
+        d.model.strips = 18;
+        d.model.revolutions = 20;
+        d.model.pump_coefficient = pump;
+        d.dynamics.wobble_rad = 6e-3;
+        d
+    }
+
+    fn torque(design: &Design, rpm: f64) -> f64 {
+        Pack::new(design)
+            .expect("valid design")
+            .evaluate(rpm)
+            .expect("engine evaluates")
+            .torque_total_nm
+    }
+
+    /// The lowest speed of [lo, hi] at which `design` rubs, by bisection on the engine's
+    /// contact flag.
+    fn band_start(design: &Design, mut lo: f64, mut hi: f64) -> f64 {
+        let pack = Pack::new(design).expect("valid design");
+        let rubs = |n: f64| pack.evaluate(n).expect("engine").contact;
+        assert!(!rubs(lo) && rubs(hi));
+        while hi - lo > 1e-7 {
+            let mid = 0.5 * (lo + hi);
+            if rubs(mid) {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        hi
+    }
+
+    /// A point just below the contact band: the forward pump step h moves the band over it,
+    /// so the naive forward difference measures the collision torque's onset divided by h.
+    /// The Jacobian must take that entry backwards, on the point's own (smooth) branch.
+    #[test]
+    fn a_step_across_a_contact_onset_is_taken_on_the_other_side() {
+        let pump = 0.09;
+        // The documented step: 1e-4 · max(|x|, 1 % of the default range 0–1).
+        let h = 1e-4 * pump;
+        let start = band_start(&spiral(pump), 430.0, 450.0);
+        let shifted = band_start(&spiral(pump + h), 430.0, 450.0);
+        assert!(shifted < start - 1e-3, "{shifted} vs {start}");
+        let near = start - 0.5 * (start - shifted);
+        let mut speeds: Vec<f64> = (1..=60).map(|k| 100.0 * f64::from(k)).collect();
+        speeds.push(near);
+        let truth = spiral(pump);
+        let measurements = speeds
+            .iter()
+            .map(|&n| Measurement::new(n, torque(&truth, n)))
+            .collect();
+        let request = CalibrationRequest {
+            experiments: vec![Experiment {
+                design: spiral(0.06),
+                measurements,
+            }],
+            parameters: vec![
+                ParameterSpec::new("pump_coefficient"),
+                ParameterSpec::new("wobble_mrad"),
+            ],
+            options: CalibrationOptions::default(),
+        };
+        let problem = Problem::validate(&request).expect("valid request");
+        let model = Model::new(&problem, &());
+        let x = vec![pump, 6.0];
+        assert_eq!(signed_step(&model, &x, 0), h);
+        let base = model
+            .curves(std::slice::from_ref(&x))
+            .expect("engine")
+            .remove(0);
+        let j = torque_jacobian(&model, &x, &base).expect("engine");
+        assert_eq!((j.one_sided, j.excluded), (1, 0));
+
+        let row = speeds.len() - 1;
+        let t0 = torque(&truth, near);
+        let naive = (torque(&spiral(pump + h), near) - t0) / h;
+        let backward = (t0 - torque(&spiral(pump - h), near)) / h;
+        assert_eq!(j.matrix[(row, 0)], backward);
+        // Below the band the film is full, and a full film's torque does not involve c_pump
+        // (MODEL.md §4: T_v = ∫2πμ|Δω|r³⟨1/h⟩dr): the branch derivative is exactly 0.
+        assert_eq!(base[0][row].regime.film, crate::FilmState::Full);
+        assert_eq!(backward, 0.0);
+        // The naive difference is the collision torque's onset over h: far larger than the
+        // pump sensitivity of any point of the curve.
+        let largest = j.matrix.column(0).amax();
+        assert!(naive.abs() > 100.0 * largest, "{naive} vs {largest}");
+
+        // What the naive entry would do to the standard error of the pump coefficient: the
+        // one point would claim to pin it. With the one-sided entry it adds what it should:
+        // nothing.
+        let jr = residual_jacobian(&problem, &j.matrix);
+        let mut naive_jr = jr.clone();
+        naive_jr[(row, 0)] = naive * problem.experiments[0].points[row].weight.sqrt()
+            / problem.experiments[0].points[row].scale_nm;
+        let without = jr.clone().remove_row(row);
+        let params = &problem.parameters;
+        let se = |m: &nalgebra::DMatrix<f64>| {
+            uncertainty(m, 0.0244, 59, 61.0, params, &x).standard_errors[0].expect("identifiable")
+        };
+        let (aware, naive_se, reference) = (se(&jr), se(&naive_jr), se(&without));
+        assert!(
+            (aware / reference - 1.0).abs() < 1e-12,
+            "{aware} vs {reference}"
+        );
+        assert!(naive_se < 0.1 * aware, "{naive_se} vs {aware}");
+    }
+}
