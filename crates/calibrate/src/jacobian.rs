@@ -4,11 +4,12 @@
 //! classical choice for forward differences is h ≈ √ε_f·|x| (Dennis & Schnabel, *Numerical
 //! Methods for Unconstrained Optimization*, §5.4), ε_f the relative noise of the function. The
 //! engine's inner solves (Brent on r_e to 10⁻⁹, the equilibrium Newton, the Dormand–Prince
-//! integration of rubbing points) leave a noise measured below 10⁻⁹ of the torque: derivatives
-//! with relative steps from 10⁻³ to 10⁻⁶ agree to 10⁻⁴. 10⁻⁴ keeps the truncation error
-//! (∝ h) and the rounding error (∝ ε_f/h) both near 10⁻⁴, and keeps the band of speeds whose
-//! regime a step can flip narrow. The floor keeps the step finite at x = 0. Where x + h would
-//! leave the bounds the step goes backwards.
+//! integration of rubbing points) leave a noise of order 10⁻¹⁰ of the torque: on the
+//! reference plates, derivatives in pump and wobble with relative steps from 10⁻³ to 10⁻⁶
+//! agree to better than 10⁻³, rubbing points included. 10⁻⁴ keeps the truncation error
+//! (∝ h) near 10⁻⁴ while tolerating a noise a hundred times larger than measured, and keeps
+//! the band of speeds whose regime a step can flip narrow. The floor keeps the step finite
+//! at x = 0. Where x + h would leave the bounds the step goes backwards.
 //!
 //! **Jumps.** The drag curve is not smooth in the parameters at every point: where contact
 //! starts (the collision torque sets in, MODEL.md §5.3) and at the rupture fold (the film

@@ -26,8 +26,8 @@
 //!    unconstrained in an internal variable whose image is the bounded interval, so no step
 //!    ever leaves the bounds and no projection kinks the objective.
 //! 3. **Jacobians by finite differences on the engine** (`jacobian`): forward differences with
-//!    relative step 10⁻⁴ (√ of the engine's relative noise, measured below 10⁻⁸), backwards at
-//!    an upper bound.
+//!    relative step 10⁻⁴ (near √ of the engine's relative noise, measured at about 10⁻¹⁰),
+//!    backwards at an upper bound.
 //! 4. **Uncertainty** (`uncertainty`): Cov = s²·(JᵀJ)⁻¹ from a fresh Jacobian at the optimum,
 //!    in the parameters' units, with s² = RSS/(n − p); standard errors, the correlation matrix,
 //!    and warnings for parameters the data cannot identify (sensitivity across the whole range

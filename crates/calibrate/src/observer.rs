@@ -21,6 +21,8 @@ pub trait CalibrationObserver: Sync {
     /// A stage begins.
     fn stage_started(&self, _stage: Stage) {}
     /// `evaluations` engine speed-point evaluations are done so far (all stages together).
+    /// Worker threads report concurrently, so counts may arrive slightly out of order: keep
+    /// the largest.
     fn evaluations_done(&self, _evaluations: usize) {}
     /// Polled before every engine evaluation; true stops the calibration with
     /// [`crate::CalibrationError::Cancelled`].
