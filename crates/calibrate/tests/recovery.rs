@@ -8,7 +8,7 @@ use std::sync::Mutex;
 
 use common::*;
 use wetclutch_calibrate::{calibrate, CalibrationObserver, Parameter, Stage};
-use wetclutch_engine::Pack;
+use wetclutch_engine::{Design, Grooves, Pack};
 
 /// Records the stages and the last evaluation count reported.
 #[derive(Default)]
@@ -30,6 +30,31 @@ const TRUTH: [(Parameter, f64); 2] = [
     (Parameter::PumpCoefficient, TRUE_PUMP),
     (Parameter::WobbleMrad, TRUE_WOBBLE_MRAD),
 ];
+
+/// The premise of using the coarse test model: on the 60 speeds it rubs where the default
+/// numerics rub, and its torques agree (measured: 0.1 % without contact, 1.5 % at worst just
+/// above `spiral70`'s rubbing onset).
+#[test]
+fn the_coarse_test_model_behaves_like_the_default_numerics() {
+    for grooves in [Grooves::radial(), Grooves::spiral70()] {
+        let coarse = Pack::new(&truth(&plate(grooves.clone()))).expect("valid");
+        let default = Pack::new(&truth(&Design {
+            grooves: Some(grooves),
+            ..Design::default()
+        }))
+        .expect("valid");
+        for n in speeds() {
+            let (a, b) = (
+                coarse.evaluate(n).expect("engine"),
+                default.evaluate(n).expect("engine"),
+            );
+            assert_eq!(a.contact, b.contact, "{n} rpm");
+            let tolerance = if a.contact { 0.03 } else { 0.005 };
+            let deviation = (a.torque_total_nm / b.torque_total_nm - 1.0).abs();
+            assert!(deviation < tolerance, "{n} rpm: {deviation}");
+        }
+    }
+}
 
 #[test]
 fn recovers_pump_and_wobble_within_three_standard_errors() {

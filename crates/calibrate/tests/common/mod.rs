@@ -16,9 +16,9 @@ pub const TRUE_WOBBLE_MRAD: f64 = 6.0;
 pub const NOISE: f64 = 0.02;
 
 /// The reference design (MODEL.md §8) with `grooves`, on a coarser grid that keeps the tests
-/// fast (101 radial nodes, 18 strips, 20 revolutions: the torques of the 60-point curve agree
-/// with the default model's to 0.5 %); the same model generates and fits the data. Its
-/// coefficients are the engine defaults (pump 0.06, wobble 8 mrad): the fit's start.
+/// fast (101 radial nodes, 18 strips, 20 revolutions; `recovery.rs` checks it against the
+/// default numerics); the same model generates and fits the data. Its coefficients are the
+/// engine defaults (pump 0.06, wobble 8 mrad): the fit's start.
 pub fn plate(grooves: Grooves) -> Design {
     let mut design = Design {
         grooves: Some(grooves),
