@@ -2,7 +2,7 @@
 //! stdout, logs to stderr.
 
 use clap::{Parser, Subcommand};
-use tracing_subscriber::EnvFilter;
+use wetclutch::telemetry::{init_logs, LogFormat};
 
 #[derive(Parser)]
 #[command(
@@ -21,19 +21,13 @@ struct Cli {
     command: Command,
 }
 
-#[derive(Debug, Clone, Copy, clap::ValueEnum)]
-enum LogFormat {
-    Text,
-    Json,
-}
-
 #[derive(Subcommand)]
 enum Command {
     /// Run the HTTP service and its job workers.
     Serve(wetclutch::server::ServeConfig),
     /// Sweep one design over a speed range and print the curve (CSV or JSON) on stdout.
     Sweep(wetclutch::cli::SweepArgs),
-    /// Optimise the grooves of a design (MODEL.md §7) and print the result (JSON or Pareto CSV).
+    /// Optimise the grooves of a design (docs/model.md §7) and print the result (JSON or Pareto CSV).
     Optimize(wetclutch::cli::optimize::OptimizeArgs),
     /// Print the OpenAPI document on stdout.
     Openapi,
@@ -41,21 +35,7 @@ enum Command {
 
 fn main() {
     let cli = Cli::parse();
-    let filter = EnvFilter::try_new(&cli.log).unwrap_or_else(|_| EnvFilter::new("info"));
-    let logs = tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr);
-    match cli.log_format {
-        LogFormat::Text => logs
-            .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
-            .init(),
-        // Event fields at the top level; the current span's (request_id, job_id) under `span`.
-        LogFormat::Json => logs
-            .json()
-            .flatten_event(true)
-            .with_current_span(true)
-            .init(),
-    }
+    init_logs(&cli.log, cli.log_format);
     let code = match cli.command {
         Command::Serve(cfg) => serve(cfg),
         Command::Sweep(args) => emit(wetclutch::cli::run_sweep(&args)),

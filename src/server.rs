@@ -14,8 +14,10 @@ use tokio::sync::watch;
 use crate::api::auth::{is_public_listen, ApiTokens};
 use crate::api::limits::Limits;
 use crate::api::{self, AppState, HttpConfig};
+use crate::jobs::maintenance::{cleaner, rescuer};
 use crate::jobs::worker::{WorkerConfig, WorkerPool};
-use crate::jobs::{prune, Executors};
+use crate::jobs::Executors;
+use crate::store::queue::RetryBackoff;
 use crate::store::Store;
 use connections::ConnectionLimits;
 
@@ -49,6 +51,10 @@ pub struct ServeConfig {
     /// Seconds a job's lease lasts without a heartbeat (a crashed worker's job is retried after this).
     #[arg(long, env = "WETCLUTCH_LEASE_S", default_value_t = 30)]
     pub lease_s: u64,
+    /// Seconds a job waits before its first retry (after a transient failure or an expired
+    /// lease); each further retry waits twice as long, at most a minute. 0: retry at once.
+    #[arg(long, env = "WETCLUTCH_RETRY_BACKOFF_S", default_value_t = 1.0, value_parser = parse_backoff_s)]
+    pub retry_backoff_s: f64,
     /// Attempts per job before it is marked failed.
     #[arg(long, env = "WETCLUTCH_MAX_ATTEMPTS", default_value_t = 3, value_parser = clap::value_parser!(i64).range(1..=100))]
     pub max_attempts: i64,
@@ -89,7 +95,24 @@ pub struct ServeConfig {
     pub max_connections: u64,
 }
 
+/// A finite, non-negative number of seconds of at most a minute.
+fn parse_backoff_s(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && (0.0..=60.0).contains(&v) => Ok(v),
+        _ => Err(format!("{s:?} is not a number of seconds between 0 and 60")),
+    }
+}
+
 impl ServeConfig {
+    /// The retry backoff of `--retry-backoff-s`.
+    pub fn retry_backoff(&self) -> RetryBackoff {
+        let first = Duration::from_secs_f64(self.retry_backoff_s);
+        RetryBackoff {
+            first,
+            max: RetryBackoff::default().max.max(first),
+        }
+    }
+
     /// Defaults with the given database and listen address (used by tests and tools).
     pub fn new(database: impl Into<String>, listen: impl Into<String>) -> Self {
         Self {
@@ -98,6 +121,7 @@ impl ServeConfig {
             workers: default_workers(),
             shutdown_grace_s: 30,
             lease_s: 30,
+            retry_backoff_s: 1.0,
             max_attempts: 3,
             cors_origins: vec![],
             request_timeout_s: 30,
@@ -138,15 +162,28 @@ impl Application {
         let store = Store::open(&cfg.database, 8)
             .await
             .with_context(|| format!("opening {}", cfg.database))?;
+        let rescue = rescuer::RescuerConfig {
+            interval: Duration::from_secs(cfg.lease_s.clamp(1, 5)),
+            backoff: cfg.retry_backoff(),
+            ..rescuer::RescuerConfig::default()
+        };
+        let rescued = rescuer::run_once(&store, &rescue).await?;
+        if rescued > 0 {
+            tracing::info!(
+                rescued,
+                "requeued jobs whose lease expired before this start"
+            );
+        }
         let workers = WorkerConfig {
             workers: cfg.workers,
             lease: Duration::from_secs(cfg.lease_s.max(1)),
             shutdown_grace: Duration::from_secs(cfg.shutdown_grace_s),
-            reap_interval: Duration::from_secs(cfg.lease_s.clamp(1, 5)),
+            retry_backoff: cfg.retry_backoff(),
             ..WorkerConfig::default()
         };
-        let pool = WorkerPool::start(store.clone(), Executors::standard(), workers).await?;
+        let pool = WorkerPool::start(store.clone(), Executors::standard(), workers);
         let (shutdown, shutdown_rx) = watch::channel(false);
+        rescuer::spawn(store.clone(), rescue, pool.notifier(), shutdown.subscribe());
         let state = AppState {
             store: store.clone(),
             notify: pool.notifier(),
@@ -160,7 +197,11 @@ impl Application {
             ),
         };
         if let Some(days) = cfg.retain_days {
-            prune::spawn(store.clone(), days, shutdown.subscribe());
+            cleaner::spawn(
+                store.clone(),
+                cleaner::CleanerConfig::retaining(days),
+                shutdown.subscribe(),
+            );
         }
         let http = HttpConfig {
             cors_origins: cfg

@@ -175,7 +175,11 @@ async fn acknowledged_sweeps_survive_two_sigkills_exactly_once() {
     }
 
     let store = wetclutch::store::Store::open(&db, 1).await.expect("open");
-    let pool = store.reader();
+    let pool = &sqlx::sqlite::SqlitePoolOptions::new()
+        .max_connections(1)
+        .connect(&db)
+        .await
+        .expect("open the database file directly");
     let jobs: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM jobs")
         .fetch_one(pool)
         .await

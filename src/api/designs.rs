@@ -6,7 +6,7 @@ use axum::Json;
 use serde::Deserialize;
 use utoipa::IntoParams;
 
-use super::design_source::{engine_check, to_engine};
+use super::blocking::run_blocking;
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::{ApiJson, ApiQuery};
 use super::views::{CreateDesignRequest, DesignPage, DesignView};
@@ -40,7 +40,10 @@ pub async fn create_design(
         Some(p) => p.design(),
         None => req.design.unwrap_or_default(),
     };
-    engine_check(to_engine(&design)?).await?;
+    let checked = design.clone();
+    run_blocking("the engine", move || checked.checked_engine_design())
+        .await?
+        .map_err(ApiError::Invalid)?;
     let row = state
         .store
         .insert_design(req.name.as_deref(), &design)

@@ -1,22 +1,20 @@
 //! One design at one speed, synchronously.
 
-use std::panic::AssertUnwindSafe;
-
 use axum::extract::State;
 use axum::Json;
 use wetclutch_engine::SweepError;
 
-use super::design_source::{resolve, to_engine};
+use super::design_source::resolve;
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::ApiJson;
 use super::views::{EvaluateRequest, EvaluateResponse};
 use super::AppState;
-use crate::jobs::sweep::design_error_fields;
 use crate::report::PointRecord;
 use crate::schema::validate::limits::MAX_SPEED_RPM;
-use crate::schema::FieldError;
+use crate::schema::{DesignSource, FieldError};
+use crate::telemetry::metrics;
 
-/// Evaluates the pack at one speed (MODEL.md §5.3, §6) and answers with the point. The engine
+/// Evaluates the pack at one speed (docs/model.md §5.3, §6) and answers with the point. The engine
 /// runs on a blocking thread under the evaluation budget (`--evaluate-timeout-s`).
 #[utoipa::path(post, path = "/v1/evaluate", tag = "sweeps", request_body = EvaluateRequest,
     responses(
@@ -39,8 +37,11 @@ pub async fn evaluate(
     } else {
         None
     };
-    let resolved = resolve(&state, req.design, req.design_id, req.preset).await;
-    let design = resolved.and_then(|r| to_engine(&r.design));
+    let resolved = match DesignSource::from_fields(req.design, req.design_id, req.preset) {
+        Ok(source) => resolve(&state, source).await,
+        Err(errors) => Err(ApiError::Invalid(errors)),
+    };
+    let design = resolved.and_then(|r| r.design.engine_design().map_err(ApiError::Invalid));
     let design = match (design, speed_error) {
         (Ok(d), None) => d,
         (Ok(_), Some(msg)) => return Err(ApiError::invalid_field("speed_rpm", msg)),
@@ -52,15 +53,11 @@ pub async fn evaluate(
     };
     let result = state
         .limits
-        .run_evaluation(move || {
-            std::panic::catch_unwind(AssertUnwindSafe(|| {
-                wetclutch_engine::evaluate_speed(&design, rpm)
-            }))
-        })
+        .run_evaluation(move || wetclutch_engine::evaluate_speed(&design, rpm))
         .await?;
-    super::metrics::metrics().add_engine_evaluations(1);
+    metrics().add_engine_evaluations(1);
     match result {
-        Ok(Ok(p)) => {
+        Ok(p) => {
             let point = PointRecord::from(&p);
             if let Some(col) = point.non_finite_column() {
                 return Err(ApiError::invalid_field(
@@ -70,11 +67,10 @@ pub async fn evaluate(
             }
             Ok(Json(EvaluateResponse { point }))
         }
-        Ok(Err(SweepError::Invalid(e))) => Err(ApiError::Invalid(vec![design_error_fields(&e)])),
-        Ok(Err(e @ SweepError::NonFinite { .. })) => {
+        Err(SweepError::Invalid(e)) => Err(ApiError::Invalid(vec![FieldError::from(&e)])),
+        Err(e @ SweepError::NonFinite { .. }) => {
             Err(ApiError::invalid_field("design", e.to_string()))
         }
-        Ok(Err(SweepError::Cancelled)) => Err(ApiError::Internal("evaluation cancelled".into())),
-        Err(_) => Err(ApiError::Internal("the engine panicked".into())),
+        Err(SweepError::Cancelled) => Err(ApiError::Internal("evaluation cancelled".into())),
     }
 }

@@ -5,7 +5,7 @@ use serde_json::json;
 
 use super::error::ApiResult;
 use super::AppState;
-use crate::jobs::sweep::KIND as SWEEP;
+use crate::schema::SWEEP_KIND as SWEEP;
 use crate::store::jobs::{JobRow, JobState};
 
 /// The job as it may be shown: `failed`, with the reason as its error, if it claims success

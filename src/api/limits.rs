@@ -1,6 +1,7 @@
-//! Backpressure and compute budgets: a bounded job queue (429 when full), a grid budget per
-//! sweep (422 naming the limit), and a time and concurrency budget for the synchronous
-//! `/v1/evaluate`, so no request can tie up the machine or the async reactor.
+//! Backpressure and compute budgets: a bounded job queue (429 when full) and a time and
+//! concurrency budget for the synchronous `/v1/evaluate`, so no request can tie up the machine
+//! or the async reactor. (The grid budget of a job is a user range, checked by
+//! [`crate::schema::validate`].)
 
 use std::sync::Arc;
 use std::time::Duration;
@@ -10,14 +11,9 @@ use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 use tokio::sync::Semaphore;
 
+use super::blocking::run_blocking;
 use super::error::{ApiError, ApiResult};
 use super::AppState;
-use crate::schema::{DesignSpec, FieldError};
-
-/// Largest radial_nodes × strips × speed points of one sweep. The engine's work per speed point
-/// grows with the grid, so this bounds a job's cost: the reference grid (201 × 36) may sweep up
-/// to ~13 800 speeds (the 10 000-point limit binds first), the finest grid (4001 × 720) ~34.
-pub const MAX_GRID_WORK: u64 = 100_000_000;
 
 /// Routes (templates) whose POST queues a job.
 pub const ENQUEUE_ROUTES: [&str; 2] = ["/v1/sweeps", "/v1/optimizations"];
@@ -59,36 +55,19 @@ impl Limits {
             self.evaluations.clone().try_acquire_owned().map_err(|_| {
                 ApiError::Busy("every evaluation slot is in use; retry shortly".into())
             })?;
-        let task = tokio::task::spawn_blocking(move || {
+        let task = run_blocking("the evaluation", move || {
             let out = work();
             drop(permit);
             out
         });
         match tokio::time::timeout(self.evaluate_timeout, task).await {
-            Ok(Ok(out)) => Ok(out),
-            Ok(Err(e)) => Err(ApiError::Internal(format!("evaluation task: {e}"))),
+            Ok(out) => out,
             Err(_) => Err(ApiError::Timeout(format!(
                 "the evaluation exceeded its budget of {} s (--evaluate-timeout-s); use a coarser model or a sweep job",
                 self.evaluate_timeout.as_secs_f64()
             ))),
         }
     }
-}
-
-/// The grid budget of a sweep of `points` speeds: a 422 naming the limit if it is exceeded.
-pub fn check_grid_budget(design: &DesignSpec, points: usize) -> ApiResult<()> {
-    let work = u64::from(design.model.radial_nodes)
-        .saturating_mul(u64::from(design.model.strips))
-        .saturating_mul(points as u64);
-    if work > MAX_GRID_WORK {
-        return Err(ApiError::Invalid(vec![FieldError::new(
-            "design.model",
-            format!(
-                "radial_nodes × strips × speed points is {work}; the limit is {MAX_GRID_WORK} (use fewer speeds or a coarser grid)"
-            ),
-        )]));
-    }
-    Ok(())
 }
 
 /// Middleware: a POST that would queue a job is answered 429 with `Retry-After` while
@@ -105,7 +84,7 @@ pub async fn queue_guard(State(state): State<AppState>, req: Request, next: Next
     }
     match state.store.count_queued().await {
         Ok(n) if n >= state.limits.max_queued => {
-            super::metrics::metrics().add_queue_rejection();
+            crate::telemetry::metrics().add_queue_rejection();
             ApiError::QueueFull {
                 max_queued: state.limits.max_queued,
                 retry_after_s: QUEUE_FULL_RETRY_AFTER_S,
@@ -117,56 +96,9 @@ pub async fn queue_guard(State(state): State<AppState>, req: Request, next: Next
     }
 }
 
-/// Documents 429 on the operations that queue jobs, and 503/504 on `/v1/evaluate`.
-pub fn document_limits(doc: &mut utoipa::openapi::OpenApi) {
-    use super::auth::{operations_mut, problem_doc};
-    for (path, method, op) in operations_mut(doc) {
-        if method == "post" && ENQUEUE_ROUTES.contains(&path) {
-            op.responses.responses.insert(
-                "429".into(),
-                problem_doc(
-                    "The job queue is full (--max-queued)",
-                    &[("Retry-After", "Seconds to wait before retrying")],
-                )
-                .into(),
-            );
-        }
-        if method == "post" && path == "/v1/evaluate" {
-            op.responses.responses.insert(
-                "503".into(),
-                problem_doc(
-                    "Every evaluation slot is in use",
-                    &[("Retry-After", "Seconds to wait before retrying")],
-                )
-                .into(),
-            );
-            op.responses.responses.insert(
-                "504".into(),
-                problem_doc("The evaluation exceeded --evaluate-timeout-s", &[]).into(),
-            );
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn grid_budget_names_the_limit() {
-        let mut d = DesignSpec::default();
-        assert!(check_grid_budget(&d, 10_000).is_ok());
-        d.model.radial_nodes = 4001;
-        d.model.strips = 720;
-        assert!(check_grid_budget(&d, 34).is_ok());
-        match check_grid_budget(&d, 35) {
-            Err(ApiError::Invalid(errs)) => {
-                assert_eq!(errs[0].field, "design.model");
-                assert!(errs[0].message.contains("100000000"), "{}", errs[0].message);
-            }
-            other => panic!("{other:?}"),
-        }
-    }
 
     #[tokio::test]
     async fn evaluation_budget_times_out_and_refuses_when_saturated() {

@@ -2,6 +2,7 @@
 //! the handlers (utoipa), served at `/openapi.json` with a Scalar docs page at `/docs`.
 
 pub mod auth;
+mod blocking;
 pub mod design_source;
 pub mod designs;
 pub mod error;
@@ -12,20 +13,22 @@ pub mod integrity;
 pub mod jobs;
 pub mod limits;
 pub mod metrics;
-pub mod openapi_extras;
+mod middleware;
+pub mod openapi;
 pub mod optimizations;
 pub mod presets;
+mod submit;
 pub mod sweeps;
 pub mod views;
+
+pub use openapi::{openapi, openapi_json};
 
 use std::sync::Arc;
 use std::time::Duration;
 
-use axum::body::Body;
-use axum::extract::{DefaultBodyLimit, Request};
+use axum::extract::DefaultBodyLimit;
 use axum::http::{header, HeaderName, HeaderValue, Method, StatusCode};
-use axum::middleware::Next;
-use axum::response::{IntoResponse, Response};
+use axum::response::IntoResponse;
 use axum::Router;
 use tokio::sync::{watch, Notify};
 use tower_http::compression::CompressionLayer;
@@ -33,12 +36,12 @@ use tower_http::cors::{AllowOrigin, CorsLayer};
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
 use tower_http::timeout::TimeoutLayer;
 use tower_http::trace::{DefaultOnResponse, TraceLayer};
-use utoipa::OpenApi;
+use utoipa::OpenApi as _;
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 use utoipa_scalar::{Scalar, Servable};
 
-use self::error::{problem_response, ApiError, ApiResult, PROBLEM_JSON};
+use self::error::{ApiError, ApiResult};
 use crate::store::Store;
 
 /// Largest accepted request body.
@@ -69,26 +72,8 @@ pub struct HttpConfig {
     pub tokens: auth::ApiTokens,
 }
 
-#[derive(OpenApi)]
-#[openapi(
-    info(
-        title = "wetclutch",
-        description = "Wet-clutch drag-torque prediction service: designs, speed sweeps as durable jobs, results as JSON, CSV and SVG. Errors are RFC 9457 problem documents.",
-        license(name = "MIT", identifier = "MIT"),
-    ),
-    tags(
-        (name = "health", description = "Liveness and readiness"),
-        (name = "designs", description = "Presets and stored designs"),
-        (name = "sweeps", description = "Speed sweeps and single-speed evaluation"),
-        (name = "jobs", description = "Durable jobs of every kind"),
-        (name = "optimizations", description = "Groove optimisation jobs (MODEL.md §7) and their stored artefacts"),
-    ),
-    components(schemas(error::Problem, error::ProblemField))
-)]
-struct ApiDoc;
-
 fn api_router() -> OpenApiRouter<AppState> {
-    OpenApiRouter::with_openapi(ApiDoc::openapi())
+    OpenApiRouter::with_openapi(openapi::ApiDoc::openapi())
         .routes(routes!(health::healthz))
         .routes(routes!(health::readyz))
         .routes(routes!(presets::list_presets))
@@ -117,63 +102,6 @@ fn api_router() -> OpenApiRouter<AppState> {
         .routes(routes!(optimizations::save_front_design))
 }
 
-/// The OpenAPI document, as generated from the handlers.
-pub fn openapi() -> utoipa::openapi::OpenApi {
-    let mut doc = api_router().split_for_parts().1;
-    document_hardening(&mut doc);
-    doc
-}
-
-/// Adds what the handlers' annotations do not state: the bearer scheme with its 401s, the
-/// 429/503/504 answers of the budgets, the job links and the event schema.
-fn document_hardening(doc: &mut utoipa::openapi::OpenApi) {
-    auth::document_security(doc);
-    limits::document_limits(doc);
-    openapi_extras::document_extras(doc);
-}
-
-/// The document as committed in `openapi/openapi.json` (pretty JSON, trailing newline).
-pub fn openapi_json() -> String {
-    let s = serde_json::to_string_pretty(&openapi()).unwrap_or_default();
-    let mut s = openapi_extras::fix_link_keys(&s);
-    s.push('\n');
-    s
-}
-
-/// Turns bare error responses of middleware and axum rejections (404, 405, 408, 413, …) into
-/// problem documents, so every error of the API has the same shape.
-async fn problem_for_bare_errors(req: Request, next: Next) -> Response {
-    let resp = next.run(req).await;
-    let status = resp.status();
-    if !(status.is_client_error() || status.is_server_error()) {
-        return resp;
-    }
-    let is_problem = resp
-        .headers()
-        .get(header::CONTENT_TYPE)
-        .and_then(|v| v.to_str().ok())
-        .is_some_and(|v| v.starts_with(PROBLEM_JSON));
-    if is_problem {
-        return resp;
-    }
-    let title = status.canonical_reason().unwrap_or("Error");
-    let detail = match status {
-        StatusCode::NOT_FOUND => Some("no such route".to_string()),
-        StatusCode::METHOD_NOT_ALLOWED => Some("method not allowed on this route".to_string()),
-        StatusCode::PAYLOAD_TOO_LARGE => Some("the request body exceeds 1 MiB".to_string()),
-        StatusCode::REQUEST_TIMEOUT => Some("the request took too long".to_string()),
-        _ => None,
-    };
-    let slug = title.to_ascii_lowercase().replace(' ', "-");
-    let mut out = problem_response(status, &slug, title, detail, vec![]);
-    for name in [header::ALLOW, header::RETRY_AFTER, header::WWW_AUTHENTICATE] {
-        if let Some(v) = resp.headers().get(&name) {
-            out.headers_mut().insert(name, v.clone());
-        }
-    }
-    out
-}
-
 async fn not_found() -> ApiError {
     ApiError::NotFound("route".into())
 }
@@ -181,7 +109,7 @@ async fn not_found() -> ApiError {
 /// The complete application router with every layer.
 pub fn router(state: AppState, http: &HttpConfig) -> Router {
     let (router, mut doc) = api_router().split_for_parts();
-    document_hardening(&mut doc);
+    openapi::complete(&mut doc);
     let doc_json = openapi_json();
     let x_request_id = HeaderName::from_static("x-request-id");
     let mut app = router
@@ -209,14 +137,15 @@ pub fn router(state: AppState, http: &HttpConfig) -> Router {
             http.request_timeout,
         ))
         // Outside the layers that answer on their own (413, 408), inside compression.
-        .layer(axum::middleware::from_fn(problem_for_bare_errors))
+        .layer(axum::middleware::from_fn(
+            middleware::problem_for_bare_errors,
+        ))
         .layer(axum::middleware::from_fn_with_state(
             http.tokens.clone(),
             auth::require_token,
         ))
         .layer(CompressionLayer::new())
-        .layer(axum::middleware::from_fn(metrics::record))
-        .layer(axum::middleware::from_fn(scope_request_id));
+        .layer(axum::middleware::from_fn(metrics::record));
     if !http.cors_origins.is_empty() {
         let origins: Vec<HeaderValue> = http
             .cors_origins
@@ -236,36 +165,11 @@ pub fn router(state: AppState, http: &HttpConfig) -> Router {
         );
     }
     let trace = TraceLayer::new_for_http()
-        .make_span_with(request_span)
+        .make_span_with(middleware::request_span)
         .on_response(DefaultOnResponse::new().level(tracing::Level::INFO));
     app.layer(PropagateRequestIdLayer::new(x_request_id.clone()))
         .layer(trace)
         .layer(SetRequestIdLayer::new(x_request_id, MakeRequestUuid))
-}
-
-/// The span of one request: its id (from `x-request-id`), method and path, so every log line
-/// of the request carries them.
-fn request_span(req: &axum::http::Request<Body>) -> tracing::Span {
-    let id = req
-        .headers()
-        .get("x-request-id")
-        .and_then(|v| v.to_str().ok())
-        .unwrap_or("-");
-    tracing::info_span!("http", request_id = %id, method = %req.method(), path = %req.uri().path())
-}
-
-/// Runs the request with its `x-request-id` in [`crate::store::jobs::REQUEST_ID`], so a job it
-/// creates stores the id and the job's log lines can be linked to the request.
-async fn scope_request_id(req: Request, next: Next) -> Response {
-    let id = req
-        .headers()
-        .get("x-request-id")
-        .and_then(|v| v.to_str().ok())
-        .unwrap_or("-")
-        .to_string();
-    crate::store::jobs::REQUEST_ID
-        .scope(id, next.run(req))
-        .await
 }
 
 /// `limit` (1..=100, default 20) and `cursor` (an opaque position from `next_cursor`).

@@ -1,85 +1,29 @@
-//! Optimisation jobs (MODEL.md §7): submission, the stored artefacts of every stage, and saving
+//! Optimisation jobs (docs/model.md §7): submission, the stored artefacts of every stage, and saving
 //! a front design as a stored design. An optimisation's id is its job's id.
 
 use axum::extract::{Path, State};
 use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 use serde_json::{json, Value};
 use utoipa::ToSchema;
 
-use super::design_source::{engine_check, resolve, to_engine};
+use super::blocking::run_blocking;
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::ApiJson;
-use super::sweeps::{enqueue, idempotency_key, replay};
+use super::submit::{idempotency_key, normalise, submit};
 use super::views::DesignView;
 use super::AppState;
-use crate::jobs::optimization::{
-    BoundsSpec, ConstraintsSpec, IslandsSpec, ModeSpec, ObjectivesSpec, OptimizationJobRequest,
-    OptimizationSettings, StrategySpec, KIND,
-};
 use crate::report::pareto::OptimizationSummary;
-use crate::schema::{DesignSpec, GroovesSpec, InitialProfileSpec, Preset, ProfileSpec};
+use crate::schema::optimization::OPTIMIZATION_KIND;
+use crate::schema::{
+    DesignSource, DesignSpec, GroovesSpec, InitialProfileSpec, OptimizationJobRequest,
+    OptimizationRequestBody, ProfileSpec,
+};
+use crate::store::designs::FrontDesignSource;
 use crate::store::jobs::JobState;
 use crate::store::optimizations::{RunArtefact, StageArtefact, StageRow};
-use wetclutch_groove::metrics::REPORT_GRID_STEP_RPM;
-
-/// `POST /v1/optimizations`: a base design (inline, stored or preset; default: the reference
-/// design) whose grooves are optimised, and the pipeline settings. Every field is optional.
-///
-/// Budget limits (422 naming the field): samples 10…1000 (surrogate mode; ignored in direct
-/// mode), population 4…500, generations 1…1000, population × generations ≤ 200 000 in surrogate
-/// mode (surrogate evaluations) and ≤ 20 000 in direct mode (true-model evaluations), islands
-/// 1…16.
-#[derive(Debug, Clone, Default, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct OptimizationRequestBody {
-    /// The base design (geometry, oil, operation, dynamics, model options).
-    pub design: Option<DesignSpec>,
-    /// Id of a stored base design.
-    pub design_id: Option<String>,
-    /// A preset base design.
-    pub preset: Option<Preset>,
-    pub bounds: Option<BoundsSpec>,
-    pub constraints: Option<ConstraintsSpec>,
-    pub objectives: Option<ObjectivesSpec>,
-    /// Default `sequential`.
-    pub strategy: Option<StrategySpec>,
-    /// Default `surrogate`.
-    pub mode: Option<ModeSpec>,
-    /// Latin-hypercube samples per stage, 10…1000 (default 150); true-model evaluations.
-    #[schema(minimum = 10, maximum = 1000)]
-    pub samples: Option<u32>,
-    /// NSGA-II population, 4…500 (default 100).
-    #[schema(minimum = 4, maximum = 500)]
-    pub population: Option<u32>,
-    /// NSGA-II generations, 1…1000 (default 200); population × generations ≤ 200 000
-    /// (surrogate mode) or ≤ 20 000 (direct mode).
-    #[schema(minimum = 1, maximum = 1000)]
-    pub generations: Option<u32>,
-    /// Seed of every random choice (default 1): the same request and seed give the same numbers.
-    pub seed: Option<u64>,
-    pub islands: Option<IslandsSpec>,
-}
-
-impl OptimizationRequestBody {
-    fn settings(&self) -> OptimizationSettings {
-        let d = OptimizationSettings::default();
-        OptimizationSettings {
-            bounds: self.bounds.unwrap_or(d.bounds),
-            constraints: self.constraints.unwrap_or(d.constraints),
-            objectives: self.objectives.clone().unwrap_or(d.objectives),
-            strategy: self.strategy.unwrap_or(d.strategy),
-            mode: self.mode.unwrap_or(d.mode),
-            samples: self.samples.unwrap_or(d.samples),
-            population: self.population.unwrap_or(d.population),
-            generations: self.generations.unwrap_or(d.generations),
-            seed: self.seed.unwrap_or(d.seed),
-            islands: self.islands.unwrap_or(d.islands),
-        }
-    }
-}
 
 /// Links to every artefact of an optimisation.
 #[derive(Debug, Clone, Serialize, ToSchema)]
@@ -133,58 +77,9 @@ pub async fn create_optimization(
     ApiJson(req): ApiJson<OptimizationRequestBody>,
 ) -> ApiResult<Response> {
     let key = idempotency_key(&headers)?;
-    let settings = req.settings();
-    let resolved = match resolve(&state, req.design, req.design_id, req.preset).await {
-        Ok(r) => r,
-        Err(ApiError::Invalid(mut errs)) => {
-            errs.extend(settings.validate());
-            return Err(ApiError::Invalid(errs));
-        }
-        Err(e) => return Err(e),
-    };
-    let engine_design = match to_engine(&resolved.design) {
-        Ok(d) => d,
-        Err(ApiError::Invalid(mut errs)) => {
-            errs.extend(settings.validate());
-            return Err(ApiError::Invalid(errs));
-        }
-        Err(e) => return Err(e),
-    };
-    let settings_errors = settings.validate();
-    if !settings_errors.is_empty() {
-        return Err(ApiError::Invalid(settings_errors));
-    }
-    // Every true-model evaluation sweeps the 100 rpm reporting grid up to max_rpm: the grid
-    // budget of a sweep applies to each.
-    let report_points = (settings.objectives.max_rpm / REPORT_GRID_STEP_RPM).floor() as usize;
-    super::limits::check_grid_budget(&resolved.design, report_points)?;
-    let stored = OptimizationJobRequest {
-        preset: resolved.preset,
-        design_id: resolved.design_id.clone(),
-        design: resolved.design,
-        settings,
-    };
-    let request = serde_json::to_string(&stored).map_err(|e| ApiError::Internal(e.to_string()))?;
-    if let Some(k) = &key {
-        if let Some(existing) = state.store.find_by_idempotency_key(k).await? {
-            return replay(&state, existing, KIND, &request).await;
-        }
-    }
-    engine_check(engine_design.clone()).await?;
-    // The pipeline's own checks (bounds, the base design's pack) on a blocking thread.
-    let check_settings = stored.settings.clone();
-    tokio::task::spawn_blocking(move || check_settings.to_pipeline(engine_design).map(|_| ()))
-        .await
-        .map_err(|e| ApiError::Internal(e.to_string()))?
-        .map_err(ApiError::Invalid)?;
-    enqueue(
-        &state,
-        KIND,
-        &request,
-        resolved.design_id.as_deref(),
-        key.as_deref(),
-    )
-    .await
+    let source = DesignSource::from_fields(req.design.clone(), req.design_id.clone(), req.preset);
+    let job = normalise(&state, source, |design| req.clone().normalise(design)).await?;
+    submit(&state, &headers, key, job).await
 }
 
 /// The job of a succeeded optimisation: 404 if there is no such optimisation, 409 (naming the
@@ -194,7 +89,7 @@ async fn succeeded(state: &AppState, id: &str) -> ApiResult<JobState> {
         .store
         .get_job(id)
         .await?
-        .filter(|j| j.kind == KIND)
+        .filter(|j| j.kind == OPTIMIZATION_KIND)
         .ok_or_else(|| ApiError::NotFound(format!("optimisation `{id}`")))?;
     if job.state != JobState::Succeeded {
         return Err(ApiError::Conflict(format!(
@@ -454,7 +349,7 @@ pub async fn get_comparison_svg(
     Ok(text_response(svg, "image/svg+xml", None))
 }
 
-/// The base design with the grooves of an eight-variable vector (MODEL.md §7 units), the
+/// The base design with the grooves of an eight-variable vector (docs/model.md §7 units), the
 /// initial profile of the base and the objectives' low-speed scan, so that a sweep of the
 /// saved design reproduces the stored T_s.
 fn front_design(req: &OptimizationJobRequest, x: [f64; 8]) -> DesignSpec {
@@ -508,9 +403,16 @@ pub async fn save_front_design(
     let request: OptimizationJobRequest = serde_json::from_str(&request)
         .map_err(|e| ApiError::Internal(format!("optimisation request: {e}")))?;
     let design = front_design(&request, x);
-    engine_check(to_engine(&design)?).await?;
+    let checked = design.clone();
+    run_blocking("the engine", move || checked.checked_engine_design())
+        .await?
+        .map_err(ApiError::Invalid)?;
     let name = format!("optimisation {id} front design {index}");
-    let row = state.store.insert_design(Some(&name), &design).await?;
+    let source = FrontDesignSource { job_id: &id, index };
+    let row = state
+        .store
+        .insert_design_from(Some(&name), &design, Some(source))
+        .await?;
     let mut headers = HeaderMap::new();
     if let Ok(v) = HeaderValue::from_str(&format!("/v1/designs/{}", row.id)) {
         headers.insert(header::LOCATION, v);

@@ -1,38 +1,19 @@
 //! Sweep jobs: submission and results (JSON, CSV, SVG). A sweep's id is its job's id.
 
 use axum::extract::{Path, State};
-use axum::http::{header, HeaderMap, HeaderName, HeaderValue, StatusCode};
+use axum::http::{header, HeaderMap, HeaderValue};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 
-use super::design_source::{engine_check, resolve, to_engine};
+use super::blocking::run_blocking;
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::ApiJson;
-use super::views::{JobView, SweepRequest, SweepView};
+use super::submit::{idempotency_key, normalise, submit};
+use super::views::{JobView, SweepView};
 use super::AppState;
-use crate::jobs::sweep::{SweepJobRequest, KIND};
 use crate::report::{csv::to_csv, plots::curve_svg, SweepReport};
-use crate::schema::SpeedSpec;
-use crate::store::jobs::{Enqueued, JobState, NewJob};
-
-pub const IDEMPOTENCY_KEY: &str = "idempotency-key";
-
-/// The `Idempotency-Key` header, if present: 1 to 255 visible ASCII characters.
-pub fn idempotency_key(headers: &HeaderMap) -> ApiResult<Option<String>> {
-    let Some(v) = headers.get(IDEMPOTENCY_KEY) else {
-        return Ok(None);
-    };
-    let key = v.to_str().ok().filter(|k| {
-        !k.is_empty() && k.len() <= 255 && k.bytes().all(|b| (0x21..=0x7e).contains(&b))
-    });
-    match key {
-        Some(k) => Ok(Some(k.to_string())),
-        None => Err(ApiError::invalid_field(
-            "Idempotency-Key",
-            "must be 1 to 255 visible ASCII characters",
-        )),
-    }
-}
+use crate::schema::{DesignSource, SweepJobRequest, SweepRequest, SWEEP_KIND};
+use crate::store::jobs::JobState;
 
 /// Queues a sweep. Answers 202 with the job and `Location: /v1/jobs/{id}`; a repeated
 /// `Idempotency-Key` with the same request answers with the existing job.
@@ -54,120 +35,9 @@ pub async fn create_sweep(
     ApiJson(req): ApiJson<SweepRequest>,
 ) -> ApiResult<Response> {
     let key = idempotency_key(&headers)?;
-    let speeds = SpeedSpec::from_parts(
-        req.from_rpm,
-        req.to_rpm,
-        req.step_rpm,
-        req.speeds_rpm.as_deref(),
-    );
-    let points = speeds.as_ref().map_or(0, |s| s.speeds().len());
-    let resolved = resolve(&state, req.design, req.design_id, req.preset).await;
-    let design = resolved.and_then(|r| to_engine(&r.design).map(|d| (r, d)));
-    let (resolved, engine_design) = match (design, speeds) {
-        (Ok(d), Ok(_)) => d,
-        (Err(ApiError::Invalid(mut errs)), Err(more)) => {
-            errs.extend(more);
-            return Err(ApiError::Invalid(errs));
-        }
-        (Ok(_), Err(errs)) => return Err(ApiError::Invalid(errs)),
-        (Err(e), _) => return Err(e),
-    };
-    super::limits::check_grid_budget(&resolved.design, points)?;
-    let stored = SweepJobRequest {
-        preset: resolved.preset,
-        design_id: resolved.design_id.clone(),
-        design: resolved.design,
-        from_rpm: req.from_rpm,
-        to_rpm: req.to_rpm,
-        step_rpm: req.step_rpm,
-        speeds_rpm: req.speeds_rpm,
-    };
-    let request = serde_json::to_string(&stored).map_err(|e| ApiError::Internal(e.to_string()))?;
-    if let Some(k) = &key {
-        // A replay must not pay for the engine check again.
-        if let Some(existing) = state.store.find_by_idempotency_key(k).await? {
-            return replay(&state, existing, KIND, &request).await;
-        }
-    }
-    engine_check(engine_design).await?;
-    enqueue(
-        &state,
-        KIND,
-        &request,
-        resolved.design_id.as_deref(),
-        key.as_deref(),
-    )
-    .await
-}
-
-/// Queues a job of `kind` for the normalised `request` and answers 202 with it and its
-/// `Location`. A repeated Idempotency-Key returns the job it first created (checked again here,
-/// atomically with the insert, for submissions that race); the same key with another request is
-/// a conflict.
-pub(crate) async fn enqueue(
-    state: &AppState,
-    kind: &'static str,
-    request: &str,
-    design_id: Option<&str>,
-    key: Option<&str>,
-) -> ApiResult<Response> {
-    let new = NewJob {
-        kind,
-        request,
-        design_id,
-        priority: 0,
-        max_attempts: state.max_attempts,
-        idempotency_key: key,
-    };
-    let (row, replayed) = match state.store.enqueue(&new).await? {
-        Enqueued::Created(row) => {
-            state.notify.notify_one();
-            (row, false)
-        }
-        Enqueued::Replayed(row) => (row, true),
-        Enqueued::KeyConflict(_) => return Err(key_conflict()),
-    };
-    Ok(accepted(&row, replayed))
-}
-
-fn key_conflict() -> ApiError {
-    ApiError::invalid_field(
-        "Idempotency-Key",
-        "was already used for a different request",
-    )
-}
-
-pub(crate) async fn replay(
-    state: &AppState,
-    id: String,
-    kind: &str,
-    request: &str,
-) -> ApiResult<Response> {
-    let row = state
-        .store
-        .get_job(&id)
-        .await?
-        .ok_or_else(|| ApiError::Internal("idempotent job vanished".into()))?;
-    let stored = state.store.get_job_request(&id).await?.unwrap_or_default();
-    if row.kind != kind || stored != request {
-        return Err(key_conflict());
-    }
-    Ok(accepted(&row, true))
-}
-
-fn accepted(row: &crate::store::jobs::JobRow, replayed: bool) -> Response {
-    let view = JobView::from(row);
-    let mut resp = (StatusCode::ACCEPTED, Json(view)).into_response();
-    if let Ok(v) = HeaderValue::from_str(&format!("/v1/jobs/{}", row.id)) {
-        resp.headers_mut().insert(header::LOCATION, v);
-    }
-    if replayed {
-        resp.headers_mut().insert(
-            HeaderName::from_static("idempotent-replayed"),
-            HeaderValue::from_static("true"),
-        );
-    }
-    resp
+    let source = DesignSource::from_fields(req.design.clone(), req.design_id.clone(), req.preset);
+    let job = normalise(&state, source, |design| req.clone().normalise(design)).await?;
+    submit(&state, &headers, key, job).await
 }
 
 /// Loads the results of a succeeded sweep job.
@@ -176,7 +46,7 @@ async fn load(state: &AppState, id: &str) -> ApiResult<(SweepJobRequest, SweepRe
         .store
         .get_job(id)
         .await?
-        .filter(|j| j.kind == KIND)
+        .filter(|j| j.kind == SWEEP_KIND)
         .ok_or_else(|| ApiError::NotFound(format!("sweep `{id}`")))?;
     if job.state != JobState::Succeeded {
         return Err(ApiError::Conflict(format!(
@@ -260,10 +130,10 @@ pub async fn get_sweep_svg(
 ) -> ApiResult<Response> {
     let (_, report) = load(&state, &id).await?;
     let title = format!("Drag torque, sweep {}", &id[..id.len().min(13)]);
-    let svg =
-        tokio::task::spawn_blocking(move || curve_svg(&report.points, &report.summary, &title))
-            .await
-            .map_err(|e| ApiError::Internal(e.to_string()))?
-            .map_err(ApiError::Internal)?;
+    let svg = run_blocking("rendering the curve", move || {
+        curve_svg(&report.points, &report.summary, &title)
+    })
+    .await?
+    .map_err(ApiError::Internal)?;
     Ok(([(header::CONTENT_TYPE, "image/svg+xml")], svg).into_response())
 }

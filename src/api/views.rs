@@ -3,30 +3,10 @@
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use crate::jobs::JobError;
 use crate::report::{PointRecord, SummaryRecord};
 use crate::schema::{DesignSpec, Preset};
 use crate::store::designs::DesignRow;
-use crate::store::jobs::{JobRow, JobState};
-
-/// `POST /v1/sweeps`: a design (inline, stored or preset; default: the reference design) and
-/// its speeds, either a range (default 100…6000 rpm in 100 rpm steps) or a list.
-#[derive(Debug, Clone, Default, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct SweepRequest {
-    pub design: Option<DesignSpec>,
-    /// Id of a stored design.
-    pub design_id: Option<String>,
-    pub preset: Option<Preset>,
-    /// First speed of the range [rpm].
-    pub from_rpm: Option<f64>,
-    /// Last speed of the range [rpm], included when on the grid.
-    pub to_rpm: Option<f64>,
-    /// Step of the range [rpm].
-    pub step_rpm: Option<f64>,
-    /// Explicit speeds [rpm] instead of a range (at most 10 000).
-    pub speeds_rpm: Option<Vec<f64>>,
-}
+use crate::store::jobs::{JobError, JobRow, JobState};
 
 /// `POST /v1/evaluate`: one design at one speed, answered synchronously.
 #[derive(Debug, Clone, Deserialize, ToSchema)]
@@ -153,12 +133,7 @@ impl From<&JobRow> for JobView {
             ),
             _ => (None, None, None),
         };
-        let error = r.error.as_ref().map(|e| {
-            serde_json::from_str::<JobError>(e).unwrap_or_else(|_| JobError {
-                message: e.clone(),
-                errors: vec![],
-            })
-        });
+        let error = r.error.as_deref().map(JobError::from_column);
         Self {
             id: r.id.clone(),
             kind: r.kind.clone(),

@@ -1,4 +1,4 @@
-//! `wetclutch optimize`: the groove optimisation of MODEL.md §7 run locally, with the same
+//! `wetclutch optimize`: the groove optimisation of docs/model.md §7 run locally, with the same
 //! request schema and validation as `POST /v1/optimizations`. The result goes to stdout (the
 //! whole `OptimizationResult` as JSON, or the Pareto CSV), progress to stderr as log lines.
 
@@ -6,15 +6,19 @@ use std::path::PathBuf;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-use wetclutch_groove::{Objective, PipelineError, PipelineObserver};
+use wetclutch_groove::{Mode, Objective, PipelineError, PipelineObserver, Strategy};
 
 use super::{CliError, Format};
-use crate::jobs::optimization::{
-    pipeline_field_error, ConstraintsSpec, ModeSpec, ObjectivesSpec, OptimizationSettings,
-    StrategySpec, SustainedLimitSpec,
-};
 use crate::report::pareto::pareto_csv;
+use crate::schema::optimization::{
+    pipeline_field_error, ConstraintsSpec, ObjectivesSpec, OptimizationSettings, SustainedLimitSpec,
+};
 use crate::schema::{FieldError, Preset};
+
+/// The library's defaults, which the flags show and fall back to.
+fn defaults() -> OptimizationSettings {
+    OptimizationSettings::default()
+}
 
 /// Arguments of `wetclutch optimize`; every flag is also a `WETCLUTCH_*` environment variable.
 #[derive(Debug, Clone, clap::Args)]
@@ -26,27 +30,27 @@ pub struct OptimizeArgs {
     #[arg(long, env = "WETCLUTCH_DESIGN")]
     pub design: Option<PathBuf>,
     /// sequential (structure, then profile) or joint (all eight variables).
-    #[arg(long, env = "WETCLUTCH_STRATEGY", value_enum, default_value_t = Strategy::Sequential)]
+    #[arg(long, env = "WETCLUTCH_STRATEGY", value_enum, default_value_t = defaults().strategy)]
     pub strategy: Strategy,
     /// surrogate (LHS → surrogate → NSGA-II → verification) or direct (NSGA-II on the true model).
-    #[arg(long, env = "WETCLUTCH_MODE", value_enum, default_value_t = Mode::Surrogate)]
+    #[arg(long, env = "WETCLUTCH_MODE", value_enum, default_value_t = defaults().mode)]
     pub mode: Mode,
     /// Latin-hypercube samples per stage (10..=1000; surrogate mode).
-    #[arg(long, env = "WETCLUTCH_SAMPLES", default_value_t = 150)]
+    #[arg(long, env = "WETCLUTCH_SAMPLES", default_value_t = defaults().samples)]
     pub samples: u32,
     /// NSGA-II population (4..=500).
-    #[arg(long, env = "WETCLUTCH_POPULATION", default_value_t = 100)]
+    #[arg(long, env = "WETCLUTCH_POPULATION", default_value_t = defaults().population)]
     pub population: u32,
     /// NSGA-II generations (1..=1000; population × generations ≤ 200000 surrogate, ≤ 20000 direct).
-    #[arg(long, env = "WETCLUTCH_GENERATIONS", default_value_t = 200)]
+    #[arg(long, env = "WETCLUTCH_GENERATIONS", default_value_t = defaults().generations)]
     pub generations: u32,
     /// Seed of every random choice.
-    #[arg(long, env = "WETCLUTCH_SEED", default_value_t = 1)]
+    #[arg(long, env = "WETCLUTCH_SEED", default_value_t = defaults().seed)]
     pub seed: u64,
     /// Two or three objectives, comma-separated: peak_low_speed_torque, torque_high,
     /// mean_power_loss, critical_rubbing_speed.
     #[arg(long, env = "WETCLUTCH_OBJECTIVES", value_delimiter = ',', value_parser = parse_objective,
-          default_value = "peak_low_speed_torque,torque_high")]
+          default_values_t = defaults().objectives.names)]
     pub objectives: Vec<Objective>,
     /// Least first-contact speed of the optimum [rpm], or `off` (the default).
     #[arg(long, env = "WETCLUTCH_CRITICAL_RUBBING_MIN_RPM", value_parser = parse_optional_rpm,
@@ -60,18 +64,6 @@ pub struct OptimizeArgs {
     /// json: the whole result with every artefact; csv: the Pareto fronts.
     #[arg(long, env = "WETCLUTCH_FORMAT", value_enum, default_value_t = Format::Json)]
     pub format: Format,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum Strategy {
-    Sequential,
-    Joint,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum Mode {
-    Surrogate,
-    Direct,
 }
 
 fn parse_objective(s: &str) -> Result<Objective, String> {
@@ -146,14 +138,8 @@ impl PipelineObserver for StderrProgress {
 pub fn run_optimize(args: &OptimizeArgs) -> Result<String, CliError> {
     let (spec, source_name) = super::load_design(args.design.as_deref(), args.preset)?;
     let settings = OptimizationSettings {
-        strategy: match args.strategy {
-            Strategy::Sequential => StrategySpec::Sequential,
-            Strategy::Joint => StrategySpec::Joint,
-        },
-        mode: match args.mode {
-            Mode::Surrogate => ModeSpec::Surrogate,
-            Mode::Direct => ModeSpec::Direct,
-        },
+        strategy: args.strategy,
+        mode: args.mode,
         samples: args.samples,
         population: args.population,
         generations: args.generations,
@@ -173,8 +159,7 @@ pub fn run_optimize(args: &OptimizeArgs) -> Result<String, CliError> {
         source_name: format!("optimisation of the {source_name}"),
         errors: errors.into_iter().map(flag_name).collect(),
     };
-    let base = spec.to_engine().map_err(|errs| {
-        let mut errs: Vec<FieldError> = errs.into_iter().map(|e| e.prefixed("design")).collect();
+    let base = spec.engine_design().map_err(|mut errs| {
         errs.extend(settings.validate());
         invalid(errs)
     })?;

@@ -1,14 +1,15 @@
-//! Durable background jobs: the queue (claiming, leasing, heartbeat, reaper), the worker pool
-//! and one executor per job kind.
+//! Running durable jobs: the worker pool, one executor per job kind, and the maintenance
+//! services (the rescuer of expired leases, the cleaner of old jobs). The queue's transitions
+//! themselves are SQL, in [`crate::store::queue`].
 //!
 //! A kind is a string in the `jobs` table (`sweep`, `optimization`). Adding one means writing a
-//! [`JobExecutor`] (how to run the request, and how to write its results, in their own table,
-//! inside the success transaction) and registering it in [`Executors`].
+//! stored request type ([`crate::schema::JobRequest`]), a [`JobExecutor`] that runs it and
+//! returns its results, the store's writing of those results, and registering the executor in
+//! [`Executors`].
 
 pub mod lease;
+pub mod maintenance;
 pub mod optimization;
-pub mod prune;
-pub mod queue;
 pub mod sweep;
 pub mod worker;
 
@@ -16,12 +17,9 @@ use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
-use futures::future::BoxFuture;
-use serde::Serialize;
-use sqlx::SqliteConnection;
-
-use crate::schema::FieldError;
-use crate::store::StoreResult;
+use crate::schema::{FieldError, JobRequest};
+pub use crate::store::jobs::JobError;
+pub use crate::store::queue::JobResults;
 
 /// Shared between a running job's engine thread and its heartbeat: progress out, stop in.
 #[derive(Debug, Default)]
@@ -112,30 +110,6 @@ impl Progress {
     }
 }
 
-/// The stored error of a failed job: a message and, for invalid input, the fields.
-#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize, utoipa::ToSchema)]
-pub struct JobError {
-    pub message: String,
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub errors: Vec<FieldErrorDto>,
-}
-
-/// `{field, message}` in a stored job error.
-#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize, utoipa::ToSchema)]
-pub struct FieldErrorDto {
-    pub field: String,
-    pub message: String,
-}
-
-impl From<FieldError> for FieldErrorDto {
-    fn from(e: FieldError) -> Self {
-        Self {
-            field: e.field,
-            message: e.message,
-        }
-    }
-}
-
 /// Why a job run produced no result.
 #[derive(Debug)]
 pub enum JobFailure {
@@ -149,22 +123,29 @@ pub enum JobFailure {
     Transient(String),
 }
 
-/// A job's results, written by the queue inside the transaction that marks it succeeded.
-pub trait JobOutput: Send + Sync {
-    fn write<'a>(
-        &'a self,
-        conn: &'a mut SqliteConnection,
-        job_id: &'a str,
-        attempt: i64,
-    ) -> BoxFuture<'a, StoreResult<()>>;
+/// The stored request of a job, parsed and prepared through the one path submission used
+/// ([`JobRequest::prepare`]). A request that no longer prepares (it was stored by another
+/// version, or edited) fails permanently, naming its fields.
+pub fn prepare_stored<R: JobRequest>(
+    request: &str,
+    what: &str,
+) -> Result<(R, R::Plan), JobFailure> {
+    let req: R = serde_json::from_str(request).map_err(|e| {
+        JobFailure::Permanent(JobError::message(format!(
+            "stored request is unreadable: {e}"
+        )))
+    })?;
+    let plan = req.prepare().map_err(|errors: Vec<FieldError>| {
+        JobFailure::Permanent(JobError::invalid(what, errors))
+    })?;
+    Ok((req, plan))
 }
 
 /// Runs jobs of one kind. `execute` is synchronous and CPU-bound: the worker calls it on a
 /// blocking thread, inside `catch_unwind`.
 pub trait JobExecutor: Send + Sync + 'static {
     fn kind(&self) -> &'static str;
-    fn execute(&self, request: &str, progress: &Progress)
-        -> Result<Box<dyn JobOutput>, JobFailure>;
+    fn execute(&self, request: &str, progress: &Progress) -> Result<JobResults, JobFailure>;
 }
 
 /// The registry of executors by kind.

@@ -1,13 +1,13 @@
-//! The worker pool: `workers` tasks that claim jobs and run them, a heartbeat per running job,
-//! and the reaper. Engine work runs on blocking threads (the engine itself uses the rayon
+//! The worker pool: `workers` tasks that claim jobs and run them, and a heartbeat per running
+//! job. Engine work runs on blocking threads (the engine itself uses the rayon
 //! pool), never on the async reactor, and inside `catch_unwind`, so a panicking job fails
 //! alone and the worker survives.
 //!
 //! When the database cannot take writes (disk full, I/O errors, locked): a failed claim is
 //! retried with a backoff; a run whose heartbeats keep failing stops before its lease runs out
-//! ([`super::lease`]) and is run again once the reaper can requeue it; a verdict that cannot be
+//! ([`super::lease`]) and is run again once the rescuer can requeue it; a verdict that cannot be
 //! written is retried with a backoff, heartbeating in between, while the lease is held, and
-//! otherwise left to the reaper. A job is therefore never marked succeeded without its results
+//! otherwise left to the rescuer ([`super::maintenance::rescuer`]). A job is therefore never marked succeeded without its results
 //! (they are one transaction), never lost, and never run by two workers at once.
 
 use std::panic::AssertUnwindSafe;
@@ -19,9 +19,10 @@ use tokio::task::JoinHandle;
 use tracing::{error, info, warn, Instrument};
 
 use super::lease::{Backoff, LeaseClock};
-use super::queue::{self, Beat, Claimed};
-use super::{Executors, JobError, JobFailure, JobOutput, Progress};
+use super::{Executors, JobError, JobFailure, JobResults, Progress};
+use crate::store::queue::{Beat, Claimed, RetryBackoff};
 use crate::store::{now_ms, Store, StoreError, StoreResult, WriteFailureKind};
+use crate::telemetry::metrics;
 
 /// First delay before a failed claim or verdict write is retried; it doubles up to
 /// [`WRITE_RETRY_MAX`].
@@ -37,8 +38,8 @@ pub struct WorkerConfig {
     pub lease: Duration,
     /// Heartbeat and progress persistence interval (at most one second).
     pub heartbeat: Duration,
-    /// How often the reaper looks for expired leases.
-    pub reap_interval: Duration,
+    /// When a job that failed transiently may run again.
+    pub retry_backoff: RetryBackoff,
     /// Fallback poll for new jobs when no notification arrives.
     pub poll_interval: Duration,
     /// How long running jobs may continue after shutdown starts.
@@ -51,7 +52,7 @@ impl Default for WorkerConfig {
             workers: std::thread::available_parallelism().map_or(1, |n| n.get()),
             lease: Duration::from_secs(30),
             heartbeat: Duration::from_secs(1),
-            reap_interval: Duration::from_secs(5),
+            retry_backoff: RetryBackoff::default(),
             poll_interval: Duration::from_millis(500),
             shutdown_grace: Duration::from_secs(30),
         }
@@ -61,7 +62,6 @@ impl Default for WorkerConfig {
 /// Handle to the running pool.
 pub struct WorkerPool {
     workers: Vec<JoinHandle<()>>,
-    reaper: JoinHandle<()>,
     /// true: stop claiming new jobs.
     stop: watch::Sender<bool>,
     /// true: abandon running jobs (after the grace period) and release them.
@@ -82,19 +82,8 @@ struct Ctx {
 }
 
 impl WorkerPool {
-    /// Reaps leases left by a crash, then starts the workers and the periodic reaper.
-    pub async fn start(
-        store: Store,
-        executors: Executors,
-        cfg: WorkerConfig,
-    ) -> crate::store::StoreResult<WorkerPool> {
-        let reaped = queue::reap(&store).await?;
-        if reaped > 0 {
-            info!(
-                reaped,
-                "requeued jobs whose lease expired before this start"
-            );
-        }
+    /// Starts the workers. Leases left by a crash are the rescuer's to return to the queue.
+    pub fn start(store: Store, executors: Executors, cfg: WorkerConfig) -> WorkerPool {
         let (stop, stop_rx) = watch::channel(false);
         let (abort, abort_rx) = watch::channel(false);
         let notify = Arc::new(Notify::new());
@@ -116,20 +105,18 @@ impl WorkerPool {
                 tokio::spawn(async move { worker_loop(ctx, owner).await })
             })
             .collect();
-        let reaper = tokio::spawn(reaper_loop(ctx));
         info!(
             workers = cfg.workers,
             lease_s = cfg.lease.as_secs_f64(),
             "worker pool started"
         );
-        Ok(WorkerPool {
+        WorkerPool {
             workers,
-            reaper,
             stop,
             abort,
             notify,
             grace: cfg.shutdown_grace,
-        })
+        }
     }
 
     /// Wakes an idle worker (a job was queued).
@@ -158,26 +145,7 @@ impl WorkerPool {
                 let _ = w.await;
             }
         }
-        self.reaper.abort();
         info!("worker pool stopped");
-    }
-}
-
-async fn reaper_loop(ctx: Ctx) {
-    let mut stop = ctx.stop.clone();
-    loop {
-        tokio::select! {
-            _ = tokio::time::sleep(ctx.cfg.reap_interval) => {}
-            _ = stop.wait_for(|s| *s) => return,
-        }
-        match queue::reap(&ctx.store).await {
-            Ok(0) => {}
-            Ok(n) => {
-                info!(requeued_or_failed = n, "reaped expired leases");
-                ctx.notify.notify_waiters();
-            }
-            Err(e) => warn!(error = %e, "reaper failed"),
-        }
     }
 }
 
@@ -191,7 +159,7 @@ async fn worker_loop(ctx: Ctx, owner: String) {
         }
         // The claim sets the lease from its own, later clock reading: this bound is safe.
         let until = now_ms() + lease_ms;
-        match queue::claim(&ctx.store, &ctx.kinds, &owner, lease_ms).await {
+        match ctx.store.claim(&ctx.kinds, &owner, lease_ms).await {
             Ok(Some(job)) => {
                 backoff.reset();
                 let span = tracing::info_span!("job", job_id = %job.id, kind = %job.kind, attempt = job.attempt,
@@ -252,14 +220,13 @@ async fn run_job(ctx: &Ctx, job: Claimed, lease: Arc<LeaseClock>) {
             .await;
             match joined {
                 Ok(Ok(r)) => r,
-                Ok(Err(payload)) => Err(JobFailure::Permanent(JobError {
-                    message: format!("the engine panicked: {}", panic_message(payload.as_ref())),
-                    errors: vec![],
-                })),
-                Err(e) => Err(JobFailure::Permanent(JobError {
-                    message: format!("the job task failed: {e}"),
-                    errors: vec![],
-                })),
+                Ok(Err(payload)) => Err(JobFailure::Permanent(JobError::message(format!(
+                    "the engine panicked: {}",
+                    panic_message(payload.as_ref())
+                )))),
+                Err(e) => Err(JobFailure::Permanent(JobError::message(format!(
+                    "the job task failed: {e}"
+                )))),
             }
         }
     };
@@ -270,7 +237,7 @@ async fn run_job(ctx: &Ctx, job: Claimed, lease: Arc<LeaseClock>) {
     let verdict = record_verdict(ctx, &job, &result, &lease).await;
     let elapsed_s = started.elapsed().as_secs_f64();
     if let Ok((_, outcome)) = &verdict {
-        crate::api::metrics::metrics().record_job(&job.kind, outcome, elapsed_s);
+        metrics().record_job(&job.kind, outcome, elapsed_s);
     }
     match verdict {
         Ok((true, outcome)) => info!(outcome, elapsed_s, "job finished"),
@@ -283,7 +250,7 @@ async fn run_job(ctx: &Ctx, job: Claimed, lease: Arc<LeaseClock>) {
             elapsed_s, "lease lost before the verdict; another attempt owns the job"
         ),
         Err(e) => {
-            error!(error = %e, elapsed_s, "could not record the job's verdict; the reaper will requeue it")
+            error!(error = %e, elapsed_s, "could not record the job's verdict; the rescuer will requeue it")
         }
     }
 }
@@ -295,7 +262,7 @@ async fn run_job(ctx: &Ctx, job: Claimed, lease: Arc<LeaseClock>) {
 async fn record_verdict(
     ctx: &Ctx,
     job: &Claimed,
-    result: &Result<Box<dyn JobOutput>, JobFailure>,
+    result: &Result<JobResults, JobFailure>,
     lease: &LeaseClock,
 ) -> StoreResult<(bool, &'static str)> {
     let mut backoff = Backoff::new(WRITE_RETRY_FIRST, WRITE_RETRY_MAX);
@@ -305,7 +272,9 @@ async fn record_verdict(
             Err(e) if result.is_ok() => {
                 error!(error = %e, "the results could not be stored; retrying the job");
                 let message = format!("the results could not be stored: {e}");
-                return queue::retry_or_fail(&ctx.store, job, &message)
+                return ctx
+                    .store
+                    .retry(job, &message, ctx.cfg.retry_backoff)
                     .await
                     .map(|ok| (ok, "retry"));
             }
@@ -318,14 +287,10 @@ async fn record_verdict(
         warn!(error = %e, retry_in_s = delay.as_secs_f64(), "the database refused the verdict; retrying");
         tokio::time::sleep(delay).await;
         let until = now_ms() + lease.lease_ms();
-        match queue::heartbeat(
-            &ctx.store,
-            job,
-            lease.lease_ms(),
-            1.0,
-            "storing the results",
-        )
-        .await
+        match ctx
+            .store
+            .heartbeat(job, lease.lease_ms(), 1.0, "storing the results")
+            .await
         {
             Ok(Beat::Held { .. }) => lease.confirm(until),
             Ok(Beat::Lost) => return Ok((false, "lost")),
@@ -338,24 +303,22 @@ async fn record_verdict(
 async fn write_verdict(
     ctx: &Ctx,
     job: &Claimed,
-    result: &Result<Box<dyn JobOutput>, JobFailure>,
+    result: &Result<JobResults, JobFailure>,
 ) -> Result<(bool, &'static str), StoreError> {
     let store = &ctx.store;
     match result {
-        Ok(output) => queue::succeed(store, job, output.as_ref())
+        Ok(results) => store
+            .succeed(job, results)
             .await
             .map(|ok| (ok, "succeeded")),
-        Err(JobFailure::Cancelled) => queue::cancelled(store, job)
-            .await
-            .map(|ok| (ok, "cancelled")),
-        Err(JobFailure::Permanent(err)) => {
-            queue::fail(store, job, err).await.map(|ok| (ok, "failed"))
-        }
-        Err(JobFailure::Transient(msg)) => queue::retry_or_fail(store, job, msg)
+        Err(JobFailure::Cancelled) => store.cancel_running(job).await.map(|ok| (ok, "cancelled")),
+        Err(JobFailure::Permanent(err)) => store.fail(job, err).await.map(|ok| (ok, "failed")),
+        Err(JobFailure::Transient(msg)) => store
+            .retry(job, msg, ctx.cfg.retry_backoff)
             .await
             .map(|ok| (ok, "retry")),
         Err(JobFailure::Aborted) if *ctx.abort.borrow() => {
-            queue::release(store, job).await.map(|ok| (ok, "released"))
+            store.release(job).await.map(|ok| (ok, "released"))
         }
         Err(JobFailure::Aborted) => Ok((false, "abandoned")),
     }
@@ -384,7 +347,11 @@ async fn heartbeat_loop(ctx: Ctx, job: Claimed, progress: Arc<Progress>, lease: 
         }
         let (fraction, message) = progress.snapshot();
         let until = now_ms() + lease.lease_ms();
-        match queue::heartbeat(&ctx.store, &job, lease.lease_ms(), fraction, &message).await {
+        match ctx
+            .store
+            .heartbeat(&job, lease.lease_ms(), fraction, &message)
+            .await
+        {
             Ok(Beat::Held { cancel }) => {
                 lease.confirm(until);
                 if cancel && !progress.cancel_requested() {

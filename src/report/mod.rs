@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 use wetclutch_engine::{ContactBand, RubPath, SpeedPoint, Sweep, SweepSummary};
 
-/// The result at one speed for the whole pack (MODEL.md §6), in the CSV's units. Rupture radius
+/// The result at one speed for the whole pack (docs/model.md §6), in the CSV's units. Rupture radius
 /// and inlet pressure are those of the lower gap of the first plate at equilibrium; stiffness and
 /// damping those of the first plate, both gaps together.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
@@ -34,11 +34,11 @@ pub struct PointRecord {
     pub c_zz_n_s_m: f64,
     pub k_aa_nm_rad: f64,
     pub c_aa_nm_s_rad: f64,
-    /// Which path of MODEL.md §5.3 produced the collision torque.
+    /// Which path of docs/model.md §5.3 produced the collision torque.
     pub rub_solver: RubSolverUsed,
 }
 
-/// Which path of MODEL.md §5.3 produced a point's collision torque: `none` (no contact by the
+/// Which path of docs/model.md §5.3 produced a point's collision torque: `none` (no contact by the
 /// linear response and stable: nothing to compute), `steady_whirl` (the fixed point of step
 /// 3a) or `simulated` (the rub-impact simulation of step 3; for a pack of unequal plates, when
 /// any plate was simulated).
@@ -77,7 +77,7 @@ impl From<RubPath> for RubSolverUsed {
     }
 }
 
-/// The CSV header: the engine issue's columns, then `rub_solver` (MODEL.md §5.3 step 3a).
+/// The CSV header: the engine issue's columns, then `rub_solver` (docs/model.md §5.3 step 3a).
 pub const CSV_HEADER: &str = "speed_rpm,torque_total_nm,torque_viscous_nm,torque_film_nm,torque_two_phase_nm,torque_collision_nm,torque_collision_peak_nm,power_loss_w,rupture_radius_mm,inlet_pressure_pa,air_fraction_outer,rim_approach_um,stability_margin_per_s,contact,k_zz_n_m,c_zz_n_s_m,k_aa_nm_rad,c_aa_nm_s_rad,rub_solver";
 
 /// −0 becomes +0: the sign of a zero carries no physics, and SQLite does not keep it.
@@ -176,7 +176,7 @@ impl PointRecord {
     }
 }
 
-/// A band of speeds in which the plate touches a steel plate, [from, to] (MODEL.md §5.3
+/// A band of speeds in which the plate touches a steel plate, [from, to] (docs/model.md §5.3
 /// step 4), found to 1 rpm independently of the sweep's speeds.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct ContactBandRecord {
@@ -196,7 +196,7 @@ impl From<&ContactBand> for ContactBandRecord {
     }
 }
 
-/// Per-sweep results (MODEL.md §5.3 step 4, §6).
+/// Per-sweep results (docs/model.md §5.3 step 4, §6).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct SummaryRecord {
     /// T_s, peak viscous torque of the dedicated low-speed scan [N·m].

@@ -1,4 +1,4 @@
-//! The stored artefacts of an optimisation (MODEL.md §7): the summary, per-stage JSON, the
+//! The stored artefacts of an optimisation (docs/model.md §7): the summary, per-stage JSON, the
 //! Pareto front as CSV, and the SVG plots of the front and of the comparison curves
 //! ([`super::plots`]).
 //!

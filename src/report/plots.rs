@@ -98,7 +98,7 @@ fn finite(v: f64) -> f64 {
 
 /// The drag-torque curve of a sweep: total, viscous and collision torque against speed, the
 /// contact bands shaded, the first-contact speed n_c and the sustained rubbing speed marked
-/// (MODEL.md §5.3 step 4). An empty point list gives an empty, labelled chart.
+/// (docs/model.md §5.3 step 4). An empty point list gives an empty, labelled chart.
 pub fn curve_svg(
     points: &[PointRecord],
     summary: &SummaryRecord,

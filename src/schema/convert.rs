@@ -1,19 +1,48 @@
-//! The one conversion from user units to the engine's SI design (MODEL.md: "converted once at
+//! The one conversion from user units to the engine's SI design (docs/model.md: "converted once at
 //! the boundary").
 
 use wetclutch_engine::oil::OilGrade;
 use wetclutch_engine::{
-    rpm_to_rad_s, Design, Dynamics, Geometry, Grooves, InitialProfile, ModelOptions, Oil, Operation,
+    rpm_to_rad_s, Design, Dynamics, Geometry, Grooves, InitialProfile, ModelOptions, Oil,
+    Operation, SweepError,
 };
 
 use super::{DesignSpec, FieldError, InitialProfileSpec};
+
+/// Speed at which the engine is asked to judge a design: low enough that nothing rubs and the
+/// evaluation is cheap. Validity of a design does not depend on speed.
+const VERDICT_RPM: f64 = 10.0;
+
+/// The engine's verdict on a converted design: only an explicit `DesignError` (the formulas
+/// are undefined for it, e.g. γ ≥ 1 along a curved groove) rejects it, named in request terms.
+/// Any other outcome is left for the job to report, with its speed.
+pub fn engine_verdict(design: &Design) -> Result<(), FieldError> {
+    match wetclutch_engine::evaluate_speed(design, VERDICT_RPM) {
+        Err(SweepError::Invalid(e)) => Err(FieldError::from(&e)),
+        _ => Ok(()),
+    }
+}
 
 const MM: f64 = 1e-3;
 /// 1 L/min in m³/s.
 const L_MIN: f64 = 1e-3 / 60.0;
 
 impl DesignSpec {
-    /// The oil at the design's temperature (MODEL.md §1): μ and ρ from the grade unless given.
+    /// Validates and converts, with errors named as in a request (`design.…`).
+    pub fn engine_design(&self) -> Result<Design, Vec<FieldError>> {
+        self.to_engine()
+            .map_err(|errs| errs.into_iter().map(|e| e.prefixed("design")).collect())
+    }
+
+    /// [`Self::engine_design`], then the engine's verdict ([`engine_verdict`]). CPU work of
+    /// milliseconds.
+    pub fn checked_engine_design(&self) -> Result<Design, Vec<FieldError>> {
+        let design = self.engine_design()?;
+        engine_verdict(&design).map_err(|e| vec![e])?;
+        Ok(design)
+    }
+
+    /// The oil at the design's temperature (docs/model.md §1): μ and ρ from the grade unless given.
     pub fn engine_oil(&self) -> Oil {
         let o = &self.oil;
         let grade = OilGrade {

@@ -1,4 +1,4 @@
-//! The initial groove profile θ⁰(r) of MODEL.md §2 in the design schema: `"radial"`,
+//! The initial groove profile θ⁰(r) of docs/model.md §2 in the design schema: `"radial"`,
 //! `"spiral70"`, or a general curve `[[r_mm, theta_deg], …]`.
 
 use serde::de::{self, SeqAccess, Visitor};
@@ -71,7 +71,7 @@ impl utoipa::PartialSchema for InitialProfileSpec {
         OneOfBuilder::new()
             .item(named)
             .item(nodes)
-            .description(Some("Initial groove profile θ⁰(r) (MODEL.md §2)"))
+            .description(Some("Initial groove profile θ⁰(r) (docs/model.md §2)"))
             .into()
     }
 }

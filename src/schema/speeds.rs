@@ -9,7 +9,7 @@ use super::FieldError;
 /// At most this many speed points per sweep.
 pub const MAX_SPEED_POINTS: usize = 10_000;
 
-/// The default sweep grid of MODEL.md §8: 100…6000 rpm in 100 rpm steps.
+/// The default sweep grid of docs/model.md §8: 100…6000 rpm in 100 rpm steps.
 pub const DEFAULT_RANGE: SpeedRange = SpeedRange {
     from_rpm: 100.0,
     to_rpm: 6000.0,

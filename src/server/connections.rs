@@ -33,7 +33,7 @@ use tokio::net::{TcpListener, TcpStream};
 use tokio::sync::{watch, Notify};
 use tower::ServiceExt;
 
-use crate::api::metrics::{metrics, ConnectionClose};
+use crate::telemetry::{metrics, ConnectionClose};
 
 /// The limits of [`serve`].
 #[derive(Debug, Clone, Copy)]

@@ -1,30 +1,27 @@
 //! Stored designs: a design with every default filled in, under a generated id.
 
-use sqlx::Row;
+use sqlx::FromRow;
 
 use super::writes::returning_at_most_one;
 use super::{Store, StoreError, StoreResult, NOW};
 use crate::schema::DesignSpec;
 
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, FromRow)]
 pub struct DesignRow {
     pub seq: i64,
     pub id: String,
     pub name: Option<String>,
+    /// The `spec` column: the design with every default filled in (JSON).
+    #[sqlx(rename = "spec", json)]
     pub design: DesignSpec,
     pub created_at: String,
 }
 
-fn from_row(row: &sqlx::sqlite::SqliteRow) -> StoreResult<DesignRow> {
-    let spec: String = row.try_get("spec")?;
-    Ok(DesignRow {
-        seq: row.try_get("seq")?,
-        id: row.try_get("id")?,
-        name: row.try_get("name")?,
-        design: serde_json::from_str(&spec)
-            .map_err(|e| StoreError::Corrupt(format!("design spec: {e}")))?,
-        created_at: row.try_get("created_at")?,
-    })
+/// Where a saved design came from: design `index` of the final front of optimisation `job_id`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FrontDesignSource<'a> {
+    pub job_id: &'a str,
+    pub index: usize,
 }
 
 impl Store {
@@ -33,21 +30,34 @@ impl Store {
         name: Option<&str>,
         design: &DesignSpec,
     ) -> StoreResult<DesignRow> {
+        self.insert_design_from(name, design, None).await
+    }
+
+    /// Stores a design, recording the optimisation front it came from, if any.
+    pub async fn insert_design_from(
+        &self,
+        name: Option<&str>,
+        design: &DesignSpec,
+        source: Option<FrontDesignSource<'_>>,
+    ) -> StoreResult<DesignRow> {
         let id = uuid::Uuid::now_v7().to_string();
         let spec = serde_json::to_string(design).map_err(|e| StoreError::Corrupt(e.to_string()))?;
         let row = self
             .observed(returning_at_most_one(
                 sqlx::query(&format!(
-                    "INSERT INTO designs (id, name, spec, created_at) VALUES (?, ?, ?, {NOW}) RETURNING *"
+                    "INSERT INTO designs (id, name, spec, created_at, source_job_id, source_front_index) \
+                     VALUES (?, ?, ?, {NOW}, ?, ?) RETURNING *"
                 ))
                 .bind(&id)
                 .bind(name)
-                .bind(spec),
+                .bind(spec)
+                .bind(source.map(|s| s.job_id))
+                .bind(source.map(|s| s.index as i64)),
                 self.writer(),
             ))
             .await?
             .ok_or_else(|| StoreError::Corrupt("an insert returned no row".into()))?;
-        from_row(&row)
+        Ok(DesignRow::from_row(&row)?)
     }
 
     pub async fn get_design(&self, id: &str) -> StoreResult<Option<DesignRow>> {
@@ -55,7 +65,7 @@ impl Store {
             .bind(id)
             .fetch_optional(self.reader())
             .await?;
-        row.as_ref().map(from_row).transpose()
+        Ok(row.as_ref().map(DesignRow::from_row).transpose()?)
     }
 
     /// Newest first; `before_seq` is the cursor (exclusive).
@@ -69,6 +79,9 @@ impl Store {
             .bind(i64::from(limit))
             .fetch_all(self.reader())
             .await?;
-        rows.iter().map(from_row).collect()
+        Ok(rows
+            .iter()
+            .map(DesignRow::from_row)
+            .collect::<Result<_, _>>()?)
     }
 }

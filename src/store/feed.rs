@@ -17,7 +17,7 @@ use sqlx::sqlite::SqliteConnectOptions;
 use sqlx::{ConnectOptions, SqliteConnection};
 use tokio::sync::watch;
 
-use super::jobs::{job_from_row, JobRow, JOB_COLUMNS};
+use super::jobs::{JobRow, JOB_COLUMNS};
 use super::StoreResult;
 
 /// The followed jobs and the state of the polling task.
@@ -159,5 +159,8 @@ async fn read_jobs(conn: &mut SqliteConnection, ids: &[String]) -> StoreResult<V
     .bind(ids_json)
     .fetch_all(conn)
     .await?;
-    rows.iter().map(job_from_row).collect()
+    Ok(rows
+        .iter()
+        .map(sqlx::FromRow::from_row)
+        .collect::<Result<_, _>>()?)
 }

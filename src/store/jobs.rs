@@ -1,17 +1,19 @@
 //! The `jobs` table: one durable row per job of any kind (state machine
-//! queued → running → succeeded | failed | cancelled). Claiming and leasing live in
-//! `crate::jobs::queue`; this module holds creation, lookup, listing and cancellation.
+//! queued → running → succeeded | failed | cancelled). Claiming, leasing and the verdicts live
+//! in [`super::queue`]; this module holds creation, lookup, listing and cancellation by users.
 
 use serde::{Deserialize, Serialize};
-use sqlx::{Connection, Row, SqliteConnection};
+use sqlx::{Connection, FromRow, Row, SqliteConnection};
 use utoipa::ToSchema;
 
 use super::writes::{returning_at_most_one, WriteOutcome};
 use super::{Store, StoreError, StoreResult, NOW};
+use crate::schema::FieldError;
 
 /// Lifecycle state of a job.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema, sqlx::Type)]
 #[serde(rename_all = "snake_case")]
+#[sqlx(rename_all = "snake_case")]
 pub enum JobState {
     Queued,
     Running,
@@ -53,7 +55,7 @@ impl JobState {
 }
 
 /// A job as stored, without its request body.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, FromRow)]
 pub struct JobRow {
     pub seq: i64,
     pub id: String,
@@ -78,33 +80,42 @@ pub(crate) const JOB_COLUMNS: &str =
     "seq, id, kind, state, design_id, progress, progress_message, attempt, \
      max_attempts, cancel_requested, error, created_at, started_at, finished_at, updated_at";
 
-pub(crate) fn job_from_row(row: &sqlx::sqlite::SqliteRow) -> StoreResult<JobRow> {
-    let state: String = row.try_get("state")?;
-    Ok(JobRow {
-        seq: row.try_get("seq")?,
-        id: row.try_get("id")?,
-        kind: row.try_get("kind")?,
-        state: JobState::parse(&state)
-            .ok_or_else(|| StoreError::Corrupt(format!("job state `{state}`")))?,
-        design_id: row.try_get("design_id")?,
-        progress: row.try_get("progress")?,
-        progress_message: row.try_get("progress_message")?,
-        attempt: row.try_get("attempt")?,
-        max_attempts: row.try_get("max_attempts")?,
-        cancel_requested: row.try_get::<i64, _>("cancel_requested")? != 0,
-        error: row.try_get("error")?,
-        created_at: row.try_get("created_at")?,
-        started_at: row.try_get("started_at")?,
-        finished_at: row.try_get("finished_at")?,
-        updated_at: row.try_get("updated_at")?,
-    })
+/// The stored error of a failed job: a message and, for invalid input, the fields.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct JobError {
+    pub message: String,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub errors: Vec<FieldError>,
 }
 
-tokio::task_local! {
-    /// The `x-request-id` of the HTTP request being served, set by the API's middleware.
-    /// [`Store::enqueue`] stores it with the job, so every kind of job carries the id of the
-    /// request that created it without each handler passing it along.
-    pub static REQUEST_ID: String;
+impl JobError {
+    /// An error without fields.
+    pub fn message(message: impl Into<String>) -> Self {
+        Self {
+            message: message.into(),
+            errors: vec![],
+        }
+    }
+
+    /// An invalid request: `message` and the offending fields.
+    pub fn invalid(message: impl Into<String>, errors: Vec<FieldError>) -> Self {
+        Self {
+            message: message.into(),
+            errors,
+        }
+    }
+
+    /// The column's JSON.
+    pub(super) fn to_json(&self) -> String {
+        serde_json::to_string(self)
+            .unwrap_or_else(|_| serde_json::json!({ "message": self.message }).to_string())
+    }
+
+    /// Reads the column; text that is not an error document (written by hand, or by an old
+    /// version) is kept as the message.
+    pub fn from_column(text: &str) -> Self {
+        serde_json::from_str(text).unwrap_or_else(|_| JobError::message(text))
+    }
 }
 
 /// A job to enqueue.
@@ -117,6 +128,8 @@ pub struct NewJob<'a> {
     pub priority: i64,
     pub max_attempts: i64,
     pub idempotency_key: Option<&'a str>,
+    /// The `x-request-id` of the submission, kept so the job's log lines can be linked to it.
+    pub request_id: Option<&'a str>,
 }
 
 /// What enqueueing did.
@@ -187,12 +200,12 @@ impl Store {
             .bind(job.design_id)
             .bind(job.max_attempts)
             .bind(job.idempotency_key)
-            .bind(REQUEST_ID.try_with(String::clone).ok()),
+            .bind(job.request_id),
             self.writer(),
         )
         .await?;
         if let Some(row) = row {
-            return Ok(Enqueued::Created(job_from_row(&row)?));
+            return Ok(Enqueued::Created(JobRow::from_row(&row)?));
         }
         let key = job
             .idempotency_key
@@ -204,7 +217,7 @@ impl Store {
         .fetch_one(self.writer())
         .await?;
         let request: String = row.try_get("request")?;
-        let existing = job_from_row(&row)?;
+        let existing = JobRow::from_row(&row)?;
         if existing.kind == job.kind && request == job.request {
             Ok(Enqueued::Replayed(existing))
         } else {
@@ -217,7 +230,7 @@ impl Store {
             .bind(id)
             .fetch_optional(self.reader())
             .await?;
-        row.as_ref().map(job_from_row).transpose()
+        Ok(row.as_ref().map(JobRow::from_row).transpose()?)
     }
 
     /// The stored request JSON of a job.
@@ -242,7 +255,10 @@ impl Store {
         .bind(i64::from(f.limit))
         .fetch_all(self.reader())
         .await?;
-        rows.iter().map(job_from_row).collect()
+        Ok(rows
+            .iter()
+            .map(JobRow::from_row)
+            .collect::<Result<_, _>>()?)
     }
 
     /// Cancels a queued job at once, or flags a running one for cooperative cancellation.
@@ -267,7 +283,7 @@ async fn cancel(conn: &mut SqliteConnection, id: &str) -> StoreResult<CancelOutc
         )
         .await?;
     let outcome = if let Some(row) = queued {
-        CancelOutcome::Cancelled(job_from_row(&row)?)
+        CancelOutcome::Cancelled(JobRow::from_row(&row)?)
     } else {
         let running = returning_at_most_one(
             sqlx::query(&format!(
@@ -279,14 +295,14 @@ async fn cancel(conn: &mut SqliteConnection, id: &str) -> StoreResult<CancelOutc
         )
         .await?;
         match running {
-            Some(row) => CancelOutcome::Requested(job_from_row(&row)?),
+            Some(row) => CancelOutcome::Requested(JobRow::from_row(&row)?),
             None => {
                 let row = sqlx::query(&format!("SELECT {JOB_COLUMNS} FROM jobs WHERE id = ?"))
                     .bind(id)
                     .fetch_optional(&mut *tx)
                     .await?;
                 match row {
-                    Some(row) => CancelOutcome::AlreadyFinished(job_from_row(&row)?),
+                    Some(row) => CancelOutcome::AlreadyFinished(JobRow::from_row(&row)?),
                     None => CancelOutcome::NotFound,
                 }
             }
@@ -305,17 +321,5 @@ impl Store {
         rows.iter()
             .map(|r| Ok((r.try_get("state")?, r.try_get("n")?)))
             .collect()
-    }
-}
-
-impl Store {
-    /// The id of the job that holds an idempotency key.
-    pub async fn find_by_idempotency_key(&self, key: &str) -> StoreResult<Option<String>> {
-        Ok(
-            sqlx::query_scalar("SELECT id FROM jobs WHERE idempotency_key = ?")
-                .bind(key)
-                .fetch_optional(self.reader())
-                .await?,
-        )
     }
 }

@@ -1,15 +1,9 @@
 //! Operational queries: queue depth (backpressure), result integrity of finished jobs,
-//! retention pruning, and the start-up schema check.
+//! retention (the cleaner's deletes), and the start-up schema check.
 
 use sqlx::Row;
 
 use super::{Store, StoreError, StoreResult};
-
-/// What a retention pass removed.
-#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
-pub struct Pruned {
-    pub jobs: u64,
-}
 
 impl Store {
     /// Jobs waiting for a worker (served by the `jobs_claim` index).
@@ -48,48 +42,36 @@ impl Store {
         })
     }
 
-    /// Deletes finished jobs (succeeded, failed, cancelled) that finished more than
-    /// `retain_days` days ago, with their results and attempts (by `ON DELETE CASCADE`). An
-    /// optimisation whose front designs were saved (`POST …/pareto/{k}/design` names the design
-    /// after its job) is kept, so a saved design can always be traced to the run it came from.
-    /// Deletes in batches, so the single writer is never held for long.
-    pub async fn prune_finished(&self, retain_days: u32) -> StoreResult<Pruned> {
+    /// Deletes up to `batch` finished jobs (succeeded, failed, cancelled) that finished more
+    /// than `retain_days` days ago, with their results and attempts (by `ON DELETE CASCADE`),
+    /// oldest first. An optimisation a saved design came from (`designs.source_job_id`) is
+    /// kept, so a saved design can always be traced to the run it came from. Returns how many
+    /// it deleted: fewer than `batch` means there are no more.
+    pub async fn delete_finished(&self, retain_days: u32, batch: u32) -> StoreResult<u64> {
         let cutoff = format!("-{retain_days} days");
-        let mut pruned = Pruned::default();
-        loop {
-            let n = self.observed(self.prune_batch(&cutoff)).await?;
-            pruned.jobs += n;
-            if n < PRUNE_BATCH {
-                return Ok(pruned);
-            }
-        }
-    }
-
-    /// Deletes up to [`PRUNE_BATCH`] prunable jobs finished before `now + cutoff`.
-    async fn prune_batch(&self, cutoff: &str) -> StoreResult<u64> {
-        Ok(sqlx::query(
-            "DELETE FROM jobs WHERE seq IN ( \
-                SELECT seq FROM jobs j \
-                WHERE j.state IN ('succeeded', 'failed', 'cancelled') \
-                  AND j.finished_at IS NOT NULL \
-                  AND j.finished_at < strftime('%Y-%m-%dT%H:%M:%fZ', 'now', ?) \
-                  AND NOT EXISTS (SELECT 1 FROM designs d \
-                                  WHERE d.name LIKE 'optimisation ' || j.id || ' front design %') \
-                LIMIT 500)",
-        )
-        .bind(cutoff)
-        .execute(self.writer())
-        .await?
-        .rows_affected())
+        self.observed(async {
+            Ok(sqlx::query(
+                "DELETE FROM jobs WHERE seq IN ( \
+                    SELECT seq FROM jobs j \
+                    WHERE j.state IN ('succeeded', 'failed', 'cancelled') \
+                      AND j.finished_at IS NOT NULL \
+                      AND j.finished_at < strftime('%Y-%m-%dT%H:%M:%fZ', 'now', ?) \
+                      AND NOT EXISTS (SELECT 1 FROM designs d WHERE d.source_job_id = j.id) \
+                    ORDER BY j.seq LIMIT ?)",
+            )
+            .bind(cutoff)
+            .bind(i64::from(batch.max(1)))
+            .execute(self.writer())
+            .await?
+            .rows_affected())
+        })
+        .await
     }
 }
 
-/// Jobs one pruning statement deletes at most (the `LIMIT` above).
-const PRUNE_BATCH: u64 = 500;
-
 /// Versions of the migrations compiled into this binary.
 fn known_versions() -> Vec<i64> {
-    sqlx::migrate!("./migrations")
+    sqlx::migrate!("./migrations/sqlite")
         .iter()
         .map(|m| m.version)
         .collect()
@@ -99,7 +81,7 @@ fn known_versions() -> Vec<i64> {
 /// does not know. Running on it could corrupt data the newer schema relies on, and migrations
 /// are forward-only, so the only safe answer is to stop with a clear message. (Changed
 /// checksums of known migrations are refused by sqlx itself.)
-pub async fn check_not_newer(pool: &sqlx::SqlitePool) -> StoreResult<()> {
+pub(super) async fn check_not_newer(pool: &sqlx::SqlitePool) -> StoreResult<()> {
     let has_table: i64 = sqlx::query_scalar(
         "SELECT COUNT(*) FROM sqlite_master WHERE type = 'table' AND name = '_sqlx_migrations'",
     )

@@ -1,17 +1,21 @@
-//! SQLite storage (sqlx): designs, durable jobs and their kind-specific results.
+//! All SQL of the service: designs, durable jobs, the queue's transitions and each kind's
+//! results, on SQLite (sqlx).
 //!
-//! The database runs in WAL mode with foreign keys on and a busy timeout. All writes go through
-//! one single-connection pool, so the service's own writers never contend for SQLite's lock;
-//! reads use a separate pool that WAL lets run alongside the writer.
+//! The rest of the crate sees [`Store`]'s methods and plain row types, never a `sqlx` type, so
+//! a second backend can implement the same interface. The database runs in WAL mode with
+//! foreign keys on and a busy timeout. All writes go through one single-connection pool, so the
+//! service's own writers never contend for SQLite's lock; reads use a separate pool that WAL
+//! lets run alongside the writer.
 //!
 //! Every write reports its commit's outcome (see [`writes`] for the rule and why), and goes
 //! through [`Store::observed`], which counts the failures by kind for `/metrics`.
 
 pub mod designs;
-pub mod feed;
+mod feed;
 pub mod jobs;
-pub mod maintenance;
+mod maintenance;
 pub mod optimizations;
+pub mod queue;
 pub mod sweeps;
 pub mod writes;
 
@@ -24,8 +28,9 @@ use sqlx::sqlite::{
     SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions, SqliteSynchronous,
 };
 
+use writes::WriteConnection;
 use writes::WriteHealth;
-pub use writes::{Writability, WriteConnection, WriteFailureKind, WriteOutcome};
+pub use writes::{Writability, WriteFailureKind, WriteOutcome};
 
 /// Current time as RFC 3339 UTC with milliseconds, computed by SQLite.
 pub(crate) const NOW: &str = "strftime('%Y-%m-%dT%H:%M:%fZ','now')";
@@ -91,7 +96,7 @@ pub struct Store {
 
 impl Store {
     /// Opens (creating if missing) the database at `url` (`sqlite://path.db`) and runs the
-    /// migrations of `migrations/`.
+    /// migrations of `migrations/sqlite/`.
     pub async fn open(url: &str, read_connections: u32) -> StoreResult<Store> {
         let base = SqliteConnectOptions::from_str(url)?
             .create_if_missing(true)
@@ -112,7 +117,7 @@ impl Store {
             .connect_with(base.clone())
             .await?;
         maintenance::check_not_newer(&write).await?;
-        sqlx::migrate!("./migrations").run(&write).await?;
+        sqlx::migrate!("./migrations/sqlite").run(&write).await?;
         let feed = Arc::new(feed::JobFeed::new(base.clone().read_only(true)));
         let read = SqlitePoolOptions::new()
             .max_connections(read_connections.max(1))
@@ -128,12 +133,12 @@ impl Store {
     }
 
     /// The pool every write goes through.
-    pub fn writer(&self) -> &SqlitePool {
+    fn writer(&self) -> &SqlitePool {
         &self.write
     }
 
     /// The pool for reads.
-    pub fn reader(&self) -> &SqlitePool {
+    fn reader(&self) -> &SqlitePool {
         &self.read
     }
 
@@ -154,7 +159,7 @@ impl Store {
     }
 
     /// Awaits a write of the service and notes its outcome in the write health.
-    pub async fn observed<T: WriteOutcome>(
+    async fn observed<T: WriteOutcome>(
         &self,
         write: impl Future<Output = StoreResult<T>>,
     ) -> StoreResult<T> {
@@ -164,7 +169,7 @@ impl Store {
     }
 
     /// The writer connection for one transaction (see [`WriteConnection`]).
-    pub async fn write_connection(&self) -> StoreResult<WriteConnection> {
+    async fn write_connection(&self) -> StoreResult<WriteConnection> {
         let conn = self
             .observed(async { Ok(self.write.acquire().await?) })
             .await?;

@@ -9,7 +9,7 @@ use crate::report::pareto::{Artefacts, OptimizationSummary};
 
 /// Writes an optimisation's artefacts inside the caller's transaction. A retried job
 /// overwrites the results of an earlier attempt (the stages go with them by cascade).
-pub async fn write_optimization_results(
+pub(super) async fn write_optimization_results(
     conn: &mut SqliteConnection,
     job_id: &str,
     attempt: i64,

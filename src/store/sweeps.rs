@@ -8,7 +8,7 @@ use crate::report::{ContactBandRecord, PointRecord, RubSolverUsed, SummaryRecord
 
 /// Writes a sweep's results inside the caller's transaction. A retried job overwrites the
 /// results of an earlier attempt rather than adding to them.
-pub async fn write_sweep_results(
+pub(super) async fn write_sweep_results(
     conn: &mut SqliteConnection,
     job_id: &str,
     attempt: i64,

@@ -100,7 +100,7 @@ impl WriteFailureKind {
 
 /// Runs a writing statement that returns rows and returns them all once SQLite has finished
 /// it, so an error from its commit (autocommit) or from any later step reaches the caller.
-pub async fn returning<'c, 'q, E>(
+pub(super) async fn returning<'c, 'q, E>(
     query: sqlx::query::Query<'q, Sqlite, SqliteArguments<'q>>,
     executor: E,
 ) -> StoreResult<Vec<SqliteRow>>
@@ -112,7 +112,7 @@ where
 }
 
 /// [`returning`] for a statement that affects at most one row.
-pub async fn returning_at_most_one<'c, 'q, E>(
+pub(super) async fn returning_at_most_one<'c, 'q, E>(
     query: sqlx::query::Query<'q, Sqlite, SqliteArguments<'q>>,
     executor: E,
 ) -> StoreResult<Option<SqliteRow>>
@@ -132,7 +132,7 @@ where
 
 /// The writer connection, taken for one transaction (see the module's notes on failed
 /// transactions). Run the transaction on it, then hand its outcome to [`WriteConnection::settle`].
-pub struct WriteConnection {
+pub(super) struct WriteConnection {
     conn: PoolConnection<Sqlite>,
     health: Arc<WriteHealth>,
 }
@@ -144,7 +144,7 @@ impl WriteConnection {
 
     /// Returns the transaction's outcome, noting it in the store's write health; after a
     /// failure the connection is closed rather than returned to the pool.
-    pub fn settle<T: WriteOutcome>(self, outcome: StoreResult<T>) -> StoreResult<T> {
+    pub(super) fn settle<T: WriteOutcome>(self, outcome: StoreResult<T>) -> StoreResult<T> {
         self.health.note(&outcome);
         self.discard_if_failed(outcome)
     }

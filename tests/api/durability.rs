@@ -141,7 +141,7 @@ async fn sigkill_during_jobs_loses_nothing_and_duplicates_nothing() {
     // Straight from the database: one result and 60 distinct points per job, exactly one
     // succeeded attempt per job.
     let store = wetclutch::store::Store::open(&db_url, 1).await.unwrap();
-    let pool = store.reader();
+    let pool = &crate::helpers::raw_db(&db_url).await;
     let rows = sqlx::query(
         "SELECT job_id, COUNT(*) AS n, COUNT(DISTINCT idx) AS d FROM sweep_points GROUP BY job_id",
     )

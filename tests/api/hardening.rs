@@ -202,8 +202,15 @@ async fn the_queue_drains_after_a_burst_is_refused() {
     .await;
     let mut accepted = vec![];
     let mut refused = 0;
+    // Each job sweeps 40 speeds, so the one worker is still busy with the first when the
+    // burst's third arrives, however loaded the machine.
     for i in 0..8 {
-        let resp = post_sweep(&app, 300.0 + f64::from(i)).await;
+        let resp = app
+            .post_json(
+                "/v1/sweeps",
+                &json!({"design": small_design(), "from_rpm": 300.0 + f64::from(i), "to_rpm": 4200.0, "step_rpm": 100.0}),
+            )
+            .await;
         match resp.status().as_u16() {
             202 => {
                 let v: Value = resp.json().await.expect("job");
@@ -264,12 +271,10 @@ async fn a_succeeded_sweep_without_its_rows_is_reported_failed() {
         .submit_sweep(&json!({"design": small_design(), "speeds_rpm": [400.0, 800.0]}))
         .await;
     assert_eq!(app.wait_terminal(&id).await["state"], "succeeded");
-    let store = wetclutch::store::Store::open(&app.db_url, 1)
-        .await
-        .expect("open");
+    let store = crate::helpers::raw_db(&app.db_url).await;
     sqlx::query("DELETE FROM sweep_points WHERE job_id = ? AND idx = 1")
         .bind(&id)
-        .execute(store.writer())
+        .execute(&store)
         .await
         .expect("delete");
     let v = app.get_json(&format!("/v1/jobs/{id}")).await;
@@ -284,7 +289,7 @@ async fn a_succeeded_sweep_without_its_rows_is_reported_failed() {
     assert_eq!(app.get(&format!("/v1/sweeps/{id}")).await.status(), 409);
     sqlx::query("DELETE FROM sweep_results WHERE job_id = ?")
         .bind(&id)
-        .execute(store.writer())
+        .execute(&store)
         .await
         .expect("delete");
     let v = app.get_json(&format!("/v1/jobs/{id}")).await;
@@ -300,11 +305,13 @@ async fn a_database_from_a_newer_binary_is_refused() {
     let url = app.db_url.clone();
     let dir = app.stop().await;
     let store = wetclutch::store::Store::open(&url, 1).await.expect("open");
+    store.close().await;
+    let store = crate::helpers::raw_db(&url).await;
     sqlx::query(
         "INSERT INTO _sqlx_migrations (version, description, installed_on, success, checksum, execution_time) \
          VALUES (99991231000000, 'from the future', CURRENT_TIMESTAMP, 1, x'00', 0)",
     )
-    .execute(store.writer())
+    .execute(&store)
     .await
     .expect("insert");
     store.close().await;
@@ -361,12 +368,10 @@ async fn a_job_stores_the_request_id_of_its_submission() {
         .expect("POST");
     assert_eq!(resp.status(), 202);
     let v: Value = resp.json().await.expect("job");
-    let store = wetclutch::store::Store::open(&app.db_url, 1)
-        .await
-        .expect("open");
+    let store = crate::helpers::raw_db(&app.db_url).await;
     let rid: Option<String> = sqlx::query_scalar("SELECT request_id FROM jobs WHERE id = ?")
         .bind(v["id"].as_str().expect("id"))
-        .fetch_one(store.reader())
+        .fetch_one(&store)
         .await
         .expect("row");
     assert_eq!(rid.as_deref(), Some("req-hardening-42"));
@@ -435,10 +440,13 @@ async fn a_locked_database_answers_503_not_500() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn retention_prunes_old_finished_jobs_but_keeps_saved_fronts_and_live_jobs() {
+    use wetclutch::jobs::maintenance::cleaner::{self, CleanerConfig};
+    use wetclutch::store::designs::FrontDesignSource;
     use wetclutch::store::jobs::{Enqueued, NewJob};
     let dir = tempfile::tempdir().expect("tempdir");
     let url = format!("sqlite://{}", dir.path().join("r.db").display());
     let store = wetclutch::store::Store::open(&url, 1).await.expect("open");
+    let db = crate::helpers::raw_db(&url).await;
     let mut ids = vec![];
     for (i, kind) in ["sweep", "optimization", "sweep", "sweep"]
         .iter()
@@ -452,6 +460,7 @@ async fn retention_prunes_old_finished_jobs_but_keeps_saved_fronts_and_live_jobs
             priority: 0,
             max_attempts: 3,
             idempotency_key: None,
+            request_id: None,
         };
         match store.enqueue(&job).await.expect("enqueue") {
             Enqueued::Created(row) => ids.push(row.id),
@@ -467,24 +476,32 @@ async fn retention_prunes_old_finished_jobs_but_keeps_saved_fronts_and_live_jobs
         sqlx::query("UPDATE jobs SET state = 'succeeded', finished_at = ? WHERE id = ?")
             .bind(finished)
             .bind(id)
-            .execute(store.writer())
+            .execute(&db)
             .await
             .expect("age");
     }
     sqlx::query("UPDATE jobs SET state = 'failed', finished_at = strftime('%Y-%m-%dT%H:%M:%fZ','now') WHERE id = ?")
         .bind(&ids[2])
-        .execute(store.writer())
+        .execute(&db)
         .await
         .expect("recent");
     store
-        .insert_design(
-            Some(&format!("optimisation {} front design 0", ids[1])),
+        .insert_design_from(
+            Some("a saved front design"),
             &wetclutch::schema::DesignSpec::default(),
+            Some(FrontDesignSource {
+                job_id: &ids[1],
+                index: 0,
+            }),
         )
         .await
         .expect("design");
-    let pruned = store.prune_finished(30).await.expect("prune");
-    assert_eq!(pruned.jobs, 1);
+    let cleaner = CleanerConfig {
+        batch: 1,
+        ..CleanerConfig::retaining(30)
+    };
+    let deleted = cleaner::run_once(&store, &cleaner).await.expect("clean");
+    assert_eq!(deleted, 1);
     assert!(store.get_job(&ids[0]).await.expect("get").is_none());
     for id in &ids[1..] {
         assert!(

@@ -183,3 +183,14 @@ pub async fn follow_events(app: &TestApp, id: &str) -> Vec<(String, Value)> {
     }
     events
 }
+
+/// A plain pool on a test's database file, beside the service's own store (which keeps its
+/// connections private): for reading rows directly and for injecting faults (deleted rows, a
+/// migration from the future).
+pub async fn raw_db(url: &str) -> sqlx::SqlitePool {
+    sqlx::sqlite::SqlitePoolOptions::new()
+        .max_connections(1)
+        .connect(url)
+        .await
+        .expect("open the database file directly")
+}

@@ -98,7 +98,7 @@ async fn shutdown_releases_a_job_that_outlives_the_grace_period() {
     assert_eq!(row.attempt, 0, "a release does not use up an attempt");
     let outcome: String = sqlx::query_scalar("SELECT outcome FROM job_attempts WHERE job_id = ?")
         .bind(&id)
-        .fetch_one(store.reader())
+        .fetch_one(&crate::helpers::raw_db(&db_url).await)
         .await
         .unwrap();
     assert_eq!(outcome, "released");

@@ -9,6 +9,7 @@ mod helpers;
 mod http;
 mod jobs;
 mod load;
+mod migrations;
 mod openapi;
 mod optimizations;
 mod queue;

@@ -1,35 +1,21 @@
-//! The queue and worker pool below the HTTP layer: kind dispatch, a panicking job, the reaper
-//! and `max_attempts`, and a worker that lost its lease.
+//! The queue and worker pool below the HTTP layer: kind dispatch, a panicking job, the rescuer
+//! and `max_attempts`, the retry backoff, and a worker that lost its lease.
 
 use std::sync::Arc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
-use futures::future::BoxFuture;
-use sqlx::SqliteConnection;
-use wetclutch::jobs::queue::{self, Beat};
 use wetclutch::jobs::worker::{WorkerConfig, WorkerPool};
-use wetclutch::jobs::{Executors, JobExecutor, JobFailure, JobOutput, Progress};
-use wetclutch::store::jobs::{Enqueued, JobState, NewJob};
-use wetclutch::store::{Store, StoreResult};
-
-struct NoOutput;
-impl JobOutput for NoOutput {
-    fn write<'a>(
-        &'a self,
-        _: &'a mut SqliteConnection,
-        _: &'a str,
-        _: i64,
-    ) -> BoxFuture<'a, StoreResult<()>> {
-        Box::pin(async { Ok(()) })
-    }
-}
+use wetclutch::jobs::{Executors, JobExecutor, JobFailure, JobResults, Progress};
+use wetclutch::store::jobs::{Enqueued, JobError, JobState, NewJob};
+use wetclutch::store::queue::{Beat, RetryBackoff};
+use wetclutch::store::Store;
 
 struct Panics;
 impl JobExecutor for Panics {
     fn kind(&self) -> &'static str {
         "test-panic"
     }
-    fn execute(&self, _: &str, _: &Progress) -> Result<Box<dyn JobOutput>, JobFailure> {
+    fn execute(&self, _: &str, _: &Progress) -> Result<JobResults, JobFailure> {
         panic!("deliberate test panic")
     }
 }
@@ -39,8 +25,8 @@ impl JobExecutor for Succeeds {
     fn kind(&self) -> &'static str {
         "test-ok"
     }
-    fn execute(&self, _: &str, _: &Progress) -> Result<Box<dyn JobOutput>, JobFailure> {
-        Ok(Box::new(NoOutput))
+    fn execute(&self, _: &str, _: &Progress) -> Result<JobResults, JobFailure> {
+        Ok(JobResults::Nothing)
     }
 }
 
@@ -58,6 +44,7 @@ async fn enqueue(store: &Store, kind: &str, max_attempts: i64) -> String {
         priority: 0,
         max_attempts,
         idempotency_key: None,
+        request_id: None,
     };
     match store.enqueue(&job).await.unwrap() {
         Enqueued::Created(row) => row.id,
@@ -90,9 +77,7 @@ async fn a_panicking_job_fails_alone_and_the_worker_keeps_working() {
         poll_interval: Duration::from_millis(20),
         ..WorkerConfig::default()
     };
-    let pool = WorkerPool::start(store.clone(), executors, cfg)
-        .await
-        .unwrap();
+    let pool = WorkerPool::start(store.clone(), executors, cfg);
     let failed = wait_state(&store, &bad, JobState::Failed).await;
     let error = failed.error.unwrap();
     assert!(error.contains("deliberate test panic"), "{error}");
@@ -111,31 +96,27 @@ async fn expired_leases_are_requeued_until_max_attempts_then_failed() {
     let (_dir, store) = store().await;
     let id = enqueue(&store, "test-ok", 2).await;
     // A claim whose lease is already over, as if the worker died at once.
-    let first = queue::claim(&store, &["test-ok"], "w1", -1)
-        .await
-        .unwrap()
-        .unwrap();
+    let first = store.claim(&["test-ok"], "w1", -1).await.unwrap().unwrap();
     assert_eq!(first.attempt, 1);
     assert!(
-        queue::claim(&store, &["test-ok"], "w2", 10_000)
+        store
+            .claim(&["test-ok"], "w2", 10_000)
             .await
             .unwrap()
             .is_none(),
         "claimed twice"
     );
-    assert_eq!(queue::reap(&store).await.unwrap(), 1);
+    assert_eq!(store.reap(500, RetryBackoff::NONE).await.unwrap(), 1);
     let row = store.get_job(&id).await.unwrap().unwrap();
     assert_eq!(row.state, JobState::Queued);
-    let second = queue::claim(&store, &["test-ok"], "w2", -1)
-        .await
-        .unwrap()
-        .unwrap();
+    let second = store.claim(&["test-ok"], "w2", -1).await.unwrap().unwrap();
     assert_eq!(second.attempt, 2);
-    assert_eq!(queue::reap(&store).await.unwrap(), 1);
+    assert_eq!(store.reap(500, RetryBackoff::NONE).await.unwrap(), 1);
     let row = store.get_job(&id).await.unwrap().unwrap();
     assert_eq!(row.state, JobState::Failed);
     assert!(row.error.unwrap().contains("lease expired"));
-    assert!(queue::claim(&store, &["test-ok"], "w3", 10_000)
+    assert!(store
+        .claim(&["test-ok"], "w3", 10_000)
         .await
         .unwrap()
         .is_none());
@@ -145,47 +126,118 @@ async fn expired_leases_are_requeued_until_max_attempts_then_failed() {
 async fn a_worker_that_lost_its_lease_cannot_record_a_verdict() {
     let (_dir, store) = store().await;
     let id = enqueue(&store, "test-ok", 3).await;
-    let stale = queue::claim(&store, &["test-ok"], "slow-worker", -1)
+    let stale = store
+        .claim(&["test-ok"], "slow-worker", -1)
         .await
         .unwrap()
         .unwrap();
-    queue::reap(&store).await.unwrap();
-    let fresh = queue::claim(&store, &["test-ok"], "new-worker", 10_000)
+    store.reap(500, RetryBackoff::NONE).await.unwrap();
+    let fresh = store
+        .claim(&["test-ok"], "new-worker", 10_000)
         .await
         .unwrap()
         .unwrap();
     assert_eq!(
-        queue::heartbeat(&store, &stale, 10_000, 0.5, "x")
-            .await
-            .unwrap(),
+        store.heartbeat(&stale, 10_000, 0.5, "x").await.unwrap(),
         Beat::Lost
     );
     assert_eq!(
-        queue::heartbeat(&store, &fresh, 10_000, 0.5, "halfway")
+        store
+            .heartbeat(&fresh, 10_000, 0.5, "halfway")
             .await
             .unwrap(),
         Beat::Held { cancel: false }
     );
     assert!(
-        !queue::succeed(&store, &stale, &NoOutput).await.unwrap(),
+        !store.succeed(&stale, &JobResults::Nothing).await.unwrap(),
         "stale verdict refused"
     );
-    assert!(!queue::fail(
-        &store,
-        &stale,
-        &wetclutch::jobs::JobError {
-            message: "x".into(),
-            errors: vec![]
-        }
-    )
-    .await
-    .unwrap());
+    assert!(!store.fail(&stale, &JobError::message("x")).await.unwrap());
     let row = store.get_job(&id).await.unwrap().unwrap();
     assert_eq!((row.state, row.progress), (JobState::Running, 0.5));
     assert_eq!(row.progress_message, "halfway");
-    assert!(queue::succeed(&store, &fresh, &NoOutput).await.unwrap());
+    assert!(store.succeed(&fresh, &JobResults::Nothing).await.unwrap());
     assert_eq!(
         store.get_job(&id).await.unwrap().unwrap().state,
         JobState::Succeeded
     );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_requeued_job_waits_out_its_backoff_before_it_is_claimed_again() {
+    let (_dir, store) = store().await;
+    let id = enqueue(&store, "test-ok", 5).await;
+    let backoff = RetryBackoff {
+        first: Duration::from_millis(600),
+        max: Duration::from_secs(60),
+    };
+    // The first attempt's lease is over at once, as if its worker had been killed.
+    let first = store.claim(&["test-ok"], "w1", -1).await.unwrap().unwrap();
+    assert_eq!(first.attempt, 1);
+    let rescued = Instant::now();
+    assert_eq!(store.reap(500, backoff).await.unwrap(), 1);
+    assert_eq!(
+        store.get_job(&id).await.unwrap().unwrap().state,
+        JobState::Queued
+    );
+    assert!(
+        store.claim(&["test-ok"], "w2", -1).await.unwrap().is_none(),
+        "claimed again before the backoff passed"
+    );
+    let second = loop {
+        if let Some(job) = store.claim(&["test-ok"], "w2", -1).await.unwrap() {
+            break job;
+        }
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    };
+    let waited = rescued.elapsed();
+    assert_eq!(second.attempt, 2);
+    // run_after is kept in whole milliseconds, hence the 1 ms of slack.
+    assert!(waited >= Duration::from_millis(599), "waited {waited:?}");
+    // After the second attempt the wait doubles (the first delay × 2^(attempt − 1)); a
+    // transient failure reported by the worker waits the same way.
+    let retried = Instant::now();
+    assert!(store.retry(&second, "flaky", backoff).await.unwrap());
+    let third = loop {
+        if let Some(job) = store.claim(&["test-ok"], "w3", 60_000).await.unwrap() {
+            break job;
+        }
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    };
+    let waited = retried.elapsed();
+    assert_eq!(third.attempt, 3);
+    assert!(waited >= Duration::from_millis(1199), "waited {waited:?}");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_rescuer_rescues_every_expired_lease_in_batches() {
+    use wetclutch::jobs::maintenance::rescuer::{self, RescuerConfig};
+    let (_dir, store) = store().await;
+    for _ in 0..7 {
+        enqueue(&store, "test-ok", 3).await;
+    }
+    for i in 0..7 {
+        store
+            .claim(&["test-ok"], &format!("w{i}"), -1)
+            .await
+            .unwrap()
+            .expect("claimed");
+    }
+    let cfg = RescuerConfig {
+        batch: 3,
+        backoff: RetryBackoff::NONE,
+        ..RescuerConfig::default()
+    };
+    // 7 expired leases in batches of 3: 3 + 3 + 1.
+    assert_eq!(rescuer::run_once(&store, &cfg).await.unwrap(), 7);
+    assert_eq!(rescuer::run_once(&store, &cfg).await.unwrap(), 0);
+    let queued = store
+        .list_jobs(&wetclutch::store::jobs::JobFilter {
+            state: Some(JobState::Queued),
+            limit: 100,
+            ..Default::default()
+        })
+        .await
+        .unwrap();
+    assert_eq!(queued.len(), 7);
 }

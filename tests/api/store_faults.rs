@@ -10,27 +10,12 @@
 //! a connection kept in that state holds every later "committed" write in a transaction that
 //! never ends (the claim below would look committed to the writer and not to anyone else).
 
-use futures::future::BoxFuture;
-use sqlx::{Row, SqliteConnection};
-use wetclutch::jobs::queue::{self, Beat};
-use wetclutch::jobs::JobOutput;
+use sqlx::Row;
 use wetclutch::store::jobs::{CancelOutcome, Enqueued, JobState, NewJob};
-use wetclutch::store::{Store, StoreError, StoreResult, Writability, WriteFailureKind};
+use wetclutch::store::queue::{Beat, JobResults};
+use wetclutch::store::{Store, StoreError, Writability, WriteFailureKind};
 
 use crate::tmpfs::{Tmpfs, MIB};
-
-/// A job output with no rows of its own: the success transaction still writes the job's row.
-struct NoResults;
-impl JobOutput for NoResults {
-    fn write<'a>(
-        &'a self,
-        _: &'a mut SqliteConnection,
-        _: &'a str,
-        _: i64,
-    ) -> BoxFuture<'a, StoreResult<()>> {
-        Box::pin(async { Ok(()) })
-    }
-}
 
 fn new_job(request: &str) -> NewJob<'_> {
     NewJob {
@@ -40,6 +25,7 @@ fn new_job(request: &str) -> NewJob<'_> {
         priority: 0,
         max_attempts: 3,
         idempotency_key: None,
+        request_id: None,
     }
 }
 
@@ -50,9 +36,9 @@ async fn enqueued(store: &Store, request: &str) -> String {
     }
 }
 
-async fn count(store: &Store, table: &str) -> i64 {
+async fn count(db: &sqlx::SqlitePool, table: &str) -> i64 {
     sqlx::query_scalar(&format!("SELECT COUNT(*) FROM {table}"))
-        .fetch_one(store.reader())
+        .fetch_one(db)
         .await
         .expect("count")
 }
@@ -75,15 +61,17 @@ async fn every_returning_write_reports_a_failed_commit_and_leaves_nothing_behind
         return;
     };
     let store = Store::open(&fs.db_url("faults.db"), 2).await.expect("open");
+    let db = crate::helpers::raw_db(&fs.db_url("faults.db")).await;
     let running_id = enqueued(&store, r#"{"n":1}"#).await;
-    let running = queue::claim(&store, &["sweep"], "w", 60_000)
+    let running = store
+        .claim(&["sweep"], "w", 60_000)
         .await
         .unwrap()
         .expect("claimed");
     assert_eq!(running.id, running_id);
     let queued = enqueued(&store, r#"{"n":2}"#).await;
-    let jobs_before = count(&store, "jobs").await;
-    let designs_before = count(&store, "designs").await;
+    let jobs_before = count(&db, "jobs").await;
+    let designs_before = count(&db, "designs").await;
 
     let (filler, filled) = fs.fill("filler");
     assert!(filled > 0, "the filler took the free space");
@@ -94,12 +82,12 @@ async fn every_returning_write_reports_a_failed_commit_and_leaves_nothing_behind
         "INSERT INTO designs (id, name, spec, created_at) VALUES ('raw-pattern', NULL, '{}', 'now') \
          RETURNING id",
     )
-    .fetch_optional(store.writer())
+    .fetch_optional(&db)
     .await
     .map(|row| row.map(|r| r.get::<String, _>("id")));
     let stored: Option<String> =
         sqlx::query_scalar("SELECT id FROM designs WHERE id = 'raw-pattern'")
-            .fetch_optional(store.reader())
+            .fetch_optional(&db)
             .await
             .unwrap();
     assert!(stored.is_none(), "the raw insert was not stored");
@@ -130,18 +118,19 @@ async fn every_returning_write_reports_a_failed_commit_and_leaves_nothing_behind
     );
     assert_full(
         "claim",
-        queue::claim(&store, &["sweep"], "other", 60_000)
+        store
+            .claim(&["sweep"], "other", 60_000)
             .await
             .map(|c| c.map(|c| c.id)),
     );
     assert_full(
         "heartbeat",
-        queue::heartbeat(&store, &running, 60_000, 0.5, "half").await,
+        store.heartbeat(&running, 60_000, 0.5, "half").await,
     );
 
     assert_full(
         "succeed",
-        queue::succeed(&store, &running, &NoResults).await,
+        store.succeed(&running, &JobResults::Nothing).await,
     );
     assert_eq!(
         store.writability().await.reason().as_deref(),
@@ -155,8 +144,8 @@ async fn every_returning_write_reports_a_failed_commit_and_leaves_nothing_behind
     );
 
     // Nothing of it is in the database.
-    assert_eq!(count(&store, "jobs").await, jobs_before);
-    assert_eq!(count(&store, "designs").await, designs_before);
+    assert_eq!(count(&db, "jobs").await, jobs_before);
+    assert_eq!(count(&db, "designs").await, designs_before);
     let q = store.get_job(&queued).await.unwrap().unwrap();
     assert_eq!((q.state, q.cancel_requested), (JobState::Queued, false));
     let r = store.get_job(&running.id).await.unwrap().unwrap();
@@ -165,7 +154,7 @@ async fn every_returning_write_reports_a_failed_commit_and_leaves_nothing_behind
         (JobState::Running, 0.0, false)
     );
     let running_jobs: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM jobs WHERE state = 'running'")
-        .fetch_one(store.reader())
+        .fetch_one(&db)
         .await
         .unwrap();
     assert_eq!(running_jobs, 1, "the failed claim left no job running");
@@ -175,12 +164,14 @@ async fn every_returning_write_reports_a_failed_commit_and_leaves_nothing_behind
     tokio::time::sleep(wetclutch::store::writes::PROBE_REUSE).await;
     assert_eq!(store.writability().await, Writability::Writable);
     assert_eq!(
-        queue::heartbeat(&store, &running, 60_000, 0.5, "half")
+        store
+            .heartbeat(&running, 60_000, 0.5, "half")
             .await
             .unwrap(),
         Beat::Held { cancel: false }
     );
-    let claimed = queue::claim(&store, &["sweep"], "other", 60_000)
+    let claimed = store
+        .claim(&["sweep"], "other", 60_000)
         .await
         .unwrap()
         .expect("a queued job to claim");
@@ -200,7 +191,7 @@ async fn every_returning_write_reports_a_failed_commit_and_leaves_nothing_behind
         .insert_design(Some("x"), &wetclutch::schema::DesignSpec::default())
         .await
         .unwrap();
-    assert_eq!(count(&store, "jobs").await, jobs_before + 1);
-    assert_eq!(count(&store, "designs").await, designs_before + 1);
+    assert_eq!(count(&db, "jobs").await, jobs_before + 1);
+    assert_eq!(count(&db, "designs").await, designs_before + 1);
     store.close().await;
 }

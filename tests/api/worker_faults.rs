@@ -22,11 +22,13 @@ use std::collections::HashMap;
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 
-use wetclutch::jobs::sweep::{SweepExecutor, SweepJobRequest};
+use wetclutch::jobs::maintenance::rescuer::{self, RescuerConfig};
+use wetclutch::jobs::sweep::SweepExecutor;
 use wetclutch::jobs::worker::{WorkerConfig, WorkerPool};
-use wetclutch::jobs::{Executors, JobExecutor, JobFailure, JobOutput, Progress};
-use wetclutch::schema::DesignSpec;
+use wetclutch::jobs::{Executors, JobExecutor, JobFailure, JobResults, Progress};
+use wetclutch::schema::{DesignSpec, SweepJobRequest};
 use wetclutch::store::jobs::{Enqueued, JobState, NewJob};
+use wetclutch::store::queue::RetryBackoff;
 use wetclutch::store::{now_ms, Store, WriteFailureKind};
 
 use crate::tmpfs::{Tmpfs, MIB};
@@ -100,11 +102,7 @@ impl JobExecutor for Instrumented {
         "sweep"
     }
 
-    fn execute(
-        &self,
-        request: &str,
-        progress: &Progress,
-    ) -> Result<Box<dyn JobOutput>, JobFailure> {
+    fn execute(&self, request: &str, progress: &Progress) -> Result<JobResults, JobFailure> {
         if self.held_before.iter().any(|r| r == request) {
             self.before.pass();
         }
@@ -151,6 +149,7 @@ async fn enqueue(
         priority: 0,
         max_attempts: 3,
         idempotency_key: None,
+        request_id: None,
     };
     let Enqueued::Created(row) = store.enqueue(&job).await.unwrap() else {
         panic!("created")
@@ -159,11 +158,8 @@ async fn enqueue(
     ids.push(row.id);
 }
 
-async fn scalar(store: &Store, sql: &str) -> i64 {
-    sqlx::query_scalar(sql)
-        .fetch_one(store.reader())
-        .await
-        .expect(sql)
+async fn scalar(db: &sqlx::SqlitePool, sql: &str) -> i64 {
+    sqlx::query_scalar(sql).fetch_one(db).await.expect(sql)
 }
 
 async fn wait_until(what: &str, timeout: Duration, mut cond: impl AsyncFnMut() -> bool) {
@@ -180,6 +176,7 @@ async fn results_refused_by_a_full_disk_are_stored_later_or_rerun_never_lost_or_
         return;
     };
     let store = Store::open(&fs.db_url("workers.db"), 2).await.unwrap();
+    let db = crate::helpers::raw_db(&fs.db_url("workers.db")).await;
     let mut ids = vec![];
     let mut by_request = HashMap::new();
     for i in 0..6 {
@@ -199,13 +196,18 @@ async fn results_refused_by_a_full_disk_are_stored_later_or_rerun_never_lost_or_
         workers: 2,
         lease: LEASE,
         heartbeat: Duration::from_millis(200),
-        reap_interval: Duration::from_millis(300),
         poll_interval: Duration::from_millis(50),
         shutdown_grace: Duration::from_secs(5),
+        retry_backoff: RetryBackoff::NONE,
     };
-    let pool = WorkerPool::start(store.clone(), executors, cfg)
-        .await
-        .unwrap();
+    let pool = WorkerPool::start(store.clone(), executors, cfg);
+    let (_stop_rescuer, stop) = tokio::sync::watch::channel(false);
+    let rescuer = RescuerConfig {
+        interval: Duration::from_millis(300),
+        backoff: RetryBackoff::NONE,
+        ..RescuerConfig::default()
+    };
+    rescuer::spawn(store.clone(), rescuer, pool.notifier(), stop);
 
     // Phase A: two finished runs meet a full disk for one second.
     gate.wait_for("two runs computed", |arrived, _| arrived == 2)
@@ -219,11 +221,7 @@ async fn results_refused_by_a_full_disk_are_stored_later_or_rerun_never_lost_or_
     gate.set_open(false);
     tokio::time::sleep(Duration::from_secs(1)).await;
     assert_eq!(
-        scalar(
-            &store,
-            "SELECT COUNT(*) FROM jobs WHERE state = 'succeeded'"
-        )
-        .await,
+        scalar(&db, "SELECT COUNT(*) FROM jobs WHERE state = 'succeeded'").await,
         0,
         "nothing could be stored while the disk was full"
     );
@@ -233,11 +231,7 @@ async fn results_refused_by_a_full_disk_are_stored_later_or_rerun_never_lost_or_
     gate.wait_for("two more runs computed", |arrived, _| arrived == 4)
         .await;
     assert_eq!(
-        scalar(
-            &store,
-            "SELECT COUNT(*) FROM jobs WHERE state = 'succeeded'"
-        )
-        .await,
+        scalar(&db, "SELECT COUNT(*) FROM jobs WHERE state = 'succeeded'").await,
         2,
         "phase A's results were stored once space was back"
     );
@@ -248,22 +242,18 @@ async fn results_refused_by_a_full_disk_are_stored_later_or_rerun_never_lost_or_
             "SELECT COUNT(*) FROM jobs WHERE state = 'running' AND lease_until < {}",
             now_ms()
         );
-        scalar(&store, &sql).await == 2
+        scalar(&db, &sql).await == 2
     })
     .await;
     tokio::time::sleep(Duration::from_millis(500)).await;
     assert_eq!(
-        scalar(
-            &store,
-            "SELECT COUNT(*) FROM jobs WHERE state = 'succeeded'"
-        )
-        .await,
+        scalar(&db, "SELECT COUNT(*) FROM jobs WHERE state = 'succeeded'").await,
         2,
         "no run was marked succeeded while its rows could not be written"
     );
     assert_eq!(
         scalar(
-            &store,
+            &db,
             "SELECT COUNT(*) FROM jobs WHERE state = 'succeeded' AND id NOT IN (SELECT job_id FROM sweep_results)"
         )
         .await,
@@ -274,12 +264,7 @@ async fn results_refused_by_a_full_disk_are_stored_later_or_rerun_never_lost_or_
     // Phase C: two more jobs, once the others are done; their runs are held before computing
     // while the disk is full, until less than a third of their leases is left.
     wait_until("phases A and B done", Duration::from_secs(60), async || {
-        scalar(
-            &store,
-            "SELECT COUNT(*) FROM jobs WHERE state = 'succeeded'",
-        )
-        .await
-            == 6
+        scalar(&db, "SELECT COUNT(*) FROM jobs WHERE state = 'succeeded'").await == 6
     })
     .await;
     for i in 6..8 {
@@ -298,27 +283,18 @@ async fn results_refused_by_a_full_disk_are_stored_later_or_rerun_never_lost_or_
             "SELECT COUNT(*) FROM jobs WHERE state = 'running' AND lease_until < {}",
             now_ms()
         );
-        scalar(&store, &sql).await == 2
+        scalar(&db, &sql).await == 2
     })
     .await;
     assert_eq!(
-        scalar(
-            &store,
-            "SELECT COUNT(*) FROM jobs WHERE state = 'succeeded'"
-        )
-        .await,
+        scalar(&db, "SELECT COUNT(*) FROM jobs WHERE state = 'succeeded'").await,
         6
     );
     std::fs::remove_file(&filler).unwrap();
 
     // Space is back for good: every job ends succeeded, with no manual step.
     wait_until("every job succeeded", Duration::from_secs(60), async || {
-        scalar(
-            &store,
-            "SELECT COUNT(*) FROM jobs WHERE state = 'succeeded'",
-        )
-        .await
-            == 8
+        scalar(&db, "SELECT COUNT(*) FROM jobs WHERE state = 'succeeded'").await == 8
     })
     .await;
     pool.shutdown().await;
@@ -344,7 +320,7 @@ async fn results_refused_by_a_full_disk_are_stored_later_or_rerun_never_lost_or_
         let speeds: Vec<f64> = report.points.iter().map(|p| p.speed_rpm).collect();
         assert_eq!(speeds, SPEEDS);
         let won = scalar(
-            &store,
+            &db,
             &format!(
                 "SELECT COUNT(*) FROM job_attempts WHERE job_id = '{id}' AND outcome = 'succeeded'"
             ),
@@ -352,12 +328,9 @@ async fn results_refused_by_a_full_disk_are_stored_later_or_rerun_never_lost_or_
         .await;
         assert_eq!(won, 1, "job {id} succeeded once");
     }
+    assert_eq!(scalar(&db, "SELECT COUNT(*) FROM sweep_results").await, 8);
     assert_eq!(
-        scalar(&store, "SELECT COUNT(*) FROM sweep_results").await,
-        8
-    );
-    assert_eq!(
-        scalar(&store, "SELECT COUNT(*) FROM sweep_points").await,
+        scalar(&db, "SELECT COUNT(*) FROM sweep_points").await,
         8 * SPEEDS.len() as i64
     );
     assert!(store.write_failures(WriteFailureKind::Full) > 0);

@@ -12,7 +12,7 @@
 //! at x = 0. Where x + h would leave the bounds the step goes backwards.
 //!
 //! **Jumps.** The drag curve is not smooth in the parameters at every point: where contact
-//! starts (the collision torque sets in, MODEL.md §5.3) and at the rupture fold (the film
+//! starts (the collision torque sets in, docs/model.md §5.3) and at the rupture fold (the film
 //! aerates and the viscous torque jumps, §4; contact bands sit there too, §5.3 step 4). A
 //! difference across such an edge measures the jump divided by h, not a derivative. So every
 //! evaluation carries the point's [`Regime`] (film state and contact flag); where the
@@ -139,7 +139,7 @@ mod tests {
     use wetclutch_engine::{Design, Grooves, Pack};
 
     /// `spiral70` on a coarse grid with pump 0.09 and wobble 6 mrad. Just below its rupture
-    /// fold it has a narrow contact band (MODEL.md §5.3 step 4) whose start moves down as the
+    /// fold it has a narrow contact band (docs/model.md §5.3 step 4) whose start moves down as the
     /// pump coefficient grows; inside the band the collision torque rises by ≈ 9 N·m per rpm.
     fn spiral(pump: f64) -> Design {
         let mut d = Design {
@@ -226,7 +226,7 @@ mod tests {
         let backward = (t0 - torque(&spiral(pump - h), near)) / h;
         assert_eq!(j.matrix[(row, 0)], backward);
         // Below the band the film is full, and a full film's torque does not involve c_pump
-        // (MODEL.md §4: T_v = ∫2πμ|Δω|r³⟨1/h⟩dr): the branch derivative is exactly 0.
+        // (docs/model.md §4: T_v = ∫2πμ|Δω|r³⟨1/h⟩dr): the branch derivative is exactly 0.
         assert_eq!(base[0][row].regime.film, crate::FilmState::Full);
         assert_eq!(backward, 0.0);
         // The naive difference is the collision torque's onset over h: far larger than the

@@ -37,7 +37,7 @@
 //!
 //! # Jumps of the drag curve
 //! The model is not smooth in its parameters at every speed: contact starts (the collision
-//! torque sets in, MODEL.md §5.3), and at the rupture fold the film aerates and the viscous
+//! torque sets in, docs/model.md §5.3), and at the rupture fold the film aerates and the viscous
 //! torque jumps (§4), with a narrow contact band just below it (§5.3 step 4). A finite
 //! difference across such an edge is the jump divided by the step, orders of magnitude off.
 //! The fit copes in two ways:

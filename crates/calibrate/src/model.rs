@@ -17,7 +17,7 @@ use crate::error::CalibrationError;
 use crate::observer::CalibrationObserver;
 use crate::validate::Problem;
 
-/// State of the film of a point's first gap at equilibrium (MODEL.md §4).
+/// State of the film of a point's first gap at equilibrium (docs/model.md §4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FilmState {
@@ -30,7 +30,7 @@ pub enum FilmState {
 }
 
 /// What the model is doing at a point: the torque is smooth in the parameters while the
-/// regime stays the same, and may jump or kink where it changes (MODEL.md §4: the rupture
+/// regime stays the same, and may jump or kink where it changes (docs/model.md §4: the rupture
 /// fold; §5.3: contact).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Regime {
@@ -99,7 +99,7 @@ impl<'a> Model<'a> {
         self.evaluations.load(Ordering::Relaxed)
     }
 
-    /// Of [`Self::evaluations`], those with contact: the costly ones (MODEL.md §5.3 step 3).
+    /// Of [`Self::evaluations`], those with contact: the costly ones (docs/model.md §5.3 step 3).
     pub fn rubbing_evaluations(&self) -> usize {
         self.rubbing.load(Ordering::Relaxed)
     }

@@ -12,16 +12,16 @@ use wetclutch_engine::Design;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Parameter {
-    /// c_pump of MODEL.md §3 (`design.model.pump_coefficient`).
+    /// c_pump of docs/model.md §3 (`design.model.pump_coefficient`).
     PumpCoefficient,
-    /// ε of MODEL.md §5.2 in mrad (`design.dynamics.wobble_rad` × 1e3).
+    /// ε of docs/model.md §5.2 in mrad (`design.dynamics.wobble_rad` × 1e3).
     WobbleMrad,
-    /// f of MODEL.md §5.2 (`design.dynamics.friction_coefficient`).
+    /// f of docs/model.md §5.2 (`design.dynamics.friction_coefficient`).
     FrictionCoefficient,
-    /// θ_c of MODEL.md §1 in degrees (`design.oil.contact_angle_rad`).
+    /// θ_c of docs/model.md §1 in degrees (`design.oil.contact_angle_rad`).
     ContactAngleDeg,
     /// Multiplies every experiment's `design.oil.viscosity_pa_s`: the oil temperature the rig
-    /// did not control (MODEL.md §1).
+    /// did not control (docs/model.md §1).
     ViscosityFactor,
 }
 
@@ -60,7 +60,7 @@ impl Parameter {
 
     /// Default bounds, in the parameter's unit, each with its physical reason:
     /// - `pump_coefficient` 0–1: 1 is pure narrow-groove theory, which over-predicts the
-    ///   pumping of a few open grooves (MODEL.md §3); 0 switches pumping off, and a negative
+    ///   pumping of a few open grooves (docs/model.md §3); 0 switches pumping off, and a negative
     ///   value would make the grooves pump against their geometry.
     /// - `wobble_mrad` 0–30: ε ≥ 0 by definition; rubbing from unbalance needs ε > h₀/r_o
     ///   (2 mrad on the reference pack, §5.2), and 30 mrad (1.7°) is an order of magnitude
@@ -82,7 +82,7 @@ impl Parameter {
         }
     }
 
-    /// What the engine accepts (its own validation, MODEL.md §2) plus the definition of the
+    /// What the engine accepts (its own validation, docs/model.md §2) plus the definition of the
     /// factor (a viscosity must stay positive).
     pub(crate) fn domain(self) -> Domain {
         let (min, min_inclusive, max) = match self {

@@ -10,7 +10,7 @@ use wetclutch_calibrate::{
 use wetclutch_engine::{Grooves, Pack};
 use wetclutch_optim::Rng;
 
-/// The contact friction only enters through the collision torque (MODEL.md §5.2, Eq. 21): on
+/// The contact friction only enters through the collision torque (docs/model.md §5.2, Eq. 21): on
 /// a curve that never rubs it has no effect at all. The oil viscosity, fitted alongside, does.
 #[test]
 fn friction_from_curves_that_never_rub_is_not_identifiable() {

@@ -1,4 +1,4 @@
-//! A measured point next to a jump of the model (MODEL.md §5.3 step 4: the contact band just
+//! A measured point next to a jump of the model (docs/model.md §5.3 step 4: the contact band just
 //! below the rupture fold) does not throw the fit or its standard errors off.
 //!
 //! The construction: fit the noisy two-plate curves once; find, with the engine's contact

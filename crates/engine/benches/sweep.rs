@@ -1,4 +1,4 @@
-//! `cargo bench -p wetclutch-engine`: wall time of the reference sweeps (MODEL.md §8, 100…6000
+//! `cargo bench -p wetclutch-engine`: wall time of the reference sweeps (docs/model.md §8, 100…6000
 //! rpm in 100 rpm steps, 60 points, contact bands included) on 1 and 2 threads, with the
 //! steady-whirl fast path (`auto`) and without it (`simulate`) side by side, and of the parts.
 //! Prints medians over repeated runs; no external harness, so it builds with the project's own

@@ -1,4 +1,4 @@
-//! Contact bands and the rubbing speeds, independent of the sweep grid (MODEL.md §5.3 step 4).
+//! Contact bands and the rubbing speeds, independent of the sweep grid (docs/model.md §5.3 step 4).
 //!
 //! Contact comes in bands of speed: the high-speed band where the unbalance overcomes the
 //! aerated film (the paper's rubbing onset), and narrow bands at the rupture fold, a few rpm
@@ -28,10 +28,10 @@ use rayon::prelude::*;
 use crate::error::SweepError;
 use crate::film::FilmRegime;
 
-/// Width to which every band end is bisected (MODEL.md §5.3 step 4).
+/// Width to which every band end is bisected (docs/model.md §5.3 step 4).
 pub const RESOLUTION_RPM: f64 = 1.0;
 
-/// A band of speeds with contact, [from, to] (MODEL.md §5.3 step 4): `from` is the first
+/// A band of speeds with contact, [from, to] (docs/model.md §5.3 step 4): `from` is the first
 /// evaluated speed with contact (within 1 rpm of the true start), `to` the last one (within
 /// 1 rpm of the true end), or the highest sweep speed for a band still open there.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -226,7 +226,7 @@ fn bands_of(speeds: &[(f64, bool)]) -> Vec<ContactBand> {
 }
 
 /// The critical rubbing speed n_c, the start of the first band (the lowest speed with contact),
-/// and the sustained rubbing speed, the start of the band still open at `top_rpm` (MODEL.md
+/// and the sustained rubbing speed, the start of the band still open at `top_rpm` (docs/model.md
 /// §5.3 step 4); `None` where there is no such band.
 pub fn rubbing_speeds(bands: &[ContactBand], top_rpm: f64) -> (Option<f64>, Option<f64>) {
     let critical = bands.first().map(|b| b.from_rpm);

@@ -1,9 +1,9 @@
-//! The design of a clutch pack and its operating point, in SI units (MODEL.md §0–§8).
+//! The design of a clutch pack and its operating point, in SI units (docs/model.md §0–§8).
 //!
 //! Field names mirror the user-facing design schema (which uses mm, rpm, °C, L/min); the
 //! conversion happens once, outside the engine. `Default` is the reference design of §8.
 
-/// Geometry of the pack (MODEL.md §0, §5.2, §8).
+/// Geometry of the pack (docs/model.md §0, §5.2, §8).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Geometry {
     pub inner_radius_m: f64,
@@ -32,7 +32,7 @@ impl Default for Geometry {
     }
 }
 
-/// The initial groove profile θ⁰(r) that the offsets φ₁..φ₄ perturb (MODEL.md §2).
+/// The initial groove profile θ⁰(r) that the offsets φ₁..φ₄ perturb (docs/model.md §2).
 #[derive(Debug, Clone, PartialEq)]
 pub enum InitialProfile {
     /// θ⁰ ≡ 0.
@@ -43,7 +43,7 @@ pub enum InitialProfile {
     Nodes(Vec<(f64, f64)>),
 }
 
-/// Groove design variables of the friction plate (MODEL.md §2, paper Eq. 28).
+/// Groove design variables of the friction plate (docs/model.md §2, paper Eq. 28).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Grooves {
     /// N_g, number of grooves.
@@ -60,7 +60,7 @@ pub struct Grooves {
 }
 
 impl Grooves {
-    /// The `radial` preset of MODEL.md §2: 18 grooves, 0.5 mm deep, 3 mm wide, no dam.
+    /// The `radial` preset of docs/model.md §2: 18 grooves, 0.5 mm deep, 3 mm wide, no dam.
     pub fn radial() -> Self {
         Self {
             count: 18,
@@ -72,7 +72,7 @@ impl Grooves {
         }
     }
 
-    /// The `spiral70` preset of MODEL.md §2: as `radial`, on the 70° log spiral.
+    /// The `spiral70` preset of docs/model.md §2: as `radial`, on the 70° log spiral.
     pub fn spiral70() -> Self {
         Self {
             initial: InitialProfile::Spiral70,
@@ -81,7 +81,7 @@ impl Grooves {
     }
 }
 
-/// Oil and interface properties at the operating temperature (MODEL.md §1).
+/// Oil and interface properties at the operating temperature (docs/model.md §1).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Oil {
     /// Dynamic viscosity μ of the oil.
@@ -95,7 +95,7 @@ pub struct Oil {
 }
 
 impl Default for Oil {
-    /// The reference ATF of MODEL.md §1 at 40 °C.
+    /// The reference ATF of docs/model.md §1 at 40 °C.
     fn default() -> Self {
         let grade = crate::oil::OilGrade::reference();
         Self {
@@ -108,7 +108,7 @@ impl Default for Oil {
     }
 }
 
-/// Operating point apart from the friction-plate speed (MODEL.md §0).
+/// Operating point apart from the friction-plate speed (docs/model.md §0).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Operation {
     /// Q_tot, total supply flow of the pack, split equally between the gaps.
@@ -126,7 +126,7 @@ impl Default for Operation {
     }
 }
 
-/// Excitation and contact parameters of the plate dynamics (MODEL.md §5.2).
+/// Excitation and contact parameters of the plate dynamics (docs/model.md §5.2).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Dynamics {
     /// ε, inclination of the principal axis of inertia to the shaft (dynamic unbalance).
@@ -156,7 +156,7 @@ impl Default for Dynamics {
     }
 }
 
-/// How the collision torque of a point that may rub is computed (MODEL.md §5.3 steps 3–3a).
+/// How the collision torque of a point that may rub is computed (docs/model.md §5.3 steps 3–3a).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum RubSolver {
     /// The steady-whirl fixed point of step 3a where it applies, the simulation of step 3
@@ -167,7 +167,7 @@ pub enum RubSolver {
     Simulate,
 }
 
-/// Which path of MODEL.md §5.3 produced a point's collision torque.
+/// Which path of docs/model.md §5.3 produced a point's collision torque.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum RubPath {
     /// No contact by step 1 and stable by step 2: T_c = 0, nothing simulated.
@@ -189,7 +189,7 @@ impl RubPath {
     }
 }
 
-/// Numerical and calibration options (MODEL.md §3–§6).
+/// Numerical and calibration options (docs/model.md §3–§6).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelOptions {
     /// c_pump, calibration of the narrow-groove pumping term (§3).
@@ -232,7 +232,7 @@ pub struct Design {
 }
 
 impl Default for Design {
-    /// The reference design of MODEL.md §8 (`radial` grooves).
+    /// The reference design of docs/model.md §8 (`radial` grooves).
     fn default() -> Self {
         Self {
             geometry: Geometry::default(),

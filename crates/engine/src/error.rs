@@ -3,7 +3,7 @@
 //! (`geometry.outer_radius_mm`, `grooves.width_mm`, …), so the CLI and the API can show the
 //! same message to the user.
 
-/// A design the engine cannot evaluate (MODEL.md §2: "only a design whose formulas break is
+/// A design the engine cannot evaluate (docs/model.md §2: "only a design whose formulas break is
 /// rejected as invalid").
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{field}: {reason}")]

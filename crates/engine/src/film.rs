@@ -1,5 +1,5 @@
 //! Narrow-groove averaged gap flow, rupture radius and viscous torque of one gap
-//! (MODEL.md §3–§4, paper §2.1).
+//! (docs/model.md §3–§4, paper §2.1).
 //!
 //! A gap is an axisymmetric averaged film on a uniform radial grid. The clearance may vary
 //! linearly with radius (a tilted plate seen by one circumferential strip, §5.1):
@@ -118,7 +118,7 @@ pub enum FilmRegime {
     Aerated,
 }
 
-/// The solved film of one gap (MODEL.md §4), with the pressure integrals that §5.1 needs.
+/// The solved film of one gap (docs/model.md §4), with the pressure integrals that §5.1 needs.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FilmSolution {
     pub regime: FilmRegime,
@@ -169,14 +169,14 @@ pub struct FilmScratch {
     squeeze: SqueezeScratch,
 }
 
-/// Solves one gap (MODEL.md §3–§4) and the unit squeeze problems (§5.1) for it.
+/// Solves one gap (docs/model.md §3–§4) and the unit squeeze problems (§5.1) for it.
 pub struct FilmSolver<'a> {
     pub grid: &'a RadialGrid,
     pub conditions: FilmConditions,
 }
 
 impl FilmSolver<'_> {
-    /// Local averaged properties at radius r with land clearance h (MODEL.md §3). Written with
+    /// Local averaged properties at radius r with land clearance h (docs/model.md §3). Written with
     /// the reciprocals 1/h₁, 1/h₂ and 1/k_r, so that a node costs four divisions.
     fn local(&self, r: f64, h: f64, g: GrooveLocal) -> Local {
         let c = &self.conditions;
@@ -214,7 +214,7 @@ impl FilmSolver<'_> {
         -self.conditions.meniscus_coefficient_n_m / h
     }
 
-    /// Solves the gap with clearance `h` (MODEL.md §4).
+    /// Solves the gap with clearance `h` (docs/model.md §4).
     pub fn solve(&self, h: Clearance, scratch: &mut FilmScratch) -> FilmSolution {
         let r = &self.grid.r;
         let n = r.len();
@@ -390,7 +390,7 @@ impl FilmSolver<'_> {
     }
 }
 
-/// Film conditions of one gap of the reference design (MODEL.md §8: reference oil at 40 °C,
+/// Film conditions of one gap of the reference design (docs/model.md §8: reference oil at 40 °C,
 /// 1.5 L/min over 4 gaps, steel at rest) at `rpm`, for this crate's tests.
 #[cfg(test)]
 pub(crate) fn reference_conditions(rpm: f64) -> FilmConditions {

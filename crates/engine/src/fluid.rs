@@ -1,5 +1,5 @@
 //! Fluid forces on one friction plate from its two gaps, and the linearised stiffness and
-//! damping at static equilibrium (MODEL.md §5.1).
+//! damping at static equilibrium (docs/model.md §5.1).
 //!
 //! The circumference is cut into N_θ strips centred at θ_j = (j + ½)Δθ; each strip sees a
 //! clearance that is linear in r (rigid plate) and is solved as an axisymmetric gap (§3–4) plus

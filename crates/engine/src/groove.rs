@@ -1,4 +1,4 @@
-//! Groove geometry of the friction plate (MODEL.md §2, paper §4.1): the five-node profile, its
+//! Groove geometry of the friction plate (docs/model.md §2, paper §4.1): the five-node profile, its
 //! natural-spline centreline θ_c(r), the local groove angle β(r), the circumferential groove
 //! fraction γ(r), the contact-area coefficient ψ, and the optimisation constraints.
 
@@ -13,7 +13,7 @@ const EXTREME_SAMPLES: usize = 400;
 /// Simpson intervals for ψ (exact for radial grooves, converged far below 1e-9 otherwise).
 const PSI_INTERVALS: usize = 512;
 
-/// Local groove quantities at one radius (MODEL.md §2). In the dam, γ = 0 and β is irrelevant.
+/// Local groove quantities at one radius (docs/model.md §2). In the dam, γ = 0 and β is irrelevant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GrooveLocal {
     /// γ(r) = N_g·w_g / (2π·r·cos β).
@@ -44,7 +44,7 @@ pub struct GrooveShape {
     centreline: NaturalSpline,
 }
 
-/// Limits of the optimisation constraints (MODEL.md §2, paper §4.2 (2)).
+/// Limits of the optimisation constraints (docs/model.md §2, paper §4.2 (2)).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GrooveLimits {
     pub contact_area_min: f64,
@@ -74,7 +74,7 @@ pub struct ConstraintValue {
 }
 
 impl GrooveShape {
-    /// Builds the centreline of MODEL.md §2 for a pack of radii `r_i < r_o`. Rejects a design
+    /// Builds the centreline of docs/model.md §2 for a pack of radii `r_i < r_o`. Rejects a design
     /// whose formulas break (γ ≥ 1 somewhere, a general curve not covering [r_g, r_o], …).
     pub fn new(g: &Grooves, r_i: f64, r_o: f64) -> Result<Self, DesignError> {
         let shape = Self::geometry_only(g, r_i, r_o)?;
@@ -135,7 +135,7 @@ impl GrooveShape {
         })
     }
 
-    /// β(r) = atan(r·dθ_c/dr), positive leaning toward +θ as r grows (MODEL.md §2).
+    /// β(r) = atan(r·dθ_c/dr), positive leaning toward +θ as r grows (docs/model.md §2).
     pub fn angle_rad(&self, r: f64) -> f64 {
         (r * self.centreline.value_and_slope(r).1).atan()
     }
@@ -145,7 +145,7 @@ impl GrooveShape {
         self.centreline.value(r)
     }
 
-    /// γ, sin β and cos β at `r` (MODEL.md §2); a land in the dam r < r_g.
+    /// γ, sin β and cos β at `r` (docs/model.md §2); a land in the dam r < r_g.
     pub fn local(&self, r: f64) -> GrooveLocal {
         if r < self.root_radius_m {
             return GrooveLocal::LAND;
@@ -159,7 +159,7 @@ impl GrooveShape {
         }
     }
 
-    /// ψ = 1 − ∫γ·2πr dr / (π(r_o² − r_i²)) (MODEL.md §2), by composite Simpson on [r_g, r_o].
+    /// ψ = 1 − ∫γ·2πr dr / (π(r_o² − r_i²)) (docs/model.md §2), by composite Simpson on [r_g, r_o].
     pub fn contact_area_coefficient(&self) -> f64 {
         let (a, b) = (self.root_radius_m, self.outer_radius_m);
         let step = (b - a) / PSI_INTERVALS as f64;
@@ -194,7 +194,7 @@ impl GrooveShape {
             .fold(0.0, f64::max)
     }
 
-    /// The optimisation constraints of MODEL.md §2 with their violations (0 when met).
+    /// The optimisation constraints of docs/model.md §2 with their violations (0 when met).
     pub fn constraints(&self, limits: &GrooveLimits) -> Vec<ConstraintValue> {
         let psi = self.contact_area_coefficient();
         let gamma = self.max_fraction().0;
@@ -236,7 +236,7 @@ fn positive_finite(value: f64, field: &str) -> Result<(), DesignError> {
     }
 }
 
-/// The initial profile θ⁰(r) as a function (MODEL.md §2).
+/// The initial profile θ⁰(r) as a function (docs/model.md §2).
 fn initial_profile(
     initial: &InitialProfile,
     r_g: f64,

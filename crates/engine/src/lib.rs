@@ -1,4 +1,4 @@
-//! The wet-clutch drag-torque engine: the wide-speed model of `MODEL.md` §1–6.
+//! The wet-clutch drag-torque engine: the wide-speed model of `docs/model.md` §1–6.
 //!
 //! Pure, synchronous and deterministic: plain structs in, plain structs out, SI units
 //! everywhere (m, s, kg, Pa, N, N·m, rad). No I/O, no async. The service and the CLI convert
@@ -30,7 +30,10 @@ pub mod squeeze;
 pub mod sweep;
 
 pub use bands::ContactBand;
-pub use design::*;
+pub use design::{
+    Design, Dynamics, Geometry, Grooves, InitialProfile, ModelOptions, Oil, Operation, RubPath,
+    RubSolver,
+};
 pub use error::{DesignError, SweepError};
 pub use sweep::{
     evaluate_speed, speed_grid, sweep, Pack, SpeedPoint, Sweep, SweepObserver, SweepSummary,

@@ -1,4 +1,4 @@
-//! Oil properties (MODEL.md §1): Walther/ASTM D341 viscosity and a linear density law.
+//! Oil properties (docs/model.md §1): Walther/ASTM D341 viscosity and a linear density law.
 
 /// An oil grade described by its kinematic viscosity at 40 and 100 °C and its density at 15 °C.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -11,7 +11,7 @@ pub struct OilGrade {
 const KELVIN: f64 = 273.15;
 
 impl OilGrade {
-    /// The reference ATF of MODEL.md §1.
+    /// The reference ATF of docs/model.md §1.
     pub fn reference() -> Self {
         Self {
             nu40_mm2_s: 35.0,
@@ -55,7 +55,7 @@ mod tests {
 
     #[test]
     fn reference_oil_at_40c_matches_model_md() {
-        // MODEL.md §1: μ(40 °C) ≈ 0.0293 Pa·s and ρ(40 °C) ≈ 836 kg/m³.
+        // docs/model.md §1: μ(40 °C) ≈ 0.0293 Pa·s and ρ(40 °C) ≈ 836 kg/m³.
         let g = OilGrade::reference();
         let rho = 850.0 * (1.0 - 0.00065 * 25.0);
         assert!((g.density_kg_m3(40.0) - rho).abs() < 1e-12);

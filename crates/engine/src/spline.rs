@@ -1,4 +1,4 @@
-//! Natural cubic spline (MODEL.md §2, paper Eqs. 23–26): second derivatives from the
+//! Natural cubic spline (docs/model.md §2, paper Eqs. 23–26): second derivatives from the
 //! tridiagonal three-moment system with zero end moments, solved by the Thomas algorithm.
 
 /// A natural cubic spline y(x) through nodes with strictly increasing x.

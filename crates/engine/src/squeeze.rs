@@ -1,4 +1,4 @@
-//! The squeeze-and-wedge Reynolds equation (M2) of MODEL.md §5.1:
+//! The squeeze-and-wedge Reynolds equation (M2) of docs/model.md §5.1:
 //!
 //! ```text
 //! (1/r)·d/dr( r·k_r·dp_d/dr ) = s(r),     p_d(r_i) = p_d(r_o) = 0,

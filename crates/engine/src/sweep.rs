@@ -1,4 +1,4 @@
-//! Per-speed evaluation of a pack and the speed sweep (MODEL.md §5.3, §6).
+//! Per-speed evaluation of a pack and the speed sweep (docs/model.md §5.3, §6).
 //!
 //! A [`Pack`] is a validated design with everything that does not depend on speed computed
 //! once: the radial grid with its groove fields, the strip angles, the plate inertia and the
@@ -20,7 +20,7 @@ use rayon::prelude::*;
 use std::f64::consts::PI;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// The result at one speed, for the whole pack (MODEL.md §6). Rupture radius and inlet
+/// The result at one speed, for the whole pack (docs/model.md §6). Rupture radius and inlet
 /// pressure are those of the lower gap of the first plate at equilibrium; stiffness and damping
 /// those of the first plate, both gaps together.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -43,12 +43,12 @@ pub struct SpeedPoint {
     pub c_zz_n_s_m: f64,
     pub k_aa_nm_rad: f64,
     pub c_aa_nm_s_rad: f64,
-    /// The path of MODEL.md §5.3 that produced T_c: the most expensive one over the plates
+    /// The path of docs/model.md §5.3 that produced T_c: the most expensive one over the plates
     /// (none < steady whirl < simulated).
     pub rub_solver: RubPath,
 }
 
-/// Summary of a sweep (MODEL.md §5.3 step 4, §6).
+/// Summary of a sweep (docs/model.md §5.3 step 4, §6).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SweepSummary {
     /// T_s, from the dedicated viscous-only scan at the nominal clearances.
@@ -91,7 +91,7 @@ pub trait SweepObserver: Sync {
 /// An observer that reports nothing and never cancels.
 impl SweepObserver for () {}
 
-/// Step of the dedicated T_s scan (MODEL.md §6).
+/// Step of the dedicated T_s scan (docs/model.md §6).
 const PEAK_SCAN_STEP_RPM: f64 = 10.0;
 
 /// One distinct friction plate of the pack: its nominal gaps and how many plates share them.
@@ -129,7 +129,7 @@ struct PlateAtSpeed {
 }
 
 impl Pack {
-    /// Validates the design (formula-breaking inputs only, MODEL.md §2) and precomputes the
+    /// Validates the design (formula-breaking inputs only, docs/model.md §2) and precomputes the
     /// speed-independent parts.
     pub fn new(design: &Design) -> Result<Self, DesignError> {
         validate(design)?;
@@ -291,7 +291,7 @@ impl Pack {
         }
     }
 
-    /// The pack at one friction-plate speed (MODEL.md §5.3, §6). Torques are for the whole
+    /// The pack at one friction-plate speed (docs/model.md §5.3, §6). Torques are for the whole
     /// pack; r_e and p_in for the lower gap of the first plate; K and C for the first plate.
     /// With unequal plates the collision-torque peak is the sum of the plates' peaks (an upper
     /// bound: their peaks need not coincide in time), and the rim approach and stability
@@ -300,7 +300,7 @@ impl Pack {
         self.evaluate_probe(rpm).map(|(point, _)| point)
     }
 
-    /// [`Self::evaluate`] as a probe of the band search (MODEL.md §5.3 step 4).
+    /// [`Self::evaluate`] as a probe of the band search (docs/model.md §5.3 step 4).
     fn evaluate_probe(&self, rpm: f64) -> Result<(SpeedPoint, Probe), SweepError> {
         if !(rpm.is_finite() && rpm > 0.0) {
             return Err(DesignError::new("speed_rpm", "must be a positive finite speed").into());
@@ -359,7 +359,7 @@ impl Pack {
         Ok((point, probe))
     }
 
-    /// The contact flag alone at `rpm` (MODEL.md §5.3), as the band search computes it: equal
+    /// The contact flag alone at `rpm` (docs/model.md §5.3), as the band search computes it: equal
     /// to [`Self::evaluate`]'s, but a simulated plate stops at its first contact of the last
     /// half.
     pub fn touches(&self, rpm: f64) -> Result<bool, SweepError> {
@@ -374,7 +374,7 @@ impl Pack {
         }))
     }
 
-    /// The band search's signature at `rpm` without simulating (MODEL.md §5.3 step 4).
+    /// The band search's signature at `rpm` without simulating (docs/model.md §5.3 step 4).
     fn signature(&self, rpm: f64) -> Signature {
         let conditions = self.conditions(rpm);
         let mut signature = SignatureBuilder::new(self.plates.len());
@@ -452,7 +452,7 @@ impl Pack {
         Ok(Sweep { points, summary })
     }
 
-    /// The sustained rubbing speed of a sweep of `speeds_rpm` (MODEL.md §5.3 step 4) without
+    /// The sustained rubbing speed of a sweep of `speeds_rpm` (docs/model.md §5.3 step 4) without
     /// sweeping all of them: the points are evaluated from the top down to the highest one
     /// without contact, and the band search runs on that stretch only. The refinement of an
     /// interval depends on nothing outside it, so this is exactly the
@@ -575,7 +575,7 @@ impl SignatureBuilder {
     }
 }
 
-/// Evaluates the pack at one friction-plate speed (MODEL.md §5.3, §6).
+/// Evaluates the pack at one friction-plate speed (docs/model.md §5.3, §6).
 pub fn evaluate_speed(design: &Design, speed_rpm: f64) -> Result<SpeedPoint, SweepError> {
     Pack::new(design)?.evaluate(speed_rpm)
 }
@@ -652,7 +652,7 @@ fn distinct_plates(design: &Design) -> (Vec<PlateGaps>, f64) {
     }
 }
 
-/// Rejects what breaks the formulas (MODEL.md §2): the service validates user ranges earlier;
+/// Rejects what breaks the formulas (docs/model.md §2): the service validates user ranges earlier;
 /// this is the engine's own guard, so that no input can make it panic.
 fn validate(d: &Design) -> Result<(), DesignError> {
     let g = &d.geometry;

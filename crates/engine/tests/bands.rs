@@ -1,5 +1,5 @@
 //! Contact bands found by the sweep against the contact flag evaluated speed by speed
-//! (MODEL.md §5.3 step 4).
+//! (docs/model.md §5.3 step 4).
 //!
 //! - The three presets: the bands of a 100, 50 and 20 rpm sweep equal those of a brute-force
 //!   scan of the contact flag at every whole rpm from 100 to 6000 (each end within 1 rpm).

@@ -1,4 +1,4 @@
-//! Whole-model tests of the sweep (MODEL.md §5.3, §6, §8): invariants, grid convergence,
+//! Whole-model tests of the sweep (docs/model.md §5.3, §6, §8): invariants, grid convergence,
 //! thread-count determinism and the reference-design behaviour the issue asks for.
 
 use wetclutch_engine::{speed_grid, sweep, Design, Grooves, ModelOptions, Pack, Sweep};
@@ -88,7 +88,7 @@ fn reference_design_behaves_as_the_paper_describes() {
         (ratio - 0.75).abs() <= 0.05,
         "spiral/radial peak ratio {ratio}"
     );
-    // The paper's rubbing onset is the sustained rubbing speed (MODEL.md §5.3 step 4).
+    // The paper's rubbing onset is the sustained rubbing speed (docs/model.md §5.3 step 4).
     let onset = radial
         .summary
         .sustained_rubbing_rpm

@@ -1,4 +1,4 @@
-//! The steady-whirl fast path against the simulation it replaces (MODEL.md §5.3 step 3a):
+//! The steady-whirl fast path against the simulation it replaces (docs/model.md §5.3 step 3a):
 //! wherever `auto` takes the fast path and the simulated last half is steady
 //! (peak/mean − 1 < 1e-4), T_c of `auto` and `simulate` agree within 0.5 % and the contact
 //! flags are equal; presets and 200 seeded random designs, four speeds each.

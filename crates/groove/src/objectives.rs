@@ -26,6 +26,13 @@ pub enum Objective {
 pub const DEFAULT_OBJECTIVES: [Objective; 2] =
     [Objective::PeakLowSpeedTorque, Objective::TorqueHigh];
 
+/// The request's name.
+impl std::fmt::Display for Objective {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 impl Objective {
     pub const ALL: [Objective; 4] = [
         Objective::PeakLowSpeedTorque,

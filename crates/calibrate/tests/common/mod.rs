@@ -15,7 +15,7 @@ pub const TRUE_WOBBLE_MRAD: f64 = 6.0;
 /// Relative standard deviation of the synthetic torque noise.
 pub const NOISE: f64 = 0.02;
 
-/// The reference design (MODEL.md §8) with `grooves`, on a coarser grid that keeps the tests
+/// The reference design (docs/model.md §8) with `grooves`, on a coarser grid that keeps the tests
 /// fast (101 radial nodes, 18 strips, 20 revolutions; `recovery.rs` checks it against the
 /// default numerics); the same model generates and fits the data. Its coefficients are the
 /// engine defaults (pump 0.06, wobble 8 mrad): the fit's start.

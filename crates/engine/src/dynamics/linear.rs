@@ -1,4 +1,4 @@
-//! Steps 1–2 of MODEL.md §5.3: the linear steady response to the synchronous forcings and the
+//! Steps 1–2 of docs/model.md §5.3: the linear steady response to the synchronous forcings and the
 //! stability of the linearised plate.
 
 use nalgebra::{Complex, Matrix3, Vector3};
@@ -15,14 +15,14 @@ pub(super) struct Harmonic {
     pub(super) x: Vector3<Complex<f64>>,
 }
 
-/// Step 1 of MODEL.md §5.3: Z_lin and the steady harmonics (None: skipped or singular).
+/// Step 1 of docs/model.md §5.3: Z_lin and the steady harmonics (None: skipped or singular).
 #[derive(Debug, Clone, Copy)]
 pub(super) struct LinearResponse {
     pub(super) rim_approach_m: f64,
     pub(super) harmonics: [Option<Harmonic>; 2],
 }
 
-/// Solves `(K − Ω²M + iΩ(C+G))·X = F̂` (MODEL.md §5.3 step 1) by LU with partial pivoting;
+/// Solves `(K − Ω²M + iΩ(C+G))·X = F̂` (docs/model.md §5.3 step 1) by LU with partial pivoting;
 /// `None` when the matrix is singular or the solution is not finite.
 fn harmonic_amplitude(
     p: &PlateDynamicsInput,
@@ -44,7 +44,7 @@ fn harmonic_amplitude(
         .then_some(x)
 }
 
-/// Semi-major axis of the ellipse traced by (Re X_α e^{iΩt}, Re X_β e^{iΩt}) (MODEL.md §5.3
+/// Semi-major axis of the ellipse traced by (Re X_α e^{iΩt}, Re X_β e^{iΩt}) (docs/model.md §5.3
 /// step 1). The point is A·(cos Ωt, sin Ωt) with A = [[Re X_α, −Im X_α], [Re X_β, −Im X_β]];
 /// the semi-major axis is A's largest singular value,
 /// σ_max² = (S + √(S² − 4·det²))/2 with S = ‖A‖²_F.
@@ -56,7 +56,7 @@ pub(super) fn tilt_semi_major_axis(x_alpha: Complex<f64>, x_beta: Complex<f64>) 
     (0.5 * (s + disc.sqrt())).sqrt()
 }
 
-/// Step 1 of MODEL.md §5.3: the rotating couple at Ω = ω₂ with F̂ = (0, M_C, −i·M_C) and the
+/// Step 1 of docs/model.md §5.3: the rotating couple at Ω = ω₂ with F̂ = (0, M_C, −i·M_C) and the
 /// axial force at Ω = n_a·ω₂ with F̂ = (−i·F_a, 0, 0); rim approach per forcing
 /// `|X_z| + r_o·a`, summed into Z_lin. Skipped forcings add nothing; a singular one makes
 /// Z_lin = +∞ (module docs).
@@ -97,7 +97,7 @@ pub(super) fn linear_response(p: &PlateDynamicsInput) -> LinearResponse {
 }
 
 /// Eigenvalues of the 6×6 first-order matrix `[[0, I], [−M⁻¹K, −M⁻¹(C+G)]]`
-/// (MODEL.md §5.3 step 2); `None` if the QR iteration does not converge.
+/// (docs/model.md §5.3 step 2); `None` if the QR iteration does not converge.
 ///
 /// K = 0 exactly: λ = 0 (three times, exactly) and the eigenvalues of −M⁻¹(C+G); otherwise
 /// the full 6×6 matrix. Both go through [`real_eigenvalues`] (balancing, Hessenberg reduction,
@@ -125,7 +125,7 @@ pub(super) fn eigenvalues(p: &PlateDynamicsInput) -> Option<[Complex<f64>; 6]> {
     Some(out)
 }
 
-/// Step 2 of MODEL.md §5.3: `λ_max = max Re λ`, unstable iff `λ_max > 1e-9·max|λ|` (a zero
+/// Step 2 of docs/model.md §5.3: `λ_max = max Re λ`, unstable iff `λ_max > 1e-9·max|λ|` (a zero
 /// eigenvalue is marginal and stable). A non-converged QR iteration (not observed with
 /// finite input) gives λ_max = NaN and counts as unstable, so that the simulation decides.
 pub(super) fn stability(p: &PlateDynamicsInput) -> (f64, bool) {
@@ -210,7 +210,7 @@ mod tests {
         assert!(h.x[0].norm() <= 1e-15);
         let want = p.outer_radius_m * xa.norm();
         assert!((lin.rim_approach_m - want).abs() <= 1e-12 * want);
-        // Fully aerated (K = C = 0): the forced tilt is exactly ε (MODEL.md §5.2).
+        // Fully aerated (K = C = 0): the forced tilt is exactly ε (docs/model.md §5.2).
         p.stiffness = Matrix3::zeros();
         p.damping = Matrix3::zeros();
         let lin = linear_response(&p);
@@ -283,7 +283,7 @@ mod tests {
         // damping (Kelvin–Tait–Chetaev), so the tilt is unstable.
         p.stiffness = diag(2e5, -k, -k);
         assert!(stability(&p).1);
-        // Fully aerated: K = 0 exactly; the zero eigenvalue is marginal, stable.
+        // No film stiffness at all (K = 0 exactly): the zero eigenvalue is marginal, stable.
         p.stiffness = Matrix3::zeros();
         let (lambda_max, unstable) = stability(&p);
         assert!(!unstable && lambda_max == 0.0, "λ_max = {lambda_max}");

@@ -1,11 +1,11 @@
 //! Plate equations of motion, linear steady response, stability and rub-impact
-//! (MODEL.md §5.2–§5.3 steps 1–3).
+//! (docs/model.md §5.2–§5.3 steps 1–3).
 //!
 //! Generalised coordinates q = (z, α, β) of one friction plate; surface displacement
 //! w = z + α·r·sinθ − β·r·cosθ. The fluid enters only through the linearised stiffness K and
 //! damping C (3×3, both gaps together) at the static equilibrium z_eq.
 //!
-//! [`plate_response`] is the per-speed evaluation of MODEL.md §5.3 steps 1–3:
+//! [`plate_response`] is the per-speed evaluation of docs/model.md §5.3 steps 1–3:
 //!
 //! 1. linear steady response to the unbalance couple and the axial force
 //!    ([`PlateDynamicsResult::rim_approach_m`]);
@@ -15,17 +15,19 @@
 //!    with the linear fluid forces and the contact law of paper Eqs 18–19, from which the
 //!    collision torque T_c (paper Eq. 21) is averaged over the last half.
 //!
-//! Choices where MODEL.md is silent (documented at the item that implements them):
+//! Choices where docs/model.md is silent (documented at the item that implements them):
 //!
 //! - A forcing whose amplitude is exactly 0, or whose frequency is 0 (sin 0·t ≡ 0), is skipped.
 //! - A singular (or numerically non-finite) linear system in step 1 means an unbounded
 //!   resonance: Z_lin = +∞, which counts as contact, and that forcing contributes nothing to the
 //!   start state of the simulation.
-//! - K = 0 exactly (fully aerated gap): the three zero eigenvalues are taken exactly and only
+//! - K = 0 exactly (no film stiffness at all: the limit the tests construct; an aerated gap
+//!   keeps its tilt terms K_αβ, so a sweep rarely meets it): the three zero eigenvalues are
+//!   taken exactly and only
 //!   −M⁻¹(C + G) goes through the eigenvalue solver, so that the defective double zero
 //!   cannot be split into ±√ε·|λ| by rounding. Eigenvalues come from the small balanced
 //!   Hessenberg–QR solver of [`crate::numerics::eigen`].
-//! - Contact is never stepped over: besides the MODEL.md cap of a tenth of the contact period
+//! - Contact is never stepped over: besides the docs/model.md cap of a tenth of the contact period
 //!   while in contact, a step that starts out of contact is capped to half the time the rim
 //!   needs to close the remaining gap at its current approach rate δ̇ (never below the contact
 //!   cap), so steps shrink geometrically as the plate closes in.
@@ -61,7 +63,7 @@ use linear::{linear_response, stability};
 use rub::simulate;
 use whirl::steady_whirl;
 
-/// Instability threshold relative to the largest eigenvalue modulus (MODEL.md §5.3 step 2).
+/// Instability threshold relative to the largest eigenvalue modulus (docs/model.md §5.3 step 2).
 const UNSTABLE_REL: f64 = 1e-9;
 
 /// How much of a point's collision torque the caller needs.
@@ -78,7 +80,7 @@ pub enum Detail {
     NoSimulation,
 }
 
-/// The per-speed plate dynamics of MODEL.md §5.3 steps 1–3a for one friction plate: with
+/// The per-speed plate dynamics of docs/model.md §5.3 steps 1–3a for one friction plate: with
 /// [`RubSolver::Auto`] a point that may rub takes the steady whirl of step 3a where it applies
 /// and is stable, and the simulation of step 3 otherwise; [`RubSolver::Simulate`] always
 /// simulates.
@@ -107,7 +109,7 @@ pub fn plate_response_with(input: &PlateDynamicsInput, detail: Detail) -> PlateD
     let (stability_margin_per_s, unstable) = stability(input);
     let z_eq = input.equilibrium_z_m;
     let z_lin = linear.rim_approach_m;
-    // MODEL.md §5.3 step 1: no contact iff z_eq + Z_lin < h_u0 and −z_eq + Z_lin < h_l0
+    // docs/model.md §5.3 step 1: no contact iff z_eq + Z_lin < h_u0 and −z_eq + Z_lin < h_l0
     // (false for Z_lin = +∞).
     let no_contact =
         z_eq + z_lin < input.upper_clearance_m && -z_eq + z_lin < input.lower_clearance_m;
@@ -121,7 +123,7 @@ pub fn plate_response_with(input: &PlateDynamicsInput, detail: Detail) -> PlateD
         rub_path: RubPath::None,
     };
     if no_contact && !unstable {
-        // MODEL.md §5.3 step 3: nothing to simulate.
+        // docs/model.md §5.3 step 3: nothing to simulate.
         return result;
     }
     if input.rub_solver == RubSolver::Auto {
@@ -175,13 +177,13 @@ fn input_is_valid(p: &PlateDynamicsInput) -> bool {
         && p.clearance_scale_m > 0.0
 }
 
-/// Gyroscopic matrix `G = I_p·ω₂·[[0,0,0],[0,0,1],[0,−1,0]]` (MODEL.md §5.2).
+/// Gyroscopic matrix `G = I_p·ω₂·[[0,0,0],[0,0,1],[0,−1,0]]` (docs/model.md §5.2).
 fn gyroscopic(p: &PlateDynamicsInput) -> Matrix3<f64> {
     let g = p.polar_inertia_kg_m2 * p.plate_speed_rad_s;
     Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, g, 0.0, -g, 0.0)
 }
 
-/// Mass matrix diagonal `M = diag(m, I_d, I_d)` (MODEL.md §5.2).
+/// Mass matrix diagonal `M = diag(m, I_d, I_d)` (docs/model.md §5.2).
 fn mass_diagonal(p: &PlateDynamicsInput) -> [f64; 3] {
     [
         p.mass_kg,
@@ -190,14 +192,14 @@ fn mass_diagonal(p: &PlateDynamicsInput) -> [f64; 3] {
     ]
 }
 
-/// Unbalance couple amplitude `M_C = (I_p − I_d)·ω₂²·ε` (MODEL.md §5.2, paper Eq. 20).
+/// Unbalance couple amplitude `M_C = (I_p − I_d)·ω₂²·ε` (docs/model.md §5.2, paper Eq. 20).
 fn unbalance_couple(p: &PlateDynamicsInput) -> f64 {
     (p.polar_inertia_kg_m2 - p.diametral_inertia_kg_m2)
         * p.plate_speed_rad_s.powi(2)
         * p.dynamics.wobble_rad
 }
 
-/// Frequency `n_a·ω₂` of the axial excitation (MODEL.md §5.2).
+/// Frequency `n_a·ω₂` of the axial excitation (docs/model.md §5.2).
 fn axial_frequency(p: &PlateDynamicsInput) -> f64 {
     p.dynamics.axial_order * p.plate_speed_rad_s
 }
@@ -234,7 +236,7 @@ pub struct PlateDynamicsInput {
     pub rub_solver: RubSolver,
 }
 
-/// Response of one plate at one speed (MODEL.md §5.3).
+/// Response of one plate at one speed (docs/model.md §5.3).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlateDynamicsResult {
     /// Z_lin, linear rim approach summed over the forcings.
@@ -260,7 +262,7 @@ pub(crate) mod test_support {
     use nalgebra::Vector3;
     use std::f64::consts::PI;
 
-    /// The reference plate of MODEL.md §5.2/§8 (r_i 70 mm, r_o 100 mm, 2.5 mm steel) at
+    /// The reference plate of docs/model.md §5.2/§8 (r_i 70 mm, r_o 100 mm, 2.5 mm steel) at
     /// 400 rad/s with a moderate film: m ≈ 0.314 kg.
     pub(crate) fn plate() -> PlateDynamicsInput {
         let (r_i, r_o, t_p, rho) = (0.070, 0.100, 2.5e-3, 7850.0);

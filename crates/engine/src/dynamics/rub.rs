@@ -1,4 +1,4 @@
-//! Step 3 of MODEL.md §5.3: the rub-impact simulation of one plate with the linear fluid forces
+//! Step 3 of docs/model.md §5.3: the rub-impact simulation of one plate with the linear fluid forces
 //! and the contact law of paper Eqs 18–19 (see the parent module's docs for the choices made).
 
 use std::cell::Cell;
@@ -10,16 +10,16 @@ use super::{
 };
 use crate::numerics::ode::{dopri5, dopri5_until, Dopri5Options, Dopri5Report};
 
-/// Relative tolerance of the rub-impact simulation (MODEL.md §5.3 step 3).
+/// Relative tolerance of the rub-impact simulation (docs/model.md §5.3 step 3).
 const RTOL: f64 = 1e-6;
-/// Size of the start tilt kick in units of h₀/r_o (MODEL.md §5.3 step 3).
+/// Size of the start tilt kick in units of h₀/r_o (docs/model.md §5.3 step 3).
 const KICK: f64 = 0.01;
 /// Budget of integrator step attempts per simulation (runaway guard, see module docs).
 const MAX_ATTEMPTS: usize = 5_000_000;
-/// Tilt magnitude below which a contact force has no moment (MODEL.md §5.2).
+/// Tilt magnitude below which a contact force has no moment (docs/model.md §5.2).
 const TILT_EPS: f64 = 1e-12;
 
-/// Contact forces at one state (MODEL.md §5.2, paper Eqs 18–19).
+/// Contact forces at one state (docs/model.md §5.2, paper Eqs 18–19).
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct ContactForce {
     /// F_c,u ≥ 0, normal force of the upper steel plate.
@@ -78,7 +78,7 @@ impl Plate {
         }
     }
 
-    /// Rim approaches and their rates (MODEL.md §5.2, paper Eqs 18–19):
+    /// Rim approaches and their rates (docs/model.md §5.2, paper Eqs 18–19):
     /// `δ_u = z + r_o·√(α²+β²) − h_u0`, `δ_l = −z + r_o·√(α²+β²) − h_l0`,
     /// `δ̇_{u,l} = ±ż + r_o·(αα̇ + ββ̇)/√(α²+β²)`; below a tilt of 1e-12 rad the rim term of the
     /// rate is taken as 0 (its direction is undefined there). Returns (δ_u, δ_l, δ̇_u, δ̇_l, |tilt|).
@@ -100,7 +100,7 @@ impl Plate {
         )
     }
 
-    /// Contact law of MODEL.md §5.2: where δ > 0, `F_c = max(0, k_s·δ + c_s·δ̇)`, pushing the
+    /// Contact law of docs/model.md §5.2: where δ > 0, `F_c = max(0, k_s·δ + c_s·δ̇)`, pushing the
     /// plate away from that steel plate at the rim point of closest approach. A +z force F_n at
     /// (x, y) has generalised forces (F_n, F_n·y, −F_n·x). The upper point (maximum of w) is
     /// r_o(−β, α)/|tilt| with force −F_c,u, the lower point (minimum of w) r_o(β, −α)/|tilt| with
@@ -131,12 +131,12 @@ impl Plate {
         }
     }
 
-    /// Collision drag torque `T_c = f·(F_c,u + F_c,l)·r_o` (MODEL.md §5.2, paper Eq. 21).
+    /// Collision drag torque `T_c = f·(F_c,u + F_c,l)·r_o` (docs/model.md §5.2, paper Eq. 21).
     fn torque(&self, c: &ContactForce) -> f64 {
         self.friction * (c.upper + c.lower) * self.r_o
     }
 
-    /// Excitation `F_exc(t) = (F_a·sin(n_a ω₂ t), M_C·cos ω₂t, M_C·sin ω₂t)` (MODEL.md §5.2).
+    /// Excitation `F_exc(t) = (F_a·sin(n_a ω₂ t), M_C·cos ω₂t, M_C·sin ω₂t)` (docs/model.md §5.2).
     fn excitation(&self, t: f64) -> [f64; 3] {
         let (s, c) = self.phase(t);
         let axial = if self.f_a != 0.0 {
@@ -174,7 +174,7 @@ impl Plate {
     }
 
     /// State derivative of `M q̈ + (C+G) q̇ + K (q − q_eq) = F_exc(t) + F_con(q, q̇)`
-    /// (MODEL.md §5.2, §5.3 step 3), y = (z, α, β, ż, α̇, β̇).
+    /// (docs/model.md §5.2, §5.3 step 3), y = (z, α, β, ż, α̇, β̇).
     fn rhs(&self, t: f64, y: &[f64; 6]) -> [f64; 6] {
         let dq = [y[0] - self.z_eq, y[1], y[2]];
         let v = [y[3], y[4], y[5]];
@@ -280,7 +280,7 @@ impl Stats {
     }
 }
 
-/// Result of a rub-impact simulation (MODEL.md §5.3 step 3).
+/// Result of a rub-impact simulation (docs/model.md §5.3 step 3).
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Simulation {
     /// Integrals, peak and contact flag over the recorded interval (the last half).
@@ -294,7 +294,7 @@ pub(super) struct Simulation {
 }
 
 impl Simulation {
-    /// True when a contact force acted in the recorded interval (MODEL.md §5.3 step 3).
+    /// True when a contact force acted in the recorded interval (docs/model.md §5.3 step 3).
     pub(super) fn contact(&self) -> bool {
         self.stats.contact
     }
@@ -317,7 +317,7 @@ pub(super) fn stationary_rhs(p: &PlateDynamicsInput, t: f64, y: &[f64; 6]) -> [f
     Plate::new(p, 1.0).rhs(t, y)
 }
 
-/// Step 3 of MODEL.md §5.3: integrates the nonlinear equations for N_rev revolutions from the
+/// Step 3 of docs/model.md §5.3: integrates the nonlinear equations for N_rev revolutions from the
 /// linear steady state at t = 0 plus the tilt kick δα = 0.01·h₀/r_o, and averages T_c over the
 /// last half (module docs for the runaway guard and ω₂ = 0).
 ///

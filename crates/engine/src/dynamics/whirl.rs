@@ -1,4 +1,4 @@
-//! Step 3a of MODEL.md §5.3: the steady synchronous whirl, the fast path of the collision
+//! Step 3a of docs/model.md §5.3: the steady synchronous whirl, the fast path of the collision
 //! torque.
 //!
 //! When the only forcing is the rotating unbalance couple (F_a = 0) and K and C are isotropic
@@ -6,7 +6,7 @@
 //! with the plate. With the complex tilt φ = α + iβ = ψ·e^{iω₂t}, ψ = u + iv, and
 //! K_αα = K_ββ = k, K_αβ = −K_βα = κ, C_αα = C_ββ = c, C_αβ = −C_βα = χ, the tilt rows of K and
 //! C act as (Kq)_α + i(Kq)_β = (k − iκ)φ and (Cq̇)_α + i(Cq̇)_β = (c − iχ)φ̇, the gyroscopic
-//! terms as −i·I_p·ω₂·φ̇ and the couple as M_C·e^{iω₂t} (MODEL.md §5.2). In the turning frame:
+//! terms as −i·I_p·ω₂·φ̇ and the couple as M_C·e^{iω₂t} (docs/model.md §5.2). In the turning frame:
 //!
 //! ```text
 //! m z̈ + C_zz ż + K_zz (z − z_eq) = F_c,l − F_c,u
@@ -61,7 +61,7 @@ pub(super) struct SteadyWhirl {
 }
 
 impl SteadyWhirl {
-    /// Contact = (F_c,u + F_c,l > 0) (MODEL.md §5.3 step 3a).
+    /// Contact = (F_c,u + F_c,l > 0) (docs/model.md §5.3 step 3a).
     pub(super) fn contact(&self) -> bool {
         self.upper_force_n + self.lower_force_n > 0.0
     }
@@ -125,7 +125,7 @@ struct TurningFrame {
 }
 
 /// Equal direct tilt terms, opposite cross terms and no z–tilt coupling, each to 1e-9 of the
-/// matrix's largest entry (MODEL.md §5.3 step 3a).
+/// matrix's largest entry (docs/model.md §5.3 step 3a).
 fn is_isotropic(m: &Matrix3<f64>) -> bool {
     let tol = ISOTROPY_REL * m.amax();
     [
@@ -182,7 +182,7 @@ impl TurningFrame {
         })
     }
 
-    /// Rim approaches (δ_u, δ_l) at (z, |ψ|) (MODEL.md §5.2).
+    /// Rim approaches (δ_u, δ_l) at (z, |ψ|) (docs/model.md §5.2).
     fn approaches(&self, z: f64, tilt: f64) -> (f64, f64) {
         let rim = self.r_o * tilt;
         (z + rim - self.h_upper, -z + rim - self.h_lower)
@@ -379,7 +379,7 @@ impl TurningFrame {
         real_eigenvalues(a)
     }
 
-    /// Asymptotically stable: every eigenvalue has `Re λ < −1e-9·max|λ|` (MODEL.md §5.3
+    /// Asymptotically stable: every eigenvalue has `Re λ < −1e-9·max|λ|` (docs/model.md §5.3
     /// step 3a); a failed eigenvalue solve counts as not stable.
     fn is_stable(&self, x: [f64; 3]) -> bool {
         self.eigenvalues(x).is_some_and(|ev| {

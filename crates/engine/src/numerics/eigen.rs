@@ -1,5 +1,5 @@
 //! Eigenvalues of small dense real matrices (no allocation): the stability analysis of
-//! MODEL.md §5.3 step 2 and of the steady whirl of step 3a.
+//! docs/model.md §5.3 step 2 and of the steady whirl of step 3a.
 //!
 //! Reference: Parlett & Reinsch, "Balancing a matrix for calculation of eigenvalues and
 //! eigenvectors", Numer. Math. 13 (1969); EISPACK `balanc`/`elmhes`/`hqr`; Press et al.,

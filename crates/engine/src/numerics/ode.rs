@@ -1,4 +1,4 @@
-//! Adaptive explicit Runge–Kutta integrator: Dormand–Prince 5(4) (MODEL.md §5.3 step 3).
+//! Adaptive explicit Runge–Kutta integrator: Dormand–Prince 5(4) (docs/model.md §5.3 step 3).
 //!
 //! The classical DOPRI5 pair (Dormand & Prince 1980) with the error control and step-size
 //! controller of Hairer, Nørsett & Wanner, *Solving Ordinary Differential Equations I*, §II.4
@@ -209,7 +209,7 @@ where
 ///
 /// - `max_step(t, y)` is evaluated at the current accepted state before every attempt and caps
 ///   that step (return `f64::INFINITY` for no cap). It lets the caller resolve events it knows
-///   about, such as the contact of MODEL.md §5.3.
+///   about, such as the contact of docs/model.md §5.3.
 /// - `observer(t, y)` is called after every accepted step with the new state (not for the
 ///   initial state, which the caller already knows). Time-weighted means over steps can be
 ///   accumulated there.

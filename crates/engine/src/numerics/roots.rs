@@ -1,4 +1,4 @@
-//! Bracketed root finding on one variable (the rupture radius of MODEL.md §4).
+//! Bracketed root finding on one variable (the rupture radius of docs/model.md §4).
 //!
 //! Reference: R. P. Brent, *Algorithms for Minimization without Derivatives* (1973), ch. 4, in
 //! the form of Press et al., *Numerical Recipes*, 3rd ed., §9.3 (`zbrent`).

@@ -1,5 +1,5 @@
 //! Seeded random designs for the whole-model tests: valid engine designs spread over the
-//! ranges an engineer would use (MODEL.md §8 varied), drawn without any external crate so that
+//! ranges an engineer would use (docs/model.md §8 varied), drawn without any external crate so that
 //! a seed gives the same designs everywhere.
 
 #![allow(dead_code)] // each test binary uses a part of this module

@@ -12,8 +12,8 @@
 //!    the served front is the non-dominated subset of the feasible verified designs, and the
 //!    others are kept, marked.
 //!
-//! Strategy `sequential` runs stages 1–5 on the structure [N_g, h_g, w_g, δ_r] with a radial
-//! profile, then again on the profile [φ₁..φ₄] with the structure of the first knee fixed;
+//! Strategy `sequential` runs stages 1–5 on the structure [N_g, h_g, w_g, δ_r] with the base
+//! design's initial profile θ⁰ and zero offsets (radial unless the base has another), then again on the profile [φ₁..φ₄] with the structure of the first knee fixed;
 //! `joint` runs them once on all eight variables. Mode `direct` replaces 1–4 by NSGA-II on the
 //! true model. Finally the knee design is swept against `radial`, `spiral70` and five random
 //! feasible samples (paper Table 4, Figure 12).
@@ -55,18 +55,28 @@ use wetclutch_optim::{
 };
 
 /// How the variables are grouped (paper §4.3).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum Strategy {
+    /// Structure [N_g, h_g, w_g, δ_r] on a radial profile first, then the profile φ₁..φ₄.
+    #[default]
     Sequential,
+    /// All eight variables at once.
     Joint,
 }
 
 /// Where NSGA-II runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum Mode {
+    /// Latin hypercube → surrogate → NSGA-II on the surrogate → verification on the true model.
+    #[default]
     Surrogate,
+    /// NSGA-II on the true model (no samples, no surrogate).
     Direct,
 }
 
@@ -136,8 +146,8 @@ impl Default for OptimizationRequest {
             objectives: DEFAULT_OBJECTIVES.to_vec(),
             critical_rubbing_min_rpm: LimitRequest::Default,
             sustained_rubbing_min_rpm: LimitRequest::Default,
-            strategy: Strategy::Sequential,
-            mode: Mode::Surrogate,
+            strategy: Strategy::default(),
+            mode: Mode::default(),
             samples: 150,
             population: 100,
             generations: 200,
@@ -182,7 +192,10 @@ impl From<OptimError> for PipelineError {
 
 const RANDOM_BASELINES: usize = 5;
 
-/// Checks the request's own parameters (design validity is checked by the engine).
+/// The library's own invariants: what a run cannot proceed without (a surrogate needs ten
+/// samples, NSGA-II four individuals, bounds must be ordered, the base design must make a pack).
+/// User-facing ranges and budgets are the service's to decide (`wetclutch::schema`); they are
+/// stricter, so a request the service accepted never fails here.
 pub fn validate(request: &OptimizationRequest) -> Result<(), PipelineError> {
     let invalid = |field: &str, reason: String| PipelineError::Invalid {
         field: field.into(),

@@ -1,0 +1,235 @@
+//! The OpenAPI 3.1 document: generated from the handlers' annotations (utoipa), plus what they
+//! cannot state: the bearer scheme and its 401s, the 429/503/504 answers of the budgets, the
+//! links from a submission to the operations on its job (which drive stateful testing and
+//! generated clients), and the shape of one Server-Sent Event.
+
+use utoipa::openapi::link::LinkBuilder;
+use utoipa::openapi::{ObjectBuilder, RefOr, Type};
+use utoipa::OpenApi;
+
+use super::auth::is_protected;
+use super::error::PROBLEM_JSON;
+use super::limits::ENQUEUE_ROUTES;
+
+#[derive(OpenApi)]
+#[openapi(
+    info(
+        title = "wetclutch",
+        description = "Wet-clutch drag-torque prediction service: designs, speed sweeps as durable jobs, results as JSON, CSV and SVG. Errors are RFC 9457 problem documents.",
+        license(name = "MIT", identifier = "MIT"),
+    ),
+    tags(
+        (name = "health", description = "Liveness and readiness"),
+        (name = "designs", description = "Presets and stored designs"),
+        (name = "sweeps", description = "Speed sweeps and single-speed evaluation"),
+        (name = "jobs", description = "Durable jobs of every kind"),
+        (name = "optimizations", description = "Groove optimisation jobs (docs/model.md §7) and their stored artefacts"),
+    ),
+    components(schemas(super::error::Problem, crate::schema::FieldError))
+)]
+pub(super) struct ApiDoc;
+
+/// The OpenAPI document, as generated from the handlers.
+pub fn openapi() -> utoipa::openapi::OpenApi {
+    let mut doc = super::api_router().split_for_parts().1;
+    complete(&mut doc);
+    doc
+}
+
+/// Adds what the handlers' annotations do not state: the bearer scheme with its 401s, the
+/// 429/503/504 answers of the budgets, the job links and the event schema.
+pub(super) fn complete(doc: &mut utoipa::openapi::OpenApi) {
+    document_security(doc);
+    document_limits(doc);
+    document_links_and_events(doc);
+}
+
+/// The document as committed in `openapi/openapi.json` (pretty JSON, trailing newline).
+pub fn openapi_json() -> String {
+    let s = serde_json::to_string_pretty(&openapi()).unwrap_or_default();
+    let mut s = fix_link_keys(&s);
+    s.push('\n');
+    s
+}
+
+/// A problem+json response of the OpenAPI document, with optional response headers.
+fn problem_doc(description: &str, headers: &[(&str, &str)]) -> utoipa::openapi::Response {
+    use utoipa::openapi::{header::HeaderBuilder, ContentBuilder, Ref, ResponseBuilder, Type};
+    let mut b = ResponseBuilder::new().description(description).content(
+        PROBLEM_JSON,
+        ContentBuilder::new()
+            .schema(Some(Ref::from_schema_name("Problem")))
+            .build(),
+    );
+    for (name, what) in headers {
+        b = b.header(
+            *name,
+            HeaderBuilder::new()
+                .schema(utoipa::openapi::ObjectBuilder::new().schema_type(Type::String))
+                .description(Some(*what))
+                .build(),
+        );
+    }
+    b.build()
+}
+
+/// Every operation of the document with its path and method.
+fn operations_mut(
+    doc: &mut utoipa::openapi::OpenApi,
+) -> impl Iterator<Item = (&str, &'static str, &mut utoipa::openapi::path::Operation)> {
+    doc.paths.paths.iter_mut().flat_map(|(path, item)| {
+        [
+            ("get", item.get.as_mut()),
+            ("put", item.put.as_mut()),
+            ("post", item.post.as_mut()),
+            ("delete", item.delete.as_mut()),
+            ("patch", item.patch.as_mut()),
+        ]
+        .into_iter()
+        .filter_map(move |(m, op)| op.map(|op| (path.as_str(), m, op)))
+    })
+}
+
+/// Declares the bearer scheme, requires it on every `/v1` operation and documents its 401.
+/// The requirement is stated per operation, not globally, because health and docs are open.
+fn document_security(doc: &mut utoipa::openapi::OpenApi) {
+    use utoipa::openapi::security::{
+        HttpAuthScheme, HttpBuilder, SecurityRequirement, SecurityScheme,
+    };
+    doc.components
+        .get_or_insert_with(Default::default)
+        .add_security_scheme(
+            "bearer",
+            SecurityScheme::Http(
+                HttpBuilder::new()
+                    .scheme(HttpAuthScheme::Bearer)
+                    .description(Some(
+                        "One of the tokens given with --api-token or WETCLUTCH_API_TOKENS. Required on every /v1 route when tokens are configured.",
+                    ))
+                    .build(),
+            ),
+        );
+    for (path, _, op) in operations_mut(doc) {
+        if !is_protected(path) {
+            continue;
+        }
+        op.security = Some(vec![SecurityRequirement::new(
+            "bearer",
+            Vec::<String>::new(),
+        )]);
+        op.responses.responses.insert(
+            "401".into(),
+            problem_doc(
+                "Missing or wrong bearer token",
+                &[("WWW-Authenticate", "The Bearer challenge")],
+            )
+            .into(),
+        );
+    }
+}
+
+/// Documents 429 on the operations that queue jobs, and 503/504 on `/v1/evaluate`.
+fn document_limits(doc: &mut utoipa::openapi::OpenApi) {
+    for (path, method, op) in operations_mut(doc) {
+        if method == "post" && ENQUEUE_ROUTES.contains(&path) {
+            op.responses.responses.insert(
+                "429".into(),
+                problem_doc(
+                    "The job queue is full (--max-queued)",
+                    &[("Retry-After", "Seconds to wait before retrying")],
+                )
+                .into(),
+            );
+        }
+        if method == "post" && path == "/v1/evaluate" {
+            op.responses.responses.insert(
+                "503".into(),
+                problem_doc(
+                    "Every evaluation slot is in use",
+                    &[("Retry-After", "Seconds to wait before retrying")],
+                )
+                .into(),
+            );
+            op.responses.responses.insert(
+                "504".into(),
+                problem_doc("The evaluation exceeded --evaluate-timeout-s", &[]).into(),
+            );
+        }
+    }
+}
+
+/// Links from the 202 of a submission to the operations that take the new job's id.
+const JOB_LINKS: [(&str, &str); 4] = [
+    ("GetJob", "get_job"),
+    ("CancelJob", "cancel_job"),
+    ("JobEvents", "job_events"),
+    ("ListJobs", "list_jobs"),
+];
+const SWEEP_LINKS: [(&str, &str); 3] = [
+    ("GetSweep", "get_sweep"),
+    ("GetSweepCsv", "get_sweep_csv"),
+    ("GetSweepSvg", "get_sweep_svg"),
+];
+const OPTIMIZATION_LINKS: [(&str, &str); 2] = [
+    ("GetOptimization", "get_optimization"),
+    ("GetParetoCsv", "get_pareto_csv"),
+];
+
+fn document_links_and_events(doc: &mut utoipa::openapi::OpenApi) {
+    for (path, method, op) in operations_mut(doc) {
+        let specific: &[(&str, &str)] = match (method, path) {
+            ("post", "/v1/sweeps") => &SWEEP_LINKS,
+            ("post", "/v1/optimizations") => &OPTIMIZATION_LINKS,
+            ("get", "/v1/jobs/{id}/events") => {
+                describe_events(op);
+                continue;
+            }
+            _ => continue,
+        };
+        let Some(RefOr::T(accepted)) = op.responses.responses.get_mut("202") else {
+            continue;
+        };
+        for (name, operation) in JOB_LINKS.iter().chain(specific) {
+            let mut link = LinkBuilder::new().operation_id(*operation);
+            if *operation != "list_jobs" {
+                link = link.parameter("id", "$response.body#/id");
+            }
+            accepted
+                .links
+                .insert((*name).to_string(), RefOr::T(link.build()));
+        }
+    }
+}
+
+/// The 200 of the event stream describes one event (`event`, `id`, `data`), which is how
+/// OpenAPI tools validate `text/event-stream`.
+fn describe_events(op: &mut utoipa::openapi::path::Operation) {
+    let Some(RefOr::T(ok)) = op.responses.responses.get_mut("200") else {
+        return;
+    };
+    let Some(content) = ok.content.get_mut("text/event-stream") else {
+        return;
+    };
+    let text = |d: &str| {
+        ObjectBuilder::new()
+            .schema_type(Type::String)
+            .description(Some(d))
+            .build()
+    };
+    content.schema = Some(
+        ObjectBuilder::new()
+            .description(Some("One Server-Sent Event of the stream"))
+            .property("event", text("`state` (the state changed) or `progress`"))
+            .property("id", text("The job's updated_at when the event was sent"))
+            .property("data", text("The job (a JobView) as JSON text"))
+            .required("data")
+            .into(),
+    );
+}
+
+/// utoipa 5 serialises a Link's `operation_id` in snake case, which OpenAPI tools reject; this
+/// renames it to the specification's `operationId`. On the text, so the document keeps its field
+/// order: the key `operation_id` occurs nowhere else (operations use `operationId`).
+fn fix_link_keys(doc: &str) -> String {
+    doc.replace("\"operation_id\":", "\"operationId\":")
+}

@@ -1,0 +1,464 @@
+//! Optimisation requests (docs/model.md §7): the body of `POST /v1/optimizations`, the settings
+//! `wetclutch optimize` builds from its flags, and the stored, normalised request an
+//! optimisation job runs, with the one path from it to the pipeline's request
+//! ([`OptimizationJobRequest::prepare`]).
+//!
+//! Defaults come from the library types (`wetclutch_groove`, `wetclutch_engine`); the ranges
+//! users meet are checked by [`super::validate`]. The budget limits keep one job's cost
+//! bounded: a true-model evaluation of the reference design takes tens of milliseconds, a
+//! surrogate evaluation microseconds.
+
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+use wetclutch_engine::groove::GrooveLimits;
+use wetclutch_engine::{Design, InitialProfile};
+use wetclutch_groove::metrics::REPORT_GRID_STEP_RPM;
+use wetclutch_groove::{
+    GrooveBounds, IslandSettings, LimitRequest, Mode, Objective, ObjectiveSettings,
+    OptimizationRequest, PipelineError, Strategy, DEFAULT_OBJECTIVES,
+};
+
+use super::source::ResolvedDesign;
+use super::validate::check_grid_budget;
+use super::{engine_verdict, DesignSpec, FieldError, JobRequest, Preset};
+
+/// The job kind of an optimisation.
+pub const OPTIMIZATION_KIND: &str = "optimization";
+
+/// Most Latin-hypercube samples per stage (true-model evaluations).
+pub const MAX_SAMPLES: u32 = 1000;
+/// Largest NSGA-II population.
+pub const MAX_POPULATION: u32 = 500;
+/// Most NSGA-II generations.
+pub const MAX_GENERATIONS: u32 = 1000;
+/// Largest population × generations in surrogate mode (surrogate evaluations per stage).
+pub const MAX_SURROGATE_BUDGET: u64 = 200_000;
+/// Largest population × generations in direct mode (true-model evaluations per stage).
+pub const MAX_DIRECT_BUDGET: u64 = 20_000;
+/// Most islands of the island GA.
+pub const MAX_ISLANDS: u32 = 16;
+
+/// Bounds `[lower, upper]` of the groove variables (docs/model.md §7 defaults).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct BoundsSpec {
+    /// Groove count N_g (integer), default [12, 36].
+    pub groove_count: [f64; 2],
+    /// Groove depth h_g [mm], default [0.2, 0.8].
+    pub groove_depth_mm: [f64; 2],
+    /// Groove width w_g [mm], default [1.5, 4.0].
+    pub groove_width_mm: [f64; 2],
+    /// Dam ratio δ_r, default [0, 0.5].
+    pub dam_ratio: [f64; 2],
+    /// Offsets φ₁..φ₄ of the profile nodes [deg], default [−45, 45].
+    pub offset_deg: [f64; 2],
+}
+
+impl Default for BoundsSpec {
+    fn default() -> Self {
+        let b = GrooveBounds::default();
+        Self {
+            groove_count: b.groove_count,
+            groove_depth_mm: b.groove_depth_mm,
+            groove_width_mm: b.groove_width_mm,
+            dam_ratio: b.dam_ratio,
+            offset_deg: b.offset_deg,
+        }
+    }
+}
+
+/// The sustained-rubbing limit of a request (docs/model.md §7): a speed [rpm], `"base_design"` (the
+/// default: the base design's own sustained rubbing speed, with its own grooves, up to
+/// max_rpm), or `null` (off).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum SustainedLimitSpec {
+    #[default]
+    BaseDesign,
+    Off,
+    Rpm(f64),
+}
+
+/// The JSON word for [`SustainedLimitSpec::BaseDesign`].
+const BASE_DESIGN: &str = "base_design";
+
+impl Serialize for SustainedLimitSpec {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            SustainedLimitSpec::BaseDesign => s.serialize_str(BASE_DESIGN),
+            SustainedLimitSpec::Off => s.serialize_none(),
+            SustainedLimitSpec::Rpm(rpm) => s.serialize_f64(*rpm),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for SustainedLimitSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl serde::de::Visitor<'_> for Visitor {
+            type Value = SustainedLimitSpec;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                write!(f, "a speed in rpm, \"{BASE_DESIGN}\" or null")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Self::Value, E> {
+                Ok(SustainedLimitSpec::Rpm(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Self::Value, E> {
+                Ok(SustainedLimitSpec::Rpm(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Self::Value, E> {
+                Ok(SustainedLimitSpec::Rpm(v as f64))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Self::Value, E> {
+                if v == BASE_DESIGN {
+                    Ok(SustainedLimitSpec::BaseDesign)
+                } else {
+                    Err(E::invalid_value(serde::de::Unexpected::Str(v), &self))
+                }
+            }
+            fn visit_unit<E: serde::de::Error>(self) -> Result<Self::Value, E> {
+                Ok(SustainedLimitSpec::Off)
+            }
+            fn visit_none<E: serde::de::Error>(self) -> Result<Self::Value, E> {
+                Ok(SustainedLimitSpec::Off)
+            }
+        }
+        d.deserialize_any(Visitor)
+    }
+}
+
+impl utoipa::PartialSchema for SustainedLimitSpec {
+    fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
+        use utoipa::openapi::schema::{ObjectBuilder, OneOfBuilder, Type};
+        OneOfBuilder::new()
+            .item(
+                ObjectBuilder::new()
+                    .schema_type(Type::Number)
+                    .exclusive_minimum(Some(0.0)),
+            )
+            .item(
+                ObjectBuilder::new()
+                    .schema_type(Type::String)
+                    .enum_values(Some([BASE_DESIGN])),
+            )
+            .item(ObjectBuilder::new().schema_type(Type::Null))
+            .description(Some(
+                "The sustained rubbing speed of every front design must be at least this [rpm]; \
+                 `base_design` (the default) is the base design's own sustained rubbing speed with \
+                 its own grooves; null switches the constraint off. At most objectives.max_rpm.",
+            ))
+            .into()
+    }
+}
+
+impl ToSchema for SustainedLimitSpec {}
+
+impl From<SustainedLimitSpec> for LimitRequest {
+    fn from(s: SustainedLimitSpec) -> Self {
+        match s {
+            SustainedLimitSpec::BaseDesign => LimitRequest::Default,
+            SustainedLimitSpec::Off => LimitRequest::Off,
+            SustainedLimitSpec::Rpm(rpm) => LimitRequest::Rpm(rpm),
+        }
+    }
+}
+
+/// Limits of the groove constraints (docs/model.md §2) and of the rubbing threshold (§7).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct ConstraintsSpec {
+    /// Lower limit of the contact area coefficient ψ, default 0.60.
+    pub contact_area_min: f64,
+    /// Upper limit of ψ, default 0.90.
+    pub contact_area_max: f64,
+    /// Largest groove fraction γ of the circumference, default 0.9.
+    pub groove_fraction_max: f64,
+    /// Largest groove angle β to the radial direction [deg], default 80.
+    pub groove_angle_max_deg: f64,
+    /// The first-contact speed n_c of every front design must be at least this [rpm]; default
+    /// null (off): every grooved plate touches in a narrow band at its rupture fold, at the
+    /// drag peak, which the paper does not report. At most objectives.max_rpm.
+    #[schema(nullable, exclusive_minimum = 0)]
+    pub critical_rubbing_min_rpm: Option<f64>,
+    pub sustained_rubbing_min_rpm: SustainedLimitSpec,
+}
+
+impl Default for ConstraintsSpec {
+    fn default() -> Self {
+        let l = GrooveLimits::default();
+        Self {
+            contact_area_min: l.contact_area_min,
+            contact_area_max: l.contact_area_max,
+            groove_fraction_max: l.groove_fraction_max,
+            groove_angle_max_deg: l.groove_angle_max_rad.to_degrees(),
+            critical_rubbing_min_rpm: None,
+            sustained_rubbing_min_rpm: SustainedLimitSpec::BaseDesign,
+        }
+    }
+}
+
+/// The objectives and the speeds they are taken at (docs/model.md §7).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct ObjectivesSpec {
+    /// Two or three distinct objectives, default the paper's two: `peak_low_speed_torque`
+    /// (minimised), `torque_high` (minimised), `mean_power_loss` (minimised) and
+    /// `critical_rubbing_speed` (maximised; no contact up to max_rpm ranks above every speed).
+    #[schema(min_items = 2, max_items = 3)]
+    pub names: Vec<Objective>,
+    /// T_s is the viscous peak on 10…low_speed_max_rpm [rpm], default 2000.
+    pub low_speed_max_rpm: f64,
+    /// T_high is the total torque at max_rpm [rpm], default 5000; the contact bands and the
+    /// mean power loss are taken up to it.
+    pub max_rpm: f64,
+}
+
+impl Default for ObjectivesSpec {
+    fn default() -> Self {
+        let s = ObjectiveSettings::default();
+        Self {
+            names: DEFAULT_OBJECTIVES.to_vec(),
+            low_speed_max_rpm: s.low_speed_max_rpm,
+            max_rpm: s.max_rpm,
+        }
+    }
+}
+
+/// Island GA of the single-objective scalarisations.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct IslandsSpec {
+    /// Islands (1..=16), default 4; each holds population / islands designs (at least 4).
+    pub islands: u32,
+    /// Generations between migrations, default 5.
+    pub migration_interval: u32,
+    /// Fraction of an island that migrates, in [0, 1], default 0.1.
+    pub migration_rate: f64,
+}
+
+impl Default for IslandsSpec {
+    fn default() -> Self {
+        let s = IslandSettings::default();
+        Self {
+            islands: s.islands as u32,
+            migration_interval: s.migration_interval as u32,
+            migration_rate: s.migration_rate,
+        }
+    }
+}
+
+/// The optimisation settings apart from the base design, every default filled in.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OptimizationSettings {
+    pub bounds: BoundsSpec,
+    pub constraints: ConstraintsSpec,
+    pub objectives: ObjectivesSpec,
+    pub strategy: Strategy,
+    pub mode: Mode,
+    pub samples: u32,
+    pub population: u32,
+    pub generations: u32,
+    pub seed: u64,
+    pub islands: IslandsSpec,
+}
+
+impl Default for OptimizationSettings {
+    fn default() -> Self {
+        let r = OptimizationRequest::default();
+        Self {
+            bounds: BoundsSpec::default(),
+            constraints: ConstraintsSpec::default(),
+            objectives: ObjectivesSpec::default(),
+            strategy: Strategy::default(),
+            mode: Mode::default(),
+            samples: r.samples as u32,
+            population: r.population as u32,
+            generations: r.generations as u32,
+            seed: r.seed,
+            islands: IslandsSpec::default(),
+        }
+    }
+}
+
+/// The stored, normalised request of an optimisation job: the resolved base design, where it
+/// came from, and the settings with every default filled in.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OptimizationJobRequest {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub preset: Option<Preset>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub design_id: Option<String>,
+    pub design: DesignSpec,
+    pub settings: OptimizationSettings,
+}
+
+/// `POST /v1/optimizations`: a base design (inline, stored or preset; default: the reference
+/// design) whose grooves are optimised, and the pipeline settings. Every field is optional.
+///
+/// Budget limits (422 naming the field): samples 10…1000 (surrogate mode; ignored in direct
+/// mode), population 4…500, generations 1…1000, population × generations ≤ 200 000 in surrogate
+/// mode (surrogate evaluations) and ≤ 20 000 in direct mode (true-model evaluations), islands
+/// 1…16.
+#[derive(Debug, Clone, Default, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct OptimizationRequestBody {
+    /// The base design (geometry, oil, operation, dynamics, model options).
+    pub design: Option<DesignSpec>,
+    /// Id of a stored base design.
+    pub design_id: Option<String>,
+    /// A preset base design.
+    pub preset: Option<Preset>,
+    pub bounds: Option<BoundsSpec>,
+    pub constraints: Option<ConstraintsSpec>,
+    pub objectives: Option<ObjectivesSpec>,
+    /// Default `sequential`.
+    pub strategy: Option<Strategy>,
+    /// Default `surrogate`.
+    pub mode: Option<Mode>,
+    /// Latin-hypercube samples per stage, 10…1000 (default 150); true-model evaluations.
+    #[schema(minimum = 10, maximum = 1000)]
+    pub samples: Option<u32>,
+    /// NSGA-II population, 4…500 (default 100).
+    #[schema(minimum = 4, maximum = 500)]
+    pub population: Option<u32>,
+    /// NSGA-II generations, 1…1000 (default 200); population × generations ≤ 200 000
+    /// (surrogate mode) or ≤ 20 000 (direct mode).
+    #[schema(minimum = 1, maximum = 1000)]
+    pub generations: Option<u32>,
+    /// Seed of every random choice (default 1): the same request and seed give the same numbers.
+    pub seed: Option<u64>,
+    pub islands: Option<IslandsSpec>,
+}
+
+impl OptimizationRequestBody {
+    /// The settings with every default filled in.
+    pub fn settings(&self) -> OptimizationSettings {
+        let d = OptimizationSettings::default();
+        OptimizationSettings {
+            bounds: self.bounds.unwrap_or(d.bounds),
+            constraints: self.constraints.unwrap_or(d.constraints),
+            objectives: self.objectives.clone().unwrap_or(d.objectives),
+            strategy: self.strategy.unwrap_or(d.strategy),
+            mode: self.mode.unwrap_or(d.mode),
+            samples: self.samples.unwrap_or(d.samples),
+            population: self.population.unwrap_or(d.population),
+            generations: self.generations.unwrap_or(d.generations),
+            seed: self.seed.unwrap_or(d.seed),
+            islands: self.islands.unwrap_or(d.islands),
+        }
+    }
+
+    /// The stored request for this body on its resolved base design.
+    pub fn normalise(self, resolved: ResolvedDesign) -> OptimizationJobRequest {
+        OptimizationJobRequest {
+            settings: self.settings(),
+            preset: resolved.preset,
+            design_id: resolved.design_id,
+            design: resolved.design,
+        }
+    }
+}
+
+impl OptimizationSettings {
+    pub(crate) fn groove_bounds(&self) -> GrooveBounds {
+        let b = &self.bounds;
+        GrooveBounds {
+            groove_count: b.groove_count,
+            groove_depth_mm: b.groove_depth_mm,
+            groove_width_mm: b.groove_width_mm,
+            dam_ratio: b.dam_ratio,
+            offset_deg: b.offset_deg,
+        }
+    }
+
+    /// The pipeline request on `base` (an engine design already validated). The optimised
+    /// grooves keep the base design's initial profile θ⁰ (radial for a smooth base).
+    pub fn to_pipeline(&self, base: Design) -> Result<OptimizationRequest, Vec<FieldError>> {
+        let errors = self.validate();
+        if !errors.is_empty() {
+            return Err(errors);
+        }
+        let initial = base
+            .grooves
+            .as_ref()
+            .map_or(InitialProfile::Radial, |g| g.initial.clone());
+        let c = &self.constraints;
+        let request = OptimizationRequest {
+            base,
+            initial,
+            bounds: self.groove_bounds(),
+            limits: GrooveLimits {
+                contact_area_min: c.contact_area_min,
+                contact_area_max: c.contact_area_max,
+                groove_fraction_max: c.groove_fraction_max,
+                groove_angle_max_rad: c.groove_angle_max_deg.to_radians(),
+            },
+            settings: ObjectiveSettings {
+                low_speed_max_rpm: self.objectives.low_speed_max_rpm,
+                max_rpm: self.objectives.max_rpm,
+            },
+            objectives: self.objectives.names.clone(),
+            critical_rubbing_min_rpm: c
+                .critical_rubbing_min_rpm
+                .map_or(LimitRequest::Off, LimitRequest::Rpm),
+            sustained_rubbing_min_rpm: c.sustained_rubbing_min_rpm.into(),
+            strategy: self.strategy,
+            mode: self.mode,
+            samples: self.samples as usize,
+            population: self.population as usize,
+            generations: self.generations as usize,
+            islands: IslandSettings {
+                islands: self.islands.islands as usize,
+                migration_interval: self.islands.migration_interval as usize,
+                migration_rate: self.islands.migration_rate,
+            },
+            seed: self.seed,
+        };
+        wetclutch_groove::validate(&request).map_err(|e| vec![pipeline_field_error(&e)])?;
+        Ok(request)
+    }
+}
+
+impl JobRequest for OptimizationJobRequest {
+    const KIND: &'static str = OPTIMIZATION_KIND;
+    type Plan = OptimizationRequest;
+
+    fn design_id(&self) -> Option<&str> {
+        self.design_id.as_deref()
+    }
+
+    fn settings_errors(&self) -> Vec<FieldError> {
+        self.settings.validate()
+    }
+
+    /// The base design's and the settings' errors together, then the grid budget of one
+    /// true-model evaluation, then the engine's verdict on the base design, then the
+    /// pipeline's request (which builds the base design's pack).
+    fn prepare(&self) -> Result<OptimizationRequest, Vec<FieldError>> {
+        let base = self.design.engine_design().map_err(|mut errs| {
+            errs.extend(self.settings.validate());
+            errs
+        });
+        let base = base?;
+        let settings_errors = self.settings.validate();
+        if !settings_errors.is_empty() {
+            return Err(settings_errors);
+        }
+        // Every true-model evaluation sweeps the 100 rpm reporting grid up to max_rpm: the grid
+        // budget of a sweep applies to each.
+        let report_points =
+            (self.settings.objectives.max_rpm / REPORT_GRID_STEP_RPM).floor() as usize;
+        check_grid_budget(&self.design, report_points).map_err(|e| vec![e])?;
+        engine_verdict(&base).map_err(|e| vec![e])?;
+        self.settings.to_pipeline(base)
+    }
+}
+
+/// The field error of a pipeline verdict on a request (`Invalid` names its field).
+pub fn pipeline_field_error(e: &PipelineError) -> FieldError {
+    match e {
+        PipelineError::Invalid { field, reason } => FieldError::new(field.clone(), reason.clone()),
+        other => FieldError::new("request", other.to_string()),
+    }
+}

@@ -1,0 +1,112 @@
+//! The one validator of user ranges: the design, the speeds of a sweep, the settings of an
+//! optimisation and the grid budget of a job. Every offending field is named by its path in the
+//! request (`design.geometry.outer_radius_mm`, `population`), with a reason a user can act on,
+//! and every error of a request is reported at once.
+//!
+//! The library crates check only their own invariants (what they cannot run at all); the
+//! ranges users meet, and their messages, are decided here, once, for the API and the CLI.
+
+mod design;
+mod optimization;
+
+use super::{DesignSpec, FieldError};
+
+/// Collects field errors while walking a request.
+#[derive(Default)]
+pub(crate) struct Errors(pub(crate) Vec<FieldError>);
+
+impl Errors {
+    pub(crate) fn push(&mut self, field: impl Into<String>, message: impl Into<String>) {
+        self.0.push(FieldError::new(field, message));
+    }
+
+    /// A finite number within [min, max] (inclusive bounds; `open_min` makes the lower bound
+    /// strict). Returns whether the value passed.
+    pub(crate) fn number(
+        &mut self,
+        field: &str,
+        v: f64,
+        min: f64,
+        open_min: bool,
+        max: f64,
+    ) -> bool {
+        if !v.is_finite() {
+            self.push(field, "must be a finite number");
+            false
+        } else if open_min && v <= min {
+            self.push(field, format!("must be greater than {min}"));
+            false
+        } else if !open_min && v < min {
+            self.push(field, format!("must be at least {min}"));
+            false
+        } else if v > max {
+            self.push(field, format!("must be at most {max}"));
+            false
+        } else {
+            true
+        }
+    }
+
+    pub(crate) fn count(&mut self, field: &str, v: u32, min: u32, max: u32) -> bool {
+        if v < min || v > max {
+            self.push(field, format!("must be between {min} and {max}"));
+            false
+        } else {
+            true
+        }
+    }
+}
+
+/// Upper bounds that keep a single evaluation's cost and the formulas sane.
+pub mod limits {
+    /// Largest radial_nodes × strips × speed points of one sweep (or of each true-model
+    /// evaluation of an optimisation). The engine's work per speed point grows with the grid,
+    /// so this bounds a job's cost: the reference grid (201 × 36) may sweep up to ~13 800
+    /// speeds (the 10 000-point limit binds first), the finest grid (4001 × 720) ~34.
+    pub const MAX_GRID_WORK: u64 = 100_000_000;
+    pub const MAX_RADIUS_MM: f64 = 5000.0;
+    pub const MAX_CLEARANCE_MM: f64 = 10.0;
+    pub const FRICTION_PLATES: (u32, u32) = (1, 20);
+    pub const GROOVE_COUNT: (u32, u32) = (1, 200);
+    pub const RADIAL_NODES: (u32, u32) = (3, 4001);
+    pub const STRIPS: (u32, u32) = (4, 720);
+    pub const REVOLUTIONS: (u32, u32) = (1, 1000);
+    pub const MAX_PROFILE_NODES: usize = 1000;
+    pub const MAX_SPEED_RPM: f64 = 100_000.0;
+}
+
+/// The grid budget of a sweep of `points` speeds on `design`'s grid.
+pub fn check_grid_budget(design: &DesignSpec, points: usize) -> Result<(), FieldError> {
+    let work = u64::from(design.model.radial_nodes)
+        .saturating_mul(u64::from(design.model.strips))
+        .saturating_mul(points as u64);
+    if work > limits::MAX_GRID_WORK {
+        return Err(FieldError::new(
+            "design.model",
+            format!(
+                "radial_nodes × strips × speed points is {work}; the limit is {} (use fewer speeds or a coarser grid)",
+                limits::MAX_GRID_WORK
+            ),
+        ));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_budget_names_the_limit() {
+        let mut d = DesignSpec::default();
+        assert!(check_grid_budget(&d, 10_000).is_ok());
+        d.model.radial_nodes = 4001;
+        d.model.strips = 720;
+        // 4001 × 720 × 34 = 97 944 480 ≤ 10⁸ < 4001 × 720 × 35 = 100 825 200.
+        assert!(check_grid_budget(&d, 34).is_ok());
+        let e = check_grid_budget(&d, 35).unwrap_err();
+        assert_eq!(e.field, "design.model");
+        assert!(e.message.contains("100825200"), "{}", e.message);
+        assert!(e.message.contains("100000000"), "{}", e.message);
+    }
+}

@@ -1,0 +1,121 @@
+//! A database made by the migrations of the previous release opens and migrates under this
+//! one, keeping its rows: the file is built here by applying exactly the migrations that
+//! existed before the service restructure (everything but the newest file), with rows written
+//! in that schema, then opened with [`Store::open`].
+
+use std::path::Path;
+
+use wetclutch::jobs::maintenance::cleaner::{self, CleanerConfig};
+use wetclutch::store::jobs::JobState;
+use wetclutch::store::Store;
+
+/// The migrations of the previous release: every file but the restructure's own.
+const RESTRUCTURE_MIGRATION: &str = "20261215000300_retry_backoff_and_design_sources.sql";
+
+async fn old_database(dir: &Path) -> String {
+    let old = dir.join("old-migrations");
+    std::fs::create_dir(&old).expect("dir");
+    let mut copied = 0;
+    for entry in std::fs::read_dir("migrations/sqlite").expect("migrations") {
+        let path = entry.expect("entry").path();
+        let name = path
+            .file_name()
+            .expect("name")
+            .to_string_lossy()
+            .to_string();
+        if name != RESTRUCTURE_MIGRATION {
+            std::fs::copy(&path, old.join(&name)).expect("copy");
+            copied += 1;
+        }
+    }
+    assert_eq!(copied, 5, "the previous release had five migrations");
+    let url = format!("sqlite://{}?mode=rwc", dir.join("old.db").display());
+    let db = sqlx::sqlite::SqlitePoolOptions::new()
+        .max_connections(1)
+        .connect(&url)
+        .await
+        .expect("create");
+    sqlx::migrate::Migrator::new(old.as_path())
+        .await
+        .expect("old migrator")
+        .run(&db)
+        .await
+        .expect("old migrations");
+    // Rows as the previous release wrote them: a plain design, a finished optimisation long
+    // ago with a front design saved from it (linked only by its name then), and a sweep still
+    // queued when the old binary stopped.
+    for sql in [
+        "INSERT INTO designs (id, name, spec, created_at) VALUES ('d-plain', 'mine', '{}', '2026-12-01T00:00:00.000Z')",
+        "INSERT INTO jobs (id, kind, state, request, created_at, updated_at, finished_at) \
+         VALUES ('0193b4f5-0000-7000-8000-000000000001', 'optimization', 'succeeded', '{}', \
+                 '2000-01-01T00:00:00.000Z', '2000-01-01T00:00:00.000Z', '2000-01-01T00:00:00.000Z')",
+        "INSERT INTO designs (id, name, spec, created_at) VALUES ('d-front', \
+         'optimisation 0193b4f5-0000-7000-8000-000000000001 front design 3', '{}', '2026-12-02T00:00:00.000Z')",
+        "INSERT INTO jobs (id, kind, state, request, created_at, updated_at, progress_message) \
+         VALUES ('queued-sweep', 'sweep', 'queued', '{\"speeds_rpm\":[500]}', \
+                 '2026-12-03T00:00:00.000Z', '2026-12-03T00:00:00.000Z', 'queued')",
+    ] {
+        sqlx::query(sql).execute(&db).await.expect(sql);
+    }
+    db.close().await;
+    format!("sqlite://{}", dir.join("old.db").display())
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_database_of_the_previous_release_migrates_and_keeps_its_rows() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let url = old_database(dir.path()).await;
+    let store = Store::open(&url, 1)
+        .await
+        .expect("the new binary opens the old file");
+
+    let plain = store
+        .get_design("d-plain")
+        .await
+        .expect("read")
+        .expect("kept");
+    assert_eq!(plain.name.as_deref(), Some("mine"));
+    assert!(store.get_design("d-front").await.expect("read").is_some());
+
+    // The saved front design now names its optimisation by key, with its front index.
+    let db = crate::helpers::raw_db(&url).await;
+    let (job, index): (Option<String>, Option<i64>) = sqlx::query_as(
+        "SELECT source_job_id, source_front_index FROM designs WHERE id = 'd-front'",
+    )
+    .fetch_one(&db)
+    .await
+    .expect("front design");
+    assert_eq!(job.as_deref(), Some("0193b4f5-0000-7000-8000-000000000001"));
+    assert_eq!(index, Some(3));
+    let plain_source: Option<String> =
+        sqlx::query_scalar("SELECT source_job_id FROM designs WHERE id = 'd-plain'")
+            .fetch_one(&db)
+            .await
+            .expect("plain design");
+    assert_eq!(plain_source, None);
+
+    // Retention keeps the old optimisation because of that key, not because of a name.
+    let deleted = cleaner::run_once(&store, &CleanerConfig::retaining(30))
+        .await
+        .expect("clean");
+    assert_eq!(deleted, 0);
+    assert_eq!(
+        store
+            .get_job("0193b4f5-0000-7000-8000-000000000001")
+            .await
+            .expect("read")
+            .expect("kept")
+            .state,
+        JobState::Succeeded
+    );
+
+    // The job queued under the old binary is claimable at once (no backoff was set for it).
+    let claimed = store
+        .claim(&["sweep"], "w", 60_000)
+        .await
+        .expect("claim")
+        .expect("the old queued job");
+    assert_eq!(claimed.id, "queued-sweep");
+    assert_eq!(claimed.request, "{\"speeds_rpm\":[500]}");
+    store.close().await;
+}
