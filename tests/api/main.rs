@@ -8,7 +8,6 @@ mod hardening;
 mod helpers;
 mod http;
 mod jobs;
-mod load;
 mod migrations;
 mod openapi;
 mod optimizations;

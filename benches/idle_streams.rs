@@ -1,5 +1,5 @@
-//! What idle event streams cost the server: a measurement tool, not a check (ignored; run it
-//! by hand, with a release binary for numbers worth quoting).
+//! What idle event streams cost the server: a benchmark (run it with a release binary for
+//! numbers worth quoting).
 //!
 //! Starts `wetclutch serve --workers 0` (so the jobs stay queued and the streams idle), queues
 //! ten sweeps, opens `WETCLUTCH_STREAMS` (default 1000) streams on them, and reports the
@@ -8,7 +8,7 @@
 //!
 //! ```sh
 //! cargo build --release -p wetclutch
-//! WETCLUTCH_BIN=target/release/wetclutch cargo test --test idle_streams -- --ignored --nocapture
+//! WETCLUTCH_BIN=target/release/wetclutch cargo bench --bench idle_streams
 //! ```
 
 use std::io::{BufRead, BufReader};
@@ -59,8 +59,15 @@ async fn cpu_share(pid: u32, total: Duration) -> f64 {
     shares[2]
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-#[ignore = "measurement tool: run by hand with --ignored --nocapture"]
+fn main() {
+    tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .expect("runtime")
+        .block_on(idle_event_streams_cost());
+}
+
 async fn idle_event_streams_cost() {
     let bin = std::env::var("WETCLUTCH_BIN")
         .unwrap_or_else(|_| env!("CARGO_BIN_EXE_wetclutch").to_string());

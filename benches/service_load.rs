@@ -1,19 +1,26 @@
-//! A small, bounded load tool (ignored by default): sweeps per second with the default design,
-//! and the latency of `GET /v1/jobs/{id}` under 32 concurrent clients, against 127.0.0.1 only.
+//! A small, bounded load benchmark: sweeps per second with the default design, and the latency
+//! of `GET /v1/jobs/{id}` under 32 concurrent clients, against 127.0.0.1 only.
 //!
-//! `cargo test --test api load -- --ignored --nocapture`; set `WETCLUTCH_BENCH_URL` to target a
-//! server you started (e.g. a release build), `WETCLUTCH_BENCH_SECONDS` for the latency phase.
+//! `cargo bench --bench service_load`; set `WETCLUTCH_BENCH_URL` to target a server you started
+//! (e.g. `target/release/wetclutch serve`), `WETCLUTCH_BENCH_SECONDS` for the latency phase.
+//! Without it the bench starts its own server in this process, on a temporary database.
 
 use std::time::{Duration, Instant};
 
 use serde_json::{json, Value};
 
-use crate::helpers::spawn_app;
+use wetclutch::server::{Application, ServeConfig};
 
-#[tokio::test(flavor = "multi_thread")]
-#[ignore = "measurement, not a test; run explicitly"]
+fn main() {
+    tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .expect("runtime")
+        .block_on(load_sweeps_per_second_and_job_latency());
+}
+
 async fn load_sweeps_per_second_and_job_latency() {
-    let local;
+    let dir = tempfile::tempdir().expect("tempdir");
     let base = match std::env::var("WETCLUTCH_BENCH_URL") {
         Ok(url) => {
             assert!(
@@ -23,8 +30,13 @@ async fn load_sweeps_per_second_and_job_latency() {
             url
         }
         Err(_) => {
-            local = spawn_app().await;
-            local.base.clone()
+            let db = format!("sqlite://{}", dir.path().join("bench.db").display());
+            let app = Application::build(&ServeConfig::new(db, "127.0.0.1:0"))
+                .await
+                .expect("server");
+            let base = format!("http://{}", app.local_addr());
+            tokio::spawn(app.run_until(std::future::pending()));
+            base
         }
     };
     let seconds: u64 = std::env::var("WETCLUTCH_BENCH_SECONDS")
