@@ -380,18 +380,18 @@ async fn bad_requests_get_problem_documents_naming_the_field() {
         failures.join("\n")
     );
 
-    // Oversized body: 413 problem.
-    let big = format!("{{\"speeds_rpm\": [{}1]}}", "1,".repeat(600_000));
-    let resp = app
-        .client
-        .post(app.url("/v1/sweeps"))
-        .header("content-type", "application/json")
-        .body(big)
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(resp.status(), 413);
-    assert_eq!(resp.headers()["content-type"], "application/problem+json");
+    // Oversized body: 413 problem, decided from Content-Length before any of it is read. The
+    // request says `Expect: 100-continue` and then waits: a server that answered while the
+    // client was still writing would reset the connection and race the answer.
+    let (head, body) = oversized_sweep_answer(&app.base).await;
+    assert!(head.starts_with("HTTP/1.1 413"), "{head}");
+    assert!(
+        head.to_ascii_lowercase()
+            .contains("content-type: application/problem+json"),
+        "{head}"
+    );
+    let problem: Value = serde_json::from_str(&body).unwrap();
+    assert_eq!(problem["status"], 413, "{problem}");
 
     // Bad query parameters and unknown routes are problems too.
     for (path, status, field) in [
@@ -421,4 +421,28 @@ async fn bad_requests_get_problem_documents_naming_the_field() {
         .await;
     assert_eq!(app.wait_terminal(&id).await["state"], "succeeded");
     app.stop().await;
+}
+
+/// Sends the headers of a 1.2 MB sweep submission with `Expect: 100-continue` over a raw
+/// connection and returns the answer's head and body (the body is never sent).
+async fn oversized_sweep_answer(base: &str) -> (String, String) {
+    use tokio::io::{AsyncReadExt, AsyncWriteExt};
+    let addr = base.trim_start_matches("http://");
+    let mut stream = tokio::net::TcpStream::connect(addr).await.unwrap();
+    let request = format!(
+        "POST /v1/sweeps HTTP/1.1\r\nhost: {addr}\r\ncontent-type: application/json\r\n\
+         content-length: 1200000\r\nexpect: 100-continue\r\nconnection: close\r\n\r\n"
+    );
+    stream.write_all(request.as_bytes()).await.unwrap();
+    let mut answer = Vec::new();
+    tokio::time::timeout(
+        std::time::Duration::from_secs(10),
+        stream.read_to_end(&mut answer),
+    )
+    .await
+    .expect("the server answers an oversized body without waiting for it")
+    .unwrap();
+    let answer = String::from_utf8(answer).unwrap();
+    let (head, body) = answer.split_once("\r\n\r\n").unwrap_or((&answer, ""));
+    (head.to_string(), body.to_string())
 }
