@@ -1,6 +1,7 @@
 //! The HTTP API (axum 0.8): routes under `/v1`, RFC 9457 errors, OpenAPI 3.1 generated from
 //! the handlers (utoipa), served at `/openapi.json` with a Scalar docs page at `/docs`.
 
+pub mod artefacts;
 pub mod auth;
 mod blocking;
 pub mod design_source;

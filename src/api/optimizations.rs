@@ -6,9 +6,11 @@ use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 use serde::Serialize;
-use serde_json::{json, Value};
 use utoipa::ToSchema;
 
+use super::artefacts::{
+    self, ComparisonView, HistoryView, ParetoView, SamplesView, SensitivitiesView,
+};
 use super::blocking::run_blocking;
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::ApiJson;
@@ -154,11 +156,14 @@ pub async fn get_optimization(
     Path(id): Path<String>,
 ) -> ApiResult<Json<OptimizationView>> {
     let job_state = succeeded(&state, &id).await?;
-    let summary = state
+    let mut summary = state
         .store
         .get_optimization_summary(&id)
         .await?
         .ok_or_else(|| missing(&id))?;
+    for name in &mut summary.constraints {
+        *name = artefacts::constraint_name(name);
+    }
     let mut links = links(&id);
     links.save_knee = summary
         .knee
@@ -172,42 +177,25 @@ pub async fn get_optimization(
     }))
 }
 
-fn stage_list(id: &str, rows: Vec<StageRow>, key: &str) -> Value {
-    let stages: Vec<Value> = rows
-        .into_iter()
-        .map(|r| {
-            let mut v = json!({"stage": r.name, "variables": r.variables});
-            v[key] = r.value;
-            if key == "samples" {
-                v["screened_out"] = json!(r.screened_out);
-            }
-            if let Some(extra) = r.extra {
-                v["knee"] = json!(r.knee);
-                v["rejected"] = extra.rejected;
-                v["hypervolume_reference"] = extra.hypervolume_reference;
-                v["scalarised"] = extra.scalarised;
-            }
-            v
-        })
-        .collect();
-    json!({"id": id, "stages": stages})
-}
-
 /// The Latin-hypercube samples of every stage with their true-model metrics (empty in direct
 /// mode) and the number screened out by geometry.
 #[utoipa::path(get, path = "/v1/optimizations/{id}/samples", tag = "optimizations",
     params(("id" = String, Path, description = "Optimisation (job) id")),
     responses(
-        (status = 200, body = Object, description = "`{id, stages: [{stage, variables, samples: [{variables, metrics, error}], screened_out}]}`"),
+        (status = 200, body = SamplesView),
         (status = 404, body = Problem, content_type = "application/problem+json"),
         (status = 409, body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn get_samples(
     State(state): State<AppState>,
     Path(id): Path<String>,
-) -> ApiResult<Json<Value>> {
+) -> ApiResult<Json<SamplesView>> {
     let rows = stages(&state, &id, StageArtefact::Samples).await?;
-    Ok(Json(stage_list(&id, rows, "samples")))
+    let stages = rows
+        .into_iter()
+        .map(artefacts::samples)
+        .collect::<Result<_, _>>()?;
+    Ok(Json(SamplesView { id, stages }))
 }
 
 /// Sensitivity of each objective to each variable of every stage: standardised regression
@@ -215,16 +203,20 @@ pub async fn get_samples(
 #[utoipa::path(get, path = "/v1/optimizations/{id}/sensitivity", tag = "optimizations",
     params(("id" = String, Path, description = "Optimisation (job) id")),
     responses(
-        (status = 200, body = Object, description = "`{id, stages: [{stage, variables, sensitivity: {variables, objectives, src, spearman, linear_r2}}]}`"),
+        (status = 200, body = SensitivitiesView),
         (status = 404, body = Problem, content_type = "application/problem+json"),
         (status = 409, body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn get_sensitivity(
     State(state): State<AppState>,
     Path(id): Path<String>,
-) -> ApiResult<Json<Value>> {
+) -> ApiResult<Json<SensitivitiesView>> {
     let rows = stages(&state, &id, StageArtefact::Sensitivity).await?;
-    Ok(Json(stage_list(&id, rows, "sensitivity")))
+    let stages = rows
+        .into_iter()
+        .map(artefacts::sensitivity)
+        .collect::<Result<_, _>>()?;
+    Ok(Json(SensitivitiesView { id, stages }))
 }
 
 /// The verified Pareto front of every stage: variables, true metrics (objectives, constraints,
@@ -234,16 +226,20 @@ pub async fn get_sensitivity(
 #[utoipa::path(get, path = "/v1/optimizations/{id}/pareto", tag = "optimizations",
     params(("id" = String, Path, description = "Optimisation (job) id")),
     responses(
-        (status = 200, body = Object, description = "`{id, stages: [{stage, variables, pareto: [...], knee, hypervolume_reference, scalarised}]}`"),
+        (status = 200, body = ParetoView),
         (status = 404, body = Problem, content_type = "application/problem+json"),
         (status = 409, body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn get_pareto(
     State(state): State<AppState>,
     Path(id): Path<String>,
-) -> ApiResult<Json<Value>> {
+) -> ApiResult<Json<ParetoView>> {
     let rows = stages(&state, &id, StageArtefact::Pareto).await?;
-    Ok(Json(stage_list(&id, rows, "pareto")))
+    let stages = rows
+        .into_iter()
+        .map(artefacts::front)
+        .collect::<Result<_, _>>()?;
+    Ok(Json(ParetoView { id, stages }))
 }
 
 /// Per NSGA-II generation of every stage: evaluations, feasible designs, front size and
@@ -251,16 +247,20 @@ pub async fn get_pareto(
 #[utoipa::path(get, path = "/v1/optimizations/{id}/history", tag = "optimizations",
     params(("id" = String, Path, description = "Optimisation (job) id")),
     responses(
-        (status = 200, body = Object, description = "`{id, stages: [{stage, variables, history: [{generation, evaluations, feasible, front_size, hypervolume}]}]}`"),
+        (status = 200, body = HistoryView),
         (status = 404, body = Problem, content_type = "application/problem+json"),
         (status = 409, body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn get_history(
     State(state): State<AppState>,
     Path(id): Path<String>,
-) -> ApiResult<Json<Value>> {
+) -> ApiResult<Json<HistoryView>> {
     let rows = stages(&state, &id, StageArtefact::History).await?;
-    Ok(Json(stage_list(&id, rows, "history")))
+    let stages = rows
+        .into_iter()
+        .map(artefacts::history)
+        .collect::<Result<_, _>>()?;
+    Ok(Json(HistoryView { id, stages }))
 }
 
 /// The knee design's sweep against `radial`, `spiral70` and five random feasible samples
@@ -268,18 +268,17 @@ pub async fn get_history(
 #[utoipa::path(get, path = "/v1/optimizations/{id}/comparison", tag = "optimizations",
     params(("id" = String, Path, description = "Optimisation (job) id")),
     responses(
-        (status = 200, body = Object, description = "`{id, comparison: [{label, variables, metrics, curve: [{speed_rpm, torque_total_nm, torque_viscous_nm, torque_collision_nm}], optimum_change_pct}]}`, `optimum` first"),
+        (status = 200, body = ComparisonView),
         (status = 404, body = Problem, content_type = "application/problem+json"),
         (status = 409, body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn get_comparison(
     State(state): State<AppState>,
     Path(id): Path<String>,
-) -> ApiResult<Json<Value>> {
+) -> ApiResult<Json<ComparisonView>> {
     let text = run_artefact(&state, &id, RunArtefact::Comparison).await?;
-    let comparison: Value = serde_json::from_str(&text)
-        .map_err(|e| ApiError::Internal(format!("stored comparison: {e}")))?;
-    Ok(Json(json!({"id": id, "comparison": comparison})))
+    let comparison = artefacts::comparison(&text)?;
+    Ok(Json(ComparisonView { id, comparison }))
 }
 
 fn text_response(body: String, content_type: &'static str, filename: Option<String>) -> Response {
@@ -373,14 +372,16 @@ fn front_design(req: &OptimizationJobRequest, x: [f64; 8]) -> DesignSpec {
 }
 
 /// Saves design `k` of the final stage's front (the base design with that groove) as a stored
-/// design, which can then be swept with `POST /v1/sweeps {"design_id": …}`.
+/// design, which can then be swept with `POST /v1/sweeps {"design_id": …}`. Saving the same
+/// front design again answers 200 with the design stored the first time.
 #[utoipa::path(post, path = "/v1/optimizations/{id}/pareto/{k}/design", tag = "optimizations",
     params(
         ("id" = String, Path, description = "Optimisation (job) id"),
         ("k" = usize, Path, description = "Index in the final stage's front (0-based)"),
     ),
     responses(
-        (status = 201, body = DesignView, headers(("Location" = String, description = "/v1/designs/{id}"))),
+        (status = 201, body = DesignView, description = "Stored now", headers(("Location" = String, description = "/v1/designs/{id}"))),
+        (status = 200, body = DesignView, description = "Stored before: the same design", headers(("Location" = String, description = "/v1/designs/{id}"))),
         (status = 404, body = Problem, content_type = "application/problem+json", description = "No such optimisation, or k out of range"),
         (status = 409, body = Problem, content_type = "application/problem+json"),
     ))]
@@ -409,13 +410,18 @@ pub async fn save_front_design(
         .map_err(ApiError::Invalid)?;
     let name = format!("optimisation {id} front design {index}");
     let source = FrontDesignSource { job_id: &id, index };
-    let row = state
+    let saved = state
         .store
-        .insert_design_from(Some(&name), &design, Some(source))
+        .save_front_design(&name, &design, source)
         .await?;
     let mut headers = HeaderMap::new();
-    if let Ok(v) = HeaderValue::from_str(&format!("/v1/designs/{}", row.id)) {
+    if let Ok(v) = HeaderValue::from_str(&format!("/v1/designs/{}", saved.row.id)) {
         headers.insert(header::LOCATION, v);
     }
-    Ok((StatusCode::CREATED, headers, Json(row.into())))
+    let status = if saved.created {
+        StatusCode::CREATED
+    } else {
+        StatusCode::OK
+    };
+    Ok((status, headers, Json(saved.row.into())))
 }

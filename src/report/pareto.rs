@@ -16,6 +16,8 @@ use wetclutch_groove::{
     StageResult, VerificationSummary, VARIABLE_NAMES,
 };
 
+use wetclutch_optim::operators::BOUNDARY_CROWDING;
+
 use super::plots::{comparison_svg, pareto_svg, pareto_title};
 use super::ContactBandRecord;
 
@@ -113,7 +115,11 @@ fn csv_row(out: &mut String, stage: &str, index: usize, p: &ParetoDesign, k: usi
         m.map(|m| m.constraints.iter().map(|c| c.violation).sum()),
     );
     let _ = write!(out, ",{}", p.rank);
-    cell(out, Some(p.crowding));
+    if p.crowding < BOUNDARY_CROWDING {
+        cell(out, Some(p.crowding));
+    } else {
+        out.push_str(",inf");
+    }
     let _ = write!(out, ",{}", u8::from(p.design.feasible()));
     out.push('\n');
 }
@@ -177,10 +183,12 @@ pub struct StageSummary {
     pub final_hypervolume: Option<f64>,
 }
 
-/// The eight groove variables by name.
+/// The eight groove variables by name (docs/model.md §7 units).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct GrooveVariables {
-    pub groove_count: f64,
+    /// N_g, an integer variable (the optimisers carry it as a number and round it).
+    #[serde(deserialize_with = "whole_count")]
+    pub groove_count: u32,
     pub groove_depth_mm: f64,
     pub groove_width_mm: f64,
     pub dam_ratio: f64,
@@ -190,10 +198,23 @@ pub struct GrooveVariables {
     pub offset4_deg: f64,
 }
 
+/// Reads a groove count stored as an integer or, by summaries written before it was one, as a
+/// whole float.
+fn whole_count<'de, D: serde::Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
+    let n = f64::deserialize(d)?;
+    if n.fract() == 0.0 && (0.0..=f64::from(u32::MAX)).contains(&n) {
+        Ok(n as u32)
+    } else {
+        Err(serde::de::Error::custom(format!(
+            "groove count {n} is not a whole number"
+        )))
+    }
+}
+
 impl From<[f64; 8]> for GrooveVariables {
     fn from(x: [f64; 8]) -> Self {
         Self {
-            groove_count: x[0],
+            groove_count: x[0].round().max(0.0) as u32,
             groove_depth_mm: x[1],
             groove_width_mm: x[2],
             dam_ratio: x[3],

@@ -24,40 +24,84 @@ pub struct FrontDesignSource<'a> {
     pub index: usize,
 }
 
+/// A saved front design, and whether this call stored it.
+#[derive(Debug, Clone)]
+pub struct SavedFrontDesign {
+    pub row: DesignRow,
+    /// False when the same front design had been saved before: `row` is that design.
+    pub created: bool,
+}
+
 impl Store {
     pub async fn insert_design(
         &self,
         name: Option<&str>,
         design: &DesignSpec,
     ) -> StoreResult<DesignRow> {
-        self.insert_design_from(name, design, None).await
-    }
-
-    /// Stores a design, recording the optimisation front it came from, if any.
-    pub async fn insert_design_from(
-        &self,
-        name: Option<&str>,
-        design: &DesignSpec,
-        source: Option<FrontDesignSource<'_>>,
-    ) -> StoreResult<DesignRow> {
         let id = uuid::Uuid::now_v7().to_string();
         let spec = serde_json::to_string(design).map_err(|e| StoreError::Corrupt(e.to_string()))?;
         let row = self
             .observed(returning_at_most_one(
                 sqlx::query(&format!(
-                    "INSERT INTO designs (id, name, spec, created_at, source_job_id, source_front_index) \
-                     VALUES (?, ?, ?, {NOW}, ?, ?) RETURNING *"
+                    "INSERT INTO designs (id, name, spec, created_at) VALUES (?, ?, ?, {NOW}) \
+                     RETURNING *"
                 ))
                 .bind(&id)
                 .bind(name)
-                .bind(spec)
-                .bind(source.map(|s| s.job_id))
-                .bind(source.map(|s| s.index as i64)),
+                .bind(spec),
                 self.writer(),
             ))
             .await?
             .ok_or_else(|| StoreError::Corrupt("an insert returned no row".into()))?;
         Ok(DesignRow::from_row(&row)?)
+    }
+
+    /// Stores design `source.index` of an optimisation's final front, once: a second save of the
+    /// same front design (even a concurrent one; the unique index decides) returns the first.
+    pub async fn save_front_design(
+        &self,
+        name: &str,
+        design: &DesignSpec,
+        source: FrontDesignSource<'_>,
+    ) -> StoreResult<SavedFrontDesign> {
+        let id = uuid::Uuid::now_v7().to_string();
+        let spec = serde_json::to_string(design).map_err(|e| StoreError::Corrupt(e.to_string()))?;
+        let index = source.index as i64;
+        let inserted = self
+            .observed(returning_at_most_one(
+                sqlx::query(&format!(
+                    "INSERT INTO designs (id, name, spec, created_at, source_job_id, source_front_index) \
+                     VALUES (?, ?, ?, {NOW}, ?, ?) \
+                     ON CONFLICT (source_job_id, source_front_index) WHERE source_job_id IS NOT NULL \
+                     DO NOTHING RETURNING *"
+                ))
+                .bind(&id)
+                .bind(name)
+                .bind(spec)
+                .bind(source.job_id)
+                .bind(index),
+                self.writer(),
+            ))
+            .await?;
+        if let Some(row) = inserted {
+            return Ok(SavedFrontDesign {
+                row: DesignRow::from_row(&row)?,
+                created: true,
+            });
+        }
+        let row =
+            sqlx::query("SELECT * FROM designs WHERE source_job_id = ? AND source_front_index = ?")
+                .bind(source.job_id)
+                .bind(index)
+                .fetch_optional(self.writer())
+                .await?
+                .ok_or_else(|| {
+                    StoreError::Corrupt("a conflicting front design is not there".into())
+                })?;
+        Ok(SavedFrontDesign {
+            row: DesignRow::from_row(&row)?,
+            created: false,
+        })
     }
 
     pub async fn get_design(&self, id: &str) -> StoreResult<Option<DesignRow>> {

@@ -486,13 +486,13 @@ async fn retention_prunes_old_finished_jobs_but_keeps_saved_fronts_and_live_jobs
         .await
         .expect("recent");
     store
-        .insert_design_from(
-            Some("a saved front design"),
+        .save_front_design(
+            "a saved front design",
             &wetclutch::schema::DesignSpec::default(),
-            Some(FrontDesignSource {
+            FrontDesignSource {
                 job_id: &ids[1],
                 index: 0,
-            }),
+            },
         )
         .await
         .expect("design");

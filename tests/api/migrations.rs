@@ -1,7 +1,7 @@
 //! A database made by the migrations of the previous release opens and migrates under this
 //! one, keeping its rows: the file is built here by applying exactly the migrations that
-//! existed before the service restructure (everything but the newest file), with rows written
-//! in that schema, then opened with [`Store::open`].
+//! existed before the service restructure (all but the files added since), with rows written in
+//! that schema, then opened with [`Store::open`].
 
 use std::path::Path;
 
@@ -9,8 +9,11 @@ use wetclutch::jobs::maintenance::cleaner::{self, CleanerConfig};
 use wetclutch::store::jobs::JobState;
 use wetclutch::store::Store;
 
-/// The migrations of the previous release: every file but the restructure's own.
-const RESTRUCTURE_MIGRATION: &str = "20261215000300_retry_backoff_and_design_sources.sql";
+/// The migrations added since the previous release.
+const NEW_MIGRATIONS: [&str; 2] = [
+    "20261215000300_retry_backoff_and_design_sources.sql",
+    "20261215000310_one_design_per_front_source.sql",
+];
 
 async fn old_database(dir: &Path) -> String {
     let old = dir.join("old-migrations");
@@ -23,7 +26,7 @@ async fn old_database(dir: &Path) -> String {
             .expect("name")
             .to_string_lossy()
             .to_string();
-        if name != RESTRUCTURE_MIGRATION {
+        if !NEW_MIGRATIONS.contains(&name.as_str()) {
             std::fs::copy(&path, old.join(&name)).expect("copy");
             copied += 1;
         }
@@ -42,8 +45,8 @@ async fn old_database(dir: &Path) -> String {
         .await
         .expect("old migrations");
     // Rows as the previous release wrote them: a plain design, a finished optimisation long
-    // ago with a front design saved from it (linked only by its name then), and a sweep still
-    // queued when the old binary stopped.
+    // ago with a front design saved from it twice (linked only by its name then, and the old
+    // binary stored a second copy), and a sweep still queued when the old binary stopped.
     for sql in [
         "INSERT INTO designs (id, name, spec, created_at) VALUES ('d-plain', 'mine', '{}', '2026-12-01T00:00:00.000Z')",
         "INSERT INTO jobs (id, kind, state, request, created_at, updated_at, finished_at) \
@@ -51,6 +54,8 @@ async fn old_database(dir: &Path) -> String {
                  '2000-01-01T00:00:00.000Z', '2000-01-01T00:00:00.000Z', '2000-01-01T00:00:00.000Z')",
         "INSERT INTO designs (id, name, spec, created_at) VALUES ('d-front', \
          'optimisation 0193b4f5-0000-7000-8000-000000000001 front design 3', '{}', '2026-12-02T00:00:00.000Z')",
+        "INSERT INTO designs (id, name, spec, created_at) VALUES ('d-front-again', \
+         'optimisation 0193b4f5-0000-7000-8000-000000000001 front design 3', '{}', '2026-12-02T00:00:01.000Z')",
         "INSERT INTO jobs (id, kind, state, request, created_at, updated_at, progress_message) \
          VALUES ('queued-sweep', 'sweep', 'queued', '{\"speeds_rpm\":[500]}', \
                  '2026-12-03T00:00:00.000Z', '2026-12-03T00:00:00.000Z', 'queued')",
@@ -87,6 +92,14 @@ async fn a_database_of_the_previous_release_migrates_and_keeps_its_rows() {
     .expect("front design");
     assert_eq!(job.as_deref(), Some("0193b4f5-0000-7000-8000-000000000001"));
     assert_eq!(index, Some(3));
+    // The second copy is kept as an ordinary design: one stored design per front design.
+    let again: (Option<String>, Option<i64>) = sqlx::query_as(
+        "SELECT source_job_id, source_front_index FROM designs WHERE id = 'd-front-again'",
+    )
+    .fetch_one(&db)
+    .await
+    .expect("second copy kept");
+    assert_eq!(again, (None, None));
     let plain_source: Option<String> =
         sqlx::query_scalar("SELECT source_job_id FROM designs WHERE id = 'd-plain'")
             .fetch_one(&db)

@@ -172,12 +172,9 @@ async fn a_small_optimisation_completes_and_every_artefact_agrees() {
     assert_eq!(pstages[1]["knee"], knee_index as u64);
     let knee_entry = &final_front[knee_index];
     let names = wetclutch_groove::VARIABLE_NAMES;
-    for (k, name) in names.iter().enumerate() {
-        assert_eq!(
-            knee_entry["variables"][k], knee["variables"][name],
-            "{name}"
-        );
-    }
+    // One shape for the variables everywhere: an object keyed by name, an integer count.
+    assert_eq!(knee_entry["variables"], knee["variables"]);
+    assert!(knee["variables"]["groove_count"].is_u64(), "{knee}");
     assert_eq!(
         knee_entry["metrics"]["peak_low_speed_torque_nm"],
         knee["metrics"]["peak_low_speed_torque_nm"]
@@ -214,14 +211,29 @@ async fn a_small_optimisation_completes_and_every_artefact_agrees() {
         assert_eq!(row[1], i.to_string());
         let status = p["rejected"].as_str().unwrap_or("front");
         assert_eq!(row[2], status);
-        for k in 0..8 {
+        assert_eq!(p["variables"].as_object().unwrap().len(), 8);
+        for (k, name) in names.iter().enumerate() {
             assert_eq!(
                 num(row[3 + k]),
-                jnum(&p["variables"][k]),
-                "{stage} {i} var {k}"
+                jnum(&p["variables"][name]),
+                "{stage} {i} {name}"
             );
         }
+        assert!(p["variables"]["groove_count"].is_u64(), "{p}");
         let m = &p["metrics"];
+        // Constraints are named by the request field of their limit, in its unit: the
+        // groove angle in degrees, as the CSV's groove_angle_deg and the default 80° limit.
+        let angle = m["constraints"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["name"] == "groove_angle_max_deg")
+            .expect("the groove angle constraint");
+        assert_eq!(num(row[col("groove_angle_deg")]), jnum(&angle["value"]));
+        assert!(
+            (angle["limit"].as_f64().unwrap() - 80.0).abs() < 1e-9,
+            "{angle}"
+        );
         assert_eq!(
             num(row[col("peak_low_speed_torque_nm")]),
             jnum(&m["peak_low_speed_torque_nm"])
@@ -256,7 +268,10 @@ async fn a_small_optimisation_completes_and_every_artefact_agrees() {
         assert_eq!(row[col("rank")], p["rank"].to_string());
         // An infinite crowding distance is null in JSON and `inf` in CSV.
         match jnum(&p["crowding"]) {
-            Some(c) => assert_eq!(num(row[col("crowding")]), Some(c)),
+            Some(c) => {
+                assert!(c < 1e14, "a finite stand-in for infinity leaked: {c}");
+                assert_eq!(num(row[col("crowding")]), Some(c));
+            }
             None => assert_eq!(row[col("crowding")], "inf"),
         }
         if status == "front" {
@@ -269,12 +284,30 @@ async fn a_small_optimisation_completes_and_every_artefact_agrees() {
         }
     }
 
+    // The search's first front has its two ends, infinitely crowded, among the verified
+    // candidates of every stage.
+    for st in pstages {
+        let ends = ["pareto", "rejected"]
+            .iter()
+            .flat_map(|key| st[key].as_array().unwrap())
+            .filter(|p| p["crowding"].is_null())
+            .count();
+        assert!(ends >= 1, "no end of the front in stage {}", st["stage"]);
+    }
+    assert!(s["constraints"]
+        .as_array()
+        .unwrap()
+        .contains(&json!("groove_angle_max_deg")));
+
     // Samples, sensitivity, history.
     let samples = app
         .get_json(&format!("/v1/optimizations/{id}/samples"))
         .await;
     for st in samples["stages"].as_array().unwrap() {
         assert_eq!(st["samples"].as_array().unwrap().len(), 40);
+        for sample in st["samples"].as_array().unwrap() {
+            assert!(sample["variables"]["groove_count"].is_u64(), "{sample}");
+        }
         assert!(st["screened_out"].as_u64().is_some());
     }
     let sens = app
@@ -362,15 +395,34 @@ async fn a_small_optimisation_completes_and_every_artefact_agrees() {
     let design_id = design["id"].as_str().unwrap();
     assert_eq!(loc, format!("/v1/designs/{design_id}"));
     let grooves = &design["design"]["grooves"];
-    assert_eq!(
-        grooves["count"].as_f64(),
-        knee["variables"]["groove_count"].as_f64()
-    );
+    assert_eq!(grooves["count"], knee["variables"]["groove_count"]);
     assert_eq!(grooves["depth_mm"], knee["variables"]["groove_depth_mm"]);
     assert_eq!(
         grooves["profile"]["offsets_deg"][3],
         knee["variables"]["offset4_deg"]
     );
+    // Saving the same front design again answers with the design stored the first time.
+    let designs_before = app.get_json("/v1/designs?limit=100").await["items"]
+        .as_array()
+        .unwrap()
+        .len();
+    let again = app
+        .client
+        .post(app.url(&format!(
+            "/v1/optimizations/{id}/pareto/{knee_index}/design"
+        )))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(again.status(), 200);
+    assert_eq!(again.headers()["location"].to_str().unwrap(), loc);
+    let again: Value = again.json().await.unwrap();
+    assert_eq!(again["id"], design["id"]);
+    let designs_after = app.get_json("/v1/designs?limit=100").await["items"]
+        .as_array()
+        .unwrap()
+        .len();
+    assert_eq!(designs_after, designs_before);
     let sweep = app
         .submit_sweep(&json!({"design_id": design_id, "speeds_rpm": [500.0, 1000.0]}))
         .await;

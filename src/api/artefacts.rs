@@ -1,0 +1,504 @@
+//! The typed views of an optimisation's stored artefacts (docs/model.md §7): samples,
+//! sensitivities, fronts, histories and the comparison, one shape per concept.
+//!
+//! The store keeps serde's rendering of `wetclutch_groove`'s types, exactly as the run produced
+//! them. What a client reads differs from it in three ways, all decided here so that every route
+//! says the same thing: the eight variables are an object keyed by name with an integer
+//! `groove_count` (the library keeps a vector, which the optimisers work on); an infinite
+//! crowding distance (an end of the front, stored as optim's finite stand-in) is `null`; and a
+//! constraint is named by the request field that sets its limit, with its value and limit in
+//! that field's unit (the library works in radians; the request says `groove_angle_max_deg`).
+
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use utoipa::ToSchema;
+use wetclutch_groove::{
+    ChangePct, ComparisonEntry, Constraint, CurvePoint, DesignMetrics, EvaluatedGroove,
+    ParetoDesign, Rejection, ScalarisedOptimum, SensitivityReport,
+};
+use wetclutch_optim::operators::BOUNDARY_CROWDING;
+use wetclutch_optim::GenerationRecord;
+
+use super::error::ApiError;
+use crate::report::pareto::GrooveVariables;
+use crate::report::ContactBandRecord;
+use crate::store::optimizations::StageRow;
+
+/// The library's name of the groove-angle constraint, whose value and limit are radians.
+const GROOVE_ANGLE_CONSTRAINT: &str = "groove_angle_max";
+
+/// The name of a constraint as a client sees it: the `constraints` request field that sets its
+/// limit (`valid_model` has none and keeps its name).
+pub fn constraint_name(library_name: &str) -> String {
+    if library_name == GROOVE_ANGLE_CONSTRAINT {
+        "groove_angle_max_deg".to_string()
+    } else {
+        library_name.to_string()
+    }
+}
+
+/// One constraint of a design: value and limit in the unit of the request field `name`;
+/// `violation` is dimensionless (0 = met).
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct ConstraintView {
+    /// `contact_area_min`, `contact_area_max`, `groove_fraction_max`, `groove_angle_max_deg`,
+    /// `valid_model`, `critical_rubbing_min_rpm` or `sustained_rubbing_min_rpm`.
+    pub name: String,
+    /// Null for a rubbing speed when the design does not touch up to max_rpm.
+    pub value: Option<f64>,
+    pub limit: f64,
+    pub violation: f64,
+}
+
+impl From<&Constraint> for ConstraintView {
+    fn from(c: &Constraint) -> Self {
+        let degrees = c.name == GROOVE_ANGLE_CONSTRAINT;
+        let unit = |v: f64| if degrees { v.to_degrees() } else { v };
+        Self {
+            name: constraint_name(&c.name),
+            value: c.value.map(unit),
+            limit: unit(c.limit),
+            violation: c.violation,
+        }
+    }
+}
+
+/// The figures of a design's reporting sweep (docs/model.md §5.3 step 4, §6).
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct SweepFiguresView {
+    /// n_c, the first speed with contact up to max_rpm [rpm]; null if nothing touches.
+    pub critical_rubbing_rpm: Option<f64>,
+    pub contact_bands: Vec<ContactBandRecord>,
+    /// Mean power loss over the reporting grid [W].
+    pub mean_power_loss_w: f64,
+}
+
+/// The true-model figures of a design.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct DesignMetricsView {
+    /// T_s [N·m].
+    pub peak_low_speed_torque_nm: f64,
+    pub peak_low_speed_rpm: f64,
+    /// T_high, the total torque at max_rpm [N·m].
+    pub torque_high_nm: f64,
+    /// Start of the contact band open at max_rpm [rpm]; null if max_rpm does not rub.
+    pub sustained_rubbing_rpm: Option<f64>,
+    /// The reporting sweep's figures; null where it was not computed (designs off the front).
+    pub sweep: Option<SweepFiguresView>,
+    /// ψ.
+    pub contact_area_coefficient: f64,
+    /// The geometric constraints and model validity, then the active rubbing constraints.
+    pub constraints: Vec<ConstraintView>,
+    pub feasible: bool,
+}
+
+impl From<&DesignMetrics> for DesignMetricsView {
+    fn from(m: &DesignMetrics) -> Self {
+        Self {
+            peak_low_speed_torque_nm: m.peak_low_speed_torque_nm,
+            peak_low_speed_rpm: m.peak_low_speed_rpm,
+            torque_high_nm: m.torque_high_nm,
+            sustained_rubbing_rpm: m.sustained_rubbing_rpm,
+            sweep: m.sweep.as_ref().map(|s| SweepFiguresView {
+                critical_rubbing_rpm: s.critical_rubbing_rpm,
+                contact_bands: s
+                    .contact_bands
+                    .iter()
+                    .map(|b| ContactBandRecord {
+                        from_rpm: b.from_rpm,
+                        to_rpm: b.to_rpm,
+                    })
+                    .collect(),
+                mean_power_loss_w: s.mean_power_loss_w,
+            }),
+            contact_area_coefficient: m.contact_area_coefficient,
+            constraints: m.constraints.iter().map(ConstraintView::from).collect(),
+            feasible: m.feasible,
+        }
+    }
+}
+
+/// One design evaluated on the true model.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct EvaluatedDesignView {
+    pub variables: GrooveVariables,
+    /// Null when the model rejects the design; see `error`.
+    pub metrics: Option<DesignMetricsView>,
+    /// The run's objectives in their units, in the run's order (a rubbing speed without contact
+    /// up to max_rpm scored as max_rpm + 100 rpm); null with `metrics`.
+    pub objectives: Option<Vec<f64>>,
+    pub error: Option<String>,
+}
+
+impl From<&EvaluatedGroove> for EvaluatedDesignView {
+    fn from(d: &EvaluatedGroove) -> Self {
+        Self {
+            variables: d.variables.0.into(),
+            metrics: d.metrics.as_ref().map(DesignMetricsView::from),
+            objectives: d.objectives.clone(),
+            error: d.error.clone(),
+        }
+    }
+}
+
+/// A verified design of a stage: true metrics, and in surrogate mode the prediction.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct FrontDesignView {
+    pub variables: GrooveVariables,
+    pub metrics: Option<DesignMetricsView>,
+    pub objectives: Option<Vec<f64>>,
+    pub error: Option<String>,
+    /// The surrogate's objectives (null in direct mode).
+    pub surrogate_objectives: Option<Vec<f64>>,
+    /// (surrogate − true)/true per objective (null in direct mode).
+    pub relative_error: Option<Vec<f64>>,
+    /// The surrogate's rubbing speeds of the active rubbing constraints (null in direct mode).
+    pub surrogate_rubbing_rpm: Option<Vec<f64>>,
+    /// NSGA-II's rank of the design in the search.
+    pub rank: usize,
+    /// NSGA-II's crowding distance; null where it is infinite (an end of the front).
+    pub crowding: Option<f64>,
+    /// Null on the served front; why not otherwise.
+    pub rejected: Option<Rejection>,
+}
+
+impl From<&ParetoDesign> for FrontDesignView {
+    fn from(p: &ParetoDesign) -> Self {
+        let d = EvaluatedDesignView::from(&p.design);
+        Self {
+            variables: d.variables,
+            metrics: d.metrics,
+            objectives: d.objectives,
+            error: d.error,
+            surrogate_objectives: p.surrogate_objectives.clone(),
+            relative_error: p.relative_error.clone(),
+            surrogate_rubbing_rpm: p.surrogate_rubbing_rpm.clone(),
+            rank: p.rank,
+            crowding: (p.crowding < BOUNDARY_CROWDING).then_some(p.crowding),
+            rejected: p.rejected,
+        }
+    }
+}
+
+/// The single-objective optimum of one scalarisation (the island GA), verified on the true
+/// model.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct ScalarisedView {
+    /// Weights of the normalised objectives.
+    pub weights: Vec<f64>,
+    pub surrogate_objectives: Vec<f64>,
+    pub variables: GrooveVariables,
+    pub metrics: Option<DesignMetricsView>,
+    pub objectives: Option<Vec<f64>>,
+    pub error: Option<String>,
+}
+
+impl From<&ScalarisedOptimum> for ScalarisedView {
+    fn from(s: &ScalarisedOptimum) -> Self {
+        let d = EvaluatedDesignView::from(&s.design);
+        Self {
+            weights: s.weights.clone(),
+            surrogate_objectives: s.surrogate_objectives.clone(),
+            variables: d.variables,
+            metrics: d.metrics,
+            objectives: d.objectives,
+            error: d.error,
+        }
+    }
+}
+
+/// Sensitivities `[output][variable]`: standardised regression coefficients and Spearman rank
+/// correlations, for every objective and constrained rubbing speed.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct SensitivityView {
+    pub variables: Vec<String>,
+    /// The outputs (rows): the objectives, then the constrained rubbing speeds.
+    pub objectives: Vec<String>,
+    pub src: Vec<Vec<f64>>,
+    pub spearman: Vec<Vec<f64>>,
+    /// R² of the linear fit behind the SRCs, per output.
+    pub linear_r2: Vec<f64>,
+}
+
+impl From<&SensitivityReport> for SensitivityView {
+    fn from(s: &SensitivityReport) -> Self {
+        Self {
+            variables: s.variables.clone(),
+            objectives: s.objectives.clone(),
+            src: s.values.src.clone(),
+            spearman: s.values.spearman.clone(),
+            linear_r2: s.values.linear_r2.clone(),
+        }
+    }
+}
+
+/// One NSGA-II generation.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct GenerationView {
+    /// 1 for the initial population.
+    pub generation: usize,
+    /// Evaluations so far.
+    pub evaluations: usize,
+    /// Feasible members of the population.
+    pub feasible: usize,
+    /// Members of the first feasible front.
+    pub front_size: usize,
+    /// Hypervolume of the first feasible front (against the stage's reference point).
+    pub hypervolume: Option<f64>,
+}
+
+impl From<&GenerationRecord> for GenerationView {
+    fn from(g: &GenerationRecord) -> Self {
+        Self {
+            generation: g.generation,
+            evaluations: g.evaluations,
+            feasible: g.feasible,
+            front_size: g.front_size,
+            hypervolume: g.hypervolume,
+        }
+    }
+}
+
+/// The samples of one stage.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct StageSamples {
+    /// `structure`, `profile` or `joint`.
+    pub stage: String,
+    /// The variables this stage optimised.
+    pub variables: Vec<String>,
+    /// Latin-hypercube samples on the true model (empty in direct mode).
+    pub samples: Vec<EvaluatedDesignView>,
+    /// Sampled designs discarded by geometry before evaluation (grooves overlap).
+    pub screened_out: usize,
+}
+
+/// The sensitivities of one stage.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct StageSensitivity {
+    pub stage: String,
+    pub variables: Vec<String>,
+    /// Null in direct mode (no samples).
+    pub sensitivity: Option<SensitivityView>,
+}
+
+/// The verified front of one stage.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct StageFront {
+    pub stage: String,
+    pub variables: Vec<String>,
+    /// Feasible and non-dominated on the true model, sorted by the first objective.
+    pub pareto: Vec<FrontDesignView>,
+    /// Index of the knee in `pareto`; null when no verified design is feasible.
+    pub knee: Option<usize>,
+    /// The other verified candidates, each with why it is not on the front.
+    pub rejected: Vec<FrontDesignView>,
+    /// The hypervolume reference point, in minimised objectives.
+    pub hypervolume_reference: Vec<f64>,
+    pub scalarised: Vec<ScalarisedView>,
+}
+
+/// The NSGA-II history of one stage.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct StageHistory {
+    pub stage: String,
+    pub variables: Vec<String>,
+    pub history: Vec<GenerationView>,
+}
+
+/// `GET /v1/optimizations/{id}/samples`.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct SamplesView {
+    pub id: String,
+    pub stages: Vec<StageSamples>,
+}
+
+/// `GET /v1/optimizations/{id}/sensitivity`.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct SensitivitiesView {
+    pub id: String,
+    pub stages: Vec<StageSensitivity>,
+}
+
+/// `GET /v1/optimizations/{id}/pareto`.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct ParetoView {
+    pub id: String,
+    pub stages: Vec<StageFront>,
+}
+
+/// `GET /v1/optimizations/{id}/history`.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct HistoryView {
+    pub id: String,
+    pub stages: Vec<StageHistory>,
+}
+
+/// One speed point of a comparison curve.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, ToSchema)]
+pub struct CurvePointView {
+    pub speed_rpm: f64,
+    pub torque_total_nm: f64,
+    pub torque_viscous_nm: f64,
+    pub torque_collision_nm: f64,
+}
+
+impl From<&CurvePoint> for CurvePointView {
+    fn from(p: &CurvePoint) -> Self {
+        Self {
+            speed_rpm: p.speed_rpm,
+            torque_total_nm: p.torque_total_nm,
+            torque_viscous_nm: p.torque_viscous_nm,
+            torque_collision_nm: p.torque_collision_nm,
+        }
+    }
+}
+
+/// % change of the optimum against one entry, 100·(optimum − entry)/entry.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, ToSchema)]
+pub struct ChangePctView {
+    pub peak_low_speed_torque: f64,
+    pub torque_high: f64,
+    pub mean_power_loss: f64,
+    /// Null where either side does not touch up to max_rpm.
+    pub critical_rubbing_speed: Option<f64>,
+    /// Null where either side does not rub at max_rpm.
+    pub sustained_rubbing_speed: Option<f64>,
+}
+
+impl From<&ChangePct> for ChangePctView {
+    fn from(c: &ChangePct) -> Self {
+        Self {
+            peak_low_speed_torque: c.peak_low_speed_torque,
+            torque_high: c.torque_high,
+            mean_power_loss: c.mean_power_loss,
+            critical_rubbing_speed: c.critical_rubbing_speed,
+            sustained_rubbing_speed: c.sustained_rubbing_speed,
+        }
+    }
+}
+
+/// One curve of the comparison (paper Table 4, Figure 12).
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct ComparisonEntryView {
+    /// `optimum`, `radial`, `spiral70` or `random-1` … `random-5`.
+    pub label: String,
+    /// Null for the presets, which are not points of the search space.
+    pub variables: Option<GrooveVariables>,
+    pub metrics: DesignMetricsView,
+    pub curve: Vec<CurvePointView>,
+    pub optimum_change_pct: ChangePctView,
+}
+
+impl From<&ComparisonEntry> for ComparisonEntryView {
+    fn from(c: &ComparisonEntry) -> Self {
+        Self {
+            label: c.label.clone(),
+            variables: c.variables.map(|v| v.0.into()),
+            metrics: (&c.metrics).into(),
+            curve: c.curve.iter().map(CurvePointView::from).collect(),
+            optimum_change_pct: (&c.optimum_change_pct).into(),
+        }
+    }
+}
+
+/// `GET /v1/optimizations/{id}/comparison`: `optimum` first.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct ComparisonView {
+    pub id: String,
+    pub comparison: Vec<ComparisonEntryView>,
+}
+
+/// Reads a stored artefact back as the library type it was rendered from.
+fn stored<T: for<'de> Deserialize<'de>>(value: Value, what: &str) -> Result<T, ApiError> {
+    serde_json::from_value(value).map_err(|e| ApiError::Internal(format!("stored {what}: {e}")))
+}
+
+fn stage_variables(row: &StageRow) -> Result<Vec<String>, ApiError> {
+    stored(row.variables.clone(), "stage variables")
+}
+
+fn count(n: i64) -> usize {
+    usize::try_from(n).unwrap_or(0)
+}
+
+pub fn samples(row: StageRow) -> Result<StageSamples, ApiError> {
+    let samples: Vec<EvaluatedGroove> = stored(row.value.clone(), "samples")?;
+    Ok(StageSamples {
+        variables: stage_variables(&row)?,
+        stage: row.name,
+        samples: samples.iter().map(EvaluatedDesignView::from).collect(),
+        screened_out: count(row.screened_out),
+    })
+}
+
+pub fn sensitivity(row: StageRow) -> Result<StageSensitivity, ApiError> {
+    let sensitivity: Option<SensitivityReport> = stored(row.value.clone(), "sensitivity")?;
+    Ok(StageSensitivity {
+        variables: stage_variables(&row)?,
+        stage: row.name,
+        sensitivity: sensitivity.as_ref().map(SensitivityView::from),
+    })
+}
+
+pub fn front(row: StageRow) -> Result<StageFront, ApiError> {
+    let designs = |value: Value, what| -> Result<Vec<FrontDesignView>, ApiError> {
+        let designs: Vec<ParetoDesign> = stored(value, what)?;
+        Ok(designs.iter().map(FrontDesignView::from).collect())
+    };
+    let extra = row
+        .extra
+        .clone()
+        .ok_or_else(|| ApiError::Internal("a stored front without its extras".into()))?;
+    let scalarised: Vec<ScalarisedOptimum> = stored(extra.scalarised, "scalarised optima")?;
+    Ok(StageFront {
+        variables: stage_variables(&row)?,
+        pareto: designs(row.value, "front")?,
+        knee: row.knee.map(count),
+        rejected: designs(extra.rejected, "rejected candidates")?,
+        hypervolume_reference: stored(extra.hypervolume_reference, "hypervolume reference")?,
+        scalarised: scalarised.iter().map(ScalarisedView::from).collect(),
+        stage: row.name,
+    })
+}
+
+pub fn history(row: StageRow) -> Result<StageHistory, ApiError> {
+    let history: Vec<GenerationRecord> = stored(row.value.clone(), "history")?;
+    Ok(StageHistory {
+        variables: stage_variables(&row)?,
+        stage: row.name,
+        history: history.iter().map(GenerationView::from).collect(),
+    })
+}
+
+/// The stored comparison (a JSON text) as its view.
+pub fn comparison(text: &str) -> Result<Vec<ComparisonEntryView>, ApiError> {
+    let entries: Vec<ComparisonEntry> = serde_json::from_str(text)
+        .map_err(|e| ApiError::Internal(format!("stored comparison: {e}")))?;
+    Ok(entries.iter().map(ComparisonEntryView::from).collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_groove_angle_is_reported_in_the_degrees_of_its_request_field() {
+        let c = Constraint {
+            name: GROOVE_ANGLE_CONSTRAINT.into(),
+            value: Some(std::f64::consts::FRAC_PI_4),
+            limit: std::f64::consts::FRAC_PI_2,
+            violation: 0.0,
+        };
+        let v = ConstraintView::from(&c);
+        assert_eq!(v.name, "groove_angle_max_deg");
+        assert!((v.value.unwrap() - 45.0).abs() < 1e-12);
+        assert!((v.limit - 90.0).abs() < 1e-12);
+        let other = Constraint {
+            name: "groove_fraction_max".into(),
+            value: Some(0.5),
+            limit: 0.9,
+            violation: 0.0,
+        };
+        assert_eq!(ConstraintView::from(&other).limit, 0.9);
+    }
+}
