@@ -44,6 +44,8 @@ async fn spawn_app_in(
     db_url: String,
     configure: impl FnOnce(&mut ServeConfig),
 ) -> TestApp {
+    // `TEST_LOG=info cargo test --test api name` shows the server's logs of a failing test.
+    wetclutch::telemetry::init_test_logs();
     let mut cfg = ServeConfig::new(db_url.clone(), "127.0.0.1:0");
     cfg.workers = 2;
     cfg.lease_s = 5;
