@@ -17,7 +17,8 @@
 //! - [`operators`]: pymoo's SBX, polynomial mutation, crowding.
 //! - [`nondominated`]: non-dominated sorting into Pareto fronts.
 //! - `duplicates` (internal): pymoo's duplicate elimination with a sorted design set.
-//! - [`nsga2`](mod@nsga2): NSGA-II with pymoo 0.6 defaults.
+//! - [`nsga2`](mod@nsga2): NSGA-II with pymoo 0.6 defaults, in process or with each generation's
+//!   batch evaluated by the caller ([`nsga2_batched`], which may interrupt the run).
 //! - [`island`]: multi-island GA on weighted sums of normalised objectives.
 //! - [`indicators`]: exact 2-D and 3-D hypervolume and IGD.
 //! - `staircase` (internal): the sorted 2-D non-dominated set behind both 3-D algorithms.
@@ -49,11 +50,14 @@ pub use knee::knee_index;
 pub use lhs::{
     min_distance, optimal_latin_hypercube, random_latin_hypercube, LatinHypercube, LhsConfig,
 };
-pub use nsga2::{nsga2, Control, GenerationRecord, Individual, Nsga2Config, Nsga2Result};
+pub use nsga2::{
+    nsga2, nsga2_batched, BatchedError, Control, GenerationRecord, Individual, Nsga2Config,
+    Nsga2Result,
+};
 pub use operators::{PolynomialMutation, Sbx};
 pub use problem::{
-    dominates, evaluate_batch, validate_problem, EvaluatedDesign, Evaluation, EvaluationError,
-    Problem, Variable,
+    dominates, evaluate_batch, evaluate_each, validate_problem, BatchEvaluator, EvaluatedDesign,
+    Evaluation, EvaluationError, Outcome, Problem, Variable,
 };
 pub use rng::Rng;
 pub use sensitivity::{sensitivity, spearman, Sensitivity};

@@ -8,13 +8,17 @@
 //! generation 1, so `generations = 250` means 250 × `population` evaluations at most.
 
 use serde::{Deserialize, Serialize};
+use std::convert::Infallible;
 
 use crate::duplicates::DesignSet;
 use crate::error::{invalid, OptimError};
 use crate::indicators::hypervolume_of;
 use crate::nondominated::{non_dominated_fronts, total_order_key};
 use crate::operators::{crowding_distance, PolynomialMutation, Sbx};
-use crate::problem::{evaluate_prepared, validate_problem, EvaluatedDesign, Problem, Variable};
+use crate::problem::{
+    check_outcomes, evaluate_each, validate_problem, BatchEvaluator, EvaluatedDesign, Problem,
+    Variable,
+};
 use crate::rng::Rng;
 
 /// pymoo's `Mating(n_max_iterations=100)`: how many rounds of mating are tried to fill the
@@ -163,6 +167,23 @@ fn validate_config(config: &Nsga2Config, n_obj: usize) -> Result<(), OptimError>
     Ok(())
 }
 
+/// Why [`nsga2_batched`] stopped without a result.
+#[derive(Clone, Debug, PartialEq)]
+pub enum BatchedError<I> {
+    /// The optimiser's own error: an invalid configuration or problem, a failed evaluation,
+    /// cancellation by the observer.
+    Optim(OptimError),
+    /// The batch evaluator interrupted the run: it could not answer a batch (for example
+    /// because the batch is being evaluated elsewhere and the run will be resumed later).
+    Interrupted(I),
+}
+
+impl<I> From<OptimError> for BatchedError<I> {
+    fn from(e: OptimError) -> Self {
+        BatchedError::Optim(e)
+    }
+}
+
 /// Runs NSGA-II on `problem`. After every generation (the initial population included) the
 /// observer receives the [`GenerationRecord`]; returning [`Control::Cancel`] stops the run
 /// with [`OptimError::Cancelled`]. Random numbers are drawn serially from one [`Rng`] seeded
@@ -177,10 +198,42 @@ pub fn nsga2<P: Problem + ?Sized>(
     config: &Nsga2Config,
     observer: &mut dyn FnMut(&GenerationRecord) -> Control,
 ) -> Result<Nsga2Result, OptimError> {
+    let mut in_process =
+        |designs: &[Vec<f64>]| Ok::<_, Infallible>(evaluate_each(problem, designs));
+    nsga2_batched(problem, config, &mut in_process, observer).map_err(|e| match e {
+        BatchedError::Optim(e) => e,
+        BatchedError::Interrupted(never) => match never {},
+    })
+}
+
+/// [`nsga2`] with the evaluations of each generation asked of `evaluate`, one batch per
+/// generation (the initial population first): the designs, integer variables rounded and
+/// inside the bounds, and one [`Outcome`] back for each, in their order. `problem` supplies
+/// the variables, objectives and constraints; its `evaluate` is not called.
+///
+/// The evaluator may interrupt the run by returning `Err`; the run then stops with
+/// [`BatchedError::Interrupted`]. Because the run is a deterministic function of the seed and
+/// of the batch answers, a run that is started again with an evaluator that replays the same
+/// answers reaches the interrupted batch in the same state, asks for the same designs, and
+/// then continues exactly as an uninterrupted run would.
+pub fn nsga2_batched<P: Problem + ?Sized, I>(
+    problem: &P,
+    config: &Nsga2Config,
+    evaluate: &mut BatchEvaluator<'_, I>,
+    observer: &mut dyn FnMut(&GenerationRecord) -> Control,
+) -> Result<Nsga2Result, BatchedError<I>> {
     validate_problem(problem)?;
     validate_config(config, problem.n_objectives())?;
     let vars = problem.variables();
     let mut rng = Rng::new(config.seed);
+    let mut evaluate_checked =
+        |designs: Vec<Vec<f64>>| -> Result<Vec<Individual>, BatchedError<I>> {
+            let outcomes = evaluate(&designs).map_err(BatchedError::Interrupted)?;
+            Ok(check_outcomes(problem, designs, outcomes)?
+                .into_iter()
+                .map(Individual::from_design)
+                .collect())
+        };
 
     let initial = random_unique_designs(
         &mut rng,
@@ -188,12 +241,8 @@ pub fn nsga2<P: Problem + ?Sized>(
         config.population,
         config.eliminate_duplicates,
     );
-    let evaluated = evaluate_prepared(problem, initial)?;
-    let mut evaluations = evaluated.len();
-    let members = evaluated
-        .into_iter()
-        .map(Individual::from_design)
-        .collect::<Vec<_>>();
+    let members = evaluate_checked(initial)?;
+    let mut evaluations = members.len();
     let n = members.len();
     let mut population = survive(members, n, &mut rng);
     let mut history = Vec::with_capacity(config.generations);
@@ -206,16 +255,16 @@ pub fn nsga2<P: Problem + ?Sized>(
                 // distinct designs than needed, and further generations cannot change it.
                 break;
             }
-            let evaluated = evaluate_prepared(problem, offspring)?;
+            let evaluated = evaluate_checked(offspring)?;
             evaluations += evaluated.len();
-            population.extend(evaluated.into_iter().map(Individual::from_design));
+            population.extend(evaluated);
             population = survive(population, config.population, &mut rng);
         }
         let record = record(generation, evaluations, &population, config)?;
         let control = observer(&record);
         history.push(record);
         if control == Control::Cancel {
-            return Err(OptimError::Cancelled { generation });
+            return Err(OptimError::Cancelled { generation }.into());
         }
     }
     Ok(Nsga2Result {

@@ -270,19 +270,52 @@ pub(crate) fn evaluate_prepared<P: Problem + ?Sized>(
     problem: &P,
     designs: Vec<Vec<f64>>,
 ) -> Result<Vec<EvaluatedDesign>, OptimError> {
+    let outcomes = evaluate_each(problem, &designs);
+    check_outcomes(problem, designs, outcomes)
+}
+
+/// One design's evaluation as a batch evaluator hands it back: the problem's answer or its
+/// failure (which aborts the optimisation with [`OptimError::Evaluation`]).
+pub type Outcome = Result<Evaluation, EvaluationError>;
+
+/// An evaluator of whole batches: the designs of one batch in, one [`Outcome`] per design out
+/// in their order, or `Err(I)` to interrupt the optimiser (see [`crate::nsga2_batched`]).
+pub type BatchEvaluator<'a, I> = dyn FnMut(&[Vec<f64>]) -> Result<Vec<Outcome>, I> + 'a;
+
+/// `problem.evaluate` of every design in parallel (rayon), in the order of `designs` whatever
+/// the number of threads: the in-process batch evaluator of the optimisers.
+pub fn evaluate_each<P: Problem + ?Sized>(problem: &P, designs: &[Vec<f64>]) -> Vec<Outcome> {
+    designs.par_iter().map(|x| problem.evaluate(x)).collect()
+}
+
+/// Pairs each design with its outcome and checks it against the problem's declared shape; the
+/// error of the first failing design in batch order is returned, so that even failures are
+/// reproducible.
+pub(crate) fn check_outcomes<P: Problem + ?Sized>(
+    problem: &P,
+    designs: Vec<Vec<f64>>,
+    outcomes: Vec<Outcome>,
+) -> Result<Vec<EvaluatedDesign>, OptimError> {
+    if outcomes.len() != designs.len() {
+        return Err(OptimError::InvalidData(format!(
+            "the batch evaluator returned {} evaluations for {} designs",
+            outcomes.len(),
+            designs.len()
+        )));
+    }
     let (n_obj, n_con) = (problem.n_objectives(), problem.n_constraints());
-    let results: Vec<Result<EvaluatedDesign, OptimError>> = designs
-        .into_par_iter()
+    designs
+        .into_iter()
+        .zip(outcomes)
         .enumerate()
-        .map(|(index, x)| match problem.evaluate(&x) {
+        .map(|(index, (x, outcome))| match outcome {
             Ok(eval) => check(eval, x, n_obj, n_con, index),
             Err(e) => Err(OptimError::Evaluation {
                 index,
                 message: e.0,
             }),
         })
-        .collect();
-    results.into_iter().collect()
+        .collect()
 }
 
 /// Pareto dominance for minimisation: `a` dominates `b` if it is no worse in every objective

@@ -9,7 +9,7 @@
 use super::*;
 use crate::duplicates::DesignSet;
 use crate::operators::BOUNDARY_CROWDING;
-use crate::problem::{dominates, Evaluation, EvaluationError};
+use crate::problem::{dominates, evaluate_prepared, Evaluation, EvaluationError};
 use crate::testproblems::{Dtlz2, Srn, Zdt, ZdtKind};
 
 fn reference_is_duplicate(a: &[f64], b: &[f64]) -> bool {
