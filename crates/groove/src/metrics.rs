@@ -136,7 +136,8 @@ pub struct Band {
 }
 
 /// How much of a design's figures to compute (module docs).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Detail {
     /// T_s, T_high, the sustained rubbing speed, ψ and the constraints.
     Search,

@@ -113,16 +113,6 @@ impl Formulation {
         };
         metrics::evaluate_metrics(design, &self.settings, &self.limits, &self.rubbing, detail)
     }
-
-    /// The objective values and rubbing speeds of a design for the search on the true model.
-    pub fn search_figures(&self, design: &Design) -> Result<(Vec<f64>, RubbingSpeeds), SweepError> {
-        let m = self.metrics(design, Detail::Search)?;
-        let rubbing = RubbingSpeeds {
-            critical_rpm: m.critical_rubbing_rpm(),
-            sustained_rpm: m.sustained_rubbing_rpm,
-        };
-        Ok((self.values(&m), rubbing))
-    }
 }
 
 /// Which variables a run optimises (paper §4.3's two groups, or all eight).
@@ -197,6 +187,30 @@ impl GrooveProblem {
         d.grooves = Some(self.stage.full(x).grooves(&self.initial));
         d
     }
+
+    /// What the optimiser sees of `design` with its search-level figures: the minimised
+    /// objectives and every violation; `None` (the formulas break) gives
+    /// [`INVALID_OBJECTIVE`]s and the `valid_model` violation. One function for the
+    /// in-process [`Problem::evaluate`] and for figures that come back in a batch result.
+    pub fn evaluation(&self, design: &Design, metrics: Option<&DesignMetrics>) -> Evaluation {
+        let f = &self.formulation;
+        match metrics {
+            Some(m) => {
+                let rubbing = RubbingSpeeds {
+                    critical_rpm: m.critical_rubbing_rpm(),
+                    sustained_rpm: m.sustained_rubbing_rpm,
+                };
+                Evaluation::new(
+                    f.minimised(&f.values(m)),
+                    f.violations(design, true, rubbing),
+                )
+            }
+            None => Evaluation::new(
+                vec![INVALID_OBJECTIVE; f.objectives.len()],
+                f.violations(design, false, RubbingSpeeds::default()),
+            ),
+        }
+    }
 }
 
 impl Problem for GrooveProblem {
@@ -214,16 +228,8 @@ impl Problem for GrooveProblem {
 
     fn evaluate(&self, x: &[f64]) -> Result<Evaluation, EvaluationError> {
         let design = self.design(x);
-        let f = &self.formulation;
-        Ok(match f.search_figures(&design) {
-            Ok((values, rubbing)) => {
-                Evaluation::new(f.minimised(&values), f.violations(&design, true, rubbing))
-            }
-            Err(_) => Evaluation::new(
-                vec![INVALID_OBJECTIVE; f.objectives.len()],
-                f.violations(&design, false, RubbingSpeeds::default()),
-            ),
-        })
+        let metrics = self.formulation.metrics(&design, Detail::Search).ok();
+        Ok(self.evaluation(&design, metrics.as_ref()))
     }
 }
 

@@ -2,14 +2,11 @@
 //! figures against `radial`, `spiral70` and five random feasible samples, with the % change of
 //! T_s, T_high, the mean power loss and the two rubbing speeds.
 
-use rayon::prelude::*;
-use std::sync::atomic::Ordering;
-use wetclutch_engine::{Grooves, Pack, SweepError};
 use wetclutch_optim::Rng;
 
 use super::{
-    stage_salt, ChangePct, ComparisonEntry, CurvePoint, EvaluatedGroove, ParetoDesign,
-    PipelineError, Run, StageResult, RANDOM_BASELINES,
+    stage_salt, BatchStep, ChangePct, ComparisonEntry, CurvePoint, EvaluatedGroove, GrooveSource,
+    Halt, ModelFailure, ParetoDesign, PipelineError, Run, StageResult, RANDOM_BASELINES,
 };
 use crate::metrics::{DesignMetrics, Detail};
 use crate::variables::GrooveVector;
@@ -36,14 +33,13 @@ fn change(optimum: &DesignMetrics, other: &DesignMetrics) -> ChangePct {
     }
 }
 
-/// The knee's sweep against radial, spiral70 and random feasible samples.
+/// The knee's sweep against radial, spiral70 and random feasible samples, as one batch.
 pub(super) fn compare(
     run: &Run,
     knee: &ParetoDesign,
     stages: &[StageResult],
-) -> Result<Vec<ComparisonEntry>, PipelineError> {
+) -> Result<Vec<ComparisonEntry>, Halt> {
     let r = run.request;
-    let f = run.formulation;
     let mut rng = Rng::new(r.seed ^ stage_salt("comparison"));
     let pool: Vec<&EvaluatedGroove> = stages
         .iter()
@@ -52,40 +48,40 @@ pub(super) fn compare(
         .collect();
     let mut picks: Vec<usize> = (0..pool.len()).collect();
     rng.shuffle(&mut picks);
-    let mut entries: Vec<(String, Option<GrooveVector>, Grooves)> = vec![
+    let mut entries: Vec<(String, Option<GrooveVector>, GrooveSource)> = vec![
         (
             "optimum".into(),
             Some(knee.design.variables),
-            knee.design.variables.grooves(&r.initial),
+            GrooveSource::Variables(knee.design.variables),
         ),
-        ("radial".into(), None, Grooves::radial()),
-        ("spiral70".into(), None, Grooves::spiral70()),
+        ("radial".into(), None, GrooveSource::Radial),
+        ("spiral70".into(), None, GrooveSource::Spiral70),
     ];
     for (k, &i) in picks.iter().take(RANDOM_BASELINES).enumerate() {
         let v = pool[i].variables;
-        entries.push((format!("random-{}", k + 1), Some(v), v.grooves(&r.initial)));
+        entries.push((
+            format!("random-{}", k + 1),
+            Some(v),
+            GrooveSource::Variables(v),
+        ));
     }
-    let grid = f.settings.report_grid();
-    let evaluated: Vec<(DesignMetrics, Vec<CurvePoint>)> = entries
-        .par_iter()
-        .map(|(_, _, grooves)| {
-            run.check_cancel()?;
-            run.evaluations.fetch_add(1, Ordering::Relaxed);
-            let mut d = r.base.clone();
-            d.model.low_speed_max_rpm = f.settings.low_speed_max_rpm;
-            d.grooves = Some(grooves.clone());
-            let m = f.metrics(&d, Detail::Report)?;
-            let sweep = Pack::new(&d).map_err(SweepError::from)?.sweep(&grid, &())?;
-            let curve = sweep
-                .points
-                .iter()
-                .map(|p| CurvePoint {
-                    speed_rpm: p.speed_rpm,
-                    torque_total_nm: p.torque_total_nm,
-                    torque_viscous_nm: p.torque_viscous_nm,
-                    torque_collision_nm: p.torque_collision_nm,
-                })
-                .collect();
+    let evaluated = run.batches.ask(
+        "comparison",
+        BatchStep::Comparison,
+        Detail::Report,
+        run.formulation.rubbing,
+        true,
+        entries.iter().map(|e| e.2).collect(),
+        (0.9, 1.0),
+        "comparison",
+    )?;
+    let evaluated: Vec<(DesignMetrics, Vec<CurvePoint>)> = evaluated
+        .into_iter()
+        .map(|item| {
+            let m = item.metrics.map_err(ModelFailure::into_error)?;
+            let curve = item
+                .curve
+                .expect("a comparison result has its curves (checked)");
             Ok((m, curve))
         })
         .collect::<Result<_, PipelineError>>()?;

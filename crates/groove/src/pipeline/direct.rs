@@ -1,11 +1,9 @@
-//! A stage in direct mode (MODEL.md §7): NSGA-II on the true model, then the full metrics of
-//! its first front.
+//! A stage in direct mode (MODEL.md §7): NSGA-II on the true model, one batch per generation,
+//! then the full metrics of its first front.
 
-use std::sync::atomic::Ordering;
+use wetclutch_optim::Outcome;
 
-use wetclutch_engine::Grooves;
-
-use super::{ParetoDesign, PipelineError, Run, StageSearch};
+use super::{BatchStep, GrooveSource, Halt, ParetoDesign, Run, StageSearch};
 use crate::metrics::Detail;
 use crate::problem::GrooveProblem;
 
@@ -18,24 +16,59 @@ pub(super) fn search(
     name: &str,
     seed: u64,
     span: (f64, f64),
-) -> Result<StageSearch, PipelineError> {
+) -> Result<StageSearch, Halt> {
     let f = run.formulation;
     let at = |fraction: f64| span.0 + (span.1 - span.0) * fraction;
     // Without samples, a reference from the radial preset keeps the hypervolume history
     // meaningful: each minimised objective of radial plus its magnitude (twice a torque).
-    let radial = run.baseline(Grooves::radial(), Detail::Search)?;
+    let radial = run
+        .evaluate(
+            name,
+            BatchStep::Reference,
+            vec![GrooveSource::Radial],
+            Detail::Search,
+            (at(0.0), at(0.0)),
+            &format!("{name}: the radial preset"),
+        )?
+        .pop()
+        .expect("one result per design")
+        .metrics
+        .map_err(|e| e.into_error())?;
     let reference: Vec<f64> = f
         .minimised(&f.values(&radial))
         .iter()
         .map(|v| v + v.abs())
         .collect();
-    let (front, history, evaluations) =
-        run.nsga(problem, seed, &reference, (at(0.0), at(0.7)), name)?;
-    run.evaluations.fetch_add(evaluations, Ordering::Relaxed);
-    let front_x: Vec<Vec<f64>> = front.iter().map(|i| i.x.clone()).collect();
+    let generations = run.request.generations;
+    let nsga_span = (at(0.0), at(0.7));
+    let at_generation =
+        |g: usize| nsga_span.0 + (nsga_span.1 - nsga_span.0) * g as f64 / generations as f64;
+    let mut generation = 0;
+    let mut evaluate = |designs: &[Vec<f64>]| -> Result<Vec<Outcome>, Halt> {
+        generation += 1;
+        let sources = designs
+            .iter()
+            .map(|x| GrooveSource::Variables(problem.stage.full(x)))
+            .collect();
+        let items = run.evaluate(
+            name,
+            BatchStep::Generation { generation },
+            sources,
+            Detail::Search,
+            (at_generation(generation - 1), at_generation(generation)),
+            &format!("{name}: NSGA-II generation {generation} of {generations}"),
+        )?;
+        Ok(designs
+            .iter()
+            .zip(items)
+            .map(|(x, item)| Ok(problem.evaluation(&problem.design(x), item.metrics.ok().as_ref())))
+            .collect())
+    };
+    let (front, history) = run.nsga(problem, &mut evaluate, seed, &reference, nsga_span, name)?;
     let verified = run.evaluate_all(
-        problem,
-        &front_x,
+        name,
+        BatchStep::Verification,
+        front.iter().map(|i| problem.stage.full(&i.x)).collect(),
         Detail::Search,
         (at(0.7), at(1.0)),
         &format!("{name} front metrics"),

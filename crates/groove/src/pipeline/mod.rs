@@ -27,20 +27,37 @@
 //! evaluated in parallel with order-preserving collection, so the result is the same on any
 //! number of threads.
 //!
-//! Module map: [`results`] (the artefact types), `surrogate` and `direct` (the two searches
-//! of a stage), `front` (verification and the knee), `comparison` (paper Table 4).
+//! True-model evaluations: every one of them (the base design, the samples, each direct-mode
+//! generation, every verification, the reporting sweeps, the comparison) is asked of an
+//! [`Evaluator`] as an [`EvaluationBatch`]. [`optimize`] evaluates them in process;
+//! [`optimize_with`] takes any evaluator, and with [`Replay`] a run can stop at a batch that
+//! is not evaluated yet ([`RunOutcome::Suspended`]) and be executed again once it is, by any
+//! worker ([`evaluate_part`]): the result is the same, bit for bit (issue 13).
+//!
+//! Module map: [`results`] (the artefact types), [`batch`] (evaluation batches and their
+//! results), [`evaluator`] (the seam and its two evaluators), `worker` (the evaluation of a
+//! batch), `surrogate` and `direct` (the two searches of a stage), `front` (verification and
+//! the knee), `comparison` (paper Table 4).
 
+pub mod batch;
 mod comparison;
 mod direct;
+pub mod evaluator;
+mod fingerprint;
 mod front;
 pub mod results;
 mod surrogate;
+mod worker;
 
 use crate::metrics::{self, DesignMetrics, Detail, ObjectiveSettings, RubbingLimits};
 use crate::objectives::{validate_objectives, Objective, DEFAULT_OBJECTIVES};
 use crate::problem::{Formulation, GrooveProblem, Stage};
-use crate::variables::GrooveBounds;
-use rayon::prelude::*;
+use crate::variables::{GrooveBounds, GrooveVector};
+pub use batch::{
+    BatchId, BatchPart, BatchResult, BatchStep, ContentHash, Evaluated, EvaluationBatch,
+    GrooveSource, ModelFailure,
+};
+pub use evaluator::{BatchStore, Evaluator, InProcess, Replay};
 pub use results::{
     ChangePct, ComparisonEntry, CurvePoint, EvaluatedGroove, LimitSource, OptimizationResult,
     ParetoDesign, Rejection, RubbingLimitsReport, ScalarisedOptimum, SensitivityReport,
@@ -49,10 +66,12 @@ pub use results::{
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use wetclutch_engine::groove::GrooveLimits;
-use wetclutch_engine::{Design, Grooves, InitialProfile, Pack, SweepError};
+use wetclutch_engine::{Design, InitialProfile, Pack, SweepError};
 use wetclutch_optim::{
-    nsga2, Control, GenerationRecord, Individual, Nsga2Config, OptimError, Problem,
+    nsga2_batched, BatchEvaluator, BatchedError, Control, GenerationRecord, Individual,
+    Nsga2Config, OptimError, Problem,
 };
+pub use worker::{evaluate_batch, evaluate_part};
 
 /// How the variables are grouped (paper §4.3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -169,6 +188,15 @@ pub enum PipelineError {
     Optimiser(OptimError),
     #[error("model: {0}")]
     Model(#[from] SweepError),
+    /// A design the run cannot do without failed on the model for a reason other than an
+    /// invalid design (the engine's message, as a batch result keeps it).
+    #[error("model: {0}")]
+    ModelFailed(String),
+    /// A batch or a batch result that does not belong where it was found: a stored result of
+    /// another run or of another version of the pipeline, a tampered batch, parts that do not
+    /// cover their batch.
+    #[error("{batch}: {reason}")]
+    BatchMismatch { batch: String, reason: String },
 }
 
 impl From<OptimError> for PipelineError {
@@ -293,22 +321,97 @@ fn rubbing_limits(
     )
 }
 
-/// Runs the pipeline (module documentation).
+/// How a run with an [`Evaluator`] ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunOutcome {
+    Finished(Box<OptimizationResult>),
+    /// The evaluator had no answer for a batch: evaluate it and run again (module docs).
+    Suspended(Box<Suspension>),
+}
+
+/// Where a run stopped for want of a batch's results.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Suspension {
+    /// The batch to evaluate ([`evaluate_batch`] or, in parts, [`evaluate_part`]).
+    pub batch: EvaluationBatch,
+    /// The fraction of the run done when the batch was asked for, and when it is done: the
+    /// fraction after k of the batch's n designs is `from + (to − from)·k/n`.
+    pub progress_from: f64,
+    pub progress_to: f64,
+    /// What the batch is, for a progress message ("joint: NSGA-II generation 3 of 50").
+    pub message: String,
+    /// True-model evaluations in the batches answered so far, counted as the result's
+    /// `true_evaluations`; the run has done `evaluations_done + k` of them once k of this
+    /// batch's designs are evaluated, if the batch counts ([`EvaluationBatch::counted_evaluations`]).
+    pub evaluations_done: usize,
+}
+
+/// Runs the pipeline (module documentation) with every batch evaluated in process.
 pub fn optimize(
     request: &OptimizationRequest,
     observer: &dyn PipelineObserver,
 ) -> Result<OptimizationResult, PipelineError> {
+    match optimize_with(request, &InProcess, observer)? {
+        RunOutcome::Finished(result) => Ok(*result),
+        RunOutcome::Suspended(s) => unreachable!(
+            "the in-process evaluator answers every batch, yet {} is pending",
+            s.batch.id
+        ),
+    }
+}
+
+/// Runs the pipeline from the start with the results stored so far; the store holds what
+/// the evaluations of the batches of earlier suspensions gave (module docs).
+pub fn resume(
+    request: &OptimizationRequest,
+    store: &dyn BatchStore,
+    observer: &dyn PipelineObserver,
+) -> Result<RunOutcome, PipelineError> {
+    optimize_with(request, &Replay(store), observer)
+}
+
+/// Runs the pipeline (module documentation), asking `evaluator` for every true-model batch.
+pub fn optimize_with(
+    request: &OptimizationRequest,
+    evaluator: &dyn Evaluator,
+    observer: &dyn PipelineObserver,
+) -> Result<RunOutcome, PipelineError> {
+    match run(request, evaluator, observer) {
+        Ok(result) => Ok(RunOutcome::Finished(Box::new(result))),
+        Err(Halt::Suspended(s)) => Ok(RunOutcome::Suspended(s)),
+        Err(Halt::Failed(e)) => Err(e),
+    }
+}
+
+fn run(
+    request: &OptimizationRequest,
+    evaluator: &dyn Evaluator,
+    observer: &dyn PipelineObserver,
+) -> Result<OptimizationResult, Halt> {
     validate(request)?;
     observer.progress(0.0, "the base design with its own grooves");
-    let mut base_design = request.base.clone();
-    base_design.model.low_speed_max_rpm = request.settings.low_speed_max_rpm;
-    let base = metrics::evaluate_metrics(
-        &base_design,
-        &request.settings,
-        &request.limits,
-        &RubbingLimits::default(),
-        Detail::Report,
-    )?;
+    let batches = Batches {
+        request,
+        evaluator,
+        observer,
+        next_ordinal: AtomicUsize::new(0),
+        evaluations: AtomicUsize::new(0),
+    };
+    let base = batches
+        .ask(
+            "base",
+            BatchStep::Base,
+            Detail::Report,
+            RubbingLimits::default(),
+            false,
+            vec![GrooveSource::Base],
+            (0.0, 0.0),
+            "the base design",
+        )?
+        .pop()
+        .expect("one result per design")
+        .metrics
+        .map_err(ModelFailure::into_error)?;
     let (rubbing, rubbing_limits) = rubbing_limits(request, &base);
     let formulation = Formulation {
         objectives: request.objectives.clone(),
@@ -320,7 +423,7 @@ pub fn optimize(
         request,
         formulation: &formulation,
         observer,
-        evaluations: AtomicUsize::new(1),
+        batches,
     };
     let stages = match request.strategy {
         Strategy::Joint => vec![run.stage("joint", Stage::Joint, (0.0, 0.9))?],
@@ -351,8 +454,104 @@ pub fn optimize(
         stages,
         knee,
         comparison,
-        true_evaluations: run.evaluations.into_inner(),
+        true_evaluations: run.batches.evaluations.into_inner(),
     })
+}
+
+/// Why a run stopped inside the pipeline: an error, or a batch without an answer yet.
+enum Halt {
+    Failed(PipelineError),
+    Suspended(Box<Suspension>),
+}
+
+impl From<PipelineError> for Halt {
+    fn from(e: PipelineError) -> Self {
+        Halt::Failed(e)
+    }
+}
+
+impl From<OptimError> for Halt {
+    fn from(e: OptimError) -> Self {
+        Halt::Failed(e.into())
+    }
+}
+
+/// The one door to the true model: numbers the batches of a run in the order it asks for
+/// them, asks the evaluator, checks the answers and counts the evaluations.
+struct Batches<'a> {
+    request: &'a OptimizationRequest,
+    evaluator: &'a dyn Evaluator,
+    observer: &'a dyn PipelineObserver,
+    next_ordinal: AtomicUsize,
+    evaluations: AtomicUsize,
+}
+
+impl Batches<'_> {
+    /// The figures of `designs` at `detail`, over `span` of the run's progress. An empty
+    /// batch is answered at once, without an ordinal (it has nothing to evaluate anywhere).
+    #[allow(clippy::too_many_arguments)]
+    fn ask(
+        &self,
+        stage: &str,
+        step: BatchStep,
+        detail: Detail,
+        rubbing: RubbingLimits,
+        curves: bool,
+        designs: Vec<GrooveSource>,
+        span: (f64, f64),
+        what: &str,
+    ) -> Result<Vec<Evaluated>, Halt> {
+        if designs.is_empty() {
+            return Ok(Vec::new());
+        }
+        if self.observer.cancelled() {
+            return Err(PipelineError::Cancelled.into());
+        }
+        let ordinal = self.next_ordinal.fetch_add(1, Ordering::Relaxed);
+        let batch = EvaluationBatch::new(ordinal, stage, step, detail, rubbing, curves, designs);
+        let scoped = SpanObserver {
+            run: self.observer,
+            span,
+            what,
+        };
+        match self.evaluator.answer(self.request, &batch, &scoped)? {
+            Some(result) => {
+                let items = result.answering(&batch)?;
+                self.evaluations
+                    .fetch_add(batch.counted_evaluations(), Ordering::Relaxed);
+                Ok(items)
+            }
+            None => Err(Halt::Suspended(Box::new(Suspension {
+                batch,
+                progress_from: span.0,
+                progress_to: span.1,
+                message: what.to_string(),
+                evaluations_done: self.evaluations.load(Ordering::Relaxed),
+            }))),
+        }
+    }
+}
+
+/// The run's observer as a batch sees it: the batch's fractions mapped onto its span of the
+/// run, its messages prefixed with what the batch is.
+struct SpanObserver<'a> {
+    run: &'a dyn PipelineObserver,
+    span: (f64, f64),
+    what: &'a str,
+}
+
+impl PipelineObserver for SpanObserver<'_> {
+    fn progress(&self, fraction: f64, message: &str) {
+        let (from, to) = self.span;
+        self.run.progress(
+            from + (to - from) * fraction,
+            &format!("{}: {message}", self.what),
+        );
+    }
+
+    fn cancelled(&self) -> bool {
+        self.run.cancelled()
+    }
 }
 
 /// What one stage's search leaves behind, before verification (`surrogate` or `direct`).
@@ -373,7 +572,7 @@ struct Run<'a> {
     request: &'a OptimizationRequest,
     formulation: &'a Formulation,
     observer: &'a dyn PipelineObserver,
-    evaluations: AtomicUsize,
+    batches: Batches<'a>,
 }
 
 impl Run<'_> {
@@ -396,71 +595,78 @@ impl Run<'_> {
         )
     }
 
-    /// True-model metrics of many designs at `detail` or more (the formulation's), in
-    /// parallel (order kept), with progress over `span` of the run.
-    fn evaluate_all(
-        &self,
-        problem: &GrooveProblem,
-        designs: &[Vec<f64>],
-        detail: Detail,
-        span: (f64, f64),
-        what: &str,
-    ) -> Result<Vec<EvaluatedGroove>, PipelineError> {
-        let done = AtomicUsize::new(0);
-        let total = designs.len().max(1);
-        designs
-            .par_iter()
-            .map(|x| {
-                self.check_cancel()?;
-                let out = self.evaluate_one(problem, x, detail);
-                let k = done.fetch_add(1, Ordering::Relaxed) + 1;
-                let fraction = span.0 + (span.1 - span.0) * k as f64 / total as f64;
-                self.observer.progress(
-                    fraction,
-                    &format!("{what}: {k} of {total} designs on the true model"),
-                );
-                Ok(out)
-            })
-            .collect()
-    }
-
-    fn evaluate_one(&self, problem: &GrooveProblem, x: &[f64], detail: Detail) -> EvaluatedGroove {
-        self.evaluations.fetch_add(1, Ordering::Relaxed);
-        let variables = problem.stage.full(x);
-        self.evaluate_design(&problem.design(x), variables, detail)
-    }
-
-    /// The metrics of one design in the run's formulation, at `detail` or more.
-    fn evaluate_design(
-        &self,
-        design: &Design,
-        variables: crate::variables::GrooveVector,
-        detail: Detail,
-    ) -> EvaluatedGroove {
-        let f = self.formulation;
-        match f.metrics(design, detail) {
-            Ok(m) => EvaluatedGroove {
-                variables,
-                objectives: Some(f.values(&m)),
-                metrics: Some(m),
-                error: None,
-            },
-            Err(e) => EvaluatedGroove {
-                variables,
-                metrics: None,
-                objectives: None,
-                error: Some(e.to_string()),
-            },
+    /// The detail an evaluation at `at_least` gets in this run: the formulation's, or the
+    /// reporting sweep when asked for.
+    fn detail(&self, at_least: Detail) -> Detail {
+        match at_least {
+            Detail::Report => Detail::Report,
+            Detail::Search => self.formulation.detail(),
         }
     }
 
-    /// Stages 1–5 for one group of variables, over `span` of the run's progress.
-    fn stage(
+    /// The figures of the groove designs `sources` on the run's formulation at `at_least`,
+    /// asked as one batch, over `span` of the run's progress.
+    fn evaluate(
         &self,
-        name: &str,
-        stage: Stage,
+        stage: &str,
+        step: BatchStep,
+        sources: Vec<GrooveSource>,
+        at_least: Detail,
         span: (f64, f64),
-    ) -> Result<StageResult, PipelineError> {
+        what: &str,
+    ) -> Result<Vec<Evaluated>, Halt> {
+        self.batches.ask(
+            stage,
+            step,
+            self.detail(at_least),
+            self.formulation.rubbing,
+            false,
+            sources,
+            span,
+            what,
+        )
+    }
+
+    /// True-model figures of the designs with the full groove vectors `variables`, as
+    /// artefacts (objectives in their units, or the model's refusal).
+    fn evaluate_all(
+        &self,
+        stage: &str,
+        step: BatchStep,
+        variables: Vec<GrooveVector>,
+        at_least: Detail,
+        span: (f64, f64),
+        what: &str,
+    ) -> Result<Vec<EvaluatedGroove>, Halt> {
+        let sources = variables
+            .iter()
+            .copied()
+            .map(GrooveSource::Variables)
+            .collect();
+        let items = self.evaluate(stage, step, sources, at_least, span, what)?;
+        let f = self.formulation;
+        Ok(variables
+            .into_iter()
+            .zip(items)
+            .map(|(variables, item)| match item.metrics {
+                Ok(m) => EvaluatedGroove {
+                    variables,
+                    objectives: Some(f.values(&m)),
+                    metrics: Some(m),
+                    error: None,
+                },
+                Err(e) => EvaluatedGroove {
+                    variables,
+                    metrics: None,
+                    objectives: None,
+                    error: Some(e.message),
+                },
+            })
+            .collect())
+    }
+
+    /// Stages 1–5 for one group of variables, over `span` of the run's progress.
+    fn stage(&self, name: &str, stage: Stage, span: (f64, f64)) -> Result<StageResult, Halt> {
         self.check_cancel()?;
         let problem = self.problem(stage);
         let names: Vec<String> = crate::variables::VARIABLE_NAMES[stage.indices()]
@@ -478,14 +684,12 @@ impl Run<'_> {
             span.1,
             &format!("{name}: contact bands of the front designs"),
         );
-        let with_sweep = |designs: &mut Vec<ParetoDesign>| -> Result<(), PipelineError> {
-            let xs: Vec<Vec<f64>> = designs
-                .iter()
-                .map(|p| p.design.variables.0[stage.indices()].to_vec())
-                .collect();
+        let with_sweep = |designs: &mut Vec<ParetoDesign>, step: BatchStep| -> Result<(), Halt> {
+            let variables = designs.iter().map(|p| p.design.variables).collect();
             let reported = self.evaluate_all(
-                &problem,
-                &xs,
+                name,
+                step,
+                variables,
                 Detail::Report,
                 (span.1, span.1),
                 &format!("{name} front"),
@@ -495,10 +699,10 @@ impl Run<'_> {
             }
             Ok(())
         };
-        with_sweep(&mut verified.front)?;
+        with_sweep(&mut verified.front, BatchStep::FrontReport)?;
         if let Some(fallback) = verified.fallback.take() {
             let mut one = vec![fallback];
-            with_sweep(&mut one)?;
+            with_sweep(&mut one, BatchStep::FallbackReport)?;
             verified.fallback = one.pop();
         }
         Ok(StageResult {
@@ -519,17 +723,18 @@ impl Run<'_> {
         })
     }
 
-    /// NSGA-II with progress per generation and cancellation between generations. Returns
-    /// the unique members of the first front (the feasible ones, or, when none is feasible,
-    /// the least-violating rank), the history and the evaluations spent.
+    /// NSGA-II with each generation's batch asked of `evaluate`, progress per generation and
+    /// cancellation between generations. Returns the unique members of the first front (the
+    /// feasible ones, or, when none is feasible, the least-violating rank) and the history.
     fn nsga(
         &self,
         problem: &dyn Problem,
+        evaluate: &mut BatchEvaluator<'_, Halt>,
         seed: u64,
         reference: &[f64],
         span: (f64, f64),
         name: &str,
-    ) -> Result<(Vec<Individual>, Vec<GenerationRecord>, usize), PipelineError> {
+    ) -> Result<(Vec<Individual>, Vec<GenerationRecord>), Halt> {
         let r = self.request;
         let config = Nsga2Config {
             population: r.population,
@@ -539,7 +744,7 @@ impl Run<'_> {
             ..Nsga2Config::default()
         };
         let generations = r.generations as f64;
-        let result = nsga2(problem, &config, &mut |g| {
+        let result = nsga2_batched(problem, &config, evaluate, &mut |g| {
             let f = span.0 + (span.1 - span.0) * g.generation as f64 / generations;
             self.observer.progress(
                 f,
@@ -553,6 +758,10 @@ impl Run<'_> {
             } else {
                 Control::Continue
             }
+        })
+        .map_err(|e| match e {
+            BatchedError::Optim(e) => Halt::from(e),
+            BatchedError::Interrupted(halt) => halt,
         })?;
         let feasible = result.pareto_front();
         let first: Vec<&Individual> = if feasible.is_empty() {
@@ -567,16 +776,7 @@ impl Run<'_> {
             }
         }
         front.sort_by(|a, b| a.objectives[0].total_cmp(&b.objectives[0]));
-        Ok((front, result.history, result.evaluations))
-    }
-
-    /// The metrics of the base design with `grooves`, at `detail` or more.
-    fn baseline(&self, grooves: Grooves, detail: Detail) -> Result<DesignMetrics, PipelineError> {
-        let f = self.formulation;
-        let mut d = self.request.base.clone();
-        d.model.low_speed_max_rpm = f.settings.low_speed_max_rpm;
-        d.grooves = Some(grooves);
-        Ok(f.metrics(&d, detail)?)
+        Ok((front, result.history))
     }
 }
 

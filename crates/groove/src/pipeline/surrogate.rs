@@ -4,14 +4,14 @@
 
 use wetclutch_engine::Pack;
 use wetclutch_optim::{
-    island_ga, optimal_latin_hypercube, random_latin_hypercube, sensitivity, Control, Evaluation,
-    EvaluationError, IslandConfig, LhsConfig, Problem, Scalarisation, Surrogate, SurrogateConfig,
-    Variable,
+    evaluate_each, island_ga, optimal_latin_hypercube, random_latin_hypercube, sensitivity,
+    Control, Evaluation, EvaluationError, IslandConfig, LhsConfig, Problem, Scalarisation,
+    Surrogate, SurrogateConfig, Variable,
 };
 
 use super::{
-    hypervolume_reference, EvaluatedGroove, ParetoDesign, PipelineError, Run, ScalarisedOptimum,
-    SensitivityReport, StageSearch, SurrogateOutput, SurrogateReport,
+    hypervolume_reference, BatchStep, EvaluatedGroove, Halt, ParetoDesign, PipelineError, Run,
+    ScalarisedOptimum, SensitivityReport, StageSearch, SurrogateOutput, SurrogateReport,
 };
 use crate::metrics::{DesignMetrics, Detail, RubbingSpeeds, CRITICAL_RUBBING_CONSTRAINT};
 use crate::objectives::no_contact_score;
@@ -117,7 +117,7 @@ pub(super) fn search(
     names: &[String],
     seed: u64,
     span: (f64, f64),
-) -> Result<StageSearch, PipelineError> {
+) -> Result<StageSearch, Halt> {
     let r = run.request;
     let f = run.formulation;
     let at = |fraction: f64| span.0 + (span.1 - span.0) * fraction;
@@ -152,8 +152,9 @@ pub(super) fn search(
         }
     }
     let samples = run.evaluate_all(
-        problem,
-        &xs,
+        name,
+        BatchStep::Samples,
+        xs.iter().map(|x| problem.stage.full(x)).collect(),
         Detail::Search,
         (at(0.0), at(0.45)),
         &format!("{name} samples"),
@@ -172,7 +173,7 @@ pub(super) fn search(
         })
         .unzip();
     if train_x.len() < 10 {
-        return Err(PipelineError::Invalid {
+        return Err(Halt::Failed(PipelineError::Invalid {
             field: "bounds".into(),
             reason: format!(
                 "{name}: only {} of {drawn} sampled designs can be evaluated ({}); narrow the offset bounds or use fewer or narrower grooves",
@@ -182,7 +183,7 @@ pub(super) fn search(
                     .find_map(|s| s.error.clone())
                     .unwrap_or_else(|| "grooves overlap".into())
             ),
-        });
+        }));
     }
     let output_names: Vec<String> = f
         .objectives
@@ -231,8 +232,14 @@ pub(super) fn search(
         problem,
         margins: surrogate.quality[k..].iter().map(|q| q.cv_rmse).collect(),
     };
-    let (front, history, _) =
-        run.nsga(&on_surrogate, seed, &reference, (at(0.5), at(0.65)), name)?;
+    let (front, history) = run.nsga(
+        &on_surrogate,
+        &mut |designs| Ok(evaluate_each(&on_surrogate, designs)),
+        seed,
+        &reference,
+        (at(0.5), at(0.65)),
+        name,
+    )?;
     // Scalarisations by the island GA: each objective alone, and all with equal weights.
     let mut weights: Vec<Vec<f64>> = (0..k)
         .map(|i| (0..k).map(|j| f64::from(u8::from(i == j))).collect())
@@ -262,10 +269,10 @@ pub(super) fn search(
         scalar_runs.push((w.clone(), best.x));
     }
     // 5. Verification on the true model.
-    let front_x: Vec<Vec<f64>> = front.iter().map(|i| i.x.clone()).collect();
     let verified = run.evaluate_all(
-        problem,
-        &front_x,
+        name,
+        BatchStep::Verification,
+        front.iter().map(|i| problem.stage.full(&i.x)).collect(),
         Detail::Search,
         (at(0.65), at(0.95)),
         &format!("{name} front verification"),
@@ -293,10 +300,13 @@ pub(super) fn search(
             })
         })
         .collect::<Result<Vec<_>, PipelineError>>()?;
-    let scalar_x: Vec<Vec<f64>> = scalar_runs.iter().map(|s| s.1.clone()).collect();
     let scalar_true: Vec<EvaluatedGroove> = run.evaluate_all(
-        problem,
-        &scalar_x,
+        name,
+        BatchStep::Scalarised,
+        scalar_runs
+            .iter()
+            .map(|s| problem.stage.full(&s.1))
+            .collect(),
         Detail::Search,
         (at(0.95), at(1.0)),
         &format!("{name} scalarised optima"),
