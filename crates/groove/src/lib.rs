@@ -8,7 +8,8 @@
 //! - [`metrics`]: everything reported for one groove design (objectives, contact bands and
 //!   rubbing speeds, power, ψ, constraints).
 //! - [`problem`]: the formulation and the groove problem as an `optim::Problem`.
-//! - [`pipeline`]: LHS → sensitivity → surrogates → NSGA-II → verification → comparison.
+//! - [`pipeline`]: LHS → sensitivity → surrogates → NSGA-II → verification → comparison, with
+//!   every true-model evaluation asked of an evaluator as a batch, in process or distributed.
 
 pub mod metrics;
 pub mod objectives;
@@ -21,11 +22,13 @@ pub use metrics::{
 };
 pub use objectives::{Objective, DEFAULT_OBJECTIVES};
 pub use pipeline::{
-    optimize, validate, ChangePct, ComparisonEntry, CurvePoint, EvaluatedGroove, IslandSettings,
-    LimitRequest, LimitSource, Mode, OptimizationRequest, OptimizationResult, ParetoDesign,
-    PipelineError, PipelineObserver, Rejection, RubbingLimitsReport, ScalarisedOptimum,
-    SensitivityReport, StageResult, Strategy, SurrogateOutput, SurrogateReport,
-    VerificationSummary,
+    evaluate_batch, evaluate_part, optimize, optimize_with, resume, validate, BatchId, BatchPart,
+    BatchResult, BatchStep, BatchStore, ChangePct, ComparisonEntry, ContentHash, CurvePoint,
+    Evaluated, EvaluatedGroove, EvaluationBatch, Evaluator, GrooveSource, InProcess,
+    IslandSettings, LimitRequest, LimitSource, Mode, ModelFailure, OptimizationRequest,
+    OptimizationResult, ParetoDesign, PipelineError, PipelineObserver, Rejection, Replay,
+    RubbingLimitsReport, RunOutcome, ScalarisedOptimum, SensitivityReport, StageResult, Strategy,
+    SurrogateOutput, SurrogateReport, Suspension, VerificationSummary,
 };
 pub use problem::{Formulation, GrooveProblem, Stage};
 pub use variables::{GrooveBounds, GrooveVector, VARIABLE_NAMES};
