@@ -1,11 +1,23 @@
 //! `cargo bench -p wetclutch-groove`: wall time of the optimisation pipeline of MODEL.md §7 on
 //! the reference design, end to end: the default surrogate run (sequential, 150 samples,
-//! population 100, 200 generations, verification of every front design) and a direct run
-//! (population 64, 50 generations). Each configuration runs `BENCH_RUNS` times (default 1;
-//! a run takes minutes on two cores) and the median is printed, with the figures of the knee.
+//! population 100, 200 generations, verification of every front design), a direct run
+//! (population 64, 50 generations), and the same direct run distributed by replay (issue 13).
+//! Each configuration runs `BENCH_RUNS` times (default 1; a run takes minutes on two cores)
+//! and the median is printed, with the figures of the knee. Arguments that do not start with
+//! `--` select configurations by name (`cargo bench -p wetclutch-groove -- replay`).
+//!
+//! The replay configuration drives the run as the service does, in one process: execute the
+//! run from the start with the results stored so far; at a suspension, serialise the batch,
+//! evaluate it (here on the same machine, all cores), store the result as JSON; repeat until
+//! the run finishes. Its time less the in-process run's is the price of distribution with
+//! workers of zero latency: the replays of the pipeline, and the JSON.
 
+use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
-use wetclutch_groove::{optimize, Mode, OptimizationRequest, OptimizationResult, Strategy};
+use wetclutch_groove::{
+    evaluate_batch, optimize, resume, BatchResult, EvaluationBatch, Mode, OptimizationRequest,
+    OptimizationResult, RunOutcome, Strategy,
+};
 
 fn median(mut d: Vec<Duration>) -> Duration {
     d.sort();
@@ -83,18 +95,105 @@ fn report(name: &str, request: &OptimizationRequest, runs: usize) {
     println!("  knee variables {:?}", result.knee.design.variables.0);
 }
 
+/// Where a distributed run's time went.
+#[derive(Default)]
+struct Split {
+    /// Executions of the pipeline (replays included), without evaluations.
+    pipeline: Duration,
+    /// Serialising and parsing batches and results, as the service would.
+    json: Duration,
+    /// Evaluating the batches.
+    evaluation: Duration,
+}
+
+/// A distributed run driven to its end: the result, the number of executions, and where the
+/// time went.
+fn distributed(request: &OptimizationRequest) -> (OptimizationResult, usize, Split) {
+    let mut stored: BTreeMap<usize, String> = BTreeMap::new();
+    let mut executions = 0;
+    let mut split = Split::default();
+    loop {
+        let start = Instant::now();
+        let results: BTreeMap<usize, BatchResult> = stored
+            .iter()
+            .map(|(&k, json)| (k, serde_json::from_str(json).expect("stored result parses")))
+            .collect();
+        split.json += start.elapsed();
+        let start = Instant::now();
+        let outcome = resume(request, &results, &()).expect("the run goes on");
+        split.pipeline += start.elapsed();
+        executions += 1;
+        match outcome {
+            RunOutcome::Finished(result) => return (*result, executions, split),
+            RunOutcome::Suspended(s) => {
+                let start = Instant::now();
+                let json = serde_json::to_string(&s.batch).expect("batch serialises");
+                let batch: EvaluationBatch = serde_json::from_str(&json).expect("batch parses");
+                split.json += start.elapsed();
+                let start = Instant::now();
+                let result = evaluate_batch(request, &batch).expect("the batch evaluates");
+                split.evaluation += start.elapsed();
+                let start = Instant::now();
+                let json = serde_json::to_string(&result).expect("result serialises");
+                split.json += start.elapsed();
+                stored.insert(batch.id.ordinal, json);
+            }
+        }
+    }
+}
+
+/// The direct run in process and distributed by replay, with the overhead of the replays.
+fn report_replay(request: &OptimizationRequest, runs: usize) {
+    let (mut local, mut replayed) = (Vec::new(), Vec::new());
+    let (mut pipeline, mut json, mut evaluation) = (Vec::new(), Vec::new(), Vec::new());
+    let mut executions = 0;
+    for _ in 0..runs {
+        let start = Instant::now();
+        let expected = optimize(request, &()).expect("the request is valid");
+        local.push(start.elapsed());
+        let start = Instant::now();
+        let (result, n, split) = distributed(request);
+        replayed.push(start.elapsed());
+        pipeline.push(split.pipeline);
+        json.push(split.json);
+        evaluation.push(split.evaluation);
+        executions = n;
+        assert_eq!(
+            serde_json::to_string(&result).unwrap(),
+            serde_json::to_string(&expected).unwrap(),
+            "the distributed run must give the in-process result"
+        );
+    }
+    let (local, replayed) = (median(local), median(replayed));
+    println!(
+        "direct by replay (joint, population 64, 50 generations), medians over {runs} run(s): in process {local:?}; distributed {replayed:?} = {executions} executions of the pipeline {:?} + JSON {:?} + batch evaluations {:?}; overhead {:?} ({:+.1} %)",
+        median(pipeline),
+        median(json),
+        median(evaluation),
+        replayed.saturating_sub(local),
+        100.0 * (replayed.as_secs_f64() - local.as_secs_f64()) / local.as_secs_f64()
+    );
+}
+
 fn main() {
     let runs = std::env::var("BENCH_RUNS")
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(1);
+    let filters: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with("--"))
+        .collect();
+    let selected = |name: &str| filters.is_empty() || filters.iter().any(|f| name.contains(f));
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     println!("machine: {cores} logical cores");
-    report(
-        "surrogate (sequential, defaults)",
-        &OptimizationRequest::default(),
-        runs,
-    );
+    if selected("surrogate") {
+        report(
+            "surrogate (sequential, defaults)",
+            &OptimizationRequest::default(),
+            runs,
+        );
+    }
     let direct = OptimizationRequest {
         strategy: Strategy::Joint,
         mode: Mode::Direct,
@@ -102,9 +201,14 @@ fn main() {
         generations: 50,
         ..OptimizationRequest::default()
     };
-    report(
-        "direct (joint, population 64, 50 generations)",
-        &direct,
-        runs,
-    );
+    if selected("direct") {
+        report(
+            "direct (joint, population 64, 50 generations)",
+            &direct,
+            runs,
+        );
+    }
+    if selected("replay") {
+        report_replay(&direct, runs);
+    }
 }

@@ -408,3 +408,95 @@ fn mismatch(id: &BatchId, reason: String) -> PipelineError {
         reason,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn batch(designs: usize) -> EvaluationBatch {
+        EvaluationBatch::new(
+            3,
+            "joint",
+            BatchStep::Generation { generation: 2 },
+            Detail::Search,
+            RubbingLimits {
+                critical_min_rpm: None,
+                sustained_min_rpm: Some(3000.0),
+            },
+            false,
+            (0..designs)
+                .map(|i| GrooveSource::Variables(GrooveVector([i as f64; 8])))
+                .collect(),
+        )
+    }
+
+    #[test]
+    fn parts_cover_the_batch_in_order_with_at_most_max_len_designs() {
+        for (n, max_len) in [(64, 8), (64, 10), (7, 3), (1, 5), (5, 1), (40, 0)] {
+            let ranges = batch(n).part_ranges(max_len);
+            let sizes: Vec<usize> = ranges.iter().map(|r| r.len()).collect();
+            assert_eq!(ranges.first().unwrap().start, 0);
+            assert_eq!(ranges.last().unwrap().end, n);
+            assert!(ranges.windows(2).all(|w| w[0].end == w[1].start));
+            assert!(
+                sizes.iter().all(|&s| s >= 1 && s <= max_len.max(1)),
+                "{sizes:?}"
+            );
+            // As even as possible: sizes differ by one at most, with the fewest parts.
+            let (lo, hi) = (sizes.iter().min().unwrap(), sizes.iter().max().unwrap());
+            assert!(hi - lo <= 1, "{n} by {max_len}: {sizes:?}");
+            assert_eq!(ranges.len(), n.div_ceil(max_len.max(1)));
+        }
+    }
+
+    #[test]
+    fn every_field_enters_the_content_hash() {
+        let b = batch(4);
+        b.verify().unwrap();
+        let changed: Vec<EvaluationBatch> = vec![
+            EvaluationBatch {
+                detail: Detail::Report,
+                ..b.clone()
+            },
+            EvaluationBatch {
+                curves: true,
+                ..b.clone()
+            },
+            EvaluationBatch {
+                rubbing: RubbingLimits::default(),
+                ..b.clone()
+            },
+            EvaluationBatch {
+                designs: b.designs[..3].to_vec(),
+                ..b.clone()
+            },
+            EvaluationBatch {
+                designs: vec![GrooveSource::Radial; 4],
+                ..b.clone()
+            },
+        ];
+        for (i, c) in changed.iter().enumerate() {
+            assert!(c.verify().is_err(), "change {i} goes unnoticed");
+        }
+        let mut other = b.clone();
+        other.id.ordinal = 4;
+        assert!(other.verify().is_err());
+        other = b.clone();
+        other.id.step = BatchStep::Generation { generation: 3 };
+        assert!(other.verify().is_err());
+        other = b.clone();
+        other.id.stage = "profile".into();
+        assert!(other.verify().is_err());
+    }
+
+    #[test]
+    fn a_content_hash_is_written_as_sixteen_hex_digits() {
+        let h = ContentHash(0x00ab_cdef_0123_4567);
+        let json = serde_json::to_string(&h).unwrap();
+        assert_eq!(json, "\"00abcdef01234567\"");
+        assert_eq!(serde_json::from_str::<ContentHash>(&json).unwrap(), h);
+        for bad in ["\"abc\"", "\"00abcdef0123456g\"", "12"] {
+            assert!(serde_json::from_str::<ContentHash>(bad).is_err(), "{bad}");
+        }
+    }
+}
