@@ -1,85 +1,31 @@
-//! Optimisation jobs (MODEL.md §7): submission, the stored artefacts of every stage, and saving
+//! Optimisation jobs (docs/model.md §7): submission, the stored artefacts of every stage, and saving
 //! a front design as a stored design. An optimisation's id is its job's id.
 
 use axum::extract::{Path, State};
 use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
-use serde::{Deserialize, Serialize};
-use serde_json::{json, Value};
+use serde::Serialize;
 use utoipa::ToSchema;
 
-use super::design_source::{engine_check, resolve, to_engine};
+use super::artefacts::{
+    self, ComparisonView, HistoryView, ParetoView, SamplesView, SensitivitiesView,
+};
+use super::blocking::run_blocking;
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::ApiJson;
-use super::sweeps::{enqueue, idempotency_key, replay};
+use super::submit::{idempotency_key, normalise, submit};
 use super::views::DesignView;
 use super::AppState;
-use crate::jobs::optimization::{
-    BoundsSpec, ConstraintsSpec, IslandsSpec, ModeSpec, ObjectivesSpec, OptimizationJobRequest,
-    OptimizationSettings, StrategySpec, KIND,
-};
 use crate::report::pareto::OptimizationSummary;
-use crate::schema::{DesignSpec, GroovesSpec, InitialProfileSpec, Preset, ProfileSpec};
+use crate::schema::optimization::OPTIMIZATION_KIND;
+use crate::schema::{
+    DesignSource, DesignSpec, GroovesSpec, InitialProfileSpec, OptimizationJobRequest,
+    OptimizationRequestBody, ProfileSpec,
+};
+use crate::store::designs::FrontDesignSource;
 use crate::store::jobs::JobState;
 use crate::store::optimizations::{RunArtefact, StageArtefact, StageRow};
-use wetclutch_groove::metrics::REPORT_GRID_STEP_RPM;
-
-/// `POST /v1/optimizations`: a base design (inline, stored or preset; default: the reference
-/// design) whose grooves are optimised, and the pipeline settings. Every field is optional.
-///
-/// Budget limits (422 naming the field): samples 10…1000 (surrogate mode; ignored in direct
-/// mode), population 4…500, generations 1…1000, population × generations ≤ 200 000 in surrogate
-/// mode (surrogate evaluations) and ≤ 20 000 in direct mode (true-model evaluations), islands
-/// 1…16.
-#[derive(Debug, Clone, Default, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct OptimizationRequestBody {
-    /// The base design (geometry, oil, operation, dynamics, model options).
-    pub design: Option<DesignSpec>,
-    /// Id of a stored base design.
-    pub design_id: Option<String>,
-    /// A preset base design.
-    pub preset: Option<Preset>,
-    pub bounds: Option<BoundsSpec>,
-    pub constraints: Option<ConstraintsSpec>,
-    pub objectives: Option<ObjectivesSpec>,
-    /// Default `sequential`.
-    pub strategy: Option<StrategySpec>,
-    /// Default `surrogate`.
-    pub mode: Option<ModeSpec>,
-    /// Latin-hypercube samples per stage, 10…1000 (default 150); true-model evaluations.
-    #[schema(minimum = 10, maximum = 1000)]
-    pub samples: Option<u32>,
-    /// NSGA-II population, 4…500 (default 100).
-    #[schema(minimum = 4, maximum = 500)]
-    pub population: Option<u32>,
-    /// NSGA-II generations, 1…1000 (default 200); population × generations ≤ 200 000
-    /// (surrogate mode) or ≤ 20 000 (direct mode).
-    #[schema(minimum = 1, maximum = 1000)]
-    pub generations: Option<u32>,
-    /// Seed of every random choice (default 1): the same request and seed give the same numbers.
-    pub seed: Option<u64>,
-    pub islands: Option<IslandsSpec>,
-}
-
-impl OptimizationRequestBody {
-    fn settings(&self) -> OptimizationSettings {
-        let d = OptimizationSettings::default();
-        OptimizationSettings {
-            bounds: self.bounds.unwrap_or(d.bounds),
-            constraints: self.constraints.unwrap_or(d.constraints),
-            objectives: self.objectives.clone().unwrap_or(d.objectives),
-            strategy: self.strategy.unwrap_or(d.strategy),
-            mode: self.mode.unwrap_or(d.mode),
-            samples: self.samples.unwrap_or(d.samples),
-            population: self.population.unwrap_or(d.population),
-            generations: self.generations.unwrap_or(d.generations),
-            seed: self.seed.unwrap_or(d.seed),
-            islands: self.islands.unwrap_or(d.islands),
-        }
-    }
-}
 
 /// Links to every artefact of an optimisation.
 #[derive(Debug, Clone, Serialize, ToSchema)]
@@ -133,58 +79,9 @@ pub async fn create_optimization(
     ApiJson(req): ApiJson<OptimizationRequestBody>,
 ) -> ApiResult<Response> {
     let key = idempotency_key(&headers)?;
-    let settings = req.settings();
-    let resolved = match resolve(&state, req.design, req.design_id, req.preset).await {
-        Ok(r) => r,
-        Err(ApiError::Invalid(mut errs)) => {
-            errs.extend(settings.validate());
-            return Err(ApiError::Invalid(errs));
-        }
-        Err(e) => return Err(e),
-    };
-    let engine_design = match to_engine(&resolved.design) {
-        Ok(d) => d,
-        Err(ApiError::Invalid(mut errs)) => {
-            errs.extend(settings.validate());
-            return Err(ApiError::Invalid(errs));
-        }
-        Err(e) => return Err(e),
-    };
-    let settings_errors = settings.validate();
-    if !settings_errors.is_empty() {
-        return Err(ApiError::Invalid(settings_errors));
-    }
-    // Every true-model evaluation sweeps the 100 rpm reporting grid up to max_rpm: the grid
-    // budget of a sweep applies to each.
-    let report_points = (settings.objectives.max_rpm / REPORT_GRID_STEP_RPM).floor() as usize;
-    super::limits::check_grid_budget(&resolved.design, report_points)?;
-    let stored = OptimizationJobRequest {
-        preset: resolved.preset,
-        design_id: resolved.design_id.clone(),
-        design: resolved.design,
-        settings,
-    };
-    let request = serde_json::to_string(&stored).map_err(|e| ApiError::Internal(e.to_string()))?;
-    if let Some(k) = &key {
-        if let Some(existing) = state.store.find_by_idempotency_key(k).await? {
-            return replay(&state, existing, KIND, &request).await;
-        }
-    }
-    engine_check(engine_design.clone()).await?;
-    // The pipeline's own checks (bounds, the base design's pack) on a blocking thread.
-    let check_settings = stored.settings.clone();
-    tokio::task::spawn_blocking(move || check_settings.to_pipeline(engine_design).map(|_| ()))
-        .await
-        .map_err(|e| ApiError::Internal(e.to_string()))?
-        .map_err(ApiError::Invalid)?;
-    enqueue(
-        &state,
-        KIND,
-        &request,
-        resolved.design_id.as_deref(),
-        key.as_deref(),
-    )
-    .await
+    let source = DesignSource::from_fields(req.design.clone(), req.design_id.clone(), req.preset);
+    let job = normalise(&state, source, |design| req.clone().normalise(design)).await?;
+    submit(&state, &headers, key, job).await
 }
 
 /// The job of a succeeded optimisation: 404 if there is no such optimisation, 409 (naming the
@@ -194,7 +91,7 @@ async fn succeeded(state: &AppState, id: &str) -> ApiResult<JobState> {
         .store
         .get_job(id)
         .await?
-        .filter(|j| j.kind == KIND)
+        .filter(|j| j.kind == OPTIMIZATION_KIND)
         .ok_or_else(|| ApiError::NotFound(format!("optimisation `{id}`")))?;
     if job.state != JobState::Succeeded {
         return Err(ApiError::Conflict(format!(
@@ -259,11 +156,14 @@ pub async fn get_optimization(
     Path(id): Path<String>,
 ) -> ApiResult<Json<OptimizationView>> {
     let job_state = succeeded(&state, &id).await?;
-    let summary = state
+    let mut summary = state
         .store
         .get_optimization_summary(&id)
         .await?
         .ok_or_else(|| missing(&id))?;
+    for name in &mut summary.constraints {
+        *name = artefacts::constraint_name(name);
+    }
     let mut links = links(&id);
     links.save_knee = summary
         .knee
@@ -277,42 +177,25 @@ pub async fn get_optimization(
     }))
 }
 
-fn stage_list(id: &str, rows: Vec<StageRow>, key: &str) -> Value {
-    let stages: Vec<Value> = rows
-        .into_iter()
-        .map(|r| {
-            let mut v = json!({"stage": r.name, "variables": r.variables});
-            v[key] = r.value;
-            if key == "samples" {
-                v["screened_out"] = json!(r.screened_out);
-            }
-            if let Some(extra) = r.extra {
-                v["knee"] = json!(r.knee);
-                v["rejected"] = extra.rejected;
-                v["hypervolume_reference"] = extra.hypervolume_reference;
-                v["scalarised"] = extra.scalarised;
-            }
-            v
-        })
-        .collect();
-    json!({"id": id, "stages": stages})
-}
-
 /// The Latin-hypercube samples of every stage with their true-model metrics (empty in direct
 /// mode) and the number screened out by geometry.
 #[utoipa::path(get, path = "/v1/optimizations/{id}/samples", tag = "optimizations",
     params(("id" = String, Path, description = "Optimisation (job) id")),
     responses(
-        (status = 200, body = Object, description = "`{id, stages: [{stage, variables, samples: [{variables, metrics, error}], screened_out}]}`"),
+        (status = 200, body = SamplesView),
         (status = 404, body = Problem, content_type = "application/problem+json"),
         (status = 409, body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn get_samples(
     State(state): State<AppState>,
     Path(id): Path<String>,
-) -> ApiResult<Json<Value>> {
+) -> ApiResult<Json<SamplesView>> {
     let rows = stages(&state, &id, StageArtefact::Samples).await?;
-    Ok(Json(stage_list(&id, rows, "samples")))
+    let stages = rows
+        .into_iter()
+        .map(artefacts::samples)
+        .collect::<Result<_, _>>()?;
+    Ok(Json(SamplesView { id, stages }))
 }
 
 /// Sensitivity of each objective to each variable of every stage: standardised regression
@@ -320,16 +203,20 @@ pub async fn get_samples(
 #[utoipa::path(get, path = "/v1/optimizations/{id}/sensitivity", tag = "optimizations",
     params(("id" = String, Path, description = "Optimisation (job) id")),
     responses(
-        (status = 200, body = Object, description = "`{id, stages: [{stage, variables, sensitivity: {variables, objectives, src, spearman, linear_r2}}]}`"),
+        (status = 200, body = SensitivitiesView),
         (status = 404, body = Problem, content_type = "application/problem+json"),
         (status = 409, body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn get_sensitivity(
     State(state): State<AppState>,
     Path(id): Path<String>,
-) -> ApiResult<Json<Value>> {
+) -> ApiResult<Json<SensitivitiesView>> {
     let rows = stages(&state, &id, StageArtefact::Sensitivity).await?;
-    Ok(Json(stage_list(&id, rows, "sensitivity")))
+    let stages = rows
+        .into_iter()
+        .map(artefacts::sensitivity)
+        .collect::<Result<_, _>>()?;
+    Ok(Json(SensitivitiesView { id, stages }))
 }
 
 /// The verified Pareto front of every stage: variables, true metrics (objectives, constraints,
@@ -339,16 +226,20 @@ pub async fn get_sensitivity(
 #[utoipa::path(get, path = "/v1/optimizations/{id}/pareto", tag = "optimizations",
     params(("id" = String, Path, description = "Optimisation (job) id")),
     responses(
-        (status = 200, body = Object, description = "`{id, stages: [{stage, variables, pareto: [...], knee, hypervolume_reference, scalarised}]}`"),
+        (status = 200, body = ParetoView),
         (status = 404, body = Problem, content_type = "application/problem+json"),
         (status = 409, body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn get_pareto(
     State(state): State<AppState>,
     Path(id): Path<String>,
-) -> ApiResult<Json<Value>> {
+) -> ApiResult<Json<ParetoView>> {
     let rows = stages(&state, &id, StageArtefact::Pareto).await?;
-    Ok(Json(stage_list(&id, rows, "pareto")))
+    let stages = rows
+        .into_iter()
+        .map(artefacts::front)
+        .collect::<Result<_, _>>()?;
+    Ok(Json(ParetoView { id, stages }))
 }
 
 /// Per NSGA-II generation of every stage: evaluations, feasible designs, front size and
@@ -356,16 +247,20 @@ pub async fn get_pareto(
 #[utoipa::path(get, path = "/v1/optimizations/{id}/history", tag = "optimizations",
     params(("id" = String, Path, description = "Optimisation (job) id")),
     responses(
-        (status = 200, body = Object, description = "`{id, stages: [{stage, variables, history: [{generation, evaluations, feasible, front_size, hypervolume}]}]}`"),
+        (status = 200, body = HistoryView),
         (status = 404, body = Problem, content_type = "application/problem+json"),
         (status = 409, body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn get_history(
     State(state): State<AppState>,
     Path(id): Path<String>,
-) -> ApiResult<Json<Value>> {
+) -> ApiResult<Json<HistoryView>> {
     let rows = stages(&state, &id, StageArtefact::History).await?;
-    Ok(Json(stage_list(&id, rows, "history")))
+    let stages = rows
+        .into_iter()
+        .map(artefacts::history)
+        .collect::<Result<_, _>>()?;
+    Ok(Json(HistoryView { id, stages }))
 }
 
 /// The knee design's sweep against `radial`, `spiral70` and five random feasible samples
@@ -373,18 +268,17 @@ pub async fn get_history(
 #[utoipa::path(get, path = "/v1/optimizations/{id}/comparison", tag = "optimizations",
     params(("id" = String, Path, description = "Optimisation (job) id")),
     responses(
-        (status = 200, body = Object, description = "`{id, comparison: [{label, variables, metrics, curve: [{speed_rpm, torque_total_nm, torque_viscous_nm, torque_collision_nm}], optimum_change_pct}]}`, `optimum` first"),
+        (status = 200, body = ComparisonView),
         (status = 404, body = Problem, content_type = "application/problem+json"),
         (status = 409, body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn get_comparison(
     State(state): State<AppState>,
     Path(id): Path<String>,
-) -> ApiResult<Json<Value>> {
+) -> ApiResult<Json<ComparisonView>> {
     let text = run_artefact(&state, &id, RunArtefact::Comparison).await?;
-    let comparison: Value = serde_json::from_str(&text)
-        .map_err(|e| ApiError::Internal(format!("stored comparison: {e}")))?;
-    Ok(Json(json!({"id": id, "comparison": comparison})))
+    let comparison = artefacts::comparison(&text)?;
+    Ok(Json(ComparisonView { id, comparison }))
 }
 
 fn text_response(body: String, content_type: &'static str, filename: Option<String>) -> Response {
@@ -454,7 +348,7 @@ pub async fn get_comparison_svg(
     Ok(text_response(svg, "image/svg+xml", None))
 }
 
-/// The base design with the grooves of an eight-variable vector (MODEL.md §7 units), the
+/// The base design with the grooves of an eight-variable vector (docs/model.md §7 units), the
 /// initial profile of the base and the objectives' low-speed scan, so that a sweep of the
 /// saved design reproduces the stored T_s.
 fn front_design(req: &OptimizationJobRequest, x: [f64; 8]) -> DesignSpec {
@@ -478,14 +372,16 @@ fn front_design(req: &OptimizationJobRequest, x: [f64; 8]) -> DesignSpec {
 }
 
 /// Saves design `k` of the final stage's front (the base design with that groove) as a stored
-/// design, which can then be swept with `POST /v1/sweeps {"design_id": …}`.
+/// design, which can then be swept with `POST /v1/sweeps {"design_id": …}`. Saving the same
+/// front design again answers 200 with the design stored the first time.
 #[utoipa::path(post, path = "/v1/optimizations/{id}/pareto/{k}/design", tag = "optimizations",
     params(
         ("id" = String, Path, description = "Optimisation (job) id"),
         ("k" = usize, Path, description = "Index in the final stage's front (0-based)"),
     ),
     responses(
-        (status = 201, body = DesignView, headers(("Location" = String, description = "/v1/designs/{id}"))),
+        (status = 201, body = DesignView, description = "Stored now", headers(("Location" = String, description = "/v1/designs/{id}"))),
+        (status = 200, body = DesignView, description = "Stored before: the same design", headers(("Location" = String, description = "/v1/designs/{id}"))),
         (status = 404, body = Problem, content_type = "application/problem+json", description = "No such optimisation, or k out of range"),
         (status = 409, body = Problem, content_type = "application/problem+json"),
     ))]
@@ -508,12 +404,24 @@ pub async fn save_front_design(
     let request: OptimizationJobRequest = serde_json::from_str(&request)
         .map_err(|e| ApiError::Internal(format!("optimisation request: {e}")))?;
     let design = front_design(&request, x);
-    engine_check(to_engine(&design)?).await?;
+    let checked = design.clone();
+    run_blocking("the engine", move || checked.checked_engine_design())
+        .await?
+        .map_err(ApiError::Invalid)?;
     let name = format!("optimisation {id} front design {index}");
-    let row = state.store.insert_design(Some(&name), &design).await?;
+    let source = FrontDesignSource { job_id: &id, index };
+    let saved = state
+        .store
+        .save_front_design(&name, &design, source)
+        .await?;
     let mut headers = HeaderMap::new();
-    if let Ok(v) = HeaderValue::from_str(&format!("/v1/designs/{}", row.id)) {
+    if let Ok(v) = HeaderValue::from_str(&format!("/v1/designs/{}", saved.row.id)) {
         headers.insert(header::LOCATION, v);
     }
-    Ok((StatusCode::CREATED, headers, Json(row.into())))
+    let status = if saved.created {
+        StatusCode::CREATED
+    } else {
+        StatusCode::OK
+    };
+    Ok((status, headers, Json(saved.row.into())))
 }

@@ -1,30 +1,35 @@
 //! Stored designs: a design with every default filled in, under a generated id.
 
-use sqlx::Row;
+use sqlx::FromRow;
 
 use super::writes::returning_at_most_one;
 use super::{Store, StoreError, StoreResult, NOW};
 use crate::schema::DesignSpec;
 
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, FromRow)]
 pub struct DesignRow {
     pub seq: i64,
     pub id: String,
     pub name: Option<String>,
+    /// The `spec` column: the design with every default filled in (JSON).
+    #[sqlx(rename = "spec", json)]
     pub design: DesignSpec,
     pub created_at: String,
 }
 
-fn from_row(row: &sqlx::sqlite::SqliteRow) -> StoreResult<DesignRow> {
-    let spec: String = row.try_get("spec")?;
-    Ok(DesignRow {
-        seq: row.try_get("seq")?,
-        id: row.try_get("id")?,
-        name: row.try_get("name")?,
-        design: serde_json::from_str(&spec)
-            .map_err(|e| StoreError::Corrupt(format!("design spec: {e}")))?,
-        created_at: row.try_get("created_at")?,
-    })
+/// Where a saved design came from: design `index` of the final front of optimisation `job_id`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FrontDesignSource<'a> {
+    pub job_id: &'a str,
+    pub index: usize,
+}
+
+/// A saved front design, and whether this call stored it.
+#[derive(Debug, Clone)]
+pub struct SavedFrontDesign {
+    pub row: DesignRow,
+    /// False when the same front design had been saved before: `row` is that design.
+    pub created: bool,
 }
 
 impl Store {
@@ -38,7 +43,8 @@ impl Store {
         let row = self
             .observed(returning_at_most_one(
                 sqlx::query(&format!(
-                    "INSERT INTO designs (id, name, spec, created_at) VALUES (?, ?, ?, {NOW}) RETURNING *"
+                    "INSERT INTO designs (id, name, spec, created_at) VALUES (?, ?, ?, {NOW}) \
+                     RETURNING *"
                 ))
                 .bind(&id)
                 .bind(name)
@@ -47,7 +53,55 @@ impl Store {
             ))
             .await?
             .ok_or_else(|| StoreError::Corrupt("an insert returned no row".into()))?;
-        from_row(&row)
+        Ok(DesignRow::from_row(&row)?)
+    }
+
+    /// Stores design `source.index` of an optimisation's final front, once: a second save of the
+    /// same front design (even a concurrent one; the unique index decides) returns the first.
+    pub async fn save_front_design(
+        &self,
+        name: &str,
+        design: &DesignSpec,
+        source: FrontDesignSource<'_>,
+    ) -> StoreResult<SavedFrontDesign> {
+        let id = uuid::Uuid::now_v7().to_string();
+        let spec = serde_json::to_string(design).map_err(|e| StoreError::Corrupt(e.to_string()))?;
+        let index = source.index as i64;
+        let inserted = self
+            .observed(returning_at_most_one(
+                sqlx::query(&format!(
+                    "INSERT INTO designs (id, name, spec, created_at, source_job_id, source_front_index) \
+                     VALUES (?, ?, ?, {NOW}, ?, ?) \
+                     ON CONFLICT (source_job_id, source_front_index) WHERE source_job_id IS NOT NULL \
+                     DO NOTHING RETURNING *"
+                ))
+                .bind(&id)
+                .bind(name)
+                .bind(spec)
+                .bind(source.job_id)
+                .bind(index),
+                self.writer(),
+            ))
+            .await?;
+        if let Some(row) = inserted {
+            return Ok(SavedFrontDesign {
+                row: DesignRow::from_row(&row)?,
+                created: true,
+            });
+        }
+        let row =
+            sqlx::query("SELECT * FROM designs WHERE source_job_id = ? AND source_front_index = ?")
+                .bind(source.job_id)
+                .bind(index)
+                .fetch_optional(self.writer())
+                .await?
+                .ok_or_else(|| {
+                    StoreError::Corrupt("a conflicting front design is not there".into())
+                })?;
+        Ok(SavedFrontDesign {
+            row: DesignRow::from_row(&row)?,
+            created: false,
+        })
     }
 
     pub async fn get_design(&self, id: &str) -> StoreResult<Option<DesignRow>> {
@@ -55,7 +109,7 @@ impl Store {
             .bind(id)
             .fetch_optional(self.reader())
             .await?;
-        row.as_ref().map(from_row).transpose()
+        Ok(row.as_ref().map(DesignRow::from_row).transpose()?)
     }
 
     /// Newest first; `before_seq` is the cursor (exclusive).
@@ -69,6 +123,9 @@ impl Store {
             .bind(i64::from(limit))
             .fetch_all(self.reader())
             .await?;
-        rows.iter().map(from_row).collect()
+        Ok(rows
+            .iter()
+            .map(DesignRow::from_row)
+            .collect::<Result<_, _>>()?)
     }
 }
