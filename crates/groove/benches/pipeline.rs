@@ -1,4 +1,4 @@
-//! `cargo bench -p wetclutch-groove`: wall time of the optimisation pipeline of MODEL.md §7 on
+//! `cargo bench -p wetclutch-groove`: wall time of the optimisation pipeline of docs/model.md §7 on
 //! the reference design, end to end: the default surrogate run (sequential, 150 samples,
 //! population 100, 200 generations, verification of every front design), a direct run
 //! (population 64, 50 generations), and the same direct run distributed by replay (issue 13).

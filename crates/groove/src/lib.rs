@@ -1,4 +1,4 @@
-//! The groove optimisation of MODEL.md §7 (paper §4.2–4.4): the clutch-specific problem that
+//! The groove optimisation of docs/model.md §7 (paper §4.2–4.4): the clutch-specific problem that
 //! connects the drag-torque engine (`wetclutch-engine`) to the generic optimisers
 //! (`wetclutch-optim`), and the staged pipeline whose every artefact is kept for audit.
 //!

@@ -1,4 +1,4 @@
-//! Everything reported for one groove design (MODEL.md §7 "Objectives", "Rubbing threshold"):
+//! Everything reported for one groove design (docs/model.md §7 "Objectives", "Rubbing threshold"):
 //! T_s, T_high, the sustained rubbing speed, ψ and the constraint values; and, from the
 //! reporting sweep on a 100 rpm grid up to max_rpm, the contact bands with the first-contact
 //! speed and the mean power loss.
@@ -7,7 +7,7 @@
 //! design a second where T_s, T_high and the sustained rubbing speed cost milliseconds: the
 //! band search must simulate the plate wherever it is unstable (at the rupture folds, and over
 //! wide unstable bands of designs with a dam), and a design can have dozens of such points.
-//! The sustained rubbing speed is exact at both levels (a top-down band search, MODEL.md §5.3
+//! The sustained rubbing speed is exact at both levels (a top-down band search, docs/model.md §5.3
 //! step 4). A run asks for the reporting sweep of every design whenever its objectives or
 //! constraints need the first contact or the mean power loss, and otherwise of the designs it
 //! reports as results: the served fronts, the knee and the comparison.
@@ -16,13 +16,13 @@ use serde::{Deserialize, Serialize};
 use wetclutch_engine::groove::{GrooveLimits, GrooveShape};
 use wetclutch_engine::{speed_grid, Design, Pack, SweepError};
 
-/// Step of the reporting sweep that gives the bands and the mean power loss (MODEL.md §7).
+/// Step of the reporting sweep that gives the bands and the mean power loss (docs/model.md §7).
 pub const REPORT_GRID_STEP_RPM: f64 = 100.0;
 
 /// Speeds at which the objectives are taken.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ObjectiveSettings {
-    /// T_s is the viscous peak on 10…low_speed_max_rpm (MODEL.md §6); default 2000.
+    /// T_s is the viscous peak on 10…low_speed_max_rpm (docs/model.md §6); default 2000.
     pub low_speed_max_rpm: f64,
     /// T_high = T(max_rpm), and the top of the reporting sweep; default 5000.
     pub max_rpm: f64,
@@ -44,7 +44,7 @@ impl ObjectiveSettings {
     }
 }
 
-/// The rubbing-threshold constraints of MODEL.md §7, resolved to speeds: a design's rubbing
+/// The rubbing-threshold constraints of docs/model.md §7, resolved to speeds: a design's rubbing
 /// speed must be at least the limit; a speed that does not exist up to max_rpm satisfies
 /// every limit; `None` switches a constraint off.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -55,7 +55,7 @@ pub struct RubbingLimits {
     pub sustained_min_rpm: Option<f64>,
 }
 
-/// A design's rubbing speeds up to max_rpm (MODEL.md §5.3 step 4); `None` where there is no
+/// A design's rubbing speeds up to max_rpm (docs/model.md §5.3 step 4); `None` where there is no
 /// such contact.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct RubbingSpeeds {
@@ -118,7 +118,7 @@ impl RubbingLimits {
 }
 
 /// One constraint with its value, limit and violation (0 = met). Geometric constraints
-/// (MODEL.md §2) always have a value; a rubbing speed has none when the design does not touch
+/// (docs/model.md §2) always have a value; a rubbing speed has none when the design does not touch
 /// up to max_rpm.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Constraint {
@@ -128,7 +128,7 @@ pub struct Constraint {
     pub violation: f64,
 }
 
-/// A band of speeds with contact (MODEL.md §5.3 step 4) [rpm].
+/// A band of speeds with contact (docs/model.md §5.3 step 4) [rpm].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Band {
     pub from_rpm: f64,
@@ -145,7 +145,7 @@ pub enum Detail {
     Report,
 }
 
-/// The figures of the reporting sweep (MODEL.md §5.3 step 4, §6).
+/// The figures of the reporting sweep (docs/model.md §5.3 step 4, §6).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SweepFigures {
     /// n_c, the first speed with contact up to max_rpm; `None` if nothing touches.
@@ -188,7 +188,7 @@ impl DesignMetrics {
     }
 }
 
-/// The geometric constraint values of a design's grooves (MODEL.md §2; a smooth plate has
+/// The geometric constraint values of a design's grooves (docs/model.md §2; a smooth plate has
 /// ψ = 1 and no groove, hence none).
 pub fn constraints(design: &Design, limits: &GrooveLimits) -> Vec<Constraint> {
     let Some(g) = &design.grooves else {
@@ -215,7 +215,7 @@ pub fn constraints(design: &Design, limits: &GrooveLimits) -> Vec<Constraint> {
     }
 }
 
-/// T_s (and its speed) and T_high of a pack (the paper's two objectives, MODEL.md §7).
+/// T_s (and its speed) and T_high of a pack (the paper's two objectives, docs/model.md §7).
 pub fn objectives(
     pack: &Pack,
     settings: &ObjectiveSettings,

@@ -1,4 +1,4 @@
-//! The objectives a groove optimisation may name (MODEL.md §7): two or three of the low-speed
+//! The objectives a groove optimisation may name (docs/model.md §7): two or three of the low-speed
 //! drag peak T_s, the high-speed drag T_high, the mean power loss and the critical rubbing
 //! speed n_c. The optimisers minimise, so a maximised objective enters with its sign flipped.
 
@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::metrics::DesignMetrics;
 
-/// One objective of MODEL.md §7.
+/// One objective of docs/model.md §7.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
@@ -78,7 +78,7 @@ impl Objective {
         self == Objective::CriticalRubbingSpeed
     }
 
-    /// Whether evaluating it needs the contact bands (MODEL.md §5.3 step 4).
+    /// Whether evaluating it needs the contact bands (docs/model.md §5.3 step 4).
     pub fn needs_bands(self) -> bool {
         self == Objective::CriticalRubbingSpeed
     }
@@ -114,7 +114,7 @@ pub fn no_contact_score(max_rpm: f64) -> f64 {
     max_rpm + crate::metrics::REPORT_GRID_STEP_RPM
 }
 
-/// Checks an objective list: two or three distinct names (MODEL.md §7).
+/// Checks an objective list: two or three distinct names (docs/model.md §7).
 pub fn validate_objectives(objectives: &[Objective]) -> Result<(), String> {
     if !(2..=3).contains(&objectives.len()) {
         return Err(format!(

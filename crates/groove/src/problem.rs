@@ -1,4 +1,4 @@
-//! The groove problem of MODEL.md §7 as an [`wetclutch_optim::Problem`]: minimise two or three
+//! The groove problem of docs/model.md §7 as an [`wetclutch_optim::Problem`]: minimise two or three
 //! objectives over the groove variables of one stage, subject to the geometric constraints of
 //! §2 and the rubbing-threshold constraints of §7.
 

@@ -1,4 +1,4 @@
-//! The eight groove variables X = [N_g, h_g, w_g, δ_r, φ₁, φ₂, φ₃, φ₄] of MODEL.md §7.
+//! The eight groove variables X = [N_g, h_g, w_g, δ_r, φ₁, φ₂, φ₃, φ₄] of docs/model.md §7.
 //!
 //! The optimisers see them in the units engineers read (count, mm, mm, ratio, degrees), so that
 //! stored samples, sensitivities and fronts need no conversion; [`GrooveVector::grooves`]
@@ -20,7 +20,7 @@ pub const VARIABLE_NAMES: [&str; 8] = [
     "offset4_deg",
 ];
 
-/// Bounds of the eight variables (MODEL.md §7 defaults). Every pair is `[lower, upper]`.
+/// Bounds of the eight variables (docs/model.md §7 defaults). Every pair is `[lower, upper]`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct GrooveBounds {
     pub groove_count: [f64; 2],
@@ -109,7 +109,7 @@ impl GrooveVector {
         ])
     }
 
-    /// The engine groove for this vector on the initial profile θ⁰ (MODEL.md §2).
+    /// The engine groove for this vector on the initial profile θ⁰ (docs/model.md §2).
     pub fn grooves(&self, initial: &InitialProfile) -> Grooves {
         let x = self.0;
         Grooves {

@@ -1,4 +1,4 @@
-//! The optimisation pipeline end to end on the true model (MODEL.md §7), at sizes small
+//! The optimisation pipeline end to end on the true model (docs/model.md §7), at sizes small
 //! enough for the test suite: artefact consistency, determinism across thread counts,
 //! direct mode, cancellation and request validation.
 

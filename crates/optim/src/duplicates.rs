@@ -1,4 +1,4 @@
-//! pymoo's duplicate elimination (`DefaultDuplicateElimination`, MODEL.md §7): a design is a
+//! pymoo's duplicate elimination (`DefaultDuplicateElimination`, docs/model.md §7): a design is a
 //! duplicate of another if their Euclidean distance in the raw design space is at most 1e-16.
 //!
 //! [`DesignSet`] answers "is this design a duplicate of any design in the set?" without

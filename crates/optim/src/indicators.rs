@@ -1,5 +1,5 @@
 //! Quality indicators of a front: exact 2-D and 3-D hypervolume and the inverted generational
-//! distance (IGD), all for minimisation (MODEL.md §7: the per-generation history holds the
+//! distance (IGD), all for minimisation (docs/model.md §7: the per-generation history holds the
 //! hypervolume; the ZDT and DTLZ2 tests bound the IGD).
 
 use crate::error::OptimError;

@@ -1,4 +1,4 @@
-//! Multi-island genetic algorithm for single-objective scalarisations (MODEL.md §7 stage 4:
+//! Multi-island genetic algorithm for single-objective scalarisations (docs/model.md §7 stage 4:
 //! "multi-island GA for the single-objective scalarisations"), after the island model of
 //! Whitley et al. ("The island model genetic algorithm", 1998) as found in Isight's MIGA.
 //!

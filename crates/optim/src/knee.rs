@@ -1,4 +1,4 @@
-//! The knee of a front (MODEL.md §7: "the knee, nearest the ideal point in objectives
+//! The knee of a front (docs/model.md §7: "the knee, nearest the ideal point in objectives
 //! normalised over the front"), for any number of objectives.
 
 use crate::error::OptimError;

@@ -1,4 +1,4 @@
-//! Optimal Latin hypercube designs (MODEL.md §7 stage 1): a random Latin hypercube improved
+//! Optimal Latin hypercube designs (docs/model.md §7 stage 1): a random Latin hypercube improved
 //! towards maximin distance by exchanging elements within columns.
 //!
 //! Each of the `samples` strata of every dimension holds exactly one point; the point's
@@ -25,7 +25,7 @@ const PHI_HALF_P: i32 = 25;
 /// Parameters of [`optimal_latin_hypercube`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LhsConfig {
-    /// Number of points (MODEL.md §7 default 150).
+    /// Number of points (docs/model.md §7 default 150).
     pub samples: usize,
     /// Number of dimensions.
     pub dimensions: usize,

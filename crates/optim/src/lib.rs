@@ -1,4 +1,4 @@
-//! Generic, deterministic optimisation for the groove design pipeline of `MODEL.md` §7:
+//! Generic, deterministic optimisation for the groove design pipeline of `docs/model.md` §7:
 //! optimal Latin hypercube, sensitivity analysis, elliptical-basis surrogate, NSGA-II,
 //! multi-island GA and front indicators.
 //!

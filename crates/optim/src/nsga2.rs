@@ -1,5 +1,5 @@
 //! NSGA-II (Deb, Pratap, Agarwal & Meyarivan 2002) with pymoo 0.6's defaults and details
-//! (MODEL.md §7 stage 4): population 100, random initial sampling, binary tournament on
+//! (docs/model.md §7 stage 4): population 100, random initial sampling, binary tournament on
 //! constraint violation → Pareto dominance → crowding distance, SBX η=15 p=0.9, polynomial
 //! mutation η=20 p=1/n_var, rounding of integer variables, duplicate elimination, and
 //! survival by non-dominated sorting and crowding distance with constraint-domination.

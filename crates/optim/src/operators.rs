@@ -1,7 +1,7 @@
 //! Variation and ranking operators shared by NSGA-II and the island GA, written after pymoo
 //! 0.6 (`pymoo/operators/crossover/sbx.py`, `pymoo/operators/mutation/pm.py`,
 //! `pymoo/util/nds`, `pymoo/operators/survival/rank_and_crowding`) so that pymoo's defaults
-//! (MODEL.md §7) mean the same thing here.
+//! (docs/model.md §7) mean the same thing here.
 
 use serde::{Deserialize, Serialize};
 

@@ -1,4 +1,4 @@
-//! The `Problem` trait that every optimiser of this crate works on (MODEL.md §7: one trait for
+//! The `Problem` trait that every optimiser of this crate works on (docs/model.md §7: one trait for
 //! the groove problem, its surrogate and the test problems), and the parallel, order-preserving
 //! batch evaluation.
 
@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::OptimError;
 
 /// One design variable: its bounds and whether it is an integer (such as the groove count
-/// N_g of MODEL.md §7, "integer, rounded in evaluation").
+/// N_g of docs/model.md §7, "integer, rounded in evaluation").
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Variable {
     pub lower: f64,

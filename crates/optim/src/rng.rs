@@ -1,5 +1,5 @@
 //! The library's own pseudo-random number generator, so that a seed gives the same numbers
-//! whatever the version of any crate (MODEL.md §7: "the same request and seed give the same
+//! whatever the version of any crate (docs/model.md §7: "the same request and seed give the same
 //! numbers, whatever the number of threads").
 //!
 //! xoshiro256** 1.0 (Blackman & Vigna, "Scrambled linear pseudorandom number generators",

@@ -1,4 +1,4 @@
-//! Global sensitivity of each objective to each variable from a sample (MODEL.md §7 stage 2):
+//! Global sensitivity of each objective to each variable from a sample (docs/model.md §7 stage 2):
 //! standardised regression coefficients (SRC) and Spearman rank correlations.
 //!
 //! SRC: the least-squares coefficients of the linear model fitted to the z-scored variables

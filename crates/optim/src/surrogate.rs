@@ -1,4 +1,4 @@
-//! Elliptical-basis-function surrogate (MODEL.md §7 stage 3): one Gaussian network per
+//! Elliptical-basis-function surrogate (docs/model.md §7 stage 3): one Gaussian network per
 //! objective, centred on the samples, on inputs normalised to [0, 1] by the variable bounds,
 //!
 //!   ŷ(u) = c + Σ_i w_i exp(−Σ_k ((u_k − u_ik)/σ_k)²),
@@ -247,7 +247,7 @@ impl Surrogate {
     }
 
     /// The surrogate as a [`Problem`] with the same variables and no constraints, for running
-    /// NSGA-II or the island GA on it (MODEL.md §7 stage 4).
+    /// NSGA-II or the island GA on it (docs/model.md §7 stage 4).
     pub fn problem(&self) -> SurrogateProblem<'_> {
         SurrogateProblem {
             surrogate: self,

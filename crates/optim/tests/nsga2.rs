@@ -1,4 +1,4 @@
-//! NSGA-II against analytic Pareto fronts (MODEL.md §7; issue 4's bounds on the IGD, issue
+//! NSGA-II against analytic Pareto fronts (docs/model.md §7; issue 4's bounds on the IGD, issue
 //! 9's on DTLZ2 with three objectives).
 
 use std::time::Instant;

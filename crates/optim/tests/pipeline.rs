@@ -1,4 +1,4 @@
-//! The stages of MODEL.md §7 chained on test problems: Latin hypercube → true evaluations →
+//! The stages of docs/model.md §7 chained on test problems: Latin hypercube → true evaluations →
 //! sensitivity → surrogate → NSGA-II and island GA on the surrogate → verification on the
 //! true model; plus the island GA on functions with known minima; and the same stages with
 //! three objectives (issue 9).

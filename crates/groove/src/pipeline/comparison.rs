@@ -1,4 +1,4 @@
-//! The comparison of paper Table 4 and Figure 12 (MODEL.md §7): the optimum's curve and
+//! The comparison of paper Table 4 and Figure 12 (docs/model.md §7): the optimum's curve and
 //! figures against `radial`, `spiral70` and five random feasible samples, with the % change of
 //! T_s, T_high, the mean power loss and the two rubbing speeds.
 

@@ -1,4 +1,4 @@
-//! A stage in direct mode (MODEL.md §7): NSGA-II on the true model, one batch per generation,
+//! A stage in direct mode (docs/model.md §7): NSGA-II on the true model, one batch per generation,
 //! then the full metrics of its first front.
 
 use wetclutch_optim::Outcome;

@@ -1,4 +1,4 @@
-//! Verification of a stage's candidates (MODEL.md §7 stage 5): the true model decides. The
+//! Verification of a stage's candidates (docs/model.md §7 stage 5): the true model decides. The
 //! served front is the non-dominated subset of the feasible verified designs on their true
 //! objectives; the others are kept with the reason they are not on it. The knee is the front
 //! member nearest the ideal point in objectives normalised over the front.

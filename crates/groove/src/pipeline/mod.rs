@@ -1,4 +1,4 @@
-//! The optimisation pipeline of MODEL.md §7 (paper §4.3–4.4). Every stage leaves an artefact
+//! The optimisation pipeline of docs/model.md §7 (paper §4.3–4.4). Every stage leaves an artefact
 //! in [`OptimizationResult`], so a decision can be audited later:
 //!
 //! 1. optimal Latin hypercube, each sample evaluated on the true model (full metrics);
@@ -18,7 +18,7 @@
 //! true model. Finally the knee design is swept against `radial`, `spiral70` and five random
 //! feasible samples (paper Table 4, Figure 12).
 //!
-//! The rubbing threshold (MODEL.md §7): every true-model evaluation yields its contact bands up
+//! The rubbing threshold (docs/model.md §7): every true-model evaluation yields its contact bands up
 //! to max_rpm, hence the first-contact speed n_c and the sustained rubbing speed. By default
 //! the optimum may not start rubbing earlier than the base design with its own grooves (that
 //! speed is computed once per run and reported); the first-contact limit is off by default.
@@ -99,7 +99,7 @@ pub enum Mode {
     Direct,
 }
 
-/// Island GA settings for the scalarisations (MODEL.md §7 stage 4).
+/// Island GA settings for the scalarisations (docs/model.md §7 stage 4).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct IslandSettings {
     pub islands: usize,
@@ -117,7 +117,7 @@ impl Default for IslandSettings {
     }
 }
 
-/// A rubbing-threshold limit as requested (MODEL.md §7).
+/// A rubbing-threshold limit as requested (docs/model.md §7).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum LimitRequest {
     /// The default: the base design's own sustained rubbing speed; off for first contact.
@@ -138,7 +138,7 @@ pub struct OptimizationRequest {
     pub bounds: GrooveBounds,
     pub limits: GrooveLimits,
     pub settings: ObjectiveSettings,
-    /// Two or three objectives (MODEL.md §7); default T_s and T_high.
+    /// Two or three objectives (docs/model.md §7); default T_s and T_high.
     pub objectives: Vec<Objective>,
     /// On the first-contact speed; default off.
     pub critical_rubbing_min_rpm: LimitRequest,
@@ -154,7 +154,7 @@ pub struct OptimizationRequest {
 }
 
 impl Default for OptimizationRequest {
-    /// MODEL.md §7 defaults on the reference design.
+    /// docs/model.md §7 defaults on the reference design.
     fn default() -> Self {
         Self {
             base: Design::default(),

@@ -1,4 +1,4 @@
-//! The artefacts of a run (MODEL.md §7): every stage's samples, sensitivities, surrogate
+//! The artefacts of a run (docs/model.md §7): every stage's samples, sensitivities, surrogate
 //! quality, verified front and history, and the comparison. They are plain serde types, so the
 //! service stores them as JSON and serves them back unchanged.
 
@@ -91,7 +91,7 @@ pub struct SurrogateOutput {
     pub quality: SurrogateQuality,
 }
 
-/// The surrogates of a stage (MODEL.md §7 stage 3): one per objective and one per rubbing
+/// The surrogates of a stage (docs/model.md §7 stage 3): one per objective and one per rubbing
 /// speed that a constraint limits. A constrained speed enters the search less its
 /// cross-validated RMSE (a margin against the surrogate's error at the constraint boundary).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -210,7 +210,7 @@ pub enum LimitSource {
     Off,
 }
 
-/// The rubbing limits a run used, resolved (MODEL.md §7).
+/// The rubbing limits a run used, resolved (docs/model.md §7).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 pub struct RubbingLimitsReport {

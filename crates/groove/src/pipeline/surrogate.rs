@@ -1,4 +1,4 @@
-//! A stage in surrogate mode (MODEL.md §7 stages 1–5): samples on the true model, sensitivity,
+//! A stage in surrogate mode (docs/model.md §7 stages 1–5): samples on the true model, sensitivity,
 //! surrogates for the objectives and the constrained rubbing speeds, NSGA-II and the island GA
 //! on the surrogates, and verification of the candidates on the true model.
 
@@ -124,7 +124,7 @@ pub(super) fn search(
     // 1. Optimal Latin hypercube on the true model. Designs whose formulas break (γ ≥ 1:
     // grooves that overlap) cannot be evaluated; they are screened out by geometry alone
     // (microseconds) and further, plain Latin hypercubes are drawn until `samples` valid designs
-    // are found (MODEL.md's ±45° offsets make most random profiles of many wide grooves
+    // are found (docs/model.md's ±45° offsets make most random profiles of many wide grooves
     // overlap: for 36 × 4 mm grooves only about one profile in a hundred is valid).
     run.observer.progress(
         at(0.0),
