@@ -25,6 +25,9 @@ struct Cli {
 enum Command {
     /// Run the HTTP service and its job workers.
     Serve(wetclutch::server::ServeConfig),
+    /// Run jobs from the service's database, without an HTTP server (beside any number of
+    /// `serve` nodes, e.g. `serve --workers 0`, on the same database).
+    Worker(wetclutch::server::worker_node::WorkerNodeConfig),
     /// Sweep one design over a speed range and print the curve (CSV or JSON) on stdout.
     Sweep(wetclutch::cli::SweepArgs),
     /// Optimise the grooves of a design (docs/model.md §7) and print the result (JSON or Pareto CSV).
@@ -38,6 +41,7 @@ fn main() {
     init_logs(&cli.log, cli.log_format);
     let code = match cli.command {
         Command::Serve(cfg) => serve(cfg),
+        Command::Worker(cfg) => work(cfg),
         Command::Sweep(args) => emit(wetclutch::cli::run_sweep(&args)),
         Command::Optimize(args) => emit(wetclutch::cli::optimize::run_optimize(&args)),
         Command::Openapi => {
@@ -75,17 +79,38 @@ fn emit(result: Result<String, wetclutch::cli::CliError>) -> i32 {
     }
 }
 
-fn serve(cfg: wetclutch::server::ServeConfig) -> i32 {
-    let runtime = match tokio::runtime::Builder::new_multi_thread()
+fn runtime() -> Option<tokio::runtime::Runtime> {
+    match tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()
     {
-        Ok(rt) => rt,
+        Ok(rt) => Some(rt),
         Err(e) => {
             eprintln!("error: starting the runtime: {e}");
-            return 1;
+            None
         }
-    };
+    }
+}
+
+fn work(cfg: wetclutch::server::worker_node::WorkerNodeConfig) -> i32 {
+    let Some(runtime) = runtime() else { return 1 };
+    runtime.block_on(async move {
+        let node = wetclutch::server::worker_node::run_worker_node(
+            &cfg,
+            wetclutch::server::shutdown_signal(),
+        );
+        match node.await {
+            Ok(()) => 0,
+            Err(e) => {
+                tracing::error!(error = format!("{e:#}"), "worker node failed");
+                1
+            }
+        }
+    })
+}
+
+fn serve(cfg: wetclutch::server::ServeConfig) -> i32 {
+    let Some(runtime) = runtime() else { return 1 };
     runtime.block_on(async move {
         let app = match wetclutch::server::Application::build(&cfg).await {
             Ok(app) => app,

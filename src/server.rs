@@ -3,6 +3,7 @@
 //! [`connections`]: the accept loop with its header timeout and connection limit.
 
 mod connections;
+pub mod worker_node;
 
 use std::future::Future;
 use std::net::SocketAddr;
@@ -103,14 +104,28 @@ fn parse_backoff_s(s: &str) -> Result<f64, String> {
     }
 }
 
+/// The retry backoff of `--retry-backoff-s`: `seconds` first, doubling, at most a minute.
+fn retry_backoff(seconds: f64) -> RetryBackoff {
+    let first = Duration::from_secs_f64(seconds);
+    RetryBackoff {
+        first,
+        max: RetryBackoff::default().max.max(first),
+    }
+}
+
+/// The rescuer of a node: it looks for expired leases a few times per lease.
+fn rescuer_config(lease_s: u64, backoff: RetryBackoff) -> rescuer::RescuerConfig {
+    rescuer::RescuerConfig {
+        interval: Duration::from_secs(lease_s.clamp(1, 5)),
+        backoff,
+        ..rescuer::RescuerConfig::default()
+    }
+}
+
 impl ServeConfig {
     /// The retry backoff of `--retry-backoff-s`.
     pub fn retry_backoff(&self) -> RetryBackoff {
-        let first = Duration::from_secs_f64(self.retry_backoff_s);
-        RetryBackoff {
-            first,
-            max: RetryBackoff::default().max.max(first),
-        }
+        retry_backoff(self.retry_backoff_s)
     }
 
     /// Defaults with the given database and listen address (used by tests and tools).
@@ -162,11 +177,7 @@ impl Application {
         let store = Store::open(&cfg.database, 8)
             .await
             .with_context(|| format!("opening {}", cfg.database))?;
-        let rescue = rescuer::RescuerConfig {
-            interval: Duration::from_secs(cfg.lease_s.clamp(1, 5)),
-            backoff: cfg.retry_backoff(),
-            ..rescuer::RescuerConfig::default()
-        };
+        let rescue = rescuer_config(cfg.lease_s, cfg.retry_backoff());
         let rescued = rescuer::run_once(&store, &rescue).await?;
         if rescued > 0 {
             tracing::info!(

@@ -1,0 +1,105 @@
+//! `wetclutch worker`: a process that runs jobs from the database and serves no HTTP.
+//!
+//! Any number of worker nodes and API nodes (`serve --workers 0`, or `serve` with its own
+//! workers) share one database: every claim is one atomic queue transition, so a job runs on one
+//! worker at a time wherever its workers live, and the rescuer (which every node runs; its
+//! requeue is a single guarded statement, so two rescuers never requeue a job twice) returns
+//! the jobs of a node that died. A worker node learns of new jobs by its workers' fallback
+//! poll, since submissions are made in another process.
+
+use std::future::Future;
+use std::time::Duration;
+
+use anyhow::Context;
+use tokio::sync::watch;
+
+use super::{default_workers, parse_backoff_s, rescuer_config, retry_backoff};
+use crate::jobs::maintenance::rescuer;
+use crate::jobs::worker::{WorkerConfig, WorkerPool};
+use crate::jobs::Executors;
+use crate::store::Store;
+
+/// Configuration of `wetclutch worker`; every flag is also a `WETCLUTCH_*` environment
+/// variable, with the same meaning as for `wetclutch serve`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct WorkerNodeConfig {
+    /// SQLite database URL of the service whose jobs this node runs.
+    #[arg(
+        long,
+        env = "WETCLUTCH_DATABASE",
+        default_value = "sqlite://wetclutch.db"
+    )]
+    pub database: String,
+    /// Number of job workers (default: number of cores).
+    #[arg(long, env = "WETCLUTCH_WORKERS", default_value_t = default_workers(), value_parser = parse_workers)]
+    pub workers: usize,
+    /// Seconds running jobs may take to finish at shutdown before they are released.
+    #[arg(long, env = "WETCLUTCH_SHUTDOWN_GRACE_S", default_value_t = 30)]
+    pub shutdown_grace_s: u64,
+    /// Seconds a job's lease lasts without a heartbeat.
+    #[arg(long, env = "WETCLUTCH_LEASE_S", default_value_t = 30)]
+    pub lease_s: u64,
+    /// Seconds a job waits before its first retry; doubling, at most a minute.
+    #[arg(long, env = "WETCLUTCH_RETRY_BACKOFF_S", default_value_t = 1.0, value_parser = parse_backoff_s)]
+    pub retry_backoff_s: f64,
+}
+
+/// A worker node without workers would do nothing: at least one.
+fn parse_workers(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(n) if (1..=1024).contains(&n) => Ok(n),
+        _ => Err(format!(
+            "{s:?} is not a number of workers between 1 and 1024"
+        )),
+    }
+}
+
+impl WorkerNodeConfig {
+    /// Defaults with the given database (used by tests and tools).
+    pub fn new(database: impl Into<String>) -> Self {
+        Self {
+            database: database.into(),
+            workers: default_workers(),
+            shutdown_grace_s: 30,
+            lease_s: 30,
+            retry_backoff_s: 1.0,
+        }
+    }
+}
+
+/// Runs jobs until `signal` completes. Then it stops claiming, lets running jobs finish within
+/// the grace period, and gives the rest back to the queue.
+pub async fn run_worker_node(
+    cfg: &WorkerNodeConfig,
+    signal: impl Future<Output = ()>,
+) -> anyhow::Result<()> {
+    let store = Store::open(&cfg.database, 4)
+        .await
+        .with_context(|| format!("opening {}", cfg.database))?;
+    let backoff = retry_backoff(cfg.retry_backoff_s);
+    let rescue = rescuer_config(cfg.lease_s, backoff);
+    let rescued = rescuer::run_once(&store, &rescue).await?;
+    if rescued > 0 {
+        tracing::info!(rescued, "requeued jobs whose lease expired");
+    }
+    let pool = WorkerPool::start(
+        store.clone(),
+        Executors::standard(),
+        WorkerConfig {
+            workers: cfg.workers,
+            lease: Duration::from_secs(cfg.lease_s.max(1)),
+            shutdown_grace: Duration::from_secs(cfg.shutdown_grace_s),
+            retry_backoff: backoff,
+            ..WorkerConfig::default()
+        },
+    );
+    let (shutdown, _) = watch::channel(false);
+    rescuer::spawn(store.clone(), rescue, pool.notifier(), shutdown.subscribe());
+    tracing::info!(database = %cfg.database, workers = cfg.workers, "worker node running jobs");
+    signal.await;
+    tracing::info!("shutting down: no new jobs; running jobs get the grace period");
+    let _ = shutdown.send(true);
+    pool.shutdown().await;
+    store.close().await;
+    Ok(())
+}
