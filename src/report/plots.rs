@@ -287,11 +287,11 @@ pub fn pareto_svg(r: &OptimizationResult, title: &str) -> Result<String, String>
     };
     let (x, y) = (span(0), span(1));
     let inside = |p: &[f64]| (x.0..=x.1).contains(&p[0]) && (y.0..=y.1).contains(&p[1]);
-    let third = (r.objectives.len() == 3).then(|| {
-        let lo = front.iter().map(|p| p[2]).fold(f64::INFINITY, f64::min);
-        let hi = front.iter().map(|p| p[2]).fold(f64::NEG_INFINITY, f64::max);
-        (lo, if hi > lo { hi } else { lo + 1.0 })
-    });
+    let third = if r.objectives.len() == 3 {
+        colour_range(front.iter().map(|p| p[2]))
+    } else {
+        None
+    };
     let frame = Frame {
         size: (960, 600),
         title,
@@ -397,6 +397,21 @@ pub fn pareto_svg(r: &OptimizationResult, title: &str) -> Result<String, String>
         }
         Ok(())
     })
+}
+
+/// The range the colour scale of the third objective spans: that of the front's values, one
+/// unit wide for a single value, and none for an empty front (nothing to colour; an infinite
+/// range would also send the plotting library's axis into an endless loop).
+fn colour_range(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+    if !lo.is_finite() {
+        return None;
+    }
+    Some((lo, if hi > lo { hi } else { lo + 1.0 }))
 }
 
 /// A vertical colour bar of the third objective from `lo` to `hi`, with its unit.
@@ -561,6 +576,17 @@ mod tests {
     fn an_empty_comparison_renders() {
         let svg = comparison_svg(&[], "empty").unwrap();
         assert!(svg.starts_with("<svg"));
+    }
+
+    #[test]
+    fn the_colour_range_of_an_empty_front_is_none_and_of_one_design_a_unit() {
+        assert_eq!(colour_range(std::iter::empty()), None);
+        assert_eq!(colour_range([f64::NAN].into_iter()), None);
+        assert_eq!(colour_range([250.0].into_iter()), Some((250.0, 251.0)));
+        assert_eq!(
+            colour_range([300.0, 250.0, f64::INFINITY, 280.0].into_iter()),
+            Some((250.0, 300.0))
+        );
     }
 
     #[test]

@@ -545,6 +545,20 @@ impl Batches<'_> {
     }
 }
 
+/// The progress message after an NSGA-II generation. It ends with the generation's
+/// hypervolume when there is one (`…, hypervolume 0.0123`), so that a client can draw the
+/// history live from the progress alone.
+fn generation_message(stage: &str, g: &GenerationRecord, generations: usize) -> String {
+    let mut message = format!(
+        "{stage}: NSGA-II generation {} of {generations}",
+        g.generation
+    );
+    if let Some(hv) = g.hypervolume {
+        message.push_str(&format!(", hypervolume {hv}"));
+    }
+    message
+}
+
 /// The run's observer as a batch sees it: the batch's fractions mapped onto its span of the
 /// run, its messages prefixed with what the batch is.
 struct SpanObserver<'a> {
@@ -759,13 +773,8 @@ impl Run<'_> {
         let generations = r.generations as f64;
         let result = nsga2_batched(problem, &config, evaluate, &mut |g| {
             let f = span.0 + (span.1 - span.0) * g.generation as f64 / generations;
-            self.observer.progress(
-                f,
-                &format!(
-                    "{name}: NSGA-II generation {} of {}",
-                    g.generation, r.generations
-                ),
-            );
+            self.observer
+                .progress(f, &generation_message(name, g, r.generations));
             if self.observer.cancelled() {
                 Control::Cancel
             } else {
@@ -826,6 +835,26 @@ mod tests {
         assert!(
             (r[0] - 4.4).abs() < 1e-12 && (r[1] + 900.0).abs() < 1e-9,
             "{r:?}"
+        );
+    }
+
+    #[test]
+    fn a_generation_message_carries_its_hypervolume_when_there_is_one() {
+        let mut g = GenerationRecord {
+            generation: 3,
+            evaluations: 120,
+            feasible: 10,
+            front_size: 4,
+            hypervolume: Some(0.25),
+        };
+        assert_eq!(
+            generation_message("joint", &g, 50),
+            "joint: NSGA-II generation 3 of 50, hypervolume 0.25"
+        );
+        g.hypervolume = None;
+        assert_eq!(
+            generation_message("joint", &g, 50),
+            "joint: NSGA-II generation 3 of 50"
         );
     }
 }
