@@ -17,6 +17,7 @@ pub mod optimizations;
 pub mod presets;
 pub mod sweeps;
 pub mod views;
+mod workbench;
 
 use std::sync::Arc;
 use std::time::Duration;
@@ -193,6 +194,7 @@ pub fn router(state: AppState, http: &HttpConfig) -> Router {
             }),
         )
         .merge(Scalar::with_url("/docs", doc))
+        .merge(workbench::routes())
         .route("/metrics", axum::routing::get(metrics::serve_metrics))
         .fallback(not_found)
         .layer(axum::middleware::from_fn_with_state(
