@@ -1,0 +1,431 @@
+// The Optimise view: the request (budgets with their limits, bounds, constraints, objectives),
+// live progress by stage and generation, then the results: the Pareto front (hover for a
+// design's variables and metrics, click or the table to select one), the selection's grooves,
+// "save as design" and "sweep this design", the hypervolume history, the sensitivities and the
+// comparison against radial, spiral70 and random designs.
+
+import * as api from "../api.js";
+import { comparisonChart, figure, hypervolumeChart, paretoChart, sensitivityChart } from "../charts.js";
+import { definitionList, fmt, h, pct, replace, shortId, status, table } from "../dom.js";
+import { SchemaForm, withDefaults } from "../form.js";
+import { followWithProgress } from "../progress.js";
+import { grooveSketch } from "../sketch.js";
+import { onWorking, reportDesignErrors, requestSweep, setWorking, working } from "../state.js";
+import { clearSummary, errorSummary } from "./problems.js";
+
+const ORDER = [
+  "strategy", "mode", "samples", "population", "generations", "seed", "objectives", "bounds", "constraints", "islands",
+  "objectives.names", "objectives.low_speed_max_rpm", "objectives.max_rpm",
+  "bounds.groove_count", "bounds.groove_depth_mm", "bounds.groove_width_mm", "bounds.dam_ratio", "bounds.offset_deg",
+];
+
+const LABELS = {
+  samples: "Samples per stage",
+  population: "Population",
+  generations: "Generations",
+  objectives: "Objectives",
+  "objectives.names": "Objectives (two or three)",
+  "objectives.low_speed_max_rpm": "T_s scan up to",
+  "objectives.max_rpm": "T_high at",
+  bounds: "Bounds of the variables",
+  constraints: "Constraints",
+  islands: "Island GA",
+};
+
+/** The budget rule that JSON Schema cannot state (the API checks it; this only explains it). */
+const PRODUCT_LIMIT = { surrogate: 200_000, direct: 20_000 };
+
+/** Where the base design of a run submitted from this tab is remembered (the API does not serve it). */
+const BASE_KEY = (id) => `wetclutch-base-${id}`;
+
+function designFor(base, variables) {
+  const grooves = base.grooves ?? {};
+  return {
+    ...base,
+    grooves: {
+      ...grooves,
+      count: Math.round(variables.groove_count),
+      depth_mm: variables.groove_depth_mm,
+      width_mm: variables.groove_width_mm,
+      dam_ratio: variables.dam_ratio,
+      profile: {
+        initial: grooves.profile?.initial ?? "radial",
+        offsets_deg: [1, 2, 3, 4].map((k) => variables[`offset${k}_deg`]),
+      },
+    },
+  };
+}
+
+export function optimiseView(section) {
+  const heading = h("h2", { id: "h-optimise", tabindex: "-1" }, "Optimise");
+  const baseLine = h("p", { class: "design-line" });
+  const budgetLine = h("p", { class: "hint", id: "budget-line", "aria-live": "polite" });
+  const summary = h("div", { class: "error-summary", hidden: true, tabindex: "-1" });
+  const submit = h("button", { type: "submit", class: "primary", id: "run-optimisation" }, "Run optimisation");
+  const formSlot = h("div");
+  const progressSlot = h("div", { class: "progress-slot" });
+  const stagesSlot = h("div", { class: "stage-progress" });
+  const resultsSlot = h("div", { id: "optimisation-results" });
+  const loadInput = h("input", { id: "load-optimisation-id", type: "text", autocomplete: "off", spellcheck: "false", placeholder: "job id" });
+  const loadStatus = h("p", { class: "status", role: "status" });
+  const form = h(
+    "form",
+    { id: "optimise-form", novalidate: true, "aria-labelledby": "h-optimise" },
+    baseLine,
+    formSlot,
+    budgetLine,
+    summary,
+    h("div", { class: "toolbar" }, submit),
+  );
+  replace(
+    section,
+    heading,
+    h("p", { class: "lede" }, "Optimises the grooves of the working design: its geometry, oil, operation, dynamics and model are kept. Empty fields take the defaults."),
+    form,
+    progressSlot,
+    stagesSlot,
+    resultsSlot,
+    h(
+      "form",
+      { class: "toolbar", novalidate: true, onsubmit: (e) => { e.preventDefault(); location.hash = `#/optimise/${loadInput.value.trim()}`; } },
+      h("label", { for: "load-optimisation-id" }, "Open a finished optimisation by its id"),
+      loadInput,
+      h("button", { type: "submit" }, "Open"),
+      loadStatus,
+    ),
+  );
+
+  let tree = null;
+  let settingsForm = null;
+  let shown = null;
+
+  function updateBudget() {
+    const v = settingsForm?.peek();
+    if (!v) return;
+    const d = withDefaults(tree, v);
+    const mode = d.mode ?? "surrogate";
+    const product = (d.population ?? 100) * (d.generations ?? 200);
+    const limit = PRODUCT_LIMIT[mode];
+    budgetLine.textContent = `Population × generations = ${product.toLocaleString("en")} (at most ${limit?.toLocaleString("en") ?? "?"} in ${mode} mode)${mode === "surrogate" ? `; ${d.samples ?? 150} true-model samples per stage` : "; direct mode takes no samples"}.`;
+  }
+
+  function showBase(w) {
+    replace(baseLine, "Base design: ", h("strong", {}, w.label ?? "none"), " · ", h("a", { href: "#/design" }, "edit it"));
+  }
+  onWorking(showBase);
+
+  const stageBars = new Map();
+  function stageProgress(job) {
+    const p = api.readOptimisationProgress(job.progress?.message);
+    if (!p.stage || p.generation === null) return;
+    let entry = stageBars.get(p.stage);
+    if (!entry) {
+      const bar = h("progress", { max: p.generations, value: 0, "aria-label": `NSGA-II generations of stage ${p.stage}` });
+      const text = h("span", {});
+      entry = { bar, text, hypervolumes: [] };
+      stageBars.set(p.stage, entry);
+      stagesSlot.append(h("p", { class: "stage-line" }, h("strong", {}, p.stage), " ", bar, " ", text));
+    }
+    entry.bar.max = p.generations;
+    entry.bar.value = p.generation;
+    entry.text.textContent = `generation ${p.generation} of ${p.generations}`;
+    if (p.hypervolume !== null) {
+      entry.hypervolumes.push({ generation: p.generation, hypervolume: p.hypervolume });
+      drawLiveHypervolume();
+    }
+  }
+
+  const liveChart = h("div", { class: "chart-slot" });
+  function drawLiveHypervolume() {
+    const stages = [...stageBars].map(([stage, e]) => ({ stage, history: e.hypervolumes }));
+    if (!liveChart.isConnected) stagesSlot.append(liveChart);
+    replace(liveChart, figure(hypervolumeChart(stages, { width: 460, height: 200 }), "Hypervolume so far"));
+  }
+
+  form.addEventListener("submit", async (ev) => {
+    ev.preventDefault();
+    clearSummary(summary);
+    const settings = settingsForm.read();
+    if (settings === null) return;
+    const w = working();
+    if (!w.design && !w.design_id) return;
+    submit.disabled = true;
+    stageBars.clear();
+    stagesSlot.replaceChildren();
+    try {
+      const source = w.design_id ? { design_id: w.design_id } : { design: w.design };
+      const job = await api.submitOptimisation(source, settings);
+      sessionStorage.setItem(BASE_KEY(job.id), JSON.stringify({ label: w.label, design: w.complete }));
+      const final = await followWithProgress(progressSlot, job, { title: `Optimisation of ${w.label}`, onEvent: stageProgress });
+      if (final.state === "succeeded") location.hash = `#/optimise/${final.id}`;
+    } catch (e) {
+      if (e instanceof api.ProblemError) {
+        const designErrors = e.fieldErrors.filter((x) => x.field.startsWith("design"));
+        settingsForm.showErrors(e.fieldErrors.filter((x) => !designErrors.includes(x)));
+        if (designErrors.length) reportDesignErrors(designErrors);
+        errorSummary(summary, e.problem, e.fieldErrors, (field) => {
+          if (field.startsWith("design")) location.hash = "#/design";
+          else settingsForm.fieldFor(field)?.focus();
+        });
+        settingsForm.focusFirstError();
+      } else {
+        errorSummary(summary, { title: "The optimisation could not be submitted", detail: e.message }, [], () => {});
+      }
+    } finally {
+      submit.disabled = false;
+    }
+  });
+
+  let designTree = null;
+
+  async function showResults(id) {
+    if (shown === id) return;
+    shown = id;
+    status(loadStatus, "info", `Loading optimisation ${shortId(id)}…`);
+    try {
+      const [summaryBody, fronts, samples, hist, sens, comp] = await Promise.all([
+        api.optimisation(id),
+        api.front(id),
+        api.samples(id),
+        api.history(id),
+        api.sensitivity(id),
+        api.comparison(id),
+      ]);
+      const remembered = JSON.parse(sessionStorage.getItem(BASE_KEY(id)) ?? "null");
+      renderResults(id, { summary: summaryBody, fronts, samples, hist, sens, comp, base: remembered });
+      loadStatus.replaceChildren();
+    } catch (e) {
+      shown = null;
+      status(loadStatus, "error", `Could not open optimisation ${id}: ${e.message}`);
+    }
+  }
+
+  function renderResults(id, r) {
+    const objectives = r.summary.objectives;
+    const axis = (name) => `${api.OBJECTIVES[name]?.label ?? name} [${api.OBJECTIVES[name]?.unit ?? ""}]`;
+    const labels = { x: axis(objectives[0]), y: axis(objectives[1]), z: objectives[2] ? axis(objectives[2]) : null };
+    const finalStage = r.fronts.at(-1)?.stage;
+    const base = r.base?.design ?? withDefaults(designTree, {});
+    const baseNote = r.base ? `on the base design “${r.base.label}”` : "on the reference annulus (the base design of a run submitted elsewhere is not known to this page)";
+    const saved = new Map();
+    let stageName = finalStage;
+    let selected = null;
+
+    const stageSelect = h("select", { id: "front-stage" }, r.fronts.map((f) => h("option", { value: f.stage, selected: f.stage === finalStage }, f.stage)));
+    const frontSlot = h("div", { class: "chart-slot", id: "pareto-chart" });
+    const frontTableSlot = h("div");
+    const selectionSlot = h("div", { class: "selection", id: "selection", "aria-live": "polite" });
+    const sensSlot = h("div", { class: "chart-slot" });
+
+    const point = (d) => ({
+      ...d,
+      x: d.objectives?.[0] ?? api.objectiveValue(d, objectives[0]),
+      y: d.objectives?.[1] ?? api.objectiveValue(d, objectives[1]),
+      z: objectives[2] ? d.objectives?.[2] ?? api.objectiveValue(d, objectives[2]) : null,
+    });
+
+    function select(index) {
+      selected = index;
+      drawFront();
+      drawSelection();
+    }
+
+    function drawFront() {
+      const f = r.fronts.find((x) => x.stage === stageName);
+      const designs = f.designs.map(point);
+      const background = (r.samples.find((s) => s.stage === stageName)?.samples ?? []).filter((s) => s.metrics).map(point);
+      const references = r.comp.filter((c) => c.label === "radial" || c.label === "spiral70").map((c) => ({ label: c.label, x: api.objectiveValue(c, objectives[0]), y: api.objectiveValue(c, objectives[1]) })).filter((c) => c.x !== null && c.y !== null);
+      replace(
+        frontSlot,
+        figure(
+          paretoChart({ designs, background, references, labels, knee: f.knee, selected: stageName === finalStage ? selected : null, onSelect: (d) => stageName === finalStage ? select(d.index) : null }),
+          `Stage “${stageName}”: ${designs.length} verified front designs (blue${labels.z ? ", coloured by the third objective" : ""}), samples in grey, the knee ringed red${stageName === finalStage ? ", the selection black" : ""}. Hover for a design's variables and metrics${stageName === finalStage ? "; click to select it" : ""}.`,
+        ),
+      );
+      replace(
+        frontTableSlot,
+        h(
+          "div",
+          { class: "table-scroll", tabindex: "0", role: "region", "aria-labelledby": "h-front-table" },
+          table(
+            [
+              { label: "#", value: (d) => String(d.index), numeric: true },
+              { label: labels.x, value: (d) => fmt(d.x), numeric: true },
+              { label: labels.y, value: (d) => fmt(d.y), numeric: true },
+              ...(labels.z ? [{ label: labels.z, value: (d) => fmt(d.z), numeric: true }] : []),
+              { label: "grooves", value: (d) => String(d.variables.groove_count), numeric: true },
+              { label: "depth [mm]", value: (d) => fmt(d.variables.groove_depth_mm, 3), numeric: true },
+              { label: "width [mm]", value: (d) => fmt(d.variables.groove_width_mm, 3), numeric: true },
+              { label: "dam", value: (d) => fmt(d.variables.dam_ratio, 3), numeric: true },
+              { label: "n_c [rpm]", value: (d) => fmt(d.metrics?.critical_rubbing_rpm), numeric: true },
+              {
+                label: "Select",
+                value: (d) =>
+                  stageName === finalStage
+                    ? h("button", { type: "button", "aria-pressed": String(d.index === selected), "aria-label": `Select front design ${d.index}`, onclick: () => select(d.index) }, d.index === selected ? "Selected" : "Select")
+                    : "–",
+              },
+            ],
+            designs,
+            { caption: `Front of stage “${stageName}”`, rowAttrs: (d) => ({ class: d.index === selected && stageName === finalStage ? "selected" : null, "data-index": d.index }) },
+          ),
+        ),
+      );
+    }
+
+    function drawSelection() {
+      const f = r.fronts.find((x) => x.stage === finalStage);
+      const d = f.designs.find((x) => x.index === selected);
+      if (!d) {
+        replace(selectionSlot, h("h3", {}, "Selected design"), h("p", {}, "Pick a design of the final front in the chart (the knee is ringed red) or in the table below it."));
+        return;
+      }
+      const v = d.variables;
+      const m = d.metrics ?? {};
+      const saveStatus = h("p", { class: "status", role: "status" });
+      const save = async () => {
+        if (!saved.has(d.index)) saved.set(d.index, await api.saveFrontDesign(id, d.index));
+        return saved.get(d.index);
+      };
+      replace(
+        selectionSlot,
+        h("h3", { id: "h-selection" }, `Front design ${d.index}${d.index === f.knee ? " (the knee)" : ""}`),
+        grooveSketch(designFor(base, v), { size: 220, label: `Grooves of front design ${d.index}` }),
+        h("p", { class: "hint" }, `Drawn ${baseNote}.`),
+        definitionList([
+          ["Grooves N_g", String(v.groove_count)],
+          ["Depth h_g", `${fmt(v.groove_depth_mm)} mm`],
+          ["Width w_g", `${fmt(v.groove_width_mm)} mm`],
+          ["Dam ratio δ_r", fmt(v.dam_ratio)],
+          ["Offsets φ₁…φ₄", `${[1, 2, 3, 4].map((k) => fmt(v[`offset${k}_deg`], 3)).join(", ")} °`],
+          ["T_s", `${fmt(m.peak_low_speed_torque_nm)} N·m at ${fmt(m.peak_low_speed_rpm)} rpm`],
+          ["T_high", `${fmt(m.torque_high_nm)} N·m`],
+          ["n_c", m.critical_rubbing_rpm != null ? `${fmt(m.critical_rubbing_rpm)} rpm` : "no contact"],
+          ["Sustained rubbing", m.sustained_rubbing_rpm != null ? `${fmt(m.sustained_rubbing_rpm)} rpm` : "none"],
+          ["Mean power loss", `${fmt(m.mean_power_loss_w)} W`],
+          ["Contact area ψ", fmt(m.contact_area_coefficient)],
+          ...(m.constraints ?? []).map((c) => [c.name, `${fmt(c.value)}${c.unit} (limit ${fmt(c.limit)}${c.unit})`]),
+        ], { id: "selection-facts" }),
+        h(
+          "div",
+          { class: "toolbar" },
+          h("button", {
+            type: "button",
+            id: "save-front-design",
+            onclick: async () => {
+              try {
+                const s = await save();
+                status(saveStatus, "ok", "Saved as ", h("code", {}, s.id), ` (“${s.name ?? "unnamed"}”).`);
+              } catch (e) {
+                status(saveStatus, "error", `Could not save it: ${e.message}`);
+              }
+            },
+          }, "Save as design"),
+          h("button", {
+            type: "button",
+            class: "primary",
+            id: "sweep-front-design",
+            onclick: async () => {
+              try {
+                const s = await save();
+                const label = s.name ?? `front design ${d.index}`;
+                setWorking({ label, design: s.design, complete: s.design, design_id: s.id, from: "optimise" });
+                location.hash = "#/sweep";
+                requestSweep({ design_id: s.id }, label);
+              } catch (e) {
+                status(saveStatus, "error", `Could not sweep it: ${e.message}`);
+              }
+            },
+          }, "Sweep this design"),
+        ),
+        saveStatus,
+      );
+    }
+
+    function drawSensitivity() {
+      const s = r.sens.find((x) => x.stage === stageName);
+      replace(
+        sensSlot,
+        s && s.rows.length
+          ? [
+              figure(sensitivityChart(s.rows), `Stage “${stageName}”: how each objective follows each variable over the Latin-hypercube samples (linear R²: ${Object.entries(s.r2).map(([o, v]) => `${o} ${fmt(v, 3)}`).join(", ")}).`),
+            ]
+          : h("p", {}, "No sensitivities for this stage (direct mode takes no samples)."),
+      );
+    }
+
+    stageSelect.addEventListener("change", () => {
+      stageName = stageSelect.value;
+      drawFront();
+      drawSensitivity();
+    });
+
+    const s = r.summary;
+    const changeColumns = [
+      { label: "Design", value: (c) => c.label },
+      { label: "T_s [N·m]", value: (c) => fmt(c.peak_low_speed_torque_nm), numeric: true },
+      { label: "T_high [N·m]", value: (c) => fmt(c.torque_high_nm), numeric: true },
+      { label: "power [W]", value: (c) => fmt(c.mean_power_loss_w), numeric: true },
+      { label: "n_c [rpm]", value: (c) => fmt(c.critical_rubbing_rpm), numeric: true },
+      { label: "optimum vs it: T_s", value: (c) => pct(c.change_peak_low_speed_torque_pct), numeric: true },
+      { label: "T_high", value: (c) => pct(c.change_torque_high_pct), numeric: true },
+      { label: "power", value: (c) => pct(c.change_mean_power_loss_pct), numeric: true },
+      { label: "n_c", value: (c) => pct(c.change_critical_rubbing_speed_pct), numeric: true },
+    ];
+    replace(
+      resultsSlot,
+      h("h3", { id: "h-opt-results" }, `Optimisation `, h("code", {}, shortId(id))),
+      definitionList([
+        ["Strategy, mode, seed", `${s.strategy}, ${s.mode}, ${s.seed}`],
+        ["Objectives", objectives.map((o) => api.OBJECTIVES[o]?.label ?? o).join(", ")],
+        ["True-model evaluations", String(s.true_evaluations)],
+        ["Base design", `T_s ${fmt(s.base.peak_low_speed_torque_nm)} N·m, T_high ${fmt(s.base.torque_high_nm)} N·m, sustained rubbing ${fmt(s.base.sustained_rubbing_rpm)} rpm`],
+        ["Knee", `front design ${s.knee.index ?? "–"} of stage ${s.knee.stage}: T_s ${fmt(s.knee.metrics.peak_low_speed_torque_nm)} N·m, T_high ${fmt(s.knee.metrics.torque_high_nm)} N·m`],
+      ]),
+      table(
+        [
+          { label: "Stage", value: (x) => x.name },
+          { label: "samples", value: (x) => String(x.samples), numeric: true },
+          { label: "screened out", value: (x) => String(x.screened_out), numeric: true },
+          { label: "front size", value: (x) => String(x.front_size), numeric: true },
+          { label: "generations", value: (x) => String(x.generations), numeric: true },
+          { label: "final hypervolume", value: (x) => fmt(x.final_hypervolume), numeric: true },
+          { label: "surrogate cv R²", value: (x) => x.surrogate.map((q) => `${q.output} ${fmt(q.cv_r2, 3)}`).join("; ") || "–" },
+        ],
+        s.stages,
+        { caption: "Stages" },
+      ),
+      h("h3", { id: "h-front" }, "Pareto front"),
+      h("div", { class: "toolbar" }, h("label", { for: "front-stage" }, "Stage"), stageSelect),
+      h("div", { class: "opt-layout" }, h("div", {}, frontSlot, h("h4", { id: "h-front-table" }, "Front designs"), frontTableSlot), selectionSlot),
+      h("section", { "aria-labelledby": "h-hv" }, h("h3", { id: "h-hv" }, "Hypervolume history"), figure(hypervolumeChart(r.hist), "Hypervolume of the first feasible front after each NSGA-II generation.")),
+      h("section", { "aria-labelledby": "h-sens" }, h("h3", { id: "h-sens" }, "Sensitivities"), sensSlot),
+      h("h3", { id: "h-comparison" }, "Comparison"),
+      figure(comparisonChart(r.comp), "The optimum (the knee) against radial, spiral70 and five random feasible designs."),
+      table(changeColumns, s.comparison, { caption: "The optimum against each design: % change = 100·(optimum − design)/design" }),
+    );
+    drawFront();
+    drawSelection();
+    drawSensitivity();
+  }
+
+  const ready = (async () => {
+    try {
+      [tree, designTree] = await Promise.all([api.optimisationTree(), api.designTree()]);
+      settingsForm = new SchemaForm(tree, { order: ORDER, labels: LABELS });
+      settingsForm.onInput(updateBudget);
+      replace(formSlot, settingsForm.element);
+      updateBudget();
+    } catch (e) {
+      errorSummary(summary, { title: "The workbench could not read the API", detail: e.message }, [], () => {});
+    }
+  })();
+
+  return {
+    ready,
+    show(id) {
+      showBase(working());
+      if (id) ready.then(() => showResults(id));
+    },
+  };
+}
