@@ -1,0 +1,78 @@
+// The job list: a running job is cancelled from the list; the filters and paging work.
+
+import { after, test } from "node:test";
+import assert from "node:assert/strict";
+import { api, assertAccessible, close, done, open, screenshot } from "./lib.mjs";
+
+after(close);
+
+/** A sweep that takes minutes: the rub-impact simulation at every one of 1500 rubbing speeds. */
+const SLOW_SWEEP = {
+  preset: "radial",
+  speeds_rpm: Array.from({ length: 1500 }, (_, i) => 4000 + i),
+};
+
+test("a running job is cancelled from the list", async () => {
+  const radial = (await api("GET", "/v1/presets/radial")).body.design;
+  const submitted = await api("POST", "/v1/sweeps", {
+    design: { ...radial, model: { ...radial.model, rub_solver: "simulate", revolutions: 200 } },
+    speeds_rpm: SLOW_SWEEP.speeds_rpm,
+  });
+  assert.equal(submitted.status, 202, JSON.stringify(submitted.body));
+  const id = submitted.body.id;
+
+  const page = await open("#/jobs");
+  const row = page.locator(`#jobs-list tr[data-job="${id}"]`);
+  await page.locator(`#jobs-list tr[data-job="${id}"][data-state="running"]`).waitFor({ timeout: 30_000 });
+  await assertAccessible(page, "jobs view");
+  await row.getByRole("button", { name: "Cancel" }).click();
+  await page.locator(`#jobs-list tr[data-job="${id}"][data-state="cancelled"]`).waitFor({ timeout: 30_000 });
+  const after = await api("GET", `/v1/jobs/${id}`);
+  assert.equal(after.body.state, "cancelled");
+  await screenshot(page, "jobs-cancelled");
+
+  // Filters: the cancelled sweep is listed under state=cancelled and kind=sweep, not under
+  // kind=optimization.
+  await page.selectOption("#jobs-state", "cancelled");
+  await page.selectOption("#jobs-kind", "sweep");
+  await row.waitFor();
+  assert.ok((await page.locator("#jobs-list tbody tr").count()) >= 1);
+  for (const state of await page.locator("#jobs-list tbody tr").evaluateAll((rows) => rows.map((r) => r.dataset.state))) {
+    assert.equal(state, "cancelled");
+  }
+  await page.selectOption("#jobs-kind", "optimization");
+  await page.getByText("No jobs match.").or(page.locator("#jobs-list tbody tr")).first().waitFor();
+  assert.equal(await row.count(), 0);
+  await done(page);
+});
+
+test("the job list pages through every job exactly once", async () => {
+  // Enough queued-and-finished jobs for three pages of 10: short sweeps of one speed each.
+  for (let i = 0; i < 12; i++) {
+    const r = await api("POST", "/v1/sweeps", { preset: "smooth", speeds_rpm: [100 + i] });
+    assert.equal(r.status, 202);
+  }
+  const all = [];
+  for (let cursor = null; ; ) {
+    const r = await api("GET", `/v1/jobs?limit=100${cursor ? `&cursor=${cursor}` : ""}`);
+    all.push(...r.body.items.map((j) => j.id));
+    cursor = r.body.next_cursor;
+    if (!cursor) break;
+  }
+  const page = await open("#/jobs");
+  await page.selectOption("#jobs-limit", "10");
+  await page.locator("#jobs-list tbody tr").nth(9).waitFor();
+  const seen = [];
+  for (;;) {
+    seen.push(...(await page.locator("#jobs-list tbody tr").evaluateAll((rows) => rows.map((r) => r.dataset.job))));
+    if (await page.locator("#jobs-older").isDisabled()) break;
+    const first = await page.locator("#jobs-list tbody tr").first().getAttribute("data-job");
+    await page.click("#jobs-older");
+    await page.waitForFunction((f) => document.querySelector("#jobs-list tbody tr")?.dataset.job !== f, first);
+  }
+  // Newer jobs may have been added at the head meanwhile; every job the API listed appears once.
+  assert.deepEqual(seen.filter((id) => all.includes(id)), all);
+  assert.equal(new Set(seen).size, seen.length);
+  await screenshot(page, "jobs-pages");
+  await done(page);
+});

@@ -1,0 +1,108 @@
+// Shared by the e2e tests: the browser, pages that already hold the API token, the API itself
+// (for setting up and for expected values), screenshots, and the axe-core check.
+
+import { createRequire } from "node:module";
+import { readFileSync } from "node:fs";
+import { join } from "node:path";
+import assert from "node:assert/strict";
+
+function env(name) {
+  const v = process.env[name];
+  if (!v) throw new Error(`${name} is not set: run the tests through tests/e2e/run.sh`);
+  return v;
+}
+
+export const BASE = env("E2E_BASE");
+export const TOKEN = env("E2E_TOKEN");
+const SHOTS = env("E2E_SCREENSHOTS");
+const DOCS = process.env.E2E_DOCS || null;
+const require = createRequire(join(env("E2E_NODE_MODULES"), "noop.js"));
+const { chromium } = require("playwright-core");
+const AXE_SOURCE = readFileSync(require.resolve("axe-core/axe.min.js"), "utf8");
+
+let browser = null;
+
+export async function launch() {
+  browser ??= await chromium.launch({ executablePath: env("E2E_CHROMIUM"), headless: true, args: ["--no-sandbox"] });
+  return browser;
+}
+
+export async function close() {
+  await browser?.close();
+  browser = null;
+}
+
+/**
+ * A new page at `hash` of the workbench. With `token` the page starts with the API token in
+ * its session storage (as if it had been entered); every uncaught error, CSP violation and
+ * console error other than a failed API answer is collected in `page.problems`, and every
+ * response from the first request on in `page.responses` (the context starts with an empty cache).
+ */
+export async function open(hash = "#/design", { token = true } = {}) {
+  const context = await (await launch()).newContext({ acceptDownloads: true, viewport: { width: 1360, height: 1000 } });
+  if (token) await context.addInitScript((t) => sessionStorage.setItem("wetclutch-token", t), TOKEN);
+  const page = await context.newPage();
+  page.problems = [];
+  page.responses = [];
+  page.on("response", (r) => page.responses.push(r));
+  page.on("pageerror", (e) => page.problems.push(`page error: ${e.message}`));
+  page.on("console", (m) => {
+    if (m.type() === "error" && !/Failed to load resource: the server responded with a status of (401|404|409|422)/.test(m.text())) {
+      page.problems.push(`console: ${m.text()}`);
+    }
+  });
+  await page.goto(`${BASE}/${hash}`);
+  if (token) await page.waitForSelector("body[data-ready=true]");
+  return page;
+}
+
+/** Closes the page's context, failing if the page reported problems. */
+export async function done(page) {
+  const problems = page.problems;
+  await page.context().close();
+  assert.deepEqual(problems, [], "the page reported errors");
+}
+
+/** A screenshot named after the test under the target directory (and, if asked, in docs/). */
+export async function screenshot(page, name, { docs } = {}) {
+  await page.screenshot({ path: join(SHOTS, `${name}.png`), fullPage: true });
+  if (docs && DOCS) {
+    await page.screenshot({ path: join(DOCS, docs), clip: await page.evaluate(() => {
+      const r = document.querySelector("main").getBoundingClientRect();
+      return { x: 0, y: 0, width: Math.ceil(r.right), height: Math.min(1000, Math.ceil(r.bottom)) };
+    }) });
+  }
+}
+
+/** Runs axe-core on the page as it is: no serious or critical violation. */
+export async function assertAccessible(page, what) {
+  await page.evaluate(AXE_SOURCE);
+  const result = await page.evaluate(async () => {
+    const r = await globalThis.axe.run(document, { resultTypes: ["violations"] });
+    return r.violations.map((v) => ({ id: v.id, impact: v.impact, help: v.help, nodes: v.nodes.map((n) => n.target.join(" ")).slice(0, 5) }));
+  });
+  const bad = result.filter((v) => v.impact === "serious" || v.impact === "critical");
+  assert.deepEqual(bad, [], `${what}: serious or critical accessibility violations`);
+}
+
+/** Calls the API directly (with the token): `{status, body}`. */
+export async function api(method, path, body) {
+  const resp = await fetch(`${BASE}${path}`, {
+    method,
+    headers: { Authorization: `Bearer ${TOKEN}`, "Content-Type": "application/json" },
+    body: body === undefined ? undefined : JSON.stringify(body),
+  });
+  const text = await resp.text();
+  let parsed = text;
+  try {
+    parsed = JSON.parse(text);
+  } catch {
+    // CSV or empty
+  }
+  return { status: resp.status, body: parsed, headers: resp.headers };
+}
+
+/** The number of vertices of an SVG path drawn by d3 (`M…L…L…`). */
+export function vertices(d) {
+  return (d.match(/[ML]/g) ?? []).length;
+}
