@@ -63,14 +63,17 @@ export async function done(page) {
   assert.deepEqual(problems, [], "the page reported errors");
 }
 
-/** A screenshot named after the test under the target directory (and, if asked, in docs/). */
-export async function screenshot(page, name, { docs } = {}) {
+/**
+ * A screenshot named after the test under the target directory; with `docs` (and E2E_DOCS set)
+ * also the element `of` (its top 900 px at most) as docs/<docs>, for the README.
+ */
+export async function screenshot(page, name, { docs, of } = {}) {
   await page.screenshot({ path: join(SHOTS, `${name}.png`), fullPage: true });
   if (docs && DOCS) {
-    await page.screenshot({ path: join(DOCS, docs), clip: await page.evaluate(() => {
-      const r = document.querySelector("main").getBoundingClientRect();
-      return { x: 0, y: 0, width: Math.ceil(r.right), height: Math.min(1000, Math.ceil(r.bottom)) };
-    }) });
+    const el = page.locator(of);
+    await el.scrollIntoViewIfNeeded();
+    const box = await el.boundingBox();
+    await page.screenshot({ path: join(DOCS, docs), fullPage: true, clip: { x: box.x, y: box.y + (await page.evaluate(() => scrollY)), width: box.width, height: Math.min(900, box.height) } });
   }
 }
 
@@ -100,6 +103,17 @@ export async function api(method, path, body) {
     // CSV or empty
   }
   return { status: resp.status, body: parsed, headers: resp.headers };
+}
+
+/** Polls a job until it is final; throws when it is not within `seconds`. */
+export async function waitForJob(id, seconds) {
+  const until = Date.now() + seconds * 1000;
+  for (;;) {
+    const job = (await api("GET", `/v1/jobs/${id}`)).body;
+    if (["succeeded", "failed", "cancelled"].includes(job.state)) return job;
+    if (Date.now() > until) throw new Error(`job ${id} is still ${job.state} after ${seconds} s`);
+    await new Promise((res) => setTimeout(res, 300));
+  }
 }
 
 /** The number of vertices of an SVG path drawn by d3 (`M…L…L…`). */

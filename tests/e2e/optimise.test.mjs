@@ -1,17 +1,21 @@
 // Optimisation from the form: live progress by stage and generation (a long run, cancelled from
-// its progress panel); a tiny run (the smallest budgets the API allows, a coarse model) with its
+// its progress panel); a small run (small budgets, a coarse model) with its
 // front, a front design picked with the pointer, saved as a design and swept; and a
 // three-objective run whose third objective is the dots' colour, picked with the keyboard.
 
 import { after, test } from "node:test";
 import assert from "node:assert/strict";
-import { api, assertAccessible, close, done, open, screenshot, vertices } from "./lib.mjs";
+import { api, assertAccessible, close, done, open, screenshot, vertices, waitForJob } from "./lib.mjs";
 
 after(close);
 
 const COARSE = { radial_nodes: 61, strips: 12, revolutions: 12 };
-/** The smallest budgets of surrogate mode (samples ≥ 10, population ≥ 4, generations ≥ 1). */
-const TINY = { strategy: "joint", mode: "surrogate", samples: 10, population: 4, generations: 1, seed: 3 };
+/**
+ * Small surrogate budgets (16 true-model samples, 24 × 10 surrogate evaluations: seconds on the
+ * coarse model). The smallest the API allows (10, 4, 1) leaves no feasible design on the front;
+ * with these, seed 1 (two objectives) and seed 2 (three) give fronts of two designs.
+ */
+const SMALL = { strategy: "joint", mode: "surrogate", samples: 16, population: 24, generations: 10, seed: 1 };
 
 async function coarseRadial(page) {
   await page.selectOption("#start-from", "preset:radial");
@@ -52,11 +56,11 @@ test("an optimisation's progress is shown by stage and generation, and it can be
   await done(page);
 });
 
-test("a tiny optimisation: its front, a design picked, saved and swept", async () => {
+test("a small optimisation: its front, a design picked, saved and swept", async () => {
   const page = await open("#/design");
   await coarseRadial(page);
   await page.click('nav a[data-view="optimise"]');
-  await fillSettings(page, TINY);
+  await fillSettings(page, SMALL);
   await page.click("#run-optimisation");
 
   // The job runs to its end, then the results are shown.
@@ -74,6 +78,7 @@ test("a tiny optimisation: its front, a design picked, saved and swept", async (
   assert.equal(await dots.count(), front.length);
 
   // Hover shows a design's variables; a click selects it.
+  await dots.first().scrollIntoViewIfNeeded();
   const box = await dots.first().boundingBox();
   await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
   await page.locator('#pareto-chart [aria-label="tip"]', { hasText: "grooves" }).waitFor();
@@ -95,7 +100,7 @@ test("a tiny optimisation: its front, a design picked, saved and swept", async (
   assert.equal(await page.locator('table:has(caption:text("% change")) tbody tr').count(), comparison.length);
 
   await assertAccessible(page, "optimise view with results");
-  await screenshot(page, "optimise-results", { docs: "workbench-optimise.png" });
+  await screenshot(page, "optimise-results", { docs: "workbench-optimise.png", of: "#optimisation-results" });
 
   // Save the selection as a design: it is stored with the selection's grooves.
   await page.click("#save-front-design");
@@ -124,20 +129,15 @@ test("with three objectives the third is the dots' colour", async () => {
   const radial = (await api("GET", "/v1/presets/radial")).body.design;
   const r = await api("POST", "/v1/optimizations", {
     design: { ...radial, model: { ...radial.model, ...COARSE } },
-    ...TINY,
+    ...SMALL,
+    seed: 2,
     objectives: { names: ["peak_low_speed_torque", "torque_high", "mean_power_loss"] },
     constraints: { sustained_rubbing_min_rpm: null },
   });
   assert.equal(r.status, 202, JSON.stringify(r.body));
   const id = r.body.id;
-  for (let i = 0; i < 480; i++) {
-    const j = (await api("GET", `/v1/jobs/${id}`)).body;
-    if (j.state !== "queued" && j.state !== "running") {
-      assert.equal(j.state, "succeeded", JSON.stringify(j.error));
-      break;
-    }
-    await new Promise((res) => setTimeout(res, 500));
-  }
+  const final = await waitForJob(id, 120);
+  assert.equal(final.state, "succeeded", JSON.stringify(final.error));
   const page = await open(`#/optimise/${id}`);
   await page.locator('#pareto-chart svg[aria-label^="Pareto front"]').waitFor();
   const front = (await api("GET", `/v1/optimizations/${id}/pareto`)).body.stages.at(-1).pareto;

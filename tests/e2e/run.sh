@@ -3,7 +3,9 @@
 # by playwright-core from the npm registry, axe-core for accessibility, against the real
 # `wetclutch serve` on a free loopback port with a temporary database and an API token.
 #
-#   tests/e2e/run.sh [path/to/wetclutch]        (default: target/debug/wetclutch)
+#   WETCLUTCH_BIN=path/to/wetclutch tests/e2e/run.sh [test files]
+#
+# The binary defaults to target/debug/wetclutch; the tests to every tests/e2e/*.test.mjs.
 #
 # The npm packages (pinned in package-lock.json) are installed with `npm ci` under the cargo
 # target directory, never in the checkout; Playwright never downloads a browser. A screenshot of
@@ -14,7 +16,7 @@ set -euo pipefail
 
 HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 ROOT="$(cd "$HERE/../.." && pwd)"
-BIN_ARG="${1:-$ROOT/target/debug/wetclutch}"
+BIN_ARG="${WETCLUTCH_BIN:-$ROOT/target/debug/wetclutch}"
 fail() { echo "tests/e2e/run.sh: $*" >&2; exit 1; }
 
 [ -x "$BIN_ARG" ] || fail "no wetclutch binary at $BIN_ARG (build it first: cargo build --bin wetclutch)"
@@ -41,7 +43,13 @@ mkdir -p "$SHOTS"
 WORK="$(mktemp -d)"
 SERVER_PID=""
 cleanup() {
-    if [ -n "$SERVER_PID" ]; then kill "$SERVER_PID" 2>/dev/null || true; wait "$SERVER_PID" 2>/dev/null || true; fi
+    if [ -n "$SERVER_PID" ]; then
+        # A graceful stop waits for running jobs; after 5 s the server is stopped outright.
+        kill "$SERVER_PID" 2>/dev/null || true
+        for _ in $(seq 1 50); do kill -0 "$SERVER_PID" 2>/dev/null || break; sleep 0.1; done
+        kill -9 "$SERVER_PID" 2>/dev/null || true
+        wait "$SERVER_PID" 2>/dev/null || true
+    fi
     rm -rf "$WORK"
 }
 trap cleanup EXIT
@@ -57,12 +65,15 @@ for _ in $(seq 1 100); do
     kill -0 "$SERVER_PID" 2>/dev/null || { cat "$WORK/server.log" >&2; fail "the server exited"; }
     sleep 0.1
 done
+node -e 'fetch(process.argv[1]).then(r=>process.exit(r.ok?0:1),()=>process.exit(1))' "$BASE/healthz" \
+    || { cat "$WORK/server.log" >&2; fail "the server did not become healthy in 10 s"; }
 
+if [ "$#" -gt 0 ]; then TESTS=("$@"); else TESTS=("$HERE"/*.test.mjs); fi
 START=$(date +%s)
 set +e
 E2E_BASE="$BASE" E2E_TOKEN="$TOKEN" E2E_CHROMIUM="$CHROMIUM" E2E_NODE_MODULES="$DEPS/node_modules" \
 E2E_SCREENSHOTS="$SHOTS" E2E_DOCS="${E2E_UPDATE_DOCS:+$ROOT/docs}" \
-    node --test --test-concurrency=1 --test-reporter=spec "$HERE"/*.test.mjs
+    node --test --test-concurrency=1 --test-reporter=spec "${TESTS[@]}"
 STATUS=$?
 set -e
 echo "e2e: $(($(date +%s) - START)) s; screenshots in $SHOTS"

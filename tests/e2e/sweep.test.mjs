@@ -43,8 +43,9 @@ async function sweep(page, label) {
     await page.fill(`.field[data-path="${key}"] input`, String(value));
   }
   await page.getByText(`${EXPECTED_POINTS} speeds.`).waitFor();
+  const before = (await page.locator("#view-sweep .job-progress").getAttribute("data-job", { timeout: 100 }).catch(() => null)) ?? "none";
   await page.click("#run-sweep");
-  const panel = page.locator(".job-progress").last();
+  const panel = page.locator(`#view-sweep .job-progress:not([data-job="${before}"])`);
   await panel.locator('[data-testid="job-state"]', { hasText: "succeeded" }).waitFor({ timeout: 60_000 });
   assert.equal(await panel.locator("progress").evaluate((p) => p.value), 1);
   await page.locator("#h-points", { hasText: `${label}: ${EXPECTED_POINTS} points` }).waitFor();
@@ -102,6 +103,6 @@ test("a second sweep overlays the first", async () => {
   await rows.first().locator('input[type="checkbox"]').check();
   await page.locator('#drag-chart g[aria-description="total torque, radial (edited)"]').waitFor();
   await assertAccessible(page, "sweep view with two sweeps");
-  await screenshot(page, "sweep-overlay", { docs: "workbench-sweep.png" });
+  await screenshot(page, "sweep-overlay", { docs: "workbench-sweep.png", of: "#view-sweep .results" });
   await done(page);
 });

@@ -5,6 +5,21 @@ import { h, fmt } from "./dom.js";
 
 const Plot = () => globalThis.Plot;
 
+/**
+ * `Plot.plot(options)` with a `group` role on every mark's `<g>`: Plot names each mark with
+ * `aria-label` (and our `ariaDescription`), which ARIA only allows on an element with a role.
+ * The pointer tips are drawn later, on hover, so they are given theirs as they appear.
+ */
+function plot(options) {
+  const chart = Plot().plot(options);
+  const label = () => {
+    for (const g of chart.querySelectorAll("g[aria-label]:not([role]), g[aria-description]:not([role])")) g.setAttribute("role", "group");
+  };
+  label();
+  new MutationObserver(label).observe(chart, { childList: true, subtree: true });
+  return chart;
+}
+
 /** Colours for overlaid series (Tableau 10, as d3 ships it). */
 export function colour(i) {
   return globalThis.d3.schemeTableau10[i % 10];
@@ -92,7 +107,7 @@ export function dragCurve(series, { components = ["total", "viscous", "collision
   const description = series
     .map((s) => `${s.label}: ${s.points.length} points; T_s ${fmt(s.summary.peak_low_speed_torque_nm, 3)} N·m at ${fmt(s.summary.peak_low_speed_rpm)} rpm; n_c ${fmt(s.summary.critical_rubbing_rpm)} rpm; sustained rubbing ${fmt(s.summary.sustained_rubbing_rpm)} rpm; ${s.summary.contact_bands.length} contact bands.`)
     .join(" ");
-  return P.plot({
+  return plot({
     width,
     height,
     marginRight: 30,
@@ -130,7 +145,7 @@ export function componentKey(components) {
 export function hypervolumeChart(stages, { width = 520, height = 260 } = {}) {
   const P = Plot();
   const rows = stages.flatMap((s) => s.history.filter((g) => g.hypervolume != null).map((g) => ({ ...g, stage: s.stage })));
-  return P.plot({
+  return plot({
     width,
     height,
     ariaLabel: "Hypervolume per generation",
@@ -177,7 +192,7 @@ export function paretoChart({ designs, background = [], references = [], labels,
     P.text(references, { x: "x", y: "y", text: "label", dx: 8, textAnchor: "start", fill: "#4b1f69", ariaHidden: true }),
     P.tip(designs, P.pointer({ x: "x", y: "y", channels: tipChannels, format: { x: (v) => fmt(v), y: (v) => fmt(v), fill: false } })),
   ];
-  const chart = P.plot({
+  const chart = plot({
     width,
     height,
     ariaLabel: `Pareto front: ${labels.x} against ${labels.y}${three ? `, coloured by ${labels.z}` : ""}`,
@@ -198,7 +213,7 @@ export function sensitivityChart(rows, { width = 760 } = {}) {
   const P = Plot();
   const outputs = [...new Set(rows.map((r) => r.output))];
   const variables = [...new Set(rows.map((r) => r.variable))];
-  return P.plot({
+  return plot({
     width,
     height: 60 + outputs.length * (variables.length * 20 + 30),
     marginLeft: 120,
@@ -224,7 +239,7 @@ export function comparisonChart(entries, { width = 680, height = 360 } = {}) {
   const rows = entries.flatMap((e) => e.curve.map((p) => ({ ...p, label: e.label })));
   const labels = entries.map((e) => e.label);
   const range = labels.map((l, i) => (l === "optimum" ? "#d62728" : l === "radial" ? "#1f4e8c" : l === "spiral70" ? "#2ca02c" : ["#9aa3ad", "#7f8a96", "#b3a28a", "#a38fb8", "#8fb3a9"][i % 5]));
-  return P.plot({
+  return plot({
     width,
     height,
     ariaLabel: "Drag torque of the optimum against radial, spiral70 and random designs",

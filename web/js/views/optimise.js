@@ -262,7 +262,7 @@ export function optimiseView(section) {
                 label: "Select",
                 value: (d) =>
                   stageName === finalStage
-                    ? h("button", { type: "button", "aria-pressed": String(d.index === selected), "aria-label": `Select front design ${d.index}`, onclick: () => select(d.index) }, d.index === selected ? "Selected" : "Select")
+                    ? h("button", { type: "button", "aria-pressed": String(d.index === selected), "aria-label": `Select front design ${d.index}`, onclick: () => select(d.index) }, "Select")
                     : "–",
               },
             ],
