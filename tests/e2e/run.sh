@@ -77,6 +77,11 @@ E2E_SCREENSHOTS="$SHOTS" E2E_DOCS="${E2E_UPDATE_DOCS:+$ROOT/docs}" \
 STATUS=$?
 set -e
 echo "e2e: $(($(date +%s) - START)) s; screenshots in $SHOTS"
+if [ -n "${E2E_UPDATE_DOCS:-}" ]; then
+    # The README's screenshots are kept small: 8-bit palettes (apt-get install pngquant).
+    command -v pngquant >/dev/null || fail "pngquant is missing (apt-get install pngquant); docs/workbench-*.png are uncompressed"
+    for png in "$ROOT"/docs/workbench-*.png; do pngquant --force --quality 70-95 --speed 1 --output "$png" "$png"; done
+fi
 if [ "$STATUS" -ne 0 ]; then
     echo "--- server log (last 40 lines) ---" >&2
     tail -40 "$WORK/server.log" >&2

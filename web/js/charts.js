@@ -78,13 +78,18 @@ export function dragCurve(series, { components = ["total", "viscous", "collision
   marks.push(P.dot(peaks, { x: "rpm", y: "torque", stroke: "series", fill: "white", r: 5, strokeWidth: 2, symbol: "diamond", ariaDescription: "T_s" }));
   marks.push(P.text(peaks, { x: "rpm", y: "torque", text: (d) => `T_s ${fmt(d.torque, 3)} N·m`, dx: 10, textAnchor: "start", fill: "series", fontWeight: "bold", ariaHidden: true }));
   // n_c (dotted) and the sustained rubbing speed (dashed), labelled in the top margin.
+  // Every other series has its labels left of the rule, so that two close rules stay readable.
   const rubbing = (key, what) =>
-    series.filter((s) => s.summary[key] != null).map((s) => ({ series: s.label, rpm: s.summary[key], what }));
+    series.map((s, i) => ({ series: s.label, rpm: s.summary[key], what, left: i % 2 === 1 })).filter((r) => r.rpm != null);
   const firstContact = rubbing("critical_rubbing_rpm", "n_c");
   const sustained = rubbing("sustained_rubbing_rpm", "sustained rubbing");
   for (const [rows, dash, dy] of [[firstContact, "2,3", -24], [sustained, "8,3", -10]]) {
     marks.push(P.ruleX(rows, { x: "rpm", stroke: "series", strokeDasharray: dash, strokeWidth: 1.5, ariaDescription: rows[0]?.what ?? "" }));
-    marks.push(P.text(rows, { x: "rpm", text: (d) => `${d.what} ${fmt(d.rpm, 4)}`, frameAnchor: "top", textAnchor: "start", dx: 3, dy, fill: "series", ariaHidden: true }));
+    for (const left of [false, true]) {
+      const side = rows.filter((r) => r.left === left);
+      const text = (d) => `${d.what} ${fmt(d.rpm, 4)}`;
+      marks.push(P.text(side, { x: "rpm", text, frameAnchor: "top", textAnchor: left ? "end" : "start", dx: left ? -3 : 3, dy, fill: "series", ariaHidden: true }));
+    }
   }
   const tipRows = series.flatMap((s) => s.points.map((p) => ({ ...p, series: s.label })));
   marks.push(
