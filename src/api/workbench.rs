@@ -152,7 +152,10 @@ fn serve(asset: &Asset, etag: &HeaderValue, headers: &HeaderMap) -> Response {
             header::CONTENT_SECURITY_POLICY,
             HeaderValue::from_static(CONTENT_SECURITY_POLICY),
         );
-        h.insert(header::REFERRER_POLICY, HeaderValue::from_static("no-referrer"));
+        h.insert(
+            header::REFERRER_POLICY,
+            HeaderValue::from_static("no-referrer"),
+        );
     }
     resp
 }
@@ -220,7 +223,10 @@ mod tests {
         for asset in ASSETS {
             let resp = get_path(&url_of(asset.path), &[]).await;
             assert_eq!(resp.status(), StatusCode::OK, "{}", asset.path);
-            let ct = resp.headers()[header::CONTENT_TYPE].to_str().unwrap().to_string();
+            let ct = resp.headers()[header::CONTENT_TYPE]
+                .to_str()
+                .unwrap()
+                .to_string();
             let expected_prefix = match asset.path.rsplit_once('.').map(|(_, e)| e) {
                 Some("html") => "text/html",
                 Some("js") => "text/javascript",
@@ -239,7 +245,9 @@ mod tests {
     async fn the_page_is_at_the_root_with_a_same_origin_policy() {
         let resp = get_path("/", &[]).await;
         assert_eq!(resp.status(), StatusCode::OK);
-        let csp = resp.headers()[header::CONTENT_SECURITY_POLICY].to_str().unwrap();
+        let csp = resp.headers()[header::CONTENT_SECURITY_POLICY]
+            .to_str()
+            .unwrap();
         assert!(csp.contains("default-src 'self'") && csp.contains("connect-src 'self'"));
         let html = String::from_utf8(body_of(resp).await).unwrap();
         assert!(html.starts_with("<!doctype html>"), "{}", &html[..40]);
@@ -302,8 +310,11 @@ mod tests {
         assert!(checked > 10, "only {checked} references found");
     }
 
+    /// Pages the footer links to that the API router serves (tests/api checks them there).
+    const SERVED_BY_THE_API: [&str; 2] = ["/docs", "/openapi.json"];
+
     /// The quoted targets of `src="…"`, `href="…"` and `from "…"` / `import("…")`, skipping
-    /// fragments, `data:` URLs and API paths (which the server answers, not this module).
+    /// fragments, `data:` URLs and API paths (which the API router answers, not this module).
     fn references(text: &str) -> Vec<String> {
         let mut out = vec![];
         for marker in ["src=\"", "href=\"", "from \"", "import(\""] {
@@ -315,6 +326,7 @@ mod tests {
                 if !(target.starts_with('#')
                     || target.starts_with("data:")
                     || target.starts_with("/v1/")
+                    || SERVED_BY_THE_API.contains(&target)
                     || target.is_empty())
                 {
                     out.push(target.to_string());
@@ -346,7 +358,10 @@ mod tests {
     #[test]
     fn references_resolve_like_a_browser() {
         assert_eq!(resolve("/assets/js/", "./api.js"), "/assets/js/api.js");
-        assert_eq!(resolve("/assets/js/views/", "../api.js"), "/assets/js/api.js");
+        assert_eq!(
+            resolve("/assets/js/views/", "../api.js"),
+            "/assets/js/api.js"
+        );
         assert_eq!(resolve("/", "/assets/app.css"), "/assets/app.css");
         assert_eq!(resolve("/", "assets/app.css"), "/assets/app.css");
     }
