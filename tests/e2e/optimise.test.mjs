@@ -87,9 +87,20 @@ test("a small optimisation: its front, a design picked, saved and swept", async 
   await heading.waitFor();
   const k = Number(/Front design (\d+)/.exec(await heading.textContent())[1]);
   const expected = front[k];
-  const count = Array.isArray(expected.variables) ? expected.variables[0] : expected.variables.groove_count;
+  const count = expected.variables.groove_count;
+  assert.ok(Number.isInteger(count), `groove_count ${count} is an integer`);
   const facts = await page.locator("#selection-facts").textContent();
-  assert.ok(facts.includes(`Grooves N_g${Math.round(count)}`), facts);
+  assert.ok(facts.includes(`Grooves N_g${count}`), facts);
+  // The groove-angle constraint is shown in degrees against the request's default limit, 80°.
+  const angle = expected.metrics.constraints.find((c) => c.name === "groove_angle_max_deg");
+  assert.equal(angle.limit, 80);
+  assert.ok(facts.includes(`groove_angle_max_deg${Number(angle.value.toPrecision(4))}° (limit 80°)`), facts);
+  // An end of the front (crowding null in the API) shows an infinite crowding distance.
+  const crowding = await page.locator("#optimisation-results table:has(caption:text('Front of stage'))").evaluate((t) => {
+    const column = [...t.tHead.rows[0].cells].findIndex((th) => th.textContent === "crowding");
+    return [...t.tBodies[0].rows].map((r) => r.cells[column].textContent);
+  });
+  assert.deepEqual(crowding.map((c) => c === "∞"), front.map((d) => d.crowding === null));
   await screenshot(page, "optimise-selected");
 
   // The other artefacts are drawn: hypervolume per generation, the comparison's curves.
@@ -108,7 +119,7 @@ test("a small optimisation: its front, a design picked, saved and swept", async 
   const designId = /Saved as (\S+)/.exec(savedText)[1];
   const stored = await api("GET", `/v1/designs/${designId}`);
   assert.equal(stored.status, 200);
-  assert.equal(stored.body.design.grooves.count, Math.round(count));
+  assert.equal(stored.body.design.grooves.count, count);
 
   // Sweep it: the sweep view runs the stored design over the default speeds (100…6000 rpm, 60 points).
   await page.click("#sweep-front-design");

@@ -1,8 +1,6 @@
 // Every call the workbench makes to the wetclutch API, and every assumption it makes about the
 // shape of an answer, is in this module. The views see only the plain objects returned here,
-// so a change of the API is adapted in one place. Where the API is about to change (issue 12),
-// the readers below accept both the current and the announced shape; each such place is marked
-// "issue 12".
+// so a change of the API is adapted in one place.
 
 const TOKEN_KEY = "wetclutch-token";
 
@@ -10,18 +8,6 @@ const TOKEN_KEY = "wetclutch-token";
 export const FINAL_STATES = ["succeeded", "failed", "cancelled"];
 export const JOB_STATES = ["queued", "running", ...FINAL_STATES];
 export const JOB_KINDS = ["sweep", "optimization"];
-
-/** The eight groove variables of an optimisation, in the order of the API's arrays. */
-export const VARIABLES = [
-  "groove_count",
-  "groove_depth_mm",
-  "groove_width_mm",
-  "dam_ratio",
-  "offset1_deg",
-  "offset2_deg",
-  "offset3_deg",
-  "offset4_deg",
-];
 
 /** An answer that is not 2xx, with its RFC 9457 problem document. */
 export class ProblemError extends Error {
@@ -147,7 +133,7 @@ function withoutRef(s) {
 /**
  * Unwraps `oneOf: [{type: null}, X]`, `type: [T, "null"]` and `$ref`s: the schema of the value,
  * whether `null` is allowed, and the wrapper's description and default (utoipa puts them beside
- * the `$ref`; issue 12 drops the defaults beside `$ref`s, so they are read where they are).
+ * the `$ref`, or not at all, so they are read wherever they are).
  */
 function unwrap(doc, schema) {
   let s = deref(doc, schema);
@@ -356,8 +342,9 @@ function eventParser(onEvent) {
  * Follows a job over its event stream (`state` and `progress` events, each carrying the job)
  * until it reaches a final state, calling `onJob(job)` for every event; resolves to the final
  * job. The stream is read with `fetch` rather than `EventSource` so that it carries the bearer
- * token. It reconnects with `Last-Event-ID` when the connection drops early, and stops when a
- * reconnect is answered 204 (issue 12: nothing follows the final event).
+ * token. It stops reading (and closes the stream) as soon as it sees a final state; it
+ * reconnects with `Last-Event-ID` only when the connection drops before one, and stops when a
+ * reconnect is answered 204 (nothing follows the final event).
  */
 export async function followJob(id, onJob, { signal } = {}) {
   let lastId = null;
@@ -415,23 +402,12 @@ export function readOptimisationProgress(message) {
   };
 }
 
-/** The variables as an object keyed by name (an array in `/pareto` today; an object after issue 12). */
-function variablesOf(v) {
-  if (Array.isArray(v)) return Object.fromEntries(VARIABLES.map((name, i) => [name, v[i]]));
-  return { ...v };
-}
-
-/** Groove count as an integer (a float today; an integer after issue 12). */
-function normaliseVariables(v) {
-  const out = variablesOf(v);
-  if (typeof out.groove_count === "number") out.groove_count = Math.round(out.groove_count);
-  return out;
-}
-
-/** An infinite crowding distance: `null` (issue 12) or a huge number (today) both become Infinity. */
+/**
+ * An infinite crowding distance (an end of the front) is `null` in the API; here it is Infinity,
+ * so that it sorts and compares as one.
+ */
 function crowdingOf(c) {
-  if (c === null || c === undefined) return Infinity;
-  return c >= 1e14 ? Infinity : c;
+  return c === null ? Infinity : c;
 }
 
 /** What each objective is called, its unit, the metric it is read from, and its sense. */
@@ -453,15 +429,11 @@ function metricsOf(m) {
 }
 
 /**
- * A constraint with its value and limit in display units. Today the groove-angle constraint
- * comes in radians, value and limit, while its request field is in degrees (issue 12 reports it
- * in the units of the request's limit): an angle limit below π/2 is read as radians and shown
- * in degrees.
+ * A constraint as the API reports it: named by the request field that sets its limit, value and
+ * limit in that field's unit; `unit` is the unit to show (`°` for the `_deg` fields).
  */
 function constraintOf(c) {
-  const radians = /angle/.test(c.name) && c.limit <= Math.PI / 2 + 1e-9;
-  const k = radians ? 180 / Math.PI : 1;
-  return { name: c.name, value: c.value === null ? null : c.value * k, limit: c.limit * k, violation: c.violation, unit: /angle/.test(c.name) ? "°" : "" };
+  return { name: c.name, value: c.value, limit: c.limit, violation: c.violation, unit: c.name.endsWith("_deg") ? "°" : c.name.endsWith("_rpm") ? " rpm" : "" };
 }
 
 /** One evaluated design of an artefact, in the workbench's shape. */
@@ -470,7 +442,7 @@ function designOf(d, index) {
   if (metrics) metrics.constraints = metrics.constraints.map(constraintOf);
   return {
     index,
-    variables: normaliseVariables(d.variables),
+    variables: d.variables,
     objectives: d.objectives ?? null,
     surrogate: d.surrogate_objectives ?? null,
     relativeError: d.relative_error ?? null,
@@ -495,7 +467,6 @@ export function objectiveValue(design, name) {
  */
 export async function optimisation(id) {
   const body = await getJson(`/v1/optimizations/${enc(id)}`);
-  body.knee.variables = normaliseVariables(body.knee.variables);
   body.knee.metrics = metricsOf(body.knee.metrics);
   body.base = metricsOf(body.base);
   return body;
@@ -536,7 +507,7 @@ export async function sensitivity(id) {
 /** The comparison's curves: `[{label, variables, metrics, curve: [{speed_rpm, torque_total_nm, …}]}]`, the optimum first. */
 export async function comparison(id) {
   const body = await getJson(`/v1/optimizations/${enc(id)}/comparison`);
-  return body.comparison.map((c) => ({ label: c.label, variables: c.variables ? normaliseVariables(c.variables) : null, metrics: metricsOf(c.metrics), curve: c.curve }));
+  return body.comparison.map((c) => ({ label: c.label, variables: c.variables, metrics: metricsOf(c.metrics), curve: c.curve }));
 }
 
 /** Saves design `k` of the final front as a stored design: the stored design. */

@@ -44,7 +44,7 @@ function designFor(base, variables) {
     ...base,
     grooves: {
       ...grooves,
-      count: Math.round(variables.groove_count),
+      count: variables.groove_count,
       depth_mm: variables.groove_depth_mm,
       width_mm: variables.groove_width_mm,
       dam_ratio: variables.dam_ratio,
@@ -258,6 +258,7 @@ export function optimiseView(section) {
               { label: "width [mm]", value: (d) => fmt(d.variables.groove_width_mm, 3), numeric: true },
               { label: "dam", value: (d) => fmt(d.variables.dam_ratio, 3), numeric: true },
               { label: "n_c [rpm]", value: (d) => fmt(d.metrics?.critical_rubbing_rpm), numeric: true },
+              { label: "crowding", value: (d) => fmt(d.crowding, 3), numeric: true },
               {
                 label: "Select",
                 value: (d) =>
