@@ -93,5 +93,6 @@ test("a stored design is a starting point, and the sweep names it by its id", as
   await page.click('nav a[data-view="sweep"]');
   const line = await page.locator("#view-sweep .design-line").textContent();
   assert.ok(line.includes(name) && line.includes("stored") && line.includes(stored.body.id.slice(-8)), line);
+  await screenshot(page, "design-stored-in-sweep");
   await done(page);
 });

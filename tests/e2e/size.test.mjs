@@ -3,7 +3,7 @@
 
 import { after, test } from "node:test";
 import assert from "node:assert/strict";
-import { BASE, close, done, open } from "./lib.mjs";
+import { BASE, close, done, open, screenshot } from "./lib.mjs";
 
 after(close);
 
@@ -29,5 +29,6 @@ test("the whole page transfers in under 500 kB compressed, all from this origin"
   assert.ok(rows.some((r) => r.path.endsWith("plot.umd.min.js")), "the chart library was counted");
   for (const r of rows.filter((x) => x.path.endsWith(".js"))) assert.equal(r.encoding, "gzip", `${r.path} is compressed`);
   assert.ok(total < BUDGET_BYTES, `${total} bytes`);
+  await screenshot(page, "size-design-view");
   await done(page);
 });

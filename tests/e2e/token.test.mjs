@@ -1,5 +1,5 @@
-// With a token configured, the page and its assets load without one, and the first API call
-// asks for the token once; a wrong one is refused and asked for again.
+// With a token configured, the page and its assets load without one (the API does not), and
+// the first API call asks for the token once; a wrong one is refused and asked for again.
 
 import { after, test } from "node:test";
 import assert from "node:assert/strict";
@@ -7,7 +7,11 @@ import { BASE, TOKEN, assertAccessible, close, done, open, screenshot } from "./
 
 after(close);
 
-test("the page asks for the token once and then works", async () => {
+test("the page is public, the API is not: the page asks for the token once and then works", async () => {
+  for (const path of ["/", "/assets/js/main.js", "/assets/vendor/plot-0.6.17/plot.umd.min.js"]) {
+    assert.equal((await fetch(`${BASE}${path}`)).status, 200, path);
+  }
+  assert.equal((await fetch(`${BASE}/v1/presets`)).status, 401);
   const page = await open("#/design", { token: false });
   const dialog = page.getByRole("dialog", { name: "API token" });
   await dialog.waitFor();
@@ -28,11 +32,4 @@ test("the page asks for the token once and then works", async () => {
   assert.equal(await dialog.isVisible(), false);
   await assertAccessible(page, "design view");
   await done(page);
-});
-
-test("the page and its assets are public, the API is not", async () => {
-  for (const path of ["/", "/assets/js/main.js", "/assets/vendor/plot-0.6.17/plot.umd.min.js"]) {
-    assert.equal((await fetch(`${BASE}${path}`)).status, 200, path);
-  }
-  assert.equal((await fetch(`${BASE}/v1/presets`)).status, 401);
 });
