@@ -12,6 +12,18 @@ const SLOW_SWEEP = {
   speeds_rpm: Array.from({ length: 1500 }, (_, i) => 4000 + i),
 };
 
+/** Waits until every listed job has this state and kind (or none is listed, and the view says so). */
+async function listShows(page, { state, kind }) {
+  await page.waitForFunction(
+    ([s, k]) => {
+      const rows = [...document.querySelectorAll("#jobs-list tbody tr")];
+      if (rows.length === 0) return document.querySelector("#jobs-list")?.textContent.includes("No jobs match.");
+      return rows.every((r) => r.dataset.state === s && r.dataset.kind === k);
+    },
+    [state, kind],
+  );
+}
+
 test("a running job is cancelled from the list", async () => {
   const radial = (await api("GET", "/v1/presets/radial")).body.design;
   const submitted = await api("POST", "/v1/sweeps", {
@@ -35,13 +47,10 @@ test("a running job is cancelled from the list", async () => {
   // kind=optimization.
   await page.selectOption("#jobs-state", "cancelled");
   await page.selectOption("#jobs-kind", "sweep");
+  await listShows(page, { state: "cancelled", kind: "sweep" });
   await row.waitFor();
-  assert.ok((await page.locator("#jobs-list tbody tr").count()) >= 1);
-  for (const state of await page.locator("#jobs-list tbody tr").evaluateAll((rows) => rows.map((r) => r.dataset.state))) {
-    assert.equal(state, "cancelled");
-  }
   await page.selectOption("#jobs-kind", "optimization");
-  await page.getByText("No jobs match.").or(page.locator("#jobs-list tbody tr")).first().waitFor();
+  await listShows(page, { state: "cancelled", kind: "optimization" });
   assert.equal(await row.count(), 0);
   await done(page);
 });

@@ -91,7 +91,7 @@ export function jobsView(section) {
               },
             ],
             items,
-            { caption: "Jobs, newest first", rowAttrs: (j) => ({ "data-job": j.id, "data-state": j.state }) },
+            { caption: "Jobs, newest first", rowAttrs: (j) => ({ "data-job": j.id, "data-state": j.state, "data-kind": j.kind }) },
           )
         : h("p", {}, "No jobs match."),
     );
