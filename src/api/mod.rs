@@ -21,6 +21,7 @@ pub mod presets;
 mod submit;
 pub mod sweeps;
 pub mod views;
+mod workbench;
 
 pub use openapi::{openapi, openapi_json};
 
@@ -122,6 +123,7 @@ pub fn router(state: AppState, http: &HttpConfig) -> Router {
             }),
         )
         .merge(Scalar::with_url("/docs", doc))
+        .merge(workbench::routes())
         .route("/metrics", axum::routing::get(metrics::serve_metrics))
         .fallback(not_found)
         .layer(axum::middleware::from_fn_with_state(
