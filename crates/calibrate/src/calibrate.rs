@@ -15,6 +15,13 @@ use crate::result::{
 use crate::uncertainty::uncertainty;
 use crate::validate::Problem;
 
+/// Checks `request` field by field exactly as [`calibrate`] does before it runs, without
+/// evaluating the engine: a service validates a calibration when it is submitted, long before
+/// a worker runs it.
+pub fn validate(request: &CalibrationRequest) -> Result<(), CalibrationError> {
+    Problem::validate(request).map(drop)
+}
+
 /// Fits the requested parameters to the measured curves (see the crate documentation for the
 /// method). Pure and deterministic: the same request gives bit-identical results on any
 /// number of threads (it runs on the current rayon pool).

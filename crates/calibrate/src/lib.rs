@@ -89,7 +89,7 @@ pub mod result;
 mod uncertainty;
 mod validate;
 
-pub use calibrate::calibrate;
+pub use calibrate::{calibrate, validate};
 pub use error::{CalibrationError, FieldError};
 pub use model::{FilmState, Regime};
 pub use observer::{CalibrationObserver, Stage};

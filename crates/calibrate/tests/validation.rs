@@ -4,7 +4,7 @@ mod common;
 
 use common::*;
 use wetclutch_calibrate::{
-    calibrate, CalibrationError, CalibrationOptions, CalibrationRequest, Experiment, Measurement,
+    calibrate, validate, CalibrationError, CalibrationOptions, CalibrationRequest, Experiment, Measurement,
     ParameterSpec,
 };
 use wetclutch_engine::Grooves;
@@ -31,14 +31,22 @@ fn valid() -> CalibrationRequest {
     }
 }
 
-/// The fields of the errors `request` is rejected with.
+/// The fields of the errors `request` is rejected with, by `calibrate`; `validate` (which
+/// a service runs at submission) must reject it with the very same errors.
 fn rejected(request: &CalibrationRequest) -> Vec<(String, String)> {
+    let checked = validate(request);
     match calibrate(request, &()) {
         Err(CalibrationError::Invalid(errors)) => {
+            assert_eq!(checked, Err(CalibrationError::Invalid(errors.clone())));
             errors.into_iter().map(|e| (e.field, e.message)).collect()
         }
         other => panic!("expected a validation error, got {other:?}"),
     }
+}
+
+#[test]
+fn validate_accepts_a_valid_request_without_running_it() {
+    assert_eq!(validate(&valid()), Ok(()));
 }
 
 /// `request` is rejected with exactly one error, on `field`, whose message contains `words`.
