@@ -16,7 +16,7 @@ use super::error::{ApiError, ApiResult};
 use super::AppState;
 
 /// Routes (templates) whose POST queues a job.
-pub const ENQUEUE_ROUTES: [&str; 2] = ["/v1/sweeps", "/v1/optimizations"];
+pub const ENQUEUE_ROUTES: [&str; 3] = ["/v1/sweeps", "/v1/optimizations", "/v1/calibrations"];
 
 /// Seconds a client is told to wait when the queue is full.
 pub const QUEUE_FULL_RETRY_AFTER_S: u64 = 5;

@@ -3,6 +3,7 @@
 
 pub mod auth;
 mod blocking;
+pub mod calibrations;
 pub mod design_source;
 pub mod designs;
 pub mod error;
@@ -100,6 +101,11 @@ fn api_router() -> OpenApiRouter<AppState> {
         .routes(routes!(optimizations::get_comparison))
         .routes(routes!(optimizations::get_comparison_svg))
         .routes(routes!(optimizations::save_front_design))
+        .routes(routes!(calibrations::create_calibration))
+        .routes(routes!(calibrations::get_calibration))
+        .routes(routes!(calibrations::get_fit_csv))
+        .routes(routes!(calibrations::get_fit_svg))
+        .routes(routes!(calibrations::save_calibrated_design))
 }
 
 async fn not_found() -> ApiError {

@@ -24,6 +24,7 @@ use super::limits::ENQUEUE_ROUTES;
         (name = "sweeps", description = "Speed sweeps and single-speed evaluation"),
         (name = "jobs", description = "Durable jobs of every kind"),
         (name = "optimizations", description = "Groove optimisation jobs (docs/model.md §7) and their stored artefacts"),
+        (name = "calibrations", description = "Calibration jobs: the model's coefficients fitted to measured drag curves, with uncertainty"),
     ),
     components(schemas(super::error::Problem, crate::schema::FieldError))
 )]
@@ -175,11 +176,18 @@ const OPTIMIZATION_LINKS: [(&str, &str); 2] = [
     ("GetParetoCsv", "get_pareto_csv"),
 ];
 
+const CALIBRATION_LINKS: [(&str, &str); 3] = [
+    ("GetCalibration", "get_calibration"),
+    ("GetFitCsv", "get_fit_csv"),
+    ("GetFitSvg", "get_fit_svg"),
+];
+
 fn document_links_and_events(doc: &mut utoipa::openapi::OpenApi) {
     for (path, method, op) in operations_mut(doc) {
         let specific: &[(&str, &str)] = match (method, path) {
             ("post", "/v1/sweeps") => &SWEEP_LINKS,
             ("post", "/v1/optimizations") => &OPTIMIZATION_LINKS,
+            ("post", "/v1/calibrations") => &CALIBRATION_LINKS,
             ("get", "/v1/jobs/{id}/events") => {
                 describe_events(op);
                 continue;

@@ -97,7 +97,7 @@ pub struct JobLinks {
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct JobView {
     pub id: String,
-    /// `sweep` or `optimization`.
+    /// `sweep`, `optimization` or `calibration`.
     pub kind: String,
     pub state: JobState,
     pub progress: ProgressView,
@@ -130,6 +130,11 @@ impl From<&JobRow> for JobView {
                 Some(format!("/v1/optimizations/{}", r.id)),
                 Some(format!("/v1/optimizations/{}/pareto.csv", r.id)),
                 Some(format!("/v1/optimizations/{}/pareto.svg", r.id)),
+            ),
+            ("calibration", true) => (
+                Some(format!("/v1/calibrations/{}", r.id)),
+                Some(format!("/v1/calibrations/{}/fit.csv", r.id)),
+                Some(format!("/v1/calibrations/{}/fit.svg", r.id)),
             ),
             _ => (None, None, None),
         };

@@ -2,11 +2,12 @@
 //! services (the rescuer of expired leases, the cleaner of old jobs). The queue's transitions
 //! themselves are SQL, in [`crate::store::queue`].
 //!
-//! A kind is a string in the `jobs` table (`sweep`, `optimization`). Adding one means writing a
+//! A kind is a string in the `jobs` table (`sweep`, `optimization`, `calibration`). Adding one means writing a
 //! stored request type ([`crate::schema::JobRequest`]), a [`JobExecutor`] that runs it and
 //! returns its results, the store's writing of those results, and registering the executor in
 //! [`Executors`].
 
+pub mod calibration;
 pub mod lease;
 pub mod maintenance;
 pub mod optimization;
@@ -158,6 +159,7 @@ impl Executors {
         let mut e = Executors::default();
         e.register(Arc::new(sweep::SweepExecutor));
         e.register(Arc::new(optimization::OptimizationExecutor));
+        e.register(Arc::new(calibration::CalibrationExecutor));
         e
     }
 

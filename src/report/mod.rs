@@ -1,6 +1,7 @@
 //! Results in user units, shared by the CLI, the API and the store: one [`PointRecord`] per
 //! speed (the columns of the CSV, in its order) and a [`SummaryRecord`] per sweep.
 
+pub mod calibration;
 pub mod csv;
 pub mod pareto;
 pub mod plots;

@@ -10,6 +10,7 @@
 //! Defaults live in the library types (`wetclutch_engine::Design::default()`,
 //! `wetclutch_groove::OptimizationRequest::default()`); the schema reads them.
 
+pub mod calibration;
 mod convert;
 mod design;
 mod error;
@@ -20,6 +21,7 @@ pub mod speeds;
 pub mod sweep;
 pub mod validate;
 
+pub use calibration::{CalibrationJobRequest, CalibrationRequestBody, CALIBRATION_KIND};
 pub use convert::engine_verdict;
 pub use design::{
     parse_design_json, DesignSpec, DynamicsSpec, GeometrySpec, GroovesSpec, ModelSpec, OilSpec,

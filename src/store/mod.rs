@@ -10,6 +10,7 @@
 //! Every write reports its commit's outcome (see [`writes`] for the rule and why), and goes
 //! through [`Store::observed`], which counts the failures by kind for `/metrics`.
 
+pub mod calibrations;
 pub mod designs;
 mod feed;
 pub mod jobs;

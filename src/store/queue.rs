@@ -26,11 +26,13 @@ use serde::{Deserialize, Serialize};
 use sqlx::sqlite::SqliteArguments;
 use sqlx::{Arguments, Connection, Row, SqliteConnection};
 
+use super::calibrations::write_calibration_results;
 use super::jobs::JobError;
 use super::optimizations::write_optimization_results;
 use super::sweeps::write_sweep_results;
 use super::writes::{returning, returning_at_most_one};
 use super::{now_ms, Store, StoreResult, NOW};
+use crate::report::calibration::CalibrationArtefacts;
 use crate::report::pareto::Artefacts;
 use crate::report::SweepReport;
 
@@ -66,6 +68,7 @@ pub enum Beat {
 pub enum JobResults {
     Sweep(SweepReport),
     Optimization(Box<Artefacts>),
+    Calibration(Box<CalibrationArtefacts>),
     /// A kind with no results of its own (the success is the job's row alone).
     Nothing,
 }
@@ -82,6 +85,7 @@ impl JobResults {
             JobResults::Optimization(a) => {
                 write_optimization_results(conn, job_id, attempt, a).await
             }
+            JobResults::Calibration(a) => write_calibration_results(conn, job_id, attempt, a).await,
             JobResults::Nothing => Ok(()),
         }
     }

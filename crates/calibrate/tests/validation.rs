@@ -4,8 +4,8 @@ mod common;
 
 use common::*;
 use wetclutch_calibrate::{
-    calibrate, validate, CalibrationError, CalibrationOptions, CalibrationRequest, Experiment, Measurement,
-    ParameterSpec,
+    calibrate, validate, CalibrationError, CalibrationOptions, CalibrationRequest, Experiment,
+    Measurement, ParameterSpec,
 };
 use wetclutch_engine::Grooves;
 

@@ -1,0 +1,138 @@
+//! The `calibration` job kind: measured drag curves fitted by `wetclutch_calibrate::calibrate`
+//! (issue 15), with the fitted curves rendered as CSV and SVG for the store.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+use wetclutch_calibrate::{CalibrationError, CalibrationObserver, Stage};
+use wetclutch_engine::SweepError;
+
+use super::{prepare_stored, JobError, JobExecutor, JobFailure, JobResults, Progress};
+use crate::report::calibration::CalibrationArtefacts;
+use crate::schema::calibration::CalibrationExperiment;
+use crate::schema::{CalibrationJobRequest, FieldError, CALIBRATION_KIND};
+use crate::telemetry::metrics;
+
+/// Where a stage starts on the job's progress bar: the global start is one parallel batch,
+/// the local fits take most of the time, the uncertainty Jacobian and the curves little.
+fn stage_fraction(stage: Stage) -> f64 {
+    match stage {
+        Stage::GlobalStart { .. } => 0.0,
+        Stage::LocalFit { start, starts } => {
+            0.15 + 0.75 * (start.saturating_sub(1)) as f64 / starts.max(1) as f64
+        }
+        Stage::Uncertainty => 0.9,
+        Stage::Curves => 0.95,
+    }
+}
+
+fn stage_name(stage: Stage) -> String {
+    match stage {
+        Stage::GlobalStart { candidates } => format!("global start ({candidates} candidates)"),
+        Stage::LocalFit { start, starts } => format!("Levenberg–Marquardt fit {start} of {starts}"),
+        Stage::Uncertainty => "standard errors".into(),
+        Stage::Curves => "fitted curves".into(),
+    }
+}
+
+/// Relays the fitter's stages and engine evaluations to the job and the job's stop flag to
+/// the fitter.
+struct ProgressObserver<'a> {
+    progress: &'a Progress,
+    stage: Mutex<(f64, String)>,
+    evaluations: AtomicUsize,
+}
+
+impl ProgressObserver<'_> {
+    fn report(&self) {
+        if let Ok(stage) = self.stage.lock() {
+            let done = self.evaluations.load(Ordering::Relaxed);
+            self.progress
+                .set_fraction(stage.0, &format!("{}: {done} engine evaluations", stage.1));
+        }
+    }
+}
+
+impl CalibrationObserver for ProgressObserver<'_> {
+    fn stage_started(&self, stage: Stage) {
+        if let Ok(mut s) = self.stage.lock() {
+            *s = (stage_fraction(stage), stage_name(stage));
+        }
+        self.report();
+    }
+    fn evaluations_done(&self, evaluations: usize) {
+        self.evaluations.fetch_max(evaluations, Ordering::Relaxed);
+        self.report();
+    }
+    fn cancelled(&self) -> bool {
+        self.progress.should_stop()
+    }
+}
+
+/// How the chart's legend names an experiment: its preset, its stored design, or its index.
+fn label(k: usize, e: &CalibrationExperiment) -> String {
+    match (&e.preset, &e.design_id) {
+        (Some(p), _) => format!("{k}: {p}"),
+        (None, Some(id)) => format!("{k}: design {}", &id[..id.len().min(13)]),
+        (None, None) => format!("experiment {k}"),
+    }
+}
+
+pub struct CalibrationExecutor;
+
+impl JobExecutor for CalibrationExecutor {
+    fn kind(&self) -> &'static str {
+        CALIBRATION_KIND
+    }
+
+    fn execute(&self, request: &str, progress: &Progress) -> Result<JobResults, JobFailure> {
+        let (stored, plan) =
+            prepare_stored::<CalibrationJobRequest>(request, "invalid calibration request")?;
+        let permanent = |message: String, errors: Vec<FieldError>| {
+            JobFailure::Permanent(JobError::invalid(message, errors))
+        };
+        progress.set_fraction(0.0, "starting");
+        let observer = ProgressObserver {
+            progress,
+            stage: Mutex::new((0.0, "starting".into())),
+            evaluations: AtomicUsize::new(0),
+        };
+        match wetclutch_calibrate::calibrate(&plan, &observer) {
+            Ok(result) => {
+                metrics().add_engine_evaluations(result.engine_evaluations as u64);
+                let labels: Vec<String> = stored
+                    .experiments
+                    .iter()
+                    .enumerate()
+                    .map(|(k, e)| label(k, e))
+                    .collect();
+                let artefacts = CalibrationArtefacts::new(result, &labels)
+                    .map_err(|e| permanent(format!("rendering the artefacts: {e}"), vec![]))?;
+                progress.set_fraction(1.0, "done");
+                Ok(JobResults::Calibration(Box::new(artefacts)))
+            }
+            Err(CalibrationError::Cancelled) if progress.cancel_requested() => {
+                Err(JobFailure::Cancelled)
+            }
+            Err(CalibrationError::Cancelled) => Err(JobFailure::Aborted),
+            Err(CalibrationError::Invalid(errors)) => Err(permanent(
+                "invalid calibration request".into(),
+                errors
+                    .into_iter()
+                    .map(|e| FieldError::new(e.field, e.message))
+                    .collect(),
+            )),
+            Err(CalibrationError::Engine {
+                experiment,
+                error: SweepError::Invalid(d),
+            }) => Err(permanent(
+                format!(
+                    "invalid design of experiments[{experiment}]: {}: {}",
+                    d.field, d.reason
+                ),
+                vec![FieldError::from(&d).prefixed(&format!("experiments[{experiment}]"))],
+            )),
+            Err(e) => Err(permanent(e.to_string(), vec![])),
+        }
+    }
+}

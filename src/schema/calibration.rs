@@ -1,0 +1,601 @@
+//! Calibration requests (issue 15): the body of `POST /v1/calibrations`, the stored, normalised
+//! request a calibration job runs, and the one path from it to the fitter's request
+//! ([`CalibrationJobRequest::prepare`]). The fit itself is `wetclutch_calibrate`'s; its field
+//! checks (points, parameters, bounds) are run here at submission, with the parameters named
+//! as the body names them (`parameters.wobble_mrad.start`).
+//!
+//! The budget limits keep one job's cost bounded: every measured point costs one engine
+//! evaluation per candidate of the global start and per Jacobian column of every
+//! Levenberg–Marquardt iteration.
+
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+use wetclutch_calibrate::{
+    CalibrationOptions, CalibrationRequest, Experiment, Measurement, Parameter, ParameterSpec,
+};
+use wetclutch_engine::Design;
+
+use super::source::ResolvedDesign;
+use super::validate::check_grid_budget;
+use super::{engine_verdict, DesignSpec, FieldError, JobRequest, Preset};
+
+/// The job kind of a calibration.
+pub const CALIBRATION_KIND: &str = "calibration";
+
+/// Most measured curves in one calibration.
+pub const MAX_EXPERIMENTS: usize = 20;
+/// Most measured points of one curve.
+pub const MAX_POINTS: usize = 2000;
+/// Most Latin-hypercube points of the global start.
+pub const MAX_GLOBAL_SAMPLES: u32 = 200;
+/// Most Levenberg–Marquardt runs.
+pub const MAX_LOCAL_STARTS: u32 = 10;
+/// Most Jacobians per Levenberg–Marquardt run.
+pub const MAX_ITERATIONS: u32 = 200;
+/// Most speeds of each plotted fitted curve.
+pub const MAX_CURVE_POINTS: u32 = 1000;
+
+/// One measured point of a drag curve.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct MeasurementSpec {
+    /// Friction-plate speed [rpm], > 0; one point per speed.
+    pub speed_rpm: f64,
+    /// Measured drag torque of the whole pack [N·m], ≥ 0.
+    pub torque_nm: f64,
+    /// Relative weight in the fit, ≥ 0 (default 1; 0 reports the point but leaves it out of
+    /// the fit). Multiplies the squared relative residual.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub weight: Option<f64>,
+}
+
+impl From<MeasurementSpec> for Measurement {
+    fn from(m: MeasurementSpec) -> Self {
+        Measurement {
+            speed_rpm: m.speed_rpm,
+            torque_nm: m.torque_nm,
+            weight: m.weight,
+        }
+    }
+}
+
+/// One measured curve of the body: the pack as built (inline, stored or preset; default the
+/// reference design) and its points, as a list or as CSV text.
+#[derive(Debug, Clone, Default, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ExperimentBody {
+    pub design: Option<DesignSpec>,
+    /// Id of a stored design.
+    pub design_id: Option<String>,
+    pub preset: Option<Preset>,
+    pub measurements: Option<Vec<MeasurementSpec>>,
+    /// The points as CSV instead: `speed_rpm,torque_nm[,weight]` per line, an optional header
+    /// line of those names; data row i is `measurements[i]` in error messages.
+    pub measurements_csv: Option<String>,
+}
+
+/// Bounds and start of a fitted parameter, in its unit; each defaults (bounds: the parameter's
+/// documented range; start: the first experiment's design value, 1 for `viscosity_factor`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ParameterBounds {
+    pub lower: Option<f64>,
+    pub upper: Option<f64>,
+    pub start: Option<f64>,
+}
+
+/// The `parameters` object of the body, in the order given, a repeated name kept so that it
+/// can be reported (a JSON object does not forbid repeated keys, a map would keep the last).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ParameterMap(pub Vec<(String, ParameterBounds)>);
+
+impl<'de> Deserialize<'de> for ParameterMap {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = ParameterMap;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("an object from parameter names to {lower, upper, start}")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut map: A,
+            ) -> Result<Self::Value, A::Error> {
+                let mut entries = Vec::new();
+                while let Some((name, bounds)) = map.next_entry::<String, ParameterBounds>()? {
+                    entries.push((name, bounds));
+                }
+                Ok(ParameterMap(entries))
+            }
+        }
+        d.deserialize_map(Visitor)
+    }
+}
+
+impl utoipa::PartialSchema for ParameterMap {
+    fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
+        use utoipa::openapi::schema::{AdditionalProperties, ObjectBuilder, Type};
+        let names: Vec<&str> = Parameter::ALL.iter().map(|p| p.name()).collect();
+        ObjectBuilder::new()
+            .schema_type(Type::Object)
+            .property_names(Some(
+                ObjectBuilder::new()
+                    .schema_type(Type::String)
+                    .enum_values(Some(names)),
+            ))
+            .additional_properties(Some(AdditionalProperties::RefOr(
+                <ParameterBounds as utoipa::PartialSchema>::schema(),
+            )))
+            .min_properties(Some(1))
+            .description(Some(
+                "The coefficients to fit, each at most once, with optional bounds and start: \
+                 pump_coefficient (default bounds 0–1), wobble_mrad (0–30), friction_coefficient \
+                 (0.01–0.5), contact_angle_deg (0–89), viscosity_factor (0.3–3, multiplies every \
+                 experiment's oil viscosity).",
+            ))
+            .into()
+    }
+}
+
+impl ToSchema for ParameterMap {}
+
+/// `POST /v1/calibrations`: measured curves from one rig and the coefficients they share.
+///
+/// Budget limits (422 naming the field): experiments ≤ 20, points per experiment ≤ 2000,
+/// global_samples ≤ 200, local_starts 1…10, max_iterations 1…200, curve_points ≤ 1000, and the
+/// grid budget of a sweep over each experiment's points and curve.
+#[derive(Debug, Clone, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CalibrationRequestBody {
+    /// One or more measured curves.
+    #[schema(min_items = 1, max_items = 20)]
+    pub experiments: Vec<ExperimentBody>,
+    pub parameters: ParameterMap,
+    /// Seed of the Latin hypercube of the global start (default 1).
+    pub seed: Option<u64>,
+    /// Latin-hypercube points of the global start (default 4 per parameter, at least 8; 0
+    /// fits from the start alone).
+    #[schema(maximum = 200)]
+    pub global_samples: Option<u32>,
+    /// Levenberg–Marquardt runs from the best candidates (default 2).
+    #[schema(minimum = 1, maximum = 10)]
+    pub local_starts: Option<u32>,
+    /// Jacobians per Levenberg–Marquardt run (default 30).
+    #[schema(minimum = 1, maximum = 200)]
+    pub max_iterations: Option<u32>,
+    /// Speeds of each plotted fitted curve (default 100; 0: none).
+    #[schema(maximum = 1000)]
+    pub curve_points: Option<u32>,
+}
+
+/// One measured curve of a stored request, its design resolved with every default filled in.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CalibrationExperiment {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub preset: Option<Preset>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub design_id: Option<String>,
+    pub design: DesignSpec,
+    pub measurements: Vec<MeasurementSpec>,
+}
+
+/// The search settings of a stored request, every default filled in.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CalibrationSettings {
+    pub seed: u64,
+    /// `None`: 4 per parameter, at least 8.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub global_samples: Option<u32>,
+    pub local_starts: u32,
+    pub max_iterations: u32,
+    pub curve_points: u32,
+}
+
+impl Default for CalibrationSettings {
+    fn default() -> Self {
+        let o = CalibrationOptions::default();
+        Self {
+            seed: o.seed,
+            global_samples: o.global_samples.map(|n| n as u32),
+            local_starts: o.local_starts as u32,
+            max_iterations: o.max_iterations as u32,
+            curve_points: o.curve_points as u32,
+        }
+    }
+}
+
+impl CalibrationSettings {
+    /// Every setting beyond its budget, named by its field.
+    pub fn validate(&self) -> Vec<FieldError> {
+        let mut errors = Vec::new();
+        let checks = [
+            (
+                "global_samples",
+                self.global_samples.unwrap_or(0),
+                0,
+                MAX_GLOBAL_SAMPLES,
+            ),
+            ("local_starts", self.local_starts, 1, MAX_LOCAL_STARTS),
+            ("max_iterations", self.max_iterations, 1, MAX_ITERATIONS),
+            ("curve_points", self.curve_points, 0, MAX_CURVE_POINTS),
+        ];
+        for (field, value, min, max) in checks {
+            if !(min..=max).contains(&value) {
+                errors.push(FieldError::new(
+                    field,
+                    format!("must be between {min} and {max}"),
+                ));
+            }
+        }
+        errors
+    }
+
+    fn options(&self) -> CalibrationOptions {
+        CalibrationOptions {
+            seed: self.seed,
+            global_samples: self.global_samples.map(|n| n as usize),
+            local_starts: self.local_starts as usize,
+            max_iterations: self.max_iterations as usize,
+            curve_points: self.curve_points as usize,
+        }
+    }
+}
+
+/// The stored, normalised request of a calibration job.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CalibrationJobRequest {
+    pub experiments: Vec<CalibrationExperiment>,
+    /// In the order of the body.
+    pub parameters: Vec<ParameterSpec>,
+    pub settings: CalibrationSettings,
+}
+
+impl CalibrationRequestBody {
+    /// The settings with every default filled in.
+    pub fn settings(&self) -> CalibrationSettings {
+        let d = CalibrationSettings::default();
+        CalibrationSettings {
+            seed: self.seed.unwrap_or(d.seed),
+            global_samples: self.global_samples.or(d.global_samples),
+            local_starts: self.local_starts.unwrap_or(d.local_starts),
+            max_iterations: self.max_iterations.unwrap_or(d.max_iterations),
+            curve_points: self.curve_points.unwrap_or(d.curve_points),
+        }
+    }
+
+    /// The stored request on the experiments' resolved designs (in order): the measurements
+    /// taken from the list or parsed from the CSV. Errors name `experiments[k].…`.
+    pub fn normalise(
+        &self,
+        designs: Vec<ResolvedDesign>,
+    ) -> Result<CalibrationJobRequest, Vec<FieldError>> {
+        let mut errors = Vec::new();
+        let mut experiments = Vec::with_capacity(designs.len());
+        for (k, (body, resolved)) in self.experiments.iter().zip(designs).enumerate() {
+            let path = format!("experiments[{k}]");
+            match body.measurements() {
+                Ok(measurements) => experiments.push(CalibrationExperiment {
+                    preset: resolved.preset,
+                    design_id: resolved.design_id,
+                    design: resolved.design,
+                    measurements,
+                }),
+                Err(e) => errors.extend(e.into_iter().map(|e| e.prefixed(&path))),
+            }
+        }
+        if !errors.is_empty() {
+            return Err(errors);
+        }
+        Ok(CalibrationJobRequest {
+            experiments,
+            parameters: self
+                .parameters
+                .0
+                .iter()
+                .map(|(name, b)| ParameterSpec {
+                    name: name.clone(),
+                    lower: b.lower,
+                    upper: b.upper,
+                    start: b.start,
+                })
+                .collect(),
+            settings: self.settings(),
+        })
+    }
+}
+
+impl ExperimentBody {
+    /// The points of the list or of the CSV (exactly one of them); errors name the field
+    /// relative to the experiment.
+    pub fn measurements(&self) -> Result<Vec<MeasurementSpec>, Vec<FieldError>> {
+        match (&self.measurements, &self.measurements_csv) {
+            (Some(list), None) => Ok(list.clone()),
+            (None, Some(csv)) => {
+                parse_measurements_csv(csv).map_err(|e| vec![e.prefixed("measurements_csv")])
+            }
+            (None, None) => Err(vec![FieldError::new(
+                "measurements",
+                "is required (or measurements_csv)",
+            )]),
+            (Some(_), Some(_)) => Err(["measurements", "measurements_csv"]
+                .iter()
+                .map(|f| FieldError::new(*f, "give only one of measurements and measurements_csv"))
+                .collect()),
+        }
+    }
+}
+
+/// Parses `speed_rpm,torque_nm[,weight]` lines, with an optional header line of those names;
+/// blank lines are skipped. The values' ranges are checked with the rest of the request; the
+/// error here names only what is not a number (field empty: the whole CSV, with its line).
+pub fn parse_measurements_csv(text: &str) -> Result<Vec<MeasurementSpec>, FieldError> {
+    let mut points = Vec::new();
+    let mut first = true;
+    for (number, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() {
+            continue;
+        }
+        let cells: Vec<&str> = line.split(',').map(str::trim).collect();
+        let header = first && cells.first().is_some_and(|c| *c == "speed_rpm");
+        first = false;
+        if header {
+            if cells != ["speed_rpm", "torque_nm"] && cells != ["speed_rpm", "torque_nm", "weight"]
+            {
+                return Err(FieldError::new(
+                    "",
+                    format!(
+                        "line {}: the header must be speed_rpm,torque_nm[,weight]",
+                        number + 1
+                    ),
+                ));
+            }
+            continue;
+        }
+        if !(2..=3).contains(&cells.len()) {
+            return Err(FieldError::new(
+                "",
+                format!(
+                    "line {}: expected speed_rpm,torque_nm[,weight], got {} values",
+                    number + 1,
+                    cells.len()
+                ),
+            ));
+        }
+        let value = |k: usize, name: &str| {
+            cells[k].parse::<f64>().map_err(|_| {
+                FieldError::new(
+                    "",
+                    format!("line {}: {name} `{}` is not a number", number + 1, cells[k]),
+                )
+            })
+        };
+        points.push(MeasurementSpec {
+            speed_rpm: value(0, "speed_rpm")?,
+            torque_nm: value(1, "torque_nm")?,
+            weight: if cells.len() == 3 {
+                Some(value(2, "weight")?)
+            } else {
+                None
+            },
+        });
+    }
+    Ok(points)
+}
+
+impl CalibrationJobRequest {
+    /// The fitter's error with its paths `parameters[j]…` as the body names them,
+    /// `parameters.<name>…` (the `.name` of an entry is the entry itself).
+    fn body_field(&self, error: &wetclutch_calibrate::FieldError) -> FieldError {
+        let mut field = error.field.clone();
+        let mut message = error.message.clone();
+        for (j, spec) in self.parameters.iter().enumerate() {
+            let named = format!("parameters.{}", spec.name);
+            let indexed = format!("parameters[{j}]");
+            if field == format!("{indexed}.name") {
+                field = named.clone();
+            } else if let Some(tail) = field.strip_prefix(&indexed) {
+                field = format!("{named}{tail}");
+            }
+            message = message.replace(&indexed, &named);
+        }
+        FieldError::new(field, message)
+    }
+
+    /// The count limits of the experiments and their points.
+    fn size_errors(&self) -> Vec<FieldError> {
+        let mut errors = Vec::new();
+        if self.experiments.len() > MAX_EXPERIMENTS {
+            errors.push(FieldError::new(
+                "experiments",
+                format!("at most {MAX_EXPERIMENTS} measured curves"),
+            ));
+        }
+        for (k, e) in self.experiments.iter().enumerate() {
+            if e.measurements.len() > MAX_POINTS {
+                errors.push(FieldError::new(
+                    format!("experiments[{k}].measurements"),
+                    format!("at most {MAX_POINTS} points, got {}", e.measurements.len()),
+                ));
+            }
+        }
+        errors
+    }
+}
+
+/// `design` with `values` (fitted parameters in their units) written into its fields: the
+/// stored design of a calibration. The viscosity factor multiplies the viscosity the design
+/// had at its temperature and fixes the result as `oil.viscosity_pa_s`.
+pub fn fitted_design_spec(design: &DesignSpec, values: &[(Parameter, f64)]) -> DesignSpec {
+    let mut fitted = design.clone();
+    for &(parameter, value) in values {
+        match parameter {
+            Parameter::PumpCoefficient => fitted.model.pump_coefficient = value,
+            Parameter::WobbleMrad => fitted.dynamics.wobble_mrad = value,
+            Parameter::FrictionCoefficient => fitted.dynamics.friction_coefficient = value,
+            Parameter::ContactAngleDeg => fitted.oil.contact_angle_deg = value,
+            Parameter::ViscosityFactor => {
+                fitted.oil.viscosity_pa_s = Some(design.engine_oil().viscosity_pa_s * value)
+            }
+        }
+    }
+    fitted
+}
+
+impl JobRequest for CalibrationJobRequest {
+    const KIND: &'static str = CALIBRATION_KIND;
+    type Plan = CalibrationRequest;
+
+    /// The first stored design among the experiments.
+    fn design_id(&self) -> Option<&str> {
+        self.experiments.iter().find_map(|e| e.design_id.as_deref())
+    }
+
+    fn settings_errors(&self) -> Vec<FieldError> {
+        let mut errors = self.settings.validate();
+        errors.extend(self.size_errors());
+        errors
+    }
+
+    /// The settings' and sizes' limits, each experiment's design (schema, grid budget over its
+    /// points and plotted curve, the engine's verdict) and the fitter's checks of points,
+    /// parameters and bounds, all reported together.
+    fn prepare(&self) -> Result<CalibrationRequest, Vec<FieldError>> {
+        let mut errors = self.settings_errors();
+        let mut experiments = Vec::with_capacity(self.experiments.len());
+        for (k, e) in self.experiments.iter().enumerate() {
+            let path = format!("experiments[{k}]");
+            let design = match e.design.engine_design() {
+                Ok(design) => {
+                    let points = e.measurements.len() + self.settings.curve_points as usize;
+                    let checks =
+                        check_grid_budget(&e.design, points).and_then(|()| engine_verdict(&design));
+                    if let Err(error) = checks {
+                        errors.push(error.prefixed(&path));
+                    }
+                    design
+                }
+                Err(design_errors) => {
+                    errors.extend(design_errors.into_iter().map(|e| e.prefixed(&path)));
+                    // The fitter's checks of the points still run, on a design it accepts.
+                    Design::default()
+                }
+            };
+            experiments.push(Experiment {
+                design,
+                measurements: e
+                    .measurements
+                    .iter()
+                    .copied()
+                    .map(Measurement::from)
+                    .collect(),
+            });
+        }
+        let request = CalibrationRequest {
+            experiments,
+            parameters: self.parameters.clone(),
+            options: self.settings.options(),
+        };
+        if let Err(e) = wetclutch_calibrate::validate(&request) {
+            errors.extend(e.field_errors().iter().map(|f| self.body_field(f)));
+        }
+        if errors.is_empty() {
+            Ok(request)
+        } else {
+            Err(errors)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_with_and_without_header_and_weights() {
+        let with =
+            parse_measurements_csv("speed_rpm,torque_nm,weight\n100, 2.5, 1\n\n200,3,0\n").unwrap();
+        assert_eq!(
+            with,
+            [
+                MeasurementSpec {
+                    speed_rpm: 100.0,
+                    torque_nm: 2.5,
+                    weight: Some(1.0)
+                },
+                MeasurementSpec {
+                    speed_rpm: 200.0,
+                    torque_nm: 3.0,
+                    weight: Some(0.0)
+                },
+            ]
+        );
+        let without = parse_measurements_csv("100,2.5\n200,3").unwrap();
+        assert_eq!(without.len(), 2);
+        assert_eq!(without[1].weight, None);
+    }
+
+    #[test]
+    fn csv_errors_name_the_line() {
+        let e = parse_measurements_csv("speed_rpm,torque_nm\n100,2\n200,lots\n").unwrap_err();
+        assert!(
+            e.message.starts_with("line 3: torque_nm `lots`"),
+            "{}",
+            e.message
+        );
+        let e = parse_measurements_csv("100\n").unwrap_err();
+        assert!(e.message.contains("line 1"), "{}", e.message);
+        let e = parse_measurements_csv("speed_rpm,torque\n").unwrap_err();
+        assert!(e.message.contains("header"), "{}", e.message);
+    }
+
+    #[test]
+    fn repeated_parameter_names_survive_parsing() {
+        let body: CalibrationRequestBody = serde_json::from_str(
+            r#"{"experiments": [], "parameters": {"wobble_mrad": {}, "wobble_mrad": {"start": 5}}}"#,
+        )
+        .unwrap();
+        let names: Vec<&str> = body.parameters.0.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(names, ["wobble_mrad", "wobble_mrad"]);
+        assert_eq!(body.parameters.0[1].1.start, Some(5.0));
+    }
+
+    #[test]
+    fn fitted_design_spec_converts_like_the_fitter() {
+        let base = Preset::Spiral70.design();
+        let values = [
+            (Parameter::PumpCoefficient, 0.09),
+            (Parameter::WobbleMrad, 6.0),
+            (Parameter::FrictionCoefficient, 0.2),
+            (Parameter::ContactAngleDeg, 45.0),
+            (Parameter::ViscosityFactor, 1.3),
+        ];
+        let engine = fitted_design_spec(&base, &values).engine_design().unwrap();
+        let expected = wetclutch_calibrate::apply_all(&base.engine_design().unwrap(), &values);
+        assert_eq!(
+            engine.model.pump_coefficient,
+            expected.model.pump_coefficient
+        );
+        assert_eq!(
+            engine.dynamics.friction_coefficient,
+            expected.dynamics.friction_coefficient
+        );
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs();
+        assert!(close(
+            engine.dynamics.wobble_rad,
+            expected.dynamics.wobble_rad
+        ));
+        assert!(close(
+            engine.oil.contact_angle_rad,
+            expected.oil.contact_angle_rad
+        ));
+        assert!(close(
+            engine.oil.viscosity_pa_s,
+            expected.oil.viscosity_pa_s
+        ));
+        assert_eq!(engine.oil.density_kg_m3, expected.oil.density_kg_m3);
+    }
+}

@@ -1,0 +1,84 @@
+//! Results of `calibration` jobs: one row with the fitter's result (JSON) and the rendered CSV
+//! and SVG of the fitted curves, so each retrieval route reads only what it serves.
+
+use sqlx::{Row, SqliteConnection};
+use wetclutch_calibrate::CalibrationResult;
+
+use super::{Store, StoreError, StoreResult, NOW};
+use crate::report::calibration::CalibrationArtefacts;
+
+/// Writes a calibration's artefacts inside the caller's transaction. A retried job overwrites
+/// the results of an earlier attempt.
+pub(super) async fn write_calibration_results(
+    conn: &mut SqliteConnection,
+    job_id: &str,
+    attempt: i64,
+    a: &CalibrationArtefacts,
+) -> StoreResult<()> {
+    sqlx::query("DELETE FROM calibration_results WHERE job_id = ?")
+        .bind(job_id)
+        .execute(&mut *conn)
+        .await?;
+    let result =
+        serde_json::to_string(&a.result).map_err(|e| StoreError::Corrupt(e.to_string()))?;
+    sqlx::query(&format!(
+        "INSERT INTO calibration_results (job_id, attempt, engine_evaluations, result, fit_csv, \
+             fit_svg, created_at) \
+         VALUES (?, ?, ?, ?, ?, ?, {NOW})"
+    ))
+    .bind(job_id)
+    .bind(attempt)
+    .bind(a.result.engine_evaluations as i64)
+    .bind(result)
+    .bind(&a.fit_csv)
+    .bind(&a.fit_svg)
+    .execute(&mut *conn)
+    .await?;
+    Ok(())
+}
+
+/// A rendered artefact of a calibration.
+#[derive(Debug, Clone, Copy)]
+pub enum CalibrationArtefact {
+    FitCsv,
+    FitSvg,
+}
+
+impl Store {
+    /// The stored result, or `None` if the job has none (yet).
+    pub async fn get_calibration_result(
+        &self,
+        job_id: &str,
+    ) -> StoreResult<Option<CalibrationResult>> {
+        let row = sqlx::query("SELECT result FROM calibration_results WHERE job_id = ?")
+            .bind(job_id)
+            .fetch_optional(self.reader())
+            .await?;
+        row.map(|r| {
+            let text: String = r.try_get("result")?;
+            serde_json::from_str(&text)
+                .map_err(|e| StoreError::Corrupt(format!("calibration {job_id} result: {e}")))
+        })
+        .transpose()
+    }
+
+    /// One rendered artefact as text, or `None` if the job has none (yet).
+    pub async fn get_calibration_artefact(
+        &self,
+        job_id: &str,
+        what: CalibrationArtefact,
+    ) -> StoreResult<Option<String>> {
+        let column = match what {
+            CalibrationArtefact::FitCsv => "fit_csv",
+            CalibrationArtefact::FitSvg => "fit_svg",
+        };
+        let row = sqlx::query(&format!(
+            "SELECT {column} AS v FROM calibration_results WHERE job_id = ?"
+        ))
+        .bind(job_id)
+        .fetch_optional(self.reader())
+        .await?;
+        row.map(|r| r.try_get::<String, _>("v").map_err(StoreError::from))
+            .transpose()
+    }
+}
