@@ -1,6 +1,7 @@
 //! `wetclutch sweep`: one sweep of a preset or a design file, written to stdout as CSV or JSON.
-//! [`optimize`]: `wetclutch optimize`.
+//! [`optimize`]: `wetclutch optimize`; [`calibrate`]: `wetclutch calibrate`.
 
+pub mod calibrate;
 pub mod optimize;
 
 use std::path::PathBuf;

@@ -29,6 +29,8 @@ enum Command {
     Sweep(wetclutch::cli::SweepArgs),
     /// Optimise the grooves of a design (docs/model.md §7) and print the result (JSON or Pareto CSV).
     Optimize(wetclutch::cli::optimize::OptimizeArgs),
+    /// Fit the model's coefficients to measured drag curves and print the fit (JSON or CSV).
+    Calibrate(wetclutch::cli::calibrate::CalibrateArgs),
     /// Print the OpenAPI document on stdout.
     Openapi,
 }
@@ -40,6 +42,7 @@ fn main() {
         Command::Serve(cfg) => serve(cfg),
         Command::Sweep(args) => emit(wetclutch::cli::run_sweep(&args)),
         Command::Optimize(args) => emit(wetclutch::cli::optimize::run_optimize(&args)),
+        Command::Calibrate(args) => emit(wetclutch::cli::calibrate::run_calibrate(&args)),
         Command::Openapi => {
             print!("{}", wetclutch::api::openapi_json());
             0

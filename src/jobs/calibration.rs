@@ -136,3 +136,65 @@ impl JobExecutor for CalibrationExecutor {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::schema::calibration::{CalibrationSettings, MeasurementSpec};
+    use crate::schema::Preset;
+
+    #[test]
+    fn stages_and_evaluations_reach_the_jobs_progress() {
+        let progress = Progress::default();
+        let observer = ProgressObserver {
+            progress: &progress,
+            stage: Mutex::new((0.0, String::new())),
+            evaluations: AtomicUsize::new(0),
+        };
+        observer.stage_started(Stage::LocalFit {
+            start: 2,
+            starts: 2,
+        });
+        observer.evaluations_done(120);
+        observer.evaluations_done(90);
+        let (fraction, message) = progress.snapshot();
+        assert_eq!(fraction, 0.15 + 0.75 * 0.5);
+        assert_eq!(
+            message,
+            "Levenberg–Marquardt fit 2 of 2: 120 engine evaluations"
+        );
+        assert!(!observer.cancelled());
+        progress.request_cancel();
+        assert!(observer.cancelled());
+    }
+
+    #[test]
+    fn a_cancelled_job_stops_as_cancelled() {
+        let request = CalibrationJobRequest {
+            experiments: vec![CalibrationExperiment {
+                preset: Some(Preset::Radial),
+                design_id: None,
+                design: Preset::Radial.design(),
+                measurements: [500.0, 1000.0, 1500.0]
+                    .iter()
+                    .map(|&speed_rpm| MeasurementSpec {
+                        speed_rpm,
+                        torque_nm: 2.0,
+                        weight: None,
+                    })
+                    .collect(),
+            }],
+            parameters: vec![wetclutch_calibrate::ParameterSpec::new("wobble_mrad")],
+            settings: CalibrationSettings::default(),
+        };
+        let text = serde_json::to_string(&request).unwrap();
+        let progress = Progress::default();
+        progress.request_cancel();
+        let outcome = CalibrationExecutor.execute(&text, &progress);
+        assert!(matches!(outcome, Err(JobFailure::Cancelled)), "{outcome:?}");
+        let aborted = Progress::default();
+        aborted.request_abort();
+        let outcome = CalibrationExecutor.execute(&text, &aborted);
+        assert!(matches!(outcome, Err(JobFailure::Aborted)), "{outcome:?}");
+    }
+}

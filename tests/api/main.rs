@@ -1,5 +1,6 @@
 //! Service tests: a real server on 127.0.0.1:0 with a temporary SQLite database, over HTTP.
 
+mod calibrations;
 mod cli;
 mod disk_full;
 mod durability;
