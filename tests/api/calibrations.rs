@@ -52,9 +52,12 @@ fn engine_torques(design: &DesignSpec, speeds: &[f64]) -> Vec<f64> {
         .collect()
 }
 
+/// A measured curve: (speed [rpm], torque [N·m]) pairs.
+type Curve = Vec<(f64, f64)>;
+
 /// The rig's measurement of `design`: the engine at the true coefficients, times
 /// (1 + NOISE·z).
-fn measure(design: &DesignSpec, rng: &mut Rng) -> Vec<(f64, f64)> {
+fn measure(design: &DesignSpec, rng: &mut Rng) -> Curve {
     let mut truth = design.clone();
     truth.model.pump_coefficient = TRUE_PUMP;
     truth.dynamics.wobble_mrad = TRUE_WOBBLE_MRAD;
@@ -68,7 +71,7 @@ fn measure(design: &DesignSpec, rng: &mut Rng) -> Vec<(f64, f64)> {
 }
 
 /// The two measured curves: the radial plate as a JSON list, the spiral plate as CSV.
-fn rig_data(seed: u64) -> (Vec<(f64, f64)>, Vec<(f64, f64)>) {
+fn rig_data(seed: u64) -> (Curve, Curve) {
     let mut rng = Rng::new(seed);
     let radial = measure(&plate(Preset::Radial), &mut rng);
     let spiral = measure(&plate(Preset::Spiral70), &mut rng);
