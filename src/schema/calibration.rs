@@ -387,10 +387,15 @@ pub fn parse_measurements_csv(text: &str) -> Result<Vec<MeasurementSpec>, FieldE
 }
 
 impl CalibrationJobRequest {
-    /// The fitter's error with its paths `parameters[j]…` as the body names them,
-    /// `parameters.<name>…` (the `.name` of an entry is the entry itself).
+    /// The fitter's error with its paths as the body names them: `parameters[j]…` is
+    /// `parameters.<name>…` (the `.name` of an entry is the entry itself), and the search
+    /// options (`options.local_starts`) are top-level fields.
     fn body_field(&self, error: &wetclutch_calibrate::FieldError) -> FieldError {
-        let mut field = error.field.clone();
+        let mut field = error
+            .field
+            .strip_prefix("options.")
+            .unwrap_or(&error.field)
+            .to_string();
         let mut message = error.message.clone();
         for (j, spec) in self.parameters.iter().enumerate() {
             let named = format!("parameters.{}", spec.name);
@@ -500,7 +505,13 @@ impl JobRequest for CalibrationJobRequest {
             options: self.settings.options(),
         };
         if let Err(e) = wetclutch_calibrate::validate(&request) {
-            errors.extend(e.field_errors().iter().map(|f| self.body_field(f)));
+            for error in e.field_errors().iter().map(|f| self.body_field(f)) {
+                // A setting beyond its budget is already named; the fitter's own bound on it
+                // (at least 1) would say the same again.
+                if !errors.iter().any(|known| known.field == error.field) {
+                    errors.push(error);
+                }
+            }
         }
         if errors.is_empty() {
             Ok(request)

@@ -557,6 +557,11 @@ async fn every_bad_input_is_a_422_naming_its_field() {
             "between 1 and 10",
         ),
         (
+            with(&|v| v["global_samples"] = json!(1)),
+            "global_samples",
+            "must be 0 (no global stage) or at least 2",
+        ),
+        (
             with(&|v| v["global_samples"] = json!(5000)),
             "global_samples",
             "between 0 and 200",
@@ -574,6 +579,9 @@ async fn every_bad_input_is_a_422_naming_its_field() {
             "expected {field} ({words}) in {errors:?} for {body}"
         );
     }
+    // A setting is named once, though both the budget and the fitter bound it.
+    let errors = rejected(&app, &with(&|v| v["local_starts"] = json!(0))).await;
+    assert_eq!(errors.len(), 1, "{errors:?}");
     // Two design sources in one experiment name both, and the body's other mistakes come with
     // them.
     let errors = rejected(
