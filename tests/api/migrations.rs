@@ -10,9 +10,10 @@ use wetclutch::store::jobs::JobState;
 use wetclutch::store::Store;
 
 /// The migrations added since the previous release.
-const NEW_MIGRATIONS: [&str; 2] = [
+const NEW_MIGRATIONS: [&str; 3] = [
     "20261215000300_retry_backoff_and_design_sources.sql",
     "20261215000310_one_design_per_front_source.sql",
+    "20261215000400_calibrations.sql",
 ];
 
 async fn old_database(dir: &Path) -> String {
