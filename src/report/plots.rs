@@ -1,5 +1,6 @@
 //! The SVG charts of the service (plotters), drawn in one frame: the drag-torque curve of a
-//! sweep, the Pareto front of an optimisation and its comparison curves.
+//! sweep, the Pareto front of an optimisation and its comparison curves, and a calibration's
+//! fitted curves against its measurements.
 //!
 //! [`Frame`] holds what every chart shares — size, title, axes and their ranges, the legend's
 //! corner — and [`render`] draws it and hands the chart to a closure for the series.
@@ -7,6 +8,7 @@
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use wetclutch_calibrate::CalibrationResult;
 use wetclutch_groove::{ComparisonEntry, DesignMetrics, Objective, OptimizationResult};
 
 use super::{PointRecord, SummaryRecord};
@@ -507,6 +509,100 @@ pub fn comparison_svg(entries: &[ComparisonEntry], title: &str) -> Result<String
             } else {
                 line(chart, pts, colour, width, c.label.clone())?;
             }
+        }
+        Ok(())
+    })
+}
+
+/// Colours of a calibration's experiments, in turn.
+const EXPERIMENT_COLOURS: [RGBColor; 6] = [
+    BLACK,
+    BLUE,
+    RGBColor(200, 120, 0),
+    RGBColor(0, 140, 70),
+    RGBColor(130, 0, 130),
+    RED,
+];
+
+/// A calibration's fit: drag torque against speed, per experiment its measured points
+/// (circles) and its fitted curve (a line, or the model at the measured speeds when no
+/// plotting grid was asked for), in one colour, with the residual RMS in the legend. `labels`
+/// name the experiments, in order.
+pub fn fit_svg(
+    result: &CalibrationResult,
+    labels: &[String],
+    title: &str,
+) -> Result<String, String> {
+    let speeds = result
+        .experiments
+        .iter()
+        .flat_map(|e| e.points.iter().map(|p| finite(p.speed_rpm)));
+    let x0 = speeds.clone().fold(f64::INFINITY, f64::min);
+    let x1 = speeds.fold(f64::NEG_INFINITY, f64::max);
+    let x = if x0.is_finite() && x1 > x0 {
+        (x0, x1)
+    } else {
+        (0.0, x0.max(0.0) + 1.0)
+    };
+    let y1 = result
+        .experiments
+        .iter()
+        .flat_map(|e| {
+            e.points
+                .iter()
+                .flat_map(|p| [p.measured_nm, p.model_nm])
+                .chain(e.curve.iter().map(|c| c.torque_nm))
+        })
+        .map(finite)
+        .fold(0.0_f64, f64::max)
+        .max(1e-6)
+        * 1.08;
+    let frame = Frame {
+        size: (900, 540),
+        title,
+        x,
+        y: (0.0, y1),
+        x_desc: "friction plate speed [rpm]".into(),
+        y_desc: "drag torque [N·m]".into(),
+        legend: SeriesLabelPosition::UpperLeft,
+        side_panel: 0,
+    };
+    render(frame, |chart, _| {
+        for (k, e) in result.experiments.iter().enumerate() {
+            let colour = EXPERIMENT_COLOURS[k % EXPERIMENT_COLOURS.len()];
+            let name = labels
+                .get(k)
+                .cloned()
+                .unwrap_or_else(|| format!("experiment {k}"));
+            let fitted: Vec<(f64, f64)> = if e.curve.is_empty() {
+                e.points
+                    .iter()
+                    .map(|p| (finite(p.speed_rpm), finite(p.model_nm)))
+                    .collect()
+            } else {
+                e.curve
+                    .iter()
+                    .map(|c| (finite(c.speed_rpm), finite(c.torque_nm)))
+                    .collect()
+            };
+            line(
+                chart,
+                fitted,
+                colour,
+                2,
+                format!("{name}: fit (RMS {:.3} N·m)", e.rms_residual_nm),
+            )?;
+            chart
+                .draw_series(e.points.iter().map(|p| {
+                    Circle::new(
+                        (finite(p.speed_rpm), finite(p.measured_nm)),
+                        3,
+                        colour.stroke_width(1),
+                    )
+                }))
+                .map_err(|e| err(&e))?
+                .label(format!("{name}: measured ({} points)", e.points.len()))
+                .legend(move |(x, y)| Circle::new((x + 9, y), 3, colour.stroke_width(1)));
         }
         Ok(())
     })
