@@ -1,98 +1,109 @@
 #!/usr/bin/env bash
-# schemathesis (from PyPI) against the running server's /openapi.json: every operation, the
-# stateful phase over OpenAPI links where the document defines them, at least MIN_CASES
-# generated cases in all, and the checks not_a_server_error, status_code_conformance,
-# content_type_conformance and response_schema_conformance. Exits non-zero on any failure.
+# tests/schemathesis/run.sh [path-to-wetclutch-binary]
 #
-# The virtualenv lives under the cargo target directory (never committed); the server runs on a
-# free loopback port with a temporary database and an API token, which schemathesis sends.
-# Only if PyPI cannot be reached does the script skip, loudly, with exit code 0.
+# schemathesis (pinned in requirements.txt) against the real server's /openapi.json: every check
+# (`--checks all`), every phase (examples, coverage, fuzzing, stateful), in two passes:
+#
+#   open   a loopback server without tokens (its document must not demand bearer auth)
+#   token  a server with an API token, which schemathesis sends (and leaves out for ignored_auth)
+#
+# each with at least MIN_CASES generated cases and no failure. The exceptions a check cannot
+# know are in schemathesis.toml and hooks.py (see there). Exits non-zero on any failure.
+#
+# The binary defaults to $WETCLUTCH_BIN, else target/debug/wetclutch; nothing is built here.
+# The virtualenv lives under the cargo target directory and is reused while the pins hold.
+#
+# Knobs: SCHEMATHESIS_MAX_EXAMPLES (per operation and phase, default 40), SCHEMATHESIS_MIN_CASES
+# (per pass, default 1000), SCHEMATHESIS_PASSES (default "open token"), SCHEMATHESIS_SEED.
 set -euo pipefail
-cd "$(dirname "${BASH_SOURCE[0]}")/../.."
 
-TARGET="$(mkdir -p "${CARGO_TARGET_DIR:-target}" && cd "${CARGO_TARGET_DIR:-target}" && pwd)"
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+HERE="$ROOT/tests/schemathesis"
+# shellcheck source=tests/contract/lib/servers.sh
+source "$ROOT/tests/contract/lib/servers.sh"
+
+require_tool python3 "apt-get install python3 python3-venv"
+require_tool curl "apt-get install curl"
+BIN="$(resolve_binary "$ROOT" "${1:-}")"
+
+TARGET="$(mkdir -p "${CARGO_TARGET_DIR:-$ROOT/target}" && cd "${CARGO_TARGET_DIR:-$ROOT/target}" && pwd)"
 VENV="$TARGET/schemathesis-venv"
-SCHEMATHESIS_VERSION="${SCHEMATHESIS_VERSION:-4.*}"
-MAX_EXAMPLES="${SCHEMATHESIS_MAX_EXAMPLES:-20}"
-MIN_CASES="${SCHEMATHESIS_MIN_CASES:-500}"
+MAX_EXAMPLES="${SCHEMATHESIS_MAX_EXAMPLES:-40}"
+MIN_CASES="${SCHEMATHESIS_MIN_CASES:-1000}"
+PASSES="${SCHEMATHESIS_PASSES:-open token}"
+SEED="${SCHEMATHESIS_SEED:-1}"
 
-if ! python3 - <<'PY'
-import sys, urllib.request
-try:
-    urllib.request.urlopen("https://pypi.org/simple/schemathesis/", timeout=15)
-except Exception as e:
-    print(f"pypi unreachable: {e}", file=sys.stderr)
-    sys.exit(1)
-PY
-then
-    echo "!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!" >&2
-    echo "!!! SKIPPING schemathesis: PyPI is unreachable, the API was NOT fuzzed.          !!!" >&2
-    echo "!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!" >&2
-    exit 0
-fi
-
-if [ ! -x "$VENV/bin/schemathesis" ]; then
+STAMP="$(content_hash "$HERE/requirements.txt")"
+if [ "$(cat "$VENV/.installed" 2>/dev/null)" != "$STAMP" ]; then
+    rm -rf "$VENV"
     python3 -m venv "$VENV"
-    "$VENV/bin/pip" install --quiet --upgrade pip
-    "$VENV/bin/pip" install --quiet "schemathesis==$SCHEMATHESIS_VERSION"
+    "$VENV/bin/pip" install --quiet --disable-pip-version-check --no-deps -r "$HERE/requirements.txt"
+    "$VENV/bin/pip" check
+    echo "$STAMP" >"$VENV/.installed"
 fi
 "$VENV/bin/schemathesis" --version
 
-# The debug binary (already built by `cargo test`); SCHEMATHESIS_PROFILE=release for the release one.
-if [ "${SCHEMATHESIS_PROFILE:-debug}" = release ]; then
-    cargo build --quiet --release --bin wetclutch
-    BIN="$TARGET/release/wetclutch"
-else
-    cargo build --quiet --bin wetclutch
-    BIN="$TARGET/debug/wetclutch"
-fi
+echo "== the exceptions' own rules (rules.py) against closed forms"
+(cd "$HERE" && PYTHONDONTWRITEBYTECODE=1 "$VENV/bin/python" -m pytest -p no:cacheprovider -q test_rules.py)
 
 WORK="$(mktemp -d)"
-SERVER_PID=""
 cleanup() {
-    if [ -n "$SERVER_PID" ]; then kill "$SERVER_PID" 2>/dev/null || true; wait "$SERVER_PID" 2>/dev/null || true; fi
+    stop_servers
     rm -rf "$WORK"
 }
 trap cleanup EXIT
 
-PORT="$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')"
-BASE="http://127.0.0.1:$PORT"
-TOKEN="schemathesis-$(python3 -c 'import secrets; print(secrets.token_hex(8))')"
-# One worker and coarse limits keep the jobs that fuzzing queues from eating the machine;
-# a large queue bound so that 429 stays the exception it is in production.
-WETCLUTCH_API_TOKENS="$TOKEN" "$BIN" serve --listen "127.0.0.1:$PORT" \
-    --database "sqlite://$WORK/schemathesis.db" --workers 1 --max-queued 100000 \
-    --evaluate-timeout-s 5 --log warn >"$WORK/server.log" 2>&1 &
-SERVER_PID=$!
-for _ in $(seq 1 200); do
-    if curl -fsS "$BASE/healthz" >/dev/null 2>&1; then break; fi
-    sleep 0.1
+# run_pass NAME [serve flags…] → 0 when the pass had no failure and enough cases.
+run_pass() {
+    local name=$1
+    shift
+    local port token auth=() token_flags=()
+    port="$(free_port)"
+    if [ "$name" = token ]; then
+        token="$(random_token)"
+        auth=(--header "Authorization: Bearer $token")
+        token_flags=(--api-token "$token")
+    fi
+    # One worker and a large queue bound: the jobs fuzzing queues must not eat the machine, and
+    # 429 stays the exception it is in production.
+    start_server "$BIN" "$WORK" "$name" "$port" "${token_flags[@]}" \
+        --workers 1 --max-queued 100000 --evaluate-timeout-s 5 --log warn
+    local base="http://127.0.0.1:$port" start=$SECONDS status
+    mkdir -p "$WORK/$name"
+    set +e
+    # From the temporary directory, so that hypothesis leaves nothing in the checkout.
+    (cd "$WORK/$name" && PYTHONPATH="$HERE" SCHEMATHESIS_HOOKS="$HERE/hooks.py" \
+        "$VENV/bin/schemathesis" --config-file "$HERE/schemathesis.toml" --no-color \
+        run "$base/openapi.json" --url "$base" "${auth[@]}" \
+        --checks all \
+        --phases examples,coverage,fuzzing,stateful \
+        --max-examples "$MAX_EXAMPLES" \
+        --seed "$SEED" \
+        --request-timeout 30 \
+        --generation-database none \
+        --report json --report-json-path "$WORK/$name/report.json") 2>&1 | tee "$WORK/$name/output.txt"
+    status=${PIPESTATUS[0]}
+    set -e
+    stop_servers
+    local cases
+    cases="$(grep -Eo '[0-9]+ generated' "$WORK/$name/output.txt" | tail -1 | grep -Eo '[0-9]+' || echo 0)"
+    echo "schemathesis pass '$name': $cases generated cases (minimum $MIN_CASES), exit status $status, $((SECONDS - start)) s"
+    if [ "$status" -ne 0 ]; then
+        echo "--- server log of pass '$name' (last 30 lines) ---"
+        tail -30 "$WORK/$name.log"
+        return 1
+    fi
+    if [ "$cases" -lt "$MIN_CASES" ]; then
+        echo "schemathesis pass '$name' generated only $cases cases; at least $MIN_CASES are required" >&2
+        return 1
+    fi
+}
+
+PASSED=()
+FAILED=()
+for pass in $PASSES; do
+    echo "== schemathesis pass '$pass'"
+    if run_pass "$pass"; then PASSED+=("$pass"); else FAILED+=("$pass"); fi
 done
-curl -fsS "$BASE/healthz" >/dev/null
-
-set +e
-# From the temporary directory, so hypothesis leaves nothing in the checkout.
-(cd "$WORK" && "$VENV/bin/schemathesis" run "$BASE/openapi.json" \
-    --url "$BASE" \
-    --header "Authorization: Bearer $TOKEN" \
-    --checks not_a_server_error,status_code_conformance,content_type_conformance,response_schema_conformance \
-    --phases examples,coverage,fuzzing,stateful \
-    --max-examples "$MAX_EXAMPLES" \
-    --seed 1 \
-    --request-timeout 30 \
-    --generation-database none \
-    --no-color) 2>&1 | tee "$WORK/schemathesis.out"
-STATUS=${PIPESTATUS[0]}
-set -e
-
-# The summary line, e.g. "Test cases: 1234 generated, 1234 passed".
-CASES="$(grep -Eo '[0-9]+ generated' "$WORK/schemathesis.out" | tail -1 | grep -Eo '[0-9]+' || echo 0)"
-echo "schemathesis: $CASES generated cases (minimum $MIN_CASES), exit status $STATUS"
-if [ "$STATUS" -ne 0 ]; then
-    echo "--- server log (last 50 lines) ---"; tail -50 "$WORK/server.log"
-    exit "$STATUS"
-fi
-if [ "$CASES" -lt "$MIN_CASES" ]; then
-    echo "schemathesis generated only $CASES cases; at least $MIN_CASES are required" >&2
-    exit 1
-fi
+echo "schemathesis: ${#PASSED[@]} passed, ${#FAILED[@]} failed"
+[ "${#FAILED[@]}" -eq 0 ]

@@ -1,0 +1,33 @@
+// Compile-time half of the TypeScript contract: what a front end writes must type-check under
+// `tsc --strict` against the generated types, with no cast anywhere.
+import type { DesignSpec, JobView, paths, Schemas } from "./contract.ts";
+
+/** The README's partial design: every field of the design schema is optional. */
+export const readmePartialDesign: DesignSpec = {
+  geometry: { clearance_mm: 0.25 },
+  grooves: { count: 24 },
+};
+
+/** No field at all is the reference design. */
+export const referenceDesign: DesignSpec = {};
+
+/** One nested field, the rest of its section left to the defaults. */
+export const coarseOnly: DesignSpec = { model: { radial_nodes: 61 } };
+
+/** `true` only when A and B are the same type (not merely assignable). */
+export type Equals<A, B> =
+  (<T>() => T extends A ? 1 : 2) extends <T>() => T extends B ? 1 : 2 ? true : false;
+
+// Closed sets are literal unions, so a typo is a compile error rather than an empty page.
+export const jobKindIsClosed: Equals<JobView["kind"], "sweep" | "optimization"> = true;
+export const jobStateIsClosed: Equals<
+  JobView["state"],
+  "queued" | "running" | "succeeded" | "failed" | "cancelled"
+> = true;
+export const presetIsClosed: Equals<Schemas["Preset"], "smooth" | "radial" | "spiral70"> = true;
+
+type ListJobsQuery = NonNullable<paths["/v1/jobs"]["get"]["parameters"]["query"]>;
+export const jobKindFilterIsClosed: Equals<
+  NonNullable<ListJobsQuery["kind"]>,
+  "sweep" | "optimization"
+> = true;

@@ -1,0 +1,414 @@
+"""The wetclutch API through the Python client that openapi-python-client generates from the
+server's own /openapi.json, used the way a front-end or script developer would: typed models
+in, typed models out. mypy --strict (with `disallow_any_expr`, see mypy.ini) checks this file
+against the generated package, so an untyped dict, a cast or an `Any` from the client fails
+the run before a request is sent.
+
+The server (started by tests/contract/run.sh) requires a bearer token: WETCLUTCH_BASE_URL and
+WETCLUTCH_TOKEN name it. Expected values come from closed forms (MODEL.md §4: Couette torque of
+a smooth full film; P = T·ω), from the README's documented defaults and limits, or from a second
+representation of the same result that the server renders independently (CSV against JSON).
+"""
+
+from __future__ import annotations
+
+import csv
+import enum
+import io
+import math
+import os
+import time
+from collections.abc import Iterator, Mapping
+from datetime import datetime, timedelta, timezone
+
+import httpx
+import pytest
+
+from wetclutch_client import AuthenticatedClient, Client
+from wetclutch_client.api.designs import create_design, get_design, list_presets
+from wetclutch_client.api.jobs import get_job
+from wetclutch_client.api.optimizations import (
+    create_optimization,
+    get_optimization,
+    get_pareto,
+    get_pareto_csv,
+    save_front_design,
+)
+from wetclutch_client.api.sweeps import create_sweep, evaluate, get_sweep, get_sweep_csv
+from wetclutch_client.models import (
+    CreateDesignRequest,
+    DesignSpec,
+    DesignView,
+    DynamicsSpec,
+    EvaluateRequest,
+    EvaluateResponse,
+    GeometrySpec,
+    JobState,
+    JobView,
+    ModelSpec,
+    OilSpec,
+    OptimizationRequestBody,
+    OptimizationView,
+    Preset,
+    PresetView,
+    Problem,
+    SweepRequest,
+    SweepView,
+)
+from wetclutch_client.types import Unset
+
+BASE_URL = os.environ["WETCLUTCH_BASE_URL"]
+TOKEN = os.environ["WETCLUTCH_TOKEN"]
+# Generous: the machine is shared with other builds.
+JOB_TIMEOUT_S = float(os.environ.get("CONTRACT_JOB_TIMEOUT_S", "900"))
+FINAL_STATES = (JobState.SUCCEEDED, JobState.FAILED, JobState.CANCELLED)
+
+COARSE = {"radial_nodes": 61, "strips": 12, "revolutions": 12}
+
+# A smooth plate whose full-film torque has a closed form (MODEL.md §4): no grooves, no wobble,
+# the oil's viscosity and density given directly so that μ is known.
+MU_PA_S = 0.03
+GAP_M = 0.2e-3
+R_I_M, R_O_M = 0.070, 0.100
+FRICTION_PLATES = 2
+SWEEP_SPEEDS_RPM = [100.0, 200.0, 300.0, 400.0]
+
+# The README's default optimisation bounds.
+DEFAULT_BOUNDS = {
+    "groove_count": (12, 36),
+    "groove_depth_mm": (0.2, 0.8),
+    "groove_width_mm": (1.5, 4.0),
+    "dam_ratio": (0.0, 0.5),
+    "offset_deg": (-45.0, 45.0),
+}
+
+# The README's columns of curve.csv, in order.
+CURVE_COLUMNS = (
+    "speed_rpm,torque_total_nm,torque_viscous_nm,torque_film_nm,torque_two_phase_nm,"
+    "torque_collision_nm,torque_collision_peak_nm,power_loss_w,rupture_radius_mm,"
+    "inlet_pressure_pa,air_fraction_outer,rim_approach_um,stability_margin_per_s,contact,"
+    "k_zz_n_m,c_zz_n_s_m,k_aa_nm_rad,c_aa_nm_s_rad,rub_solver"
+).split(",")
+
+
+def coarse_model() -> ModelSpec:
+    return ModelSpec(
+        radial_nodes=COARSE["radial_nodes"],
+        strips=COARSE["strips"],
+        revolutions=COARSE["revolutions"],
+    )
+
+
+def couette_torque_nm(speed_rpm: float) -> float:
+    """T_v = π μ Δω (r_o⁴ − r_i⁴)/(2h) per gap (MODEL.md §4), two gaps per friction plate."""
+    omega = speed_rpm * 2.0 * math.pi / 60.0
+    per_gap = math.pi * MU_PA_S * omega * (R_O_M**4 - R_I_M**4) / (2.0 * GAP_M)
+    return 2 * FRICTION_PLATES * per_gap
+
+
+def smooth_design() -> DesignSpec:
+    return DesignSpec(
+        geometry=GeometrySpec(
+            inner_radius_mm=R_I_M * 1e3,
+            outer_radius_mm=R_O_M * 1e3,
+            clearance_mm=GAP_M * 1e3,
+            friction_plates=FRICTION_PLATES,
+        ),
+        grooves=None,
+        oil=OilSpec(viscosity_pa_s=MU_PA_S, density_kg_m3=850.0),
+        dynamics=DynamicsSpec(wobble_mrad=0.0),
+        model=coarse_model(),
+    )
+
+
+def header(headers: Mapping[str, str], name: str) -> str:
+    value = {k.lower(): v for k, v in headers.items()}.get(name.lower())
+    assert value is not None, f"response has no {name} header: {dict(headers)}"
+    return value
+
+
+def recent(stamp: datetime) -> bool:
+    """A server timestamp is timezone-aware and within a few minutes of now."""
+    now = datetime.now(timezone.utc)
+    return stamp.tzinfo is not None and abs(now - stamp) < timedelta(minutes=30)
+
+
+def wait_finished(client: AuthenticatedClient, job_id: str) -> JobView:
+    deadline = time.monotonic() + JOB_TIMEOUT_S
+    while True:
+        job = get_job.sync(id=job_id, client=client)
+        assert isinstance(job, JobView), f"GET /v1/jobs/{job_id} answered {job!r}"
+        if job.state in FINAL_STATES:
+            return job
+        if time.monotonic() > deadline:
+            pytest.fail(f"job {job_id} still {job.state} after {JOB_TIMEOUT_S} s")
+        time.sleep(0.25)
+
+
+@pytest.fixture(scope="module")
+def client() -> Iterator[AuthenticatedClient]:
+    with AuthenticatedClient(
+        base_url=BASE_URL,
+        token=TOKEN,
+        raise_on_unexpected_status=True,
+        timeout=httpx.Timeout(120.0),
+    ) as c:
+        yield c
+
+
+@pytest.fixture(scope="module")
+def stored_design(client: AuthenticatedClient) -> DesignView:
+    response = create_design.sync_detailed(
+        client=client,
+        body=CreateDesignRequest(name="contract: smooth full film", design=smooth_design()),
+    )
+    assert response.status_code == 201, response.content
+    assert isinstance(response.parsed, DesignView), response.content
+    assert header(response.headers, "location") == f"/v1/designs/{response.parsed.id}"
+    return response.parsed
+
+
+@pytest.fixture(scope="module")
+def finished_sweep(client: AuthenticatedClient, stored_design: DesignView) -> JobView:
+    response = create_sweep.sync_detailed(
+        client=client,
+        body=SweepRequest(design_id=stored_design.id, speeds_rpm=SWEEP_SPEEDS_RPM),
+    )
+    assert response.status_code == 202, response.content
+    assert isinstance(response.parsed, JobView), response.content
+    job = wait_finished(client, response.parsed.id)
+    assert job.state == JobState.SUCCEEDED, job.error
+    return job
+
+
+@pytest.fixture(scope="module")
+def finished_optimization(client: AuthenticatedClient) -> JobView:
+    # The smallest budgets the README allows, on the coarse model.
+    response = create_optimization.sync_detailed(
+        client=client,
+        body=OptimizationRequestBody(
+            design=DesignSpec(model=coarse_model()),
+            samples=10,
+            population=4,
+            generations=1,
+            seed=7,
+        ),
+    )
+    assert response.status_code == 202, response.content
+    assert isinstance(response.parsed, JobView), response.content
+    job = wait_finished(client, response.parsed.id)
+    assert job.state == JobState.SUCCEEDED, job.error
+    return job
+
+
+def test_a_request_without_the_token_is_a_typed_401_problem() -> None:
+    with Client(base_url=BASE_URL, raise_on_unexpected_status=True) as anonymous:
+        response = list_presets.sync_detailed(client=anonymous)
+    assert response.status_code == 401
+    assert isinstance(response.parsed, Problem), response.content
+    assert response.parsed.status == 401
+    assert header(response.headers, "www-authenticate").startswith("Bearer")
+
+
+def test_presets_are_typed(client: AuthenticatedClient) -> None:
+    presets = list_presets.sync(client=client)
+    assert isinstance(presets, list), presets
+    by_name: dict[Preset, PresetView] = {}
+    for preset in presets:
+        assert isinstance(preset, PresetView)
+        by_name[preset.name] = preset
+    assert set(by_name) == {Preset.SMOOTH, Preset.RADIAL, Preset.SPIRAL70}
+    assert by_name[Preset.SMOOTH].design.grooves is None
+    radial = by_name[Preset.RADIAL].design
+    # MODEL.md §2 and §8: 18 grooves on r_i = 70 mm, r_o = 100 mm.
+    assert not isinstance(radial.grooves, Unset) and radial.grooves is not None
+    assert radial.grooves.count == 18
+    assert not isinstance(radial.geometry, Unset)
+    assert (radial.geometry.inner_radius_mm, radial.geometry.outer_radius_mm) == (70.0, 100.0)
+
+
+def test_a_stored_design_reads_back_typed(
+    client: AuthenticatedClient, stored_design: DesignView
+) -> None:
+    assert isinstance(stored_design.created_at, datetime), "created_at is not a date-time"
+    assert recent(stored_design.created_at)
+    again = get_design.sync(id=stored_design.id, client=client)
+    assert isinstance(again, DesignView)
+    assert again.id == stored_design.id
+    assert again == stored_design
+    geometry = again.design.geometry
+    assert not isinstance(geometry, Unset)
+    assert geometry.clearance_mm == GAP_M * 1e3
+    # Fields left out take the reference design's values (README, MODEL.md §8).
+    assert not isinstance(again.design.operation, Unset)
+    assert again.design.operation.supply_flow_l_min == 1.5
+
+
+def test_a_partial_design_takes_the_reference_values(client: AuthenticatedClient) -> None:
+    partial = DesignSpec(geometry=GeometrySpec(clearance_mm=0.25), model=coarse_model())
+    created = create_design.sync(client=client, body=CreateDesignRequest(design=partial))
+    assert isinstance(created, DesignView), created
+    geometry = created.design.geometry
+    assert not isinstance(geometry, Unset)
+    assert (geometry.inner_radius_mm, geometry.outer_radius_mm, geometry.clearance_mm) == (
+        70.0,
+        100.0,
+        0.25,
+    )
+    assert not isinstance(created.design.grooves, Unset) and created.design.grooves is not None
+    assert created.design.grooves.count == 18
+
+
+def test_a_sweep_is_a_typed_job(client: AuthenticatedClient, finished_sweep: JobView) -> None:
+    assert isinstance(finished_sweep.kind, enum.Enum), "kind is not an enum"
+    assert finished_sweep.kind.value == "sweep"
+    assert isinstance(finished_sweep.created_at, datetime), "created_at is not a date-time"
+    assert isinstance(finished_sweep.finished_at, datetime), "finished_at is not a date-time"
+    assert finished_sweep.progress.fraction == 1.0
+
+
+def test_the_curve_is_the_couette_torque_of_a_full_film(
+    client: AuthenticatedClient, stored_design: DesignView, finished_sweep: JobView
+) -> None:
+    sweep = get_sweep.sync(id=finished_sweep.id, client=client)
+    assert isinstance(sweep, SweepView), sweep
+    assert sweep.design_id == stored_design.id
+    assert [p.speed_rpm for p in sweep.points] == SWEEP_SPEEDS_RPM
+    for point in sweep.points:
+        expected = couette_torque_nm(point.speed_rpm)
+        assert math.isclose(point.torque_viscous_nm, expected, rel_tol=0.01), (
+            point.speed_rpm,
+            point.torque_viscous_nm,
+            expected,
+        )
+        omega = point.speed_rpm * 2.0 * math.pi / 60.0
+        assert math.isclose(point.power_loss_w, point.torque_total_nm * omega, rel_tol=1e-9)
+        assert isinstance(point.rub_solver, enum.Enum)
+
+
+def test_the_csv_curve_has_the_json_points(
+    client: AuthenticatedClient, finished_sweep: JobView
+) -> None:
+    sweep = get_sweep.sync(id=finished_sweep.id, client=client)
+    text = get_sweep_csv.sync(id=finished_sweep.id, client=client)
+    assert isinstance(sweep, SweepView) and isinstance(text, str)
+    rows = list(csv.reader(io.StringIO(text)))
+    assert rows[0] == CURVE_COLUMNS
+    assert len(rows) == 1 + len(sweep.points)
+    for row, point in zip(rows[1:], sweep.points):
+        assert float(row[0]) == point.speed_rpm
+        assert float(row[1]) == point.torque_total_nm
+        assert float(row[7]) == point.power_loss_w
+
+
+def test_a_repeated_idempotency_key_replays_the_job(client: AuthenticatedClient) -> None:
+    body = SweepRequest(preset=Preset.SMOOTH, design=DesignSpec(model=coarse_model()),
+                        speeds_rpm=[300.0])
+    first = create_sweep.sync_detailed(client=client, body=body, idempotency_key="py-contract-1")
+    second = create_sweep.sync_detailed(client=client, body=body, idempotency_key="py-contract-1")
+    assert first.status_code == second.status_code == 202, (first.content, second.content)
+    assert isinstance(first.parsed, JobView) and isinstance(second.parsed, JobView)
+    assert first.parsed.id == second.parsed.id
+    assert header(second.headers, "idempotent-replayed") == "true"
+    assert header(second.headers, "location") == f"/v1/jobs/{first.parsed.id}"
+
+
+def test_a_preset_with_a_partial_design_is_the_preset_with_those_fields(
+    client: AuthenticatedClient,
+) -> None:
+    body = EvaluateRequest(preset=Preset.RADIAL, design=DesignSpec(model=coarse_model()),
+                           speed_rpm=1000.0)
+    result = evaluate.sync(client=client, body=body)
+    assert isinstance(result, EvaluateResponse), result
+    radial_coarse = DesignSpec(model=coarse_model())
+    reference = evaluate.sync(
+        client=client, body=EvaluateRequest(design=radial_coarse, speed_rpm=1000.0)
+    )
+    assert isinstance(reference, EvaluateResponse), reference
+    # The reference design is `radial` (MODEL.md §8): the same design, the same numbers.
+    assert result.point.torque_total_nm == reference.point.torque_total_nm
+
+
+def test_an_invalid_design_is_a_problem_with_a_human_detail(client: AuthenticatedClient) -> None:
+    bad = DesignSpec(geometry=GeometrySpec(outer_radius_mm=60.0, clearance_mm=0.0))
+    response = create_design.sync_detailed(client=client, body=CreateDesignRequest(design=bad))
+    assert response.status_code == 422
+    problem = response.parsed
+    assert isinstance(problem, Problem), response.content
+    assert not isinstance(problem.errors, Unset)
+    fields = sorted(e.field for e in problem.errors)
+    assert fields == ["design.geometry.clearance_mm", "design.geometry.outer_radius_mm"]
+    assert isinstance(problem.detail, str)
+    first = problem.errors[0]
+    # The first message, and how many more.
+    assert first.field in problem.detail and first.message in problem.detail, problem.detail
+    assert "1 more" in problem.detail, problem.detail
+
+
+def test_an_optimisation_front_reads_through_typed_models(
+    client: AuthenticatedClient, finished_optimization: JobView
+) -> None:
+    summary = get_optimization.sync(id=finished_optimization.id, client=client)
+    assert isinstance(summary, OptimizationView), summary
+    pareto = get_pareto.sync(id=finished_optimization.id, client=client)
+    assert pareto is not None
+    stage = pareto.stages[-1]
+    front = stage.pareto
+    summary_stage = summary.stages[-1]
+    assert stage.stage == summary_stage.name
+    assert len(front) == summary_stage.front_size
+    assert front, "the final stage's front is empty"
+    infinite = 0
+    for design in front:
+        v = design.variables
+        assert isinstance(v.groove_count, int), "groove_count is not an integer"
+        lo, hi = DEFAULT_BOUNDS["groove_count"]
+        assert lo <= v.groove_count <= hi
+        for name, value in (
+            ("groove_depth_mm", v.groove_depth_mm),
+            ("groove_width_mm", v.groove_width_mm),
+            ("dam_ratio", v.dam_ratio),
+            ("offset_deg", v.offset1_deg),
+            ("offset_deg", v.offset2_deg),
+            ("offset_deg", v.offset3_deg),
+            ("offset_deg", v.offset4_deg),
+        ):
+            low, high = DEFAULT_BOUNDS[name]
+            assert low <= value <= high, (name, value)
+        if design.crowding is None:
+            infinite += 1
+        else:
+            assert math.isfinite(design.crowding) and design.crowding < 1e12
+    # NSGA-II gives the ends of a front an infinite crowding distance: null in JSON.
+    assert infinite >= min(2, len(front)), [d.crowding for d in front]
+
+
+def test_the_front_constraints_are_in_the_units_of_their_limits(
+    client: AuthenticatedClient, finished_optimization: JobView
+) -> None:
+    pareto = get_pareto.sync(id=finished_optimization.id, client=client)
+    text = get_pareto_csv.sync(id=finished_optimization.id, client=client)
+    assert pareto is not None and isinstance(text, str)
+    stage = pareto.stages[-1]
+    rows = [
+        r
+        for r in csv.DictReader(io.StringIO(text))
+        if r["stage"] == stage.stage and r["status"] == "front"
+    ]
+    assert len(rows) == len(stage.pareto)
+    for row, design in zip(rows, stage.pareto):
+        angle = next(c for c in design.metrics.constraints if c.name.startswith("groove_angle"))
+        # The CSV's column is documented in degrees; the JSON value must be the same number.
+        assert math.isclose(angle.value, float(row["groove_angle_deg"]), rel_tol=1e-12)
+        assert angle.value < 90.0
+
+
+def test_saving_a_front_design_twice_returns_the_same_design(
+    client: AuthenticatedClient, finished_optimization: JobView
+) -> None:
+    first = save_front_design.sync_detailed(id=finished_optimization.id, k=0, client=client)
+    second = save_front_design.sync_detailed(id=finished_optimization.id, k=0, client=client)
+    assert isinstance(first.parsed, DesignView), first.content
+    assert isinstance(second.parsed, DesignView), second.content
+    assert first.parsed.id == second.parsed.id
+    assert header(second.headers, "location") == f"/v1/designs/{first.parsed.id}"

@@ -1,0 +1,116 @@
+"""schemathesis hooks for wetclutch (loaded by run.sh through SCHEMATHESIS_HOOKS): the only
+failures this run accepts, listed and explained in schemathesis.toml and the README.
+
+A `positive_data_acceptance` failure (a schema-valid request answered 422) is dropped only when
+the request breaks a rule JSON Schema cannot state and the server's problem names exactly the
+fields of that rule, as computed independently here:
+
+1. cross-field and physics rules of the request itself (rules.py: r_i < r_o, the groove's
+   fraction γ < 1 along its centreline, a speed range's ends and size, the budgets that multiply
+   fields, increasing bounds, the oil grade's viscosity at the temperature);
+2. `design_id` naming no stored design (checked here with GET /v1/designs/{id} → 404);
+3. an `Idempotency-Key` that this run already had accepted for a different request (this file
+   records every accepted submission).
+
+Every other failure of every check stays a failure.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+from typing import Any
+
+import requests
+import schemathesis
+from schemathesis.openapi.checks import RejectedPositiveData
+
+from rules import violations
+
+SUBMISSIONS = ("/v1/sweeps", "/v1/optimizations")
+_accepted_keys: dict[str, tuple[str, str]] = {}
+_lock = threading.Lock()
+
+
+def _sent_body(request: requests.PreparedRequest) -> Any:
+    raw = request.body
+    if raw is None:
+        return None
+    try:
+        return json.loads(raw)
+    except (TypeError, ValueError):
+        return None
+
+
+def _canonical(body: Any) -> str:
+    return json.dumps(body, sort_keys=True, separators=(",", ":"))
+
+
+def _problem_fields(response: Any) -> set[str] | None:
+    try:
+        problem = json.loads(response.content)
+    except ValueError:
+        return None
+    errors = problem.get("errors") if isinstance(problem, dict) else None
+    if not isinstance(errors, list) or not errors:
+        return None
+    return {e.get("field") for e in errors if isinstance(e, dict)}
+
+
+def _path(case: Any) -> str:
+    return str(case.operation.path)
+
+
+@schemathesis.hook
+def after_call(context: Any, case: Any, response: Any) -> None:
+    """Records which request each accepted Idempotency-Key belongs to."""
+    path = _path(case)
+    key = response.request.headers.get("Idempotency-Key")
+    if path in SUBMISSIONS and key and response.status_code == 202:
+        with _lock:
+            _accepted_keys.setdefault(key, (path, _canonical(_sent_body(response.request))))
+
+
+def _key_reused(path: str, request: requests.PreparedRequest) -> bool:
+    key = request.headers.get("Idempotency-Key")
+    with _lock:
+        earlier = _accepted_keys.get(key) if key else None
+    return earlier is not None and earlier != (path, _canonical(_sent_body(request)))
+
+
+def _design_missing(request: requests.PreparedRequest, design_id: Any) -> bool:
+    if not isinstance(design_id, str):
+        return False
+    base = request.url.split("/v1/", 1)[0]
+    auth = request.headers.get("Authorization")
+    answer = requests.get(
+        f"{base}/v1/designs/{requests.utils.quote(design_id, safe='')}",
+        headers={"Authorization": auth} if auth else {},
+        timeout=30,
+    )
+    return answer.status_code == 404
+
+
+def explained_rejection(case: Any, response: Any) -> bool:
+    """Whether a 422 to a schema-valid request is one of the exceptions above."""
+    if response.status_code != 422:
+        return False
+    named = _problem_fields(response)
+    if not named:
+        return False
+    path = _path(case)
+    body = _sent_body(response.request)
+    expected = violations(path, body)
+    if isinstance(body, dict) and "design_id" in named and _design_missing(
+        response.request, body.get("design_id")
+    ):
+        expected.add("design_id")
+    if "Idempotency-Key" in named and path in SUBMISSIONS and _key_reused(path, response.request):
+        expected.add("Idempotency-Key")
+    return named <= expected
+
+
+@schemathesis.hook
+def filter_failure(context: Any, failure: Any, case: Any, response: Any) -> bool:
+    """Keeps every failure except a rejection of positive data that is explained above."""
+    return not (isinstance(failure, RejectedPositiveData) and explained_rejection(case, response))
