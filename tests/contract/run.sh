@@ -9,8 +9,9 @@
 #   python-types     mypy --strict, no Any, no cast: the driver uses the typed models only
 #   python-run       the driver (pytest): design, sweep, curve, optimisation, a stage's front
 #   ts-generate      openapi-typescript (pinned) types from /openapi.json of a server without tokens
-#   ts-types         tsc --strict (TypeScript 5, pinned) on the driver and a partial design, no casts
-#   ts-run           the driver through openapi-fetch (pinned), on node's test runner
+#   ts-types         tsc --strict (TypeScript 5, pinned) on the driver and a partial design; no casts,
+#                    non-null assertions or `any` (src/escapes.ts reads the syntax tree)
+#   ts-run           the compiled driver through openapi-fetch (pinned), on node's test runner
 #   browser          Debian's Chromium through playwright-core (pinned): /docs offline, an
 #                    EventSource on a finished job, a cross-origin fetch with the documented headers
 #
@@ -81,13 +82,12 @@ if [ "$(cat "$NODE_DIR/.installed" 2>/dev/null)" != "$NODE_STAMP" ]; then
     rm -rf "$NODE_DIR"
     mkdir -p "$NODE_DIR"
     cp "$HERE/node/package.json" "$HERE/node/package-lock.json" "$NODE_DIR/"
-    # playwright-core never downloads browsers; --ignore-scripts keeps every package's install
-    # scripts from running (esbuild, under tsx, ships its binary as an optional dependency).
+    # playwright-core never downloads browsers, and no package here needs an install script.
     (cd "$NODE_DIR" && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --ignore-scripts --no-audit --no-fund --loglevel=error)
     echo "$NODE_STAMP" >"$NODE_DIR/.installed"
 fi
-# The TypeScript sources are copied next to their node_modules, so that tsc and tsx resolve the
-# pinned packages; the generated types are written beside them.
+# The TypeScript sources are copied next to their node_modules, so that tsc resolves the pinned
+# packages; the generated types are written beside them, and tsc compiles all to dist/.
 rm -rf "$NODE_DIR/src"
 cp -r "$HERE/node/src" "$HERE/node/tsconfig.json" "$NODE_DIR/"
 mkdir -p "$NODE_DIR/src/generated"
@@ -97,6 +97,7 @@ TOKEN="$(random_token)"
 TOKEN_PORT="$(free_port)"
 OPEN_PORT="$(free_port)"
 PAGE_PORT="$(free_port)"
+DEAD_PORT="$(free_port)"
 TOKEN_BASE="http://127.0.0.1:$TOKEN_PORT"
 OPEN_BASE="http://127.0.0.1:$OPEN_PORT"
 # One worker each: the jobs here are small, and the machine is shared.
@@ -160,15 +161,20 @@ ts_generate() {
 }
 
 ts_types() {
-    no_escape_hatches '(\bas +[A-Za-z{(\[]|<any>|:\s*any\b|@ts-(ignore|expect-error|nocheck))' \
-        "$HERE"/node/src/*.ts || return 1
-    (cd "$NODE_DIR" && node_modules/.bin/tsc --version && node_modules/.bin/tsc -p tsconfig.json)
+    local status=0
+    (cd "$NODE_DIR" && rm -rf dist && node_modules/.bin/tsc --version && node_modules/.bin/tsc -p tsconfig.json) || status=1
+    # No casts, non-null assertions, `any` or silenced errors in the drivers (the checker's
+    # own test first).
+    (cd "$NODE_DIR" && node --test --test-reporter=dot dist/escapes.test.js &&
+        node dist/no-casts.js src/contract.ts src/partial-design.ts src/driver.test.ts \
+            src/browser.test.ts) || status=1
+    return $status
 }
 
 node_tests() {
-    (cd "$NODE_DIR" && WETCLUTCH_BASE_URL="$OPEN_BASE" CONTRACT_PAGE_PORT="$PAGE_PORT" \
+    (cd "$NODE_DIR" && WETCLUTCH_BASE_URL="$OPEN_BASE" CONTRACT_PAGE_PORT="$PAGE_PORT" CONTRACT_DEAD_PORT="$DEAD_PORT" \
         CHROMIUM="$CHROMIUM" PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 \
-        node --import tsx --test --test-reporter=spec "$@")
+        node --test --test-reporter=spec "$@")
 }
 
 step python-generate python_generate
@@ -176,8 +182,8 @@ step python-types python_types
 step python-run python_run
 step ts-generate ts_generate
 step ts-types ts_types
-step ts-run node_tests src/driver.test.ts
-step browser node_tests src/browser.test.ts
+step ts-run node_tests dist/driver.test.js
+step browser node_tests dist/browser.test.js
 
 stop_servers
 for name in "${FAILED[@]}"; do

@@ -81,6 +81,7 @@ run_pass() {
         --seed "$SEED" \
         --request-timeout 30 \
         --generation-database none \
+        --continue-on-failure \
         --report json --report-json-path "$WORK/$name/report.json") 2>&1 | tee "$WORK/$name/output.txt"
     status=${PIPESTATUS[0]}
     set -e

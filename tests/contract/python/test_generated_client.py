@@ -24,7 +24,7 @@ from datetime import datetime, timedelta, timezone
 import httpx
 import pytest
 
-from wetclutch_client import AuthenticatedClient, Client
+from wetclutch_client import AuthenticatedClient
 from wetclutch_client.api.designs import create_design, get_design, list_presets
 from wetclutch_client.api.jobs import get_job
 from wetclutch_client.api.optimizations import (
@@ -201,9 +201,11 @@ def finished_optimization(client: AuthenticatedClient) -> JobView:
     return job
 
 
-def test_a_request_without_the_token_is_a_typed_401_problem() -> None:
-    with Client(base_url=BASE_URL, raise_on_unexpected_status=True) as anonymous:
-        response = list_presets.sync_detailed(client=anonymous)
+def test_a_request_with_a_wrong_token_is_a_typed_401_problem() -> None:
+    with AuthenticatedClient(
+        base_url=BASE_URL, token="not-the-token", raise_on_unexpected_status=True
+    ) as stranger:
+        response = list_presets.sync_detailed(client=stranger)
     assert response.status_code == 401
     assert isinstance(response.parsed, Problem), response.content
     assert response.parsed.status == 401
@@ -302,8 +304,7 @@ def test_the_csv_curve_has_the_json_points(
 
 
 def test_a_repeated_idempotency_key_replays_the_job(client: AuthenticatedClient) -> None:
-    body = SweepRequest(preset=Preset.SMOOTH, design=DesignSpec(model=coarse_model()),
-                        speeds_rpm=[300.0])
+    body = SweepRequest(design=DesignSpec(grooves=None, model=coarse_model()), speeds_rpm=[300.0])
     first = create_sweep.sync_detailed(client=client, body=body, idempotency_key="py-contract-1")
     second = create_sweep.sync_detailed(client=client, body=body, idempotency_key="py-contract-1")
     assert first.status_code == second.status_code == 202, (first.content, second.content)
@@ -390,16 +391,18 @@ def test_the_front_constraints_are_in_the_units_of_their_limits(
     text = get_pareto_csv.sync(id=finished_optimization.id, client=client)
     assert pareto is not None and isinstance(text, str)
     stage = pareto.stages[-1]
-    rows = [
-        r
-        for r in csv.DictReader(io.StringIO(text))
-        if r["stage"] == stage.stage and r["status"] == "front"
+    header_row, *rows = list(csv.reader(io.StringIO(text)))
+    column = {name: i for i, name in enumerate(header_row)}
+    front_rows = [
+        r for r in rows if r[column["stage"]] == stage.stage and r[column["status"]] == "front"
     ]
-    assert len(rows) == len(stage.pareto)
-    for row, design in zip(rows, stage.pareto):
+    assert len(front_rows) == len(stage.pareto)
+    for row, design in zip(front_rows, stage.pareto):
         angle = next(c for c in design.metrics.constraints if c.name.startswith("groove_angle"))
-        # The CSV's column is documented in degrees; the JSON value must be the same number.
-        assert math.isclose(angle.value, float(row["groove_angle_deg"]), rel_tol=1e-12)
+        # The request's limit (README default groove_angle_max_deg = 80) in its own unit, and
+        # the value in the same unit as the CSV's groove_angle_deg column.
+        assert angle.limit == 80.0, angle.limit
+        assert math.isclose(angle.value, float(row[column["groove_angle_deg"]]), rel_tol=1e-12)
         assert angle.value < 90.0
 
 

@@ -1,5 +1,5 @@
 // The service seen from a real browser: Debian's Chromium driven by playwright-core (which never
-// downloads a browser of its own). Every non-loopback request of the browser is refused, so the
+// downloads a browser of its own). Every non-loopback request of the browser fails, so the
 // checks hold on a machine without internet.
 //
 // - /docs renders every operation of /openapi.json;
@@ -19,6 +19,8 @@ const CHROMIUM = process.env["CHROMIUM"] ?? "/usr/bin/chromium";
 /** The port of the page origin; the server was started with it in --cors-origins. */
 const PAGE_PORT = Number(required("CONTRACT_PAGE_PORT"));
 const PAGE_ORIGIN = `http://127.0.0.1:${PAGE_PORT}`;
+/** A loopback port nothing listens on: the browser's proxy for everything not on loopback. */
+const DEAD_PORT = Number(required("CONTRACT_DEAD_PORT"));
 const EVENT_WINDOW_MS = 10_000;
 
 function isLoopback(url: string): boolean {
@@ -28,6 +30,19 @@ function isLoopback(url: string): boolean {
   }
   return hostname === "127.0.0.1" || hostname === "localhost" || hostname === "[::1]";
 }
+
+/** What a page script could read of one cross-origin submission. */
+type Submission = {
+  status: number;
+  id: string | null;
+  location: string | null;
+  replayed: string | null;
+  requestId: string | null;
+};
+
+type CrossOriginAnswers =
+  | { ok: true; first: Submission; second: Submission }
+  | { ok: false; failure: string };
 
 /** A blank page on a second loopback origin, the place a front end's script would run. */
 function servePageOrigin(): Promise<Server> {
@@ -44,8 +59,7 @@ function servePageOrigin(): Promise<Server> {
 /** A small finished sweep to look at. */
 async function finishedSweep(): Promise<string> {
   const body: Schemas["SweepRequest"] = {
-    preset: "smooth",
-    design: { model: coarseModel },
+    design: { grooves: null, model: coarseModel },
     speeds_rpm: [250],
   };
   const { data, error } = await api.POST("/v1/sweeps", { body });
@@ -63,19 +77,22 @@ describe("Chromium", () => {
 
   before(async () => {
     pageOrigin = await servePageOrigin();
+    // The network is off for the browser: every name but the loopback ones resolves to
+    // nothing, and every request that is not to a loopback address goes through a proxy port
+    // where nothing listens (Chromium never proxies loopback). Requests are not intercepted:
+    // Playwright answers CORS preflights of intercepted requests itself, which would hide the
+    // server's own CORS answers.
     browser = await chromium.launch({
       executablePath: CHROMIUM,
-      // Names resolve to nothing, so even a request that escaped the route below goes nowhere.
-      args: ["--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE 127.0.0.1, EXCLUDE localhost"],
+      args: [
+        "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE 127.0.0.1, EXCLUDE localhost",
+        `--proxy-server=http://127.0.0.1:${DEAD_PORT}`,
+      ],
     });
     context = await browser.newContext();
-    await context.route("**/*", async (route) => {
-      const url = route.request().url();
-      if (isLoopback(url)) {
-        await route.continue();
-      } else {
-        blocked.push(url);
-        await route.abort("internetdisconnected");
+    context.on("requestfailed", (request) => {
+      if (!isLoopback(request.url())) {
+        blocked.push(request.url());
       }
     });
   });
@@ -157,14 +174,10 @@ describe("Chromium", () => {
 
   it("submits across origins with x-request-id and Idempotency-Key and reads the answers' headers", async () => {
     const page = await openPageOrigin();
-    const body = JSON.stringify({
-      preset: "smooth",
-      design: { model: coarseModel },
-      speeds_rpm: [350],
-    });
+    const body = JSON.stringify({ design: { grooves: null, model: coarseModel }, speeds_rpm: [350] });
     const answers = await page.evaluate(
-      async ({ url, body }) => {
-        const submit = async (requestId: string) => {
+      async ({ url, body }): Promise<CrossOriginAnswers> => {
+        const submit = async (requestId: string): Promise<Submission> => {
           const response = await fetch(url, {
             method: "POST",
             headers: {
@@ -184,15 +197,17 @@ describe("Chromium", () => {
           };
         };
         try {
-          return { first: await submit("browser-1"), second: await submit("browser-2") };
+          return { ok: true, first: await submit("browser-1"), second: await submit("browser-2") };
         } catch (e) {
-          return { failure: String(e) };
+          return { ok: false, failure: String(e) };
         }
       },
       { url: `${baseUrl}/v1/sweeps`, body },
     );
     await page.close();
-    assert.ok("first" in answers, `cross-origin fetch failed: ${JSON.stringify(answers)}`);
+    if (!answers.ok) {
+      assert.fail(`cross-origin fetch failed: ${answers.failure}`);
+    }
     const { first, second } = answers;
     assert.equal(first.status, 202, JSON.stringify(first));
     assert.equal(second.status, 202, JSON.stringify(second));

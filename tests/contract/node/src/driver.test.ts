@@ -149,8 +149,7 @@ describe("a design, its sweep and its curve", () => {
 
   it("replays a submission with the same Idempotency-Key", async () => {
     const body: Schemas["SweepRequest"] = {
-      preset: "smooth",
-      design: { model: coarseModel },
+      design: { grooves: null, model: coarseModel },
       speeds_rpm: [300],
     };
     const params = { header: { "Idempotency-Key": "ts-contract-1" } };
@@ -160,6 +159,20 @@ describe("a design, its sweep and its curve", () => {
     assert.equal(second.data.id, first.data.id);
     assert.equal(second.response.headers.get("idempotent-replayed"), "true");
     assert.equal(second.response.headers.get("location"), `/v1/jobs/${first.data.id}`);
+  });
+});
+
+describe("a preset with a partial design", () => {
+  it("is the preset with the given fields laid over it", async () => {
+    const overlay = await api.POST("/v1/evaluate", {
+      body: { preset: "radial", design: { model: coarseModel }, speed_rpm: 1000 },
+    });
+    // The reference design is `radial` (MODEL.md §8): the same design, the same numbers.
+    const reference = await api.POST("/v1/evaluate", {
+      body: { design: { model: coarseModel }, speed_rpm: 1000 },
+    });
+    assert.ok(overlay.data && reference.data, JSON.stringify([overlay.error, reference.error]));
+    assert.equal(overlay.data.point.torque_total_nm, reference.data.point.torque_total_nm);
   });
 });
 
@@ -200,6 +213,11 @@ describe("a small optimisation and its front", () => {
       for (const offset of [v.offset1_deg, v.offset2_deg, v.offset3_deg, v.offset4_deg]) {
         assert.ok(within(offset, DEFAULT_BOUNDS.offset));
       }
+      const angle = design.metrics.constraints.find((c) => c.name.startsWith("groove_angle"));
+      assert.ok(angle, "no groove angle constraint");
+      // The request's limit (README default groove_angle_max_deg = 80) in its own unit.
+      assert.equal(angle.limit, 80);
+      assert.ok(angle.value < 90, `groove angle ${angle.value}`);
       if (design.crowding === null) {
         infinite += 1;
       } else {
