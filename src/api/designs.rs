@@ -11,7 +11,7 @@ use super::error::{ApiError, ApiResult, Problem};
 use super::extract::{ApiJson, ApiQuery};
 use super::views::{CreateDesignRequest, DesignPage, DesignView};
 use super::{page_params, AppState};
-use crate::schema::FieldError;
+use crate::schema::{DesignSource, FieldError};
 
 /// Stores a design (validated, every default filled in).
 #[utoipa::path(post, path = "/v1/designs", tag = "designs", request_body = CreateDesignRequest,
@@ -25,20 +25,16 @@ pub async fn create_design(
     State(state): State<AppState>,
     ApiJson(req): ApiJson<CreateDesignRequest>,
 ) -> ApiResult<(StatusCode, HeaderMap, Json<DesignView>)> {
-    if req.design.is_some() && req.preset.is_some() {
-        return Err(ApiError::Invalid(vec![
-            FieldError::new("design", "give either design or preset"),
-            FieldError::new("preset", "give either design or preset"),
-        ]));
+    let mut errors = vec![];
+    if req.name.as_ref().is_some_and(|n| n.chars().count() > 200) {
+        errors.push(FieldError::new("name", "at most 200 characters"));
     }
-    if let Some(name) = &req.name {
-        if name.chars().count() > 200 {
-            return Err(ApiError::invalid_field("name", "at most 200 characters"));
-        }
-    }
-    let design = match req.preset {
-        Some(p) => p.design(),
-        None => req.design.unwrap_or_default(),
+    let design = DesignSource::from_fields(req.design, None, req.preset)
+        .and_then(|source| source.resolve(None))
+        .map_err(|e| errors.extend(e));
+    let design = match design {
+        Ok(resolved) if errors.is_empty() => resolved.design,
+        _ => return Err(ApiError::Invalid(errors)),
     };
     let checked = design.clone();
     run_blocking("the engine", move || checked.checked_engine_design())

@@ -192,16 +192,7 @@ impl IntoResponse for ApiError {
         };
         let (detail, errors) = match self {
             ApiError::BadRequest { detail, errors } => (Some(detail), errors),
-            ApiError::Invalid(errors) => {
-                let n = errors.len();
-                (
-                    Some(format!(
-                        "{n} invalid field{}",
-                        if n == 1 { "" } else { "s" }
-                    )),
-                    errors,
-                )
-            }
+            ApiError::Invalid(errors) => (Some(invalid_detail(&errors)), errors),
             ApiError::NotFound(what) => (Some(format!("{what} not found")), vec![]),
             ApiError::Conflict(d) | ApiError::UnsupportedMediaType(d) => (Some(d), vec![]),
             ApiError::PayloadTooLarge => (Some("the request body exceeds 1 MiB".into()), vec![]),
@@ -248,3 +239,13 @@ impl IntoResponse for ApiError {
 }
 
 pub type ApiResult<T> = Result<T, ApiError>;
+
+/// The `detail` of a validation problem, readable on its own: the first error as
+/// "field: message", then how many more the `errors` list holds.
+pub fn invalid_detail(errors: &[FieldError]) -> String {
+    match errors {
+        [] => "the request is invalid".into(),
+        [only] => only.to_string(),
+        [first, rest @ ..] => format!("{first} (and {} more)", rest.len()),
+    }
+}

@@ -5,17 +5,16 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use axum::extract::{Path, State};
-use axum::http::StatusCode;
+use axum::http::{HeaderMap, StatusCode};
 use axum::response::sse::{Event, KeepAlive, Sse};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
-use futures::Stream;
 use serde::Deserialize;
 use utoipa::IntoParams;
 
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::ApiQuery;
-use super::views::{JobPage, JobView};
+use super::views::{JobKind, JobPage, JobView};
 use super::{page_params, AppState};
 use crate::store::jobs::{CancelOutcome, JobFilter, JobRow, JobState};
 
@@ -45,7 +44,8 @@ pub struct JobListParams {
     /// Only jobs in this state.
     #[param(value_type = Option<JobState>)]
     pub state: Option<String>,
-    /// Job kind, e.g. `sweep`.
+    /// Only jobs of this kind.
+    #[param(value_type = Option<JobKind>)]
     pub kind: Option<String>,
     /// Page size, 1..=100 (default 20).
     #[param(value_type = Option<u32>, minimum = 1, maximum = 100)]
@@ -79,15 +79,20 @@ pub async fn list_jobs(
             }
         },
     };
-    let kind = q.kind.as_deref().filter(|k| !k.is_empty());
-    if let Some(k) = kind {
-        if k.len() > 64 {
-            errors.push(crate::schema::FieldError::new(
-                "kind",
-                "at most 64 characters",
-            ));
-        }
-    }
+    let kind = match q.kind.as_deref() {
+        None | Some("") => None,
+        Some(k) => match JobKind::parse(k) {
+            Some(kind) => Some(kind.as_str()),
+            None => {
+                let names: Vec<&str> = JobKind::ALL.iter().map(|k| k.as_str()).collect();
+                errors.push(crate::schema::FieldError::new(
+                    "kind",
+                    format!("must be one of {}", names.join(", ")),
+                ));
+                None
+            }
+        },
+    };
     let page = page_params(q.limit.as_deref(), q.cursor.as_deref());
     let (limit, before) = match page {
         Ok(p) if errors.is_empty() => p,
@@ -149,22 +154,33 @@ pub async fn cancel_job(
 }
 
 /// Progress and state changes as Server-Sent Events (`event: state` / `event: progress`, data:
-/// the job). The stream ends after the event of a terminal state.
+/// the job; `id`: the job's `updated_at`). The stream ends after the event of a terminal
+/// state. A reconnect whose `Last-Event-ID` is that final event is answered 204, which tells
+/// a browser's `EventSource` to stop instead of receiving the final state again.
 #[utoipa::path(get, path = "/v1/jobs/{id}/events", tag = "jobs",
-    params(("id" = String, Path, description = "Job id")),
+    params(
+        ("id" = String, Path, description = "Job id"),
+        ("Last-Event-ID" = Option<String>, Header, description = "The `id` of the last event received (sent by an EventSource when it reconnects)"),
+    ),
     responses(
         (status = 200, description = "An event stream; each event's data is a JobView", content_type = "text/event-stream", body = String),
+        (status = 204, description = "The job has finished and `Last-Event-ID` is its final event: nothing more will come"),
         (status = 404, body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn job_events(
     State(state): State<AppState>,
     Path(id): Path<String>,
-) -> ApiResult<Sse<impl Stream<Item = Result<Event, Infallible>>>> {
+    headers: HeaderMap,
+) -> ApiResult<Response> {
     let first = state
         .store
         .get_job(&id)
         .await?
         .ok_or_else(|| ApiError::NotFound(format!("job `{id}`")))?;
+    let last_seen = headers.get(LAST_EVENT_ID).and_then(|v| v.to_str().ok());
+    if first.state.is_terminal() && last_seen == Some(first.updated_at.as_str()) {
+        return Ok(StatusCode::NO_CONTENT.into_response());
+    }
     let follow = Follow {
         rx: state.store.follow_job(first.clone(), state.events_poll),
         shutdown: state.shutdown.clone(),
@@ -173,10 +189,15 @@ pub async fn job_events(
     };
     let events = futures::stream::unfold(follow, |mut f| async move {
         let (name, row) = f.next().await?;
-        Some((Ok(to_event(name, &row)), f))
+        Some((Ok::<_, Infallible>(to_event(name, &row)), f))
     });
-    Ok(Sse::new(events).keep_alive(KeepAlive::new().interval(Duration::from_secs(15))))
+    Ok(Sse::new(events)
+        .keep_alive(KeepAlive::new().interval(Duration::from_secs(15)))
+        .into_response())
 }
+
+/// The header an `EventSource` sends on reconnecting: the `id` of the last event it received.
+const LAST_EVENT_ID: &str = "last-event-id";
 
 /// One event stream: the rows of the store's change feed, turned into events.
 struct Follow {

@@ -1,5 +1,6 @@
 //! The HTTP API (axum 0.8): routes under `/v1`, RFC 9457 errors, OpenAPI 3.1 generated from
-//! the handlers (utoipa), served at `/openapi.json` with a Scalar docs page at `/docs`.
+//! the handlers (utoipa), served at `/openapi.json` (as this server's configuration makes it) with
+//! a Swagger UI page at `/docs` whose assets are in the binary.
 
 pub mod auth;
 mod blocking;
@@ -21,7 +22,7 @@ mod submit;
 pub mod sweeps;
 pub mod views;
 
-pub use openapi::{openapi, openapi_json};
+pub use openapi::{openapi, openapi_for, openapi_json, openapi_json_for, Access};
 
 use std::sync::Arc;
 use std::time::Duration;
@@ -39,7 +40,7 @@ use tower_http::trace::{DefaultOnResponse, TraceLayer};
 use utoipa::OpenApi as _;
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
-use utoipa_scalar::{Scalar, Servable};
+use utoipa_swagger_ui::{Config as DocsConfig, SwaggerUi};
 
 use self::error::{ApiError, ApiResult};
 use crate::store::Store;
@@ -108,9 +109,13 @@ async fn not_found() -> ApiError {
 
 /// The complete application router with every layer.
 pub fn router(state: AppState, http: &HttpConfig) -> Router {
-    let (router, mut doc) = api_router().split_for_parts();
-    openapi::complete(&mut doc);
-    let doc_json = openapi_json();
+    let router = api_router().split_for_parts().0;
+    let access = if http.tokens.is_enabled() {
+        Access::Token
+    } else {
+        Access::Open
+    };
+    let doc_json = openapi_json_for(access);
     let x_request_id = HeaderName::from_static("x-request-id");
     let mut app = router
         .route(
@@ -120,7 +125,11 @@ pub fn router(state: AppState, http: &HttpConfig) -> Router {
                 async move { ([(header::CONTENT_TYPE, "application/json")], body).into_response() }
             }),
         )
-        .merge(Scalar::with_url("/docs", doc))
+        // Swagger UI from the binary (assets vendored at build time), reading /openapi.json;
+        // the online validator badge is off, so the page makes no request off this server.
+        .merge(SwaggerUi::new("/docs").config(
+            DocsConfig::new(["/openapi.json"]).validator_url("none"),
+        ))
         .route("/metrics", axum::routing::get(metrics::serve_metrics))
         .fallback(not_found)
         .layer(axum::middleware::from_fn_with_state(
@@ -152,17 +161,7 @@ pub fn router(state: AppState, http: &HttpConfig) -> Router {
             .iter()
             .filter_map(|o| HeaderValue::from_str(o).ok())
             .collect();
-        app = app.layer(
-            CorsLayer::new()
-                .allow_origin(AllowOrigin::list(origins))
-                .allow_methods([Method::GET, Method::POST])
-                .allow_headers([
-                    header::CONTENT_TYPE,
-                    header::AUTHORIZATION,
-                    HeaderName::from_static("idempotency-key"),
-                ])
-                .expose_headers([header::LOCATION, x_request_id.clone()]),
-        );
+        app = app.layer(cors(origins));
     }
     let trace = TraceLayer::new_for_http()
         .make_span_with(middleware::request_span)
@@ -170,6 +169,34 @@ pub fn router(state: AppState, http: &HttpConfig) -> Router {
     app.layer(PropagateRequestIdLayer::new(x_request_id.clone()))
         .layer(trace)
         .layer(SetRequestIdLayer::new(x_request_id, MakeRequestUuid))
+}
+
+/// How long a browser may cache a preflight answer.
+pub const CORS_MAX_AGE: Duration = Duration::from_secs(3600);
+
+/// CORS for the configured origins: the request headers a front end sends (the bearer token,
+/// `Idempotency-Key`, `x-request-id`, and `Last-Event-ID`, which an `EventSource` sends on
+/// reconnecting) and the response headers it needs to read.
+fn cors(origins: Vec<HeaderValue>) -> CorsLayer {
+    let name = HeaderName::from_static;
+    CorsLayer::new()
+        .allow_origin(AllowOrigin::list(origins))
+        .allow_methods([Method::GET, Method::POST])
+        .allow_headers([
+            header::CONTENT_TYPE,
+            header::AUTHORIZATION,
+            name("idempotency-key"),
+            name("x-request-id"),
+            name("last-event-id"),
+        ])
+        .expose_headers([
+            header::LOCATION,
+            header::RETRY_AFTER,
+            header::CONTENT_DISPOSITION,
+            name("idempotent-replayed"),
+            name("x-request-id"),
+        ])
+        .max_age(CORS_MAX_AGE)
 }
 
 /// `limit` (1..=100, default 20) and `cursor` (an opaque position from `next_cursor`).

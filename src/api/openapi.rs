@@ -1,8 +1,13 @@
 //! The OpenAPI 3.1 document: generated from the handlers' annotations (utoipa), plus what they
-//! cannot state: the bearer scheme and its 401s, the 429/503/504 answers of the budgets, the
-//! links from a submission to the operations on its job (which drive stateful testing and
-//! generated clients), and the shape of one Server-Sent Event.
+//! cannot state: the bearer scheme and its 401s (only when the server requires tokens), the
+//! 429/503/504 answers of the budgets, the links from a submission to the operations on its
+//! job (which drive stateful testing and generated clients), the shape of one Server-Sent
+//! Event, and the validator's ranges and rules ([`exact`]).
 
+mod exact;
+mod ranges;
+
+use serde_json::Value;
 use utoipa::openapi::link::LinkBuilder;
 use utoipa::openapi::{ObjectBuilder, RefOr, Type};
 use utoipa::OpenApi;
@@ -29,25 +34,47 @@ use super::limits::ENQUEUE_ROUTES;
 )]
 pub(super) struct ApiDoc;
 
-/// The OpenAPI document, as generated from the handlers.
-pub fn openapi() -> utoipa::openapi::OpenApi {
+/// How a server admits requests to `/v1`, which the document states.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Access {
+    /// No token configured: nothing to authenticate.
+    Open,
+    /// Bearer tokens configured: every `/v1` operation requires one (and may answer 401).
+    Token,
+}
+
+/// The document of a server with tokens (the committed `openapi/openapi.json`).
+pub fn openapi() -> Value {
+    openapi_for(Access::Token)
+}
+
+/// The document a server with this access answers at `/openapi.json`.
+pub fn openapi_for(access: Access) -> Value {
     let mut doc = super::api_router().split_for_parts().1;
-    complete(&mut doc);
+    if access == Access::Token {
+        document_security(&mut doc);
+    }
+    document_limits(&mut doc);
+    document_links_and_events(&mut doc);
+    let mut doc = serde_json::to_value(doc).unwrap_or_default();
+    exact::make_exact(&mut doc);
     doc
 }
 
-/// Adds what the handlers' annotations do not state: the bearer scheme with its 401s, the
-/// 429/503/504 answers of the budgets, the job links and the event schema.
-pub(super) fn complete(doc: &mut utoipa::openapi::OpenApi) {
-    document_security(doc);
-    document_limits(doc);
-    document_links_and_events(doc);
+/// The document as generated from the handlers alone, before any completion.
+#[cfg(test)]
+fn raw_document() -> Value {
+    serde_json::to_value(super::api_router().split_for_parts().1).unwrap_or_default()
 }
 
-/// The document as committed in `openapi/openapi.json` (pretty JSON, trailing newline).
+/// [`openapi`] as committed in `openapi/openapi.json` (pretty JSON, trailing newline).
 pub fn openapi_json() -> String {
-    let s = serde_json::to_string_pretty(&openapi()).unwrap_or_default();
-    let mut s = fix_link_keys(&s);
+    openapi_json_for(Access::Token)
+}
+
+/// [`openapi_for`] as pretty JSON with a trailing newline.
+pub fn openapi_json_for(access: Access) -> String {
+    let mut s = serde_json::to_string_pretty(&openapi_for(access)).unwrap_or_default();
     s.push('\n');
     s
 }
@@ -225,11 +252,4 @@ fn describe_events(op: &mut utoipa::openapi::path::Operation) {
             .required("data")
             .into(),
     );
-}
-
-/// utoipa 5 serialises a Link's `operation_id` in snake case, which OpenAPI tools reject; this
-/// renames it to the specification's `operationId`. On the text, so the document keeps its field
-/// order: the key `operation_id` occurs nowhere else (operations use `operationId`).
-fn fix_link_keys(doc: &str) -> String {
-    doc.replace("\"operation_id\":", "\"operationId\":")
 }

@@ -15,7 +15,7 @@ use super::error::{ApiError, ApiResult};
 use super::middleware::request_id;
 use super::views::JobView;
 use super::AppState;
-use crate::schema::{DesignSource, FieldError, JobRequest, ResolvedDesign};
+use crate::schema::{DesignSource, DesignSpec, FieldError, JobRequest, ResolvedDesign};
 use crate::store::jobs::{Enqueued, JobRow, NewJob};
 
 pub const IDEMPOTENCY_KEY: &str = "idempotency-key";
@@ -52,8 +52,11 @@ pub async fn normalise<R: JobRequest>(
     match resolved {
         Ok(design) => Ok(normalise(design)),
         Err(ApiError::Invalid(mut errors)) => {
-            let reference = ResolvedDesign::without_lookup(DesignSource::Reference)
-                .ok_or_else(|| ApiError::Internal("the reference design".into()))?;
+            let reference = ResolvedDesign {
+                design: DesignSpec::default(),
+                design_id: None,
+                preset: None,
+            };
             errors.extend(normalise(reference).settings_errors());
             Err(ApiError::Invalid(errors))
         }

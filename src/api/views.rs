@@ -4,7 +4,7 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use crate::report::{PointRecord, SummaryRecord};
-use crate::schema::{DesignSpec, Preset};
+use crate::schema::{DesignPatch, DesignSpec, Preset};
 use crate::store::designs::DesignRow;
 use crate::store::jobs::{JobError, JobRow, JobState};
 
@@ -12,8 +12,12 @@ use crate::store::jobs::{JobError, JobRow, JobState};
 #[derive(Debug, Clone, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct EvaluateRequest {
-    pub design: Option<DesignSpec>,
+    /// Design fields laid over the base (`design_id`, `preset` or the reference design).
+    #[schema(value_type = Option<DesignSpec>)]
+    pub design: Option<DesignPatch>,
+    /// Id of a stored design (the base of `design`; not with `preset`).
     pub design_id: Option<String>,
+    /// A preset (the base of `design`; not with `design_id`).
     pub preset: Option<Preset>,
     /// Friction-plate speed [rpm].
     pub speed_rpm: f64,
@@ -30,9 +34,10 @@ pub struct EvaluateResponse {
 pub struct CreateDesignRequest {
     /// A label for people (at most 200 characters).
     pub name: Option<String>,
-    /// The design; missing fields default to the reference design.
-    pub design: Option<DesignSpec>,
-    /// Start from a preset instead (exclusive with `design`).
+    /// The design's fields, laid over `preset` or the reference design.
+    #[schema(value_type = Option<DesignSpec>)]
+    pub design: Option<DesignPatch>,
+    /// The preset the design starts from.
     pub preset: Option<Preset>,
 }
 
@@ -93,11 +98,36 @@ pub struct JobLinks {
     pub svg: Option<String>,
 }
 
+/// The kinds of job the service runs: a closed set, so that a misspelt `?kind=` is an error
+/// and not an empty page.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum JobKind {
+    Sweep,
+    Optimization,
+}
+
+impl JobKind {
+    pub const ALL: [JobKind; 2] = [JobKind::Sweep, JobKind::Optimization];
+
+    /// The kind as stored with the job.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            JobKind::Sweep => crate::schema::SWEEP_KIND,
+            JobKind::Optimization => <crate::schema::OptimizationJobRequest as crate::schema::JobRequest>::KIND,
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<JobKind> {
+        JobKind::ALL.into_iter().find(|k| k.as_str() == s)
+    }
+}
+
 /// A job of any kind.
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct JobView {
     pub id: String,
-    /// `sweep` or `optimization`.
+    #[schema(value_type = JobKind)]
     pub kind: String,
     pub state: JobState,
     pub progress: ProgressView,

@@ -80,7 +80,77 @@ impl FieldError {
                 return FieldError::new(path, "unknown field").prefixed(prefix);
             }
         }
-        FieldError::new(path, msg).prefixed(prefix)
+        FieldError::new(path, in_api_words(&msg)).prefixed(prefix)
+    }
+}
+
+/// serde's wording of a type or value error (`invalid type: string "0.2", expected f64`) in
+/// the API's words (`must be a number, not a string ("0.2")`). Other messages pass unchanged.
+fn in_api_words(msg: &str) -> String {
+    if let Some((got, expected)) = msg
+        .strip_prefix("invalid type: ")
+        .and_then(|rest| rest.split_once(", expected "))
+    {
+        return format!("must be {}, not {}", expected_words(expected), got_words(got));
+    }
+    if let Some((got, expected)) = msg
+        .strip_prefix("invalid value: ")
+        .and_then(|rest| rest.split_once(", expected "))
+    {
+        return format!("must be {} (got {})", expected_words(expected), got_words(got));
+    }
+    if let Some((got, expected)) = msg
+        .strip_prefix("invalid length ")
+        .and_then(|rest| rest.split_once(", expected "))
+    {
+        return format!("must be {} (got {got} values)", expected_words(expected));
+    }
+    if let Some((got, expected)) = msg
+        .strip_prefix("unknown variant ")
+        .and_then(|rest| rest.split_once(", expected "))
+    {
+        return format!("must be {} (got {got})", expected.replace('`', ""));
+    }
+    msg.to_string()
+}
+
+/// What serde expected, as a user would say it.
+fn expected_words(expected: &str) -> String {
+    match expected {
+        "f32" | "f64" => "a number".into(),
+        "u8" => format!("an integer from 0 to {}", u8::MAX),
+        "u16" => format!("an integer from 0 to {}", u16::MAX),
+        "u32" => format!("an integer from 0 to {}", u32::MAX),
+        "u64" => format!("an integer from 0 to {}", u64::MAX),
+        "i8" | "i16" | "i32" | "i64" => "an integer".into(),
+        "a map" => "an object".into(),
+        "a sequence" => "an array".into(),
+        _ if expected.starts_with("struct ") => "an object".into(),
+        _ => match expected.strip_prefix("an array of length ") {
+            Some(n) => format!("an array of {n} values"),
+            None => expected.into(),
+        },
+    }
+}
+
+/// What serde found, as a user would say it.
+fn got_words(got: &str) -> String {
+    let unquoted = |s: &str| s.trim_matches('`').to_string();
+    if let Some(v) = got.strip_prefix("string ") {
+        format!("a string ({v})")
+    } else if let Some(v) = got
+        .strip_prefix("floating point ")
+        .or_else(|| got.strip_prefix("integer "))
+        .or_else(|| got.strip_prefix("boolean "))
+    {
+        unquoted(v)
+    } else {
+        match got {
+            "map" => "an object".into(),
+            "sequence" => "an array".into(),
+            "unit value" => "null".into(),
+            other => unquoted(other),
+        }
     }
 }
 
@@ -94,5 +164,77 @@ impl std::fmt::Display for FieldError {
 impl From<&DesignError> for FieldError {
     fn from(e: &DesignError) -> Self {
         FieldError::new(e.field.clone(), e.reason.clone()).prefixed("design")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The serde error of parsing `json` as `T`, named and worded as the API answers it.
+    fn error_of<T: serde::de::DeserializeOwned + std::fmt::Debug>(json: &str) -> FieldError {
+        let de = &mut serde_json::Deserializer::from_str(json);
+        let e = serde_path_to_error::deserialize::<_, T>(de).unwrap_err();
+        FieldError::from_serde_path("", &e)
+    }
+
+    #[derive(Debug, Deserialize)]
+    #[allow(dead_code)]
+    struct Sample {
+        speed: Option<f64>,
+        count: Option<u32>,
+        offsets: Option<[f64; 4]>,
+        mode: Option<Mode>,
+        nested: Option<Nested>,
+    }
+
+    #[derive(Debug, Deserialize)]
+    #[serde(rename_all = "snake_case")]
+    enum Mode {
+        Surrogate,
+        Direct,
+    }
+
+    #[derive(Debug, Deserialize)]
+    #[allow(dead_code)]
+    struct Nested {
+        x: f64,
+    }
+
+    #[test]
+    fn type_errors_say_what_the_field_must_be() {
+        let e = error_of::<Sample>(r#"{"speed": "0.2"}"#);
+        assert_eq!(e.field, "speed");
+        assert_eq!(e.message, r#"must be a number, not a string ("0.2")"#);
+        let e = error_of::<Sample>(r#"{"count": 1.5}"#);
+        assert_eq!(e.message, "must be an integer from 0 to 4294967295, not 1.5");
+        let e = error_of::<Sample>(r#"{"nested": 5}"#);
+        assert_eq!(e.message, "must be an object, not 5");
+    }
+
+    #[test]
+    fn value_errors_name_the_value_and_the_range() {
+        let e = error_of::<Sample>(r#"{"count": -1}"#);
+        assert_eq!(e.message, "must be an integer from 0 to 4294967295 (got -1)");
+        let e = error_of::<Sample>(r#"{"offsets": [1, 2, 3]}"#);
+        assert_eq!(e.message, "must be an array of 4 values (got 3 values)");
+        let e = error_of::<Sample>(r#"{"mode": "fast"}"#);
+        assert_eq!(e.field, "mode");
+        assert_eq!(e.message, "must be surrogate or direct (got `fast`)");
+    }
+
+    #[test]
+    fn no_serde_type_names_leak() {
+        for json in [
+            r#"{"speed": true}"#,
+            r#"{"count": "x"}"#,
+            r#"{"nested": {"x": null}}"#,
+            r#"{"offsets": "x"}"#,
+        ] {
+            let e = error_of::<Sample>(json);
+            for word in ["f64", "u32", "struct", "sequence", "invalid type"] {
+                assert!(!e.message.contains(word), "{json}: {}", e.message);
+            }
+        }
     }
 }

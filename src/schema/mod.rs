@@ -28,7 +28,7 @@ pub use design::{
 pub use error::FieldError;
 pub use optimization::{OptimizationJobRequest, OptimizationRequestBody, OptimizationSettings};
 pub use profile::InitialProfileSpec;
-pub use source::{DesignSource, ResolvedDesign};
+pub use source::{DesignBase, DesignPatch, DesignSource, ResolvedDesign};
 pub use speeds::{SpeedFieldNames, SpeedRange, SpeedSpec};
 pub use sweep::{SweepJobRequest, SweepPlan, SweepRequest, SWEEP_KIND};
 

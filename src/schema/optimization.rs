@@ -20,7 +20,7 @@ use wetclutch_groove::{
 
 use super::source::ResolvedDesign;
 use super::validate::check_grid_budget;
-use super::{engine_verdict, DesignSpec, FieldError, JobRequest, Preset};
+use super::{engine_verdict, DesignPatch, DesignSpec, FieldError, JobRequest, Preset};
 
 /// The job kind of an optimisation.
 pub const OPTIMIZATION_KIND: &str = "optimization";
@@ -303,11 +303,13 @@ pub struct OptimizationJobRequest {
 #[derive(Debug, Clone, Default, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct OptimizationRequestBody {
-    /// The base design (geometry, oil, operation, dynamics, model options).
-    pub design: Option<DesignSpec>,
-    /// Id of a stored base design.
+    /// The base design's fields (geometry, oil, operation, dynamics, model options), laid over
+    /// `design_id`, `preset` or the reference design.
+    #[schema(value_type = Option<DesignSpec>)]
+    pub design: Option<DesignPatch>,
+    /// Id of a stored base design (not with `preset`).
     pub design_id: Option<String>,
-    /// A preset base design.
+    /// A preset base design (not with `design_id`).
     pub preset: Option<Preset>,
     pub bounds: Option<BoundsSpec>,
     pub constraints: Option<ConstraintsSpec>,

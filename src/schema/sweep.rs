@@ -7,7 +7,7 @@ use wetclutch_engine::Design;
 
 use super::source::ResolvedDesign;
 use super::validate::check_grid_budget;
-use super::{engine_verdict, DesignSpec, FieldError, JobRequest, Preset, SpeedSpec};
+use super::{engine_verdict, DesignPatch, DesignSpec, FieldError, JobRequest, Preset, SpeedSpec};
 
 /// The job kind of a sweep.
 pub const SWEEP_KIND: &str = "sweep";
@@ -17,9 +17,12 @@ pub const SWEEP_KIND: &str = "sweep";
 #[derive(Debug, Clone, Default, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SweepRequest {
-    pub design: Option<DesignSpec>,
-    /// Id of a stored design.
+    /// Design fields laid over the base (`design_id`, `preset` or the reference design).
+    #[schema(value_type = Option<DesignSpec>)]
+    pub design: Option<DesignPatch>,
+    /// Id of a stored design (the base of `design`; not with `preset`).
     pub design_id: Option<String>,
+    /// A preset (the base of `design`; not with `design_id`).
     pub preset: Option<Preset>,
     /// First speed of the range [rpm].
     pub from_rpm: Option<f64>,

@@ -1,6 +1,7 @@
 //! Service tests: a real server on 127.0.0.1:0 with a temporary SQLite database, over HTTP.
 
 mod cli;
+mod contract;
 mod disk_full;
 mod durability;
 mod events;

@@ -1,7 +1,9 @@
 //! The committed OpenAPI document equals the one generated from the code. Regenerate with
 //! `UPDATE_OPENAPI=1 cargo test --test api openapi`.
 
-use crate::helpers::spawn_app;
+use wetclutch::api::{openapi_json_for, Access};
+
+use crate::helpers::{spawn_app, spawn_app_with};
 
 const PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/openapi/openapi.json");
 
@@ -33,8 +35,26 @@ fn committed_openapi_document_is_up_to_date() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn served_document_is_the_generated_one() {
+async fn a_server_without_tokens_serves_the_open_document() {
     let app = spawn_app().await;
+    let resp = app.get("/openapi.json").await;
+    assert_eq!(resp.status(), 200);
+    let served = resp.text().await.unwrap();
+    assert_eq!(served, openapi_json_for(Access::Open));
+    let doc: serde_json::Value = serde_json::from_str(&served).unwrap();
+    assert!(doc["components"].get("securitySchemes").is_none());
+    for (path, item) in doc["paths"].as_object().unwrap() {
+        for (method, op) in item.as_object().unwrap() {
+            assert!(op.get("security").is_none(), "{method} {path}");
+            assert!(op["responses"].get("401").is_none(), "{method} {path}");
+        }
+    }
+    app.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_server_with_tokens_serves_the_committed_document() {
+    let app = spawn_app_with(|c| c.api_tokens = vec!["a-token".into()]).await;
     let resp = app.get("/openapi.json").await;
     assert_eq!(resp.status(), 200);
     assert_eq!(resp.text().await.unwrap(), wetclutch::api::openapi_json());

@@ -290,10 +290,10 @@ fn cases() -> Vec<Case> {
             "from_rpm",
         ),
         sweep(
-            "two design sources",
-            json!({"preset": "smooth", "design": {}}),
+            "two design bases",
+            json!({"preset": "smooth", "design_id": "d1"}),
             422,
-            "design",
+            "design_id",
         ),
         sweep(
             "unknown design id",
