@@ -127,9 +127,10 @@ pub fn router(state: AppState, http: &HttpConfig) -> Router {
         )
         // Swagger UI from the binary (assets vendored at build time), reading /openapi.json;
         // the online validator badge is off, so the page makes no request off this server.
-        .merge(SwaggerUi::new("/docs").config(
-            DocsConfig::new(["/openapi.json"]).validator_url("none"),
-        ))
+        .merge(
+            SwaggerUi::new("/docs")
+                .config(DocsConfig::new(["/openapi.json"]).validator_url("none")),
+        )
         .route("/metrics", axum::routing::get(metrics::serve_metrics))
         .fallback(not_found)
         .layer(axum::middleware::from_fn_with_state(

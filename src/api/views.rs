@@ -114,7 +114,9 @@ impl JobKind {
     pub fn as_str(self) -> &'static str {
         match self {
             JobKind::Sweep => crate::schema::SWEEP_KIND,
-            JobKind::Optimization => <crate::schema::OptimizationJobRequest as crate::schema::JobRequest>::KIND,
+            JobKind::Optimization => {
+                <crate::schema::OptimizationJobRequest as crate::schema::JobRequest>::KIND
+            }
         }
     }
 

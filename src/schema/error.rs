@@ -91,13 +91,21 @@ fn in_api_words(msg: &str) -> String {
         .strip_prefix("invalid type: ")
         .and_then(|rest| rest.split_once(", expected "))
     {
-        return format!("must be {}, not {}", expected_words(expected), got_words(got));
+        return format!(
+            "must be {}, not {}",
+            expected_words(expected),
+            got_words(got)
+        );
     }
     if let Some((got, expected)) = msg
         .strip_prefix("invalid value: ")
         .and_then(|rest| rest.split_once(", expected "))
     {
-        return format!("must be {} (got {})", expected_words(expected), got_words(got));
+        return format!(
+            "must be {} (got {})",
+            expected_words(expected),
+            got_words(got)
+        );
     }
     if let Some((got, expected)) = msg
         .strip_prefix("invalid length ")
@@ -207,7 +215,10 @@ mod tests {
         assert_eq!(e.field, "speed");
         assert_eq!(e.message, r#"must be a number, not a string ("0.2")"#);
         let e = error_of::<Sample>(r#"{"count": 1.5}"#);
-        assert_eq!(e.message, "must be an integer from 0 to 4294967295, not 1.5");
+        assert_eq!(
+            e.message,
+            "must be an integer from 0 to 4294967295, not 1.5"
+        );
         let e = error_of::<Sample>(r#"{"nested": 5}"#);
         assert_eq!(e.message, "must be an object, not 5");
     }
@@ -215,7 +226,10 @@ mod tests {
     #[test]
     fn value_errors_name_the_value_and_the_range() {
         let e = error_of::<Sample>(r#"{"count": -1}"#);
-        assert_eq!(e.message, "must be an integer from 0 to 4294967295 (got -1)");
+        assert_eq!(
+            e.message,
+            "must be an integer from 0 to 4294967295 (got -1)"
+        );
         let e = error_of::<Sample>(r#"{"offsets": [1, 2, 3]}"#);
         assert_eq!(e.message, "must be an array of 4 values (got 3 values)");
         let e = error_of::<Sample>(r#"{"mode": "fast"}"#);

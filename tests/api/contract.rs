@@ -132,7 +132,11 @@ async fn problem_of(resp: reqwest::Response) -> Value {
     assert_eq!(resp.status(), 422);
     let p: Value = resp.json().await.unwrap();
     let errors = p["errors"].as_array().expect("errors").clone();
-    let first = format!("{}: {}", errors[0]["field"].as_str().unwrap(), errors[0]["message"].as_str().unwrap());
+    let first = format!(
+        "{}: {}",
+        errors[0]["field"].as_str().unwrap(),
+        errors[0]["message"].as_str().unwrap()
+    );
     let expected = match errors.len() {
         1 => first,
         n => format!("{first} (and {} more)", n - 1),
@@ -146,11 +150,19 @@ async fn an_unknown_kind_is_a_422_naming_kind() {
     let app = spawn_app().await;
     let p = problem_of(app.get("/v1/jobs?kind=sweeps").await).await;
     assert_eq!(p["errors"][0]["field"], "kind");
-    assert_eq!(p["errors"][0]["message"], "must be one of sweep, optimization");
+    assert_eq!(
+        p["errors"][0]["message"],
+        "must be one of sweep, optimization"
+    );
     // Every kind of the document is accepted.
     let doc = wetclutch::api::openapi();
-    for kind in doc["components"]["schemas"]["JobKind"]["enum"].as_array().unwrap() {
-        let resp = app.get(&format!("/v1/jobs?kind={}", kind.as_str().unwrap())).await;
+    for kind in doc["components"]["schemas"]["JobKind"]["enum"]
+        .as_array()
+        .unwrap()
+    {
+        let resp = app
+            .get(&format!("/v1/jobs?kind={}", kind.as_str().unwrap()))
+            .await;
         assert_eq!(resp.status(), 200, "{kind}");
     }
     app.stop().await;
@@ -161,12 +173,18 @@ async fn validation_details_are_readable_and_in_the_apis_words() {
     let app = spawn_app().await;
     // One error: the detail is that error.
     let p = problem_of(
-        app.post_json("/v1/evaluate", &json!({"design": {"geometry": {"clearance_mm": "0.2"}}, "speed_rpm": 1000}))
-            .await,
+        app.post_json(
+            "/v1/evaluate",
+            &json!({"design": {"geometry": {"clearance_mm": "0.2"}}, "speed_rpm": 1000}),
+        )
+        .await,
     )
     .await;
     assert_eq!(p["errors"][0]["field"], "design.geometry.clearance_mm");
-    assert_eq!(p["errors"][0]["message"], r#"must be a number, not a string ("0.2")"#);
+    assert_eq!(
+        p["errors"][0]["message"],
+        r#"must be a number, not a string ("0.2")"#
+    );
     // Three errors: the first, and two more.
     let p = problem_of(
         app.post_json(
@@ -177,7 +195,10 @@ async fn validation_details_are_readable_and_in_the_apis_words() {
     )
     .await;
     assert_eq!(p["errors"].as_array().unwrap().len(), 3, "{p}");
-    assert!(p["detail"].as_str().unwrap().ends_with("(and 2 more)"), "{p}");
+    assert!(
+        p["detail"].as_str().unwrap().ends_with("(and 2 more)"),
+        "{p}"
+    );
     app.stop().await;
 }
 
@@ -213,7 +234,10 @@ async fn a_preset_with_a_partial_design_is_the_preset_with_those_fields() {
         .post_json("/v1/evaluate", &json!({"design": full, "speed_rpm": 1500}))
         .await;
     assert_eq!(reference.status(), 200);
-    let (a, b): (Value, Value) = (overlay.json().await.unwrap(), reference.json().await.unwrap());
+    let (a, b): (Value, Value) = (
+        overlay.json().await.unwrap(),
+        reference.json().await.unwrap(),
+    );
     assert_eq!(a["point"], b["point"]);
     // design_id and preset still exclude each other, naming both.
     let p = problem_of(
@@ -224,7 +248,12 @@ async fn a_preset_with_a_partial_design_is_the_preset_with_those_fields() {
         .await,
     )
     .await;
-    let fields: Vec<&str> = p["errors"].as_array().unwrap().iter().map(|e| e["field"].as_str().unwrap()).collect();
+    let fields: Vec<&str> = p["errors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["field"].as_str().unwrap())
+        .collect();
     assert_eq!(fields, ["design_id", "preset"]);
     app.stop().await;
 }
@@ -242,13 +271,20 @@ async fn the_docs_page_is_served_whole_by_the_binary() {
         for part in html.split(attr).skip(1) {
             let url = &part[..part.find('"').unwrap()];
             assert!(!url.contains("//"), "{url} is not on this server");
-            let resp = app.get(&format!("/docs/{}", url.trim_start_matches("./"))).await;
+            let resp = app
+                .get(&format!("/docs/{}", url.trim_start_matches("./")))
+                .await;
             assert_eq!(resp.status(), 200, "{url}");
             assets += 1;
         }
     }
     assert!(assets >= 2, "{assets} assets");
-    let init = app.get("/docs/swagger-initializer.js").await.text().await.unwrap();
+    let init = app
+        .get("/docs/swagger-initializer.js")
+        .await
+        .text()
+        .await
+        .unwrap();
     assert!(init.contains("/openapi.json"), "{init}");
     assert!(!init.contains("https://"), "{init}");
     app.stop().await;

@@ -156,7 +156,7 @@ python_run() {
 
 ts_generate() {
     rm -f "$NODE_DIR/src/generated/wetclutch.ts"
-    (cd "$NODE_DIR" && node_modules/.bin/openapi-typescript "$OPEN_BASE/openapi.json" \
+    (cd "$NODE_DIR" && node_modules/.bin/openapi-typescript "$OPEN_BASE/openapi.json" --default-non-nullable false \
         -o src/generated/wetclutch.ts)
 }
 

@@ -60,12 +60,42 @@ use Low::{Above, At as Min};
 
 /// Every numeric range of the request schemas.
 pub(super) const RANGES: &[Range] = &[
-    range("GeometrySpec", "inner_radius_mm", Above(0.0), Max(MAX_RADIUS_MM)),
-    range("GeometrySpec", "outer_radius_mm", Above(0.0), Max(MAX_RADIUS_MM)),
-    range("GeometrySpec", "clearance_mm", Above(0.0), Max(MAX_CLEARANCE_MM)),
-    items("GeometrySpec", "clearances_mm", Above(0.0), Max(MAX_CLEARANCE_MM)),
-    range("GeometrySpec", "plate_thickness_mm", Above(0.0), Max(1000.0)),
-    range("GeometrySpec", "plate_density_kg_m3", Above(0.0), Max(50_000.0)),
+    range(
+        "GeometrySpec",
+        "inner_radius_mm",
+        Above(0.0),
+        Max(MAX_RADIUS_MM),
+    ),
+    range(
+        "GeometrySpec",
+        "outer_radius_mm",
+        Above(0.0),
+        Max(MAX_RADIUS_MM),
+    ),
+    range(
+        "GeometrySpec",
+        "clearance_mm",
+        Above(0.0),
+        Max(MAX_CLEARANCE_MM),
+    ),
+    items(
+        "GeometrySpec",
+        "clearances_mm",
+        Above(0.0),
+        Max(MAX_CLEARANCE_MM),
+    ),
+    range(
+        "GeometrySpec",
+        "plate_thickness_mm",
+        Above(0.0),
+        Max(1000.0),
+    ),
+    range(
+        "GeometrySpec",
+        "plate_density_kg_m3",
+        Above(0.0),
+        Max(50_000.0),
+    ),
     range("GroovesSpec", "depth_mm", Above(0.0), Max(100.0)),
     range("GroovesSpec", "width_mm", Above(0.0), Max(1000.0)),
     range("GroovesSpec", "dam_ratio", Min(0.0), Below(1.0)),
@@ -89,24 +119,59 @@ pub(super) const RANGES: &[Range] = &[
     range("DynamicsSpec", "wobble_mrad", Min(0.0), Max(1000.0)),
     range("DynamicsSpec", "axial_force_n", Min(0.0), Max(1e7)),
     range("DynamicsSpec", "axial_order", Above(0.0), Max(100.0)),
-    range("DynamicsSpec", "contact_stiffness_n_m", Above(0.0), Max(1e13)),
+    range(
+        "DynamicsSpec",
+        "contact_stiffness_n_m",
+        Above(0.0),
+        Max(1e13),
+    ),
     range("DynamicsSpec", "contact_damping_n_s_m", Min(0.0), Max(1e10)),
     range("DynamicsSpec", "friction_coefficient", Min(0.0), Max(10.0)),
     range("ModelSpec", "pump_coefficient", Min(0.0), Max(100.0)),
-    range("ModelSpec", "low_speed_max_rpm", Min(10.0), Max(MAX_SPEED_RPM)),
-    range("EvaluateRequest", "speed_rpm", Above(0.0), Max(MAX_SPEED_RPM)),
+    range(
+        "ModelSpec",
+        "low_speed_max_rpm",
+        Min(10.0),
+        Max(MAX_SPEED_RPM),
+    ),
+    range(
+        "EvaluateRequest",
+        "speed_rpm",
+        Above(0.0),
+        Max(MAX_SPEED_RPM),
+    ),
     range("SweepRequest", "from_rpm", Above(0.0), Max(MAX_SPEED_RPM)),
     range("SweepRequest", "to_rpm", Above(0.0), Max(MAX_SPEED_RPM)),
     range("SweepRequest", "step_rpm", Above(0.0), Max(MAX_SPEED_RPM)),
     items("SweepRequest", "speeds_rpm", Above(0.0), Max(MAX_SPEED_RPM)),
     range("ConstraintsSpec", "contact_area_min", Min(0.0), Max(1.0)),
     range("ConstraintsSpec", "contact_area_max", Min(0.0), Max(1.0)),
-    range("ConstraintsSpec", "groove_fraction_max", Above(0.0), Max(1.0)),
-    range("ConstraintsSpec", "groove_angle_max_deg", Above(0.0), Below(90.0)),
-    range("ObjectivesSpec", "low_speed_max_rpm", Min(10.0), Max(20_000.0)),
+    range(
+        "ConstraintsSpec",
+        "groove_fraction_max",
+        Above(0.0),
+        Max(1.0),
+    ),
+    range(
+        "ConstraintsSpec",
+        "groove_angle_max_deg",
+        Above(0.0),
+        Below(90.0),
+    ),
+    range(
+        "ObjectivesSpec",
+        "low_speed_max_rpm",
+        Min(10.0),
+        Max(20_000.0),
+    ),
     range("ObjectivesSpec", "max_rpm", Min(100.0), Max(20_000.0)),
     range("IslandsSpec", "islands", Min(1.0), Max(MAX_ISLANDS as f64)),
-    range("IslandsSpec", "migration_interval", Min(1.0), Max(u32::MAX as f64)),
+    range(
+        "IslandsSpec",
+        "migration_interval",
+        Min(1.0),
+        Max(u32::MAX as f64),
+    ),
     range("IslandsSpec", "migration_rate", Min(0.0), Max(1.0)),
     range(
         "OptimizationRequestBody",
@@ -245,7 +310,11 @@ mod tests {
         let mut design = serde_json::to_value(DesignSpec::default()).unwrap();
         let pointer = format!("/{}", path.replace('.', "/"));
         // Four items: the offsets, or the clearances of the reference design's 2 × 2 gaps.
-        let v = if items { json!(vec![value; 4]) } else { json!(value) };
+        let v = if items {
+            json!(vec![value; 4])
+        } else {
+            json!(value)
+        };
         match design.pointer_mut(&pointer) {
             Some(slot) => *slot = v,
             None => {
@@ -298,7 +367,10 @@ mod tests {
                         "{path} = {value} is in the range but rejected: {errors:?}"
                     );
                 } else {
-                    assert!(named, "{path} = {value} is out of range but accepted: {errors:?}");
+                    assert!(
+                        named,
+                        "{path} = {value} is out of range but accepted: {errors:?}"
+                    );
                 }
                 checked += 1;
             }
@@ -331,7 +403,11 @@ mod tests {
                 // The other two at values that make any probe a valid one-point range.
                 let (from, to, step) = match name {
                     "from_rpm" => (field("from_rpm"), Some(MAX_SPEED_RPM), Some(MAX_SPEED_RPM)),
-                    "to_rpm" => (Some(value.min(1.0).max(1e-9)), field("to_rpm"), Some(MAX_SPEED_RPM)),
+                    "to_rpm" => (
+                        Some(value.min(1.0).max(1e-9)),
+                        field("to_rpm"),
+                        Some(MAX_SPEED_RPM),
+                    ),
                     _ => (Some(1.0), Some(1.0), field("step_rpm")),
                 };
                 let result = SpeedSpec::from_parts(from, to, step, None);
@@ -362,14 +438,22 @@ mod tests {
                 if integer && value.fract() != 0.0 {
                     continue;
                 }
-                let v = if integer { json!(value as u64) } else { json!(value) };
+                let v = if integer {
+                    json!(value as u64)
+                } else {
+                    json!(value)
+                };
                 let body = if prefix.is_empty() {
                     json!({ r.property: v, "population": if r.property == "population" { v.clone() } else { json!(10) }, "generations": if r.property == "generations" { v.clone() } else { json!(10) } })
                 } else {
                     json!({ prefix: { r.property: v } })
                 };
                 let Ok(body) = serde_json::from_value::<OptimizationRequestBody>(body) else {
-                    assert!(!accepted, "{}.{} = {value} does not parse", prefix, r.property);
+                    assert!(
+                        !accepted,
+                        "{}.{} = {value} does not parse",
+                        prefix, r.property
+                    );
                     continue;
                 };
                 let field = if prefix.is_empty() {
@@ -399,7 +483,10 @@ mod tests {
             );
         }
         for (schema, name, ..) in SIZES {
-            assert!(property(&mut doc, schema, name).is_some(), "{schema}.{name}");
+            assert!(
+                property(&mut doc, schema, name).is_some(),
+                "{schema}.{name}"
+            );
         }
     }
 }
