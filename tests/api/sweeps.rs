@@ -181,6 +181,6 @@ async fn presets_stored_designs_explicit_speeds_and_evaluate() {
     assert_eq!(app.get("/readyz").await.status(), 200);
     let docs = app.get("/docs").await;
     assert_eq!(docs.status(), 200);
-    assert!(docs.text().await.unwrap().contains("wetclutch"));
+    assert!(docs.text().await.unwrap().contains("swagger-ui"));
     app.stop().await;
 }

@@ -208,6 +208,9 @@ def max_groove_fraction(grooves: Mapping[str, Any], r_i: float, r_o: float) -> f
     else:
         return None
     node_r = [r_g + k * (r_o - r_g) / 4 for k in range(4)] + [r_o]
+    if any(b <= a for a, b in zip(node_r, node_r[1:])):
+        # A grooved band too narrow for five distinct nodes in floating point.
+        return None
     node_theta = [theta0(r) + (0.0 if k == 0 else math.radians(offsets[k - 1]))
                   for k, r in enumerate(node_r)]
     centreline = NaturalSpline(node_r, node_theta)
@@ -322,6 +325,10 @@ def sweep_fields(body: Mapping[str, Any]) -> Fields:
     fields: Fields = []
     speeds = body.get("speeds_rpm")
     if isinstance(speeds, list):
+        # A list excludes the range fields; each one given is named.
+        given = [k for k in SPEED_RANGE_DEFAULTS if body.get(k) is not None]
+        if given:
+            return given
         return grid_budget_fields(resolve_design(body), len(speeds))
     values = {k: body.get(k) if body.get(k) is not None else v
               for k, v in SPEED_RANGE_DEFAULTS.items()}
@@ -381,6 +388,9 @@ def violations(path: str, body: object) -> set[str]:
     if not isinstance(body, Mapping):
         return set()
     fields: Fields = []
+    if isinstance(body.get("design_id"), str) and isinstance(body.get("preset"), str):
+        # A stored design and a preset are two bases for one design.
+        fields += ["design_id", "preset"]
     if path in ("/v1/designs", "/v1/evaluate", "/v1/sweeps", "/v1/optimizations"):
         design = resolve_design(body)
         if design is not None:

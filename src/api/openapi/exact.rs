@@ -20,6 +20,7 @@ pub(super) fn make_exact(doc: &mut Value) {
     ranges::apply(doc);
     timestamps(doc);
     parameter_formats(doc);
+    whole_u64_seed(doc);
     cross_field_rules(doc);
 }
 
@@ -90,7 +91,8 @@ fn timestamps(doc: &mut Value) {
 }
 
 /// `Idempotency-Key`: 1 to 255 visible ASCII characters (`submit::idempotency_key`); `cursor`:
-/// a `next_cursor` this API returned, a positive integer (`page_params`).
+/// a `next_cursor` this API returned, a positive integer, or empty for the first page
+/// (`page_params`).
 fn parameter_formats(doc: &mut Value) {
     let Some(paths) = doc.get_mut("paths").and_then(Value::as_object_mut) else {
         return;
@@ -109,12 +111,23 @@ fn parameter_formats(doc: &mut Value) {
                         json!({"type": "string", "pattern": "^[!-~]{1,255}$"})
                     }
                     (Some("cursor"), Some("query")) => {
-                        json!({"type": "string", "pattern": "^[1-9][0-9]{0,17}$"})
+                        json!({"type": "string", "pattern": "^([1-9][0-9]{0,17})?$"})
                     }
                     _ => continue,
                 };
                 p["schema"] = schema;
             }
+        }
+    }
+}
+
+/// `seed` is any u64; utoipa documents it as int64, whose maximum is 2⁶³ − 1.
+fn whole_u64_seed(doc: &mut Value) {
+    if let Some(seed) = ranges::property(doc, "OptimizationRequestBody", "seed") {
+        seed["minimum"] = json!(0);
+        seed["maximum"] = json!(u64::MAX);
+        if let Some(obj) = seed.as_object_mut() {
+            obj.remove("format");
         }
     }
 }

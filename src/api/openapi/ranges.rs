@@ -10,6 +10,7 @@ use crate::schema::optimization::{MAX_GENERATIONS, MAX_ISLANDS, MAX_POPULATION, 
 use crate::schema::speeds::MAX_SPEED_POINTS;
 use crate::schema::validate::limits::{
     FRICTION_PLATES, MAX_CLEARANCE_MM, MAX_PROFILE_NODES, MAX_RADIUS_MM, MAX_SPEED_RPM,
+    MIN_SUPPLY_FLOW_L_MIN,
 };
 
 /// One end of a range: included (`At`) or excluded (`Above`/`Below`).
@@ -109,7 +110,12 @@ pub(super) const RANGES: &[Range] = &[
     range("OilSpec", "surface_tension_n_m", Min(0.0), Max(10.0)),
     range("OilSpec", "contact_angle_deg", Min(0.0), Max(180.0)),
     range("OilSpec", "air_viscosity_pa_s", Above(0.0), Max(1.0)),
-    range("OperationSpec", "supply_flow_l_min", Above(0.0), Max(1e4)),
+    range(
+        "OperationSpec",
+        "supply_flow_l_min",
+        Min(MIN_SUPPLY_FLOW_L_MIN),
+        Max(1e4),
+    ),
     range(
         "OperationSpec",
         "steel_speed_rpm",
@@ -404,7 +410,7 @@ mod tests {
                 let (from, to, step) = match name {
                     "from_rpm" => (field("from_rpm"), Some(MAX_SPEED_RPM), Some(MAX_SPEED_RPM)),
                     "to_rpm" => (
-                        Some(value.min(1.0).max(1e-9)),
+                        Some(value.clamp(1e-9, 1.0)),
                         field("to_rpm"),
                         Some(MAX_SPEED_RPM),
                     ),

@@ -171,8 +171,8 @@ impl DesignSpec {
         e.number(
             "operation.supply_flow_l_min",
             op.supply_flow_l_min,
-            0.0,
-            true,
+            MIN_SUPPLY_FLOW_L_MIN,
+            false,
             1e4,
         );
         e.number(

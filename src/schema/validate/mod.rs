@@ -73,6 +73,9 @@ pub mod limits {
     pub const REVOLUTIONS: (u32, u32) = (1, 1000);
     pub const MAX_PROFILE_NODES: usize = 1000;
     pub const MAX_SPEED_RPM: f64 = 100_000.0;
+    /// Smallest supply flow [L/min]: a flow closer to zero converts to 0 m³/s, which the engine
+    /// cannot run (a microlitre a minute is far below any pack's supply).
+    pub const MIN_SUPPLY_FLOW_L_MIN: f64 = 1e-6;
 }
 
 /// The grid budget of a sweep of `points` speeds on `design`'s grid.
