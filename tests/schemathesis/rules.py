@@ -337,6 +337,8 @@ def sweep_fields(body: Mapping[str, Any]) -> Fields:
         return fields
     if stop < start:
         return ["to_rpm"]
+    if not math.isfinite((stop - start) / step):
+        return ["step_rpm"]
     points = range_points(start, stop, step)
     if points > MAX_SPEED_POINTS:
         return ["step_rpm"]

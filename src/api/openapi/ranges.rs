@@ -211,6 +211,11 @@ pub(super) const SIZES: &[(&str, &str, usize, usize, bool)] = &[
     ("ProfileSpec", "offsets_deg", 4, 4, false),
     ("SweepRequest", "speeds_rpm", 1, MAX_SPEED_POINTS, true),
     ("ObjectivesSpec", "names", 2, 3, true),
+    ("BoundsSpec", "groove_count", 2, 2, false),
+    ("BoundsSpec", "groove_depth_mm", 2, 2, false),
+    ("BoundsSpec", "groove_width_mm", 2, 2, false),
+    ("BoundsSpec", "dam_ratio", 2, 2, false),
+    ("BoundsSpec", "offset_deg", 2, 2, false),
 ];
 
 /// The general-curve branch of the initial profile: at most this many nodes.
