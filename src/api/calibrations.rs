@@ -19,8 +19,8 @@ use super::views::DesignView;
 use super::AppState;
 use crate::schema::calibration::fitted_design_spec;
 use crate::schema::{
-    CalibrationJobRequest, CalibrationRequestBody, DesignSource, FieldError, JobRequest, Preset,
-    ResolvedDesign, CALIBRATION_KIND,
+    CalibrationJobRequest, CalibrationRequestBody, DesignSource, DesignSpec, FieldError,
+    JobRequest, Preset, ResolvedDesign, CALIBRATION_KIND,
 };
 use crate::store::calibrations::CalibrationArtefact;
 use crate::store::jobs::JobState;
@@ -84,10 +84,12 @@ async fn resolve_designs(
             Ok(design) => designs.push(design),
             Err(ApiError::Invalid(errs)) => {
                 errors.extend(errs.into_iter().map(|e| e.prefixed(&path)));
-                designs.push(
-                    ResolvedDesign::without_lookup(DesignSource::Reference)
-                        .ok_or_else(|| ApiError::Internal("the reference design".into()))?,
-                );
+                // A stand-in, so the other experiments' errors are still found.
+                designs.push(ResolvedDesign {
+                    design: DesignSpec::default(),
+                    design_id: None,
+                    preset: None,
+                });
             }
             Err(other) => return Err(other),
         }

@@ -17,7 +17,7 @@ use wetclutch_engine::Design;
 
 use super::source::ResolvedDesign;
 use super::validate::check_grid_budget;
-use super::{engine_verdict, DesignSpec, FieldError, JobRequest, Preset};
+use super::{engine_verdict, DesignPatch, DesignSpec, FieldError, JobRequest, Preset};
 
 /// The job kind of a calibration.
 pub const CALIBRATION_KIND: &str = "calibration";
@@ -64,7 +64,9 @@ impl From<MeasurementSpec> for Measurement {
 #[derive(Debug, Clone, Default, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ExperimentBody {
-    pub design: Option<DesignSpec>,
+    /// The design, or the fields laid over `preset` or the stored `design_id`.
+    #[schema(value_type = Option<DesignSpec>)]
+    pub design: Option<DesignPatch>,
     /// Id of a stored design.
     pub design_id: Option<String>,
     pub preset: Option<Preset>,

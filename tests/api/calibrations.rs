@@ -582,11 +582,12 @@ async fn every_bad_input_is_a_422_naming_its_field() {
     // A setting is named once, though both the budget and the fitter bound it.
     let errors = rejected(&app, &with(&|v| v["local_starts"] = json!(0))).await;
     assert_eq!(errors.len(), 1, "{errors:?}");
-    // Two design sources in one experiment name both, and the body's other mistakes come with
+    // Two design bases in one experiment name both, and the body's other mistakes come with
     // them.
     let errors = rejected(
         &app,
         &with(&|v| {
+            v["experiments"][0]["design_id"] = json!("no-such-design");
             v["experiments"][0]["preset"] = json!("spiral70");
             v["parameters"] = json!({"wobble": {}});
         }),
@@ -596,7 +597,7 @@ async fn every_bad_input_is_a_422_naming_its_field() {
     assert_eq!(
         fields,
         [
-            "experiments[0].design",
+            "experiments[0].design_id",
             "experiments[0].preset",
             "parameters.wobble"
         ]

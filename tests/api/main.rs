@@ -2,6 +2,7 @@
 
 mod calibrations;
 mod cli;
+mod contract;
 mod disk_full;
 mod durability;
 mod events;

@@ -614,9 +614,9 @@ async fn bad_optimisation_requests_name_the_field() {
             "design_id",
         ),
         bad(
-            "design and preset",
-            json!({"design": {}, "preset": "radial"}),
-            "design",
+            "stored design and preset",
+            json!({"design_id": "x", "preset": "radial"}),
+            "design_id",
         ),
         Bad {
             name: "infinite bound",
@@ -678,6 +678,32 @@ async fn bad_optimisation_requests_name_the_field() {
         jobs["items"].as_array().unwrap().is_empty(),
         "nothing was queued"
     );
+    app.stop().await;
+}
+
+/// A budget too small to find a design whose grooves fit (seed 7: the profile stage's only
+/// verified candidate makes its grooves cover the circumference) fails the job with what to
+/// change, not with the engine's complaint about one design.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_run_without_a_valid_design_fails_saying_what_to_change() {
+    let app = spawn_app().await;
+    let body = json!({
+        "design": {"model": {"radial_nodes": 61, "strips": 12, "revolutions": 12}},
+        "samples": 10, "population": 4, "generations": 1, "seed": 7,
+    });
+    let resp = submit(&app, &body, None).await;
+    assert_eq!(resp.status(), 202);
+    let job: Value = resp.json().await.unwrap();
+    let id = job["id"].as_str().unwrap().to_string();
+    let job = app.wait_terminal(&id).await;
+    assert_eq!(job["state"], "failed", "{job}");
+    let message = job["error"]["message"].as_str().unwrap();
+    assert!(
+        message.contains("rejects every design the profile stage verified")
+            && message.contains("more samples"),
+        "{message}"
+    );
+    problem(app.get(&format!("/v1/optimizations/{id}")).await, 409).await;
     app.stop().await;
 }
 

@@ -207,6 +207,14 @@ pub enum PipelineError {
     /// cover their batch.
     #[error("{batch}: {reason}")]
     BatchMismatch { batch: String, reason: String },
+    /// The model rejected every design a stage verified, so the stage has no answer to go on
+    /// with (a budget too small to find a design whose grooves fit, most often).
+    #[error(
+        "the model rejects every design the {stage} stage verified ({candidates} of them: their \
+         grooves do not fit or their formulas break), so it has no answer; give it more samples, \
+         a larger population or more generations, or narrower bounds"
+    )]
+    NoValidDesign { stage: String, candidates: usize },
 }
 
 impl From<OptimError> for PipelineError {
@@ -439,13 +447,13 @@ fn run(
         batches,
     };
     let stages = match request.strategy {
-        Strategy::Joint => vec![run.stage("joint", Stage::Joint, (0.0, 0.9))?],
+        Strategy::Joint => vec![valid(run.stage("joint", Stage::Joint, (0.0, 0.9))?)?],
         Strategy::Sequential => {
-            let structure = run.stage("structure", Stage::Structure, (0.0, 0.45))?;
+            let structure = valid(run.stage("structure", Stage::Structure, (0.0, 0.45))?)?;
             let knee = structure.answer().design.variables.0;
             let fixed = [knee[0], knee[1], knee[2], knee[3]];
             let profile = run.stage("profile", Stage::Profile { structure: fixed }, (0.45, 0.9))?;
-            vec![structure, profile]
+            vec![structure, valid(profile)?]
         }
     };
     let knee = stages.last().expect("one stage at least").answer().clone();
@@ -542,6 +550,19 @@ impl Batches<'_> {
                 evaluations_done: self.evaluations.load(Ordering::Relaxed),
             }))),
         }
+    }
+}
+
+/// A stage whose answer the model can evaluate, which the next stage and the comparison build
+/// on; otherwise [`PipelineError::NoValidDesign`].
+fn valid(stage: StageResult) -> Result<StageResult, PipelineError> {
+    if stage.answer().design.metrics.is_some() {
+        Ok(stage)
+    } else {
+        Err(PipelineError::NoValidDesign {
+            stage: stage.name.clone(),
+            candidates: stage.pareto.len() + stage.rejected.len(),
+        })
     }
 }
 
