@@ -8,6 +8,8 @@
 //! crowding distance (an end of the front, stored as optim's finite stand-in) is `null`; and a
 //! constraint is named by the request field that sets its limit, with its value and limit in
 //! that field's unit (the library works in radians; the request says `groove_angle_max_deg`).
+//! Every field is always present (`null` where there is no value), and the schemas say so, so
+//! that generated clients need not tell a missing field from a null one.
 
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -45,6 +47,7 @@ pub struct ConstraintView {
     /// `valid_model`, `critical_rubbing_min_rpm` or `sustained_rubbing_min_rpm`.
     pub name: String,
     /// Null for a rubbing speed when the design does not touch up to max_rpm.
+    #[schema(required = true)]
     pub value: Option<f64>,
     pub limit: f64,
     pub violation: f64,
@@ -67,6 +70,7 @@ impl From<&Constraint> for ConstraintView {
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 pub struct SweepFiguresView {
     /// n_c, the first speed with contact up to max_rpm [rpm]; null if nothing touches.
+    #[schema(required = true)]
     pub critical_rubbing_rpm: Option<f64>,
     pub contact_bands: Vec<ContactBandRecord>,
     /// Mean power loss over the reporting grid [W].
@@ -82,8 +86,10 @@ pub struct DesignMetricsView {
     /// T_high, the total torque at max_rpm [N·m].
     pub torque_high_nm: f64,
     /// Start of the contact band open at max_rpm [rpm]; null if max_rpm does not rub.
+    #[schema(required = true)]
     pub sustained_rubbing_rpm: Option<f64>,
     /// The reporting sweep's figures; null where it was not computed (designs off the front).
+    #[schema(required = true)]
     pub sweep: Option<SweepFiguresView>,
     /// ψ.
     pub contact_area_coefficient: f64,
@@ -123,10 +129,13 @@ impl From<&DesignMetrics> for DesignMetricsView {
 pub struct EvaluatedDesignView {
     pub variables: GrooveVariables,
     /// Null when the model rejects the design; see `error`.
+    #[schema(required = true)]
     pub metrics: Option<DesignMetricsView>,
     /// The run's objectives in their units, in the run's order (a rubbing speed without contact
     /// up to max_rpm scored as max_rpm + 100 rpm); null with `metrics`.
+    #[schema(required = true)]
     pub objectives: Option<Vec<f64>>,
+    #[schema(required = true)]
     pub error: Option<String>,
 }
 
@@ -145,20 +154,28 @@ impl From<&EvaluatedGroove> for EvaluatedDesignView {
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 pub struct FrontDesignView {
     pub variables: GrooveVariables,
+    #[schema(required = true)]
     pub metrics: Option<DesignMetricsView>,
+    #[schema(required = true)]
     pub objectives: Option<Vec<f64>>,
+    #[schema(required = true)]
     pub error: Option<String>,
     /// The surrogate's objectives (null in direct mode).
+    #[schema(required = true)]
     pub surrogate_objectives: Option<Vec<f64>>,
     /// (surrogate − true)/true per objective (null in direct mode).
+    #[schema(required = true)]
     pub relative_error: Option<Vec<f64>>,
     /// The surrogate's rubbing speeds of the active rubbing constraints (null in direct mode).
+    #[schema(required = true)]
     pub surrogate_rubbing_rpm: Option<Vec<f64>>,
     /// NSGA-II's rank of the design in the search.
     pub rank: usize,
     /// NSGA-II's crowding distance; null where it is infinite (an end of the front).
+    #[schema(required = true)]
     pub crowding: Option<f64>,
     /// Null on the served front; why not otherwise.
+    #[schema(required = true)]
     pub rejected: Option<Rejection>,
 }
 
@@ -188,8 +205,11 @@ pub struct ScalarisedView {
     pub weights: Vec<f64>,
     pub surrogate_objectives: Vec<f64>,
     pub variables: GrooveVariables,
+    #[schema(required = true)]
     pub metrics: Option<DesignMetricsView>,
+    #[schema(required = true)]
     pub objectives: Option<Vec<f64>>,
+    #[schema(required = true)]
     pub error: Option<String>,
 }
 
@@ -244,6 +264,7 @@ pub struct GenerationView {
     /// Members of the first feasible front.
     pub front_size: usize,
     /// Hypervolume of the first feasible front (against the stage's reference point).
+    #[schema(required = true)]
     pub hypervolume: Option<f64>,
 }
 
@@ -278,6 +299,7 @@ pub struct StageSensitivity {
     pub stage: String,
     pub variables: Vec<String>,
     /// Null in direct mode (no samples).
+    #[schema(required = true)]
     pub sensitivity: Option<SensitivityView>,
 }
 
@@ -289,6 +311,7 @@ pub struct StageFront {
     /// Feasible and non-dominated on the true model, sorted by the first objective.
     pub pareto: Vec<FrontDesignView>,
     /// Index of the knee in `pareto`; null when no verified design is feasible.
+    #[schema(required = true)]
     pub knee: Option<usize>,
     /// The other verified candidates, each with why it is not on the front.
     pub rejected: Vec<FrontDesignView>,
@@ -360,8 +383,10 @@ pub struct ChangePctView {
     pub torque_high: f64,
     pub mean_power_loss: f64,
     /// Null where either side does not touch up to max_rpm.
+    #[schema(required = true)]
     pub critical_rubbing_speed: Option<f64>,
     /// Null where either side does not rub at max_rpm.
+    #[schema(required = true)]
     pub sustained_rubbing_speed: Option<f64>,
 }
 
@@ -383,6 +408,7 @@ pub struct ComparisonEntryView {
     /// `optimum`, `radial`, `spiral70` or `random-1` … `random-5`.
     pub label: String,
     /// Null for the presets, which are not points of the search space.
+    #[schema(required = true)]
     pub variables: Option<GrooveVariables>,
     pub metrics: DesignMetricsView,
     pub curve: Vec<CurvePointView>,

@@ -13,7 +13,8 @@
 # The binary defaults to $WETCLUTCH_BIN, else target/debug/wetclutch; nothing is built here.
 # The virtualenv lives under the cargo target directory and is reused while the pins hold.
 #
-# Knobs: SCHEMATHESIS_MAX_EXAMPLES (per operation and phase, default 40), SCHEMATHESIS_MIN_CASES
+# Knobs: SCHEMATHESIS_MAX_EXAMPLES (per operation and phase, default 12: over 3 000 cases a pass
+# in about 2 minutes; 40 takes 15), SCHEMATHESIS_MIN_CASES
 # (per pass, default 1000), SCHEMATHESIS_PASSES (default "open token"), SCHEMATHESIS_SEED.
 set -euo pipefail
 
@@ -28,7 +29,7 @@ BIN="$(resolve_binary "$ROOT" "${1:-}")"
 
 TARGET="$(mkdir -p "${CARGO_TARGET_DIR:-$ROOT/target}" && cd "${CARGO_TARGET_DIR:-$ROOT/target}" && pwd)"
 VENV="$TARGET/schemathesis-venv"
-MAX_EXAMPLES="${SCHEMATHESIS_MAX_EXAMPLES:-40}"
+MAX_EXAMPLES="${SCHEMATHESIS_MAX_EXAMPLES:-12}"
 MIN_CASES="${SCHEMATHESIS_MIN_CASES:-1000}"
 PASSES="${SCHEMATHESIS_PASSES:-open token}"
 SEED="${SCHEMATHESIS_SEED:-1}"

@@ -10,7 +10,7 @@ use crate::schema::optimization::{MAX_GENERATIONS, MAX_ISLANDS, MAX_POPULATION, 
 use crate::schema::speeds::MAX_SPEED_POINTS;
 use crate::schema::validate::limits::{
     FRICTION_PLATES, MAX_CLEARANCE_MM, MAX_PROFILE_NODES, MAX_RADIUS_MM, MAX_SPEED_RPM,
-    MIN_SUPPLY_FLOW_L_MIN,
+    MIN_SUPPLY_FLOW_L_MIN, POSITIVE_FLOOR,
 };
 
 /// One end of a range: included (`At`) or excluded (`Above`/`Below`).
@@ -64,52 +64,62 @@ pub(super) const RANGES: &[Range] = &[
     range(
         "GeometrySpec",
         "inner_radius_mm",
-        Above(0.0),
+        Min(POSITIVE_FLOOR),
         Max(MAX_RADIUS_MM),
     ),
     range(
         "GeometrySpec",
         "outer_radius_mm",
-        Above(0.0),
+        Min(POSITIVE_FLOOR),
         Max(MAX_RADIUS_MM),
     ),
     range(
         "GeometrySpec",
         "clearance_mm",
-        Above(0.0),
+        Min(POSITIVE_FLOOR),
         Max(MAX_CLEARANCE_MM),
     ),
     items(
         "GeometrySpec",
         "clearances_mm",
-        Above(0.0),
+        Min(POSITIVE_FLOOR),
         Max(MAX_CLEARANCE_MM),
     ),
     range(
         "GeometrySpec",
         "plate_thickness_mm",
-        Above(0.0),
+        Min(POSITIVE_FLOOR),
         Max(1000.0),
     ),
     range(
         "GeometrySpec",
         "plate_density_kg_m3",
-        Above(0.0),
+        Min(POSITIVE_FLOOR),
         Max(50_000.0),
     ),
-    range("GroovesSpec", "depth_mm", Above(0.0), Max(100.0)),
-    range("GroovesSpec", "width_mm", Above(0.0), Max(1000.0)),
+    range("GroovesSpec", "depth_mm", Min(POSITIVE_FLOOR), Max(100.0)),
+    range("GroovesSpec", "width_mm", Min(POSITIVE_FLOOR), Max(1000.0)),
     range("GroovesSpec", "dam_ratio", Min(0.0), Below(1.0)),
     items("ProfileSpec", "offsets_deg", Min(-180.0), Max(180.0)),
     range("OilSpec", "temperature_c", Min(-60.0), Max(400.0)),
     range("OilSpec", "nu40_mm2_s", Above(0.3), Max(1e6)),
     range("OilSpec", "nu100_mm2_s", Above(0.3), Max(1e6)),
-    range("OilSpec", "density15_kg_m3", Above(0.0), Max(5000.0)),
-    range("OilSpec", "viscosity_pa_s", Above(0.0), Max(1e3)),
-    range("OilSpec", "density_kg_m3", Above(0.0), Max(5000.0)),
+    range(
+        "OilSpec",
+        "density15_kg_m3",
+        Min(POSITIVE_FLOOR),
+        Max(5000.0),
+    ),
+    range("OilSpec", "viscosity_pa_s", Min(POSITIVE_FLOOR), Max(1e3)),
+    range("OilSpec", "density_kg_m3", Min(POSITIVE_FLOOR), Max(5000.0)),
     range("OilSpec", "surface_tension_n_m", Min(0.0), Max(10.0)),
     range("OilSpec", "contact_angle_deg", Min(0.0), Max(180.0)),
-    range("OilSpec", "air_viscosity_pa_s", Above(0.0), Max(1.0)),
+    range(
+        "OilSpec",
+        "air_viscosity_pa_s",
+        Min(POSITIVE_FLOOR),
+        Max(1.0),
+    ),
     range(
         "OperationSpec",
         "supply_flow_l_min",
@@ -124,11 +134,16 @@ pub(super) const RANGES: &[Range] = &[
     ),
     range("DynamicsSpec", "wobble_mrad", Min(0.0), Max(1000.0)),
     range("DynamicsSpec", "axial_force_n", Min(0.0), Max(1e7)),
-    range("DynamicsSpec", "axial_order", Above(0.0), Max(100.0)),
+    range(
+        "DynamicsSpec",
+        "axial_order",
+        Min(POSITIVE_FLOOR),
+        Max(100.0),
+    ),
     range(
         "DynamicsSpec",
         "contact_stiffness_n_m",
-        Above(0.0),
+        Min(POSITIVE_FLOOR),
         Max(1e13),
     ),
     range("DynamicsSpec", "contact_damping_n_s_m", Min(0.0), Max(1e10)),
@@ -143,25 +158,45 @@ pub(super) const RANGES: &[Range] = &[
     range(
         "EvaluateRequest",
         "speed_rpm",
-        Above(0.0),
+        Min(POSITIVE_FLOOR),
         Max(MAX_SPEED_RPM),
     ),
-    range("SweepRequest", "from_rpm", Above(0.0), Max(MAX_SPEED_RPM)),
-    range("SweepRequest", "to_rpm", Above(0.0), Max(MAX_SPEED_RPM)),
-    range("SweepRequest", "step_rpm", Above(0.0), Max(MAX_SPEED_RPM)),
-    items("SweepRequest", "speeds_rpm", Above(0.0), Max(MAX_SPEED_RPM)),
+    range(
+        "SweepRequest",
+        "from_rpm",
+        Min(POSITIVE_FLOOR),
+        Max(MAX_SPEED_RPM),
+    ),
+    range(
+        "SweepRequest",
+        "to_rpm",
+        Min(POSITIVE_FLOOR),
+        Max(MAX_SPEED_RPM),
+    ),
+    range(
+        "SweepRequest",
+        "step_rpm",
+        Min(POSITIVE_FLOOR),
+        Max(MAX_SPEED_RPM),
+    ),
+    items(
+        "SweepRequest",
+        "speeds_rpm",
+        Min(POSITIVE_FLOOR),
+        Max(MAX_SPEED_RPM),
+    ),
     range("ConstraintsSpec", "contact_area_min", Min(0.0), Max(1.0)),
     range("ConstraintsSpec", "contact_area_max", Min(0.0), Max(1.0)),
     range(
         "ConstraintsSpec",
         "groove_fraction_max",
-        Above(0.0),
+        Min(POSITIVE_FLOOR),
         Max(1.0),
     ),
     range(
         "ConstraintsSpec",
         "groove_angle_max_deg",
-        Above(0.0),
+        Min(POSITIVE_FLOOR),
         Below(90.0),
     ),
     range(
@@ -291,6 +326,12 @@ fn limit_profile_nodes(doc: &mut Value) {
     for branch in branches {
         if branch["type"] == "array" {
             branch["maxItems"] = json!(PROFILE_NODES);
+            // A node is [r_mm, theta_deg]: a positive radius and an angle, as the validator
+            // checks them.
+            branch["items"]["prefixItems"] = json!([
+                {"type": "number", "minimum": POSITIVE_FLOOR, "maximum": MAX_RADIUS_MM},
+                {"type": "number", "minimum": -36_000.0, "maximum": 36_000.0},
+            ]);
         }
     }
 }

@@ -21,7 +21,8 @@ impl Errors {
     }
 
     /// A finite number within [min, max] (inclusive bounds; `open_min` makes the lower bound
-    /// strict). Returns whether the value passed.
+    /// strict, and a strict lower bound of 0 is [`limits::POSITIVE_FLOOR`]). Returns whether the
+    /// value passed.
     pub(crate) fn number(
         &mut self,
         field: &str,
@@ -32,6 +33,12 @@ impl Errors {
     ) -> bool {
         if !v.is_finite() {
             self.push(field, "must be a finite number");
+            false
+        } else if open_min && min == 0.0 && v < limits::POSITIVE_FLOOR {
+            self.push(
+                field,
+                format!("must be positive, at least {}", limits::POSITIVE_FLOOR),
+            );
             false
         } else if open_min && v <= min {
             self.push(field, format!("must be greater than {min}"));
@@ -59,6 +66,11 @@ impl Errors {
 
 /// Upper bounds that keep a single evaluation's cost and the formulas sane.
 pub mod limits {
+    /// The smallest value of a quantity that must be positive (a width, a viscosity, a speed):
+    /// a floor instead of "greater than 0", because a positive value as small as 5e-324 is 0
+    /// once converted to SI, which the engine cannot run.
+    pub const POSITIVE_FLOOR: f64 = 1e-9;
+
     /// Largest radial_nodes × strips × speed points of one sweep (or of each true-model
     /// evaluation of an optimisation). The engine's work per speed point grows with the grid,
     /// so this bounds a job's cost: the reference grid (201 × 36) may sweep up to ~13 800

@@ -49,9 +49,11 @@ from wetclutch_client.models import (
     OilSpec,
     OptimizationRequestBody,
     OptimizationView,
+    ParetoView,
     Preset,
     PresetView,
     Problem,
+    Strategy,
     SweepRequest,
     SweepView,
 )
@@ -183,15 +185,17 @@ def finished_sweep(client: AuthenticatedClient, stored_design: DesignView) -> Jo
 
 @pytest.fixture(scope="module")
 def finished_optimization(client: AuthenticatedClient) -> JobView:
-    # The smallest budgets the README allows, on the coarse model.
+    # Small budgets on the coarse model that still leave feasible designs on the front (the
+    # smallest the API allows, 10/4/1, may find none whose grooves fit).
     response = create_optimization.sync_detailed(
         client=client,
         body=OptimizationRequestBody(
             design=DesignSpec(model=coarse_model()),
-            samples=10,
-            population=4,
-            generations=1,
-            seed=7,
+            strategy=Strategy.JOINT,
+            samples=16,
+            population=24,
+            generations=10,
+            seed=1,
         ),
     )
     assert response.status_code == 202, response.content
@@ -352,7 +356,7 @@ def test_an_optimisation_front_reads_through_typed_models(
     summary = get_optimization.sync(id=finished_optimization.id, client=client)
     assert isinstance(summary, OptimizationView), summary
     pareto = get_pareto.sync(id=finished_optimization.id, client=client)
-    assert pareto is not None
+    assert isinstance(pareto, ParetoView), pareto
     stage = pareto.stages[-1]
     front = stage.pareto
     summary_stage = summary.stages[-1]
@@ -389,7 +393,7 @@ def test_the_front_constraints_are_in_the_units_of_their_limits(
 ) -> None:
     pareto = get_pareto.sync(id=finished_optimization.id, client=client)
     text = get_pareto_csv.sync(id=finished_optimization.id, client=client)
-    assert pareto is not None and isinstance(text, str)
+    assert isinstance(pareto, ParetoView) and isinstance(text, str)
     stage = pareto.stages[-1]
     header_row, *rows = list(csv.reader(io.StringIO(text)))
     column = {name: i for i, name in enumerate(header_row)}
@@ -398,10 +402,12 @@ def test_the_front_constraints_are_in_the_units_of_their_limits(
     ]
     assert len(front_rows) == len(stage.pareto)
     for row, design in zip(front_rows, stage.pareto):
+        assert design.metrics is not None, "a front design without true-model metrics"
         angle = next(c for c in design.metrics.constraints if c.name.startswith("groove_angle"))
         # The request's limit (README default groove_angle_max_deg = 80) in its own unit, and
         # the value in the same unit as the CSV's groove_angle_deg column.
         assert angle.limit == 80.0, angle.limit
+        assert angle.value is not None, "a geometric constraint without a value"
         assert math.isclose(angle.value, float(row[column["groove_angle_deg"]]), rel_tol=1e-12)
         assert angle.value < 90.0
 

@@ -179,9 +179,16 @@ describe("a preset with a partial design", () => {
 describe("a small optimisation and its front", () => {
   let optimisation: JobView | undefined;
 
-  it("runs with the smallest budgets on the coarse model", async () => {
+  it("runs with small budgets on the coarse model", async () => {
     const { data, error, response } = await api.POST("/v1/optimizations", {
-      body: { design: { model: coarseModel }, samples: 10, population: 4, generations: 1, seed: 7 },
+      body: {
+        design: { model: coarseModel },
+        strategy: "joint",
+        samples: 16,
+        population: 24,
+        generations: 10,
+        seed: 1,
+      },
     });
     assert.equal(response.status, 202, JSON.stringify(error));
     assert.ok(data);
@@ -213,12 +220,13 @@ describe("a small optimisation and its front", () => {
       for (const offset of [v.offset1_deg, v.offset2_deg, v.offset3_deg, v.offset4_deg]) {
         assert.ok(within(offset, DEFAULT_BOUNDS.offset));
       }
+      assert.ok(design.metrics, "a front design without true-model metrics");
       const angle = design.metrics.constraints.find((c) => c.name.startsWith("groove_angle"));
       assert.ok(angle, "no groove angle constraint");
       // The request's limit (README default groove_angle_max_deg = 80) in its own unit.
       assert.equal(angle.limit, 80);
-      assert.ok(angle.value < 90, `groove angle ${angle.value}`);
-      if (design.crowding === null) {
+      assert.ok(angle.value != null && angle.value < 90, `groove angle ${angle.value}`);
+      if (design.crowding == null) {
         infinite += 1;
       } else {
         assert.ok(Number.isFinite(design.crowding) && design.crowding < 1e12, `${design.crowding}`);
