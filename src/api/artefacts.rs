@@ -358,14 +358,14 @@ pub struct HistoryView {
 
 /// One speed point of a comparison curve.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, ToSchema)]
-pub struct CurvePointView {
+pub struct ComparisonPointView {
     pub speed_rpm: f64,
     pub torque_total_nm: f64,
     pub torque_viscous_nm: f64,
     pub torque_collision_nm: f64,
 }
 
-impl From<&CurvePoint> for CurvePointView {
+impl From<&CurvePoint> for ComparisonPointView {
     fn from(p: &CurvePoint) -> Self {
         Self {
             speed_rpm: p.speed_rpm,
@@ -411,7 +411,7 @@ pub struct ComparisonEntryView {
     #[schema(required = true)]
     pub variables: Option<GrooveVariables>,
     pub metrics: DesignMetricsView,
-    pub curve: Vec<CurvePointView>,
+    pub curve: Vec<ComparisonPointView>,
     pub optimum_change_pct: ChangePctView,
 }
 
@@ -421,7 +421,7 @@ impl From<&ComparisonEntry> for ComparisonEntryView {
             label: c.label.clone(),
             variables: c.variables.map(|v| v.0.into()),
             metrics: (&c.metrics).into(),
-            curve: c.curve.iter().map(CurvePointView::from).collect(),
+            curve: c.curve.iter().map(ComparisonPointView::from).collect(),
             optimum_change_pct: (&c.optimum_change_pct).into(),
         }
     }

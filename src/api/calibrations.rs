@@ -380,9 +380,12 @@ pub async fn get_fit_svg(
 #[derive(Debug, Clone, Default, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SaveCalibratedDesign {
-    /// Whose design gets the fitted coefficients (index into `experiments`, default 0).
-    pub experiment: Option<usize>,
+    /// Whose design gets the fitted coefficients (index into `experiments`, default 0; an
+    /// index the calibration does not have is a 404).
+    #[schema(maximum = 19)]
+    pub experiment: Option<u32>,
     /// A label for people (at most 200 characters; default names the calibration).
+    #[schema(max_length = 200)]
     pub name: Option<String>,
 }
 
@@ -394,9 +397,11 @@ pub struct SaveCalibratedDesign {
     params(("id" = String, Path, description = "Calibration (job) id")),
     responses(
         (status = 201, body = DesignView, headers(("Location" = String, description = "/v1/designs/{id}"))),
-        (status = 404, body = Problem, content_type = "application/problem+json"),
+        (status = 400, body = Problem, content_type = "application/problem+json", description = "The body is not JSON"),
+        (status = 404, body = Problem, content_type = "application/problem+json", description = "No such calibration, or no such experiment in it"),
         (status = 409, body = Problem, content_type = "application/problem+json"),
-        (status = 422, body = Problem, content_type = "application/problem+json", description = "experiment out of range, or name too long"),
+        (status = 415, body = Problem, content_type = "application/problem+json"),
+        (status = 422, body = Problem, content_type = "application/problem+json", description = "A field of the body is invalid"),
     ))]
 pub async fn save_calibrated_design(
     State(state): State<AppState>,
@@ -404,22 +409,18 @@ pub async fn save_calibrated_design(
     ApiJson(body): ApiJson<SaveCalibratedDesign>,
 ) -> ApiResult<(StatusCode, HeaderMap, Json<DesignView>)> {
     let (result, request) = load(&state, &id).await?;
-    let index = body.experiment.unwrap_or(0);
-    let mut errors = Vec::new();
-    if index >= request.experiments.len() {
-        errors.push(FieldError::new(
-            "experiment",
-            format!(
-                "must be below {}, the number of experiments",
-                request.experiments.len()
-            ),
-        ));
-    }
     if body.name.as_ref().is_some_and(|n| n.chars().count() > 200) {
-        errors.push(FieldError::new("name", "at most 200 characters"));
+        return Err(ApiError::Invalid(vec![FieldError::new(
+            "name",
+            "at most 200 characters",
+        )]));
     }
-    if !errors.is_empty() {
-        return Err(ApiError::Invalid(errors));
+    let index = body.experiment.unwrap_or(0) as usize;
+    if index >= request.experiments.len() {
+        return Err(ApiError::NotFound(format!(
+            "experiment {index} of calibration `{id}` (it has {})",
+            request.experiments.len()
+        )));
     }
     let design = fitted_design_spec(&request.experiments[index].design, &result.values());
     let checked = design.clone();

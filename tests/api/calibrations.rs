@@ -628,9 +628,13 @@ async fn results_of_a_missing_or_other_job_are_404_and_a_bad_save_is_422() {
             &json!({"experiment": 1}),
         )
         .await;
-    assert_eq!(resp.status(), 422);
+    // An experiment the calibration does not have is not there: 404.
+    assert_eq!(resp.status(), 404);
     let problem: Value = resp.json().await.unwrap();
-    assert_eq!(problem["errors"][0]["field"], "experiment", "{problem}");
+    assert!(
+        problem["detail"].as_str().unwrap().contains("experiment 1"),
+        "{problem}"
+    );
     // The default: the first experiment, named after the calibration.
     let resp = app
         .post_json(&format!("/v1/calibrations/{id}/design"), &json!({}))

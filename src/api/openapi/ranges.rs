@@ -9,8 +9,8 @@ use serde_json::{json, Value};
 use crate::schema::optimization::{MAX_GENERATIONS, MAX_ISLANDS, MAX_POPULATION, MAX_SAMPLES};
 use crate::schema::speeds::MAX_SPEED_POINTS;
 use crate::schema::validate::limits::{
-    FRICTION_PLATES, MAX_CLEARANCE_MM, MAX_PROFILE_NODES, MAX_RADIUS_MM, MAX_SPEED_RPM,
-    MIN_SUPPLY_FLOW_L_MIN, POSITIVE_FLOOR,
+    FRICTION_PLATES, MAX_CLEARANCE_MM, MAX_DAM_RATIO, MAX_PROFILE_NODES, MAX_RADIUS_MM,
+    MAX_SPEED_RPM, MIN_SUPPLY_FLOW_L_MIN, POSITIVE_FLOOR,
 };
 
 /// One end of a range: included (`At`) or excluded (`Above`/`Below`).
@@ -99,7 +99,7 @@ pub(super) const RANGES: &[Range] = &[
     ),
     range("GroovesSpec", "depth_mm", Min(POSITIVE_FLOOR), Max(100.0)),
     range("GroovesSpec", "width_mm", Min(POSITIVE_FLOOR), Max(1000.0)),
-    range("GroovesSpec", "dam_ratio", Min(0.0), Below(1.0)),
+    range("GroovesSpec", "dam_ratio", Min(0.0), Max(MAX_DAM_RATIO)),
     items("ProfileSpec", "offsets_deg", Min(-180.0), Max(180.0)),
     range("OilSpec", "temperature_c", Min(-60.0), Max(400.0)),
     range("OilSpec", "nu40_mm2_s", Above(0.3), Max(1e6)),

@@ -96,10 +96,8 @@ impl DesignSpec {
             e.count("grooves.count", gr.count, GROOVE_COUNT.0, GROOVE_COUNT.1);
             e.number("grooves.depth_mm", gr.depth_mm, 0.0, true, 100.0);
             let width_ok = e.number("grooves.width_mm", gr.width_mm, 0.0, true, 1000.0);
-            let dam_ok = gr.dam_ratio.is_finite() && (0.0..1.0).contains(&gr.dam_ratio);
-            if !dam_ok {
-                e.push("grooves.dam_ratio", "must be a finite number in [0, 1)");
-            }
+            // At most 0.95: the groove's profile nodes must stay apart in r (docs/model.md §2).
+            let dam_ok = e.number("grooves.dam_ratio", gr.dam_ratio, 0.0, false, MAX_DAM_RATIO);
             if radii_ok && dam_ok {
                 let r_g =
                     g.inner_radius_mm + gr.dam_ratio * (g.outer_radius_mm - g.inner_radius_mm);

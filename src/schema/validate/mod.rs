@@ -71,6 +71,10 @@ pub mod limits {
     /// once converted to SI, which the engine cannot run.
     pub const POSITIVE_FLOOR: f64 = 1e-9;
 
+    /// Largest dam ratio δ_r: the groove keeps at least 5 % of the band, so its five profile
+    /// nodes stay apart in r (as the optimiser's bounds do).
+    pub const MAX_DAM_RATIO: f64 = 0.95;
+
     /// Largest radial_nodes × strips × speed points of one sweep (or of each true-model
     /// evaluation of an optimisation). The engine's work per speed point grows with the grid,
     /// so this bounds a job's cost: the reference grid (201 × 36) may sweep up to ~13 800
