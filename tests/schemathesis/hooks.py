@@ -110,7 +110,42 @@ def explained_rejection(case: Any, response: Any) -> bool:
     return named <= expected
 
 
+def _whole_floats(value: Any, path: str = "") -> set[str]:
+    """The field paths (as the server names them) whose value is a whole number written as a
+    float (`554.0`): Python's json keeps 554.0 a float and 554 an int."""
+    found: set[str] = set()
+    if isinstance(value, float) and value.is_integer():
+        found.add(path)
+    elif isinstance(value, dict):
+        for key, item in value.items():
+            found |= _whole_floats(item, f"{path}.{key}" if path else str(key))
+    elif isinstance(value, list):
+        for i, item in enumerate(value):
+            found |= _whole_floats(item, f"{path}[{i}]")
+    return found
+
+
+def integer_written_as_float(response: Any) -> bool:
+    """Exception 4 of schemathesis.toml: every field a 422 names is an integer field that the
+    request wrote as a whole float."""
+    named = _problem_fields(response)
+    if response.status_code != 422 or not named:
+        return False
+    return named <= _whole_floats(_sent_body(response.request))
+
+
+# Exception 3 of schemathesis.toml: a calibration body's curves are checked against each other
+# and against the parameters, which rules.py does not mirror yet.
+UNMIRRORED_RULES = {("POST", "/v1/calibrations")}
+
+
 @schemathesis.hook
 def filter_failure(context: Any, failure: Any, case: Any, response: Any) -> bool:
     """Keeps every failure except a rejection of positive data that is explained above."""
-    return not (isinstance(failure, RejectedPositiveData) and explained_rejection(case, response))
+    if not isinstance(failure, RejectedPositiveData):
+        return True
+    if (str(case.operation.method).upper(), _path(case)) in UNMIRRORED_RULES and response.status_code == 422:
+        return False
+    if integer_written_as_float(response):
+        return False
+    return not explained_rejection(case, response)
