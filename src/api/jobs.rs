@@ -66,8 +66,9 @@ pub async fn list_jobs(
     ApiQuery(q): ApiQuery<JobListParams>,
 ) -> ApiResult<Json<JobPage>> {
     let mut errors = vec![];
+    // An empty value is not one of the enum's: 422, as the document says.
     let job_state = match q.state.as_deref() {
-        None | Some("") => None,
+        None => None,
         Some(s) => match JobState::parse(s) {
             Some(st) => Some(st),
             None => {
@@ -80,7 +81,7 @@ pub async fn list_jobs(
         },
     };
     let kind = match q.kind.as_deref() {
-        None | Some("") => None,
+        None => None,
         Some(k) => match JobKind::parse(k) {
             Some(kind) => Some(kind.as_str()),
             None => {
