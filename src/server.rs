@@ -19,7 +19,7 @@ use crate::jobs::maintenance::{cleaner, rescuer};
 use crate::jobs::worker::{WorkerConfig, WorkerPool};
 use crate::jobs::Executors;
 use crate::store::queue::RetryBackoff;
-use crate::store::Store;
+use crate::store::{Store, StoreOptions};
 use connections::ConnectionLimits;
 
 /// File descriptors kept for everything but client connections: the database and its log and
@@ -36,13 +36,21 @@ pub struct ServeConfig {
     /// Address to listen on.
     #[arg(long, env = "WETCLUTCH_LISTEN", default_value = "127.0.0.1:8080")]
     pub listen: String,
-    /// SQLite database URL; the file is created if missing.
+    /// Database URL: `sqlite://path.db` (the file is created if missing) or
+    /// `postgres://user:password@host:port/database` (the database must exist; several nodes
+    /// may share it).
     #[arg(
         long,
         env = "WETCLUTCH_DATABASE",
         default_value = "sqlite://wetclutch.db"
     )]
     pub database: String,
+    /// PostgreSQL: connections this node keeps to the database (for reads and writes).
+    #[arg(long, env = "WETCLUTCH_DB_POOL_SIZE", default_value_t = 10, value_parser = clap::value_parser!(u32).range(2..=1000))]
+    pub db_pool_size: u32,
+    /// PostgreSQL: milliseconds a statement may run before the server cancels it.
+    #[arg(long, env = "WETCLUTCH_DB_STATEMENT_TIMEOUT_MS", default_value_t = 30_000, value_parser = clap::value_parser!(u64).range(1..=3_600_000))]
+    pub db_statement_timeout_ms: u64,
     /// Number of job workers (default: number of cores; 0: serve the API only).
     #[arg(long, env = "WETCLUTCH_WORKERS", default_value_t = default_workers())]
     pub workers: usize,
@@ -133,6 +141,8 @@ impl ServeConfig {
         Self {
             listen: listen.into(),
             database: database.into(),
+            db_pool_size: 10,
+            db_statement_timeout_ms: 30_000,
             workers: default_workers(),
             shutdown_grace_s: 30,
             lease_s: 30,
@@ -174,9 +184,16 @@ impl Application {
                 cfg.listen
             );
         }
-        let store = Store::open(&cfg.database, 8)
-            .await
-            .with_context(|| format!("opening {}", cfg.database))?;
+        let store = Store::open_with(
+            &cfg.database,
+            &StoreOptions {
+                read_connections: 8,
+                pool_size: cfg.db_pool_size,
+                statement_timeout: Duration::from_millis(cfg.db_statement_timeout_ms),
+            },
+        )
+        .await
+        .with_context(|| format!("opening {}", cfg.database))?;
         let rescue = rescuer_config(cfg.lease_s, cfg.retry_backoff());
         let rescued = rescuer::run_once(&store, &rescue).await?;
         if rescued > 0 {

@@ -97,6 +97,9 @@ impl WorkerPool {
             stop: stop_rx,
             abort: abort_rx,
         };
+        if cfg.workers > 0 {
+            store.wake_on_queued(notify.clone());
+        }
         // Zero workers is an API-only process: jobs wait for a pool elsewhere on the database.
         let workers = (0..cfg.workers)
             .map(|i| {

@@ -17,19 +17,26 @@ use super::{default_workers, parse_backoff_s, rescuer_config, retry_backoff};
 use crate::jobs::maintenance::rescuer;
 use crate::jobs::worker::{WorkerConfig, WorkerPool};
 use crate::jobs::Executors;
-use crate::store::Store;
+use crate::store::{Store, StoreOptions};
 
 /// Configuration of `wetclutch worker`; every flag is also a `WETCLUTCH_*` environment
 /// variable, with the same meaning as for `wetclutch serve`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct WorkerNodeConfig {
-    /// SQLite database URL of the service whose jobs this node runs.
+    /// Database URL of the service whose jobs this node runs: `sqlite://path.db` or
+    /// `postgres://user:password@host:port/database`.
     #[arg(
         long,
         env = "WETCLUTCH_DATABASE",
         default_value = "sqlite://wetclutch.db"
     )]
     pub database: String,
+    /// PostgreSQL: connections this node keeps to the database (for reads and writes).
+    #[arg(long, env = "WETCLUTCH_DB_POOL_SIZE", default_value_t = 10, value_parser = clap::value_parser!(u32).range(2..=1000))]
+    pub db_pool_size: u32,
+    /// PostgreSQL: milliseconds a statement may run before the server cancels it.
+    #[arg(long, env = "WETCLUTCH_DB_STATEMENT_TIMEOUT_MS", default_value_t = 30_000, value_parser = clap::value_parser!(u64).range(1..=3_600_000))]
+    pub db_statement_timeout_ms: u64,
     /// Number of job workers (default: number of cores).
     #[arg(long, env = "WETCLUTCH_WORKERS", default_value_t = default_workers(), value_parser = parse_workers)]
     pub workers: usize,
@@ -59,6 +66,8 @@ impl WorkerNodeConfig {
     pub fn new(database: impl Into<String>) -> Self {
         Self {
             database: database.into(),
+            db_pool_size: 10,
+            db_statement_timeout_ms: 30_000,
             workers: default_workers(),
             shutdown_grace_s: 30,
             lease_s: 30,
@@ -73,9 +82,16 @@ pub async fn run_worker_node(
     cfg: &WorkerNodeConfig,
     signal: impl Future<Output = ()>,
 ) -> anyhow::Result<()> {
-    let store = Store::open(&cfg.database, 4)
-        .await
-        .with_context(|| format!("opening {}", cfg.database))?;
+    let store = Store::open_with(
+        &cfg.database,
+        &StoreOptions {
+            read_connections: 4,
+            pool_size: cfg.db_pool_size,
+            statement_timeout: Duration::from_millis(cfg.db_statement_timeout_ms),
+        },
+    )
+    .await
+    .with_context(|| format!("opening {}", cfg.database))?;
     let backoff = retry_backoff(cfg.retry_backoff_s);
     let rescue = rescuer_config(cfg.lease_s, backoff);
     let rescued = rescuer::run_once(&store, &rescue).await?;

@@ -4,7 +4,7 @@
 use sqlx::{Row, SqliteConnection};
 use wetclutch_calibrate::CalibrationResult;
 
-use super::{Store, StoreError, StoreResult, NOW};
+use super::{Sqlite, StoreError, StoreResult, NOW};
 use crate::report::calibration::CalibrationArtefacts;
 
 /// Writes a calibration's artefacts inside the caller's transaction. A retried job overwrites
@@ -44,7 +44,16 @@ pub enum CalibrationArtefact {
     FitSvg,
 }
 
-impl Store {
+impl CalibrationArtefact {
+    pub(super) fn column(self) -> &'static str {
+        match self {
+            CalibrationArtefact::FitCsv => "fit_csv",
+            CalibrationArtefact::FitSvg => "fit_svg",
+        }
+    }
+}
+
+impl Sqlite {
     /// The stored result, or `None` if the job has none (yet).
     pub async fn get_calibration_result(
         &self,
@@ -68,12 +77,9 @@ impl Store {
         job_id: &str,
         what: CalibrationArtefact,
     ) -> StoreResult<Option<String>> {
-        let column = match what {
-            CalibrationArtefact::FitCsv => "fit_csv",
-            CalibrationArtefact::FitSvg => "fit_svg",
-        };
         let row = sqlx::query(&format!(
-            "SELECT {column} AS v FROM calibration_results WHERE job_id = ?"
+            "SELECT {} AS v FROM calibration_results WHERE job_id = ?",
+            what.column()
         ))
         .bind(job_id)
         .fetch_optional(self.reader())

@@ -3,7 +3,7 @@
 use sqlx::FromRow;
 
 use super::writes::returning_at_most_one;
-use super::{Store, StoreError, StoreResult, NOW};
+use super::{Sqlite, StoreError, StoreResult, NOW};
 use crate::schema::DesignSpec;
 
 #[derive(Debug, Clone, FromRow)]
@@ -32,7 +32,7 @@ pub struct SavedFrontDesign {
     pub created: bool,
 }
 
-impl Store {
+impl Sqlite {
     pub async fn insert_design(
         &self,
         name: Option<&str>,

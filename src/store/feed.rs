@@ -1,18 +1,26 @@
 //! One change feed per store for the jobs that event streams follow, instead of one database
 //! poll per stream.
 //!
-//! The feed has its own read-only connection and, every poll interval, asks it for
-//! `PRAGMA data_version`, which changes whenever another connection (this process's writer, or
-//! a worker process on the same database) has committed. Only then does it read the followed
-//! jobs, all in one query, and hand each changed row to the streams following it through a
-//! `watch` channel (a stream sees the latest row; intermediate progress may be skipped, the
-//! final state never is). With nothing committed, a thousand idle streams cost one tiny query
-//! per interval; with no stream left the feed stops and closes its connection.
+//! Every poll interval the feed asks whether anything was committed since it last read, and
+//! only then reads the followed jobs, all in one query, and hands each changed row to the
+//! streams following it through a `watch` channel (a stream sees the latest row; intermediate
+//! progress may be skipped, the final state never is). With nothing committed, a thousand idle
+//! streams cost one tiny check per interval; with no stream left the feed stops and closes its
+//! connection.
+//!
+//! How it knows that something was committed depends on the backend. On SQLite it has its own
+//! read-only connection and asks it for `PRAGMA data_version`, which changes whenever another
+//! connection (this process's writer, or a worker process on the same file) has committed. On
+//! PostgreSQL it listens on `wetclutch_job_changed`, which the `jobs` table's trigger notifies
+//! with the job's id on every committed change by any node; it then reads only when a followed
+//! job was notified, and every [`SAFETY_POLL`] in case a notification was lost with a dropped
+//! listener connection.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::sync::{Arc, Mutex};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
+use sqlx::postgres::{PgListener, PgPool};
 use sqlx::sqlite::SqliteConnectOptions;
 use sqlx::{ConnectOptions, SqliteConnection};
 use tokio::sync::watch;
@@ -30,19 +38,30 @@ struct Followed {
     added: bool,
 }
 
+/// Longest the PostgreSQL feed goes without reading the followed jobs, notified or not.
+pub const SAFETY_POLL: Duration = Duration::from_secs(5);
+
+/// Where the feed reads from.
+#[derive(Debug, Clone)]
+pub enum FeedSource {
+    /// The options of the read-only connection it opens on demand.
+    Sqlite(SqliteConnectOptions),
+    /// The store's pool, and one listening connection of its own.
+    Postgres(PgPool),
+}
+
 /// The change feed of one store.
 #[derive(Debug)]
 pub struct JobFeed {
     followed: Mutex<Followed>,
-    options: SqliteConnectOptions,
+    source: FeedSource,
 }
 
 impl JobFeed {
-    /// A feed reading the database of `options` (a read-only connection is opened on demand).
-    pub fn new(options: SqliteConnectOptions) -> Self {
+    pub fn new(source: FeedSource) -> Self {
         Self {
             followed: Mutex::new(Followed::default()),
-            options,
+            source,
         }
     }
 
@@ -66,7 +85,14 @@ impl JobFeed {
         followed.added = true;
         if !followed.polling {
             followed.polling = true;
-            tokio::spawn(poll_loop(self.clone(), poll));
+            match &self.source {
+                FeedSource::Sqlite(options) => {
+                    tokio::spawn(sqlite_loop(self.clone(), options.clone(), poll));
+                }
+                FeedSource::Postgres(pool) => {
+                    tokio::spawn(postgres_loop(self.clone(), pool.clone(), poll));
+                }
+            }
         }
         rx
     }
@@ -87,7 +113,7 @@ impl JobFeed {
     /// Hands the rows read to their followers; jobs in `ids` not read are gone.
     fn publish(&self, ids: &[String], rows: Vec<JobRow>) {
         let mut followed = self.followed.lock().unwrap_or_else(|e| e.into_inner());
-        let mut seen = std::collections::HashSet::with_capacity(rows.len());
+        let mut seen = HashSet::with_capacity(rows.len());
         for row in rows {
             seen.insert(row.id.clone());
             if let Some(tx) = followed.jobs.get(&row.id) {
@@ -106,7 +132,7 @@ impl JobFeed {
     }
 }
 
-async fn poll_loop(feed: Arc<JobFeed>, poll: Duration) {
+async fn sqlite_loop(feed: Arc<JobFeed>, options: SqliteConnectOptions, poll: Duration) {
     let mut conn: Option<SqliteConnection> = None;
     let mut seen_version = None;
     loop {
@@ -115,7 +141,7 @@ async fn poll_loop(feed: Arc<JobFeed>, poll: Duration) {
             return;
         };
         if conn.is_none() {
-            match feed.options.connect().await {
+            match options.connect().await {
                 Ok(c) => conn = Some(c),
                 Err(e) => {
                     tracing::warn!(error = %e, "job feed: cannot open its connection");
@@ -138,7 +164,7 @@ async fn poll_loop(feed: Arc<JobFeed>, poll: Duration) {
         if !added && seen_version == Some(version) {
             continue;
         }
-        match read_jobs(c, &ids).await {
+        match read_sqlite_jobs(c, &ids).await {
             Ok(rows) => {
                 seen_version = Some(version);
                 feed.publish(&ids, rows);
@@ -151,7 +177,7 @@ async fn poll_loop(feed: Arc<JobFeed>, poll: Duration) {
     }
 }
 
-async fn read_jobs(conn: &mut SqliteConnection, ids: &[String]) -> StoreResult<Vec<JobRow>> {
+async fn read_sqlite_jobs(conn: &mut SqliteConnection, ids: &[String]) -> StoreResult<Vec<JobRow>> {
     let ids_json = serde_json::to_string(ids).unwrap_or_else(|_| "[]".into());
     let rows = sqlx::query(&format!(
         "SELECT {JOB_COLUMNS} FROM jobs WHERE id IN (SELECT value FROM json_each(?))"
@@ -163,4 +189,81 @@ async fn read_jobs(conn: &mut SqliteConnection, ids: &[String]) -> StoreResult<V
         .iter()
         .map(sqlx::FromRow::from_row)
         .collect::<Result<_, _>>()?)
+}
+
+/// The PostgreSQL feed: the ids notified since the last read decide whether to read, with the
+/// listener run beside it so notifications are collected while the loop sleeps.
+async fn postgres_loop(feed: Arc<JobFeed>, pool: PgPool, poll: Duration) {
+    let notified: Arc<Mutex<Notified>> = Arc::default();
+    let listener = tokio::spawn(listen_for_changes(pool.clone(), notified.clone()));
+    let mut last_read: Option<Instant> = None;
+    loop {
+        tokio::time::sleep(poll).await;
+        let Some((ids, added)) = feed.to_read() else {
+            listener.abort();
+            return;
+        };
+        let changed = {
+            let mut n = notified.lock().unwrap_or_else(|e| e.into_inner());
+            let lost = std::mem::take(&mut n.lost);
+            let hit = ids.iter().any(|id| n.ids.contains(id));
+            n.ids.clear();
+            lost || hit
+        };
+        let due = last_read.is_none_or(|t| t.elapsed() >= SAFETY_POLL);
+        if !(added || changed || due) {
+            continue;
+        }
+        match super::postgres::read_jobs(&pool, &ids).await {
+            Ok(rows) => {
+                last_read = Some(Instant::now());
+                feed.publish(&ids, rows);
+            }
+            Err(e) => tracing::warn!(error = %e, "job feed: reading the followed jobs failed"),
+        }
+    }
+}
+
+/// Ids notified on `wetclutch_job_changed` since the feed last looked.
+#[derive(Debug, Default)]
+struct Notified {
+    ids: HashSet<String>,
+    /// The listening connection dropped: notifications may have been missed.
+    lost: bool,
+}
+
+async fn listen_for_changes(pool: PgPool, notified: Arc<Mutex<Notified>>) {
+    while !pool.is_closed() {
+        let mut listener = match PgListener::connect_with(&pool).await {
+            Ok(l) => l,
+            Err(e) => {
+                tracing::warn!(error = %e, "job feed: cannot open its listening connection");
+                tokio::time::sleep(SAFETY_POLL).await;
+                continue;
+            }
+        };
+        if let Err(e) = listener.listen(super::postgres::JOB_CHANGED).await {
+            tracing::warn!(error = %e, "job feed: LISTEN failed");
+            tokio::time::sleep(SAFETY_POLL).await;
+            continue;
+        }
+        loop {
+            // `try_recv` gives `None` when the connection dropped (it reconnects on the next
+            // call); whatever was notified meanwhile is lost, so the next read is forced.
+            match listener.try_recv().await {
+                Ok(Some(n)) => {
+                    let mut set = notified.lock().unwrap_or_else(|e| e.into_inner());
+                    set.ids.insert(n.payload().to_string());
+                }
+                Ok(None) => {
+                    notified.lock().unwrap_or_else(|e| e.into_inner()).lost = true;
+                }
+                Err(e) => {
+                    tracing::warn!(error = %e, "job feed: the listening connection failed");
+                    notified.lock().unwrap_or_else(|e| e.into_inner()).lost = true;
+                    break;
+                }
+            }
+        }
+    }
 }

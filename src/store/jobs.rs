@@ -7,13 +7,12 @@ use sqlx::{Connection, FromRow, Row, SqliteConnection};
 use utoipa::ToSchema;
 
 use super::writes::{returning_at_most_one, WriteOutcome};
-use super::{Store, StoreError, StoreResult, NOW};
+use super::{Sqlite, StoreError, StoreResult, NOW};
 use crate::schema::FieldError;
 
 /// Lifecycle state of a job.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema, sqlx::Type)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
 #[serde(rename_all = "snake_case")]
-#[sqlx(rename_all = "snake_case")]
 pub enum JobState {
     Queued,
     Running,
@@ -54,12 +53,26 @@ impl JobState {
     }
 }
 
+/// A `state` column holding none of [`JobState`]'s names.
+#[derive(Debug, thiserror::Error)]
+#[error("unknown job state {0:?}")]
+pub struct UnknownJobState(String);
+
+/// The `state` column is text on both backends.
+impl TryFrom<String> for JobState {
+    type Error = UnknownJobState;
+    fn try_from(s: String) -> Result<Self, Self::Error> {
+        JobState::parse(&s).ok_or(UnknownJobState(s))
+    }
+}
+
 /// A job as stored, without its request body.
 #[derive(Debug, Clone, PartialEq, FromRow)]
 pub struct JobRow {
     pub seq: i64,
     pub id: String,
     pub kind: String,
+    #[sqlx(try_from = "String")]
     pub state: JobState,
     pub design_id: Option<String>,
     pub progress: f64,
@@ -179,7 +192,7 @@ pub struct JobFilter<'a> {
     pub before_seq: Option<i64>,
 }
 
-impl Store {
+impl Sqlite {
     pub async fn enqueue(&self, job: &NewJob<'_>) -> StoreResult<Enqueued> {
         self.observed(self.insert_job(job)).await
     }
@@ -312,7 +325,7 @@ async fn cancel(conn: &mut SqliteConnection, id: &str) -> StoreResult<CancelOutc
     Ok(outcome)
 }
 
-impl Store {
+impl Sqlite {
     /// Number of jobs per state.
     pub async fn count_jobs_by_state(&self) -> StoreResult<Vec<(String, i64)>> {
         let rows = sqlx::query("SELECT state, COUNT(*) AS n FROM jobs GROUP BY state")

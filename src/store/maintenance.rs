@@ -3,9 +3,9 @@
 
 use sqlx::Row;
 
-use super::{Store, StoreError, StoreResult};
+use super::{Sqlite, StoreError, StoreResult};
 
-impl Store {
+impl Sqlite {
     /// Jobs waiting for a worker (served by the `jobs_claim` index).
     pub async fn count_queued(&self) -> StoreResult<i64> {
         Ok(
@@ -28,18 +28,13 @@ impl Store {
         .bind(job_id)
         .fetch_optional(self.reader())
         .await?;
-        Ok(match row {
-            None => Some("the job is recorded as succeeded but its results are missing".into()),
-            Some(r) => {
-                let expected: i64 = r.try_get("expected")?;
-                let stored: i64 = r.try_get("stored")?;
-                (expected != stored || expected == 0).then(|| {
-                    format!(
-                        "the job is recorded as succeeded but only {stored} of its {expected} result points are stored"
-                    )
-                })
-            }
-        })
+        match row {
+            None => Ok(results_problem(None)),
+            Some(r) => Ok(results_problem(Some((
+                r.try_get("expected")?,
+                r.try_get("stored")?,
+            )))),
+        }
     }
 
     /// Deletes up to `batch` finished jobs (succeeded, failed, cancelled) that finished more
@@ -69,6 +64,36 @@ impl Store {
     }
 }
 
+/// The problem of a succeeded sweep's results given its summary's point count and the points
+/// stored (`None`: no summary row).
+pub(super) fn results_problem(counts: Option<(i64, i64)>) -> Option<String> {
+    match counts {
+        None => Some("the job is recorded as succeeded but its results are missing".into()),
+        Some((expected, stored)) => (expected != stored || expected == 0).then(|| {
+            format!(
+                "the job is recorded as succeeded but only {stored} of its {expected} result points are stored"
+            )
+        }),
+    }
+}
+
+/// The refusal to run on a database that records migrations (`applied`) this binary does not
+/// know (`known`), or `None`.
+pub(super) fn newer_schema_error(applied: &[i64], known: &[i64]) -> Option<StoreError> {
+    let unknown: Vec<i64> = applied
+        .iter()
+        .copied()
+        .filter(|v| !known.contains(v))
+        .collect();
+    (!unknown.is_empty()).then(|| {
+        StoreError::NewerSchema(format!(
+            "the database was migrated by a newer wetclutch (unknown migration versions {unknown:?}; \
+             this binary knows up to {}); refusing to start. Run the newer binary, or restore a backup",
+            known.iter().max().copied().unwrap_or(0)
+        ))
+    })
+}
+
 /// Versions of the migrations compiled into this binary.
 fn known_versions() -> Vec<i64> {
     sqlx::migrate!("./migrations/sqlite")
@@ -94,14 +119,5 @@ pub(super) async fn check_not_newer(pool: &sqlx::SqlitePool) -> StoreResult<()> 
         .fetch_all(pool)
         .await?;
     let known = known_versions();
-    let unknown: Vec<i64> = applied.into_iter().filter(|v| !known.contains(v)).collect();
-    if unknown.is_empty() {
-        Ok(())
-    } else {
-        Err(StoreError::NewerSchema(format!(
-            "the database was migrated by a newer wetclutch (unknown migration versions {unknown:?}; \
-             this binary knows up to {}); refusing to start. Run the newer binary, or restore a backup",
-            known.iter().max().copied().unwrap_or(0)
-        )))
-    }
+    newer_schema_error(&applied, &known).map_or(Ok(()), Err)
 }

@@ -1,14 +1,15 @@
 //! All SQL of the service: designs, durable jobs, the queue's transitions and each kind's
-//! results, on SQLite (sqlx).
+//! results, on SQLite (the embedded default) or PostgreSQL (several nodes on one database).
 //!
-//! The rest of the crate sees [`Store`]'s methods and plain row types, never a `sqlx` type, so
-//! a second backend can implement the same interface. The database runs in WAL mode with
-//! foreign keys on and a busy timeout. All writes go through one single-connection pool, so the
-//! service's own writers never contend for SQLite's lock; reads use a separate pool that WAL
-//! lets run alongside the writer.
+//! The rest of the crate sees [`Store`]'s methods and plain row types, never a `sqlx` type.
+//! [`Store`] is one interface over two backends with the same behaviour and guarantees: each
+//! method runs the statements of the backend the URL chose. The SQLite statements are in the
+//! module of their table ([`jobs`], [`queue`], …, with the connections in [`sqlite`]); the
+//! PostgreSQL ones in [`postgres`]. Row types, the conversions from rows and anything else
+//! that does not depend on the dialect are written once.
 //!
-//! Every write reports its commit's outcome (see [`writes`] for the rule and why), and goes
-//! through [`Store::observed`], which counts the failures by kind for `/metrics`.
+//! Every write reports its commit's outcome (see [`writes`] for the rule and why), and its
+//! failures are counted by kind for `/metrics`.
 
 pub mod calibrations;
 pub mod designs;
@@ -16,24 +17,24 @@ mod feed;
 pub mod jobs;
 mod maintenance;
 pub mod optimizations;
+mod postgres;
 pub mod queue;
+mod rows;
+mod sqlite;
 pub mod sweeps;
 pub mod writes;
 
-use std::future::Future;
-use std::str::FromStr;
 use std::sync::Arc;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
-use sqlx::sqlite::{
-    SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions, SqliteSynchronous,
-};
+use tokio::sync::Notify;
 
-use writes::WriteConnection;
-use writes::WriteHealth;
+use postgres::Postgres;
+use sqlite::Sqlite;
 pub use writes::{Writability, WriteFailureKind, WriteOutcome};
 
-/// Current time as RFC 3339 UTC with milliseconds, computed by SQLite.
+/// Current time as RFC 3339 UTC with milliseconds, computed by SQLite (on PostgreSQL the
+/// migration's `wetclutch_now()` gives the same text).
 pub(crate) const NOW: &str = "strftime('%Y-%m-%dT%H:%M:%fZ','now')";
 
 /// Milliseconds since the Unix epoch (lease clock).
@@ -55,6 +56,9 @@ pub enum StoreError {
     /// The database records migrations this binary does not know.
     #[error("{0}")]
     NewerSchema(String),
+    /// The database URL names no backend this binary has.
+    #[error("unsupported database URL {0:?}: use sqlite://path.db or postgres://user@host/db")]
+    UnsupportedUrl(String),
 }
 
 impl StoreError {
@@ -72,78 +76,161 @@ impl StoreError {
 
 pub type StoreResult<T> = Result<T, StoreError>;
 
-/// The write of [`Store::probe_write`].
-async fn rewrite_user_version(conn: &mut sqlx::SqliteConnection) -> StoreResult<()> {
-    use sqlx::Connection;
-    let mut tx = conn.begin().await?;
-    let version: i64 = sqlx::query_scalar("PRAGMA user_version")
-        .fetch_one(&mut *tx)
-        .await?;
-    sqlx::query(&format!("PRAGMA user_version = {version}"))
-        .execute(&mut *tx)
-        .await?;
-    tx.commit().await?;
-    Ok(())
+/// How a store connects.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StoreOptions {
+    /// SQLite: connections of the reader pool (the writer is always one connection).
+    pub read_connections: u32,
+    /// PostgreSQL: connections of the one pool the node uses for reads and writes.
+    pub pool_size: u32,
+    /// PostgreSQL: longest a statement may run before the server cancels it (`statement_timeout`).
+    pub statement_timeout: Duration,
 }
 
-/// Handle to the database: one writer pool and one reader pool on the same file.
+impl Default for StoreOptions {
+    fn default() -> Self {
+        Self {
+            read_connections: 8,
+            pool_size: 10,
+            statement_timeout: Duration::from_secs(30),
+        }
+    }
+}
+
+/// The backend a store runs on.
+#[derive(Clone, Debug)]
+enum Backend {
+    Sqlite(Sqlite),
+    Postgres(Postgres),
+}
+
+/// Handle to the database.
 #[derive(Clone, Debug)]
 pub struct Store {
-    write: SqlitePool,
-    read: SqlitePool,
-    writes: Arc<WriteHealth>,
+    backend: Backend,
     feed: Arc<feed::JobFeed>,
 }
 
+/// Defines [`Store`] methods that run the same-named method of the store's backend, so the
+/// interface is listed once, here, and each backend must implement all of it.
+macro_rules! on_backend {
+    ($(
+        $(#[$doc:meta])*
+        fn $name:ident(&self $(, $arg:ident: $ty:ty)* $(,)?) -> $ret:ty;
+    )*) => {
+        impl Store {
+            $(
+                $(#[$doc])*
+                pub async fn $name(&self $(, $arg: $ty)*) -> $ret {
+                    match &self.backend {
+                        Backend::Sqlite(db) => db.$name($($arg),*).await,
+                        Backend::Postgres(db) => db.$name($($arg),*).await,
+                    }
+                }
+            )*
+        }
+    };
+}
+
+on_backend! {
+    /// The database answers a query.
+    fn ping(&self) -> StoreResult<()>;
+    /// Enqueues a job, or finds the one its idempotency key names.
+    fn enqueue(&self, job: &jobs::NewJob<'_>) -> StoreResult<jobs::Enqueued>;
+    fn get_job(&self, id: &str) -> StoreResult<Option<jobs::JobRow>>;
+    /// The stored request JSON of a job.
+    fn get_job_request(&self, id: &str) -> StoreResult<Option<String>>;
+    /// Newest first.
+    fn list_jobs(&self, filter: &jobs::JobFilter<'_>) -> StoreResult<Vec<jobs::JobRow>>;
+    /// Cancels a queued job at once, or flags a running one for cooperative cancellation.
+    fn cancel_job(&self, id: &str) -> StoreResult<jobs::CancelOutcome>;
+    /// Number of jobs per state.
+    fn count_jobs_by_state(&self) -> StoreResult<Vec<(String, i64)>>;
+    /// Claims the next queued job among `kinds` whose retry backoff has passed (see [`queue`]).
+    fn claim(&self, kinds: &[&str], owner: &str, lease_ms: i64) -> StoreResult<Option<queue::Claimed>>;
+    /// Extends the lease and persists progress.
+    fn heartbeat(&self, job: &queue::Claimed, lease_ms: i64, fraction: f64, message: &str) -> StoreResult<queue::Beat>;
+    /// Marks the job succeeded and writes its results, in one transaction; false if this
+    /// worker no longer holds the lease.
+    fn succeed(&self, job: &queue::Claimed, results: &queue::JobResults) -> StoreResult<bool>;
+    /// Ends the job as failed with `error`.
+    fn fail(&self, job: &queue::Claimed, error: &jobs::JobError) -> StoreResult<bool>;
+    /// Ends a running job whose user asked to cancel it, once its run has stopped.
+    fn cancel_running(&self, job: &queue::Claimed) -> StoreResult<bool>;
+    /// A transient failure: back to the queue after the backoff while attempts remain.
+    fn retry(&self, job: &queue::Claimed, message: &str, backoff: queue::RetryBackoff) -> StoreResult<bool>;
+    /// Gives an unfinished job back to the queue without counting the attempt.
+    fn release(&self, job: &queue::Claimed) -> StoreResult<bool>;
+    /// Requeues, fails or cancels up to `batch` running jobs whose lease has expired.
+    fn reap(&self, batch: u32, backoff: queue::RetryBackoff) -> StoreResult<u64>;
+    /// Jobs waiting for a worker.
+    fn count_queued(&self) -> StoreResult<i64>;
+    /// Why a succeeded sweep's stored results are unusable, or `None` if they are complete.
+    fn sweep_results_problem(&self, job_id: &str) -> StoreResult<Option<String>>;
+    /// Deletes up to `batch` finished jobs older than `retain_days` (see the cleaner).
+    fn delete_finished(&self, retain_days: u32, batch: u32) -> StoreResult<u64>;
+    fn insert_design(&self, name: Option<&str>, design: &crate::schema::DesignSpec) -> StoreResult<designs::DesignRow>;
+    /// Stores design `source.index` of an optimisation's final front, once.
+    fn save_front_design(&self, name: &str, design: &crate::schema::DesignSpec, source: designs::FrontDesignSource<'_>) -> StoreResult<designs::SavedFrontDesign>;
+    fn get_design(&self, id: &str) -> StoreResult<Option<designs::DesignRow>>;
+    /// Newest first; `before_seq` is the cursor (exclusive).
+    fn list_designs(&self, limit: u32, before_seq: Option<i64>) -> StoreResult<Vec<designs::DesignRow>>;
+    /// The stored results of a sweep job, or `None` if it has none (yet).
+    fn get_sweep_report(&self, job_id: &str) -> StoreResult<Option<crate::report::SweepReport>>;
+    /// The stored summary, or `None` if the job has no results (yet).
+    fn get_optimization_summary(&self, job_id: &str) -> StoreResult<Option<crate::report::pareto::OptimizationSummary>>;
+    /// One stored artefact of the run as text.
+    fn get_optimization_artefact(&self, job_id: &str, what: optimizations::RunArtefact) -> StoreResult<Option<String>>;
+    /// One artefact of every stage, in run order.
+    fn get_optimization_stages(&self, job_id: &str, what: optimizations::StageArtefact) -> StoreResult<Vec<optimizations::StageRow>>;
+    /// The stored calibration result, or `None` if the job has none (yet).
+    fn get_calibration_result(&self, job_id: &str) -> StoreResult<Option<wetclutch_calibrate::CalibrationResult>>;
+    /// One rendered artefact of a calibration as text.
+    fn get_calibration_artefact(&self, job_id: &str, what: calibrations::CalibrationArtefact) -> StoreResult<Option<String>>;
+    /// Closes the store's connections (SQLite first checkpoints its log into the main file).
+    fn close(&self) -> ();
+}
+
 impl Store {
-    /// Opens (creating if missing) the database at `url` (`sqlite://path.db`) and runs the
-    /// migrations of `migrations/sqlite/`.
+    /// Opens the database at `url` with the default [`StoreOptions`] but `read_connections`.
     pub async fn open(url: &str, read_connections: u32) -> StoreResult<Store> {
-        let base = SqliteConnectOptions::from_str(url)?
-            .create_if_missing(true)
-            .journal_mode(SqliteJournalMode::Wal)
-            .synchronous(SqliteSynchronous::Normal)
-            .foreign_keys(true)
-            .busy_timeout(Duration::from_secs(5));
-        let dir = base.get_filename().parent().map(|d| {
-            if d.as_os_str().is_empty() {
-                ".".into()
-            } else {
-                d.to_path_buf()
-            }
-        });
-        let write = SqlitePoolOptions::new()
-            .max_connections(1)
-            .acquire_timeout(Duration::from_secs(10))
-            .connect_with(base.clone())
-            .await?;
-        maintenance::check_not_newer(&write).await?;
-        sqlx::migrate!("./migrations/sqlite").run(&write).await?;
-        let feed = Arc::new(feed::JobFeed::new(base.clone().read_only(true)));
-        let read = SqlitePoolOptions::new()
-            .max_connections(read_connections.max(1))
-            .acquire_timeout(Duration::from_secs(10))
-            .connect_with(base.read_only(true))
-            .await?;
-        Ok(Store {
-            write,
-            read,
-            writes: Arc::new(WriteHealth::new(dir)),
-            feed,
-        })
+        let options = StoreOptions {
+            read_connections,
+            ..StoreOptions::default()
+        };
+        Store::open_with(url, &options).await
     }
 
-    /// The pool every write goes through.
-    fn writer(&self) -> &SqlitePool {
-        &self.write
+    /// Opens the database at `url` and runs its backend's migrations: `sqlite://path.db` (the
+    /// file is created if missing) or `postgres://…` (the database must exist).
+    pub async fn open_with(url: &str, options: &StoreOptions) -> StoreResult<Store> {
+        if url.starts_with("sqlite:") {
+            let (db, feed_options) = Sqlite::open(url, options.read_connections).await?;
+            Ok(Store {
+                backend: Backend::Sqlite(db),
+                feed: Arc::new(feed::JobFeed::new(feed::FeedSource::Sqlite(feed_options))),
+            })
+        } else if url.starts_with("postgres:") || url.starts_with("postgresql:") {
+            let db = Postgres::open(url, options).await?;
+            let source = feed::FeedSource::Postgres(db.pool().clone());
+            Ok(Store {
+                backend: Backend::Postgres(db),
+                feed: Arc::new(feed::JobFeed::new(source)),
+            })
+        } else {
+            Err(StoreError::UnsupportedUrl(url.to_string()))
+        }
     }
 
-    /// The pool for reads.
-    fn reader(&self) -> &SqlitePool {
-        &self.read
+    /// The backend's name, for logs and metrics.
+    pub fn backend_name(&self) -> &'static str {
+        match &self.backend {
+            Backend::Sqlite(_) => "sqlite",
+            Backend::Postgres(_) => "postgres",
+        }
     }
 
-    /// Follows a job's changes through the store's one change feed (see [`feed`]), polling
+    /// Follows a job's changes through the store's one change feed (see [`feed`]), checking
     /// every `poll`; `current` is the row as the caller just read it.
     pub fn follow_job(
         &self,
@@ -153,39 +240,30 @@ impl Store {
         self.feed.follow(current, poll)
     }
 
-    /// The database answers a query.
-    pub async fn ping(&self) -> StoreResult<()> {
-        sqlx::query("SELECT 1").execute(&self.read).await?;
-        Ok(())
-    }
-
-    /// Awaits a write of the service and notes its outcome in the write health.
-    async fn observed<T: WriteOutcome>(
-        &self,
-        write: impl Future<Output = StoreResult<T>>,
-    ) -> StoreResult<T> {
-        let outcome = write.await;
-        self.writes.note(&outcome);
-        outcome
-    }
-
-    /// The writer connection for one transaction (see [`WriteConnection`]).
-    async fn write_connection(&self) -> StoreResult<WriteConnection> {
-        let conn = self
-            .observed(async { Ok(self.write.acquire().await?) })
-            .await?;
-        Ok(WriteConnection::new(conn, self.writes.clone()))
+    /// Wakes `idle` whenever another node queues a job or requeues one (PostgreSQL's
+    /// `LISTEN`); on SQLite there is no such signal, and idle workers rely on their poll.
+    pub fn wake_on_queued(&self, idle: Arc<Notify>) {
+        if let Backend::Postgres(db) = &self.backend {
+            db.wake_on_queued(idle);
+        }
     }
 
     /// Failed writes of `kind` since the store was opened.
     pub fn write_failures(&self, kind: WriteFailureKind) -> u64 {
-        self.writes.failures(kind)
+        self.write_health().failures(kind)
+    }
+
+    fn write_health(&self) -> &writes::WriteHealth {
+        match &self.backend {
+            Backend::Sqlite(db) => &db.writes,
+            Backend::Postgres(db) => &db.writes,
+        }
     }
 
     /// Can the database take a write now? A real write (reused for [`writes::PROBE_REUSE`]),
     /// and the standing refusal of the service's last failed write, if not yet overcome.
     pub async fn writability(&self) -> Writability {
-        self.writes
+        self.write_health()
             .writability(async {
                 match tokio::time::timeout(writes::PROBE_TIMEOUT, self.probe_write()).await {
                     Ok(Ok(())) => Writability::Writable,
@@ -205,21 +283,11 @@ impl Store {
             .await
     }
 
-    /// Commits a transaction that rewrites the database header's `user_version` with its own
-    /// value: the content does not change, but the page is appended to the write-ahead log
-    /// like any other write's, so the probe fails exactly when real writes would.
+    /// A real, content-free write through the backend (see each backend's `probe_write`).
     async fn probe_write(&self) -> StoreResult<()> {
-        let mut conn = WriteConnection::new(self.write.acquire().await?, self.writes.clone());
-        let outcome = rewrite_user_version(&mut conn).await;
-        conn.discard_if_failed(outcome)
-    }
-
-    /// Checkpoints the WAL into the main file and closes both pools.
-    pub async fn close(&self) {
-        let _ = sqlx::query("PRAGMA wal_checkpoint(TRUNCATE)")
-            .execute(&self.write)
-            .await;
-        self.read.close().await;
-        self.write.close().await;
+        match &self.backend {
+            Backend::Sqlite(db) => db.probe_write().await,
+            Backend::Postgres(db) => db.probe_write().await,
+        }
     }
 }

@@ -4,7 +4,8 @@
 
 use sqlx::{Row, SqliteConnection};
 
-use super::{Store, StoreError, StoreResult, NOW};
+use super::rows::StoreRow;
+use super::{Sqlite, StoreError, StoreResult, NOW};
 use crate::report::pareto::{Artefacts, OptimizationSummary};
 
 /// Writes an optimisation's artefacts inside the caller's transaction. A retried job
@@ -79,7 +80,7 @@ pub enum RunArtefact {
 }
 
 impl RunArtefact {
-    fn column(self) -> &'static str {
+    pub(super) fn column(self) -> &'static str {
         match self {
             RunArtefact::Knee => "knee",
             RunArtefact::Comparison => "comparison",
@@ -122,11 +123,55 @@ pub struct ParetoExtras {
     pub scalarised: serde_json::Value,
 }
 
+impl StageArtefact {
+    fn column(self) -> &'static str {
+        match self {
+            StageArtefact::Samples => "samples",
+            StageArtefact::Sensitivity => "sensitivity",
+            StageArtefact::Pareto => "pareto",
+            StageArtefact::History => "history",
+        }
+    }
+
+    /// The query of every stage's row with this artefact as `v`, in run order; `job_id` is the
+    /// backend's placeholder for the job id.
+    pub(super) fn select_sql(self, job_id: &str) -> String {
+        format!(
+            "SELECT name, variables, screened_out, knee, rejected, hypervolume_reference, scalarised, \
+                 {} AS v FROM optimization_stages WHERE job_id = {job_id} ORDER BY idx",
+            self.column()
+        )
+    }
+}
+
+/// A stage's row as selected by [`StageArtefact::select_sql`].
+pub(super) fn stage_from_row(r: &impl StoreRow, what: StageArtefact) -> StoreResult<StageRow> {
+    let extra = match what {
+        StageArtefact::Pareto => Some(ParetoExtras {
+            rejected: parse(&r.text("rejected")?, "rejected")?,
+            hypervolume_reference: parse(
+                &r.text("hypervolume_reference")?,
+                "hypervolume_reference",
+            )?,
+            scalarised: parse(&r.text("scalarised")?, "scalarised")?,
+        }),
+        _ => None,
+    };
+    Ok(StageRow {
+        name: r.text("name")?,
+        variables: parse(&r.text("variables")?, "variables")?,
+        screened_out: r.int("screened_out")?,
+        knee: r.int_or_null("knee")?,
+        value: parse(&r.text("v")?, what.column())?,
+        extra,
+    })
+}
+
 fn parse(text: &str, what: &str) -> StoreResult<serde_json::Value> {
     serde_json::from_str(text).map_err(|e| StoreError::Corrupt(format!("{what}: {e}")))
 }
 
-impl Store {
+impl Sqlite {
     /// The stored summary, or `None` if the job has no results (yet).
     pub async fn get_optimization_summary(
         &self,
@@ -167,41 +212,10 @@ impl Store {
         job_id: &str,
         what: StageArtefact,
     ) -> StoreResult<Vec<StageRow>> {
-        let column = match what {
-            StageArtefact::Samples => "samples",
-            StageArtefact::Sensitivity => "sensitivity",
-            StageArtefact::Pareto => "pareto",
-            StageArtefact::History => "history",
-        };
-        let rows = sqlx::query(&format!(
-            "SELECT name, variables, screened_out, knee, rejected, hypervolume_reference, scalarised, \
-                 {column} AS v FROM optimization_stages WHERE job_id = ? ORDER BY idx"
-        ))
-        .bind(job_id)
-        .fetch_all(self.reader())
-        .await?;
-        rows.iter()
-            .map(|r| {
-                let extra = match what {
-                    StageArtefact::Pareto => Some(ParetoExtras {
-                        rejected: parse(&r.try_get::<String, _>("rejected")?, "rejected")?,
-                        hypervolume_reference: parse(
-                            &r.try_get::<String, _>("hypervolume_reference")?,
-                            "hypervolume_reference",
-                        )?,
-                        scalarised: parse(&r.try_get::<String, _>("scalarised")?, "scalarised")?,
-                    }),
-                    _ => None,
-                };
-                Ok(StageRow {
-                    name: r.try_get("name")?,
-                    variables: parse(&r.try_get::<String, _>("variables")?, "variables")?,
-                    screened_out: r.try_get("screened_out")?,
-                    knee: r.try_get("knee")?,
-                    value: parse(&r.try_get::<String, _>("v")?, column)?,
-                    extra,
-                })
-            })
-            .collect()
+        let rows = sqlx::query(&what.select_sql("?"))
+            .bind(job_id)
+            .fetch_all(self.reader())
+            .await?;
+        rows.iter().map(|r| stage_from_row(r, what)).collect()
     }
 }

@@ -31,7 +31,7 @@ use super::jobs::JobError;
 use super::optimizations::write_optimization_results;
 use super::sweeps::write_sweep_results;
 use super::writes::{returning, returning_at_most_one};
-use super::{now_ms, Store, StoreResult, NOW};
+use super::{now_ms, Sqlite, StoreResult, NOW};
 use crate::report::calibration::CalibrationArtefacts;
 use crate::report::pareto::Artefacts;
 use crate::report::SweepReport;
@@ -111,9 +111,14 @@ impl RetryBackoff {
     /// `attempt`-th attempt. Binds, in order: now, first, max (ms).
     const RUN_AFTER: &'static str = "? + MIN(? * (1 << MIN(MAX(attempt - 1, 0), 30)), ?)";
 
-    fn bind(self, args: &mut SqliteArguments<'_>, now: i64) -> StoreResult<()> {
+    /// The values of the expression's binds, in order: now, first, max [ms].
+    pub(super) fn binds(self, now: i64) -> [i64; 3] {
         let ms = |d: Duration| i64::try_from(d.as_millis()).unwrap_or(i64::MAX);
-        for v in [now, ms(self.first), ms(self.max)] {
+        [now, ms(self.first), ms(self.max)]
+    }
+
+    fn bind(self, args: &mut SqliteArguments<'_>, now: i64) -> StoreResult<()> {
+        for v in self.binds(now) {
             args.add(v).map_err(sqlx::Error::Encode)?;
         }
         Ok(())
@@ -130,12 +135,12 @@ impl Default for RetryBackoff {
 }
 
 /// How a verdict closes the attempt's audit row.
-struct AttemptEnd<'a> {
-    outcome: &'a str,
-    error: Option<&'a str>,
+pub(super) struct AttemptEnd<'a> {
+    pub(super) outcome: &'a str,
+    pub(super) error: Option<&'a str>,
 }
 
-impl Store {
+impl Sqlite {
     /// Claims the next queued job among `kinds` whose retry backoff has passed, leasing it to
     /// `owner` for `lease_ms`.
     pub async fn claim(

@@ -1,9 +1,11 @@
 //! Results of `sweep` jobs: a summary row and one row per speed point (the CSV's columns), so a
 //! curve can be queried and exported without re-running anything.
 
-use sqlx::{Row, SqliteConnection};
+use sqlx::SqliteConnection;
 
-use super::{Store, StoreError, StoreResult, NOW};
+use super::rows::StoreRow;
+
+use super::{Sqlite, StoreError, StoreResult, NOW};
 use crate::report::{ContactBandRecord, PointRecord, RubSolverUsed, SummaryRecord, SweepReport};
 
 /// Writes a sweep's results inside the caller's transaction. A retried job overwrites the
@@ -38,71 +40,127 @@ pub(super) async fn write_sweep_results(
     .bind(s.contact_area_coefficient)
     .execute(&mut *conn)
     .await?;
-    // Multi-row inserts of 40 points (19 columns + 2 keys = 21 binds each, under SQLite's limit).
-    for (chunk_no, chunk) in report.points.chunks(40).enumerate() {
-        let mut qb = sqlx::QueryBuilder::new(
-            "INSERT INTO sweep_points (job_id, idx, speed_rpm, torque_total_nm, torque_viscous_nm, torque_film_nm, \
-             torque_two_phase_nm, torque_collision_nm, torque_collision_peak_nm, power_loss_w, rupture_radius_mm, \
-             inlet_pressure_pa, air_fraction_outer, rim_approach_um, stability_margin_per_s, contact, k_zz_n_m, \
-             c_zz_n_s_m, k_aa_nm_rad, c_aa_nm_s_rad, rub_solver) ",
-        );
-        qb.push_values(chunk.iter().enumerate(), |mut b, (i, p)| {
-            b.push_bind(job_id)
-                .push_bind((chunk_no * 40 + i) as i64)
-                .push_bind(p.speed_rpm)
-                .push_bind(p.torque_total_nm)
-                .push_bind(p.torque_viscous_nm)
-                .push_bind(p.torque_film_nm)
-                .push_bind(p.torque_two_phase_nm)
-                .push_bind(p.torque_collision_nm)
-                .push_bind(p.torque_collision_peak_nm)
-                .push_bind(p.power_loss_w)
-                .push_bind(p.rupture_radius_mm)
-                .push_bind(p.inlet_pressure_pa)
-                .push_bind(p.air_fraction_outer)
-                .push_bind(p.rim_approach_um)
-                .push_bind(p.stability_margin_per_s)
-                .push_bind(i64::from(p.contact))
-                .push_bind(p.k_zz_n_m)
-                .push_bind(p.c_zz_n_s_m)
-                .push_bind(p.k_aa_nm_rad)
-                .push_bind(p.c_aa_nm_s_rad)
-                .push_bind(p.rub_solver.as_str());
+    for (chunk_no, chunk) in report.points.chunks(POINTS_PER_INSERT).enumerate() {
+        let mut qb = sqlx::QueryBuilder::new(INSERT_POINTS);
+        qb.push_values(chunk.iter().enumerate(), |b, (i, p)| {
+            bind_point(b, job_id, (chunk_no * POINTS_PER_INSERT + i) as i64, p);
         });
         qb.build().execute(&mut *conn).await?;
     }
     Ok(())
 }
 
-fn point_from_row(r: &sqlx::sqlite::SqliteRow) -> StoreResult<PointRecord> {
-    let contact: i64 = r.try_get("contact")?;
-    let rub_solver: String = r.try_get("rub_solver")?;
+/// Points per multi-row insert: 21 binds each, so 840 per statement, under SQLite's limit.
+pub(super) const POINTS_PER_INSERT: usize = 40;
+
+/// The head of a multi-row insert of points, valid on both backends.
+pub(super) const INSERT_POINTS: &str =
+    "INSERT INTO sweep_points (job_id, idx, speed_rpm, torque_total_nm, torque_viscous_nm, torque_film_nm, \
+     torque_two_phase_nm, torque_collision_nm, torque_collision_peak_nm, power_loss_w, rupture_radius_mm, \
+     inlet_pressure_pa, air_fraction_outer, rim_approach_um, stability_margin_per_s, contact, k_zz_n_m, \
+     c_zz_n_s_m, k_aa_nm_rad, c_aa_nm_s_rad, rub_solver) ";
+
+/// Binds one point's row, in the column order of [`INSERT_POINTS`].
+pub(super) fn bind_point<'q, DB>(
+    mut b: sqlx::query_builder::Separated<'_, 'q, DB, &'static str>,
+    job_id: &'q str,
+    idx: i64,
+    p: &'q PointRecord,
+) where
+    DB: sqlx::Database,
+    &'q str: sqlx::Encode<'q, DB> + sqlx::Type<DB>,
+    i64: sqlx::Encode<'q, DB> + sqlx::Type<DB>,
+    f64: sqlx::Encode<'q, DB> + sqlx::Type<DB>,
+{
+    b.push_bind(job_id)
+        .push_bind(idx)
+        .push_bind(p.speed_rpm)
+        .push_bind(p.torque_total_nm)
+        .push_bind(p.torque_viscous_nm)
+        .push_bind(p.torque_film_nm)
+        .push_bind(p.torque_two_phase_nm)
+        .push_bind(p.torque_collision_nm)
+        .push_bind(p.torque_collision_peak_nm)
+        .push_bind(p.power_loss_w)
+        .push_bind(p.rupture_radius_mm)
+        .push_bind(p.inlet_pressure_pa)
+        .push_bind(p.air_fraction_outer)
+        .push_bind(p.rim_approach_um)
+        .push_bind(p.stability_margin_per_s)
+        .push_bind(i64::from(p.contact))
+        .push_bind(p.k_zz_n_m)
+        .push_bind(p.c_zz_n_s_m)
+        .push_bind(p.k_aa_nm_rad)
+        .push_bind(p.c_aa_nm_s_rad)
+        .push_bind(p.rub_solver.as_str());
+}
+
+/// The summary of a `sweep_results` row.
+pub(super) fn summary_from_row(s: &impl StoreRow, job_id: &str) -> StoreResult<SummaryRecord> {
+    Ok(SummaryRecord {
+        peak_low_speed_torque_nm: s.real("peak_low_speed_torque_nm")?,
+        peak_low_speed_rpm: s.real("peak_low_speed_rpm")?,
+        critical_rubbing_rpm: s.real_or_null("critical_rubbing_rpm")?,
+        sustained_rubbing_rpm: s.real_or_null("sustained_rubbing_rpm")?,
+        contact_bands: serde_json::from_str::<Vec<ContactBandRecord>>(&s.text("contact_bands")?)
+            .map_err(|e| StoreError::Corrupt(format!("sweep {job_id} contact bands: {e}")))?,
+        torque_at_max_speed_nm: s.real("torque_at_max_speed_nm")?,
+        mean_power_loss_w: s.real("mean_power_loss_w")?,
+        contact_area_coefficient: s.real("contact_area_coefficient")?,
+    })
+}
+
+/// A report from its summary row and its point rows (in `idx` order), checked complete.
+pub(super) fn report_from_rows<R: StoreRow>(
+    job_id: &str,
+    summary: &R,
+    points: &[R],
+) -> StoreResult<SweepReport> {
+    let expected = summary.int("point_count")?;
+    if points.len() as i64 != expected {
+        return Err(StoreError::Corrupt(format!(
+            "sweep {job_id} has {} of its {expected} points",
+            points.len()
+        )));
+    }
+    Ok(SweepReport {
+        summary: summary_from_row(summary, job_id)?,
+        points: points
+            .iter()
+            .map(point_from_row)
+            .collect::<StoreResult<Vec<_>>>()?,
+    })
+}
+
+fn point_from_row(r: &impl StoreRow) -> StoreResult<PointRecord> {
+    let contact = r.int("contact")?;
+    let rub_solver = r.text("rub_solver")?;
     let rub_solver = RubSolverUsed::from_name(&rub_solver)
         .ok_or_else(|| StoreError::Corrupt(format!("unknown rub_solver {rub_solver:?}")))?;
     Ok(PointRecord {
-        speed_rpm: r.try_get("speed_rpm")?,
-        torque_total_nm: r.try_get("torque_total_nm")?,
-        torque_viscous_nm: r.try_get("torque_viscous_nm")?,
-        torque_film_nm: r.try_get("torque_film_nm")?,
-        torque_two_phase_nm: r.try_get("torque_two_phase_nm")?,
-        torque_collision_nm: r.try_get("torque_collision_nm")?,
-        torque_collision_peak_nm: r.try_get("torque_collision_peak_nm")?,
-        power_loss_w: r.try_get("power_loss_w")?,
-        rupture_radius_mm: r.try_get("rupture_radius_mm")?,
-        inlet_pressure_pa: r.try_get("inlet_pressure_pa")?,
-        air_fraction_outer: r.try_get("air_fraction_outer")?,
-        rim_approach_um: r.try_get("rim_approach_um")?,
-        stability_margin_per_s: r.try_get("stability_margin_per_s")?,
+        speed_rpm: r.real("speed_rpm")?,
+        torque_total_nm: r.real("torque_total_nm")?,
+        torque_viscous_nm: r.real("torque_viscous_nm")?,
+        torque_film_nm: r.real("torque_film_nm")?,
+        torque_two_phase_nm: r.real("torque_two_phase_nm")?,
+        torque_collision_nm: r.real("torque_collision_nm")?,
+        torque_collision_peak_nm: r.real("torque_collision_peak_nm")?,
+        power_loss_w: r.real("power_loss_w")?,
+        rupture_radius_mm: r.real("rupture_radius_mm")?,
+        inlet_pressure_pa: r.real("inlet_pressure_pa")?,
+        air_fraction_outer: r.real("air_fraction_outer")?,
+        rim_approach_um: r.real("rim_approach_um")?,
+        stability_margin_per_s: r.real("stability_margin_per_s")?,
         contact: u8::from(contact != 0),
-        k_zz_n_m: r.try_get("k_zz_n_m")?,
-        c_zz_n_s_m: r.try_get("c_zz_n_s_m")?,
-        k_aa_nm_rad: r.try_get("k_aa_nm_rad")?,
-        c_aa_nm_s_rad: r.try_get("c_aa_nm_s_rad")?,
+        k_zz_n_m: r.real("k_zz_n_m")?,
+        c_zz_n_s_m: r.real("c_zz_n_s_m")?,
+        k_aa_nm_rad: r.real("k_aa_nm_rad")?,
+        c_aa_nm_s_rad: r.real("c_aa_nm_s_rad")?,
         rub_solver,
     })
 }
 
-impl Store {
+impl Sqlite {
     /// The stored results of a sweep job, or `None` if it has none (yet).
     pub async fn get_sweep_report(&self, job_id: &str) -> StoreResult<Option<SweepReport>> {
         let mut conn = self.reader().acquire().await?;
@@ -113,34 +171,10 @@ impl Store {
         else {
             return Ok(None);
         };
-        let summary = SummaryRecord {
-            peak_low_speed_torque_nm: s.try_get("peak_low_speed_torque_nm")?,
-            peak_low_speed_rpm: s.try_get("peak_low_speed_rpm")?,
-            critical_rubbing_rpm: s.try_get("critical_rubbing_rpm")?,
-            sustained_rubbing_rpm: s.try_get("sustained_rubbing_rpm")?,
-            contact_bands: serde_json::from_str::<Vec<ContactBandRecord>>(
-                &s.try_get::<String, _>("contact_bands")?,
-            )
-            .map_err(|e| StoreError::Corrupt(format!("sweep {job_id} contact bands: {e}")))?,
-            torque_at_max_speed_nm: s.try_get("torque_at_max_speed_nm")?,
-            mean_power_loss_w: s.try_get("mean_power_loss_w")?,
-            contact_area_coefficient: s.try_get("contact_area_coefficient")?,
-        };
-        let expected: i64 = s.try_get("point_count")?;
         let rows = sqlx::query("SELECT * FROM sweep_points WHERE job_id = ? ORDER BY idx")
             .bind(job_id)
             .fetch_all(&mut *conn)
             .await?;
-        if rows.len() as i64 != expected {
-            return Err(StoreError::Corrupt(format!(
-                "sweep {job_id} has {} of its {expected} points",
-                rows.len()
-            )));
-        }
-        let points = rows
-            .iter()
-            .map(point_from_row)
-            .collect::<StoreResult<Vec<_>>>()?;
-        Ok(Some(SweepReport { summary, points }))
+        report_from_rows(job_id, &s, &rows).map(Some)
     }
 }

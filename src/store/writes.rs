@@ -33,7 +33,8 @@ use super::{StoreError, StoreResult};
 /// Why the database refused a write.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum WriteFailureKind {
-    /// The disk (or the memory SQLite needs) is exhausted: `SQLITE_FULL`, `SQLITE_NOMEM`.
+    /// The disk (or the memory the database needs) is exhausted: `SQLITE_FULL`,
+    /// `SQLITE_NOMEM`; PostgreSQL's `disk_full`, `out_of_memory`.
     Full,
     /// The operating system failed a read or write: `SQLITE_IOERR_*`, or sqlx's I/O error.
     Io,
@@ -55,8 +56,15 @@ impl WriteFailureKind {
         match e {
             StoreError::Sqlx(sqlx::Error::PoolTimedOut) => Some(WriteFailureKind::Busy),
             StoreError::Sqlx(sqlx::Error::Io(_)) => Some(WriteFailureKind::Io),
+            StoreError::Sqlx(sqlx::Error::Database(db))
+                if db
+                    .try_downcast_ref::<sqlx::postgres::PgDatabaseError>()
+                    .is_some() =>
+            {
+                db.code().and_then(|c| Self::of_sqlstate(&c))
+            }
             StoreError::Sqlx(sqlx::Error::Database(db)) => {
-                // Extended result codes carry the primary code in their low byte.
+                // SQLite: extended result codes carry the primary code in their low byte.
                 let primary = db
                     .code()
                     .and_then(|c| c.parse::<i32>().ok())
@@ -71,6 +79,23 @@ impl WriteFailureKind {
                     _ => None,
                 }
             }
+            _ => None,
+        }
+    }
+
+    /// The kind of a PostgreSQL error by its SQLSTATE (Appendix A of PostgreSQL's manual).
+    fn of_sqlstate(code: &str) -> Option<WriteFailureKind> {
+        match code {
+            // disk_full, out_of_memory, insufficient_resources
+            "53100" | "53200" | "53000" => Some(WriteFailureKind::Full),
+            // too_many_connections, query_canceled (the statement timeout), lock_not_available,
+            // serialization_failure, deadlock_detected, cannot_connect_now
+            "53300" | "57014" | "55P03" | "40001" | "40P01" | "57P03" => {
+                Some(WriteFailureKind::Busy)
+            }
+            // io_error, admin_shutdown, crash_shutdown, and the connection exceptions (08xxx)
+            "58030" | "57P01" | "57P02" => Some(WriteFailureKind::Io),
+            c if c.starts_with("08") => Some(WriteFailureKind::Io),
             _ => None,
         }
     }
@@ -195,8 +220,8 @@ impl<T> WriteOutcome for Option<T> {
     }
 }
 
-/// Taking the writer connection changes nothing (its failure is a busy database).
-impl WriteOutcome for sqlx::pool::PoolConnection<Sqlite> {
+/// Taking a connection changes nothing (its failure is a busy database).
+impl<DB: sqlx::Database> WriteOutcome for sqlx::pool::PoolConnection<DB> {
     fn changed(&self) -> bool {
         false
     }

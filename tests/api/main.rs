@@ -1,5 +1,6 @@
 //! Service tests: a real server on 127.0.0.1:0 with a temporary SQLite database, over HTTP.
 
+mod backends;
 mod calibrations;
 mod cli;
 mod contract;

@@ -1,5 +1,6 @@
 //! The queue and worker pool below the HTTP layer: kind dispatch, a panicking job, the rescuer
-//! and `max_attempts`, the retry backoff, and a worker that lost its lease.
+//! and `max_attempts`, the retry backoff, and a worker that lost its lease; each on SQLite and
+//! on PostgreSQL.
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -30,12 +31,6 @@ impl JobExecutor for Succeeds {
     }
 }
 
-async fn store() -> (tempfile::TempDir, Store) {
-    let dir = tempfile::tempdir().unwrap();
-    let url = format!("sqlite://{}", dir.path().join("q.db").display());
-    (dir, Store::open(&url, 2).await.unwrap())
-}
-
 async fn enqueue(store: &Store, kind: &str, max_attempts: i64) -> String {
     let job = NewJob {
         kind,
@@ -63,9 +58,7 @@ async fn wait_state(store: &Store, id: &str, state: JobState) -> wetclutch::stor
     panic!("job {id} never reached {state:?}");
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_panicking_job_fails_alone_and_the_worker_keeps_working() {
-    let (_dir, store) = store().await;
+async fn a_panicking_job_fails_alone_and_the_worker_keeps_working(store: Store) {
     let mut executors = Executors::default();
     executors.register(Arc::new(Panics));
     executors.register(Arc::new(Succeeds));
@@ -91,9 +84,7 @@ async fn a_panicking_job_fails_alone_and_the_worker_keeps_working() {
     pool.shutdown().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn expired_leases_are_requeued_until_max_attempts_then_failed() {
-    let (_dir, store) = store().await;
+async fn expired_leases_are_requeued_until_max_attempts_then_failed(store: Store) {
     let id = enqueue(&store, "test-ok", 2).await;
     // A claim whose lease is already over, as if the worker died at once.
     let first = store.claim(&["test-ok"], "w1", -1).await.unwrap().unwrap();
@@ -122,9 +113,7 @@ async fn expired_leases_are_requeued_until_max_attempts_then_failed() {
         .is_none());
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_worker_that_lost_its_lease_cannot_record_a_verdict() {
-    let (_dir, store) = store().await;
+async fn a_worker_that_lost_its_lease_cannot_record_a_verdict(store: Store) {
     let id = enqueue(&store, "test-ok", 3).await;
     let stale = store
         .claim(&["test-ok"], "slow-worker", -1)
@@ -163,9 +152,7 @@ async fn a_worker_that_lost_its_lease_cannot_record_a_verdict() {
     );
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_requeued_job_waits_out_its_backoff_before_it_is_claimed_again() {
-    let (_dir, store) = store().await;
+async fn a_requeued_job_waits_out_its_backoff_before_it_is_claimed_again(store: Store) {
     let id = enqueue(&store, "test-ok", 5).await;
     let backoff = RetryBackoff {
         first: Duration::from_millis(600),
@@ -209,10 +196,8 @@ async fn a_requeued_job_waits_out_its_backoff_before_it_is_claimed_again() {
     assert!(waited >= Duration::from_millis(1199), "waited {waited:?}");
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn the_rescuer_rescues_every_expired_lease_in_batches() {
+async fn the_rescuer_rescues_every_expired_lease_in_batches(store: Store) {
     use wetclutch::jobs::maintenance::rescuer::{self, RescuerConfig};
-    let (_dir, store) = store().await;
     for _ in 0..7 {
         enqueue(&store, "test-ok", 3).await;
     }
@@ -241,3 +226,11 @@ async fn the_rescuer_rescues_every_expired_lease_in_batches() {
         .unwrap();
     assert_eq!(queued.len(), 7);
 }
+
+crate::on_both_backends!(
+    a_panicking_job_fails_alone_and_the_worker_keeps_working,
+    expired_leases_are_requeued_until_max_attempts_then_failed,
+    a_worker_that_lost_its_lease_cannot_record_a_verdict,
+    a_requeued_job_waits_out_its_backoff_before_it_is_claimed_again,
+    the_rescuer_rescues_every_expired_lease_in_batches,
+);

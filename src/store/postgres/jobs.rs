@@ -1,0 +1,139 @@
+//! The `jobs` table on PostgreSQL: creation, lookup, listing and cancellation by users (the
+//! statements of [`crate::store::jobs`]).
+
+use sqlx::{FromRow, Row};
+
+use super::Postgres;
+use crate::store::jobs::{
+    CancelOutcome, Enqueued, JobFilter, JobRow, JobState, NewJob, JOB_COLUMNS,
+};
+use crate::store::{StoreError, StoreResult};
+
+impl Postgres {
+    pub async fn enqueue(&self, job: &NewJob<'_>) -> StoreResult<Enqueued> {
+        self.observed(self.insert_job(job)).await
+    }
+
+    async fn insert_job(&self, job: &NewJob<'_>) -> StoreResult<Enqueued> {
+        let id = uuid::Uuid::now_v7().to_string();
+        let row = sqlx::query(&format!(
+            "INSERT INTO jobs (id, kind, state, priority, request, design_id, max_attempts, idempotency_key, \
+                               created_at, updated_at, progress_message, request_id) \
+             VALUES ($1, $2, 'queued', $3, $4, $5, $6, $7, wetclutch_now(), wetclutch_now(), 'queued', $8) \
+             ON CONFLICT (idempotency_key) DO NOTHING RETURNING {JOB_COLUMNS}"
+        ))
+        .bind(&id)
+        .bind(job.kind)
+        .bind(job.priority)
+        .bind(job.request)
+        .bind(job.design_id)
+        .bind(job.max_attempts)
+        .bind(job.idempotency_key)
+        .bind(job.request_id)
+        .fetch_optional(&self.pool)
+        .await?;
+        if let Some(row) = row {
+            return Ok(Enqueued::Created(JobRow::from_row(&row)?));
+        }
+        let key = job
+            .idempotency_key
+            .ok_or_else(|| StoreError::Corrupt("insert ignored without a key".into()))?;
+        let row = sqlx::query(&format!(
+            "SELECT {JOB_COLUMNS}, request FROM jobs WHERE idempotency_key = $1"
+        ))
+        .bind(key)
+        .fetch_one(&self.pool)
+        .await?;
+        let request: String = row.try_get("request")?;
+        let existing = JobRow::from_row(&row)?;
+        if existing.kind == job.kind && request == job.request {
+            Ok(Enqueued::Replayed(existing))
+        } else {
+            Ok(Enqueued::KeyConflict(existing))
+        }
+    }
+
+    pub async fn get_job(&self, id: &str) -> StoreResult<Option<JobRow>> {
+        let row = sqlx::query(&format!("SELECT {JOB_COLUMNS} FROM jobs WHERE id = $1"))
+            .bind(id)
+            .fetch_optional(&self.pool)
+            .await?;
+        Ok(row.as_ref().map(JobRow::from_row).transpose()?)
+    }
+
+    pub async fn get_job_request(&self, id: &str) -> StoreResult<Option<String>> {
+        Ok(sqlx::query_scalar("SELECT request FROM jobs WHERE id = $1")
+            .bind(id)
+            .fetch_optional(&self.pool)
+            .await?)
+    }
+
+    pub async fn list_jobs(&self, f: &JobFilter<'_>) -> StoreResult<Vec<JobRow>> {
+        let rows = sqlx::query(&format!(
+            "SELECT {JOB_COLUMNS} FROM jobs WHERE seq < $1 AND ($2::text IS NULL OR state = $2) \
+                 AND ($3::text IS NULL OR kind = $3) ORDER BY seq DESC LIMIT $4"
+        ))
+        .bind(f.before_seq.unwrap_or(i64::MAX))
+        .bind(f.state.map(JobState::as_str))
+        .bind(f.kind)
+        .bind(i64::from(f.limit))
+        .fetch_all(&self.pool)
+        .await?;
+        Ok(rows
+            .iter()
+            .map(JobRow::from_row)
+            .collect::<Result<_, _>>()?)
+    }
+
+    pub async fn cancel_job(&self, id: &str) -> StoreResult<CancelOutcome> {
+        self.observed(self.cancel(id)).await
+    }
+
+    /// One transaction, so the outcome reported is the one committed.
+    async fn cancel(&self, id: &str) -> StoreResult<CancelOutcome> {
+        let mut tx = self.pool.begin().await?;
+        let queued = sqlx::query(&format!(
+            "UPDATE jobs SET state = 'cancelled', cancel_requested = TRUE, finished_at = wetclutch_now(), \
+                    updated_at = wetclutch_now(), progress_message = 'cancelled before it started' \
+             WHERE id = $1 AND state = 'queued' RETURNING {JOB_COLUMNS}"
+        ))
+        .bind(id)
+        .fetch_optional(&mut *tx)
+        .await?;
+        let outcome = if let Some(row) = queued {
+            CancelOutcome::Cancelled(JobRow::from_row(&row)?)
+        } else {
+            let running = sqlx::query(&format!(
+                "UPDATE jobs SET cancel_requested = TRUE, updated_at = wetclutch_now() \
+                 WHERE id = $1 AND state = 'running' RETURNING {JOB_COLUMNS}"
+            ))
+            .bind(id)
+            .fetch_optional(&mut *tx)
+            .await?;
+            match running {
+                Some(row) => CancelOutcome::Requested(JobRow::from_row(&row)?),
+                None => {
+                    let row = sqlx::query(&format!("SELECT {JOB_COLUMNS} FROM jobs WHERE id = $1"))
+                        .bind(id)
+                        .fetch_optional(&mut *tx)
+                        .await?;
+                    match row {
+                        Some(row) => CancelOutcome::AlreadyFinished(JobRow::from_row(&row)?),
+                        None => CancelOutcome::NotFound,
+                    }
+                }
+            }
+        };
+        tx.commit().await?;
+        Ok(outcome)
+    }
+
+    pub async fn count_jobs_by_state(&self) -> StoreResult<Vec<(String, i64)>> {
+        let rows = sqlx::query("SELECT state, COUNT(*) AS n FROM jobs GROUP BY state")
+            .fetch_all(&self.pool)
+            .await?;
+        rows.iter()
+            .map(|r| Ok((r.try_get("state")?, r.try_get("n")?)))
+            .collect()
+    }
+}

@@ -1,0 +1,145 @@
+//! The PostgreSQL backend: several API and worker nodes on one database.
+//!
+//! The statements are PostgreSQL's own, with the same effects as the SQLite ones (each module
+//! here mirrors the SQLite module of the same name). What differs, and why:
+//! - Claims take the next job with `FOR UPDATE SKIP LOCKED`, so concurrent claimers on any
+//!   number of nodes never wait for one another's row and never take the same job.
+//! - Idle workers and event streams are woken by `LISTEN/NOTIFY` (the `jobs` trigger of the
+//!   migration), not by polling; their slow polls remain as a safety net.
+//! - The rescuer and the cleaner run on one node at a time: each pass holds a transaction-level
+//!   advisory lock, and a node that does not get it skips the pass.
+//! - One pool serves reads and writes; its size and the statement timeout are flags.
+//!
+//! PostgreSQL reports a commit's failure from `COMMIT` and a statement's from the statement,
+//! whatever it returns, so the SQLite rule of stepping `RETURNING` statements to completion
+//! (sqlx #2099) has no counterpart here; a failed transaction is rolled back on drop.
+
+mod jobs;
+mod maintenance;
+mod queue;
+mod results;
+
+use std::future::Future;
+use std::str::FromStr;
+use std::sync::Arc;
+use std::time::Duration;
+
+use sqlx::postgres::{PgConnectOptions, PgListener, PgPool, PgPoolOptions};
+use tokio::sync::Notify;
+
+use super::jobs::{JobRow, JOB_COLUMNS};
+use super::writes::{WriteHealth, WriteOutcome};
+use super::{StoreOptions, StoreResult};
+
+/// The channel the `jobs` trigger notifies with a job's id on every committed change.
+pub(super) const JOB_CHANGED: &str = "wetclutch_job_changed";
+/// The channel the `jobs` trigger notifies with a job's kind when it becomes claimable.
+const JOB_QUEUED: &str = "wetclutch_job_queued";
+
+/// Handle to a PostgreSQL database.
+#[derive(Clone, Debug)]
+pub(crate) struct Postgres {
+    pool: PgPool,
+    pub(super) writes: Arc<WriteHealth>,
+}
+
+impl Postgres {
+    /// Connects to `url` and runs the migrations of `migrations/postgres/` (sqlx takes an
+    /// advisory lock around them, so nodes starting together migrate once).
+    pub(super) async fn open(url: &str, options: &StoreOptions) -> StoreResult<Postgres> {
+        let timeout_ms = options.statement_timeout.as_millis().max(1).to_string();
+        let connect = PgConnectOptions::from_str(url)?
+            .application_name("wetclutch")
+            .options([("statement_timeout", timeout_ms.as_str())]);
+        let pool = PgPoolOptions::new()
+            .max_connections(options.pool_size.max(2))
+            .acquire_timeout(Duration::from_secs(10))
+            .connect_with(connect)
+            .await?;
+        maintenance::check_not_newer(&pool).await?;
+        sqlx::migrate!("./migrations/postgres").run(&pool).await?;
+        Ok(Postgres {
+            pool,
+            // The server's disk is not this node's to inspect: a refusal stands until a write
+            // or the probe succeeds.
+            writes: Arc::new(WriteHealth::new(None)),
+        })
+    }
+
+    pub(super) fn pool(&self) -> &PgPool {
+        &self.pool
+    }
+
+    pub(super) async fn ping(&self) -> StoreResult<()> {
+        sqlx::query("SELECT 1").execute(&self.pool).await?;
+        Ok(())
+    }
+
+    /// Awaits a write of the service and notes its outcome in the write health.
+    async fn observed<T: WriteOutcome>(
+        &self,
+        write: impl Future<Output = StoreResult<T>>,
+    ) -> StoreResult<T> {
+        let outcome = write.await;
+        self.writes.note(&outcome);
+        outcome
+    }
+
+    /// Commits a transaction that is given a transaction id, so its commit writes a record
+    /// to the server's write-ahead log like any real write, without changing any table.
+    pub(super) async fn probe_write(&self) -> StoreResult<()> {
+        let mut tx = self.pool.begin().await?;
+        sqlx::query("SELECT pg_current_xact_id()")
+            .execute(&mut *tx)
+            .await?;
+        tx.commit().await?;
+        Ok(())
+    }
+
+    pub(super) async fn close(&self) {
+        self.pool.close().await;
+    }
+
+    /// Listens on [`JOB_QUEUED`] until the store is closed and wakes `idle` at each
+    /// notification, reconnecting after a lost connection (waking then too, since
+    /// notifications may have been missed meanwhile).
+    pub(super) fn wake_on_queued(&self, idle: Arc<Notify>) {
+        let pool = self.pool.clone();
+        tokio::spawn(async move {
+            while !pool.is_closed() {
+                let listening = async {
+                    let mut listener = PgListener::connect_with(&pool).await?;
+                    listener.listen(JOB_QUEUED).await?;
+                    loop {
+                        listener.try_recv().await?;
+                        idle.notify_waiters();
+                    }
+                };
+                let outcome: Result<(), sqlx::Error> = listening.await;
+                match outcome {
+                    Err(_) if pool.is_closed() => return,
+                    Err(e) => {
+                        tracing::warn!(error = %e, "listening for queued jobs failed; retrying")
+                    }
+                    Ok(()) => {}
+                }
+                idle.notify_waiters();
+                tokio::time::sleep(Duration::from_secs(1)).await;
+            }
+        });
+    }
+}
+
+/// The followed jobs of the change feed, in one query.
+pub(super) async fn read_jobs(pool: &PgPool, ids: &[String]) -> StoreResult<Vec<JobRow>> {
+    let rows = sqlx::query(&format!(
+        "SELECT {JOB_COLUMNS} FROM jobs WHERE id = ANY($1)"
+    ))
+    .bind(ids)
+    .fetch_all(pool)
+    .await?;
+    Ok(rows
+        .iter()
+        .map(sqlx::FromRow::from_row)
+        .collect::<Result<_, _>>()?)
+}

@@ -1,0 +1,356 @@
+//! The job queue's transitions on PostgreSQL (the statements of [`crate::store::queue`], whose
+//! documentation states what each one guarantees; the guarantees are the same here).
+
+use sqlx::{PgConnection, Row};
+
+use super::{results, Postgres};
+use crate::store::jobs::JobError;
+use crate::store::queue::{AttemptEnd, Beat, Claimed, JobResults, RetryBackoff};
+use crate::store::{now_ms, StoreResult};
+
+/// The lease predicate of every write a worker makes to its running job. Binds $1 id, $2 owner,
+/// $3 attempt; a transition's own binds start at $4.
+const HELD: &str = "id = $1 AND state = 'running' AND lease_owner = $2 AND attempt = $3";
+
+/// The earliest claim time [Unix ms] of a job requeued after its `attempt`-th attempt: the
+/// backoff `first` doubling per attempt, at most `max`. Binds $5 now, $6 first, $7 max.
+const RUN_AFTER: &str =
+    "$5 + LEAST($6 * (1::bigint << LEAST(GREATEST(attempt - 1, 0), 30)::int), $7)";
+
+/// The advisory lock key of the rescuer's pass (`pg_try_advisory_xact_lock`): one node at a
+/// time reaps.
+const RESCUER_LOCK: i64 = 0x7765_7463_6c75_0001;
+
+impl Postgres {
+    pub async fn claim(
+        &self,
+        kinds: &[&str],
+        owner: &str,
+        lease_ms: i64,
+    ) -> StoreResult<Option<Claimed>> {
+        self.observed(self.claim_next(kinds, owner, lease_ms)).await
+    }
+
+    async fn claim_next(
+        &self,
+        kinds: &[&str],
+        owner: &str,
+        lease_ms: i64,
+    ) -> StoreResult<Option<Claimed>> {
+        let kinds: Vec<String> = kinds.iter().map(|k| k.to_string()).collect();
+        let now = now_ms();
+        let mut tx = self.pool.begin().await?;
+        let row = sqlx::query(
+            "WITH next AS ( \
+                 SELECT seq FROM jobs WHERE state = 'queued' AND kind = ANY($3) \
+                   AND (run_after IS NULL OR run_after <= $4) \
+                 ORDER BY priority DESC, seq LIMIT 1 FOR UPDATE SKIP LOCKED) \
+             UPDATE jobs SET state = 'running', attempt = attempt + 1, lease_owner = $1, lease_until = $2, \
+                    started_at = COALESCE(started_at, wetclutch_now()), updated_at = wetclutch_now(), \
+                    progress = 0, progress_message = 'started', error = NULL, run_after = NULL \
+             FROM next WHERE jobs.seq = next.seq \
+             RETURNING id, kind, request, attempt, max_attempts, request_id",
+        )
+        .bind(owner)
+        .bind(now + lease_ms)
+        .bind(&kinds)
+        .bind(now)
+        .fetch_optional(&mut *tx)
+        .await?;
+        let Some(row) = row else {
+            tx.rollback().await?;
+            return Ok(None);
+        };
+        let claimed = Claimed {
+            id: row.try_get("id")?,
+            kind: row.try_get("kind")?,
+            request: row.try_get("request")?,
+            attempt: row.try_get("attempt")?,
+            max_attempts: row.try_get("max_attempts")?,
+            owner: owner.to_string(),
+            request_id: row.try_get("request_id")?,
+        };
+        sqlx::query(
+            "INSERT INTO job_attempts (job_id, attempt, worker, started_at) VALUES ($1, $2, $3, wetclutch_now()) \
+             ON CONFLICT (job_id, attempt) DO UPDATE SET worker = excluded.worker, started_at = excluded.started_at, \
+                 finished_at = NULL, outcome = NULL, error = NULL",
+        )
+        .bind(&claimed.id)
+        .bind(claimed.attempt)
+        .bind(owner)
+        .execute(&mut *tx)
+        .await?;
+        tx.commit().await?;
+        Ok(Some(claimed))
+    }
+
+    pub async fn heartbeat(
+        &self,
+        job: &Claimed,
+        lease_ms: i64,
+        fraction: f64,
+        message: &str,
+    ) -> StoreResult<Beat> {
+        let row = self
+            .observed(async {
+                Ok(sqlx::query(&format!(
+                    "UPDATE jobs SET lease_until = $4, progress = $5, progress_message = $6, \
+                            updated_at = wetclutch_now() \
+                     WHERE {HELD} RETURNING cancel_requested"
+                ))
+                .bind(&job.id)
+                .bind(&job.owner)
+                .bind(job.attempt)
+                .bind(now_ms() + lease_ms)
+                .bind(fraction)
+                .bind(message)
+                .fetch_optional(&self.pool)
+                .await?)
+            })
+            .await?;
+        Ok(match row {
+            Some(r) => Beat::Held {
+                cancel: r.try_get::<bool, _>("cancel_requested")?,
+            },
+            None => Beat::Lost,
+        })
+    }
+
+    pub async fn succeed(&self, job: &Claimed, results: &JobResults) -> StoreResult<bool> {
+        self.transition(
+            job,
+            Verdict {
+                set: "state = 'succeeded', progress = 1, progress_message = 'done', error = NULL, \
+                      finished_at = wetclutch_now()",
+                text: None,
+                backoff: None,
+                attempt: AttemptEnd {
+                    outcome: "succeeded",
+                    error: None,
+                },
+                results: Some(results),
+            },
+        )
+        .await
+    }
+
+    pub async fn fail(&self, job: &Claimed, error: &JobError) -> StoreResult<bool> {
+        let json = error.to_json();
+        self.transition(
+            job,
+            Verdict {
+                set: "state = 'failed', progress_message = 'failed', error = $4, \
+                      finished_at = wetclutch_now()",
+                text: Some(&json),
+                backoff: None,
+                attempt: AttemptEnd {
+                    outcome: "failed",
+                    error: Some(&json),
+                },
+                results: None,
+            },
+        )
+        .await
+    }
+
+    pub async fn cancel_running(&self, job: &Claimed) -> StoreResult<bool> {
+        self.transition(
+            job,
+            Verdict {
+                set: "state = 'cancelled', progress_message = 'cancelled while running', \
+                      error = NULL, finished_at = wetclutch_now()",
+                text: None,
+                backoff: None,
+                attempt: AttemptEnd {
+                    outcome: "cancelled",
+                    error: None,
+                },
+                results: None,
+            },
+        )
+        .await
+    }
+
+    pub async fn retry(
+        &self,
+        job: &Claimed,
+        message: &str,
+        backoff: RetryBackoff,
+    ) -> StoreResult<bool> {
+        if job.attempt >= job.max_attempts {
+            let err = JobError::message(format!("{message} (after {} attempts)", job.attempt));
+            return self.fail(job, &err).await;
+        }
+        let progress = format!("retrying: {message}");
+        let set = format!(
+            "state = 'queued', progress = 0, progress_message = $4, run_after = {RUN_AFTER}"
+        );
+        self.transition(
+            job,
+            Verdict {
+                set: &set,
+                text: Some(&progress),
+                backoff: Some(backoff),
+                attempt: AttemptEnd {
+                    outcome: "failed",
+                    error: Some(message),
+                },
+                results: None,
+            },
+        )
+        .await
+    }
+
+    pub async fn release(&self, job: &Claimed) -> StoreResult<bool> {
+        self.transition(
+            job,
+            Verdict {
+                set: "state = CASE WHEN cancel_requested THEN 'cancelled' ELSE 'queued' END, \
+                      finished_at = CASE WHEN cancel_requested THEN wetclutch_now() ELSE NULL END, \
+                      attempt = GREATEST(attempt - 1, 0), progress = 0, \
+                      progress_message = 'released at shutdown'",
+                text: None,
+                backoff: None,
+                attempt: AttemptEnd {
+                    outcome: "released",
+                    error: None,
+                },
+                results: None,
+            },
+        )
+        .await
+    }
+
+    /// One transaction that updates the job only if `job`'s lease still holds (clearing the
+    /// lease), writes the verdict's results and closes the attempt's audit row.
+    async fn transition(&self, job: &Claimed, verdict: Verdict<'_>) -> StoreResult<bool> {
+        self.observed(async {
+            let mut tx = self.pool.begin().await?;
+            let ok = commit_transition(&mut tx, job, &verdict).await?;
+            if ok {
+                tx.commit().await?;
+            } else {
+                tx.rollback().await?;
+            }
+            Ok(ok)
+        })
+        .await
+    }
+
+    pub async fn reap(&self, batch: u32, backoff: RetryBackoff) -> StoreResult<u64> {
+        self.observed(async {
+            let mut tx = self.pool.begin().await?;
+            if !super::maintenance::lead(&mut tx, RESCUER_LOCK).await? {
+                tx.rollback().await?;
+                return Ok(0);
+            }
+            let reaped = reap_expired(&mut tx, batch, backoff).await?;
+            tx.commit().await?;
+            Ok(reaped)
+        })
+        .await
+    }
+}
+
+/// A verdict: its `SET` list (binds from $4: `text`, then the backoff's $5–$7), the results
+/// it writes and how it closes the attempt.
+struct Verdict<'a> {
+    set: &'a str,
+    text: Option<&'a str>,
+    backoff: Option<RetryBackoff>,
+    attempt: AttemptEnd<'a>,
+    results: Option<&'a JobResults>,
+}
+
+/// The statements of a verdict inside the caller's transaction; false if the lease is gone
+/// (nothing is written then, and the caller rolls back).
+async fn commit_transition(
+    conn: &mut PgConnection,
+    job: &Claimed,
+    verdict: &Verdict<'_>,
+) -> StoreResult<bool> {
+    let sql = format!(
+        "UPDATE jobs SET {}, lease_owner = NULL, lease_until = NULL, updated_at = wetclutch_now() \
+         WHERE {HELD}",
+        verdict.set
+    );
+    let mut query = sqlx::query(&sql)
+        .bind(&job.id)
+        .bind(&job.owner)
+        .bind(job.attempt);
+    if let Some(text) = verdict.text {
+        query = query.bind(text);
+    }
+    if let Some(backoff) = verdict.backoff {
+        for v in backoff.binds(now_ms()) {
+            query = query.bind(v);
+        }
+    }
+    if query.execute(&mut *conn).await?.rows_affected() != 1 {
+        return Ok(false);
+    }
+    if let Some(results) = verdict.results {
+        results::write_job_results(conn, &job.id, job.attempt, results).await?;
+    }
+    sqlx::query(
+        "UPDATE job_attempts SET finished_at = wetclutch_now(), outcome = $1, error = $2 \
+         WHERE job_id = $3 AND attempt = $4",
+    )
+    .bind(verdict.attempt.outcome)
+    .bind(verdict.attempt.error)
+    .bind(&job.id)
+    .bind(job.attempt)
+    .execute(&mut *conn)
+    .await?;
+    Ok(true)
+}
+
+/// Expired leases back to the queue (after the backoff), failed after `max_attempts`, or
+/// cancelled if asked, up to `batch` of them, each with its attempt closed as expired.
+async fn reap_expired(
+    conn: &mut PgConnection,
+    batch: u32,
+    backoff: RetryBackoff,
+) -> StoreResult<u64> {
+    let [now, first, max] = backoff.binds(now_ms());
+    let rows = sqlx::query(
+        "WITH expired AS ( \
+             SELECT seq FROM jobs WHERE state = 'running' AND lease_until < $1 \
+             ORDER BY lease_until LIMIT $2 FOR UPDATE SKIP LOCKED) \
+         UPDATE jobs SET \
+            state = CASE WHEN cancel_requested THEN 'cancelled' \
+                         WHEN attempt >= max_attempts THEN 'failed' ELSE 'queued' END, \
+            error = CASE WHEN NOT cancel_requested AND attempt >= max_attempts \
+                         THEN json_build_object('message', 'the lease expired on each of ' || attempt \
+                              || ' attempts (the worker stopped responding, or the database refused its writes)')::text \
+                         ELSE error END, \
+            finished_at = CASE WHEN cancel_requested OR attempt >= max_attempts THEN wetclutch_now() ELSE NULL END, \
+            progress_message = CASE WHEN cancel_requested THEN 'cancelled' \
+                                    WHEN attempt >= max_attempts THEN 'failed' \
+                                    ELSE 'requeued after an expired lease' END, \
+            run_after = CASE WHEN NOT cancel_requested AND attempt < max_attempts \
+                             THEN $3 + LEAST($4 * (1::bigint << LEAST(GREATEST(attempt - 1, 0), 30)::int), $5) \
+                             ELSE NULL END, \
+            lease_owner = NULL, lease_until = NULL, updated_at = wetclutch_now() \
+         FROM expired WHERE jobs.seq = expired.seq \
+         RETURNING id, attempt",
+    )
+    .bind(now_ms())
+    .bind(i64::from(batch.max(1)))
+    .bind(now)
+    .bind(first)
+    .bind(max)
+    .fetch_all(&mut *conn)
+    .await?;
+    for r in &rows {
+        sqlx::query(
+            "UPDATE job_attempts SET finished_at = wetclutch_now(), outcome = 'expired' \
+             WHERE job_id = $1 AND attempt = $2 AND finished_at IS NULL",
+        )
+        .bind(r.try_get::<String, _>("id")?)
+        .bind(r.try_get::<i64, _>("attempt")?)
+        .execute(&mut *conn)
+        .await?;
+    }
+    Ok(rows.len() as u64)
+}

@@ -1,0 +1,133 @@
+//! The SQLite backend's connections: one single-connection writer pool and one reader pool on
+//! the same file, in WAL mode with foreign keys on and a busy timeout. All writes go through the
+//! one writer, so the service's own writers never contend for SQLite's lock; reads use the
+//! separate pool that WAL lets run alongside it. The statements themselves are in the
+//! modules of each table ([`super::jobs`], [`super::queue`], …), as `impl Sqlite` blocks.
+
+use std::future::Future;
+use std::str::FromStr;
+use std::sync::Arc;
+use std::time::Duration;
+
+use sqlx::sqlite::{
+    SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions, SqliteSynchronous,
+};
+
+use super::writes::{WriteConnection, WriteHealth, WriteOutcome};
+use super::{maintenance, StoreResult};
+
+/// Handle to a SQLite database.
+#[derive(Clone, Debug)]
+pub(crate) struct Sqlite {
+    write: SqlitePool,
+    read: SqlitePool,
+    pub(super) writes: Arc<WriteHealth>,
+}
+
+impl Sqlite {
+    /// Opens (creating if missing) the database at `url` (`sqlite://path.db`) and runs the
+    /// migrations of `migrations/sqlite/`. Also returns the options the change feed opens its
+    /// own read-only connection with.
+    pub(super) async fn open(
+        url: &str,
+        read_connections: u32,
+    ) -> StoreResult<(Sqlite, SqliteConnectOptions)> {
+        let base = SqliteConnectOptions::from_str(url)?
+            .create_if_missing(true)
+            .journal_mode(SqliteJournalMode::Wal)
+            .synchronous(SqliteSynchronous::Normal)
+            .foreign_keys(true)
+            .busy_timeout(Duration::from_secs(5));
+        let dir = base.get_filename().parent().map(|d| {
+            if d.as_os_str().is_empty() {
+                ".".into()
+            } else {
+                d.to_path_buf()
+            }
+        });
+        let write = SqlitePoolOptions::new()
+            .max_connections(1)
+            .acquire_timeout(Duration::from_secs(10))
+            .connect_with(base.clone())
+            .await?;
+        maintenance::check_not_newer(&write).await?;
+        sqlx::migrate!("./migrations/sqlite").run(&write).await?;
+        let read = SqlitePoolOptions::new()
+            .max_connections(read_connections.max(1))
+            .acquire_timeout(Duration::from_secs(10))
+            .connect_with(base.clone().read_only(true))
+            .await?;
+        let db = Sqlite {
+            write,
+            read,
+            writes: Arc::new(WriteHealth::new(dir)),
+        };
+        Ok((db, base.read_only(true)))
+    }
+
+    /// The pool every write goes through.
+    pub(super) fn writer(&self) -> &SqlitePool {
+        &self.write
+    }
+
+    /// The pool for reads.
+    pub(super) fn reader(&self) -> &SqlitePool {
+        &self.read
+    }
+
+    /// The database answers a query.
+    pub(super) async fn ping(&self) -> StoreResult<()> {
+        sqlx::query("SELECT 1").execute(&self.read).await?;
+        Ok(())
+    }
+
+    /// Awaits a write of the service and notes its outcome in the write health.
+    pub(super) async fn observed<T: WriteOutcome>(
+        &self,
+        write: impl Future<Output = StoreResult<T>>,
+    ) -> StoreResult<T> {
+        let outcome = write.await;
+        self.writes.note(&outcome);
+        outcome
+    }
+
+    /// The writer connection for one transaction (see [`WriteConnection`]).
+    pub(super) async fn write_connection(&self) -> StoreResult<WriteConnection> {
+        let conn = self
+            .observed(async { Ok(self.write.acquire().await?) })
+            .await?;
+        Ok(WriteConnection::new(conn, self.writes.clone()))
+    }
+
+    /// Commits a transaction that rewrites the database header's `user_version` with its own
+    /// value: the content does not change, but the page is appended to the write-ahead log
+    /// like any other write's, so the probe fails exactly when real writes would.
+    pub(super) async fn probe_write(&self) -> StoreResult<()> {
+        let mut conn = WriteConnection::new(self.write.acquire().await?, self.writes.clone());
+        let outcome = rewrite_user_version(&mut conn).await;
+        conn.discard_if_failed(outcome)
+    }
+
+    /// Checkpoints the WAL into the main file and closes both pools.
+    pub(super) async fn close(&self) {
+        let _ = sqlx::query("PRAGMA wal_checkpoint(TRUNCATE)")
+            .execute(&self.write)
+            .await;
+        self.read.close().await;
+        self.write.close().await;
+    }
+}
+
+/// The write of [`Sqlite::probe_write`].
+async fn rewrite_user_version(conn: &mut sqlx::SqliteConnection) -> StoreResult<()> {
+    use sqlx::Connection;
+    let mut tx = conn.begin().await?;
+    let version: i64 = sqlx::query_scalar("PRAGMA user_version")
+        .fetch_one(&mut *tx)
+        .await?;
+    sqlx::query(&format!("PRAGMA user_version = {version}"))
+        .execute(&mut *tx)
+        .await?;
+    tx.commit().await?;
+    Ok(())
+}
