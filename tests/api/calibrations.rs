@@ -14,7 +14,8 @@ use wetclutch::report::calibration::FIT_CSV_HEADER;
 use wetclutch::schema::{DesignSpec, Preset};
 use wetclutch_optim::Rng;
 
-use crate::helpers::{follow_events, spawn_app, TestApp};
+use crate::backends::FreshDatabase;
+use crate::helpers::{follow_events, spawn_app, spawn_app_on, TestApp};
 
 /// The coefficients the synthetic rig really has (engine defaults: 0.06 and 8 mrad).
 const TRUE_PUMP: f64 = 0.09;
@@ -115,9 +116,10 @@ fn f(v: &Value) -> f64 {
     v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_calibration_recovers_the_rigs_coefficients_and_saves_them_as_a_design() {
-    let app = spawn_app().await;
+async fn a_calibration_recovers_the_rigs_coefficients_and_saves_them_as_a_design(
+    db: FreshDatabase,
+) {
+    let app = spawn_app_on(&db.url, |_| {}).await;
     let (radial, spiral) = rig_data(11);
     let request = body(&radial, &spiral);
 
@@ -607,9 +609,8 @@ async fn every_bad_input_is_a_422_naming_its_field() {
     assert_eq!(jobs["items"], json!([]));
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn results_of_a_missing_or_other_job_are_404_and_a_bad_save_is_422() {
-    let app = spawn_app().await;
+async fn results_of_a_missing_or_other_job_are_404_and_a_bad_save_is_422(db: FreshDatabase) {
+    let app = spawn_app_on(&db.url, |_| {}).await;
     let resp = app.get("/v1/calibrations/no-such-job").await;
     assert_eq!(resp.status(), 404);
     let sweep = app
@@ -648,3 +649,8 @@ async fn results_of_a_missing_or_other_job_are_404_and_a_bad_save_is_422() {
         view["parameters"][0]["value"]
     );
 }
+
+crate::on_both_backends!(
+    a_calibration_recovers_the_rigs_coefficients_and_saves_them_as_a_design,
+    results_of_a_missing_or_other_job_are_404_and_a_bad_save_is_422,
+);

@@ -5,7 +5,8 @@
 
 use serde_json::{json, Value};
 
-use crate::helpers::{small_design, spawn_app, spawn_app_with};
+use crate::backends::FreshDatabase;
+use crate::helpers::{small_design, spawn_app, spawn_app_on, spawn_app_with};
 
 /// Reads one event stream to its end and returns the `id:` of its last event.
 async fn last_event_id(app: &crate::helpers::TestApp, id: &str) -> String {
@@ -22,9 +23,8 @@ async fn last_event_id(app: &crate::helpers::TestApp, id: &str) -> String {
         .expect("an event with an id")
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_reconnect_after_the_final_event_is_answered_204() {
-    let app = spawn_app().await;
+async fn a_reconnect_after_the_final_event_is_answered_204(db: FreshDatabase) {
+    let app = spawn_app_on(&db.url, |_| {}).await;
     let id = app
         .submit_sweep(&json!({"design": small_design(), "speeds_rpm": [400.0]}))
         .await;
@@ -289,3 +289,5 @@ async fn the_docs_page_is_served_whole_by_the_binary() {
     assert!(!init.contains("https://"), "{init}");
     app.stop().await;
 }
+
+crate::on_both_backends!(a_reconnect_after_the_final_event_is_answered_204,);

@@ -6,7 +6,8 @@ use std::time::Duration;
 use futures::StreamExt;
 use serde_json::{json, Value};
 
-use crate::helpers::{small_design, spawn_app_with};
+use crate::backends::FreshDatabase;
+use crate::helpers::{small_design, spawn_app_on};
 
 const STREAMS_PER_JOB: usize = 100;
 
@@ -43,10 +44,9 @@ async fn follow(
     events
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn many_streams_on_few_jobs_all_see_their_jobs_change() {
+async fn many_streams_on_few_jobs_all_see_their_jobs_change(db: FreshDatabase) {
     // No workers: the jobs stay queued until the test cancels them.
-    let app = spawn_app_with(|c| c.workers = 0).await;
+    let app = spawn_app_on(&db.url, |c| c.workers = 0).await;
     let mut ids = vec![];
     for i in 0..3 {
         let body = json!({"design": small_design(), "speeds_rpm": [1000.0 + i as f64]});
@@ -104,3 +104,5 @@ async fn many_streams_on_few_jobs_all_see_their_jobs_change() {
     }
     stopping.await.unwrap();
 }
+
+crate::on_both_backends!(many_streams_on_few_jobs_all_see_their_jobs_change,);

@@ -6,7 +6,8 @@ use std::time::Duration;
 
 use serde_json::{json, Value};
 
-use crate::helpers::{small_design, spawn_app, spawn_app_with};
+use crate::backends::FreshDatabase;
+use crate::helpers::{small_design, spawn_app_on};
 
 /// A sweep that runs for many seconds: 10 000 speed points at the default resolution.
 /// A sweep that runs for minutes: 10 000 speeds, every rubbing one simulated.
@@ -15,9 +16,8 @@ fn long_sweep() -> Value {
            "from_rpm": 1.0, "to_rpm": 10000.0, "step_rpm": 1.0})
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn cancelling_a_queued_and_a_running_job() {
-    let app = spawn_app_with(|c| c.workers = 1).await;
+async fn cancelling_a_queued_and_a_running_job(db: FreshDatabase) {
+    let app = spawn_app_on(&db.url, |c| c.workers = 1).await;
     let running = app.submit_sweep(&long_sweep()).await;
     app.wait_job(&running, Duration::from_secs(30), |v| {
         v["state"] == "running"
@@ -105,9 +105,8 @@ async fn cancelling_a_queued_and_a_running_job() {
     app.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn idempotency_key_replays_the_same_job() {
-    let app = spawn_app().await;
+async fn idempotency_key_replays_the_same_job(db: FreshDatabase) {
+    let app = spawn_app_on(&db.url, |_| {}).await;
     let body = json!({"design": small_design(), "speeds_rpm": [400.0, 800.0]});
     let post = |key: &'static str, body: Value| {
         let req = app
@@ -152,9 +151,8 @@ async fn idempotency_key_replays_the_same_job() {
     app.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn jobs_and_designs_are_paginated_newest_first() {
-    let app = spawn_app().await;
+async fn jobs_and_designs_are_paginated_newest_first(db: FreshDatabase) {
+    let app = spawn_app_on(&db.url, |_| {}).await;
     let mut ids = vec![];
     for i in 0..7 {
         ids.push(
@@ -236,3 +234,9 @@ async fn jobs_and_designs_are_paginated_newest_first() {
     assert_eq!(unique.len(), 5);
     app.stop().await;
 }
+
+crate::on_both_backends!(
+    cancelling_a_queued_and_a_running_job,
+    idempotency_key_replays_the_same_job,
+    jobs_and_designs_are_paginated_newest_first,
+);

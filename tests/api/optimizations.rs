@@ -9,7 +9,8 @@ use serde_json::{json, Value};
 use wetclutch::report::pareto::pareto_csv_header;
 use wetclutch_groove::DEFAULT_OBJECTIVES;
 
-use crate::helpers::{spawn_app, TestApp};
+use crate::backends::FreshDatabase;
+use crate::helpers::{spawn_app, spawn_app_on, TestApp};
 
 /// A coarse model so that a small optimisation runs in seconds in the dev profile.
 fn coarse_design() -> Value {
@@ -79,9 +80,8 @@ fn jnum(v: &Value) -> Option<f64> {
     v.as_f64()
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_small_optimisation_completes_and_every_artefact_agrees() {
-    let app = spawn_app().await;
+async fn a_small_optimisation_completes_and_every_artefact_agrees(db: FreshDatabase) {
+    let app = spawn_app_on(&db.url, |_| {}).await;
     let body = small_optimisation();
     let resp = submit(&app, &body, Some("opt-e2e")).await;
     assert_eq!(resp.status(), 202);
@@ -707,9 +707,8 @@ async fn a_run_without_a_valid_design_fails_saying_what_to_change() {
     app.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_running_optimisation_can_be_cancelled() {
-    let app = spawn_app().await;
+async fn a_running_optimisation_can_be_cancelled(db: FreshDatabase) {
+    let app = spawn_app_on(&db.url, |_| {}).await;
     // The default resolution and budget: minutes of work.
     let resp = submit(&app, &json!({"preset": "radial", "seed": 3}), None).await;
     assert_eq!(resp.status(), 202);
@@ -846,9 +845,8 @@ fn cli_optimize_rejects_invalid_values_naming_the_flag() {
     }
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_direct_optimisation_has_no_samples_and_no_surrogate_columns() {
-    let app = spawn_app().await;
+async fn a_direct_optimisation_has_no_samples_and_no_surrogate_columns(db: FreshDatabase) {
+    let app = spawn_app_on(&db.url, |_| {}).await;
     let body = json!({
         "design": coarse_design(),
         "strategy": "joint",
@@ -913,3 +911,9 @@ async fn a_direct_optimisation_has_no_samples_and_no_surrogate_columns() {
     }
     app.stop().await;
 }
+
+crate::on_both_backends!(
+    a_small_optimisation_completes_and_every_artefact_agrees,
+    a_running_optimisation_can_be_cancelled,
+    a_direct_optimisation_has_no_samples_and_no_surrogate_columns,
+);

@@ -11,6 +11,8 @@ use wetclutch::store::jobs::{Enqueued, JobError, JobState, NewJob};
 use wetclutch::store::queue::{Beat, RetryBackoff};
 use wetclutch::store::Store;
 
+use crate::backends::FreshDatabase;
+
 struct Panics;
 impl JobExecutor for Panics {
     fn kind(&self) -> &'static str {
@@ -58,7 +60,8 @@ async fn wait_state(store: &Store, id: &str, state: JobState) -> wetclutch::stor
     panic!("job {id} never reached {state:?}");
 }
 
-async fn a_panicking_job_fails_alone_and_the_worker_keeps_working(store: Store) {
+async fn a_panicking_job_fails_alone_and_the_worker_keeps_working(db: FreshDatabase) {
+    let store = db.store().await;
     let mut executors = Executors::default();
     executors.register(Arc::new(Panics));
     executors.register(Arc::new(Succeeds));
@@ -84,7 +87,8 @@ async fn a_panicking_job_fails_alone_and_the_worker_keeps_working(store: Store) 
     pool.shutdown().await;
 }
 
-async fn expired_leases_are_requeued_until_max_attempts_then_failed(store: Store) {
+async fn expired_leases_are_requeued_until_max_attempts_then_failed(db: FreshDatabase) {
+    let store = db.store().await;
     let id = enqueue(&store, "test-ok", 2).await;
     // A claim whose lease is already over, as if the worker died at once.
     let first = store.claim(&["test-ok"], "w1", -1).await.unwrap().unwrap();
@@ -113,7 +117,8 @@ async fn expired_leases_are_requeued_until_max_attempts_then_failed(store: Store
         .is_none());
 }
 
-async fn a_worker_that_lost_its_lease_cannot_record_a_verdict(store: Store) {
+async fn a_worker_that_lost_its_lease_cannot_record_a_verdict(db: FreshDatabase) {
+    let store = db.store().await;
     let id = enqueue(&store, "test-ok", 3).await;
     let stale = store
         .claim(&["test-ok"], "slow-worker", -1)
@@ -152,7 +157,8 @@ async fn a_worker_that_lost_its_lease_cannot_record_a_verdict(store: Store) {
     );
 }
 
-async fn a_requeued_job_waits_out_its_backoff_before_it_is_claimed_again(store: Store) {
+async fn a_requeued_job_waits_out_its_backoff_before_it_is_claimed_again(db: FreshDatabase) {
+    let store = db.store().await;
     let id = enqueue(&store, "test-ok", 5).await;
     let backoff = RetryBackoff {
         first: Duration::from_millis(600),
@@ -196,7 +202,8 @@ async fn a_requeued_job_waits_out_its_backoff_before_it_is_claimed_again(store: 
     assert!(waited >= Duration::from_millis(1199), "waited {waited:?}");
 }
 
-async fn the_rescuer_rescues_every_expired_lease_in_batches(store: Store) {
+async fn the_rescuer_rescues_every_expired_lease_in_batches(db: FreshDatabase) {
+    let store = db.store().await;
     use wetclutch::jobs::maintenance::rescuer::{self, RescuerConfig};
     for _ in 0..7 {
         enqueue(&store, "test-ok", 3).await;

@@ -4,11 +4,11 @@
 use serde_json::{json, Value};
 use wetclutch::report::{csv::to_csv, SweepReport, CSV_HEADER};
 
-use crate::helpers::{follow_events, small_design, spawn_app};
+use crate::backends::FreshDatabase;
+use crate::helpers::{follow_events, small_design, spawn_app_on};
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn sweep_runs_to_completion_and_its_csv_matches_the_engine() {
-    let app = spawn_app().await;
+async fn sweep_runs_to_completion_and_its_csv_matches_the_engine(db: FreshDatabase) {
+    let app = spawn_app_on(&db.url, |_| {}).await;
     let design = small_design();
     let body = json!({"design": design, "from_rpm": 500.0, "to_rpm": 4000.0, "step_rpm": 500.0});
     let resp = app.post_json("/v1/sweeps", &body).await;
@@ -92,9 +92,8 @@ async fn sweep_runs_to_completion_and_its_csv_matches_the_engine() {
     app.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn presets_stored_designs_explicit_speeds_and_evaluate() {
-    let app = spawn_app().await;
+async fn presets_stored_designs_explicit_speeds_and_evaluate(db: FreshDatabase) {
+    let app = spawn_app_on(&db.url, |_| {}).await;
     let presets = app.get_json("/v1/presets").await;
     let names: Vec<&str> = presets
         .as_array()
@@ -184,3 +183,8 @@ async fn presets_stored_designs_explicit_speeds_and_evaluate() {
     assert!(docs.text().await.unwrap().contains("swagger-ui"));
     app.stop().await;
 }
+
+crate::on_both_backends!(
+    sweep_runs_to_completion_and_its_csv_matches_the_engine,
+    presets_stored_designs_explicit_speeds_and_evaluate,
+);
