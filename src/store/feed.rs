@@ -45,7 +45,7 @@ pub const SAFETY_POLL: Duration = Duration::from_secs(5);
 #[derive(Debug, Clone)]
 pub enum FeedSource {
     /// The options of the read-only connection it opens on demand.
-    Sqlite(SqliteConnectOptions),
+    Sqlite(Box<SqliteConnectOptions>),
     /// The store's pool, and one listening connection of its own.
     Postgres(PgPool),
 }
@@ -87,7 +87,7 @@ impl JobFeed {
             followed.polling = true;
             match &self.source {
                 FeedSource::Sqlite(options) => {
-                    tokio::spawn(sqlite_loop(self.clone(), options.clone(), poll));
+                    tokio::spawn(sqlite_loop(self.clone(), (**options).clone(), poll));
                 }
                 FeedSource::Postgres(pool) => {
                     tokio::spawn(postgres_loop(self.clone(), pool.clone(), poll));

@@ -37,6 +37,15 @@ pub use writes::{Writability, WriteFailureKind, WriteOutcome};
 /// migration's `wetclutch_now()` gives the same text).
 pub(crate) const NOW: &str = "strftime('%Y-%m-%dT%H:%M:%fZ','now')";
 
+/// PostgreSQL advisory lock keys (`pg_try_advisory_xact_lock`) of the maintenance passes: a
+/// node runs a pass only while it holds its key, so one node at a time reaps or cleans.
+pub mod advisory_locks {
+    /// The rescuer's pass ([`super::Store::reap`]).
+    pub const RESCUER: i64 = 0x7765_7463_6c75_0001;
+    /// The cleaner's pass ([`super::Store::delete_finished`]).
+    pub const CLEANER: i64 = 0x7765_7463_6c75_0002;
+}
+
 /// Milliseconds since the Unix epoch (lease clock).
 pub fn now_ms() -> i64 {
     SystemTime::now()
@@ -208,7 +217,9 @@ impl Store {
             let (db, feed_options) = Sqlite::open(url, options.read_connections).await?;
             Ok(Store {
                 backend: Backend::Sqlite(db),
-                feed: Arc::new(feed::JobFeed::new(feed::FeedSource::Sqlite(feed_options))),
+                feed: Arc::new(feed::JobFeed::new(feed::FeedSource::Sqlite(Box::new(
+                    feed_options,
+                )))),
             })
         } else if url.starts_with("postgres:") || url.starts_with("postgresql:") {
             let db = Postgres::open(url, options).await?;

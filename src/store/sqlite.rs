@@ -50,8 +50,13 @@ impl Sqlite {
             .acquire_timeout(Duration::from_secs(10))
             .connect_with(base.clone())
             .await?;
-        maintenance::check_not_newer(&write).await?;
-        sqlx::migrate!("./migrations/sqlite").run(&write).await?;
+        {
+            // sqlx does not lock SQLite migrations against other processes: nodes starting
+            // together on one file would each apply the same migration.
+            let _migrating = MigrationLock::take(base.get_filename()).await?;
+            maintenance::check_not_newer(&write).await?;
+            sqlx::migrate!("./migrations/sqlite").run(&write).await?;
+        }
         let read = SqlitePoolOptions::new()
             .max_connections(read_connections.max(1))
             .acquire_timeout(Duration::from_secs(10))
@@ -115,6 +120,35 @@ impl Sqlite {
             .await;
         self.read.close().await;
         self.write.close().await;
+    }
+}
+
+/// An exclusive `flock` on `<database>-migrate.lock` beside the database file, held while one
+/// process checks and runs the migrations; released when dropped (or when the process dies).
+struct MigrationLock {
+    _file: std::fs::File,
+}
+
+impl MigrationLock {
+    async fn take(database: &std::path::Path) -> StoreResult<MigrationLock> {
+        let mut path = database.as_os_str().to_owned();
+        path.push("-migrate.lock");
+        let file = std::fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&path)
+            .map_err(sqlx::Error::Io)?;
+        tokio::task::spawn_blocking(move || {
+            use std::os::fd::AsRawFd;
+            // SAFETY: the descriptor is open for the duration of the call.
+            if unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX) } != 0 {
+                return Err(sqlx::Error::Io(std::io::Error::last_os_error()).into());
+            }
+            Ok(MigrationLock { _file: file })
+        })
+        .await
+        .map_err(|e| sqlx::Error::Io(std::io::Error::other(e)))?
     }
 }
 

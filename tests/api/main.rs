@@ -14,6 +14,7 @@ mod jobs;
 mod migrations;
 mod openapi;
 mod optimizations;
+mod postgres;
 mod queue;
 mod store_faults;
 mod sweeps;

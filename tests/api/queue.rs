@@ -234,10 +234,82 @@ async fn the_rescuer_rescues_every_expired_lease_in_batches(db: FreshDatabase) {
     assert_eq!(queued.len(), 7);
 }
 
+/// Four stores on one database, as four nodes, claim 120 jobs at once: every job is claimed
+/// exactly once, and every claimer gets its share of the queue only by claiming.
+async fn concurrent_claimers_on_separate_connections_never_take_one_job_twice(db: FreshDatabase) {
+    let nodes: Vec<Store> = futures::future::join_all((0..4).map(|_| db.store())).await;
+    let mut ids = std::collections::HashSet::new();
+    for _ in 0..120 {
+        ids.insert(enqueue(&nodes[0], "test-ok", 3).await);
+    }
+    let claimers = nodes.iter().enumerate().flat_map(|(n, node)| {
+        (0..3).map(move |w| {
+            let node = node.clone();
+            tokio::spawn(async move {
+                let owner = format!("node{n}-w{w}");
+                let mut mine = vec![];
+                while let Some(job) = node.claim(&["test-ok"], &owner, 60_000).await.unwrap() {
+                    assert!(node.succeed(&job, &JobResults::Nothing).await.unwrap());
+                    mine.push(job.id);
+                }
+                mine
+            })
+        })
+    });
+    let mut claimed = vec![];
+    for handle in claimers.collect::<Vec<_>>() {
+        claimed.extend(handle.await.unwrap());
+    }
+    let unique: std::collections::HashSet<_> = claimed.iter().cloned().collect();
+    assert_eq!(claimed.len(), 120, "each job claimed once");
+    assert_eq!(unique, ids);
+    for node in &nodes {
+        node.close().await;
+    }
+}
+
+/// An event stream's feed on one node sees what another node commits: the claim, each
+/// heartbeat's progress (the latest one, at least) and the verdict.
+async fn a_change_feed_sees_the_commits_of_another_node(db: FreshDatabase) {
+    let api = db.store().await;
+    let worker = db.store().await;
+    let id = enqueue(&api, "test-ok", 3).await;
+    let row = api.get_job(&id).await.unwrap().unwrap();
+    let mut rx = api.follow_job(row, Duration::from_millis(50));
+    let job = worker
+        .claim(&["test-ok"], "w", 60_000)
+        .await
+        .unwrap()
+        .unwrap();
+    let until = |rx: &mut tokio::sync::watch::Receiver<_>, want: &'static str| {
+        let mut rx = rx.clone();
+        async move {
+            tokio::time::timeout(
+                Duration::from_secs(10),
+                rx.wait_for(|r: &Arc<wetclutch::store::jobs::JobRow>| r.progress_message == want),
+            )
+            .await
+            .unwrap_or_else(|_| panic!("the feed never showed {want:?}"))
+            .map(|r| r.clone())
+            .unwrap()
+        }
+    };
+    assert_eq!(until(&mut rx, "started").await.state, JobState::Running);
+    worker
+        .heartbeat(&job, 60_000, 0.5, "halfway")
+        .await
+        .unwrap();
+    assert_eq!(until(&mut rx, "halfway").await.progress, 0.5);
+    assert!(worker.succeed(&job, &JobResults::Nothing).await.unwrap());
+    assert_eq!(until(&mut rx, "done").await.state, JobState::Succeeded);
+}
+
 crate::on_both_backends!(
     a_panicking_job_fails_alone_and_the_worker_keeps_working,
     expired_leases_are_requeued_until_max_attempts_then_failed,
     a_worker_that_lost_its_lease_cannot_record_a_verdict,
     a_requeued_job_waits_out_its_backoff_before_it_is_claimed_again,
     the_rescuer_rescues_every_expired_lease_in_batches,
+    concurrent_claimers_on_separate_connections_never_take_one_job_twice,
+    a_change_feed_sees_the_commits_of_another_node,
 );

@@ -210,6 +210,8 @@ impl PgServer {
             .args(["-p", &self.port.to_string()])
             .args(["-c", "listen_addresses=127.0.0.1"])
             .args(["-c", "unix_socket_directories="])
+            // Test processes run many tests at once, each with its own pools.
+            .args(["-c", "max_connections=400"])
             .args(["-c", "fsync=off"])
             .args(["-c", "synchronous_commit=off"])
             .args(["-c", "full_page_writes=off"])

@@ -5,10 +5,7 @@ use sqlx::{PgConnection, PgPool, Row};
 
 use super::Postgres;
 use crate::store::maintenance::{newer_schema_error, results_problem};
-use crate::store::StoreResult;
-
-/// The advisory lock key of the cleaner's pass.
-const CLEANER_LOCK: i64 = 0x7765_7463_6c75_0002;
+use crate::store::{advisory_locks, StoreResult};
 
 /// Takes the transaction-level advisory lock `key` if no other session holds it: true means
 /// this node runs the pass, and the lock is released at the transaction's end, whatever it is.
@@ -49,7 +46,7 @@ impl Postgres {
     pub async fn delete_finished(&self, retain_days: u32, batch: u32) -> StoreResult<u64> {
         self.observed(async {
             let mut tx = self.pool.begin().await?;
-            if !lead(&mut tx, CLEANER_LOCK).await? {
+            if !lead(&mut tx, advisory_locks::CLEANER).await? {
                 tx.rollback().await?;
                 return Ok(0);
             }

@@ -6,7 +6,7 @@ use sqlx::{PgConnection, Row};
 use super::{results, Postgres};
 use crate::store::jobs::JobError;
 use crate::store::queue::{AttemptEnd, Beat, Claimed, JobResults, RetryBackoff};
-use crate::store::{now_ms, StoreResult};
+use crate::store::{advisory_locks, now_ms, StoreResult};
 
 /// The lease predicate of every write a worker makes to its running job. Binds $1 id, $2 owner,
 /// $3 attempt; a transition's own binds start at $4.
@@ -16,10 +16,6 @@ const HELD: &str = "id = $1 AND state = 'running' AND lease_owner = $2 AND attem
 /// backoff `first` doubling per attempt, at most `max`. Binds $5 now, $6 first, $7 max.
 const RUN_AFTER: &str =
     "$5 + LEAST($6 * (1::bigint << LEAST(GREATEST(attempt - 1, 0), 30)::int), $7)";
-
-/// The advisory lock key of the rescuer's pass (`pg_try_advisory_xact_lock`): one node at a
-/// time reaps.
-const RESCUER_LOCK: i64 = 0x7765_7463_6c75_0001;
 
 impl Postgres {
     pub async fn claim(
@@ -240,7 +236,7 @@ impl Postgres {
     pub async fn reap(&self, batch: u32, backoff: RetryBackoff) -> StoreResult<u64> {
         self.observed(async {
             let mut tx = self.pool.begin().await?;
-            if !super::maintenance::lead(&mut tx, RESCUER_LOCK).await? {
+            if !super::maintenance::lead(&mut tx, advisory_locks::RESCUER).await? {
                 tx.rollback().await?;
                 return Ok(0);
             }
