@@ -51,6 +51,11 @@ pub struct ServeConfig {
     /// PostgreSQL: milliseconds a statement may run before the server cancels it.
     #[arg(long, env = "WETCLUTCH_DB_STATEMENT_TIMEOUT_MS", default_value_t = 30_000, value_parser = clap::value_parser!(u64).range(1..=3_600_000))]
     pub db_statement_timeout_ms: u64,
+    /// Fan each optimisation's batches of true-model evaluations out as parts of at most this
+    /// many designs, which any worker on any node claims; 0 evaluates them in the worker
+    /// that runs the optimisation. Default: 16 on PostgreSQL, 0 on SQLite.
+    #[arg(long, env = "WETCLUTCH_EVALUATION_PART_SIZE", value_parser = clap::value_parser!(u64).range(0..=100_000))]
+    pub evaluation_part_size: Option<u64>,
     /// Number of job workers (default: number of cores; 0: serve the API only).
     #[arg(long, env = "WETCLUTCH_WORKERS", default_value_t = default_workers())]
     pub workers: usize,
@@ -143,6 +148,7 @@ impl ServeConfig {
             database: database.into(),
             db_pool_size: 10,
             db_statement_timeout_ms: 30_000,
+            evaluation_part_size: None,
             workers: default_workers(),
             shutdown_grace_s: 30,
             lease_s: 30,
@@ -209,7 +215,11 @@ impl Application {
             retry_backoff: cfg.retry_backoff(),
             ..WorkerConfig::default()
         };
-        let pool = WorkerPool::start(store.clone(), Executors::standard(), workers);
+        let pool = WorkerPool::start(
+            store.clone(),
+            Executors::standard(store.evaluation_part_size(cfg.evaluation_part_size)),
+            workers,
+        );
         let (shutdown, shutdown_rx) = watch::channel(false);
         rescuer::spawn(store.clone(), rescue, pool.notifier(), shutdown.subscribe());
         let state = AppState {

@@ -42,7 +42,11 @@ CREATE TABLE jobs (
     finished_at      TEXT,
     updated_at       TEXT    NOT NULL,
     request_id       TEXT,
-    run_after        BIGINT               -- Unix ms: not claimed before (retry backoff)
+    run_after        BIGINT,              -- Unix ms: not claimed before (retry backoff)
+    -- An evaluation part's optimisation, and an optimisation's parts not yet done (it is not
+    -- claimed while it has any): see the SQLite migration 20261216000100.
+    parent_id        TEXT    REFERENCES jobs(id) ON DELETE CASCADE,
+    pending_parts    BIGINT  NOT NULL DEFAULT 0
 );
 
 ALTER TABLE designs ADD FOREIGN KEY (source_job_id) REFERENCES jobs(id);
@@ -53,6 +57,7 @@ CREATE UNIQUE INDEX designs_one_per_front_source
 CREATE INDEX jobs_claim ON jobs (state, priority DESC, seq);
 CREATE INDEX jobs_lease ON jobs (state, lease_until);
 CREATE INDEX jobs_kind ON jobs (kind, seq);
+CREATE INDEX jobs_parent ON jobs (parent_id) WHERE parent_id IS NOT NULL;
 
 CREATE TABLE job_attempts (
     job_id      TEXT   NOT NULL REFERENCES jobs(id) ON DELETE CASCADE,
@@ -151,14 +156,37 @@ CREATE TABLE calibration_results (
     created_at         TEXT   NOT NULL
 );
 
+CREATE TABLE evaluation_batches (
+    job_id        TEXT   NOT NULL REFERENCES jobs(id) ON DELETE CASCADE,
+    ordinal       BIGINT NOT NULL,
+    batch         TEXT   NOT NULL,
+    part_count    BIGINT NOT NULL,
+    parts_done    BIGINT NOT NULL DEFAULT 0,
+    progress_from DOUBLE PRECISION NOT NULL,
+    progress_to   DOUBLE PRECISION NOT NULL,
+    message       TEXT   NOT NULL,
+    created_at    TEXT   NOT NULL,
+    PRIMARY KEY (job_id, ordinal)
+);
+
+CREATE TABLE evaluation_parts (
+    job_id  TEXT   NOT NULL,
+    ordinal BIGINT NOT NULL,
+    start   BIGINT NOT NULL,
+    part    TEXT   NOT NULL,
+    PRIMARY KEY (job_id, ordinal, start),
+    FOREIGN KEY (job_id, ordinal) REFERENCES evaluation_batches(job_id, ordinal) ON DELETE CASCADE
+);
+
 -- Change notifications, so no node polls for them (a slow poll stays as a safety net):
 -- `wetclutch_job_changed` carries the id of every job inserted or updated (event streams on any
 -- API node follow it), `wetclutch_job_queued` the kind of every job that becomes claimable (idle
--- workers on any node wake). NOTIFY is delivered at commit, and only if the transaction commits.
+-- workers on any node wake): queued and not waiting for evaluation parts. NOTIFY is delivered at commit, and only if the transaction commits.
 CREATE FUNCTION wetclutch_notify_job() RETURNS trigger LANGUAGE plpgsql AS $$
 BEGIN
     PERFORM pg_notify('wetclutch_job_changed', NEW.id);
-    IF NEW.state = 'queued' AND (TG_OP = 'INSERT' OR OLD.state <> 'queued') THEN
+    IF NEW.state = 'queued' AND NEW.pending_parts = 0
+       AND (TG_OP = 'INSERT' OR OLD.state <> 'queued' OR OLD.pending_parts <> 0) THEN
         PERFORM pg_notify('wetclutch_job_queued', NEW.kind);
     END IF;
     RETURN NULL;

@@ -8,6 +8,7 @@
 //! [`Executors`].
 
 pub mod calibration;
+pub mod fan_out;
 pub mod lease;
 pub mod maintenance;
 pub mod optimization;
@@ -122,6 +123,9 @@ pub enum JobFailure {
     Permanent(JobError),
     /// A transient failure: the job is retried while attempts remain.
     Transient(String),
+    /// Not a failure: the optimisation waits, holding no worker, for a batch of evaluations
+    /// fanned out to other workers (see [`fan_out`]).
+    Suspended(Box<crate::store::fan_out::FanOut>),
 }
 
 /// The stored request of a job, parsed and prepared through the one path submission used
@@ -147,6 +151,25 @@ pub fn prepare_stored<R: JobRequest>(
 pub trait JobExecutor: Send + Sync + 'static {
     fn kind(&self) -> &'static str;
     fn execute(&self, request: &str, progress: &Progress) -> Result<JobResults, JobFailure>;
+
+    /// Whether a run of this kind continues from the evaluations stored for its job (a
+    /// fanned-out optimisation): the worker then reads them and calls
+    /// [`JobExecutor::execute_resumed`] instead of [`JobExecutor::execute`].
+    fn resumes(&self) -> bool {
+        false
+    }
+
+    /// Runs the job of `job_id` given the evaluations stored for it so far.
+    fn execute_resumed(
+        &self,
+        job_id: &str,
+        request: &str,
+        evaluations: &[crate::store::fan_out::StoredBatch],
+        progress: &Progress,
+    ) -> Result<JobResults, JobFailure> {
+        let _ = (job_id, evaluations);
+        self.execute(request, progress)
+    }
 }
 
 /// The registry of executors by kind.
@@ -154,12 +177,17 @@ pub trait JobExecutor: Send + Sync + 'static {
 pub struct Executors(BTreeMap<&'static str, Arc<dyn JobExecutor>>);
 
 impl Executors {
-    /// Every kind this build can run.
-    pub fn standard() -> Self {
+    /// Every kind this build can run. `evaluation_part_size`: fan an optimisation's batches
+    /// out as parts of at most this many designs for any worker to evaluate; `None` evaluates
+    /// them in the worker that runs the optimisation.
+    pub fn standard(evaluation_part_size: Option<usize>) -> Self {
         let mut e = Executors::default();
         e.register(Arc::new(sweep::SweepExecutor));
-        e.register(Arc::new(optimization::OptimizationExecutor));
+        e.register(Arc::new(optimization::OptimizationExecutor {
+            evaluation_part_size,
+        }));
         e.register(Arc::new(calibration::CalibrationExecutor));
+        e.register(Arc::new(fan_out::EvaluationExecutor));
         e
     }
 

@@ -2,12 +2,13 @@
 //! `wetclutch_groove::optimize`, with every artefact stored for audit.
 
 use wetclutch_engine::SweepError;
-use wetclutch_groove::{PipelineError, PipelineObserver};
+use wetclutch_groove::{PipelineError, PipelineObserver, RunOutcome};
 
-use super::{prepare_stored, JobError, JobExecutor, JobFailure, JobResults, Progress};
+use super::{fan_out, prepare_stored, JobError, JobExecutor, JobFailure, JobResults, Progress};
 use crate::report::pareto::Artefacts;
 use crate::schema::optimization::{pipeline_field_error, OPTIMIZATION_KIND};
 use crate::schema::{FieldError, OptimizationJobRequest};
+use crate::store::fan_out::StoredBatch;
 
 /// Relays the pipeline's progress to the job and the job's stop flag to the pipeline.
 struct ProgressObserver<'a>(&'a Progress);
@@ -21,7 +22,11 @@ impl PipelineObserver for ProgressObserver<'_> {
     }
 }
 
-pub struct OptimizationExecutor;
+pub struct OptimizationExecutor {
+    /// Designs per evaluation part when the run's batches are fanned out to any worker;
+    /// `None`: every batch is evaluated here.
+    pub evaluation_part_size: Option<usize>,
+}
 
 impl JobExecutor for OptimizationExecutor {
     fn kind(&self) -> &'static str {
@@ -31,29 +36,69 @@ impl JobExecutor for OptimizationExecutor {
     fn execute(&self, request: &str, progress: &Progress) -> Result<JobResults, JobFailure> {
         let (_, pipeline) =
             prepare_stored::<OptimizationJobRequest>(request, "invalid optimisation request")?;
-        let permanent = |message: String, errors: Vec<FieldError>| {
-            JobFailure::Permanent(JobError::invalid(message, errors))
-        };
         progress.set_fraction(0.0, "starting");
-        match wetclutch_groove::optimize(&pipeline, &ProgressObserver(progress)) {
-            Ok(result) => {
-                let artefacts = Artefacts::new(&result)
-                    .map_err(|e| permanent(format!("rendering the artefacts: {e}"), vec![]))?;
-                Ok(JobResults::Optimization(Box::new(artefacts)))
-            }
-            Err(PipelineError::Cancelled) if progress.cancel_requested() => {
-                Err(JobFailure::Cancelled)
-            }
-            Err(PipelineError::Cancelled) => Err(JobFailure::Aborted),
-            Err(e @ PipelineError::Invalid { .. }) => Err(permanent(
-                format!("invalid optimisation request: {e}"),
-                vec![pipeline_field_error(&e)],
-            )),
-            Err(PipelineError::Model(SweepError::Invalid(d))) => Err(permanent(
-                format!("invalid design: {}: {}", d.field, d.reason),
-                vec![FieldError::from(&d)],
-            )),
-            Err(e) => Err(permanent(e.to_string(), vec![])),
+        let outcome = wetclutch_groove::optimize(&pipeline, &ProgressObserver(progress))
+            .map(|r| RunOutcome::Finished(Box::new(r)));
+        finish(outcome, progress)
+    }
+
+    fn resumes(&self) -> bool {
+        self.evaluation_part_size.is_some()
+    }
+
+    /// Runs the pipeline from the start with the stored batch results; at the first batch
+    /// without one, the run suspends and the batch is fanned out.
+    fn execute_resumed(
+        &self,
+        job_id: &str,
+        request: &str,
+        evaluations: &[StoredBatch],
+        progress: &Progress,
+    ) -> Result<JobResults, JobFailure> {
+        let Some(part_size) = self.evaluation_part_size else {
+            return self.execute(request, progress);
+        };
+        let (_, pipeline) =
+            prepare_stored::<OptimizationJobRequest>(request, "invalid optimisation request")?;
+        let stored = fan_out::batch_results(evaluations)?;
+        let outcome = wetclutch_groove::resume(&pipeline, &stored, &ProgressObserver(progress));
+        match outcome {
+            Ok(RunOutcome::Suspended(s)) => Err(JobFailure::Suspended(Box::new(fan_out::fan_out(
+                job_id, request, &s, part_size,
+            )?))),
+            other => finish(other, progress),
         }
+    }
+}
+
+/// The job's verdict on a finished (or failed) run.
+fn finish(
+    outcome: Result<RunOutcome, PipelineError>,
+    progress: &Progress,
+) -> Result<JobResults, JobFailure> {
+    let permanent = |message: String, errors: Vec<FieldError>| {
+        JobFailure::Permanent(JobError::invalid(message, errors))
+    };
+    match outcome {
+        Ok(RunOutcome::Suspended(s)) => Err(permanent(
+            format!("the run waits for batch {} where it cannot", s.batch.id),
+            vec![],
+        )),
+        Ok(RunOutcome::Finished(result)) => {
+            let artefacts = Artefacts::new(&result)
+                .map_err(|e| permanent(format!("rendering the artefacts: {e}"), vec![]))?;
+            Ok(JobResults::Optimization(Box::new(artefacts)))
+        }
+        Err(PipelineError::Cancelled) if progress.cancel_requested() => Err(JobFailure::Cancelled),
+        Err(PipelineError::Cancelled) => Err(JobFailure::Aborted),
+        Err(e @ PipelineError::Invalid { .. }) => Err(permanent(
+            format!("invalid optimisation request: {e}"),
+            vec![pipeline_field_error(&e)],
+        )),
+        Err(PipelineError::Model(SweepError::Invalid(d))) => Err(permanent(
+            format!("invalid design: {}: {}", d.field, d.reason),
+            vec![FieldError::from(&d)],
+        )),
+        Err(e) => Err(permanent(e.to_string(), vec![])),
     }
 }

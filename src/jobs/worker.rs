@@ -215,10 +215,23 @@ async fn run_job(ctx: &Ctx, job: Claimed, lease: Arc<LeaseClock>) {
             job.kind
         ))),
         Some(exec) => {
+            // A resumed run reads what other workers evaluated for it so far.
+            let evaluations = if exec.resumes() {
+                ctx.store.get_evaluations(&job.id).await.map_err(|e| {
+                    JobFailure::Transient(format!("reading the stored evaluations: {e}"))
+                })
+            } else {
+                Ok(vec![])
+            };
             let p = progress.clone();
             let request = job.request.clone();
+            let job_id = job.id.clone();
             let joined = tokio::task::spawn_blocking(move || {
-                std::panic::catch_unwind(AssertUnwindSafe(|| exec.execute(&request, &p)))
+                std::panic::catch_unwind(AssertUnwindSafe(|| match evaluations {
+                    Err(e) => Err(e),
+                    Ok(_) if !exec.resumes() => exec.execute(&request, &p),
+                    Ok(stored) => exec.execute_resumed(&job_id, &request, &stored, &p),
+                }))
             })
             .await;
             match joined {
@@ -310,6 +323,12 @@ async fn write_verdict(
 ) -> Result<(bool, &'static str), StoreError> {
     let store = &ctx.store;
     match result {
+        Ok(results @ JobResults::EvaluationPart(_)) => {
+            let ok = store.succeed(job, results).await?;
+            // The last part makes its optimisation claimable again.
+            ctx.notify.notify_waiters();
+            Ok((ok, "succeeded"))
+        }
         Ok(results) => store
             .succeed(job, results)
             .await
@@ -324,6 +343,12 @@ async fn write_verdict(
             store.release(job).await.map(|ok| (ok, "released"))
         }
         Err(JobFailure::Aborted) => Ok((false, "abandoned")),
+        Err(JobFailure::Suspended(fan_out)) => {
+            let ok = store.suspend(job, fan_out).await?;
+            // The parts are claimable now: wake this node's idle workers.
+            ctx.notify.notify_waiters();
+            Ok((ok, "suspended"))
+        }
     }
 }
 

@@ -37,6 +37,11 @@ pub struct WorkerNodeConfig {
     /// PostgreSQL: milliseconds a statement may run before the server cancels it.
     #[arg(long, env = "WETCLUTCH_DB_STATEMENT_TIMEOUT_MS", default_value_t = 30_000, value_parser = clap::value_parser!(u64).range(1..=3_600_000))]
     pub db_statement_timeout_ms: u64,
+    /// Fan each optimisation's batches of true-model evaluations out as parts of at most this
+    /// many designs, which any worker on any node claims; 0 evaluates them in the worker
+    /// that runs the optimisation. Default: 16 on PostgreSQL, 0 on SQLite.
+    #[arg(long, env = "WETCLUTCH_EVALUATION_PART_SIZE", value_parser = clap::value_parser!(u64).range(0..=100_000))]
+    pub evaluation_part_size: Option<u64>,
     /// Number of job workers (default: number of cores).
     #[arg(long, env = "WETCLUTCH_WORKERS", default_value_t = default_workers(), value_parser = parse_workers)]
     pub workers: usize,
@@ -68,6 +73,7 @@ impl WorkerNodeConfig {
             database: database.into(),
             db_pool_size: 10,
             db_statement_timeout_ms: 30_000,
+            evaluation_part_size: None,
             workers: default_workers(),
             shutdown_grace_s: 30,
             lease_s: 30,
@@ -100,7 +106,7 @@ pub async fn run_worker_node(
     }
     let pool = WorkerPool::start(
         store.clone(),
-        Executors::standard(),
+        Executors::standard(store.evaluation_part_size(cfg.evaluation_part_size)),
         WorkerConfig {
             workers: cfg.workers,
             lease: Duration::from_secs(cfg.lease_s.max(1)),

@@ -239,10 +239,12 @@ impl Sqlite {
     }
 
     pub async fn get_job(&self, id: &str) -> StoreResult<Option<JobRow>> {
-        let row = sqlx::query(&format!("SELECT {JOB_COLUMNS} FROM jobs WHERE id = ?"))
-            .bind(id)
-            .fetch_optional(self.reader())
-            .await?;
+        let row = sqlx::query(&format!(
+            "SELECT {JOB_COLUMNS} FROM jobs WHERE id = ? AND parent_id IS NULL"
+        ))
+        .bind(id)
+        .fetch_optional(self.reader())
+        .await?;
         Ok(row.as_ref().map(JobRow::from_row).transpose()?)
     }
 
@@ -257,7 +259,8 @@ impl Sqlite {
     /// Newest first.
     pub async fn list_jobs(&self, f: &JobFilter<'_>) -> StoreResult<Vec<JobRow>> {
         let rows = sqlx::query(&format!(
-            "SELECT {JOB_COLUMNS} FROM jobs WHERE seq < ? AND (? IS NULL OR state = ?) AND (? IS NULL OR kind = ?) \
+            "SELECT {JOB_COLUMNS} FROM jobs WHERE seq < ? AND parent_id IS NULL \
+                 AND (? IS NULL OR state = ?) AND (? IS NULL OR kind = ?) \
              ORDER BY seq DESC LIMIT ?"
         ))
         .bind(f.before_seq.unwrap_or(i64::MAX))
@@ -289,7 +292,7 @@ async fn cancel(conn: &mut SqliteConnection, id: &str) -> StoreResult<CancelOutc
             sqlx::query(&format!(
                 "UPDATE jobs SET state = 'cancelled', cancel_requested = 1, finished_at = {NOW}, updated_at = {NOW}, \
                         progress_message = 'cancelled before it started' \
-                 WHERE id = ? AND state = 'queued' RETURNING {JOB_COLUMNS}"
+                 WHERE id = ? AND state = 'queued' AND parent_id IS NULL RETURNING {JOB_COLUMNS}"
             ))
             .bind(id),
             &mut *tx,
@@ -301,7 +304,7 @@ async fn cancel(conn: &mut SqliteConnection, id: &str) -> StoreResult<CancelOutc
         let running = returning_at_most_one(
             sqlx::query(&format!(
                 "UPDATE jobs SET cancel_requested = 1, updated_at = {NOW} \
-                     WHERE id = ? AND state = 'running' RETURNING {JOB_COLUMNS}"
+                     WHERE id = ? AND state = 'running' AND parent_id IS NULL RETURNING {JOB_COLUMNS}"
             ))
             .bind(id),
             &mut *tx,
@@ -310,10 +313,12 @@ async fn cancel(conn: &mut SqliteConnection, id: &str) -> StoreResult<CancelOutc
         match running {
             Some(row) => CancelOutcome::Requested(JobRow::from_row(&row)?),
             None => {
-                let row = sqlx::query(&format!("SELECT {JOB_COLUMNS} FROM jobs WHERE id = ?"))
-                    .bind(id)
-                    .fetch_optional(&mut *tx)
-                    .await?;
+                let row = sqlx::query(&format!(
+                    "SELECT {JOB_COLUMNS} FROM jobs WHERE id = ? AND parent_id IS NULL"
+                ))
+                .bind(id)
+                .fetch_optional(&mut *tx)
+                .await?;
                 match row {
                     Some(row) => CancelOutcome::AlreadyFinished(JobRow::from_row(&row)?),
                     None => CancelOutcome::NotFound,
@@ -321,8 +326,29 @@ async fn cancel(conn: &mut SqliteConnection, id: &str) -> StoreResult<CancelOutc
             }
         }
     };
+    if matches!(
+        outcome,
+        CancelOutcome::Cancelled(_) | CancelOutcome::Requested(_)
+    ) {
+        cancel_parts(&mut tx, id).await?;
+    }
     tx.commit().await?;
     Ok(outcome)
+}
+
+/// Cancels the evaluation parts of an optimisation being cancelled: queued ones at once,
+/// running ones at their worker's next check.
+async fn cancel_parts(conn: &mut SqliteConnection, parent_id: &str) -> StoreResult<()> {
+    sqlx::query(&format!(
+        "UPDATE jobs SET state = CASE WHEN state = 'queued' THEN 'cancelled' ELSE state END, \
+                finished_at = CASE WHEN state = 'queued' THEN {NOW} ELSE finished_at END, \
+                cancel_requested = 1, updated_at = {NOW} \
+         WHERE parent_id = ? AND state IN ('queued', 'running')"
+    ))
+    .bind(parent_id)
+    .execute(conn)
+    .await?;
+    Ok(())
 }
 
 impl Sqlite {

@@ -8,11 +8,11 @@ use super::{Sqlite, StoreError, StoreResult};
 impl Sqlite {
     /// Jobs waiting for a worker (served by the `jobs_claim` index).
     pub async fn count_queued(&self) -> StoreResult<i64> {
-        Ok(
-            sqlx::query_scalar("SELECT COUNT(*) FROM jobs WHERE state = 'queued'")
-                .fetch_one(self.reader())
-                .await?,
+        Ok(sqlx::query_scalar(
+            "SELECT COUNT(*) FROM jobs WHERE state = 'queued' AND parent_id IS NULL",
         )
+        .fetch_one(self.reader())
+        .await?)
     }
 
     /// Why a succeeded sweep's stored results are unusable, or `None` if they are complete:
@@ -51,6 +51,7 @@ impl Sqlite {
                     WHERE j.state IN ('succeeded', 'failed', 'cancelled') \
                       AND j.finished_at IS NOT NULL \
                       AND j.finished_at < strftime('%Y-%m-%dT%H:%M:%fZ', 'now', ?) \
+                      AND j.parent_id IS NULL \
                       AND NOT EXISTS (SELECT 1 FROM designs d WHERE d.source_job_id = j.id) \
                     ORDER BY j.seq LIMIT ?)",
             )

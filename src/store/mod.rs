@@ -13,6 +13,7 @@
 
 pub mod calibrations;
 pub mod designs;
+pub mod fan_out;
 mod feed;
 pub mod jobs;
 mod maintenance;
@@ -84,6 +85,10 @@ impl StoreError {
 }
 
 pub type StoreResult<T> = Result<T, StoreError>;
+
+/// Designs per evaluation part on PostgreSQL unless a node says otherwise: a generation of 64
+/// designs then keeps four workers busy.
+pub const DEFAULT_EVALUATION_PART_SIZE: usize = 16;
 
 /// How a store connects.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -196,6 +201,11 @@ on_backend! {
     fn get_calibration_result(&self, job_id: &str) -> StoreResult<Option<wetclutch_calibrate::CalibrationResult>>;
     /// One rendered artefact of a calibration as text.
     fn get_calibration_artefact(&self, job_id: &str, what: calibrations::CalibrationArtefact) -> StoreResult<Option<String>>;
+    /// Suspends a running optimisation at a batch fanned out as part jobs (see [`fan_out`]);
+    /// false if this worker no longer holds the lease.
+    fn suspend(&self, job: &queue::Claimed, fan_out: &fan_out::FanOut) -> StoreResult<bool>;
+    /// The batches of a fanned-out optimisation with the parts evaluated so far.
+    fn get_evaluations(&self, job_id: &str) -> StoreResult<Vec<fan_out::StoredBatch>>;
     /// Closes the store's connections (SQLite first checkpoints its log into the main file).
     fn close(&self) -> ();
 }
@@ -256,6 +266,17 @@ impl Store {
     pub fn wake_on_queued(&self, idle: Arc<Notify>) {
         if let Backend::Postgres(db) = &self.backend {
             db.wake_on_queued(idle);
+        }
+    }
+
+    /// Designs per evaluation part of a fanned-out optimisation, given the node's flag (0:
+    /// evaluate in process): by default, fan out on PostgreSQL, where other nodes may claim
+    /// the parts, and not on SQLite, where the nodes share one machine anyway.
+    pub fn evaluation_part_size(&self, flag: Option<u64>) -> Option<usize> {
+        match (flag, &self.backend) {
+            (Some(0), _) | (None, Backend::Sqlite(_)) => None,
+            (Some(n), _) => Some(usize::try_from(n).unwrap_or(usize::MAX)),
+            (None, Backend::Postgres(_)) => Some(DEFAULT_EVALUATION_PART_SIZE),
         }
     }
 

@@ -27,6 +27,7 @@ use sqlx::sqlite::SqliteArguments;
 use sqlx::{Arguments, Connection, Row, SqliteConnection};
 
 use super::calibrations::write_calibration_results;
+use super::fan_out::{write_evaluation_part, EvaluatedPart, FAIL_PARENT_OF_FAILED_PART};
 use super::jobs::JobError;
 use super::optimizations::write_optimization_results;
 use super::sweeps::write_sweep_results;
@@ -69,6 +70,8 @@ pub enum JobResults {
     Sweep(SweepReport),
     Optimization(Box<Artefacts>),
     Calibration(Box<CalibrationArtefacts>),
+    /// An evaluation part of a fanned-out optimisation (see [`super::fan_out`]).
+    EvaluationPart(EvaluatedPart),
     /// A kind with no results of its own (the success is the job's row alone).
     Nothing,
 }
@@ -86,6 +89,7 @@ impl JobResults {
                 write_optimization_results(conn, job_id, attempt, a).await
             }
             JobResults::Calibration(a) => write_calibration_results(conn, job_id, attempt, a).await,
+            JobResults::EvaluationPart(part) => write_evaluation_part(conn, part).await,
             JobResults::Nothing => Ok(()),
         }
     }
@@ -342,7 +346,8 @@ async fn claim_next(
             "UPDATE jobs SET state = 'running', attempt = attempt + 1, lease_owner = ?, lease_until = ?, \
                     started_at = COALESCE(started_at, {NOW}), updated_at = {NOW}, progress = 0, \
                     progress_message = 'started', error = NULL, run_after = NULL \
-             WHERE seq = (SELECT seq FROM jobs WHERE state = 'queued' AND kind IN (SELECT value FROM json_each(?)) \
+             WHERE seq = (SELECT seq FROM jobs WHERE state = 'queued' AND pending_parts = 0 \
+                          AND kind IN (SELECT value FROM json_each(?)) \
                           AND (run_after IS NULL OR run_after <= ?) \
                           ORDER BY priority DESC, seq LIMIT 1) \
                AND state = 'queued' \
@@ -402,6 +407,10 @@ async fn commit_transition(
     if let Some(results) = results {
         results.write(&mut tx, &job.id, job.attempt).await?;
     }
+    sqlx::query(&FAIL_PARENT_OF_FAILED_PART.replace("{NOW}", NOW))
+        .bind(&job.id)
+        .execute(&mut *tx)
+        .await?;
     sqlx::query(&format!(
         "UPDATE job_attempts SET finished_at = {NOW}, outcome = ?, error = ? WHERE job_id = ? AND attempt = ?"
     ))
@@ -459,6 +468,10 @@ async fn commit_reap(
         .bind(attempt)
         .execute(&mut *tx)
         .await?;
+        sqlx::query(&FAIL_PARENT_OF_FAILED_PART.replace("{NOW}", NOW))
+            .bind(&id)
+            .execute(&mut *tx)
+            .await?;
     }
     tx.commit().await?;
     Ok(rows.len() as u64)

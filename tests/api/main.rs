@@ -7,6 +7,7 @@ mod contract;
 mod disk_full;
 mod durability;
 mod events;
+mod fan_out;
 mod hardening;
 mod helpers;
 mod http;

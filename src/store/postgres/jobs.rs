@@ -54,10 +54,12 @@ impl Postgres {
     }
 
     pub async fn get_job(&self, id: &str) -> StoreResult<Option<JobRow>> {
-        let row = sqlx::query(&format!("SELECT {JOB_COLUMNS} FROM jobs WHERE id = $1"))
-            .bind(id)
-            .fetch_optional(&self.pool)
-            .await?;
+        let row = sqlx::query(&format!(
+            "SELECT {JOB_COLUMNS} FROM jobs WHERE id = $1 AND parent_id IS NULL"
+        ))
+        .bind(id)
+        .fetch_optional(&self.pool)
+        .await?;
         Ok(row.as_ref().map(JobRow::from_row).transpose()?)
     }
 
@@ -70,7 +72,7 @@ impl Postgres {
 
     pub async fn list_jobs(&self, f: &JobFilter<'_>) -> StoreResult<Vec<JobRow>> {
         let rows = sqlx::query(&format!(
-            "SELECT {JOB_COLUMNS} FROM jobs WHERE seq < $1 AND ($2::text IS NULL OR state = $2) \
+            "SELECT {JOB_COLUMNS} FROM jobs WHERE seq < $1 AND parent_id IS NULL AND ($2::text IS NULL OR state = $2) \
                  AND ($3::text IS NULL OR kind = $3) ORDER BY seq DESC LIMIT $4"
         ))
         .bind(f.before_seq.unwrap_or(i64::MAX))
@@ -95,7 +97,7 @@ impl Postgres {
         let queued = sqlx::query(&format!(
             "UPDATE jobs SET state = 'cancelled', cancel_requested = TRUE, finished_at = wetclutch_now(), \
                     updated_at = wetclutch_now(), progress_message = 'cancelled before it started' \
-             WHERE id = $1 AND state = 'queued' RETURNING {JOB_COLUMNS}"
+             WHERE id = $1 AND state = 'queued' AND parent_id IS NULL RETURNING {JOB_COLUMNS}"
         ))
         .bind(id)
         .fetch_optional(&mut *tx)
@@ -105,7 +107,7 @@ impl Postgres {
         } else {
             let running = sqlx::query(&format!(
                 "UPDATE jobs SET cancel_requested = TRUE, updated_at = wetclutch_now() \
-                 WHERE id = $1 AND state = 'running' RETURNING {JOB_COLUMNS}"
+                 WHERE id = $1 AND state = 'running' AND parent_id IS NULL RETURNING {JOB_COLUMNS}"
             ))
             .bind(id)
             .fetch_optional(&mut *tx)
@@ -113,10 +115,12 @@ impl Postgres {
             match running {
                 Some(row) => CancelOutcome::Requested(JobRow::from_row(&row)?),
                 None => {
-                    let row = sqlx::query(&format!("SELECT {JOB_COLUMNS} FROM jobs WHERE id = $1"))
-                        .bind(id)
-                        .fetch_optional(&mut *tx)
-                        .await?;
+                    let row = sqlx::query(&format!(
+                        "SELECT {JOB_COLUMNS} FROM jobs WHERE id = $1 AND parent_id IS NULL"
+                    ))
+                    .bind(id)
+                    .fetch_optional(&mut *tx)
+                    .await?;
                     match row {
                         Some(row) => CancelOutcome::AlreadyFinished(JobRow::from_row(&row)?),
                         None => CancelOutcome::NotFound,
@@ -124,6 +128,20 @@ impl Postgres {
                 }
             }
         };
+        if matches!(
+            outcome,
+            CancelOutcome::Cancelled(_) | CancelOutcome::Requested(_)
+        ) {
+            sqlx::query(
+                "UPDATE jobs SET state = CASE WHEN state = 'queued' THEN 'cancelled' ELSE state END, \
+                        finished_at = CASE WHEN state = 'queued' THEN wetclutch_now() ELSE finished_at END, \
+                        cancel_requested = TRUE, updated_at = wetclutch_now() \
+                 WHERE parent_id = $1 AND state IN ('queued', 'running')",
+            )
+            .bind(id)
+            .execute(&mut *tx)
+            .await?;
+        }
         tx.commit().await?;
         Ok(outcome)
     }

@@ -18,11 +18,11 @@ pub(super) async fn lead(conn: &mut PgConnection, key: i64) -> StoreResult<bool>
 
 impl Postgres {
     pub async fn count_queued(&self) -> StoreResult<i64> {
-        Ok(
-            sqlx::query_scalar("SELECT COUNT(*) FROM jobs WHERE state = 'queued'")
-                .fetch_one(&self.pool)
-                .await?,
+        Ok(sqlx::query_scalar(
+            "SELECT COUNT(*) FROM jobs WHERE state = 'queued' AND parent_id IS NULL",
         )
+        .fetch_one(&self.pool)
+        .await?)
     }
 
     pub async fn sweep_results_problem(&self, job_id: &str) -> StoreResult<Option<String>> {
@@ -57,6 +57,7 @@ impl Postgres {
                       AND j.finished_at IS NOT NULL \
                       AND j.finished_at < to_char((now() - make_interval(days => $1)) AT TIME ZONE 'UTC', \
                                                   'YYYY-MM-DD\"T\"HH24:MI:SS.MS\"Z\"') \
+                      AND j.parent_id IS NULL \
                       AND NOT EXISTS (SELECT 1 FROM designs d WHERE d.source_job_id = j.id) \
                     ORDER BY j.seq LIMIT $2)",
             )

@@ -14,6 +14,7 @@
 //! whatever it returns, so the SQLite rule of stepping `RETURNING` statements to completion
 //! (sqlx #2099) has no counterpart here; a failed transaction is rolled back on drop.
 
+mod fan_out;
 mod jobs;
 mod maintenance;
 mod queue;

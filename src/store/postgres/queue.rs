@@ -3,6 +3,7 @@
 
 use sqlx::{PgConnection, Row};
 
+use super::fan_out::FAIL_PARENT_OF_FAILED_PART;
 use super::{results, Postgres};
 use crate::store::jobs::JobError;
 use crate::store::queue::{AttemptEnd, Beat, Claimed, JobResults, RetryBackoff};
@@ -38,7 +39,7 @@ impl Postgres {
         let mut tx = self.pool.begin().await?;
         let row = sqlx::query(
             "WITH next AS ( \
-                 SELECT seq FROM jobs WHERE state = 'queued' AND kind = ANY($3) \
+                 SELECT seq FROM jobs WHERE state = 'queued' AND pending_parts = 0 AND kind = ANY($3) \
                    AND (run_after IS NULL OR run_after <= $4) \
                  ORDER BY priority DESC, seq LIMIT 1 FOR UPDATE SKIP LOCKED) \
              UPDATE jobs SET state = 'running', attempt = attempt + 1, lease_owner = $1, lease_until = $2, \
@@ -288,6 +289,10 @@ async fn commit_transition(
     if let Some(results) = verdict.results {
         results::write_job_results(conn, &job.id, job.attempt, results).await?;
     }
+    sqlx::query(FAIL_PARENT_OF_FAILED_PART)
+        .bind(&job.id)
+        .execute(&mut *conn)
+        .await?;
     sqlx::query(
         "UPDATE job_attempts SET finished_at = wetclutch_now(), outcome = $1, error = $2 \
          WHERE job_id = $3 AND attempt = $4",
@@ -339,14 +344,19 @@ async fn reap_expired(
     .fetch_all(&mut *conn)
     .await?;
     for r in &rows {
+        let id: String = r.try_get("id")?;
         sqlx::query(
             "UPDATE job_attempts SET finished_at = wetclutch_now(), outcome = 'expired' \
              WHERE job_id = $1 AND attempt = $2 AND finished_at IS NULL",
         )
-        .bind(r.try_get::<String, _>("id")?)
+        .bind(&id)
         .bind(r.try_get::<i64, _>("attempt")?)
         .execute(&mut *conn)
         .await?;
+        sqlx::query(FAIL_PARENT_OF_FAILED_PART)
+            .bind(&id)
+            .execute(&mut *conn)
+            .await?;
     }
     Ok(rows.len() as u64)
 }

@@ -33,6 +33,7 @@ pub(super) async fn write_job_results(
         JobResults::Sweep(report) => write_sweep(conn, job_id, attempt, report).await,
         JobResults::Optimization(a) => write_optimization(conn, job_id, attempt, a).await,
         JobResults::Calibration(a) => write_calibration(conn, job_id, attempt, a).await,
+        JobResults::EvaluationPart(part) => super::fan_out::write_evaluation_part(conn, part).await,
         JobResults::Nothing => Ok(()),
     }
 }

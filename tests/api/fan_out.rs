@@ -1,0 +1,162 @@
+//! One optimisation on many workers, in one process: an optimisation whose batches are fanned
+//! out as evaluation parts, claimed by two workers of the pool, gives every artefact
+//! byte-identical to the same request evaluated in one worker; its progress moves while it
+//! waits for its parts, and cancelling it cancels them. On SQLite and on PostgreSQL. (Across
+//! processes, with a worker killed: `tests/scale_out.rs`.)
+
+use std::time::Duration;
+
+use serde_json::{json, Value};
+
+use crate::backends::FreshDatabase;
+use crate::helpers::{spawn_app_on, TestApp};
+
+fn direct_run(population: u64, generations: u64) -> Value {
+    json!({
+        "design": {"model": {"radial_nodes": 61, "strips": 12, "revolutions": 12}},
+        "strategy": "joint",
+        "mode": "direct",
+        "population": population,
+        "generations": generations,
+        "seed": 11
+    })
+}
+
+async fn submit(app: &TestApp, body: &Value) -> String {
+    let resp = app.post_json("/v1/optimizations", body).await;
+    assert_eq!(resp.status(), 202);
+    resp.json::<Value>().await.unwrap()["id"]
+        .as_str()
+        .unwrap()
+        .to_string()
+}
+
+/// Every served artefact of an optimisation, with its id replaced so two runs compare.
+async fn artefacts(app: &TestApp, id: &str) -> Vec<(String, String)> {
+    let mut out = vec![];
+    for what in [
+        "",
+        "/samples",
+        "/sensitivity",
+        "/pareto",
+        "/history",
+        "/comparison",
+        "/pareto.csv",
+        "/pareto.svg",
+        "/comparison.svg",
+    ] {
+        let path = format!("/v1/optimizations/{id}{what}");
+        let resp = app.get(&path).await;
+        assert_eq!(resp.status(), 200, "GET {path}");
+        out.push((
+            what.to_string(),
+            resp.text().await.unwrap().replace(id, "ID"),
+        ));
+    }
+    out
+}
+
+async fn a_fanned_out_optimisation_is_byte_identical_to_one_evaluated_in_one_worker(
+    db: FreshDatabase,
+) {
+    let body = direct_run(8, 3);
+    let in_one = FreshDatabase::sqlite();
+    let reference = spawn_app_on(&in_one.url, |c| {
+        c.workers = 1;
+        c.evaluation_part_size = Some(0);
+    })
+    .await;
+    let fanned = spawn_app_on(&db.url, |c| {
+        c.workers = 2;
+        c.evaluation_part_size = Some(3);
+    })
+    .await;
+    let (a, b) = tokio::join!(submit(&reference, &body), submit(&fanned, &body));
+    let long = Duration::from_secs(300);
+    let done = |v: &Value| crate::helpers::is_terminal(v);
+    let (ra, rb) = tokio::join!(
+        reference.wait_job(&a, long, done),
+        fanned.wait_job(&b, long, done)
+    );
+    assert_eq!(ra["state"], "succeeded", "{ra}");
+    assert_eq!(rb["state"], "succeeded", "{rb}");
+    // The run really went through parts: every batch it asked for is stored whole, in parts
+    // of at most 3 designs.
+    let batches = db.store().await.get_evaluations(&b).await.unwrap();
+    assert!(batches.len() >= 4, "{} batches", batches.len());
+    for batch in &batches {
+        let designs = serde_json::from_str::<Value>(&batch.batch).unwrap()["designs"]
+            .as_array()
+            .unwrap()
+            .len();
+        assert_eq!(
+            batch.parts.len(),
+            designs.div_ceil(3),
+            "batch {}",
+            batch.ordinal
+        );
+    }
+    let (want, got) = tokio::join!(artefacts(&reference, &a), artefacts(&fanned, &b));
+    for ((what, w), (_, g)) in want.iter().zip(&got) {
+        assert_eq!(g, w, "artefact {what:?} differs between the runs");
+    }
+}
+
+async fn cancelling_a_waiting_optimisation_cancels_its_parts(db: FreshDatabase) {
+    // One worker and parts of one design: the run waits on many parts at every generation.
+    let app = spawn_app_on(&db.url, |c| {
+        c.workers = 1;
+        c.evaluation_part_size = Some(1);
+    })
+    .await;
+    let id = submit(&app, &direct_run(32, 400)).await;
+    let waiting = app
+        .wait_job(&id, Duration::from_secs(120), |v| {
+            v["progress"]["message"]
+                .as_str()
+                .is_some_and(|m| m.contains("evaluation parts done") && !m.contains(": 0 of"))
+        })
+        .await;
+    assert_eq!(
+        waiting["state"], "queued",
+        "a waiting run holds no worker: {waiting}"
+    );
+    assert!(
+        waiting["progress"]["fraction"].as_f64().unwrap() > 0.0,
+        "{waiting}"
+    );
+    let resp = app
+        .post_json(&format!("/v1/jobs/{id}/cancel"), &json!({}))
+        .await;
+    assert!(resp.status().is_success(), "{}", resp.status());
+    let store = db.store().await;
+    let start = std::time::Instant::now();
+    loop {
+        let counts = store.count_jobs_by_state().await.unwrap();
+        let live: i64 = counts
+            .iter()
+            .filter(|(s, _)| s == "queued" || s == "running")
+            .map(|(_, n)| n)
+            .sum();
+        if live == 0 {
+            break;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "parts still live after the cancel: {counts:?}"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    assert_eq!(
+        app.get_json(&format!("/v1/jobs/{id}")).await["state"],
+        "cancelled"
+    );
+    // Parts are not jobs a user sees.
+    let listed = app.get_json("/v1/jobs?limit=100").await;
+    assert_eq!(listed["items"].as_array().unwrap().len(), 1, "{listed}");
+}
+
+crate::on_both_backends!(
+    a_fanned_out_optimisation_is_byte_identical_to_one_evaluated_in_one_worker,
+    cancelling_a_waiting_optimisation_cancels_its_parts,
+);
