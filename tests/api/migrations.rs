@@ -10,10 +10,11 @@ use wetclutch::store::jobs::JobState;
 use wetclutch::store::Store;
 
 /// The migrations added since the previous release.
-const NEW_MIGRATIONS: [&str; 3] = [
+const NEW_MIGRATIONS: [&str; 4] = [
     "20261215000300_retry_backoff_and_design_sources.sql",
     "20261215000310_one_design_per_front_source.sql",
     "20261215000400_calibrations.sql",
+    "20261216000100_evaluation_fan_out.sql",
 ];
 
 async fn old_database(dir: &Path) -> String {
