@@ -35,6 +35,10 @@ services:
       - "127.0.0.1:8080:8080"
     environment:
       WETCLUTCH_LISTEN: "0.0.0.0:8080"
+      # The container's address is not loopback, so without tokens the server refuses to
+      # start; the port is published on the host's loopback only. Set WETCLUTCH_API_TOKENS
+      # (and drop this) before publishing it further.
+      WETCLUTCH_INSECURE_PUBLIC: "${WETCLUTCH_INSECURE_PUBLIC:-true}"
       WETCLUTCH_DATABASE: "sqlite:///data/wetclutch.db"
       WETCLUTCH_SHUTDOWN_GRACE_S: "30"
       WETCLUTCH_LOG: "info"

@@ -19,7 +19,7 @@ use crate::jobs::maintenance::{cleaner, rescuer};
 use crate::jobs::worker::{WorkerConfig, WorkerPool};
 use crate::jobs::Executors;
 use crate::store::queue::RetryBackoff;
-use crate::store::{Store, StoreOptions};
+use crate::store::{redacted_url, Store, StoreOptions};
 use connections::ConnectionLimits;
 
 /// File descriptors kept for everything but client connections: the database and its log and
@@ -199,7 +199,7 @@ impl Application {
             },
         )
         .await
-        .with_context(|| format!("opening {}", cfg.database))?;
+        .with_context(|| format!("opening {}", redacted_url(&cfg.database)))?;
         let rescue = rescuer_config(cfg.lease_s, cfg.retry_backoff());
         let rescued = rescuer::run_once(&store, &rescue).await?;
         if rescued > 0 {

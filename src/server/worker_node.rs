@@ -17,7 +17,7 @@ use super::{default_workers, parse_backoff_s, rescuer_config, retry_backoff};
 use crate::jobs::maintenance::rescuer;
 use crate::jobs::worker::{WorkerConfig, WorkerPool};
 use crate::jobs::Executors;
-use crate::store::{Store, StoreOptions};
+use crate::store::{redacted_url, Store, StoreOptions};
 
 /// Configuration of `wetclutch worker`; every flag is also a `WETCLUTCH_*` environment
 /// variable, with the same meaning as for `wetclutch serve`.
@@ -97,7 +97,7 @@ pub async fn run_worker_node(
         },
     )
     .await
-    .with_context(|| format!("opening {}", cfg.database))?;
+    .with_context(|| format!("opening {}", redacted_url(&cfg.database)))?;
     let backoff = retry_backoff(cfg.retry_backoff_s);
     let rescue = rescuer_config(cfg.lease_s, backoff);
     let rescued = rescuer::run_once(&store, &rescue).await?;
@@ -117,7 +117,7 @@ pub async fn run_worker_node(
     );
     let (shutdown, _) = watch::channel(false);
     rescuer::spawn(store.clone(), rescue, pool.notifier(), shutdown.subscribe());
-    tracing::info!(database = %cfg.database, workers = cfg.workers, "worker node running jobs");
+    tracing::info!(database = %redacted_url(&cfg.database), backend = store.backend_name(), workers = cfg.workers, "worker node running jobs");
     signal.await;
     tracing::info!("shutting down: no new jobs; running jobs get the grace period");
     let _ = shutdown.send(true);

@@ -38,6 +38,21 @@ pub use writes::{Writability, WriteFailureKind, WriteOutcome};
 /// migration's `wetclutch_now()` gives the same text).
 pub(crate) const NOW: &str = "strftime('%Y-%m-%dT%H:%M:%fZ','now')";
 
+/// `url` with the password of its user info, if any, replaced by `***`, for logs and errors.
+pub fn redacted_url(url: &str) -> String {
+    let Some((scheme, rest)) = url.split_once("://") else {
+        return url.to_string();
+    };
+    let authority_end = rest.find(['/', '?']).unwrap_or(rest.len());
+    let Some(at) = rest[..authority_end].rfind('@') else {
+        return url.to_string();
+    };
+    match rest[..at].split_once(':') {
+        Some((user, _password)) => format!("{scheme}://{user}:***{}", &rest[at..]),
+        None => url.to_string(),
+    }
+}
+
 /// PostgreSQL advisory lock keys (`pg_try_advisory_xact_lock`) of the maintenance passes: a
 /// node runs a pass only while it holds its key, so one node at a time reaps or cleans.
 pub mod advisory_locks {
@@ -239,7 +254,7 @@ impl Store {
                 feed: Arc::new(feed::JobFeed::new(source)),
             })
         } else {
-            Err(StoreError::UnsupportedUrl(url.to_string()))
+            Err(StoreError::UnsupportedUrl(redacted_url(url)))
         }
     }
 
@@ -320,6 +335,28 @@ impl Store {
         match &self.backend {
             Backend::Sqlite(db) => db.probe_write().await,
             Backend::Postgres(db) => db.probe_write().await,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::redacted_url;
+
+    #[test]
+    fn a_urls_password_is_redacted_and_nothing_else_changes() {
+        for (url, shown) in [
+            (
+                "postgres://app:s3cr%40t@db.example:5432/wetclutch?sslmode=require",
+                "postgres://app:***@db.example:5432/wetclutch?sslmode=require",
+            ),
+            ("postgres://app@db/wetclutch", "postgres://app@db/wetclutch"),
+            ("postgresql://u:p@h/d", "postgresql://u:***@h/d"),
+            ("sqlite://data/wetclutch.db", "sqlite://data/wetclutch.db"),
+            ("sqlite:wetclutch.db", "sqlite:wetclutch.db"),
+            ("postgres://h/d?user=a@b", "postgres://h/d?user=a@b"),
+        ] {
+            assert_eq!(redacted_url(url), shown, "{url}");
         }
     }
 }
