@@ -160,3 +160,126 @@ crate::on_both_backends!(
     a_fanned_out_optimisation_is_byte_identical_to_one_evaluated_in_one_worker,
     cancelling_a_waiting_optimisation_cancels_its_parts,
 );
+
+/// The store's side of a fan-out, transition by transition: a suspended optimisation is not
+/// claimable until its last part succeeds, its progress moves with each part, and a part that
+/// fails for good (by its verdict or by the rescuer) fails the optimisation.
+mod store {
+    use wetclutch::store::fan_out::{EvaluatedPart, FanOut, EVALUATION_KIND};
+    use wetclutch::store::jobs::{Enqueued, JobError, JobState, NewJob};
+    use wetclutch::store::queue::{Claimed, JobResults, RetryBackoff};
+    use wetclutch::store::Store;
+
+    use crate::backends::FreshDatabase;
+
+    const KINDS: [&str; 2] = ["optimization", EVALUATION_KIND];
+
+    /// A claimed optimisation suspended at batch 0 with `parts` parts; returns it.
+    async fn suspended(store: &Store, parts: usize, max_attempts: i64) -> Claimed {
+        let job = NewJob {
+            kind: "optimization",
+            request: "{}",
+            design_id: None,
+            priority: 0,
+            max_attempts,
+            idempotency_key: None,
+            request_id: None,
+        };
+        let Enqueued::Created(row) = store.enqueue(&job).await.unwrap() else {
+            panic!("not created");
+        };
+        let parent = store.claim(&KINDS, "w", 60_000).await.unwrap().unwrap();
+        assert_eq!(parent.id, row.id);
+        let fan_out = FanOut {
+            ordinal: 0,
+            batch: "{}".into(),
+            parts: (0..parts).map(|k| format!("{{\"part\":{k}}}")).collect(),
+            progress_from: 0.2,
+            progress_to: 0.6,
+            message: "generation 1".into(),
+        };
+        assert!(store.suspend(&parent, &fan_out).await.unwrap());
+        parent
+    }
+
+    fn part_result(parent: &Claimed, start: i64) -> JobResults {
+        JobResults::EvaluationPart(EvaluatedPart {
+            parent_id: parent.id.clone(),
+            ordinal: 0,
+            start,
+            part: format!("{{\"start\":{start}}}"),
+        })
+    }
+
+    async fn the_last_part_makes_its_optimisation_claimable(db: FreshDatabase) {
+        let store = db.store().await;
+        let parent = suspended(&store, 2, 3).await;
+        let row = store.get_job(&parent.id).await.unwrap().unwrap();
+        assert_eq!(row.state, JobState::Queued);
+        assert_eq!(row.attempt, 0, "a suspension spends no attempt");
+        assert_eq!(row.progress, 0.2);
+        // Parts first (one priority above), and the waiting optimisation is never claimed.
+        let a = store.claim(&KINDS, "w1", 60_000).await.unwrap().unwrap();
+        let b = store.claim(&KINDS, "w2", 60_000).await.unwrap().unwrap();
+        assert_eq!(
+            (a.kind.as_str(), b.kind.as_str()),
+            (EVALUATION_KIND, EVALUATION_KIND)
+        );
+        assert!(store.claim(&KINDS, "w3", 60_000).await.unwrap().is_none());
+        assert!(store.succeed(&a, &part_result(&parent, 0)).await.unwrap());
+        let row = store.get_job(&parent.id).await.unwrap().unwrap();
+        assert_eq!(row.progress, 0.4, "half the parts: halfway from 0.2 to 0.6");
+        assert!(
+            row.progress_message.contains("1 of 2"),
+            "{}",
+            row.progress_message
+        );
+        assert!(store.claim(&KINDS, "w3", 60_000).await.unwrap().is_none());
+        assert!(store.succeed(&b, &part_result(&parent, 1)).await.unwrap());
+        let resumed = store.claim(&KINDS, "w3", 60_000).await.unwrap().unwrap();
+        assert_eq!(resumed.id, parent.id);
+        assert_eq!(resumed.attempt, 1);
+        let stored = store.get_evaluations(&parent.id).await.unwrap();
+        assert_eq!(stored.len(), 1);
+        assert_eq!(stored[0].parts, vec!["{\"start\":0}", "{\"start\":1}"]);
+        // Parts are not jobs a user sees or that count against the queue bound.
+        assert_eq!(store.count_queued().await.unwrap(), 0);
+        assert!(store.get_job(&a.id).await.unwrap().is_none());
+    }
+
+    async fn a_part_that_fails_for_good_fails_its_optimisation(db: FreshDatabase) {
+        let store = db.store().await;
+        let parent = suspended(&store, 2, 3).await;
+        let part = store.claim(&KINDS, "w1", 60_000).await.unwrap().unwrap();
+        assert!(store
+            .fail(&part, &JobError::message("the model diverged"))
+            .await
+            .unwrap());
+        let row = store.get_job(&parent.id).await.unwrap().unwrap();
+        assert_eq!(row.state, JobState::Failed);
+        let error = JobError::from_column(&row.error.unwrap());
+        assert!(
+            error.message.contains("the model diverged"),
+            "{}",
+            error.message
+        );
+    }
+
+    async fn a_part_whose_worker_keeps_dying_fails_its_optimisation(db: FreshDatabase) {
+        let store = db.store().await;
+        let parent = suspended(&store, 1, 1).await;
+        // Its one attempt's lease is already over, as if the worker died at once.
+        store.claim(&KINDS, "gone", -1).await.unwrap().unwrap();
+        assert_eq!(store.reap(10, RetryBackoff::NONE).await.unwrap(), 1);
+        let row = store.get_job(&parent.id).await.unwrap().unwrap();
+        assert_eq!(row.state, JobState::Failed);
+        assert!(row.error.unwrap().contains("lease expired"));
+        assert!(store.claim(&KINDS, "w", 60_000).await.unwrap().is_none());
+    }
+
+    crate::on_both_backends!(
+        the_last_part_makes_its_optimisation_claimable,
+        a_part_that_fails_for_good_fails_its_optimisation,
+        a_part_whose_worker_keeps_dying_fails_its_optimisation,
+    );
+}
