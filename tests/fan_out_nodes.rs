@@ -150,6 +150,15 @@ impl Api {
     }
 }
 
+/// Sends `sig` (`-STOP`, `-CONT`) to process `pid`.
+fn signal(pid: u32, sig: &str) {
+    let status = Command::new("kill")
+        .args([sig, &pid.to_string()])
+        .status()
+        .expect("kill");
+    assert!(status.success(), "kill {sig} {pid}");
+}
+
 /// Column `i` of a row from the test server's simple query, as text.
 fn col(row: &wetclutch_pgtest::Row, i: usize) -> &str {
     row.get(i).and_then(|v| v.as_deref()).unwrap_or("")
@@ -230,22 +239,46 @@ async fn a_fanned_out_optimisation_survives_a_killed_worker_byte_identical_to_on
     let reference = one.submit(&body).await;
     let fanned = api.submit(&body).await;
 
-    // Kill a worker while it evaluates a part, once the run is under way.
-    let running_part = "SELECT a.worker, a.job_id FROM job_attempts a JOIN jobs j ON j.id = a.job_id \
+    // Kill a worker while it evaluates a part, once the run is under way: freeze the worker
+    // seen running a part, check that its attempt is still open, and only then kill it (a
+    // part can finish between the query and the signal).
+    let running_part = "SELECT a.worker, a.job_id, a.attempt FROM job_attempts a JOIN jobs j ON j.id = a.job_id \
                         WHERE j.kind = 'evaluation' AND j.state = 'running' AND a.finished_at IS NULL \
                         AND a.attempt = j.attempt LIMIT 1";
     let (victim, part) = loop {
+        assert!(started.elapsed() < BUDGET, "no part was seen running");
         let progress = api.job(&fanned).await["progress"]["fraction"]
             .as_f64()
             .unwrap_or(0.0);
-        if progress > 0.2 {
-            let rows = server.query(&pg.name, running_part).expect("query");
-            if let Some(row) = rows.first() {
-                break (pid_of(col(row, 0)), col(row, 1).to_string());
-            }
+        let rows = if progress > 0.2 {
+            server.query(&pg.name, running_part).expect("query")
+        } else {
+            vec![]
+        };
+        let Some(row) = rows.first() else {
+            tokio::time::sleep(Duration::from_millis(20)).await;
+            continue;
+        };
+        let (pid, part, attempt) = (
+            pid_of(col(row, 0)),
+            col(row, 1).to_string(),
+            col(row, 2).to_string(),
+        );
+        signal(pid, "-STOP");
+        let still_open = server
+            .query(
+                &pg.name,
+                &format!(
+                    "SELECT 1 FROM job_attempts WHERE job_id = '{part}' AND attempt = {attempt} \
+                     AND finished_at IS NULL"
+                ),
+            )
+            .expect("query");
+        if still_open.is_empty() {
+            signal(pid, "-CONT");
+            continue;
         }
-        assert!(started.elapsed() < BUDGET, "no part was seen running");
-        tokio::time::sleep(Duration::from_millis(20)).await;
+        break (pid, part);
     };
     assert!(
         workers.contains(&victim),

@@ -1,12 +1,18 @@
 -- The PostgreSQL schema of wetclutch: the same tables, columns and constraints as the SQLite
--- schema after its migrations up to 20261215000400, in PostgreSQL's types. Integers are BIGINT
+-- schema after its migrations up to 20261216000100, in PostgreSQL's types. Integers are BIGINT
 -- and reals DOUBLE PRECISION (Rust's i64 and f64), timestamps are RFC 3339 text as on SQLite
 -- (so every API answer is byte-identical across backends), and the JSON artefacts are text,
 -- kept exactly as written.
 
--- Current time as RFC 3339 UTC with milliseconds: SQLite's strftime('%Y-%m-%dT%H:%M:%fZ','now').
+-- Current time as RFC 3339 UTC with milliseconds: SQLite's strftime('%Y-%m-%dT%H:%M:%fZ','now'),
+-- like it constant within a statement.
 CREATE FUNCTION wetclutch_now() RETURNS text LANGUAGE sql STABLE AS $$
-    SELECT to_char(clock_timestamp() AT TIME ZONE 'UTC', 'YYYY-MM-DD"T"HH24:MI:SS.MS"Z"')
+    SELECT to_char(statement_timestamp() AT TIME ZONE 'UTC', 'YYYY-MM-DD"T"HH24:MI:SS.MS"Z"')
+$$;
+
+-- The lease clock [Unix ms]: the server's, so that nodes whose clocks disagree agree on leases.
+CREATE FUNCTION wetclutch_now_ms() RETURNS bigint LANGUAGE sql STABLE AS $$
+    SELECT (extract(epoch FROM statement_timestamp()) * 1000)::bigint
 $$;
 
 CREATE TABLE designs (
@@ -184,7 +190,10 @@ CREATE TABLE evaluation_parts (
 -- workers on any node wake): queued and not waiting for evaluation parts. NOTIFY is delivered at commit, and only if the transaction commits.
 CREATE FUNCTION wetclutch_notify_job() RETURNS trigger LANGUAGE plpgsql AS $$
 BEGIN
-    PERFORM pg_notify('wetclutch_job_changed', NEW.id);
+    -- No event stream follows a part job (they are internal): only its optimisation's changes.
+    IF NEW.parent_id IS NULL THEN
+        PERFORM pg_notify('wetclutch_job_changed', NEW.id);
+    END IF;
     IF NEW.state = 'queued' AND NEW.pending_parts = 0
        AND (TG_OP = 'INSERT' OR OLD.state <> 'queued' OR OLD.pending_parts <> 0) THEN
         PERFORM pg_notify('wetclutch_job_queued', NEW.kind);

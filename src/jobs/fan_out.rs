@@ -37,8 +37,7 @@ fn unreadable(what: &str, e: impl std::fmt::Display) -> JobFailure {
     JobFailure::Permanent(JobError::message(format!("{what} is unreadable: {e}")))
 }
 
-/// The batch results of a fanned-out optimisation so far, by ordinal: every batch whose
-/// parts are all stored (a batch still being evaluated has no result yet).
+/// The batch results of a fanned-out optimisation so far, by ordinal.
 pub fn batch_results(stored: &[StoredBatch]) -> Result<BTreeMap<usize, BatchResult>, JobFailure> {
     let mut results = BTreeMap::new();
     for b in stored {
@@ -49,10 +48,8 @@ pub fn batch_results(stored: &[StoredBatch]) -> Result<BTreeMap<usize, BatchResu
             .iter()
             .map(|p| serde_json::from_str(p).map_err(|e| unreadable("a stored part", e)))
             .collect::<Result<_, _>>()?;
-        let covered: usize = parts.iter().map(|p| p.items.len()).sum();
-        if covered < batch.len() {
-            continue;
-        }
+        // An optimisation runs again only once all its parts are stored, so a batch short of
+        // parts is damage, not work in progress (assembling it says what is missing).
         let result = BatchResult::assemble(&batch, parts).map_err(|e| {
             JobFailure::Permanent(JobError::message(format!("stored evaluations: {e}")))
         })?;

@@ -203,6 +203,14 @@ async fn run_job(ctx: &Ctx, job: Claimed, lease: Arc<LeaseClock>) {
     info!("job started");
     let started = std::time::Instant::now();
     let progress = Arc::new(Progress::default());
+    // A resumed optimisation carries on from where it had got to (its replay's own reports
+    // start lower and are dropped), and stops at once if its cancellation was asked meanwhile.
+    if job.progress > 0.0 {
+        progress.set_fraction(job.progress, "resuming with the evaluations done so far");
+    }
+    if job.cancel_requested {
+        progress.request_cancel();
+    }
     let heartbeat = tokio::spawn(heartbeat_loop(
         ctx.clone(),
         job.clone(),

@@ -1,38 +1,43 @@
 //! Results of `calibration` jobs: one row with the fitter's result (JSON) and the rendered CSV
 //! and SVG of the fitted curves, so each retrieval route reads only what it serves.
 
-use sqlx::{Row, SqliteConnection};
+use sqlx::Row;
 use wetclutch_calibrate::CalibrationResult;
 
-use super::{Sqlite, StoreError, StoreResult, NOW};
+use super::statements::{binds, run, Statements};
+use super::{Sqlite, StoreError, StoreResult};
 use crate::report::calibration::CalibrationArtefacts;
 
-/// Writes a calibration's artefacts inside the caller's transaction. A retried job overwrites
-/// the results of an earlier attempt.
+/// Writes a calibration's artefacts inside the caller's transaction, on either backend. A
+/// retried job overwrites the results of an earlier attempt.
 pub(super) async fn write_calibration_results(
-    conn: &mut SqliteConnection,
+    conn: &mut impl Statements,
     job_id: &str,
     attempt: i64,
     a: &CalibrationArtefacts,
 ) -> StoreResult<()> {
-    sqlx::query("DELETE FROM calibration_results WHERE job_id = ?")
-        .bind(job_id)
-        .execute(&mut *conn)
-        .await?;
+    run(
+        conn,
+        "DELETE FROM calibration_results WHERE job_id = $1",
+        binds![job_id],
+    )
+    .await?;
     let result =
         serde_json::to_string(&a.result).map_err(|e| StoreError::Corrupt(e.to_string()))?;
-    sqlx::query(&format!(
+    run(
+        conn,
         "INSERT INTO calibration_results (job_id, attempt, engine_evaluations, result, fit_csv, \
              fit_svg, created_at) \
-         VALUES (?, ?, ?, ?, ?, ?, {NOW})"
-    ))
-    .bind(job_id)
-    .bind(attempt)
-    .bind(a.result.engine_evaluations as i64)
-    .bind(result)
-    .bind(&a.fit_csv)
-    .bind(&a.fit_svg)
-    .execute(&mut *conn)
+         VALUES ($1, $2, $3, $4, $5, $6, {now})",
+        binds![
+            job_id,
+            attempt,
+            a.result.engine_evaluations as i64,
+            &result,
+            &a.fit_csv,
+            &a.fit_svg,
+        ],
+    )
     .await?;
     Ok(())
 }

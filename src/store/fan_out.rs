@@ -19,8 +19,8 @@
 use sqlx::{Connection, Row, SqliteConnection};
 
 use super::queue::{Claimed, JobResults};
-use super::writes::returning_at_most_one;
-use super::{Sqlite, StoreError, StoreResult, NOW};
+use super::statements::{binds, run, Statements};
+use super::{Sqlite, StoreError, StoreResult};
 
 /// The kind of a part job.
 pub const EVALUATION_KIND: &str = "evaluation";
@@ -42,7 +42,8 @@ pub struct FanOut {
 }
 
 impl FanOut {
-    /// The optimisation's progress and message with `done` of the batch's parts done.
+    /// The optimisation's progress and message with `done` of the batch's parts done (the
+    /// part's success computes the same in SQL).
     pub(super) fn progress(
         from: f64,
         to: f64,
@@ -87,15 +88,36 @@ impl From<EvaluatedPart> for JobResults {
     }
 }
 
-/// The statement, run in every verdict's transaction, that fails the optimisation of a part
-/// which has just failed for good. Binds: the part's id.
-pub(super) const FAIL_PARENT_OF_FAILED_PART: &str =
-    "UPDATE jobs SET state = 'failed', pending_parts = 0, finished_at = {NOW}, updated_at = {NOW}, \
-         progress_message = 'failed', \
-         error = json_object('message', 'an evaluation part of this optimisation failed: ' || \
-             COALESCE(json_extract((SELECT error FROM jobs WHERE id = ?1), '$.message'), 'unknown error')) \
-     WHERE state = 'queued' AND pending_parts > 0 \
-       AND id = (SELECT parent_id FROM jobs WHERE id = ?1 AND state = 'failed')";
+/// Run in every verdict's transaction (and the rescuer's): if job `id` is a part that has
+/// just failed for good, fails its optimisation and cancels the part's queued siblings (a
+/// running sibling stops at its next heartbeat, which sees its optimisation ended).
+pub(super) async fn end_optimisation_of_failed_part(
+    conn: &mut SqliteConnection,
+    id: &str,
+) -> StoreResult<()> {
+    let failed = run(
+        conn,
+        "UPDATE jobs SET state = 'failed', pending_parts = 0, finished_at = {now}, updated_at = {now}, \
+             progress_message = 'failed', \
+             error = json_object('message', 'an evaluation part of this optimisation failed: ' || \
+                 COALESCE(json_extract((SELECT error FROM jobs WHERE id = $1), '$.message'), 'unknown error')) \
+         WHERE state = 'queued' AND pending_parts > 0 \
+           AND id = (SELECT parent_id FROM jobs WHERE id = $1 AND state = 'failed')",
+        binds![id],
+    )
+    .await?;
+    if failed == 1 {
+        run(
+            conn,
+            "UPDATE jobs SET state = 'cancelled', cancel_requested = TRUE, finished_at = {now}, \
+                 updated_at = {now}, progress_message = 'cancelled: another part of its optimisation failed' \
+             WHERE state = 'queued' AND parent_id = (SELECT parent_id FROM jobs WHERE id = $1)",
+            binds![id],
+        )
+        .await?;
+    }
+    Ok(())
+}
 
 impl Sqlite {
     pub async fn suspend(&self, job: &Claimed, fan_out: &FanOut) -> StoreResult<bool> {
@@ -162,6 +184,37 @@ async fn commit_suspension(
     fan_out: &FanOut,
 ) -> StoreResult<bool> {
     let mut tx = conn.begin().await?;
+    let ok = write_suspension(&mut *tx, job, fan_out).await?;
+    if ok {
+        tx.commit().await?;
+    } else {
+        tx.rollback().await?;
+    }
+    Ok(ok)
+}
+
+/// The writes of [`Store::suspend`] inside the caller's transaction, on either backend: false
+/// (and nothing written) if `job`'s lease is gone. An optimisation whose user asked to cancel
+/// it is cancelled here instead of waiting, with its run stopping at this batch.
+pub(super) async fn write_suspension(
+    conn: &mut impl Statements,
+    job: &Claimed,
+    fan_out: &FanOut,
+) -> StoreResult<bool> {
+    let held = binds![&job.id, &job.owner, job.attempt];
+    let cancelled = run(
+        conn,
+        "UPDATE jobs SET state = 'cancelled', progress_message = 'cancelled while running', \
+                finished_at = {now}, lease_owner = NULL, lease_until = NULL, updated_at = {now} \
+         WHERE id = $1 AND state = 'running' AND lease_owner = $2 AND attempt = $3 \
+           AND cancel_requested = TRUE",
+        held,
+    )
+    .await?;
+    if cancelled == 1 {
+        close_attempt(conn, job, "cancelled").await?;
+        return Ok(true);
+    }
     let count = fan_out.parts.len() as i64;
     let (progress, message) = FanOut::progress(
         fan_out.progress_from,
@@ -170,115 +223,112 @@ async fn commit_suspension(
         0,
         count,
     );
-    let updated = sqlx::query(&format!(
-        "UPDATE jobs SET state = 'queued', pending_parts = ?, progress = ?, progress_message = ?, \
-                attempt = MAX(attempt - 1, 0), run_after = NULL, lease_owner = NULL, lease_until = NULL, \
-                updated_at = {NOW} \
-         WHERE id = ? AND state = 'running' AND lease_owner = ? AND attempt = ?"
-    ))
-    .bind(count)
-    .bind(progress)
-    .bind(&message)
-    .bind(&job.id)
-    .bind(&job.owner)
-    .bind(job.attempt)
-    .execute(&mut *tx)
-    .await?
-    .rows_affected();
+    let updated = run(
+        conn,
+        "UPDATE jobs SET state = 'queued', pending_parts = $4, progress = $5, progress_message = $6, \
+                attempt = CASE WHEN attempt > 0 THEN attempt - 1 ELSE 0 END, run_after = NULL, \
+                lease_owner = NULL, lease_until = NULL, updated_at = {now} \
+         WHERE id = $1 AND state = 'running' AND lease_owner = $2 AND attempt = $3",
+        binds![&job.id, &job.owner, job.attempt, count, progress, &message],
+    )
+    .await?;
     if updated != 1 {
-        tx.rollback().await?;
         return Ok(false);
     }
-    sqlx::query("DELETE FROM evaluation_batches WHERE job_id = ? AND ordinal = ?")
-        .bind(&job.id)
-        .bind(fan_out.ordinal)
-        .execute(&mut *tx)
-        .await?;
-    sqlx::query(&format!(
+    run(
+        conn,
+        "DELETE FROM evaluation_batches WHERE job_id = $1 AND ordinal = $2",
+        binds![&job.id, fan_out.ordinal],
+    )
+    .await?;
+    run(
+        conn,
         "INSERT INTO evaluation_batches (job_id, ordinal, batch, part_count, progress_from, progress_to, \
-             message, created_at) VALUES (?, ?, ?, ?, ?, ?, ?, {NOW})"
-    ))
-    .bind(&job.id)
-    .bind(fan_out.ordinal)
-    .bind(&fan_out.batch)
-    .bind(count)
-    .bind(fan_out.progress_from)
-    .bind(fan_out.progress_to)
-    .bind(&fan_out.message)
-    .execute(&mut *tx)
+             message, created_at) VALUES ($1, $2, $3, $4, $5, $6, $7, {now})",
+        binds![
+            &job.id,
+            fan_out.ordinal,
+            &fan_out.batch,
+            count,
+            fan_out.progress_from,
+            fan_out.progress_to,
+            &fan_out.message,
+        ],
+    )
     .await?;
     for request in &fan_out.parts {
-        sqlx::query(&format!(
+        let id = uuid::Uuid::now_v7().to_string();
+        run(
+            conn,
             "INSERT INTO jobs (id, kind, state, priority, request, max_attempts, created_at, updated_at, \
                  progress_message, parent_id, request_id) \
-             SELECT ?, ?, 'queued', priority + 1, ?, max_attempts, {NOW}, {NOW}, 'queued', id, request_id \
-             FROM jobs WHERE id = ?"
-        ))
-        .bind(uuid::Uuid::now_v7().to_string())
-        .bind(EVALUATION_KIND)
-        .bind(request)
-        .bind(&job.id)
-        .execute(&mut *tx)
+             SELECT $1, $2, 'queued', priority + 1, $3, max_attempts, {now}, {now}, 'queued', id, request_id \
+             FROM jobs WHERE id = $4",
+            binds![&id, EVALUATION_KIND, request, &job.id],
+        )
         .await?;
     }
-    sqlx::query(&format!(
-        "UPDATE job_attempts SET finished_at = {NOW}, outcome = 'suspended' WHERE job_id = ? AND attempt = ?"
-    ))
-    .bind(&job.id)
-    .bind(job.attempt)
-    .execute(&mut *tx)
-    .await?;
-    tx.commit().await?;
+    close_attempt(conn, job, "suspended").await?;
     Ok(true)
 }
 
+async fn close_attempt(
+    conn: &mut impl Statements,
+    job: &Claimed,
+    outcome: &str,
+) -> StoreResult<()> {
+    run(
+        conn,
+        "UPDATE job_attempts SET finished_at = {now}, outcome = $1 WHERE job_id = $2 AND attempt = $3",
+        binds![outcome, &job.id, job.attempt],
+    )
+    .await?;
+    Ok(())
+}
+
 /// Stores a part's result inside its success's transaction and counts it on its batch and
-/// optimisation (once, even if a part were evaluated twice).
+/// optimisation (once, even if a part were evaluated twice), on either backend.
 pub(super) async fn write_evaluation_part(
-    conn: &mut SqliteConnection,
+    conn: &mut impl Statements,
     part: &EvaluatedPart,
 ) -> StoreResult<()> {
-    let inserted = sqlx::query(
-        "INSERT INTO evaluation_parts (job_id, ordinal, start, part) VALUES (?, ?, ?, ?) \
+    let key = binds![&part.parent_id, part.ordinal];
+    let inserted = run(
+        conn,
+        "INSERT INTO evaluation_parts (job_id, ordinal, start, part) VALUES ($1, $2, $3, $4) \
          ON CONFLICT (job_id, ordinal, start) DO NOTHING",
+        binds![&part.parent_id, part.ordinal, part.start, &part.part],
     )
-    .bind(&part.parent_id)
-    .bind(part.ordinal)
-    .bind(part.start)
-    .bind(&part.part)
-    .execute(&mut *conn)
-    .await?
-    .rows_affected();
+    .await?;
     if inserted == 0 {
         return Ok(());
     }
-    let batch = returning_at_most_one(
-        sqlx::query(
-            "UPDATE evaluation_batches SET parts_done = parts_done + 1 WHERE job_id = ? AND ordinal = ? \
-             RETURNING parts_done, part_count, progress_from, progress_to, message",
-        )
-        .bind(&part.parent_id)
-        .bind(part.ordinal),
-        &mut *conn,
+    let counted = run(
+        conn,
+        "UPDATE evaluation_batches SET parts_done = parts_done + 1 WHERE job_id = $1 AND ordinal = $2",
+        key,
     )
-    .await?
-    .ok_or_else(|| StoreError::Corrupt(format!("a part of missing batch {}", part.ordinal)))?;
-    let (progress, message) = FanOut::progress(
-        batch.try_get("progress_from")?,
-        batch.try_get("progress_to")?,
-        &batch.try_get::<String, _>("message")?,
-        batch.try_get("parts_done")?,
-        batch.try_get("part_count")?,
-    );
-    sqlx::query(&format!(
-        "UPDATE jobs SET pending_parts = MAX(pending_parts - 1, 0), progress = ?, progress_message = ?, \
-                updated_at = {NOW} \
-         WHERE id = ? AND state = 'queued' AND pending_parts > 0"
-    ))
-    .bind(progress)
-    .bind(message)
-    .bind(&part.parent_id)
-    .execute(&mut *conn)
+    .await?;
+    if counted != 1 {
+        return Err(StoreError::Corrupt(format!(
+            "a part of missing batch {}",
+            part.ordinal
+        )));
+    }
+    // The optimisation's progress moves from the batch's start to its end by the share of
+    // parts done (FanOut::progress, in SQL).
+    run(
+        conn,
+        "UPDATE jobs SET pending_parts = CASE WHEN pending_parts > 0 THEN pending_parts - 1 ELSE 0 END, \
+                progress = (SELECT progress_from + (progress_to - progress_from) * parts_done / part_count \
+                            FROM evaluation_batches WHERE job_id = $1 AND ordinal = $2), \
+                progress_message = (SELECT message || ': ' || parts_done || ' of ' || part_count \
+                                           || ' evaluation parts done' \
+                                    FROM evaluation_batches WHERE job_id = $1 AND ordinal = $2), \
+                updated_at = {now} \
+         WHERE id = $1 AND state = 'queued' AND pending_parts > 0",
+        key,
+    )
     .await?;
     Ok(())
 }

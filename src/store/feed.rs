@@ -46,8 +46,8 @@ pub const SAFETY_POLL: Duration = Duration::from_secs(5);
 pub enum FeedSource {
     /// The options of the read-only connection it opens on demand.
     Sqlite(Box<SqliteConnectOptions>),
-    /// The store's pool, and one listening connection of its own.
-    Postgres(PgPool),
+    /// The store's pool, and the pool of its listening connection.
+    Postgres(PgPool, PgPool),
 }
 
 /// The change feed of one store.
@@ -89,8 +89,13 @@ impl JobFeed {
                 FeedSource::Sqlite(options) => {
                     tokio::spawn(sqlite_loop(self.clone(), (**options).clone(), poll));
                 }
-                FeedSource::Postgres(pool) => {
-                    tokio::spawn(postgres_loop(self.clone(), pool.clone(), poll));
+                FeedSource::Postgres(pool, listen) => {
+                    tokio::spawn(postgres_loop(
+                        self.clone(),
+                        pool.clone(),
+                        listen.clone(),
+                        poll,
+                    ));
                 }
             }
         }
@@ -193,9 +198,9 @@ async fn read_sqlite_jobs(conn: &mut SqliteConnection, ids: &[String]) -> StoreR
 
 /// The PostgreSQL feed: the ids notified since the last read decide whether to read, with the
 /// listener run beside it so notifications are collected while the loop sleeps.
-async fn postgres_loop(feed: Arc<JobFeed>, pool: PgPool, poll: Duration) {
+async fn postgres_loop(feed: Arc<JobFeed>, pool: PgPool, listen: PgPool, poll: Duration) {
     let notified: Arc<Mutex<Notified>> = Arc::default();
-    let listener = tokio::spawn(listen_for_changes(pool.clone(), notified.clone()));
+    let listener = tokio::spawn(listen_for_changes(listen, notified.clone()));
     let mut last_read: Option<Instant> = None;
     loop {
         tokio::time::sleep(poll).await;

@@ -22,6 +22,7 @@ mod postgres;
 pub mod queue;
 mod rows;
 mod sqlite;
+mod statements;
 pub mod sweeps;
 pub mod writes;
 
@@ -248,7 +249,7 @@ impl Store {
             })
         } else if url.starts_with("postgres:") || url.starts_with("postgresql:") {
             let db = Postgres::open(url, options).await?;
-            let source = feed::FeedSource::Postgres(db.pool().clone());
+            let source = feed::FeedSource::Postgres(db.pool().clone(), db.listen_pool().clone());
             Ok(Store {
                 backend: Backend::Postgres(db),
                 feed: Arc::new(feed::JobFeed::new(source)),

@@ -2,68 +2,76 @@
 //! CSV/SVG, and one row per pipeline stage with its JSON artefacts, so each retrieval route
 //! reads only what it serves.
 
-use sqlx::{Row, SqliteConnection};
+use sqlx::Row;
 
 use super::rows::StoreRow;
-use super::{Sqlite, StoreError, StoreResult, NOW};
+use super::statements::{binds, run, Statements};
+use super::{Sqlite, StoreError, StoreResult};
 use crate::report::pareto::{Artefacts, OptimizationSummary};
 
-/// Writes an optimisation's artefacts inside the caller's transaction. A retried job
-/// overwrites the results of an earlier attempt (the stages go with them by cascade).
+/// Writes an optimisation's artefacts inside the caller's transaction, on either backend. A
+/// retried job overwrites the results of an earlier attempt (the stages go with them by
+/// cascade).
 pub(super) async fn write_optimization_results(
-    conn: &mut SqliteConnection,
+    conn: &mut impl Statements,
     job_id: &str,
     attempt: i64,
     a: &Artefacts,
 ) -> StoreResult<()> {
-    sqlx::query("DELETE FROM optimization_results WHERE job_id = ?")
-        .bind(job_id)
-        .execute(&mut *conn)
-        .await?;
+    run(
+        conn,
+        "DELETE FROM optimization_results WHERE job_id = $1",
+        binds![job_id],
+    )
+    .await?;
     let summary =
         serde_json::to_string(&a.summary).map_err(|e| StoreError::Corrupt(e.to_string()))?;
-    sqlx::query(&format!(
+    run(
+        conn,
         "INSERT INTO optimization_results (job_id, attempt, strategy, mode, seed, true_evaluations, \
              stage_count, summary, knee, comparison, pareto_csv, pareto_svg, comparison_svg, created_at) \
-         VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, {NOW})"
-    ))
-    .bind(job_id)
-    .bind(attempt)
-    .bind(&a.summary.strategy)
-    .bind(&a.summary.mode)
-    // SQLite integers are signed 64-bit: the seed is stored by its bits.
-    .bind(a.summary.seed as i64)
-    .bind(a.summary.true_evaluations as i64)
-    .bind(a.stages.len() as i64)
-    .bind(summary)
-    .bind(&a.knee_json)
-    .bind(&a.comparison_json)
-    .bind(&a.pareto_csv)
-    .bind(&a.pareto_svg)
-    .bind(&a.comparison_svg)
-    .execute(&mut *conn)
+         VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, {now})",
+        binds![
+            job_id,
+            attempt,
+            &a.summary.strategy,
+            &a.summary.mode,
+            // Integers are signed 64-bit on both backends: the seed is stored by its bits.
+            a.summary.seed as i64,
+            a.summary.true_evaluations as i64,
+            a.stages.len() as i64,
+            &summary,
+            &a.knee_json,
+            &a.comparison_json,
+            &a.pareto_csv,
+            &a.pareto_svg,
+            &a.comparison_svg,
+        ],
+    )
     .await?;
     for (idx, s) in a.stages.iter().enumerate() {
-        sqlx::query(
+        run(
+            conn,
             "INSERT INTO optimization_stages (job_id, idx, name, variables, samples, screened_out, \
                  sensitivity, surrogate, pareto, rejected, history, hypervolume_reference, scalarised, knee) \
-             VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+             VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14)",
+            binds![
+                job_id,
+                idx as i64,
+                &s.name,
+                &s.variables_json,
+                &s.samples_json,
+                s.screened_out as i64,
+                &s.sensitivity_json,
+                &s.surrogate_json,
+                &s.pareto_json,
+                &s.rejected_json,
+                &s.history_json,
+                &s.hypervolume_reference_json,
+                &s.scalarised_json,
+                s.knee.map(|k| k as i64),
+            ],
         )
-        .bind(job_id)
-        .bind(idx as i64)
-        .bind(&s.name)
-        .bind(&s.variables_json)
-        .bind(&s.samples_json)
-        .bind(s.screened_out as i64)
-        .bind(&s.sensitivity_json)
-        .bind(&s.surrogate_json)
-        .bind(&s.pareto_json)
-        .bind(&s.rejected_json)
-        .bind(&s.history_json)
-        .bind(&s.hypervolume_reference_json)
-        .bind(&s.scalarised_json)
-        .bind(s.knee.map(|k| k as i64))
-        .execute(&mut *conn)
         .await?;
     }
     Ok(())

@@ -27,9 +27,10 @@ use sqlx::sqlite::SqliteArguments;
 use sqlx::{Arguments, Connection, Row, SqliteConnection};
 
 use super::calibrations::write_calibration_results;
-use super::fan_out::{write_evaluation_part, EvaluatedPart, FAIL_PARENT_OF_FAILED_PART};
+use super::fan_out::{end_optimisation_of_failed_part, write_evaluation_part, EvaluatedPart};
 use super::jobs::JobError;
 use super::optimizations::write_optimization_results;
+use super::statements::Statements;
 use super::sweeps::write_sweep_results;
 use super::writes::{returning, returning_at_most_one};
 use super::{now_ms, Sqlite, StoreResult, NOW};
@@ -37,12 +38,16 @@ use crate::report::calibration::CalibrationArtefacts;
 use crate::report::pareto::Artefacts;
 use crate::report::SweepReport;
 
+/// A claimed job that is a fanned-out optimisation resuming (it keeps its progress).
+pub(super) const RESUMED: &str =
+    "EXISTS (SELECT 1 FROM evaluation_batches b WHERE b.job_id = jobs.id)";
+
 /// The lease predicate of every write a worker makes to its running job: the row must still be
 /// running under this worker's lease and attempt. Binds, in order: id, owner, attempt.
 const HELD: &str = "id = ? AND state = 'running' AND lease_owner = ? AND attempt = ?";
 
 /// A job a worker holds the lease of.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Claimed {
     pub id: String,
     pub kind: String,
@@ -52,6 +57,12 @@ pub struct Claimed {
     pub owner: String,
     /// The `x-request-id` of the submission, for the job's log lines.
     pub request_id: Option<String>,
+    /// The user asked to cancel the job before this claim (a fanned-out optimisation resumed
+    /// after its cancellation was requested while it ran): the run stops at once.
+    pub cancel_requested: bool,
+    /// The job's progress at the claim: 0, or where a resumed optimisation had got to, which
+    /// its run's reports never go below.
+    pub progress: f64,
 }
 
 /// Outcome of a heartbeat.
@@ -77,9 +88,10 @@ pub enum JobResults {
 }
 
 impl JobResults {
-    async fn write(
+    /// Writes the results inside the caller's transaction, on either backend.
+    pub(super) async fn write(
         &self,
-        conn: &mut SqliteConnection,
+        conn: &mut impl Statements,
         job_id: &str,
         attempt: i64,
     ) -> StoreResult<()> {
@@ -170,7 +182,8 @@ impl Sqlite {
             .observed(returning_at_most_one(
                 sqlx::query(&format!(
                     "UPDATE jobs SET lease_until = ?, progress = ?, progress_message = ?, updated_at = {NOW} \
-                     WHERE {HELD} RETURNING cancel_requested"
+                     WHERE {HELD} RETURNING cancel_requested OR EXISTS (SELECT 1 FROM jobs p \
+                         WHERE p.id = jobs.parent_id AND p.state IN ('failed', 'cancelled')) AS cancel"
                 ))
                 .bind(now_ms() + lease_ms)
                 .bind(fraction)
@@ -183,7 +196,8 @@ impl Sqlite {
             .await?;
         Ok(match row {
             Some(r) => Beat::Held {
-                cancel: r.try_get::<i64, _>("cancel_requested")? != 0,
+                // The user asked to cancel, or the job is a part whose optimisation ended.
+                cancel: r.try_get::<i64, _>("cancel")? != 0,
             },
             None => Beat::Lost,
         })
@@ -344,14 +358,17 @@ async fn claim_next(
     let row = returning_at_most_one(
         sqlx::query(&format!(
             "UPDATE jobs SET state = 'running', attempt = attempt + 1, lease_owner = ?, lease_until = ?, \
-                    started_at = COALESCE(started_at, {NOW}), updated_at = {NOW}, progress = 0, \
-                    progress_message = 'started', error = NULL, run_after = NULL \
+                    started_at = COALESCE(started_at, {NOW}), updated_at = {NOW}, \
+                    progress = CASE WHEN {RESUMED} THEN progress ELSE 0 END, \
+                    progress_message = CASE WHEN {RESUMED} THEN progress_message ELSE 'started' END, \
+                    error = NULL, run_after = NULL \
              WHERE seq = (SELECT seq FROM jobs WHERE state = 'queued' AND pending_parts = 0 \
                           AND kind IN (SELECT value FROM json_each(?)) \
                           AND (run_after IS NULL OR run_after <= ?) \
                           ORDER BY priority DESC, seq LIMIT 1) \
                AND state = 'queued' \
-             RETURNING id, kind, request, attempt, max_attempts, request_id"
+             RETURNING id, kind, request, attempt, max_attempts, request_id, cancel_requested, progress",
+            RESUMED = RESUMED
         ))
         .bind(owner)
         .bind(now + lease_ms)
@@ -372,6 +389,8 @@ async fn claim_next(
         max_attempts: row.try_get("max_attempts")?,
         owner: owner.to_string(),
         request_id: row.try_get("request_id")?,
+        cancel_requested: row.try_get("cancel_requested")?,
+        progress: row.try_get("progress")?,
     };
     sqlx::query(&format!(
         "INSERT INTO job_attempts (job_id, attempt, worker, started_at) VALUES (?, ?, ?, {NOW}) \
@@ -405,12 +424,9 @@ async fn commit_transition(
         return Ok(false);
     }
     if let Some(results) = results {
-        results.write(&mut tx, &job.id, job.attempt).await?;
+        results.write(&mut *tx, &job.id, job.attempt).await?;
     }
-    sqlx::query(&FAIL_PARENT_OF_FAILED_PART.replace("{NOW}", NOW))
-        .bind(&job.id)
-        .execute(&mut *tx)
-        .await?;
+    end_optimisation_of_failed_part(&mut tx, &job.id).await?;
     sqlx::query(&format!(
         "UPDATE job_attempts SET finished_at = {NOW}, outcome = ?, error = ? WHERE job_id = ? AND attempt = ?"
     ))
@@ -468,10 +484,7 @@ async fn commit_reap(
         .bind(attempt)
         .execute(&mut *tx)
         .await?;
-        sqlx::query(&FAIL_PARENT_OF_FAILED_PART.replace("{NOW}", NOW))
-            .bind(&id)
-            .execute(&mut *tx)
-            .await?;
+        end_optimisation_of_failed_part(&mut tx, &id).await?;
     }
     tx.commit().await?;
     Ok(rows.len() as u64)

@@ -45,18 +45,17 @@ impl Sqlite {
                 d.to_path_buf()
             }
         });
+        // Nodes starting together on one file take turns to open it: switching it to WAL mode
+        // and migrating it need the file to themselves, and sqlx does not lock SQLite
+        // migrations against other processes (each would apply the same migration).
+        let _opening = OpenLock::take(base.get_filename()).await?;
         let write = SqlitePoolOptions::new()
             .max_connections(1)
             .acquire_timeout(Duration::from_secs(10))
             .connect_with(base.clone())
             .await?;
-        {
-            // sqlx does not lock SQLite migrations against other processes: nodes starting
-            // together on one file would each apply the same migration.
-            let _migrating = MigrationLock::take(base.get_filename()).await?;
-            maintenance::check_not_newer(&write).await?;
-            sqlx::migrate!("./migrations/sqlite").run(&write).await?;
-        }
+        maintenance::check_not_newer(&write).await?;
+        sqlx::migrate!("./migrations/sqlite").run(&write).await?;
         let read = SqlitePoolOptions::new()
             .max_connections(read_connections.max(1))
             .acquire_timeout(Duration::from_secs(10))
@@ -124,13 +123,14 @@ impl Sqlite {
 }
 
 /// An exclusive `flock` on `<database>-migrate.lock` beside the database file, held while one
-/// process checks and runs the migrations; released when dropped (or when the process dies).
-struct MigrationLock {
+/// process opens the database and runs the migrations; released when dropped (or when the
+/// process dies).
+struct OpenLock {
     _file: std::fs::File,
 }
 
-impl MigrationLock {
-    async fn take(database: &std::path::Path) -> StoreResult<MigrationLock> {
+impl OpenLock {
+    async fn take(database: &std::path::Path) -> StoreResult<OpenLock> {
         let mut path = database.as_os_str().to_owned();
         path.push("-migrate.lock");
         let file = std::fs::OpenOptions::new()
@@ -145,7 +145,7 @@ impl MigrationLock {
             if unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX) } != 0 {
                 return Err(sqlx::Error::Io(std::io::Error::last_os_error()).into());
             }
-            Ok(MigrationLock { _file: file })
+            Ok(OpenLock { _file: file })
         })
         .await
         .map_err(|e| sqlx::Error::Io(std::io::Error::other(e)))?

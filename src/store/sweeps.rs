@@ -1,99 +1,90 @@
 //! Results of `sweep` jobs: a summary row and one row per speed point (the CSV's columns), so a
 //! curve can be queried and exported without re-running anything.
 
-use sqlx::SqliteConnection;
-
 use super::rows::StoreRow;
-
-use super::{Sqlite, StoreError, StoreResult, NOW};
+use super::statements::{binds, run, values_list, Bind, Statements};
+use super::{Sqlite, StoreError, StoreResult};
 use crate::report::{ContactBandRecord, PointRecord, RubSolverUsed, SummaryRecord, SweepReport};
 
-/// Writes a sweep's results inside the caller's transaction. A retried job overwrites the
-/// results of an earlier attempt rather than adding to them.
+/// Writes a sweep's results inside the caller's transaction, on either backend. A retried job
+/// overwrites the results of an earlier attempt rather than adding to them.
 pub(super) async fn write_sweep_results(
-    conn: &mut SqliteConnection,
+    conn: &mut impl Statements,
     job_id: &str,
     attempt: i64,
     report: &SweepReport,
 ) -> StoreResult<()> {
-    sqlx::query("DELETE FROM sweep_results WHERE job_id = ?")
-        .bind(job_id)
-        .execute(&mut *conn)
-        .await?;
+    run(
+        conn,
+        "DELETE FROM sweep_results WHERE job_id = $1",
+        binds![job_id],
+    )
+    .await?;
     let s = &report.summary;
-    sqlx::query(&format!(
+    let bands =
+        serde_json::to_string(&s.contact_bands).map_err(|e| StoreError::Corrupt(e.to_string()))?;
+    run(
+        conn,
         "INSERT INTO sweep_results (job_id, attempt, point_count, peak_low_speed_torque_nm, peak_low_speed_rpm, \
              critical_rubbing_rpm, sustained_rubbing_rpm, contact_bands, torque_at_max_speed_nm, mean_power_loss_w, \
              contact_area_coefficient, created_at) \
-         VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, {NOW})"
-    ))
-    .bind(job_id)
-    .bind(attempt)
-    .bind(report.points.len() as i64)
-    .bind(s.peak_low_speed_torque_nm)
-    .bind(s.peak_low_speed_rpm)
-    .bind(s.critical_rubbing_rpm)
-    .bind(s.sustained_rubbing_rpm)
-    .bind(serde_json::to_string(&s.contact_bands).map_err(|e| StoreError::Corrupt(e.to_string()))?)
-    .bind(s.torque_at_max_speed_nm)
-    .bind(s.mean_power_loss_w)
-    .bind(s.contact_area_coefficient)
-    .execute(&mut *conn)
+         VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, {now})",
+        binds![
+            job_id,
+            attempt,
+            report.points.len() as i64,
+            s.peak_low_speed_torque_nm,
+            s.peak_low_speed_rpm,
+            s.critical_rubbing_rpm,
+            s.sustained_rubbing_rpm,
+            &bands,
+            s.torque_at_max_speed_nm,
+            s.mean_power_loss_w,
+            s.contact_area_coefficient,
+        ],
+    )
     .await?;
     for (chunk_no, chunk) in report.points.chunks(POINTS_PER_INSERT).enumerate() {
-        let mut qb = sqlx::QueryBuilder::new(INSERT_POINTS);
-        qb.push_values(chunk.iter().enumerate(), |b, (i, p)| {
-            bind_point(b, job_id, (chunk_no * POINTS_PER_INSERT + i) as i64, p);
-        });
-        qb.build().execute(&mut *conn).await?;
+        let sql = format!(
+            "INSERT INTO sweep_points (job_id, idx, speed_rpm, torque_total_nm, torque_viscous_nm, torque_film_nm, \
+             torque_two_phase_nm, torque_collision_nm, torque_collision_peak_nm, power_loss_w, rupture_radius_mm, \
+             inlet_pressure_pa, air_fraction_outer, rim_approach_um, stability_margin_per_s, contact, k_zz_n_m, \
+             c_zz_n_s_m, k_aa_nm_rad, c_aa_nm_s_rad, rub_solver) VALUES {}",
+            values_list(1, chunk.len(), 21)
+        );
+        let mut values: Vec<Bind<'_>> = Vec::with_capacity(chunk.len() * 21);
+        for (i, p) in chunk.iter().enumerate() {
+            values.extend_from_slice(binds![
+                job_id,
+                (chunk_no * POINTS_PER_INSERT + i) as i64,
+                p.speed_rpm,
+                p.torque_total_nm,
+                p.torque_viscous_nm,
+                p.torque_film_nm,
+                p.torque_two_phase_nm,
+                p.torque_collision_nm,
+                p.torque_collision_peak_nm,
+                p.power_loss_w,
+                p.rupture_radius_mm,
+                p.inlet_pressure_pa,
+                p.air_fraction_outer,
+                p.rim_approach_um,
+                p.stability_margin_per_s,
+                i64::from(p.contact),
+                p.k_zz_n_m,
+                p.c_zz_n_s_m,
+                p.k_aa_nm_rad,
+                p.c_aa_nm_s_rad,
+                p.rub_solver.as_str(),
+            ]);
+        }
+        run(conn, &sql, &values).await?;
     }
     Ok(())
 }
 
 /// Points per multi-row insert: 21 binds each, so 840 per statement, under SQLite's limit.
-pub(super) const POINTS_PER_INSERT: usize = 40;
-
-/// The head of a multi-row insert of points, valid on both backends.
-pub(super) const INSERT_POINTS: &str =
-    "INSERT INTO sweep_points (job_id, idx, speed_rpm, torque_total_nm, torque_viscous_nm, torque_film_nm, \
-     torque_two_phase_nm, torque_collision_nm, torque_collision_peak_nm, power_loss_w, rupture_radius_mm, \
-     inlet_pressure_pa, air_fraction_outer, rim_approach_um, stability_margin_per_s, contact, k_zz_n_m, \
-     c_zz_n_s_m, k_aa_nm_rad, c_aa_nm_s_rad, rub_solver) ";
-
-/// Binds one point's row, in the column order of [`INSERT_POINTS`].
-pub(super) fn bind_point<'q, DB>(
-    mut b: sqlx::query_builder::Separated<'_, 'q, DB, &'static str>,
-    job_id: &'q str,
-    idx: i64,
-    p: &'q PointRecord,
-) where
-    DB: sqlx::Database,
-    &'q str: sqlx::Encode<'q, DB> + sqlx::Type<DB>,
-    i64: sqlx::Encode<'q, DB> + sqlx::Type<DB>,
-    f64: sqlx::Encode<'q, DB> + sqlx::Type<DB>,
-{
-    b.push_bind(job_id)
-        .push_bind(idx)
-        .push_bind(p.speed_rpm)
-        .push_bind(p.torque_total_nm)
-        .push_bind(p.torque_viscous_nm)
-        .push_bind(p.torque_film_nm)
-        .push_bind(p.torque_two_phase_nm)
-        .push_bind(p.torque_collision_nm)
-        .push_bind(p.torque_collision_peak_nm)
-        .push_bind(p.power_loss_w)
-        .push_bind(p.rupture_radius_mm)
-        .push_bind(p.inlet_pressure_pa)
-        .push_bind(p.air_fraction_outer)
-        .push_bind(p.rim_approach_um)
-        .push_bind(p.stability_margin_per_s)
-        .push_bind(i64::from(p.contact))
-        .push_bind(p.k_zz_n_m)
-        .push_bind(p.c_zz_n_s_m)
-        .push_bind(p.k_aa_nm_rad)
-        .push_bind(p.c_aa_nm_s_rad)
-        .push_bind(p.rub_solver.as_str());
-}
+const POINTS_PER_INSERT: usize = 40;
 
 /// The summary of a `sweep_results` row.
 pub(super) fn summary_from_row(s: &impl StoreRow, job_id: &str) -> StoreResult<SummaryRecord> {

@@ -112,9 +112,11 @@ async fn cancelling_a_waiting_optimisation_cancels_its_parts(db: FreshDatabase) 
     let id = submit(&app, &direct_run(32, 400)).await;
     let waiting = app
         .wait_job(&id, Duration::from_secs(120), |v| {
-            v["progress"]["message"]
-                .as_str()
-                .is_some_and(|m| m.contains("evaluation parts done") && !m.contains(": 0 of"))
+            v["state"] == "queued"
+                && v["progress"]["message"]
+                    .as_str()
+                    .is_some_and(|m| m.contains("evaluation parts done") && !m.contains(": 0 of"))
+                && v["progress"]["fraction"].as_f64() > Some(0.0)
         })
         .await;
     assert_eq!(
@@ -166,8 +168,8 @@ crate::on_both_backends!(
 /// fails for good (by its verdict or by the rescuer) fails the optimisation.
 mod store {
     use wetclutch::store::fan_out::{EvaluatedPart, FanOut, EVALUATION_KIND};
-    use wetclutch::store::jobs::{Enqueued, JobError, JobState, NewJob};
-    use wetclutch::store::queue::{Claimed, JobResults, RetryBackoff};
+    use wetclutch::store::jobs::{CancelOutcome, Enqueued, JobError, JobState, NewJob};
+    use wetclutch::store::queue::{Beat, Claimed, JobResults, RetryBackoff};
     use wetclutch::store::Store;
 
     use crate::backends::FreshDatabase;
@@ -218,6 +220,8 @@ mod store {
         assert_eq!(row.state, JobState::Queued);
         assert_eq!(row.attempt, 0, "a suspension spends no attempt");
         assert_eq!(row.progress, 0.2);
+        // The waiting optimisation counts against the queue bound; its parts do not.
+        assert_eq!(store.count_queued().await.unwrap(), 1);
         // Parts first (one priority above), and the waiting optimisation is never claimed.
         let a = store.claim(&KINDS, "w1", 60_000).await.unwrap().unwrap();
         let b = store.claim(&KINDS, "w2", 60_000).await.unwrap().unwrap();
@@ -239,6 +243,16 @@ mod store {
         let resumed = store.claim(&KINDS, "w3", 60_000).await.unwrap().unwrap();
         assert_eq!(resumed.id, parent.id);
         assert_eq!(resumed.attempt, 1);
+        // A resumed run keeps the progress its parts reached: a client never sees it go back.
+        assert_eq!(resumed.progress, 0.6);
+        assert!(!resumed.cancel_requested);
+        let row = store.get_job(&parent.id).await.unwrap().unwrap();
+        assert_eq!(row.progress, 0.6);
+        assert!(
+            row.progress_message.contains("2 of 2"),
+            "{}",
+            row.progress_message
+        );
         let stored = store.get_evaluations(&parent.id).await.unwrap();
         assert_eq!(stored.len(), 1);
         assert_eq!(stored[0].parts, vec!["{\"start\":0}", "{\"start\":1}"]);
@@ -249,10 +263,11 @@ mod store {
 
     async fn a_part_that_fails_for_good_fails_its_optimisation(db: FreshDatabase) {
         let store = db.store().await;
-        let parent = suspended(&store, 2, 3).await;
-        let part = store.claim(&KINDS, "w1", 60_000).await.unwrap().unwrap();
+        let parent = suspended(&store, 3, 3).await;
+        let failing = store.claim(&KINDS, "w1", 60_000).await.unwrap().unwrap();
+        let running = store.claim(&KINDS, "w2", 60_000).await.unwrap().unwrap();
         assert!(store
-            .fail(&part, &JobError::message("the model diverged"))
+            .fail(&failing, &JobError::message("the model diverged"))
             .await
             .unwrap());
         let row = store.get_job(&parent.id).await.unwrap().unwrap();
@@ -263,6 +278,58 @@ mod store {
             "{}",
             error.message
         );
+        // The queued sibling is cancelled; the running one is told to stop at its heartbeat.
+        assert!(store.claim(&KINDS, "w3", 60_000).await.unwrap().is_none());
+        assert_eq!(
+            store.heartbeat(&running, 60_000, 0.5, "x").await.unwrap(),
+            Beat::Held { cancel: true }
+        );
+        assert!(store.cancel_running(&running).await.unwrap());
+        let live: i64 = store
+            .count_jobs_by_state()
+            .await
+            .unwrap()
+            .iter()
+            .filter(|(s, _)| s == "queued" || s == "running")
+            .map(|(_, n)| n)
+            .sum();
+        assert_eq!(live, 0);
+    }
+
+    /// A cancellation asked while the optimisation runs is not lost when the run reaches a
+    /// batch: it ends cancelled there, with no parts enqueued.
+    async fn a_cancel_asked_while_it_runs_stops_the_optimisation_at_its_batch(db: FreshDatabase) {
+        let store = db.store().await;
+        let job = NewJob {
+            kind: "optimization",
+            request: "{}",
+            design_id: None,
+            priority: 0,
+            max_attempts: 3,
+            idempotency_key: None,
+            request_id: None,
+        };
+        let Enqueued::Created(row) = store.enqueue(&job).await.unwrap() else {
+            panic!("not created");
+        };
+        let running = store.claim(&KINDS, "w", 60_000).await.unwrap().unwrap();
+        assert!(matches!(
+            store.cancel_job(&row.id).await.unwrap(),
+            CancelOutcome::Requested(_)
+        ));
+        let fan_out = FanOut {
+            ordinal: 0,
+            batch: "{}".into(),
+            parts: vec!["{}".into(), "{}".into()],
+            progress_from: 0.1,
+            progress_to: 0.2,
+            message: "samples".into(),
+        };
+        assert!(store.suspend(&running, &fan_out).await.unwrap());
+        let row = store.get_job(&row.id).await.unwrap().unwrap();
+        assert_eq!(row.state, JobState::Cancelled);
+        assert!(store.claim(&KINDS, "w", 60_000).await.unwrap().is_none());
+        assert!(store.get_evaluations(&row.id).await.unwrap().is_empty());
     }
 
     async fn a_part_whose_worker_keeps_dying_fails_its_optimisation(db: FreshDatabase) {
@@ -281,5 +348,6 @@ mod store {
         the_last_part_makes_its_optimisation_claimable,
         a_part_that_fails_for_good_fails_its_optimisation,
         a_part_whose_worker_keeps_dying_fails_its_optimisation,
+        a_cancel_asked_while_it_runs_stops_the_optimisation_at_its_batch,
     );
 }

@@ -284,8 +284,9 @@ async fn a_change_feed_sees_the_commits_of_another_node(db: FreshDatabase) {
     let until = |rx: &mut tokio::sync::watch::Receiver<_>, want: &'static str| {
         let mut rx = rx.clone();
         async move {
+            // Well under the PostgreSQL feed's safety poll: only a notification is this fast.
             tokio::time::timeout(
-                Duration::from_secs(10),
+                Duration::from_secs(2),
                 rx.wait_for(|r: &Arc<wetclutch::store::jobs::JobRow>| r.progress_message == want),
             )
             .await

@@ -4,25 +4,51 @@
 use sqlx::{PgConnection, Row};
 
 use super::Postgres;
-use crate::store::fan_out::{stored_batches, EvaluatedPart, FanOut, StoredBatch, EVALUATION_KIND};
+use crate::store::fan_out::{stored_batches, write_suspension, FanOut, StoredBatch};
 use crate::store::queue::Claimed;
-use crate::store::{StoreError, StoreResult};
+use crate::store::StoreResult;
 
-/// Fails the optimisation of a part that has just failed for good (run in every verdict's
-/// transaction). Binds: $1 the part's id.
-pub(super) const FAIL_PARENT_OF_FAILED_PART: &str =
-    "UPDATE jobs SET state = 'failed', pending_parts = 0, finished_at = wetclutch_now(), \
-         updated_at = wetclutch_now(), progress_message = 'failed', \
-         error = json_build_object('message', 'an evaluation part of this optimisation failed: ' || \
-             COALESCE((SELECT error::json ->> 'message' FROM jobs WHERE id = $1), 'unknown error'))::text \
-     WHERE state = 'queued' AND pending_parts > 0 \
-       AND id = (SELECT parent_id FROM jobs WHERE id = $1 AND state = 'failed')";
+/// Run in every verdict's transaction (and the rescuer's): if job `id` is a part that has
+/// just failed for good, fails its optimisation and cancels the part's queued siblings that no
+/// claim is taking at this moment (a sibling being claimed, or running, stops at its next
+/// heartbeat, which sees its optimisation ended). Rows are locked part first, then
+/// optimisation, as everywhere else, so this never deadlocks with a cancellation.
+pub(super) async fn end_optimisation_of_failed_part(
+    conn: &mut PgConnection,
+    id: &str,
+) -> StoreResult<()> {
+    let failed = sqlx::query(
+        "UPDATE jobs SET state = 'failed', pending_parts = 0, finished_at = wetclutch_now(), \
+             updated_at = wetclutch_now(), progress_message = 'failed', \
+             error = json_build_object('message', 'an evaluation part of this optimisation failed: ' || \
+                 COALESCE((SELECT error::json ->> 'message' FROM jobs WHERE id = $1), 'unknown error'))::text \
+         WHERE state = 'queued' AND pending_parts > 0 \
+           AND id = (SELECT parent_id FROM jobs WHERE id = $1 AND state = 'failed')",
+    )
+    .bind(id)
+    .execute(&mut *conn)
+    .await?
+    .rows_affected();
+    if failed == 1 {
+        sqlx::query(
+            "UPDATE jobs SET state = 'cancelled', cancel_requested = TRUE, finished_at = wetclutch_now(), \
+                 updated_at = wetclutch_now(), progress_message = 'cancelled: another part of its optimisation failed' \
+             WHERE seq IN (SELECT seq FROM jobs WHERE state = 'queued' \
+                           AND parent_id = (SELECT parent_id FROM jobs WHERE id = $1) \
+                           FOR UPDATE SKIP LOCKED)",
+        )
+        .bind(id)
+        .execute(&mut *conn)
+        .await?;
+    }
+    Ok(())
+}
 
 impl Postgres {
     pub async fn suspend(&self, job: &Claimed, fan_out: &FanOut) -> StoreResult<bool> {
         self.observed(async {
             let mut tx = self.pool.begin().await?;
-            let ok = commit_suspension(&mut tx, job, fan_out).await?;
+            let ok = write_suspension(&mut *tx, job, fan_out).await?;
             if ok {
                 tx.commit().await?;
             } else {
@@ -62,128 +88,4 @@ impl Postgres {
                 .collect::<StoreResult<_>>()?,
         )
     }
-}
-
-async fn commit_suspension(
-    conn: &mut PgConnection,
-    job: &Claimed,
-    fan_out: &FanOut,
-) -> StoreResult<bool> {
-    let count = fan_out.parts.len() as i64;
-    let (progress, message) = FanOut::progress(
-        fan_out.progress_from,
-        fan_out.progress_to,
-        &fan_out.message,
-        0,
-        count,
-    );
-    let updated = sqlx::query(
-        "UPDATE jobs SET state = 'queued', pending_parts = $4, progress = $5, progress_message = $6, \
-                attempt = GREATEST(attempt - 1, 0), run_after = NULL, lease_owner = NULL, \
-                lease_until = NULL, updated_at = wetclutch_now() \
-         WHERE id = $1 AND state = 'running' AND lease_owner = $2 AND attempt = $3",
-    )
-    .bind(&job.id)
-    .bind(&job.owner)
-    .bind(job.attempt)
-    .bind(count)
-    .bind(progress)
-    .bind(&message)
-    .execute(&mut *conn)
-    .await?
-    .rows_affected();
-    if updated != 1 {
-        return Ok(false);
-    }
-    sqlx::query("DELETE FROM evaluation_batches WHERE job_id = $1 AND ordinal = $2")
-        .bind(&job.id)
-        .bind(fan_out.ordinal)
-        .execute(&mut *conn)
-        .await?;
-    sqlx::query(
-        "INSERT INTO evaluation_batches (job_id, ordinal, batch, part_count, progress_from, progress_to, \
-             message, created_at) VALUES ($1, $2, $3, $4, $5, $6, $7, wetclutch_now())",
-    )
-    .bind(&job.id)
-    .bind(fan_out.ordinal)
-    .bind(&fan_out.batch)
-    .bind(count)
-    .bind(fan_out.progress_from)
-    .bind(fan_out.progress_to)
-    .bind(&fan_out.message)
-    .execute(&mut *conn)
-    .await?;
-    for request in &fan_out.parts {
-        sqlx::query(
-            "INSERT INTO jobs (id, kind, state, priority, request, max_attempts, created_at, updated_at, \
-                 progress_message, parent_id, request_id) \
-             SELECT $1, $2, 'queued', priority + 1, $3, max_attempts, wetclutch_now(), wetclutch_now(), \
-                 'queued', id, request_id \
-             FROM jobs WHERE id = $4",
-        )
-        .bind(uuid::Uuid::now_v7().to_string())
-        .bind(EVALUATION_KIND)
-        .bind(request)
-        .bind(&job.id)
-        .execute(&mut *conn)
-        .await?;
-    }
-    sqlx::query(
-        "UPDATE job_attempts SET finished_at = wetclutch_now(), outcome = 'suspended' \
-         WHERE job_id = $1 AND attempt = $2",
-    )
-    .bind(&job.id)
-    .bind(job.attempt)
-    .execute(&mut *conn)
-    .await?;
-    Ok(true)
-}
-
-/// Stores a part's result inside its success's transaction and counts it on its batch and
-/// optimisation (once, even if a part were evaluated twice).
-pub(super) async fn write_evaluation_part(
-    conn: &mut PgConnection,
-    part: &EvaluatedPart,
-) -> StoreResult<()> {
-    let inserted = sqlx::query(
-        "INSERT INTO evaluation_parts (job_id, ordinal, start, part) VALUES ($1, $2, $3, $4) \
-         ON CONFLICT (job_id, ordinal, start) DO NOTHING",
-    )
-    .bind(&part.parent_id)
-    .bind(part.ordinal)
-    .bind(part.start)
-    .bind(&part.part)
-    .execute(&mut *conn)
-    .await?
-    .rows_affected();
-    if inserted == 0 {
-        return Ok(());
-    }
-    let batch = sqlx::query(
-        "UPDATE evaluation_batches SET parts_done = parts_done + 1 WHERE job_id = $1 AND ordinal = $2 \
-         RETURNING parts_done, part_count, progress_from, progress_to, message",
-    )
-    .bind(&part.parent_id)
-    .bind(part.ordinal)
-    .fetch_optional(&mut *conn)
-    .await?
-    .ok_or_else(|| StoreError::Corrupt(format!("a part of missing batch {}", part.ordinal)))?;
-    let (progress, message) = FanOut::progress(
-        batch.try_get("progress_from")?,
-        batch.try_get("progress_to")?,
-        &batch.try_get::<String, _>("message")?,
-        batch.try_get("parts_done")?,
-        batch.try_get("part_count")?,
-    );
-    sqlx::query(
-        "UPDATE jobs SET pending_parts = GREATEST(pending_parts - 1, 0), progress = $1, \
-                progress_message = $2, updated_at = wetclutch_now() \
-         WHERE id = $3 AND state = 'queued' AND pending_parts > 0",
-    )
-    .bind(progress)
-    .bind(message)
-    .bind(&part.parent_id)
-    .execute(&mut *conn)
-    .await?;
-    Ok(())
 }

@@ -94,6 +94,15 @@ impl Postgres {
     /// One transaction, so the outcome reported is the one committed.
     async fn cancel(&self, id: &str) -> StoreResult<CancelOutcome> {
         let mut tx = self.pool.begin().await?;
+        // Parts before their optimisation, the order a part's verdict locks them in, so the
+        // two never deadlock.
+        sqlx::query(
+            "SELECT 1 FROM jobs WHERE parent_id = $1 AND state IN ('queued', 'running') \
+             ORDER BY seq FOR UPDATE",
+        )
+        .bind(id)
+        .execute(&mut *tx)
+        .await?;
         let queued = sqlx::query(&format!(
             "UPDATE jobs SET state = 'cancelled', cancel_requested = TRUE, finished_at = wetclutch_now(), \
                     updated_at = wetclutch_now(), progress_message = 'cancelled before it started' \

@@ -1,7 +1,7 @@
 //! Operational queries on PostgreSQL (those of [`crate::store::maintenance`]), the start-up
 //! schema check, and the advisory lock that lets one node at a time run a maintenance pass.
 
-use sqlx::{PgConnection, PgPool, Row};
+use sqlx::{PgConnection, Row};
 
 use super::Postgres;
 use crate::store::maintenance::{newer_schema_error, results_problem};
@@ -74,15 +74,15 @@ impl Postgres {
 }
 
 /// Refuses a database migrated by a newer wetclutch (see the SQLite check of the same name).
-pub(super) async fn check_not_newer(pool: &PgPool) -> StoreResult<()> {
+pub(super) async fn check_not_newer(conn: &mut PgConnection) -> StoreResult<()> {
     let has_table: bool = sqlx::query_scalar("SELECT to_regclass('_sqlx_migrations') IS NOT NULL")
-        .fetch_one(pool)
+        .fetch_one(&mut *conn)
         .await?;
     if !has_table {
         return Ok(());
     }
     let applied: Vec<i64> = sqlx::query_scalar("SELECT version FROM _sqlx_migrations")
-        .fetch_all(pool)
+        .fetch_all(&mut *conn)
         .await?;
     let known: Vec<i64> = sqlx::migrate!("./migrations/postgres")
         .iter()

@@ -25,7 +25,8 @@ use std::str::FromStr;
 use std::sync::Arc;
 use std::time::Duration;
 
-use sqlx::postgres::{PgConnectOptions, PgListener, PgPool, PgPoolOptions};
+use sqlx::postgres::{PgConnectOptions, PgConnection, PgListener, PgPool, PgPoolOptions};
+use sqlx::Connection;
 use tokio::sync::Notify;
 
 use super::jobs::{JobRow, JOB_COLUMNS};
@@ -41,6 +42,9 @@ const JOB_QUEUED: &str = "wetclutch_job_queued";
 #[derive(Clone, Debug)]
 pub(crate) struct Postgres {
     pool: PgPool,
+    /// The listening connections (`LISTEN` holds its connection for as long as it listens):
+    /// one for idle workers, one for the change feed, outside the pool of `--db-pool-size`.
+    listen: PgPool,
     pub(super) writes: Arc<WriteHealth>,
 }
 
@@ -52,15 +56,30 @@ impl Postgres {
         let connect = PgConnectOptions::from_str(url)?
             .application_name("wetclutch")
             .options([("statement_timeout", timeout_ms.as_str())]);
+        {
+            // Migrations run on a connection of their own, without the statement timeout (a
+            // future migration may take longer than a request may).
+            let mut migrating =
+                PgConnection::connect_with(&connect.clone().options([("statement_timeout", "0")]))
+                    .await?;
+            maintenance::check_not_newer(&mut migrating).await?;
+            sqlx::migrate!("./migrations/postgres")
+                .run(&mut migrating)
+                .await?;
+            migrating.close().await?;
+        }
         let pool = PgPoolOptions::new()
             .max_connections(options.pool_size.max(2))
             .acquire_timeout(Duration::from_secs(10))
-            .connect_with(connect)
+            .connect_with(connect.clone())
             .await?;
-        maintenance::check_not_newer(&pool).await?;
-        sqlx::migrate!("./migrations/postgres").run(&pool).await?;
+        let listen = PgPoolOptions::new()
+            .max_connections(2)
+            .min_connections(0)
+            .connect_lazy_with(connect);
         Ok(Postgres {
             pool,
+            listen,
             // The server's disk is not this node's to inspect: a refusal stands until a write
             // or the probe succeeds.
             writes: Arc::new(WriteHealth::new(None)),
@@ -69,6 +88,11 @@ impl Postgres {
 
     pub(super) fn pool(&self) -> &PgPool {
         &self.pool
+    }
+
+    /// The pool the change feed takes its listening connection from.
+    pub(super) fn listen_pool(&self) -> &PgPool {
+        &self.listen
     }
 
     pub(super) async fn ping(&self) -> StoreResult<()> {
@@ -98,6 +122,7 @@ impl Postgres {
     }
 
     pub(super) async fn close(&self) {
+        self.listen.close().await;
         self.pool.close().await;
     }
 
@@ -105,7 +130,7 @@ impl Postgres {
     /// notification, reconnecting after a lost connection (waking then too, since
     /// notifications may have been missed meanwhile).
     pub(super) fn wake_on_queued(&self, idle: Arc<Notify>) {
-        let pool = self.pool.clone();
+        let pool = self.listen.clone();
         tokio::spawn(async move {
             while !pool.is_closed() {
                 let listening = async {

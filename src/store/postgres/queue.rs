@@ -3,20 +3,33 @@
 
 use sqlx::{PgConnection, Row};
 
-use super::fan_out::FAIL_PARENT_OF_FAILED_PART;
-use super::{results, Postgres};
+use super::fan_out::end_optimisation_of_failed_part;
+use super::Postgres;
 use crate::store::jobs::JobError;
+use crate::store::queue::RESUMED;
 use crate::store::queue::{AttemptEnd, Beat, Claimed, JobResults, RetryBackoff};
-use crate::store::{advisory_locks, now_ms, StoreResult};
+use crate::store::{advisory_locks, StoreResult};
 
 /// The lease predicate of every write a worker makes to its running job. Binds $1 id, $2 owner,
 /// $3 attempt; a transition's own binds start at $4.
 const HELD: &str = "id = $1 AND state = 'running' AND lease_owner = $2 AND attempt = $3";
 
+/// What a heartbeat reads back: the user asked to cancel the job, or the job is a part whose
+/// optimisation has ended (failed or cancelled), so its evaluation is no longer wanted.
+const CANCEL_ASKED: &str =
+    "cancel_requested OR EXISTS (SELECT 1 FROM jobs p WHERE p.id = jobs.parent_id \
+     AND p.state IN ('failed', 'cancelled'))";
+
 /// The earliest claim time [Unix ms] of a job requeued after its `attempt`-th attempt: the
-/// backoff `first` doubling per attempt, at most `max`. Binds $5 now, $6 first, $7 max.
-const RUN_AFTER: &str =
-    "$5 + LEAST($6 * (1::bigint << LEAST(GREATEST(attempt - 1, 0), 30)::int), $7)";
+/// backoff `first` doubling per attempt, at most `max`, from the database server's clock (as
+/// every lease time here is, so nodes whose clocks disagree still agree on leases). `first`
+/// and `max` are the binds `$<k>` and `$<k+1>`.
+fn run_after(k: usize) -> String {
+    format!(
+        "wetclutch_now_ms() + LEAST(${k} * (1::bigint << LEAST(GREATEST(attempt - 1, 0), 30)::int), ${})",
+        k + 1
+    )
+}
 
 impl Postgres {
     pub async fn claim(
@@ -35,23 +48,24 @@ impl Postgres {
         lease_ms: i64,
     ) -> StoreResult<Option<Claimed>> {
         let kinds: Vec<String> = kinds.iter().map(|k| k.to_string()).collect();
-        let now = now_ms();
         let mut tx = self.pool.begin().await?;
-        let row = sqlx::query(
+        let row = sqlx::query(&format!(
             "WITH next AS ( \
                  SELECT seq FROM jobs WHERE state = 'queued' AND pending_parts = 0 AND kind = ANY($3) \
-                   AND (run_after IS NULL OR run_after <= $4) \
+                   AND (run_after IS NULL OR run_after <= wetclutch_now_ms()) \
                  ORDER BY priority DESC, seq LIMIT 1 FOR UPDATE SKIP LOCKED) \
-             UPDATE jobs SET state = 'running', attempt = attempt + 1, lease_owner = $1, lease_until = $2, \
+             UPDATE jobs SET state = 'running', attempt = attempt + 1, lease_owner = $1, \
+                    lease_until = wetclutch_now_ms() + $2, \
                     started_at = COALESCE(started_at, wetclutch_now()), updated_at = wetclutch_now(), \
-                    progress = 0, progress_message = 'started', error = NULL, run_after = NULL \
-             FROM next WHERE jobs.seq = next.seq \
-             RETURNING id, kind, request, attempt, max_attempts, request_id",
-        )
+                    progress = CASE WHEN {RESUMED} THEN progress ELSE 0 END, \
+                    progress_message = CASE WHEN {RESUMED} THEN progress_message ELSE 'started' END, \
+                    error = NULL, run_after = NULL \
+             FROM next WHERE jobs.seq = next.seq AND jobs.state = 'queued' \
+             RETURNING id, kind, request, attempt, max_attempts, request_id, cancel_requested, progress"
+        ))
         .bind(owner)
-        .bind(now + lease_ms)
+        .bind(lease_ms)
         .bind(&kinds)
-        .bind(now)
         .fetch_optional(&mut *tx)
         .await?;
         let Some(row) = row else {
@@ -66,6 +80,8 @@ impl Postgres {
             max_attempts: row.try_get("max_attempts")?,
             owner: owner.to_string(),
             request_id: row.try_get("request_id")?,
+            cancel_requested: row.try_get("cancel_requested")?,
+            progress: row.try_get("progress")?,
         };
         sqlx::query(
             "INSERT INTO job_attempts (job_id, attempt, worker, started_at) VALUES ($1, $2, $3, wetclutch_now()) \
@@ -91,14 +107,14 @@ impl Postgres {
         let row = self
             .observed(async {
                 Ok(sqlx::query(&format!(
-                    "UPDATE jobs SET lease_until = $4, progress = $5, progress_message = $6, \
-                            updated_at = wetclutch_now() \
-                     WHERE {HELD} RETURNING cancel_requested"
+                    "UPDATE jobs SET lease_until = wetclutch_now_ms() + $4, progress = $5, \
+                            progress_message = $6, updated_at = wetclutch_now() \
+                     WHERE {HELD} RETURNING {CANCEL_ASKED} AS cancel"
                 ))
                 .bind(&job.id)
                 .bind(&job.owner)
                 .bind(job.attempt)
-                .bind(now_ms() + lease_ms)
+                .bind(lease_ms)
                 .bind(fraction)
                 .bind(message)
                 .fetch_optional(&self.pool)
@@ -107,7 +123,7 @@ impl Postgres {
             .await?;
         Ok(match row {
             Some(r) => Beat::Held {
-                cancel: r.try_get::<bool, _>("cancel_requested")?,
+                cancel: r.try_get::<bool, _>("cancel")?,
             },
             None => Beat::Lost,
         })
@@ -180,7 +196,8 @@ impl Postgres {
         }
         let progress = format!("retrying: {message}");
         let set = format!(
-            "state = 'queued', progress = 0, progress_message = $4, run_after = {RUN_AFTER}"
+            "state = 'queued', progress = 0, progress_message = $4, run_after = {}",
+            run_after(5)
         );
         self.transition(
             job,
@@ -249,7 +266,8 @@ impl Postgres {
     }
 }
 
-/// A verdict: its `SET` list (binds from $4: `text`, then the backoff's $5–$7), the results
+/// A verdict: its `SET` list (binds from $4: `text`, then the backoff's first and max as $5,
+/// $6), the results
 /// it writes and how it closes the attempt.
 struct Verdict<'a> {
     set: &'a str,
@@ -279,20 +297,16 @@ async fn commit_transition(
         query = query.bind(text);
     }
     if let Some(backoff) = verdict.backoff {
-        for v in backoff.binds(now_ms()) {
-            query = query.bind(v);
-        }
+        let [_, first, max] = backoff.binds(0);
+        query = query.bind(first).bind(max);
     }
     if query.execute(&mut *conn).await?.rows_affected() != 1 {
         return Ok(false);
     }
     if let Some(results) = verdict.results {
-        results::write_job_results(conn, &job.id, job.attempt, results).await?;
+        results.write(&mut *conn, &job.id, job.attempt).await?;
     }
-    sqlx::query(FAIL_PARENT_OF_FAILED_PART)
-        .bind(&job.id)
-        .execute(&mut *conn)
-        .await?;
+    end_optimisation_of_failed_part(conn, &job.id).await?;
     sqlx::query(
         "UPDATE job_attempts SET finished_at = wetclutch_now(), outcome = $1, error = $2 \
          WHERE job_id = $3 AND attempt = $4",
@@ -313,11 +327,11 @@ async fn reap_expired(
     batch: u32,
     backoff: RetryBackoff,
 ) -> StoreResult<u64> {
-    let [now, first, max] = backoff.binds(now_ms());
-    let rows = sqlx::query(
+    let [_, first, max] = backoff.binds(0);
+    let rows = sqlx::query(&format!(
         "WITH expired AS ( \
-             SELECT seq FROM jobs WHERE state = 'running' AND lease_until < $1 \
-             ORDER BY lease_until LIMIT $2 FOR UPDATE SKIP LOCKED) \
+             SELECT seq FROM jobs WHERE state = 'running' AND lease_until < wetclutch_now_ms() \
+             ORDER BY lease_until LIMIT $1 FOR UPDATE SKIP LOCKED) \
          UPDATE jobs SET \
             state = CASE WHEN cancel_requested THEN 'cancelled' \
                          WHEN attempt >= max_attempts THEN 'failed' ELSE 'queued' END, \
@@ -330,15 +344,13 @@ async fn reap_expired(
                                     WHEN attempt >= max_attempts THEN 'failed' \
                                     ELSE 'requeued after an expired lease' END, \
             run_after = CASE WHEN NOT cancel_requested AND attempt < max_attempts \
-                             THEN $3 + LEAST($4 * (1::bigint << LEAST(GREATEST(attempt - 1, 0), 30)::int), $5) \
-                             ELSE NULL END, \
+                             THEN {} ELSE NULL END, \
             lease_owner = NULL, lease_until = NULL, updated_at = wetclutch_now() \
          FROM expired WHERE jobs.seq = expired.seq \
          RETURNING id, attempt",
-    )
-    .bind(now_ms())
+        run_after(2)
+    ))
     .bind(i64::from(batch.max(1)))
-    .bind(now)
     .bind(first)
     .bind(max)
     .fetch_all(&mut *conn)
@@ -353,10 +365,7 @@ async fn reap_expired(
         .bind(r.try_get::<i64, _>("attempt")?)
         .execute(&mut *conn)
         .await?;
-        sqlx::query(FAIL_PARENT_OF_FAILED_PART)
-            .bind(&id)
-            .execute(&mut *conn)
-            .await?;
+        end_optimisation_of_failed_part(conn, &id).await?;
     }
     Ok(rows.len() as u64)
 }

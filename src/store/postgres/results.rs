@@ -1,164 +1,23 @@
 //! Designs and each kind's results on PostgreSQL (the statements of
 //! [`crate::store::designs`], [`crate::store::sweeps`], [`crate::store::optimizations`] and
-//! [`crate::store::calibrations`]; the row conversions are theirs).
+//! [`crate::store::calibrations`]; the results' writes and the row conversions are theirs,
+//! shared by both backends).
 
-use sqlx::{FromRow, PgConnection, Row};
+use sqlx::{FromRow, Row};
 use wetclutch_calibrate::CalibrationResult;
 
 use super::Postgres;
-use crate::report::calibration::CalibrationArtefacts;
-use crate::report::pareto::{Artefacts, OptimizationSummary};
+use crate::report::pareto::OptimizationSummary;
 use crate::report::SweepReport;
 use crate::schema::DesignSpec;
 use crate::store::calibrations::CalibrationArtefact;
 use crate::store::designs::{DesignRow, FrontDesignSource, SavedFrontDesign};
 use crate::store::optimizations::{stage_from_row, RunArtefact, StageArtefact, StageRow};
-use crate::store::queue::JobResults;
-use crate::store::sweeps::{bind_point, report_from_rows, INSERT_POINTS, POINTS_PER_INSERT};
+use crate::store::sweeps::report_from_rows;
 use crate::store::{StoreError, StoreResult};
 
 fn to_json<T: serde::Serialize>(value: &T) -> StoreResult<String> {
     serde_json::to_string(value).map_err(|e| StoreError::Corrupt(e.to_string()))
-}
-
-/// Writes a succeeded job's results inside the caller's transaction. A retried job overwrites
-/// the results of an earlier attempt (dependent rows go with them by cascade).
-pub(super) async fn write_job_results(
-    conn: &mut PgConnection,
-    job_id: &str,
-    attempt: i64,
-    results: &JobResults,
-) -> StoreResult<()> {
-    match results {
-        JobResults::Sweep(report) => write_sweep(conn, job_id, attempt, report).await,
-        JobResults::Optimization(a) => write_optimization(conn, job_id, attempt, a).await,
-        JobResults::Calibration(a) => write_calibration(conn, job_id, attempt, a).await,
-        JobResults::EvaluationPart(part) => super::fan_out::write_evaluation_part(conn, part).await,
-        JobResults::Nothing => Ok(()),
-    }
-}
-
-async fn write_sweep(
-    conn: &mut PgConnection,
-    job_id: &str,
-    attempt: i64,
-    report: &SweepReport,
-) -> StoreResult<()> {
-    sqlx::query("DELETE FROM sweep_results WHERE job_id = $1")
-        .bind(job_id)
-        .execute(&mut *conn)
-        .await?;
-    let s = &report.summary;
-    sqlx::query(
-        "INSERT INTO sweep_results (job_id, attempt, point_count, peak_low_speed_torque_nm, peak_low_speed_rpm, \
-             critical_rubbing_rpm, sustained_rubbing_rpm, contact_bands, torque_at_max_speed_nm, mean_power_loss_w, \
-             contact_area_coefficient, created_at) \
-         VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, wetclutch_now())",
-    )
-    .bind(job_id)
-    .bind(attempt)
-    .bind(report.points.len() as i64)
-    .bind(s.peak_low_speed_torque_nm)
-    .bind(s.peak_low_speed_rpm)
-    .bind(s.critical_rubbing_rpm)
-    .bind(s.sustained_rubbing_rpm)
-    .bind(to_json(&s.contact_bands)?)
-    .bind(s.torque_at_max_speed_nm)
-    .bind(s.mean_power_loss_w)
-    .bind(s.contact_area_coefficient)
-    .execute(&mut *conn)
-    .await?;
-    for (chunk_no, chunk) in report.points.chunks(POINTS_PER_INSERT).enumerate() {
-        let mut qb = sqlx::QueryBuilder::new(INSERT_POINTS);
-        qb.push_values(chunk.iter().enumerate(), |b, (i, p)| {
-            bind_point(b, job_id, (chunk_no * POINTS_PER_INSERT + i) as i64, p);
-        });
-        qb.build().execute(&mut *conn).await?;
-    }
-    Ok(())
-}
-
-async fn write_optimization(
-    conn: &mut PgConnection,
-    job_id: &str,
-    attempt: i64,
-    a: &Artefacts,
-) -> StoreResult<()> {
-    sqlx::query("DELETE FROM optimization_results WHERE job_id = $1")
-        .bind(job_id)
-        .execute(&mut *conn)
-        .await?;
-    sqlx::query(
-        "INSERT INTO optimization_results (job_id, attempt, strategy, mode, seed, true_evaluations, \
-             stage_count, summary, knee, comparison, pareto_csv, pareto_svg, comparison_svg, created_at) \
-         VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, wetclutch_now())",
-    )
-    .bind(job_id)
-    .bind(attempt)
-    .bind(&a.summary.strategy)
-    .bind(&a.summary.mode)
-    // BIGINT is signed 64-bit: the seed is stored by its bits, as on SQLite.
-    .bind(a.summary.seed as i64)
-    .bind(a.summary.true_evaluations as i64)
-    .bind(a.stages.len() as i64)
-    .bind(to_json(&a.summary)?)
-    .bind(&a.knee_json)
-    .bind(&a.comparison_json)
-    .bind(&a.pareto_csv)
-    .bind(&a.pareto_svg)
-    .bind(&a.comparison_svg)
-    .execute(&mut *conn)
-    .await?;
-    for (idx, s) in a.stages.iter().enumerate() {
-        sqlx::query(
-            "INSERT INTO optimization_stages (job_id, idx, name, variables, samples, screened_out, \
-                 sensitivity, surrogate, pareto, rejected, history, hypervolume_reference, scalarised, knee) \
-             VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14)",
-        )
-        .bind(job_id)
-        .bind(idx as i64)
-        .bind(&s.name)
-        .bind(&s.variables_json)
-        .bind(&s.samples_json)
-        .bind(s.screened_out as i64)
-        .bind(&s.sensitivity_json)
-        .bind(&s.surrogate_json)
-        .bind(&s.pareto_json)
-        .bind(&s.rejected_json)
-        .bind(&s.history_json)
-        .bind(&s.hypervolume_reference_json)
-        .bind(&s.scalarised_json)
-        .bind(s.knee.map(|k| k as i64))
-        .execute(&mut *conn)
-        .await?;
-    }
-    Ok(())
-}
-
-async fn write_calibration(
-    conn: &mut PgConnection,
-    job_id: &str,
-    attempt: i64,
-    a: &CalibrationArtefacts,
-) -> StoreResult<()> {
-    sqlx::query("DELETE FROM calibration_results WHERE job_id = $1")
-        .bind(job_id)
-        .execute(&mut *conn)
-        .await?;
-    sqlx::query(
-        "INSERT INTO calibration_results (job_id, attempt, engine_evaluations, result, fit_csv, \
-             fit_svg, created_at) \
-         VALUES ($1, $2, $3, $4, $5, $6, wetclutch_now())",
-    )
-    .bind(job_id)
-    .bind(attempt)
-    .bind(a.result.engine_evaluations as i64)
-    .bind(to_json(&a.result)?)
-    .bind(&a.fit_csv)
-    .bind(&a.fit_svg)
-    .execute(&mut *conn)
-    .await?;
-    Ok(())
 }
 
 impl Postgres {
