@@ -27,12 +27,14 @@
 //!    the ceiling of this machine: its cores over the CPU time of one sweep in this process.
 //! 3. **A direct optimisation**, population 64 × 50 generations (joint, seed 1, the reference
 //!    design), with 1 and 2 worker processes, against the same request run in this process.
-//!    One worker runs the whole optimisation (its evaluations are not fanned out across
-//!    workers yet), so the second worker process is expected to idle.
+//!    Its batches are fanned out as evaluation parts of 16 designs (PostgreSQL's default), so
+//!    both worker processes evaluate them; the optimisation itself holds no worker while it
+//!    waits for its parts.
 //!
 //! ```sh
 //! cargo build --release --bin wetclutch
 //! WETCLUTCH_BIN=target/release/wetclutch cargo bench --bench scale_out
+//! SCALE_OUT_PARTS=3 WETCLUTCH_BIN=target/release/wetclutch cargo bench --bench scale_out  # part 3 alone
 //! ```
 //!
 //! The throwaway server runs without fsync or synchronous commit, and SQLite in WAL mode
@@ -117,10 +119,18 @@ async fn scale_out() {
         pg.version()
     );
 
+    // `SCALE_OUT_PARTS=3` runs part 3 alone (any of the digits 1, 2, 3; default all).
+    let parts = std::env::var("SCALE_OUT_PARTS").unwrap_or_else(|_| "123".into());
     let mut table = Table::default();
-    one_point_overhead(&bench, &mut table).await;
-    sweeps_per_second(&bench, cores, &mut table).await;
-    optimisation_on_workers(&bench, &mut table).await;
+    if parts.contains('1') {
+        one_point_overhead(&bench, &mut table).await;
+    }
+    if parts.contains('2') {
+        sweeps_per_second(&bench, cores, &mut table).await;
+    }
+    if parts.contains('3') {
+        optimisation_on_workers(&bench, &mut table).await;
+    }
 
     println!(
         "\nscale_out summary ({} s in all; load average before: {load_before}; after: {})",
@@ -281,8 +291,8 @@ async fn sweeps_per_second(bench: &Bench<'_>, cores: usize, table: &mut Table) {
     );
 }
 
-/// Part 3: the direct optimisation on 1 and 2 worker processes and in this process, taking
-/// turns.
+/// Part 3: the direct optimisation on 1 and 2 worker processes (its batches fanned out as
+/// evaluation parts, PostgreSQL's default) and in this process, taking turns.
 async fn optimisation_on_workers(bench: &Bench<'_>, table: &mut Table) {
     table.section(
         "3. direct optimisation, joint, population 64 × 50 generations, seed 1, on PostgreSQL",
