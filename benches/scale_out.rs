@@ -638,7 +638,12 @@ fn sweep_in_process(request: &str) -> (f64, f64) {
 /// process kept busy meanwhile.
 fn optimisation_in_process(request: &str) -> (f64, f64) {
     let cpu_before = cpu_seconds(std::process::id());
-    let wall_s = executor_ms(&OptimizationExecutor, request) / 1e3;
+    let wall_s = executor_ms(
+        &OptimizationExecutor {
+            evaluation_part_size: None,
+        },
+        request,
+    ) / 1e3;
     (
         wall_s,
         (cpu_seconds(std::process::id()) - cpu_before) / wall_s,

@@ -354,9 +354,11 @@ async fn cancel_parts(conn: &mut SqliteConnection, parent_id: &str) -> StoreResu
 impl Sqlite {
     /// Number of jobs per state.
     pub async fn count_jobs_by_state(&self) -> StoreResult<Vec<(String, i64)>> {
-        let rows = sqlx::query("SELECT state, COUNT(*) AS n FROM jobs GROUP BY state")
-            .fetch_all(self.reader())
-            .await?;
+        let rows = sqlx::query(
+            "SELECT state, COUNT(*) AS n FROM jobs WHERE parent_id IS NULL GROUP BY state",
+        )
+        .fetch_all(self.reader())
+        .await?;
         rows.iter()
             .map(|r| Ok((r.try_get("state")?, r.try_get("n")?)))
             .collect()

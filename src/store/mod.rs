@@ -174,7 +174,7 @@ on_backend! {
     fn list_jobs(&self, filter: &jobs::JobFilter<'_>) -> StoreResult<Vec<jobs::JobRow>>;
     /// Cancels a queued job at once, or flags a running one for cooperative cancellation.
     fn cancel_job(&self, id: &str) -> StoreResult<jobs::CancelOutcome>;
-    /// Number of jobs per state.
+    /// Number of jobs per state (evaluation parts, which are internal, left out).
     fn count_jobs_by_state(&self) -> StoreResult<Vec<(String, i64)>>;
     /// Claims the next queued job among `kinds` whose retry backoff has passed (see [`queue`]).
     fn claim(&self, kinds: &[&str], owner: &str, lease_ms: i64) -> StoreResult<Option<queue::Claimed>>;

@@ -35,6 +35,24 @@ impl FreshDatabase {
         })
     }
 
+    /// Evaluation parts still queued or running, read directly (the store leaves parts out
+    /// of every count it gives).
+    pub async fn live_parts(&self) -> i64 {
+        use sqlx::Connection;
+        const SQL: &str = "SELECT COUNT(*) FROM jobs WHERE parent_id IS NOT NULL \
+                           AND state IN ('queued', 'running')";
+        match self._keep {
+            Keep::Sqlite(_) => {
+                let mut conn = sqlx::SqliteConnection::connect(&self.url).await.unwrap();
+                sqlx::query_scalar(SQL).fetch_one(&mut conn).await.unwrap()
+            }
+            Keep::Postgres(_) => {
+                let mut conn = sqlx::PgConnection::connect(&self.url).await.unwrap();
+                sqlx::query_scalar(SQL).fetch_one(&mut conn).await.unwrap()
+            }
+        }
+    }
+
     /// The store on this database, migrated.
     pub async fn store(&self) -> Store {
         Store::open(&self.url, 2).await.expect("open the store")

@@ -131,21 +131,15 @@ async fn cancelling_a_waiting_optimisation_cancels_its_parts(db: FreshDatabase) 
         .post_json(&format!("/v1/jobs/{id}/cancel"), &json!({}))
         .await;
     assert!(resp.status().is_success(), "{}", resp.status());
-    let store = db.store().await;
     let start = std::time::Instant::now();
     loop {
-        let counts = store.count_jobs_by_state().await.unwrap();
-        let live: i64 = counts
-            .iter()
-            .filter(|(s, _)| s == "queued" || s == "running")
-            .map(|(_, n)| n)
-            .sum();
+        let live = db.live_parts().await;
         if live == 0 {
             break;
         }
         assert!(
             start.elapsed() < Duration::from_secs(30),
-            "parts still live after the cancel: {counts:?}"
+            "{live} parts still live after the cancel"
         );
         tokio::time::sleep(Duration::from_millis(50)).await;
     }
@@ -285,15 +279,7 @@ mod store {
             Beat::Held { cancel: true }
         );
         assert!(store.cancel_running(&running).await.unwrap());
-        let live: i64 = store
-            .count_jobs_by_state()
-            .await
-            .unwrap()
-            .iter()
-            .filter(|(s, _)| s == "queued" || s == "running")
-            .map(|(_, n)| n)
-            .sum();
-        assert_eq!(live, 0);
+        assert_eq!(db.live_parts().await, 0);
     }
 
     /// A cancellation asked while the optimisation runs is not lost when the run reaches a
