@@ -5,16 +5,21 @@
 //!   enqueues its parts as jobs of kind [`EVALUATION_KIND`] (`parent_id` the optimisation, one
 //!   priority above it), puts the optimisation back in the queue with `pending_parts` set (no
 //!   claim takes a job with pending parts, so it holds no worker while it waits) without
-//!   spending an attempt, and closes its attempt as `suspended`.
+//!   spending an attempt, and closes its attempt as `suspended` (the next claim reuses that
+//!   attempt's audit row, so `job_attempts` shows an optimisation's latest run, and each
+//!   part's own attempts). If the user asked to cancel meanwhile, it is cancelled instead.
 //! - A part's success ([`JobResults::EvaluationPart`]) stores the part and, in the same
 //!   transaction, counts it on its batch and its optimisation: the optimisation's progress
 //!   moves by the parts done on any worker, and the last part makes it claimable again.
-//! - A part that fails for good fails its optimisation (in the same transaction as the part's
-//!   verdict, or the rescuer's); cancelling an optimisation cancels its parts.
-//! - Part jobs are internal: listings, lookups by id and the queue bound leave them out, and
-//!   they are deleted with their optimisation.
+//! - A part that fails for good fails its optimisation and cancels its queued siblings (in the
+//!   same transaction as the part's verdict, or the rescuer's); running parts of an ended
+//!   optimisation are told to stop by their heartbeat. Cancelling an optimisation cancels its
+//!   parts.
+//! - Part jobs are internal: listings, lookups by id, counts by state and the queue bound leave
+//!   them out, and they are deleted with their optimisation (the stored batches too).
 //!
-//! The SQLite statements are here, the PostgreSQL ones in `postgres::fan_out`.
+//! The suspension's and a part's writes are shared by both backends ([`super::statements`]);
+//! the SQLite statements that are SQLite's own are here, PostgreSQL's in `postgres::fan_out`.
 
 use sqlx::{Connection, Row, SqliteConnection};
 

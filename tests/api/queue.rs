@@ -234,8 +234,8 @@ async fn the_rescuer_rescues_every_expired_lease_in_batches(db: FreshDatabase) {
     assert_eq!(queued.len(), 7);
 }
 
-/// Four stores on one database, as four nodes, claim 120 jobs at once: every job is claimed
-/// exactly once, and every claimer gets its share of the queue only by claiming.
+/// Four stores on one database, as four nodes, with three claimers each, drain 120 jobs at
+/// once: every job is claimed exactly once.
 async fn concurrent_claimers_on_separate_connections_never_take_one_job_twice(db: FreshDatabase) {
     let nodes: Vec<Store> = futures::future::join_all((0..4).map(|_| db.store())).await;
     let mut ids = std::collections::HashSet::new();
