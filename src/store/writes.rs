@@ -25,7 +25,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use sqlx::pool::PoolConnection;
-use sqlx::sqlite::{Sqlite, SqliteArguments, SqliteConnection, SqliteRow};
+use sqlx::sqlite::{Sqlite, SqliteConnection};
 use sqlx::Executor;
 
 use super::{StoreError, StoreResult};
@@ -123,26 +123,34 @@ impl WriteFailureKind {
     }
 }
 
-/// Runs a writing statement that returns rows and returns them all once SQLite has finished
-/// it, so an error from its commit (autocommit) or from any later step reaches the caller.
-pub(super) async fn returning<'c, 'q, E>(
-    query: sqlx::query::Query<'q, Sqlite, SqliteArguments<'q>>,
+/// Runs a writing statement that returns rows and returns them all once the database has
+/// finished it, so an error from its commit (autocommit) or from any later step reaches the
+/// caller. On PostgreSQL too: a row can arrive before the error of the statement's end (an
+/// after-row trigger's, or the autocommit's), which reading only the first row would drop,
+/// and inside a transaction the dropped error would leave it aborted, so that its COMMIT
+/// would roll it back.
+pub(super) async fn returning<'c, 'q, DB, E>(
+    query: sqlx::query::Query<'q, DB, <DB as sqlx::Database>::Arguments<'q>>,
     executor: E,
-) -> StoreResult<Vec<SqliteRow>>
+) -> StoreResult<Vec<DB::Row>>
 where
-    E: Executor<'c, Database = Sqlite>,
+    DB: sqlx::Database,
+    <DB as sqlx::Database>::Arguments<'q>: sqlx::IntoArguments<'q, DB>,
+    E: Executor<'c, Database = DB>,
     'q: 'c,
 {
     Ok(query.fetch_all(executor).await?)
 }
 
 /// [`returning`] for a statement that affects at most one row.
-pub(super) async fn returning_at_most_one<'c, 'q, E>(
-    query: sqlx::query::Query<'q, Sqlite, SqliteArguments<'q>>,
+pub(super) async fn returning_at_most_one<'c, 'q, DB, E>(
+    query: sqlx::query::Query<'q, DB, <DB as sqlx::Database>::Arguments<'q>>,
     executor: E,
-) -> StoreResult<Option<SqliteRow>>
+) -> StoreResult<Option<DB::Row>>
 where
-    E: Executor<'c, Database = Sqlite>,
+    DB: sqlx::Database,
+    <DB as sqlx::Database>::Arguments<'q>: sqlx::IntoArguments<'q, DB>,
+    E: Executor<'c, Database = DB>,
     'q: 'c,
 {
     let mut rows = returning(query, executor).await?;

@@ -7,6 +7,7 @@ use super::Postgres;
 use crate::store::jobs::{
     CancelOutcome, Enqueued, JobFilter, JobRow, JobState, NewJob, JOB_COLUMNS,
 };
+use crate::store::writes::returning_at_most_one;
 use crate::store::{StoreError, StoreResult};
 
 impl Postgres {
@@ -16,22 +17,22 @@ impl Postgres {
 
     async fn insert_job(&self, job: &NewJob<'_>) -> StoreResult<Enqueued> {
         let id = uuid::Uuid::now_v7().to_string();
-        let row = sqlx::query(&format!(
+        let sql = format!(
             "INSERT INTO jobs (id, kind, state, priority, request, design_id, max_attempts, idempotency_key, \
                                created_at, updated_at, progress_message, request_id) \
              VALUES ($1, $2, 'queued', $3, $4, $5, $6, $7, wetclutch_now(), wetclutch_now(), 'queued', $8) \
              ON CONFLICT (idempotency_key) DO NOTHING RETURNING {JOB_COLUMNS}"
-        ))
-        .bind(&id)
-        .bind(job.kind)
-        .bind(job.priority)
-        .bind(job.request)
-        .bind(job.design_id)
-        .bind(job.max_attempts)
-        .bind(job.idempotency_key)
-        .bind(job.request_id)
-        .fetch_optional(&self.pool)
-        .await?;
+        );
+        let statement = sqlx::query(&sql)
+            .bind(&id)
+            .bind(job.kind)
+            .bind(job.priority)
+            .bind(job.request)
+            .bind(job.design_id)
+            .bind(job.max_attempts)
+            .bind(job.idempotency_key)
+            .bind(job.request_id);
+        let row = returning_at_most_one(statement, &self.pool).await?;
         if let Some(row) = row {
             return Ok(Enqueued::Created(JobRow::from_row(&row)?));
         }
@@ -103,23 +104,24 @@ impl Postgres {
         .bind(id)
         .execute(&mut *tx)
         .await?;
-        let queued = sqlx::query(&format!(
+        let sql = format!(
             "UPDATE jobs SET state = 'cancelled', cancel_requested = TRUE, finished_at = wetclutch_now(), \
                     updated_at = wetclutch_now(), progress_message = 'cancelled before it started' \
              WHERE id = $1 AND state = 'queued' AND parent_id IS NULL RETURNING {JOB_COLUMNS}"
-        ))
-        .bind(id)
-        .fetch_optional(&mut *tx)
-        .await?;
+        );
+        let statement = sqlx::query(&sql).bind(id);
+        let queued = returning_at_most_one(statement, &mut *tx).await?;
         let outcome = if let Some(row) = queued {
             CancelOutcome::Cancelled(JobRow::from_row(&row)?)
         } else {
-            let running = sqlx::query(&format!(
-                "UPDATE jobs SET cancel_requested = TRUE, updated_at = wetclutch_now() \
+            let running = returning_at_most_one(
+                sqlx::query(&format!(
+                    "UPDATE jobs SET cancel_requested = TRUE, updated_at = wetclutch_now() \
                  WHERE id = $1 AND state = 'running' AND parent_id IS NULL RETURNING {JOB_COLUMNS}"
-            ))
-            .bind(id)
-            .fetch_optional(&mut *tx)
+                ))
+                .bind(id),
+                &mut *tx,
+            )
             .await?;
             match running {
                 Some(row) => CancelOutcome::Requested(JobRow::from_row(&row)?),

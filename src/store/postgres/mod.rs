@@ -10,9 +10,10 @@
 //!   advisory lock, and a node that does not get it skips the pass.
 //! - One pool serves reads and writes; its size and the statement timeout are flags.
 //!
-//! PostgreSQL reports a commit's failure from `COMMIT` and a statement's from the statement,
-//! whatever it returns, so the SQLite rule of stepping `RETURNING` statements to completion
-//! (sqlx #2099) has no counterpart here; a failed transaction is rolled back on drop.
+//! The rule of [`super::writes`] holds here too: a writing statement that returns rows is read
+//! to its end (`returning`), since a row can arrive before the error of the statement's end,
+//! and every transaction's `COMMIT` is awaited and checked; a failed transaction is rolled
+//! back on drop.
 
 mod fan_out;
 mod jobs;

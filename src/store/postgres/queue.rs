@@ -8,6 +8,7 @@ use super::Postgres;
 use crate::store::jobs::JobError;
 use crate::store::queue::RESUMED;
 use crate::store::queue::{AttemptEnd, Beat, Claimed, JobResults, RetryBackoff};
+use crate::store::writes::returning_at_most_one;
 use crate::store::{advisory_locks, StoreResult};
 
 /// The lease predicate of every write a worker makes to its running job. Binds $1 id, $2 owner,
@@ -49,7 +50,7 @@ impl Postgres {
     ) -> StoreResult<Option<Claimed>> {
         let kinds: Vec<String> = kinds.iter().map(|k| k.to_string()).collect();
         let mut tx = self.pool.begin().await?;
-        let row = sqlx::query(&format!(
+        let sql = format!(
             "WITH next AS ( \
                  SELECT seq FROM jobs WHERE state = 'queued' AND pending_parts = 0 AND kind = ANY($3) \
                    AND (run_after IS NULL OR run_after <= wetclutch_now_ms()) \
@@ -62,12 +63,9 @@ impl Postgres {
                     error = NULL, run_after = NULL \
              FROM next WHERE jobs.seq = next.seq AND jobs.state = 'queued' \
              RETURNING id, kind, request, attempt, max_attempts, request_id, cancel_requested, progress"
-        ))
-        .bind(owner)
-        .bind(lease_ms)
-        .bind(&kinds)
-        .fetch_optional(&mut *tx)
-        .await?;
+        );
+        let statement = sqlx::query(&sql).bind(owner).bind(lease_ms).bind(&kinds);
+        let row = returning_at_most_one(statement, &mut *tx).await?;
         let Some(row) = row else {
             tx.rollback().await?;
             return Ok(None);
@@ -104,22 +102,20 @@ impl Postgres {
         fraction: f64,
         message: &str,
     ) -> StoreResult<Beat> {
+        let sql = format!(
+            "UPDATE jobs SET lease_until = wetclutch_now_ms() + $4, progress = $5, \
+                    progress_message = $6, updated_at = wetclutch_now() \
+             WHERE {HELD} RETURNING {CANCEL_ASKED} AS cancel"
+        );
+        let statement = sqlx::query(&sql)
+            .bind(&job.id)
+            .bind(&job.owner)
+            .bind(job.attempt)
+            .bind(lease_ms)
+            .bind(fraction)
+            .bind(message);
         let row = self
-            .observed(async {
-                Ok(sqlx::query(&format!(
-                    "UPDATE jobs SET lease_until = wetclutch_now_ms() + $4, progress = $5, \
-                            progress_message = $6, updated_at = wetclutch_now() \
-                     WHERE {HELD} RETURNING {CANCEL_ASKED} AS cancel"
-                ))
-                .bind(&job.id)
-                .bind(&job.owner)
-                .bind(job.attempt)
-                .bind(lease_ms)
-                .bind(fraction)
-                .bind(message)
-                .fetch_optional(&self.pool)
-                .await?)
-            })
+            .observed(returning_at_most_one(statement, &self.pool))
             .await?;
         Ok(match row {
             Some(r) => Beat::Held {

@@ -14,6 +14,7 @@ use crate::store::calibrations::CalibrationArtefact;
 use crate::store::designs::{DesignRow, FrontDesignSource, SavedFrontDesign};
 use crate::store::optimizations::{stage_from_row, RunArtefact, StageArtefact, StageRow};
 use crate::store::sweeps::report_from_rows;
+use crate::store::writes::returning_at_most_one;
 use crate::store::{StoreError, StoreResult};
 
 fn to_json<T: serde::Serialize>(value: &T) -> StoreResult<String> {
@@ -28,18 +29,15 @@ impl Postgres {
     ) -> StoreResult<DesignRow> {
         let id = uuid::Uuid::now_v7().to_string();
         let spec = to_json(design)?;
+        let statement = sqlx::query(
+            "INSERT INTO designs (id, name, spec, created_at) \
+             VALUES ($1, $2, $3::json, wetclutch_now()) RETURNING *",
+        )
+        .bind(&id)
+        .bind(name)
+        .bind(spec);
         let row = self
-            .observed(async {
-                Ok(sqlx::query(
-                    "INSERT INTO designs (id, name, spec, created_at) \
-                     VALUES ($1, $2, $3::json, wetclutch_now()) RETURNING *",
-                )
-                .bind(&id)
-                .bind(name)
-                .bind(spec)
-                .fetch_optional(&self.pool)
-                .await?)
-            })
+            .observed(returning_at_most_one(statement, &self.pool))
             .await?
             .ok_or_else(|| StoreError::Corrupt("an insert returned no row".into()))?;
         Ok(DesignRow::from_row(&row)?)
@@ -54,22 +52,19 @@ impl Postgres {
         let id = uuid::Uuid::now_v7().to_string();
         let spec = to_json(design)?;
         let index = source.index as i64;
+        let statement = sqlx::query(
+            "INSERT INTO designs (id, name, spec, created_at, source_job_id, source_front_index) \
+             VALUES ($1, $2, $3::json, wetclutch_now(), $4, $5) \
+             ON CONFLICT (source_job_id, source_front_index) WHERE source_job_id IS NOT NULL \
+             DO NOTHING RETURNING *",
+        )
+        .bind(&id)
+        .bind(name)
+        .bind(spec)
+        .bind(source.job_id)
+        .bind(index);
         let inserted = self
-            .observed(async {
-                Ok(sqlx::query(
-                    "INSERT INTO designs (id, name, spec, created_at, source_job_id, source_front_index) \
-                     VALUES ($1, $2, $3::json, wetclutch_now(), $4, $5) \
-                     ON CONFLICT (source_job_id, source_front_index) WHERE source_job_id IS NOT NULL \
-                     DO NOTHING RETURNING *",
-                )
-                .bind(&id)
-                .bind(name)
-                .bind(spec)
-                .bind(source.job_id)
-                .bind(index)
-                .fetch_optional(&self.pool)
-                .await?)
-            })
+            .observed(returning_at_most_one(statement, &self.pool))
             .await?;
         if let Some(row) = inserted {
             return Ok(SavedFrontDesign {
