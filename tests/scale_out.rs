@@ -10,16 +10,15 @@
 //! Without PostgreSQL server binaries the test prints `SKIPPED` and passes; under `CI=true`
 //! it fails instead (`wetclutch_pgtest::shared_or_skip`). Loopback only, bounded in time.
 
+mod nodes;
+
 use std::collections::{BTreeMap, BTreeSet};
-use std::os::unix::process::CommandExt;
-use std::path::PathBuf;
-use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
 use futures::StreamExt;
+use nodes::{free_ports, pid_of, text, Database, Processes};
 use serde_json::{json, Value};
 use tokio::sync::mpsc;
-use wetclutch_pgtest::{PgServer, Row, TestDatabase};
 
 /// The whole test must finish within this (it takes well under a minute).
 const BUDGET: Duration = Duration::from_secs(150);
@@ -39,13 +38,6 @@ const LEASE_S: &str = "2";
 const SETTLE: Duration = Duration::from_millis(200);
 const A: usize = 0;
 const B: usize = 1;
-
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .and_then(|l| l.local_addr())
-        .map(|a| a.port())
-        .expect("free port")
-}
 
 /// The small sweeps' design: the coarse grid of the service tests (tests/api/helpers.rs
 /// `small_design`) with the rub-impact simulation at every point, so that a point takes tens
@@ -127,166 +119,6 @@ fn worker_node_args(database: &str) -> Vec<String> {
     .to_vec()
 }
 
-/// The process id in a worker's owner name (`<pid>:<process>:<index>`).
-fn pid_of(worker: &str) -> u32 {
-    worker
-        .split(':')
-        .next()
-        .and_then(|p| p.parse().ok())
-        .unwrap_or_else(|| panic!("owner {worker:?} does not start with a pid"))
-}
-
-/// Column `i` of a row that must not be NULL.
-fn text(row: &Row, i: usize) -> &str {
-    row[i]
-        .as_deref()
-        .unwrap_or_else(|| panic!("column {i} is NULL in {row:?}"))
-}
-
-/// The test's database on the throwaway server, read with pgtest's own wire client (every
-/// value comes back as text).
-struct Database {
-    server: &'static PgServer,
-    db: TestDatabase,
-}
-
-impl Database {
-    fn url(&self) -> &str {
-        &self.db.url
-    }
-
-    /// The rows of `sql`, run on a blocking thread (the client is synchronous).
-    async fn rows(&self, sql: String) -> Vec<Row> {
-        let (server, name, shown) = (self.server, self.db.name.clone(), sql.clone());
-        tokio::task::spawn_blocking(move || server.query(&name, &sql))
-            .await
-            .expect("query task")
-            .unwrap_or_else(|e| panic!("{shown}: {e}"))
-    }
-}
-
-/// The test's child processes by name, each logging to a file of its own. Dropping it (as a
-/// failing test unwinds, too) SIGKILLs every one still running and, after a failure, prints
-/// the end of every log, the killed processes' included.
-struct Processes {
-    dir: tempfile::TempDir,
-    running: BTreeMap<String, Child>,
-    logs: Vec<PathBuf>,
-}
-
-impl Processes {
-    fn new() -> Processes {
-        Processes {
-            dir: tempfile::tempdir().expect("tempdir"),
-            running: BTreeMap::new(),
-            logs: vec![],
-        }
-    }
-
-    /// Starts `wetclutch <args>` as `name`; returns its pid.
-    fn start(&mut self, name: &str, args: &[String], log_level: &str) -> u32 {
-        assert!(!self.running.contains_key(name), "{name} already runs");
-        let path = self
-            .dir
-            .path()
-            .join(format!("{}-{name}.log", self.logs.len()));
-        let log = std::fs::File::create(&path).expect("log file");
-        let mut command = Command::new(env!("CARGO_BIN_EXE_wetclutch"));
-        command
-            .args(args)
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(log);
-        // Only the flags given here count: no setting of the environment leaks in.
-        for (var, _) in std::env::vars().filter(|(v, _)| v.starts_with("WETCLUTCH_")) {
-            command.env_remove(var);
-        }
-        command.env("WETCLUTCH_LOG", log_level);
-        // SAFETY: the closure runs in the child between fork and exec and only calls prctl,
-        // which is async-signal-safe. It makes the child die with this test's thread, so an
-        // interrupted test leaves no node running.
-        unsafe {
-            command.pre_exec(|| {
-                libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
-                Ok(())
-            });
-        }
-        let child = command
-            .spawn()
-            .unwrap_or_else(|e| panic!("start {name}: {e}"));
-        let pid = child.id();
-        self.running.insert(name.to_string(), child);
-        self.logs.push(path);
-        pid
-    }
-
-    fn pid(&self, name: &str) -> u32 {
-        self.running[name].id()
-    }
-
-    fn signal(&self, name: &str, signal: libc::c_int) {
-        let pid = libc::pid_t::try_from(self.pid(name)).expect("pid");
-        // SAFETY: kill(2) has no memory-safety preconditions; `pid` is a child not yet reaped,
-        // so it names no other process.
-        let rc = unsafe { libc::kill(pid, signal) };
-        assert_eq!(
-            rc,
-            0,
-            "signal {signal} to {name}: {}",
-            std::io::Error::last_os_error()
-        );
-    }
-
-    /// SIGKILLs `name` and reaps it.
-    fn kill(&mut self, name: &str) {
-        let mut child = self.running.remove(name).expect("a running process");
-        child.kill().expect("SIGKILL"); // std's kill() is SIGKILL on Unix.
-        child.wait().expect("reap");
-    }
-
-    /// The exit status of `name` if it has stopped by itself.
-    fn exited(&mut self, name: &str) -> Option<ExitStatus> {
-        let child = self.running.get_mut(name).expect("a started process");
-        child.try_wait().expect("try_wait")
-    }
-
-    /// SIGTERMs every process and waits for each to exit cleanly.
-    async fn stop_all(&mut self, started: Instant) {
-        let names: Vec<String> = self.running.keys().cloned().collect();
-        for name in &names {
-            self.signal(name, libc::SIGTERM);
-        }
-        for name in &names {
-            let status = loop {
-                if let Some(status) = self.exited(name) {
-                    break status;
-                }
-                assert!(started.elapsed() < BUDGET, "{name} did not stop on SIGTERM");
-                tokio::time::sleep(Duration::from_millis(50)).await;
-            };
-            assert!(status.success(), "{name} exited with {status} on SIGTERM");
-            self.running.remove(name);
-        }
-    }
-}
-
-impl Drop for Processes {
-    fn drop(&mut self) {
-        for child in self.running.values_mut() {
-            let _ = child.kill();
-            let _ = child.wait();
-        }
-        if std::thread::panicking() {
-            for path in &self.logs {
-                let log = std::fs::read_to_string(path).unwrap_or_default();
-                let lines: Vec<&str> = log.lines().collect();
-                let tail = lines[lines.len().saturating_sub(40)..].join("\n");
-                eprintln!("--- {}:\n{tail}", path.display());
-            }
-        }
-    }
-}
-
 /// An acknowledged submission.
 struct Accepted {
     id: String,
@@ -312,18 +144,14 @@ impl Api {
         processes: &mut Processes,
         started: Instant,
     ) {
-        loop {
-            if let Ok(r) = self.client.get(self.url(node, "/healthz")).send().await {
-                if r.status().is_success() {
-                    return;
-                }
-            }
-            if let Some(status) = processes.exited(name) {
-                panic!("{name} exited at start-up ({status})");
-            }
-            assert!(started.elapsed() < BUDGET, "{name} did not come up");
-            tokio::time::sleep(Duration::from_millis(50)).await;
-        }
+        nodes::wait_healthy(
+            &self.client,
+            &self.bases[node],
+            name,
+            processes,
+            started + BUDGET,
+        )
+        .await;
     }
 
     /// POST /v1/sweeps through `node` under the idempotency key `key`; it must be answered 202.
@@ -406,7 +234,7 @@ async fn follow_events(
 async fn kill_mid_job(
     processes: &mut Processes,
     name: &str,
-    db: &Database,
+    db: &Database<'_>,
     started: Instant,
 ) -> (String, String) {
     let pid = processes.pid(name);
@@ -440,35 +268,6 @@ async fn kill_mid_job(
     }
 }
 
-/// Waits until `expected` jobs have succeeded; fails at once if any failed or was cancelled.
-async fn wait_all_succeeded(db: &Database, expected: usize, started: Instant) {
-    loop {
-        let counts: BTreeMap<String, usize> = db
-            .rows("SELECT state, COUNT(*) FROM jobs GROUP BY state".into())
-            .await
-            .iter()
-            .map(|r| (text(r, 0).to_string(), text(r, 1).parse().expect("count")))
-            .collect();
-        if counts.contains_key("failed") || counts.contains_key("cancelled") {
-            let lost = db
-                .rows(
-                    "SELECT id, state, error FROM jobs WHERE state IN ('failed', 'cancelled')"
-                        .into(),
-                )
-                .await;
-            panic!("jobs did not succeed: {lost:?}");
-        }
-        if counts.get("succeeded") == Some(&expected) {
-            return;
-        }
-        assert!(
-            started.elapsed() < BUDGET,
-            "not every job succeeded in time: {counts:?}"
-        );
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    }
-}
-
 /// One row of `job_attempts`.
 struct Attempt {
     worker: String,
@@ -481,7 +280,7 @@ struct Attempt {
 /// a killed process); each kill's interrupted job is among them; and no two attempts of a job
 /// overlap in time, so no job ran on two workers at once.
 async fn check_attempts(
-    db: &Database,
+    db: &Database<'_>,
     acknowledged: &BTreeSet<String>,
     worker_pids: &BTreeSet<u32>,
     interrupted: &[(String, String)],
@@ -556,21 +355,7 @@ async fn check_attempts(
             "{job} succeeded on the process that was killed running it"
         );
     }
-    // Timestamps are RFC 3339 UTC text of one fixed width (as on SQLite), so their text order
-    // is their time order; with every attempt ended, two attempts overlap exactly when each
-    // started before the other finished.
-    let overlapping = db
-        .rows(
-            "SELECT a.job_id, a.worker, a.started_at, a.finished_at, b.worker, b.started_at, b.finished_at \
-             FROM job_attempts a JOIN job_attempts b ON a.job_id = b.job_id AND a.attempt < b.attempt \
-             WHERE a.started_at < b.finished_at AND b.started_at < a.finished_at"
-                .into(),
-        )
-        .await;
-    assert!(
-        overlapping.is_empty(),
-        "jobs ran on two workers at once: {overlapping:?}"
-    );
+    nodes::assert_no_overlapping_attempts(db).await;
 }
 
 /// The followed job's stream on node A: its queued state first (read before any worker
@@ -616,13 +401,8 @@ async fn two_api_nodes_and_three_workers_on_postgres_run_every_job_once() {
             .expect("a database of the test's own"),
     };
     let mut processes = Processes::new();
-    let port_a = free_port();
-    let port_b = loop {
-        let p = free_port();
-        if p != port_a {
-            break p;
-        }
-    };
+    let ports = free_ports(2);
+    let (port_a, port_b) = (ports[0], ports[1]);
     let api = Api {
         client: reqwest::Client::builder()
             .timeout(Duration::from_secs(20))
@@ -706,7 +486,7 @@ async fn two_api_nodes_and_three_workers_on_postgres_run_every_job_once() {
         .chain([followed.clone()])
         .collect();
     assert_eq!(acknowledged.len(), SWEEPS + 1, "two keys got one job");
-    wait_all_succeeded(&db, acknowledged.len(), started).await;
+    nodes::wait_all_succeeded(&db, acknowledged.len(), deadline).await;
     let jobs: BTreeSet<String> = db
         .rows("SELECT id FROM jobs".into())
         .await
@@ -736,7 +516,7 @@ async fn two_api_nodes_and_three_workers_on_postgres_run_every_job_once() {
     }
     check_followed_events(&followed, &events);
 
-    processes.stop_all(started).await;
+    processes.stop_all(deadline).await;
     eprintln!(
         "scale_out: {} jobs, {} interrupted by SIGKILL, {:.1} s",
         acknowledged.len(),

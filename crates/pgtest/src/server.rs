@@ -39,6 +39,11 @@ pub struct PgServer {
     port: u16,
     account: Account,
     version: String,
+    /// The directory of the binaries, for restarts.
+    bin: PathBuf,
+    /// Whether a commit waits for its write-ahead log to reach the operating system
+    /// ([`Self::start_durable`]).
+    durable: bool,
     /// `None` once stopped.
     postgres: Mutex<Option<Child>>,
 }
@@ -67,8 +72,23 @@ impl PgServer {
         }
     }
 
+    /// [`Self::start`], but a commit is acknowledged only once its write-ahead log is written
+    /// (`synchronous_commit=on`), so that a SIGKILLed postmaster ([`Self::kill`]) loses no
+    /// acknowledged commit. `fsync` stays off: the operating system does not crash in a test,
+    /// and what the server wrote survives in its page cache.
+    pub fn start_durable() -> Result<PgServer, PgError> {
+        match binaries::find() {
+            Some(bin) => Self::start_in(&bin, true),
+            None => Err(missing_binaries(in_ci())),
+        }
+    }
+
     /// [`Self::start`] with the directory of the binaries given.
     pub fn start_with(bin: &Path) -> Result<PgServer, PgError> {
+        Self::start_in(bin, false)
+    }
+
+    fn start_in(bin: &Path, durable: bool) -> Result<PgServer, PgError> {
         let account = Account::for_server()?;
         stale::reap(&std::env::temp_dir());
         let dir = make_dir(&account)?;
@@ -77,6 +97,8 @@ impl PgServer {
             port: 0,
             account,
             version: String::new(),
+            bin: bin.to_path_buf(),
+            durable,
             postgres: Mutex::new(None),
         };
         // From here on, dropping `server` removes the directory (and stops a started server).
@@ -85,13 +107,18 @@ impl PgServer {
         loop {
             attempt += 1;
             server.port = free_port()?;
-            match server.launch(bin) {
+            match server.launch() {
                 Ok(()) => return Ok(server),
                 Err(Launch::PortTaken) if attempt < PORT_ATTEMPTS => {}
                 Err(Launch::PortTaken) => {
                     return Err(PgError::Failed(format!(
                         "every free port found was taken before postgres bound it ({PORT_ATTEMPTS} tries)"
                     )))
+                }
+                Err(Launch::Lingering) => {
+                    return Err(PgError::Failed(
+                        "a new cluster's shared memory was reported in use by another server".into(),
+                    ))
                 }
                 Err(Launch::Failed(e)) => return Err(e),
             }
@@ -159,6 +186,52 @@ impl PgServer {
         let _ = std::fs::remove_dir_all(&self.dir);
     }
 
+    /// SIGKILLs the postmaster, as a crash or an OOM killer would, and reaps it; the cluster
+    /// stays, for [`Self::restart`]. Its backends notice their postmaster's death and exit by
+    /// themselves, and the restart recovers from the write-ahead log. Does nothing if the
+    /// server is not running.
+    pub fn kill(&self) {
+        let mut postgres = self.postgres.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(mut child) = postgres.take() {
+            let _ = child.kill(); // SIGKILL on Unix.
+            let _ = child.wait();
+        }
+    }
+
+    /// A fast shutdown (SIGINT: clients are disconnected, open transactions rolled back), as
+    /// `pg_ctl stop -m fast` does; the cluster stays, for [`Self::restart`].
+    pub fn shut_down_fast(&self) {
+        let mut postgres = self.postgres.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(mut child) = postgres.take() {
+            shut_down(&mut child);
+        }
+    }
+
+    /// Starts the stopped or killed server again on the same port and cluster, and waits until
+    /// it answers a query. After a SIGKILL the old backends may hold the shared memory for a
+    /// moment (`pre-existing shared memory block is still in use`): the start is retried until
+    /// they are gone, within the start timeout.
+    pub fn restart(&self) -> Result<(), PgError> {
+        let started = Instant::now();
+        loop {
+            match self.launch() {
+                Ok(()) => return Ok(()),
+                Err(Launch::Lingering) | Err(Launch::PortTaken)
+                    if started.elapsed() < START_TIMEOUT =>
+                {
+                    std::thread::sleep(Duration::from_millis(100));
+                }
+                Err(Launch::Lingering) | Err(Launch::PortTaken) => {
+                    return Err(PgError::Failed(format!(
+                        "the killed server's processes still held port {} or its shared memory {START_TIMEOUT:?} later",
+                        self.port
+                    )))
+                }
+                Err(Launch::Failed(e)) => return Err(e),
+            }
+        }
+    }
+
     fn log_path(&self) -> PathBuf {
         self.dir.join("log")
     }
@@ -195,9 +268,16 @@ impl PgServer {
         Ok(String::from_utf8_lossy(&version.stdout).trim().to_string())
     }
 
-    /// Starts `postgres` on `self.port` and waits until it answers a query.
-    fn launch(&self, bin: &Path) -> Result<(), Launch> {
-        let log = File::create(self.log_path())
+    /// Starts `postgres` on `self.port` and waits until it answers a query. The log is
+    /// appended to, so a restarted server's log keeps what came before; a failure is read
+    /// from what this start wrote.
+    fn launch(&self) -> Result<(), Launch> {
+        let bin = &self.bin;
+        let from = std::fs::metadata(self.log_path()).map_or(0, |m| m.len());
+        let log = File::options()
+            .create(true)
+            .append(true)
+            .open(self.log_path())
             .map_err(|e| Launch::Failed(failed("creating the log", e)))?;
         let log_err = log
             .try_clone()
@@ -213,7 +293,14 @@ impl PgServer {
             // Test processes run many tests at once, each with its own pools.
             .args(["-c", "max_connections=400"])
             .args(["-c", "fsync=off"])
-            .args(["-c", "synchronous_commit=off"])
+            .args([
+                "-c",
+                if self.durable {
+                    "synchronous_commit=on"
+                } else {
+                    "synchronous_commit=off"
+                },
+            ])
             .args(["-c", "full_page_writes=off"])
             .stdin(Stdio::null())
             .stdout(log)
@@ -224,10 +311,12 @@ impl PgServer {
         let started = Instant::now();
         loop {
             if let Some(status) = self.exited() {
-                let log = self.log_tail();
+                let log = self.log_tail(from);
                 return Err(
                     if log.contains("could not bind") || log.contains("already in use") {
                         Launch::PortTaken
+                    } else if log.contains("shared memory block is still in use") {
+                        Launch::Lingering
                     } else {
                         Launch::Failed(PgError::Failed(format!(
                             "postgres exited ({status}) before accepting connections:\n{log}"
@@ -240,7 +329,7 @@ impl PgServer {
                 Err(e) if started.elapsed() > START_TIMEOUT => {
                     return Err(Launch::Failed(PgError::Failed(format!(
                         "postgres did not accept connections within {START_TIMEOUT:?} ({e}):\n{}",
-                        self.log_tail()
+                        self.log_tail(from)
                     ))))
                 }
                 Err(_) => std::thread::sleep(Duration::from_millis(50)),
@@ -256,9 +345,14 @@ impl PgServer {
         Some(status)
     }
 
-    fn log_tail(&self) -> String {
+    /// The last lines the log got after its first `from` bytes.
+    fn log_tail(&self, from: u64) -> String {
+        use std::io::{Seek, SeekFrom};
         let mut text = String::new();
-        let _ = File::open(self.log_path()).and_then(|mut f| f.read_to_string(&mut text));
+        let _ = File::open(self.log_path()).and_then(|mut f| {
+            f.seek(SeekFrom::Start(from))?;
+            f.read_to_string(&mut text)
+        });
         let lines: Vec<&str> = text.lines().collect();
         lines[lines.len().saturating_sub(20)..].join("\n")
     }
@@ -272,6 +366,8 @@ impl Drop for PgServer {
 
 enum Launch {
     PortTaken,
+    /// A killed server's backends still hold its shared memory.
+    Lingering,
     Failed(PgError),
 }
 

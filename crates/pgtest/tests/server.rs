@@ -226,3 +226,34 @@ fn binaries_come_from_path_first_then_the_highest_version() {
     assert_eq!(binaries::find_in(None, &empty), None);
     std::fs::remove_dir_all(&root).unwrap();
 }
+
+/// The outage controls of the PostgreSQL outage test (tests/pg_outage.rs): a durable server
+/// keeps a committed row through a SIGKILLed postmaster and through a fast shutdown, refuses
+/// connections while it is down, and comes back on the same port.
+#[test]
+fn a_durable_server_keeps_its_commits_through_a_kill_and_a_fast_restart() {
+    let server = PgServer::start_durable().expect("PostgreSQL starts");
+    let port = server.port();
+    assert_eq!(one(&server, "postgres", "SHOW synchronous_commit"), "on");
+    server
+        .query(
+            "postgres",
+            "CREATE TABLE kept (n integer); INSERT INTO kept VALUES (1)",
+        )
+        .expect("the table");
+
+    server.kill();
+    assert!(refused(port), "a killed server still accepts connections");
+    assert!(server.query("postgres", "SELECT 1").is_err());
+    server.restart().expect("the killed server restarts");
+    assert_eq!(server.port(), port);
+    assert_eq!(one(&server, "postgres", "SELECT sum(n) FROM kept"), "1");
+
+    server
+        .query("postgres", "INSERT INTO kept VALUES (2)")
+        .expect("a write after the restart");
+    server.shut_down_fast();
+    assert!(refused(port), "a stopped server still accepts connections");
+    server.restart().expect("the stopped server restarts");
+    assert_eq!(one(&server, "postgres", "SELECT sum(n) FROM kept"), "3");
+}
