@@ -371,7 +371,7 @@ mod tests {
         m.connection_closed(ConnectionClose::Refused);
         let db = DatabaseGauges {
             jobs_by_state: vec![("queued".into(), 4), ("succeeded".into(), 9)],
-            write_failures: vec![("full", 3), ("io", 0), ("busy", 1)],
+            write_failures: vec![("full", 3), ("io", 0), ("busy", 1), ("unreachable", 0)],
             writable: false,
         };
         let text = m.render(&db);

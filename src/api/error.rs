@@ -203,6 +203,9 @@ impl IntoResponse for ApiError {
                         "the database cannot take writes: {}; retry in {UNWRITABLE_RETRY_AFTER_S} s",
                         k.describe()
                     ),
+                    Some(WriteFailureKind::Unreachable) => {
+                        "the database server cannot be reached; retry in 1 s".into()
+                    }
                     _ => "the database is temporarily unavailable; retry later".into(),
                 };
                 (Some(detail), vec![])

@@ -6,7 +6,7 @@ use axum::Json;
 use super::error::{ApiError, ApiResult, Problem};
 use super::views::Health;
 use super::AppState;
-use crate::store::Writability;
+use crate::store::{Writability, WriteFailureKind};
 
 /// Liveness: the process answers.
 #[utoipa::path(get, path = "/healthz", tag = "health", responses((status = 200, body = Health)))]
@@ -28,7 +28,11 @@ pub async fn healthz() -> Json<Health> {
 pub async fn readyz(State(state): State<AppState>) -> ApiResult<Json<Health>> {
     if let Err(e) = state.store.ping().await {
         tracing::warn!(error = %e, "not ready: the database cannot be read");
-        return Err(ApiError::NotReady("the database cannot be read".into()));
+        let why = match WriteFailureKind::of(&e) {
+            Some(kind) => format!("the database cannot be read: {}", kind.describe()),
+            None => "the database cannot be read".into(),
+        };
+        return Err(ApiError::NotReady(why));
     }
     let writability = state.store.writability().await;
     if let (Some(reason), Writability::Refused { detail, .. }) =

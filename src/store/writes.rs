@@ -41,13 +41,18 @@ pub enum WriteFailureKind {
     /// Another connection holds the lock past the busy timeout, or the single writer
     /// connection stayed taken past the pool's acquire timeout.
     Busy,
+    /// The database server cannot be reached or is going away: the connection is refused or
+    /// cut (sqlx's I/O errors of a network kind), or PostgreSQL is shutting down, restarting
+    /// after a crash or not yet accepting connections (SQLSTATE 57P01–57P03, class 08).
+    Unreachable,
 }
 
 impl WriteFailureKind {
-    pub const ALL: [WriteFailureKind; 3] = [
+    pub const ALL: [WriteFailureKind; 4] = [
         WriteFailureKind::Full,
         WriteFailureKind::Io,
         WriteFailureKind::Busy,
+        WriteFailureKind::Unreachable,
     ];
 
     /// The kind of a store error, or `None` for errors that are not the database refusing
@@ -55,6 +60,9 @@ impl WriteFailureKind {
     pub fn of(e: &StoreError) -> Option<WriteFailureKind> {
         match e {
             StoreError::Sqlx(sqlx::Error::PoolTimedOut) => Some(WriteFailureKind::Busy),
+            StoreError::Sqlx(sqlx::Error::Io(e)) if is_network(e) => {
+                Some(WriteFailureKind::Unreachable)
+            }
             StoreError::Sqlx(sqlx::Error::Io(_)) => Some(WriteFailureKind::Io),
             StoreError::Sqlx(sqlx::Error::Database(db))
                 if db
@@ -89,13 +97,13 @@ impl WriteFailureKind {
             // disk_full, out_of_memory, insufficient_resources
             "53100" | "53200" | "53000" => Some(WriteFailureKind::Full),
             // too_many_connections, query_canceled (the statement timeout), lock_not_available,
-            // serialization_failure, deadlock_detected, cannot_connect_now
-            "53300" | "57014" | "55P03" | "40001" | "40P01" | "57P03" => {
-                Some(WriteFailureKind::Busy)
-            }
-            // io_error, admin_shutdown, crash_shutdown, and the connection exceptions (08xxx)
-            "58030" | "57P01" | "57P02" => Some(WriteFailureKind::Io),
-            c if c.starts_with("08") => Some(WriteFailureKind::Io),
+            // serialization_failure, deadlock_detected
+            "53300" | "57014" | "55P03" | "40001" | "40P01" => Some(WriteFailureKind::Busy),
+            "58030" => Some(WriteFailureKind::Io),
+            // admin_shutdown, crash_shutdown, cannot_connect_now (starting up or recovering),
+            // and the connection exceptions (08xxx)
+            "57P01" | "57P02" | "57P03" => Some(WriteFailureKind::Unreachable),
+            c if c.starts_with("08") => Some(WriteFailureKind::Unreachable),
             _ => None,
         }
     }
@@ -106,6 +114,7 @@ impl WriteFailureKind {
             WriteFailureKind::Full => "full",
             WriteFailureKind::Io => "io",
             WriteFailureKind::Busy => "busy",
+            WriteFailureKind::Unreachable => "unreachable",
         }
     }
 
@@ -115,12 +124,30 @@ impl WriteFailureKind {
             WriteFailureKind::Full => "the disk is full",
             WriteFailureKind::Io => "the disk reports I/O errors",
             WriteFailureKind::Busy => "it is locked by another connection",
+            WriteFailureKind::Unreachable => "the database server cannot be reached",
         }
     }
 
     fn index(self) -> usize {
         self as usize
     }
+}
+
+/// An I/O error of the connection to a database server rather than of a disk: the server
+/// refused, reset or closed the connection, or a reply ended early.
+fn is_network(e: &std::io::Error) -> bool {
+    use std::io::ErrorKind::*;
+    matches!(
+        e.kind(),
+        ConnectionRefused
+            | ConnectionReset
+            | ConnectionAborted
+            | NotConnected
+            | BrokenPipe
+            | UnexpectedEof
+            | TimedOut
+            | AddrNotAvailable
+    )
 }
 
 /// Runs a writing statement that returns rows and returns them all once the database has
@@ -280,7 +307,7 @@ pub const RECOVERED_FREE_BYTES: u64 = 256 * 1024;
 /// An I/O or lock refusal stands until the probe succeeds.
 #[derive(Debug)]
 pub struct WriteHealth {
-    failures: [AtomicU64; 3],
+    failures: [AtomicU64; 4],
     refusal: Mutex<Option<(WriteFailureKind, String)>>,
     last_probe: tokio::sync::Mutex<Option<(Instant, Writability)>>,
     /// The directory of the database file, whose filesystem's free space is checked.
