@@ -1,6 +1,8 @@
 //! `wetclutch sweep`: one sweep of a preset or a design file, written to stdout as CSV or JSON.
-//! [`optimize`]: `wetclutch optimize`; [`calibrate`]: `wetclutch calibrate`.
+//! [`optimize`]: `wetclutch optimize`; [`calibrate`]: `wetclutch calibrate`; [`backup`]:
+//! `wetclutch backup`.
 
+pub mod backup;
 pub mod calibrate;
 pub mod optimize;
 
@@ -55,13 +57,20 @@ pub enum CliError {
     /// The engine failed. Exit code 1.
     #[error("{0}")]
     Engine(String),
+    /// The command cannot do what was asked (a backup onto an existing file, of a database
+    /// that does not exist or is not SQLite). Exit code 2.
+    #[error("{0}")]
+    Refused(String),
+    /// The database failed. Exit code 1.
+    #[error("{0}")]
+    Database(String),
 }
 
 impl CliError {
     pub fn exit_code(&self) -> i32 {
         match self {
-            CliError::Invalid { .. } | CliError::Read { .. } => 2,
-            CliError::Engine(_) => 1,
+            CliError::Invalid { .. } | CliError::Read { .. } | CliError::Refused(_) => 2,
+            CliError::Engine(_) | CliError::Database(_) => 1,
         }
     }
 

@@ -34,6 +34,9 @@ enum Command {
     Optimize(wetclutch::cli::optimize::OptimizeArgs),
     /// Fit the model's coefficients to measured drag curves and print the fit (JSON or CSV).
     Calibrate(wetclutch::cli::calibrate::CalibrateArgs),
+    /// Copy a live SQLite database consistently while the service runs (restore: start `serve`
+    /// on the copy).
+    Backup(wetclutch::cli::backup::BackupArgs),
     /// Print the OpenAPI document on stdout.
     Openapi,
 }
@@ -47,6 +50,7 @@ fn main() {
         Command::Sweep(args) => emit(wetclutch::cli::run_sweep(&args)),
         Command::Optimize(args) => emit(wetclutch::cli::optimize::run_optimize(&args)),
         Command::Calibrate(args) => emit(wetclutch::cli::calibrate::run_calibrate(&args)),
+        Command::Backup(args) => emit(wetclutch::cli::backup::run_backup(&args)),
         Command::Openapi => {
             print!("{}", wetclutch::api::openapi_json());
             0

@@ -11,6 +11,7 @@
 //! Every write reports its commit's outcome (see [`writes`] for the rule and why), and its
 //! failures are counted by kind for `/metrics`.
 
+pub mod backup;
 pub mod calibrations;
 pub mod designs;
 pub mod fan_out;
