@@ -4,8 +4,10 @@
 //! shut down fast and restarted at once (`pg_ctl restart -m fast`). During each outage the API
 //! nodes answer submissions and reads 503 with `Retry-After` and a detail naming the database
 //! (never a 500), and `/readyz` is 503; afterwards it is 200 again, without any process
-//! restarted by hand. In the end every acknowledged sweep has succeeded exactly once with its
-//! whole curve, no job ran on two workers at once, and no process exited.
+//! restarted by hand. An event stream opened on node A for a sweep running when the server
+//! went away (reopened with `Last-Event-ID` if it ends early, as an `EventSource` would) ends
+//! with that sweep's success. In the end every acknowledged sweep has succeeded exactly once
+//! with its whole curve, no job ran on two workers at once, and no process exited.
 //!
 //! The server commits synchronously (`PgServer::start_durable`): the throwaway servers of the
 //! other tests acknowledge commits before their log is written, which a killed postmaster may
@@ -233,6 +235,71 @@ impl Api {
     }
 }
 
+/// Follows the event stream of job `id` on `base` until the job's terminal state, as an
+/// `EventSource` would: a stream that ends before it is reopened with `Last-Event-ID` (a
+/// reopening answered 503 while the server is down is retried). Returns every event's name
+/// and state, and how many times the stream was opened.
+async fn follow_through_outages(
+    base: String,
+    id: String,
+    deadline: Instant,
+) -> (Vec<(String, String)>, usize) {
+    use futures::StreamExt;
+    let client = reqwest::Client::builder()
+        .connect_timeout(Duration::from_secs(10))
+        .build()
+        .expect("client");
+    let (mut events, mut opened, mut last_id) = (vec![], 0, None::<String>);
+    loop {
+        assert!(
+            Instant::now() < deadline,
+            "the followed job never finished: {events:?}"
+        );
+        let mut request = client.get(format!("{base}/v1/jobs/{id}/events"));
+        if let Some(last) = &last_id {
+            request = request.header("Last-Event-ID", last);
+        }
+        let r = match request.send().await {
+            Ok(r) => r,
+            Err(e) => panic!("the API node refused the event stream: {e}"),
+        };
+        match r.status().as_u16() {
+            200 => opened += 1,
+            204 => return (events, opened),
+            503 => {
+                tokio::time::sleep(Duration::from_millis(200)).await;
+                continue;
+            }
+            other => panic!("GET events: {other}"),
+        }
+        let mut body = r.bytes_stream();
+        let mut buf = String::new();
+        while let Ok(Some(Ok(chunk))) = tokio::time::timeout_at(deadline.into(), body.next()).await
+        {
+            buf.push_str(&String::from_utf8_lossy(&chunk));
+            while let Some(end) = buf.find("\n\n") {
+                let block: String = buf.drain(..end + 2).collect();
+                let field = |name: &str| {
+                    block
+                        .lines()
+                        .find_map(|l| l.strip_prefix(name))
+                        .map(|v| v.trim().to_string())
+                };
+                if let (Some(name), Some(data)) = (field("event:"), field("data:")) {
+                    let job: Value = serde_json::from_str(&data).expect("event data is a job");
+                    let state = job["state"].as_str().unwrap_or_default().to_string();
+                    let terminal = matches!(state.as_str(), "succeeded" | "failed" | "cancelled");
+                    events.push((name, state));
+                    last_id = field("id:");
+                    if terminal {
+                        return (events, opened);
+                    }
+                }
+            }
+        }
+    }
+}
+
 /// A 503 during an outage: a problem document whose detail names the database, with
 /// `Retry-After`.
 fn check_unavailable(body: &Value, retry_after: bool, what: &str) {
@@ -327,8 +394,45 @@ async fn every_acknowledged_sweep_runs_once_through_a_killed_and_a_fast_restarte
         next += 1;
     }
     let earlier_job = acknowledged[0].0.clone();
+    // A sweep of a few seconds, running when the server goes away, followed on node A
+    // through both outages.
+    let followed_body = json!({
+        "design": {"model": {"rub_solver": "simulate"}},
+        "speeds_rpm": (0..400).map(|k| 3000.0 + 4.0 * k as f64).collect::<Vec<f64>>(),
+    });
+    let r = api
+        .client
+        .post(format!("{}/v1/sweeps", api.bases[1]))
+        .json(&followed_body)
+        .send()
+        .await
+        .expect("POST the followed sweep");
+    assert_eq!(r.status(), 202);
+    let followed: Value = r.json().await.expect("job");
+    let followed = followed["id"].as_str().expect("id").to_string();
+    loop {
+        let (_, _, job) = api.get(0, &format!("/v1/jobs/{followed}")).await;
+        if job["state"] == "running" {
+            break;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the followed sweep never ran: {job}"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    let follower = tokio::spawn(follow_through_outages(
+        api.bases[0].clone(),
+        followed.clone(),
+        deadline,
+    ));
 
     // Outage 1: the postmaster SIGKILLed, restarted 10 s later.
+    let (_, _, job) = api.get(0, &format!("/v1/jobs/{followed}")).await;
+    assert_eq!(
+        job["state"], "running",
+        "the followed sweep must outlast the moment of the kill"
+    );
     server.kill();
     let restarter = Arc::clone(&server);
     let outage = tokio::task::spawn_blocking(move || {
@@ -369,8 +473,15 @@ async fn every_acknowledged_sweep_runs_once_through_a_killed_and_a_fast_restarte
         killed.not_ready
     );
 
-    let ids: BTreeSet<String> = acknowledged.iter().map(|(id, _)| id.clone()).collect();
+    let (events, opened) = follower.await.expect("the follower");
+    assert_eq!(
+        events.last().map(|(n, s)| (n.as_str(), s.as_str())),
+        Some(("state", "succeeded")),
+        "the followed job's events end with its success: {events:?}"
+    );
+    let mut ids: BTreeSet<String> = acknowledged.iter().map(|(id, _)| id.clone()).collect();
     assert_eq!(ids.len(), acknowledged.len(), "two keys named one job");
+    ids.insert(followed.clone());
     nodes::wait_all_succeeded(&db, ids.len(), deadline).await;
     let jobs: BTreeSet<String> = db
         .rows("SELECT id FROM jobs".into())
@@ -399,7 +510,7 @@ async fn every_acknowledged_sweep_runs_once_through_a_killed_and_a_fast_restarte
     processes.stop_all(deadline).await;
     eprintln!(
         "pg_outage: {} sweeps; 503s during the kill: {} submissions, {} reads, {} /readyz; \
-         during the fast restart: {}, {}, {}; {:.1} s",
+         during the fast restart: {}, {}, {}; the followed stream opened {} times, {} events; {:.1} s",
         acknowledged.len(),
         killed.submissions_503,
         killed.reads_503,
@@ -407,6 +518,8 @@ async fn every_acknowledged_sweep_runs_once_through_a_killed_and_a_fast_restarte
         fast.submissions_503,
         fast.reads_503,
         fast.not_ready,
+        opened,
+        events.len(),
         started.elapsed().as_secs_f64()
     );
 }
