@@ -174,6 +174,8 @@ pub enum RubPath {
     None,
     /// The rotating-frame fixed point of step 3a.
     SteadyWhirl,
+    /// The periodic orbit of step 3b, solved by shooting.
+    PeriodicOrbit,
     /// The rub-impact simulation of step 3.
     Simulated,
 }
@@ -184,6 +186,7 @@ impl RubPath {
         match self {
             RubPath::None => "none",
             RubPath::SteadyWhirl => "steady_whirl",
+            RubPath::PeriodicOrbit => "periodic_orbit",
             RubPath::Simulated => "simulated",
         }
     }

@@ -53,6 +53,7 @@
 //! the steady-whirl fast path).
 
 mod linear;
+mod orbit;
 mod rub;
 mod whirl;
 
@@ -60,6 +61,7 @@ use nalgebra::Matrix3;
 
 use crate::design::{Dynamics, RubPath, RubSolver};
 use linear::{linear_response, stability};
+use orbit::periodic_orbit;
 use rub::simulate;
 use whirl::steady_whirl;
 
@@ -133,6 +135,13 @@ pub fn plate_response_with(input: &PlateDynamicsInput, detail: Detail) -> PlateD
             result.collision_torque_mean_nm = torque;
             result.collision_torque_peak_nm = torque;
             result.rub_path = RubPath::SteadyWhirl;
+            return result;
+        }
+        if let Ok(orbit) = periodic_orbit(input, &linear) {
+            result.contact = orbit.contact;
+            result.collision_torque_mean_nm = orbit.torque_mean_nm;
+            result.collision_torque_peak_nm = orbit.torque_peak_nm;
+            result.rub_path = RubPath::PeriodicOrbit;
             return result;
         }
     }

@@ -32,7 +32,7 @@ struct ContactForce {
 
 /// The plate of one simulation, in plain arrays for an allocation-free right-hand side.
 #[derive(Debug, Clone)]
-struct Plate {
+pub(super) struct Plate {
     inv_mass: [f64; 3],
     stiffness: [[f64; 3]; 3],
     /// C + G.
@@ -55,7 +55,7 @@ struct Plate {
 }
 
 impl Plate {
-    fn new(p: &PlateDynamicsInput, contact_step: f64) -> Self {
+    pub(super) fn new(p: &PlateDynamicsInput, contact_step: f64) -> Self {
         let m = mass_diagonal(p);
         let cg = p.damping + gyroscopic(p);
         Self {
@@ -136,6 +136,11 @@ impl Plate {
         self.friction * (c.upper + c.lower) * self.r_o
     }
 
+    /// T_c at the state y (docs/model.md §5.2, paper Eq. 21).
+    pub(super) fn torque_at(&self, y: &[f64; 6]) -> f64 {
+        self.torque(&self.contact(y))
+    }
+
     /// Excitation `F_exc(t) = (F_a·sin(n_a ω₂ t), M_C·cos ω₂t, M_C·sin ω₂t)` (docs/model.md §5.2).
     fn excitation(&self, t: f64) -> [f64; 3] {
         let (s, c) = self.phase(t);
@@ -175,7 +180,7 @@ impl Plate {
 
     /// State derivative of `M q̈ + (C+G) q̇ + K (q − q_eq) = F_exc(t) + F_con(q, q̇)`
     /// (docs/model.md §5.2, §5.3 step 3), y = (z, α, β, ż, α̇, β̇).
-    fn rhs(&self, t: f64, y: &[f64; 6]) -> [f64; 6] {
+    pub(super) fn rhs(&self, t: f64, y: &[f64; 6]) -> [f64; 6] {
         let dq = [y[0] - self.z_eq, y[1], y[2]];
         let v = [y[3], y[4], y[5]];
         let exc = self.excitation(t);
@@ -195,7 +200,7 @@ impl Plate {
     /// Step cap at the current state (module docs): a tenth of the contact period while in
     /// contact; out of contact half the time to close the gap at the current approach rate,
     /// but not less than the contact cap.
-    fn max_step(&self, y: &[f64; 6]) -> f64 {
+    pub(super) fn max_step(&self, y: &[f64; 6]) -> f64 {
         let (du, dl, du_dot, dl_dot, _) = self.approach(y);
         if du > 0.0 || dl > 0.0 {
             return self.contact_step;
@@ -317,6 +322,61 @@ pub(super) fn stationary_rhs(p: &PlateDynamicsInput, t: f64, y: &[f64; 6]) -> [f
     Plate::new(p, 1.0).rhs(t, y)
 }
 
+/// The contact period 2π·√(m/k_s) (one second when k_s ≤ 0), whose tenth caps the step in
+/// contact (docs/model.md §5.3 step 3).
+pub(super) fn contact_period(p: &PlateDynamicsInput) -> f64 {
+    if p.dynamics.contact_stiffness_n_m > 0.0 {
+        std::f64::consts::TAU * (p.mass_kg / p.dynamics.contact_stiffness_n_m).sqrt()
+    } else {
+        1.0
+    }
+}
+
+/// One revolution 2π/|ω₂|, or the contact period at standstill (module docs).
+pub(super) fn revolution_period(p: &PlateDynamicsInput) -> f64 {
+    let omega = p.plate_speed_rad_s.abs();
+    if omega > 0.0 {
+        std::f64::consts::TAU / omega
+    } else {
+        contact_period(p)
+    }
+}
+
+/// The start of step 3 at t = 0: q = q_eq + Σ Re X, q̇ = Σ Re(iΩX) = −Σ Ω·Im X, plus the tilt
+/// kick δα = 0.01·h₀/r_o (docs/model.md §5.3 step 3).
+pub(super) fn start_state(p: &PlateDynamicsInput, linear: &LinearResponse) -> [f64; 6] {
+    let mut y0 = [p.equilibrium_z_m, 0.0, 0.0, 0.0, 0.0, 0.0];
+    for h in linear.harmonics.iter().flatten() {
+        for i in 0..3 {
+            y0[i] += h.x[i].re;
+            y0[3 + i] -= h.omega * h.x[i].im;
+        }
+    }
+    y0[1] += KICK * p.clearance_scale_m / p.outer_radius_m;
+    y0
+}
+
+/// The scale of the state in step 3: (h₀, h₀/r_o, h₀/r_o) for the positions and 2π/period
+/// times those for the velocities; atol is rtol times it (docs/model.md §5.3 step 3).
+pub(super) fn state_scale(p: &PlateDynamicsInput) -> [f64; 6] {
+    let (h0, r_o) = (p.clearance_scale_m, p.outer_radius_m);
+    let omega_ref = std::f64::consts::TAU / revolution_period(p);
+    let pos = [h0, h0 / r_o, h0 / r_o];
+    std::array::from_fn(|i| pos[i % 3] * if i < 3 { 1.0 } else { omega_ref })
+}
+
+/// Dormand–Prince options of step 3 at the relative tolerance `rtol`: atol = rtol × the state
+/// scale, and the runaway guard's attempt budget.
+pub(super) fn integrator_options(p: &PlateDynamicsInput, rtol: f64) -> Dopri5Options<6> {
+    let (h0, r_o) = (p.clearance_scale_m, p.outer_radius_m);
+    let omega_ref = std::f64::consts::TAU / revolution_period(p);
+    let pos = [h0, h0 / r_o, h0 / r_o];
+    let atol = std::array::from_fn(|i| rtol * pos[i % 3] * if i < 3 { 1.0 } else { omega_ref });
+    let mut opts = Dopri5Options::new(rtol, atol);
+    opts.max_attempts = MAX_ATTEMPTS;
+    opts
+}
+
 /// Step 3 of docs/model.md §5.3: integrates the nonlinear equations for N_rev revolutions from the
 /// linear steady state at t = 0 plus the tilt kick δα = 0.01·h₀/r_o, and averages T_c over the
 /// last half (module docs for the runaway guard and ω₂ = 0).
@@ -328,37 +388,10 @@ pub(super) fn simulate(
     linear: &LinearResponse,
     detail: Detail,
 ) -> Simulation {
-    let h0 = p.clearance_scale_m;
-    let r_o = p.outer_radius_m;
-    let omega = p.plate_speed_rad_s.abs();
-    let contact_period = if p.dynamics.contact_stiffness_n_m > 0.0 {
-        std::f64::consts::TAU * (p.mass_kg / p.dynamics.contact_stiffness_n_m).sqrt()
-    } else {
-        1.0
-    };
-    let period = if omega > 0.0 {
-        std::f64::consts::TAU / omega
-    } else {
-        contact_period
-    };
-    let omega_ref = std::f64::consts::TAU / period;
-    let plate = Plate::new(p, 0.1 * contact_period);
-
-    // Start state: q = q_eq + Σ Re X, q̇ = Σ Re(iΩX) = −Σ Ω·Im X, plus the kick.
-    let mut y0 = [p.equilibrium_z_m, 0.0, 0.0, 0.0, 0.0, 0.0];
-    for h in linear.harmonics.iter().flatten() {
-        for i in 0..3 {
-            y0[i] += h.x[i].re;
-            y0[3 + i] -= h.omega * h.x[i].im;
-        }
-    }
-    y0[1] += KICK * h0 / r_o;
-
-    // atol = rtol·(h₀, h₀/r_o, h₀/r_o) for positions, ω₂ times those for velocities.
-    let pos = [h0, h0 / r_o, h0 / r_o];
-    let atol = std::array::from_fn(|i| RTOL * pos[i % 3] * if i < 3 { 1.0 } else { omega_ref });
-    let mut opts = Dopri5Options::new(RTOL, atol);
-    opts.max_attempts = MAX_ATTEMPTS;
+    let period = revolution_period(p);
+    let plate = Plate::new(p, 0.1 * contact_period(p));
+    let y0 = start_state(p, linear);
+    let opts = integrator_options(p, RTOL);
 
     let t_end = f64::from(p.revolutions) * period;
     let t_half = 0.5 * t_end;

@@ -31,7 +31,7 @@
 use nalgebra::{Complex, Matrix3};
 
 use super::linear::LinearResponse;
-use super::{unbalance_couple, PlateDynamicsInput, UNSTABLE_REL};
+use super::{axial_frequency, unbalance_couple, PlateDynamicsInput, UNSTABLE_REL};
 use crate::numerics::eigen::real_eigenvalues;
 
 /// Isotropy tolerance of step 3a, relative to the largest entry of K or of C.
@@ -103,7 +103,7 @@ impl Sides {
 
 /// The autonomous turning-frame equations of one plate (module docs).
 #[derive(Debug, Clone, Copy)]
-struct TurningFrame {
+pub(super) struct TurningFrame {
     mass_kg: f64,
     diametral_inertia_kg_m2: f64,
     k_zz: f64,
@@ -115,6 +115,10 @@ struct TurningFrame {
     d: Complex<f64>,
     /// M_C, the unbalance couple (real: fixed in the turning frame).
     m_c: f64,
+    /// F_a and n_a·ω₂ of the axial excitation F_a·sin(n_a·ω₂·t) (docs/model.md §5.2), which
+    /// acts on z alone and so is unchanged by the turn of the frame.
+    f_a: f64,
+    omega_a: f64,
     r_o: f64,
     h_upper: f64,
     h_lower: f64,
@@ -144,14 +148,20 @@ impl TurningFrame {
     /// The turning-frame model, or `None` when step 3a does not apply: axial forcing, no
     /// unbalance, or anisotropic K or C.
     fn new(p: &PlateDynamicsInput) -> Option<Self> {
-        let m_c = unbalance_couple(p);
-        if p.dynamics.axial_force_n != 0.0
-            || m_c == 0.0
-            || !is_isotropic(&p.stiffness)
-            || !is_isotropic(&p.damping)
-        {
+        if p.dynamics.axial_force_n != 0.0 || unbalance_couple(p) == 0.0 {
             return None;
         }
+        Self::isotropic(p)
+    }
+
+    /// The turning-frame equations of any isotropic plate (with its axial forcing, which is
+    /// periodic in this frame too: the periodic orbits of step 3b), or `None` for anisotropic K
+    /// or C.
+    pub(super) fn isotropic(p: &PlateDynamicsInput) -> Option<Self> {
+        if !is_isotropic(&p.stiffness) || !is_isotropic(&p.damping) {
+            return None;
+        }
+        let m_c = unbalance_couple(p);
         let (k, c) = (&p.stiffness, &p.damping);
         let w = p.plate_speed_rad_s;
         let (i_p, i_d) = (p.polar_inertia_kg_m2, p.diametral_inertia_kg_m2);
@@ -173,6 +183,8 @@ impl TurningFrame {
                 w * c_direct - k_cross,
             ),
             m_c,
+            f_a: p.dynamics.axial_force_n,
+            omega_a: axial_frequency(p),
             r_o: p.outer_radius_m,
             h_upper: p.upper_clearance_m,
             h_lower: p.lower_clearance_m,
@@ -400,16 +412,18 @@ impl TurningFrame {
         }
     }
 
-    /// The full nonlinear turning-frame right-hand side ẏ(y), y = (z, u, v, ż, u̇, v̇), with the
-    /// contact law of §5.2 including its damping: for the tests, which check it against the
-    /// stationary-frame equations of step 3 and the Jacobians against its finite differences.
-    #[cfg(test)]
-    fn rhs(&self, y: [f64; 6]) -> [f64; 6] {
-        let psi = Complex::new(y[1], y[2]);
-        let psi_dot = Complex::new(y[4], y[5]);
-        let tilt = psi.norm();
+    /// Contact forces (F_c,u, F_c,l) at the turning-frame state y = (z, u, v, ż, u̇, v̇): the law
+    /// `F_c = max(0, k_s·δ + c_s·δ̇)` where δ > 0 of docs/model.md §5.2, with
+    /// δ̇_{u,l} = ±ż + r_o·(ψ·ψ̇)/|ψ| (|φ| = |ψ|, so the rim rate is the stationary one); below a
+    /// tilt of 1e-12 rad the rim term of the rate is 0.
+    pub(super) fn contact_forces(&self, y: &[f64; 6]) -> (f64, f64) {
+        let tilt = y[1].hypot(y[2]);
         let (du, dl) = self.approaches(y[0], tilt);
-        let rim_rate = self.r_o * (psi.re * psi_dot.re + psi.im * psi_dot.im) / tilt;
+        let rim_rate = if tilt >= TILT_EPS {
+            self.r_o * (y[1] * y[4] + y[2] * y[5]) / tilt
+        } else {
+            0.0
+        };
         let law = |delta: f64, rate: f64| {
             if delta > 0.0 {
                 (self.k_s * delta + self.c_s * rate).max(0.0)
@@ -417,13 +431,55 @@ impl TurningFrame {
                 0.0
             }
         };
-        let fu = law(du, y[3] + rim_rate);
-        let fl = law(dl, -y[3] + rim_rate);
-        let z_acc = (fl - fu - self.c_zz * y[3] - self.k_zz * (y[0] - self.z_eq)) / self.mass_kg;
+        (law(du, y[3] + rim_rate), law(dl, -y[3] + rim_rate))
+    }
+
+    /// The full nonlinear turning-frame right-hand side ẏ(t, y), y = (z, u, v, ż, u̇, v̇) (module
+    /// docs), with the contact law of §5.2 including its damping and the axial excitation
+    /// F_a·sin(n_a·ω₂·t); below a tilt of 1e-12 rad the contact has no moment.
+    pub(super) fn rhs(&self, t: f64, y: &[f64; 6]) -> [f64; 6] {
+        let psi = Complex::new(y[1], y[2]);
+        let psi_dot = Complex::new(y[4], y[5]);
+        let tilt = psi.norm();
+        let (fu, fl) = self.contact_forces(y);
+        let axial = if self.f_a != 0.0 {
+            self.f_a * (self.omega_a * t).sin()
+        } else {
+            0.0
+        };
+        let z_acc = (axial + fl - fu - self.c_zz * y[3] - self.k_zz * (y[0] - self.z_eq))
+            / self.mass_kg;
+        let moment = if tilt >= TILT_EPS {
+            psi * (self.r_o * (fu + fl) / tilt)
+        } else {
+            Complex::new(0.0, 0.0)
+        };
         let psi_acc =
-            (self.m_c - self.b * psi_dot - self.d * psi - psi * (self.r_o * (fu + fl) / tilt))
-                / self.diametral_inertia_kg_m2;
+            (self.m_c - self.b * psi_dot - self.d * psi - moment) / self.diametral_inertia_kg_m2;
         [y[3], y[4], y[5], z_acc, psi_acc.re, psi_acc.im]
+    }
+
+    /// Step cap at y, as in step 3 (docs/model.md §5.3 step 3): `contact_step` while a rim
+    /// touches, otherwise half the time to close the nearer gap at the current approach
+    /// rate, but not less than `contact_step`.
+    pub(super) fn max_step(&self, y: &[f64; 6], contact_step: f64) -> f64 {
+        let tilt = y[1].hypot(y[2]);
+        let (du, dl) = self.approaches(y[0], tilt);
+        if du > 0.0 || dl > 0.0 {
+            return contact_step;
+        }
+        let rim_rate = if tilt >= TILT_EPS {
+            self.r_o * (y[1] * y[4] + y[2] * y[5]) / tilt
+        } else {
+            0.0
+        };
+        let mut h = f64::INFINITY;
+        for (delta, rate) in [(du, y[3] + rim_rate), (dl, -y[3] + rim_rate)] {
+            if rate > 0.0 {
+                h = h.min(-0.5 * delta / rate);
+            }
+        }
+        h.max(contact_step)
     }
 }
 
@@ -496,7 +552,7 @@ mod tests {
             let phi_acc = Complex::new(fs[4], fs[5]);
             let psi_acc: Complex<f64> =
                 phi_acc * e.conj() - 2.0 * Complex::i() * w * psi_dot + w * w * psi;
-            let fr = frame.rhs(y);
+            let fr = frame.rhs(0.0, &y);
             let scale_z = fs[3].abs().max(1.0);
             let scale_t = phi_acc.norm().max(1.0);
             assert!(
@@ -538,7 +594,7 @@ mod tests {
                 let (mut yp, mut ym) = (y0, y0);
                 yp[j] += step;
                 ym[j] -= step;
-                let (fp, fm) = (frame.rhs(yp), frame.rhs(ym));
+                let (fp, fm) = (frame.rhs(0.0, &yp), frame.rhs(0.0, &ym));
                 for i in 0..3 {
                     let fd = (fp[3 + i] - fm[3 + i]) / (2.0 * step);
                     let analytic = if j < 3 { -jq[i][j] } else { -jv[i][j - 3] } / mass[i];
@@ -666,7 +722,9 @@ mod tests {
     }
 
     #[test]
-    fn axial_forcing_and_anisotropy_fall_back_to_the_simulation() {
+    fn axial_forcing_and_anisotropy_leave_the_steady_whirl() {
+        // Step 3a does not apply; with `auto` step 3b (a forced periodic orbit) or the
+        // simulation of step 3 decides, never the steady whirl.
         let mut forced = isotropic_plate(450.0);
         forced.rub_solver = RubSolver::Auto;
         forced.revolutions = 4;
@@ -678,9 +736,10 @@ mod tests {
         );
         forced.dynamics.axial_force_n = 1.0;
         assert!(TurningFrame::new(&forced).is_none());
-        assert_eq!(
+        assert!(TurningFrame::isotropic(&forced).is_some());
+        assert_ne!(
             crate::dynamics::plate_response(&forced).rub_path,
-            RubPath::Simulated
+            RubPath::SteadyWhirl
         );
         for (i, j) in [(1, 1), (1, 2), (0, 1), (2, 0)] {
             let mut aniso = isotropic_plate(450.0);
@@ -688,9 +747,10 @@ mod tests {
             aniso.revolutions = 4;
             aniso.stiffness[(i, j)] += 1e-6 * aniso.stiffness.amax();
             assert!(TurningFrame::new(&aniso).is_none(), "K[{i}][{j}]");
-            assert_eq!(
+            assert!(TurningFrame::isotropic(&aniso).is_none(), "K[{i}][{j}]");
+            assert_ne!(
                 crate::dynamics::plate_response(&aniso).rub_path,
-                RubPath::Simulated
+                RubPath::SteadyWhirl
             );
             let mut aniso = isotropic_plate(450.0);
             aniso.damping[(i, j)] += 1e-6 * aniso.damping.amax();

@@ -4,7 +4,9 @@
 //! - [`eigen`]: eigenvalues of small dense real matrices (balancing, Hessenberg, Francis QR).
 //! - [`ode`]: adaptive Dormand–Prince 5(4).
 //! - [`roots`]: Brent's bracketed root finder.
+//! - [`shooting`]: periodic solutions by Newton shooting on the period map.
 
 pub mod eigen;
 pub mod ode;
 pub mod roots;
+pub mod shooting;

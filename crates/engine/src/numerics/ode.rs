@@ -380,6 +380,57 @@ where
     report
 }
 
+/// One Dormand–Prince 5(4) step of size h from (t, y) with the 5th-order weights, without
+/// error control: the building block of [`dopri5_replay`].
+fn fixed_step<const N: usize, F>(rhs: &mut F, t: f64, y: &[f64; N], h: f64) -> [f64; N]
+where
+    F: FnMut(f64, &[f64; N]) -> [f64; N],
+{
+    use tableau::*;
+    let k1 = rhs(t, y);
+    let k2 = rhs(t + C2 * h, &stage(y, h, [A21], [&k1]));
+    let k3 = rhs(t + C3 * h, &stage(y, h, [A31, A32], [&k1, &k2]));
+    let k4 = rhs(t + C4 * h, &stage(y, h, [A41, A42, A43], [&k1, &k2, &k3]));
+    let k5 = rhs(
+        t + C5 * h,
+        &stage(y, h, [A51, A52, A53, A54], [&k1, &k2, &k3, &k4]),
+    );
+    let k6 = rhs(
+        t + h,
+        &stage(y, h, [A61, A62, A63, A64, A65], [&k1, &k2, &k3, &k4, &k5]),
+    );
+    stage(y, h, [B1, B3, B4, B5, B6], [&k1, &k3, &k4, &k5, &k6])
+}
+
+/// Integrates y′ = rhs(t, y) from (t0, y0) through the given times `t0 < t_1 < … < t_n` with
+/// one fixed Dormand–Prince 5th-order step each (no error control), and returns y(t_n), or
+/// `None` when a state is not finite.
+///
+/// Replaying the accepted steps of an adaptive [`dopri5`] run from nearby starts gives a map
+/// y0 ↦ y(t_n) that is a smooth function of y0 (the step sequence no longer changes with it),
+/// which is what finite differences of a period map need (internal numerical
+/// differentiation, Bock 1981). The same steps from the same start give the adaptive run's
+/// accepted states to rounding (a step is re-derived as t_{k+1} − t_k).
+pub fn dopri5_replay<const N: usize, F>(
+    mut rhs: F,
+    t0: f64,
+    y0: [f64; N],
+    times: impl IntoIterator<Item = f64>,
+) -> Option<[f64; N]>
+where
+    F: FnMut(f64, &[f64; N]) -> [f64; N],
+{
+    let (mut t, mut y) = (t0, y0);
+    for t_next in times {
+        y = fixed_step(&mut rhs, t, &y, t_next - t);
+        if !all_finite(&y) {
+            return None;
+        }
+        t = t_next;
+    }
+    Some(y)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -534,5 +585,25 @@ mod tests {
         assert_ne!(r.status, Dopri5Status::Completed);
         // The numerical solution may lag the true blow-up slightly past t = 1.
         assert!(r.t < 1.001 && r.y[0].is_finite(), "{r:?}");
+    }
+
+    #[test]
+    fn replay_of_accepted_steps_reproduces_the_adaptive_run() {
+        let w = 5.0;
+        let opts = Dopri5Options::new(1e-8, [1e-10, 1e-10 * w]);
+        let rhs = |_: f64, y: &[f64; 2]| [y[1], -w * w * y[0]];
+        let mut times = Vec::new();
+        let r = dopri5(rhs, 0.5, [1.0, 0.0], 3.0, &opts, no_cap, |t, _| times.push(t));
+        let y = dopri5_replay(rhs, 0.5, [1.0, 0.0], times.iter().copied()).expect("finite");
+        // Same steps, same arithmetic: the accepted end state to rounding.
+        for i in 0..2 {
+            assert!((y[i] - r.y[i]).abs() <= 1e-13 * w, "{y:?} vs {:?}", r.y);
+        }
+        // Linear problem: the replayed map is linear in y0 (to rounding).
+        let a = dopri5_replay(rhs, 0.5, [2.0, -1.0], times.iter().copied()).expect("finite");
+        let b = dopri5_replay(rhs, 0.5, [0.0, -1.0], times.iter().copied()).expect("finite");
+        for i in 0..2 {
+            assert!((a[i] - b[i] - 2.0 * y[i]).abs() <= 1e-12 * w);
+        }
     }
 }

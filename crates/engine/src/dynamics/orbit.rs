@@ -1,0 +1,463 @@
+//! Step 3b of docs/model.md §5.3: periodic steady states by shooting, the second fast path of
+//! the collision torque.
+//!
+//! Where the steady whirl of step 3a does not apply or is not stable, the motion that step 3's
+//! simulation settles into is usually periodic in a suitable frame, and the orbit is solved
+//! for instead of integrated out:
+//!
+//! - *autonomous*: K and C isotropic (the test of step 3a) and no axial forcing, but no stable
+//!   fixed point (the rupture fold): a limit cycle of unknown period T of the turning-frame
+//!   equations of [`super::whirl`];
+//! - *forced, turning frame*: K and C isotropic with an axial forcing F_a·sin(n_a·ω₂·t), which
+//!   acts on z alone and so is the same in the turning frame: period T = 2π/(n_a·ω₂);
+//! - *forced, stationary frame*: K or C anisotropic, the stationary-frame equations of step 3
+//!   with period T = 2π/ω₂ (n_a an integer; otherwise there is no common period and step 3
+//!   decides).
+//!
+//! The start is a short run of step 3 (its start state and tolerances, [`START_REVOLUTIONS`]
+//! revolutions) in the orbit's frame. For the autonomous case the period is estimated from that
+//! run (the first return of the state close to its end, [`estimate_period`]) and the phase is
+//! fixed by a Poincaré section through the start on the coordinate that moves fastest there.
+//! Newton on the period map ([`crate::numerics::shooting`]) with finite-difference monodromy
+//! converges to a scaled residual ≤ 1e-8 (the state scale of step 3: h₀, h₀/r_o and ω₂ times
+//! those); the orbit is accepted only if every Floquet multiplier but the trivial one of the
+//! autonomous case has |μ| < 1 − 1e-6, and only if the orbit moves at all (an orbit that is a
+//! fixed point is step 3a's business: a marginal fixed point is not a stable orbit). Then T_c is
+//! the time-mean of f·(F_c,u + F_c,l)·r_o over one period (trapezoid rule over the accepted
+//! steps, as step 3), T_c,peak its maximum and contact = any contact on the orbit.
+//! Everything else returns an [`OrbitFailure`] and the caller runs step 3 unchanged.
+//!
+//! *Implementation choice (integration).* The period map is integrated with Dormand–Prince 5(4)
+//! at rtol [`RTOL_ORBIT`] with the atol scale and the step caps of step 3 (a tenth of the
+//! contact period in contact, half the time to close the gap outside): tight enough that the
+//! contact-free forced response agrees with step 1's complex amplitude to 1e-9. The monodromy
+//! columns are forward differences with relative step 1e-6 of the scaled state, integrated on
+//! the step sequence of the nominal trajectory (internal numerical differentiation), which keeps
+//! the period map a smooth function of the start; Newton adapts the step sequence anew after
+//! every step larger than 1e-5 (scaled) and converges on one fixed sequence at the end.
+
+use std::cell::Cell;
+use std::f64::consts::TAU;
+
+use super::linear::LinearResponse;
+use super::rub::{
+    contact_period, integrator_options, revolution_period, start_state, state_scale, Plate,
+};
+use super::whirl::TurningFrame;
+use super::{axial_frequency, PlateDynamicsInput};
+use crate::numerics::ode::{dopri5, dopri5_replay, Dopri5Options, Dopri5Status};
+use crate::numerics::shooting::{shoot, PeriodMap, PeriodicSolution, ShootingFailure, ShootingOptions};
+
+/// Relative tolerance of the period-map integrations of a contact-free orbit (module docs).
+const RTOL_SMOOTH: f64 = 1e-10;
+/// Relative tolerance of step 3, of the start run and of the period maps of an orbit that
+/// touches (module docs).
+const RTOL_STEP3: f64 = 1e-6;
+/// Revolutions of step 3 run before shooting.
+const START_REVOLUTIONS: f64 = 4.0;
+/// Newton converges when the scaled residual |x(T) − x₀| is at or below this
+/// (docs/model.md §5.3 step 3b).
+const RESIDUAL_TOL: f64 = 1e-8;
+/// Floquet multipliers other than the trivial one must have |μ| < 1 − this.
+const FLOQUET_MARGIN: f64 = 1e-6;
+/// Newton iterations before the orbit is given up.
+const MAX_NEWTON: usize = 12;
+/// Relative step of the monodromy's difference quotients.
+const DIFFERENCE_STEP: f64 = 1e-6;
+/// An orbit must move by at least this much (scaled) over its period to be one.
+const MIN_EXCURSION: f64 = 1e-6;
+
+/// Which kind of periodic steady state (module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum OrbitKind {
+    Autonomous,
+    ForcedTurning,
+    ForcedStationary,
+}
+
+/// Why step 3b found no orbit, so that step 3 runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum OrbitFailure {
+    /// ω₂ = 0, or an anisotropic plate with a non-integer axial order: no common period.
+    NoPeriod,
+    /// The start run of step 3 did not complete.
+    StartRun,
+    /// The start run shows no return that would give the period of a limit cycle.
+    NoPeriodEstimate,
+    /// Newton on the period map failed.
+    Shooting(ShootingFailure),
+    /// The orbit has a Floquet multiplier on or outside the unit circle.
+    Unstable,
+    /// The orbit does not move: a fixed point, not a cycle.
+    Degenerate,
+}
+
+/// A stable periodic steady state and its collision torque.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct PeriodicOrbit {
+    pub(super) kind: OrbitKind,
+    /// Time-mean of T_c over one period.
+    pub(super) torque_mean_nm: f64,
+    /// Maximum of T_c over the period.
+    pub(super) torque_peak_nm: f64,
+    /// Any contact force on the orbit.
+    pub(super) contact: bool,
+    /// The shooting solution: start state (in the orbit's frame), period, multipliers.
+    pub(super) solution: PeriodicSolution<6>,
+    /// Time at which the orbit starts (the end of the start run).
+    pub(super) start_time_s: f64,
+}
+
+/// The equations of motion in the frame of the orbit.
+enum Equations {
+    Turning(TurningFrame),
+    Stationary(Plate),
+}
+
+impl Equations {
+    fn rhs(&self, t: f64, y: &[f64; 6]) -> [f64; 6] {
+        match self {
+            Equations::Turning(f) => f.rhs(t, y),
+            Equations::Stationary(p) => p.rhs(t, y),
+        }
+    }
+
+    fn max_step(&self, y: &[f64; 6], contact_step: f64) -> f64 {
+        match self {
+            Equations::Turning(f) => f.max_step(y, contact_step),
+            Equations::Stationary(p) => p.max_step(y),
+        }
+    }
+}
+
+/// The plate's equations in the frame of its orbit, their period map and its settings.
+struct OrbitProblem {
+    kind: OrbitKind,
+    equations: Equations,
+    /// Known period of a forced orbit; `None` when autonomous.
+    forced_period: Option<f64>,
+    contact_step: f64,
+    friction_radius: f64,
+    plate: Plate,
+    frame: Option<TurningFrame>,
+}
+
+/// The period map from the time `t0` on (the forced equations depend on the phase).
+struct OrbitMap<'a> {
+    problem: &'a OrbitProblem,
+    t0: f64,
+    opts: Dopri5Options<6>,
+}
+
+impl PeriodMap<6> for OrbitMap<'_> {
+    fn flow(&self, x0: &[f64; 6], period: f64) -> Option<([f64; 6], Vec<f64>)> {
+        let eq = &self.problem.equations;
+        let step = self.problem.contact_step;
+        let mut fractions = Vec::new();
+        let r = dopri5(
+            |t, y| eq.rhs(t, y),
+            self.t0,
+            *x0,
+            self.t0 + period,
+            &self.opts,
+            |_, y| eq.max_step(y, step),
+            |t, _| fractions.push((t - self.t0) / period),
+        );
+        (r.status == Dopri5Status::Completed).then_some((r.y, fractions))
+    }
+
+    fn replay(&self, x0: &[f64; 6], period: f64, fractions: &[f64]) -> Option<[f64; 6]> {
+        let eq = &self.problem.equations;
+        dopri5_replay(
+            |t, y| eq.rhs(t, y),
+            self.t0,
+            *x0,
+            fractions.iter().map(|f| self.t0 + f * period),
+        )
+    }
+}
+
+impl OrbitProblem {
+    /// The orbit's frame and kind (module docs), or `None` when there is no period.
+    fn new(p: &PlateDynamicsInput) -> Option<Self> {
+        let omega = p.plate_speed_rad_s;
+        if omega == 0.0 {
+            return None;
+        }
+        let contact_step = 0.1 * contact_period(p);
+        let omega_a = axial_frequency(p);
+        let forced = p.dynamics.axial_force_n != 0.0 && omega_a != 0.0;
+        let plate = Plate::new(p, contact_step);
+        let friction_radius = p.dynamics.friction_coefficient * p.outer_radius_m;
+        if let Some(frame) = TurningFrame::isotropic(p) {
+            let (kind, forced_period) = if forced {
+                (OrbitKind::ForcedTurning, Some(TAU / omega_a.abs()))
+            } else {
+                (OrbitKind::Autonomous, None)
+            };
+            return Some(Self {
+                kind,
+                equations: Equations::Turning(frame),
+                forced_period,
+                contact_step,
+                friction_radius,
+                plate,
+                frame: Some(frame),
+            });
+        }
+        if forced && p.dynamics.axial_order.fract() != 0.0 {
+            return None;
+        }
+        Some(Self {
+            kind: OrbitKind::ForcedStationary,
+            equations: Equations::Stationary(plate.clone()),
+            forced_period: Some(TAU / omega.abs()),
+            contact_step,
+            friction_radius,
+            plate,
+            frame: None,
+        })
+    }
+
+    /// T_c at the state y of the orbit's frame (paper Eq. 21).
+    fn torque(&self, y: &[f64; 6]) -> f64 {
+        match &self.frame {
+            Some(f) => {
+                let (fu, fl) = f.contact_forces(y);
+                self.friction_radius * (fu + fl)
+            }
+            None => self.plate.torque_at(y),
+        }
+    }
+
+    /// A stationary state at t = 0 in the orbit's frame: at t = 0 the turning frame coincides
+    /// with the stationary one, ψ = φ and ψ̇ = φ̇ − iω₂φ.
+    fn to_frame(&self, y: [f64; 6], omega: f64) -> [f64; 6] {
+        if self.frame.is_none() {
+            return y;
+        }
+        [y[0], y[1], y[2], y[3], y[4] + omega * y[2], y[5] - omega * y[1]]
+    }
+}
+
+/// Step 3b: the stable periodic steady state of the plate, or why there is none.
+pub(super) fn periodic_orbit(
+    p: &PlateDynamicsInput,
+    linear: &LinearResponse,
+) -> Result<PeriodicOrbit, OrbitFailure> {
+    let problem = OrbitProblem::new(p).ok_or(OrbitFailure::NoPeriod)?;
+    let scale = state_scale(p);
+    let eq = &problem.equations;
+    let step = problem.contact_step;
+
+    // The start: a short run of step 3 in the orbit's frame.
+    let y0 = problem.to_frame(start_state(p, linear), p.plate_speed_rad_s);
+    let t_start = START_REVOLUTIONS * revolution_period(p);
+    let autonomous = problem.forced_period.is_none();
+    let mut trajectory: Vec<(f64, [f64; 6])> = Vec::new();
+    let touched = Cell::new(false);
+    let start = dopri5(
+        |t, y| eq.rhs(t, y),
+        0.0,
+        y0,
+        t_start,
+        &integrator_options(p, RTOL_STEP3),
+        |_, y| eq.max_step(y, step),
+        |t, y| {
+            touched.set(touched.get() || problem.torque(y) > 0.0);
+            if autonomous {
+                trajectory.push((t, *y));
+            }
+        },
+    );
+    if start.status != Dopri5Status::Completed {
+        return Err(OrbitFailure::StartRun);
+    }
+    let x_start = start.y;
+
+    let (period, section) = match problem.forced_period {
+        Some(t) => (t, None),
+        None => {
+            let period = estimate_period(&trajectory, &scale).ok_or(OrbitFailure::NoPeriodEstimate)?;
+            let f = eq.rhs(t_start, &x_start);
+            let section = (0..6)
+                .max_by(|&a, &b| {
+                    let va = (f[a] / scale[a]).abs();
+                    let vb = (f[b] / scale[b]).abs();
+                    va.total_cmp(&vb)
+                })
+                .unwrap_or(0);
+            (period, Some(section))
+        }
+    };
+    let map = OrbitMap {
+        problem: &problem,
+        t0: t_start,
+        opts: integrator_options(
+            p,
+            if touched.get() {
+                RTOL_STEP3
+            } else {
+                RTOL_SMOOTH
+            },
+        ),
+    };
+    let opts = ShootingOptions {
+        scale,
+        tolerance: RESIDUAL_TOL,
+        max_iterations: MAX_NEWTON,
+        difference_step: DIFFERENCE_STEP,
+        section,
+    };
+    let solution = shoot(&map, x_start, period, &opts).map_err(OrbitFailure::Shooting)?;
+    if !solution.is_stable(autonomous, FLOQUET_MARGIN) {
+        return Err(OrbitFailure::Unstable);
+    }
+    let (torque_mean_nm, torque_peak_nm, contact, excursion) =
+        orbit_statistics(&problem, &map, &solution, &scale);
+    if excursion < MIN_EXCURSION {
+        return Err(OrbitFailure::Degenerate);
+    }
+    Ok(PeriodicOrbit {
+        kind: problem.kind,
+        torque_mean_nm,
+        torque_peak_nm,
+        contact,
+        solution,
+        start_time_s: t_start,
+    })
+}
+
+/// Mean and peak of T_c over one period (trapezoid rule over the accepted steps of the
+/// adaptive period map, as step 3), any contact, and the largest scaled distance from the start.
+fn orbit_statistics(
+    problem: &OrbitProblem,
+    map: &OrbitMap<'_>,
+    solution: &PeriodicSolution<6>,
+    scale: &[f64; 6],
+) -> (f64, f64, bool, f64) {
+    let eq = &problem.equations;
+    let x0 = solution.start;
+    let t0 = map.t0;
+    let mut prev = (t0, problem.torque(&x0));
+    let (mut integral, mut peak, mut contact) = (0.0, prev.1, prev.1 > 0.0);
+    let mut excursion: f64 = 0.0;
+    dopri5(
+        |t, y| eq.rhs(t, y),
+        t0,
+        x0,
+        t0 + solution.period,
+        &map.opts,
+        |_, y| eq.max_step(y, problem.contact_step),
+        |t, y| {
+            let torque = problem.torque(y);
+            integral += 0.5 * (t - prev.0) * (prev.1 + torque);
+            peak = peak.max(torque);
+            contact |= torque > 0.0;
+            prev = (t, torque);
+            let d = (0..6)
+                .map(|i| ((y[i] - x0[i]) / scale[i]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            excursion = excursion.max(d);
+        },
+    );
+    (integral / solution.period, peak, contact, excursion)
+}
+
+/// The period of a limit cycle from the recorded states of the start run: going back in time
+/// from the last state, the scaled distance to it first rises to a local maximum; beyond it,
+/// the lag of its smallest value (the closest return) is the estimate. `None` when that
+/// distance is not below half the maximum before it (no oscillation: a decaying or growing
+/// motion).
+fn estimate_period(trajectory: &[(f64, [f64; 6])], scale: &[f64; 6]) -> Option<f64> {
+    let (t_end, y_end) = *trajectory.last()?;
+    let distance = |y: &[f64; 6]| {
+        (0..6)
+            .map(|i| ((y[i] - y_end[i]) / scale[i]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    let back: Vec<(f64, f64)> = trajectory.iter().rev().map(|(t, y)| (*t, distance(y))).collect();
+    let first_peak = back.windows(2).position(|w| w[1].1 < w[0].1)?;
+    let peak = back[first_peak].1;
+    let (t, d) = back[first_peak..]
+        .iter()
+        .copied()
+        .min_by(|a, b| a.1.total_cmp(&b.1))?;
+    (d < 0.5 * peak && t < t_end).then_some(t_end - t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::design::RubSolver;
+    use crate::dynamics::linear::linear_response;
+    use crate::dynamics::test_support::{diag, plate};
+    use nalgebra::{Complex, Matrix3};
+
+    /// The state of step 1's linear steady response at time t in the orbit's frame.
+    fn linear_state(p: &PlateDynamicsInput, lin: &LinearResponse, t: f64, turning: bool) -> [f64; 6] {
+        let mut y = [p.equilibrium_z_m, 0.0, 0.0, 0.0, 0.0, 0.0];
+        for h in lin.harmonics.iter().flatten() {
+            let e = Complex::from_polar(1.0, h.omega * t);
+            for i in 0..3 {
+                y[i] += (h.x[i] * e).re;
+                y[3 + i] += (h.x[i] * e * Complex::new(0.0, h.omega)).re;
+            }
+        }
+        if !turning {
+            return y;
+        }
+        // ψ = φ·e^{−iω₂t}, ψ̇ = (φ̇ − iω₂φ)·e^{−iω₂t}.
+        let w = p.plate_speed_rad_s;
+        let back = Complex::from_polar(1.0, -w * t);
+        let phi = Complex::new(y[1], y[2]);
+        let phi_dot = Complex::new(y[4], y[5]);
+        let psi = phi * back;
+        let psi_dot = (phi_dot - Complex::new(0.0, w) * phi) * back;
+        [y[0], psi.re, psi.im, y[3], psi_dot.re, psi_dot.im]
+    }
+
+    fn contact_free(mut p: PlateDynamicsInput) -> PlateDynamicsInput {
+        p.upper_clearance_m = 1.0;
+        p.lower_clearance_m = 1.0;
+        p.rub_solver = RubSolver::Auto;
+        p
+    }
+
+    #[test]
+    fn contact_free_forced_response_equals_the_complex_amplitude_of_step_1() {
+        // Isotropic (turning frame, T = 2π/(n_a·ω₂)) and anisotropic (stationary frame,
+        // T = 2π/ω₂): the linear equations' periodic solution is step 1's Re(X·e^{iΩt}).
+        let mut iso = contact_free(plate());
+        iso.equilibrium_z_m = 1e-5;
+        iso.dynamics.axial_force_n = 20.0;
+        iso.dynamics.axial_order = 3.0;
+        iso.stiffness = Matrix3::new(2e5, 0.0, 0.0, 0.0, 300.0, 80.0, 0.0, -80.0, 300.0);
+        iso.damping = Matrix3::new(80.0, 0.0, 0.0, 0.0, 0.5, 0.03, 0.0, -0.03, 0.5);
+        let mut aniso = iso.clone();
+        aniso.dynamics.axial_order = 2.0;
+        aniso.stiffness = Matrix3::new(2e5, 30.0, -20.0, 5.0, 300.0, 80.0, -3.0, -80.0, 260.0);
+        aniso.damping = diag(80.0, 0.5, 0.4);
+        for (p, kind) in [(iso, OrbitKind::ForcedTurning), (aniso, OrbitKind::ForcedStationary)] {
+            let lin = linear_response(&p);
+            let orbit = periodic_orbit(&p, &lin).expect("a stable forced response");
+            assert_eq!(orbit.kind, kind);
+            assert!(!orbit.contact && orbit.torque_peak_nm == 0.0);
+            assert!(orbit.solution.residual <= RESIDUAL_TOL);
+            let want = linear_state(&p, &lin, orbit.start_time_s, kind == OrbitKind::ForcedTurning);
+            let scale = state_scale(&p);
+            let amplitude = (0..6).map(|i| (want[i] / scale[i]).abs()).fold(0.0, f64::max);
+            for i in 0..6 {
+                let err = ((orbit.solution.start[i] - want[i]) / scale[i]).abs();
+                assert!(
+                    err <= 1e-9 * amplitude,
+                    "{kind:?}: x0[{i}] = {} vs {} (scaled error {err:e}, amplitude {amplitude})",
+                    orbit.solution.start[i],
+                    want[i]
+                );
+            }
+        }
+    }
+}

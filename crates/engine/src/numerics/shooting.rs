@@ -1,0 +1,386 @@
+//! Periodic solutions of ordinary differential equations by single shooting: Newton's method on
+//! the period map with its Jacobian, the monodromy matrix, from finite differences
+//! (docs/model.md §5.3 step 3b).
+//!
+//! References: Seydel, *Practical Bifurcation and Stability Analysis*, 3rd ed., §7.3 (shooting
+//! for periodic orbits, phase condition by a Poincaré section, Floquet multipliers as the
+//! eigenvalues of the monodromy matrix); Bock, "Numerical treatment of inverse problems in
+//! chemical reaction kinetics" (1981) for internal numerical differentiation: the perturbed
+//! trajectories of a finite difference are integrated on the step sequence of the nominal one,
+//! so that the difference quotient is that of one smooth discrete map and not of two different
+//! adaptive step sequences.
+//!
+//! Unknowns are the start state x₀ and, for an autonomous system, the period T. The residual
+//! is `(x(T; x₀) − x₀)/s` in the caller's state scale s. An autonomous orbit can be shifted
+//! along itself, so one coordinate k of x₀ is held fixed (the Poincaré section x_k = x₀,k through
+//! the start) and its place among the unknowns is taken by T. Columns of the monodromy matrix
+//! Φ = ∂x(T)/∂x₀ are difference quotients with relative step `difference_step` of the scaled
+//! state; ∂x(T)/∂T likewise. A Newton step that does not reduce the residual is halved. The
+//! Jacobian is reused while it reduces the residual tenfold per step (chord Newton: each
+//! Jacobian costs N + 1 integrations, a step one), so the monodromy matrix returned is the one
+//! of the last iterate where it was computed, at most one converging step away.
+
+use nalgebra::{Complex, DMatrix, DVector};
+
+use crate::numerics::eigen::real_eigenvalues;
+
+/// A period map: the flow of an ODE over one period from a start state.
+pub trait PeriodMap<const N: usize> {
+    /// Integrates adaptively from `x0` over `period`: the end state and the times of the
+    /// accepted steps as fractions of the period (increasing, the last one 1), or `None` when
+    /// the integration fails.
+    fn flow(&self, x0: &[f64; N], period: f64) -> Option<([f64; N], Vec<f64>)>;
+
+    /// Integrates from `x0` with one fixed step to each `fractions[i]·period`: the end state, or
+    /// `None` when the integration fails.
+    fn replay(&self, x0: &[f64; N], period: f64, fractions: &[f64]) -> Option<[f64; N]>;
+}
+
+/// Settings of [`shoot`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShootingOptions<const N: usize> {
+    /// Scale of each state component; residuals and difference steps are measured in x/scale.
+    pub scale: [f64; N],
+    /// Converged when the Euclidean norm of the scaled residual is at or below this.
+    pub tolerance: f64,
+    /// Newton iterations before giving up.
+    pub max_iterations: usize,
+    /// Step of the difference quotients, relative to the scale (and to T).
+    pub difference_step: f64,
+    /// `Some(k)`: autonomous, T unknown, x₀,k held fixed (the phase condition); `None`: the
+    /// period is known.
+    pub section: Option<usize>,
+}
+
+/// A periodic solution and its monodromy matrix.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PeriodicSolution<const N: usize> {
+    /// x₀, a point of the orbit.
+    pub start: [f64; N],
+    /// T, the period.
+    pub period: f64,
+    /// Scaled residual |x(T; x₀) − x₀| of the period map the iteration converged on.
+    pub residual: f64,
+    /// Floquet multipliers: the eigenvalues of Φ(T).
+    pub multipliers: [Complex<f64>; N],
+    /// The step times (fractions of T) of the period map the iteration converged on.
+    pub fractions: Vec<f64>,
+    /// Newton iterations taken.
+    pub iterations: usize,
+}
+
+impl<const N: usize> PeriodicSolution<N> {
+    /// Stable: every Floquet multiplier has |μ| < 1 − `margin`, except, when `autonomous`, the
+    /// trivial multiplier 1 of the direction along the orbit (the one closest to 1).
+    pub fn is_stable(&self, autonomous: bool, margin: f64) -> bool {
+        let trivial = autonomous.then(|| {
+            (0..N)
+                .min_by(|&a, &b| {
+                    let da = (self.multipliers[a] - 1.0).norm();
+                    let db = (self.multipliers[b] - 1.0).norm();
+                    da.total_cmp(&db)
+                })
+                .unwrap_or(0)
+        });
+        self.multipliers
+            .iter()
+            .enumerate()
+            .all(|(i, m)| Some(i) == trivial || m.norm() < 1.0 - margin)
+    }
+}
+
+/// Why [`shoot`] found no periodic solution.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ShootingFailure {
+    /// An integration of the period map failed.
+    Integration,
+    /// The Newton matrix is singular or the step not finite.
+    Singular,
+    /// The residual did not reach the tolerance.
+    NotConverged,
+    /// The eigenvalues of the monodromy matrix did not converge.
+    Multipliers,
+}
+
+/// Largest Newton step (scaled norm) after which the step sequence is adapted anew; below it
+/// the iteration stays on one discrete period map and converges on it to rounding. It lies
+/// well above the difference between two adaptive step sequences of one trajectory (of the
+/// order of the integration tolerance), which would otherwise be fed back as residual.
+const REFRESH_STEP: f64 = 1e-2;
+/// Largest scaled distance (state and relative period) between the iterate where the
+/// Jacobian was computed and the solution for its multipliers to be reported; farther away
+/// the monodromy matrix is computed again at the solution.
+const MULTIPLIER_DISTANCE: f64 = 1e-3;
+/// A Jacobian is reused for the next Newton step while a step reduces the residual at least by
+/// this factor.
+const CHORD_CONTRACTION: f64 = 0.1;
+/// Halvings of a Newton step that does not reduce the residual.
+const MAX_HALVINGS: usize = 6;
+
+/// Newton's method for x(T; x₀) = x₀ from (`x0`, `period`) (module docs).
+pub fn shoot<const N: usize, M: PeriodMap<N>>(
+    map: &M,
+    x0: [f64; N],
+    period: f64,
+    opts: &ShootingOptions<N>,
+) -> Result<PeriodicSolution<N>, ShootingFailure> {
+    let scaled_residual = |x: &[f64; N], end: &[f64; N]| -> [f64; N] {
+        std::array::from_fn(|i| (end[i] - x[i]) / opts.scale[i])
+    };
+    let norm = |r: &[f64; N]| r.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let (mut x, mut period) = (x0, period);
+    let (end, mut fractions) = map.flow(&x, period).ok_or(ShootingFailure::Integration)?;
+    let mut r = scaled_residual(&x, &end);
+    let mut size = norm(&r);
+    // The Jacobian in use and the iterate (x, T) it was computed at.
+    let mut monodromy: Option<([[f64; N]; N], [f64; N], [f64; N], f64)> = None;
+    let mut iterations = 0;
+    while size > opts.tolerance {
+        if iterations == opts.max_iterations {
+            return Err(ShootingFailure::NotConverged);
+        }
+        iterations += 1;
+        let (phi, d_period, at_x, at_period) = match monodromy {
+            Some(j) => j,
+            None => {
+                let (phi, d_period) = jacobian(map, &x, period, &fractions, opts)?;
+                (phi, d_period, x, period)
+            }
+        };
+        monodromy = Some((phi, d_period, at_x, at_period));
+        // Newton matrix: Φ − I, with the section's column replaced by ∂x(T)/∂(ln T).
+        let a = DMatrix::from_fn(N, N, |i, j| {
+            if Some(j) == opts.section {
+                d_period[i]
+            } else {
+                phi[i][j] - f64::from(u8::from(i == j))
+            }
+        });
+        let step = a
+            .lu()
+            .solve(&DVector::from_iterator(N, r.iter().map(|v| -v)))
+            .filter(|s| s.iter().all(|v| v.is_finite()))
+            .ok_or(ShootingFailure::Singular)?;
+        let mut t = 1.0;
+        let mut accepted = None;
+        for _ in 0..=MAX_HALVINGS {
+            let (trial_x, trial_period) = apply(&x, period, &step, t, opts);
+            if trial_period > 0.0 {
+                if let Some(end) = map.replay(&trial_x, trial_period, &fractions) {
+                    let rt = scaled_residual(&trial_x, &end);
+                    if norm(&rt) < size {
+                        accepted = Some((trial_x, trial_period, rt));
+                        break;
+                    }
+                }
+            }
+            t *= 0.5;
+        }
+        let Some((new_x, new_period, new_r)) = accepted else {
+            if at_x == x && at_period == period {
+                return Err(ShootingFailure::NotConverged);
+            }
+            // A reused Jacobian found no descent: compute it here and try again.
+            monodromy = None;
+            continue;
+        };
+        (x, period, r) = (new_x, new_period, new_r);
+        if t * step.norm() > REFRESH_STEP {
+            let (end, f) = map.flow(&x, period).ok_or(ShootingFailure::Integration)?;
+            fractions = f;
+            r = scaled_residual(&x, &end);
+        }
+        let new_size = norm(&r);
+        // The Jacobian is kept while it contracts the residual well (chord Newton) and
+        // recomputed at the new iterate otherwise.
+        if new_size > CHORD_CONTRACTION * size {
+            monodromy = None;
+        }
+        size = new_size;
+    }
+    // The multipliers come from a Jacobian computed close to the solution.
+    let phi = match monodromy {
+        Some((phi, _, at_x, at_period))
+            if distance(&at_x, at_period, &x, period, opts) <= MULTIPLIER_DISTANCE =>
+        {
+            phi
+        }
+        _ => jacobian(map, &x, period, &fractions, opts)?.0,
+    };
+    let multipliers = real_eigenvalues(phi).ok_or(ShootingFailure::Multipliers)?;
+    Ok(PeriodicSolution {
+        start: x,
+        period,
+        residual: size,
+        multipliers,
+        fractions,
+        iterations,
+    })
+}
+
+/// Scaled distance between (a, T_a) and (b, T_b): the state in the scale, the period relative.
+fn distance<const N: usize>(
+    a: &[f64; N],
+    period_a: f64,
+    b: &[f64; N],
+    period_b: f64,
+    opts: &ShootingOptions<N>,
+) -> f64 {
+    let state = (0..N)
+        .map(|i| ((a[i] - b[i]) / opts.scale[i]).powi(2))
+        .sum::<f64>();
+    let time = if opts.section.is_some() {
+        (period_a / period_b - 1.0).powi(2)
+    } else {
+        0.0
+    };
+    (state + time).sqrt()
+}
+
+/// x + t·step in scaled units; the section's entry of the step is the relative change of T.
+fn apply<const N: usize>(
+    x: &[f64; N],
+    period: f64,
+    step: &DVector<f64>,
+    t: f64,
+    opts: &ShootingOptions<N>,
+) -> ([f64; N], f64) {
+    let mut out = *x;
+    let mut new_period = period;
+    for i in 0..N {
+        if Some(i) == opts.section {
+            new_period = period * (1.0 + t * step[i]);
+        } else {
+            out[i] += t * step[i] * opts.scale[i];
+        }
+    }
+    (out, new_period)
+}
+
+/// The monodromy matrix Φ in scaled coordinates (Φ_ij = ∂(x_i(T)/s_i)/∂(x₀,j/s_j)) and
+/// ∂(x(T)/s)/∂(ln T), by forward differences on the frozen step sequence.
+#[allow(clippy::type_complexity)]
+fn jacobian<const N: usize, M: PeriodMap<N>>(
+    map: &M,
+    x: &[f64; N],
+    period: f64,
+    fractions: &[f64],
+    opts: &ShootingOptions<N>,
+) -> Result<([[f64; N]; N], [f64; N]), ShootingFailure> {
+    let eps = opts.difference_step;
+    let base = map
+        .replay(x, period, fractions)
+        .ok_or(ShootingFailure::Integration)?;
+    let mut phi = [[0.0; N]; N];
+    for j in 0..N {
+        let mut xp = *x;
+        xp[j] += eps * opts.scale[j];
+        let end = map
+            .replay(&xp, period, fractions)
+            .ok_or(ShootingFailure::Integration)?;
+        for i in 0..N {
+            phi[i][j] = (end[i] - base[i]) / (eps * opts.scale[i]);
+        }
+    }
+    let mut d_period = [0.0; N];
+    if opts.section.is_some() {
+        let end = map
+            .replay(x, period * (1.0 + eps), fractions)
+            .ok_or(ShootingFailure::Integration)?;
+        for i in 0..N {
+            d_period[i] = (end[i] - base[i]) / (eps * opts.scale[i]);
+        }
+    }
+    Ok((phi, d_period))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::numerics::ode::{dopri5, dopri5_replay, Dopri5Options};
+
+    /// A planar ODE given by its right-hand side, integrated with DOPRI5.
+    struct Planar<F: Fn(f64, &[f64; 2]) -> [f64; 2]> {
+        rhs: F,
+        rtol: f64,
+    }
+
+    impl<F: Fn(f64, &[f64; 2]) -> [f64; 2]> PeriodMap<2> for Planar<F> {
+        fn flow(&self, x0: &[f64; 2], period: f64) -> Option<([f64; 2], Vec<f64>)> {
+            let opts = Dopri5Options::new(self.rtol, [self.rtol; 2]);
+            let mut fractions = Vec::new();
+            let r = dopri5(
+                &self.rhs,
+                0.0,
+                *x0,
+                period,
+                &opts,
+                |_, _| f64::INFINITY,
+                |t, _| fractions.push(t / period),
+            );
+            (r.t == period).then_some((r.y, fractions))
+        }
+
+        fn replay(&self, x0: &[f64; 2], period: f64, fractions: &[f64]) -> Option<[f64; 2]> {
+            dopri5_replay(&self.rhs, 0.0, *x0, fractions.iter().map(|f| f * period))
+        }
+    }
+
+    #[test]
+    fn forced_linear_oscillator_matches_its_steady_amplitude() {
+        // ẍ + 2ζωẋ + ω²x = cos Ωt: x = Re(e^{iΩt}/(ω² − Ω² + 2iζωΩ)), one multiplier pair
+        // e^{(−ζω ± iω_d)T} of modulus e^{−ζωT}.
+        let (w, zeta, big) = (3.0, 0.1, 2.0);
+        let sys = Planar {
+            rhs: move |t: f64, y: &[f64; 2]| {
+                [y[1], (big * t).cos() - 2.0 * zeta * w * y[1] - w * w * y[0]]
+            },
+            rtol: 1e-11,
+        };
+        let period = std::f64::consts::TAU / big;
+        let opts = ShootingOptions {
+            scale: [1.0, 1.0],
+            tolerance: 1e-10,
+            max_iterations: 10,
+            difference_step: 1e-6,
+            section: None,
+        };
+        let sol = shoot(&sys, [0.0, 0.0], period, &opts).expect("converges");
+        let amp = Complex::new(1.0, 0.0) / Complex::new(w * w - big * big, 2.0 * zeta * w * big);
+        assert!((sol.start[0] - amp.re).abs() <= 1e-9, "{sol:?}");
+        assert!((sol.start[1] + big * amp.im).abs() <= 1e-9, "{sol:?}");
+        let decay = (-zeta * w * period).exp();
+        for m in sol.multipliers {
+            assert!((m.norm() - decay).abs() <= 1e-6, "{m} vs {decay}");
+        }
+        assert!(sol.is_stable(false, 1e-6));
+    }
+
+    #[test]
+    fn van_der_pol_limit_cycle_has_its_period_and_a_trivial_multiplier() {
+        // ẍ − μ(1 − x²)ẋ + x = 0 with μ = 1: period 6.6632868593 (Strogatz, Table 7.5.1 /
+        // Andersen & Geer 1982), one multiplier 1 and one inside the unit circle.
+        let mu = 1.0;
+        let sys = Planar {
+            rhs: move |_: f64, y: &[f64; 2]| [y[1], mu * (1.0 - y[0] * y[0]) * y[1] - y[0]],
+            rtol: 1e-11,
+        };
+        let opts = ShootingOptions {
+            scale: [1.0, 1.0],
+            tolerance: 1e-10,
+            max_iterations: 20,
+            difference_step: 1e-6,
+            section: Some(1),
+        };
+        // Start near the cycle (x = 2, ẋ = 0 is close to its maximum of x).
+        let sol = shoot(&sys, [2.0, 0.0], 6.5, &opts).expect("converges");
+        assert!((sol.period - 6.663_286_859_3).abs() <= 1e-7, "{}", sol.period);
+        assert_eq!(sol.start[1], 0.0, "the section coordinate is held");
+        let mut moduli: Vec<f64> = sol.multipliers.iter().map(|m| m.norm()).collect();
+        moduli.sort_by(f64::total_cmp);
+        assert!((moduli[1] - 1.0).abs() <= 1e-5, "{moduli:?}");
+        assert!(moduli[0] < 0.1, "{moduli:?}");
+        assert!(sol.is_stable(true, 1e-6));
+        assert!(!sol.is_stable(false, 1e-6));
+    }
+}
