@@ -251,6 +251,25 @@ impl Pack {
         conditions: FilmConditions,
         detail: Detail,
     ) -> PlateAtSpeed {
+        let (input, lower, upper) = self.plate_state(plate, conditions);
+        let (k, c) = (&input.stiffness, &input.damping);
+        PlateAtSpeed {
+            lower,
+            upper,
+            response: plate_response_with(&input, detail),
+            k_zz: k[(0, 0)],
+            c_zz: c[(0, 0)],
+            k_aa: k[(1, 1)],
+            c_aa: c[(1, 1)],
+        }
+    }
+
+    /// The equilibrium films of one plate and the input of its dynamics (§5.1–5.2).
+    fn plate_state(
+        &self,
+        plate: &PlateGaps,
+        conditions: FilmConditions,
+    ) -> (PlateDynamicsInput, FilmSolution, FilmSolution) {
         let d = &self.design;
         let solver = FilmSolver {
             grid: &self.grid,
@@ -280,15 +299,14 @@ impl Pack {
             revolutions: d.model.revolutions,
             rub_solver: d.model.rub_solver,
         };
-        PlateAtSpeed {
-            lower,
-            upper,
-            response: plate_response_with(&input, detail),
-            k_zz: k[(0, 0)],
-            c_zz: c[(0, 0)],
-            k_aa: k[(1, 1)],
-            c_aa: c[(1, 1)],
-        }
+        (input, lower, upper)
+    }
+
+    /// The dynamics input of the first plate at `rpm`, for the tests of the dynamics on real
+    /// films.
+    #[cfg(test)]
+    pub(crate) fn first_plate_input(&self, rpm: f64) -> PlateDynamicsInput {
+        self.plate_state(&self.plates[0], self.conditions(rpm)).0
     }
 
     /// The pack at one friction-plate speed (docs/model.md §5.3, §6). Torques are for the whole

@@ -46,7 +46,9 @@ use super::rub::{
 use super::whirl::TurningFrame;
 use super::{axial_frequency, PlateDynamicsInput};
 use crate::numerics::ode::{dopri5, dopri5_replay, Dopri5Options, Dopri5Status};
-use crate::numerics::shooting::{shoot, PeriodMap, PeriodicSolution, ShootingFailure, ShootingOptions};
+use crate::numerics::shooting::{
+    shoot, PeriodMap, PeriodicSolution, ShootingFailure, ShootingOptions,
+};
 
 /// Relative tolerance of the period-map integrations of a contact-free orbit (module docs).
 const RTOL_SMOOTH: f64 = 1e-10;
@@ -55,6 +57,11 @@ const RTOL_SMOOTH: f64 = 1e-10;
 const RTOL_STEP3: f64 = 1e-6;
 /// Revolutions of step 3 run before shooting.
 const START_REVOLUTIONS: f64 = 4.0;
+/// The step cap out of contact, as a fraction of step 3's contact cap, below which the steps
+/// towards a contact do not shrink (step 3: 1). The contact law jumps by c_s·δ̇ where a contact
+/// begins; a step across that instant makes the period map jump by an amount that grows with
+/// the step, which Newton cannot resolve (module docs).
+const APPROACH_FLOOR: f64 = 1e-3;
 /// Newton converges when the scaled residual |x(T) − x₀| is at or below this
 /// (docs/model.md §5.3 step 3b).
 const RESIDUAL_TOL: f64 = 1e-8;
@@ -122,10 +129,11 @@ impl Equations {
         }
     }
 
-    fn max_step(&self, y: &[f64; 6], contact_step: f64) -> f64 {
+    /// Step 3's step cap, with the approach to a contact resolved down to `floor`.
+    fn max_step(&self, y: &[f64; 6], contact_step: f64, floor: f64) -> f64 {
         match self {
-            Equations::Turning(f) => f.max_step(y, contact_step),
-            Equations::Stationary(p) => p.max_step(y),
+            Equations::Turning(f) => f.max_step(y, contact_step, floor),
+            Equations::Stationary(p) => p.max_step_approaching(y, floor),
         }
     }
 }
@@ -153,6 +161,7 @@ impl PeriodMap<6> for OrbitMap<'_> {
     fn flow(&self, x0: &[f64; 6], period: f64) -> Option<([f64; 6], Vec<f64>)> {
         let eq = &self.problem.equations;
         let step = self.problem.contact_step;
+        let floor = APPROACH_FLOOR * step;
         let mut fractions = Vec::new();
         let r = dopri5(
             |t, y| eq.rhs(t, y),
@@ -160,7 +169,7 @@ impl PeriodMap<6> for OrbitMap<'_> {
             *x0,
             self.t0 + period,
             &self.opts,
-            |_, y| eq.max_step(y, step),
+            |_, y| eq.max_step(y, step, floor),
             |t, _| fractions.push((t - self.t0) / period),
         );
         (r.status == Dopri5Status::Completed).then_some((r.y, fractions))
@@ -236,7 +245,14 @@ impl OrbitProblem {
         if self.frame.is_none() {
             return y;
         }
-        [y[0], y[1], y[2], y[3], y[4] + omega * y[2], y[5] - omega * y[1]]
+        [
+            y[0],
+            y[1],
+            y[2],
+            y[3],
+            y[4] + omega * y[2],
+            y[5] - omega * y[1],
+        ]
     }
 }
 
@@ -262,7 +278,7 @@ pub(super) fn periodic_orbit(
         y0,
         t_start,
         &integrator_options(p, RTOL_STEP3),
-        |_, y| eq.max_step(y, step),
+        |_, y| eq.max_step(y, step, step),
         |t, y| {
             touched.set(touched.get() || problem.torque(y) > 0.0);
             if autonomous {
@@ -278,7 +294,8 @@ pub(super) fn periodic_orbit(
     let (period, section) = match problem.forced_period {
         Some(t) => (t, None),
         None => {
-            let period = estimate_period(&trajectory, &scale).ok_or(OrbitFailure::NoPeriodEstimate)?;
+            let period =
+                estimate_period(&trajectory, &scale).ok_or(OrbitFailure::NoPeriodEstimate)?;
             let f = eq.rhs(t_start, &x_start);
             let section = (0..6)
                 .max_by(|&a, &b| {
@@ -348,7 +365,10 @@ fn orbit_statistics(
         x0,
         t0 + solution.period,
         &map.opts,
-        |_, y| eq.max_step(y, problem.contact_step),
+        |_, y| {
+            let step = problem.contact_step;
+            eq.max_step(y, step, APPROACH_FLOOR * step)
+        },
         |t, y| {
             let torque = problem.torque(y);
             integral += 0.5 * (t - prev.0) * (prev.1 + torque);
@@ -378,7 +398,11 @@ fn estimate_period(trajectory: &[(f64, [f64; 6])], scale: &[f64; 6]) -> Option<f
             .sum::<f64>()
             .sqrt()
     };
-    let back: Vec<(f64, f64)> = trajectory.iter().rev().map(|(t, y)| (*t, distance(y))).collect();
+    let back: Vec<(f64, f64)> = trajectory
+        .iter()
+        .rev()
+        .map(|(t, y)| (*t, distance(y)))
+        .collect();
     let first_peak = back.windows(2).position(|w| w[1].1 < w[0].1)?;
     let peak = back[first_peak].1;
     let (t, d) = back[first_peak..]
@@ -391,13 +415,18 @@ fn estimate_period(trajectory: &[(f64, [f64; 6])], scale: &[f64; 6]) -> Option<f
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::design::RubSolver;
+    use crate::design::{RubPath, RubSolver};
     use crate::dynamics::linear::linear_response;
     use crate::dynamics::test_support::{diag, plate};
     use nalgebra::{Complex, Matrix3};
 
     /// The state of step 1's linear steady response at time t in the orbit's frame.
-    fn linear_state(p: &PlateDynamicsInput, lin: &LinearResponse, t: f64, turning: bool) -> [f64; 6] {
+    fn linear_state(
+        p: &PlateDynamicsInput,
+        lin: &LinearResponse,
+        t: f64,
+        turning: bool,
+    ) -> [f64; 6] {
         let mut y = [p.equilibrium_z_m, 0.0, 0.0, 0.0, 0.0, 0.0];
         for h in lin.harmonics.iter().flatten() {
             let e = Complex::from_polar(1.0, h.omega * t);
@@ -440,15 +469,25 @@ mod tests {
         aniso.dynamics.axial_order = 2.0;
         aniso.stiffness = Matrix3::new(2e5, 30.0, -20.0, 5.0, 300.0, 80.0, -3.0, -80.0, 260.0);
         aniso.damping = diag(80.0, 0.5, 0.4);
-        for (p, kind) in [(iso, OrbitKind::ForcedTurning), (aniso, OrbitKind::ForcedStationary)] {
+        for (p, kind) in [
+            (iso, OrbitKind::ForcedTurning),
+            (aniso, OrbitKind::ForcedStationary),
+        ] {
             let lin = linear_response(&p);
             let orbit = periodic_orbit(&p, &lin).expect("a stable forced response");
             assert_eq!(orbit.kind, kind);
             assert!(!orbit.contact && orbit.torque_peak_nm == 0.0);
             assert!(orbit.solution.residual <= RESIDUAL_TOL);
-            let want = linear_state(&p, &lin, orbit.start_time_s, kind == OrbitKind::ForcedTurning);
+            let want = linear_state(
+                &p,
+                &lin,
+                orbit.start_time_s,
+                kind == OrbitKind::ForcedTurning,
+            );
             let scale = state_scale(&p);
-            let amplitude = (0..6).map(|i| (want[i] / scale[i]).abs()).fold(0.0, f64::max);
+            let amplitude = (0..6)
+                .map(|i| (want[i] / scale[i]).abs())
+                .fold(0.0, f64::max);
             for i in 0..6 {
                 let err = ((orbit.solution.start[i] - want[i]) / scale[i]).abs();
                 assert!(
@@ -459,5 +498,137 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// The reference `radial` design's plate at 4000 rpm (aerated gap, the unbalance whirl
+    /// presses the rim into the steel) with an axial force of 5 N at the plate speed that makes
+    /// the contact forces breathe.
+    fn forced_rubbing_plate() -> PlateDynamicsInput {
+        let mut design = crate::Design::default();
+        design.dynamics.axial_force_n = 5.0;
+        let pack = crate::Pack::new(&design).expect("valid");
+        pack.first_plate_input(4000.0)
+    }
+
+    /// Integrates the orbit's equations from (t0, x0) at rtol with step 3's caps and returns the
+    /// states at t0 + k·T, k = 1..=n.
+    fn return_map(
+        p: &PlateDynamicsInput,
+        t0: f64,
+        x0: [f64; 6],
+        period: f64,
+        n: usize,
+        rtol: f64,
+    ) -> Vec<[f64; 6]> {
+        let problem = OrbitProblem::new(p).expect("periodic");
+        let eq = &problem.equations;
+        let opts = integrator_options(p, rtol);
+        let mut x = x0;
+        (1..=n)
+            .map(|k| {
+                let (a, b) = (t0 + (k - 1) as f64 * period, t0 + k as f64 * period);
+                let r = dopri5(
+                    |t, y| eq.rhs(t, y),
+                    a,
+                    x,
+                    b,
+                    &opts,
+                    |_, y| eq.max_step(y, problem.contact_step, problem.contact_step),
+                    |_, _| {},
+                );
+                assert_eq!(r.status, Dopri5Status::Completed);
+                x = r.y;
+                x
+            })
+            .collect()
+    }
+
+    fn scaled_distance(p: &PlateDynamicsInput, a: &[f64; 6], b: &[f64; 6]) -> f64 {
+        let s = state_scale(p);
+        (0..6)
+            .map(|i| ((a[i] - b[i]) / s[i]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    }
+
+    #[test]
+    fn rubbing_orbit_is_the_return_of_a_long_simulation_and_its_multipliers_its_contraction() {
+        let p = forced_rubbing_plate();
+        let lin = linear_response(&p);
+        let orbit = periodic_orbit(&p, &lin).expect("a stable forced orbit");
+        assert_eq!(orbit.kind, OrbitKind::ForcedTurning);
+        assert!(orbit.contact && orbit.torque_mean_nm > 0.0);
+        assert!(
+            orbit.torque_peak_nm > orbit.torque_mean_nm,
+            "the forces breathe"
+        );
+        let sol = &orbit.solution;
+        assert!(sol.residual <= RESIDUAL_TOL);
+        assert_eq!(sol.period, TAU / p.plate_speed_rad_s);
+        // Residual: a long simulation of step 3's equations from step 3's start, sampled once
+        // per period from the orbit's start time on, returns to the orbit's start.
+        let problem = OrbitProblem::new(&p).expect("periodic");
+        let y0 = problem.to_frame(start_state(&p, &lin), p.plate_speed_rad_s);
+        let settle = return_map(&p, 0.0, y0, orbit.start_time_s, 1, 1e-10)[0];
+        let long = return_map(&p, orbit.start_time_s, settle, sol.period, 60, 1e-10);
+        let last = long.last().expect("60 periods");
+        let err = scaled_distance(&p, last, &sol.start);
+        assert!(
+            err <= 1e-6,
+            "the simulation ends {err:e} (scaled) from the orbit"
+        );
+        // Floquet multipliers: a perturbation of the orbit's start shrinks per period by the
+        // largest multiplier's modulus once the faster modes have died out.
+        let mut moduli: Vec<f64> = sol.multipliers.iter().map(|m| m.norm()).collect();
+        moduli.sort_by(|a, b| b.total_cmp(a));
+        assert!(
+            moduli[0] < 1.0 - FLOQUET_MARGIN && moduli[1] < 0.5 * moduli[0],
+            "{moduli:?}"
+        );
+        let scale = state_scale(&p);
+        let kicked: [f64; 6] = std::array::from_fn(|i| sol.start[i] + 1e-3 * scale[i]);
+        let returns = return_map(&p, orbit.start_time_s, kicked, sol.period, 2, 1e-10);
+        let d: Vec<f64> = returns
+            .iter()
+            .map(|x| scaled_distance(&p, x, &sol.start))
+            .collect();
+        // The next multiplier is far smaller, so after one period the kick lies along the
+        // slowest mode (and two periods bring it to 1e-8 of the kick, above the integration
+        // noise of rtol 1e-10).
+        let ratio = d[1] / d[0];
+        assert!(
+            (ratio / moduli[0] - 1.0).abs() <= 0.05,
+            "return-map contraction {ratio} vs |μ₁| = {} ({d:?})",
+            moduli[0]
+        );
+    }
+
+    #[test]
+    fn orbit_without_a_period_or_stability_falls_back_to_the_simulation() {
+        // An anisotropic plate forced at a non-integer order has no common period.
+        let mut p = forced_rubbing_plate();
+        p.rub_solver = RubSolver::Auto;
+        p.stiffness[(1, 2)] *= 1.1;
+        p.dynamics.axial_order = 1.5;
+        p.revolutions = 4;
+        let lin = linear_response(&p);
+        assert_eq!(periodic_orbit(&p, &lin), Err(OrbitFailure::NoPeriod));
+        let r = crate::dynamics::plate_response(&p);
+        assert!(r.contact);
+        assert_eq!(r.rub_path, RubPath::Simulated);
+        // Undamped tilt of an aerated gap: the whirl's phase is marginal, the motion settles
+        // onto no isolated orbit, and the simulation decides.
+        let mut q = plate();
+        q.rub_solver = RubSolver::Auto;
+        q.plate_speed_rad_s = crate::rpm_to_rad_s(3000.0);
+        q.stiffness = Matrix3::zeros();
+        q.damping = Matrix3::zeros();
+        q.revolutions = 4;
+        let failure = periodic_orbit(&q, &linear_response(&q)).expect_err("no stable orbit");
+        assert_ne!(failure, OrbitFailure::NoPeriod, "the turning frame applies");
+        assert_eq!(
+            crate::dynamics::plate_response(&q).rub_path,
+            RubPath::Simulated
+        );
     }
 }

@@ -201,6 +201,12 @@ impl Plate {
     /// contact; out of contact half the time to close the gap at the current approach rate,
     /// but not less than the contact cap.
     pub(super) fn max_step(&self, y: &[f64; 6]) -> f64 {
+        self.max_step_approaching(y, self.contact_step)
+    }
+
+    /// [`Self::max_step`] with the cap out of contact bounded below by `floor` instead of the
+    /// contact cap (the period maps of step 3b resolve the start of a contact more finely).
+    pub(super) fn max_step_approaching(&self, y: &[f64; 6], floor: f64) -> f64 {
         let (du, dl, du_dot, dl_dot, _) = self.approach(y);
         if du > 0.0 || dl > 0.0 {
             return self.contact_step;
@@ -211,7 +217,7 @@ impl Plate {
                 h = h.min(-0.5 * delta / rate);
             }
         }
-        h.max(self.contact_step)
+        h.max(floor)
     }
 }
 

@@ -447,8 +447,8 @@ impl TurningFrame {
         } else {
             0.0
         };
-        let z_acc = (axial + fl - fu - self.c_zz * y[3] - self.k_zz * (y[0] - self.z_eq))
-            / self.mass_kg;
+        let z_acc =
+            (axial + fl - fu - self.c_zz * y[3] - self.k_zz * (y[0] - self.z_eq)) / self.mass_kg;
         let moment = if tilt >= TILT_EPS {
             psi * (self.r_o * (fu + fl) / tilt)
         } else {
@@ -461,8 +461,8 @@ impl TurningFrame {
 
     /// Step cap at y, as in step 3 (docs/model.md §5.3 step 3): `contact_step` while a rim
     /// touches, otherwise half the time to close the nearer gap at the current approach
-    /// rate, but not less than `contact_step`.
-    pub(super) fn max_step(&self, y: &[f64; 6], contact_step: f64) -> f64 {
+    /// rate, but not less than `floor` (step 3: `contact_step`).
+    pub(super) fn max_step(&self, y: &[f64; 6], contact_step: f64, floor: f64) -> f64 {
         let tilt = y[1].hypot(y[2]);
         let (du, dl) = self.approaches(y[0], tilt);
         if du > 0.0 || dl > 0.0 {
@@ -479,7 +479,7 @@ impl TurningFrame {
                 h = h.min(-0.5 * delta / rate);
             }
         }
-        h.max(contact_step)
+        h.max(floor)
     }
 }
 

@@ -593,7 +593,9 @@ mod tests {
         let opts = Dopri5Options::new(1e-8, [1e-10, 1e-10 * w]);
         let rhs = |_: f64, y: &[f64; 2]| [y[1], -w * w * y[0]];
         let mut times = Vec::new();
-        let r = dopri5(rhs, 0.5, [1.0, 0.0], 3.0, &opts, no_cap, |t, _| times.push(t));
+        let r = dopri5(rhs, 0.5, [1.0, 0.0], 3.0, &opts, no_cap, |t, _| {
+            times.push(t)
+        });
         let y = dopri5_replay(rhs, 0.5, [1.0, 0.0], times.iter().copied()).expect("finite");
         // Same steps, same arithmetic: the accepted end state to rounding.
         for i in 0..2 {

@@ -374,7 +374,11 @@ mod tests {
         };
         // Start near the cycle (x = 2, ẋ = 0 is close to its maximum of x).
         let sol = shoot(&sys, [2.0, 0.0], 6.5, &opts).expect("converges");
-        assert!((sol.period - 6.663_286_859_3).abs() <= 1e-7, "{}", sol.period);
+        assert!(
+            (sol.period - 6.663_286_859_3).abs() <= 1e-7,
+            "{}",
+            sol.period
+        );
         assert_eq!(sol.start[1], 0.0, "the section coordinate is held");
         let mut moduli: Vec<f64> = sol.multipliers.iter().map(|m| m.norm()).collect();
         moduli.sort_by(f64::total_cmp);
