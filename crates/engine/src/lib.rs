@@ -36,7 +36,8 @@ pub use design::{
 };
 pub use error::{DesignError, SweepError};
 pub use sweep::{
-    evaluate_speed, speed_grid, sweep, Pack, SpeedPoint, Sweep, SweepObserver, SweepSummary,
+    evaluate_speed, speed_grid, sweep, Pack, RubPathCounts, SpeedPoint, Sweep, SweepObserver,
+    SweepSummary,
 };
 
 /// Converts revolutions per minute to rad/s.

@@ -44,7 +44,7 @@ pub struct SpeedPoint {
     pub k_aa_nm_rad: f64,
     pub c_aa_nm_s_rad: f64,
     /// The path of docs/model.md §5.3 that produced T_c: the most expensive one over the plates
-    /// (none < steady whirl < simulated).
+    /// (none < steady whirl < periodic orbit < simulated, the order of [`RubPath`]).
     pub rub_solver: RubPath,
 }
 
@@ -68,6 +68,36 @@ pub struct SweepSummary {
     pub mean_power_loss_w: f64,
     /// ψ of the groove design (1 for a smooth plate).
     pub contact_area_coefficient: f64,
+    /// How many sweep points report each `rub_solver` path.
+    pub rub_paths: RubPathCounts,
+    /// Plate simulations of step 3 that the band search (§5.3 step 4) ran for contact flags
+    /// no fast path settled (one per simulated plate and probe).
+    pub band_search_simulations: usize,
+}
+
+/// Number of sweep points per path of docs/model.md §5.3 (their [`SpeedPoint::rub_solver`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct RubPathCounts {
+    pub none: usize,
+    pub steady_whirl: usize,
+    pub periodic_orbit: usize,
+    pub simulated: usize,
+}
+
+impl RubPathCounts {
+    /// The counts of `points`.
+    pub fn of(points: &[SpeedPoint]) -> Self {
+        let mut c = Self::default();
+        for p in points {
+            match p.rub_solver {
+                RubPath::None => c.none += 1,
+                RubPath::SteadyWhirl => c.steady_whirl += 1,
+                RubPath::PeriodicOrbit => c.periodic_orbit += 1,
+                RubPath::Simulated => c.simulated += 1,
+            }
+        }
+        c
+    }
 }
 
 /// A speed sweep: points in ascending speed order plus the summary.
@@ -381,15 +411,24 @@ impl Pack {
     /// to [`Self::evaluate`]'s, but a simulated plate stops at its first contact of the last
     /// half.
     pub fn touches(&self, rpm: f64) -> Result<bool, SweepError> {
+        self.contact_probe(rpm).map(|(touches, _)| touches)
+    }
+
+    /// [`Self::touches`] and the number of plates it simulated.
+    fn contact_probe(&self, rpm: f64) -> Result<(bool, usize), SweepError> {
         if !(rpm.is_finite() && rpm > 0.0) {
             return Err(DesignError::new("speed_rpm", "must be a positive finite speed").into());
         }
         let conditions = self.conditions(rpm);
-        Ok(self.plates.iter().any(|p| {
-            self.plate_at(p, conditions, Detail::ContactOnly)
-                .response
-                .contact
-        }))
+        let mut simulated = 0;
+        for p in &self.plates {
+            let response = self.plate_at(p, conditions, Detail::ContactOnly).response;
+            simulated += usize::from(response.rub_path == RubPath::Simulated);
+            if response.contact {
+                return Ok((true, simulated));
+            }
+        }
+        Ok((false, simulated))
     }
 
     /// The band search's signature at `rpm` without simulating (docs/model.md §5.3 step 4).
@@ -441,13 +480,8 @@ impl Pack {
         }
         let (points, grid): (Vec<SpeedPoint>, Vec<Probe>) = evaluated.into_iter().unzip();
         let (peak, peak_rpm) = self.peak_low_speed();
-        let bands = contact_bands(
-            &grid,
-            &PackProber {
-                pack: self,
-                observer,
-            },
-        )?;
+        let prober = PackProber::new(self, observer);
+        let bands = contact_bands(&grid, &prober)?;
         let last = points[points.len() - 1];
         let (critical, sustained) = rubbing_speeds(&bands, last.speed_rpm);
         let summary = SweepSummary {
@@ -460,6 +494,8 @@ impl Pack {
             mean_power_loss_w: points.iter().map(|p| p.power_loss_w).sum::<f64>()
                 / points.len() as f64,
             contact_area_coefficient: self.contact_area_coefficient,
+            rub_paths: RubPathCounts::of(&points),
+            band_search_simulations: prober.simulations.load(Ordering::Relaxed),
         };
         if !peak.is_finite() {
             return Err(SweepError::NonFinite {
@@ -511,24 +547,28 @@ impl Pack {
         if stretch.last().and_then(|p| p.contact) != Some(true) {
             return Ok(None);
         }
-        let bands = contact_bands(
-            &stretch,
-            &PackProber {
-                pack: self,
-                observer,
-            },
-        )?;
+        let bands = contact_bands(&stretch, &PackProber::new(self, observer))?;
         Ok(rubbing_speeds(&bands, top).1)
     }
 }
 
-/// The band search's view of a pack, polling the sweep's cancellation before every probe.
+/// The band search's view of a pack, polling the sweep's cancellation before every probe and
+/// counting the simulations its contact probes run.
 struct PackProber<'a> {
     pack: &'a Pack,
     observer: &'a dyn SweepObserver,
+    simulations: AtomicUsize,
 }
 
-impl PackProber<'_> {
+impl<'a> PackProber<'a> {
+    fn new(pack: &'a Pack, observer: &'a dyn SweepObserver) -> Self {
+        Self {
+            pack,
+            observer,
+            simulations: AtomicUsize::new(0),
+        }
+    }
+
     fn check(&self) -> Result<(), SweepError> {
         if self.observer.cancelled() {
             Err(SweepError::Cancelled)
@@ -546,7 +586,9 @@ impl Prober for PackProber<'_> {
 
     fn touches(&self, rpm: f64) -> Result<bool, SweepError> {
         self.check()?;
-        self.pack.touches(rpm)
+        let (touches, simulated) = self.pack.contact_probe(rpm)?;
+        self.simulations.fetch_add(simulated, Ordering::Relaxed);
+        Ok(touches)
     }
 }
 

@@ -28,6 +28,7 @@ fn both(design: &Design, rpm: f64) -> (SpeedPoint, SpeedPoint) {
 struct Tally {
     none: usize,
     steady_whirl: usize,
+    periodic_orbit: usize,
     simulated: usize,
     compared: usize,
     worst: f64,
@@ -39,6 +40,7 @@ fn check(design: &Design, rpm: f64, tally: &mut Tally, what: &str) {
     match auto.rub_solver {
         RubPath::None => tally.none += 1,
         RubPath::SteadyWhirl => tally.steady_whirl += 1,
+        RubPath::PeriodicOrbit => tally.periodic_orbit += 1,
         RubPath::Simulated => tally.simulated += 1,
     }
     // Steps 1–2 are shared; a point that needs no step 3 is the same on both paths.
@@ -54,8 +56,9 @@ fn check(design: &Design, rpm: f64, tally: &mut Tally, what: &str) {
         );
         return;
     }
-    // A pack of unequal plates reports `simulated` when any plate was simulated; the plates
-    // that took the fast path are compared here too.
+    // A pack of unequal plates reports the most expensive path of its plates; the plates that
+    // took a fast path (the steady whirl, or the periodic orbit of step 3b) are compared here
+    // too.
     let steady = sim.torque_collision_nm > 0.0
         && sim.torque_collision_peak_nm / sim.torque_collision_nm - 1.0 < 1e-4;
     if !steady {
@@ -111,6 +114,7 @@ fn steady_whirl_agrees_with_the_simulation_on_presets_and_random_designs() {
     for t in tallies {
         tally.none += t.none;
         tally.steady_whirl += t.steady_whirl;
+        tally.periodic_orbit += t.periodic_orbit;
         tally.simulated += t.simulated;
         tally.compared += t.compared;
         tally.worst = tally.worst.max(t.worst);

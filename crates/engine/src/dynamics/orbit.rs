@@ -129,11 +129,12 @@ impl Equations {
         }
     }
 
-    /// Step 3's step cap, with the approach to a contact resolved down to `floor`.
-    fn max_step(&self, y: &[f64; 6], contact_step: f64, floor: f64) -> f64 {
+    /// Step 3's step cap with the cap `in_contact` in contact and the approach to a contact
+    /// resolved down to `floor`.
+    fn max_step(&self, y: &[f64; 6], in_contact: f64, floor: f64) -> f64 {
         match self {
-            Equations::Turning(f) => f.max_step(y, contact_step, floor),
-            Equations::Stationary(p) => p.max_step_approaching(y, floor),
+            Equations::Turning(f) => f.max_step(y, in_contact, floor),
+            Equations::Stationary(p) => p.max_step_with(y, in_contact, floor),
         }
     }
 }
@@ -160,8 +161,7 @@ struct OrbitMap<'a> {
 impl PeriodMap<6> for OrbitMap<'_> {
     fn flow(&self, x0: &[f64; 6], period: f64) -> Option<([f64; 6], Vec<f64>)> {
         let eq = &self.problem.equations;
-        let step = self.problem.contact_step;
-        let floor = APPROACH_FLOOR * step;
+        let (in_contact, floor) = self.problem.map_caps();
         let mut fractions = Vec::new();
         let r = dopri5(
             |t, y| eq.rhs(t, y),
@@ -169,7 +169,7 @@ impl PeriodMap<6> for OrbitMap<'_> {
             *x0,
             self.t0 + period,
             &self.opts,
-            |_, y| eq.max_step(y, step, floor),
+            |_, y| eq.max_step(y, in_contact, floor),
             |t, _| fractions.push((t - self.t0) / period),
         );
         (r.status == Dopri5Status::Completed).then_some((r.y, fractions))
@@ -226,6 +226,12 @@ impl OrbitProblem {
             plate,
             frame: None,
         })
+    }
+
+    /// Step caps of the period maps (in contact: step 3's; the floor of the approach: finer
+    /// than step 3's), module docs.
+    fn map_caps(&self) -> (f64, f64) {
+        (self.contact_step, APPROACH_FLOOR * self.contact_step)
     }
 
     /// T_c at the state y of the orbit's frame (paper Eq. 21).
@@ -366,8 +372,8 @@ fn orbit_statistics(
         t0 + solution.period,
         &map.opts,
         |_, y| {
-            let step = problem.contact_step;
-            eq.max_step(y, step, APPROACH_FLOOR * step)
+            let (in_contact, floor) = problem.map_caps();
+            eq.max_step(y, in_contact, floor)
         },
         |t, y| {
             let torque = problem.torque(y);

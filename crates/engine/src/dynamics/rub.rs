@@ -201,15 +201,16 @@ impl Plate {
     /// contact; out of contact half the time to close the gap at the current approach rate,
     /// but not less than the contact cap.
     pub(super) fn max_step(&self, y: &[f64; 6]) -> f64 {
-        self.max_step_approaching(y, self.contact_step)
+        self.max_step_with(y, self.contact_step, self.contact_step)
     }
 
-    /// [`Self::max_step`] with the cap out of contact bounded below by `floor` instead of the
-    /// contact cap (the period maps of step 3b resolve the start of a contact more finely).
-    pub(super) fn max_step_approaching(&self, y: &[f64; 6], floor: f64) -> f64 {
+    /// [`Self::max_step`] with the cap `in_contact` while in contact and the cap out of contact
+    /// bounded below by `floor` (step 3: both the contact cap; the period maps of step 3b
+    /// choose their own).
+    pub(super) fn max_step_with(&self, y: &[f64; 6], in_contact: f64, floor: f64) -> f64 {
         let (du, dl, du_dot, dl_dot, _) = self.approach(y);
         if du > 0.0 || dl > 0.0 {
-            return self.contact_step;
+            return in_contact;
         }
         let mut h = f64::INFINITY;
         for (delta, rate) in [(du, du_dot), (dl, dl_dot)] {

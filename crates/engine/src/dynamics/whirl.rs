@@ -459,14 +459,14 @@ impl TurningFrame {
         [y[3], y[4], y[5], z_acc, psi_acc.re, psi_acc.im]
     }
 
-    /// Step cap at y, as in step 3 (docs/model.md §5.3 step 3): `contact_step` while a rim
+    /// Step cap at y, as in step 3 (docs/model.md §5.3 step 3): `in_contact` while a rim
     /// touches, otherwise half the time to close the nearer gap at the current approach
-    /// rate, but not less than `floor` (step 3: `contact_step`).
-    pub(super) fn max_step(&self, y: &[f64; 6], contact_step: f64, floor: f64) -> f64 {
+    /// rate, but not less than `floor` (step 3: both a tenth of the contact period).
+    pub(super) fn max_step(&self, y: &[f64; 6], in_contact: f64, floor: f64) -> f64 {
         let tilt = y[1].hypot(y[2]);
         let (du, dl) = self.approaches(y[0], tilt);
         if du > 0.0 || dl > 0.0 {
-            return contact_step;
+            return in_contact;
         }
         let rim_rate = if tilt >= TILT_EPS {
             self.r_o * (y[1] * y[4] + y[2] * y[5]) / tilt
