@@ -176,3 +176,27 @@ fn periodic_orbits_agree_with_the_simulation_on_presets_and_random_designs() {
     // The comparison must have substance: settled orbits of both kinds among the points.
     assert!(tally.compared_orbit >= 20, "{tally:?}");
 }
+
+#[test]
+fn sweeps_with_periodic_orbits_are_bit_identical_on_one_and_two_threads() {
+    // The fold band of `radial` (autonomous cycles) and its rubbing speeds with an axial force
+    // (forced orbits).
+    let mut design = Design::default();
+    design.dynamics.axial_force_n = 5.0;
+    let pack = Pack::new(&design).expect("valid");
+    let speeds = [600.0, 620.0, 700.0, 4000.0, 5000.0];
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool")
+            .install(|| pack.sweep(&speeds, &()).expect("sweeps"))
+    };
+    let one = run(1);
+    assert!(
+        one.summary.rub_paths.periodic_orbit > 0,
+        "{:?}",
+        one.summary.rub_paths
+    );
+    assert_eq!(one, run(2));
+}

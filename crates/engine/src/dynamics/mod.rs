@@ -82,10 +82,11 @@ pub enum Detail {
     NoSimulation,
 }
 
-/// The per-speed plate dynamics of docs/model.md §5.3 steps 1–3a for one friction plate: with
+/// The per-speed plate dynamics of docs/model.md §5.3 steps 1–3b for one friction plate: with
 /// [`RubSolver::Auto`] a point that may rub takes the steady whirl of step 3a where it applies
-/// and is stable, and the simulation of step 3 otherwise; [`RubSolver::Simulate`] always
-/// simulates.
+/// and is stable, else the periodic orbit of step 3b where one is found and stable (for
+/// [`Detail::Full`] only), and the simulation of step 3 otherwise; [`RubSolver::Simulate`]
+/// always simulates.
 ///
 /// Never panics, allocates nothing per integration step, and is deterministic (no threads, no
 /// randomness): the same input gives a bit-identical result.
@@ -137,7 +138,14 @@ pub fn plate_response_with(input: &PlateDynamicsInput, detail: Detail) -> PlateD
             result.rub_path = RubPath::SteadyWhirl;
             return result;
         }
-        if let Ok(orbit) = periodic_orbit(input, &linear) {
+        // Step 3b only where the whole answer is wanted: a contact flag alone costs a
+        // contact-only simulation, which stops early in its last half and is cheaper than
+        // shooting, and the band search's first pass simulates nothing (docs/model.md §5.3
+        // step 3b, cost).
+        let orbit = (detail == Detail::Full)
+            .then(|| periodic_orbit(input, &linear).ok())
+            .flatten();
+        if let Some(orbit) = orbit {
             result.contact = orbit.contact;
             result.collision_torque_mean_nm = orbit.torque_mean_nm;
             result.collision_torque_peak_nm = orbit.torque_peak_nm;

@@ -68,7 +68,7 @@ const RESIDUAL_TOL: f64 = 1e-8;
 /// Floquet multipliers other than the trivial one must have |μ| < 1 − this.
 const FLOQUET_MARGIN: f64 = 1e-6;
 /// Newton iterations before the orbit is given up.
-const MAX_NEWTON: usize = 12;
+const MAX_NEWTON: usize = 6;
 /// Relative step of the monodromy's difference quotients.
 const DIFFERENCE_STEP: f64 = 1e-6;
 /// An orbit must move by at least this much (scaled) over its period to be one.

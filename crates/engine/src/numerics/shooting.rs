@@ -115,7 +115,7 @@ const MULTIPLIER_DISTANCE: f64 = 1e-3;
 /// this factor.
 const CHORD_CONTRACTION: f64 = 0.1;
 /// Halvings of a Newton step that does not reduce the residual.
-const MAX_HALVINGS: usize = 6;
+const MAX_HALVINGS: usize = 3;
 
 /// Newton's method for x(T; x₀) = x₀ from (`x0`, `period`) (module docs).
 pub fn shoot<const N: usize, M: PeriodMap<N>>(
