@@ -117,6 +117,15 @@ const CHORD_CONTRACTION: f64 = 0.1;
 /// Halvings of a Newton step that does not reduce the residual.
 const MAX_HALVINGS: usize = 3;
 
+/// The monodromy matrix Φ and ∂x(T)/∂(ln T) (scaled), and the iterate (x, T) they belong to.
+#[derive(Debug, Clone, Copy)]
+struct Jacobian<const N: usize> {
+    phi: [[f64; N]; N],
+    d_period: [f64; N],
+    at_x: [f64; N],
+    at_period: f64,
+}
+
 /// Newton's method for x(T; x₀) = x₀ from (`x0`, `period`) (module docs).
 pub fn shoot<const N: usize, M: PeriodMap<N>>(
     map: &M,
@@ -133,21 +142,36 @@ pub fn shoot<const N: usize, M: PeriodMap<N>>(
     let mut r = scaled_residual(&x, &end);
     let mut size = norm(&r);
     // The Jacobian in use and the iterate (x, T) it was computed at.
-    let mut monodromy: Option<([[f64; N]; N], [f64; N], [f64; N], f64)> = None;
+    let mut monodromy: Option<Jacobian<N>> = None;
     let mut iterations = 0;
     while size > opts.tolerance {
         if iterations == opts.max_iterations {
             return Err(ShootingFailure::NotConverged);
         }
         iterations += 1;
-        let (phi, d_period, at_x, at_period) = match monodromy {
+        let Jacobian {
+            phi,
+            d_period,
+            at_x,
+            at_period,
+        } = match monodromy {
             Some(j) => j,
             None => {
                 let (phi, d_period) = jacobian(map, &x, period, &fractions, opts)?;
-                (phi, d_period, x, period)
+                Jacobian {
+                    phi,
+                    d_period,
+                    at_x: x,
+                    at_period: period,
+                }
             }
         };
-        monodromy = Some((phi, d_period, at_x, at_period));
+        monodromy = Some(Jacobian {
+            phi,
+            d_period,
+            at_x,
+            at_period,
+        });
         // Newton matrix: Φ − I, with the section's column replaced by ∂x(T)/∂(ln T).
         let a = DMatrix::from_fn(N, N, |i, j| {
             if Some(j) == opts.section {
@@ -200,11 +224,7 @@ pub fn shoot<const N: usize, M: PeriodMap<N>>(
     }
     // The multipliers come from a Jacobian computed close to the solution.
     let phi = match monodromy {
-        Some((phi, _, at_x, at_period))
-            if distance(&at_x, at_period, &x, period, opts) <= MULTIPLIER_DISTANCE =>
-        {
-            phi
-        }
+        Some(j) if distance(&j.at_x, j.at_period, &x, period, opts) <= MULTIPLIER_DISTANCE => j.phi,
         _ => jacobian(map, &x, period, &fractions, opts)?.0,
     };
     let multipliers = real_eigenvalues(phi).ok_or(ShootingFailure::Multipliers)?;
