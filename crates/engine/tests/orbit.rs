@@ -133,7 +133,7 @@ fn periodic_orbits_agree_with_the_simulation_on_presets_and_random_designs() {
             let mut d = base.clone();
             d.dynamics.axial_force_n = force;
             d.dynamics.axial_order = order;
-            for rpm in speed_grid(1000.0, 6000.0, 1000.0) {
+            for rpm in speed_grid(500.0, 6000.0, 500.0) {
                 cases.push((
                     format!("{name}, F_a {force} N, n_a {order}"),
                     d.clone(),

@@ -27,6 +27,13 @@
 //! steps, as step 3), T_c,peak its maximum and contact = any contact on the orbit.
 //! Everything else returns an [`OrbitFailure`] and the caller runs step 3 unchanged.
 //!
+//! *Implementation choice (cost).* Shooting is tried only where the start run has brought the
+//! state within 1e-2 (scaled) of its return after one period, and Newton is given 6 iterations:
+//! a monodromy matrix costs seven period maps, so an orbit that needs several of them costs more
+//! than the 40 revolutions of step 3 (measured at the rupture folds of `spiral70` and `smooth`,
+//! where the cycle takes two revolutions and four revolutions of step 3 leave the state 0.5 from
+//! it).
+//!
 //! *Implementation choice (integration).* The period map is integrated with Dormand–Prince 5(4)
 //! at rtol [`RTOL_ORBIT`] with the atol scale and the step caps of step 3 (a tenth of the
 //! contact period in contact, half the time to close the gap outside): tight enough that the
@@ -69,6 +76,10 @@ const RESIDUAL_TOL: f64 = 1e-8;
 const FLOQUET_MARGIN: f64 = 1e-6;
 /// Newton iterations before the orbit is given up.
 const MAX_NEWTON: usize = 6;
+/// Shooting is tried only from a start run that ends within this scaled distance of its own
+/// return after one period: farther away, Newton needs several monodromy matrices (seven period
+/// maps each) and costs more than the simulation it would replace (module docs).
+const MAX_START_RESIDUAL: f64 = 1e-2;
 /// Relative step of the monodromy's difference quotients.
 const DIFFERENCE_STEP: f64 = 1e-6;
 /// An orbit must move by at least this much (scaled) over its period to be one.
@@ -331,6 +342,7 @@ pub(super) fn periodic_orbit(
         max_iterations: MAX_NEWTON,
         difference_step: DIFFERENCE_STEP,
         section,
+        max_start_residual: MAX_START_RESIDUAL,
     };
     let solution = shoot(&map, x_start, period, &opts).map_err(OrbitFailure::Shooting)?;
     if !solution.is_stable(autonomous, FLOQUET_MARGIN) {

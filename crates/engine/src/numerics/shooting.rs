@@ -50,6 +50,9 @@ pub struct ShootingOptions<const N: usize> {
     /// `Some(k)`: autonomous, T unknown, x₀,k held fixed (the phase condition); `None`: the
     /// period is known.
     pub section: Option<usize>,
+    /// Give up at once when the start's scaled residual exceeds this (a start that far from an
+    /// orbit costs many Jacobians); `f64::INFINITY` always tries.
+    pub max_start_residual: f64,
 }
 
 /// A periodic solution and its monodromy matrix.
@@ -98,6 +101,8 @@ pub enum ShootingFailure {
     Singular,
     /// The residual did not reach the tolerance.
     NotConverged,
+    /// The start is farther from an orbit than [`ShootingOptions::max_start_residual`].
+    FarStart,
     /// The eigenvalues of the monodromy matrix did not converge.
     Multipliers,
 }
@@ -141,6 +146,9 @@ pub fn shoot<const N: usize, M: PeriodMap<N>>(
     let (end, mut fractions) = map.flow(&x, period).ok_or(ShootingFailure::Integration)?;
     let mut r = scaled_residual(&x, &end);
     let mut size = norm(&r);
+    if !(size <= opts.max_start_residual) {
+        return Err(ShootingFailure::FarStart);
+    }
     // The Jacobian in use and the iterate (x, T) it was computed at.
     let mut monodromy: Option<Jacobian<N>> = None;
     let mut iterations = 0;
@@ -364,6 +372,7 @@ mod tests {
             max_iterations: 10,
             difference_step: 1e-6,
             section: None,
+            max_start_residual: f64::INFINITY,
         };
         let sol = shoot(&sys, [0.0, 0.0], period, &opts).expect("converges");
         let amp = Complex::new(1.0, 0.0) / Complex::new(w * w - big * big, 2.0 * zeta * w * big);
@@ -391,6 +400,7 @@ mod tests {
             max_iterations: 20,
             difference_step: 1e-6,
             section: Some(1),
+            max_start_residual: f64::INFINITY,
         };
         // Start near the cycle (x = 2, ẋ = 0 is close to its maximum of x).
         let sol = shoot(&sys, [2.0, 0.0], 6.5, &opts).expect("converges");
