@@ -17,8 +17,8 @@
 //! Φ = ∂x(T)/∂x₀ are difference quotients with relative step `difference_step` of the scaled
 //! state; ∂x(T)/∂T likewise. A Newton step that does not reduce the residual is halved. The
 //! Jacobian is reused while it reduces the residual tenfold per step (chord Newton: each
-//! Jacobian costs N + 1 integrations, a step one), so the monodromy matrix returned is the one
-//! of the last iterate where it was computed, at most one converging step away.
+//! Jacobian costs N + 1 integrations, a step one); the Floquet multipliers come from a Jacobian
+//! computed within 1e-3 (scaled) of the solution, or computed there anew.
 
 use nalgebra::{Complex, DMatrix, DVector};
 
