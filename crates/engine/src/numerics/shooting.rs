@@ -146,7 +146,7 @@ pub fn shoot<const N: usize, M: PeriodMap<N>>(
     let (end, mut fractions) = map.flow(&x, period).ok_or(ShootingFailure::Integration)?;
     let mut r = scaled_residual(&x, &end);
     let mut size = norm(&r);
-    if !(size <= opts.max_start_residual) {
+    if size.is_nan() || size > opts.max_start_residual {
         return Err(ShootingFailure::FarStart);
     }
     // The Jacobian in use and the iterate (x, T) it was computed at.
