@@ -8,7 +8,7 @@ pub mod plots;
 
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
-use wetclutch_engine::{ContactBand, RubPath, SpeedPoint, Sweep, SweepSummary};
+use wetclutch_engine::{ContactBand, RubPath, RubPathCounts, SpeedPoint, Sweep, SweepSummary};
 
 /// The result at one speed for the whole pack (docs/model.md §6), in the CSV's units. Rupture radius
 /// and inlet pressure are those of the lower gap of the first plate at equilibrium; stiffness and
@@ -41,13 +41,15 @@ pub struct PointRecord {
 
 /// Which path of docs/model.md §5.3 produced a point's collision torque: `none` (no contact by the
 /// linear response and stable: nothing to compute), `steady_whirl` (the fixed point of step
-/// 3a) or `simulated` (the rub-impact simulation of step 3; for a pack of unequal plates, when
-/// any plate was simulated).
+/// 3a), `periodic_orbit` (the periodic orbit of step 3b, solved by shooting) or `simulated`
+/// (the rub-impact simulation of step 3). For a pack of unequal plates, the most expensive of
+/// its plates' paths, in that order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum RubSolverUsed {
     None,
     SteadyWhirl,
+    PeriodicOrbit,
     Simulated,
 }
 
@@ -57,14 +59,20 @@ impl RubSolverUsed {
         match self {
             RubSolverUsed::None => "none",
             RubSolverUsed::SteadyWhirl => "steady_whirl",
+            RubSolverUsed::PeriodicOrbit => "periodic_orbit",
             RubSolverUsed::Simulated => "simulated",
         }
     }
 
     pub fn from_name(name: &str) -> Option<Self> {
-        [Self::None, Self::SteadyWhirl, Self::Simulated]
-            .into_iter()
-            .find(|v| v.as_str() == name)
+        [
+            Self::None,
+            Self::SteadyWhirl,
+            Self::PeriodicOrbit,
+            Self::Simulated,
+        ]
+        .into_iter()
+        .find(|v| v.as_str() == name)
     }
 }
 
@@ -73,6 +81,7 @@ impl From<RubPath> for RubSolverUsed {
         match p {
             RubPath::None => RubSolverUsed::None,
             RubPath::SteadyWhirl => RubSolverUsed::SteadyWhirl,
+            RubPath::PeriodicOrbit => RubSolverUsed::PeriodicOrbit,
             RubPath::Simulated => RubSolverUsed::Simulated,
         }
     }
@@ -197,6 +206,43 @@ impl From<&ContactBand> for ContactBandRecord {
     }
 }
 
+/// How many of a sweep's points each path of docs/model.md §5.3 produced ([`RubSolverUsed`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+pub struct RubSolverCounts {
+    pub none: u32,
+    pub steady_whirl: u32,
+    pub periodic_orbit: u32,
+    pub simulated: u32,
+}
+
+impl RubSolverCounts {
+    /// The counts of `points`' `rub_solver`.
+    pub fn of(points: &[PointRecord]) -> Self {
+        let mut counts = Self::default();
+        for p in points {
+            *match p.rub_solver {
+                RubSolverUsed::None => &mut counts.none,
+                RubSolverUsed::SteadyWhirl => &mut counts.steady_whirl,
+                RubSolverUsed::PeriodicOrbit => &mut counts.periodic_orbit,
+                RubSolverUsed::Simulated => &mut counts.simulated,
+            } += 1;
+        }
+        counts
+    }
+}
+
+impl From<&RubPathCounts> for RubSolverCounts {
+    fn from(c: &RubPathCounts) -> Self {
+        let n = |v: usize| u32::try_from(v).unwrap_or(u32::MAX);
+        Self {
+            none: n(c.none),
+            steady_whirl: n(c.steady_whirl),
+            periodic_orbit: n(c.periodic_orbit),
+            simulated: n(c.simulated),
+        }
+    }
+}
+
 /// Per-sweep results (docs/model.md §5.3 step 4, §6).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct SummaryRecord {
@@ -218,6 +264,8 @@ pub struct SummaryRecord {
     pub mean_power_loss_w: f64,
     /// ψ, effective contact area coefficient (1 for a smooth plate).
     pub contact_area_coefficient: f64,
+    /// How many of the sweep's points each rubbing path produced (the points' `rub_solver`).
+    pub rub_solver_counts: RubSolverCounts,
 }
 
 impl From<&SweepSummary> for SummaryRecord {
@@ -235,6 +283,7 @@ impl From<&SweepSummary> for SummaryRecord {
             torque_at_max_speed_nm: s.torque_at_max_speed_nm,
             mean_power_loss_w: s.mean_power_loss_w,
             contact_area_coefficient: s.contact_area_coefficient,
+            rub_solver_counts: (&s.rub_paths).into(),
         }
     }
 }

@@ -611,7 +611,7 @@ pub fn fit_svg(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::report::{ContactBandRecord, RubSolverUsed};
+    use crate::report::{ContactBandRecord, RubSolverCounts, RubSolverUsed};
 
     #[test]
     fn the_curve_renders_with_bands_and_both_rubbing_speeds() {
@@ -633,6 +633,7 @@ mod tests {
             torque_at_max_speed_nm: 0.5,
             mean_power_loss_w: 10.0,
             contact_area_coefficient: 0.8,
+            rub_solver_counts: RubSolverCounts::default(),
         };
         let pts: Vec<PointRecord> = [100.0, 200.0, 400.0]
             .iter()

@@ -4,7 +4,9 @@
 use super::rows::StoreRow;
 use super::statements::{binds, run, values_list, Bind, Statements};
 use super::{Sqlite, StoreError, StoreResult};
-use crate::report::{ContactBandRecord, PointRecord, RubSolverUsed, SummaryRecord, SweepReport};
+use crate::report::{
+    ContactBandRecord, PointRecord, RubSolverCounts, RubSolverUsed, SummaryRecord, SweepReport,
+};
 
 /// Writes a sweep's results inside the caller's transaction, on either backend. A retried job
 /// overwrites the results of an earlier attempt rather than adding to them.
@@ -86,8 +88,12 @@ pub(super) async fn write_sweep_results(
 /// Points per multi-row insert: 21 binds each, so 840 per statement, under SQLite's limit.
 const POINTS_PER_INSERT: usize = 40;
 
-/// The summary of a `sweep_results` row.
-pub(super) fn summary_from_row(s: &impl StoreRow, job_id: &str) -> StoreResult<SummaryRecord> {
+/// The summary of a `sweep_results` row; its per-path counts are those of the sweep's points.
+pub(super) fn summary_from_row(
+    s: &impl StoreRow,
+    job_id: &str,
+    points: &[PointRecord],
+) -> StoreResult<SummaryRecord> {
     Ok(SummaryRecord {
         peak_low_speed_torque_nm: s.real("peak_low_speed_torque_nm")?,
         peak_low_speed_rpm: s.real("peak_low_speed_rpm")?,
@@ -98,6 +104,7 @@ pub(super) fn summary_from_row(s: &impl StoreRow, job_id: &str) -> StoreResult<S
         torque_at_max_speed_nm: s.real("torque_at_max_speed_nm")?,
         mean_power_loss_w: s.real("mean_power_loss_w")?,
         contact_area_coefficient: s.real("contact_area_coefficient")?,
+        rub_solver_counts: RubSolverCounts::of(points),
     })
 }
 
@@ -114,12 +121,13 @@ pub(super) fn report_from_rows<R: StoreRow>(
             points.len()
         )));
     }
+    let points = points
+        .iter()
+        .map(point_from_row)
+        .collect::<StoreResult<Vec<_>>>()?;
     Ok(SweepReport {
-        summary: summary_from_row(summary, job_id)?,
-        points: points
-            .iter()
-            .map(point_from_row)
-            .collect::<StoreResult<Vec<_>>>()?,
+        summary: summary_from_row(summary, job_id, &points)?,
+        points,
     })
 }
 

@@ -51,7 +51,7 @@ fn csv_sweep_prints_the_header_and_one_row_per_speed() {
         let cells: Vec<&str> = l.split(',').collect();
         assert_eq!(cells.len(), 19);
         assert!(cells[13] == "0" || cells[13] == "1");
-        assert!(["none", "steady_whirl", "simulated"].contains(&cells[18]));
+        assert!(["none", "steady_whirl", "periodic_orbit", "simulated"].contains(&cells[18]));
     }
 }
 

@@ -10,11 +10,12 @@ use wetclutch::store::jobs::JobState;
 use wetclutch::store::Store;
 
 /// The migrations added since the previous release.
-const NEW_MIGRATIONS: [&str; 4] = [
+const NEW_MIGRATIONS: [&str; 5] = [
     "20261215000300_retry_backoff_and_design_sources.sql",
     "20261215000310_one_design_per_front_source.sql",
     "20261215000400_calibrations.sql",
     "20261216000100_evaluation_fan_out.sql",
+    "20261222000100_periodic_orbit.sql",
 ];
 
 async fn old_database(dir: &Path) -> String {
@@ -61,6 +62,17 @@ async fn old_database(dir: &Path) -> String {
         "INSERT INTO jobs (id, kind, state, request, created_at, updated_at, progress_message) \
          VALUES ('queued-sweep', 'sweep', 'queued', '{\"speeds_rpm\":[500]}', \
                  '2026-12-03T00:00:00.000Z', '2026-12-03T00:00:00.000Z', 'queued')",
+        // A finished sweep of one point: its points table is rebuilt by the model-v4 migration.
+        "INSERT INTO jobs (id, kind, state, request, created_at, updated_at, finished_at) \
+         VALUES ('done-sweep', 'sweep', 'succeeded', '{\"speeds_rpm\":[4000]}', \
+                 '2026-12-03T00:00:00.000Z', '2026-12-03T00:00:01.000Z', '2026-12-03T00:00:01.000Z')",
+        "INSERT INTO sweep_results (job_id, attempt, point_count, peak_low_speed_torque_nm, \
+         peak_low_speed_rpm, critical_rubbing_rpm, torque_at_max_speed_nm, mean_power_loss_w, \
+         contact_area_coefficient, created_at, sustained_rubbing_rpm, contact_bands) \
+         VALUES ('done-sweep', 1, 1, 4.22, 620, 3277, 1.2, 500, 0.9, '2026-12-03T00:00:01.000Z', \
+                 3277, '[{\"from_rpm\":3277.0,\"to_rpm\":4000.0}]')",
+        "INSERT INTO sweep_points VALUES ('done-sweep', 0, 4000, 1.2, 0.7, 0.6, 0.1, 0.5, 0.6, \
+         502.6, 70, 0, 1, 210, -3, 1, 10, 20, 30, 40, 'steady_whirl')",
     ] {
         sqlx::query(sql).execute(&db).await.expect(sql);
     }
@@ -123,6 +135,19 @@ async fn a_database_of_the_previous_release_migrates_and_keeps_its_rows() {
             .state,
         JobState::Succeeded
     );
+
+    // The finished sweep reads back whole, its point's path kept through the rebuilt table.
+    let report = store
+        .get_sweep_report("done-sweep")
+        .await
+        .expect("read")
+        .expect("kept");
+    assert_eq!(report.points.len(), 1);
+    assert_eq!(report.points[0].speed_rpm, 4000.0);
+    assert_eq!(report.points[0].torque_collision_nm, 0.5);
+    assert_eq!(report.points[0].rub_solver.as_str(), "steady_whirl");
+    assert_eq!(report.summary.rub_solver_counts.steady_whirl, 1);
+    assert_eq!(report.summary.sustained_rubbing_rpm, Some(3277.0));
 
     // The job queued under the old binary is claimable at once (no backoff was set for it).
     let claimed = store
