@@ -80,13 +80,45 @@ impl FieldError {
                 return FieldError::new(path, "unknown field").prefixed(prefix);
             }
         }
-        FieldError::new(path, in_api_words(&msg)).prefixed(prefix)
+        FieldError::new(path.clone(), in_api_words(&msg, &path)).prefixed(prefix)
     }
 }
 
+/// The integer fields of a design whose range the validator decides, with that range: a
+/// type error names it rather than the range of the integer type (`grooves.count` is 1–200,
+/// not 0–4294967295).
+const INTEGER_RANGES: [(&str, (u32, u32)); 5] = {
+    use super::validate::limits::*;
+    [
+        ("grooves.count", GROOVE_COUNT),
+        ("geometry.friction_plates", FRICTION_PLATES),
+        ("model.radial_nodes", RADIAL_NODES),
+        ("model.strips", STRIPS),
+        ("model.revolutions", REVOLUTIONS),
+    ]
+};
+
+/// How an integer field at `path` is described: its validated range when it has one, else
+/// the sign the type admits.
+fn integer_words(path: &str, expected: &str) -> Option<String> {
+    if !matches!(expected, "u8" | "u16" | "u32" | "u64" | "usize") {
+        return None;
+    }
+    let known = INTEGER_RANGES
+        .iter()
+        .find(|(field, _)| path == *field || path.ends_with(&format!(".{field}")));
+    Some(match known {
+        Some((_, (lo, hi))) => format!("an integer from {lo} to {hi}"),
+        None => "a non-negative integer".into(),
+    })
+}
+
 /// serde's wording of a type or value error (`invalid type: string "0.2", expected f64`) in
-/// the API's words (`must be a number, not a string ("0.2")`). Other messages pass unchanged.
-fn in_api_words(msg: &str) -> String {
+/// the API's words (`must be a number, not a string ("0.2")`), an integer field's range its
+/// own (see [`integer_words`]). Other messages pass unchanged.
+fn in_api_words(msg: &str, path: &str) -> String {
+    let expected_words =
+        |expected: &str| integer_words(path, expected).unwrap_or_else(|| expected_words(expected));
     if let Some((got, expected)) = msg
         .strip_prefix("invalid type: ")
         .and_then(|rest| rest.split_once(", expected "))
@@ -126,10 +158,6 @@ fn in_api_words(msg: &str) -> String {
 fn expected_words(expected: &str) -> String {
     match expected {
         "f32" | "f64" => "a number".into(),
-        "u8" => format!("an integer from 0 to {}", u8::MAX),
-        "u16" => format!("an integer from 0 to {}", u16::MAX),
-        "u32" => format!("an integer from 0 to {}", u32::MAX),
-        "u64" => format!("an integer from 0 to {}", u64::MAX),
         "i8" | "i16" | "i32" | "i64" => "an integer".into(),
         "a map" => "an object".into(),
         "a sequence" => "an array".into(),
@@ -215,10 +243,7 @@ mod tests {
         assert_eq!(e.field, "speed");
         assert_eq!(e.message, r#"must be a number, not a string ("0.2")"#);
         let e = error_of::<Sample>(r#"{"count": 1.5}"#);
-        assert_eq!(
-            e.message,
-            "must be an integer from 0 to 4294967295, not 1.5"
-        );
+        assert_eq!(e.message, "must be a non-negative integer, not 1.5");
         let e = error_of::<Sample>(r#"{"nested": 5}"#);
         assert_eq!(e.message, "must be an object, not 5");
     }
@@ -226,15 +251,21 @@ mod tests {
     #[test]
     fn value_errors_name_the_value_and_the_range() {
         let e = error_of::<Sample>(r#"{"count": -1}"#);
-        assert_eq!(
-            e.message,
-            "must be an integer from 0 to 4294967295 (got -1)"
-        );
+        assert_eq!(e.message, "must be a non-negative integer (got -1)");
         let e = error_of::<Sample>(r#"{"offsets": [1, 2, 3]}"#);
         assert_eq!(e.message, "must be an array of 4 values (got 3 values)");
         let e = error_of::<Sample>(r#"{"mode": "fast"}"#);
         assert_eq!(e.field, "mode");
         assert_eq!(e.message, "must be surrogate or direct (got `fast`)");
+    }
+
+    #[test]
+    fn a_design_integer_names_its_validated_range() {
+        let e = error_of::<crate::schema::DesignSpec>(r#"{"grooves": {"count": 1.5}}"#);
+        assert_eq!(e.field, "grooves.count");
+        assert_eq!(e.message, "must be an integer from 1 to 200, not 1.5");
+        let e = error_of::<crate::schema::DesignSpec>(r#"{"model": {"strips": -3}}"#);
+        assert_eq!(e.message, "must be an integer from 4 to 720 (got -3)");
     }
 
     #[test]

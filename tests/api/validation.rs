@@ -446,3 +446,81 @@ async fn oversized_sweep_answer(base: &str) -> (String, String) {
     let (head, body) = answer.split_once("\r\n\r\n").unwrap_or((&answer, ""));
     (head.to_string(), body.to_string())
 }
+
+/// The message of the API's error on `field` for a sweep of `design` (issue 22: the mistakes a
+/// careless user makes get their unit and, where the value is 1000× off, the likely unit).
+async fn design_messages(app: &crate::helpers::TestApp, design: Value) -> Vec<(String, String)> {
+    let resp = app
+        .post_json(
+            "/v1/sweeps",
+            &json!({"design": design, "speeds_rpm": [500.0]}),
+        )
+        .await;
+    assert_eq!(resp.status(), 422);
+    let problem: Value = resp.json().await.unwrap();
+    problem["errors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| {
+            (
+                e["field"].as_str().unwrap().to_string(),
+                e["message"].as_str().unwrap().to_string(),
+            )
+        })
+        .collect()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn design_mistakes_name_their_units_and_the_likely_unit() {
+    let app = spawn_app().await;
+    let pairs = |v: &[(&str, &str)]| -> Vec<(String, String)> {
+        v.iter()
+            .map(|(f, m)| (f.to_string(), m.to_string()))
+            .collect()
+    };
+    // A clearance in µm.
+    assert_eq!(
+        design_messages(&app, json!({"geometry": {"clearance_mm": 200}})).await,
+        pairs(&[(
+            "design.geometry.clearance_mm",
+            "must be at most 10 mm; did you mean 0.2 mm (200 µm)?"
+        )])
+    );
+    // Radii in metres: the radii are blamed, not the grooves' width.
+    assert_eq!(
+        design_messages(
+            &app,
+            json!({"geometry": {"inner_radius_mm": 0.07, "outer_radius_mm": 0.1}})
+        )
+        .await,
+        pairs(&[
+            (
+                "design.geometry.inner_radius_mm",
+                "must be at least 1 mm; did you mean 70 mm (0.07 m)?"
+            ),
+            (
+                "design.geometry.outer_radius_mm",
+                "must be at least 1 mm; did you mean 100 mm (0.1 m)?"
+            ),
+        ])
+    );
+    // An integer's range is the validator's, not the integer type's.
+    assert_eq!(
+        design_messages(&app, json!({"grooves": {"count": 1.5}})).await,
+        pairs(&[(
+            "design.grooves.count",
+            "must be an integer from 1 to 200, not 1.5"
+        )])
+    );
+    assert_eq!(
+        design_messages(&app, json!({"grooves": {"count": 0}})).await,
+        pairs(&[("design.grooves.count", "must be between 1 and 200")])
+    );
+    // Other units, named.
+    assert_eq!(
+        design_messages(&app, json!({"oil": {"temperature_c": 900}})).await,
+        pairs(&[("design.oil.temperature_c", "must be at most 400 °C")])
+    );
+    app.stop().await;
+}

@@ -8,31 +8,150 @@
 use super::{limits, Errors};
 use crate::schema::{DesignSpec, FieldError, InitialProfileSpec};
 
+/// The smallest radius of a plate [mm]: no wet clutch is smaller, and a radius below it is
+/// almost always metres typed into a millimetre field (0.07 for 70 mm). Rejecting it here
+/// names the radii; otherwise the groove-width check would be the first to fail, blaming
+/// `grooves.width_mm` for a plate a few millimetres round.
+const MIN_RADIUS_MM: f64 = 1.0;
+
+/// A field's unit as its messages name it, and the units a value 1000× too large or too
+/// small was most likely given in (µm or m for a millimetre field).
+#[derive(Clone, Copy)]
+struct Unit {
+    symbol: &'static str,
+    /// The unit 1000× smaller (a value 1000× too large was probably given in it).
+    milli: Option<&'static str>,
+    /// The unit 1000× larger (a value 1000× too small was probably given in it).
+    kilo: Option<&'static str>,
+}
+
+const fn unit(symbol: &'static str) -> Unit {
+    Unit {
+        symbol,
+        milli: None,
+        kilo: None,
+    }
+}
+
+const MM: Unit = Unit {
+    symbol: "mm",
+    milli: Some("µm"),
+    kilo: Some("m"),
+};
+const PA_S: Unit = Unit {
+    symbol: "Pa·s",
+    milli: Some("mPa·s"),
+    kilo: None,
+};
+const KG_M3: Unit = unit("kg/m³");
+const DEG_C: Unit = unit("°C");
+const DEG: Unit = unit("°");
+const MM2_S: Unit = unit("mm²/s");
+const N_M: Unit = unit("N/m");
+const L_MIN: Unit = unit("L/min");
+const RPM: Unit = unit("rpm");
+const MRAD: Unit = unit("mrad");
+const NEWTON: Unit = unit("N");
+const N_S_M: Unit = unit("N·s/m");
+/// A pure number (a ratio, an order, a coefficient).
+const RATIO: Unit = unit("(dimensionless)");
+
+/// A number with 12 significant digits at most, so that 0.07 × 1000 reads 70.
+fn tidy(x: f64) -> f64 {
+    format!("{x:.11e}").parse().unwrap_or(x)
+}
+
+/// A finite number within [min, max] in `unit` (`open_min` makes the lower bound strict, a
+/// strict 0 being [`limits::POSITIVE_FLOOR`]), its message naming the unit; a value that
+/// would be in range 1000× smaller or larger gets the unit it was probably given in
+/// ("must be at most 10 mm; did you mean 0.2 mm (200 µm)?"). Returns whether it passed.
+fn quantity(
+    e: &mut Errors,
+    field: &str,
+    v: f64,
+    min: f64,
+    open_min: bool,
+    max: f64,
+    unit: Unit,
+) -> bool {
+    let u = unit.symbol;
+    let floor = if open_min && min == 0.0 {
+        limits::POSITIVE_FLOOR
+    } else {
+        min
+    };
+    let fits = |x: f64| {
+        x <= max
+            && if open_min && min != 0.0 {
+                x > min
+            } else {
+                x >= floor
+            }
+    };
+    let message = if !v.is_finite() {
+        format!("must be a finite number ({u})")
+    } else if !fits(v) {
+        let bound = if v > max {
+            format!("must be at most {max} {u}")
+        } else if open_min && min == 0.0 {
+            format!("must be positive, at least {floor} {u}")
+        } else if open_min {
+            format!("must be greater than {min} {u}")
+        } else {
+            format!("must be at least {min} {u}")
+        };
+        let guess = match (v > max, unit.milli, unit.kilo) {
+            (true, Some(milli), _) if fits(v / 1e3) => {
+                Some(format!("{} {u} ({v} {milli})", tidy(v / 1e3)))
+            }
+            (false, _, Some(kilo)) if v > 0.0 && fits(v * 1e3) => {
+                Some(format!("{} {u} ({v} {kilo})", tidy(v * 1e3)))
+            }
+            _ => None,
+        };
+        match guess {
+            Some(g) => format!("{bound}; did you mean {g}?"),
+            None => bound,
+        }
+    } else {
+        return true;
+    };
+    e.push(field, message);
+    false
+}
+
 impl DesignSpec {
     /// Checks every field; paths are relative to the design object (`geometry.clearance_mm`).
     pub fn validate(&self) -> Result<(), Vec<FieldError>> {
         use limits::*;
         let mut e = Errors::default();
         let g = &self.geometry;
-        let ri_ok = e.number(
+        let ri_ok = quantity(
+            &mut e,
             "geometry.inner_radius_mm",
             g.inner_radius_mm,
-            0.0,
-            true,
+            MIN_RADIUS_MM,
+            false,
             MAX_RADIUS_MM,
+            MM,
         );
-        let ro_ok = e.number(
+        let ro_ok = quantity(
+            &mut e,
             "geometry.outer_radius_mm",
             g.outer_radius_mm,
-            0.0,
-            true,
+            MIN_RADIUS_MM,
+            false,
             MAX_RADIUS_MM,
+            MM,
         );
         let radii_ok = ri_ok && ro_ok && {
             if g.outer_radius_mm <= g.inner_radius_mm {
                 e.push(
                     "geometry.outer_radius_mm",
-                    "must be greater than geometry.inner_radius_mm",
+                    format!(
+                        "must be greater than geometry.inner_radius_mm ({} mm)",
+                        g.inner_radius_mm
+                    ),
                 );
                 false
             } else {
@@ -45,12 +164,14 @@ impl DesignSpec {
             FRICTION_PLATES.0,
             FRICTION_PLATES.1,
         );
-        e.number(
+        quantity(
+            &mut e,
             "geometry.clearance_mm",
             g.clearance_mm,
             0.0,
             true,
             MAX_CLEARANCE_MM,
+            MM,
         );
         if let Some(list) = &g.clearances_mm {
             if plates_ok && list.len() != 2 * g.friction_plates as usize {
@@ -68,36 +189,66 @@ impl DesignSpec {
                 .enumerate()
                 .take(2 * FRICTION_PLATES.1 as usize + 1)
             {
-                e.number(
+                quantity(
+                    &mut e,
                     &format!("geometry.clearances_mm[{i}]"),
                     h,
                     0.0,
                     true,
                     MAX_CLEARANCE_MM,
+                    MM,
                 );
             }
         }
-        e.number(
+        quantity(
+            &mut e,
             "geometry.plate_thickness_mm",
             g.plate_thickness_mm,
             0.0,
             true,
             1000.0,
+            MM,
         );
-        e.number(
+        quantity(
+            &mut e,
             "geometry.plate_density_kg_m3",
             g.plate_density_kg_m3,
             0.0,
             true,
             50_000.0,
+            KG_M3,
         );
 
         if let Some(gr) = &self.grooves {
             e.count("grooves.count", gr.count, GROOVE_COUNT.0, GROOVE_COUNT.1);
-            e.number("grooves.depth_mm", gr.depth_mm, 0.0, true, 100.0);
-            let width_ok = e.number("grooves.width_mm", gr.width_mm, 0.0, true, 1000.0);
+            quantity(
+                &mut e,
+                "grooves.depth_mm",
+                gr.depth_mm,
+                0.0,
+                true,
+                100.0,
+                MM,
+            );
+            let width_ok = quantity(
+                &mut e,
+                "grooves.width_mm",
+                gr.width_mm,
+                0.0,
+                true,
+                1000.0,
+                MM,
+            );
             // At most 0.95: the groove's profile nodes must stay apart in r (docs/model.md §2).
-            let dam_ok = e.number("grooves.dam_ratio", gr.dam_ratio, 0.0, false, MAX_DAM_RATIO);
+            let dam_ok = quantity(
+                &mut e,
+                "grooves.dam_ratio",
+                gr.dam_ratio,
+                0.0,
+                false,
+                MAX_DAM_RATIO,
+                RATIO,
+            );
             if radii_ok && dam_ok {
                 let r_g =
                     g.inner_radius_mm + gr.dam_ratio * (g.outer_radius_mm - g.inner_radius_mm);
@@ -118,102 +269,178 @@ impl DesignSpec {
                 validate_nodes(&mut e, nodes, f64::NAN, f64::NAN);
             }
             for (i, &phi) in gr.profile.offsets_deg.iter().enumerate() {
-                e.number(
+                quantity(
+                    &mut e,
                     &format!("grooves.profile.offsets_deg[{i}]"),
                     phi,
                     -180.0,
                     false,
                     180.0,
+                    DEG,
                 );
             }
         }
 
         let o = &self.oil;
-        e.number("oil.temperature_c", o.temperature_c, -60.0, false, 400.0);
+        quantity(
+            &mut e,
+            "oil.temperature_c",
+            o.temperature_c,
+            -60.0,
+            false,
+            400.0,
+            DEG_C,
+        );
         // Walther's log10(log10(ν + 0.7)) needs ν + 0.7 > 1.
-        let nu40_ok = e.number("oil.nu40_mm2_s", o.nu40_mm2_s, 0.3, true, 1e6);
-        let nu100_ok = e.number("oil.nu100_mm2_s", o.nu100_mm2_s, 0.3, true, 1e6);
+        let nu40_ok = quantity(
+            &mut e,
+            "oil.nu40_mm2_s",
+            o.nu40_mm2_s,
+            0.3,
+            true,
+            1e6,
+            MM2_S,
+        );
+        let nu100_ok = quantity(
+            &mut e,
+            "oil.nu100_mm2_s",
+            o.nu100_mm2_s,
+            0.3,
+            true,
+            1e6,
+            MM2_S,
+        );
         if nu40_ok && nu100_ok && o.nu100_mm2_s >= o.nu40_mm2_s {
             e.push("oil.nu100_mm2_s", "must be less than oil.nu40_mm2_s");
         }
-        e.number("oil.density15_kg_m3", o.density15_kg_m3, 0.0, true, 5000.0);
+        quantity(
+            &mut e,
+            "oil.density15_kg_m3",
+            o.density15_kg_m3,
+            0.0,
+            true,
+            5000.0,
+            KG_M3,
+        );
         if let Some(mu) = o.viscosity_pa_s {
-            e.number("oil.viscosity_pa_s", mu, 0.0, true, 1e3);
+            quantity(&mut e, "oil.viscosity_pa_s", mu, 0.0, true, 1e3, PA_S);
         }
         if let Some(rho) = o.density_kg_m3 {
-            e.number("oil.density_kg_m3", rho, 0.0, true, 5000.0);
+            quantity(&mut e, "oil.density_kg_m3", rho, 0.0, true, 5000.0, KG_M3);
         }
-        e.number(
+        quantity(
+            &mut e,
             "oil.surface_tension_n_m",
             o.surface_tension_n_m,
             0.0,
             false,
             10.0,
+            N_M,
         );
-        e.number(
+        quantity(
+            &mut e,
             "oil.contact_angle_deg",
             o.contact_angle_deg,
             0.0,
             false,
             180.0,
+            DEG,
         );
-        e.number(
+        quantity(
+            &mut e,
             "oil.air_viscosity_pa_s",
             o.air_viscosity_pa_s,
             0.0,
             true,
             1.0,
+            PA_S,
         );
 
         let op = &self.operation;
-        e.number(
+        quantity(
+            &mut e,
             "operation.supply_flow_l_min",
             op.supply_flow_l_min,
             MIN_SUPPLY_FLOW_L_MIN,
             false,
             1e4,
+            L_MIN,
         );
-        e.number(
+        quantity(
+            &mut e,
             "operation.steel_speed_rpm",
             op.steel_speed_rpm,
             -MAX_SPEED_RPM,
             false,
             MAX_SPEED_RPM,
+            RPM,
         );
 
         let d = &self.dynamics;
-        e.number("dynamics.wobble_mrad", d.wobble_mrad, 0.0, false, 1000.0);
-        e.number("dynamics.axial_force_n", d.axial_force_n, 0.0, false, 1e7);
-        e.number("dynamics.axial_order", d.axial_order, 0.0, true, 100.0);
-        e.number(
+        quantity(
+            &mut e,
+            "dynamics.wobble_mrad",
+            d.wobble_mrad,
+            0.0,
+            false,
+            1000.0,
+            MRAD,
+        );
+        quantity(
+            &mut e,
+            "dynamics.axial_force_n",
+            d.axial_force_n,
+            0.0,
+            false,
+            1e7,
+            NEWTON,
+        );
+        quantity(
+            &mut e,
+            "dynamics.axial_order",
+            d.axial_order,
+            0.0,
+            true,
+            100.0,
+            RATIO,
+        );
+        quantity(
+            &mut e,
             "dynamics.contact_stiffness_n_m",
             d.contact_stiffness_n_m,
             0.0,
             true,
             1e13,
+            N_M,
         );
-        e.number(
+        quantity(
+            &mut e,
             "dynamics.contact_damping_n_s_m",
             d.contact_damping_n_s_m,
             0.0,
             false,
             1e10,
+            N_S_M,
         );
-        e.number(
+        quantity(
+            &mut e,
             "dynamics.friction_coefficient",
             d.friction_coefficient,
             0.0,
             false,
             10.0,
+            RATIO,
         );
 
         let m = &self.model;
-        e.number(
+        quantity(
+            &mut e,
             "model.pump_coefficient",
             m.pump_coefficient,
             0.0,
             false,
             100.0,
+            RATIO,
         );
         e.count(
             "model.radial_nodes",
@@ -228,12 +455,14 @@ impl DesignSpec {
             REVOLUTIONS.0,
             REVOLUTIONS.1,
         );
-        e.number(
+        quantity(
+            &mut e,
             "model.low_speed_max_rpm",
             m.low_speed_max_rpm,
             10.0,
             false,
             MAX_SPEED_RPM,
+            RPM,
         );
 
         if e.0.is_empty() {
@@ -276,19 +505,23 @@ fn validate_nodes(e: &mut Errors, nodes: &[[f64; 2]], r_g: f64, r_o: f64) {
     }
     let mut ok = true;
     for (i, n) in nodes.iter().enumerate() {
-        ok &= e.number(
+        ok &= quantity(
+            e,
             &format!("{field}[{i}][0]"),
             n[0],
             0.0,
             true,
             limits::MAX_RADIUS_MM,
+            MM,
         );
-        ok &= e.number(
+        ok &= quantity(
+            e,
             &format!("{field}[{i}][1]"),
             n[1],
             -36_000.0,
             false,
             36_000.0,
+            DEG,
         );
     }
     if !ok {
@@ -342,7 +575,80 @@ mod tests {
         assert_eq!(errs[0].field, "geometry.outer_radius_mm");
         assert_eq!(
             errs[0].message,
-            "must be greater than geometry.inner_radius_mm"
+            "must be greater than geometry.inner_radius_mm (70 mm)"
+        );
+    }
+
+    /// The message of `field` in the errors of `d`.
+    fn message(d: &DesignSpec, field: &str) -> String {
+        let errs = d.validate().unwrap_err();
+        errs.into_iter()
+            .find(|e| e.field == field)
+            .unwrap_or_else(|| panic!("no error on {field}"))
+            .message
+    }
+
+    #[test]
+    fn a_clearance_in_micrometres_is_recognised() {
+        let mut d = DesignSpec::default();
+        d.geometry.clearance_mm = 200.0;
+        assert_eq!(
+            message(&d, "geometry.clearance_mm"),
+            "must be at most 10 mm; did you mean 0.2 mm (200 µm)?"
+        );
+        // 20 000 µm is 20 mm, still beyond the limit: no guess.
+        d.geometry.clearance_mm = 20_000.0;
+        assert_eq!(
+            message(&d, "geometry.clearance_mm"),
+            "must be at most 10 mm"
+        );
+    }
+
+    #[test]
+    fn radii_in_metres_are_blamed_on_the_radii() {
+        let mut d = DesignSpec::default();
+        d.geometry.inner_radius_mm = 0.07;
+        d.geometry.outer_radius_mm = 0.1;
+        let errs = d.validate().unwrap_err();
+        let named: Vec<&str> = errs.iter().map(|e| e.field.as_str()).collect();
+        assert_eq!(
+            named,
+            ["geometry.inner_radius_mm", "geometry.outer_radius_mm"]
+        );
+        assert_eq!(
+            errs[0].message,
+            "must be at least 1 mm; did you mean 70 mm (0.07 m)?"
+        );
+        assert_eq!(
+            errs[1].message,
+            "must be at least 1 mm; did you mean 100 mm (0.1 m)?"
+        );
+    }
+
+    #[test]
+    fn every_range_message_names_its_unit() {
+        let mut d = DesignSpec::default();
+        d.oil.temperature_c = 500.0;
+        d.operation.supply_flow_l_min = 0.0;
+        d.dynamics.wobble_mrad = -1.0;
+        d.oil.viscosity_pa_s = Some(2000.0);
+        d.model.pump_coefficient = 200.0;
+        assert_eq!(message(&d, "oil.temperature_c"), "must be at most 400 °C");
+        assert_eq!(
+            message(&d, "operation.supply_flow_l_min"),
+            "must be at least 0.000001 L/min"
+        );
+        assert_eq!(
+            message(&d, "dynamics.wobble_mrad"),
+            "must be at least 0 mrad"
+        );
+        assert_eq!(
+            message(&d, "oil.viscosity_pa_s"),
+            "must be at most 1000 Pa·s; did you mean 2 Pa·s (2000 mPa·s)?"
+        );
+        assert_eq!(
+            message(&d, "model.pump_coefficient"),
+            "must be at most 100 (dimensionless)"
         );
     }
 
