@@ -71,8 +71,11 @@ pub struct ExperimentBody {
     pub design_id: Option<String>,
     pub preset: Option<Preset>,
     pub measurements: Option<Vec<MeasurementSpec>>,
-    /// The points as CSV instead: `speed_rpm,torque_nm[,weight]` per line, an optional header
-    /// line of those names; data row i is `measurements[i]` in error messages.
+    /// The points as CSV instead: `speed_rpm,torque_nm[,weight]` per line, separated by `,`,
+    /// `;` or tabs (with `;` or tabs a decimal comma is read as a point), and an optional
+    /// header line naming the columns in any order (`speed_rpm`, `speed`, `Speed [rpm]`, `n`;
+    /// `torque_nm`, `torque`, `Torque [N·m]`, `T`; `weight`); data row i is `measurements[i]`
+    /// in error messages.
     pub measurements_csv: Option<String>,
 }
 
@@ -330,62 +333,149 @@ impl ExperimentBody {
     }
 }
 
-/// Parses `speed_rpm,torque_nm[,weight]` lines, with an optional header line of those names;
-/// blank lines are skipped. The values' ranges are checked with the rest of the request; the
-/// error here names only what is not a number (field empty: the whole CSV, with its line).
+/// Parses `speed_rpm,torque_nm[,weight]` lines, with an optional header line; blank lines are
+/// skipped. Spreadsheets in many locales write `;` or tab separators (with a decimal comma),
+/// so the separator is the first of tab, `;` and `,` that the first line contains, and with
+/// `;` or tab a decimal comma is read as a point. A header names the columns in any order,
+/// in common spellings (`speed`, `Speed [rpm]`, `n_rpm`, `torque`, `Torque (N·m)`, `T_Nm`,
+/// `weight`). The values' ranges are checked with the rest of the request; the error here
+/// names only what cannot be read (field empty: the whole CSV, with its line).
 pub fn parse_measurements_csv(text: &str) -> Result<Vec<MeasurementSpec>, FieldError> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(k, l)| (k + 1, l.trim()))
+        .filter(|(_, l)| !l.is_empty())
+        .peekable();
+    let Some(&(_, first)) = lines.peek() else {
+        return Ok(Vec::new());
+    };
+    let separator = ['\t', ';', ',']
+        .into_iter()
+        .find(|&c| first.contains(c))
+        .unwrap_or(',');
+    let split = |line: &str| -> Vec<String> {
+        line.split(separator)
+            .map(|c| {
+                let c = c.trim().trim_matches('"').trim();
+                if separator == ',' {
+                    c.to_string()
+                } else {
+                    c.replace(',', ".")
+                }
+            })
+            .collect()
+    };
+    let cells = split(first);
+    let header = if cells[0].parse::<f64>().is_err() {
+        let (number, line) = lines.next().unwrap_or_default();
+        let columns = header_columns(&cells)
+            .map_err(|m| FieldError::new("", format!("line {number}: {m}")))?;
+        Some((columns, line))
+    } else {
+        None
+    };
+    let separated = match separator {
+        '\t' => "tabs".to_string(),
+        c => format!("`{c}`"),
+    };
     let mut points = Vec::new();
-    let mut first = true;
-    for (number, line) in text.lines().enumerate() {
-        let line = line.trim();
-        if line.is_empty() {
-            continue;
-        }
-        let cells: Vec<&str> = line.split(',').map(str::trim).collect();
-        let header = first && cells.first().is_some_and(|c| *c == "speed_rpm");
-        first = false;
-        if header {
-            if cells != ["speed_rpm", "torque_nm"] && cells != ["speed_rpm", "torque_nm", "weight"]
-            {
-                return Err(FieldError::new(
-                    "",
-                    format!(
-                        "line {}: the header must be speed_rpm,torque_nm[,weight]",
-                        number + 1
-                    ),
-                ));
-            }
-            continue;
-        }
-        if !(2..=3).contains(&cells.len()) {
+    for (number, line) in lines {
+        let cells = split(line);
+        let columns = match &header {
+            Some((columns, _)) if cells.len() == columns.count => Some(columns.clone()),
+            None if (2..=3).contains(&cells.len()) => Some(Columns {
+                count: cells.len(),
+                speed: 0,
+                torque: 1,
+                weight: (cells.len() == 3).then_some(2),
+            }),
+            _ => None,
+        };
+        let Some(columns) = columns else {
+            let expected = match &header {
+                Some((columns, names)) => format!("{} values ({names})", columns.count),
+                None => "2 or 3 values (speed_rpm, torque_nm[, weight])".to_string(),
+            };
             return Err(FieldError::new(
                 "",
                 format!(
-                    "line {}: expected speed_rpm,torque_nm[,weight], got {} values",
-                    number + 1,
+                    "line {number}: expected {expected} separated by {separated}, got {} in `{line}`",
                     cells.len()
                 ),
             ));
-        }
+        };
         let value = |k: usize, name: &str| {
             cells[k].parse::<f64>().map_err(|_| {
                 FieldError::new(
                     "",
-                    format!("line {}: {name} `{}` is not a number", number + 1, cells[k]),
+                    format!("line {number}: {name} `{}` is not a number", cells[k]),
                 )
             })
         };
         points.push(MeasurementSpec {
-            speed_rpm: value(0, "speed_rpm")?,
-            torque_nm: value(1, "torque_nm")?,
-            weight: if cells.len() == 3 {
-                Some(value(2, "weight")?)
-            } else {
-                None
-            },
+            speed_rpm: value(columns.speed, "speed_rpm")?,
+            torque_nm: value(columns.torque, "torque_nm")?,
+            weight: columns.weight.map(|k| value(k, "weight")).transpose()?,
         });
     }
     Ok(points)
+}
+
+/// Where each quantity is in a CSV row.
+#[derive(Clone)]
+struct Columns {
+    count: usize,
+    speed: usize,
+    torque: usize,
+    weight: Option<usize>,
+}
+
+/// The columns a header names. A name is compared lower-case with everything but letters
+/// removed, so `Speed [rpm]`, `speed_rpm` and `n (rpm)` are all the speed. A torque in N·mm
+/// is refused by name: the fit's torques are N·m.
+fn header_columns(cells: &[String]) -> Result<Columns, String> {
+    const ACCEPTED: &str =
+        "speed_rpm (or speed, n, rpm), torque_nm (or torque, T, torque [N·m]), weight";
+    let mut speed = None;
+    let mut torque = None;
+    let mut weight = None;
+    for (k, cell) in cells.iter().enumerate() {
+        let key: String = cell
+            .chars()
+            .filter(|c| c.is_alphabetic())
+            .flat_map(char::to_lowercase)
+            .collect();
+        let slot = match key.as_str() {
+            "speedrpm" | "speed" | "n" | "nrpm" | "rpm" | "speedmin" => &mut speed,
+            "torquenm" | "torque" | "t" | "tnm" | "dragtorque" | "dragtorquenm" => &mut torque,
+            "weight" | "w" => &mut weight,
+            other if (other.starts_with("torque") && other.ends_with("nmm")) || other == "tnmm" => {
+                return Err(format!(
+                    "column `{cell}` is in N·mm; give the torque in N·m (divide by 1000)"
+                ))
+            }
+            _ => {
+                return Err(format!(
+                    "the header's `{cell}` is not a column this reads; the columns are {ACCEPTED}"
+                ))
+            }
+        };
+        if slot.replace(k).is_some() {
+            return Err(format!("the header names `{cell}`'s quantity twice"));
+        }
+    }
+    match (speed, torque) {
+        (Some(speed), Some(torque)) => Ok(Columns {
+            count: cells.len(),
+            speed,
+            torque,
+            weight,
+        }),
+        _ => Err(format!(
+            "the header must name a speed and a torque column; the columns are {ACCEPTED}"
+        )),
+    }
 }
 
 impl CalibrationJobRequest {
@@ -561,8 +651,52 @@ mod tests {
         );
         let e = parse_measurements_csv("100\n").unwrap_err();
         assert!(e.message.contains("line 1"), "{}", e.message);
-        let e = parse_measurements_csv("speed_rpm,torque\n").unwrap_err();
+        let e = parse_measurements_csv("speed_rpm,pressure\n").unwrap_err();
         assert!(e.message.contains("header"), "{}", e.message);
+    }
+
+    #[test]
+    fn semicolons_and_tabs_with_decimal_commas_read_like_commas() {
+        let comma = parse_measurements_csv("speed_rpm,torque_nm\n100,2.5\n200,3.25\n").unwrap();
+        for text in [
+            "speed_rpm;torque_nm\n100;2,5\n200;3,25\n",
+            "speed_rpm\ttorque_nm\n100\t2.5\n200\t3,25\n",
+            "Speed [rpm];Torque [N·m]\r\n100;2,5\r\n200;3,25\r\n",
+            "\"n (rpm)\",\"T (Nm)\"\n100,2.5\n200,3.25\n",
+        ] {
+            assert_eq!(parse_measurements_csv(text).unwrap(), comma, "{text:?}");
+        }
+    }
+
+    #[test]
+    fn a_header_may_order_the_columns() {
+        let got = parse_measurements_csv("weight;torque;speed\n0,5;2;100\n").unwrap();
+        assert_eq!(
+            got,
+            [MeasurementSpec {
+                speed_rpm: 100.0,
+                torque_nm: 2.0,
+                weight: Some(0.5)
+            }]
+        );
+    }
+
+    #[test]
+    fn unreadable_csvs_name_the_problem() {
+        let e = parse_measurements_csv("speed;torque [N·mm]\n100;2500\n").unwrap_err();
+        assert!(e.message.contains("N·mm"), "{}", e.message);
+        assert!(e.message.contains("divide by 1000"), "{}", e.message);
+        let e = parse_measurements_csv("speed_rpm;torque_nm\n100;2\n200 3\n").unwrap_err();
+        assert_eq!(
+            e.message,
+            "line 3: expected 2 values (speed_rpm;torque_nm) separated by `;`, got 1 in `200 3`"
+        );
+        let e = parse_measurements_csv("rpm,pressure\n").unwrap_err();
+        assert!(
+            e.message.starts_with("line 1: the header's `pressure`"),
+            "{}",
+            e.message
+        );
     }
 
     #[test]
