@@ -650,7 +650,73 @@ async fn results_of_a_missing_or_other_job_are_404_and_a_bad_save_is_422(db: Fre
     );
 }
 
+/// Spreadsheets write `;` or tabs (with decimal commas) in many locales: three experiments,
+/// one CSV per separator, are read as the same points as the comma CSV would be. Their
+/// torques are given in N·mm (1000× the engine's N·m), which no admitted pump coefficient can
+/// fit: the calibration warns to check the units instead of reporting a fit that "converged".
+async fn csv_separators_are_read_and_torques_in_n_mm_are_warned_about(db: FreshDatabase) {
+    let app = spawn_app_on(&db.url, |_| {}).await;
+    let speeds = [500.0, 1000.0, 1500.0];
+    let design = plate(Preset::Spiral70);
+    let in_n_mm: Vec<(f64, f64)> = speeds
+        .iter()
+        .zip(engine_torques(&design, &speeds))
+        .map(|(&n, t)| (n, 1000.0 * t))
+        .collect();
+    let written = |separator: &str, decimal: &str| {
+        let mut s = format!("speed{separator}torque\n");
+        for (n, t) in &in_n_mm {
+            s.push_str(&format!(
+                "{n}{separator}{}\n",
+                t.to_string().replace('.', decimal)
+            ));
+        }
+        s
+    };
+    let csvs = [written(",", "."), written(";", ","), written("\t", ",")];
+    let experiments: Vec<Value> = csvs
+        .iter()
+        .map(|csv| json!({"design": design, "measurements_csv": csv}))
+        .collect();
+    let id = submit(
+        &app,
+        &json!({
+            "experiments": experiments,
+            "parameters": {"pump_coefficient": {}},
+            "global_samples": 0, "local_starts": 1, "max_iterations": 2, "curve_points": 0,
+        }),
+    )
+    .await;
+    let job = app.wait_terminal(&id).await;
+    assert_eq!(job["state"], "succeeded", "{job}");
+    let view = app.get_json(&format!("/v1/calibrations/{id}")).await;
+    for (k, fit) in view["experiments"].as_array().unwrap().iter().enumerate() {
+        let read: Vec<(f64, f64)> = fit["points"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| (f(&p["speed_rpm"]), f(&p["measured_nm"])))
+            .collect();
+        assert_eq!(read, in_n_mm, "experiment {k} ({:?})", csvs[k]);
+    }
+    let warnings = view["warnings"].as_array().unwrap();
+    let poor: Vec<&Value> = warnings
+        .iter()
+        .filter(|w| w["kind"] == "poor_fit")
+        .collect();
+    assert_eq!(poor.len(), 3, "{warnings:?}");
+    for w in poor {
+        let message = w["message"].as_str().unwrap();
+        assert!(
+            message.contains("check the units of the measurements"),
+            "{message}"
+        );
+    }
+    app.stop().await;
+}
+
 crate::on_both_backends!(
+    csv_separators_are_read_and_torques_in_n_mm_are_warned_about,
     a_calibration_recovers_the_rigs_coefficients_and_saves_them_as_a_design,
     results_of_a_missing_or_other_job_are_404_and_a_bad_save_is_422,
 );

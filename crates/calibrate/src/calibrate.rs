@@ -11,6 +11,7 @@ use crate::residuals::residual_jacobian;
 use crate::result::{
     CalibrationResult, Candidate, Convergence, CurvePoint, ExperimentFit, FittedParameter,
     JacobianDiagnostics, LocalFitRecord, PointFit, ResidualSummary, Warning, WarningKind,
+    POOR_FIT_RELATIVE_RESIDUAL,
 };
 use crate::uncertainty::uncertainty;
 use crate::validate::Problem;
@@ -82,6 +83,8 @@ pub fn calibrate(
             ),
         ));
     }
+    let experiments = experiment_fits(&problem, &best.optimum.curves, curves);
+    warnings.extend(poor_fit_warnings(&experiments, &problem));
     Ok(CalibrationResult {
         parameters: problem
             .parameters
@@ -105,7 +108,7 @@ pub fn calibrate(
             degrees_of_freedom: dof,
             residual_variance: unc.residual_variance,
         },
-        experiments: experiment_fits(&problem, &best.optimum.curves, curves),
+        experiments,
         warnings,
         convergence: Convergence {
             converged: best.converged,
@@ -193,6 +196,28 @@ fn plotting_curves(model: &Model, x: &[f64]) -> Result<Vec<Vec<CurvePoint>>, Cal
                 .collect()
         })
         .collect())
+}
+
+/// A `poor_fit` warning per experiment whose RMS relative residual is above
+/// [`POOR_FIT_RELATIVE_RESIDUAL`], naming every fitted parameter (none of them can help).
+fn poor_fit_warnings(experiments: &[ExperimentFit], problem: &Problem) -> Vec<Warning> {
+    experiments
+        .iter()
+        .enumerate()
+        .filter(|(_, e)| e.rms_relative_residual > POOR_FIT_RELATIVE_RESIDUAL)
+        .map(|(k, e)| {
+            Warning::new(
+                WarningKind::PoorFit,
+                problem.parameters.iter().map(|p| p.parameter).collect(),
+                format!(
+                    "experiment {k}: the fitted model misses the measurements by {:.0} % (RMS of \
+                     the relative residuals); check the units of the measurements (torque in \
+                     N·m, speed in rpm of the friction plate)",
+                    100.0 * e.rms_relative_residual
+                ),
+            )
+        })
+        .collect()
 }
 
 fn experiment_fits(

@@ -98,6 +98,7 @@ pub use request::{CalibrationOptions, CalibrationRequest, Experiment, Measuremen
 pub use result::{
     CalibrationResult, Candidate, Convergence, CurvePoint, ExperimentFit, FittedParameter,
     JacobianDiagnostics, LocalFitRecord, PointFit, ResidualSummary, Warning, WarningKind,
+    POOR_FIT_RELATIVE_RESIDUAL,
 };
 pub use uncertainty::{CORRELATION_THRESHOLD, SENSITIVITY_THRESHOLD};
 

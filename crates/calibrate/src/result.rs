@@ -114,7 +114,16 @@ pub enum WarningKind {
     AtBound,
     /// The best local fit did not meet its convergence tests.
     NotConverged,
+    /// An experiment's RMS relative residual stays above [`POOR_FIT_RELATIVE_RESIDUAL`]:
+    /// the model cannot describe the curve with any admitted coefficients, most often because
+    /// the measurements are in other units (N·mm for N·m, rad/s for rpm).
+    PoorFit,
 }
+
+/// The RMS relative residual above which a fit is warned about as [`WarningKind::PoorFit`]:
+/// a model off by half of every measured torque describes nothing, whatever its converged
+/// optimiser says.
+pub const POOR_FIT_RELATIVE_RESIDUAL: f64 = 0.5;
 
 /// Something the user should know before trusting the numbers.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
