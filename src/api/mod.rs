@@ -6,6 +6,7 @@ pub mod artefacts;
 pub mod auth;
 mod blocking;
 pub mod calibrations;
+pub mod comparisons;
 pub mod design_source;
 pub mod designs;
 pub mod error;
@@ -89,6 +90,7 @@ fn api_router() -> OpenApiRouter<AppState> {
         .routes(routes!(sweeps::get_sweep))
         .routes(routes!(sweeps::get_sweep_csv))
         .routes(routes!(sweeps::get_sweep_svg))
+        .routes(routes!(comparisons::create_comparison))
         .routes(routes!(jobs::list_jobs))
         .routes(routes!(jobs::get_job))
         .routes(routes!(jobs::cancel_job))

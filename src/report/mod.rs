@@ -2,6 +2,7 @@
 //! speed (the columns of the CSV, in its order) and a [`SummaryRecord`] per sweep.
 
 pub mod calibration;
+pub mod comparison;
 pub mod csv;
 pub mod pareto;
 pub mod plots;

@@ -3,6 +3,7 @@
 mod backends;
 mod calibrations;
 mod cli;
+mod comparisons;
 mod contract;
 mod disk_full;
 mod durability;
