@@ -7,7 +7,6 @@ const TOKEN_KEY = "wetclutch-token";
 /** The final states of a job: its event stream ends with one of them. */
 export const FINAL_STATES = ["succeeded", "failed", "cancelled"];
 export const JOB_STATES = ["queued", "running", ...FINAL_STATES];
-export const JOB_KINDS = ["sweep", "optimization"];
 
 /** An answer that is not 2xx, with its RFC 9457 problem document. */
 export class ProblemError extends Error {
@@ -215,6 +214,17 @@ export function fieldTree(doc, name, { skip = [] } = {}) {
   return root;
 }
 
+/** Every kind of job the service runs, as its OpenAPI document lists them (`JobKind`). */
+export async function jobKinds() {
+  return (await openapi()).components.schemas.JobKind?.enum ?? [];
+}
+
+/** The coefficients a calibration can fit, as the OpenAPI document names them (`ParameterMap`). */
+export async function calibrationParameters() {
+  const doc = await openapi();
+  return deref(doc, { $ref: "#/components/schemas/ParameterMap" }).propertyNames?.enum ?? [];
+}
+
 /** The field tree of a design (`DesignSpec`). */
 export async function designTree() {
   return fieldTree(await openapi(), "DesignSpec");
@@ -290,6 +300,16 @@ export async function sweepCsv(id) {
 
 // ---------------------------------------------------------------------------------------------
 // Jobs.
+
+/**
+ * The comparison of 2 to 8 finished sweeps (`POST /v1/comparisons`) as CSV or SVG text:
+ * `{text, filename}`; `format` is `csv` or `svg`.
+ */
+export async function compareSweeps(ids, format) {
+  const accept = format === "svg" ? "image/svg+xml" : "text/csv";
+  const resp = await send("POST", "/v1/comparisons", { body: { sweeps: ids }, headers: { Accept: accept } });
+  return { text: await resp.text(), filename: filenameOf(resp, `comparison.${format}`) };
+}
 
 /** A page of jobs, newest first: `{items, next}`; `state` and `kind` filter when given. */
 export async function jobs({ state, kind, limit = 20, cursor } = {}) {
@@ -515,3 +535,34 @@ export async function saveFrontDesign(id, k) {
   return (await postJson(`/v1/optimizations/${enc(id)}/pareto/${k}/design`, undefined)).body;
 }
 
+
+// ---------------------------------------------------------------------------------------------
+// Calibrations.
+
+/** Queues a calibration (the `POST /v1/calibrations` body as it is): the job. */
+export async function submitCalibration(body) {
+  return (await postJson("/v1/calibrations", body)).body;
+}
+
+/**
+ * A finished calibration: `parameters: [{name, value, standard_error, lower, upper, start,
+ * identifiable}]`, `residuals`, `experiments: [{preset?, design_id?, rms_residual_nm,
+ * rms_relative_residual, points: [{speed_rpm, measured_nm, model_nm, relative_residual, …}],
+ * curve: [{speed_rpm, torque_nm}]}]`, `warnings: [{kind, parameters, message}]`, `convergence`,
+ * `engine_evaluations`.
+ */
+export async function calibration(id) {
+  return getJson(`/v1/calibrations/${enc(id)}`);
+}
+
+/** The calibration's fit as CSV or SVG: `{text, filename}`; `format` is `csv` or `svg`. */
+export async function calibrationFit(id, format) {
+  const type = format === "svg" ? "image/svg+xml" : "text/csv";
+  const resp = await send("GET", `/v1/calibrations/${enc(id)}/fit.${format}`, { headers: { Accept: type } });
+  return { text: await resp.text(), filename: filenameOf(resp, `calibration-${id}.${format}`) };
+}
+
+/** Stores experiment `experiment`'s design with the fitted coefficients: the stored design. */
+export async function saveCalibratedDesign(id, { experiment, name }) {
+  return (await postJson(`/v1/calibrations/${enc(id)}/design`, { experiment, name: name || null })).body;
+}

@@ -1,20 +1,32 @@
 // The workbench's entry point: the token prompt, the views and the hash router
-// (`#/design`, `#/sweep[/id]`, `#/optimise[/id]`, `#/jobs`).
+// (`#/design`, `#/sweep[/id]`, `#/optimise[/id]`, `#/calibrate[/id]`, `#/jobs`).
 
 import * as api from "./api.js";
+import { h, replace } from "./dom.js";
 import { onWorking } from "./state.js";
 import { designView } from "./views/design.js";
 import { sweepView } from "./views/sweep.js";
 import { optimiseView } from "./views/optimise.js";
+import { calibrateView } from "./views/calibrate.js";
 import { jobsView } from "./views/jobs.js";
 
 const dialog = document.getElementById("token-dialog");
 const input = document.getElementById("token-input");
 const reason = document.getElementById("token-reason");
 
+/**
+ * The API's words with its `code` spans (Markdown backticks: "send `Authorization: Bearer
+ * <token>`") as `<code>` elements, so that no raw backtick reaches the reader.
+ */
+function withCode(text) {
+  return String(text)
+    .split("`")
+    .map((part, i) => (i % 2 === 1 ? h("code", {}, part) : part));
+}
+
 /** Asks for a token in a modal dialog; resolves to the token, or null when cancelled. */
 function promptForToken(why, hadToken) {
-  reason.textContent = hadToken ? `The token was refused: ${why}` : `This service needs a bearer token: ${why}`;
+  replace(reason, hadToken ? "The token was refused: " : "This service needs a bearer token: ", withCode(why));
   input.value = "";
   return new Promise((resolve) => {
     dialog.addEventListener(
@@ -33,12 +45,14 @@ const sections = {
   design: document.getElementById("view-design"),
   sweep: document.getElementById("view-sweep"),
   optimise: document.getElementById("view-optimise"),
+  calibrate: document.getElementById("view-calibrate"),
   jobs: document.getElementById("view-jobs"),
 };
 const views = {
   design: designView(sections.design),
   sweep: sweepView(sections.sweep),
   optimise: optimiseView(sections.optimise),
+  calibrate: calibrateView(sections.calibrate),
   jobs: jobsView(sections.jobs),
 };
 

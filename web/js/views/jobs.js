@@ -1,6 +1,6 @@
-// The Jobs view: every job, newest first, filtered by state and kind, page by page; cancel a
-// queued or running one; open a finished one's results. While a job on the page is queued or
-// running, the page refreshes itself every two seconds.
+// The Jobs view: every job, newest first, filtered by state and kind (every kind the API
+// lists), page by page; cancel a queued or running one; open a finished one's results. While
+// a job on the page is queued or running, the page refreshes itself every two seconds.
 
 import * as api from "../api.js";
 import { h, replace, shortId, status, table, when } from "../dom.js";
@@ -11,19 +11,25 @@ function resultLink(job) {
   if (job.state !== "succeeded") return null;
   if (job.kind === "sweep") return h("a", { href: `#/sweep/${job.id}` }, "curve");
   if (job.kind === "optimization") return h("a", { href: `#/optimise/${job.id}` }, "results");
+  if (job.kind === "calibration") return h("a", { href: `#/calibrate/${job.id}` }, "fit");
   return null;
 }
 
 export function jobsView(section) {
   const heading = h("h2", { id: "h-jobs", tabindex: "-1" }, "Jobs");
   const stateSelect = h("select", { id: "jobs-state" }, h("option", { value: "" }, "any"), api.JOB_STATES.map((s) => h("option", { value: s }, s)));
-  const kindSelect = h("select", { id: "jobs-kind" }, h("option", { value: "" }, "any"), api.JOB_KINDS.map((k) => h("option", { value: k }, k)));
+  const kindSelect = h("select", { id: "jobs-kind" }, h("option", { value: "" }, "any"));
   const limitSelect = h("select", { id: "jobs-limit" }, [10, 20, 50, 100].map((n) => h("option", { value: n, selected: n === 20 }, String(n))));
   const newer = h("button", { type: "button", id: "jobs-newer" }, "← Newer");
   const older = h("button", { type: "button", id: "jobs-older" }, "Older →");
   const refresh = h("button", { type: "button", id: "jobs-refresh" }, "Refresh");
   const statusLine = h("p", { class: "status", role: "status" });
   const listSlot = h("div", { id: "jobs-list" });
+  // The kinds come from the API's own document, so a new kind of job is never left out.
+  const kindsReady = api
+    .jobKinds()
+    .then((kinds) => kindSelect.append(...kinds.map((k) => h("option", { value: k }, k))))
+    .catch((e) => status(statusLine, "error", `Could not read the job kinds: ${e.message}`));
   replace(
     section,
     heading,
@@ -127,7 +133,7 @@ export function jobsView(section) {
   });
 
   return {
-    ready: Promise.resolve(),
+    ready: kindsReady,
     show() {
       visible = true;
       load();
