@@ -88,18 +88,30 @@ async fn sweeps_compare_on_their_common_speeds(db: FreshDatabase) {
     }
 
     // % differences against the first, recomputed here from the stored values.
-    let torque = |k: usize, i: usize| entries[k]["points"][i]["torque_total_nm"].as_f64().unwrap();
-    for i in 0..common.len() {
-        let expected = 100.0 * (torque(1, i) - torque(0, i)) / torque(0, i);
-        assert_eq!(
-            entries[1]["difference_pct"]["torque_total"][i].as_f64(),
-            Some(expected)
-        );
-        assert_eq!(
-            entries[0]["difference_pct"]["torque_total"][i].as_f64(),
-            Some(0.0)
-        );
-    }
+    let torques = |k: usize| -> Vec<f64> {
+        entries[k]["points"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| p["torque_total_nm"].as_f64().unwrap())
+            .collect()
+    };
+    let expected: Vec<Option<f64>> = torques(0)
+        .iter()
+        .zip(torques(1))
+        .map(|(t0, t1)| Some(100.0 * (t1 - t0) / t0))
+        .collect();
+    assert_eq!(expected.len(), common.len());
+    let differences = |k: usize| -> Vec<Option<f64>> {
+        entries[k]["difference_pct"]["torque_total"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(Value::as_f64)
+            .collect()
+    };
+    assert_eq!(differences(1), expected);
+    assert_eq!(differences(0), vec![Some(0.0); common.len()]);
     let summary = |k: usize, key: &str| entries[k]["summary"][key].as_f64().unwrap();
     let peak = 100.0
         * (summary(1, "peak_low_speed_torque_nm") - summary(0, "peak_low_speed_torque_nm"))
