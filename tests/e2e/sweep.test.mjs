@@ -102,6 +102,14 @@ test("a second sweep overlays the first", async () => {
   assert.equal(await page.locator('#drag-chart g[aria-description="total torque, radial (edited)"]').count(), 0);
   await rows.first().locator('input[type="checkbox"]').check();
   await page.locator('#drag-chart g[aria-description="total torque, radial (edited)"]').waitFor();
+  // The two shown sweeps compared by the API: one CSV row per sweep and common speed.
+  const [comparison] = await Promise.all([
+    page.waitForEvent("download"),
+    page.locator("#compare-sweeps button", { hasText: "Comparison CSV" }).click(),
+  ]);
+  const compared = readFileSync(await comparison.path(), "utf8").trim().split("\n");
+  assert.match(compared[0], /^sweep,sweep_id,speed_rpm,torque_total_nm/);
+  assert.equal(compared.length - 1, 2 * EXPECTED_POINTS);
   await assertAccessible(page, "sweep view with two sweeps");
   await screenshot(page, "sweep-overlay", { docs: "workbench-sweep.png", of: "#view-sweep .results" });
   await done(page);

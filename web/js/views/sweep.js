@@ -277,6 +277,24 @@ export function sweepView(section) {
         { caption: "Overlaid sweeps", rowAttrs: (o) => ({ "data-sweep": o.id }) },
       ),
     );
+    // The shown sweeps (at most eight, the first as reference) through POST /v1/comparisons.
+    const compared = shown.slice(0, 8);
+    if (compared.length >= 2) {
+      const compare = (format) =>
+        api
+          .compareSweeps(compared.map((c) => c.id), format)
+          .then((f) => download(f.text, f.filename, format === "svg" ? "image/svg+xml" : "text/csv"))
+          .catch((e) => status(addStatus, "error", `Could not compare: ${e.message}`));
+      overlaySlot.append(
+        h(
+          "div",
+          { class: "toolbar", id: "compare-sweeps" },
+          h("span", {}, `Compare the ${compared.length} shown sweeps (POST /v1/comparisons, the first as reference):`),
+          h("button", { type: "button", onclick: () => compare("csv") }, "Comparison CSV"),
+          h("button", { type: "button", onclick: () => compare("svg") }, "Comparison SVG"),
+        ),
+      );
+    }
     const o = overlays.find((x) => x.id === selected);
     replace(
       detailSlot,
