@@ -1,8 +1,10 @@
 //! `wetclutch sweep`: one sweep of a preset or a design file, written to stdout as CSV or JSON.
-//! [`optimize`]: `wetclutch optimize`; [`calibrate`]: `wetclutch calibrate`.
+//! [`optimize`]: `wetclutch optimize`; [`calibrate`]: `wetclutch calibrate`; [`token`]:
+//! `wetclutch token new`.
 
 pub mod calibrate;
 pub mod optimize;
+pub mod token;
 
 use std::path::PathBuf;
 
@@ -55,13 +57,16 @@ pub enum CliError {
     /// The engine failed. Exit code 1.
     #[error("{0}")]
     Engine(String),
+    /// The operating system's random number generator failed. Exit code 1.
+    #[error("no random bytes from the operating system: {0}")]
+    Random(String),
 }
 
 impl CliError {
     pub fn exit_code(&self) -> i32 {
         match self {
             CliError::Invalid { .. } | CliError::Read { .. } => 2,
-            CliError::Engine(_) => 1,
+            CliError::Engine(_) | CliError::Random(_) => 1,
         }
     }
 

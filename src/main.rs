@@ -36,6 +36,9 @@ enum Command {
     Calibrate(wetclutch::cli::calibrate::CalibrateArgs),
     /// Print the OpenAPI document on stdout.
     Openapi,
+    /// API tokens: `token new NAME --scopes read,submit` prints a fresh token and its line
+    /// for --api-tokens-file.
+    Token(wetclutch::cli::token::TokenArgs),
 }
 
 fn main() {
@@ -47,6 +50,7 @@ fn main() {
         Command::Sweep(args) => emit(wetclutch::cli::run_sweep(&args)),
         Command::Optimize(args) => emit(wetclutch::cli::optimize::run_optimize(&args)),
         Command::Calibrate(args) => emit(wetclutch::cli::calibrate::run_calibrate(&args)),
+        Command::Token(args) => emit(wetclutch::cli::token::run_token(&args)),
         Command::Openapi => {
             print!("{}", wetclutch::api::openapi_json());
             0

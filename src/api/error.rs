@@ -60,6 +60,9 @@ pub enum ApiError {
     /// Well-formed but invalid content: 422 with every offending field.
     #[error("invalid request")]
     Invalid(Vec<FieldError>),
+    /// The token may not do this (a missing scope, another token's job): 403.
+    #[error("forbidden: {0}")]
+    Forbidden(String),
     #[error("{0} not found")]
     NotFound(String),
     #[error("conflict: {0}")]
@@ -106,6 +109,7 @@ impl ApiError {
                 "validation",
                 "Invalid request",
             ),
+            ApiError::Forbidden(_) => (StatusCode::FORBIDDEN, "forbidden", "Forbidden"),
             ApiError::NotFound(_) => (StatusCode::NOT_FOUND, "not-found", "Not found"),
             ApiError::Conflict(_) => (StatusCode::CONFLICT, "conflict", "Conflict"),
             ApiError::UnsupportedMediaType(_) => (
@@ -194,7 +198,9 @@ impl IntoResponse for ApiError {
             ApiError::BadRequest { detail, errors } => (Some(detail), errors),
             ApiError::Invalid(errors) => (Some(invalid_detail(&errors)), errors),
             ApiError::NotFound(what) => (Some(format!("{what} not found")), vec![]),
-            ApiError::Conflict(d) | ApiError::UnsupportedMediaType(d) => (Some(d), vec![]),
+            ApiError::Forbidden(d) | ApiError::Conflict(d) | ApiError::UnsupportedMediaType(d) => {
+                (Some(d), vec![])
+            }
             ApiError::PayloadTooLarge => (Some("the request body exceeds 1 MiB".into()), vec![]),
             ApiError::Unavailable { kind, internal } => {
                 tracing::warn!(detail = %internal, "answering 503");
