@@ -7,11 +7,13 @@ pub mod worker_node;
 
 use std::future::Future;
 use std::net::SocketAddr;
+use std::path::PathBuf;
 use std::time::Duration;
 
 use anyhow::Context;
 use tokio::sync::watch;
 
+use crate::api::auth::tokens::read_tokens_file;
 use crate::api::auth::{is_public_listen, ApiTokens};
 use crate::api::limits::Limits;
 use crate::api::{self, AppState, HttpConfig};
@@ -78,8 +80,9 @@ pub struct ServeConfig {
     /// Seconds before a request without a response is answered 408.
     #[arg(long, env = "WETCLUTCH_REQUEST_TIMEOUT_S", default_value_t = 30)]
     pub request_timeout_s: u64,
-    /// Bearer token required on every /v1 route (repeatable; the environment variable takes a
-    /// comma-separated list). Without tokens the service only binds loopback addresses.
+    /// Bearer token required on every /v1 route, with every scope and no name (repeatable; the
+    /// environment variable takes a comma-separated list). Without tokens the service only
+    /// binds loopback addresses.
     #[arg(
         long = "api-token",
         env = "WETCLUTCH_API_TOKENS",
@@ -87,12 +90,21 @@ pub struct ServeConfig {
         hide_env_values = true
     )]
     pub api_tokens: Vec<String>,
+    /// File of named tokens with scopes, one `NAME SCOPES SHA256` a line (`wetclutch token new`
+    /// prints them): scopes a comma-separated subset of read, submit, admin; the token's SHA-256
+    /// in lower-case hex. `#` starts a comment. A malformed line stops the server at start.
+    #[arg(long, env = "WETCLUTCH_API_TOKENS_FILE")]
+    pub api_tokens_file: Option<PathBuf>,
     /// Allow binding a non-loopback address without API tokens (anyone who can reach it may use it).
     #[arg(long, env = "WETCLUTCH_INSECURE_PUBLIC")]
     pub insecure_public: bool,
     /// Queued jobs at which new submissions are answered 429 with Retry-After.
     #[arg(long, env = "WETCLUTCH_MAX_QUEUED", default_value_t = 1000, value_parser = clap::value_parser!(i64).range(1..))]
     pub max_queued: i64,
+    /// Queued jobs of one named token at which its submissions are answered 429 with
+    /// Retry-After, while other tokens still submit (default: --max-queued).
+    #[arg(long, env = "WETCLUTCH_MAX_QUEUED_PER_TOKEN", value_parser = clap::value_parser!(i64).range(1..))]
+    pub max_queued_per_token: Option<i64>,
     /// Seconds one POST /v1/evaluate may compute before it is answered 504.
     #[arg(long, env = "WETCLUTCH_EVALUATE_TIMEOUT_S", default_value_t = 10, value_parser = clap::value_parser!(u64).range(1..))]
     pub evaluate_timeout_s: u64,
@@ -157,8 +169,10 @@ impl ServeConfig {
             cors_origins: vec![],
             request_timeout_s: 30,
             api_tokens: vec![],
+            api_tokens_file: None,
             insecure_public: false,
             max_queued: 1000,
+            max_queued_per_token: None,
             evaluate_timeout_s: 10,
             retain_days: None,
             header_timeout_s: 10,
@@ -182,11 +196,15 @@ impl Application {
     /// Opens the database (running migrations), reaps leases left by a crash, starts the
     /// workers and binds the listener.
     pub async fn build(cfg: &ServeConfig) -> anyhow::Result<Application> {
-        let tokens = ApiTokens::new(&cfg.api_tokens);
+        let named = match &cfg.api_tokens_file {
+            Some(path) => read_tokens_file(path)?,
+            None => vec![],
+        };
+        let tokens = ApiTokens::new(&cfg.api_tokens, named);
         if !tokens.is_enabled() && !cfg.insecure_public && is_public_listen(&cfg.listen) {
             anyhow::bail!(
                 "refusing to listen on {} without API tokens: anyone who can reach it could use the service. \
-                 Give --api-token (or WETCLUTCH_API_TOKENS), listen on 127.0.0.1, or pass --insecure-public",
+                 Give --api-token (or WETCLUTCH_API_TOKENS) or --api-tokens-file, listen on 127.0.0.1, or pass --insecure-public",
                 cfg.listen
             );
         }
@@ -228,11 +246,14 @@ impl Application {
             shutdown: shutdown_rx,
             max_attempts: cfg.max_attempts,
             events_poll: Duration::from_millis(200),
-            limits: Limits::new(
-                cfg.max_queued,
-                Duration::from_secs(cfg.evaluate_timeout_s.max(1)),
-                default_workers(),
-            ),
+            limits: Limits {
+                max_queued_per_token: cfg.max_queued_per_token.unwrap_or(cfg.max_queued),
+                ..Limits::new(
+                    cfg.max_queued,
+                    Duration::from_secs(cfg.evaluate_timeout_s.max(1)),
+                    default_workers(),
+                )
+            },
         };
         if let Some(days) = cfg.retain_days {
             cleaner::spawn(

@@ -12,6 +12,7 @@ use wetclutch_calibrate::CalibrationResult;
 
 use super::blocking::run_blocking;
 use super::design_source::resolve;
+use super::auth::Caller;
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::ApiJson;
 use super::submit::{idempotency_key, submit};
@@ -44,6 +45,7 @@ use crate::store::jobs::JobState;
     ))]
 pub async fn create_calibration(
     State(state): State<AppState>,
+    caller: Caller,
     headers: HeaderMap,
     ApiJson(body): ApiJson<CalibrationRequestBody>,
 ) -> ApiResult<Response> {
@@ -61,7 +63,7 @@ pub async fn create_calibration(
         }
         return Err(ApiError::Invalid(errors));
     }
-    submit(&state, &headers, key, job).await
+    submit(&state, &headers, &caller, key, job).await
 }
 
 /// Each experiment's design; one that cannot be resolved (two sources, an unknown id) is
@@ -405,6 +407,7 @@ pub struct SaveCalibratedDesign {
     ))]
 pub async fn save_calibrated_design(
     State(state): State<AppState>,
+    caller: Caller,
     Path(id): Path<String>,
     ApiJson(body): ApiJson<SaveCalibratedDesign>,
 ) -> ApiResult<(StatusCode, HeaderMap, Json<DesignView>)> {
@@ -430,7 +433,10 @@ pub async fn save_calibrated_design(
     let name = body
         .name
         .unwrap_or_else(|| format!("calibration {id} experiment {index}"));
-    let row = state.store.insert_design(Some(&name), &design).await?;
+    let row = state
+        .store
+        .insert_design(Some(&name), &design, caller.submitter())
+        .await?;
     let mut headers = HeaderMap::new();
     if let Ok(v) = HeaderValue::from_str(&format!("/v1/designs/{}", row.id)) {
         headers.insert(header::LOCATION, v);

@@ -1,4 +1,5 @@
-//! Backpressure and compute budgets: a bounded job queue (429 when full) and a time and
+//! Backpressure and compute budgets: a bounded job queue (429 when full, or when one named
+//! token holds its share of it, so one pipeline cannot starve the others) and a time and
 //! concurrency budget for the synchronous `/v1/evaluate`, so no request can tie up the machine
 //! or the async reactor. (The grid budget of a job is a user range, checked by
 //! [`crate::schema::validate`].)
@@ -7,12 +8,15 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use axum::extract::{MatchedPath, Request, State};
+use axum::http::{header, HeaderValue, StatusCode};
 use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 use tokio::sync::Semaphore;
 
+use super::auth::Caller;
 use super::blocking::run_blocking;
-use super::error::{ApiError, ApiResult};
+use super::error::{problem_response, ApiError, ApiResult};
+use crate::store::StoreResult;
 use super::AppState;
 
 /// Routes (templates) whose POST queues a job.
@@ -26,6 +30,8 @@ pub const QUEUE_FULL_RETRY_AFTER_S: u64 = 5;
 pub struct Limits {
     /// Jobs in state `queued` at which new submissions are refused.
     pub max_queued: i64,
+    /// Jobs in state `queued` at which new submissions of one named token are refused.
+    pub max_queued_per_token: i64,
     /// Wall-clock budget of one `/v1/evaluate`.
     pub evaluate_timeout: Duration,
     /// Evaluations that may run at once; more are refused with 503 rather than queued, since a
@@ -34,9 +40,11 @@ pub struct Limits {
 }
 
 impl Limits {
+    /// The budgets, with each named token's share of the queue the whole of it.
     pub fn new(max_queued: i64, evaluate_timeout: Duration, concurrent_evaluations: usize) -> Self {
         Self {
             max_queued,
+            max_queued_per_token: max_queued,
             evaluate_timeout,
             evaluations: Arc::new(Semaphore::new(concurrent_evaluations.max(1))),
         }
@@ -71,8 +79,10 @@ impl Limits {
 }
 
 /// Middleware: a POST that would queue a job is answered 429 with `Retry-After` while
-/// `max_queued` jobs wait. The count is read before the insert, so concurrent submissions can
-/// overshoot the bound by at most the number of requests in flight.
+/// `max_queued` jobs wait, or while `max_queued_per_token` of its named token's jobs do (the
+/// unnamed `--api-token` tokens, operators', meet the global bound only). The counts are read
+/// before the insert, so concurrent submissions can overshoot a bound by at most the number of
+/// requests in flight.
 pub async fn queue_guard(State(state): State<AppState>, req: Request, next: Next) -> Response {
     let enqueues = req.method() == axum::http::Method::POST
         && req
@@ -82,18 +92,47 @@ pub async fn queue_guard(State(state): State<AppState>, req: Request, next: Next
     if !enqueues {
         return next.run(req).await;
     }
-    match state.store.count_queued().await {
-        Ok(n) if n >= state.limits.max_queued => {
+    match refusal(&state, req.extensions().get::<Caller>()).await {
+        Ok(None) => next.run(req).await,
+        Ok(Some(refused)) => {
             crate::telemetry::metrics().add_queue_rejection();
+            refused
+        }
+        Err(e) => ApiError::from(e).into_response(),
+    }
+}
+
+/// The 429 of a submission over the global bound or its token's share, if it is.
+async fn refusal(state: &AppState, caller: Option<&Caller>) -> StoreResult<Option<Response>> {
+    if state.store.count_queued().await? >= state.limits.max_queued {
+        return Ok(Some(
             ApiError::QueueFull {
                 max_queued: state.limits.max_queued,
                 retry_after_s: QUEUE_FULL_RETRY_AFTER_S,
             }
-            .into_response()
-        }
-        Ok(_) => next.run(req).await,
-        Err(e) => ApiError::from(e).into_response(),
+            .into_response(),
+        ));
     }
+    let Some(name) = caller.and_then(Caller::submitter) else {
+        return Ok(None);
+    };
+    let max = state.limits.max_queued_per_token;
+    if state.store.count_queued_by(name).await? < max {
+        return Ok(None);
+    }
+    let mut refused = problem_response(
+        StatusCode::TOO_MANY_REQUESTS,
+        "token-quota",
+        "Token's share of the queue used",
+        Some(format!(
+            "the token `{name}` has {max} jobs queued (--max-queued-per-token); retry in {QUEUE_FULL_RETRY_AFTER_S} s"
+        )),
+        vec![],
+    );
+    refused
+        .headers_mut()
+        .insert(header::RETRY_AFTER, HeaderValue::from(QUEUE_FULL_RETRY_AFTER_S));
+    Ok(Some(refused))
 }
 
 #[cfg(test)]

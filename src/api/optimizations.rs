@@ -12,6 +12,7 @@ use super::artefacts::{
     self, ComparisonView, HistoryView, ParetoView, SamplesView, SensitivitiesView,
 };
 use super::blocking::run_blocking;
+use super::auth::Caller;
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::ApiJson;
 use super::submit::{idempotency_key, normalise, submit};
@@ -75,13 +76,14 @@ pub struct OptimizationView {
     ))]
 pub async fn create_optimization(
     State(state): State<AppState>,
+    caller: Caller,
     headers: HeaderMap,
     ApiJson(req): ApiJson<OptimizationRequestBody>,
 ) -> ApiResult<Response> {
     let key = idempotency_key(&headers)?;
     let source = DesignSource::from_fields(req.design.clone(), req.design_id.clone(), req.preset);
     let job = normalise(&state, source, |design| req.clone().normalise(design)).await?;
-    submit(&state, &headers, key, job).await
+    submit(&state, &headers, &caller, key, job).await
 }
 
 /// The job of a succeeded optimisation: 404 if there is no such optimisation, 409 (naming the
@@ -387,6 +389,7 @@ fn front_design(req: &OptimizationJobRequest, x: [f64; 8]) -> DesignSpec {
     ))]
 pub async fn save_front_design(
     State(state): State<AppState>,
+    caller: Caller,
     Path((id, k)): Path<(String, String)>,
 ) -> ApiResult<(StatusCode, HeaderMap, Json<DesignView>)> {
     let rows = stages(&state, &id, StageArtefact::Pareto).await?;
@@ -412,7 +415,7 @@ pub async fn save_front_design(
     let source = FrontDesignSource { job_id: &id, index };
     let saved = state
         .store
-        .save_front_design(&name, &design, source)
+        .save_front_design(&name, &design, source, caller.submitter())
         .await?;
     let mut headers = HeaderMap::new();
     if let Ok(v) = HeaderValue::from_str(&format!("/v1/designs/{}", saved.row.id)) {

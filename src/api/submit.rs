@@ -9,6 +9,7 @@ use axum::http::{header, HeaderMap, HeaderName, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 
+use super::auth::Caller;
 use super::blocking::run_blocking;
 use super::design_source::resolve;
 use super::error::{ApiError, ApiResult};
@@ -65,10 +66,11 @@ pub async fn normalise<R: JobRequest>(
 }
 
 /// Prepares `job` as its worker will and queues it under the idempotency `key` (see the
-/// module's notes); `headers` give the request id the job keeps.
+/// module's notes); `headers` give the request id the job keeps, `caller` its `submitted_by`.
 pub async fn submit<R: JobRequest>(
     state: &AppState,
     headers: &HeaderMap,
+    caller: &Caller,
     key: Option<String>,
     job: R,
 ) -> ApiResult<Response> {
@@ -85,6 +87,7 @@ pub async fn submit<R: JobRequest>(
         max_attempts: state.max_attempts,
         idempotency_key: key.as_deref(),
         request_id: request_id(headers),
+        submitted_by: caller.submitter(),
     };
     let (row, replayed) = match state.store.enqueue(&new).await? {
         Enqueued::Created(row) => {

@@ -6,6 +6,7 @@ use axum::response::{IntoResponse, Response};
 use axum::Json;
 
 use super::blocking::run_blocking;
+use super::auth::Caller;
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::ApiJson;
 use super::submit::{idempotency_key, normalise, submit};
@@ -31,13 +32,14 @@ use crate::store::jobs::JobState;
     ))]
 pub async fn create_sweep(
     State(state): State<AppState>,
+    caller: Caller,
     headers: HeaderMap,
     ApiJson(req): ApiJson<SweepRequest>,
 ) -> ApiResult<Response> {
     let key = idempotency_key(&headers)?;
     let source = DesignSource::from_fields(req.design.clone(), req.design_id.clone(), req.preset);
     let job = normalise(&state, source, |design| req.clone().normalise(design)).await?;
-    submit(&state, &headers, key, job).await
+    submit(&state, &headers, &caller, key, job).await
 }
 
 /// Loads the results of a succeeded sweep job.

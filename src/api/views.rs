@@ -49,6 +49,8 @@ pub struct DesignView {
     pub design: DesignSpec,
     /// RFC 3339 UTC.
     pub created_at: String,
+    /// The name of the token that stored the design; null without a named token.
+    pub submitted_by: Option<String>,
 }
 
 impl From<DesignRow> for DesignView {
@@ -58,6 +60,7 @@ impl From<DesignRow> for DesignView {
             name: r.name,
             design: r.design,
             created_at: r.created_at,
+            submitted_by: r.submitted_by,
         }
     }
 }
@@ -147,6 +150,8 @@ pub struct JobView {
     pub started_at: Option<String>,
     pub finished_at: Option<String>,
     pub updated_at: String,
+    /// The name of the token that submitted the job; null without a named token.
+    pub submitted_by: Option<String>,
     pub links: JobLinks,
 }
 
@@ -190,6 +195,7 @@ impl From<&JobRow> for JobView {
             started_at: r.started_at.clone(),
             finished_at: r.finished_at.clone(),
             updated_at: r.updated_at.clone(),
+            submitted_by: r.submitted_by.clone(),
             links: JobLinks {
                 events: format!("{base}/events"),
                 cancel: format!("{base}/cancel"),

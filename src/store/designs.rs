@@ -15,6 +15,8 @@ pub struct DesignRow {
     #[sqlx(rename = "spec", json)]
     pub design: DesignSpec,
     pub created_at: String,
+    /// The name of the token that stored the design (`None` without a named token).
+    pub submitted_by: Option<String>,
 }
 
 /// Where a saved design came from: design `index` of the final front of optimisation `job_id`.
@@ -37,18 +39,20 @@ impl Sqlite {
         &self,
         name: Option<&str>,
         design: &DesignSpec,
+        submitted_by: Option<&str>,
     ) -> StoreResult<DesignRow> {
         let id = uuid::Uuid::now_v7().to_string();
         let spec = serde_json::to_string(design).map_err(|e| StoreError::Corrupt(e.to_string()))?;
         let row = self
             .observed(returning_at_most_one(
                 sqlx::query(&format!(
-                    "INSERT INTO designs (id, name, spec, created_at) VALUES (?, ?, ?, {NOW}) \
-                     RETURNING *"
+                    "INSERT INTO designs (id, name, spec, created_at, submitted_by) \
+                     VALUES (?, ?, ?, {NOW}, ?) RETURNING *"
                 ))
                 .bind(&id)
                 .bind(name)
-                .bind(spec),
+                .bind(spec)
+                .bind(submitted_by),
                 self.writer(),
             ))
             .await?
@@ -63,6 +67,7 @@ impl Sqlite {
         name: &str,
         design: &DesignSpec,
         source: FrontDesignSource<'_>,
+        submitted_by: Option<&str>,
     ) -> StoreResult<SavedFrontDesign> {
         let id = uuid::Uuid::now_v7().to_string();
         let spec = serde_json::to_string(design).map_err(|e| StoreError::Corrupt(e.to_string()))?;
@@ -70,8 +75,8 @@ impl Sqlite {
         let inserted = self
             .observed(returning_at_most_one(
                 sqlx::query(&format!(
-                    "INSERT INTO designs (id, name, spec, created_at, source_job_id, source_front_index) \
-                     VALUES (?, ?, ?, {NOW}, ?, ?) \
+                    "INSERT INTO designs (id, name, spec, created_at, source_job_id, source_front_index, submitted_by) \
+                     VALUES (?, ?, ?, {NOW}, ?, ?, ?) \
                      ON CONFLICT (source_job_id, source_front_index) WHERE source_job_id IS NOT NULL \
                      DO NOTHING RETURNING *"
                 ))
@@ -79,7 +84,8 @@ impl Sqlite {
                 .bind(name)
                 .bind(spec)
                 .bind(source.job_id)
-                .bind(index),
+                .bind(index)
+                .bind(submitted_by),
                 self.writer(),
             ))
             .await?;
@@ -117,12 +123,18 @@ impl Sqlite {
         &self,
         limit: u32,
         before_seq: Option<i64>,
+        submitted_by: Option<&str>,
     ) -> StoreResult<Vec<DesignRow>> {
-        let rows = sqlx::query("SELECT * FROM designs WHERE seq < ? ORDER BY seq DESC LIMIT ?")
-            .bind(before_seq.unwrap_or(i64::MAX))
-            .bind(i64::from(limit))
-            .fetch_all(self.reader())
-            .await?;
+        let rows = sqlx::query(
+            "SELECT * FROM designs WHERE seq < ? AND (? IS NULL OR submitted_by = ?) \
+             ORDER BY seq DESC LIMIT ?",
+        )
+        .bind(before_seq.unwrap_or(i64::MAX))
+        .bind(submitted_by)
+        .bind(submitted_by)
+        .bind(i64::from(limit))
+        .fetch_all(self.reader())
+        .await?;
         Ok(rows
             .iter()
             .map(DesignRow::from_row)

@@ -86,12 +86,15 @@ pub struct JobRow {
     pub started_at: Option<String>,
     pub finished_at: Option<String>,
     pub updated_at: String,
+    /// The name of the token that submitted the job (`None` without a named token).
+    pub submitted_by: Option<String>,
 }
 
 /// The columns of [`JobRow`].
 pub(crate) const JOB_COLUMNS: &str =
     "seq, id, kind, state, design_id, progress, progress_message, attempt, \
-     max_attempts, cancel_requested, error, created_at, started_at, finished_at, updated_at";
+     max_attempts, cancel_requested, error, created_at, started_at, finished_at, updated_at, \
+     submitted_by";
 
 /// The stored error of a failed job: a message and, for invalid input, the fields.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
@@ -143,6 +146,8 @@ pub struct NewJob<'a> {
     pub idempotency_key: Option<&'a str>,
     /// The `x-request-id` of the submission, kept so the job's log lines can be linked to it.
     pub request_id: Option<&'a str>,
+    /// The name of the submitting token, if it has one.
+    pub submitted_by: Option<&'a str>,
 }
 
 /// What enqueueing did.
@@ -187,6 +192,7 @@ impl WriteOutcome for CancelOutcome {
 pub struct JobFilter<'a> {
     pub state: Option<JobState>,
     pub kind: Option<&'a str>,
+    pub submitted_by: Option<&'a str>,
     pub limit: u32,
     /// Exclusive upper bound on `seq` (the cursor); newest first.
     pub before_seq: Option<i64>,
@@ -202,8 +208,8 @@ impl Sqlite {
         let row = returning_at_most_one(
             sqlx::query(&format!(
                 "INSERT INTO jobs (id, kind, state, priority, request, design_id, max_attempts, idempotency_key, \
-                                   created_at, updated_at, progress_message, request_id) \
-                 VALUES (?, ?, 'queued', ?, ?, ?, ?, ?, {NOW}, {NOW}, 'queued', ?) \
+                                   created_at, updated_at, progress_message, request_id, submitted_by) \
+                 VALUES (?, ?, 'queued', ?, ?, ?, ?, ?, {NOW}, {NOW}, 'queued', ?, ?) \
                  ON CONFLICT (idempotency_key) DO NOTHING RETURNING {JOB_COLUMNS}"
             ))
             .bind(&id)
@@ -213,7 +219,8 @@ impl Sqlite {
             .bind(job.design_id)
             .bind(job.max_attempts)
             .bind(job.idempotency_key)
-            .bind(job.request_id),
+            .bind(job.request_id)
+            .bind(job.submitted_by),
             self.writer(),
         )
         .await?;
@@ -231,7 +238,11 @@ impl Sqlite {
         .await?;
         let request: String = row.try_get("request")?;
         let existing = JobRow::from_row(&row)?;
-        if existing.kind == job.kind && request == job.request {
+        // A key names one submission of one submitter: another token's key is not replayed.
+        if existing.kind == job.kind
+            && request == job.request
+            && existing.submitted_by.as_deref() == job.submitted_by
+        {
             Ok(Enqueued::Replayed(existing))
         } else {
             Ok(Enqueued::KeyConflict(existing))
@@ -261,6 +272,7 @@ impl Sqlite {
         let rows = sqlx::query(&format!(
             "SELECT {JOB_COLUMNS} FROM jobs WHERE seq < ? AND parent_id IS NULL \
                  AND (? IS NULL OR state = ?) AND (? IS NULL OR kind = ?) \
+                 AND (? IS NULL OR submitted_by = ?) \
              ORDER BY seq DESC LIMIT ?"
         ))
         .bind(f.before_seq.unwrap_or(i64::MAX))
@@ -268,6 +280,8 @@ impl Sqlite {
         .bind(f.state.map(JobState::as_str))
         .bind(f.kind)
         .bind(f.kind)
+        .bind(f.submitted_by)
+        .bind(f.submitted_by)
         .bind(i64::from(f.limit))
         .fetch_all(self.reader())
         .await?;

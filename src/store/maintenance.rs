@@ -15,6 +15,17 @@ impl Sqlite {
         .await?)
     }
 
+    /// Jobs of one submitter waiting for a worker (served by the `jobs_submitted_by` index).
+    pub async fn count_queued_by(&self, submitted_by: &str) -> StoreResult<i64> {
+        Ok(sqlx::query_scalar(
+            "SELECT COUNT(*) FROM jobs WHERE submitted_by = ? AND state = 'queued' \
+             AND parent_id IS NULL",
+        )
+        .bind(submitted_by)
+        .fetch_one(self.reader())
+        .await?)
+    }
+
     /// Why a succeeded sweep's stored results are unusable, or `None` if they are complete:
     /// the summary row must exist and hold exactly as many point rows as it says it has. A
     /// succeeded job without them (a restored partial backup, a manual deletion) must never be

@@ -180,6 +180,7 @@ mod store {
             max_attempts,
             idempotency_key: None,
             request_id: None,
+            submitted_by: None,
         };
         let Enqueued::Created(row) = store.enqueue(&job).await.unwrap() else {
             panic!("not created");
@@ -294,6 +295,7 @@ mod store {
             max_attempts: 3,
             idempotency_key: None,
             request_id: None,
+            submitted_by: None,
         };
         let Enqueued::Created(row) = store.enqueue(&job).await.unwrap() else {
             panic!("not created");

@@ -461,6 +461,7 @@ async fn retention_prunes_old_finished_jobs_but_keeps_saved_fronts_and_live_jobs
             max_attempts: 3,
             idempotency_key: None,
             request_id: None,
+            submitted_by: None,
         };
         match store.enqueue(&job).await.expect("enqueue") {
             Enqueued::Created(row) => ids.push(row.id),
@@ -493,6 +494,7 @@ async fn retention_prunes_old_finished_jobs_but_keeps_saved_fronts_and_live_jobs
                 job_id: &ids[1],
                 index: 0,
             },
+            None,
         )
         .await
         .expect("design");

@@ -39,6 +39,7 @@ async fn enqueue(store: &Store) -> String {
         max_attempts: 3,
         idempotency_key: None,
         request_id: None,
+        submitted_by: None,
     };
     match store.enqueue(&job).await.unwrap() {
         Enqueued::Created(row) => row.id,

@@ -42,6 +42,7 @@ async fn enqueue(store: &Store, kind: &str, max_attempts: i64) -> String {
         max_attempts,
         idempotency_key: None,
         request_id: None,
+        submitted_by: None,
     };
     match store.enqueue(&job).await.unwrap() {
         Enqueued::Created(row) => row.id,

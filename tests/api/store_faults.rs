@@ -26,6 +26,7 @@ fn new_job(request: &str) -> NewJob<'_> {
         max_attempts: 3,
         idempotency_key: None,
         request_id: None,
+        submitted_by: None,
     }
 }
 
@@ -104,7 +105,7 @@ async fn every_returning_write_reports_a_failed_commit_and_leaves_nothing_behind
     assert_full(
         "insert_design",
         store
-            .insert_design(Some("x"), &wetclutch::schema::DesignSpec::default())
+            .insert_design(Some("x"), &wetclutch::schema::DesignSpec::default(), None)
             .await
             .map(|_| ()),
     );
@@ -188,7 +189,7 @@ async fn every_returning_write_reports_a_failed_commit_and_leaves_nothing_behind
         Enqueued::Created(_)
     ));
     store
-        .insert_design(Some("x"), &wetclutch::schema::DesignSpec::default())
+        .insert_design(Some("x"), &wetclutch::schema::DesignSpec::default(), None)
         .await
         .unwrap();
     assert_eq!(count(&db, "jobs").await, jobs_before + 1);

@@ -150,6 +150,7 @@ async fn enqueue(
         max_attempts: 3,
         idempotency_key: None,
         request_id: None,
+        submitted_by: None,
     };
     let Enqueued::Created(row) = store.enqueue(&job).await.unwrap() else {
         panic!("created")

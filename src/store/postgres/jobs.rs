@@ -19,8 +19,8 @@ impl Postgres {
         let id = uuid::Uuid::now_v7().to_string();
         let sql = format!(
             "INSERT INTO jobs (id, kind, state, priority, request, design_id, max_attempts, idempotency_key, \
-                               created_at, updated_at, progress_message, request_id) \
-             VALUES ($1, $2, 'queued', $3, $4, $5, $6, $7, wetclutch_now(), wetclutch_now(), 'queued', $8) \
+                               created_at, updated_at, progress_message, request_id, submitted_by) \
+             VALUES ($1, $2, 'queued', $3, $4, $5, $6, $7, wetclutch_now(), wetclutch_now(), 'queued', $8, $9) \
              ON CONFLICT (idempotency_key) DO NOTHING RETURNING {JOB_COLUMNS}"
         );
         let statement = sqlx::query(&sql)
@@ -31,7 +31,8 @@ impl Postgres {
             .bind(job.design_id)
             .bind(job.max_attempts)
             .bind(job.idempotency_key)
-            .bind(job.request_id);
+            .bind(job.request_id)
+            .bind(job.submitted_by);
         let row = returning_at_most_one(statement, &self.pool).await?;
         if let Some(row) = row {
             return Ok(Enqueued::Created(JobRow::from_row(&row)?));
@@ -47,7 +48,11 @@ impl Postgres {
         .await?;
         let request: String = row.try_get("request")?;
         let existing = JobRow::from_row(&row)?;
-        if existing.kind == job.kind && request == job.request {
+        // A key names one submission of one submitter: another token's key is not replayed.
+        if existing.kind == job.kind
+            && request == job.request
+            && existing.submitted_by.as_deref() == job.submitted_by
+        {
             Ok(Enqueued::Replayed(existing))
         } else {
             Ok(Enqueued::KeyConflict(existing))
@@ -74,12 +79,14 @@ impl Postgres {
     pub async fn list_jobs(&self, f: &JobFilter<'_>) -> StoreResult<Vec<JobRow>> {
         let rows = sqlx::query(&format!(
             "SELECT {JOB_COLUMNS} FROM jobs WHERE seq < $1 AND parent_id IS NULL AND ($2::text IS NULL OR state = $2) \
-                 AND ($3::text IS NULL OR kind = $3) ORDER BY seq DESC LIMIT $4"
+                 AND ($3::text IS NULL OR kind = $3) AND ($5::text IS NULL OR submitted_by = $5) \
+             ORDER BY seq DESC LIMIT $4"
         ))
         .bind(f.before_seq.unwrap_or(i64::MAX))
         .bind(f.state.map(JobState::as_str))
         .bind(f.kind)
         .bind(i64::from(f.limit))
+        .bind(f.submitted_by)
         .fetch_all(&self.pool)
         .await?;
         Ok(rows

@@ -25,6 +25,16 @@ impl Postgres {
         .await?)
     }
 
+    pub async fn count_queued_by(&self, submitted_by: &str) -> StoreResult<i64> {
+        Ok(sqlx::query_scalar(
+            "SELECT COUNT(*) FROM jobs WHERE submitted_by = $1 AND state = 'queued' \
+             AND parent_id IS NULL",
+        )
+        .bind(submitted_by)
+        .fetch_one(&self.pool)
+        .await?)
+    }
+
     pub async fn sweep_results_problem(&self, job_id: &str) -> StoreResult<Option<String>> {
         let row = sqlx::query(
             "SELECT r.point_count AS expected, \

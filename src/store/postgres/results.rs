@@ -26,16 +26,18 @@ impl Postgres {
         &self,
         name: Option<&str>,
         design: &DesignSpec,
+        submitted_by: Option<&str>,
     ) -> StoreResult<DesignRow> {
         let id = uuid::Uuid::now_v7().to_string();
         let spec = to_json(design)?;
         let statement = sqlx::query(
-            "INSERT INTO designs (id, name, spec, created_at) \
-             VALUES ($1, $2, $3::json, wetclutch_now()) RETURNING *",
+            "INSERT INTO designs (id, name, spec, created_at, submitted_by) \
+             VALUES ($1, $2, $3::json, wetclutch_now(), $4) RETURNING *",
         )
         .bind(&id)
         .bind(name)
-        .bind(spec);
+        .bind(spec)
+        .bind(submitted_by);
         let row = self
             .observed(returning_at_most_one(statement, &self.pool))
             .await?
@@ -48,13 +50,14 @@ impl Postgres {
         name: &str,
         design: &DesignSpec,
         source: FrontDesignSource<'_>,
+        submitted_by: Option<&str>,
     ) -> StoreResult<SavedFrontDesign> {
         let id = uuid::Uuid::now_v7().to_string();
         let spec = to_json(design)?;
         let index = source.index as i64;
         let statement = sqlx::query(
-            "INSERT INTO designs (id, name, spec, created_at, source_job_id, source_front_index) \
-             VALUES ($1, $2, $3::json, wetclutch_now(), $4, $5) \
+            "INSERT INTO designs (id, name, spec, created_at, source_job_id, source_front_index, submitted_by) \
+             VALUES ($1, $2, $3::json, wetclutch_now(), $4, $5, $6) \
              ON CONFLICT (source_job_id, source_front_index) WHERE source_job_id IS NOT NULL \
              DO NOTHING RETURNING *",
         )
@@ -62,7 +65,8 @@ impl Postgres {
         .bind(name)
         .bind(spec)
         .bind(source.job_id)
-        .bind(index);
+        .bind(index)
+        .bind(submitted_by);
         let inserted = self
             .observed(returning_at_most_one(statement, &self.pool))
             .await?;
@@ -98,12 +102,17 @@ impl Postgres {
         &self,
         limit: u32,
         before_seq: Option<i64>,
+        submitted_by: Option<&str>,
     ) -> StoreResult<Vec<DesignRow>> {
-        let rows = sqlx::query("SELECT * FROM designs WHERE seq < $1 ORDER BY seq DESC LIMIT $2")
-            .bind(before_seq.unwrap_or(i64::MAX))
-            .bind(i64::from(limit))
-            .fetch_all(&self.pool)
-            .await?;
+        let rows = sqlx::query(
+            "SELECT * FROM designs WHERE seq < $1 AND ($3::text IS NULL OR submitted_by = $3) \
+             ORDER BY seq DESC LIMIT $2",
+        )
+        .bind(before_seq.unwrap_or(i64::MAX))
+        .bind(i64::from(limit))
+        .bind(submitted_by)
+        .fetch_all(&self.pool)
+        .await?;
         Ok(rows
             .iter()
             .map(DesignRow::from_row)
