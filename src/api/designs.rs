@@ -6,11 +6,13 @@ use axum::Json;
 use serde::Deserialize;
 use utoipa::IntoParams;
 
+use super::auth::Caller;
 use super::blocking::run_blocking;
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::{ApiJson, ApiQuery};
 use super::views::{CreateDesignRequest, DesignPage, DesignView};
-use super::{page_params, AppState};
+use super::{page_after, submitted_by_param, AppState};
+use crate::store::deletion::DesignDeletion;
 use crate::schema::{DesignSource, FieldError};
 
 /// Stores a design (validated, every default filled in).
@@ -23,6 +25,7 @@ use crate::schema::{DesignSource, FieldError};
     ))]
 pub async fn create_design(
     State(state): State<AppState>,
+    caller: Caller,
     ApiJson(req): ApiJson<CreateDesignRequest>,
 ) -> ApiResult<(StatusCode, HeaderMap, Json<DesignView>)> {
     let mut errors = vec![];
@@ -42,7 +45,7 @@ pub async fn create_design(
         .map_err(ApiError::Invalid)?;
     let row = state
         .store
-        .insert_design(req.name.as_deref(), &design)
+        .insert_design(req.name.as_deref(), &design, caller.submitter())
         .await?;
     let mut headers = HeaderMap::new();
     if let Ok(v) = HeaderValue::from_str(&format!("/v1/designs/{}", row.id)) {
@@ -78,9 +81,12 @@ pub struct DesignListParams {
     pub limit: Option<String>,
     /// `next_cursor` of the previous page.
     pub cursor: Option<String>,
+    /// Only designs stored by the token of this name.
+    #[param(pattern = r"^[A-Za-z0-9._-]{1,64}$")]
+    pub submitted_by: Option<String>,
 }
 
-/// Stored designs, newest first.
+/// Stored designs, newest first, optionally only those one token stored.
 #[utoipa::path(get, path = "/v1/designs", tag = "designs", params(DesignListParams),
     responses(
         (status = 200, body = DesignPage),
@@ -91,8 +97,13 @@ pub async fn list_designs(
     State(state): State<AppState>,
     ApiQuery(q): ApiQuery<DesignListParams>,
 ) -> ApiResult<Json<DesignPage>> {
-    let (limit, before) = page_params(q.limit.as_deref(), q.cursor.as_deref())?;
-    let mut rows = state.store.list_designs(limit + 1, before).await?;
+    let errors = submitted_by_param(q.submitted_by.as_deref()).err();
+    let (limit, before) = page_after(errors.into_iter().collect(), q.limit.as_deref(), q.cursor.as_deref())?;
+    let submitted_by = q.submitted_by.as_deref();
+    let mut rows = state
+        .store
+        .list_designs(limit + 1, before, submitted_by)
+        .await?;
     let next_cursor = if rows.len() > limit as usize {
         rows.truncate(limit as usize);
         rows.last().map(|r| r.seq.to_string())
@@ -103,4 +114,34 @@ pub async fn list_designs(
         items: rows.into_iter().map(DesignView::from).collect(),
         next_cursor,
     }))
+}
+
+/// Deletes a stored design: the token that stored it may, and any `admin` token. A design a
+/// job names (its `design_id`, or a calibration experiment's) stays, so every job's request
+/// can still be traced to its design: 409 naming the job.
+#[utoipa::path(delete, path = "/v1/designs/{id}", tag = "designs",
+    params(("id" = String, Path, description = "Design id")),
+    responses(
+        (status = 204, description = "Deleted"),
+        (status = 404, body = Problem, content_type = "application/problem+json"),
+        (status = 409, body = Problem, content_type = "application/problem+json", description = "A job names the design"),
+    ))]
+pub async fn delete_design(
+    State(state): State<AppState>,
+    caller: Caller,
+    Path(id): Path<String>,
+) -> ApiResult<StatusCode> {
+    let row = state
+        .store
+        .get_design(&id)
+        .await?
+        .ok_or_else(|| ApiError::NotFound(format!("design `{id}`")))?;
+    caller.may_change(&format!("design `{id}`"), row.submitted_by.as_deref())?;
+    match state.store.delete_design(&id).await? {
+        DesignDeletion::Deleted => Ok(StatusCode::NO_CONTENT),
+        DesignDeletion::NotFound => Err(ApiError::NotFound(format!("design `{id}`"))),
+        DesignDeletion::UsedBy(job) => Err(ApiError::Conflict(format!(
+            "design `{id}` is used by job `{job}`; delete the job first"
+        ))),
+    }
 }

@@ -15,7 +15,9 @@ use utoipa::IntoParams;
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::ApiQuery;
 use super::views::{JobKind, JobPage, JobView};
-use super::{page_params, AppState};
+use super::auth::Caller;
+use super::{page_after, submitted_by_param, AppState};
+use crate::store::deletion::JobDeletion;
 use crate::store::jobs::{CancelOutcome, JobFilter, JobRow, JobState};
 
 /// A job's state, progress, attempt, timestamps, error and links.
@@ -52,9 +54,12 @@ pub struct JobListParams {
     pub limit: Option<String>,
     /// `next_cursor` of the previous page.
     pub cursor: Option<String>,
+    /// Only jobs submitted with the token of this name.
+    #[param(pattern = r"^[A-Za-z0-9._-]{1,64}$")]
+    pub submitted_by: Option<String>,
 }
 
-/// Jobs, newest first, optionally filtered by state and kind.
+/// Jobs, newest first, optionally filtered by state, kind and submitter.
 #[utoipa::path(get, path = "/v1/jobs", tag = "jobs", params(JobListParams),
     responses(
         (status = 200, body = JobPage),
@@ -94,19 +99,12 @@ pub async fn list_jobs(
             }
         },
     };
-    let page = page_params(q.limit.as_deref(), q.cursor.as_deref());
-    let (limit, before) = match page {
-        Ok(p) if errors.is_empty() => p,
-        Ok(_) => return Err(ApiError::Invalid(errors)),
-        Err(ApiError::Invalid(more)) => {
-            errors.extend(more);
-            return Err(ApiError::Invalid(errors));
-        }
-        Err(e) => return Err(e),
-    };
+    errors.extend(submitted_by_param(q.submitted_by.as_deref()).err());
+    let (limit, before) = page_after(errors, q.limit.as_deref(), q.cursor.as_deref())?;
     let filter = JobFilter {
         state: job_state,
         kind,
+        submitted_by: q.submitted_by.as_deref(),
         limit: limit + 1,
         before_seq: before,
     };
@@ -124,6 +122,7 @@ pub async fn list_jobs(
 }
 
 /// Cancels a job: a queued job at once (200), a running one at its next speed point (202).
+/// The token that submitted the job may cancel it, and any `admin` token.
 #[utoipa::path(post, path = "/v1/jobs/{id}/cancel", tag = "jobs",
     params(("id" = String, Path, description = "Job id")),
     responses(
@@ -134,8 +133,11 @@ pub async fn list_jobs(
     ))]
 pub async fn cancel_job(
     State(state): State<AppState>,
+    caller: Caller,
     Path(id): Path<String>,
 ) -> ApiResult<Response> {
+    let owner = owner_of(&state, &id).await?;
+    caller.may_change(&format!("job `{id}`"), owner.as_deref())?;
     match state.store.cancel_job(&id).await? {
         CancelOutcome::Cancelled(row) => {
             Ok((StatusCode::OK, Json(JobView::from(&row))).into_response())
@@ -151,6 +153,46 @@ pub async fn cancel_job(
             row.state.as_str()
         ))),
         CancelOutcome::NotFound => Err(ApiError::NotFound(format!("job `{id}`"))),
+    }
+}
+
+/// The token name a job records, or 404 for an unknown job.
+async fn owner_of(state: &AppState, id: &str) -> ApiResult<Option<String>> {
+    let row = state
+        .store
+        .get_job(id)
+        .await?
+        .ok_or_else(|| ApiError::NotFound(format!("job `{id}`")))?;
+    Ok(row.submitted_by)
+}
+
+/// Deletes a finished job with its results (the token that submitted it may, and any `admin`
+/// token). A queued or running job is cancelled first (409), and an optimisation a stored
+/// design was saved from stays while that design does (409 naming it).
+#[utoipa::path(delete, path = "/v1/jobs/{id}", tag = "jobs",
+    params(("id" = String, Path, description = "Job id")),
+    responses(
+        (status = 204, description = "Deleted, with its results"),
+        (status = 404, body = Problem, content_type = "application/problem+json"),
+        (status = 409, body = Problem, content_type = "application/problem+json", description = "The job is queued or running, or a stored design was saved from it"),
+    ))]
+pub async fn delete_job(
+    State(state): State<AppState>,
+    caller: Caller,
+    Path(id): Path<String>,
+) -> ApiResult<StatusCode> {
+    let owner = owner_of(&state, &id).await?;
+    caller.may_change(&format!("job `{id}`"), owner.as_deref())?;
+    match state.store.delete_job(&id).await? {
+        JobDeletion::Deleted => Ok(StatusCode::NO_CONTENT),
+        JobDeletion::NotFound => Err(ApiError::NotFound(format!("job `{id}`"))),
+        JobDeletion::Unfinished(st) => Err(ApiError::Conflict(format!(
+            "job `{id}` is {}; cancel it and delete it once it has stopped",
+            st.as_str()
+        ))),
+        JobDeletion::SourceOf(design) => Err(ApiError::Conflict(format!(
+            "the stored design `{design}` was saved from job `{id}`; delete that design first"
+        ))),
     }
 }
 

@@ -83,14 +83,14 @@ fn api_router() -> OpenApiRouter<AppState> {
         .routes(routes!(presets::list_presets))
         .routes(routes!(presets::get_preset))
         .routes(routes!(designs::create_design, designs::list_designs))
-        .routes(routes!(designs::get_design))
+        .routes(routes!(designs::get_design, designs::delete_design))
         .routes(routes!(evaluate::evaluate))
         .routes(routes!(sweeps::create_sweep))
         .routes(routes!(sweeps::get_sweep))
         .routes(routes!(sweeps::get_sweep_csv))
         .routes(routes!(sweeps::get_sweep_svg))
         .routes(routes!(jobs::list_jobs))
-        .routes(routes!(jobs::get_job))
+        .routes(routes!(jobs::get_job, jobs::delete_job))
         .routes(routes!(jobs::cancel_job))
         .routes(routes!(jobs::job_events))
         .routes(routes!(optimizations::create_optimization))
@@ -191,7 +191,7 @@ fn cors(origins: Vec<HeaderValue>) -> CorsLayer {
     let name = HeaderName::from_static;
     CorsLayer::new()
         .allow_origin(AllowOrigin::list(origins))
-        .allow_methods([Method::GET, Method::POST])
+        .allow_methods([Method::GET, Method::POST, Method::DELETE])
         .allow_headers([
             header::CONTENT_TYPE,
             header::AUTHORIZATION,
@@ -207,6 +207,32 @@ fn cors(origins: Vec<HeaderValue>) -> CorsLayer {
             name("x-request-id"),
         ])
         .max_age(CORS_MAX_AGE)
+}
+
+/// The `submitted_by` filter of a listing: a token name, since no other name is ever recorded.
+pub fn submitted_by_param(value: Option<&str>) -> Result<(), crate::schema::FieldError> {
+    match value {
+        None => Ok(()),
+        Some(name) => auth::tokens::check_name(name)
+            .map_err(|why| crate::schema::FieldError::new("submitted_by", why)),
+    }
+}
+
+/// [`page_params`] of a listing whose other parameters had `errors`: 422 with all of them.
+pub fn page_after(
+    mut errors: Vec<crate::schema::FieldError>,
+    limit: Option<&str>,
+    cursor: Option<&str>,
+) -> ApiResult<(u32, Option<i64>)> {
+    match page_params(limit, cursor) {
+        Ok(page) if errors.is_empty() => Ok(page),
+        Ok(_) => Err(ApiError::Invalid(errors)),
+        Err(ApiError::Invalid(more)) => {
+            errors.extend(more);
+            Err(ApiError::Invalid(errors))
+        }
+        Err(e) => Err(e),
+    }
 }
 
 /// `limit` (1..=100, default 20) and `cursor` (an opaque position from `next_cursor`).

@@ -12,6 +12,7 @@
 //! failures are counted by kind for `/metrics`.
 
 pub mod calibrations;
+pub mod deletion;
 pub mod designs;
 pub mod fan_out;
 mod feed;
@@ -195,16 +196,22 @@ on_backend! {
     fn reap(&self, batch: u32, backoff: queue::RetryBackoff) -> StoreResult<u64>;
     /// Jobs waiting for a worker.
     fn count_queued(&self) -> StoreResult<i64>;
+    /// Jobs waiting for a worker that the token named `submitted_by` submitted.
+    fn count_queued_by(&self, submitted_by: &str) -> StoreResult<i64>;
     /// Why a succeeded sweep's stored results are unusable, or `None` if they are complete.
     fn sweep_results_problem(&self, job_id: &str) -> StoreResult<Option<String>>;
     /// Deletes up to `batch` finished jobs older than `retain_days` (see the cleaner).
     fn delete_finished(&self, retain_days: u32, batch: u32) -> StoreResult<u64>;
-    fn insert_design(&self, name: Option<&str>, design: &crate::schema::DesignSpec) -> StoreResult<designs::DesignRow>;
+    fn insert_design(&self, name: Option<&str>, design: &crate::schema::DesignSpec, submitted_by: Option<&str>) -> StoreResult<designs::DesignRow>;
     /// Stores design `source.index` of an optimisation's final front, once.
-    fn save_front_design(&self, name: &str, design: &crate::schema::DesignSpec, source: designs::FrontDesignSource<'_>) -> StoreResult<designs::SavedFrontDesign>;
+    fn save_front_design(&self, name: &str, design: &crate::schema::DesignSpec, source: designs::FrontDesignSource<'_>, submitted_by: Option<&str>) -> StoreResult<designs::SavedFrontDesign>;
     fn get_design(&self, id: &str) -> StoreResult<Option<designs::DesignRow>>;
-    /// Newest first; `before_seq` is the cursor (exclusive).
-    fn list_designs(&self, limit: u32, before_seq: Option<i64>) -> StoreResult<Vec<designs::DesignRow>>;
+    /// Newest first; `before_seq` is the cursor (exclusive); only those `submitted_by` a token if given.
+    fn list_designs(&self, limit: u32, before_seq: Option<i64>, submitted_by: Option<&str>) -> StoreResult<Vec<designs::DesignRow>>;
+    /// Deletes a finished job with its results, unless a stored design was saved from it (see [`deletion`]).
+    fn delete_job(&self, id: &str) -> StoreResult<deletion::JobDeletion>;
+    /// Deletes a stored design no job names (see [`deletion`]).
+    fn delete_design(&self, id: &str) -> StoreResult<deletion::DesignDeletion>;
     /// The stored results of a sweep job, or `None` if it has none (yet).
     fn get_sweep_report(&self, job_id: &str) -> StoreResult<Option<crate::report::SweepReport>>;
     /// The stored summary, or `None` if the job has no results (yet).

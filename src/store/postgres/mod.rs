@@ -15,6 +15,7 @@
 //! and every transaction's `COMMIT` is awaited and checked; a failed transaction is rolled
 //! back on drop.
 
+mod deletion;
 mod fan_out;
 mod jobs;
 mod maintenance;
