@@ -1,5 +1,6 @@
 //! The OpenAPI 3.1 document: generated from the handlers' annotations (utoipa), plus what they
-//! cannot state: the bearer scheme and its 401s (only when the server requires tokens), the
+//! cannot state: the bearer scheme with each operation's scope, its 401s and 403s (only when
+//! the server requires tokens), the
 //! 429/503/504 answers of the budgets, the links from a submission to the operations on its
 //! job (which drive stateful testing and generated clients), the shape of one Server-Sent
 //! Event, and the validator's ranges and rules ([`exact`]).
@@ -12,7 +13,7 @@ use utoipa::openapi::link::LinkBuilder;
 use utoipa::openapi::{ObjectBuilder, RefOr, Type};
 use utoipa::OpenApi;
 
-use super::auth::is_protected;
+use super::auth::{is_protected, needed_scope};
 use super::error::PROBLEM_JSON;
 use super::limits::ENQUEUE_ROUTES;
 
@@ -118,8 +119,15 @@ fn operations_mut(
     })
 }
 
-/// Declares the bearer scheme, requires it on every `/v1` operation and documents its 401.
-/// The requirement is stated per operation, not globally, because health and docs are open.
+/// The operations whose handler lets only the job's or design's own token, or an admin, act.
+fn checks_owner(path: &str, method: &str) -> bool {
+    method == "delete" || (method == "post" && path == "/v1/jobs/{id}/cancel")
+}
+
+/// Declares the bearer scheme, requires it on every `/v1` operation with the scope the
+/// operation needs (the requirement's scope list, which OpenAPI 3.1 allows for any scheme, and
+/// a sentence of the description), and documents its 401 and 403. The requirement is stated
+/// per operation, not globally, because health and docs are open.
 fn document_security(doc: &mut utoipa::openapi::OpenApi) {
     use utoipa::openapi::security::{
         HttpAuthScheme, HttpBuilder, SecurityRequirement, SecurityScheme,
@@ -132,19 +140,39 @@ fn document_security(doc: &mut utoipa::openapi::OpenApi) {
                 HttpBuilder::new()
                     .scheme(HttpAuthScheme::Bearer)
                     .description(Some(
-                        "One of the tokens given with --api-token or WETCLUTCH_API_TOKENS. Required on every /v1 route when tokens are configured.",
+                        "A token of --api-tokens-file (named, with scopes) or of --api-token / WETCLUTCH_API_TOKENS (unnamed, every scope). Required on every /v1 route when tokens are configured. Scopes: `read` for every GET, `submit` for every POST and DELETE (cancelling and deleting only the token's own jobs and designs), `admin` for everything on anyone's. Each operation's security requirement lists its scope; a token without it is answered 403.",
                     ))
                     .build(),
             ),
         );
-    for (path, _, op) in operations_mut(doc) {
+    for (path, method, op) in operations_mut(doc) {
         if !is_protected(path) {
             continue;
         }
-        op.security = Some(vec![SecurityRequirement::new(
-            "bearer",
-            Vec::<String>::new(),
-        )]);
+        let scope = match method {
+            "get" => needed_scope(&axum::http::Method::GET),
+            _ => needed_scope(&axum::http::Method::POST),
+        }
+        .as_str();
+        op.security = Some(vec![SecurityRequirement::new("bearer", [scope])]);
+        let owner = checks_owner(path, method);
+        let needs = if owner {
+            format!("Needs a token with the `{scope}` scope: the one that submitted it, or any `admin` token.")
+        } else {
+            format!("Needs a token with the `{scope}` scope (or `admin`).")
+        };
+        op.description = Some(match op.description.take() {
+            Some(d) if !d.is_empty() => format!("{d}\n\n{needs}"),
+            _ => needs,
+        });
+        let forbidden = if owner {
+            format!("The token lacks the `{scope}` scope, or another token submitted this and it is not `admin`")
+        } else {
+            format!("The token lacks the `{scope}` scope")
+        };
+        op.responses
+            .responses
+            .insert("403".into(), problem_doc(&forbidden, &[]).into());
         op.responses.responses.insert(
             "401".into(),
             problem_doc(
@@ -163,7 +191,7 @@ fn document_limits(doc: &mut utoipa::openapi::OpenApi) {
             op.responses.responses.insert(
                 "429".into(),
                 problem_doc(
-                    "The job queue is full (--max-queued)",
+                    "The job queue is full (--max-queued), or the token's share of it is used (--max-queued-per-token)",
                     &[("Retry-After", "Seconds to wait before retrying")],
                 )
                 .into(),
