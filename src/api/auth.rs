@@ -139,11 +139,9 @@ impl<S: Send + Sync> FromRequestParts<S> for Caller {
     type Rejection = ApiError;
 
     async fn from_request_parts(parts: &mut Parts, _: &S) -> Result<Self, Self::Rejection> {
-        parts
-            .extensions
-            .get::<Caller>()
-            .cloned()
-            .ok_or_else(|| ApiError::Internal("no caller: the access middleware did not run".into()))
+        parts.extensions.get::<Caller>().cloned().ok_or_else(|| {
+            ApiError::Internal("no caller: the access middleware did not run".into())
+        })
     }
 }
 
@@ -180,10 +178,7 @@ pub async fn require_token(
     mut req: Request,
     next: Next,
 ) -> Response {
-    if !tokens.is_enabled()
-        || !is_protected(req.uri().path())
-        || req.method() == Method::OPTIONS
-    {
+    if !tokens.is_enabled() || !is_protected(req.uri().path()) || req.method() == Method::OPTIONS {
         req.extensions_mut().insert(Caller::unrestricted());
         return next.run(req).await;
     }
@@ -257,7 +252,13 @@ mod tests {
         let caller = t.caller(b"ci-token").expect("named token");
         assert_eq!(caller.name.as_deref(), Some("ci"));
         assert_eq!(caller.scopes, ci.scopes);
-        for wrong in [&b"alph"[..], &b"alphaa"[..], &b""[..], &b"ci-token "[..], &ci.digest[..]] {
+        for wrong in [
+            &b"alph"[..],
+            &b"alphaa"[..],
+            &b""[..],
+            &b"ci-token "[..],
+            &ci.digest[..],
+        ] {
             assert_eq!(t.caller(wrong), None, "{wrong:?}");
         }
         assert!(!ApiTokens::new(Vec::<String>::new(), []).is_enabled());

@@ -10,9 +10,9 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 use wetclutch_calibrate::CalibrationResult;
 
+use super::auth::Caller;
 use super::blocking::run_blocking;
 use super::design_source::resolve;
-use super::auth::Caller;
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::ApiJson;
 use super::submit::{idempotency_key, submit};

@@ -12,8 +12,8 @@ use super::error::{ApiError, ApiResult, Problem};
 use super::extract::{ApiJson, ApiQuery};
 use super::views::{CreateDesignRequest, DesignPage, DesignView};
 use super::{page_after, submitted_by_param, AppState};
-use crate::store::deletion::DesignDeletion;
 use crate::schema::{DesignSource, FieldError};
+use crate::store::deletion::DesignDeletion;
 
 /// Stores a design (validated, every default filled in).
 #[utoipa::path(post, path = "/v1/designs", tag = "designs", request_body = CreateDesignRequest,
@@ -98,7 +98,11 @@ pub async fn list_designs(
     ApiQuery(q): ApiQuery<DesignListParams>,
 ) -> ApiResult<Json<DesignPage>> {
     let errors = submitted_by_param(q.submitted_by.as_deref()).err();
-    let (limit, before) = page_after(errors.into_iter().collect(), q.limit.as_deref(), q.cursor.as_deref())?;
+    let (limit, before) = page_after(
+        errors.into_iter().collect(),
+        q.limit.as_deref(),
+        q.cursor.as_deref(),
+    )?;
     let submitted_by = q.submitted_by.as_deref();
     let mut rows = state
         .store

@@ -12,10 +12,10 @@ use axum::Json;
 use serde::Deserialize;
 use utoipa::IntoParams;
 
+use super::auth::Caller;
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::ApiQuery;
 use super::views::{JobKind, JobPage, JobView};
-use super::auth::Caller;
 use super::{page_after, submitted_by_param, AppState};
 use crate::store::deletion::JobDeletion;
 use crate::store::jobs::{CancelOutcome, JobFilter, JobRow, JobState};

@@ -16,8 +16,8 @@ use tokio::sync::Semaphore;
 use super::auth::Caller;
 use super::blocking::run_blocking;
 use super::error::{problem_response, ApiError, ApiResult};
-use crate::store::StoreResult;
 use super::AppState;
+use crate::store::StoreResult;
 
 /// Routes (templates) whose POST queues a job.
 pub const ENQUEUE_ROUTES: [&str; 3] = ["/v1/sweeps", "/v1/optimizations", "/v1/calibrations"];
@@ -129,9 +129,10 @@ async fn refusal(state: &AppState, caller: Option<&Caller>) -> StoreResult<Optio
         )),
         vec![],
     );
-    refused
-        .headers_mut()
-        .insert(header::RETRY_AFTER, HeaderValue::from(QUEUE_FULL_RETRY_AFTER_S));
+    refused.headers_mut().insert(
+        header::RETRY_AFTER,
+        HeaderValue::from(QUEUE_FULL_RETRY_AFTER_S),
+    );
     Ok(Some(refused))
 }
 

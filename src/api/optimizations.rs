@@ -11,8 +11,8 @@ use utoipa::ToSchema;
 use super::artefacts::{
     self, ComparisonView, HistoryView, ParetoView, SamplesView, SensitivitiesView,
 };
-use super::blocking::run_blocking;
 use super::auth::Caller;
+use super::blocking::run_blocking;
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::ApiJson;
 use super::submit::{idempotency_key, normalise, submit};

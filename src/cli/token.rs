@@ -34,7 +34,8 @@ pub fn run_token(args: &TokenArgs) -> Result<String, CliError> {
     if let Err(why) = check_name(name) {
         errors.push(FieldError::new("NAME", why));
     }
-    let scopes = Scopes::parse_list(scopes).map_err(|why| errors.push(FieldError::new("--scopes", why)));
+    let scopes =
+        Scopes::parse_list(scopes).map_err(|why| errors.push(FieldError::new("--scopes", why)));
     let scopes = match scopes {
         Ok(scopes) if errors.is_empty() => scopes,
         _ => {

@@ -98,7 +98,11 @@ fn to_hex(bytes: &[u8]) -> String {
 
 fn from_hex(text: &str) -> Option<TokenDigest> {
     let digits = text.as_bytes();
-    if digits.len() != 64 || !digits.iter().all(|d| matches!(d, b'0'..=b'9' | b'a'..=b'f')) {
+    if digits.len() != 64
+        || !digits
+            .iter()
+            .all(|d| matches!(d, b'0'..=b'9' | b'a'..=b'f'))
+    {
         return None;
     }
     let mut out = [0u8; 32];
@@ -176,12 +180,12 @@ pub fn parse_tokens_file(text: &str) -> Result<Vec<NamedToken>, LineError> {
             ))
         })?;
         if let Some(first) = names.insert(name.to_string(), line) {
-            return Err(refuse(format!("the name {name:?} is already on line {first}")));
+            return Err(refuse(format!(
+                "the name {name:?} is already on line {first}"
+            )));
         }
         if let Some(first) = digests.insert(digest, line) {
-            return Err(refuse(format!(
-                "the same token is already on line {first}"
-            )));
+            return Err(refuse(format!("the same token is already on line {first}")));
         }
         tokens.push(NamedToken {
             name: name.to_string(),
@@ -253,7 +257,8 @@ mod tests {
     fn a_file_with_comments_and_blank_lines_parses() {
         let sha = to_hex(&digest(b"t1"));
         let other = to_hex(&digest(b"t2"));
-        let text = format!("# tokens\n\n  ci  read,submit\t{sha}  # the pipeline\ndash read {other}\n");
+        let text =
+            format!("# tokens\n\n  ci  read,submit\t{sha}  # the pipeline\ndash read {other}\n");
         let tokens = parse_tokens_file(&text).unwrap();
         assert_eq!(tokens.len(), 2);
         assert_eq!(tokens[0].name, "ci");
@@ -267,12 +272,20 @@ mod tests {
         let cases = [
             (format!("ok read {sha}\nbad read\n"), 2, "3 fields"),
             (format!("a read,write {sha}"), 1, "write"),
-            (format!("a read {}", sha.to_uppercase()), 1, "lower-case hex"),
+            (
+                format!("a read {}", sha.to_uppercase()),
+                1,
+                "lower-case hex",
+            ),
             ("a read t".to_string(), 1, "SHA-256"),
             (format!("a/b read {sha}"), 1, "name"),
             (format!("a read {sha} extra"), 1, "found 4"),
             (
-                format!("a read {sha}\nb read {}\na admin {}", to_hex(&digest(b"u")), to_hex(&digest(b"v"))),
+                format!(
+                    "a read {sha}\nb read {}\na admin {}",
+                    to_hex(&digest(b"u")),
+                    to_hex(&digest(b"v"))
+                ),
                 3,
                 "already on line 1",
             ),
