@@ -1,7 +1,8 @@
 //! A database made by the migrations of the previous release opens and migrates under this
 //! one, keeping its rows: the file is built here by applying exactly the migrations that
 //! existed before the service restructure (all but the files added since), with rows written in
-//! that schema, then opened with [`Store::open`].
+//! that schema, then opened with [`Store::open`]. The same for a PostgreSQL database of the
+//! first PostgreSQL schema, before named tokens.
 
 use std::path::Path;
 
@@ -10,29 +11,38 @@ use wetclutch::store::jobs::JobState;
 use wetclutch::store::Store;
 
 /// The migrations added since the previous release.
-const NEW_MIGRATIONS: [&str; 4] = [
+const NEW_MIGRATIONS: [&str; 5] = [
     "20261215000300_retry_backoff_and_design_sources.sql",
     "20261215000310_one_design_per_front_source.sql",
     "20261215000400_calibrations.sql",
     "20261216000100_evaluation_fan_out.sql",
+    "20261222000500_submitted_by.sql",
 ];
 
-async fn old_database(dir: &Path) -> String {
+/// The PostgreSQL migrations added since its first schema.
+const NEW_POSTGRES_MIGRATIONS: [&str; 1] = ["20261222000500_submitted_by.sql"];
+
+/// A directory in `dir` with the migrations of `from` but `new`.
+fn migrations_before(dir: &Path, from: &str, new: &[&str]) -> std::path::PathBuf {
     let old = dir.join("old-migrations");
     std::fs::create_dir(&old).expect("dir");
-    let mut copied = 0;
-    for entry in std::fs::read_dir("migrations/sqlite").expect("migrations") {
+    for entry in std::fs::read_dir(from).expect("migrations") {
         let path = entry.expect("entry").path();
         let name = path
             .file_name()
             .expect("name")
             .to_string_lossy()
             .to_string();
-        if !NEW_MIGRATIONS.contains(&name.as_str()) {
+        if !new.contains(&name.as_str()) {
             std::fs::copy(&path, old.join(&name)).expect("copy");
-            copied += 1;
         }
     }
+    old
+}
+
+async fn old_database(dir: &Path) -> String {
+    let old = migrations_before(dir, "migrations/sqlite", &NEW_MIGRATIONS);
+    let copied = std::fs::read_dir(&old).expect("old migrations").count();
     assert_eq!(copied, 5, "the previous release had five migrations");
     let url = format!("sqlite://{}?mode=rwc", dir.join("old.db").display());
     let db = sqlx::sqlite::SqlitePoolOptions::new()
@@ -82,6 +92,7 @@ async fn a_database_of_the_previous_release_migrates_and_keeps_its_rows() {
         .expect("read")
         .expect("kept");
     assert_eq!(plain.name.as_deref(), Some("mine"));
+    assert_eq!(plain.submitted_by, None, "no token is known for an old row");
     assert!(store.get_design("d-front").await.expect("read").is_some());
 
     // The saved front design now names its optimisation by key, with its front index.
@@ -131,6 +142,57 @@ async fn a_database_of_the_previous_release_migrates_and_keeps_its_rows() {
         .expect("claim")
         .expect("the old queued job");
     assert_eq!(claimed.id, "queued-sweep");
+    let old_job = store
+        .get_job("queued-sweep")
+        .await
+        .expect("read")
+        .expect("kept");
+    assert_eq!(old_job.submitted_by, None);
     assert_eq!(claimed.request, "{\"speeds_rpm\":[500]}");
+    store.close().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_postgres_database_before_named_tokens_migrates_and_keeps_its_rows() {
+    let Some(db) = crate::backends::FreshDatabase::postgres("postgres_before_named_tokens") else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("tempdir");
+    let old = migrations_before(dir.path(), "migrations/postgres", &NEW_POSTGRES_MIGRATIONS);
+    let pool = sqlx::postgres::PgPoolOptions::new()
+        .max_connections(1)
+        .connect(&db.url)
+        .await
+        .expect("connect");
+    sqlx::migrate::Migrator::new(old.as_path())
+        .await
+        .expect("old migrator")
+        .run(&pool)
+        .await
+        .expect("old migrations");
+    for sql in [
+        "INSERT INTO designs (id, name, spec, created_at) VALUES ('d-old', 'mine', '{}', '2026-12-01T00:00:00.000Z')",
+        "INSERT INTO jobs (id, kind, state, request, design_id, created_at, updated_at, finished_at) \
+         VALUES ('j-old', 'sweep', 'succeeded', '{}', 'd-old', '2026-12-01T00:00:00.000Z', \
+                 '2026-12-01T00:00:00.000Z', '2026-12-01T00:00:00.000Z')",
+    ] {
+        sqlx::query(sql).execute(&pool).await.expect(sql);
+    }
+    pool.close().await;
+    let store = Store::open(&db.url, 1)
+        .await
+        .expect("the new binary migrates it");
+    let design = store
+        .get_design("d-old")
+        .await
+        .expect("read")
+        .expect("kept");
+    assert_eq!(
+        (design.name.as_deref(), design.submitted_by),
+        (Some("mine"), None)
+    );
+    let job = store.get_job("j-old").await.expect("read").expect("kept");
+    assert_eq!(job.submitted_by, None);
+    assert_eq!(job.design_id.as_deref(), Some("d-old"));
     store.close().await;
 }
