@@ -440,7 +440,7 @@ async fn jobs_and_designs_record_their_submitter_and_listings_filter_by_it(db: F
         BOB,
     )
     .await;
-    assert_eq!(ids(&page), [bobs.clone()]);
+    assert_eq!(ids(&page), [bobs.as_str()]);
     let page = app_get(&app, "/v1/jobs?submitted_by=nobody", BOB).await;
     assert!(ids(&page).is_empty());
     let page = app_get(&app, "/v1/jobs?submitted_by=alice&limit=1", BOB).await;
@@ -457,7 +457,7 @@ async fn jobs_and_designs_record_their_submitter_and_listings_filter_by_it(db: F
     let page = app_get(&app, "/v1/jobs", BOB).await;
     assert_eq!(ids(&page).len(), 4);
     let page = app_get(&app, "/v1/designs?submitted_by=alice", BOB).await;
-    assert_eq!(ids(&page), [alice_design.clone()]);
+    assert_eq!(ids(&page), [alice_design.as_str()]);
 
     // A filter that can name no token is an error naming the field, with the others' errors.
     let resp = send(
