@@ -1,10 +1,11 @@
 //! `wetclutch sweep`: one sweep of a preset or a design file, written to stdout as CSV or JSON.
 //! [`optimize`]: `wetclutch optimize`; [`calibrate`]: `wetclutch calibrate`; [`backup`]:
-//! `wetclutch backup`.
+//! `wetclutch backup`; [`token`]: `wetclutch token new`.
 
 pub mod backup;
 pub mod calibrate;
 pub mod optimize;
+pub mod token;
 
 use std::path::PathBuf;
 
@@ -64,13 +65,16 @@ pub enum CliError {
     /// The database failed. Exit code 1.
     #[error("{0}")]
     Database(String),
+    /// The operating system's random number generator failed. Exit code 1.
+    #[error("no random bytes from the operating system: {0}")]
+    Random(String),
 }
 
 impl CliError {
     pub fn exit_code(&self) -> i32 {
         match self {
             CliError::Invalid { .. } | CliError::Read { .. } | CliError::Refused(_) => 2,
-            CliError::Engine(_) | CliError::Database(_) => 1,
+            CliError::Engine(_) | CliError::Database(_) | CliError::Random(_) => 1,
         }
     }
 

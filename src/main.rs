@@ -39,6 +39,9 @@ enum Command {
     Backup(wetclutch::cli::backup::BackupArgs),
     /// Print the OpenAPI document on stdout.
     Openapi,
+    /// API tokens: `token new NAME --scopes read,submit` prints a fresh token and its line
+    /// for --api-tokens-file.
+    Token(wetclutch::cli::token::TokenArgs),
 }
 
 fn main() {
@@ -51,6 +54,7 @@ fn main() {
         Command::Optimize(args) => emit(wetclutch::cli::optimize::run_optimize(&args)),
         Command::Calibrate(args) => emit(wetclutch::cli::calibrate::run_calibrate(&args)),
         Command::Backup(args) => emit(wetclutch::cli::backup::run_backup(&args)),
+        Command::Token(args) => emit(wetclutch::cli::token::run_token(&args)),
         Command::Openapi => {
             print!("{}", wetclutch::api::openapi_json());
             0
