@@ -24,8 +24,9 @@ pub struct Problem {
     pub type_: String,
     pub title: String,
     pub status: u16,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub detail: Option<String>,
+    /// What went wrong, readable on its own: every problem has one (a validation problem's is
+    /// its first error and how many more there are).
+    pub detail: String,
     /// The offending fields of an invalid request.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub errors: Vec<ProblemField>,
@@ -157,7 +158,8 @@ impl From<StoreError> for ApiError {
     }
 }
 
-/// Builds a problem response for a bare status (used for errors produced by middleware).
+/// Builds a problem response for a bare status (used for errors produced by middleware). With
+/// no `detail`, the detail names the status, so that every problem has one.
 pub fn problem_response(
     status: StatusCode,
     slug: &str,
@@ -169,7 +171,7 @@ pub fn problem_response(
         type_: format!("urn:wetclutch:problem:{slug}"),
         title: title.to_string(),
         status: status.as_u16(),
-        detail,
+        detail: detail.unwrap_or_else(|| status_detail(status)),
         errors,
     };
     let mut resp = (status, axum::Json(body)).into_response();
@@ -177,6 +179,18 @@ pub fn problem_response(
         .insert(header::CONTENT_TYPE, HeaderValue::from_static(PROBLEM_JSON));
     resp
 }
+
+/// The detail of a problem that has nothing more specific to say than its status.
+fn status_detail(status: StatusCode) -> String {
+    match status.canonical_reason() {
+        Some(reason) => format!("the request failed: {} {reason}", status.as_u16()),
+        None => format!("the request failed with status {}", status.as_u16()),
+    }
+}
+
+/// The detail of a 500: what failed is logged, never sent.
+const INTERNAL_DETAIL: &str =
+    "the server could not handle the request; the error is in its log under this request's x-request-id";
 
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
@@ -220,7 +234,7 @@ impl IntoResponse for ApiError {
             ApiError::Busy(d) | ApiError::Timeout(d) => (Some(d), vec![]),
             ApiError::Internal(d) => {
                 tracing::error!(detail = %d, "internal error");
-                (None, vec![])
+                (Some(INTERNAL_DETAIL.to_string()), vec![])
             }
         };
         let mut resp = problem_response(
@@ -247,5 +261,66 @@ pub fn invalid_detail(errors: &[FieldError]) -> String {
         [] => "the request is invalid".into(),
         [only] => only.to_string(),
         [first, rest @ ..] => format!("{first} (and {} more)", rest.len()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The problem document of a response.
+    async fn problem_of(resp: Response) -> Problem {
+        let bytes = axum::body::to_bytes(resp.into_body(), 1 << 20)
+            .await
+            .unwrap();
+        serde_json::from_slice(&bytes).unwrap()
+    }
+
+    #[tokio::test]
+    async fn every_error_answers_a_detail_and_a_500_keeps_its_cause_to_the_log() {
+        let errors = [
+            ApiError::BadRequest {
+                detail: "not JSON".into(),
+                errors: vec![],
+            },
+            ApiError::Invalid(vec![]),
+            ApiError::NotFound("job `x`".into()),
+            ApiError::Conflict("already done".into()),
+            ApiError::UnsupportedMediaType("text/plain".into()),
+            ApiError::PayloadTooLarge,
+            ApiError::Unavailable {
+                kind: None,
+                internal: "locked".into(),
+            },
+            ApiError::NotReady("no database".into()),
+            ApiError::QueueFull {
+                max_queued: 3,
+                retry_after_s: 5,
+            },
+            ApiError::Busy("every slot".into()),
+            ApiError::Timeout("10 s".into()),
+            ApiError::Internal("secret cause".into()),
+        ];
+        for e in errors {
+            let what = format!("{e:?}");
+            let p = problem_of(e.into_response()).await;
+            assert!(!p.detail.trim().is_empty(), "{what}: empty detail");
+            assert!(!p.detail.contains("secret"), "{what}: {}", p.detail);
+        }
+    }
+
+    #[tokio::test]
+    async fn a_bare_status_without_a_detail_gets_one_naming_it() {
+        let resp = problem_response(
+            StatusCode::NOT_ACCEPTABLE,
+            "not-acceptable",
+            "Not Acceptable",
+            None,
+            vec![],
+        );
+        assert_eq!(
+            problem_of(resp).await.detail,
+            "the request failed: 406 Not Acceptable"
+        );
     }
 }

@@ -1,11 +1,14 @@
 //! The OpenAPI 3.1 document: generated from the handlers' annotations (utoipa), plus what they
 //! cannot state: the bearer scheme and its 401s (only when the server requires tokens), the
 //! 429/503/504 answers of the budgets, the links from a submission to the operations on its
-//! job (which drive stateful testing and generated clients), the shape of one Server-Sent
-//! Event, and the validator's ranges and rules ([`exact`]).
+//! job (which drive stateful testing and generated clients), the event stream as text, the
+//! validator's ranges and rules ([`exact`], [`rules`]), and request schemas without defaults
+//! ([`requests`]).
 
 mod exact;
 mod ranges;
+mod requests;
+mod rules;
 
 use serde_json::Value;
 use utoipa::openapi::link::LinkBuilder;
@@ -236,8 +239,10 @@ fn document_links_and_events(doc: &mut utoipa::openapi::OpenApi) {
     }
 }
 
-/// The 200 of the event stream describes one event (`event`, `id`, `data`), which is how
-/// OpenAPI tools validate `text/event-stream`.
+/// The 200 of the event stream is `text/event-stream` text, a string: OpenAPI cannot describe
+/// a stream of events, and a generated client that is told of an object tries to parse the
+/// stream as one (openapi-python-client called `from_dict` on the text, issue 22). The
+/// description says what the text holds, and how to follow it as it comes.
 fn describe_events(op: &mut utoipa::openapi::path::Operation) {
     let Some(RefOr::T(ok)) = op.responses.responses.get_mut("200") else {
         return;
@@ -245,19 +250,15 @@ fn describe_events(op: &mut utoipa::openapi::path::Operation) {
     let Some(content) = ok.content.get_mut("text/event-stream") else {
         return;
     };
-    let text = |d: &str| {
-        ObjectBuilder::new()
-            .schema_type(Type::String)
-            .description(Some(d))
-            .build()
-    };
     content.schema = Some(
         ObjectBuilder::new()
-            .description(Some("One Server-Sent Event of the stream"))
-            .property("event", text("`state` (the state changed) or `progress`"))
-            .property("id", text("The job's updated_at when the event was sent"))
-            .property("data", text("The job (a JobView) as JSON text"))
-            .required("data")
+            .schema_type(Type::String)
+            .description(Some(
+                "Server-Sent Events as text, one event per blank-line-separated block: \
+                 `event: state` (the state changed) or `event: progress`, `id:` the job's \
+                 updated_at, `data:` the job (a JobView) as JSON. The stream ends after the event \
+                 of a terminal state; read it line by line as it arrives to follow a running job.",
+            ))
             .into(),
     );
 }

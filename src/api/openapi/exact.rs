@@ -7,12 +7,15 @@
 //! - the validator's ranges and array sizes ([`super::ranges`]);
 //! - `format: date-time` on every timestamp (`…_at`, RFC 3339 UTC);
 //! - the header and query formats the handlers check (`Idempotency-Key`, `cursor`);
-//! - the rules between fields that JSON Schema cannot state, in the descriptions;
-//! - Link objects with `operationId` (utoipa 5 writes `operation_id`).
+//! - the rules between fields, in the descriptions ([`super::rules`] states as keywords those
+//!   JSON Schema can express);
+//! - Link objects with `operationId` (utoipa 5 writes `operation_id`);
+//! - request schemas without defaults ([`super::requests`]), last, so that the request copies
+//!   carry everything above.
 
 use serde_json::{json, Map, Value};
 
-use super::ranges;
+use super::{ranges, requests, rules};
 
 pub(super) fn make_exact(doc: &mut Value) {
     walk(doc, &mut strip_default_beside_ref);
@@ -22,6 +25,8 @@ pub(super) fn make_exact(doc: &mut Value) {
     parameter_formats(doc);
     whole_u64_seed(doc);
     cross_field_rules(doc);
+    rules::state_rules(doc);
+    requests::strip_request_defaults(doc);
 }
 
 /// Calls `f` on every object of the document, depth first.
