@@ -6,12 +6,16 @@
 #
 #   python-generate  openapi-python-client (pinned) generates a client from /openapi.json of a
 #                    server with a token; any warning not in python/generator-warnings.allow fails
-#   python-types     mypy --strict, no Any, no cast: the driver uses the typed models only
-#   python-run       the driver (pytest): design, sweep, curve, optimisation, a stage's front
+#   python-types     mypy --strict, no Any, no cast: the driver uses the typed models only (the
+#                    event stream's JSON is read into them in python/follow_events.py)
+#   python-run       the driver (pytest): design, sweep, curve, optimisation, a stage's front,
+#                    partial designs over a stored calibrated design and a saved front design
+#                    (the stored values survive), a job's events followed to its final state
 #   ts-generate      openapi-typescript (pinned) types from /openapi.json of a server without tokens
 #   ts-types         tsc --strict (TypeScript 5, pinned) on the driver and a partial design; no casts,
 #                    non-null assertions or `any` (src/escapes.ts reads the syntax tree)
-#   ts-run           the compiled driver through openapi-fetch (pinned), on node's test runner
+#   ts-run           the compiled driver through openapi-fetch (pinned), on node's test runner: the
+#                    same checks as python-run, events streamed with `parseAs: "stream"`
 #   browser          Debian's Chromium through playwright-core (pinned): /docs offline, an
 #                    EventSource on a finished job, a cross-origin fetch with the documented headers
 #
@@ -166,8 +170,8 @@ ts_types() {
     # No casts, non-null assertions, `any` or silenced errors in the drivers (the checker's
     # own test first).
     (cd "$NODE_DIR" && node --test --test-reporter=dot dist/escapes.test.js &&
-        node dist/no-casts.js src/contract.ts src/partial-design.ts src/driver.test.ts \
-            src/browser.test.ts) || status=1
+        node dist/no-casts.js src/contract.ts src/events.ts src/partial-design.ts \
+            src/driver.test.ts src/browser.test.ts) || status=1
     return $status
 }
 

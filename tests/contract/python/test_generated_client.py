@@ -6,8 +6,11 @@ the run before a request is sent.
 
 The server (started by tests/contract/run.sh) requires a bearer token: WETCLUTCH_BASE_URL and
 WETCLUTCH_TOKEN name it. Expected values come from closed forms (MODEL.md §4: Couette torque of
-a smooth full film; P = T·ω), from the README's documented defaults and limits, or from a second
-representation of the same result that the server renders independently (CSV against JSON).
+a smooth full film; P = T·ω), from the README's documented defaults and limits, from a second
+representation of the same result that the server renders independently (CSV against JSON), or
+from the stored design a partial one is laid over: the sweep's design is that design with
+exactly the given fields changed, so a generated client that sent a default it was not given
+(issue 22) fails here.
 """
 
 from __future__ import annotations
@@ -21,9 +24,11 @@ import time
 from collections.abc import Iterator, Mapping
 from datetime import datetime, timedelta, timezone
 
+import attrs
 import httpx
 import pytest
 
+from follow_events import JobEvent, events_text, follow, parse_events
 from wetclutch_client import AuthenticatedClient
 from wetclutch_client.api.designs import create_design, get_design, list_presets
 from wetclutch_client.api.jobs import get_job
@@ -37,16 +42,20 @@ from wetclutch_client.api.optimizations import (
 from wetclutch_client.api.sweeps import create_sweep, evaluate, get_sweep, get_sweep_csv
 from wetclutch_client.models import (
     CreateDesignRequest,
+    DesignPatch,
     DesignSpec,
     DesignView,
-    DynamicsSpec,
+    DynamicsPatch,
     EvaluateRequest,
     EvaluateResponse,
-    GeometrySpec,
+    GeometryPatch,
+    GroovesPatch,
+    GroovesSpec,
     JobState,
     JobView,
+    ModelPatch,
     ModelSpec,
-    OilSpec,
+    OilPatch,
     OptimizationRequestBody,
     OptimizationView,
     ParetoView,
@@ -84,6 +93,10 @@ DEFAULT_BOUNDS = {
     "offset_deg": (-45.0, 45.0),
 }
 
+# A pumping coefficient as a calibration fits it (issue 22: 0.0907 ± 0.0007 for a true 0.09),
+# not the documented default 0.06 that a client must not send unasked.
+CALIBRATED_PUMP_COEFFICIENT = 0.0907
+
 # The README's columns of curve.csv, in order.
 CURVE_COLUMNS = (
     "speed_rpm,torque_total_nm,torque_viscous_nm,torque_film_nm,torque_two_phase_nm,"
@@ -93,8 +106,8 @@ CURVE_COLUMNS = (
 ).split(",")
 
 
-def coarse_model() -> ModelSpec:
-    return ModelSpec(
+def coarse_model() -> ModelPatch:
+    return ModelPatch(
         radial_nodes=COARSE["radial_nodes"],
         strips=COARSE["strips"],
         revolutions=COARSE["revolutions"],
@@ -108,17 +121,17 @@ def couette_torque_nm(speed_rpm: float) -> float:
     return 2 * FRICTION_PLATES * per_gap
 
 
-def smooth_design() -> DesignSpec:
-    return DesignSpec(
-        geometry=GeometrySpec(
+def smooth_design() -> DesignPatch:
+    return DesignPatch(
+        geometry=GeometryPatch(
             inner_radius_mm=R_I_M * 1e3,
             outer_radius_mm=R_O_M * 1e3,
             clearance_mm=GAP_M * 1e3,
             friction_plates=FRICTION_PLATES,
         ),
         grooves=None,
-        oil=OilSpec(viscosity_pa_s=MU_PA_S, density_kg_m3=850.0),
-        dynamics=DynamicsSpec(wobble_mrad=0.0),
+        oil=OilPatch(viscosity_pa_s=MU_PA_S, density_kg_m3=850.0),
+        dynamics=DynamicsPatch(wobble_mrad=0.0),
         model=coarse_model(),
     )
 
@@ -190,7 +203,7 @@ def finished_optimization(client: AuthenticatedClient) -> JobView:
     response = create_optimization.sync_detailed(
         client=client,
         body=OptimizationRequestBody(
-            design=DesignSpec(model=coarse_model()),
+            design=DesignPatch(model=coarse_model()),
             strategy=Strategy.JOINT,
             samples=16,
             population=24,
@@ -203,6 +216,104 @@ def finished_optimization(client: AuthenticatedClient) -> JobView:
     job = wait_finished(client, response.parsed.id)
     assert job.state == JobState.SUCCEEDED, job.error
     return job
+
+
+@pytest.fixture(scope="module")
+def calibrated_design(client: AuthenticatedClient) -> DesignView:
+    patch = DesignPatch(
+        model=ModelPatch(
+            pump_coefficient=CALIBRATED_PUMP_COEFFICIENT,
+            radial_nodes=COARSE["radial_nodes"],
+            strips=COARSE["strips"],
+            revolutions=COARSE["revolutions"],
+        )
+    )
+    body = CreateDesignRequest(name="contract: calibrated", design=patch)
+    created = create_design.sync(client=client, body=body)
+    assert isinstance(created, DesignView), created
+    assert isinstance(created.design.model, ModelSpec)
+    assert created.design.model.pump_coefficient == CALIBRATED_PUMP_COEFFICIENT
+    return created
+
+
+@pytest.fixture(scope="module")
+def front_design(client: AuthenticatedClient, finished_optimization: JobView) -> DesignView:
+    saved = save_front_design.sync(id=finished_optimization.id, k=0, client=client)
+    assert isinstance(saved, DesignView), saved
+    return saved
+
+
+def stored(client: AuthenticatedClient, design_id: str) -> DesignSpec:
+    design = get_design.sync(id=design_id, client=client)
+    assert isinstance(design, DesignView), design
+    return design.design
+
+
+def followed_to_the_end(client: AuthenticatedClient, job_id: str) -> list[JobEvent]:
+    """Every event of a job's stream, read as it arrives; the last is its final state."""
+    events = list(follow(client, job_id))
+    assert events, f"no event for job {job_id}"
+    assert all(e.job.id == job_id for e in events)
+    final = events[-1]
+    assert final.name == "state" and final.job.state in FINAL_STATES, final
+    # Every event but the last is of a job still running: the stream ends with the final state.
+    assert all(e.job.state not in FINAL_STATES for e in events[:-1]), events
+    # An event's id is the job's updated_at when it was sent.
+    assert datetime.fromisoformat(final.id) == final.job.updated_at, (final.id, final.job)
+    return events
+
+
+def swept_design(client: AuthenticatedClient, design_id: str, patch: DesignPatch) -> DesignSpec:
+    """The design a one-point sweep of `patch` over the stored design ran with, its job
+    followed through its events to the final state."""
+    body = SweepRequest(design_id=design_id, design=patch, speeds_rpm=[300.0])
+    response = create_sweep.sync_detailed(client=client, body=body)
+    assert response.status_code == 202, response.content
+    assert isinstance(response.parsed, JobView), response.content
+    final = followed_to_the_end(client, response.parsed.id)[-1].job
+    assert final.state == JobState.SUCCEEDED, final.error
+    job = get_job.sync(id=final.id, client=client)
+    assert isinstance(job, JobView) and job.state == final.state
+    sweep = get_sweep.sync(id=final.id, client=client)
+    assert isinstance(sweep, SweepView), sweep
+    assert sweep.design_id == design_id
+    return sweep.design
+
+
+def test_a_partial_over_a_calibrated_design_keeps_its_coefficient(
+    client: AuthenticatedClient, calibrated_design: DesignView
+) -> None:
+    base = stored(client, calibrated_design.id)
+    assert isinstance(base.model, ModelSpec)
+    ran = swept_design(client, calibrated_design.id, DesignPatch(model=ModelPatch(radial_nodes=41)))
+    # The stored design with exactly the given field changed: the fitted 0.0907 survives.
+    assert ran == attrs.evolve(base, model=attrs.evolve(base.model, radial_nodes=41))
+    assert isinstance(ran.model, ModelSpec)
+    assert ran.model.pump_coefficient == CALIBRATED_PUMP_COEFFICIENT
+
+
+def test_a_partial_over_a_front_design_keeps_its_grooves(
+    client: AuthenticatedClient, front_design: DesignView
+) -> None:
+    base = stored(client, front_design.id)
+    grooves = base.grooves
+    assert isinstance(grooves, GroovesSpec), grooves
+    reference = GroovesSpec()
+    # An optimised design: its grooves are not the reference design's 18 × 3 mm.
+    assert (grooves.count, grooves.width_mm) != (reference.count, reference.width_mm), grooves
+    depth = 0.4 if grooves.depth_mm != 0.4 else 0.45
+    ran = swept_design(client, front_design.id, DesignPatch(grooves=GroovesPatch(depth_mm=depth)))
+    assert ran == attrs.evolve(base, grooves=attrs.evolve(grooves, depth_mm=depth))
+
+
+def test_the_generated_client_returns_the_event_stream_as_text(
+    client: AuthenticatedClient, finished_sweep: JobView
+) -> None:
+    events = list(parse_events(events_text(client, finished_sweep.id).splitlines()))
+    # A finished job's stream is its final state, once.
+    assert [(e.name, e.job.id, e.job.state) for e in events] == [
+        ("state", finished_sweep.id, JobState.SUCCEEDED)
+    ]
 
 
 def test_a_request_with_a_wrong_token_is_a_typed_401_problem() -> None:
@@ -251,7 +362,7 @@ def test_a_stored_design_reads_back_typed(
 
 
 def test_a_partial_design_takes_the_reference_values(client: AuthenticatedClient) -> None:
-    partial = DesignSpec(geometry=GeometrySpec(clearance_mm=0.25), model=coarse_model())
+    partial = DesignPatch(geometry=GeometryPatch(clearance_mm=0.25), model=coarse_model())
     created = create_design.sync(client=client, body=CreateDesignRequest(design=partial))
     assert isinstance(created, DesignView), created
     geometry = created.design.geometry
@@ -308,7 +419,7 @@ def test_the_csv_curve_has_the_json_points(
 
 
 def test_a_repeated_idempotency_key_replays_the_job(client: AuthenticatedClient) -> None:
-    body = SweepRequest(design=DesignSpec(grooves=None, model=coarse_model()), speeds_rpm=[300.0])
+    body = SweepRequest(design=DesignPatch(grooves=None, model=coarse_model()), speeds_rpm=[300.0])
     first = create_sweep.sync_detailed(client=client, body=body, idempotency_key="py-contract-1")
     second = create_sweep.sync_detailed(client=client, body=body, idempotency_key="py-contract-1")
     assert first.status_code == second.status_code == 202, (first.content, second.content)
@@ -321,11 +432,11 @@ def test_a_repeated_idempotency_key_replays_the_job(client: AuthenticatedClient)
 def test_a_preset_with_a_partial_design_is_the_preset_with_those_fields(
     client: AuthenticatedClient,
 ) -> None:
-    body = EvaluateRequest(preset=Preset.RADIAL, design=DesignSpec(model=coarse_model()),
+    body = EvaluateRequest(preset=Preset.RADIAL, design=DesignPatch(model=coarse_model()),
                            speed_rpm=1000.0)
     result = evaluate.sync(client=client, body=body)
     assert isinstance(result, EvaluateResponse), result
-    radial_coarse = DesignSpec(model=coarse_model())
+    radial_coarse = DesignPatch(model=coarse_model())
     reference = evaluate.sync(
         client=client, body=EvaluateRequest(design=radial_coarse, speed_rpm=1000.0)
     )
@@ -335,7 +446,7 @@ def test_a_preset_with_a_partial_design_is_the_preset_with_those_fields(
 
 
 def test_an_invalid_design_is_a_problem_with_a_human_detail(client: AuthenticatedClient) -> None:
-    bad = DesignSpec(geometry=GeometrySpec(outer_radius_mm=60.0, clearance_mm=0.0))
+    bad = DesignPatch(geometry=GeometryPatch(outer_radius_mm=60.0, clearance_mm=0.0))
     response = create_design.sync_detailed(client=client, body=CreateDesignRequest(design=bad))
     assert response.status_code == 422
     problem = response.parsed

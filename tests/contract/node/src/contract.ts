@@ -9,7 +9,8 @@ import type { components, paths } from "./generated/wetclutch.ts";
 
 export type { paths };
 export type Schemas = components["schemas"];
-export type DesignSpec = Schemas["DesignSpec"];
+/** A design as a request sends it: only the fields given, laid over a base (no defaults). */
+export type DesignPatch = Schemas["DesignPatch"];
 export type JobView = Schemas["JobView"];
 
 /** An environment variable that tests/contract/run.sh must set. */
@@ -28,7 +29,7 @@ export const api = createClient<paths>({ baseUrl });
 
 /** The coarse engine grid of every job these checks queue. */
 export const coarseModel = { radial_nodes: 61, strips: 12, revolutions: 12 } satisfies NonNullable<
-  DesignSpec["model"]
+  DesignPatch["model"]
 >;
 
 const FINAL_STATES: ReadonlyArray<JobView["state"]> = ["succeeded", "failed", "cancelled"];

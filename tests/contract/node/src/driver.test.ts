@@ -4,7 +4,9 @@
 // this file against the generated types (no casts, no `any`); here it runs against the server.
 //
 // Expected values: the Couette torque of a smooth full film and P = T·ω (closed forms), the
-// README's documented defaults and bounds, and the CSV rendering of the same sweep.
+// README's documented defaults and bounds, the CSV rendering of the same sweep, and the stored
+// design a partial one is laid over (the sweep's design is that design with exactly the given
+// fields changed). Every sweep here is followed through its event stream to its final state.
 import assert from "node:assert/strict";
 import { describe, it } from "node:test";
 
@@ -14,20 +16,25 @@ import {
   couetteTorqueNm,
   FRICTION_PLATES,
   GAP_MM,
+  isFinal,
   MU_PA_S,
   R_I_MM,
   R_O_MM,
   relativelyClose,
   waitFinished,
-  type DesignSpec,
+  type DesignPatch,
   type JobView,
   type Schemas,
 } from "./contract.ts";
+
+/** A pumping coefficient as a calibration fits it (issue 22), not the default 0.06. */
+const CALIBRATED_PUMP_COEFFICIENT = 0.0907;
+import { followEvents, parseEvents, type JobEvent } from "./events.ts";
 import { readmePartialDesign } from "./partial-design.ts";
 
 const SPEEDS_RPM = [100, 200, 300, 400];
 
-const smoothPlate: DesignSpec = {
+const smoothPlate: DesignPatch = {
   geometry: {
     inner_radius_mm: R_I_MM,
     outer_radius_mm: R_O_MM,
@@ -63,6 +70,47 @@ async function submitSweep(body: {
   assert.equal(response.status, 202, JSON.stringify(error));
   assert.ok(data);
   return data;
+}
+
+/** Every event of a job's stream as it arrives; the last is its final state, and only it. */
+async function followedToTheEnd(id: string): Promise<JobEvent[]> {
+  const events: JobEvent[] = [];
+  for await (const event of followEvents(id)) {
+    events.push(event);
+  }
+  const final = events.at(-1);
+  assert.ok(final, `no event for job ${id}`);
+  assert.equal(final.name, "state");
+  assert.ok(isFinal(final.job.state), final.job.state);
+  assert.ok(events.every((e) => e.job.id === id));
+  assert.ok(events.slice(0, -1).every((e) => !isFinal(e.job.state)), JSON.stringify(events));
+  // An event's id is the job's updated_at when it was sent.
+  assert.equal(final.id, final.job.updated_at);
+  return events;
+}
+
+// The two helpers below leave their return type to the compiler: openapi-fetch's `data` types an
+// initial profile's nodes as `number[][]`, where `components` has `[number, number][]`.
+
+/** A stored design, read back. */
+async function storedDesign(id: string) {
+  const { data, error } = await api.GET("/v1/designs/{id}", { params: { path: { id } } });
+  assert.ok(data, JSON.stringify(error));
+  return data.design;
+}
+
+/** The design a one-point sweep of `design` laid over the stored `designId` ran with. */
+async function sweptDesign(designId: string, design: DesignPatch) {
+  const { data, error } = await api.POST("/v1/sweeps", {
+    body: { design_id: designId, design, speeds_rpm: [300] },
+  });
+  assert.ok(data, JSON.stringify(error));
+  const final = (await followedToTheEnd(data.id)).at(-1);
+  assert.equal(final?.job.state, "succeeded", JSON.stringify(final?.job.error));
+  const sweep = await api.GET("/v1/sweeps/{id}", { params: { path: { id: data.id } } });
+  assert.ok(sweep.data, JSON.stringify(sweep.error));
+  assert.equal(sweep.data.design_id, designId);
+  return sweep.data.design;
 }
 
 describe("a design, its sweep and its curve", () => {
@@ -162,6 +210,44 @@ describe("a design, its sweep and its curve", () => {
   });
 });
 
+describe("a partial design over a stored calibrated design", () => {
+  it("keeps the stored coefficient and changes only the given field", async () => {
+    const { data, error } = await api.POST("/v1/designs", {
+      body: {
+        name: "contract: calibrated",
+        design: { model: { ...coarseModel, pump_coefficient: CALIBRATED_PUMP_COEFFICIENT } },
+      },
+    });
+    assert.ok(data, JSON.stringify(error));
+    const base = await storedDesign(data.id);
+    assert.equal(base.model?.pump_coefficient, CALIBRATED_PUMP_COEFFICIENT);
+    const ran = await sweptDesign(data.id, { model: { radial_nodes: 41 } });
+    const expected = structuredClone(base);
+    assert.ok(expected.model);
+    expected.model.radial_nodes = 41;
+    assert.deepEqual(ran, expected);
+  });
+
+  it("returns the event stream of a finished job as text", async () => {
+    const { data, error } = await api.POST("/v1/sweeps", {
+      body: { design: { grooves: null, model: coarseModel }, speeds_rpm: [350] },
+    });
+    assert.ok(data, JSON.stringify(error));
+    const job = await waitFinished(data.id);
+    const text = await api.GET("/v1/jobs/{id}/events", {
+      params: { path: { id: job.id } },
+      parseAs: "text",
+    });
+    assert.ok(typeof text.data === "string", JSON.stringify(text.error));
+    const events = [...parseEvents(text.data.split("\n"))];
+    // A finished job's stream is its final state, once.
+    assert.deepEqual(
+      events.map((e) => [e.name, e.job.id, e.job.state]),
+      [["state", job.id, job.state]],
+    );
+  });
+});
+
 describe("a preset with a partial design", () => {
   it("is the preset with the given fields laid over it", async () => {
     const overlay = await api.POST("/v1/evaluate", {
@@ -234,6 +320,25 @@ describe("a small optimisation and its front", () => {
     }
     // NSGA-II gives the ends of a front an infinite crowding distance: null in JSON.
     assert.ok(infinite >= Math.min(2, stage.pareto.length), `${infinite} infinite`);
+  });
+
+  it("keeps a saved front design's grooves under a partial design", async () => {
+    assert.ok(optimisation, "the optimisation did not run");
+    const saved = await api.POST("/v1/optimizations/{id}/pareto/{k}/design", {
+      params: { path: { id: optimisation.id, k: 0 } },
+    });
+    assert.ok(saved.data, JSON.stringify(saved.error));
+    const base = await storedDesign(saved.data.id);
+    const grooves = base.grooves;
+    assert.ok(grooves);
+    // An optimised design: its grooves are not the reference design's 18 × 3 mm.
+    assert.notDeepEqual([grooves.count, grooves.width_mm], [18, 3], JSON.stringify(grooves));
+    const depth = grooves.depth_mm === 0.4 ? 0.45 : 0.4;
+    const ran = await sweptDesign(saved.data.id, { grooves: { depth_mm: depth } });
+    const expected = structuredClone(base);
+    assert.ok(expected.grooves);
+    expected.grooves.depth_mm = depth;
+    assert.deepEqual(ran, expected);
   });
 
   it("saves the same front design once, however often it is asked", async () => {

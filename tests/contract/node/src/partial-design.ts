@@ -1,18 +1,18 @@
 // Compile-time half of the TypeScript contract: what a front end writes must type-check under
 // `tsc --strict` against the generated types, with no cast anywhere.
-import type { DesignSpec, JobView, paths, Schemas } from "./contract.ts";
+import type { DesignPatch, JobView, paths, Schemas } from "./contract.ts";
 
 /** The README's partial design: every field of the design schema is optional. */
-export const readmePartialDesign: DesignSpec = {
+export const readmePartialDesign: DesignPatch = {
   geometry: { clearance_mm: 0.25 },
   grooves: { count: 24 },
 };
 
 /** No field at all is the reference design. */
-export const referenceDesign: DesignSpec = {};
+export const referenceDesign: DesignPatch = {};
 
 /** One nested field, the rest of its section left to the defaults. */
-export const coarseOnly: DesignSpec = { model: { radial_nodes: 61 } };
+export const coarseOnly: DesignPatch = { model: { radial_nodes: 61 } };
 
 /** `true` only when A and B are the same type (not merely assignable). */
 export type Equals<A, B> =
