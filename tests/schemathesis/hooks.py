@@ -12,7 +12,9 @@ fields of that rule, as computed independently here:
 3. an `Idempotency-Key` that this run already had accepted for a different request (this file
    records every accepted submission).
 
-Every other failure of every check stays a failure.
+The rules the document states as keywords (one base of `design_id` and `preset`, a speed list
+or a range, the form of an id) are no exception: a request that breaks them is not positive
+data. Every other failure of every check stays a failure.
 """
 
 from __future__ import annotations

@@ -1,7 +1,9 @@
 """The request rules of the wetclutch API that JSON Schema cannot state, computed here from the
 request alone, independently of the server: relations between fields (r_i < r_o, a range's
 ends), physics closed forms (the groove fraction γ along the centreline of MODEL.md §2, the oil
-grade of MODEL.md §1) and budgets that multiply fields (README "Budget limits").
+grade of MODEL.md §1) and budgets that multiply fields (README "Budget limits"). The rules the
+document states as keywords (one base of `design_id` and `preset`, a speed list or a range, the
+form of an id) are not here: a request that breaks them is not schema-valid.
 
 `violations(path, body)` answers, for a request body of one of the POST operations, which
 fields break such a rule, named as the server names them (`design.geometry.outer_radius_mm`).
@@ -324,11 +326,9 @@ def range_points(start: float, stop: float, step: float) -> int:
 def sweep_fields(body: Mapping[str, Any]) -> Fields:
     fields: Fields = []
     speeds = body.get("speeds_rpm")
+    # A list together with range fields is not schema-valid (the document states it): only the
+    # list's budget is judged here.
     if isinstance(speeds, list):
-        # A list excludes the range fields; each one given is named.
-        given = [k for k in SPEED_RANGE_DEFAULTS if body.get(k) is not None]
-        if given:
-            return given
         return grid_budget_fields(resolve_design(body), len(speeds))
     values = {k: body.get(k) if body.get(k) is not None else v
               for k, v in SPEED_RANGE_DEFAULTS.items()}
@@ -390,9 +390,6 @@ def violations(path: str, body: object) -> set[str]:
     if not isinstance(body, Mapping):
         return set()
     fields: Fields = []
-    if isinstance(body.get("design_id"), str) and isinstance(body.get("preset"), str):
-        # A stored design and a preset are two bases for one design.
-        fields += ["design_id", "preset"]
     if path in ("/v1/designs", "/v1/evaluate", "/v1/sweeps", "/v1/optimizations"):
         design = resolve_design(body)
         if design is not None:

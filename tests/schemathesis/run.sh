@@ -44,15 +44,17 @@ if [ "$(cat "$VENV/.installed" 2>/dev/null)" != "$STAMP" ]; then
 fi
 "$VENV/bin/schemathesis" --version
 
-echo "== the exceptions' own rules (rules.py) against closed forms"
-(cd "$HERE" && PYTHONDONTWRITEBYTECODE=1 "$VENV/bin/python" -m pytest -p no:cacheprovider -q test_rules.py)
-
 WORK="$(mktemp -d)"
 cleanup() {
     stop_servers
     rm -rf "$WORK"
 }
 trap cleanup EXIT
+
+echo "== the exceptions' own rules (rules.py) against closed forms, and the rules the document states"
+"$BIN" openapi >"$WORK/openapi.json"
+(cd "$HERE" && PYTHONDONTWRITEBYTECODE=1 WETCLUTCH_OPENAPI="$WORK/openapi.json" \
+    "$VENV/bin/python" -m pytest -p no:cacheprovider -q test_rules.py test_document.py)
 
 # run_pass NAME [serve flags…] → 0 when the pass had no failure and enough cases.
 run_pass() {

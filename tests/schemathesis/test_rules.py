@@ -137,17 +137,6 @@ def test_a_stored_design_is_not_judged_here() -> None:
     assert violations("/v1/sweeps", body) == {"to_rpm"}
 
 
-def test_a_speed_list_excludes_the_range_fields() -> None:
-    body = {"speeds_rpm": [100.0], "from_rpm": 50.0, "step_rpm": 10.0}
-    assert violations("/v1/sweeps", body) == {"from_rpm", "step_rpm"}
-    assert violations("/v1/sweeps", {"speeds_rpm": [100.0], "to_rpm": None}) == set()
-
-
-def test_a_stored_design_and_a_preset_are_two_bases() -> None:
-    body = {"design_id": "d1", "preset": "radial", "speed_rpm": 100.0}
-    assert violations("/v1/evaluate", body) == {"design_id", "preset"}
-
-
 def test_a_band_too_narrow_for_distinct_nodes_is_left_to_the_server() -> None:
     grooves = {"count": 1, "width_mm": 1.0, "dam_ratio": 1.0 - 1e-16,
                "profile": {"initial": "radial", "offsets_deg": [0.0, 0.0, 0.0, 0.0]}}
