@@ -61,6 +61,7 @@ pub fn openapi_for(access: Access) -> Value {
     document_limits(&mut doc);
     document_links_and_events(&mut doc);
     let mut doc = serde_json::to_value(doc).unwrap_or_default();
+    describe_each_event(&mut doc);
     exact::make_exact(&mut doc);
     doc
 }
@@ -237,6 +238,33 @@ fn document_links_and_events(doc: &mut utoipa::openapi::OpenApi) {
                 .insert((*name).to_string(), RefOr::T(link.build()));
         }
     }
+}
+
+/// Each event of the stream, as OpenAPI 3.2's `itemSchema` states it (tools that read it, such as
+/// schemathesis, validate every event, its `data` as a JobView; generators of OpenAPI 3.1 ignore
+/// it and read the stream as the string `schema` says). utoipa has no `itemSchema`, so it is
+/// written into the JSON.
+fn describe_each_event(doc: &mut Value) {
+    let Some(content) = doc.pointer_mut(
+        "/paths/~1v1~1jobs~1{id}~1events/get/responses/200/content/text~1event-stream",
+    ) else {
+        return;
+    };
+    content["itemSchema"] = serde_json::json!({
+        "type": "object",
+        "description": "One Server-Sent Event of the stream",
+        "properties": {
+            "event": {"type": "string", "enum": ["state", "progress"], "description": "`state` (the state changed) or `progress`"},
+            "id": {"type": "string", "description": "The job's updated_at when the event was sent"},
+            "data": {
+                "type": "string",
+                "description": "The job as JSON",
+                "contentMediaType": "application/json",
+                "contentSchema": {"$ref": "#/components/schemas/JobView"},
+            },
+        },
+        "required": ["event", "id", "data"],
+    });
 }
 
 /// The 200 of the event stream is `text/event-stream` text, a string: OpenAPI cannot describe

@@ -12,6 +12,9 @@ fields of that rule, as computed independently here:
 3. an `Idempotency-Key` that this run already had accepted for a different request (this file
    records every accepted submission).
 
+4. an integer written as a whole float (`554.0`), and 5. the event stream read as a whole against
+the string it is to generated clients (each event is still validated), as schemathesis.toml says.
+
 The rules the document states as keywords (one base of `design_id` and `preset`, a speed list
 or a range, the form of an id) are no exception: a request that breaks them is not positive
 data. Every other failure of every check stays a failure.
@@ -141,9 +144,21 @@ def integer_written_as_float(response: Any) -> bool:
 UNMIRRORED_RULES = {("POST", "/v1/calibrations")}
 
 
+# Exception 5 of schemathesis.toml: the event stream's `schema` is the string generated clients
+# read (OpenAPI 3.1 cannot describe a stream); schemathesis, seeing the OpenAPI 3.2 `itemSchema`
+# beside it, validates every event against that (kept) and the whole stream, read as an array of
+# events, against the string (dropped).
+EVENT_STREAM = ("GET", "/v1/jobs/{id}/events")
+WHOLE_STREAM_FAILURE = "SSE stream violates schema"
+
+
 @schemathesis.hook
 def filter_failure(context: Any, failure: Any, case: Any, response: Any) -> bool:
-    """Keeps every failure except a rejection of positive data that is explained above."""
+    """Keeps every failure except a rejection of positive data that is explained above, and the
+    whole event stream read against the string it is to generated clients."""
+    operation = (str(case.operation.method).upper(), _path(case))
+    if operation == EVENT_STREAM and getattr(failure, "title", None) == WHOLE_STREAM_FAILURE:
+        return False
     if not isinstance(failure, RejectedPositiveData):
         return True
     if (str(case.operation.method).upper(), _path(case)) in UNMIRRORED_RULES and response.status_code == 422:

@@ -64,6 +64,14 @@ def test_every_problem_has_a_detail() -> None:
     assert not valid("Problem", {"type": "urn:x", "title": "Not found", "status": 404})
 
 
-def test_the_event_stream_is_text() -> None:
+def test_the_event_stream_is_text_of_events_carrying_jobs() -> None:
     ok = DOCUMENT["paths"]["/v1/jobs/{id}/events"]["get"]["responses"]["200"]
-    assert ok["content"]["text/event-stream"]["schema"]["type"] == "string"
+    stream = ok["content"]["text/event-stream"]
+    assert stream["schema"]["type"] == "string"
+    event = stream["itemSchema"]
+    assert event["properties"]["event"]["enum"] == ["state", "progress"]
+    data = event["properties"]["data"]
+    assert (data["contentMediaType"], data["contentSchema"]) == (
+        "application/json",
+        {"$ref": "#/components/schemas/JobView"},
+    )
