@@ -2,11 +2,14 @@
 //! cannot state: the bearer scheme with each operation's scope, its 401s and 403s (only when
 //! the server requires tokens), the
 //! 429/503/504 answers of the budgets, the links from a submission to the operations on its
-//! job (which drive stateful testing and generated clients), the shape of one Server-Sent
-//! Event, and the validator's ranges and rules ([`exact`]).
+//! job (which drive stateful testing and generated clients), the event stream as text, the
+//! validator's ranges and rules ([`exact`], [`rules`]), and request schemas without defaults
+//! ([`requests`]).
 
 mod exact;
 mod ranges;
+mod requests;
+mod rules;
 
 use serde_json::Value;
 use utoipa::openapi::link::LinkBuilder;
@@ -59,6 +62,7 @@ pub fn openapi_for(access: Access) -> Value {
     document_limits(&mut doc);
     document_links_and_events(&mut doc);
     let mut doc = serde_json::to_value(doc).unwrap_or_default();
+    describe_each_event(&mut doc);
     exact::make_exact(&mut doc);
     doc
 }
@@ -264,8 +268,37 @@ fn document_links_and_events(doc: &mut utoipa::openapi::OpenApi) {
     }
 }
 
-/// The 200 of the event stream describes one event (`event`, `id`, `data`), which is how
-/// OpenAPI tools validate `text/event-stream`.
+/// Each event of the stream, as OpenAPI 3.2's `itemSchema` states it (tools that read it, such as
+/// schemathesis, validate every event, its `data` as a JobView; generators of OpenAPI 3.1 ignore
+/// it and read the stream as the string `schema` says). utoipa has no `itemSchema`, so it is
+/// written into the JSON.
+fn describe_each_event(doc: &mut Value) {
+    let Some(content) = doc.pointer_mut(
+        "/paths/~1v1~1jobs~1{id}~1events/get/responses/200/content/text~1event-stream",
+    ) else {
+        return;
+    };
+    content["itemSchema"] = serde_json::json!({
+        "type": "object",
+        "description": "One Server-Sent Event of the stream",
+        "properties": {
+            "event": {"type": "string", "enum": ["state", "progress"], "description": "`state` (the state changed) or `progress`"},
+            "id": {"type": "string", "description": "The job's updated_at when the event was sent"},
+            "data": {
+                "type": "string",
+                "description": "The job as JSON",
+                "contentMediaType": "application/json",
+                "contentSchema": {"$ref": "#/components/schemas/JobView"},
+            },
+        },
+        "required": ["event", "id", "data"],
+    });
+}
+
+/// The 200 of the event stream is `text/event-stream` text, a string: OpenAPI cannot describe
+/// a stream of events, and a generated client that is told of an object tries to parse the
+/// stream as one (openapi-python-client called `from_dict` on the text, issue 22). The
+/// description says what the text holds, and how to follow it as it comes.
 fn describe_events(op: &mut utoipa::openapi::path::Operation) {
     let Some(RefOr::T(ok)) = op.responses.responses.get_mut("200") else {
         return;
@@ -273,19 +306,15 @@ fn describe_events(op: &mut utoipa::openapi::path::Operation) {
     let Some(content) = ok.content.get_mut("text/event-stream") else {
         return;
     };
-    let text = |d: &str| {
-        ObjectBuilder::new()
-            .schema_type(Type::String)
-            .description(Some(d))
-            .build()
-    };
     content.schema = Some(
         ObjectBuilder::new()
-            .description(Some("One Server-Sent Event of the stream"))
-            .property("event", text("`state` (the state changed) or `progress`"))
-            .property("id", text("The job's updated_at when the event was sent"))
-            .property("data", text("The job (a JobView) as JSON text"))
-            .required("data")
+            .schema_type(Type::String)
+            .description(Some(
+                "Server-Sent Events as text, one event per blank-line-separated block: \
+                 `event: state` (the state changed) or `event: progress`, `id:` the job's \
+                 updated_at, `data:` the job (a JobView) as JSON. The stream ends after the event \
+                 of a terminal state; read it line by line as it arrives to follow a running job.",
+            ))
             .into(),
     );
 }

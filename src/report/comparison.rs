@@ -312,6 +312,7 @@ mod tests {
                     torque_at_max_speed_nm: points[points.len() - 1].1,
                     mean_power_loss_w: 1.0,
                     contact_area_coefficient: 1.0,
+                    rub_solver_counts: Default::default(),
                 },
                 points: points.iter().map(|&(n, t)| point(n, t)).collect(),
             },
