@@ -12,8 +12,9 @@ fields of that rule, as computed independently here:
 3. an `Idempotency-Key` that this run already had accepted for a different request (this file
    records every accepted submission).
 
-4. an integer written as a whole float (`554.0`), and 5. the event stream read as a whole against
-the string it is to generated clients (each event is still validated), as schemathesis.toml says.
+4. an integer written as a whole float (`554.0`), 5. the event stream read as a whole against
+the string it is to generated clients (each event is still validated), as schemathesis.toml says,
+and 6. in the `read` pass, a POST or DELETE answered 403 because the token lacks `submit`.
 
 The rules the document states as keywords (one base of `design_id` and `preset`, a speed list
 or a range, the form of an id) are no exception: a request that breaks them is not positive
@@ -23,6 +24,7 @@ data. Every other failure of every check stays a failure.
 from __future__ import annotations
 
 import json
+import os
 import threading
 from typing import Any
 
@@ -33,6 +35,8 @@ from schemathesis.openapi.checks import RejectedPositiveData
 from rules import violations
 
 SUBMISSIONS = ("/v1/sweeps", "/v1/optimizations")
+# The pass run.sh runs: with `read` the only token has the read scope.
+READ_ONLY = os.environ.get("WETCLUTCH_PASS") == "read"
 _accepted_keys: dict[str, tuple[str, str]] = {}
 _lock = threading.Lock()
 
@@ -157,6 +161,10 @@ def filter_failure(context: Any, failure: Any, case: Any, response: Any) -> bool
     """Keeps every failure except a rejection of positive data that is explained above, and the
     whole event stream read against the string it is to generated clients."""
     operation = (str(case.operation.method).upper(), _path(case))
+    # 6. With a read-only token a schema-valid POST or DELETE is refused by design: 403, which
+    # the document lists for every such operation.
+    if READ_ONLY and isinstance(failure, RejectedPositiveData) and response.status_code == 403:
+        return False
     if operation == EVENT_STREAM and getattr(failure, "title", None) == WHOLE_STREAM_FAILURE:
         return False
     if not isinstance(failure, RejectedPositiveData):

@@ -6,6 +6,7 @@
 #
 #   open   a loopback server without tokens (its document must not demand bearer auth)
 #   token  a server with an API token, which schemathesis sends (and leaves out for ignored_auth)
+#   read   a server whose only token has the `read` scope (every POST and DELETE 403, never 5xx)
 #
 # each with at least MIN_CASES generated cases and no failure. The exceptions a check cannot
 # know are in schemathesis.toml and hooks.py (see there). Exits non-zero on any failure.
@@ -15,7 +16,9 @@
 #
 # Knobs: SCHEMATHESIS_MAX_EXAMPLES (per operation and phase, default 12: over 3 000 cases a pass
 # in about 2 minutes; 40 takes 15), SCHEMATHESIS_MIN_CASES
-# (per pass, default 1000), SCHEMATHESIS_PASSES (default "open token"), SCHEMATHESIS_SEED.
+# (per pass, default 1000; the read pass creates nothing, so its stateful phase has no links to
+# follow: SCHEMATHESIS_MIN_CASES_READ, default 300), SCHEMATHESIS_PASSES (default
+# "open token read"), SCHEMATHESIS_SEED.
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -31,7 +34,8 @@ TARGET="$(mkdir -p "${CARGO_TARGET_DIR:-$ROOT/target}" && cd "${CARGO_TARGET_DIR
 VENV="$TARGET/schemathesis-venv"
 MAX_EXAMPLES="${SCHEMATHESIS_MAX_EXAMPLES:-12}"
 MIN_CASES="${SCHEMATHESIS_MIN_CASES:-1000}"
-PASSES="${SCHEMATHESIS_PASSES:-open token}"
+MIN_CASES_READ="${SCHEMATHESIS_MIN_CASES_READ:-300}"
+PASSES="${SCHEMATHESIS_PASSES:-open token read}"
 SEED="${SCHEMATHESIS_SEED:-1}"
 
 STAMP="$(content_hash "$HERE/requirements.txt")"
@@ -67,6 +71,13 @@ run_pass() {
         auth=(--header "Authorization: Bearer $token")
         token_flags=(--api-token "$token")
     fi
+    if [ "$name" = read ]; then
+        token="$(random_token)"
+        printf 'schemathesis-reader read %s\n' "$(printf '%s' "$token" | sha256sum | cut -d' ' -f1)" \
+            >"$WORK/read-tokens"
+        auth=(--header "Authorization: Bearer $token")
+        token_flags=(--api-tokens-file "$WORK/read-tokens")
+    fi
     # One worker and a large queue bound: the jobs fuzzing queues must not eat the machine, and
     # 429 stays the exception it is in production.
     start_server "$BIN" "$WORK" "$name" "$port" "${token_flags[@]}" \
@@ -75,7 +86,7 @@ run_pass() {
     mkdir -p "$WORK/$name"
     set +e
     # From the temporary directory, so that hypothesis leaves nothing in the checkout.
-    (cd "$WORK/$name" && PYTHONPATH="$HERE" SCHEMATHESIS_HOOKS="$HERE/hooks.py" \
+    (cd "$WORK/$name" && WETCLUTCH_PASS="$name" PYTHONPATH="$HERE" SCHEMATHESIS_HOOKS="$HERE/hooks.py" \
         "$VENV/bin/schemathesis" --config-file "$HERE/schemathesis.toml" --no-color \
         run "$base/openapi.json" --url "$base" "${auth[@]}" \
         --checks all \
@@ -88,17 +99,28 @@ run_pass() {
         --report json --report-json-path "$WORK/$name/report.json") 2>&1 | tee "$WORK/$name/output.txt"
     status=${PIPESTATUS[0]}
     set -e
+    if [ "$name" = read ]; then
+        # Independently of schemathesis: a read token cannot submit, and is told why.
+        local refused
+        refused="$(curl -s -o "$WORK/read/refused.json" -w '%{http_code}' "${auth[@]}" \
+            -H 'content-type: application/json' -d '{"speeds_rpm": [1000]}' "$base/v1/sweeps")"
+        if [ "$refused" != 403 ] || ! grep -q 'lacks the `submit` scope' "$WORK/read/refused.json"; then
+            echo "the read token's POST /v1/sweeps was answered $refused: $(cat "$WORK/read/refused.json")" >&2
+            status=1
+        fi
+    fi
     stop_servers
-    local cases
+    local cases minimum=$MIN_CASES
+    [ "$name" = read ] && minimum=$MIN_CASES_READ
     cases="$(grep -Eo '[0-9]+ generated' "$WORK/$name/output.txt" | tail -1 | grep -Eo '[0-9]+' || echo 0)"
-    echo "schemathesis pass '$name': $cases generated cases (minimum $MIN_CASES), exit status $status, $((SECONDS - start)) s"
+    echo "schemathesis pass '$name': $cases generated cases (minimum $minimum), exit status $status, $((SECONDS - start)) s"
     if [ "$status" -ne 0 ]; then
         echo "--- server log of pass '$name' (last 30 lines) ---"
         tail -30 "$WORK/$name.log"
         return 1
     fi
-    if [ "$cases" -lt "$MIN_CASES" ]; then
-        echo "schemathesis pass '$name' generated only $cases cases; at least $MIN_CASES are required" >&2
+    if [ "$cases" -lt "$minimum" ]; then
+        echo "schemathesis pass '$name' generated only $cases cases; at least $minimum are required" >&2
         return 1
     fi
 }

@@ -10,7 +10,7 @@ use crate::schema::optimization::{MAX_GENERATIONS, MAX_ISLANDS, MAX_POPULATION, 
 use crate::schema::speeds::MAX_SPEED_POINTS;
 use crate::schema::validate::limits::{
     FRICTION_PLATES, MAX_CLEARANCE_MM, MAX_DAM_RATIO, MAX_PROFILE_NODES, MAX_RADIUS_MM,
-    MAX_SPEED_RPM, MIN_SUPPLY_FLOW_L_MIN, POSITIVE_FLOOR,
+    MAX_SPEED_RPM, MIN_RADIUS_MM, MIN_SUPPLY_FLOW_L_MIN, POSITIVE_FLOOR,
 };
 
 /// One end of a range: included (`At`) or excluded (`Above`/`Below`).
@@ -64,13 +64,13 @@ pub(super) const RANGES: &[Range] = &[
     range(
         "GeometrySpec",
         "inner_radius_mm",
-        Min(POSITIVE_FLOOR),
+        Min(MIN_RADIUS_MM),
         Max(MAX_RADIUS_MM),
     ),
     range(
         "GeometrySpec",
         "outer_radius_mm",
-        Min(POSITIVE_FLOOR),
+        Min(MIN_RADIUS_MM),
         Max(MAX_RADIUS_MM),
     ),
     range(

@@ -8,12 +8,6 @@
 use super::{limits, Errors};
 use crate::schema::{DesignSpec, FieldError, InitialProfileSpec};
 
-/// The smallest radius of a plate [mm]: no wet clutch is smaller, and a radius below it is
-/// almost always metres typed into a millimetre field (0.07 for 70 mm). Rejecting it here
-/// names the radii; otherwise the groove-width check would be the first to fail, blaming
-/// `grooves.width_mm` for a plate a few millimetres round.
-const MIN_RADIUS_MM: f64 = 1.0;
-
 /// A field's unit as its messages name it, and the units a value 1000× too large or too
 /// small was most likely given in (µm or m for a millimetre field).
 #[derive(Clone, Copy)]

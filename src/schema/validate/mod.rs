@@ -80,6 +80,11 @@ pub mod limits {
     /// so this bounds a job's cost: the reference grid (201 × 36) may sweep up to ~13 800
     /// speeds (the 10 000-point limit binds first), the finest grid (4001 × 720) ~34.
     pub const MAX_GRID_WORK: u64 = 100_000_000;
+    /// The smallest radius of a plate [mm]: no wet clutch is smaller, and a radius below it is
+    /// almost always metres typed into a millimetre field (0.07 for 70 mm). Rejecting it
+    /// names the radii; otherwise the groove-width check would be the first to fail, blaming
+    /// `grooves.width_mm` for a plate a few millimetres round.
+    pub const MIN_RADIUS_MM: f64 = 1.0;
     pub const MAX_RADIUS_MM: f64 = 5000.0;
     pub const MAX_CLEARANCE_MM: f64 = 10.0;
     pub const FRICTION_PLATES: (u32, u32) = (1, 20);
