@@ -1,7 +1,9 @@
 //! The in-process evaluator reproduces the pipeline as it was before the evaluation seam, byte
 //! for byte. The fixtures are the serialised results of `optimize` on the requests of
 //! `common`, captured at commit 9e923dc (before `crates/groove` asked an evaluator for its
-//! true-model batches); see `fixtures/README.md`.
+//! true-model batches), and recaptured since only where the physics changed on purpose; see
+//! `fixtures/README.md`. `RECAPTURE_FIXTURES=1 cargo test -p wetclutch-groove --test golden`
+//! rewrites them.
 
 mod common;
 
@@ -12,6 +14,10 @@ fn assert_matches_fixture(request: &OptimizationRequest, fixture: &str) {
     let expected = std::fs::read_to_string(&path).expect("fixture is readable");
     let result = optimize(request, &()).expect("run completes");
     let actual = serde_json::to_string(&result).expect("result serialises");
+    if std::env::var_os("RECAPTURE_FIXTURES").is_some() {
+        std::fs::write(&path, &actual).expect("fixture is writable");
+        return;
+    }
     if actual != expected {
         let at = actual
             .bytes()
