@@ -23,7 +23,7 @@ use std::collections::BTreeSet;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use nodes::{free_ports, text, wait_healthy, Database, Processes};
+use nodes::{api_node_args, free_ports, text, wait_healthy, worker_node_args, Database, Processes};
 use serde_json::{json, Value};
 use wetclutch_pgtest::{PgError, PgServer};
 
@@ -52,49 +52,6 @@ fn sweep_body(n: usize) -> Value {
 
 fn key(n: usize) -> String {
     format!("pg-outage-{n}")
-}
-
-fn api_node_args(database: &str, port: u16) -> Vec<String> {
-    let listen = format!("127.0.0.1:{port}");
-    [
-        "serve",
-        "--listen",
-        &listen,
-        "--database",
-        database,
-        "--workers",
-        "0",
-        "--lease-s",
-        LEASE_S,
-        "--retry-backoff-s",
-        "0",
-        "--db-statement-timeout-ms",
-        "10000",
-    ]
-    .map(String::from)
-    .to_vec()
-}
-
-fn worker_node_args(database: &str) -> Vec<String> {
-    [
-        "worker",
-        "--database",
-        database,
-        "--workers",
-        "1",
-        "--lease-s",
-        LEASE_S,
-        "--retry-backoff-s",
-        "0",
-        "--shutdown-grace-s",
-        "1",
-        "--db-pool-size",
-        "4",
-        "--db-statement-timeout-ms",
-        "10000",
-    ]
-    .map(String::from)
-    .to_vec()
 }
 
 /// What the API nodes answered while the server was down.
@@ -373,7 +330,7 @@ async fn every_acknowledged_sweep_runs_once_through_a_killed_and_a_fast_restarte
     };
     // Node A first, so that the schema is migrated once before the others start.
     for (node, name) in API_NODES.iter().enumerate() {
-        processes.start(name, &api_node_args(db.url(), ports[node]), "warn");
+        processes.start(name, &api_node_args(db.url(), ports[node], LEASE_S), "warn");
         wait_healthy(
             &api.client,
             &api.bases[node],
@@ -384,7 +341,7 @@ async fn every_acknowledged_sweep_runs_once_through_a_killed_and_a_fast_restarte
         .await;
     }
     for name in WORKERS {
-        processes.start(name, &worker_node_args(db.url()), "info");
+        processes.start(name, &worker_node_args(db.url(), LEASE_S), "info");
     }
 
     let mut acknowledged: Vec<(String, usize)> = vec![];

@@ -16,7 +16,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::time::{Duration, Instant};
 
 use futures::StreamExt;
-use nodes::{free_ports, pid_of, text, Database, Processes};
+use nodes::{api_node_args, free_ports, pid_of, text, worker_node_args, Database, Processes};
 use serde_json::{json, Value};
 use tokio::sync::mpsc;
 
@@ -71,52 +71,6 @@ fn followed_sweep_body(speeds: &[f64]) -> Value {
 
 fn key(n: usize) -> String {
     format!("scale-out-{n}")
-}
-
-/// `serve --workers 0`: the API only. Its rescuer uses the same lease and backoff as the
-/// workers.
-fn api_node_args(database: &str, port: u16) -> Vec<String> {
-    let listen = format!("127.0.0.1:{port}");
-    [
-        "serve",
-        "--listen",
-        &listen,
-        "--database",
-        database,
-        "--workers",
-        "0",
-        "--lease-s",
-        LEASE_S,
-        "--retry-backoff-s",
-        "0",
-        "--db-statement-timeout-ms",
-        "10000",
-    ]
-    .map(String::from)
-    .to_vec()
-}
-
-/// `wetclutch worker` with one job at a time and a small pool (one job needs few connections).
-fn worker_node_args(database: &str) -> Vec<String> {
-    [
-        "worker",
-        "--database",
-        database,
-        "--workers",
-        "1",
-        "--lease-s",
-        LEASE_S,
-        "--retry-backoff-s",
-        "0",
-        "--shutdown-grace-s",
-        "1",
-        "--db-pool-size",
-        "4",
-        "--db-statement-timeout-ms",
-        "10000",
-    ]
-    .map(String::from)
-    .to_vec()
 }
 
 /// An acknowledged submission.
@@ -411,9 +365,9 @@ async fn two_api_nodes_and_three_workers_on_postgres_run_every_job_once() {
         bases: [port_a, port_b].map(|p| format!("http://127.0.0.1:{p}")),
     };
     // Node A first, so that the schema is migrated once before the others start.
-    processes.start("api-a", &api_node_args(db.url(), port_a), "warn");
+    processes.start("api-a", &api_node_args(db.url(), port_a, LEASE_S), "warn");
     api.wait_healthy(A, "api-a", &mut processes, started).await;
-    processes.start("api-b", &api_node_args(db.url(), port_b), "warn");
+    processes.start("api-b", &api_node_args(db.url(), port_b, LEASE_S), "warn");
     api.wait_healthy(B, "api-b", &mut processes, started).await;
 
     // The followed job is queued through B before any worker exists, so the stream on A begins
@@ -447,7 +401,7 @@ async fn two_api_nodes_and_three_workers_on_postgres_run_every_job_once() {
 
     let mut worker_pids = BTreeSet::new();
     for name in WORKERS {
-        worker_pids.insert(processes.start(name, &worker_node_args(db.url()), "info"));
+        worker_pids.insert(processes.start(name, &worker_node_args(db.url(), LEASE_S), "info"));
     }
 
     // The sweeps, alternately through A and B, in batches; after each batch but the last the
@@ -463,7 +417,11 @@ async fn two_api_nodes_and_three_workers_on_postgres_run_every_job_once() {
         }
         if batch + 1 < BATCHES {
             interrupted.push(kill_mid_job(&mut processes, VICTIM, &db, started).await);
-            worker_pids.insert(processes.start(VICTIM, &worker_node_args(db.url()), "info"));
+            worker_pids.insert(processes.start(
+                VICTIM,
+                &worker_node_args(db.url(), LEASE_S),
+                "info",
+            ));
         }
     }
     // A key repeated through the other node names the same job (queued, running or done).

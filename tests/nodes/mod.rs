@@ -31,6 +31,52 @@ pub fn free_ports(n: usize) -> Vec<u16> {
     ports
 }
 
+/// `serve --workers 0`: an API node only, on `database` at `port`. Its rescuer uses the same
+/// lease and backoff as the workers.
+pub fn api_node_args(database: &str, port: u16, lease_s: &str) -> Vec<String> {
+    let listen = format!("127.0.0.1:{port}");
+    [
+        "serve",
+        "--listen",
+        &listen,
+        "--database",
+        database,
+        "--workers",
+        "0",
+        "--lease-s",
+        lease_s,
+        "--retry-backoff-s",
+        "0",
+        "--db-statement-timeout-ms",
+        "10000",
+    ]
+    .map(String::from)
+    .to_vec()
+}
+
+/// `wetclutch worker` with one job at a time and a small pool (one job needs few connections).
+pub fn worker_node_args(database: &str, lease_s: &str) -> Vec<String> {
+    [
+        "worker",
+        "--database",
+        database,
+        "--workers",
+        "1",
+        "--lease-s",
+        lease_s,
+        "--retry-backoff-s",
+        "0",
+        "--shutdown-grace-s",
+        "1",
+        "--db-pool-size",
+        "4",
+        "--db-statement-timeout-ms",
+        "10000",
+    ]
+    .map(String::from)
+    .to_vec()
+}
+
 /// The process id in a worker's owner name (`<pid>:<process>:<index>`).
 pub fn pid_of(worker: &str) -> u32 {
     worker
