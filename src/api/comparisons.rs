@@ -15,10 +15,10 @@ use utoipa::ToSchema;
 use super::blocking::run_blocking;
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::ApiJson;
+use super::sweeps::{stored_sweep, StoredSweepJob};
 use super::AppState;
 use crate::report::comparison::{Comparison, StoredSweep, COMPARED_SWEEPS};
-use crate::schema::{FieldError, SweepJobRequest, SWEEP_KIND};
-use crate::store::jobs::JobState;
+use crate::schema::FieldError;
 
 /// The body of `POST /v1/comparisons`.
 #[derive(Debug, Clone, Deserialize, ToSchema)]
@@ -148,38 +148,25 @@ pub async fn create_comparison(
 /// Sweep `id`, listed at `sweeps[k]`, with its stored results: a 404 naming it when there is
 /// no such sweep, its field error when it has not succeeded.
 async fn load(state: &AppState, k: usize, id: &str) -> ApiResult<Result<StoredSweep, FieldError>> {
-    let job = state
-        .store
-        .get_job(id)
-        .await?
-        .filter(|j| j.kind == SWEEP_KIND)
-        .ok_or_else(|| ApiError::NotFound(format!("sweep `{id}` (sweeps[{k}])")))?;
-    if job.state != JobState::Succeeded {
-        return Ok(Err(FieldError::new(
+    match stored_sweep(state, id).await? {
+        StoredSweepJob::Missing => Err(ApiError::NotFound(format!("sweep `{id}` (sweeps[{k}])"))),
+        StoredSweepJob::Unfinished(job_state) => Ok(Err(FieldError::new(
             format!("sweeps[{k}]"),
             format!(
                 "sweep `{id}` is {}; only succeeded sweeps can be compared",
-                job.state.as_str()
+                job_state.as_str()
             ),
-        )));
+        ))),
+        StoredSweepJob::Done(stored) => {
+            let (request, report) = *stored;
+            Ok(Ok(StoredSweep {
+                id: id.to_string(),
+                design_id: request.design_id,
+                preset: request.preset,
+                report,
+            }))
+        }
     }
-    if let Some(problem) = state.store.sweep_results_problem(id).await? {
-        return Err(ApiError::Conflict(format!("sweep `{id}`: {problem}")));
-    }
-    let report = state
-        .store
-        .get_sweep_report(id)
-        .await?
-        .ok_or_else(|| ApiError::Conflict(format!("sweep `{id}` has no stored results")))?;
-    let request = state.store.get_job_request(id).await?.unwrap_or_default();
-    let request: SweepJobRequest = serde_json::from_str(&request)
-        .map_err(|e| ApiError::Internal(format!("sweep request: {e}")))?;
-    Ok(Ok(StoredSweep {
-        id: id.to_string(),
-        design_id: request.design_id,
-        preset: request.preset,
-        report,
-    }))
 }
 
 #[cfg(test)]

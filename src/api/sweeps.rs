@@ -42,19 +42,28 @@ pub async fn create_sweep(
     submit(&state, &headers, &caller, key, job).await
 }
 
-/// Loads the results of a succeeded sweep job.
-async fn load(state: &AppState, id: &str) -> ApiResult<(SweepJobRequest, SweepReport)> {
-    let job = state
+/// A sweep job's stored request and results, or why it has none to give.
+pub(super) enum StoredSweepJob {
+    /// No sweep job has the id.
+    Missing,
+    /// The job has not succeeded (yet).
+    Unfinished(JobState),
+    Done(Box<(SweepJobRequest, SweepReport)>),
+}
+
+/// The stored request and results of sweep job `id`. A succeeded sweep whose results are
+/// missing or incomplete is a 409 saying why.
+pub(super) async fn stored_sweep(state: &AppState, id: &str) -> ApiResult<StoredSweepJob> {
+    let Some(job) = state
         .store
         .get_job(id)
         .await?
         .filter(|j| j.kind == SWEEP_KIND)
-        .ok_or_else(|| ApiError::NotFound(format!("sweep `{id}`")))?;
+    else {
+        return Ok(StoredSweepJob::Missing);
+    };
     if job.state != JobState::Succeeded {
-        return Err(ApiError::Conflict(format!(
-            "sweep `{id}` is {}; results exist once it has succeeded",
-            job.state.as_str()
-        )));
+        return Ok(StoredSweepJob::Unfinished(job.state));
     }
     if let Some(problem) = state.store.sweep_results_problem(id).await? {
         return Err(ApiError::Conflict(format!("sweep `{id}`: {problem}")));
@@ -67,7 +76,19 @@ async fn load(state: &AppState, id: &str) -> ApiResult<(SweepJobRequest, SweepRe
     let request = state.store.get_job_request(id).await?.unwrap_or_default();
     let request: SweepJobRequest = serde_json::from_str(&request)
         .map_err(|e| ApiError::Internal(format!("sweep request: {e}")))?;
-    Ok((request, report))
+    Ok(StoredSweepJob::Done(Box::new((request, report))))
+}
+
+/// Loads the results of a succeeded sweep job.
+async fn load(state: &AppState, id: &str) -> ApiResult<(SweepJobRequest, SweepReport)> {
+    match stored_sweep(state, id).await? {
+        StoredSweepJob::Missing => Err(ApiError::NotFound(format!("sweep `{id}`"))),
+        StoredSweepJob::Unfinished(job_state) => Err(ApiError::Conflict(format!(
+            "sweep `{id}` is {}; results exist once it has succeeded",
+            job_state.as_str()
+        ))),
+        StoredSweepJob::Done(stored) => Ok(*stored),
+    }
 }
 
 /// A finished sweep: design, summary and points.
