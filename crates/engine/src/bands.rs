@@ -237,6 +237,43 @@ pub fn rubbing_speeds(bands: &[ContactBand], top_rpm: f64) -> (Option<f64>, Opti
     (critical, sustained)
 }
 
+/// W_t, the total width of the bands that close below `top_rpm` (docs/model.md §7, the
+/// transient-contact guard): the band still open at `top_rpm` is the sustained rubbing, not a
+/// transient one.
+pub fn transient_width(bands: &[ContactBand], top_rpm: f64) -> f64 {
+    // A fold from +0, not `sum()`, whose empty sum is −0.
+    bands
+        .iter()
+        .filter(|b| b.to_rpm < top_rpm)
+        .fold(0.0, |w, b| w + (b.to_rpm - b.from_rpm))
+}
+
+/// A lower bound of [`transient_width`] from the grid's probes alone. Between two neighbouring
+/// grid speeds that both touch and have the same signature the search refines nothing
+/// (neither pass looks inside), so that interval lies in one band of the result; where such
+/// intervals form a run that ends below the top speed, their band closes below it. The bound
+/// sums those intervals; a pair whose signatures differ may hide a gap and is left out.
+pub fn transient_width_at_least(grid: &[Probe]) -> f64 {
+    let touches = |p: &Probe| p.contact == Some(true);
+    let mut width = 0.0;
+    let mut run = 0.0;
+    for pair in grid.windows(2) {
+        let (a, b) = (&pair[0], &pair[1]);
+        if touches(a) && touches(b) {
+            if a.signature == b.signature {
+                run += b.speed_rpm - a.speed_rpm;
+            }
+        } else if touches(a) {
+            // The run ended below the top: its band closed.
+            width += run;
+            run = 0.0;
+        } else {
+            run = 0.0;
+        }
+    }
+    width
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -434,5 +471,52 @@ mod tests {
                 to_rpm: 200.0
             }]
         );
+    }
+
+    #[test]
+    fn the_width_bound_counts_only_what_no_refinement_can_split() {
+        let probe = |rpm: f64, contact: bool, regime: FilmRegime| Probe {
+            speed_rpm: rpm,
+            signature: Signature {
+                regimes: vec![regime],
+                unstable: contact,
+                contact: ContactState::NeedsSimulation,
+            },
+            contact: Some(contact),
+        };
+        use FilmRegime::{Aerated, Ruptured};
+        let grid = [
+            probe(900.0, false, Ruptured),
+            probe(1000.0, true, Ruptured),
+            probe(1100.0, true, Ruptured),
+            probe(1200.0, true, Ruptured),
+            // A change of film state inside the band: refinement may find a gap there.
+            probe(1300.0, true, Aerated),
+            probe(1400.0, false, Aerated),
+            // The band open at the top is the sustained rubbing, not transient.
+            probe(4800.0, true, Aerated),
+            probe(4900.0, true, Aerated),
+            probe(5000.0, true, Aerated),
+        ];
+        assert_eq!(transient_width_at_least(&grid), 200.0);
+        let bands = [
+            ContactBand {
+                from_rpm: 961.0,
+                to_rpm: 1249.0,
+            },
+            ContactBand {
+                from_rpm: 1262.0,
+                to_rpm: 1340.0,
+            },
+            ContactBand {
+                from_rpm: 4711.0,
+                to_rpm: 5000.0,
+            },
+        ];
+        // What a refinement could make of that grid, with a gap at the film-state change.
+        assert_eq!(transient_width(&bands, 5000.0), 288.0 + 78.0);
+        assert!(transient_width_at_least(&grid) <= transient_width(&bands, 5000.0));
+        // No transient band is +0 rpm, not −0 (which JSON would print as -0.0).
+        assert!(transient_width(&bands[2..], 5000.0).is_sign_positive());
     }
 }

@@ -29,7 +29,7 @@ pub mod spline;
 pub mod squeeze;
 pub mod sweep;
 
-pub use bands::ContactBand;
+pub use bands::{transient_width, ContactBand};
 pub use design::{
     Design, Dynamics, Geometry, Grooves, InitialProfile, ModelOptions, Oil, Operation, RubPath,
     RubSolver,
@@ -37,7 +37,7 @@ pub use design::{
 pub use error::{DesignError, SweepError};
 pub use sweep::{
     evaluate_speed, speed_grid, sweep, Pack, RubPathCounts, SpeedPoint, Sweep, SweepObserver,
-    SweepSummary,
+    SweepSummary, TransientWidth,
 };
 
 /// Converts revolutions per minute to rad/s.

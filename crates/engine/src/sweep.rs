@@ -5,7 +5,8 @@
 //! distinct plates (plates with identical gaps are evaluated once and counted N times).
 
 use crate::bands::{
-    contact_bands, rubbing_speeds, ContactBand, ContactState, Probe, Prober, Signature,
+    contact_bands, rubbing_speeds, transient_width, transient_width_at_least, ContactBand,
+    ContactState, Probe, Prober, Signature,
 };
 use crate::design::{Design, RubPath};
 use crate::dynamics::{plate_response_with, Detail, PlateDynamicsInput};
@@ -549,6 +550,110 @@ impl Pack {
         }
         let bands = contact_bands(&stretch, &PackProber::new(self, observer))?;
         Ok(rubbing_speeds(&bands, top).1)
+    }
+}
+
+/// W_t as far as a guard needs it ([`Pack::transient_contact_width`]) [rpm].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TransientWidth {
+    /// From the refined bands.
+    Exact(f64),
+    /// A lower bound from the grid alone, above the guard's limit.
+    AtLeast(f64),
+}
+
+impl TransientWidth {
+    /// The width, or its lower bound.
+    pub fn rpm(self) -> f64 {
+        match self {
+            TransientWidth::Exact(w) | TransientWidth::AtLeast(w) => w,
+        }
+    }
+}
+
+impl Pack {
+    /// The contact bands of a sweep of `speeds_rpm` (docs/model.md §5.3 step 4) without the
+    /// torques: every speed is probed for its film states, stability and contact flag alone (a
+    /// simulated plate stops at its first contact of the last half, and no periodic orbit is
+    /// solved), then the band search runs as in [`Self::sweep`]. A band's ends come from the
+    /// same refinement, so the bands are those of the sweep wherever step 3b and the
+    /// contact-only simulation agree on a grid speed's flag (checked over the presets and
+    /// random designs in the tests); it costs a fraction of the sweep where the plate rubs over
+    /// wide bands, because a touching point is known after its first contact.
+    pub fn contact_bands(
+        &self,
+        speeds_rpm: &[f64],
+        observer: &dyn SweepObserver,
+    ) -> Result<Vec<ContactBand>, SweepError> {
+        let grid = self.contact_only_grid(speeds_rpm, observer)?;
+        contact_bands(&grid, &PackProber::new(self, observer))
+    }
+
+    /// W_t of a sweep of `speeds_rpm` (docs/model.md §7, the transient-contact guard), computed
+    /// no further than a guard of `limit_rpm` needs: from the grid's contact-only probes, a
+    /// lower bound already above the limit is the answer ([`TransientWidth::AtLeast`], the
+    /// design fails the guard whatever the refinement adds); otherwise the bands of
+    /// [`Self::contact_bands`] give it exactly. The refinement of wide bands is most of the
+    /// band search's cost, and a guard needs it only for the designs near its limit.
+    pub fn transient_contact_width(
+        &self,
+        speeds_rpm: &[f64],
+        limit_rpm: f64,
+        observer: &dyn SweepObserver,
+    ) -> Result<TransientWidth, SweepError> {
+        let grid = self.contact_only_grid(speeds_rpm, observer)?;
+        let bound = transient_width_at_least(&grid);
+        if bound > limit_rpm {
+            return Ok(TransientWidth::AtLeast(bound));
+        }
+        let top = grid[grid.len() - 1].speed_rpm;
+        let bands = contact_bands(&grid, &PackProber::new(self, observer))?;
+        Ok(TransientWidth::Exact(transient_width(&bands, top)))
+    }
+
+    /// The sorted grid of [`Self::contact_bands`], probed in parallel.
+    fn contact_only_grid(
+        &self,
+        speeds_rpm: &[f64],
+        observer: &dyn SweepObserver,
+    ) -> Result<Vec<Probe>, SweepError> {
+        let mut speeds = speeds_rpm.to_vec();
+        if let Some(bad) = speeds.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
+            return Err(DesignError::new(
+                "speeds_rpm",
+                format!("{bad} is not a positive finite speed"),
+            )
+            .into());
+        }
+        if speeds.is_empty() {
+            return Err(DesignError::new("speeds_rpm", "needs at least one speed").into());
+        }
+        speeds.sort_by(f64::total_cmp);
+        speeds
+            .par_iter()
+            .map(|&rpm| {
+                if observer.cancelled() {
+                    return Err(SweepError::Cancelled);
+                }
+                Ok(self.contact_only_probe(rpm))
+            })
+            .collect()
+    }
+
+    /// A grid probe of [`Self::contact_bands`]: the signature and the contact flag from one
+    /// contact-only evaluation of every plate.
+    fn contact_only_probe(&self, rpm: f64) -> Probe {
+        let conditions = self.conditions(rpm);
+        let mut signature = SignatureBuilder::new(self.plates.len());
+        let mut touches = false;
+        for plate in &self.plates {
+            let at = self.plate_at(plate, conditions, Detail::ContactOnly);
+            touches |= at.response.contact;
+            signature.add(&at);
+        }
+        let mut probe = Probe::new(rpm, signature.finish());
+        probe.contact = Some(touches);
+        probe
     }
 }
 

@@ -11,11 +11,13 @@
 //!   contact within N_rev revolutions, and stiffness spikes where a central difference of §5.1
 //!   straddles a film-state change), which the refinement rule of step 4 by construction does
 //!   not look for; the test prints how many such fragments a scan finds for the first designs.
+//! - The contact-only band search of the transient-contact guard gives the sweep's bands, and
+//!   its width bound never exceeds the exact width.
 
 mod common;
 
 use rayon::prelude::*;
-use wetclutch_engine::{speed_grid, ContactBand, Design, Grooves, Pack};
+use wetclutch_engine::{speed_grid, ContactBand, Design, Grooves, Pack, TransientWidth};
 
 const FROM_RPM: f64 = 100.0;
 const TO_RPM: f64 = 6000.0;
@@ -162,4 +164,71 @@ fn the_contact_probe_equals_the_full_evaluation() {
             "{rpm} rpm"
         );
     }
+}
+
+/// The contact-only band search (docs/model.md §7, the transient-contact guard's search) gives
+/// the sweep's bands on the presets and on seeded random designs, and W_t as far as a guard
+/// needs it: exact where it is at most the limit, and otherwise a lower bound above the limit
+/// that the exact width respects.
+#[test]
+fn the_contact_only_band_search_gives_the_sweeps_bands_and_the_guards_width() {
+    let mut rng = common::Rng::new(0x6A2D_0B4D);
+    let mut designs: Vec<(String, Design)> = ["radial", "spiral70"]
+        .iter()
+        .map(|name| {
+            let grooves = match *name {
+                "radial" => Grooves::radial(),
+                _ => Grooves::spiral70(),
+            };
+            let d = Design {
+                grooves: Some(grooves),
+                ..Design::default()
+            };
+            (name.to_string(), d)
+        })
+        .collect();
+    designs.extend((0..10).map(|i| {
+        let mut d = common::random_design(&mut rng, 41, 8);
+        d.model.revolutions = 16;
+        (format!("random design {i}"), d)
+    }));
+    let grid = speed_grid(100.0, 5000.0, 100.0);
+    designs.par_iter().for_each(|(name, design)| {
+        let pack = Pack::new(design).expect("valid");
+        let swept = pack
+            .sweep(&grid, &())
+            .expect("sweeps")
+            .summary
+            .contact_bands;
+        let contact_only = pack.contact_bands(&grid, &()).expect("searches");
+        assert_eq!(contact_only, swept, "{name}");
+        // W_t recomputed here from the sweep's bands: those that close below the top speed.
+        let exact: f64 = swept
+            .iter()
+            .filter(|b| b.to_rpm < 5000.0)
+            .map(|b| b.to_rpm - b.from_rpm)
+            .sum();
+        for limit in [0.0, 25.0, 150.0, 1e6] {
+            match pack
+                .transient_contact_width(&grid, limit, &())
+                .expect("searches")
+            {
+                TransientWidth::Exact(w) => {
+                    assert_eq!(w, exact, "{name}, limit {limit}");
+                }
+                TransientWidth::AtLeast(w) => {
+                    assert!(
+                        w > limit && w <= exact,
+                        "{name}, limit {limit}: {w} vs {exact}"
+                    );
+                }
+            }
+        }
+    });
+    // Radial's fold band is 619–626 rpm: 7 rpm, exact under the default guard of 25.
+    let radial = Pack::new(&designs[0].1).unwrap();
+    assert_eq!(
+        radial.transient_contact_width(&grid, 25.0, &()).unwrap(),
+        TransientWidth::Exact(7.0)
+    );
 }

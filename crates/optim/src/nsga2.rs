@@ -41,6 +41,12 @@ pub struct Nsga2Config {
     /// Reference point of the per-generation hypervolume, one coordinate per objective (two
     /// or three objectives: the exact hypervolume of [`crate::indicators::hypervolume`]).
     pub hypervolume_reference: Option<Vec<f64>>,
+    /// Designs placed first in the initial population, the rest drawn at random: a known
+    /// design (the one being improved) then takes part in the search from the start, and
+    /// elitist survival keeps it, or what dominates it, to the end. Each must have one value
+    /// per variable inside its bounds; integer variables are rounded. At most `population`.
+    #[serde(default)]
+    pub seeds: Vec<Vec<f64>>,
 }
 
 impl Default for Nsga2Config {
@@ -53,6 +59,7 @@ impl Default for Nsga2Config {
             mutation: PolynomialMutation::default(),
             eliminate_duplicates: true,
             hypervolume_reference: None,
+            seeds: Vec::new(),
         }
     }
 }
@@ -133,7 +140,11 @@ impl Nsga2Result {
     }
 }
 
-fn validate_config(config: &Nsga2Config, n_obj: usize) -> Result<(), OptimError> {
+fn validate_config(
+    config: &Nsga2Config,
+    vars: &[Variable],
+    n_obj: usize,
+) -> Result<(), OptimError> {
     if config.population < 4 {
         return Err(invalid(
             "population",
@@ -145,6 +156,7 @@ fn validate_config(config: &Nsga2Config, n_obj: usize) -> Result<(), OptimError>
     }
     config.crossover.validate()?;
     config.mutation.validate()?;
+    validate_seeds(&config.seeds, vars, config.population)?;
     if let Some(r) = &config.hypervolume_reference {
         if !(2..=3).contains(&n_obj) {
             return Err(invalid(
@@ -160,6 +172,48 @@ fn validate_config(config: &Nsga2Config, n_obj: usize) -> Result<(), OptimError>
                 format!(
                     "must be {n_obj} finite numbers, one per objective, got {}",
                     r.len()
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn validate_seeds(
+    seeds: &[Vec<f64>],
+    vars: &[Variable],
+    population: usize,
+) -> Result<(), OptimError> {
+    if seeds.len() > population {
+        return Err(invalid(
+            "seeds",
+            format!(
+                "at most the population ({population}) can be seeded, got {}",
+                seeds.len()
+            ),
+        ));
+    }
+    for (k, x) in seeds.iter().enumerate() {
+        if x.len() != vars.len() {
+            return Err(invalid(
+                "seeds",
+                format!(
+                    "seed {k} has {} values for {} variables",
+                    x.len(),
+                    vars.len()
+                ),
+            ));
+        }
+        if let Some(i) = x
+            .iter()
+            .zip(vars)
+            .position(|(&v, var)| !(v >= var.lower && v <= var.upper))
+        {
+            return Err(invalid(
+                "seeds",
+                format!(
+                    "seed {k}: variable {i} = {} lies outside [{}, {}]",
+                    x[i], vars[i].lower, vars[i].upper
                 ),
             ));
         }
@@ -223,7 +277,7 @@ pub fn nsga2_batched<P: Problem + ?Sized, I>(
     observer: &mut dyn FnMut(&GenerationRecord) -> Control,
 ) -> Result<Nsga2Result, BatchedError<I>> {
     validate_problem(problem)?;
-    validate_config(config, problem.n_objectives())?;
+    validate_config(config, problem.variables(), problem.n_objectives())?;
     let vars = problem.variables();
     let mut rng = Rng::new(config.seed);
     let mut evaluate_checked =
@@ -235,12 +289,17 @@ pub fn nsga2_batched<P: Problem + ?Sized, I>(
                 .collect())
         };
 
-    let initial = random_unique_designs(
+    let mut initial: Vec<Vec<f64>> = config
+        .seeds
+        .iter()
+        .map(|x| x.iter().zip(vars).map(|(&v, var)| var.repair(v)).collect())
+        .collect();
+    initial.extend(random_unique_designs(
         &mut rng,
         vars,
-        config.population,
+        config.population - initial.len(),
         config.eliminate_duplicates,
-    );
+    ));
     let members = evaluate_checked(initial)?;
     let mut evaluations = members.len();
     let n = members.len();

@@ -365,3 +365,85 @@ fn hypervolume_reference_must_fit_the_objectives() {
     assert!(dtlz2(3, vec![1.1; 3]).is_ok());
     assert!(dtlz2(4, Vec::new()).is_err());
 }
+
+/// A seed is the first member of the first batch, unchanged but for integer rounding, and
+/// elitism keeps it or something that dominates it: on ZDT1 a seed on the true front
+/// (x₂… = 0) is never beaten, so a short run from it keeps a front member at least as good
+/// in both objectives, which random starts over 3 generations do not reach.
+#[test]
+fn seeds_lead_the_initial_population_and_survive() {
+    let problem = Zdt::new(ZdtKind::Zdt1, 30);
+    let mut seed = vec![0.0; 30];
+    seed[0] = 0.25;
+    // ZDT1 on the true front: f1 = x1, f2 = 1 − √x1.
+    let seed_objectives = [0.25, 1.0 - 0.25f64.sqrt()];
+    let config = Nsga2Config {
+        population: 20,
+        generations: 3,
+        seed: 7,
+        seeds: vec![seed.clone()],
+        ..Default::default()
+    };
+    let mut first_batch: Option<Vec<Vec<f64>>> = None;
+    let mut evaluate = |designs: &[Vec<f64>]| {
+        first_batch.get_or_insert_with(|| designs.to_vec());
+        Ok::<_, std::convert::Infallible>(wetclutch_optim::evaluate_each(&problem, designs))
+    };
+    let result = wetclutch_optim::nsga2_batched(&problem, &config, &mut evaluate, &mut |_| {
+        Control::Continue
+    })
+    .expect("valid run");
+    let first = first_batch.expect("the initial population was evaluated");
+    assert_eq!(first.len(), 20);
+    assert_eq!(first[0], seed);
+    let at_least_as_good = result.pareto_front().iter().any(|i| {
+        i.objectives
+            .iter()
+            .zip(seed_objectives)
+            .all(|(&o, s)| o <= s + 1e-12)
+    });
+    assert!(
+        at_least_as_good,
+        "the seed or a design dominating it survives"
+    );
+
+    let unseeded = nsga2(
+        &problem,
+        &Nsga2Config {
+            seeds: Vec::new(),
+            ..config.clone()
+        },
+        &mut |_| Control::Continue,
+    )
+    .expect("valid run");
+    assert!(
+        !unseeded.pareto_front().iter().any(|i| i
+            .objectives
+            .iter()
+            .zip(seed_objectives)
+            .all(|(&o, s)| o <= s + 1e-12)),
+        "three random generations do not reach the true front, so the seed made the difference"
+    );
+}
+
+#[test]
+fn seeds_outside_the_bounds_or_of_the_wrong_length_are_refused() {
+    let problem = Zdt::new(ZdtKind::Zdt1, 30);
+    for (seeds, what) in [
+        (vec![vec![0.5; 29]], "29 values"),
+        (vec![vec![1.5; 30]], "outside"),
+        (vec![vec![0.5; 30]; 5], "population"),
+    ] {
+        let config = Nsga2Config {
+            population: 4,
+            generations: 1,
+            seeds,
+            ..Default::default()
+        };
+        let err = nsga2(&problem, &config, &mut |_| Control::Continue).unwrap_err();
+        assert!(
+            matches!(&err, OptimError::InvalidParameter { name: "seeds", .. }),
+            "{what}: {err:?}"
+        );
+    }
+}

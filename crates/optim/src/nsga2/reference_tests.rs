@@ -224,7 +224,8 @@ fn reference_nsga2<P: Problem + ?Sized>(
     config: &Nsga2Config,
 ) -> Result<Nsga2Result, OptimError> {
     validate_problem(problem)?;
-    validate_config(config, problem.n_objectives())?;
+    validate_config(config, problem.variables(), problem.n_objectives())?;
+    assert!(config.seeds.is_empty(), "the reference runs unseeded");
     let vars = problem.variables();
     let mut rng = Rng::new(config.seed);
 
