@@ -3,7 +3,9 @@
 //! population 100, 200 generations, verification of every front design), a direct run
 //! (population 64, 50 generations), and the same direct run distributed by replay (issue 13).
 //! Each configuration runs `BENCH_RUNS` times (default 1; a run takes minutes on two cores)
-//! and the median is printed, with the figures of the knee. Arguments that do not start with
+//! and the median is printed, with the figures of the knee; `unguarded` and `paper` price the
+//! transient-contact guard (the default run without it; the paper's sustained limit of 3585 rpm
+//! with and without it). Arguments that do not start with
 //! `--` select configurations by name (`cargo bench -p wetclutch-groove -- replay`).
 //!
 //! The replay configuration drives the run as the service does, in one process: execute the
@@ -15,8 +17,8 @@
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 use wetclutch_groove::{
-    evaluate_batch, optimize, resume, BatchResult, EvaluationBatch, Mode, OptimizationRequest,
-    OptimizationResult, RunOutcome, Strategy,
+    evaluate_batch, optimize, resume, BatchResult, EvaluationBatch, LimitRequest, Mode,
+    OptimizationRequest, OptimizationResult, RunOutcome, Strategy,
 };
 
 fn median(mut d: Vec<Duration>) -> Duration {
@@ -41,29 +43,48 @@ fn report(name: &str, request: &OptimizationRequest, runs: usize) {
     );
     let rpm = |v: Option<f64>| v.map_or("none".to_string(), |n| format!("{n:.0} rpm"));
     let pct = |v: Option<f64>| v.map_or("–".to_string(), |p| format!("{p:+.1} %"));
+    let l = &result.rubbing_limits;
     println!(
-        "  rubbing limits: sustained {} ({:?}), first contact {} ({:?})",
-        rpm(result.rubbing_limits.sustained_rubbing_min_rpm),
-        result.rubbing_limits.sustained_source,
-        rpm(result.rubbing_limits.critical_rubbing_min_rpm),
-        result.rubbing_limits.critical_source
+        "  outcome {:?}; base seeded {} {}; limits: sustained {} ({:?}), first contact {} ({:?}), transient contact at most {} ({:?})",
+        result.outcome,
+        result.base_candidate.seeded,
+        result.base_candidate.reason.as_deref().unwrap_or(""),
+        rpm(l.sustained_rubbing_min_rpm),
+        l.sustained_source,
+        rpm(l.critical_rubbing_min_rpm),
+        l.critical_source,
+        rpm(l.transient_contact_max_rpm),
+        l.transient_source
     );
     for c in &result.comparison {
-        let (m, d) = (&c.metrics, &c.optimum_change_pct);
+        let m = &c.metrics;
+        let bands: Vec<String> = m
+            .reported()
+            .contact_bands
+            .iter()
+            .map(|b| format!("{:.0}–{:.0}", b.from_rpm, b.to_rpm))
+            .collect();
+        let change = c.optimum_change_pct.map_or(String::new(), |d| {
+            format!(
+                "  optimum vs this: T_s {:+.1} %, T_high {:+.1} %, P {:+.1} %, n_c {}, sustained {}",
+                d.peak_low_speed_torque,
+                d.torque_high,
+                d.mean_power_loss,
+                pct(d.critical_rubbing_speed),
+                pct(d.sustained_rubbing_speed),
+            )
+        });
         println!(
-            "  {:9} T_s {:.3} N·m  T(5000) {:.3} N·m  P {:.0} W  n_c {:>8}  sustained {:>8}  feasible {}  optimum vs this: T_s {:+.1} %, T_high {:+.1} %, P {:+.1} %, n_c {}, sustained {}",
+            "  {:9} T_s {:.3} N·m  T(5000) {:.3} N·m  P {:.0} W  n_c {:>8}  W_t {:>7}  sustained {:>8}  bands {}  feasible {}{change}",
             c.label,
             m.peak_low_speed_torque_nm,
             m.torque_high_nm,
             m.reported().mean_power_loss_w,
             rpm(m.critical_rubbing_rpm()),
+            rpm(m.transient_contact_width_rpm),
             rpm(m.sustained_rubbing_rpm),
+            bands.join(", "),
             m.feasible,
-            d.peak_low_speed_torque,
-            d.torque_high,
-            d.mean_power_loss,
-            pct(d.critical_rubbing_speed),
-            pct(d.sustained_rubbing_speed),
         );
     }
     for s in &result.stages {
@@ -92,7 +113,10 @@ fn report(name: &str, request: &OptimizationRequest, runs: usize) {
             quality.unwrap_or_else(|| "none".into())
         );
     }
-    println!("  knee variables {:?}", result.knee.design.variables.0);
+    match &result.knee {
+        Some(knee) => println!("  knee variables {:?}", knee.design.variables.0),
+        None => println!("  no knee: {:?}", result.hint.as_ref().map(|h| &h.violated)),
+    }
 }
 
 /// Where a distributed run's time went.
@@ -191,6 +215,34 @@ fn main() {
         report(
             "surrogate (sequential, defaults)",
             &OptimizationRequest::default(),
+            runs,
+        );
+    }
+    // The guard's price and what it prevents (docs/model.md §7 v4): the default run without it,
+    // and the paper's sustained limit (9.4 % above radial's 3277 rpm) with and without it.
+    let unguarded = OptimizationRequest {
+        transient_contact_max_rpm: LimitRequest::Off,
+        ..OptimizationRequest::default()
+    };
+    if selected("unguarded") {
+        report(
+            "unguarded (sequential, defaults, guard off)",
+            &unguarded,
+            runs,
+        );
+    }
+    let paper = OptimizationRequest {
+        sustained_rubbing_min_rpm: LimitRequest::Rpm(3585.0),
+        ..OptimizationRequest::default()
+    };
+    if selected("paper") {
+        report("paper (sustained ≥ 3585 rpm, guard on)", &paper, runs);
+        report(
+            "paper (sustained ≥ 3585 rpm, guard off)",
+            &OptimizationRequest {
+                transient_contact_max_rpm: LimitRequest::Off,
+                ..paper.clone()
+            },
             runs,
         );
     }

@@ -22,13 +22,14 @@ pub use metrics::{
 };
 pub use objectives::{Objective, DEFAULT_OBJECTIVES};
 pub use pipeline::{
-    evaluate_batch, evaluate_part, optimize, optimize_with, resume, validate, BatchId, BatchPart,
-    BatchResult, BatchStep, BatchStore, ChangePct, ComparisonEntry, ContentHash, CurvePoint,
-    Evaluated, EvaluatedGroove, EvaluationBatch, Evaluator, GrooveSource, InProcess,
-    IslandSettings, LimitRequest, LimitSource, Mode, ModelFailure, OptimizationRequest,
-    OptimizationResult, ParetoDesign, PipelineError, PipelineObserver, Rejection, Replay,
-    RubbingLimitsReport, RunOutcome, ScalarisedOptimum, SensitivityReport, StageResult, Strategy,
-    SurrogateOutput, SurrogateReport, Suspension, VerificationSummary,
+    evaluate_batch, evaluate_part, optimize, optimize_with, resume, validate, BaseCandidate,
+    BatchId, BatchPart, BatchResult, BatchStep, BatchStore, CandidateOrigin, ChangePct,
+    ComparisonEntry, ContentHash, CurvePoint, Evaluated, EvaluatedGroove, EvaluationBatch,
+    Evaluator, GrooveSource, InProcess, IslandSettings, LimitRequest, LimitSource, Mode,
+    ModelFailure, NoFeasibleHint, OptimizationRequest, OptimizationResult, Outcome, ParetoDesign,
+    PipelineError, PipelineObserver, Rejection, Replay, RubbingLimitsReport, RunOutcome,
+    ScalarisedOptimum, SensitivityReport, StageResult, Strategy, SurrogateOutput, SurrogateReport,
+    Suspension, VerificationSummary,
 };
 pub use problem::{Formulation, GrooveProblem, Stage};
 pub use variables::{GrooveBounds, GrooveVector, VARIABLE_NAMES};

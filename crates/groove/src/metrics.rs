@@ -14,7 +14,9 @@
 
 use serde::{Deserialize, Serialize};
 use wetclutch_engine::groove::{GrooveLimits, GrooveShape};
-use wetclutch_engine::{speed_grid, Design, Pack, SweepError};
+use wetclutch_engine::{
+    speed_grid, transient_width, ContactBand, Design, Pack, SweepError, TransientWidth,
+};
 
 /// Step of the reporting sweep that gives the bands and the mean power loss (docs/model.md §7).
 pub const REPORT_GRID_STEP_RPM: f64 = 100.0;
@@ -44,31 +46,57 @@ impl ObjectiveSettings {
     }
 }
 
-/// The rubbing-threshold constraints of docs/model.md §7, resolved to speeds: a design's rubbing
-/// speed must be at least the limit; a speed that does not exist up to max_rpm satisfies
-/// every limit; `None` switches a constraint off.
+/// The rubbing-threshold constraints of docs/model.md §7, resolved: a design's rubbing speed
+/// must be at least its limit (a speed that does not exist up to max_rpm satisfies every
+/// limit), and the total width of its transient contact bands at most the guard's; `None`
+/// switches a constraint off.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct RubbingLimits {
     /// On the first-contact speed n_c.
     pub critical_min_rpm: Option<f64>,
     /// On the sustained rubbing speed.
     pub sustained_min_rpm: Option<f64>,
+    /// The transient-contact guard (docs/model.md §7, v4): at most this total width W_t [rpm]
+    /// of the contact bands that close below max_rpm.
+    #[serde(default)]
+    pub transient_max_rpm: Option<f64>,
 }
 
-/// A design's rubbing speeds up to max_rpm (docs/model.md §5.3 step 4); `None` where there is no
-/// such contact.
+/// A design's rubbing figures up to max_rpm (docs/model.md §5.3 step 4); `None` where there is no
+/// such contact, or, for the transient width, where the bands were not searched.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct RubbingSpeeds {
     /// n_c, the first speed with contact.
     pub critical_rpm: Option<f64>,
     /// The start of the band open at max_rpm.
     pub sustained_rpm: Option<f64>,
+    /// W_t, the total width of the bands that close below max_rpm [rpm].
+    pub transient_width_rpm: Option<f64>,
 }
 
 /// Name of the first-contact constraint.
 pub const CRITICAL_RUBBING_CONSTRAINT: &str = "critical_rubbing_min_rpm";
 /// Name of the sustained-rubbing constraint.
 pub const SUSTAINED_RUBBING_CONSTRAINT: &str = "sustained_rubbing_min_rpm";
+/// Name of the transient-contact guard.
+pub const TRANSIENT_CONTACT_CONSTRAINT: &str = "transient_contact_max_rpm";
+
+/// The guard's floor in its default (docs/model.md §7: max(the base's own W_t, 25 rpm)), and the
+/// width a violation is measured in when the limit is smaller (a limit of 0 rpm is allowed).
+pub const TRANSIENT_CONTACT_FLOOR_RPM: f64 = 25.0;
+
+/// W_t of a design's contact bands (docs/model.md §7, v4): the total width of the bands that close
+/// below `max_rpm`; the band open at max_rpm is the sustained rubbing, not a transient one.
+pub fn transient_contact_width(bands: &[Band], max_rpm: f64) -> f64 {
+    let bands: Vec<ContactBand> = bands
+        .iter()
+        .map(|b| ContactBand {
+            from_rpm: b.from_rpm,
+            to_rpm: b.to_rpm,
+        })
+        .collect();
+    transient_width(&bands, max_rpm)
+}
 
 impl RubbingLimits {
     /// The active constraints' names, in the order of [`Self::constraints`].
@@ -76,17 +104,20 @@ impl RubbingLimits {
         [
             (self.critical_min_rpm, CRITICAL_RUBBING_CONSTRAINT),
             (self.sustained_min_rpm, SUSTAINED_RUBBING_CONSTRAINT),
+            (self.transient_max_rpm, TRANSIENT_CONTACT_CONSTRAINT),
         ]
         .into_iter()
         .filter_map(|(limit, name)| limit.map(|_| name))
         .collect()
     }
 
-    /// The active constraints at the given speeds: violation (limit − speed)/limit where the
-    /// speed is below its limit, 0 otherwise (relative, so that it weighs like the geometric
-    /// constraints in constraint-domination).
+    /// The active constraints at the given figures: violation (limit − speed)/limit where a
+    /// speed is below its limit, (W_t − limit)/max(limit, 25 rpm) where the transient width is
+    /// above the guard, 0 otherwise (relative, so that each weighs like the geometric
+    /// constraints in constraint-domination). A guard without a searched width is a bug of the
+    /// caller: [`Self::needs_bands`] says when the bands are needed.
     pub fn constraints(&self, speeds: RubbingSpeeds) -> Vec<Constraint> {
-        [
+        let mut constraints: Vec<Constraint> = [
             (
                 self.critical_min_rpm,
                 speeds.critical_rpm,
@@ -108,10 +139,23 @@ impl RubbingLimits {
                 violation: speed.map_or(0.0, |s| ((limit - s) / limit).max(0.0)),
             })
         })
-        .collect()
+        .collect();
+        if let Some(limit) = self.transient_max_rpm {
+            let width = speeds
+                .transient_width_rpm
+                .expect("the guard's constraint is checked on a design whose bands were searched");
+            constraints.push(Constraint {
+                name: TRANSIENT_CONTACT_CONSTRAINT.to_string(),
+                value: Some(width),
+                limit,
+                violation: ((width - limit) / limit.max(TRANSIENT_CONTACT_FLOOR_RPM)).max(0.0),
+            });
+        }
+        constraints
     }
 
-    /// Whether any constraint needs the first-contact speed (the whole band search).
+    /// Whether any constraint needs the first-contact speed (the reporting sweep's band
+    /// search); the guard's width is searched at the search level, as far as it needs.
     pub fn needs_critical(&self) -> bool {
         self.critical_min_rpm.is_some()
     }
@@ -167,6 +211,16 @@ pub struct DesignMetrics {
     pub sustained_rubbing_rpm: Option<f64>,
     /// The reporting sweep's figures; `None` for a design evaluated at [`Detail::Search`].
     pub sweep: Option<SweepFigures>,
+    /// W_t, the total width of the contact bands that close below max_rpm
+    /// ([`transient_contact_width`]): exact from the reporting sweep's bands, or, at the search
+    /// level of a guarded run, as far as the guard needs it (see `transient_contact_width_is_bound`);
+    /// `None` where neither asked for it (and in artefacts stored before model v4).
+    #[serde(default)]
+    pub transient_contact_width_rpm: Option<f64>,
+    /// `true` when W_t is a lower bound from the reporting grid's contact flags alone, already
+    /// above the guard's limit, so that its bands were not refined (docs/model.md §7 guard).
+    #[serde(default)]
+    pub transient_contact_width_is_bound: bool,
     pub contact_area_coefficient: f64,
     /// The geometric constraints, then the active rubbing constraints.
     pub constraints: Vec<Constraint>,
@@ -240,29 +294,43 @@ pub fn evaluate_metrics(
     let grid = settings.report_grid();
     let (peak, peak_rpm) = pack.peak_low_speed();
     let torque_high_nm = pack.evaluate(settings.max_rpm)?.torque_total_nm;
-    let (sustained, sweep) = match detail {
-        Detail::Search => (pack.sustained_rubbing_speed(&grid, &())?, None),
+    let (sustained, sweep, transient) = match detail {
+        Detail::Search => {
+            let sustained = pack.sustained_rubbing_speed(&grid, &())?;
+            let transient = match rubbing.transient_max_rpm {
+                Some(limit) => Some(pack.transient_contact_width(&grid, limit, &())?),
+                None => None,
+            };
+            (sustained, None, transient)
+        }
         Detail::Report => {
             let s = pack.sweep(&grid, &())?.summary;
+            let contact_bands: Vec<Band> = s
+                .contact_bands
+                .iter()
+                .map(|b| Band {
+                    from_rpm: b.from_rpm,
+                    to_rpm: b.to_rpm,
+                })
+                .collect();
+            let width = transient_contact_width(&contact_bands, settings.max_rpm);
             let figures = SweepFigures {
                 critical_rubbing_rpm: s.critical_rubbing_rpm,
-                contact_bands: s
-                    .contact_bands
-                    .iter()
-                    .map(|b| Band {
-                        from_rpm: b.from_rpm,
-                        to_rpm: b.to_rpm,
-                    })
-                    .collect(),
+                contact_bands,
                 mean_power_loss_w: s.mean_power_loss_w,
             };
-            (s.sustained_rubbing_rpm, Some(figures))
+            (
+                s.sustained_rubbing_rpm,
+                Some(figures),
+                Some(TransientWidth::Exact(width)),
+            )
         }
     };
     let mut constraints = constraints(design, limits);
     constraints.extend(rubbing.constraints(RubbingSpeeds {
         critical_rpm: sweep.as_ref().and_then(|s| s.critical_rubbing_rpm),
         sustained_rpm: sustained,
+        transient_width_rpm: transient.map(TransientWidth::rpm),
     }));
     let feasible = constraints.iter().all(|c| c.violation == 0.0);
     Ok(DesignMetrics {
@@ -271,6 +339,8 @@ pub fn evaluate_metrics(
         torque_high_nm,
         sustained_rubbing_rpm: sustained,
         sweep,
+        transient_contact_width_rpm: transient.map(TransientWidth::rpm),
+        transient_contact_width_is_bound: matches!(transient, Some(TransientWidth::AtLeast(_))),
         contact_area_coefficient: pack.contact_area_coefficient(),
         constraints,
         feasible,
@@ -286,11 +356,13 @@ mod tests {
         let limits = RubbingLimits {
             critical_min_rpm: None,
             sustained_min_rpm: Some(3000.0),
+            transient_max_rpm: None,
         };
         assert_eq!(limits.names(), vec![SUSTAINED_RUBBING_CONSTRAINT]);
         let speeds = |c: Option<f64>, s: Option<f64>| RubbingSpeeds {
             critical_rpm: c,
             sustained_rpm: s,
+            transient_width_rpm: None,
         };
         let c = limits.constraints(speeds(Some(600.0), Some(2400.0)));
         assert_eq!(c.len(), 1);
@@ -307,6 +379,46 @@ mod tests {
     }
 
     #[test]
+    fn the_transient_width_sums_the_bands_that_close_below_max_rpm() {
+        let bands = [
+            Band {
+                from_rpm: 391.0,
+                to_rpm: 589.0,
+            },
+            Band {
+                from_rpm: 763.0,
+                to_rpm: 770.0,
+            },
+            Band {
+                from_rpm: 3608.0,
+                to_rpm: 5000.0,
+            },
+        ];
+        assert_eq!(transient_contact_width(&bands, 5000.0), 198.0 + 7.0);
+        assert_eq!(transient_contact_width(&bands[2..], 5000.0), 0.0);
+        let guard = |limit: f64, width: f64| {
+            RubbingLimits {
+                transient_max_rpm: Some(limit),
+                ..RubbingLimits::default()
+            }
+            .constraints(RubbingSpeeds {
+                transient_width_rpm: Some(width),
+                ..RubbingSpeeds::default()
+            })[0]
+                .clone()
+        };
+        let met = guard(25.0, 21.0);
+        assert_eq!(
+            (met.name.as_str(), met.violation),
+            (TRANSIENT_CONTACT_CONSTRAINT, 0.0)
+        );
+        assert_eq!(met.value, Some(21.0));
+        // Relative to the limit, or to the 25 rpm floor below it (a limit of 0 is allowed).
+        assert_eq!(guard(100.0, 205.0).violation, 1.05);
+        assert_eq!(guard(0.0, 5.0).violation, 0.2);
+    }
+
+    #[test]
     fn metrics_carry_the_reporting_sweep_of_the_engine() {
         let mut d = Design::default();
         d.model.radial_nodes = 61;
@@ -315,6 +427,7 @@ mod tests {
         let limits = RubbingLimits {
             critical_min_rpm: Some(1000.0),
             sustained_min_rpm: Some(4000.0),
+            transient_max_rpm: None,
         };
         let m = evaluate_metrics(
             &d,

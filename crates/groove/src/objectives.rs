@@ -20,6 +20,9 @@ pub enum Objective {
     /// n_c, the first-contact speed up to max_rpm (maximised; no contact ranks above every
     /// speed).
     CriticalRubbingSpeed,
+    /// The sustained rubbing speed, the paper's critical rubbing speed (maximised; a design
+    /// without sustained rubbing up to max_rpm scores max_rpm, docs/model.md §7 v4).
+    SustainedRubbingSpeed,
 }
 
 /// The paper's two objectives (Eq. 30), the default.
@@ -34,11 +37,12 @@ impl std::fmt::Display for Objective {
 }
 
 impl Objective {
-    pub const ALL: [Objective; 4] = [
+    pub const ALL: [Objective; 5] = [
         Objective::PeakLowSpeedTorque,
         Objective::TorqueHigh,
         Objective::MeanPowerLoss,
         Objective::CriticalRubbingSpeed,
+        Objective::SustainedRubbingSpeed,
     ];
 
     /// The request's name of the objective.
@@ -48,6 +52,7 @@ impl Objective {
             Objective::TorqueHigh => "torque_high",
             Objective::MeanPowerLoss => "mean_power_loss",
             Objective::CriticalRubbingSpeed => "critical_rubbing_speed",
+            Objective::SustainedRubbingSpeed => "sustained_rubbing_speed",
         }
     }
 
@@ -62,6 +67,7 @@ impl Objective {
             Objective::TorqueHigh => "torque_high_nm",
             Objective::MeanPowerLoss => "mean_power_loss_w",
             Objective::CriticalRubbingSpeed => "critical_rubbing_rpm",
+            Objective::SustainedRubbingSpeed => "sustained_rubbing_rpm",
         }
     }
 
@@ -70,12 +76,15 @@ impl Objective {
         match self {
             Objective::PeakLowSpeedTorque | Objective::TorqueHigh => "N·m",
             Objective::MeanPowerLoss => "W",
-            Objective::CriticalRubbingSpeed => "rpm",
+            Objective::CriticalRubbingSpeed | Objective::SustainedRubbingSpeed => "rpm",
         }
     }
 
     pub fn is_maximised(self) -> bool {
-        self == Objective::CriticalRubbingSpeed
+        matches!(
+            self,
+            Objective::CriticalRubbingSpeed | Objective::SustainedRubbingSpeed
+        )
     }
 
     /// Whether evaluating it needs the contact bands (docs/model.md §5.3 step 4).
@@ -94,6 +103,7 @@ impl Objective {
                 .reported()
                 .critical_rubbing_rpm
                 .unwrap_or_else(|| no_contact_score(max_rpm)),
+            Objective::SustainedRubbingSpeed => m.sustained_rubbing_rpm.unwrap_or(max_rpm),
         }
     }
 
@@ -161,5 +171,28 @@ mod tests {
             assert!(none < o.minimised(rpm));
         }
         assert_eq!(Objective::TorqueHigh.minimised(2.0), 2.0);
+    }
+
+    #[test]
+    fn the_sustained_rubbing_speed_is_maximised_and_scores_max_rpm_without_rubbing() {
+        use crate::metrics::DesignMetrics;
+        let metrics = |sustained: Option<f64>| DesignMetrics {
+            peak_low_speed_torque_nm: 4.0,
+            peak_low_speed_rpm: 600.0,
+            torque_high_nm: 1.0,
+            sustained_rubbing_rpm: sustained,
+            sweep: None,
+            transient_contact_width_rpm: None,
+            transient_contact_width_is_bound: false,
+            contact_area_coefficient: 0.8,
+            constraints: Vec::new(),
+            feasible: true,
+        };
+        let o = Objective::SustainedRubbingSpeed;
+        assert!(o.is_maximised());
+        assert!(!o.needs_bands(), "known from the top-down search alone");
+        assert_eq!(o.value(&metrics(Some(3362.0)), 5000.0), 3362.0);
+        assert_eq!(o.value(&metrics(None), 5000.0), 5000.0);
+        assert_eq!(o.minimised(3362.0), -3362.0);
     }
 }

@@ -199,6 +199,7 @@ impl GrooveProblem {
                 let rubbing = RubbingSpeeds {
                     critical_rpm: m.critical_rubbing_rpm(),
                     sustained_rpm: m.sustained_rubbing_rpm,
+                    transient_width_rpm: m.transient_contact_width_rpm,
                 };
                 Evaluation::new(
                     f.minimised(&f.values(m)),
@@ -207,7 +208,16 @@ impl GrooveProblem {
             }
             None => Evaluation::new(
                 vec![INVALID_OBJECTIVE; f.objectives.len()],
-                f.violations(design, false, RubbingSpeeds::default()),
+                f.violations(
+                    design,
+                    false,
+                    RubbingSpeeds {
+                        // No figures: the guard counts as met, like the speeds; `valid_model`
+                        // makes the design infeasible anyway.
+                        transient_width_rpm: Some(0.0),
+                        ..RubbingSpeeds::default()
+                    },
+                ),
             ),
         }
     }
@@ -284,6 +294,7 @@ mod tests {
         let rubbing = RubbingLimits {
             critical_min_rpm: None,
             sustained_min_rpm: Some(4000.0),
+            transient_max_rpm: None,
         };
         let p = problem(Stage::Structure, formulation(&DEFAULT_OBJECTIVES, rubbing));
         assert_eq!(p.n_constraints(), 6);

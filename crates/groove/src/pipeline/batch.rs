@@ -212,6 +212,7 @@ impl EvaluationBatch {
         })
         .option_f64(self.rubbing.critical_min_rpm)
         .option_f64(self.rubbing.sustained_min_rpm)
+        .option_f64(self.rubbing.transient_max_rpm)
         .u64(u64::from(self.curves))
         .usize(self.designs.len());
         for d in &self.designs {
@@ -422,6 +423,7 @@ mod tests {
             RubbingLimits {
                 critical_min_rpm: None,
                 sustained_min_rpm: Some(3000.0),
+                transient_max_rpm: Some(25.0),
             },
             false,
             (0..designs)

@@ -1,5 +1,5 @@
 //! The comparison of paper Table 4 and Figure 12 (docs/model.md §7): the optimum's curve and
-//! figures against `radial`, `spiral70` and five random feasible samples, with the % change of
+//! figures against the base design as given, `radial`, `spiral70` and five random feasible samples, with the % change of
 //! T_s, T_high, the mean power loss and the two rubbing speeds.
 
 use wetclutch_optim::Rng;
@@ -33,10 +33,11 @@ fn change(optimum: &DesignMetrics, other: &DesignMetrics) -> ChangePct {
     }
 }
 
-/// The knee's sweep against radial, spiral70 and random feasible samples, as one batch.
+/// The knee's sweep (when the run has one) against the base design as given, radial, spiral70
+/// and random feasible samples, as one batch (docs/model.md §7 "Comparison").
 pub(super) fn compare(
     run: &Run,
-    knee: &ParetoDesign,
+    knee: Option<&ParetoDesign>,
     stages: &[StageResult],
 ) -> Result<Vec<ComparisonEntry>, Halt> {
     let r = run.request;
@@ -48,15 +49,19 @@ pub(super) fn compare(
         .collect();
     let mut picks: Vec<usize> = (0..pool.len()).collect();
     rng.shuffle(&mut picks);
-    let mut entries: Vec<(String, Option<GrooveVector>, GrooveSource)> = vec![
-        (
+    let mut entries: Vec<(String, Option<GrooveVector>, GrooveSource)> = Vec::new();
+    if let Some(knee) = knee {
+        entries.push((
             "optimum".into(),
             Some(knee.design.variables),
             GrooveSource::Variables(knee.design.variables),
-        ),
+        ));
+    }
+    entries.extend([
+        ("base".into(), run.base_point, GrooveSource::Base),
         ("radial".into(), None, GrooveSource::Radial),
         ("spiral70".into(), None, GrooveSource::Spiral70),
-    ];
+    ]);
     for (k, &i) in picks.iter().take(RANDOM_BASELINES).enumerate() {
         let v = pool[i].variables;
         entries.push((
@@ -85,13 +90,13 @@ pub(super) fn compare(
             Ok((m, curve))
         })
         .collect::<Result<_, PipelineError>>()?;
-    let optimum = evaluated[0].0.clone();
+    let optimum = knee.map(|_| evaluated[0].0.clone());
     Ok(entries
         .into_iter()
         .zip(evaluated)
         .map(
             |((label, variables, _), (metrics, curve))| ComparisonEntry {
-                optimum_change_pct: change(&optimum, &metrics),
+                optimum_change_pct: optimum.as_ref().map(|o| change(o, &metrics)),
                 label,
                 variables,
                 metrics,
@@ -122,6 +127,8 @@ mod tests {
                 contact_bands: Vec::new(),
                 mean_power_loss_w: power,
             }),
+            transient_contact_width_rpm: Some(0.0),
+            transient_contact_width_is_bound: false,
             contact_area_coefficient: 0.8,
             constraints: Vec::new(),
             feasible: true,

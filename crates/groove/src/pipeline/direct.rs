@@ -3,7 +3,7 @@
 
 use wetclutch_optim::Outcome;
 
-use super::{BatchStep, GrooveSource, Halt, ParetoDesign, Run, StageSearch};
+use super::{BatchStep, CandidateOrigin, GrooveSource, Halt, ParetoDesign, Run, StageSearch};
 use crate::metrics::Detail;
 use crate::problem::GrooveProblem;
 
@@ -64,7 +64,15 @@ pub(super) fn search(
             .map(|(x, item)| Ok(problem.evaluation(&problem.design(x), item.metrics.ok().as_ref())))
             .collect())
     };
-    let (front, history) = run.nsga(problem, &mut evaluate, seed, &reference, nsga_span, name)?;
+    let (front, history) = run.nsga(
+        problem,
+        problem.stage,
+        &mut evaluate,
+        seed,
+        &reference,
+        nsga_span,
+        name,
+    )?;
     let verified = run.evaluate_all(
         name,
         BatchStep::Verification,
@@ -84,6 +92,8 @@ pub(super) fn search(
             rank: ind.rank,
             crowding: ind.crowding,
             rejected: None,
+            dominates_base: false,
+            origin: CandidateOrigin::Search,
         })
         .collect();
     Ok(StageSearch {

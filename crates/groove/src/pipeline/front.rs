@@ -83,3 +83,46 @@ pub(super) fn classify(candidates: Vec<ParetoDesign>, formulation: &Formulation)
         fallback,
     }
 }
+
+/// After the front's reporting sweep: a front design whose reported figures fail a constraint
+/// (its transient width from the sweep's bands above the guard, where the search level's band
+/// search said otherwise) leaves the front as infeasible, and the knee is taken again, so that
+/// nothing on a served front contradicts its own reported figures.
+pub(super) fn recheck_on_report(verified: &mut Verified, formulation: &Formulation) {
+    if verified.front.iter().all(|p| p.design.feasible()) {
+        return;
+    }
+    let (front, failed): (Vec<ParetoDesign>, Vec<ParetoDesign>) =
+        std::mem::take(&mut verified.front)
+            .into_iter()
+            .partition(|p| p.design.feasible());
+    for mut p in failed {
+        p.rejected = Some(Rejection::Infeasible);
+        verified.summary.on_front -= 1;
+        verified.summary.infeasible += 1;
+        verified.rejected.push(p);
+    }
+    let objectives: Vec<Vec<f64>> = front
+        .iter()
+        .filter_map(|p| {
+            p.design
+                .objectives
+                .as_ref()
+                .map(|v| formulation.minimised(v))
+        })
+        .collect();
+    verified.knee = knee_index(&objectives).ok();
+    if front.is_empty() {
+        // Nothing feasible is left: the stage's answer is its least-violating design.
+        verified.fallback = verified
+            .rejected
+            .iter()
+            .min_by(|a, b| {
+                a.design
+                    .total_violation()
+                    .total_cmp(&b.design.total_violation())
+            })
+            .cloned();
+    }
+    verified.front = front;
+}

@@ -37,8 +37,10 @@
 //! Module map: [`results`] (the artefact types), [`batch`] (evaluation batches and their
 //! results), [`evaluator`] (the seam and its two evaluators), `worker` (the evaluation of a
 //! batch), `surrogate` and `direct` (the two searches of a stage), `front` (verification and
-//! the knee), `comparison` (paper Table 4).
+//! the knee), `base` (the base design as a candidate and the yardstick of the outcome),
+//! `comparison` (paper Table 4).
 
+mod base;
 pub mod batch;
 mod comparison;
 mod direct;
@@ -59,9 +61,10 @@ pub use batch::{
 };
 pub use evaluator::{BatchStore, Evaluator, InProcess, Replay};
 pub use results::{
-    ChangePct, ComparisonEntry, CurvePoint, EvaluatedGroove, LimitSource, OptimizationResult,
-    ParetoDesign, Rejection, RubbingLimitsReport, ScalarisedOptimum, SensitivityReport,
-    StageResult, SurrogateOutput, SurrogateReport, VerificationSummary,
+    BaseCandidate, CandidateOrigin, ChangePct, ComparisonEntry, CurvePoint, EvaluatedGroove,
+    LimitSource, NoFeasibleHint, OptimizationResult, Outcome, ParetoDesign, Rejection,
+    RubbingLimitsReport, ScalarisedOptimum, SensitivityReport, StageResult, SurrogateOutput,
+    SurrogateReport, VerificationSummary,
 };
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -120,11 +123,12 @@ impl Default for IslandSettings {
 /// A rubbing-threshold limit as requested (docs/model.md §7).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum LimitRequest {
-    /// The default: the base design's own sustained rubbing speed; off for first contact.
+    /// The default: from the base design's own figures (its sustained rubbing speed; the guard
+    /// max(its W_t, 25 rpm)); off for first contact.
     Default,
     /// Switched off (`null`).
     Off,
-    /// At least this speed [rpm].
+    /// This speed or width [rpm].
     Rpm(f64),
 }
 
@@ -144,6 +148,8 @@ pub struct OptimizationRequest {
     pub critical_rubbing_min_rpm: LimitRequest,
     /// On the sustained rubbing speed; default the base design's own.
     pub sustained_rubbing_min_rpm: LimitRequest,
+    /// The transient-contact guard on W_t; default max(the base design's own W_t, 25 rpm).
+    pub transient_contact_max_rpm: LimitRequest,
     pub strategy: Strategy,
     pub mode: Mode,
     pub samples: usize,
@@ -165,6 +171,7 @@ impl Default for OptimizationRequest {
             objectives: DEFAULT_OBJECTIVES.to_vec(),
             critical_rubbing_min_rpm: LimitRequest::Default,
             sustained_rubbing_min_rpm: LimitRequest::Default,
+            transient_contact_max_rpm: LimitRequest::Default,
             strategy: Strategy::default(),
             mode: Mode::default(),
             samples: 150,
@@ -292,6 +299,14 @@ pub fn validate(request: &OptimizationRequest) -> Result<(), PipelineError> {
             }
         }
     }
+    if let LimitRequest::Rpm(rpm) = request.transient_contact_max_rpm {
+        if !(rpm.is_finite() && rpm >= 0.0) {
+            return Err(invalid(
+                "constraints.transient_contact_max_rpm",
+                "must be a width of at least 0 rpm, \"base_design\" or null".into(),
+            ));
+        }
+    }
     let l = &request.limits;
     let finite = [
         l.contact_area_min,
@@ -328,16 +343,28 @@ fn rubbing_limits(
         request.sustained_rubbing_min_rpm,
         base.sustained_rubbing_rpm,
     );
+    // The guard's default: the base's own W_t, but no tighter than the floor (docs/model.md §7).
+    let base_width = base
+        .transient_contact_width_rpm
+        .expect("the base design's reporting sweep gives its transient width");
+    let (transient, transient_source) = resolve(
+        request.transient_contact_max_rpm,
+        Some(base_width.max(metrics::TRANSIENT_CONTACT_FLOOR_RPM)),
+    );
     (
         RubbingLimits {
             critical_min_rpm: critical,
             sustained_min_rpm: sustained,
+            transient_max_rpm: transient,
         },
         RubbingLimitsReport {
             critical_rubbing_min_rpm: critical,
             critical_source,
             sustained_rubbing_min_rpm: sustained,
             sustained_source,
+            transient_contact_max_rpm: transient,
+            transient_source,
+            base_transient_contact_width_rpm: Some(base_width),
         },
     )
 }
@@ -440,11 +467,15 @@ fn run(
         limits: request.limits,
         rubbing,
     };
+    let base_point = base::point(request);
+    let base_minimised = formulation.minimised(&formulation.values(&base));
     let run = Run {
         request,
         formulation: &formulation,
         observer,
         batches,
+        base_point: base_point.as_ref().ok().copied(),
+        base_minimised,
     };
     let stages = match request.strategy {
         Strategy::Joint => vec![valid(run.stage("joint", Stage::Joint, (0.0, 0.9))?)?],
@@ -456,13 +487,29 @@ fn run(
             vec![structure, valid(profile)?]
         }
     };
-    let knee = stages.last().expect("one stage at least").answer().clone();
+    let last = stages.last().expect("one stage at least");
+    let knee = last.knee.map(|k| last.pareto[k].clone());
+    let outcome = if last.pareto.is_empty() {
+        Outcome::NoFeasibleDesign
+    } else if last.pareto.iter().any(|p| p.dominates_base) {
+        Outcome::Improved
+    } else {
+        Outcome::BaseIsBest
+    };
+    let hint = match &knee {
+        Some(_) => None,
+        None => last.fallback.clone().map(|design| NoFeasibleHint {
+            violated: base::violated_constraints(&design),
+            design,
+        }),
+    };
     observer.progress(
         0.9,
-        "comparison with radial, spiral70 and random feasible designs",
+        "comparison with the base design, radial, spiral70 and random feasible designs",
     );
-    let comparison = comparison::compare(&run, &knee, &stages)?;
+    let comparison = comparison::compare(&run, knee.as_ref(), &stages)?;
     observer.progress(1.0, "done");
+    let base_candidate = base::candidate(&base_point, request.strategy);
     Ok(OptimizationResult {
         strategy: request.strategy,
         mode: request.mode,
@@ -472,8 +519,11 @@ fn run(
         constraints: formulation.constraint_names(),
         rubbing_limits,
         base,
+        base_candidate,
         stages,
+        outcome,
         knee,
+        hint,
         comparison,
         true_evaluations: run.batches.evaluations.into_inner(),
     })
@@ -621,9 +671,33 @@ struct Run<'a> {
     formulation: &'a Formulation,
     observer: &'a dyn PipelineObserver,
     batches: Batches<'a>,
+    /// The base design's variables, when they are a point of the search space.
+    base_point: Option<GrooveVector>,
+    /// The base design's objectives as the optimisers minimise them.
+    base_minimised: Vec<f64>,
 }
 
 impl Run<'_> {
+    /// The base design's variables of `stage`, when it is a point of that stage's space: every
+    /// variable of a joint stage; the structure when its offsets are zero (the structure stage
+    /// has none); its offsets on the profile stage's fixed structure.
+    fn stage_seed(&self, stage: &Stage) -> Option<Vec<f64>> {
+        base::stage_seed(&self.base_point?, stage)
+    }
+
+    /// Marks the verified designs that dominate the base design on the true model.
+    fn mark_dominance(&self, designs: &mut [ParetoDesign]) {
+        for p in designs {
+            p.dominates_base = p.design.feasible()
+                && p.design.objectives.as_ref().is_some_and(|o| {
+                    base::dominates_beyond_rounding(
+                        &self.formulation.minimised(o),
+                        &self.base_minimised,
+                    )
+                });
+        }
+    }
+
     fn check_cancel(&self) -> Result<(), PipelineError> {
         if self.observer.cancelled() {
             Err(PipelineError::Cancelled)
@@ -748,6 +822,9 @@ impl Run<'_> {
             Ok(())
         };
         with_sweep(&mut verified.front, BatchStep::FrontReport)?;
+        front::recheck_on_report(&mut verified, self.formulation);
+        self.mark_dominance(&mut verified.front);
+        self.mark_dominance(&mut verified.rejected);
         if let Some(fallback) = verified.fallback.take() {
             let mut one = vec![fallback];
             with_sweep(&mut one, BatchStep::FallbackReport)?;
@@ -774,9 +851,11 @@ impl Run<'_> {
     /// NSGA-II with each generation's batch asked of `evaluate`, progress per generation and
     /// cancellation between generations. Returns the unique members of the first front (the
     /// feasible ones, or, when none is feasible, the least-violating rank) and the history.
+    #[allow(clippy::too_many_arguments)]
     fn nsga(
         &self,
         problem: &dyn Problem,
+        stage: Stage,
         evaluate: &mut BatchEvaluator<'_, Halt>,
         seed: u64,
         reference: &[f64],
@@ -789,6 +868,7 @@ impl Run<'_> {
             generations: r.generations,
             seed,
             hypervolume_reference: Some(reference.to_vec()),
+            seeds: self.stage_seed(&stage).into_iter().collect(),
             ..Nsga2Config::default()
         };
         let generations = r.generations as f64;

@@ -59,14 +59,36 @@ pub struct ParetoDesign {
     pub surrogate_objectives: Option<Vec<f64>>,
     /// (surrogate − true)/true per objective.
     pub relative_error: Option<Vec<f64>>,
-    /// The surrogate's rubbing speeds of the active rubbing constraints, in the order of the
-    /// run's `constraints` (absent in direct mode).
+    /// The surrogate's figures of the active rubbing constraints (rubbing speeds, the transient
+    /// width), in the order of the run's `constraints` (absent in direct mode).
     pub surrogate_rubbing_rpm: Option<Vec<f64>>,
-    /// NSGA-II's rank and crowding distance of the design in the search.
+    /// NSGA-II's rank and crowding distance of the design in the search; 0 and 0 for a
+    /// candidate that did not come from the search (`origin`).
     pub rank: usize,
     pub crowding: f64,
     /// `None` on the served front; why not otherwise.
     pub rejected: Option<Rejection>,
+    /// Feasible, and better than the base design in one of the run's objectives on the true
+    /// model and worse in none (docs/model.md §7 "Outcome").
+    #[serde(default)]
+    pub dominates_base: bool,
+    /// Where the candidate came from.
+    #[serde(default)]
+    pub origin: CandidateOrigin,
+}
+
+/// Where a verified candidate came from (docs/model.md §7 stage 5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
+#[serde(rename_all = "snake_case")]
+pub enum CandidateOrigin {
+    /// The first front of the stage's NSGA-II search (on the surrogates, or on the true model in
+    /// direct mode), re-evaluated on the true model.
+    #[default]
+    Search,
+    /// A Latin-hypercube sample, feasible and not dominated by another feasible sample: already
+    /// a true-model evaluation.
+    Sample,
 }
 
 /// The single-objective optimum of one scalarisation, verified on the true model.
@@ -177,13 +199,49 @@ pub struct CurvePoint {
 /// One curve of the comparison (paper Table 4, Figure 12).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ComparisonEntry {
-    /// `optimum`, `radial`, `spiral70` or `random-1` … `random-5`.
+    /// `optimum` (absent without a feasible design), `base`, `radial`, `spiral70` or
+    /// `random-1` … `random-5`.
     pub label: String,
     pub variables: Option<GrooveVector>,
     pub metrics: DesignMetrics,
     pub curve: Vec<CurvePoint>,
-    /// % change of the optimum against this entry: 100·(optimum − entry)/entry.
-    pub optimum_change_pct: ChangePct,
+    /// % change of the optimum against this entry: 100·(optimum − entry)/entry; `None` when
+    /// the run has no optimum.
+    pub optimum_change_pct: Option<ChangePct>,
+}
+
+/// How a run ended (docs/model.md §7 "Outcome", v4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// A feasible verified front design dominates the base design.
+    Improved,
+    /// The verified front is not empty, but none of its designs dominates the base design.
+    BaseIsBest,
+    /// The verified front is empty: no design met every constraint on the true model.
+    NoFeasibleDesign,
+}
+
+/// Whether the base design took part in the search (docs/model.md §7 "The base design is a
+/// candidate").
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BaseCandidate {
+    /// Its variables were the first Latin-hypercube sample and a member of every initial
+    /// NSGA-II population.
+    pub seeded: bool,
+    /// Why not, when not (a smooth plate, another initial profile, variables outside the
+    /// bounds).
+    pub reason: Option<String>,
+}
+
+/// With [`Outcome::NoFeasibleDesign`]: the verified design that violates the constraints
+/// least, and which ones it violates.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NoFeasibleHint {
+    pub design: ParetoDesign,
+    /// The names of its violated constraints, in the run's order.
+    pub violated: Vec<String>,
 }
 
 /// % changes of the optimum against one comparison entry; a rubbing speed's change is `None`
@@ -198,15 +256,17 @@ pub struct ChangePct {
 }
 
 /// Where a rubbing limit came from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum LimitSource {
-    /// The base design's own speed, with its own grooves (the sustained default).
+    /// The base design's own figure, with its own grooves (the sustained and guard defaults).
     BaseDesign,
     /// Given in the request.
     Request,
-    /// Switched off (`null`, and the first-contact default).
+    /// Switched off (`null`, and the first-contact default; a run stored before model v4 had
+    /// no guard).
+    #[default]
     Off,
 }
 
@@ -220,6 +280,14 @@ pub struct RubbingLimitsReport {
     /// The sustained-rubbing limit used [rpm]; null when off.
     pub sustained_rubbing_min_rpm: Option<f64>,
     pub sustained_source: LimitSource,
+    /// The transient-contact guard used, on W_t [rpm]; null when off.
+    #[serde(default)]
+    pub transient_contact_max_rpm: Option<f64>,
+    #[serde(default)]
+    pub transient_source: LimitSource,
+    /// The base design's own W_t [rpm] (null in runs stored before model v4).
+    #[serde(default)]
+    pub base_transient_contact_width_rpm: Option<f64>,
 }
 
 /// The whole run.
@@ -237,9 +305,16 @@ pub struct OptimizationResult {
     pub rubbing_limits: RubbingLimitsReport,
     /// The base design with its own grooves, on the true model.
     pub base: DesignMetrics,
+    /// Whether the base design took part in the search.
+    pub base_candidate: BaseCandidate,
     pub stages: Vec<StageResult>,
-    /// The answer of the last stage: the knee of its front.
-    pub knee: ParetoDesign,
+    pub outcome: Outcome,
+    /// The answer: the knee of the last stage's front; `None` with
+    /// [`Outcome::NoFeasibleDesign`].
+    pub knee: Option<ParetoDesign>,
+    /// With [`Outcome::NoFeasibleDesign`], the least-violating verified design.
+    pub hint: Option<NoFeasibleHint>,
+    /// `optimum` first when there is one, then `base`, the presets and the random designs.
     pub comparison: Vec<ComparisonEntry>,
     /// True-model evaluations spent (samples, NSGA-II in direct mode, verification, comparison).
     pub true_evaluations: usize,

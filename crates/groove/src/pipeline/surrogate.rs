@@ -4,39 +4,53 @@
 
 use wetclutch_engine::Pack;
 use wetclutch_optim::{
-    evaluate_each, island_ga, optimal_latin_hypercube, random_latin_hypercube, sensitivity,
-    Control, Evaluation, EvaluationError, IslandConfig, LhsConfig, Problem, Scalarisation,
-    Surrogate, SurrogateConfig, Variable,
+    dominates, evaluate_each, island_ga, optimal_latin_hypercube, random_latin_hypercube,
+    sensitivity, Control, Evaluation, EvaluationError, IslandConfig, LhsConfig, Problem,
+    Scalarisation, Surrogate, SurrogateConfig, Variable,
 };
 
 use super::{
-    hypervolume_reference, BatchStep, EvaluatedGroove, Halt, ParetoDesign, PipelineError, Run,
-    ScalarisedOptimum, SensitivityReport, StageSearch, SurrogateOutput, SurrogateReport,
+    hypervolume_reference, BatchStep, CandidateOrigin, EvaluatedGroove, Halt, ParetoDesign,
+    PipelineError, Run, ScalarisedOptimum, SensitivityReport, StageSearch, SurrogateOutput,
+    SurrogateReport,
 };
-use crate::metrics::{DesignMetrics, Detail, RubbingSpeeds, CRITICAL_RUBBING_CONSTRAINT};
+use crate::metrics::{
+    DesignMetrics, Detail, RubbingSpeeds, CRITICAL_RUBBING_CONSTRAINT, TRANSIENT_CONTACT_CONSTRAINT,
+};
 use crate::objectives::no_contact_score;
 use crate::problem::{Formulation, GrooveProblem};
 
 /// Latin hypercubes drawn at most to find `samples` designs the model can evaluate.
 const MAX_SAMPLE_BATCHES: usize = 200;
 
-/// The rubbing speed a rubbing constraint limits, as a surrogate output (no contact up to
-/// max_rpm scored as [`no_contact_score`]).
+/// The figure a rubbing constraint limits, as a surrogate output: a rubbing speed (no contact
+/// up to max_rpm scored as [`no_contact_score`]) or the transient width as ln(1 + W_t/rpm).
+///
+/// W_t is 0 to a few tens of rpm for a design with narrow fold bands and hundreds for one with
+/// wide bands, so a surrogate of W_t itself has an RMSE of the order of the guard's limit, and
+/// the margin of one RMSE then rejects nearly every design (seen: the default run's guarded
+/// structure stage found nothing but the base). On the logarithm the error, and the margin,
+/// are relative.
 fn rubbing_output(name: &str, m: &DesignMetrics, max_rpm: f64) -> f64 {
-    let speed = if name == CRITICAL_RUBBING_CONSTRAINT {
-        m.critical_rubbing_rpm()
-    } else {
-        m.sustained_rubbing_rpm
+    let speed = match name {
+        CRITICAL_RUBBING_CONSTRAINT => m.critical_rubbing_rpm(),
+        TRANSIENT_CONTACT_CONSTRAINT => {
+            return m
+                .transient_contact_width_rpm
+                .expect("a guarded run's samples have their transient width searched")
+                .ln_1p()
+        }
+        _ => m.sustained_rubbing_rpm,
     };
     speed.unwrap_or_else(|| no_contact_score(max_rpm))
 }
 
-/// The name of the speed behind a rubbing constraint.
+/// The name of the surrogate output behind a rubbing constraint.
 fn rubbing_output_name(constraint: &str) -> &'static str {
-    if constraint == CRITICAL_RUBBING_CONSTRAINT {
-        "critical_rubbing_rpm"
-    } else {
-        "sustained_rubbing_rpm"
+    match constraint {
+        CRITICAL_RUBBING_CONSTRAINT => "critical_rubbing_rpm",
+        TRANSIENT_CONTACT_CONSTRAINT => "transient_contact_width_log1p",
+        _ => "sustained_rubbing_rpm",
     }
 }
 
@@ -61,23 +75,35 @@ impl SurrogateGrooveProblem<'_> {
         &self.problem.formulation
     }
 
-    /// Predicted rubbing speeds in the order of the rubbing constraints, and, less their
-    /// margins, as [`RubbingSpeeds`] for the constraint check.
+    /// Predicted rubbing figures in the order of the rubbing constraints [rpm], and, each
+    /// moved by its margin towards violation (a speed less it, the transient width's logarithm
+    /// plus it), as [`RubbingSpeeds`] for the constraint check.
     fn rubbing(&self, outputs: &[f64]) -> (Vec<f64>, RubbingSpeeds) {
         let f = self.formulation();
         let k = f.objectives.len();
         let none = no_contact_score(f.settings.max_rpm);
-        let speeds = outputs[k..].to_vec();
+        let mut figures = Vec::with_capacity(outputs.len() - k);
         let mut cautious = RubbingSpeeds::default();
-        for ((name, &v), margin) in f.rubbing.names().iter().zip(&speeds).zip(&self.margins) {
+        for ((name, &v), margin) in f
+            .rubbing
+            .names()
+            .iter()
+            .zip(&outputs[k..])
+            .zip(&self.margins)
+        {
             let speed = (v < none).then_some(v - margin);
-            if *name == CRITICAL_RUBBING_CONSTRAINT {
-                cautious.critical_rpm = speed;
-            } else {
-                cautious.sustained_rpm = speed;
+            match *name {
+                CRITICAL_RUBBING_CONSTRAINT => cautious.critical_rpm = speed,
+                TRANSIENT_CONTACT_CONSTRAINT => {
+                    cautious.transient_width_rpm = Some((v + margin).exp_m1().max(0.0));
+                    figures.push(v.exp_m1().max(0.0));
+                    continue;
+                }
+                _ => cautious.sustained_rpm = speed,
             }
+            figures.push(v);
         }
-        (speeds, cautious)
+        (figures, cautious)
     }
 }
 
@@ -132,6 +158,13 @@ pub(super) fn search(
     );
     let mut xs: Vec<Vec<f64>> = Vec::with_capacity(r.samples);
     let mut drawn = 0;
+    // The base design is the first sample where it is a point of the stage (docs/model.md §7).
+    if let Some(x) = run.stage_seed(&problem.stage) {
+        if Pack::new(&problem.design(&x)).is_ok() {
+            drawn += 1;
+            xs.push(x);
+        }
+    }
     for batch in 0..MAX_SAMPLE_BATCHES as u64 {
         if xs.len() >= r.samples {
             break;
@@ -234,6 +267,7 @@ pub(super) fn search(
     };
     let (front, history) = run.nsga(
         &on_surrogate,
+        problem.stage,
         &mut |designs| Ok(evaluate_each(&on_surrogate, designs)),
         seed,
         &reference,
@@ -297,9 +331,43 @@ pub(super) fn search(
                 rank: ind.rank,
                 crowding: ind.crowding,
                 rejected: None,
+                dominates_base: false,
+                origin: CandidateOrigin::Search,
             })
         })
         .collect::<Result<Vec<_>, PipelineError>>()?;
+    // The samples are true-model evaluations already: the feasible ones that no other feasible
+    // sample dominates are candidates too (the base design, the first sample, among them when
+    // it is one), so that a surrogate's error at a constraint's boundary — the transient width
+    // above all, which jumps from a few rpm to hundreds — cannot hide a feasible design the run
+    // has already found (docs/model.md §7 stage 5).
+    let mut candidates = candidates;
+    for (x, sample) in best_samples(f, &xs, &samples) {
+        if candidates
+            .iter()
+            .any(|c| c.design.variables == sample.variables)
+        {
+            continue;
+        }
+        let outputs = prediction(x)?;
+        let (rubbing, _) = on_surrogate.rubbing(&outputs);
+        let predicted = outputs[..k].to_vec();
+        let relative_error = sample
+            .objectives
+            .as_ref()
+            .map(|t| predicted.iter().zip(t).map(|(p, t)| (p - t) / t).collect());
+        candidates.push(ParetoDesign {
+            design: sample.clone(),
+            surrogate_objectives: Some(predicted),
+            relative_error,
+            surrogate_rubbing_rpm: Some(rubbing),
+            rank: 0,
+            crowding: 0.0,
+            rejected: None,
+            dominates_base: false,
+            origin: CandidateOrigin::Sample,
+        });
+    }
     let scalar_true: Vec<EvaluatedGroove> = run.evaluate_all(
         name,
         BatchStep::Scalarised,
@@ -332,4 +400,24 @@ pub(super) fn search(
         hypervolume_reference: reference,
         scalarised,
     })
+}
+
+/// The feasible samples that no other feasible sample dominates on the true model, with their
+/// stage vectors, in sample order.
+fn best_samples<'a>(
+    f: &Formulation,
+    xs: &'a [Vec<f64>],
+    samples: &'a [EvaluatedGroove],
+) -> Vec<(&'a Vec<f64>, &'a EvaluatedGroove)> {
+    let feasible: Vec<(&Vec<f64>, &EvaluatedGroove, Vec<f64>)> = xs
+        .iter()
+        .zip(samples)
+        .filter(|(_, s)| s.feasible())
+        .filter_map(|(x, s)| Some((x, s, f.minimised(s.objectives.as_ref()?))))
+        .collect();
+    feasible
+        .iter()
+        .filter(|(_, _, o)| !feasible.iter().any(|(_, _, q)| dominates(q, o)))
+        .map(|(x, s, _)| (*x, *s))
+        .collect()
 }
