@@ -248,30 +248,23 @@ pub fn transient_width(bands: &[ContactBand], top_rpm: f64) -> f64 {
         .fold(0.0, |w, b| w + (b.to_rpm - b.from_rpm))
 }
 
-/// A lower bound of [`transient_width`] from the grid's probes alone. Between two neighbouring
-/// grid speeds that both touch and have the same signature the search refines nothing
-/// (neither pass looks inside), so that interval lies in one band of the result; where such
-/// intervals form a run that ends below the top speed, their band closes below it. The bound
-/// sums those intervals; a pair whose signatures differ may hide a gap and is left out.
-pub fn transient_width_at_least(grid: &[Probe]) -> f64 {
+/// A lower bound of [`transient_width`] from the grid's probes alone, given where the band open
+/// at the top starts (`sustained_from_rpm`, the exact sustained rubbing speed; `None` when the top
+/// does not touch). Between two neighbouring grid speeds that both touch and have the same
+/// signature the search refines nothing (neither pass looks inside), so that interval lies in
+/// one band of the result; when it lies below the sustained band's start, that band is another
+/// one, which closes below the top: a transient band. The bound sums those intervals; a pair
+/// whose signatures differ may hide a gap and is left out. The grid may be a prefix of the
+/// sweep's (sorted), so that a scan can stop as soon as the bound decides.
+pub fn transient_width_at_least(grid: &[Probe], sustained_from_rpm: Option<f64>) -> f64 {
+    let below = sustained_from_rpm.unwrap_or(f64::INFINITY);
     let touches = |p: &Probe| p.contact == Some(true);
-    let mut width = 0.0;
-    let mut run = 0.0;
-    for pair in grid.windows(2) {
-        let (a, b) = (&pair[0], &pair[1]);
-        if touches(a) && touches(b) {
-            if a.signature == b.signature {
-                run += b.speed_rpm - a.speed_rpm;
-            }
-        } else if touches(a) {
-            // The run ended below the top: its band closed.
-            width += run;
-            run = 0.0;
-        } else {
-            run = 0.0;
-        }
-    }
-    width
+    grid.windows(2)
+        .filter(|pair| {
+            let (a, b) = (&pair[0], &pair[1]);
+            touches(a) && touches(b) && a.signature == b.signature && b.speed_rpm < below
+        })
+        .fold(0.0, |w, pair| w + (pair[1].speed_rpm - pair[0].speed_rpm))
 }
 
 #[cfg(test)]
@@ -498,7 +491,10 @@ mod tests {
             probe(4900.0, true, Aerated),
             probe(5000.0, true, Aerated),
         ];
-        assert_eq!(transient_width_at_least(&grid), 200.0);
+        // The sustained band starts at 4711 rpm (the top-down search's exact answer).
+        assert_eq!(transient_width_at_least(&grid, Some(4711.0)), 200.0);
+        // A prefix already bounds it, before the band has closed on the grid.
+        assert_eq!(transient_width_at_least(&grid[..3], Some(4711.0)), 100.0);
         let bands = [
             ContactBand {
                 from_rpm: 961.0,
@@ -515,7 +511,7 @@ mod tests {
         ];
         // What a refinement could make of that grid, with a gap at the film-state change.
         assert_eq!(transient_width(&bands, 5000.0), 288.0 + 78.0);
-        assert!(transient_width_at_least(&grid) <= transient_width(&bands, 5000.0));
+        assert!(transient_width_at_least(&grid, Some(4711.0)) <= transient_width(&bands, 5000.0));
         // No transient band is +0 rpm, not −0 (which JSON would print as -0.0).
         assert!(transient_width(&bands[2..], 5000.0).is_sign_positive());
     }

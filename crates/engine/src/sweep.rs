@@ -553,6 +553,27 @@ impl Pack {
     }
 }
 
+/// Speeds the guard's scan probes at a time ([`Pack::transient_contact_width`]): enough to keep
+/// two cores busy on one design, few enough to stop soon after a wide fold band.
+const GUARD_CHUNK: usize = 4;
+
+/// `speeds_rpm` checked (positive, finite, at least one) and sorted ascending.
+fn sorted_speeds(speeds_rpm: &[f64]) -> Result<Vec<f64>, SweepError> {
+    let mut speeds = speeds_rpm.to_vec();
+    if let Some(bad) = speeds.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
+        return Err(DesignError::new(
+            "speeds_rpm",
+            format!("{bad} is not a positive finite speed"),
+        )
+        .into());
+    }
+    if speeds.is_empty() {
+        return Err(DesignError::new("speeds_rpm", "needs at least one speed").into());
+    }
+    speeds.sort_by(f64::total_cmp);
+    Ok(speeds)
+}
+
 /// W_t as far as a guard needs it ([`Pack::transient_contact_width`]) [rpm].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum TransientWidth {
@@ -590,21 +611,30 @@ impl Pack {
     }
 
     /// W_t of a sweep of `speeds_rpm` (docs/model.md §7, the transient-contact guard), computed
-    /// no further than a guard of `limit_rpm` needs: from the grid's contact-only probes, a
-    /// lower bound already above the limit is the answer ([`TransientWidth::AtLeast`], the
-    /// design fails the guard whatever the refinement adds); otherwise the bands of
-    /// [`Self::contact_bands`] give it exactly. The refinement of wide bands is most of the
-    /// band search's cost, and a guard needs it only for the designs near its limit.
+    /// no further than a guard of `limit_rpm` needs, given the sweep's sustained rubbing speed
+    /// ([`Self::sustained_rubbing_speed`] on the same speeds): the grid is probed contact-only
+    /// from the lowest speed up, a few speeds at a time in parallel, and as soon as the probes
+    /// so far bound W_t above the limit ([`transient_width_at_least`]) that bound is the answer
+    /// ([`TransientWidth::AtLeast`]: the design fails the guard whatever the rest adds);
+    /// otherwise the bands of [`Self::contact_bands`] give it exactly. The fold bands lie at low
+    /// speed, so a design that fails the guard is known before the grid's costly unstable speeds
+    /// above them are simulated, and before any refinement, which is most of a band search's
+    /// cost; the guard pays for the whole search only near its limit.
     pub fn transient_contact_width(
         &self,
         speeds_rpm: &[f64],
         limit_rpm: f64,
+        sustained_rpm: Option<f64>,
         observer: &dyn SweepObserver,
     ) -> Result<TransientWidth, SweepError> {
-        let grid = self.contact_only_grid(speeds_rpm, observer)?;
-        let bound = transient_width_at_least(&grid);
-        if bound > limit_rpm {
-            return Ok(TransientWidth::AtLeast(bound));
+        let speeds = sorted_speeds(speeds_rpm)?;
+        let mut grid: Vec<Probe> = Vec::with_capacity(speeds.len());
+        for chunk in speeds.chunks(GUARD_CHUNK) {
+            grid.extend(self.contact_only_probes(chunk, observer)?);
+            let bound = transient_width_at_least(&grid, sustained_rpm);
+            if bound > limit_rpm {
+                return Ok(TransientWidth::AtLeast(bound));
+            }
         }
         let top = grid[grid.len() - 1].speed_rpm;
         let bands = contact_bands(&grid, &PackProber::new(self, observer))?;
@@ -617,18 +647,15 @@ impl Pack {
         speeds_rpm: &[f64],
         observer: &dyn SweepObserver,
     ) -> Result<Vec<Probe>, SweepError> {
-        let mut speeds = speeds_rpm.to_vec();
-        if let Some(bad) = speeds.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
-            return Err(DesignError::new(
-                "speeds_rpm",
-                format!("{bad} is not a positive finite speed"),
-            )
-            .into());
-        }
-        if speeds.is_empty() {
-            return Err(DesignError::new("speeds_rpm", "needs at least one speed").into());
-        }
-        speeds.sort_by(f64::total_cmp);
+        self.contact_only_probes(&sorted_speeds(speeds_rpm)?, observer)
+    }
+
+    /// Contact-only probes of `speeds` (sorted), in parallel, in their order.
+    fn contact_only_probes(
+        &self,
+        speeds: &[f64],
+        observer: &dyn SweepObserver,
+    ) -> Result<Vec<Probe>, SweepError> {
         speeds
             .par_iter()
             .map(|&rpm| {

@@ -208,9 +208,10 @@ fn the_contact_only_band_search_gives_the_sweeps_bands_and_the_guards_width() {
             .filter(|b| b.to_rpm < 5000.0)
             .map(|b| b.to_rpm - b.from_rpm)
             .sum();
+        let sustained = pack.sustained_rubbing_speed(&grid, &()).expect("searches");
         for limit in [0.0, 25.0, 150.0, 1e6] {
             match pack
-                .transient_contact_width(&grid, limit, &())
+                .transient_contact_width(&grid, limit, sustained, &())
                 .expect("searches")
             {
                 TransientWidth::Exact(w) => {
@@ -227,8 +228,11 @@ fn the_contact_only_band_search_gives_the_sweeps_bands_and_the_guards_width() {
     });
     // Radial's fold band is 619–626 rpm: 7 rpm, exact under the default guard of 25.
     let radial = Pack::new(&designs[0].1).unwrap();
+    let sustained = radial.sustained_rubbing_speed(&grid, &()).unwrap();
     assert_eq!(
-        radial.transient_contact_width(&grid, 25.0, &()).unwrap(),
+        radial
+            .transient_contact_width(&grid, 25.0, sustained, &())
+            .unwrap(),
         TransientWidth::Exact(7.0)
     );
 }

@@ -298,7 +298,7 @@ pub fn evaluate_metrics(
         Detail::Search => {
             let sustained = pack.sustained_rubbing_speed(&grid, &())?;
             let transient = match rubbing.transient_max_rpm {
-                Some(limit) => Some(pack.transient_contact_width(&grid, limit, &())?),
+                Some(limit) => Some(pack.transient_contact_width(&grid, limit, sustained, &())?),
                 None => None,
             };
             (sustained, None, transient)
