@@ -15,14 +15,14 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use utoipa::ToSchema;
 use wetclutch_groove::{
-    ChangePct, ComparisonEntry, Constraint, CurvePoint, DesignMetrics, EvaluatedGroove,
-    ParetoDesign, Rejection, ScalarisedOptimum, SensitivityReport,
+    CandidateOrigin, ChangePct, ComparisonEntry, Constraint, CurvePoint, DesignMetrics,
+    EvaluatedGroove, ParetoDesign, Rejection, ScalarisedOptimum, SensitivityReport,
 };
 use wetclutch_optim::operators::BOUNDARY_CROWDING;
 use wetclutch_optim::GenerationRecord;
 
 use super::error::ApiError;
-use crate::report::pareto::GrooveVariables;
+use crate::report::pareto::{GrooveVariables, StageName};
 use crate::report::ContactBandRecord;
 use crate::store::optimizations::StageRow;
 
@@ -44,7 +44,8 @@ pub fn constraint_name(library_name: &str) -> String {
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 pub struct ConstraintView {
     /// `contact_area_min`, `contact_area_max`, `groove_fraction_max`, `groove_angle_max_deg`,
-    /// `valid_model`, `critical_rubbing_min_rpm` or `sustained_rubbing_min_rpm`.
+    /// `valid_model`, `critical_rubbing_min_rpm`, `sustained_rubbing_min_rpm` or
+    /// `transient_contact_max_rpm`.
     pub name: String,
     /// Null for a rubbing speed when the design does not touch up to max_rpm.
     #[schema(required = true)]
@@ -91,6 +92,14 @@ pub struct DesignMetricsView {
     /// The reporting sweep's figures; null where it was not computed (designs off the front).
     #[schema(required = true)]
     pub sweep: Option<SweepFiguresView>,
+    /// W_t, the total width of the contact bands that close below max_rpm [rpm] (the
+    /// transient-contact guard, docs/model.md §7): from the reporting sweep's bands, or in a
+    /// guarded run's search as far as the guard needs it; null where neither asked for it.
+    #[schema(required = true)]
+    pub transient_contact_width_rpm: Option<f64>,
+    /// W_t is only a lower bound, from the 100 rpm grid's contact flags, already above the
+    /// guard (the bands were not refined).
+    pub transient_contact_width_is_bound: bool,
     /// ψ.
     pub contact_area_coefficient: f64,
     /// The geometric constraints and model validity, then the active rubbing constraints.
@@ -117,6 +126,8 @@ impl From<&DesignMetrics> for DesignMetricsView {
                     .collect(),
                 mean_power_loss_w: s.mean_power_loss_w,
             }),
+            transient_contact_width_rpm: m.transient_contact_width_rpm,
+            transient_contact_width_is_bound: m.transient_contact_width_is_bound,
             contact_area_coefficient: m.contact_area_coefficient,
             constraints: m.constraints.iter().map(ConstraintView::from).collect(),
             feasible: m.feasible,
@@ -177,6 +188,12 @@ pub struct FrontDesignView {
     /// Null on the served front; why not otherwise.
     #[schema(required = true)]
     pub rejected: Option<Rejection>,
+    /// Feasible, better than the base design in one of the run's objectives on the true model
+    /// and worse in none (docs/model.md §7 "Outcome").
+    pub dominates_base: bool,
+    /// `search`: the stage's NSGA-II front, re-evaluated on the true model; `sample`: a feasible
+    /// Latin-hypercube sample no other feasible sample dominates (rank and crowding 0).
+    pub origin: CandidateOrigin,
 }
 
 impl From<&ParetoDesign> for FrontDesignView {
@@ -193,6 +210,8 @@ impl From<&ParetoDesign> for FrontDesignView {
             rank: p.rank,
             crowding: (p.crowding < BOUNDARY_CROWDING).then_some(p.crowding),
             rejected: p.rejected,
+            dominates_base: p.dominates_base,
+            origin: p.origin,
         }
     }
 }
@@ -283,8 +302,7 @@ impl From<&GenerationRecord> for GenerationView {
 /// The samples of one stage.
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 pub struct StageSamples {
-    /// `structure`, `profile` or `joint`.
-    pub stage: String,
+    pub stage: StageName,
     /// The variables this stage optimised.
     pub variables: Vec<String>,
     /// Latin-hypercube samples on the true model (empty in direct mode).
@@ -296,7 +314,7 @@ pub struct StageSamples {
 /// The sensitivities of one stage.
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 pub struct StageSensitivity {
-    pub stage: String,
+    pub stage: StageName,
     pub variables: Vec<String>,
     /// Null in direct mode (no samples).
     #[schema(required = true)]
@@ -306,7 +324,7 @@ pub struct StageSensitivity {
 /// The verified front of one stage.
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 pub struct StageFront {
-    pub stage: String,
+    pub stage: StageName,
     pub variables: Vec<String>,
     /// Feasible and non-dominated on the true model, sorted by the first objective.
     pub pareto: Vec<FrontDesignView>,
@@ -323,7 +341,7 @@ pub struct StageFront {
 /// The NSGA-II history of one stage.
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 pub struct StageHistory {
-    pub stage: String,
+    pub stage: StageName,
     pub variables: Vec<String>,
     pub history: Vec<GenerationView>,
 }
@@ -405,14 +423,17 @@ impl From<&ChangePct> for ChangePctView {
 /// One curve of the comparison (paper Table 4, Figure 12).
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 pub struct ComparisonEntryView {
-    /// `optimum`, `radial`, `spiral70` or `random-1` … `random-5`.
+    /// `optimum` (absent without a feasible design), `base` (the design as given), `radial`,
+    /// `spiral70` or `random-1` … `random-5`.
     pub label: String,
-    /// Null for the presets, which are not points of the search space.
+    /// Null for the presets, and for a base design that is not a point of the search space.
     #[schema(required = true)]
     pub variables: Option<GrooveVariables>,
     pub metrics: DesignMetricsView,
     pub curve: Vec<ComparisonPointView>,
-    pub optimum_change_pct: ChangePctView,
+    /// Null when the run has no optimum (outcome `no_feasible_design`).
+    #[schema(required = true)]
+    pub optimum_change_pct: Option<ChangePctView>,
 }
 
 impl From<&ComparisonEntry> for ComparisonEntryView {
@@ -422,12 +443,12 @@ impl From<&ComparisonEntry> for ComparisonEntryView {
             variables: c.variables.map(|v| v.0.into()),
             metrics: (&c.metrics).into(),
             curve: c.curve.iter().map(ComparisonPointView::from).collect(),
-            optimum_change_pct: (&c.optimum_change_pct).into(),
+            optimum_change_pct: c.optimum_change_pct.as_ref().map(ChangePctView::from),
         }
     }
 }
 
-/// `GET /v1/optimizations/{id}/comparison`: `optimum` first.
+/// `GET /v1/optimizations/{id}/comparison`: `optimum` first when there is one, then `base`.
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 pub struct ComparisonView {
     pub id: String,
@@ -443,6 +464,11 @@ fn stage_variables(row: &StageRow) -> Result<Vec<String>, ApiError> {
     stored(row.variables.clone(), "stage variables")
 }
 
+/// The stored stage's name as the views type it.
+fn stage_name(row: &StageRow) -> Result<StageName, ApiError> {
+    StageName::parse(&row.name).map_err(|e| ApiError::Internal(format!("stored stage: {e}")))
+}
+
 fn count(n: i64) -> usize {
     usize::try_from(n).unwrap_or(0)
 }
@@ -450,8 +476,8 @@ fn count(n: i64) -> usize {
 pub fn samples(row: StageRow) -> Result<StageSamples, ApiError> {
     let samples: Vec<EvaluatedGroove> = stored(row.value.clone(), "samples")?;
     Ok(StageSamples {
+        stage: stage_name(&row)?,
         variables: stage_variables(&row)?,
-        stage: row.name,
         samples: samples.iter().map(EvaluatedDesignView::from).collect(),
         screened_out: count(row.screened_out),
     })
@@ -460,8 +486,8 @@ pub fn samples(row: StageRow) -> Result<StageSamples, ApiError> {
 pub fn sensitivity(row: StageRow) -> Result<StageSensitivity, ApiError> {
     let sensitivity: Option<SensitivityReport> = stored(row.value.clone(), "sensitivity")?;
     Ok(StageSensitivity {
+        stage: stage_name(&row)?,
         variables: stage_variables(&row)?,
-        stage: row.name,
         sensitivity: sensitivity.as_ref().map(SensitivityView::from),
     })
 }
@@ -477,21 +503,21 @@ pub fn front(row: StageRow) -> Result<StageFront, ApiError> {
         .ok_or_else(|| ApiError::Internal("a stored front without its extras".into()))?;
     let scalarised: Vec<ScalarisedOptimum> = stored(extra.scalarised, "scalarised optima")?;
     Ok(StageFront {
+        stage: stage_name(&row)?,
         variables: stage_variables(&row)?,
         pareto: designs(row.value, "front")?,
         knee: row.knee.map(count),
         rejected: designs(extra.rejected, "rejected candidates")?,
         hypervolume_reference: stored(extra.hypervolume_reference, "hypervolume reference")?,
         scalarised: scalarised.iter().map(ScalarisedView::from).collect(),
-        stage: row.name,
     })
 }
 
 pub fn history(row: StageRow) -> Result<StageHistory, ApiError> {
     let history: Vec<GenerationRecord> = stored(row.value.clone(), "history")?;
     Ok(StageHistory {
+        stage: stage_name(&row)?,
         variables: stage_variables(&row)?,
-        stage: row.name,
         history: history.iter().map(GenerationView::from).collect(),
     })
 }

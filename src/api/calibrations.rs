@@ -7,8 +7,10 @@ use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 use serde::{Deserialize, Serialize};
+use utoipa::openapi::schema::{ObjectBuilder, Schema, Type};
+use utoipa::openapi::RefOr;
 use utoipa::ToSchema;
-use wetclutch_calibrate::CalibrationResult;
+use wetclutch_calibrate::{CalibrationResult, Parameter};
 
 use super::auth::Caller;
 use super::blocking::run_blocking;
@@ -18,6 +20,7 @@ use super::extract::ApiJson;
 use super::submit::{idempotency_key, submit};
 use super::views::DesignView;
 use super::AppState;
+use crate::report::calibration::FilmState;
 use crate::schema::calibration::fitted_design_spec;
 use crate::schema::{
     CalibrationJobRequest, CalibrationRequestBody, DesignSource, DesignSpec, FieldError,
@@ -99,10 +102,31 @@ async fn resolve_designs(
     Ok((designs, errors))
 }
 
+/// A coefficient a calibration can fit, by the name requests and results use (the keys of a
+/// request's `parameters`): the library's [`Parameter`], its schema listing [`Parameter::ALL`]
+/// (the schema's description is written in `schema` below).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct ParameterName(pub Parameter);
+
+impl utoipa::PartialSchema for ParameterName {
+    fn schema() -> RefOr<Schema> {
+        ObjectBuilder::new()
+            .schema_type(Type::String)
+            .enum_values(Some(Parameter::ALL.iter().map(|p| p.name())))
+            .description(Some(
+                "A coefficient a calibration can fit (a key of the request's `parameters`).",
+            ))
+            .into()
+    }
+}
+
+impl ToSchema for ParameterName {}
+
 /// A fitted coefficient, in its unit (`wobble_mrad` in mrad, `contact_angle_deg` in degrees).
 #[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
 pub struct FittedParameterView {
-    pub name: String,
+    pub name: ParameterName,
     pub value: f64,
     /// One standard error, linearised at the optimum; null where the data cannot determine
     /// the parameter (see the warnings).
@@ -139,8 +163,8 @@ pub struct PointFitView {
     /// largest.
     pub relative_residual: f64,
     pub weight: f64,
-    /// The film of the first gap: `full`, `ruptured` or `aerated` (docs/model.md §4).
-    pub film: String,
+    /// The film of the first gap (docs/model.md §4).
+    pub film: FilmState,
     /// The plate rubs at this speed in the fitted model.
     pub contact: bool,
 }
@@ -150,7 +174,7 @@ pub struct PointFitView {
 pub struct CurvePointView {
     pub speed_rpm: f64,
     pub torque_nm: f64,
-    pub film: String,
+    pub film: FilmState,
     pub contact: bool,
 }
 
@@ -171,19 +195,53 @@ pub struct ExperimentFitView {
     pub curve: Vec<CurvePointView>,
 }
 
-/// Something to know before trusting the numbers: `not_identifiable`, `strongly_correlated`
-/// (|correlation| > 0.95), `at_bound` or `not_converged`.
+/// What a calibration warns about before its numbers are trusted.
+// `wetclutch_calibrate::WarningKind` with a schema: the same variants and words (the
+// conversion is exhaustive, and a test compares the words).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum WarningKind {
+    /// The data cannot determine the parameter (or the parameters only in combination).
+    NotIdentifiable,
+    /// |correlation| > 0.95.
+    StronglyCorrelated,
+    /// The value ended on a bound.
+    AtBound,
+    /// The best local fit did not meet its convergence tests.
+    NotConverged,
+    /// An experiment's RMS relative residual stays above
+    /// `wetclutch_calibrate::POOR_FIT_RELATIVE_RESIDUAL`: most often the measurements are in
+    /// other units (N·mm for N·m, rad/s for rpm).
+    PoorFit,
+}
+
+impl From<wetclutch_calibrate::WarningKind> for WarningKind {
+    fn from(kind: wetclutch_calibrate::WarningKind) -> Self {
+        use wetclutch_calibrate::WarningKind as Library;
+        match kind {
+            Library::NotIdentifiable => WarningKind::NotIdentifiable,
+            Library::StronglyCorrelated => WarningKind::StronglyCorrelated,
+            Library::AtBound => WarningKind::AtBound,
+            Library::NotConverged => WarningKind::NotConverged,
+            Library::PoorFit => WarningKind::PoorFit,
+        }
+    }
+}
+
+/// Something to know before trusting the numbers.
 #[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
 pub struct WarningView {
-    pub kind: String,
-    pub parameters: Vec<String>,
+    pub kind: WarningKind,
+    /// The parameters it concerns (`poor_fit`: every fitted one, none of which can help).
+    pub parameters: Vec<ParameterName>,
     pub message: String,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
 pub struct ConvergenceView {
     pub converged: bool,
-    /// Why the best local fit stopped.
+    /// Why the best local fit stopped, in words for people (not a closed set: some reasons
+    /// carry the optimiser's own detail).
     pub termination: String,
     /// Jacobians of the best local fit.
     pub iterations: usize,
@@ -442,4 +500,36 @@ pub async fn save_calibrated_design(
         headers.insert(header::LOCATION, v);
     }
     Ok((StatusCode::CREATED, headers, Json(row.into())))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_warning_kind_has_the_libraries_word() {
+        use wetclutch_calibrate::WarningKind as Library;
+        for kind in [
+            Library::NotIdentifiable,
+            Library::StronglyCorrelated,
+            Library::AtBound,
+            Library::NotConverged,
+            Library::PoorFit,
+        ] {
+            assert_eq!(
+                serde_json::to_value(kind).unwrap(),
+                serde_json::to_value(WarningKind::from(kind)).unwrap()
+            );
+        }
+    }
+
+    #[test]
+    fn a_parameter_name_is_the_word_its_schema_lists() {
+        for p in Parameter::ALL {
+            let word = serde_json::to_value(ParameterName(p)).unwrap();
+            assert_eq!(word, p.name());
+            let back: ParameterName = serde_json::from_value(word).unwrap();
+            assert_eq!(back, ParameterName(p));
+        }
+    }
 }

@@ -4,7 +4,7 @@ use axum::extract::State;
 use axum::Json;
 
 use super::error::{ApiError, ApiResult, Problem};
-use super::views::Health;
+use super::views::{Health, HealthStatus};
 use super::AppState;
 use crate::store::{Writability, WriteFailureKind};
 
@@ -12,7 +12,7 @@ use crate::store::{Writability, WriteFailureKind};
 #[utoipa::path(get, path = "/healthz", tag = "health", responses((status = 200, body = Health)))]
 pub async fn healthz() -> Json<Health> {
     Json(Health {
-        status: "ok".into(),
+        status: HealthStatus::Ok,
     })
 }
 
@@ -42,6 +42,6 @@ pub async fn readyz(State(state): State<AppState>) -> ApiResult<Json<Health>> {
         return Err(ApiError::NotReady(reason));
     }
     Ok(Json(Health {
-        status: "ready".into(),
+        status: HealthStatus::Ready,
     }))
 }

@@ -82,7 +82,16 @@ pub async fn create_optimization(
 ) -> ApiResult<Response> {
     let key = idempotency_key(&headers)?;
     let source = DesignSource::from_fields(req.design.clone(), req.design_id.clone(), req.preset);
-    let job = normalise(&state, source, |design| req.clone().normalise(design)).await?;
+    let job = normalise(&state, source, |design| req.clone().normalise(design)).await;
+    let job = match (job, req.direct_samples_error()) {
+        (Ok(job), None) => job,
+        (Ok(_), Some(error)) => return Err(ApiError::Invalid(vec![error])),
+        (Err(ApiError::Invalid(mut errors)), Some(error)) => {
+            errors.insert(0, error);
+            return Err(ApiError::Invalid(errors));
+        }
+        (Err(e), _) => return Err(e),
+    };
     submit(&state, &headers, &caller, key, job).await
 }
 
@@ -163,13 +172,15 @@ pub async fn get_optimization(
         .get_optimization_summary(&id)
         .await?
         .ok_or_else(|| missing(&id))?;
-    for name in &mut summary.constraints {
+    let hinted = summary.hint.iter_mut().flat_map(|h| h.violated.iter_mut());
+    for name in summary.constraints.iter_mut().chain(hinted) {
         *name = artefacts::constraint_name(name);
     }
     let mut links = links(&id);
     links.save_knee = summary
         .knee
-        .index
+        .as_ref()
+        .and_then(|k| k.index)
         .map(|k| format!("/v1/optimizations/{id}/pareto/{k}/design"));
     Ok(Json(OptimizationView {
         id,
@@ -385,7 +396,7 @@ fn front_design(req: &OptimizationJobRequest, x: [f64; 8]) -> DesignSpec {
         (status = 201, body = DesignView, description = "Stored now", headers(("Location" = String, description = "/v1/designs/{id}"))),
         (status = 200, body = DesignView, description = "Stored before: the same design", headers(("Location" = String, description = "/v1/designs/{id}"))),
         (status = 404, body = Problem, content_type = "application/problem+json", description = "No such optimisation, or k out of range"),
-        (status = 409, body = Problem, content_type = "application/problem+json"),
+        (status = 409, body = Problem, content_type = "application/problem+json", description = "Not succeeded (yet), or the final stage's front is empty (outcome `no_feasible_design`)"),
     ))]
 pub async fn save_front_design(
     State(state): State<AppState>,
@@ -393,7 +404,16 @@ pub async fn save_front_design(
     Path((id, k)): Path<(String, String)>,
 ) -> ApiResult<(StatusCode, HeaderMap, Json<DesignView>)> {
     let rows = stages(&state, &id, StageArtefact::Pareto).await?;
-    let front = rows.last().map(|r| &r.value).ok_or_else(|| missing(&id))?;
+    let last = rows.last().ok_or_else(|| missing(&id))?;
+    let front = last.value.as_array().map_or(&[][..], Vec::as_slice);
+    if front.is_empty() {
+        return Err(ApiError::Conflict(format!(
+            "the front of stage {} of optimisation `{id}` is empty: no verified design met every \
+             constraint (outcome no_feasible_design), so there is no front design to save; the \
+             summary's hint is the least-violating design",
+            last.name
+        )));
+    }
     let out_of_range = || ApiError::NotFound(format!("front design `{k}` of optimisation `{id}`"));
     let index: usize = k.parse().map_err(|_| out_of_range())?;
     let entry = front.get(index).ok_or_else(out_of_range)?;

@@ -228,7 +228,16 @@ pub struct SweepView {
     pub points: Vec<PointRecord>,
 }
 
+/// What `/healthz` and `/readyz` answer with 200: the process answers (`ok`), the database
+/// answers and takes writes (`ready`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum HealthStatus {
+    Ok,
+    Ready,
+}
+
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct Health {
-    pub status: String,
+    pub status: HealthStatus,
 }

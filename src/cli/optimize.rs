@@ -11,7 +11,8 @@ use wetclutch_groove::{Mode, Objective, PipelineError, PipelineObserver, Strateg
 use super::{CliError, Format};
 use crate::report::pareto::pareto_csv;
 use crate::schema::optimization::{
-    pipeline_field_error, ConstraintsSpec, ObjectivesSpec, OptimizationSettings, SustainedLimitSpec,
+    pipeline_field_error, BaseDesignLimit, ConstraintsSpec, ObjectivesSpec, OptimizationSettings,
+    SustainedLimitSpec, TransientLimitSpec,
 };
 use crate::schema::{FieldError, Preset};
 
@@ -58,9 +59,15 @@ pub struct OptimizeArgs {
     pub critical_rubbing_min_rpm: OptionalRpm,
     /// Least sustained rubbing speed of the optimum [rpm], `base_design` (the default: the base
     /// design's own, with its own grooves) or `off`.
-    #[arg(long, env = "WETCLUTCH_SUSTAINED_RUBBING_MIN_RPM", value_parser = parse_sustained_limit,
+    #[arg(long, env = "WETCLUTCH_SUSTAINED_RUBBING_MIN_RPM", value_parser = parse_base_design_limit,
           default_value = "base_design")]
-    pub sustained_rubbing_min_rpm: SustainedLimitSpec,
+    pub sustained_rubbing_min_rpm: BaseDesignLimit,
+    /// Largest total width of the optimum's transient contact bands (those that close below
+    /// max_rpm) [rpm], `base_design` (the default: the larger of the base design's own and
+    /// 25 rpm) or `off`.
+    #[arg(long, env = "WETCLUTCH_TRANSIENT_CONTACT_MAX_RPM", value_parser = parse_base_design_limit,
+          default_value = "base_design")]
+    pub transient_contact_max_rpm: BaseDesignLimit,
     /// json: the whole result with every artefact; csv: the Pareto fronts.
     #[arg(long, env = "WETCLUTCH_FORMAT", value_enum, default_value_t = Format::Json)]
     pub format: Format,
@@ -90,11 +97,11 @@ fn parse_optional_rpm(s: &str) -> Result<OptionalRpm, String> {
     }
 }
 
-fn parse_sustained_limit(s: &str) -> Result<SustainedLimitSpec, String> {
+fn parse_base_design_limit(s: &str) -> Result<BaseDesignLimit, String> {
     match s.trim() {
-        "off" => Ok(SustainedLimitSpec::Off),
-        "base_design" => Ok(SustainedLimitSpec::BaseDesign),
-        other => parse_rpm(other).map(SustainedLimitSpec::Rpm),
+        "off" => Ok(BaseDesignLimit::Off),
+        "base_design" => Ok(BaseDesignLimit::BaseDesign),
+        other => parse_rpm(other).map(BaseDesignLimit::Rpm),
     }
 }
 
@@ -107,6 +114,7 @@ fn flag_name(e: FieldError) -> FieldError {
         "objectives.names" => "--objectives".into(),
         "constraints.critical_rubbing_min_rpm" => "--critical-rubbing-min-rpm".into(),
         "constraints.sustained_rubbing_min_rpm" => "--sustained-rubbing-min-rpm".into(),
+        "constraints.transient_contact_max_rpm" => "--transient-contact-max-rpm".into(),
         _ => return e,
     };
     FieldError {
@@ -150,7 +158,8 @@ pub fn run_optimize(args: &OptimizeArgs) -> Result<String, CliError> {
         },
         constraints: ConstraintsSpec {
             critical_rubbing_min_rpm: args.critical_rubbing_min_rpm.0,
-            sustained_rubbing_min_rpm: args.sustained_rubbing_min_rpm,
+            sustained_rubbing_min_rpm: SustainedLimitSpec(args.sustained_rubbing_min_rpm),
+            transient_contact_max_rpm: TransientLimitSpec(args.transient_contact_max_rpm),
             ..ConstraintsSpec::default()
         },
         ..OptimizationSettings::default()

@@ -2,8 +2,10 @@
 //! sweep, the Pareto front of an optimisation and its comparison curves, and a calibration's
 //! fitted curves against its measurements.
 //!
-//! [`Frame`] holds what every chart shares — size, title, axes and their ranges, the legend's
-//! corner — and [`render`] draws it and hands the chart to a closure for the series.
+//! [`Frame`] holds what every chart shares — size, title, axes and their ranges, where the legend
+//! goes — and [`render`] draws it and hands the chart to a closure for the series. Charts whose
+//! data can fill any corner (the Pareto front, the comparison) draw their legend beside the
+//! plotting area ([`Legend::Beside`]), so that it never covers a point or a curve.
 
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
@@ -25,9 +27,71 @@ struct Frame<'t> {
     y: (f64, f64),
     x_desc: String,
     y_desc: String,
-    legend: SeriesLabelPosition,
-    /// Width of a panel right of the chart (a colour bar); 0 for none.
+    legend: Legend,
+    /// Width of a panel right of the chart (the legend beside it, a colour bar); 0 for none.
     side_panel: u32,
+}
+
+/// Where a chart's legend goes.
+enum Legend {
+    /// In a corner of the plotting area, from the series' labels.
+    Inside(SeriesLabelPosition),
+    /// In the side panel, above whatever else the panel holds, clear of the data.
+    Beside(Vec<LegendEntry>),
+}
+
+/// One entry of a legend beside the chart.
+struct LegendEntry {
+    label: String,
+    colour: RGBColor,
+    mark: Mark,
+}
+
+impl LegendEntry {
+    fn new(label: impl Into<String>, colour: RGBColor, mark: Mark) -> Self {
+        Self {
+            label: label.into(),
+            colour,
+            mark,
+        }
+    }
+}
+
+/// How a legend entry is drawn: as its series is.
+#[derive(Clone, Copy)]
+enum Mark {
+    /// A filled dot of this radius.
+    Dot(i32),
+    /// A hollow dot (a ring) of this radius and stroke width.
+    Ring(i32, u32),
+    Triangle,
+    /// A line of this width.
+    Line(u32),
+}
+
+/// Height of one legend entry beside a chart [px].
+const LEGEND_ROW: i32 = 22;
+
+/// Draws `entries` top-down in `area`, each its mark and its label.
+fn legend_beside(
+    area: &DrawingArea<SVGBackend, Shift>,
+    entries: &[LegendEntry],
+) -> Result<(), String> {
+    let font = ("sans-serif", 13).into_font();
+    for (i, e) in entries.iter().enumerate() {
+        let y = 60 + LEGEND_ROW * i as i32;
+        let c = e.colour;
+        let result = match e.mark {
+            Mark::Dot(r) => area.draw(&Circle::new((16, y), r, c.filled())),
+            Mark::Ring(r, w) => area.draw(&Circle::new((16, y), r, c.stroke_width(w))),
+            Mark::Triangle => area.draw(&TriangleMarker::new((16, y), 6, c.filled())),
+            Mark::Line(w) => area.draw(&PathElement::new(vec![(6, y), (26, y)], c.stroke_width(w))),
+        };
+        result.map_err(|e| err(&e))?;
+        area.draw(&Text::new(e.label.clone(), (34, y - 7), font.clone()))
+            .map_err(|e| err(&e))?;
+    }
+    Ok(())
 }
 
 fn err(e: &dyn std::fmt::Display) -> String {
@@ -45,6 +109,15 @@ fn render(
         let root = SVGBackend::with_string(&mut out, frame.size).into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(&e))?;
         let (plot, side) = root.split_horizontally(frame.size.0 - frame.side_panel);
+        let side = match &frame.legend {
+            Legend::Beside(entries) => {
+                let height = 60 + LEGEND_ROW as u32 * entries.len() as u32;
+                let (legend, rest) = side.split_vertically(height.min(frame.size.1));
+                legend_beside(&legend, entries)?;
+                rest
+            }
+            Legend::Inside(_) => side,
+        };
         let mut chart = ChartBuilder::on(&plot)
             .caption(frame.title, ("sans-serif", 20))
             .margin(16)
@@ -59,13 +132,15 @@ fn render(
             .draw()
             .map_err(|e| err(&e))?;
         series(&mut chart, &side)?;
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(frame.legend)
-            .draw()
-            .map_err(|e| err(&e))?;
+        if let Legend::Inside(corner) = frame.legend {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .position(corner)
+                .draw()
+                .map_err(|e| err(&e))?;
+        }
         root.present().map_err(|e| err(&e))?;
     }
     Ok(out)
@@ -131,7 +206,7 @@ pub fn curve_svg(
         y: (0.0, y1),
         x_desc: "friction plate speed [rpm]".into(),
         y_desc: "drag torque [N·m]".into(),
-        legend: SeriesLabelPosition::UpperRight,
+        legend: Legend::Inside(SeriesLabelPosition::UpperRight),
         side_panel: 0,
     };
     render(frame, |chart, _| {
@@ -197,6 +272,7 @@ fn label(o: Objective) -> &'static str {
         Objective::TorqueHigh => "T_high",
         Objective::MeanPowerLoss => "mean power loss",
         Objective::CriticalRubbingSpeed => "n_c",
+        Objective::SustainedRubbingSpeed => "sustained rubbing",
     }
 }
 
@@ -221,6 +297,7 @@ fn axis_title(o: Objective) -> String {
         Objective::TorqueHigh => "T_high, total torque at max speed",
         Objective::MeanPowerLoss => "mean power loss",
         Objective::CriticalRubbingSpeed => "n_c, first-contact speed (higher is better)",
+        Objective::SustainedRubbingSpeed => "sustained rubbing speed (higher is better)",
     };
     format!("{what} [{}]", o.unit())
 }
@@ -251,11 +328,26 @@ fn plotted(r: &OptimizationResult, m: &DesignMetrics) -> Vec<f64> {
         .collect()
 }
 
-/// The final front of the first two objectives, zoomed on the front (with the feasible
-/// samples that fall in the window): `radial` and `spiral70` are drawn where they are when
-/// they fall in the window, and otherwise as arrows at its edge pointing at them, with their
-/// values in the legend. With three objectives the front's colour is the third, with a colour
-/// bar.
+/// The reference designs of a Pareto chart: label in the comparison and colour.
+const REFERENCES: [(&str, RGBColor); 3] = [
+    ("base", RGBColor(130, 0, 130)),
+    ("radial", BLACK),
+    ("spiral70", RGBColor(0, 140, 0)),
+];
+
+/// Colour of the infeasible samples, drawn hollow: distinct from the grey feasible ones, which
+/// they must never be mistaken for (an infeasible sample can look better than the front).
+const INFEASIBLE: RGBColor = RGBColor(230, 120, 0);
+
+/// Width of the panel beside the Pareto and comparison charts that holds their legend [px].
+const LEGEND_PANEL: u32 = 300;
+
+/// The final front of the first two objectives, zoomed on the verified front (with the samples
+/// that fall in the window: feasible ones grey, infeasible ones hollow orange): the base design,
+/// `radial` and `spiral70` are drawn where they are when they fall in the window, and otherwise
+/// as arrows at its edge pointing at them, with their values in the legend, which sits beside
+/// the chart. With three objectives the front's colour is the third, with a colour bar under
+/// the legend. Without a feasible front the window is the least-violating design's.
 pub fn pareto_svg(r: &OptimizationResult, title: &str) -> Result<String, String> {
     let last = r.final_stage();
     let front: Vec<Vec<f64>> = last
@@ -263,21 +355,33 @@ pub fn pareto_svg(r: &OptimizationResult, title: &str) -> Result<String, String>
         .iter()
         .filter_map(|p| p.design.metrics.as_ref().map(|m| plotted(r, m)))
         .collect();
-    let knee = r.knee.design.metrics.as_ref().map(|m| plotted(r, m));
-    let samples: Vec<Vec<f64>> = last
-        .samples
-        .iter()
-        .filter(|s| s.feasible())
-        .filter_map(|s| s.metrics.as_ref().map(|m| plotted(r, m)))
-        .collect();
+    let knee = r
+        .knee
+        .as_ref()
+        .and_then(|k| k.design.metrics.as_ref())
+        .map(|m| plotted(r, m));
+    let hint = r
+        .hint
+        .as_ref()
+        .and_then(|h| h.design.design.metrics.as_ref())
+        .map(|m| plotted(r, m));
+    let samples = |feasible: bool| -> Vec<Vec<f64>> {
+        last.samples
+            .iter()
+            .filter(|s| s.feasible() == feasible)
+            .filter_map(|s| s.metrics.as_ref().map(|m| plotted(r, m)))
+            .collect()
+    };
+    let (feasible, infeasible) = (samples(true), samples(false));
     let baseline = |name: &str| {
         r.comparison
             .iter()
             .find(|c| c.label == name)
             .map(|c| plotted(r, &c.metrics))
     };
-    // The window: the front and the knee, padded; a single point gets a window of its own size.
-    let focus: Vec<&Vec<f64>> = front.iter().chain(knee.iter()).collect();
+    // The window: the front and the knee (or the hint), padded; a single point gets a window
+    // of its own size.
+    let focus: Vec<&Vec<f64>> = front.iter().chain(knee.iter()).chain(hint.iter()).collect();
     let span = |k: usize| {
         let lo = focus.iter().map(|p| p[k]).fold(f64::INFINITY, f64::min);
         let hi = focus.iter().map(|p| p[k]).fold(f64::NEG_INFINITY, f64::max);
@@ -294,28 +398,73 @@ pub fn pareto_svg(r: &OptimizationResult, title: &str) -> Result<String, String>
     } else {
         None
     };
+    let units = [r.objectives[0].unit(), r.objectives[1].unit()];
+    let grey = RGBColor(170, 170, 170);
+    let mut legend = vec![
+        LegendEntry::new(
+            format!("feasible samples ({})", last.name),
+            grey,
+            Mark::Dot(2),
+        ),
+        LegendEntry::new(
+            format!("infeasible samples ({})", infeasible.len()),
+            INFEASIBLE,
+            Mark::Ring(3, 1),
+        ),
+        LegendEntry::new(
+            format!("verified Pareto front ({} designs)", front.len()),
+            BLUE,
+            Mark::Dot(4),
+        ),
+    ];
+    if knee.is_some() {
+        legend.push(LegendEntry::new("knee", RED, Mark::Ring(6, 2)));
+    } else if hint.is_some() {
+        legend.push(LegendEntry::new(
+            "no feasible design: the least-violating one",
+            RED,
+            Mark::Ring(6, 2),
+        ));
+    }
+    for (name, colour) in REFERENCES {
+        let Some(p) = baseline(name) else { continue };
+        let label = if inside(&p) {
+            name.to_string()
+        } else {
+            format!(
+                "{name} ({:.3} {}, {:.3} {}): arrow",
+                p[0], units[0], p[1], units[1]
+            )
+        };
+        legend.push(LegendEntry::new(label, colour, Mark::Triangle));
+    }
     let frame = Frame {
-        size: (960, 600),
+        size: (960 + LEGEND_PANEL, 600),
         title,
         x,
         y,
         x_desc: axis_title(r.objectives[0]),
         y_desc: axis_title(r.objectives[1]),
-        legend: SeriesLabelPosition::UpperRight,
-        side_panel: if third.is_some() { 100 } else { 0 },
+        legend: Legend::Beside(legend),
+        side_panel: LEGEND_PANEL,
     };
     render(frame, |chart, side| {
-        let grey = RGBColor(170, 170, 170);
         chart
             .draw_series(
-                samples
+                feasible
                     .iter()
                     .filter(|p| inside(p))
                     .map(|p| Circle::new((p[0], p[1]), 2, grey.filled())),
             )
-            .map_err(|e| err(&e))?
-            .label(format!("feasible samples ({})", last.name))
-            .legend(move |(x, y)| Circle::new((x + 9, y), 2, grey.filled()));
+            .map_err(|e| err(&e))?;
+        chart
+            .draw_series(
+                infeasible
+                    .iter()
+                    .filter(|p| inside(p))
+                    .map(|p| Circle::new((p[0], p[1]), 3, INFEASIBLE.stroke_width(1))),
+            )
+            .map_err(|e| err(&e))?;
         let colour = |p: &[f64]| match third {
             Some((lo, hi)) => scale_colour((p[2] - lo) / (hi - lo)),
             None => BLUE,
@@ -326,11 +475,8 @@ pub fn pareto_svg(r: &OptimizationResult, title: &str) -> Result<String, String>
                     .iter()
                     .map(|p| Circle::new((p[0], p[1]), 5, colour(p).filled())),
             )
-            .map_err(|e| err(&e))?
-            .label(format!("verified Pareto front ({} designs)", front.len()))
-            .legend(|(x, y)| Circle::new((x + 9, y), 4, BLUE.filled()));
-        let units = [r.objectives[0].unit(), r.objectives[1].unit()];
-        for (name, colour) in [("radial", BLACK), ("spiral70", RGBColor(0, 140, 0))] {
+            .map_err(|e| err(&e))?;
+        for (name, colour) in REFERENCES {
             let Some(p) = baseline(name) else { continue };
             if inside(&p) {
                 chart
@@ -339,12 +485,10 @@ pub fn pareto_svg(r: &OptimizationResult, title: &str) -> Result<String, String>
                         8,
                         colour.filled(),
                     )))
-                    .map_err(|e| err(&e))?
-                    .label(name)
-                    .legend(move |(x, y)| TriangleMarker::new((x + 9, y), 6, colour.filled()));
+                    .map_err(|e| err(&e))?;
                 continue;
             }
-            // An arrow from inside the window to its edge, in the baseline's direction.
+            // An arrow from inside the window to its edge, in the reference's direction.
             let centre = ((x.0 + x.1) / 2.0, (y.0 + y.1) / 2.0);
             let (dx, dy) = (
                 (p[0] - centre.0) / (x.1 - x.0),
@@ -358,16 +502,9 @@ pub fn pareto_svg(r: &OptimizationResult, title: &str) -> Result<String, String>
                 )
             };
             let (tail, tip) = (at(0.8), at(1.0));
-            line(
-                chart,
-                [tail, tip],
-                colour,
-                2,
-                format!(
-                    "{name} at ({:.3} {}, {:.3} {}), outside: arrow",
-                    p[0], units[0], p[1], units[1]
-                ),
-            )?;
+            chart
+                .draw_series(LineSeries::new([tail, tip], colour.stroke_width(2)))
+                .map_err(|e| err(&e))?;
             chart
                 .draw_series(std::iter::once(TriangleMarker::new(
                     tip,
@@ -383,16 +520,14 @@ pub fn pareto_svg(r: &OptimizationResult, title: &str) -> Result<String, String>
                 )))
                 .map_err(|e| err(&e))?;
         }
-        if let Some(k) = &knee {
+        if let Some(k) = knee.as_ref().or(hint.as_ref()) {
             chart
                 .draw_series(std::iter::once(Circle::new(
                     (k[0], k[1]),
                     9,
                     RED.stroke_width(3),
                 )))
-                .map_err(|e| err(&e))?
-                .label("knee")
-                .legend(|(x, y)| Circle::new((x + 9, y), 6, RED.stroke_width(2)));
+                .map_err(|e| err(&e))?;
         }
         if let Some((lo, hi)) = third {
             colour_bar(side, r.objectives[2], lo, hi)?;
@@ -449,9 +584,25 @@ fn colour_bar(
     Ok(())
 }
 
-/// Total drag torque against speed of every comparison entry (paper Figure 12): the optimum
-/// thick, the presets in colour, the random feasible designs thin and grey.
+/// Colour and line width of a comparison curve.
+fn comparison_style(label: &str) -> (RGBColor, u32) {
+    match label {
+        "optimum" => (RED, 3),
+        "base" => (RGBColor(130, 0, 130), 2),
+        "radial" => (BLACK, 2),
+        "spiral70" => (RGBColor(0, 140, 0), 2),
+        _ => (RGBColor(170, 170, 170), 1),
+    }
+}
+
+/// Total drag torque against speed of every comparison entry (paper Figure 12, docs/model.md §7):
+/// the optimum thick, the base design and the presets in colour, the random feasible designs
+/// thin and grey. The torque axis is scaled to the optimum, the base and the presets: a random
+/// design beyond it is clipped at the top, its clipped points marked there and its peak named
+/// in the legend (beside the chart), so that one odd design cannot flatten the curves that
+/// matter.
 pub fn comparison_svg(entries: &[ComparisonEntry], title: &str) -> Result<String, String> {
+    let random = |c: &&ComparisonEntry| c.label.starts_with("random");
     let points = || entries.iter().flat_map(|c| c.curve.iter());
     let x0 = points()
         .map(|p| finite(p.speed_rpm))
@@ -464,51 +615,86 @@ pub fn comparison_svg(entries: &[ComparisonEntry], title: &str) -> Result<String
     } else {
         (0.0, 1.0)
     };
-    let y1 = points()
-        .map(|p| finite(p.torque_total_nm))
-        .fold(0.0_f64, f64::max)
-        .max(1e-6)
-        * 1.08;
+    let peak = |c: &ComparisonEntry| {
+        c.curve
+            .iter()
+            .map(|p| finite(p.torque_total_nm))
+            .fold(0.0_f64, f64::max)
+    };
+    let scaled_to = entries
+        .iter()
+        .filter(|c| !random(c))
+        .map(peak)
+        .fold(0.0_f64, f64::max);
+    // Without a reference curve (never in a run's comparison), every curve sets the scale.
+    let top = if scaled_to > 0.0 {
+        scaled_to
+    } else {
+        entries.iter().map(peak).fold(0.0_f64, f64::max)
+    };
+    let y1 = top.max(1e-6) * 1.08;
+    let clipped: Vec<&ComparisonEntry> = entries
+        .iter()
+        .filter(|c| random(c) && peak(c) > y1)
+        .collect();
+    let mut legend: Vec<LegendEntry> = entries
+        .iter()
+        .filter(|c| !random(c))
+        .map(|c| {
+            let (colour, width) = comparison_style(&c.label);
+            LegendEntry::new(c.label.clone(), colour, Mark::Line(width))
+        })
+        .collect();
+    let (grey, _) = comparison_style("random");
+    if entries.iter().any(|c| random(&c)) {
+        legend.push(LegendEntry::new(
+            "random feasible designs",
+            grey,
+            Mark::Line(1),
+        ));
+    }
+    for c in &clipped {
+        legend.push(LegendEntry::new(
+            format!("{} off scale (peak {:.2} N·m)", c.label, peak(c)),
+            grey,
+            Mark::Triangle,
+        ));
+    }
     let frame = Frame {
-        size: (900, 560),
+        size: (900 + LEGEND_PANEL, 560),
         title,
         x,
         y: (0.0, y1),
         x_desc: "friction plate speed [rpm]".into(),
         y_desc: "total drag torque [N·m]".into(),
-        legend: SeriesLabelPosition::UpperRight,
-        side_panel: 0,
+        legend: Legend::Beside(legend),
+        side_panel: LEGEND_PANEL,
     };
     render(frame, |chart, _| {
-        let mut random_labelled = false;
-        // Random designs first, so the optimum and the presets are drawn on top.
+        // Random designs first, so the optimum and the references are drawn on top.
         let order = entries
             .iter()
-            .filter(|c| c.label.starts_with("random"))
-            .chain(entries.iter().filter(|c| !c.label.starts_with("random")));
+            .filter(random)
+            .chain(entries.iter().filter(|c| !random(c)));
         for c in order {
-            let (colour, width) = match c.label.as_str() {
-                "optimum" => (RED, 3),
-                "radial" => (BLACK, 2),
-                "spiral70" => (RGBColor(0, 140, 0), 2),
-                _ => (RGBColor(170, 170, 170), 1),
-            };
+            let (colour, width) = comparison_style(&c.label);
             let pts = c
                 .curve
                 .iter()
-                .map(|p| (finite(p.speed_rpm), finite(p.torque_total_nm)));
-            if c.label.starts_with("random") {
-                if random_labelled {
-                    chart
-                        .draw_series(LineSeries::new(pts, colour.stroke_width(width)))
-                        .map_err(|e| err(&e))?;
-                    continue;
-                }
-                random_labelled = true;
-                line(chart, pts, colour, width, "random feasible designs".into())?;
-            } else {
-                line(chart, pts, colour, width, c.label.clone())?;
-            }
+                .map(|p| (finite(p.speed_rpm), finite(p.torque_total_nm).min(y1)));
+            chart
+                .draw_series(LineSeries::new(pts, colour.stroke_width(width)))
+                .map_err(|e| err(&e))?;
+        }
+        for c in &clipped {
+            chart
+                .draw_series(
+                    c.curve
+                        .iter()
+                        .filter(|p| finite(p.torque_total_nm) > y1)
+                        .map(|p| TriangleMarker::new((finite(p.speed_rpm), y1), 5, grey.filled())),
+                )
+                .map_err(|e| err(&e))?;
         }
         Ok(())
     })
@@ -557,23 +743,46 @@ pub fn fit_svg(
         .fold(0.0_f64, f64::max)
         .max(1e-6)
         * 1.08;
+    let name = |k: usize| {
+        labels
+            .get(k)
+            .cloned()
+            .unwrap_or_else(|| format!("experiment {k}"))
+    };
+    let colour = |k: usize| EXPERIMENT_COLOURS[k % EXPERIMENT_COLOURS.len()];
+    // The legend beside the chart: inside, it covers the drag peaks it is about.
+    let legend = result
+        .experiments
+        .iter()
+        .enumerate()
+        .flat_map(|(k, e)| {
+            [
+                LegendEntry::new(
+                    format!("{}: fit (RMS {:.3} N·m)", name(k), e.rms_residual_nm),
+                    colour(k),
+                    Mark::Line(2),
+                ),
+                LegendEntry::new(
+                    format!("{}: measured ({} points)", name(k), e.points.len()),
+                    colour(k),
+                    Mark::Ring(3, 1),
+                ),
+            ]
+        })
+        .collect();
     let frame = Frame {
-        size: (900, 540),
+        size: (900 + LEGEND_PANEL, 540),
         title,
         x,
         y: (0.0, y1),
         x_desc: "friction plate speed [rpm]".into(),
         y_desc: "drag torque [N·m]".into(),
-        legend: SeriesLabelPosition::UpperLeft,
-        side_panel: 0,
+        legend: Legend::Beside(legend),
+        side_panel: LEGEND_PANEL,
     };
     render(frame, |chart, _| {
         for (k, e) in result.experiments.iter().enumerate() {
-            let colour = EXPERIMENT_COLOURS[k % EXPERIMENT_COLOURS.len()];
-            let name = labels
-                .get(k)
-                .cloned()
-                .unwrap_or_else(|| format!("experiment {k}"));
+            let colour = colour(k);
             let fitted: Vec<(f64, f64)> = if e.curve.is_empty() {
                 e.points
                     .iter()
@@ -585,13 +794,9 @@ pub fn fit_svg(
                     .map(|c| (finite(c.speed_rpm), finite(c.torque_nm)))
                     .collect()
             };
-            line(
-                chart,
-                fitted,
-                colour,
-                2,
-                format!("{name}: fit (RMS {:.3} N·m)", e.rms_residual_nm),
-            )?;
+            chart
+                .draw_series(LineSeries::new(fitted, colour.stroke_width(2)))
+                .map_err(|e| err(&e))?;
             chart
                 .draw_series(e.points.iter().map(|p| {
                     Circle::new(
@@ -600,9 +805,7 @@ pub fn fit_svg(
                         colour.stroke_width(1),
                     )
                 }))
-                .map_err(|e| err(&e))?
-                .label(format!("{name}: measured ({} points)", e.points.len()))
-                .legend(move |(x, y)| Circle::new((x + 9, y), 3, colour.stroke_width(1)));
+                .map_err(|e| err(&e))?;
         }
         Ok(())
     })
@@ -667,6 +870,77 @@ mod tests {
         let shaded = svg.matches(r##"fill="#FFAAAA""##).count();
         assert!(shaded >= 2, "{shaded} shaded rectangles");
         assert!(curve_svg(&[], &summary, "empty").is_ok());
+    }
+
+    fn entry(label: &str, peak: f64) -> ComparisonEntry {
+        use wetclutch_groove::{CurvePoint, DesignMetrics};
+        ComparisonEntry {
+            label: label.into(),
+            variables: None,
+            metrics: DesignMetrics {
+                peak_low_speed_torque_nm: peak,
+                peak_low_speed_rpm: 600.0,
+                torque_high_nm: 1.0,
+                sustained_rubbing_rpm: None,
+                sweep: None,
+                transient_contact_width_rpm: None,
+                transient_contact_width_is_bound: false,
+                contact_area_coefficient: 0.8,
+                constraints: Vec::new(),
+                feasible: true,
+            },
+            curve: [(100.0, 0.5 * peak), (600.0, peak), (1000.0, 0.8 * peak)]
+                .into_iter()
+                .map(|(speed_rpm, torque_total_nm)| CurvePoint {
+                    speed_rpm,
+                    torque_total_nm,
+                    torque_viscous_nm: torque_total_nm,
+                    torque_collision_nm: 0.0,
+                })
+                .collect(),
+            optimum_change_pct: None,
+        }
+    }
+
+    /// The x positions of the SVG's text elements that say `needle`.
+    fn text_x(svg: &str, needle: &str) -> Vec<f64> {
+        let doc = roxmltree::Document::parse(svg).unwrap();
+        doc.descendants()
+            .filter(|n| n.has_tag_name("text") && n.text().is_some_and(|t| t.contains(needle)))
+            .filter_map(|n| n.attribute("x").and_then(|x| x.parse().ok()))
+            .collect()
+    }
+
+    #[test]
+    fn a_random_design_off_the_references_scale_is_clipped_and_named() {
+        let entries = [
+            entry("base", 4.2),
+            entry("radial", 4.2),
+            entry("spiral70", 3.9),
+            entry("random-1", 3.0),
+            entry("random-2", 14.0),
+        ];
+        let svg = comparison_svg(&entries, "clipped").unwrap();
+        assert!(svg.contains("random-2 off scale (peak 14.00 N·m)"), "{svg}");
+        assert!(!svg.contains("random-1 off scale"));
+        // The torque axis ends at 1.08 × the largest reference peak (4.2 N·m): its last tick
+        // label is at most 4.536, and no label reaches the random design's 14 N·m.
+        let doc = roxmltree::Document::parse(&svg).unwrap();
+        let ticks: Vec<f64> = doc
+            .descendants()
+            .filter(|n| n.has_tag_name("text"))
+            .filter_map(|n| n.text().and_then(|t| t.trim().parse::<f64>().ok()))
+            .filter(|v| *v < 100.0)
+            .collect();
+        assert!(ticks.iter().all(|&t| t <= 4.2 * 1.08), "{ticks:?}");
+        // The legend is beside the plotting area (which ends at 900 px), not on the curves.
+        for label in ["base", "random feasible designs"] {
+            let xs = text_x(&svg, label);
+            assert!(
+                !xs.is_empty() && xs.iter().all(|&x| x >= 900.0),
+                "{label}: {xs:?}"
+            );
+        }
     }
 
     #[test]

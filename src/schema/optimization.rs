@@ -67,100 +67,147 @@ impl Default for BoundsSpec {
     }
 }
 
-/// The sustained-rubbing limit of a request (docs/model.md §7): a speed [rpm], `"base_design"` (the
-/// default: the base design's own sustained rubbing speed, with its own grooves, up to
-/// max_rpm), or `null` (off).
+/// A rubbing limit of a request that defaults to the base design's own figure (docs/model.md
+/// §7): a number [rpm], `"base_design"`, or `null` (off). The sustained-rubbing limit and the
+/// transient-contact guard share it, each with its own schema ([`SustainedLimitSpec`],
+/// [`TransientLimitSpec`]).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub enum SustainedLimitSpec {
+pub enum BaseDesignLimit {
     #[default]
     BaseDesign,
     Off,
     Rpm(f64),
 }
 
-/// The JSON word for [`SustainedLimitSpec::BaseDesign`].
+/// The JSON word for [`BaseDesignLimit::BaseDesign`].
 const BASE_DESIGN: &str = "base_design";
 
-impl Serialize for SustainedLimitSpec {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+impl BaseDesignLimit {
+    /// The number given, if one was.
+    pub fn rpm(self) -> Option<f64> {
         match self {
-            SustainedLimitSpec::BaseDesign => s.serialize_str(BASE_DESIGN),
-            SustainedLimitSpec::Off => s.serialize_none(),
-            SustainedLimitSpec::Rpm(rpm) => s.serialize_f64(*rpm),
+            BaseDesignLimit::Rpm(rpm) => Some(rpm),
+            _ => None,
         }
     }
 }
 
-impl<'de> Deserialize<'de> for SustainedLimitSpec {
+impl Serialize for BaseDesignLimit {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            BaseDesignLimit::BaseDesign => s.serialize_str(BASE_DESIGN),
+            BaseDesignLimit::Off => s.serialize_none(),
+            BaseDesignLimit::Rpm(rpm) => s.serialize_f64(*rpm),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for BaseDesignLimit {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         struct Visitor;
         impl serde::de::Visitor<'_> for Visitor {
-            type Value = SustainedLimitSpec;
+            type Value = BaseDesignLimit;
             fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                write!(f, "a speed in rpm, \"{BASE_DESIGN}\" or null")
+                write!(f, "a number in rpm, \"{BASE_DESIGN}\" or null")
             }
             fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Self::Value, E> {
-                Ok(SustainedLimitSpec::Rpm(v))
+                Ok(BaseDesignLimit::Rpm(v))
             }
             fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Self::Value, E> {
-                Ok(SustainedLimitSpec::Rpm(v as f64))
+                Ok(BaseDesignLimit::Rpm(v as f64))
             }
             fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Self::Value, E> {
-                Ok(SustainedLimitSpec::Rpm(v as f64))
+                Ok(BaseDesignLimit::Rpm(v as f64))
             }
             fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Self::Value, E> {
                 if v == BASE_DESIGN {
-                    Ok(SustainedLimitSpec::BaseDesign)
+                    Ok(BaseDesignLimit::BaseDesign)
                 } else {
                     Err(E::invalid_value(serde::de::Unexpected::Str(v), &self))
                 }
             }
             fn visit_unit<E: serde::de::Error>(self) -> Result<Self::Value, E> {
-                Ok(SustainedLimitSpec::Off)
+                Ok(BaseDesignLimit::Off)
             }
             fn visit_none<E: serde::de::Error>(self) -> Result<Self::Value, E> {
-                Ok(SustainedLimitSpec::Off)
+                Ok(BaseDesignLimit::Off)
             }
         }
         d.deserialize_any(Visitor)
     }
 }
 
+impl From<BaseDesignLimit> for LimitRequest {
+    fn from(s: BaseDesignLimit) -> Self {
+        match s {
+            BaseDesignLimit::BaseDesign => LimitRequest::Default,
+            BaseDesignLimit::Off => LimitRequest::Off,
+            BaseDesignLimit::Rpm(rpm) => LimitRequest::Rpm(rpm),
+        }
+    }
+}
+
+/// The schema of a [`BaseDesignLimit`]: a number above (or, with `zero_allowed`, from) 0, the
+/// word, or null.
+fn base_design_limit_schema(
+    zero_allowed: bool,
+    description: &str,
+) -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
+    use utoipa::openapi::schema::{ObjectBuilder, OneOfBuilder, Type};
+    let number = ObjectBuilder::new().schema_type(Type::Number);
+    let number = if zero_allowed {
+        number.minimum(Some(0.0))
+    } else {
+        number.exclusive_minimum(Some(0.0))
+    };
+    OneOfBuilder::new()
+        .item(number)
+        .item(
+            ObjectBuilder::new()
+                .schema_type(Type::String)
+                .enum_values(Some([BASE_DESIGN])),
+        )
+        .item(ObjectBuilder::new().schema_type(Type::Null))
+        .description(Some(description))
+        .into()
+}
+
+/// The sustained-rubbing limit of a request (docs/model.md §7).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct SustainedLimitSpec(pub BaseDesignLimit);
+
 impl utoipa::PartialSchema for SustainedLimitSpec {
     fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
-        use utoipa::openapi::schema::{ObjectBuilder, OneOfBuilder, Type};
-        OneOfBuilder::new()
-            .item(
-                ObjectBuilder::new()
-                    .schema_type(Type::Number)
-                    .exclusive_minimum(Some(0.0)),
-            )
-            .item(
-                ObjectBuilder::new()
-                    .schema_type(Type::String)
-                    .enum_values(Some([BASE_DESIGN])),
-            )
-            .item(ObjectBuilder::new().schema_type(Type::Null))
-            .description(Some(
-                "The sustained rubbing speed of every front design must be at least this [rpm]; \
-                 `base_design` (the default) is the base design's own sustained rubbing speed with \
-                 its own grooves; null switches the constraint off. At most objectives.max_rpm.",
-            ))
-            .into()
+        base_design_limit_schema(
+            false,
+            "The sustained rubbing speed of every front design must be at least this [rpm]; \
+             `base_design` (the default) is the base design's own sustained rubbing speed with \
+             its own grooves; null switches the constraint off. At most objectives.max_rpm.",
+        )
     }
 }
 
 impl ToSchema for SustainedLimitSpec {}
 
-impl From<SustainedLimitSpec> for LimitRequest {
-    fn from(s: SustainedLimitSpec) -> Self {
-        match s {
-            SustainedLimitSpec::BaseDesign => LimitRequest::Default,
-            SustainedLimitSpec::Off => LimitRequest::Off,
-            SustainedLimitSpec::Rpm(rpm) => LimitRequest::Rpm(rpm),
-        }
+/// The transient-contact guard of a request (docs/model.md §7, v4).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct TransientLimitSpec(pub BaseDesignLimit);
+
+impl utoipa::PartialSchema for TransientLimitSpec {
+    fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
+        base_design_limit_schema(
+            true,
+            "The total width of the contact bands that close below objectives.max_rpm (W_t, \
+             the rupture-fold bands at the drag peak) of every front design must be at most \
+             this [rpm]; `base_design` (the default) is the larger of the base design's own \
+             W_t and 25 rpm; null switches the guard off.",
+        )
     }
 }
+
+impl ToSchema for TransientLimitSpec {}
 
 /// Limits of the groove constraints (docs/model.md §2) and of the rubbing threshold (§7).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
@@ -180,6 +227,7 @@ pub struct ConstraintsSpec {
     #[schema(nullable, exclusive_minimum = 0)]
     pub critical_rubbing_min_rpm: Option<f64>,
     pub sustained_rubbing_min_rpm: SustainedLimitSpec,
+    pub transient_contact_max_rpm: TransientLimitSpec,
 }
 
 impl Default for ConstraintsSpec {
@@ -191,7 +239,8 @@ impl Default for ConstraintsSpec {
             groove_fraction_max: l.groove_fraction_max,
             groove_angle_max_deg: l.groove_angle_max_rad.to_degrees(),
             critical_rubbing_min_rpm: None,
-            sustained_rubbing_min_rpm: SustainedLimitSpec::BaseDesign,
+            sustained_rubbing_min_rpm: SustainedLimitSpec::default(),
+            transient_contact_max_rpm: TransientLimitSpec::default(),
         }
     }
 }
@@ -201,8 +250,10 @@ impl Default for ConstraintsSpec {
 #[serde(deny_unknown_fields, default)]
 pub struct ObjectivesSpec {
     /// Two or three distinct objectives, default the paper's two: `peak_low_speed_torque`
-    /// (minimised), `torque_high` (minimised), `mean_power_loss` (minimised) and
-    /// `critical_rubbing_speed` (maximised; no contact up to max_rpm ranks above every speed).
+    /// (minimised), `torque_high` (minimised), `mean_power_loss` (minimised),
+    /// `critical_rubbing_speed` (the first contact, maximised; no contact up to max_rpm ranks
+    /// above every speed) and `sustained_rubbing_speed` (maximised; a design without sustained
+    /// rubbing up to max_rpm scores max_rpm).
     #[schema(min_items = 2, max_items = 3)]
     pub names: Vec<Objective>,
     /// T_s is the viscous peak on 10…low_speed_max_rpm [rpm], default 2000.
@@ -296,7 +347,7 @@ pub struct OptimizationJobRequest {
 /// `POST /v1/optimizations`: a base design (inline, stored or preset; default: the reference
 /// design) whose grooves are optimised, and the pipeline settings. Every field is optional.
 ///
-/// Budget limits (422 naming the field): samples 10…1000 (surrogate mode; ignored in direct
+/// Budget limits (422 naming the field): samples 10…1000 (surrogate mode only: a 422 in direct
 /// mode), population 4…500, generations 1…1000, population × generations ≤ 200 000 in surrogate
 /// mode (surrogate evaluations) and ≤ 20 000 in direct mode (true-model evaluations), islands
 /// 1…16.
@@ -319,6 +370,7 @@ pub struct OptimizationRequestBody {
     /// Default `surrogate`.
     pub mode: Option<Mode>,
     /// Latin-hypercube samples per stage, 10…1000 (default 150); true-model evaluations.
+    /// Surrogate mode only: with `mode: "direct"` it is a 422.
     #[schema(minimum = 10, maximum = 1000)]
     pub samples: Option<u32>,
     /// NSGA-II population, 4…500 (default 100).
@@ -349,6 +401,18 @@ impl OptimizationRequestBody {
             seed: self.seed.unwrap_or(d.seed),
             islands: self.islands.unwrap_or(d.islands),
         }
+    }
+
+    /// `samples` given with `mode: "direct"`: a 422 rather than a silently ignored field
+    /// (direct mode runs NSGA-II on the true model and draws no samples).
+    pub fn direct_samples_error(&self) -> Option<FieldError> {
+        (self.mode == Some(Mode::Direct) && self.samples.is_some()).then(|| {
+            FieldError::new(
+                "samples",
+                "applies to surrogate mode only: leave it out with mode \"direct\", which \
+                 runs NSGA-II on the true model and draws no samples",
+            )
+        })
     }
 
     /// The stored request for this body on its resolved base design.
@@ -404,7 +468,8 @@ impl OptimizationSettings {
             critical_rubbing_min_rpm: c
                 .critical_rubbing_min_rpm
                 .map_or(LimitRequest::Off, LimitRequest::Rpm),
-            sustained_rubbing_min_rpm: c.sustained_rubbing_min_rpm.into(),
+            sustained_rubbing_min_rpm: c.sustained_rubbing_min_rpm.0.into(),
+            transient_contact_max_rpm: c.transient_contact_max_rpm.0.into(),
             strategy: self.strategy,
             mode: self.mode,
             samples: self.samples as usize,

@@ -34,8 +34,8 @@ pub(super) async fn write_optimization_results(
         binds![
             job_id,
             attempt,
-            &a.summary.strategy,
-            &a.summary.mode,
+            a.summary.strategy_word(),
+            a.summary.mode_word(),
             // Integers are signed 64-bit on both backends: the seed is stored by its bits.
             a.summary.seed as i64,
             a.summary.true_evaluations as i64,

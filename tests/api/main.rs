@@ -3,6 +3,7 @@
 mod backends;
 mod calibrations;
 mod cli;
+mod closed_sets;
 mod comparisons;
 mod contract;
 mod deletion;

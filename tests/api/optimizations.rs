@@ -140,11 +140,14 @@ async fn a_small_optimisation_completes_and_every_artefact_agrees(db: FreshDatab
         assert_eq!(st["samples"], 40);
         assert_eq!(st["verification"]["on_front"], st["front_size"]);
         assert_eq!(st["knee_index"].is_null(), st["front_size"] == 0);
-        // One surrogate per objective and one for the constrained sustained rubbing speed.
+        // One surrogate per objective, one for the constrained sustained rubbing speed and one
+        // for the transient-contact guard's width.
         let fits = st["surrogate"].as_array().unwrap();
-        assert_eq!(fits.len(), 3);
+        assert_eq!(fits.len(), 4);
         assert_eq!(fits[2]["output"], "sustained_rubbing_rpm");
+        assert_eq!(fits[3]["output"], "transient_contact_width_log1p");
         assert_eq!(fits[2]["role"], "constraint");
+        assert_eq!(fits[3]["role"], "constraint");
         for f in fits {
             assert!(f["cv_r2"].as_f64().unwrap().is_finite());
             assert!(f["cv_rmse"].as_f64().unwrap() >= 0.0);
@@ -285,14 +288,31 @@ async fn a_small_optimisation_completes_and_every_artefact_agrees(db: FreshDatab
     }
 
     // The search's first front has its two ends, infinitely crowded, among the verified
-    // candidates of every stage.
+    // candidates of every stage, unless the search found nothing feasible on the surrogates:
+    // its least-violating rank then has no crowding (0). Samples verified beside it have 0.
     for st in pstages {
-        let ends = ["pareto", "rejected"]
+        let searched: Vec<&Value> = ["pareto", "rejected"]
             .iter()
             .flat_map(|key| st[key].as_array().unwrap())
-            .filter(|p| p["crowding"].is_null())
-            .count();
-        assert!(ends >= 1, "no end of the front in stage {}", st["stage"]);
+            .filter(|p| p["origin"] == "search")
+            .collect();
+        let ends = searched.iter().filter(|p| p["crowding"].is_null()).count();
+        let all_uncrowded = searched.iter().all(|p| p["crowding"] == 0.0);
+        assert!(
+            ends >= 1 || all_uncrowded,
+            "no end of the front in stage {}: {searched:?}",
+            st["stage"]
+        );
+        for p in ["pareto", "rejected"]
+            .iter()
+            .flat_map(|key| st[key].as_array().unwrap())
+            .filter(|p| p["origin"] == "sample")
+        {
+            assert_eq!(
+                (p["rank"].as_u64(), p["crowding"].as_f64()),
+                (Some(0), Some(0.0))
+            );
+        }
     }
     assert!(s["constraints"]
         .as_array()
@@ -315,13 +335,13 @@ async fn a_small_optimisation_completes_and_every_artefact_agrees(db: FreshDatab
         .await;
     for st in sens["stages"].as_array().unwrap() {
         let src = st["sensitivity"]["src"].as_array().unwrap();
-        assert_eq!(src.len(), 3, "one row per objective and constrained speed");
+        assert_eq!(src.len(), 4, "one row per objective and constrained figure");
         assert_eq!(
             src[0].as_array().unwrap().len(),
             4,
             "one per stage variable"
         );
-        assert_eq!(st["sensitivity"]["spearman"].as_array().unwrap().len(), 3);
+        assert_eq!(st["sensitivity"]["spearman"].as_array().unwrap().len(), 4);
     }
     let history = app
         .get_json(&format!("/v1/optimizations/{id}/history"))
@@ -339,7 +359,7 @@ async fn a_small_optimisation_completes_and_every_artefact_agrees(db: FreshDatab
         }
     }
 
-    // Comparison: optimum, radial, spiral70 first; the optimum is the knee.
+    // Comparison: optimum, the base as given, radial, spiral70 first; the optimum is the knee.
     let cmp = app
         .get_json(&format!("/v1/optimizations/{id}/comparison"))
         .await;
@@ -348,8 +368,31 @@ async fn a_small_optimisation_completes_and_every_artefact_agrees(db: FreshDatab
         .iter()
         .map(|e| e["label"].as_str().unwrap())
         .collect();
-    assert_eq!(&labels[..3], ["optimum", "radial", "spiral70"]);
-    assert!(labels[3..].iter().all(|l| l.starts_with("random-")));
+    assert_eq!(&labels[..4], ["optimum", "base", "radial", "spiral70"]);
+    assert!(labels[4..].iter().all(|l| l.starts_with("random-")));
+    // The outcome follows from the front designs' dominance of the base design.
+    let pareto = app
+        .get_json(&format!("/v1/optimizations/{id}/pareto"))
+        .await;
+    let last = pareto["stages"].as_array().unwrap().last().unwrap();
+    let dominating = last["pareto"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|p| p["dominates_base"].as_bool().expect("a boolean"))
+        .count();
+    let expected = if dominating > 0 {
+        "improved"
+    } else {
+        "base_is_best"
+    };
+    assert_eq!(s["outcome"], expected, "{dominating} dominate the base");
+    assert_eq!(
+        s["base_candidate"]["seeded"], true,
+        "{}",
+        s["base_candidate"]
+    );
+    assert!(s["hint"].is_null());
     assert_eq!(entries[0]["variables"], knee_entry["variables"]);
     assert_eq!(
         entries[0]["optimum_change_pct"]["peak_low_speed_torque"],
@@ -589,6 +632,21 @@ async fn bad_optimisation_requests_name_the_field() {
             "constraints.sustained_rubbing_min_rpm",
         ),
         bad(
+            "negative transient-contact guard",
+            json!({"constraints": {"transient_contact_max_rpm": -1}}),
+            "constraints.transient_contact_max_rpm",
+        ),
+        bad(
+            "transient-contact guard an unknown word",
+            json!({"constraints": {"transient_contact_max_rpm": "radial"}}),
+            "constraints.transient_contact_max_rpm",
+        ),
+        bad(
+            "samples in direct mode",
+            json!({"mode": "direct", "samples": 40}),
+            "samples",
+        ),
+        bad(
             "zero islands",
             json!({"islands": {"islands": 0}}),
             "islands.islands",
@@ -681,15 +739,18 @@ async fn bad_optimisation_requests_name_the_field() {
     app.stop().await;
 }
 
-/// A budget too small to find a design whose grooves fit (seed 7: the profile stage's only
+/// A budget too small to find a design whose grooves fit (seed 1: the profile stage's only
 /// verified candidate makes its grooves cover the circumference) fails the job with what to
-/// change, not with the engine's complaint about one design.
+/// change, not with the engine's complaint about one design. The base is the smooth plate,
+/// which is not a point of the search space: a grooved base's own variables would be a valid
+/// candidate of every stage.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_run_without_a_valid_design_fails_saying_what_to_change() {
     let app = spawn_app().await;
     let body = json!({
+        "preset": "smooth",
         "design": {"model": {"radial_nodes": 61, "strips": 12, "revolutions": 12}},
-        "samples": 10, "population": 4, "generations": 1, "seed": 7,
+        "samples": 10, "population": 4, "generations": 1, "seed": 1,
     });
     let resp = submit(&app, &body, None).await;
     assert_eq!(resp.status(), 202);
@@ -917,3 +978,77 @@ crate::on_both_backends!(
     a_running_optimisation_can_be_cancelled,
     a_direct_optimisation_has_no_samples_and_no_surrogate_columns,
 );
+
+/// A tiny own-design run whose constraints no groove can meet: ψ ≥ 0.99, where the least groove
+/// area in the default bounds (12 grooves × 1.5 mm over at least half the radial span) leaves
+/// ψ ≤ 1 − 2.7e-4 m² / 1.602e-2 m² = 0.983 on the reference annulus. The run succeeds and says
+/// so: outcome `no_feasible_design`, no knee and no optimum, the least-violating design as a
+/// hint, and saving a front design is a 409 naming the empty front.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_run_without_a_feasible_design_says_so_and_offers_no_optimum() {
+    let app = spawn_app().await;
+    let body = json!({
+        "design": {
+            "model": {"radial_nodes": 61, "strips": 12, "revolutions": 12},
+            "geometry": {"clearance_mm": 0.11}
+        },
+        "constraints": {"contact_area_min": 0.99, "contact_area_max": 1.0},
+        "samples": 12, "population": 8, "generations": 3, "seed": 4,
+    });
+    let resp = submit(&app, &body, None).await;
+    assert_eq!(resp.status(), 202);
+    let id = resp.json::<Value>().await.unwrap()["id"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let job = app
+        .wait_job(&id, Duration::from_secs(600), crate::helpers::is_terminal)
+        .await;
+    assert_eq!(job["state"], "succeeded", "{job}");
+    let s = app.get_json(&format!("/v1/optimizations/{id}")).await;
+    assert_eq!(s["outcome"], "no_feasible_design", "{s}");
+    assert!(s["knee"].is_null());
+    assert!(s["links"]["save_knee"].is_null());
+    let violated: Vec<&str> = s["hint"]["violated"]
+        .as_array()
+        .expect("a hint with its violated constraints")
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    assert!(violated.contains(&"contact_area_min"), "{violated:?}");
+    let labels: Vec<String> = s["comparison"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["label"].as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(&labels[..3], ["base", "radial", "spiral70"]);
+    assert!(!labels.iter().any(|l| l == "optimum"));
+    assert!(s["comparison"][0]["change_peak_low_speed_torque_pct"].is_null());
+    let cmp = app
+        .get_json(&format!("/v1/optimizations/{id}/comparison"))
+        .await;
+    assert!(cmp["comparison"][0]["optimum_change_pct"].is_null());
+    let resp = app
+        .client
+        .post(app.url(&format!("/v1/optimizations/{id}/pareto/0/design")))
+        .send()
+        .await
+        .unwrap();
+    let p = problem(resp, 409).await;
+    let detail = p["detail"].as_str().unwrap();
+    assert!(
+        detail.contains("front of stage profile") && detail.contains("empty"),
+        "{detail}"
+    );
+    // The charts still render, saying there is no feasible design.
+    let svg = get_text(
+        &app,
+        &format!("/v1/optimizations/{id}/pareto.svg"),
+        "image/svg+xml",
+    )
+    .await;
+    assert_svg(&svg);
+    assert!(svg.contains("no feasible design"));
+    app.stop().await;
+}

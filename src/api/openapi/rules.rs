@@ -6,6 +6,8 @@
 //!   (`schema::DesignSource::from_fields`);
 //! - a sweep's speeds are a list or a range: `speeds_rpm` excludes `from_rpm`, `to_rpm` and
 //!   `step_rpm` (`schema::SpeedSpec::from_parts`);
+//! - `samples` belongs to surrogate mode: with `mode: "direct"` it is refused
+//!   (`OptimizationRequestBody::direct_samples_error`);
 //! - a stored design's id is what the store makes (`Uuid::now_v7().to_string()`: lower-case,
 //!   hyphenated), so `""` or any other string never names one.
 //!
@@ -49,6 +51,12 @@ pub(super) fn state_rules(doc: &mut Value) {
                 .collect();
             both.insert("anyOf".into(), Value::Array(any_range));
             broken.push(both);
+        }
+        if props.contains_key("samples") && props.contains_key("mode") {
+            let mut direct = all_given(&[("samples", "integer")]);
+            direct["required"] = json!(["samples", "mode"]);
+            direct["properties"]["mode"] = json!({ "const": "direct" });
+            broken.push(direct);
         }
         if let Some(id) = schema
             .get_mut("properties")
@@ -115,5 +123,6 @@ mod tests {
             ]
         );
         assert_eq!(stating(&doc, "\"speeds_rpm\""), ["SweepRequest"]);
+        assert_eq!(stating(&doc, "\"direct\""), ["OptimizationRequestBody"]);
     }
 }

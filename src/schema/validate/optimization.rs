@@ -3,8 +3,8 @@
 use wetclutch_groove::objectives::validate_objectives;
 
 use crate::schema::optimization::{
-    OptimizationSettings, SustainedLimitSpec, MAX_DIRECT_BUDGET, MAX_GENERATIONS, MAX_ISLANDS,
-    MAX_POPULATION, MAX_SAMPLES, MAX_SURROGATE_BUDGET,
+    OptimizationSettings, MAX_DIRECT_BUDGET, MAX_GENERATIONS, MAX_ISLANDS, MAX_POPULATION,
+    MAX_SAMPLES, MAX_SURROGATE_BUDGET,
 };
 use crate::schema::FieldError;
 
@@ -111,10 +111,7 @@ impl OptimizationSettings {
             ),
             (
                 "constraints.sustained_rubbing_min_rpm",
-                match c.sustained_rubbing_min_rpm {
-                    SustainedLimitSpec::Rpm(rpm) => Some(rpm),
-                    _ => None,
-                },
+                c.sustained_rubbing_min_rpm.0.rpm(),
             ),
         ];
         for (field, limit) in limits {
@@ -128,6 +125,14 @@ impl OptimizationSettings {
                         "must be at most objectives.max_rpm ({} rpm): rubbing is only known up to there",
                         o.max_rpm
                     ),
+                ));
+            }
+        }
+        if let Some(width) = c.transient_contact_max_rpm.0.rpm() {
+            if !(width.is_finite() && width >= 0.0) {
+                errors.push(FieldError::new(
+                    "constraints.transient_contact_max_rpm",
+                    "must be a width of at least 0 rpm, \"base_design\" or null",
                 ));
             }
         }
