@@ -1,15 +1,16 @@
 // The Calibrate view (issue 22): the README's example (the CSVs shipped under
 // examples/calibration/) pasted and uploaded, fitted on coarse numerics and a small budget, its
-// values ± standard error as the API reports them, and the fit saved as a design; the jobs
-// view lists calibration jobs under their kind and links them to the view; the token dialog
-// shows the API's code spans as code, not as backticks.
+// values ± standard error as the API reports them, the fit chart's legend outside the data,
+// and the fit saved as a design; the jobs view lists calibration jobs under their kind and
+// links them to the view; the token dialog shows the API's code spans as code, not as
+// backticks.
 
 import { after, test } from "node:test";
 import assert from "node:assert/strict";
 import { readFileSync } from "node:fs";
 import { dirname, join } from "node:path";
 import { fileURLToPath } from "node:url";
-import { api, assertAccessible, close, done, open, screenshot, waitForJob } from "./lib.mjs";
+import { api, assertAccessible, chartGeometry, close, done, open, overlaps, screenshot, waitForJob } from "./lib.mjs";
 
 after(close);
 
@@ -58,6 +59,10 @@ test("the calibration view fits the shipped example and saves the design", async
     assert.ok(Math.abs(shown - p.value) <= 1e-3 * Math.abs(p.value), `${p.name}: ${cell} against ${p.value}`);
   }
   assert.equal(await page.locator("#calib-results figure svg").count() >= 2, true);
+  // The legend of the two experiments sits outside the data (a curve's peak may be anywhere).
+  const fit = await chartGeometry(page.locator("#calib-results figure.chart").first());
+  assert.equal(fit.legends.length, 1, "the fit chart has a legend");
+  assert.ok(!overlaps(fit.legends[0], fit.area), `legend ${JSON.stringify(fit.legends[0])} is outside the plot area ${JSON.stringify(fit.area)}`);
   assert.equal(await page.locator("#calib-warnings li").count(), view.warnings.length);
   await assertAccessible(page, "calibration results");
   await screenshot(page, "calibrate-fit");

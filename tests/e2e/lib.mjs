@@ -120,3 +120,39 @@ export async function waitForJob(id, seconds) {
 export function vertices(d) {
   return (d.match(/[ML]/g) ?? []).length;
 }
+
+/**
+ * The geometry of the Observable Plot chart inside `locator`, in viewport pixels: `area`, the
+ * plot area (the rectangle the x and y scales' ranges span, where the data is drawn), and
+ * `legends`, the boxes of every key and legend that belongs to the chart (the workbench's
+ * `.chart-key` lists and Plot's own swatches and colour ramps).
+ */
+export async function chartGeometry(locator) {
+  return locator.evaluate((root) => {
+    const chart = [root, ...root.querySelectorAll("*")].find((e) => typeof e.scale === "function");
+    if (!chart) throw new Error("no Plot chart here");
+    const svg = chart.tagName.toLowerCase() === "svg" ? chart : [...chart.querySelectorAll(":scope > svg")].at(-1);
+    const [x0, x1] = chart.scale("x").range;
+    const [y0, y1] = chart.scale("y").range;
+    const m = svg.getScreenCTM();
+    const a = new DOMPoint(Math.min(x0, x1), Math.min(y0, y1)).matrixTransform(m);
+    const b = new DOMPoint(Math.max(x0, x1), Math.max(y0, y1)).matrixTransform(m);
+    const box = (r) => ({ x: r.x, y: r.y, width: r.width, height: r.height });
+    const legends = [...root.querySelectorAll('.chart-key, [class*="-swatches"], [class*="-ramp"]')].map((e) => box(e.getBoundingClientRect()));
+    return { area: { x: a.x, y: a.y, width: b.x - a.x, height: b.y - a.y }, legends };
+  });
+}
+
+/** Whether two boxes `{x, y, width, height}` overlap (touching edges do not). */
+export function overlaps(a, b) {
+  return a.x < b.x + b.width && b.x < a.x + a.width && a.y < b.y + b.height && b.y < a.y + a.height;
+}
+
+/** The scale `name` (`x`, `y`, `color`, …) of the Observable Plot chart inside `locator`: `{domain, range}`. */
+export async function chartScale(locator, name) {
+  return locator.evaluate((root, n) => {
+    const chart = [root, ...root.querySelectorAll("*")].find((e) => typeof e.scale === "function");
+    const s = chart.scale(n);
+    return { domain: s.domain, range: s.range };
+  }, name);
+}

@@ -1,21 +1,34 @@
 // Optimisation from the form: live progress by stage and generation (a long run, cancelled from
 // its progress panel); a small run (small budgets, a coarse model) with its
-// front, a front design picked with the pointer, saved as a design and swept; and a
-// three-objective run whose third objective is the dots' colour, picked with the keyboard.
+// front, a front design picked with the pointer, saved as a design and swept; the same run's
+// outcome banner, charts and downloads against the rules of docs/model.md §7 (zoomed on the
+// front, references as points or edge arrows, infeasible samples hollow, keys outside the data,
+// sensitivity axes that hold their bars, the comparison scaled to its references); and a
+// three-objective run whose third objective is the dots' colour, picked with the keyboard,
+// with its outcome banner and legends checked too.
 
 import { after, test } from "node:test";
 import assert from "node:assert/strict";
-import { api, assertAccessible, close, done, open, screenshot, vertices, waitForJob } from "./lib.mjs";
+import { readFile } from "node:fs/promises";
+import { api, assertAccessible, chartGeometry, chartScale, close, done, open, overlaps, screenshot, vertices, waitForJob } from "./lib.mjs";
 
 after(close);
 
 const COARSE = { radial_nodes: 61, strips: 12, revolutions: 12 };
 /**
  * Small surrogate budgets (16 true-model samples, 24 × 10 surrogate evaluations: seconds on the
- * coarse model). The smallest the API allows (10, 4, 1) leaves no feasible design on the front;
- * with these, seed 1 (two objectives) and seed 2 (three) give fronts of two designs.
+ * coarse model). The form's runs switch the sustained-rubbing limit and the transient-contact
+ * guard off (the guard from the form's own control): seed 1 then improves on the base design
+ * and one of its random comparison designs peaks far above the references, so that the
+ * comparison's clipping is drawn. The three-objective run keeps the guard.
  */
 const SMALL = { strategy: "joint", mode: "surrogate", samples: 16, population: 24, generations: 10, seed: 1 };
+
+/** The metric each objective of the small runs is read from (the API's field names). */
+const METRIC = { peak_low_speed_torque: "peak_low_speed_torque_nm", torque_high: "torque_high_nm", mean_power_loss: "mean_power_loss_w" };
+
+/** The id of the small run submitted from the form, which the chart test reuses. */
+let smallRun = null;
 
 async function coarseRadial(page) {
   await page.selectOption("#start-from", "preset:radial");
@@ -30,6 +43,7 @@ async function fillSettings(page, settings) {
     if (settings[key] !== undefined) await page.fill(`.field[data-path="${key}"] input`, String(settings[key]));
   }
   await page.selectOption('.field[data-path="constraints.sustained_rubbing_min_rpm"] select', "null");
+  await page.selectOption('.field[data-path="constraints.transient_contact_max_rpm"] select', "null");
   await page.getByText(`Population × generations = ${(settings.population * settings.generations).toLocaleString("en")} `).waitFor();
 }
 
@@ -67,6 +81,7 @@ test("a small optimisation: its front, a design picked, saved and swept", async 
   const panel = page.locator(".job-progress");
   await panel.locator('[data-testid="job-state"]', { hasText: "succeeded" }).waitFor({ timeout: 240_000 });
   const id = await panel.getAttribute("data-job");
+  smallRun = id;
   await page.waitForURL(`**/#/optimise/${id}`);
   await page.locator('#pareto-chart svg[aria-label^="Pareto front"]').waitFor();
 
@@ -107,7 +122,7 @@ test("a small optimisation: its front, a design picked, saved and swept", async 
   const history = (await api("GET", `/v1/optimizations/${id}/history`)).body.stages.at(-1).history;
   assert.equal(await page.locator('section[aria-labelledby="h-hv"] svg g[aria-label="dot"] circle').count(), history.filter((g) => g.hypervolume !== null).length);
   const comparison = (await api("GET", `/v1/optimizations/${id}/comparison`)).body.comparison;
-  assert.equal(await page.locator('figure:has(svg[aria-label^="Drag torque of the optimum"]) g[aria-label="line"] path').count(), comparison.length);
+  assert.equal(await page.locator('#comparison-chart g[aria-label="line"] path').count(), comparison.length);
   assert.equal(await page.locator('table:has(caption:text("% change")) tbody tr').count(), comparison.length);
 
   await assertAccessible(page, "optimise view with results");
@@ -136,6 +151,131 @@ test("a small optimisation: its front, a design picked, saved and swept", async 
   await done(page);
 });
 
+/**
+ * Checks the outcome banner against the run's summary and final front from the API: its class,
+ * and with `improved` every front design that dominates the base design named, with
+ * `base_is_best` the sentence that none does.
+ */
+async function assertBanner(page, summary, front) {
+  const banner = page.locator("#outcome-banner");
+  assert.ok(["improved", "base_is_best"].includes(summary.outcome), summary.outcome);
+  assert.equal(await banner.getAttribute("role"), "status");
+  assert.ok((await banner.getAttribute("class")).split(/\s+/).includes(`outcome-${summary.outcome}`), await banner.getAttribute("class"));
+  const said = await banner.textContent();
+  if (summary.outcome === "improved") {
+    const better = front.map((d, k) => (d.dominates_base ? k : null)).filter((k) => k !== null);
+    assert.ok(better.length >= 1, "an improved run has a design that beats the base");
+    assert.ok(said.includes(`front design ${better.join(", ")}`), said);
+  } else {
+    assert.ok(said.includes("no front design beats your base design on every objective"), said);
+  }
+}
+
+/** Whether `v` lies in the closed interval `[lo, hi]`. */
+const inside = ([lo, hi], v) => v >= lo && v <= hi;
+
+test("the small run's outcome, charts and downloads follow the rules of docs/model.md §7", async () => {
+  assert.ok(smallRun, "the small run of the previous test finished");
+  const id = smallRun;
+  const summary = (await api("GET", `/v1/optimizations/${id}`)).body;
+  const fronts = (await api("GET", `/v1/optimizations/${id}/pareto`)).body.stages;
+  const front = fronts.at(-1).pareto;
+  const samples = (await api("GET", `/v1/optimizations/${id}/samples`)).body.stages.at(-1).samples;
+  const comparison = (await api("GET", `/v1/optimizations/${id}/comparison`)).body.comparison;
+  const [ox, oy] = summary.objectives.map((o) => METRIC[o]);
+  const page = await open(`#/optimise/${id}`);
+  const chart = page.locator("#pareto-chart");
+  await chart.locator('svg[aria-label^="Pareto front"]').waitFor();
+
+  // The banner says the outcome; the guard was off, as the form asked.
+  await assertBanner(page, summary, front);
+  assert.equal(summary.rubbing_limits.transient_source, "off");
+
+  // The axes are zoomed on the verified front: they hold every front design, and are no wider
+  // than the front's span (or a tenth of its magnitude, for a front of one design) on each side.
+  const x = (await chartScale(chart, "x")).domain;
+  const y = (await chartScale(chart, "y")).domain;
+  for (const [domain, key] of [[x, ox], [y, oy]]) {
+    const values = front.map((d) => d.metrics[key]);
+    const [lo, hi] = [Math.min(...values), Math.max(...values)];
+    const slack = Math.max(hi - lo, 0.1 * Math.abs(hi));
+    assert.ok(domain[0] <= lo && domain[1] >= hi, `${key}: ${domain} holds the front ${lo}…${hi}`);
+    assert.ok(domain[0] >= lo - slack && domain[1] <= hi + slack, `${key}: ${domain} is zoomed on the front ${lo}…${hi}`);
+  }
+
+  // Samples inside the axes are drawn (feasible grey, infeasible hollow in another colour), the others not.
+  const drawn = samples.filter((s) => s.metrics && inside(x, s.metrics[ox]) && inside(y, s.metrics[oy]));
+  const infeasible = chart.locator('g[aria-description="infeasible samples"] circle');
+  const feasible = chart.locator('g[aria-description="feasible samples"] circle');
+  assert.equal(await infeasible.count(), drawn.filter((s) => !s.metrics.feasible).length);
+  assert.equal(await feasible.count(), drawn.filter((s) => s.metrics.feasible).length);
+  const paint = (l) => l.evaluateAll((cs) => cs.map((c) => ({ fill: getComputedStyle(c).fill, stroke: getComputedStyle(c).stroke })));
+  const hollow = await paint(infeasible);
+  const filled = await paint(feasible);
+  for (const p of hollow) assert.ok(p.fill === "none" || /rgba\(.*,\s*0\)/.test(p.fill), `an infeasible sample is hollow: ${p.fill}`);
+  for (const p of filled) assert.ok(hollow.every((q) => q.stroke !== p.fill), "infeasible samples have a colour of their own");
+  if (hollow.length) {
+    await infeasible.first().scrollIntoViewIfNeeded();
+  const box = await infeasible.first().boundingBox();
+    await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
+    await chart.locator('[aria-label="tip"]', { hasText: "infeasible" }).waitFor();
+  }
+
+  // The base design, radial and spiral70 are points inside the axes and arrows at the edge outside them.
+  const references = comparison.filter((c) => ["base", "radial", "spiral70"].includes(c.label)).map((c) => [c.metrics[ox], c.metrics[oy]]);
+  assert.equal(references.length, 3, "the comparison holds the base design and both presets");
+  const within = references.filter(([a, b]) => inside(x, a) && inside(y, b)).length;
+  assert.equal(await chart.locator('g[aria-description="reference designs"] path').count(), within);
+  assert.equal(await chart.locator('g[aria-description="references off the axes"] path').count(), references.length - within);
+
+  // The key is outside the data.
+  const pareto = await chartGeometry(chart);
+  assert.ok(pareto.legends.length >= 1, "the Pareto chart has a key");
+  for (const l of pareto.legends) assert.ok(!overlaps(l, pareto.area), `key ${JSON.stringify(l)} is outside the plot area ${JSON.stringify(pareto.area)}`);
+
+  // Every sensitivity bar ends inside its axis, which holds the largest |SRC|.
+  const sens = page.locator('section[aria-labelledby="h-sens"] figure');
+  const stage = (await api("GET", `/v1/optimizations/${id}/sensitivity`)).body.stages.at(-1).sensitivity;
+  const largest = Math.max(...stage.src.flat().map(Math.abs));
+  const axis = await chartScale(sens, "x");
+  assert.ok(axis.domain[0] <= -largest && axis.domain[1] >= largest, `the axis ${axis.domain} holds ${largest}`);
+  const bars = await sens.locator('g[aria-label="bar"] rect').evaluateAll((rs) => rs.map((r) => [Number(r.getAttribute("x")), Number(r.getAttribute("x")) + Number(r.getAttribute("width"))]));
+  assert.equal(bars.length, stage.src.flat().length);
+  const [left, right] = [Math.min(...axis.range), Math.max(...axis.range)];
+  for (const [a, b] of bars) assert.ok(a >= left - 0.5 && b <= right + 0.5, `bar ${a}…${b} within the axis ${left}…${right}`);
+
+  // The comparison is scaled to the optimum, the base and the presets; a random design above them is marked off scale.
+  const peak = (c) => Math.max(...c.curve.map((p) => p.torque_total_nm));
+  const referencePeak = Math.max(...comparison.filter((c) => !c.label.startsWith("random")).map(peak));
+  const compared = page.locator("#comparison-chart");
+  const top = (await chartScale(compared, "y")).domain[1];
+  assert.ok(top >= referencePeak && top <= 1.25 * referencePeak, `the torque axis (to ${top}) is scaled to the references' peak ${referencePeak}`);
+  const note = (await compared.locator(".off-scale").count()) ? await compared.locator(".off-scale").textContent() : "";
+  const above = comparison.filter((c) => c.label.startsWith("random") && peak(c) > top);
+  for (const c of comparison.filter((e) => e.label.startsWith("random"))) {
+    assert.equal(note.includes(`${c.label} off scale`), above.includes(c), `${c.label} (peak ${peak(c)}) against the axis top ${top}: “${note}”`);
+  }
+  assert.equal(await compared.locator('g[aria-description="off scale"] path').count(), above.length);
+  const curves = await chartGeometry(compared);
+  for (const l of curves.legends) assert.ok(!overlaps(l, curves.area), "the comparison's legend is outside the plot area");
+
+  // First contact and W_t side by side in the front table.
+  const head = await page.locator("#optimisation-results table:has(caption:text('Front of stage')) thead th").allTextContents();
+  assert.equal(head[head.indexOf("n_c [rpm]") + 1], "W_t [rpm]");
+
+  // The downloads link the artefacts by their paths, and fetch them with the token.
+  const hrefs = await page.locator("#optimisation-downloads a").evaluateAll((as) => as.map((a) => a.getAttribute("href")));
+  const path = `/v1/optimizations/${id}`;
+  for (const file of ["/pareto.csv", "/pareto", "/comparison", "/pareto.svg", "/comparison.svg"]) assert.ok(hrefs.includes(`${path}${file}`), `${path}${file} in ${hrefs}`);
+  const csv = (await api("GET", `${path}/pareto.csv`)).body;
+  const [download] = await Promise.all([page.waitForEvent("download"), page.locator(`#optimisation-downloads a[href="${path}/pareto.csv"]`).click()]);
+  assert.equal(await readFile(await download.path(), "utf8"), csv);
+
+  await assertAccessible(page, "optimise view: outcome, charts, downloads");
+  await screenshot(page, "optimise-chart-rules");
+  await done(page);
+});
+
 test("with three objectives the third is the dots' colour", async () => {
   const radial = (await api("GET", "/v1/presets/radial")).body.design;
   const r = await api("POST", "/v1/optimizations", {
@@ -152,10 +292,14 @@ test("with three objectives the third is the dots' colour", async () => {
   const page = await open(`#/optimise/${id}`);
   await page.locator('#pareto-chart svg[aria-label^="Pareto front"]').waitFor();
   const front = (await api("GET", `/v1/optimizations/${id}/pareto`)).body.stages.at(-1).pareto;
+  await assertBanner(page, (await api("GET", `/v1/optimizations/${id}`)).body, front);
   const fills = await page.locator('#pareto-chart g[aria-description="front designs"] circle').evaluateAll((cs) => cs.map((c) => c.getAttribute("fill")));
   assert.equal(fills.length, front.length);
-  // A colour legend names the third objective; distinct power losses get distinct colours.
+  // A colour legend names the third objective, outside the data; distinct power losses get distinct colours.
   assert.ok((await page.locator("#pareto-chart").textContent()).includes("mean power loss [W]"));
+  const geometry = await chartGeometry(page.locator("#pareto-chart"));
+  assert.ok(geometry.legends.length >= 2, "the key and the colour ramp");
+  for (const l of geometry.legends) assert.ok(!overlaps(l, geometry.area), "every legend is outside the plot area");
   const losses = new Set(front.map((d) => d.metrics.sweep.mean_power_loss_w.toPrecision(6)));
   assert.equal(new Set(fills).size, losses.size);
   // The keyboard picks a design from the table.

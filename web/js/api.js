@@ -436,7 +436,9 @@ export const OBJECTIVES = {
   torque_high: { label: "T_high", unit: "N·m", metric: "torque_high_nm" },
   mean_power_loss: { label: "mean power loss", unit: "W", metric: "mean_power_loss_w" },
   critical_rubbing_speed: { label: "n_c", unit: "rpm", metric: "critical_rubbing_rpm", maximised: true },
+  sustained_rubbing_speed: { label: "sustained rubbing", unit: "rpm", metric: "sustained_rubbing_rpm", maximised: true },
 };
+
 
 /**
  * A design's true-model metrics, flat: the reporting sweep's figures (`sweep: {…}` in the
@@ -456,7 +458,13 @@ function constraintOf(c) {
   return { name: c.name, value: c.value, limit: c.limit, violation: c.violation, unit: c.name.endsWith("_deg") ? "°" : c.name.endsWith("_rpm") ? " rpm" : "" };
 }
 
-/** One evaluated design of an artefact, in the workbench's shape. */
+/**
+ * One evaluated design of an artefact, in the workbench's shape. `metrics` carries W_t
+ * (`transient_contact_width_rpm`, null where it was not computed) and
+ * `transient_contact_width_is_bound` (W_t is only a lower bound, already above the guard);
+ * `violated` names the constraints it breaks; `dominatesBase` (front designs only) says
+ * whether it beats the base design on every objective.
+ */
 function designOf(d, index) {
   const metrics = metricsOf(d.metrics);
   if (metrics) metrics.constraints = metrics.constraints.map(constraintOf);
@@ -467,9 +475,12 @@ function designOf(d, index) {
     surrogate: d.surrogate_objectives ?? null,
     relativeError: d.relative_error ?? null,
     metrics,
+    feasible: metrics?.feasible ?? false,
+    violated: (metrics?.constraints ?? []).filter((c) => c.violation > 0).map((c) => c.name),
     error: d.error ?? null,
     rank: d.rank ?? null,
     crowding: d.crowding === undefined ? null : crowdingOf(d.crowding),
+    dominatesBase: d.dominates_base ?? null,
   };
 }
 
@@ -480,14 +491,26 @@ export function objectiveValue(design, name) {
 
 /**
  * The summary of a finished optimisation (`GET /v1/optimizations/{id}`): strategy, mode, seed,
- * `objectives` (names in order), `stages: [{name, samples, screened_out, front_size,
+ * `objectives` (names in order); `outcome`: `improved` (a feasible front design dominates the
+ * base design), `base_is_best` (none does) or `no_feasible_design` (the verified front is
+ * empty), null in runs stored before the service reported it; `base_candidate: {seeded,
+ * reason}` (null in older runs); `stages: [{name, samples, screened_out, front_size,
  * verification, knee_index, surrogate: [{output, role, cv_r2, cv_rmse}], generations,
- * final_hypervolume}]`, `knee: {stage, index, variables, metrics}`, `base` (metrics),
- * `comparison: [{label, …, change_…_pct}]`, `true_evaluations`, `rubbing_limits`.
+ * final_hypervolume}]`; `knee: {stage, index, variables, metrics}` (null without a feasible
+ * front); `hint: {stage, variables, metrics, violated}` (the least-violating design when no
+ * design is feasible, else null); `base` (metrics); `comparison: [{label, …, change_…_pct}]`
+ * (the changes null without an optimum); `true_evaluations`; `rubbing_limits`; `links` (the
+ * artefacts' paths; `save_knee` null without a knee). Every metrics object carries W_t,
+ * `transient_contact_width_rpm`.
  */
 export async function optimisation(id) {
   const body = await getJson(`/v1/optimizations/${enc(id)}`);
-  body.knee.metrics = metricsOf(body.knee.metrics);
+  body.outcome ??= null;
+  body.base_candidate ??= null;
+  if (body.knee) body.knee.metrics = metricsOf(body.knee.metrics);
+  body.knee ??= null;
+  if (body.hint) body.hint.metrics = metricsOf(body.hint.metrics);
+  body.hint ??= null;
   body.base = metricsOf(body.base);
   return body;
 }
@@ -524,15 +547,40 @@ export async function sensitivity(id) {
   });
 }
 
-/** The comparison's curves: `[{label, variables, metrics, curve: [{speed_rpm, torque_total_nm, …}]}]`, the optimum first. */
+/**
+ * The comparison's curves: `[{label, variables, metrics, curve: [{speed_rpm, torque_total_nm, …}]}]`:
+ * the optimum first (absent without a feasible front), then `base` (the design as given),
+ * `radial`, `spiral70` and `random-1` … `random-5`.
+ */
 export async function comparison(id) {
   const body = await getJson(`/v1/optimizations/${enc(id)}/comparison`);
   return body.comparison.map((c) => ({ label: c.label, variables: c.variables, metrics: metricsOf(c.metrics), curve: c.curve }));
 }
 
-/** Saves design `k` of the final front as a stored design: the stored design. */
+/** The labels of the comparison's entries that a chart of the run is scaled to (the random designs are not). */
+export const COMPARISON_REFERENCES = ["optimum", "base", "radial", "spiral70"];
+
+/** Saves design `k` of the final front as a stored design: the stored design (409 when the front is empty). */
 export async function saveFrontDesign(id, k) {
   return (await postJson(`/v1/optimizations/${enc(id)}/pareto/${k}/design`, undefined)).body;
+}
+
+/** The media type of an artefact path by its extension (the JSON artefacts have none). */
+function artefactType(path) {
+  if (path.endsWith(".csv")) return "text/csv";
+  if (path.endsWith(".svg")) return "image/svg+xml";
+  return "application/json";
+}
+
+/**
+ * An artefact of a run as a file, `path` one of the summary's `links` (`/pareto.csv`,
+ * `/pareto`, …): `{text, filename, type}`. Fetched rather than followed as a link, so that it
+ * carries the bearer token; `fallback` names the file when the answer does not.
+ */
+export async function artefactFile(path, fallback) {
+  const type = artefactType(path);
+  const resp = await send("GET", path, { headers: { Accept: type } });
+  return { text: await resp.text(), filename: filenameOf(resp, fallback), type };
 }
 
 

@@ -57,6 +57,14 @@ export function fmt(x, digits = 4) {
   return String(Number(x.toPrecision(digits)));
 }
 
+/**
+ * A number that may be only a lower bound (`atLeast`): "≥ 120" then, so that a bound is not
+ * read as the value.
+ */
+export function fmtAtLeast(x, atLeast, digits = 4) {
+  return x !== null && x !== undefined && atLeast ? `≥ ${fmt(x, digits)}` : fmt(x, digits);
+}
+
 /** A percentage with a sign: `+3.2 %`. */
 export function pct(x) {
   if (x === null || x === undefined || !Number.isFinite(x)) return "–";

@@ -1,24 +1,10 @@
 // The charts of a calibration, drawn with Observable Plot (the global `Plot`): each fitted curve
 // over its measurements, and the relative residual of every measured point.
 
-import { colour } from "./charts.js";
+import { colour, plot } from "./charts.js";
 import { fmt } from "./dom.js";
 
 const Plot = () => globalThis.Plot;
-
-/**
- * `Plot.plot(options)` with a `group` role on every labelled mark (ARIA allows `aria-label`
- * only on an element with a role), as the other charts of the workbench have.
- */
-function plot(options) {
-  const chart = Plot().plot(options);
-  const label = () => {
-    for (const g of chart.querySelectorAll("g[aria-label]:not([role]), g[aria-description]:not([role])")) g.setAttribute("role", "group");
-  };
-  label();
-  new MutationObserver(label).observe(chart, { childList: true, subtree: true });
-  return chart;
-}
 
 /** The colour scale of the experiments, `labels` in order. */
 function colours(labels) {

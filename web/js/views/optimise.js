@@ -1,12 +1,15 @@
 // The Optimise view: the request (budgets with their limits, bounds, constraints, objectives),
-// live progress by stage and generation, then the results: the Pareto front (hover for a
-// design's variables and metrics, click or the table to select one), the selection's grooves,
-// "save as design" and "sweep this design", the hypervolume history, the sensitivities and the
-// comparison against radial, spiral70 and random designs.
+// live progress by stage and generation, then the results: the run's outcome against the base
+// design (improved, the base is best, or no feasible design with the constraints the nearest
+// design breaks), the downloads, the Pareto front (hover for a design's variables and metrics,
+// click or the table to select one), the selection's grooves, "save as design" and "sweep this
+// design", the hypervolume history, the sensitivities and the comparison against the base
+// design, radial, spiral70 and random designs. Without a feasible front nothing is offered as
+// an optimum: there is no knee, no selection and no change against one.
 
 import * as api from "../api.js";
 import { comparisonChart, figure, hypervolumeChart, paretoChart, sensitivityChart } from "../charts.js";
-import { definitionList, fmt, h, pct, replace, shortId, status, table } from "../dom.js";
+import { definitionList, download, fmt, fmtAtLeast, h, pct, replace, shortId, status, table } from "../dom.js";
 import { SchemaForm, withDefaults } from "../form.js";
 import { followWithProgress } from "../progress.js";
 import { grooveSketch } from "../sketch.js";
@@ -30,6 +33,7 @@ const LABELS = {
   bounds: "Bounds of the variables",
   constraints: "Constraints",
   islands: "Island GA",
+  "constraints.transient_contact_max_rpm": "Transient contact W_t at most",
 };
 
 /** The budget rule that JSON Schema cannot state (the API checks it; this only explains it). */
@@ -37,6 +41,112 @@ const PRODUCT_LIMIT = { surrogate: 200_000, direct: 20_000 };
 
 /** Where the base design of a run submitted from this tab is remembered (the API does not serve it). */
 const BASE_KEY = (id) => `wetclutch-base-${id}`;
+
+/** W_t of a design's metrics for people: "≥ …" where it is only a lower bound, "–" where not computed. */
+function transientWidth(m) {
+  return fmtAtLeast(m?.transient_contact_width_rpm, m?.transient_contact_width_is_bound);
+}
+
+/** First contact and W_t side by side, as every view of a design shows them. */
+function contactText(m) {
+  const nc = m?.critical_rubbing_rpm != null ? `${fmt(m.critical_rubbing_rpm)} rpm` : "no contact";
+  return `${nc}; W_t ${transientWidth(m)} rpm`;
+}
+
+/** Where a rubbing limit came from, as `rubbing_limits` names it. */
+const LIMIT_SOURCES = { base_design: "from the base design", request: "as requested", off: "off" };
+
+/** The rubbing limits a run used (first contact, sustained rubbing, the transient-contact guard on W_t). */
+function rubbingLimitsText(l) {
+  const limit = (value, relation, source) => (value == null ? "off" : `${relation} ${fmt(value)} rpm (${LIMIT_SOURCES[source] ?? source})`);
+  const base = l.base_transient_contact_width_rpm != null ? `; the base design's W_t ${fmt(l.base_transient_contact_width_rpm)} rpm` : "";
+  return `first contact ${limit(l.critical_rubbing_min_rpm, "≥", l.critical_source)}; sustained rubbing ${limit(l.sustained_rubbing_min_rpm, "≥", l.sustained_source)}; W_t ${limit(l.transient_contact_max_rpm, "≤", l.transient_source)}${base}`;
+}
+
+/**
+ * The run's outcome against the base design (docs/model.md §7 "Outcome"), as a status banner
+ * above the results: which front designs beat the base design, that none does, or that no
+ * design met every constraint together with the constraints the least-violating design breaks.
+ */
+function outcomeBanner(summary, finalDesigns) {
+  const banner = (outcome, ...content) => h("div", { class: `outcome-banner outcome-${outcome}`, role: "status", id: "outcome-banner" }, ...content);
+  switch (summary.outcome) {
+    case "improved": {
+      const better = finalDesigns.filter((d) => d.dominatesBase);
+      return banner(
+        "improved",
+        h("strong", {}, "Improved: "),
+        better.length
+          ? `${better.length} of ${finalDesigns.length} front designs dominate your base design (at least as good in every objective, better in one): front design ${better.map((d) => d.index).join(", ")} (marked in the table's “beats base” column).`
+          : "at least one front design dominates your base design (at least as good in every objective, better in one).",
+      );
+    }
+    case "base_is_best":
+      return banner(
+        "base_is_best",
+        h("strong", {}, "Base design is best: "),
+        "no front design beats your base design on every objective. Each is better in one objective and worse in another; keep the base design, or pick a trade-off from the front.",
+      );
+    case "no_feasible_design": {
+      const hint = summary.hint;
+      return banner(
+        "no_feasible_design",
+        h("p", {}, h("strong", {}, "No feasible design: "), "no design met every constraint on the true model, so there is nothing to save or sweep."),
+        hint
+          ? h(
+              "p",
+              {},
+              `The least-violating verified design (stage ${hint.stage}) violates `,
+              h("span", { id: "hint-violated" }, hint.violated.map((name, i) => [i ? ", " : "", h("code", {}, name)])),
+              `. Relax ${hint.violated.length > 1 ? "those constraints" : "that constraint"} or widen the bounds, and run again.`,
+            )
+          : null,
+      );
+    }
+    default:
+      return banner("unknown", "This run was stored before the service reported an outcome: compare the front with the base design below.");
+  }
+}
+
+/** Whether the base design was one of the search's candidates, and why not (docs/model.md §7). */
+function baseCandidateNote(candidate) {
+  if (!candidate) return null;
+  return h(
+    "p",
+    { class: "hint", id: "base-candidate" },
+    candidate.seeded
+      ? "Your base design was a candidate of the search: the first sample and a member of every initial population."
+      : `Your base design was not a candidate of the search: ${candidate.reason ?? "no reason given"}. It is compared, not seeded, so the front need not hold a design as good as it.`,
+  );
+}
+
+/**
+ * Links to a run's artefacts (the summary's `links`). A click fetches the file with the bearer
+ * token and saves it, as the sweep view's downloads do; the `href` stays the artefact's path, so
+ * the link can be copied and works as it is where no token is needed.
+ */
+function downloads(id, links, statusLine) {
+  const files = [
+    [links.pareto_csv, "Verified designs (CSV)", "pareto.csv"],
+    [links.pareto, "Fronts (JSON)", "pareto.json"],
+    [links.samples, "Samples (JSON)", "samples.json"],
+    [links.comparison, "Comparison (JSON)", "comparison.json"],
+    [links.pareto_svg, "Pareto chart (SVG)", "pareto.svg"],
+    [links.comparison_svg, "Comparison chart (SVG)", "comparison.svg"],
+  ];
+  const link = ([path, label, file]) => {
+    const name = `optimisation-${id}-${file}`;
+    const save = (ev) => {
+      ev.preventDefault();
+      api
+        .artefactFile(path, name)
+        .then((f) => download(f.text, f.filename, f.type))
+        .catch((e) => status(statusLine, "error", `Could not download ${label}: ${e.message}`));
+    };
+    return h("li", {}, h("a", { href: path, download: name, onclick: save }, label));
+  };
+  return h("ul", { class: "downloads", id: "optimisation-downloads", "aria-label": "Downloads" }, files.map(link));
+}
 
 function designFor(base, variables) {
   const grooves = base.grooves ?? {};
@@ -106,7 +216,7 @@ export function optimiseView(section) {
     const mode = d.mode ?? "surrogate";
     const product = (d.population ?? 100) * (d.generations ?? 200);
     const limit = PRODUCT_LIMIT[mode];
-    budgetLine.textContent = `Population × generations = ${product.toLocaleString("en")} (at most ${limit?.toLocaleString("en") ?? "?"} in ${mode} mode)${mode === "surrogate" ? `; ${d.samples ?? 150} true-model samples per stage` : "; direct mode takes no samples"}.`;
+    budgetLine.textContent = `Population × generations = ${product.toLocaleString("en")} (at most ${limit?.toLocaleString("en") ?? "?"} in ${mode} mode)${mode === "surrogate" ? `; ${d.samples ?? 150} true-model samples per stage` : "; direct mode takes no samples (leave the samples empty)"}.`;
   }
 
   function showBase(w) {
@@ -201,13 +311,19 @@ export function optimiseView(section) {
   }
 
   function renderResults(id, r) {
-    const objectives = r.summary.objectives;
+    const s = r.summary;
+    const objectives = s.objectives;
     const axis = (name) => `${api.OBJECTIVES[name]?.label ?? name} [${api.OBJECTIVES[name]?.unit ?? ""}]`;
     const labels = { x: axis(objectives[0]), y: axis(objectives[1]), z: objectives[2] ? axis(objectives[2]) : null };
     const finalStage = r.fronts.at(-1)?.stage;
+    const finalDesigns = r.fronts.at(-1)?.designs ?? [];
     const base = r.base?.design ?? withDefaults(designTree, {});
     const baseNote = r.base ? `on the base design “${r.base.label}”` : "on the reference annulus (the base design of a run submitted elsewhere is not known to this page)";
+    const hasOptimum = r.comp.some((c) => c.label === "optimum");
+    const randoms = r.comp.filter((c) => c.label.startsWith("random")).length;
+    const randomsText = randoms ? ` and ${randoms} random designs` : "";
     const saved = new Map();
+    const downloadStatus = h("p", { class: "status", role: "status" });
     let stageName = finalStage;
     let selected = null;
 
@@ -223,6 +339,16 @@ export function optimiseView(section) {
       y: d.objectives?.[1] ?? api.objectiveValue(d, objectives[1]),
       z: objectives[2] ? d.objectives?.[2] ?? api.objectiveValue(d, objectives[2]) : null,
     });
+    const plotted = (d) => d.x !== null && d.y !== null;
+
+    // The base design, radial and spiral70 as the comparison evaluated them (the summary's base
+    // figures for a run stored before the comparison held the base design).
+    const referenceDesigns = [
+      r.comp.find((c) => c.label === "base") ?? { label: "base", metrics: s.base },
+      ...r.comp.filter((c) => c.label === "radial" || c.label === "spiral70"),
+    ].map((c) => ({ label: c.label === "base" ? "your base design" : c.label, base: c.label === "base", ...point({ metrics: c.metrics }) }));
+    const references = referenceDesigns.filter(plotted);
+    const unplotted = referenceDesigns.filter((c) => !plotted(c)).map((c) => c.label);
 
     function select(index) {
       selected = index;
@@ -230,46 +356,72 @@ export function optimiseView(section) {
       drawSelection();
     }
 
+    function frontCaption(f, designs) {
+      const parts = [
+        `Stage “${stageName}”: ${designs.length} verified front designs${labels.z ? " (coloured by the third objective)" : ""}`,
+        designs.length ? "the axes zoomed on them" : "no verified design met every constraint, so the axes hold the samples",
+        "samples inside the axes grey when feasible, hollow orange when infeasible",
+        "your base design and the presets as points, or as arrows at the edge when off the axes",
+      ];
+      if (f.knee !== null) parts.push("the knee ringed red");
+      if (stageName === finalStage && designs.length) parts.push("the selection black");
+      const missing = unplotted.length ? ` ${unplotted.join(", ")}: not drawn (an objective without a value, e.g. no contact up to max_rpm).` : "";
+      return `${parts.join("; ")}. Hover for a design's variables and metrics${stageName === finalStage && designs.length ? "; click a front design to select it" : ""}.${missing}`;
+    }
+
     function drawFront() {
       const f = r.fronts.find((x) => x.stage === stageName);
       const designs = f.designs.map(point);
-      const background = (r.samples.find((s) => s.stage === stageName)?.samples ?? []).filter((s) => s.metrics).map(point);
-      const references = r.comp.filter((c) => c.label === "radial" || c.label === "spiral70").map((c) => ({ label: c.label, x: api.objectiveValue(c, objectives[0]), y: api.objectiveValue(c, objectives[1]) })).filter((c) => c.x !== null && c.y !== null);
+      const samples = (r.samples.find((x) => x.stage === stageName)?.samples ?? []).filter((x) => x.metrics).map(point).filter(plotted);
+      const hint = s.hint && s.hint.stage === stageName ? point({ variables: s.hint.variables, metrics: s.hint.metrics, violated: s.hint.violated }) : null;
       replace(
         frontSlot,
         figure(
-          paretoChart({ designs, background, references, labels, knee: f.knee, selected: stageName === finalStage ? selected : null, onSelect: (d) => stageName === finalStage ? select(d.index) : null }),
-          `Stage “${stageName}”: ${designs.length} verified front designs (blue${labels.z ? ", coloured by the third objective" : ""}), samples in grey, the knee ringed red${stageName === finalStage ? ", the selection black" : ""}. Hover for a design's variables and metrics${stageName === finalStage ? "; click to select it" : ""}.`,
+          paretoChart({
+            designs,
+            samples,
+            references,
+            hint: hint && plotted(hint) ? hint : null,
+            labels,
+            knee: f.knee,
+            selected: stageName === finalStage ? selected : null,
+            onSelect: (d) => (stageName === finalStage ? select(d.index) : null),
+          }),
+          frontCaption(f, designs),
         ),
       );
-      replace(
-        frontTableSlot,
-        h(
-          "div",
-          { class: "table-scroll", tabindex: "0", role: "region", "aria-labelledby": "h-front-table" },
-          table(
-            [
-              { label: "#", value: (d) => String(d.index), numeric: true },
-              { label: labels.x, value: (d) => fmt(d.x), numeric: true },
-              { label: labels.y, value: (d) => fmt(d.y), numeric: true },
-              ...(labels.z ? [{ label: labels.z, value: (d) => fmt(d.z), numeric: true }] : []),
-              { label: "grooves", value: (d) => String(d.variables.groove_count), numeric: true },
-              { label: "depth [mm]", value: (d) => fmt(d.variables.groove_depth_mm, 3), numeric: true },
-              { label: "width [mm]", value: (d) => fmt(d.variables.groove_width_mm, 3), numeric: true },
-              { label: "dam", value: (d) => fmt(d.variables.dam_ratio, 3), numeric: true },
-              { label: "n_c [rpm]", value: (d) => fmt(d.metrics?.critical_rubbing_rpm), numeric: true },
-              { label: "crowding", value: (d) => fmt(d.crowding, 3), numeric: true },
-              {
-                label: "Select",
-                value: (d) =>
-                  stageName === finalStage
-                    ? h("button", { type: "button", "aria-pressed": String(d.index === selected), "aria-label": `Select front design ${d.index}`, onclick: () => select(d.index) }, "Select")
-                    : "–",
-              },
-            ],
-            designs,
-            { caption: `Front of stage “${stageName}”`, rowAttrs: (d) => ({ class: d.index === selected && stageName === finalStage ? "selected" : null, "data-index": d.index }) },
-          ),
+      replace(frontTableSlot, designs.length ? frontTable(designs) : h("p", { id: "empty-front" }, `The front of stage “${stageName}” is empty: no verified design met every constraint.`));
+    }
+
+    function frontTable(designs) {
+      const beats = designs.some((d) => d.dominatesBase !== null);
+      return h(
+        "div",
+        { class: "table-scroll", tabindex: "0", role: "region", "aria-labelledby": "h-front-table" },
+        table(
+          [
+            { label: "#", value: (d) => String(d.index), numeric: true },
+            { label: labels.x, value: (d) => fmt(d.x), numeric: true },
+            { label: labels.y, value: (d) => fmt(d.y), numeric: true },
+            ...(labels.z ? [{ label: labels.z, value: (d) => fmt(d.z), numeric: true }] : []),
+            { label: "grooves", value: (d) => String(d.variables.groove_count), numeric: true },
+            { label: "depth [mm]", value: (d) => fmt(d.variables.groove_depth_mm, 3), numeric: true },
+            { label: "width [mm]", value: (d) => fmt(d.variables.groove_width_mm, 3), numeric: true },
+            { label: "dam", value: (d) => fmt(d.variables.dam_ratio, 3), numeric: true },
+            { label: "n_c [rpm]", value: (d) => fmt(d.metrics?.critical_rubbing_rpm), numeric: true },
+            { label: "W_t [rpm]", value: (d) => transientWidth(d.metrics), numeric: true },
+            ...(beats ? [{ label: "beats base", value: (d) => (d.dominatesBase ? "yes" : "no") }] : []),
+            { label: "crowding", value: (d) => fmt(d.crowding, 3), numeric: true },
+            {
+              label: "Select",
+              value: (d) =>
+                stageName === finalStage
+                  ? h("button", { type: "button", "aria-pressed": String(d.index === selected), "aria-label": `Select front design ${d.index}`, onclick: () => select(d.index) }, "Select")
+                  : "–",
+            },
+          ],
+          designs,
+          { caption: `Front of stage “${stageName}”`, rowAttrs: (d) => ({ class: d.index === selected && stageName === finalStage ? "selected" : null, "data-index": d.index }) },
         ),
       );
     }
@@ -277,8 +429,12 @@ export function optimiseView(section) {
     function drawSelection() {
       const f = r.fronts.find((x) => x.stage === finalStage);
       const d = f.designs.find((x) => x.index === selected);
+      if (!f.designs.length) {
+        replace(selectionSlot, h("h3", {}, "Selected design"), h("p", {}, "The final front is empty: there is no design to save or sweep."));
+        return;
+      }
       if (!d) {
-        replace(selectionSlot, h("h3", {}, "Selected design"), h("p", {}, "Pick a design of the final front in the chart (the knee is ringed red) or in the table below it."));
+        replace(selectionSlot, h("h3", {}, "Selected design"), h("p", {}, `Pick a design of the final front in the chart${f.knee !== null ? " (the knee is ringed red)" : ""} or in the table below it.`));
         return;
       }
       const v = d.variables;
@@ -302,9 +458,11 @@ export function optimiseView(section) {
           ["T_s", `${fmt(m.peak_low_speed_torque_nm)} N·m at ${fmt(m.peak_low_speed_rpm)} rpm`],
           ["T_high", `${fmt(m.torque_high_nm)} N·m`],
           ["n_c", m.critical_rubbing_rpm != null ? `${fmt(m.critical_rubbing_rpm)} rpm` : "no contact"],
+          ["Transient contact W_t", `${transientWidth(m)} rpm`],
           ["Sustained rubbing", m.sustained_rubbing_rpm != null ? `${fmt(m.sustained_rubbing_rpm)} rpm` : "none"],
           ["Mean power loss", `${fmt(m.mean_power_loss_w)} W`],
           ["Contact area ψ", fmt(m.contact_area_coefficient)],
+          ...(d.dominatesBase !== null ? [["Beats the base design", d.dominatesBase ? "yes, on every objective" : "no"]] : []),
           ...(m.constraints ?? []).map((c) => [c.name, `${fmt(c.value)}${c.unit} (limit ${fmt(c.limit)}${c.unit})`]),
         ], { id: "selection-facts" }),
         h(
@@ -315,8 +473,8 @@ export function optimiseView(section) {
             id: "save-front-design",
             onclick: async () => {
               try {
-                const s = await save();
-                status(saveStatus, "ok", "Saved as ", h("code", {}, s.id), ` (“${s.name ?? "unnamed"}”).`);
+                const stored = await save();
+                status(saveStatus, "ok", "Saved as ", h("code", {}, stored.id), ` (“${stored.name ?? "unnamed"}”).`);
               } catch (e) {
                 status(saveStatus, "error", `Could not save it: ${e.message}`);
               }
@@ -328,11 +486,11 @@ export function optimiseView(section) {
             id: "sweep-front-design",
             onclick: async () => {
               try {
-                const s = await save();
-                const label = s.name ?? `front design ${d.index}`;
-                setWorking({ label, design: s.design, complete: s.design, design_id: s.id, from: "optimise" });
+                const stored = await save();
+                const label = stored.name ?? `front design ${d.index}`;
+                setWorking({ label, design: stored.design, complete: stored.design, design_id: stored.id, from: "optimise" });
                 location.hash = "#/sweep";
-                requestSweep({ design_id: s.id }, label);
+                requestSweep({ design_id: stored.id }, label);
               } catch (e) {
                 status(saveStatus, "error", `Could not sweep it: ${e.message}`);
               }
@@ -344,12 +502,12 @@ export function optimiseView(section) {
     }
 
     function drawSensitivity() {
-      const s = r.sens.find((x) => x.stage === stageName);
+      const sens = r.sens.find((x) => x.stage === stageName);
       replace(
         sensSlot,
-        s && s.rows.length
+        sens && sens.rows.length
           ? [
-              figure(sensitivityChart(s.rows), `Stage “${stageName}”: how each objective follows each variable over the Latin-hypercube samples (linear R²: ${Object.entries(s.r2).map(([o, v]) => `${o} ${fmt(v, 3)}`).join(", ")}).`),
+              figure(sensitivityChart(sens.rows), `Stage “${stageName}”: how each objective follows each variable over the Latin-hypercube samples (linear R²: ${Object.entries(sens.r2).map(([o, v]) => `${o} ${fmt(v, 3)}`).join(", ")}).`),
             ]
           : h("p", {}, "No sensitivities for this stage (direct mode takes no samples)."),
       );
@@ -361,27 +519,36 @@ export function optimiseView(section) {
       drawSensitivity();
     });
 
-    const s = r.summary;
-    const changeColumns = [
+    const comparisonColumns = [
       { label: "Design", value: (c) => c.label },
       { label: "T_s [N·m]", value: (c) => fmt(c.peak_low_speed_torque_nm), numeric: true },
       { label: "T_high [N·m]", value: (c) => fmt(c.torque_high_nm), numeric: true },
       { label: "power [W]", value: (c) => fmt(c.mean_power_loss_w), numeric: true },
       { label: "n_c [rpm]", value: (c) => fmt(c.critical_rubbing_rpm), numeric: true },
-      { label: "optimum vs it: T_s", value: (c) => pct(c.change_peak_low_speed_torque_pct), numeric: true },
-      { label: "T_high", value: (c) => pct(c.change_torque_high_pct), numeric: true },
-      { label: "power", value: (c) => pct(c.change_mean_power_loss_pct), numeric: true },
-      { label: "n_c", value: (c) => pct(c.change_critical_rubbing_speed_pct), numeric: true },
+      { label: "W_t [rpm]", value: (c) => fmt(c.transient_contact_width_rpm), numeric: true },
+      { label: "sustained [rpm]", value: (c) => fmt(c.sustained_rubbing_rpm), numeric: true },
+      ...(hasOptimum
+        ? [
+            { label: "optimum vs it: T_s", value: (c) => pct(c.change_peak_low_speed_torque_pct), numeric: true },
+            { label: "T_high", value: (c) => pct(c.change_torque_high_pct), numeric: true },
+            { label: "power", value: (c) => pct(c.change_mean_power_loss_pct), numeric: true },
+            { label: "n_c", value: (c) => pct(c.change_critical_rubbing_speed_pct), numeric: true },
+          ]
+        : []),
     ];
     replace(
       resultsSlot,
       h("h3", { id: "h-opt-results" }, `Optimisation `, h("code", {}, shortId(id))),
+      outcomeBanner(s, finalDesigns),
+      baseCandidateNote(s.base_candidate),
+      h("section", { "aria-labelledby": "h-downloads" }, h("h4", { id: "h-downloads" }, "Downloads"), downloads(id, s.links, downloadStatus), downloadStatus),
       definitionList([
         ["Strategy, mode, seed", `${s.strategy}, ${s.mode}, ${s.seed}`],
         ["Objectives", objectives.map((o) => api.OBJECTIVES[o]?.label ?? o).join(", ")],
         ["True-model evaluations", String(s.true_evaluations)],
-        ["Base design", `T_s ${fmt(s.base.peak_low_speed_torque_nm)} N·m, T_high ${fmt(s.base.torque_high_nm)} N·m, sustained rubbing ${fmt(s.base.sustained_rubbing_rpm)} rpm`],
-        ["Knee", `front design ${s.knee.index ?? "–"} of stage ${s.knee.stage}: T_s ${fmt(s.knee.metrics.peak_low_speed_torque_nm)} N·m, T_high ${fmt(s.knee.metrics.torque_high_nm)} N·m`],
+        ["Base design", `T_s ${fmt(s.base.peak_low_speed_torque_nm)} N·m, T_high ${fmt(s.base.torque_high_nm)} N·m, n_c ${contactText(s.base)}, sustained rubbing ${fmt(s.base.sustained_rubbing_rpm)} rpm`],
+        ["Rubbing limits", rubbingLimitsText(s.rubbing_limits)],
+        ...(s.knee ? [["Knee", `front design ${s.knee.index ?? "–"} of stage ${s.knee.stage}: T_s ${fmt(s.knee.metrics.peak_low_speed_torque_nm)} N·m, T_high ${fmt(s.knee.metrics.torque_high_nm)} N·m, n_c ${contactText(s.knee.metrics)}`]] : []),
       ]),
       table(
         [
@@ -402,8 +569,16 @@ export function optimiseView(section) {
       h("section", { "aria-labelledby": "h-hv" }, h("h3", { id: "h-hv" }, "Hypervolume history"), figure(hypervolumeChart(r.hist), "Hypervolume of the first feasible front after each NSGA-II generation.")),
       h("section", { "aria-labelledby": "h-sens" }, h("h3", { id: "h-sens" }, "Sensitivities"), sensSlot),
       h("h3", { id: "h-comparison" }, "Comparison"),
-      figure(comparisonChart(r.comp), "The optimum (the knee) against radial, spiral70 and five random feasible designs."),
-      table(changeColumns, s.comparison, { caption: "The optimum against each design: % change = 100·(optimum − design)/design" }),
+      figure(
+        comparisonChart(r.comp, { scaleTo: api.COMPARISON_REFERENCES }),
+        hasOptimum
+          ? `The optimum (the knee) against your base design as given, radial and spiral70 (the presets' grooves on your base design)${randomsText}; the axes hold the first four.`
+          : `Your base design as given against radial and spiral70 (the presets' grooves on your base design)${randomsText}; the axes hold the first three. No design met every constraint, so there is nothing to compare them with.`,
+        { id: "comparison-chart" },
+      ),
+      table(comparisonColumns, s.comparison, {
+        caption: hasOptimum ? "The optimum against each design: % change = 100·(optimum − design)/design" : "The compared designs",
+      }),
     );
     drawFront();
     drawSelection();
