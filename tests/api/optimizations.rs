@@ -739,18 +739,21 @@ async fn bad_optimisation_requests_name_the_field() {
     app.stop().await;
 }
 
-/// A budget too small to find a design whose grooves fit (seed 1: the profile stage's only
-/// verified candidate makes its grooves cover the circumference) fails the job with what to
-/// change, not with the engine's complaint about one design. The base is the smooth plate,
-/// which is not a point of the search space: a grooved base's own variables would be a valid
-/// candidate of every stage.
+/// A direct run whose every design is rejected by the model fails the job with what to
+/// change, not with the engine's complaint about one design: 35–36 grooves 3.9–4.0 mm wide
+/// with offsets of up to ±45° overlap for almost every profile (γ ≥ 1; docs/model.md §7 stage
+/// 1), and a population of 4 for one generation finds none that fits. The base is the smooth
+/// plate, which is not a point of the search space (a grooved base's own variables would be a
+/// valid first member), and direct mode has no samples to fall back on.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_run_without_a_valid_design_fails_saying_what_to_change() {
     let app = spawn_app().await;
     let body = json!({
         "preset": "smooth",
         "design": {"model": {"radial_nodes": 61, "strips": 12, "revolutions": 12}},
-        "samples": 10, "population": 4, "generations": 1, "seed": 1,
+        "mode": "direct", "strategy": "joint",
+        "population": 4, "generations": 1, "seed": 1,
+        "bounds": {"groove_count": [35, 36], "groove_width_mm": [3.9, 4.0]},
     });
     let resp = submit(&app, &body, None).await;
     assert_eq!(resp.status(), 202);
@@ -760,7 +763,7 @@ async fn a_run_without_a_valid_design_fails_saying_what_to_change() {
     assert_eq!(job["state"], "failed", "{job}");
     let message = job["error"]["message"].as_str().unwrap();
     assert!(
-        message.contains("rejects every design the profile stage verified")
+        message.contains("rejects every design the joint stage verified")
             && message.contains("more samples"),
         "{message}"
     );
