@@ -39,6 +39,16 @@ async fn submit(app: &TestApp, body: &Value, key: Option<&str>) -> reqwest::Resp
     req.send().await.expect("POST /v1/optimizations")
 }
 
+/// Submits `body`, which must be queued (202), and returns the job's id.
+async fn queued(app: &TestApp, body: &Value) -> String {
+    let resp = submit(app, body, None).await;
+    assert_eq!(resp.status(), 202, "{body}");
+    resp.json::<Value>().await.unwrap()["id"]
+        .as_str()
+        .unwrap()
+        .to_string()
+}
+
 async fn get_text(app: &TestApp, path: &str, content_type: &str) -> String {
     let resp = app.get(path).await;
     assert_eq!(resp.status(), 200, "GET {path}");
@@ -774,12 +784,7 @@ async fn a_run_without_a_valid_design_fails_saying_what_to_change() {
 async fn a_running_optimisation_can_be_cancelled(db: FreshDatabase) {
     let app = spawn_app_on(&db.url, |_| {}).await;
     // The default resolution and budget: minutes of work.
-    let resp = submit(&app, &json!({"preset": "radial", "seed": 3}), None).await;
-    assert_eq!(resp.status(), 202);
-    let id = resp.json::<Value>().await.unwrap()["id"]
-        .as_str()
-        .unwrap()
-        .to_string();
+    let id = queued(&app, &json!({"preset": "radial", "seed": 3})).await;
     let v = app
         .wait_job(&id, Duration::from_secs(60), |v| {
             v["state"] == "running" && v["progress"]["fraction"].as_f64().unwrap_or(0.0) > 0.0
@@ -919,12 +924,7 @@ async fn a_direct_optimisation_has_no_samples_and_no_surrogate_columns(db: Fresh
         "generations": 3,
         "seed": 2
     });
-    let resp = submit(&app, &body, None).await;
-    assert_eq!(resp.status(), 202);
-    let id = resp.json::<Value>().await.unwrap()["id"]
-        .as_str()
-        .unwrap()
-        .to_string();
+    let id = queued(&app, &body).await;
     let done = app
         .wait_job(&id, Duration::from_secs(240), crate::helpers::is_terminal)
         .await;
@@ -998,12 +998,7 @@ async fn a_run_without_a_feasible_design_says_so_and_offers_no_optimum() {
         "constraints": {"contact_area_min": 0.99, "contact_area_max": 1.0},
         "samples": 12, "population": 8, "generations": 3, "seed": 4,
     });
-    let resp = submit(&app, &body, None).await;
-    assert_eq!(resp.status(), 202);
-    let id = resp.json::<Value>().await.unwrap()["id"]
-        .as_str()
-        .unwrap()
-        .to_string();
+    let id = queued(&app, &body).await;
     let job = app
         .wait_job(&id, Duration::from_secs(600), crate::helpers::is_terminal)
         .await;

@@ -451,18 +451,7 @@ impl Pack {
         speeds_rpm: &[f64],
         observer: &dyn SweepObserver,
     ) -> Result<Sweep, SweepError> {
-        if speeds_rpm.is_empty() {
-            return Err(DesignError::new("speeds_rpm", "needs at least one speed").into());
-        }
-        let mut speeds = speeds_rpm.to_vec();
-        if let Some(bad) = speeds.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
-            return Err(DesignError::new(
-                "speeds_rpm",
-                format!("{bad} is not a positive finite speed"),
-            )
-            .into());
-        }
-        speeds.sort_by(f64::total_cmp);
+        let speeds = sorted_speeds(speeds_rpm)?;
         let done = AtomicUsize::new(0);
         let total = speeds.len();
         let evaluated = speeds
@@ -517,18 +506,8 @@ impl Pack {
         speeds_rpm: &[f64],
         observer: &dyn SweepObserver,
     ) -> Result<Option<f64>, SweepError> {
-        let mut speeds = speeds_rpm.to_vec();
-        if let Some(bad) = speeds.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
-            return Err(DesignError::new(
-                "speeds_rpm",
-                format!("{bad} is not a positive finite speed"),
-            )
-            .into());
-        }
-        speeds.sort_by(f64::total_cmp);
-        let Some(&top) = speeds.last() else {
-            return Err(DesignError::new("speeds_rpm", "needs at least one speed").into());
-        };
+        let speeds = sorted_speeds(speeds_rpm)?;
+        let top = speeds[speeds.len() - 1];
         let mut stretch: Vec<Probe> = Vec::new();
         for &rpm in speeds.iter().rev() {
             if observer.cancelled() {
