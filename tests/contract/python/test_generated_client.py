@@ -41,6 +41,8 @@ from wetclutch_client.api.optimizations import (
 )
 from wetclutch_client.api.sweeps import create_sweep, evaluate, get_sweep, get_sweep_csv
 from wetclutch_client.models import (
+    CandidateOrigin,
+    ConstraintsSpec,
     CreateDesignRequest,
     DesignPatch,
     DesignSpec,
@@ -199,11 +201,14 @@ def finished_sweep(client: AuthenticatedClient, stored_design: DesignView) -> Jo
 @pytest.fixture(scope="module")
 def finished_optimization(client: AuthenticatedClient) -> JobView:
     # Small budgets on the coarse model that still leave feasible designs on the front (the
-    # smallest the API allows, 10/4/1, may find none whose grooves fit).
+    # smallest the API allows, 10/4/1, may find none whose grooves fit). The transient-contact
+    # guard is off (null): with it, a run this small keeps only the base design itself on its
+    # front, and these tests need optimised designs from the search.
     response = create_optimization.sync_detailed(
         client=client,
         body=OptimizationRequestBody(
             design=DesignPatch(model=coarse_model()),
+            constraints=ConstraintsSpec(transient_contact_max_rpm=None),
             strategy=Strategy.JOINT,
             samples=16,
             population=24,
@@ -238,7 +243,22 @@ def calibrated_design(client: AuthenticatedClient) -> DesignView:
 
 @pytest.fixture(scope="module")
 def front_design(client: AuthenticatedClient, finished_optimization: JobView) -> DesignView:
-    saved = save_front_design.sync(id=finished_optimization.id, k=0, client=client)
+    # The first front design whose grooves are not the reference design's 18 × 3 mm (the base
+    # design, a candidate of the search, may be on the front too).
+    pareto = get_pareto.sync(id=finished_optimization.id, client=client)
+    assert isinstance(pareto, ParetoView), pareto
+    reference = GroovesSpec()
+    k = next(
+        (
+            k
+            for k, d in enumerate(pareto.stages[-1].pareto)
+            if (d.variables.groove_count, d.variables.groove_width_mm)
+            != (reference.count, reference.width_mm)
+        ),
+        None,
+    )
+    assert k is not None, "every front design has the reference grooves"
+    saved = save_front_design.sync(id=finished_optimization.id, k=k, client=client)
     assert isinstance(saved, DesignView), saved
     return saved
 
@@ -495,8 +515,10 @@ def test_an_optimisation_front_reads_through_typed_models(
             infinite += 1
         else:
             assert math.isfinite(design.crowding) and design.crowding < 1e12
-    # NSGA-II gives the ends of a front an infinite crowding distance: null in JSON.
-    assert infinite >= min(2, len(front)), [d.crowding for d in front]
+    # NSGA-II gives the ends of its front an infinite crowding distance: null in JSON (samples
+    # verified beside the search's front have 0).
+    searched = [d for d in front if d.origin == CandidateOrigin.SEARCH]
+    assert infinite >= min(2, len(searched)), [(d.origin, d.crowding) for d in front]
 
 
 def test_the_front_constraints_are_in_the_units_of_their_limits(

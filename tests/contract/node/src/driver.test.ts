@@ -269,6 +269,9 @@ describe("a small optimisation and its front", () => {
     const { data, error, response } = await api.POST("/v1/optimizations", {
       body: {
         design: { model: coarseModel },
+        // The transient-contact guard off: with it, a run this small keeps only the base design
+        // itself on its front, and these tests need optimised designs from the search.
+        constraints: { transient_contact_max_rpm: null },
         strategy: "joint",
         samples: 16,
         population: 24,
@@ -318,14 +321,26 @@ describe("a small optimisation and its front", () => {
         assert.ok(Number.isFinite(design.crowding) && design.crowding < 1e12, `${design.crowding}`);
       }
     }
-    // NSGA-II gives the ends of a front an infinite crowding distance: null in JSON.
-    assert.ok(infinite >= Math.min(2, stage.pareto.length), `${infinite} infinite`);
+    // NSGA-II gives the ends of its front an infinite crowding distance: null in JSON (samples
+    // verified beside the search's front have 0).
+    const searched = stage.pareto.filter((d) => d.origin === "search").length;
+    assert.ok(infinite >= Math.min(2, searched), `${infinite} infinite of ${searched} searched`);
   });
 
   it("keeps a saved front design's grooves under a partial design", async () => {
     assert.ok(optimisation, "the optimisation did not run");
+    // The first front design whose grooves are not the reference design's 18 × 3 mm (the base
+    // design, a candidate of the search, may be on the front too).
+    const pareto = await api.GET("/v1/optimizations/{id}/pareto", {
+      params: { path: { id: optimisation.id } },
+    });
+    assert.ok(pareto.data, JSON.stringify(pareto.error));
+    const k = (pareto.data.stages.at(-1)?.pareto ?? []).findIndex(
+      (d) => d.variables.groove_count !== 18 || d.variables.groove_width_mm !== 3,
+    );
+    assert.ok(k >= 0, "every front design has the reference grooves");
     const saved = await api.POST("/v1/optimizations/{id}/pareto/{k}/design", {
-      params: { path: { id: optimisation.id, k: 0 } },
+      params: { path: { id: optimisation.id, k } },
     });
     assert.ok(saved.data, JSON.stringify(saved.error));
     const base = await storedDesign(saved.data.id);
