@@ -276,8 +276,9 @@ pub async fn get_history(
     Ok(Json(HistoryView { id, stages }))
 }
 
-/// The knee design's sweep against `radial`, `spiral70` and five random feasible samples
-/// (paper Table 4, Figure 12): metrics, curves and the % change of the optimum against each.
+/// The knee design's sweep against the base design, `radial`, `spiral70` and five random
+/// feasible samples (paper Table 4, Figure 12): metrics, curves and the % change of the
+/// optimum against each (null without an optimum).
 #[utoipa::path(get, path = "/v1/optimizations/{id}/comparison", tag = "optimizations",
     params(("id" = String, Path, description = "Optimisation (job) id")),
     responses(

@@ -43,7 +43,8 @@ pub enum BatchStep {
     FrontReport,
     /// The reporting sweep of a stage's least-violating design, when none is feasible.
     FallbackReport,
-    /// The knee against radial, spiral70 and random feasible samples, with their curves.
+    /// The knee (when there is one) against the base design, radial, spiral70 and random
+    /// feasible samples, with their curves.
     Comparison,
 }
 

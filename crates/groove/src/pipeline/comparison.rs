@@ -1,6 +1,6 @@
 //! The comparison of paper Table 4 and Figure 12 (docs/model.md §7): the optimum's curve and
-//! figures against the base design as given, `radial`, `spiral70` and five random feasible samples, with the % change of
-//! T_s, T_high, the mean power loss and the two rubbing speeds.
+//! figures against the base design as given, `radial`, `spiral70` and five random feasible
+//! samples, with the % change of T_s, T_high, the mean power loss and the two rubbing speeds.
 
 use wetclutch_optim::Rng;
 

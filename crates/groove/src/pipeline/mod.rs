@@ -15,8 +15,8 @@
 //! Strategy `sequential` runs stages 1–5 on the structure [N_g, h_g, w_g, δ_r] with the base
 //! design's initial profile θ⁰ and zero offsets (radial unless the base has another), then again on the profile [φ₁..φ₄] with the structure of the first knee fixed;
 //! `joint` runs them once on all eight variables. Mode `direct` replaces 1–4 by NSGA-II on the
-//! true model. Finally the knee design is swept against `radial`, `spiral70` and five random
-//! feasible samples (paper Table 4, Figure 12).
+//! true model. Finally the knee design is swept against the base design, `radial`, `spiral70`
+//! and five random feasible samples (paper Table 4, Figure 12).
 //!
 //! The rubbing threshold (docs/model.md §7): every true-model evaluation yields its contact bands up
 //! to max_rpm, hence the first-contact speed n_c and the sustained rubbing speed. By default
