@@ -18,16 +18,16 @@ use super::design_source::resolve;
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::ApiJson;
 use super::submit::{idempotency_key, submit};
+use super::succeeded::succeeded_job;
 use super::views::DesignView;
 use super::AppState;
 use crate::report::calibration::FilmState;
 use crate::schema::calibration::fitted_design_spec;
 use crate::schema::{
-    CalibrationJobRequest, CalibrationRequestBody, DesignSource, DesignSpec, FieldError,
-    JobRequest, Preset, ResolvedDesign, CALIBRATION_KIND,
+    CalibrationJobRequest, CalibrationRequestBody, DesignSource, DesignSpec, FieldError, JobKind,
+    JobRequest, Preset, ResolvedDesign,
 };
 use crate::store::calibrations::CalibrationArtefact;
-use crate::store::jobs::JobState;
 
 /// Queues a calibration. Answers 202 with the job and `Location: /v1/jobs/{id}`; a repeated
 /// `Idempotency-Key` with the same request answers with the existing job. Progress (stage and
@@ -331,21 +331,11 @@ impl CalibrationView {
     }
 }
 
-/// 404 if there is no such calibration, 409 (naming the state) until it has succeeded.
+/// The job of a succeeded calibration (see [`succeeded_job`]).
 async fn succeeded(state: &AppState, id: &str) -> ApiResult<()> {
-    let job = state
-        .store
-        .get_job(id)
-        .await?
-        .filter(|j| j.kind == CALIBRATION_KIND)
-        .ok_or_else(|| ApiError::NotFound(format!("calibration `{id}`")))?;
-    if job.state != JobState::Succeeded {
-        return Err(ApiError::Conflict(format!(
-            "calibration `{id}` is {}; its results exist once it has succeeded",
-            job.state.as_str()
-        )));
-    }
-    Ok(())
+    succeeded_job(state, id, JobKind::Calibration)
+        .await
+        .map(drop)
 }
 
 fn missing(id: &str) -> ApiError {

@@ -5,14 +5,14 @@ use serde_json::json;
 
 use super::error::ApiResult;
 use super::AppState;
-use crate::schema::SWEEP_KIND as SWEEP;
+use crate::schema::JobKind;
 use crate::store::jobs::{JobRow, JobState};
 
 /// The job as it may be shown: `failed`, with the reason as its error, if it claims success
 /// but its results are not all stored. The database is not changed, so restoring the rows
 /// restores the success.
 pub async fn checked(state: &AppState, mut row: JobRow) -> ApiResult<JobRow> {
-    if row.state != JobState::Succeeded || row.kind != SWEEP {
+    if row.state != JobState::Succeeded || row.kind != JobKind::Sweep {
         return Ok(row);
     }
     if let Some(problem) = state.store.sweep_results_problem(&row.id).await? {

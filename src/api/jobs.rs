@@ -15,8 +15,9 @@ use utoipa::IntoParams;
 use super::auth::Caller;
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::ApiQuery;
-use super::views::{JobKind, JobPage, JobView};
+use super::views::{JobPage, JobView};
 use super::{page_after, submitted_by_param, AppState};
+use crate::schema::JobKind;
 use crate::store::deletion::JobDeletion;
 use crate::store::jobs::{CancelOutcome, JobFilter, JobRow, JobState};
 
@@ -87,10 +88,10 @@ pub async fn list_jobs(
     };
     let kind = match q.kind.as_deref() {
         None => None,
-        Some(k) => match JobKind::parse(k) {
-            Some(kind) => Some(kind.as_str()),
+        Some(k) => match JobKind::parse_public(k) {
+            Some(kind) => Some(kind),
             None => {
-                let names: Vec<&str> = JobKind::ALL.iter().map(|k| k.as_str()).collect();
+                let names: Vec<&str> = JobKind::PUBLIC.iter().map(|k| k.as_str()).collect();
                 errors.push(crate::schema::FieldError::new(
                     "kind",
                     format!("must be one of {}", names.join(", ")),

@@ -22,6 +22,7 @@ pub mod openapi;
 pub mod optimizations;
 pub mod presets;
 mod submit;
+mod succeeded;
 pub mod sweeps;
 pub mod views;
 mod workbench;

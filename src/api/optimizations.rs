@@ -16,15 +16,17 @@ use super::blocking::run_blocking;
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::ApiJson;
 use super::submit::{idempotency_key, normalise, submit};
+use super::succeeded::succeeded_job;
 use super::views::DesignView;
 use super::AppState;
 use crate::report::pareto::OptimizationSummary;
-use crate::schema::optimization::OPTIMIZATION_KIND;
+use crate::schema::JobKind;
 use crate::schema::{
     DesignSource, DesignSpec, GroovesSpec, InitialProfileSpec, OptimizationJobRequest,
     OptimizationRequestBody, ProfileSpec,
 };
 use crate::store::designs::FrontDesignSource;
+use crate::store::jobs::JobRow;
 use crate::store::jobs::JobState;
 use crate::store::optimizations::{RunArtefact, StageArtefact, StageRow};
 
@@ -95,22 +97,9 @@ pub async fn create_optimization(
     submit(&state, &headers, &caller, key, job).await
 }
 
-/// The job of a succeeded optimisation: 404 if there is no such optimisation, 409 (naming the
-/// state) until it has succeeded.
-async fn succeeded(state: &AppState, id: &str) -> ApiResult<JobState> {
-    let job = state
-        .store
-        .get_job(id)
-        .await?
-        .filter(|j| j.kind == OPTIMIZATION_KIND)
-        .ok_or_else(|| ApiError::NotFound(format!("optimisation `{id}`")))?;
-    if job.state != JobState::Succeeded {
-        return Err(ApiError::Conflict(format!(
-            "optimisation `{id}` is {}; its results exist once it has succeeded",
-            job.state.as_str()
-        )));
-    }
-    Ok(job.state)
+/// The job of a succeeded optimisation (see [`succeeded_job`]).
+async fn succeeded(state: &AppState, id: &str) -> ApiResult<JobRow> {
+    succeeded_job(state, id, JobKind::Optimization).await
 }
 
 fn missing(id: &str) -> ApiError {
@@ -166,7 +155,7 @@ pub async fn get_optimization(
     State(state): State<AppState>,
     Path(id): Path<String>,
 ) -> ApiResult<Json<OptimizationView>> {
-    let job_state = succeeded(&state, &id).await?;
+    let job_state = succeeded(&state, &id).await?.state;
     let mut summary = state
         .store
         .get_optimization_summary(&id)

@@ -10,10 +10,11 @@ use super::blocking::run_blocking;
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::ApiJson;
 use super::submit::{idempotency_key, normalise, submit};
+use super::succeeded::{find, no_results, KindJob};
 use super::views::{JobView, SweepView};
 use super::AppState;
 use crate::report::{csv::to_csv, plots::curve_svg, SweepReport};
-use crate::schema::{DesignSource, SweepJobRequest, SweepRequest, SWEEP_KIND};
+use crate::schema::{DesignSource, JobKind, SweepJobRequest, SweepRequest};
 use crate::store::jobs::JobState;
 
 /// Queues a sweep. Answers 202 with the job and `Location: /v1/jobs/{id}`; a repeated
@@ -54,16 +55,10 @@ pub(super) enum StoredSweepJob {
 /// The stored request and results of sweep job `id`. A succeeded sweep whose results are
 /// missing or incomplete is a 409 saying why.
 pub(super) async fn stored_sweep(state: &AppState, id: &str) -> ApiResult<StoredSweepJob> {
-    let Some(job) = state
-        .store
-        .get_job(id)
-        .await?
-        .filter(|j| j.kind == SWEEP_KIND)
-    else {
-        return Ok(StoredSweepJob::Missing);
-    };
-    if job.state != JobState::Succeeded {
-        return Ok(StoredSweepJob::Unfinished(job.state));
+    match find(state, id, JobKind::Sweep).await? {
+        KindJob::Missing => return Ok(StoredSweepJob::Missing),
+        KindJob::Unfinished(job_state) => return Ok(StoredSweepJob::Unfinished(job_state)),
+        KindJob::Succeeded(_) => {}
     }
     if let Some(problem) = state.store.sweep_results_problem(id).await? {
         return Err(ApiError::Conflict(format!("sweep `{id}`: {problem}")));
@@ -82,11 +77,10 @@ pub(super) async fn stored_sweep(state: &AppState, id: &str) -> ApiResult<Stored
 /// Loads the results of a succeeded sweep job.
 async fn load(state: &AppState, id: &str) -> ApiResult<(SweepJobRequest, SweepReport)> {
     match stored_sweep(state, id).await? {
-        StoredSweepJob::Missing => Err(ApiError::NotFound(format!("sweep `{id}`"))),
-        StoredSweepJob::Unfinished(job_state) => Err(ApiError::Conflict(format!(
-            "sweep `{id}` is {}; results exist once it has succeeded",
-            job_state.as_str()
-        ))),
+        StoredSweepJob::Missing => Err(no_results(id, JobKind::Sweep, None)),
+        StoredSweepJob::Unfinished(job_state) => {
+            Err(no_results(id, JobKind::Sweep, Some(job_state)))
+        }
         StoredSweepJob::Done(stored) => Ok(*stored),
     }
 }

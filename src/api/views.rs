@@ -4,7 +4,7 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use crate::report::{PointRecord, SummaryRecord};
-use crate::schema::{DesignPatch, DesignSpec, Preset};
+use crate::schema::{DesignPatch, DesignSpec, JobKind, Preset};
 use crate::store::designs::DesignRow;
 use crate::store::jobs::{JobError, JobRow, JobState};
 
@@ -101,41 +101,11 @@ pub struct JobLinks {
     pub svg: Option<String>,
 }
 
-/// The kinds of job the service runs: a closed set, so that a misspelt `?kind=` is an error
-/// and not an empty page.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
-#[serde(rename_all = "snake_case")]
-pub enum JobKind {
-    Sweep,
-    Optimization,
-    Calibration,
-}
-
-impl JobKind {
-    pub const ALL: [JobKind; 3] = [JobKind::Sweep, JobKind::Optimization, JobKind::Calibration];
-
-    /// The kind as stored with the job.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            JobKind::Sweep => crate::schema::SWEEP_KIND,
-            JobKind::Optimization => {
-                <crate::schema::OptimizationJobRequest as crate::schema::JobRequest>::KIND
-            }
-            JobKind::Calibration => crate::schema::calibration::CALIBRATION_KIND,
-        }
-    }
-
-    pub fn parse(s: &str) -> Option<JobKind> {
-        JobKind::ALL.into_iter().find(|k| k.as_str() == s)
-    }
-}
-
 /// A job of any kind.
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct JobView {
     pub id: String,
-    #[schema(value_type = JobKind)]
-    pub kind: String,
+    pub kind: JobKind,
     pub state: JobState,
     pub progress: ProgressView,
     /// Attempts started so far (a crashed worker's attempt counts).
@@ -159,18 +129,18 @@ impl From<&JobRow> for JobView {
     fn from(r: &JobRow) -> Self {
         let base = format!("/v1/jobs/{}", r.id);
         let succeeded = r.state == JobState::Succeeded;
-        let (result, csv, svg) = match (r.kind.as_str(), succeeded) {
-            ("sweep", true) => (
+        let (result, csv, svg) = match (r.kind, succeeded) {
+            (JobKind::Sweep, true) => (
                 Some(format!("/v1/sweeps/{}", r.id)),
                 Some(format!("/v1/sweeps/{}/curve.csv", r.id)),
                 Some(format!("/v1/sweeps/{}/curve.svg", r.id)),
             ),
-            ("optimization", true) => (
+            (JobKind::Optimization, true) => (
                 Some(format!("/v1/optimizations/{}", r.id)),
                 Some(format!("/v1/optimizations/{}/pareto.csv", r.id)),
                 Some(format!("/v1/optimizations/{}/pareto.svg", r.id)),
             ),
-            ("calibration", true) => (
+            (JobKind::Calibration, true) => (
                 Some(format!("/v1/calibrations/{}", r.id)),
                 Some(format!("/v1/calibrations/{}/fit.csv", r.id)),
                 Some(format!("/v1/calibrations/{}/fit.svg", r.id)),
@@ -180,7 +150,7 @@ impl From<&JobRow> for JobView {
         let error = r.error.as_deref().map(JobError::from_column);
         Self {
             id: r.id.clone(),
-            kind: r.kind.clone(),
+            kind: r.kind,
             state: r.state,
             progress: ProgressView {
                 fraction: r.progress,

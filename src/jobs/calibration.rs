@@ -10,7 +10,7 @@ use wetclutch_engine::SweepError;
 use super::{prepare_stored, JobError, JobExecutor, JobFailure, JobResults, Progress};
 use crate::report::calibration::CalibrationArtefacts;
 use crate::schema::calibration::CalibrationExperiment;
-use crate::schema::{CalibrationJobRequest, FieldError, CALIBRATION_KIND};
+use crate::schema::{CalibrationJobRequest, FieldError, JobKind};
 use crate::telemetry::metrics;
 
 /// Where a stage starts on the job's progress bar: the global start is one parallel batch,
@@ -81,8 +81,8 @@ fn label(k: usize, e: &CalibrationExperiment) -> String {
 pub struct CalibrationExecutor;
 
 impl JobExecutor for CalibrationExecutor {
-    fn kind(&self) -> &'static str {
-        CALIBRATION_KIND
+    fn kind(&self) -> JobKind {
+        JobKind::Calibration
     }
 
     fn execute(&self, request: &str, progress: &Progress) -> Result<JobResults, JobFailure> {
@@ -111,10 +111,7 @@ impl JobExecutor for CalibrationExecutor {
                 progress.set_fraction(1.0, "done");
                 Ok(JobResults::Calibration(Box::new(artefacts)))
             }
-            Err(CalibrationError::Cancelled) if progress.cancel_requested() => {
-                Err(JobFailure::Cancelled)
-            }
-            Err(CalibrationError::Cancelled) => Err(JobFailure::Aborted),
+            Err(CalibrationError::Cancelled) => Err(progress.stopped()),
             Err(CalibrationError::Invalid(errors)) => Err(permanent(
                 "invalid calibration request".into(),
                 errors

@@ -14,12 +14,15 @@ use std::ops::Range;
 use serde::{Deserialize, Serialize};
 use wetclutch_groove::{
     evaluate_part, BatchPart, BatchResult, EvaluationBatch, OptimizationRequest, PipelineError,
-    PipelineObserver, Suspension,
+    Suspension,
 };
 
-use super::{prepare_stored, JobError, JobExecutor, JobFailure, JobResults, Progress};
+use super::{
+    prepare_stored, JobError, JobExecutor, JobFailure, JobResults, Progress, ProgressObserver,
+};
+use crate::schema::JobKind;
 use crate::schema::OptimizationJobRequest;
-use crate::store::fan_out::{EvaluatedPart, FanOut, StoredBatch, EVALUATION_KIND};
+use crate::store::fan_out::{EvaluatedPart, FanOut, StoredBatch};
 
 /// The request of a part job: everything its worker needs, so it reads nothing else.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -90,24 +93,12 @@ pub fn fan_out(
     })
 }
 
-/// Relays a part's progress to its job and its job's stop flag to the evaluation.
-struct PartObserver<'a>(&'a Progress);
-
-impl PipelineObserver for PartObserver<'_> {
-    fn progress(&self, fraction: f64, message: &str) {
-        self.0.set_fraction(fraction, message);
-    }
-    fn cancelled(&self) -> bool {
-        self.0.should_stop()
-    }
-}
-
 /// Evaluates one part of a fanned-out optimisation's batch.
 pub struct EvaluationExecutor;
 
 impl JobExecutor for EvaluationExecutor {
-    fn kind(&self) -> &'static str {
-        EVALUATION_KIND
+    fn kind(&self) -> JobKind {
+        JobKind::Evaluation
     }
 
     fn execute(&self, request: &str, progress: &Progress) -> Result<JobResults, JobFailure> {
@@ -118,7 +109,12 @@ impl JobExecutor for EvaluationExecutor {
             "invalid optimisation request",
         )?;
         let start = part.range.start;
-        match evaluate_part(&pipeline, &part.batch, part.range, &PartObserver(progress)) {
+        match evaluate_part(
+            &pipeline,
+            &part.batch,
+            part.range,
+            &ProgressObserver(progress),
+        ) {
             Ok(evaluated) => Ok(JobResults::EvaluationPart(EvaluatedPart {
                 parent_id: part.job_id,
                 ordinal: part.batch.id.ordinal as i64,
@@ -126,10 +122,7 @@ impl JobExecutor for EvaluationExecutor {
                 part: serde_json::to_string(&evaluated)
                     .map_err(|e| unreadable("an evaluated part", e))?,
             })),
-            Err(PipelineError::Cancelled) if progress.cancel_requested() => {
-                Err(JobFailure::Cancelled)
-            }
-            Err(PipelineError::Cancelled) => Err(JobFailure::Aborted),
+            Err(PipelineError::Cancelled) => Err(progress.stopped()),
             Err(e) => Err(JobFailure::Permanent(JobError::message(e.to_string()))),
         }
     }

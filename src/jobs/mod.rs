@@ -2,7 +2,7 @@
 //! services (the rescuer of expired leases, the cleaner of old jobs). The queue's transitions
 //! themselves are SQL, in [`crate::store::queue`].
 //!
-//! A kind is a string in the `jobs` table (`sweep`, `optimization`, `calibration`). Adding one means writing a
+//! A kind is a [`JobKind`], stored by name in the `jobs` table. Adding one means writing a
 //! stored request type ([`crate::schema::JobRequest`]), a [`JobExecutor`] that runs it and
 //! returns its results, the store's writing of those results, and registering the executor in
 //! [`Executors`].
@@ -19,7 +19,7 @@ use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
-use crate::schema::{FieldError, JobRequest};
+use crate::schema::{FieldError, JobKind, JobRequest};
 pub use crate::store::jobs::JobError;
 pub use crate::store::queue::JobResults;
 
@@ -110,6 +110,40 @@ impl Progress {
     pub fn should_stop(&self) -> bool {
         self.cancel_requested() || self.abort_requested()
     }
+
+    /// What a run that stopped because [`Progress::should_stop`] said so ends as: cancelled if
+    /// its user asked, else aborted (shutdown, a lost lease), the job going back to the queue.
+    pub fn stopped(&self) -> JobFailure {
+        if self.cancel_requested() {
+            JobFailure::Cancelled
+        } else {
+            JobFailure::Aborted
+        }
+    }
+}
+
+/// Relays a run's progress to its job's [`Progress`] and the job's stop flag to the run: the
+/// one adapter for the engine's sweeps and the groove pipeline (a calibration also tracks its
+/// stages, see [`calibration`]).
+pub struct ProgressObserver<'a>(pub &'a Progress);
+
+impl wetclutch_engine::SweepObserver for ProgressObserver<'_> {
+    fn point_done(&self, done: usize, total: usize) {
+        crate::telemetry::metrics().add_engine_evaluations(1);
+        self.0.point_done(done, total);
+    }
+    fn cancelled(&self) -> bool {
+        self.0.should_stop()
+    }
+}
+
+impl wetclutch_groove::PipelineObserver for ProgressObserver<'_> {
+    fn progress(&self, fraction: f64, message: &str) {
+        self.0.set_fraction(fraction, message);
+    }
+    fn cancelled(&self) -> bool {
+        self.0.should_stop()
+    }
 }
 
 /// Why a job run produced no result.
@@ -149,7 +183,7 @@ pub fn prepare_stored<R: JobRequest>(
 /// Runs jobs of one kind. `execute` is synchronous and CPU-bound: the worker calls it on a
 /// blocking thread, inside `catch_unwind`.
 pub trait JobExecutor: Send + Sync + 'static {
-    fn kind(&self) -> &'static str;
+    fn kind(&self) -> JobKind;
     fn execute(&self, request: &str, progress: &Progress) -> Result<JobResults, JobFailure>;
 
     /// Whether a run of this kind continues from the evaluations stored for its job (a
@@ -174,7 +208,7 @@ pub trait JobExecutor: Send + Sync + 'static {
 
 /// The registry of executors by kind.
 #[derive(Clone, Default)]
-pub struct Executors(BTreeMap<&'static str, Arc<dyn JobExecutor>>);
+pub struct Executors(BTreeMap<JobKind, Arc<dyn JobExecutor>>);
 
 impl Executors {
     /// Every kind this build can run. `evaluation_part_size`: fan an optimisation's batches
@@ -195,11 +229,11 @@ impl Executors {
         self.0.insert(exec.kind(), exec);
     }
 
-    pub fn get(&self, kind: &str) -> Option<&Arc<dyn JobExecutor>> {
-        self.0.get(kind)
+    pub fn get(&self, kind: JobKind) -> Option<&Arc<dyn JobExecutor>> {
+        self.0.get(&kind)
     }
 
-    pub fn kinds(&self) -> Vec<&'static str> {
+    pub fn kinds(&self) -> Vec<JobKind> {
         self.0.keys().copied().collect()
     }
 }

@@ -2,25 +2,17 @@
 //! `wetclutch_groove::optimize`, with every artefact stored for audit.
 
 use wetclutch_engine::SweepError;
-use wetclutch_groove::{PipelineError, PipelineObserver, RunOutcome};
+use wetclutch_groove::{PipelineError, RunOutcome};
 
-use super::{fan_out, prepare_stored, JobError, JobExecutor, JobFailure, JobResults, Progress};
+use super::{
+    fan_out, prepare_stored, JobError, JobExecutor, JobFailure, JobResults, Progress,
+    ProgressObserver,
+};
 use crate::report::pareto::Artefacts;
-use crate::schema::optimization::{pipeline_field_error, OPTIMIZATION_KIND};
+use crate::schema::optimization::pipeline_field_error;
+use crate::schema::JobKind;
 use crate::schema::{FieldError, OptimizationJobRequest};
 use crate::store::fan_out::StoredBatch;
-
-/// Relays the pipeline's progress to the job and the job's stop flag to the pipeline.
-struct ProgressObserver<'a>(&'a Progress);
-
-impl PipelineObserver for ProgressObserver<'_> {
-    fn progress(&self, fraction: f64, message: &str) {
-        self.0.set_fraction(fraction, message);
-    }
-    fn cancelled(&self) -> bool {
-        self.0.should_stop()
-    }
-}
 
 pub struct OptimizationExecutor {
     /// Designs per evaluation part when the run's batches are fanned out to any worker;
@@ -29,8 +21,8 @@ pub struct OptimizationExecutor {
 }
 
 impl JobExecutor for OptimizationExecutor {
-    fn kind(&self) -> &'static str {
-        OPTIMIZATION_KIND
+    fn kind(&self) -> JobKind {
+        JobKind::Optimization
     }
 
     fn execute(&self, request: &str, progress: &Progress) -> Result<JobResults, JobFailure> {
@@ -89,8 +81,7 @@ fn finish(
                 .map_err(|e| permanent(format!("rendering the artefacts: {e}"), vec![]))?;
             Ok(JobResults::Optimization(Box::new(artefacts)))
         }
-        Err(PipelineError::Cancelled) if progress.cancel_requested() => Err(JobFailure::Cancelled),
-        Err(PipelineError::Cancelled) => Err(JobFailure::Aborted),
+        Err(PipelineError::Cancelled) => Err(progress.stopped()),
         Err(e @ PipelineError::Invalid { .. }) => Err(permanent(
             format!("invalid optimisation request: {e}"),
             vec![pipeline_field_error(&e)],

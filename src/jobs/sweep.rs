@@ -1,30 +1,18 @@
 //! The `sweep` job kind: a design swept over a list of speeds by `wetclutch_engine::sweep`.
 
-use wetclutch_engine::{SweepError, SweepObserver};
+use wetclutch_engine::SweepError;
 
-use super::{prepare_stored, JobError, JobExecutor, JobFailure, JobResults, Progress};
+use super::{
+    prepare_stored, JobError, JobExecutor, JobFailure, JobResults, Progress, ProgressObserver,
+};
 use crate::report::SweepReport;
-use crate::schema::{FieldError, SweepJobRequest, SweepPlan, SWEEP_KIND};
-use crate::telemetry::metrics;
-
-/// Reports speed points to the job's [`Progress`] and relays its stop flag to the engine.
-pub struct ProgressObserver<'a>(pub &'a Progress);
-
-impl SweepObserver for ProgressObserver<'_> {
-    fn point_done(&self, done: usize, total: usize) {
-        metrics().add_engine_evaluations(1);
-        self.0.point_done(done, total);
-    }
-    fn cancelled(&self) -> bool {
-        self.0.should_stop()
-    }
-}
+use crate::schema::{FieldError, JobKind, SweepJobRequest, SweepPlan};
 
 pub struct SweepExecutor;
 
 impl JobExecutor for SweepExecutor {
-    fn kind(&self) -> &'static str {
-        SWEEP_KIND
+    fn kind(&self) -> JobKind {
+        JobKind::Sweep
     }
 
     fn execute(&self, request: &str, progress: &Progress) -> Result<JobResults, JobFailure> {
@@ -50,8 +38,7 @@ impl JobExecutor for SweepExecutor {
                 progress.point_done(speeds_rpm.len(), speeds_rpm.len());
                 Ok(JobResults::Sweep(report))
             }
-            Err(SweepError::Cancelled) if progress.cancel_requested() => Err(JobFailure::Cancelled),
-            Err(SweepError::Cancelled) => Err(JobFailure::Aborted),
+            Err(SweepError::Cancelled) => Err(progress.stopped()),
             Err(SweepError::Invalid(e)) => Err(JobFailure::Permanent(JobError::invalid(
                 "invalid design",
                 vec![FieldError::from(&e)],

@@ -20,6 +20,7 @@ use tracing::{error, info, warn, Instrument};
 
 use super::lease::{Backoff, LeaseClock};
 use super::{Executors, JobError, JobFailure, JobResults, Progress};
+use crate::schema::JobKind;
 use crate::store::queue::{Beat, Claimed, RetryBackoff};
 use crate::store::{now_ms, Store, StoreError, StoreResult, WriteFailureKind};
 use crate::telemetry::metrics;
@@ -74,7 +75,7 @@ pub struct WorkerPool {
 struct Ctx {
     store: Store,
     executors: Executors,
-    kinds: Arc<Vec<&'static str>>,
+    kinds: Arc<Vec<JobKind>>,
     cfg: WorkerConfig,
     notify: Arc<Notify>,
     stop: watch::Receiver<bool>,
@@ -217,7 +218,7 @@ async fn run_job(ctx: &Ctx, job: Claimed, lease: Arc<LeaseClock>) {
         progress.clone(),
         lease.clone(),
     ));
-    let result = match ctx.executors.get(&job.kind).cloned() {
+    let result = match ctx.executors.get(job.kind).cloned() {
         None => Err(JobFailure::Transient(format!(
             "no executor for kind `{}`",
             job.kind
@@ -261,7 +262,7 @@ async fn run_job(ctx: &Ctx, job: Claimed, lease: Arc<LeaseClock>) {
     let verdict = record_verdict(ctx, &job, &result, &lease).await;
     let elapsed_s = started.elapsed().as_secs_f64();
     if let Ok((_, outcome)) = &verdict {
-        metrics().record_job(&job.kind, outcome, elapsed_s);
+        metrics().record_job(job.kind.as_str(), outcome, elapsed_s);
     }
     match verdict {
         Ok((true, outcome)) => info!(outcome, elapsed_s, "job finished"),

@@ -17,10 +17,7 @@ use wetclutch_engine::Design;
 
 use super::source::ResolvedDesign;
 use super::validate::check_grid_budget;
-use super::{engine_verdict, DesignPatch, DesignSpec, FieldError, JobRequest, Preset};
-
-/// The job kind of a calibration.
-pub const CALIBRATION_KIND: &str = "calibration";
+use super::{engine_verdict, DesignPatch, DesignSpec, FieldError, JobKind, JobRequest, Preset};
 
 /// Most measured curves in one calibration.
 pub const MAX_EXPERIMENTS: usize = 20;
@@ -543,7 +540,7 @@ pub fn fitted_design_spec(design: &DesignSpec, values: &[(Parameter, f64)]) -> D
 }
 
 impl JobRequest for CalibrationJobRequest {
-    const KIND: &'static str = CALIBRATION_KIND;
+    const KIND: JobKind = JobKind::Calibration;
     type Plan = CalibrationRequest;
 
     /// The first stored design among the experiments.

@@ -14,6 +14,7 @@ pub mod calibration;
 mod convert;
 mod design;
 mod error;
+mod kind;
 pub mod optimization;
 mod profile;
 mod source;
@@ -21,18 +22,19 @@ pub mod speeds;
 pub mod sweep;
 pub mod validate;
 
-pub use calibration::{CalibrationJobRequest, CalibrationRequestBody, CALIBRATION_KIND};
+pub use calibration::{CalibrationJobRequest, CalibrationRequestBody};
 pub use convert::engine_verdict;
 pub use design::{
     parse_design_json, DesignSpec, DynamicsSpec, GeometrySpec, GroovesSpec, ModelSpec, OilSpec,
     OperationSpec, Preset, ProfileSpec, RubSolverSpec,
 };
 pub use error::FieldError;
+pub use kind::JobKind;
 pub use optimization::{OptimizationJobRequest, OptimizationRequestBody, OptimizationSettings};
 pub use profile::InitialProfileSpec;
 pub use source::{DesignBase, DesignPatch, DesignSource, ResolvedDesign};
 pub use speeds::{SpeedFieldNames, SpeedRange, SpeedSpec};
-pub use sweep::{SweepJobRequest, SweepPlan, SweepRequest, SWEEP_KIND};
+pub use sweep::{SweepJobRequest, SweepPlan, SweepRequest};
 
 use serde::de::DeserializeOwned;
 use serde::Serialize;
@@ -41,8 +43,8 @@ use serde::Serialize;
 /// executor runs. Submission and execution both go through [`JobRequest::prepare`], so a job
 /// that was accepted is checked exactly as it will run.
 pub trait JobRequest: Serialize + DeserializeOwned + Clone + Send + Sync + 'static {
-    /// The job kind (`sweep`, `optimization`).
-    const KIND: &'static str;
+    /// The job kind.
+    const KIND: JobKind;
     /// The engine's or pipeline's inputs, converted and checked.
     type Plan: Send + 'static;
 

@@ -20,10 +20,7 @@ use wetclutch_groove::{
 
 use super::source::ResolvedDesign;
 use super::validate::check_grid_budget;
-use super::{engine_verdict, DesignPatch, DesignSpec, FieldError, JobRequest, Preset};
-
-/// The job kind of an optimisation.
-pub const OPTIMIZATION_KIND: &str = "optimization";
+use super::{engine_verdict, DesignPatch, DesignSpec, FieldError, JobKind, JobRequest, Preset};
 
 /// Most Latin-hypercube samples per stage (true-model evaluations).
 pub const MAX_SAMPLES: u32 = 1000;
@@ -488,7 +485,7 @@ impl OptimizationSettings {
 }
 
 impl JobRequest for OptimizationJobRequest {
-    const KIND: &'static str = OPTIMIZATION_KIND;
+    const KIND: JobKind = JobKind::Optimization;
     type Plan = OptimizationRequest;
 
     fn design_id(&self) -> Option<&str> {

@@ -7,10 +7,9 @@ use wetclutch_engine::Design;
 
 use super::source::ResolvedDesign;
 use super::validate::check_grid_budget;
-use super::{engine_verdict, DesignPatch, DesignSpec, FieldError, JobRequest, Preset, SpeedSpec};
-
-/// The job kind of a sweep.
-pub const SWEEP_KIND: &str = "sweep";
+use super::{
+    engine_verdict, DesignPatch, DesignSpec, FieldError, JobKind, JobRequest, Preset, SpeedSpec,
+};
 
 /// `POST /v1/sweeps`: a design (inline, stored or preset; default: the reference design) and
 /// its speeds, either a range (default 100…6000 rpm in 100 rpm steps) or a list.
@@ -88,7 +87,7 @@ impl SweepJobRequest {
 }
 
 impl JobRequest for SweepJobRequest {
-    const KIND: &'static str = SWEEP_KIND;
+    const KIND: JobKind = JobKind::Sweep;
     type Plan = SweepPlan;
 
     fn design_id(&self) -> Option<&str> {

@@ -1,11 +1,10 @@
 //! Results of `calibration` jobs: one row with the fitter's result (JSON) and the rendered CSV
 //! and SVG of the fitted curves, so each retrieval route reads only what it serves.
 
-use sqlx::Row;
 use wetclutch_calibrate::CalibrationResult;
 
-use super::statements::{binds, run, Statements};
-use super::{Sqlite, StoreError, StoreResult};
+use super::error::{StoreError, StoreResult};
+use super::statements::{binds, fetch_optional, run, Statements, Transactional};
 use crate::report::calibration::CalibrationArtefacts;
 
 /// Writes a calibration's artefacts inside the caller's transaction, on either backend. A
@@ -50,7 +49,7 @@ pub enum CalibrationArtefact {
 }
 
 impl CalibrationArtefact {
-    pub(super) fn column(self) -> &'static str {
+    fn column(self) -> &'static str {
         match self {
             CalibrationArtefact::FitCsv => "fit_csv",
             CalibrationArtefact::FitSvg => "fit_svg",
@@ -58,38 +57,38 @@ impl CalibrationArtefact {
     }
 }
 
-impl Sqlite {
-    /// The stored result, or `None` if the job has none (yet).
-    pub async fn get_calibration_result(
-        &self,
-        job_id: &str,
-    ) -> StoreResult<Option<CalibrationResult>> {
-        let row = sqlx::query("SELECT result FROM calibration_results WHERE job_id = ?")
-            .bind(job_id)
-            .fetch_optional(self.reader())
-            .await?;
-        row.map(|r| {
-            let text: String = r.try_get("result")?;
-            serde_json::from_str(&text)
-                .map_err(|e| StoreError::Corrupt(format!("calibration {job_id} result: {e}")))
-        })
-        .transpose()
-    }
+/// The stored result, or `None` if the job has none (yet).
+pub(super) async fn get_calibration_result(
+    conn: &mut impl Transactional,
+    job_id: &str,
+) -> StoreResult<Option<CalibrationResult>> {
+    let row: Option<(String,)> = fetch_optional(
+        conn,
+        "SELECT result FROM calibration_results WHERE job_id = $1",
+        binds![job_id],
+    )
+    .await?;
+    row.map(|(text,)| {
+        serde_json::from_str(&text)
+            .map_err(|e| StoreError::Corrupt(format!("calibration {job_id} result: {e}")))
+    })
+    .transpose()
+}
 
-    /// One rendered artefact as text, or `None` if the job has none (yet).
-    pub async fn get_calibration_artefact(
-        &self,
-        job_id: &str,
-        what: CalibrationArtefact,
-    ) -> StoreResult<Option<String>> {
-        let row = sqlx::query(&format!(
-            "SELECT {} AS v FROM calibration_results WHERE job_id = ?",
+/// One rendered artefact as text, or `None` if the job has none (yet).
+pub(super) async fn get_calibration_artefact(
+    conn: &mut impl Transactional,
+    job_id: &str,
+    what: CalibrationArtefact,
+) -> StoreResult<Option<String>> {
+    let row: Option<(String,)> = fetch_optional(
+        conn,
+        &format!(
+            "SELECT {} FROM calibration_results WHERE job_id = $1",
             what.column()
-        ))
-        .bind(job_id)
-        .fetch_optional(self.reader())
-        .await?;
-        row.map(|r| r.try_get::<String, _>("v").map_err(StoreError::from))
-            .transpose()
-    }
+        ),
+        binds![job_id],
+    )
+    .await?;
+    Ok(row.map(|(text,)| text))
 }

@@ -2,8 +2,9 @@
 
 use sqlx::FromRow;
 
-use super::writes::returning_at_most_one;
-use super::{Sqlite, StoreError, StoreResult, NOW};
+use super::error::{StoreError, StoreResult};
+use super::statements::{binds, fetch_all, fetch_one, fetch_optional, Transactional};
+use super::writes::WriteOutcome;
 use crate::schema::DesignSpec;
 
 #[derive(Debug, Clone, FromRow)]
@@ -34,110 +35,100 @@ pub struct SavedFrontDesign {
     pub created: bool,
 }
 
-impl Sqlite {
-    pub async fn insert_design(
-        &self,
-        name: Option<&str>,
-        design: &DesignSpec,
-        submitted_by: Option<&str>,
-    ) -> StoreResult<DesignRow> {
-        let id = uuid::Uuid::now_v7().to_string();
-        let spec = serde_json::to_string(design).map_err(|e| StoreError::Corrupt(e.to_string()))?;
-        let row = self
-            .observed(returning_at_most_one(
-                sqlx::query(&format!(
-                    "INSERT INTO designs (id, name, spec, created_at, submitted_by) \
-                     VALUES (?, ?, ?, {NOW}, ?) RETURNING *"
-                ))
-                .bind(&id)
-                .bind(name)
-                .bind(spec)
-                .bind(submitted_by),
-                self.writer(),
-            ))
-            .await?
-            .ok_or_else(|| StoreError::Corrupt("an insert returned no row".into()))?;
-        Ok(DesignRow::from_row(&row)?)
+/// An inserted design.
+impl WriteOutcome for DesignRow {
+    fn changed(&self) -> bool {
+        true
     }
+}
 
-    /// Stores design `source.index` of an optimisation's final front, once: a second save of the
-    /// same front design (even a concurrent one; the unique index decides) returns the first.
-    pub async fn save_front_design(
-        &self,
-        name: &str,
-        design: &DesignSpec,
-        source: FrontDesignSource<'_>,
-        submitted_by: Option<&str>,
-    ) -> StoreResult<SavedFrontDesign> {
-        let id = uuid::Uuid::now_v7().to_string();
-        let spec = serde_json::to_string(design).map_err(|e| StoreError::Corrupt(e.to_string()))?;
-        let index = source.index as i64;
-        let inserted = self
-            .observed(returning_at_most_one(
-                sqlx::query(&format!(
-                    "INSERT INTO designs (id, name, spec, created_at, source_job_id, source_front_index, submitted_by) \
-                     VALUES (?, ?, ?, {NOW}, ?, ?, ?) \
-                     ON CONFLICT (source_job_id, source_front_index) WHERE source_job_id IS NOT NULL \
-                     DO NOTHING RETURNING *"
-                ))
-                .bind(&id)
-                .bind(name)
-                .bind(spec)
-                .bind(source.job_id)
-                .bind(index)
-                .bind(submitted_by),
-                self.writer(),
-            ))
-            .await?;
-        if let Some(row) = inserted {
-            return Ok(SavedFrontDesign {
-                row: DesignRow::from_row(&row)?,
-                created: true,
-            });
-        }
-        let row =
-            sqlx::query("SELECT * FROM designs WHERE source_job_id = ? AND source_front_index = ?")
-                .bind(source.job_id)
-                .bind(index)
-                .fetch_optional(self.writer())
-                .await?
-                .ok_or_else(|| {
-                    StoreError::Corrupt("a conflicting front design is not there".into())
-                })?;
-        Ok(SavedFrontDesign {
-            row: DesignRow::from_row(&row)?,
-            created: false,
-        })
+impl WriteOutcome for SavedFrontDesign {
+    fn changed(&self) -> bool {
+        self.created
     }
+}
 
-    pub async fn get_design(&self, id: &str) -> StoreResult<Option<DesignRow>> {
-        let row = sqlx::query("SELECT * FROM designs WHERE id = ?")
-            .bind(id)
-            .fetch_optional(self.reader())
-            .await?;
-        Ok(row.as_ref().map(DesignRow::from_row).transpose()?)
-    }
+fn to_json(design: &DesignSpec) -> StoreResult<String> {
+    serde_json::to_string(design).map_err(|e| StoreError::Corrupt(e.to_string()))
+}
 
-    /// Newest first; `before_seq` is the cursor (exclusive).
-    pub async fn list_designs(
-        &self,
-        limit: u32,
-        before_seq: Option<i64>,
-        submitted_by: Option<&str>,
-    ) -> StoreResult<Vec<DesignRow>> {
-        let rows = sqlx::query(
-            "SELECT * FROM designs WHERE seq < ? AND (? IS NULL OR submitted_by = ?) \
-             ORDER BY seq DESC LIMIT ?",
-        )
-        .bind(before_seq.unwrap_or(i64::MAX))
-        .bind(submitted_by)
-        .bind(submitted_by)
-        .bind(i64::from(limit))
-        .fetch_all(self.reader())
-        .await?;
-        Ok(rows
-            .iter()
-            .map(DesignRow::from_row)
-            .collect::<Result<_, _>>()?)
+/// Stores a design under a new id.
+pub(super) async fn insert_design(
+    conn: &mut impl Transactional,
+    name: Option<&str>,
+    design: &DesignSpec,
+    submitted_by: Option<&str>,
+) -> StoreResult<DesignRow> {
+    let id = uuid::Uuid::now_v7().to_string();
+    fetch_one(
+        conn,
+        "INSERT INTO designs (id, name, spec, created_at, submitted_by) \
+         VALUES ($1, $2, $3{json}, {now}, $4) RETURNING *",
+        binds![&id, name, &to_json(design)?, submitted_by],
+    )
+    .await
+}
+
+/// Stores design `source.index` of an optimisation's final front, once: a second save of the
+/// same front design (even a concurrent one; the unique index decides) returns the first.
+pub(super) async fn save_front_design(
+    conn: &mut impl Transactional,
+    name: &str,
+    design: &DesignSpec,
+    source: FrontDesignSource<'_>,
+    submitted_by: Option<&str>,
+) -> StoreResult<SavedFrontDesign> {
+    let id = uuid::Uuid::now_v7().to_string();
+    let index = source.index as i64;
+    let inserted: Option<DesignRow> = fetch_optional(
+        conn,
+        "INSERT INTO designs (id, name, spec, created_at, source_job_id, source_front_index, submitted_by) \
+         VALUES ($1, $2, $3{json}, {now}, $4, $5, $6) \
+         ON CONFLICT (source_job_id, source_front_index) WHERE source_job_id IS NOT NULL \
+         DO NOTHING RETURNING *",
+        binds![&id, name, &to_json(design)?, source.job_id, index, submitted_by],
+    )
+    .await?;
+    if let Some(row) = inserted {
+        return Ok(SavedFrontDesign { row, created: true });
     }
+    let row = fetch_optional(
+        conn,
+        "SELECT * FROM designs WHERE source_job_id = $1 AND source_front_index = $2",
+        binds![source.job_id, index],
+    )
+    .await?
+    .ok_or_else(|| StoreError::Corrupt("a conflicting front design is not there".into()))?;
+    Ok(SavedFrontDesign {
+        row,
+        created: false,
+    })
+}
+
+pub(super) async fn get_design(
+    conn: &mut impl Transactional,
+    id: &str,
+) -> StoreResult<Option<DesignRow>> {
+    fetch_optional(conn, "SELECT * FROM designs WHERE id = $1", binds![id]).await
+}
+
+/// Newest first; `before_seq` is the cursor (exclusive); only those `submitted_by` a token if
+/// given.
+pub(super) async fn list_designs(
+    conn: &mut impl Transactional,
+    limit: u32,
+    before_seq: Option<i64>,
+    submitted_by: Option<&str>,
+) -> StoreResult<Vec<DesignRow>> {
+    fetch_all(
+        conn,
+        "SELECT * FROM designs WHERE seq < $1 AND ($2 IS NULL OR submitted_by = $2) \
+         ORDER BY seq DESC LIMIT $3",
+        binds![
+            before_seq.unwrap_or(i64::MAX),
+            submitted_by,
+            i64::from(limit)
+        ],
+    )
+    .await
 }

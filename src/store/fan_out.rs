@@ -2,7 +2,7 @@
 //! its part jobs, their results, and what the store does when a part ends.
 //!
 //! - [`Store::suspend`]: one transaction, under the optimisation's lease, that stores the batch,
-//!   enqueues its parts as jobs of kind [`EVALUATION_KIND`] (`parent_id` the optimisation, one
+//!   enqueues its parts as jobs of kind [`JobKind::Evaluation`] (`parent_id` the optimisation, one
 //!   priority above it), puts the optimisation back in the queue with `pending_parts` set (no
 //!   claim takes a job with pending parts, so it holds no worker while it waits) without
 //!   spending an attempt, and closes its attempt as `suspended` (the next claim reuses that
@@ -18,17 +18,16 @@
 //! - Part jobs are internal: listings, lookups by id, counts by state and the queue bound leave
 //!   them out, and they are deleted with their optimisation (the stored batches too).
 //!
-//! The suspension's and a part's writes are shared by both backends ([`super::statements`]);
-//! the SQLite statements that are SQLite's own are here, PostgreSQL's in `postgres::fan_out`.
+//! The statements are shared by both backends ([`super::statements`]) but the one that ends
+//! an optimisation when its part fails, whose JSON functions and locking are each dialect's
+//! own (`sqlite/fan_out.rs`, `postgres/fan_out.rs`).
+//!
+//! [`Store::suspend`]: super::Store::suspend
 
-use sqlx::{Connection, Row, SqliteConnection};
-
-use super::queue::{Claimed, JobResults};
-use super::statements::{binds, run, Statements};
-use super::{Sqlite, StoreError, StoreResult};
-
-/// The kind of a part job.
-pub const EVALUATION_KIND: &str = "evaluation";
+use super::error::{StoreError, StoreResult};
+use super::lease::{Claimed, HELD};
+use super::statements::{binds, fetch_all, run, Statements, Transaction, Transactional};
+use crate::schema::JobKind;
 
 /// What a suspended optimisation stores and enqueues.
 #[derive(Debug, Clone, PartialEq)]
@@ -87,77 +86,40 @@ pub struct StoredBatch {
     pub parts: Vec<String>,
 }
 
-impl From<EvaluatedPart> for JobResults {
-    fn from(part: EvaluatedPart) -> Self {
-        JobResults::EvaluationPart(part)
-    }
+/// Suspends a running optimisation at a batch fanned out as part jobs, in one transaction;
+/// false if this worker no longer holds the lease.
+pub(super) async fn suspend(
+    conn: &mut impl Transactional,
+    job: &Claimed,
+    fan_out: &FanOut,
+) -> StoreResult<bool> {
+    let mut tx = conn.begin().await?;
+    let ok = write_suspension(&mut tx, job, fan_out).await?;
+    tx.commit_if(ok).await?;
+    Ok(ok)
 }
 
-/// Run in every verdict's transaction (and the rescuer's): if job `id` is a part that has
-/// just failed for good, fails its optimisation and cancels the part's queued siblings (a
-/// running sibling stops at its next heartbeat, which sees its optimisation ended).
-pub(super) async fn end_optimisation_of_failed_part(
-    conn: &mut SqliteConnection,
-    id: &str,
-) -> StoreResult<()> {
-    let failed = run(
-        conn,
-        "UPDATE jobs SET state = 'failed', pending_parts = 0, finished_at = {now}, updated_at = {now}, \
-             progress_message = 'failed', \
-             error = json_object('message', 'an evaluation part of this optimisation failed: ' || \
-                 COALESCE(json_extract((SELECT error FROM jobs WHERE id = $1), '$.message'), 'unknown error')) \
-         WHERE state = 'queued' AND pending_parts > 0 \
-           AND id = (SELECT parent_id FROM jobs WHERE id = $1 AND state = 'failed')",
-        binds![id],
+/// The batches of a fanned-out optimisation with the parts evaluated so far, from one
+/// snapshot.
+pub(super) async fn get_evaluations(
+    conn: &mut impl Transactional,
+    job_id: &str,
+) -> StoreResult<Vec<StoredBatch>> {
+    let mut tx = conn.snapshot().await?;
+    let batches = fetch_all(
+        &mut tx,
+        "SELECT ordinal, batch FROM evaluation_batches WHERE job_id = $1 ORDER BY ordinal",
+        binds![job_id],
     )
     .await?;
-    if failed == 1 {
-        run(
-            conn,
-            "UPDATE jobs SET state = 'cancelled', cancel_requested = TRUE, finished_at = {now}, \
-                 updated_at = {now}, progress_message = 'cancelled: another part of its optimisation failed' \
-             WHERE state = 'queued' AND parent_id = (SELECT parent_id FROM jobs WHERE id = $1)",
-            binds![id],
-        )
-        .await?;
-    }
-    Ok(())
-}
-
-impl Sqlite {
-    pub async fn suspend(&self, job: &Claimed, fan_out: &FanOut) -> StoreResult<bool> {
-        let mut conn = self.write_connection().await?;
-        let outcome = commit_suspension(&mut conn, job, fan_out).await;
-        conn.settle(outcome)
-    }
-
-    pub async fn get_evaluations(&self, job_id: &str) -> StoreResult<Vec<StoredBatch>> {
-        let mut conn = self.reader().acquire().await?;
-        let mut tx = conn.begin().await?;
-        let batches = sqlx::query(
-            "SELECT ordinal, batch FROM evaluation_batches WHERE job_id = ? ORDER BY ordinal",
-        )
-        .bind(job_id)
-        .fetch_all(&mut *tx)
-        .await?;
-        let parts = sqlx::query(
-            "SELECT ordinal, part FROM evaluation_parts WHERE job_id = ? ORDER BY ordinal, start",
-        )
-        .bind(job_id)
-        .fetch_all(&mut *tx)
-        .await?;
-        tx.commit().await?;
-        stored_batches(
-            batches
-                .iter()
-                .map(|r| Ok((r.try_get("ordinal")?, r.try_get("batch")?)))
-                .collect::<StoreResult<_>>()?,
-            parts
-                .iter()
-                .map(|r| Ok((r.try_get("ordinal")?, r.try_get("part")?)))
-                .collect::<StoreResult<_>>()?,
-        )
-    }
+    let parts = fetch_all(
+        &mut tx,
+        "SELECT ordinal, part FROM evaluation_parts WHERE job_id = $1 ORDER BY ordinal, start",
+        binds![job_id],
+    )
+    .await?;
+    tx.commit().await?;
+    stored_batches(batches, parts)
 }
 
 /// Groups parts (ordinal, part) under their batches (ordinal, batch), both in ordinal order.
@@ -183,25 +145,10 @@ pub(super) fn stored_batches(
     Ok(out)
 }
 
-async fn commit_suspension(
-    conn: &mut SqliteConnection,
-    job: &Claimed,
-    fan_out: &FanOut,
-) -> StoreResult<bool> {
-    let mut tx = conn.begin().await?;
-    let ok = write_suspension(&mut *tx, job, fan_out).await?;
-    if ok {
-        tx.commit().await?;
-    } else {
-        tx.rollback().await?;
-    }
-    Ok(ok)
-}
-
 /// The writes of [`Store::suspend`] inside the caller's transaction, on either backend: false
 /// (and nothing written) if `job`'s lease is gone. An optimisation whose user asked to cancel
 /// it is cancelled here instead of waiting, with its run stopping at this batch.
-pub(super) async fn write_suspension(
+async fn write_suspension(
     conn: &mut impl Statements,
     job: &Claimed,
     fan_out: &FanOut,
@@ -209,10 +156,11 @@ pub(super) async fn write_suspension(
     let held = binds![&job.id, &job.owner, job.attempt];
     let cancelled = run(
         conn,
-        "UPDATE jobs SET state = 'cancelled', progress_message = 'cancelled while running', \
-                finished_at = {now}, lease_owner = NULL, lease_until = NULL, updated_at = {now} \
-         WHERE id = $1 AND state = 'running' AND lease_owner = $2 AND attempt = $3 \
-           AND cancel_requested = TRUE",
+        &format!(
+            "UPDATE jobs SET state = 'cancelled', progress_message = 'cancelled while running', \
+                finished_at = {{now}}, lease_owner = NULL, lease_until = NULL, updated_at = {{now}} \
+         WHERE {HELD} AND cancel_requested = TRUE"
+        ),
         held,
     )
     .await?;
@@ -230,10 +178,12 @@ pub(super) async fn write_suspension(
     );
     let updated = run(
         conn,
-        "UPDATE jobs SET state = 'queued', pending_parts = $4, progress = $5, progress_message = $6, \
+        &format!(
+            "UPDATE jobs SET state = 'queued', pending_parts = $4, progress = $5, progress_message = $6, \
                 attempt = CASE WHEN attempt > 0 THEN attempt - 1 ELSE 0 END, run_after = NULL, \
-                lease_owner = NULL, lease_until = NULL, updated_at = {now} \
-         WHERE id = $1 AND state = 'running' AND lease_owner = $2 AND attempt = $3",
+                lease_owner = NULL, lease_until = NULL, updated_at = {{now}} \
+             WHERE {HELD}"
+        ),
         binds![&job.id, &job.owner, job.attempt, count, progress, &message],
     )
     .await?;
@@ -269,7 +219,7 @@ pub(super) async fn write_suspension(
                  progress_message, parent_id, request_id) \
              SELECT $1, $2, 'queued', priority + 1, $3, max_attempts, {now}, {now}, 'queued', id, request_id \
              FROM jobs WHERE id = $4",
-            binds![&id, EVALUATION_KIND, request, &job.id],
+            binds![&id, JobKind::Evaluation.as_str(), request, &job.id],
         )
         .await?;
     }

@@ -3,12 +3,16 @@
 //! in [`super::queue`]; this module holds creation, lookup, listing and cancellation by users.
 
 use serde::{Deserialize, Serialize};
-use sqlx::{Connection, FromRow, Row, SqliteConnection};
+use sqlx::FromRow;
 use utoipa::ToSchema;
 
-use super::writes::{returning_at_most_one, WriteOutcome};
-use super::{Sqlite, StoreError, StoreResult, NOW};
-use crate::schema::FieldError;
+use super::error::{StoreError, StoreResult};
+use super::statements::{
+    binds, fetch_all, fetch_one, fetch_optional, run, Statements, Transaction, Transactional,
+    TOP_LEVEL,
+};
+use super::writes::WriteOutcome;
+use crate::schema::{FieldError, JobKind};
 
 /// Lifecycle state of a job.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
@@ -71,7 +75,8 @@ impl TryFrom<String> for JobState {
 pub struct JobRow {
     pub seq: i64,
     pub id: String,
-    pub kind: String,
+    #[sqlx(try_from = "String")]
+    pub kind: JobKind,
     #[sqlx(try_from = "String")]
     pub state: JobState,
     pub design_id: Option<String>,
@@ -137,7 +142,7 @@ impl JobError {
 /// A job to enqueue.
 #[derive(Debug, Clone)]
 pub struct NewJob<'a> {
-    pub kind: &'a str,
+    pub kind: JobKind,
     /// Normalised request JSON; for an idempotent replay it must equal the stored one.
     pub request: &'a str,
     pub design_id: Option<&'a str>,
@@ -191,190 +196,180 @@ impl WriteOutcome for CancelOutcome {
 #[derive(Debug, Clone, Default)]
 pub struct JobFilter<'a> {
     pub state: Option<JobState>,
-    pub kind: Option<&'a str>,
+    pub kind: Option<JobKind>,
     pub submitted_by: Option<&'a str>,
     pub limit: u32,
     /// Exclusive upper bound on `seq` (the cursor); newest first.
     pub before_seq: Option<i64>,
 }
 
-impl Sqlite {
-    pub async fn enqueue(&self, job: &NewJob<'_>) -> StoreResult<Enqueued> {
-        self.observed(self.insert_job(job)).await
-    }
+/// A job row with its stored request, as an idempotent replay compares it.
+#[derive(FromRow)]
+struct JobWithRequest {
+    #[sqlx(flatten)]
+    job: JobRow,
+    request: String,
+}
 
-    async fn insert_job(&self, job: &NewJob<'_>) -> StoreResult<Enqueued> {
-        let id = uuid::Uuid::now_v7().to_string();
-        let row = returning_at_most_one(
-            sqlx::query(&format!(
-                "INSERT INTO jobs (id, kind, state, priority, request, design_id, max_attempts, idempotency_key, \
-                                   created_at, updated_at, progress_message, request_id, submitted_by) \
-                 VALUES (?, ?, 'queued', ?, ?, ?, ?, ?, {NOW}, {NOW}, 'queued', ?, ?) \
-                 ON CONFLICT (idempotency_key) DO NOTHING RETURNING {JOB_COLUMNS}"
-            ))
-            .bind(&id)
-            .bind(job.kind)
-            .bind(job.priority)
-            .bind(job.request)
-            .bind(job.design_id)
-            .bind(job.max_attempts)
-            .bind(job.idempotency_key)
-            .bind(job.request_id)
-            .bind(job.submitted_by),
-            self.writer(),
-        )
-        .await?;
-        if let Some(row) = row {
-            return Ok(Enqueued::Created(JobRow::from_row(&row)?));
-        }
-        let key = job
-            .idempotency_key
-            .ok_or_else(|| StoreError::Corrupt("insert ignored without a key".into()))?;
-        let row = sqlx::query(&format!(
-            "SELECT {JOB_COLUMNS}, request FROM jobs WHERE idempotency_key = ?"
-        ))
-        .bind(key)
-        .fetch_one(self.writer())
-        .await?;
-        let request: String = row.try_get("request")?;
-        let existing = JobRow::from_row(&row)?;
-        // A key names one submission of one submitter: another token's key is not replayed.
-        if existing.kind == job.kind
-            && request == job.request
-            && existing.submitted_by.as_deref() == job.submitted_by
-        {
-            Ok(Enqueued::Replayed(existing))
-        } else {
-            Ok(Enqueued::KeyConflict(existing))
-        }
+/// Enqueues a job, or finds the one its idempotency key names.
+pub(super) async fn enqueue(
+    conn: &mut impl Transactional,
+    job: &NewJob<'_>,
+) -> StoreResult<Enqueued> {
+    let id = uuid::Uuid::now_v7().to_string();
+    let created: Option<JobRow> = fetch_optional(
+        conn,
+        &format!(
+            "INSERT INTO jobs (id, kind, state, priority, request, design_id, max_attempts, idempotency_key, \
+                               created_at, updated_at, progress_message, request_id, submitted_by) \
+             VALUES ($1, $2, 'queued', $3, $4, $5, $6, $7, {{now}}, {{now}}, 'queued', $8, $9) \
+             ON CONFLICT (idempotency_key) DO NOTHING RETURNING {JOB_COLUMNS}"
+        ),
+        binds![
+            &id,
+            job.kind.as_str(),
+            job.priority,
+            job.request,
+            job.design_id,
+            job.max_attempts,
+            job.idempotency_key,
+            job.request_id,
+            job.submitted_by,
+        ],
+    )
+    .await?;
+    if let Some(row) = created {
+        return Ok(Enqueued::Created(row));
     }
-
-    pub async fn get_job(&self, id: &str) -> StoreResult<Option<JobRow>> {
-        let row = sqlx::query(&format!(
-            "SELECT {JOB_COLUMNS} FROM jobs WHERE id = ? AND parent_id IS NULL"
-        ))
-        .bind(id)
-        .fetch_optional(self.reader())
-        .await?;
-        Ok(row.as_ref().map(JobRow::from_row).transpose()?)
-    }
-
-    /// The stored request JSON of a job.
-    pub async fn get_job_request(&self, id: &str) -> StoreResult<Option<String>> {
-        Ok(sqlx::query_scalar("SELECT request FROM jobs WHERE id = ?")
-            .bind(id)
-            .fetch_optional(self.reader())
-            .await?)
-    }
-
-    /// Newest first.
-    pub async fn list_jobs(&self, f: &JobFilter<'_>) -> StoreResult<Vec<JobRow>> {
-        let rows = sqlx::query(&format!(
-            "SELECT {JOB_COLUMNS} FROM jobs WHERE seq < ? AND parent_id IS NULL \
-                 AND (? IS NULL OR state = ?) AND (? IS NULL OR kind = ?) \
-                 AND (? IS NULL OR submitted_by = ?) \
-             ORDER BY seq DESC LIMIT ?"
-        ))
-        .bind(f.before_seq.unwrap_or(i64::MAX))
-        .bind(f.state.map(JobState::as_str))
-        .bind(f.state.map(JobState::as_str))
-        .bind(f.kind)
-        .bind(f.kind)
-        .bind(f.submitted_by)
-        .bind(f.submitted_by)
-        .bind(i64::from(f.limit))
-        .fetch_all(self.reader())
-        .await?;
-        Ok(rows
-            .iter()
-            .map(JobRow::from_row)
-            .collect::<Result<_, _>>()?)
-    }
-
-    /// Cancels a queued job at once, or flags a running one for cooperative cancellation.
-    pub async fn cancel_job(&self, id: &str) -> StoreResult<CancelOutcome> {
-        let mut conn = self.write_connection().await?;
-        let outcome = cancel(&mut conn, id).await;
-        conn.settle(outcome)
+    let key = job
+        .idempotency_key
+        .ok_or_else(|| StoreError::Corrupt("insert ignored without a key".into()))?;
+    let JobWithRequest {
+        job: existing,
+        request,
+    } = fetch_one(
+        conn,
+        &format!("SELECT {JOB_COLUMNS}, request FROM jobs WHERE idempotency_key = $1"),
+        binds![key],
+    )
+    .await?;
+    // A key names one submission of one submitter: another token's key is not replayed.
+    if existing.kind == job.kind
+        && request == job.request
+        && existing.submitted_by.as_deref() == job.submitted_by
+    {
+        Ok(Enqueued::Replayed(existing))
+    } else {
+        Ok(Enqueued::KeyConflict(existing))
     }
 }
 
-/// One transaction, so the outcome reported is the one committed.
-async fn cancel(conn: &mut SqliteConnection, id: &str) -> StoreResult<CancelOutcome> {
+/// A job users see (not an evaluation part).
+pub(super) async fn get_job(conn: &mut impl Statements, id: &str) -> StoreResult<Option<JobRow>> {
+    fetch_optional(
+        conn,
+        &format!("SELECT {JOB_COLUMNS} FROM jobs WHERE id = $1 AND {TOP_LEVEL}"),
+        binds![id],
+    )
+    .await
+}
+
+/// The stored request JSON of a job.
+pub(super) async fn get_job_request(
+    conn: &mut impl Transactional,
+    id: &str,
+) -> StoreResult<Option<String>> {
+    let row: Option<(String,)> =
+        fetch_optional(conn, "SELECT request FROM jobs WHERE id = $1", binds![id]).await?;
+    Ok(row.map(|(request,)| request))
+}
+
+/// Newest first.
+pub(super) async fn list_jobs(
+    conn: &mut impl Transactional,
+    f: &JobFilter<'_>,
+) -> StoreResult<Vec<JobRow>> {
+    fetch_all(
+        conn,
+        &format!(
+            "SELECT {JOB_COLUMNS} FROM jobs WHERE seq < $1 AND {TOP_LEVEL} \
+                 AND ($2 IS NULL OR state = $2) AND ($3 IS NULL OR kind = $3) \
+                 AND ($4 IS NULL OR submitted_by = $4) \
+             ORDER BY seq DESC LIMIT $5"
+        ),
+        binds![
+            f.before_seq.unwrap_or(i64::MAX),
+            f.state.map(JobState::as_str),
+            f.kind.map(JobKind::as_str),
+            f.submitted_by,
+            i64::from(f.limit),
+        ],
+    )
+    .await
+}
+
+/// Cancels a queued job at once, or flags a running one for cooperative cancellation, with
+/// its evaluation parts; one transaction, so the outcome reported is the one committed.
+pub(super) async fn cancel_job(
+    conn: &mut impl Transactional,
+    id: &str,
+) -> StoreResult<CancelOutcome> {
     let mut tx = conn.begin().await?;
-    let queued = returning_at_most_one(
-            sqlx::query(&format!(
-                "UPDATE jobs SET state = 'cancelled', cancel_requested = 1, finished_at = {NOW}, updated_at = {NOW}, \
-                        progress_message = 'cancelled before it started' \
-                 WHERE id = ? AND state = 'queued' AND parent_id IS NULL RETURNING {JOB_COLUMNS}"
-            ))
-            .bind(id),
-            &mut *tx,
-        )
-        .await?;
-    let outcome = if let Some(row) = queued {
-        CancelOutcome::Cancelled(JobRow::from_row(&row)?)
-    } else {
-        let running = returning_at_most_one(
-            sqlx::query(&format!(
-                "UPDATE jobs SET cancel_requested = 1, updated_at = {NOW} \
-                     WHERE id = ? AND state = 'running' AND parent_id IS NULL RETURNING {JOB_COLUMNS}"
-            ))
-            .bind(id),
-            &mut *tx,
-        )
-        .await?;
-        match running {
-            Some(row) => CancelOutcome::Requested(JobRow::from_row(&row)?),
-            None => {
-                let row = sqlx::query(&format!(
-                    "SELECT {JOB_COLUMNS} FROM jobs WHERE id = ? AND parent_id IS NULL"
-                ))
-                .bind(id)
-                .fetch_optional(&mut *tx)
-                .await?;
-                match row {
-                    Some(row) => CancelOutcome::AlreadyFinished(JobRow::from_row(&row)?),
+    tx.lock_parts_of(id).await?;
+    let queued: Option<JobRow> = fetch_optional(
+        &mut tx,
+        &format!(
+            "UPDATE jobs SET state = 'cancelled', cancel_requested = TRUE, finished_at = {{now}}, \
+                    updated_at = {{now}}, progress_message = 'cancelled before it started' \
+             WHERE id = $1 AND state = 'queued' AND {TOP_LEVEL} RETURNING {JOB_COLUMNS}"
+        ),
+        binds![id],
+    )
+    .await?;
+    let outcome = match queued {
+        Some(row) => CancelOutcome::Cancelled(row),
+        None => {
+            let running: Option<JobRow> = fetch_optional(
+                &mut tx,
+                &format!(
+                    "UPDATE jobs SET cancel_requested = TRUE, updated_at = {{now}} \
+                     WHERE id = $1 AND state = 'running' AND {TOP_LEVEL} RETURNING {JOB_COLUMNS}"
+                ),
+                binds![id],
+            )
+            .await?;
+            match running {
+                Some(row) => CancelOutcome::Requested(row),
+                None => match get_job(&mut tx, id).await? {
+                    Some(row) => CancelOutcome::AlreadyFinished(row),
                     None => CancelOutcome::NotFound,
-                }
+                },
             }
         }
     };
-    if matches!(
-        outcome,
-        CancelOutcome::Cancelled(_) | CancelOutcome::Requested(_)
-    ) {
-        cancel_parts(&mut tx, id).await?;
+    if outcome.changed() {
+        run(
+            &mut tx,
+            "UPDATE jobs SET state = CASE WHEN state = 'queued' THEN 'cancelled' ELSE state END, \
+                    finished_at = CASE WHEN state = 'queued' THEN {now} ELSE finished_at END, \
+                    cancel_requested = TRUE, updated_at = {now} \
+             WHERE parent_id = $1 AND state IN ('queued', 'running')",
+            binds![id],
+        )
+        .await?;
     }
     tx.commit().await?;
     Ok(outcome)
 }
 
-/// Cancels the evaluation parts of an optimisation being cancelled: queued ones at once,
-/// running ones at their worker's next check.
-async fn cancel_parts(conn: &mut SqliteConnection, parent_id: &str) -> StoreResult<()> {
-    sqlx::query(&format!(
-        "UPDATE jobs SET state = CASE WHEN state = 'queued' THEN 'cancelled' ELSE state END, \
-                finished_at = CASE WHEN state = 'queued' THEN {NOW} ELSE finished_at END, \
-                cancel_requested = 1, updated_at = {NOW} \
-         WHERE parent_id = ? AND state IN ('queued', 'running')"
-    ))
-    .bind(parent_id)
-    .execute(conn)
-    .await?;
-    Ok(())
-}
-
-impl Sqlite {
-    /// Number of jobs per state.
-    pub async fn count_jobs_by_state(&self) -> StoreResult<Vec<(String, i64)>> {
-        let rows = sqlx::query(
-            "SELECT state, COUNT(*) AS n FROM jobs WHERE parent_id IS NULL GROUP BY state",
-        )
-        .fetch_all(self.reader())
-        .await?;
-        rows.iter()
-            .map(|r| Ok((r.try_get("state")?, r.try_get("n")?)))
-            .collect()
-    }
+/// Number of jobs per state (evaluation parts left out).
+pub(super) async fn count_jobs_by_state(
+    conn: &mut impl Transactional,
+) -> StoreResult<Vec<(String, i64)>> {
+    fetch_all(
+        conn,
+        &format!("SELECT state, COUNT(*) AS n FROM jobs WHERE {TOP_LEVEL} GROUP BY state"),
+        &[],
+    )
+    .await
 }

@@ -2,26 +2,31 @@
 //! results, on SQLite (the embedded default) or PostgreSQL (several nodes on one database).
 //!
 //! The rest of the crate sees [`Store`]'s methods and plain row types, never a `sqlx` type.
-//! [`Store`] is one interface over two backends with the same behaviour and guarantees: each
-//! method runs the statements of the backend the URL chose. The SQLite statements are in the
-//! module of their table ([`jobs`], [`queue`], …, with the connections in [`sqlite`]); the
-//! PostgreSQL ones in [`postgres`]. Row types, the conversions from rows and anything else
-//! that does not depend on the dialect are written once.
+//! [`Store`] is one interface over two backends with the same behaviour and guarantees; its
+//! methods are listed below, each with what it promises. A statement whose SQL is the same on
+//! both dialects is written once, in the module of its table ([`jobs`], [`queue`],
+//! [`fan_out`], [`designs`], each kind's results module, …), against the connections of
+//! [`connection`]; the few that are a dialect's own are in `sqlite/` and `postgres/` (the same
+//! modules in each), with the reason beside them, as are each backend's connections.
 //!
 //! Every write reports its commit's outcome (see [`writes`] for the rule and why), and its
 //! failures are counted by kind for `/metrics`.
 
 pub mod backup;
 pub mod calibrations;
+mod connection;
 pub mod deletion;
 pub mod designs;
+mod error;
 pub mod fan_out;
 mod feed;
 pub mod jobs;
+mod lease;
 mod maintenance;
 pub mod optimizations;
 mod postgres;
 pub mod queue;
+mod results;
 mod rows;
 mod sqlite;
 mod statements;
@@ -33,13 +38,13 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use tokio::sync::Notify;
 
+use connection::{Pooled, WriteConn};
+pub use error::{StoreError, StoreResult};
+pub use maintenance::advisory_locks;
 use postgres::Postgres;
 use sqlite::Sqlite;
+use statements::run;
 pub use writes::{Writability, WriteFailureKind, WriteOutcome};
-
-/// Current time as RFC 3339 UTC with milliseconds, computed by SQLite (on PostgreSQL the
-/// migration's `wetclutch_now()` gives the same text).
-pub(crate) const NOW: &str = "strftime('%Y-%m-%dT%H:%M:%fZ','now')";
 
 /// `url` with the password of its user info, if any, replaced by `***`, for logs and errors.
 pub fn redacted_url(url: &str) -> String {
@@ -56,53 +61,12 @@ pub fn redacted_url(url: &str) -> String {
     }
 }
 
-/// PostgreSQL advisory lock keys (`pg_try_advisory_xact_lock`) of the maintenance passes: a
-/// node runs a pass only while it holds its key, so one node at a time reaps or cleans.
-pub mod advisory_locks {
-    /// The rescuer's pass ([`super::Store::reap`]).
-    pub const RESCUER: i64 = 0x7765_7463_6c75_0001;
-    /// The cleaner's pass ([`super::Store::delete_finished`]).
-    pub const CLEANER: i64 = 0x7765_7463_6c75_0002;
-}
-
 /// Milliseconds since the Unix epoch (lease clock).
 pub fn now_ms() -> i64 {
     SystemTime::now()
         .duration_since(UNIX_EPOCH)
         .map_or(0, |d| d.as_millis() as i64)
 }
-
-/// Errors of the storage layer.
-#[derive(Debug, thiserror::Error)]
-pub enum StoreError {
-    #[error("database error: {0}")]
-    Sqlx(#[from] sqlx::Error),
-    #[error("migration failed: {0}")]
-    Migrate(#[from] sqlx::migrate::MigrateError),
-    #[error("stored data is corrupt: {0}")]
-    Corrupt(String),
-    /// The database records migrations this binary does not know.
-    #[error("{0}")]
-    NewerSchema(String),
-    /// The database URL names no backend this binary has.
-    #[error("unsupported database URL {0:?}: use sqlite://path.db or postgres://user@host/db")]
-    UnsupportedUrl(String),
-}
-
-impl StoreError {
-    /// The database is busy, locked, full or unreachable: a temporary condition (503), not a bug.
-    pub fn is_unavailable(&self) -> bool {
-        WriteFailureKind::of(self).is_some()
-            || matches!(self, StoreError::Sqlx(sqlx::Error::PoolClosed))
-    }
-
-    /// A UNIQUE constraint failed.
-    pub fn is_unique_violation(&self) -> bool {
-        matches!(self, StoreError::Sqlx(sqlx::Error::Database(db)) if db.is_unique_violation())
-    }
-}
-
-pub type StoreResult<T> = Result<T, StoreError>;
 
 /// Designs per evaluation part on PostgreSQL unless a node says otherwise: a generation of 64
 /// designs then keeps four workers busy.
@@ -143,95 +107,303 @@ pub struct Store {
     feed: Arc<feed::JobFeed>,
 }
 
-/// Defines [`Store`] methods that run the same-named method of the store's backend, so the
-/// interface is listed once, here, and each backend must implement all of it.
-macro_rules! on_backend {
-    ($(
-        $(#[$doc:meta])*
-        fn $name:ident(&self $(, $arg:ident: $ty:ty)* $(,)?) -> $ret:ty;
-    )*) => {
-        impl Store {
-            $(
-                $(#[$doc])*
-                pub async fn $name(&self $(, $arg: $ty)*) -> $ret {
-                    match &self.backend {
-                        Backend::Sqlite(db) => db.$name($($arg),*).await,
-                        Backend::Postgres(db) => db.$name($($arg),*).await,
-                    }
-                }
-            )*
-        }
-    };
-}
-
-on_backend! {
+/// The interface: every method of the store, each running the shared statements of its
+/// module on a connection of the store's backend (or, where a backend has its own way, that
+/// backend's).
+impl Store {
     /// The database answers a query.
-    fn ping(&self) -> StoreResult<()>;
+    pub async fn ping(&self) -> StoreResult<()> {
+        run(&mut self.read_conn().await?, "SELECT 1", &[]).await?;
+        Ok(())
+    }
+
     /// Enqueues a job, or finds the one its idempotency key names.
-    fn enqueue(&self, job: &jobs::NewJob<'_>) -> StoreResult<jobs::Enqueued>;
-    fn get_job(&self, id: &str) -> StoreResult<Option<jobs::JobRow>>;
+    pub async fn enqueue(&self, job: &jobs::NewJob<'_>) -> StoreResult<jobs::Enqueued> {
+        self.write(async |c| jobs::enqueue(c, job).await).await
+    }
+
+    /// A job users see (not an evaluation part), without its request.
+    pub async fn get_job(&self, id: &str) -> StoreResult<Option<jobs::JobRow>> {
+        jobs::get_job(&mut self.read_conn().await?, id).await
+    }
+
     /// The stored request JSON of a job.
-    fn get_job_request(&self, id: &str) -> StoreResult<Option<String>>;
-    /// Newest first.
-    fn list_jobs(&self, filter: &jobs::JobFilter<'_>) -> StoreResult<Vec<jobs::JobRow>>;
+    pub async fn get_job_request(&self, id: &str) -> StoreResult<Option<String>> {
+        jobs::get_job_request(&mut self.read_conn().await?, id).await
+    }
+
+    /// Jobs users see, newest first.
+    pub async fn list_jobs(&self, filter: &jobs::JobFilter<'_>) -> StoreResult<Vec<jobs::JobRow>> {
+        jobs::list_jobs(&mut self.read_conn().await?, filter).await
+    }
+
     /// Cancels a queued job at once, or flags a running one for cooperative cancellation.
-    fn cancel_job(&self, id: &str) -> StoreResult<jobs::CancelOutcome>;
+    pub async fn cancel_job(&self, id: &str) -> StoreResult<jobs::CancelOutcome> {
+        self.write(async |c| jobs::cancel_job(c, id).await).await
+    }
+
     /// Number of jobs per state (evaluation parts, which are internal, left out).
-    fn count_jobs_by_state(&self) -> StoreResult<Vec<(String, i64)>>;
+    pub async fn count_jobs_by_state(&self) -> StoreResult<Vec<(String, i64)>> {
+        jobs::count_jobs_by_state(&mut self.read_conn().await?).await
+    }
+
     /// Claims the next queued job among `kinds` whose retry backoff has passed (see [`queue`]).
-    fn claim(&self, kinds: &[&str], owner: &str, lease_ms: i64) -> StoreResult<Option<queue::Claimed>>;
+    pub async fn claim(
+        &self,
+        kinds: &[crate::schema::JobKind],
+        owner: &str,
+        lease_ms: i64,
+    ) -> StoreResult<Option<queue::Claimed>> {
+        self.write(async |c| queue::claim(c, kinds, owner, lease_ms).await)
+            .await
+    }
+
     /// Extends the lease and persists progress.
-    fn heartbeat(&self, job: &queue::Claimed, lease_ms: i64, fraction: f64, message: &str) -> StoreResult<queue::Beat>;
-    /// Marks the job succeeded and writes its results, in one transaction; false if this
-    /// worker no longer holds the lease.
-    fn succeed(&self, job: &queue::Claimed, results: &queue::JobResults) -> StoreResult<bool>;
+    pub async fn heartbeat(
+        &self,
+        job: &queue::Claimed,
+        lease_ms: i64,
+        fraction: f64,
+        message: &str,
+    ) -> StoreResult<queue::Beat> {
+        self.write(async |c| queue::heartbeat(c, job, lease_ms, fraction, message).await)
+            .await
+    }
+
+    /// Marks the job succeeded and writes its results, in one transaction; false (and
+    /// nothing written) if this worker no longer holds the lease.
+    pub async fn succeed(
+        &self,
+        job: &queue::Claimed,
+        results: &queue::JobResults,
+    ) -> StoreResult<bool> {
+        self.write(async |c| queue::transition(c, job, queue::Verdict::succeeded(results)).await)
+            .await
+    }
+
     /// Ends the job as failed with `error`.
-    fn fail(&self, job: &queue::Claimed, error: &jobs::JobError) -> StoreResult<bool>;
+    pub async fn fail(&self, job: &queue::Claimed, error: &jobs::JobError) -> StoreResult<bool> {
+        let json = error.to_json();
+        self.write(async |c| queue::transition(c, job, queue::Verdict::failed(&json)).await)
+            .await
+    }
+
     /// Ends a running job whose user asked to cancel it, once its run has stopped.
-    fn cancel_running(&self, job: &queue::Claimed) -> StoreResult<bool>;
-    /// A transient failure: back to the queue after the backoff while attempts remain.
-    fn retry(&self, job: &queue::Claimed, message: &str, backoff: queue::RetryBackoff) -> StoreResult<bool>;
-    /// Gives an unfinished job back to the queue without counting the attempt.
-    fn release(&self, job: &queue::Claimed) -> StoreResult<bool>;
+    pub async fn cancel_running(&self, job: &queue::Claimed) -> StoreResult<bool> {
+        self.write(async |c| queue::transition(c, job, queue::Verdict::cancelled()).await)
+            .await
+    }
+
+    /// A transient failure: back to the queue after the backoff while attempts remain, else
+    /// failed.
+    pub async fn retry(
+        &self,
+        job: &queue::Claimed,
+        message: &str,
+        backoff: queue::RetryBackoff,
+    ) -> StoreResult<bool> {
+        self.write(async |c| queue::retry(c, job, message, backoff).await)
+            .await
+    }
+
+    /// Gives an unfinished job back to the queue without counting the attempt (graceful
+    /// shutdown); a job whose user asked to cancel it is cancelled instead.
+    pub async fn release(&self, job: &queue::Claimed) -> StoreResult<bool> {
+        self.write(async |c| queue::transition(c, job, queue::Verdict::released()).await)
+            .await
+    }
+
     /// Requeues, fails or cancels up to `batch` running jobs whose lease has expired.
-    fn reap(&self, batch: u32, backoff: queue::RetryBackoff) -> StoreResult<u64>;
+    pub async fn reap(&self, batch: u32, backoff: queue::RetryBackoff) -> StoreResult<u64> {
+        self.write(async |c| queue::reap(c, batch, backoff).await)
+            .await
+    }
+
     /// Jobs waiting for a worker.
-    fn count_queued(&self) -> StoreResult<i64>;
+    pub async fn count_queued(&self) -> StoreResult<i64> {
+        maintenance::count_queued(&mut self.read_conn().await?).await
+    }
+
     /// Jobs waiting for a worker that the token named `submitted_by` submitted.
-    fn count_queued_by(&self, submitted_by: &str) -> StoreResult<i64>;
+    pub async fn count_queued_by(&self, submitted_by: &str) -> StoreResult<i64> {
+        maintenance::count_queued_by(&mut self.read_conn().await?, submitted_by).await
+    }
+
     /// Why a succeeded sweep's stored results are unusable, or `None` if they are complete.
-    fn sweep_results_problem(&self, job_id: &str) -> StoreResult<Option<String>>;
+    pub async fn sweep_results_problem(&self, job_id: &str) -> StoreResult<Option<String>> {
+        maintenance::sweep_results_problem(&mut self.read_conn().await?, job_id).await
+    }
+
     /// Deletes up to `batch` finished jobs older than `retain_days` (see the cleaner).
-    fn delete_finished(&self, retain_days: u32, batch: u32) -> StoreResult<u64>;
-    fn insert_design(&self, name: Option<&str>, design: &crate::schema::DesignSpec, submitted_by: Option<&str>) -> StoreResult<designs::DesignRow>;
+    pub async fn delete_finished(&self, retain_days: u32, batch: u32) -> StoreResult<u64> {
+        self.write(async |c| maintenance::delete_finished(c, retain_days, batch).await)
+            .await
+    }
+
+    /// Stores a design under a new id.
+    pub async fn insert_design(
+        &self,
+        name: Option<&str>,
+        design: &crate::schema::DesignSpec,
+        submitted_by: Option<&str>,
+    ) -> StoreResult<designs::DesignRow> {
+        self.write(async |c| designs::insert_design(c, name, design, submitted_by).await)
+            .await
+    }
+
     /// Stores design `source.index` of an optimisation's final front, once.
-    fn save_front_design(&self, name: &str, design: &crate::schema::DesignSpec, source: designs::FrontDesignSource<'_>, submitted_by: Option<&str>) -> StoreResult<designs::SavedFrontDesign>;
-    fn get_design(&self, id: &str) -> StoreResult<Option<designs::DesignRow>>;
+    pub async fn save_front_design(
+        &self,
+        name: &str,
+        design: &crate::schema::DesignSpec,
+        source: designs::FrontDesignSource<'_>,
+        submitted_by: Option<&str>,
+    ) -> StoreResult<designs::SavedFrontDesign> {
+        self.write(async |c| {
+            designs::save_front_design(c, name, design, source, submitted_by).await
+        })
+        .await
+    }
+
+    pub async fn get_design(&self, id: &str) -> StoreResult<Option<designs::DesignRow>> {
+        designs::get_design(&mut self.read_conn().await?, id).await
+    }
+
     /// Newest first; `before_seq` is the cursor (exclusive); only those `submitted_by` a token if given.
-    fn list_designs(&self, limit: u32, before_seq: Option<i64>, submitted_by: Option<&str>) -> StoreResult<Vec<designs::DesignRow>>;
+    pub async fn list_designs(
+        &self,
+        limit: u32,
+        before_seq: Option<i64>,
+        submitted_by: Option<&str>,
+    ) -> StoreResult<Vec<designs::DesignRow>> {
+        designs::list_designs(
+            &mut self.read_conn().await?,
+            limit,
+            before_seq,
+            submitted_by,
+        )
+        .await
+    }
+
     /// Deletes a finished job with its results, unless a stored design was saved from it (see [`deletion`]).
-    fn delete_job(&self, id: &str) -> StoreResult<deletion::JobDeletion>;
+    pub async fn delete_job(&self, id: &str) -> StoreResult<deletion::JobDeletion> {
+        self.write(async |c| c.delete_job(id).await).await
+    }
+
     /// Deletes a stored design no job names (see [`deletion`]).
-    fn delete_design(&self, id: &str) -> StoreResult<deletion::DesignDeletion>;
+    pub async fn delete_design(&self, id: &str) -> StoreResult<deletion::DesignDeletion> {
+        self.write(async |c| c.delete_design(id).await).await
+    }
+
     /// The stored results of a sweep job, or `None` if it has none (yet).
-    fn get_sweep_report(&self, job_id: &str) -> StoreResult<Option<crate::report::SweepReport>>;
+    pub async fn get_sweep_report(
+        &self,
+        job_id: &str,
+    ) -> StoreResult<Option<crate::report::SweepReport>> {
+        sweeps::get_sweep_report(&mut self.read_conn().await?, job_id).await
+    }
+
     /// The stored summary, or `None` if the job has no results (yet).
-    fn get_optimization_summary(&self, job_id: &str) -> StoreResult<Option<crate::report::pareto::OptimizationSummary>>;
+    pub async fn get_optimization_summary(
+        &self,
+        job_id: &str,
+    ) -> StoreResult<Option<crate::report::pareto::OptimizationSummary>> {
+        optimizations::get_optimization_summary(&mut self.read_conn().await?, job_id).await
+    }
+
     /// One stored artefact of the run as text.
-    fn get_optimization_artefact(&self, job_id: &str, what: optimizations::RunArtefact) -> StoreResult<Option<String>>;
+    pub async fn get_optimization_artefact(
+        &self,
+        job_id: &str,
+        what: optimizations::RunArtefact,
+    ) -> StoreResult<Option<String>> {
+        optimizations::get_optimization_artefact(&mut self.read_conn().await?, job_id, what).await
+    }
+
     /// One artefact of every stage, in run order.
-    fn get_optimization_stages(&self, job_id: &str, what: optimizations::StageArtefact) -> StoreResult<Vec<optimizations::StageRow>>;
+    pub async fn get_optimization_stages(
+        &self,
+        job_id: &str,
+        what: optimizations::StageArtefact,
+    ) -> StoreResult<Vec<optimizations::StageRow>> {
+        optimizations::get_optimization_stages(&mut self.read_conn().await?, job_id, what).await
+    }
+
     /// The stored calibration result, or `None` if the job has none (yet).
-    fn get_calibration_result(&self, job_id: &str) -> StoreResult<Option<wetclutch_calibrate::CalibrationResult>>;
+    pub async fn get_calibration_result(
+        &self,
+        job_id: &str,
+    ) -> StoreResult<Option<wetclutch_calibrate::CalibrationResult>> {
+        calibrations::get_calibration_result(&mut self.read_conn().await?, job_id).await
+    }
+
     /// One rendered artefact of a calibration as text.
-    fn get_calibration_artefact(&self, job_id: &str, what: calibrations::CalibrationArtefact) -> StoreResult<Option<String>>;
+    pub async fn get_calibration_artefact(
+        &self,
+        job_id: &str,
+        what: calibrations::CalibrationArtefact,
+    ) -> StoreResult<Option<String>> {
+        calibrations::get_calibration_artefact(&mut self.read_conn().await?, job_id, what).await
+    }
+
     /// Suspends a running optimisation at a batch fanned out as part jobs (see [`fan_out`]);
     /// false if this worker no longer holds the lease.
-    fn suspend(&self, job: &queue::Claimed, fan_out: &fan_out::FanOut) -> StoreResult<bool>;
+    pub async fn suspend(
+        &self,
+        job: &queue::Claimed,
+        fan_out: &fan_out::FanOut,
+    ) -> StoreResult<bool> {
+        self.write(async |c| fan_out::suspend(c, job, fan_out).await)
+            .await
+    }
+
     /// The batches of a fanned-out optimisation with the parts evaluated so far.
-    fn get_evaluations(&self, job_id: &str) -> StoreResult<Vec<fan_out::StoredBatch>>;
+    pub async fn get_evaluations(&self, job_id: &str) -> StoreResult<Vec<fan_out::StoredBatch>> {
+        fan_out::get_evaluations(&mut self.read_conn().await?, job_id).await
+    }
+
     /// Closes the store's connections (SQLite first checkpoints its log into the main file).
-    fn close(&self) -> ();
+    pub async fn close(&self) {
+        match &self.backend {
+            Backend::Sqlite(db) => db.close().await,
+            Backend::Postgres(db) => db.close().await,
+        }
+    }
+}
+
+/// The connections of the interface's methods.
+impl Store {
+    /// A connection for reads.
+    async fn read_conn(&self) -> StoreResult<Pooled> {
+        Ok(match &self.backend {
+            Backend::Sqlite(db) => Pooled::Sqlite(db.reader().acquire().await?),
+            Backend::Postgres(db) => Pooled::Postgres(db.pool().acquire().await?),
+        })
+    }
+
+    /// Runs one write of the service on the writer and settles its outcome (see
+    /// [`WriteConn::settle`]).
+    async fn write<T: WriteOutcome>(
+        &self,
+        write: impl AsyncFnOnce(&mut WriteConn) -> StoreResult<T>,
+    ) -> StoreResult<T> {
+        // Waiting for the writer counts as a write: a writer that stays taken is a busy
+        // database, a pool that gives no connection an unreachable one.
+        let health = self.write_health();
+        let taken = match &self.backend {
+            Backend::Sqlite(db) => health
+                .observe(db.writer().acquire())
+                .await
+                .map(Pooled::Sqlite),
+            Backend::Postgres(db) => health
+                .observe(db.pool().acquire())
+                .await
+                .map(Pooled::Postgres),
+        };
+        let mut conn = WriteConn::new(taken?, Arc::clone(health));
+        let outcome = write(&mut conn).await;
+        conn.settle(outcome)
+    }
 }
 
 impl Store {
@@ -256,7 +428,7 @@ impl Store {
                 )))),
             })
         } else if url.starts_with("postgres:") || url.starts_with("postgresql:") {
-            let db = Postgres::open(url, options).await?;
+            let db = Postgres::open(url, options.pool_size, options.statement_timeout).await?;
             let source = feed::FeedSource::Postgres(db.pool().clone(), db.listen_pool().clone());
             Ok(Store {
                 backend: Backend::Postgres(db),
@@ -309,7 +481,7 @@ impl Store {
         self.write_health().failures(kind)
     }
 
-    fn write_health(&self) -> &writes::WriteHealth {
+    fn write_health(&self) -> &Arc<writes::WriteHealth> {
         match &self.backend {
             Backend::Sqlite(db) => &db.writes,
             Backend::Postgres(db) => &db.writes,

@@ -2,11 +2,11 @@
 //! CSV/SVG, and one row per pipeline stage with its JSON artefacts, so each retrieval route
 //! reads only what it serves.
 
-use sqlx::Row;
+use sqlx::FromRow;
 
-use super::rows::StoreRow;
-use super::statements::{binds, run, Statements};
-use super::{Sqlite, StoreError, StoreResult};
+use super::error::{StoreError, StoreResult};
+use super::rows::{corrupt, StoreRow};
+use super::statements::{binds, fetch_all, fetch_optional, run, Statements, Transactional};
 use crate::report::pareto::{Artefacts, OptimizationSummary};
 
 /// Writes an optimisation's artefacts inside the caller's transaction, on either backend. A
@@ -140,90 +140,89 @@ impl StageArtefact {
             StageArtefact::History => "history",
         }
     }
+}
 
-    /// The query of every stage's row with this artefact as `v`, in run order; `job_id` is the
-    /// backend's placeholder for the job id.
-    pub(super) fn select_sql(self, job_id: &str) -> String {
-        format!(
-            "SELECT name, variables, screened_out, knee, rejected, hypervolume_reference, scalarised, \
-                 {} AS v FROM optimization_stages WHERE job_id = {job_id} ORDER BY idx",
-            self.column()
-        )
+/// A stage's row as [`get_optimization_stages`] selects it, the requested artefact as `v`.
+struct StoredStage(StageRow);
+
+impl<'r, R: StoreRow> FromRow<'r, R> for StoredStage {
+    fn from_row(r: &'r R) -> sqlx::Result<Self> {
+        let json = |column: &str| {
+            serde_json::from_str::<serde_json::Value>(&r.text(column)?)
+                .map_err(|e| corrupt(column, e))
+        };
+        // Only a front is served with its extras (they are read for every artefact, but cheap).
+        let extra = match r.text("artefact")?.as_str() {
+            "pareto" => Some(ParetoExtras {
+                rejected: json("rejected")?,
+                hypervolume_reference: json("hypervolume_reference")?,
+                scalarised: json("scalarised")?,
+            }),
+            _ => None,
+        };
+        Ok(StoredStage(StageRow {
+            name: r.text("name")?,
+            variables: json("variables")?,
+            screened_out: r.int("screened_out")?,
+            knee: r.int_or_null("knee")?,
+            value: json("v")?,
+            extra,
+        }))
     }
 }
 
-/// A stage's row as selected by [`StageArtefact::select_sql`].
-pub(super) fn stage_from_row(r: &impl StoreRow, what: StageArtefact) -> StoreResult<StageRow> {
-    let extra = match what {
-        StageArtefact::Pareto => Some(ParetoExtras {
-            rejected: parse(&r.text("rejected")?, "rejected")?,
-            hypervolume_reference: parse(
-                &r.text("hypervolume_reference")?,
-                "hypervolume_reference",
-            )?,
-            scalarised: parse(&r.text("scalarised")?, "scalarised")?,
-        }),
-        _ => None,
-    };
-    Ok(StageRow {
-        name: r.text("name")?,
-        variables: parse(&r.text("variables")?, "variables")?,
-        screened_out: r.int("screened_out")?,
-        knee: r.int_or_null("knee")?,
-        value: parse(&r.text("v")?, what.column())?,
-        extra,
+/// The stored summary, or `None` if the job has no results (yet).
+pub(super) async fn get_optimization_summary(
+    conn: &mut impl Transactional,
+    job_id: &str,
+) -> StoreResult<Option<OptimizationSummary>> {
+    let row: Option<(String,)> = fetch_optional(
+        conn,
+        "SELECT summary FROM optimization_results WHERE job_id = $1",
+        binds![job_id],
+    )
+    .await?;
+    row.map(|(text,)| {
+        serde_json::from_str(&text)
+            .map_err(|e| StoreError::Corrupt(format!("optimisation summary: {e}")))
     })
+    .transpose()
 }
 
-fn parse(text: &str, what: &str) -> StoreResult<serde_json::Value> {
-    serde_json::from_str(text).map_err(|e| StoreError::Corrupt(format!("{what}: {e}")))
-}
-
-impl Sqlite {
-    /// The stored summary, or `None` if the job has no results (yet).
-    pub async fn get_optimization_summary(
-        &self,
-        job_id: &str,
-    ) -> StoreResult<Option<OptimizationSummary>> {
-        let row = sqlx::query("SELECT summary FROM optimization_results WHERE job_id = ?")
-            .bind(job_id)
-            .fetch_optional(self.reader())
-            .await?;
-        row.map(|r| {
-            let text: String = r.try_get("summary")?;
-            serde_json::from_str(&text)
-                .map_err(|e| StoreError::Corrupt(format!("optimisation summary: {e}")))
-        })
-        .transpose()
-    }
-
-    /// One stored artefact of the run as text.
-    pub async fn get_optimization_artefact(
-        &self,
-        job_id: &str,
-        what: RunArtefact,
-    ) -> StoreResult<Option<String>> {
-        let row = sqlx::query(&format!(
-            "SELECT {} AS v FROM optimization_results WHERE job_id = ?",
+/// One stored artefact of the run as text.
+pub(super) async fn get_optimization_artefact(
+    conn: &mut impl Transactional,
+    job_id: &str,
+    what: RunArtefact,
+) -> StoreResult<Option<String>> {
+    let row: Option<(String,)> = fetch_optional(
+        conn,
+        &format!(
+            "SELECT {} FROM optimization_results WHERE job_id = $1",
             what.column()
-        ))
-        .bind(job_id)
-        .fetch_optional(self.reader())
-        .await?;
-        row.map(|r| r.try_get::<String, _>("v").map_err(StoreError::from))
-            .transpose()
-    }
+        ),
+        binds![job_id],
+    )
+    .await?;
+    Ok(row.map(|(text,)| text))
+}
 
-    /// One artefact of every stage, in run order.
-    pub async fn get_optimization_stages(
-        &self,
-        job_id: &str,
-        what: StageArtefact,
-    ) -> StoreResult<Vec<StageRow>> {
-        let rows = sqlx::query(&what.select_sql("?"))
-            .bind(job_id)
-            .fetch_all(self.reader())
-            .await?;
-        rows.iter().map(|r| stage_from_row(r, what)).collect()
-    }
+/// One artefact of every stage, in run order.
+pub(super) async fn get_optimization_stages(
+    conn: &mut impl Transactional,
+    job_id: &str,
+    what: StageArtefact,
+) -> StoreResult<Vec<StageRow>> {
+    let rows: Vec<StoredStage> = fetch_all(
+        conn,
+        &format!(
+            "SELECT name, variables, screened_out, knee, rejected, hypervolume_reference, scalarised, \
+                 {column} AS v, '{column}' AS artefact \
+             FROM optimization_stages WHERE job_id = $1 ORDER BY idx",
+            column = what.column()
+        ),
+        binds![job_id],
+    )
+    .await?;
+    Ok(rows.into_iter().map(|StoredStage(stage)| stage).collect())
 }

@@ -6,9 +6,9 @@
 //! then). sqlx's `fetch_one`/`fetch_optional` return the first row of `INSERT/UPDATE …
 //! RETURNING` and reset the statement without finishing it, dropping the commit's error (sqlx
 //! issue #2099): the caller sees a row that was never stored. So a writing statement that
-//! returns rows is always read through [`returning`], which steps it to completion, and a
-//! write of several statements runs in a transaction whose `commit` is awaited and checked, on
-//! a [`WriteConnection`].
+//! returns rows is always read to its end (the shared statements' `fetch_*` read every row,
+//! [`super::statements`]), and a write of several statements runs in a transaction whose
+//! `commit` is awaited and checked, on a [`super::connection::WriteConn`].
 //!
 //! **Failed transactions.** When a COMMIT fails for lack of space, SQLite has already rolled
 //! the transaction back, so the ROLLBACK sqlx issues when the transaction is dropped fails too,
@@ -18,15 +18,10 @@
 //! writer, yet never reach any other connection. A connection whose transaction failed is
 //! therefore closed, never reused.
 
-use std::ops::{Deref, DerefMut};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::Mutex;
 use std::time::{Duration, Instant};
-
-use sqlx::pool::PoolConnection;
-use sqlx::sqlite::{Sqlite, SqliteConnection};
-use sqlx::Executor;
 
 use super::{StoreError, StoreResult};
 
@@ -150,87 +145,6 @@ fn is_network(e: &std::io::Error) -> bool {
     )
 }
 
-/// Runs a writing statement that returns rows and returns them all once the database has
-/// finished it, so an error from its commit (autocommit) or from any later step reaches the
-/// caller. On PostgreSQL too: a row can arrive before the error of the statement's end (an
-/// after-row trigger's, or the autocommit's), which reading only the first row would drop,
-/// and inside a transaction the dropped error would leave it aborted, so that its COMMIT
-/// would roll it back.
-pub(super) async fn returning<'c, 'q, DB, E>(
-    query: sqlx::query::Query<'q, DB, <DB as sqlx::Database>::Arguments<'q>>,
-    executor: E,
-) -> StoreResult<Vec<DB::Row>>
-where
-    DB: sqlx::Database,
-    <DB as sqlx::Database>::Arguments<'q>: sqlx::IntoArguments<'q, DB>,
-    E: Executor<'c, Database = DB>,
-    'q: 'c,
-{
-    Ok(query.fetch_all(executor).await?)
-}
-
-/// [`returning`] for a statement that affects at most one row.
-pub(super) async fn returning_at_most_one<'c, 'q, DB, E>(
-    query: sqlx::query::Query<'q, DB, <DB as sqlx::Database>::Arguments<'q>>,
-    executor: E,
-) -> StoreResult<Option<DB::Row>>
-where
-    DB: sqlx::Database,
-    <DB as sqlx::Database>::Arguments<'q>: sqlx::IntoArguments<'q, DB>,
-    E: Executor<'c, Database = DB>,
-    'q: 'c,
-{
-    let mut rows = returning(query, executor).await?;
-    if rows.len() > 1 {
-        return Err(StoreError::Corrupt(format!(
-            "a single-row write affected {} rows",
-            rows.len()
-        )));
-    }
-    Ok(rows.pop())
-}
-
-/// The writer connection, taken for one transaction (see the module's notes on failed
-/// transactions). Run the transaction on it, then hand its outcome to [`WriteConnection::settle`].
-pub(super) struct WriteConnection {
-    conn: PoolConnection<Sqlite>,
-    health: Arc<WriteHealth>,
-}
-
-impl WriteConnection {
-    pub(super) fn new(conn: PoolConnection<Sqlite>, health: Arc<WriteHealth>) -> Self {
-        Self { conn, health }
-    }
-
-    /// Returns the transaction's outcome, noting it in the store's write health; after a
-    /// failure the connection is closed rather than returned to the pool.
-    pub(super) fn settle<T: WriteOutcome>(self, outcome: StoreResult<T>) -> StoreResult<T> {
-        self.health.note(&outcome);
-        self.discard_if_failed(outcome)
-    }
-
-    /// [`WriteConnection::settle`] without counting (the probe is not a write of the service).
-    pub(super) fn discard_if_failed<T>(mut self, outcome: StoreResult<T>) -> StoreResult<T> {
-        if outcome.is_err() {
-            self.conn.close_on_drop();
-        }
-        outcome
-    }
-}
-
-impl Deref for WriteConnection {
-    type Target = SqliteConnection;
-    fn deref(&self) -> &SqliteConnection {
-        &self.conn
-    }
-}
-
-impl DerefMut for WriteConnection {
-    fn deref_mut(&mut self) -> &mut SqliteConnection {
-        &mut self.conn
-    }
-}
-
 /// Whether a successful write changed the database. Committing a write that changed nothing
 /// (a claim with an empty queue) needs no space, so it proves nothing about the disk.
 pub trait WriteOutcome {
@@ -333,6 +247,18 @@ impl WriteHealth {
                 *r = Some((kind, e.to_string()));
             }
         }
+    }
+
+    /// Awaits the writer's connection for a write of the service, noting a failure to get it
+    /// (a writer that stays taken is a busy database, a pool that gives no connection an
+    /// unreachable one).
+    pub(super) async fn observe<C: WriteOutcome>(
+        &self,
+        taking: impl std::future::Future<Output = Result<C, sqlx::Error>>,
+    ) -> StoreResult<C> {
+        let taken = taking.await.map_err(StoreError::from);
+        self.note(&taken);
+        taken
     }
 
     /// Notes the outcome of a write of the service.

@@ -161,19 +161,20 @@ crate::on_both_backends!(
 /// claimable until its last part succeeds, its progress moves with each part, and a part that
 /// fails for good (by its verdict or by the rescuer) fails the optimisation.
 mod store {
-    use wetclutch::store::fan_out::{EvaluatedPart, FanOut, EVALUATION_KIND};
+    use wetclutch::schema::JobKind;
+    use wetclutch::store::fan_out::{EvaluatedPart, FanOut};
     use wetclutch::store::jobs::{CancelOutcome, Enqueued, JobError, JobState, NewJob};
     use wetclutch::store::queue::{Beat, Claimed, JobResults, RetryBackoff};
     use wetclutch::store::Store;
 
     use crate::backends::FreshDatabase;
 
-    const KINDS: [&str; 2] = ["optimization", EVALUATION_KIND];
+    const KINDS: [JobKind; 2] = [JobKind::Optimization, JobKind::Evaluation];
 
     /// A claimed optimisation suspended at batch 0 with `parts` parts; returns it.
     async fn suspended(store: &Store, parts: usize, max_attempts: i64) -> Claimed {
         let job = NewJob {
-            kind: "optimization",
+            kind: JobKind::Optimization,
             request: "{}",
             design_id: None,
             priority: 0,
@@ -220,10 +221,7 @@ mod store {
         // Parts first (one priority above), and the waiting optimisation is never claimed.
         let a = store.claim(&KINDS, "w1", 60_000).await.unwrap().unwrap();
         let b = store.claim(&KINDS, "w2", 60_000).await.unwrap().unwrap();
-        assert_eq!(
-            (a.kind.as_str(), b.kind.as_str()),
-            (EVALUATION_KIND, EVALUATION_KIND)
-        );
+        assert_eq!((a.kind, b.kind), (JobKind::Evaluation, JobKind::Evaluation));
         assert!(store.claim(&KINDS, "w3", 60_000).await.unwrap().is_none());
         assert!(store.succeed(&a, &part_result(&parent, 0)).await.unwrap());
         let row = store.get_job(&parent.id).await.unwrap().unwrap();
@@ -288,7 +286,7 @@ mod store {
     async fn a_cancel_asked_while_it_runs_stops_the_optimisation_at_its_batch(db: FreshDatabase) {
         let store = db.store().await;
         let job = NewJob {
-            kind: "optimization",
+            kind: JobKind::Optimization,
             request: "{}",
             design_id: None,
             priority: 0,

@@ -448,9 +448,15 @@ async fn retention_prunes_old_finished_jobs_but_keeps_saved_fronts_and_live_jobs
     let store = wetclutch::store::Store::open(&url, 1).await.expect("open");
     let db = crate::helpers::raw_db(&url).await;
     let mut ids = vec![];
-    for (i, kind) in ["sweep", "optimization", "sweep", "sweep"]
-        .iter()
-        .enumerate()
+    use wetclutch::schema::JobKind;
+    for (i, kind) in [
+        JobKind::Sweep,
+        JobKind::Optimization,
+        JobKind::Sweep,
+        JobKind::Sweep,
+    ]
+    .into_iter()
+    .enumerate()
     {
         let request = format!("{{\"n\":{i}}}");
         let job = NewJob {

@@ -5,6 +5,7 @@
 //! first PostgreSQL schema, before named tokens.
 
 use std::path::Path;
+use wetclutch::schema::JobKind;
 
 use wetclutch::jobs::maintenance::cleaner::{self, CleanerConfig};
 use wetclutch::store::jobs::JobState;
@@ -165,7 +166,7 @@ async fn a_database_of_the_previous_release_migrates_and_keeps_its_rows() {
 
     // The job queued under the old binary is claimable at once (no backoff was set for it).
     let claimed = store
-        .claim(&["sweep"], "w", 60_000)
+        .claim(&[JobKind::Sweep], "w", 60_000)
         .await
         .expect("claim")
         .expect("the old queued job");

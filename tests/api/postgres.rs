@@ -9,6 +9,7 @@ use std::time::{Duration, Instant};
 use sqlx::{Connection, PgConnection};
 use wetclutch::jobs::worker::{WorkerConfig, WorkerPool};
 use wetclutch::jobs::{Executors, JobExecutor, JobFailure, JobResults, Progress};
+use wetclutch::schema::JobKind;
 use wetclutch::store::jobs::{Enqueued, JobState, NewJob};
 use wetclutch::store::queue::RetryBackoff;
 use wetclutch::store::{advisory_locks, Store, StoreError, StoreOptions, WriteFailureKind};
@@ -17,8 +18,8 @@ use crate::backends::FreshDatabase;
 
 struct Succeeds;
 impl JobExecutor for Succeeds {
-    fn kind(&self) -> &'static str {
-        "test-ok"
+    fn kind(&self) -> JobKind {
+        JobKind::Sweep
     }
     fn execute(&self, _: &str, _: &Progress) -> Result<JobResults, JobFailure> {
         Ok(JobResults::Nothing)
@@ -32,7 +33,7 @@ fn fresh(test: &str) -> Option<FreshDatabase> {
 
 async fn enqueue(store: &Store) -> String {
     let job = NewJob {
-        kind: "test-ok",
+        kind: JobKind::Sweep,
         request: "{}",
         design_id: None,
         priority: 0,
@@ -90,7 +91,7 @@ async fn an_idle_worker_on_one_node_wakes_when_another_node_queues_a_job() {
 async fn expired_claim(store: &Store) -> String {
     let id = enqueue(store).await;
     store
-        .claim(&["test-ok"], "gone", -1)
+        .claim(&[JobKind::Sweep], "gone", -1)
         .await
         .unwrap()
         .unwrap();

@@ -7,33 +7,36 @@ use std::time::{Duration, Instant};
 
 use wetclutch::jobs::worker::{WorkerConfig, WorkerPool};
 use wetclutch::jobs::{Executors, JobExecutor, JobFailure, JobResults, Progress};
+use wetclutch::schema::JobKind;
 use wetclutch::store::jobs::{Enqueued, JobError, JobState, NewJob};
 use wetclutch::store::queue::{Beat, RetryBackoff};
 use wetclutch::store::Store;
 
 use crate::backends::FreshDatabase;
 
+/// Runs the calibration kind by panicking.
 struct Panics;
 impl JobExecutor for Panics {
-    fn kind(&self) -> &'static str {
-        "test-panic"
+    fn kind(&self) -> JobKind {
+        JobKind::Calibration
     }
     fn execute(&self, _: &str, _: &Progress) -> Result<JobResults, JobFailure> {
         panic!("deliberate test panic")
     }
 }
 
+/// Runs the sweep kind by succeeding with no results.
 struct Succeeds;
 impl JobExecutor for Succeeds {
-    fn kind(&self) -> &'static str {
-        "test-ok"
+    fn kind(&self) -> JobKind {
+        JobKind::Sweep
     }
     fn execute(&self, _: &str, _: &Progress) -> Result<JobResults, JobFailure> {
         Ok(JobResults::Nothing)
     }
 }
 
-async fn enqueue(store: &Store, kind: &str, max_attempts: i64) -> String {
+async fn enqueue(store: &Store, kind: JobKind, max_attempts: i64) -> String {
     let job = NewJob {
         kind,
         request: "{}",
@@ -66,9 +69,9 @@ async fn a_panicking_job_fails_alone_and_the_worker_keeps_working(db: FreshDatab
     let mut executors = Executors::default();
     executors.register(Arc::new(Panics));
     executors.register(Arc::new(Succeeds));
-    let bad = enqueue(&store, "test-panic", 3).await;
-    let good = enqueue(&store, "test-ok", 3).await;
-    let unknown = enqueue(&store, "not-a-kind-this-build-runs", 3).await;
+    let bad = enqueue(&store, JobKind::Calibration, 3).await;
+    let good = enqueue(&store, JobKind::Sweep, 3).await;
+    let unknown = enqueue(&store, JobKind::Optimization, 3).await;
     let cfg = WorkerConfig {
         workers: 1,
         poll_interval: Duration::from_millis(20),
@@ -80,7 +83,7 @@ async fn a_panicking_job_fails_alone_and_the_worker_keeps_working(db: FreshDatab
     assert!(error.contains("deliberate test panic"), "{error}");
     assert_eq!(failed.attempt, 1, "a panic is permanent, not retried");
     wait_state(&store, &good, JobState::Succeeded).await;
-    // Kinds without an executor are left in the queue for a build that has one.
+    // Kinds without an executor on this node are left in the queue for a node that has one.
     assert_eq!(
         store.get_job(&unknown).await.unwrap().unwrap().state,
         JobState::Queued
@@ -90,13 +93,17 @@ async fn a_panicking_job_fails_alone_and_the_worker_keeps_working(db: FreshDatab
 
 async fn expired_leases_are_requeued_until_max_attempts_then_failed(db: FreshDatabase) {
     let store = db.store().await;
-    let id = enqueue(&store, "test-ok", 2).await;
+    let id = enqueue(&store, JobKind::Sweep, 2).await;
     // A claim whose lease is already over, as if the worker died at once.
-    let first = store.claim(&["test-ok"], "w1", -1).await.unwrap().unwrap();
+    let first = store
+        .claim(&[JobKind::Sweep], "w1", -1)
+        .await
+        .unwrap()
+        .unwrap();
     assert_eq!(first.attempt, 1);
     assert!(
         store
-            .claim(&["test-ok"], "w2", 10_000)
+            .claim(&[JobKind::Sweep], "w2", 10_000)
             .await
             .unwrap()
             .is_none(),
@@ -105,14 +112,18 @@ async fn expired_leases_are_requeued_until_max_attempts_then_failed(db: FreshDat
     assert_eq!(store.reap(500, RetryBackoff::NONE).await.unwrap(), 1);
     let row = store.get_job(&id).await.unwrap().unwrap();
     assert_eq!(row.state, JobState::Queued);
-    let second = store.claim(&["test-ok"], "w2", -1).await.unwrap().unwrap();
+    let second = store
+        .claim(&[JobKind::Sweep], "w2", -1)
+        .await
+        .unwrap()
+        .unwrap();
     assert_eq!(second.attempt, 2);
     assert_eq!(store.reap(500, RetryBackoff::NONE).await.unwrap(), 1);
     let row = store.get_job(&id).await.unwrap().unwrap();
     assert_eq!(row.state, JobState::Failed);
     assert!(row.error.unwrap().contains("lease expired"));
     assert!(store
-        .claim(&["test-ok"], "w3", 10_000)
+        .claim(&[JobKind::Sweep], "w3", 10_000)
         .await
         .unwrap()
         .is_none());
@@ -120,15 +131,15 @@ async fn expired_leases_are_requeued_until_max_attempts_then_failed(db: FreshDat
 
 async fn a_worker_that_lost_its_lease_cannot_record_a_verdict(db: FreshDatabase) {
     let store = db.store().await;
-    let id = enqueue(&store, "test-ok", 3).await;
+    let id = enqueue(&store, JobKind::Sweep, 3).await;
     let stale = store
-        .claim(&["test-ok"], "slow-worker", -1)
+        .claim(&[JobKind::Sweep], "slow-worker", -1)
         .await
         .unwrap()
         .unwrap();
     store.reap(500, RetryBackoff::NONE).await.unwrap();
     let fresh = store
-        .claim(&["test-ok"], "new-worker", 10_000)
+        .claim(&[JobKind::Sweep], "new-worker", 10_000)
         .await
         .unwrap()
         .unwrap();
@@ -160,13 +171,17 @@ async fn a_worker_that_lost_its_lease_cannot_record_a_verdict(db: FreshDatabase)
 
 async fn a_requeued_job_waits_out_its_backoff_before_it_is_claimed_again(db: FreshDatabase) {
     let store = db.store().await;
-    let id = enqueue(&store, "test-ok", 5).await;
+    let id = enqueue(&store, JobKind::Sweep, 5).await;
     let backoff = RetryBackoff {
         first: Duration::from_millis(600),
         max: Duration::from_secs(60),
     };
     // The first attempt's lease is over at once, as if its worker had been killed.
-    let first = store.claim(&["test-ok"], "w1", -1).await.unwrap().unwrap();
+    let first = store
+        .claim(&[JobKind::Sweep], "w1", -1)
+        .await
+        .unwrap()
+        .unwrap();
     assert_eq!(first.attempt, 1);
     let rescued = Instant::now();
     assert_eq!(store.reap(500, backoff).await.unwrap(), 1);
@@ -175,11 +190,15 @@ async fn a_requeued_job_waits_out_its_backoff_before_it_is_claimed_again(db: Fre
         JobState::Queued
     );
     assert!(
-        store.claim(&["test-ok"], "w2", -1).await.unwrap().is_none(),
+        store
+            .claim(&[JobKind::Sweep], "w2", -1)
+            .await
+            .unwrap()
+            .is_none(),
         "claimed again before the backoff passed"
     );
     let second = loop {
-        if let Some(job) = store.claim(&["test-ok"], "w2", -1).await.unwrap() {
+        if let Some(job) = store.claim(&[JobKind::Sweep], "w2", -1).await.unwrap() {
             break job;
         }
         tokio::time::sleep(Duration::from_millis(20)).await;
@@ -193,7 +212,7 @@ async fn a_requeued_job_waits_out_its_backoff_before_it_is_claimed_again(db: Fre
     let retried = Instant::now();
     assert!(store.retry(&second, "flaky", backoff).await.unwrap());
     let third = loop {
-        if let Some(job) = store.claim(&["test-ok"], "w3", 60_000).await.unwrap() {
+        if let Some(job) = store.claim(&[JobKind::Sweep], "w3", 60_000).await.unwrap() {
             break job;
         }
         tokio::time::sleep(Duration::from_millis(20)).await;
@@ -207,11 +226,11 @@ async fn the_rescuer_rescues_every_expired_lease_in_batches(db: FreshDatabase) {
     let store = db.store().await;
     use wetclutch::jobs::maintenance::rescuer::{self, RescuerConfig};
     for _ in 0..7 {
-        enqueue(&store, "test-ok", 3).await;
+        enqueue(&store, JobKind::Sweep, 3).await;
     }
     for i in 0..7 {
         store
-            .claim(&["test-ok"], &format!("w{i}"), -1)
+            .claim(&[JobKind::Sweep], &format!("w{i}"), -1)
             .await
             .unwrap()
             .expect("claimed");
@@ -241,7 +260,7 @@ async fn concurrent_claimers_on_separate_connections_never_take_one_job_twice(db
     let nodes: Vec<Store> = futures::future::join_all((0..4).map(|_| db.store())).await;
     let mut ids = std::collections::HashSet::new();
     for _ in 0..120 {
-        ids.insert(enqueue(&nodes[0], "test-ok", 3).await);
+        ids.insert(enqueue(&nodes[0], JobKind::Sweep, 3).await);
     }
     let claimers = nodes.iter().enumerate().flat_map(|(n, node)| {
         (0..3).map(move |w| {
@@ -249,7 +268,7 @@ async fn concurrent_claimers_on_separate_connections_never_take_one_job_twice(db
             tokio::spawn(async move {
                 let owner = format!("node{n}-w{w}");
                 let mut mine = vec![];
-                while let Some(job) = node.claim(&["test-ok"], &owner, 60_000).await.unwrap() {
+                while let Some(job) = node.claim(&[JobKind::Sweep], &owner, 60_000).await.unwrap() {
                     assert!(node.succeed(&job, &JobResults::Nothing).await.unwrap());
                     mine.push(job.id);
                 }
@@ -274,11 +293,11 @@ async fn concurrent_claimers_on_separate_connections_never_take_one_job_twice(db
 async fn a_change_feed_sees_the_commits_of_another_node(db: FreshDatabase) {
     let api = db.store().await;
     let worker = db.store().await;
-    let id = enqueue(&api, "test-ok", 3).await;
+    let id = enqueue(&api, JobKind::Sweep, 3).await;
     let row = api.get_job(&id).await.unwrap().unwrap();
     let mut rx = api.follow_job(row, Duration::from_millis(50));
     let job = worker
-        .claim(&["test-ok"], "w", 60_000)
+        .claim(&[JobKind::Sweep], "w", 60_000)
         .await
         .unwrap()
         .unwrap();

@@ -11,6 +11,7 @@
 //! never ends (the claim below would look committed to the writer and not to anyone else).
 
 use sqlx::Row;
+use wetclutch::schema::JobKind;
 use wetclutch::store::jobs::{CancelOutcome, Enqueued, JobState, NewJob};
 use wetclutch::store::queue::{Beat, JobResults};
 use wetclutch::store::{Store, StoreError, Writability, WriteFailureKind};
@@ -19,7 +20,7 @@ use crate::tmpfs::{Tmpfs, MIB};
 
 fn new_job(request: &str) -> NewJob<'_> {
     NewJob {
-        kind: "sweep",
+        kind: JobKind::Sweep,
         request,
         design_id: None,
         priority: 0,
@@ -65,7 +66,7 @@ async fn every_returning_write_reports_a_failed_commit_and_leaves_nothing_behind
     let db = crate::helpers::raw_db(&fs.db_url("faults.db")).await;
     let running_id = enqueued(&store, r#"{"n":1}"#).await;
     let running = store
-        .claim(&["sweep"], "w", 60_000)
+        .claim(&[JobKind::Sweep], "w", 60_000)
         .await
         .unwrap()
         .expect("claimed");
@@ -120,7 +121,7 @@ async fn every_returning_write_reports_a_failed_commit_and_leaves_nothing_behind
     assert_full(
         "claim",
         store
-            .claim(&["sweep"], "other", 60_000)
+            .claim(&[JobKind::Sweep], "other", 60_000)
             .await
             .map(|c| c.map(|c| c.id)),
     );
@@ -172,7 +173,7 @@ async fn every_returning_write_reports_a_failed_commit_and_leaves_nothing_behind
         Beat::Held { cancel: false }
     );
     let claimed = store
-        .claim(&["sweep"], "other", 60_000)
+        .claim(&[JobKind::Sweep], "other", 60_000)
         .await
         .unwrap()
         .expect("a queued job to claim");

@@ -21,6 +21,7 @@
 use std::collections::HashMap;
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
+use wetclutch::schema::JobKind;
 
 use wetclutch::jobs::maintenance::rescuer::{self, RescuerConfig};
 use wetclutch::jobs::sweep::SweepExecutor;
@@ -98,8 +99,8 @@ struct Instrumented {
 }
 
 impl JobExecutor for Instrumented {
-    fn kind(&self) -> &'static str {
-        "sweep"
+    fn kind(&self) -> JobKind {
+        JobKind::Sweep
     }
 
     fn execute(&self, request: &str, progress: &Progress) -> Result<JobResults, JobFailure> {
@@ -143,7 +144,7 @@ async fn enqueue(
 ) {
     let req = request(i);
     let job = NewJob {
-        kind: "sweep",
+        kind: JobKind::Sweep,
         request: &req,
         design_id: None,
         priority: 0,

@@ -1,28 +1,25 @@
-//! The PostgreSQL backend: several API and worker nodes on one database.
-//!
-//! The statements are PostgreSQL's own, with the same effects as the SQLite ones (each module
-//! here mirrors the SQLite module of the same name). What differs, and why:
-//! - Claims take the next job with `FOR UPDATE SKIP LOCKED`, so concurrent claimers on any
-//!   number of nodes never wait for one another's row and never take the same job.
+//! The PostgreSQL backend (several API and worker nodes on one database): its connections, and
+//! the few statements that are PostgreSQL's own (each module says why; `sqlite/` has the same
+//! modules for SQLite's); every other statement is shared with SQLite and lives in the module
+//! of its table ([`super::jobs`], [`super::queue`], …). What differs, and why:
+//! - Claims and the rescuer choose rows with `FOR UPDATE SKIP LOCKED`, so concurrent nodes
+//!   never wait for one another's row and never take the same job.
 //! - Idle workers and event streams are woken by `LISTEN/NOTIFY` (the `jobs` trigger of the
 //!   migration), not by polling; their slow polls remain as a safety net.
 //! - The rescuer and the cleaner run on one node at a time: each pass holds a transaction-level
-//!   advisory lock, and a node that does not get it skips the pass.
+//!   advisory lock ([`maintenance::lead`]), and a node that does not get it skips the pass.
+//! - Deletions and cancellations lock rows in a fixed order (parts before their optimisation).
 //! - One pool serves reads and writes; its size and the statement timeout are flags.
 //!
 //! The rule of [`super::writes`] holds here too: a writing statement that returns rows is read
-//! to its end (`returning`), since a row can arrive before the error of the statement's end,
-//! and every transaction's `COMMIT` is awaited and checked; a failed transaction is rolled
-//! back on drop.
+//! to its end, since a row can arrive before the error of the statement's end, and every
+//! transaction's `COMMIT` is awaited and checked; a failed transaction is rolled back on drop.
 
-mod deletion;
-mod fan_out;
-mod jobs;
-mod maintenance;
-mod queue;
-mod results;
+pub(crate) mod deletion;
+pub(crate) mod fan_out;
+pub(crate) mod jobs;
+pub(crate) mod maintenance;
 
-use std::future::Future;
 use std::str::FromStr;
 use std::sync::Arc;
 use std::time::Duration;
@@ -31,9 +28,9 @@ use sqlx::postgres::{PgConnectOptions, PgConnection, PgListener, PgPool, PgPoolO
 use sqlx::Connection;
 use tokio::sync::Notify;
 
+use super::error::StoreResult;
 use super::jobs::{JobRow, JOB_COLUMNS};
-use super::writes::{WriteHealth, WriteOutcome};
-use super::{StoreOptions, StoreResult};
+use super::writes::WriteHealth;
 
 /// The channel the `jobs` trigger notifies with a job's id on every committed change.
 pub(super) const JOB_CHANGED: &str = "wetclutch_job_changed";
@@ -53,8 +50,12 @@ pub(crate) struct Postgres {
 impl Postgres {
     /// Connects to `url` and runs the migrations of `migrations/postgres/` (sqlx takes an
     /// advisory lock around them, so nodes starting together migrate once).
-    pub(super) async fn open(url: &str, options: &StoreOptions) -> StoreResult<Postgres> {
-        let timeout_ms = options.statement_timeout.as_millis().max(1).to_string();
+    pub(super) async fn open(
+        url: &str,
+        pool_size: u32,
+        statement_timeout: Duration,
+    ) -> StoreResult<Postgres> {
+        let timeout_ms = statement_timeout.as_millis().max(1).to_string();
         let connect = PgConnectOptions::from_str(url)?
             .application_name("wetclutch")
             .options([("statement_timeout", timeout_ms.as_str())]);
@@ -71,7 +72,7 @@ impl Postgres {
             migrating.close().await?;
         }
         let pool = PgPoolOptions::new()
-            .max_connections(options.pool_size.max(2))
+            .max_connections(pool_size.max(2))
             .acquire_timeout(Duration::from_secs(10))
             .connect_with(connect.clone())
             .await?;
@@ -95,21 +96,6 @@ impl Postgres {
     /// The pool the change feed takes its listening connection from.
     pub(super) fn listen_pool(&self) -> &PgPool {
         &self.listen
-    }
-
-    pub(super) async fn ping(&self) -> StoreResult<()> {
-        sqlx::query("SELECT 1").execute(&self.pool).await?;
-        Ok(())
-    }
-
-    /// Awaits a write of the service and notes its outcome in the write health.
-    async fn observed<T: WriteOutcome>(
-        &self,
-        write: impl Future<Output = StoreResult<T>>,
-    ) -> StoreResult<T> {
-        let outcome = write.await;
-        self.writes.note(&outcome);
-        outcome
     }
 
     /// Commits a transaction that is given a transaction id, so its commit writes a record

@@ -1,10 +1,16 @@
-//! The SQLite backend's connections: one single-connection writer pool and one reader pool on
-//! the same file, in WAL mode with foreign keys on and a busy timeout. All writes go through the
-//! one writer, so the service's own writers never contend for SQLite's lock; reads use the
-//! separate pool that WAL lets run alongside it. The statements themselves are in the
-//! modules of each table ([`super::jobs`], [`super::queue`], …), as `impl Sqlite` blocks.
+//! The SQLite backend (the embedded default): its connections, and the few statements that are
+//! SQLite's own (each module says why); every other statement is shared with PostgreSQL and
+//! lives in the module of its table ([`super::jobs`], [`super::queue`], …).
+//!
+//! The connections: one single-connection writer pool and one reader pool on the same file, in
+//! WAL mode with foreign keys on and a busy timeout. All writes go through the one writer, so
+//! the service's own writers never contend for SQLite's lock; reads use the separate pool that
+//! WAL lets run alongside it.
 
-use std::future::Future;
+pub(crate) mod deletion;
+pub(crate) mod fan_out;
+mod maintenance;
+
 use std::str::FromStr;
 use std::sync::Arc;
 use std::time::Duration;
@@ -13,8 +19,8 @@ use sqlx::sqlite::{
     SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions, SqliteSynchronous,
 };
 
-use super::writes::{WriteConnection, WriteHealth, WriteOutcome};
-use super::{maintenance, StoreResult};
+use super::error::StoreResult;
+use super::writes::WriteHealth;
 
 /// Handle to a SQLite database.
 #[derive(Clone, Debug)]
@@ -69,47 +75,26 @@ impl Sqlite {
         Ok((db, base.read_only(true)))
     }
 
-    /// The pool every write goes through.
-    pub(super) fn writer(&self) -> &SqlitePool {
-        &self.write
-    }
-
     /// The pool for reads.
     pub(super) fn reader(&self) -> &SqlitePool {
         &self.read
     }
 
-    /// The database answers a query.
-    pub(super) async fn ping(&self) -> StoreResult<()> {
-        sqlx::query("SELECT 1").execute(&self.read).await?;
-        Ok(())
-    }
-
-    /// Awaits a write of the service and notes its outcome in the write health.
-    pub(super) async fn observed<T: WriteOutcome>(
-        &self,
-        write: impl Future<Output = StoreResult<T>>,
-    ) -> StoreResult<T> {
-        let outcome = write.await;
-        self.writes.note(&outcome);
-        outcome
-    }
-
-    /// The writer connection for one transaction (see [`WriteConnection`]).
-    pub(super) async fn write_connection(&self) -> StoreResult<WriteConnection> {
-        let conn = self
-            .observed(async { Ok(self.write.acquire().await?) })
-            .await?;
-        Ok(WriteConnection::new(conn, self.writes.clone()))
+    /// The pool of one connection every write goes through.
+    pub(super) fn writer(&self) -> &SqlitePool {
+        &self.write
     }
 
     /// Commits a transaction that rewrites the database header's `user_version` with its own
     /// value: the content does not change, but the page is appended to the write-ahead log
     /// like any other write's, so the probe fails exactly when real writes would.
     pub(super) async fn probe_write(&self) -> StoreResult<()> {
-        let mut conn = WriteConnection::new(self.write.acquire().await?, self.writes.clone());
+        let mut conn = self.write.acquire().await?;
         let outcome = rewrite_user_version(&mut conn).await;
-        conn.discard_if_failed(outcome)
+        if outcome.is_err() {
+            conn.close_on_drop();
+        }
+        outcome
     }
 
     /// Checkpoints the WAL into the main file and closes both pools.
