@@ -2,7 +2,12 @@
 
 import { after, test } from "node:test";
 import assert from "node:assert/strict";
-import { api, assertAccessible, close, done, open, screenshot } from "./lib.mjs";
+import { readFileSync } from "node:fs";
+import { dirname, join } from "node:path";
+import { fileURLToPath } from "node:url";
+import { api, assertAccessible, close, done, open, screenshot, waitForJob } from "./lib.mjs";
+
+const RADIAL_CSV = join(dirname(fileURLToPath(import.meta.url)), "..", "..", "examples", "calibration", "radial.csv");
 
 after(close);
 
@@ -52,6 +57,27 @@ test("a running job is cancelled from the list", async () => {
   await page.selectOption("#jobs-kind", "optimization");
   await listShows(page, { state: "cancelled", kind: "optimization" });
   assert.equal(await row.count(), 0);
+  await done(page);
+});
+
+test("the kind filter offers every kind the API lists, calibration among them", async () => {
+  const submitted = await api("POST", "/v1/calibrations", {
+    experiments: [{ preset: "radial", measurements_csv: readFileSync(RADIAL_CSV, "utf8") }],
+    parameters: { pump_coefficient: {} },
+  });
+  assert.equal(submitted.status, 202, JSON.stringify(submitted.body));
+  const id = submitted.body.id;
+  await api("POST", `/v1/jobs/${id}/cancel`);
+  const finished = await waitForJob(id, 60);
+  const page = await open("#/jobs");
+  const offered = await page.locator("#jobs-kind option").evaluateAll((os) => os.map((o) => o.value).filter(Boolean));
+  const document = (await api("GET", "/openapi.json")).body;
+  assert.deepEqual(offered, document.components.schemas.JobKind.enum);
+  assert.ok(offered.includes("calibration"), offered.join(", "));
+  await page.selectOption("#jobs-state", finished.state);
+  await page.selectOption("#jobs-kind", "calibration");
+  await listShows(page, { state: finished.state, kind: "calibration" });
+  await page.locator(`#jobs-list tr[data-job="${id}"]`).waitFor();
   await done(page);
 });
 
