@@ -214,8 +214,26 @@ impl FilmSolver<'_> {
         -self.conditions.meniscus_coefficient_n_m / h
     }
 
-    /// Solves the gap with clearance `h` (docs/model.md §4).
+    /// Solves the gap with clearance `h` (docs/model.md §4), with the unit squeeze solutions of
+    /// (M2) (§5.1).
     pub fn solve(&self, h: Clearance, scratch: &mut FilmScratch) -> FilmSolution {
+        self.solve_with(h, scratch, true)
+    }
+
+    /// [`Self::solve`] without the squeeze problem (M2): everything but
+    /// [`FilmSolution::squeeze`] (left zero) is the same, bit for bit. For the solves whose
+    /// dynamic pressure is never used (the static pressure differences of K and the equilibrium
+    /// Newton, §5.1), where (M2) is about 40 % of a solve.
+    pub fn solve_static(&self, h: Clearance, scratch: &mut FilmScratch) -> FilmSolution {
+        self.solve_with(h, scratch, false)
+    }
+
+    fn solve_with(
+        &self,
+        h: Clearance,
+        scratch: &mut FilmScratch,
+        with_squeeze: bool,
+    ) -> FilmSolution {
         let r = &self.grid.r;
         let n = r.len();
         let dr = self.grid.dr;
@@ -375,7 +393,11 @@ impl FilmSolver<'_> {
             let next = cell + 1;
             torque_two_phase += 0.5 * (mixed_e + shear[next]) * (r[next] - r_e);
         }
-        let squeeze = squeeze::unit_solutions(r, conductance, squeeze);
+        let squeeze = if with_squeeze {
+            squeeze::unit_solutions(r, conductance, squeeze)
+        } else {
+            SqueezeIntegrals::default()
+        };
         FilmSolution {
             regime,
             rupture_radius_m: r_e,

@@ -53,6 +53,8 @@ pub struct PlateFluid<'a> {
     angles: &'a [(f64, f64)],
     scratch: FilmScratch,
     memo: HashMap<(u64, u64), FilmSolution>,
+    /// Solves without the squeeze problem (M2) ([`FilmSolver::solve_static`]).
+    static_memo: HashMap<(u64, u64), FilmSolution>,
 }
 
 impl<'a> PlateFluid<'a> {
@@ -71,6 +73,7 @@ impl<'a> PlateFluid<'a> {
             angles,
             scratch: FilmScratch::default(),
             memo: HashMap::new(),
+            static_memo: HashMap::new(),
         }
     }
 
@@ -83,6 +86,28 @@ impl<'a> PlateFluid<'a> {
         let s = self.solver.solve(h, &mut self.scratch);
         self.memo.insert(key, s);
         s
+    }
+
+    /// The static film of a gap with clearance `h` (its squeeze integrals are not computed and
+    /// must not be used), memoised on its exact bits; a full solve already memoised serves.
+    fn static_film(&mut self, h: Clearance) -> FilmSolution {
+        let key = (h.offset_m.to_bits(), h.slope.to_bits());
+        if let Some(s) = self.memo.get(&key).or_else(|| self.static_memo.get(&key)) {
+            return *s;
+        }
+        let s = self.solver.solve_static(h, &mut self.scratch);
+        self.static_memo.insert(key, s);
+        s
+    }
+
+    /// F_z at the axisymmetric state (z, 0, 0) at rest (§5.1): Σ_j (p_s,l − p_s,u) integrals·Δθ,
+    /// summed strip by strip exactly as [`Self::forces`] does (the dynamic pressure vanishes at
+    /// rest), so that it is bit-identical to `forces([z, 0, 0], [0; 3])[0]`.
+    fn axial_force_at_rest(&mut self, z: f64) -> f64 {
+        let (lower, upper) = self.axisymmetric_gaps(z);
+        let net = self.static_film(lower).pressure_force - self.static_film(upper).pressure_force;
+        let d_theta = TAU / self.angles.len() as f64;
+        (0..self.angles.len()).fold(0.0, |sum, _| sum + net * d_theta)
     }
 
     /// Lower and upper clearances of the axisymmetric state with axial displacement z.
@@ -139,9 +164,8 @@ impl<'a> PlateFluid<'a> {
         let min_gap = 1e-6 * clearance_scale_m;
         let mut z = 0.0;
         for _ in 0..60 {
-            let f = self.forces([z, 0.0, 0.0], [0.0; 3])[0];
-            let k = -(self.forces([z + step, 0.0, 0.0], [0.0; 3])[0]
-                - self.forces([z - step, 0.0, 0.0], [0.0; 3])[0])
+            let f = self.axial_force_at_rest(z);
+            let k = -(self.axial_force_at_rest(z + step) - self.axial_force_at_rest(z - step))
                 / (2.0 * step);
             if f == 0.0 || k == 0.0 || !k.is_finite() {
                 break;
@@ -164,9 +188,96 @@ impl<'a> PlateFluid<'a> {
         z
     }
 
-    /// K_ij = −∂F_i/∂q_j by central differences (steps 1e-3·h₀ in z, 1e-3·h₀/r_o in tilt) and
-    /// C_ij = −∂F_i/∂q̇_j from unit-velocity squeeze solves, at q_eq = (z_eq, 0, 0) (§5.1).
+    /// K_ij = −∂F_i/∂q_j and C_ij = −∂F_i/∂q̇_j at q_eq = (z_eq, 0, 0) (§5.1), from the two
+    /// axisymmetric films alone.
+    ///
+    /// At zero tilt every strip of a gap has the same clearance, so strip j's forces depend on
+    /// the state only through its own offset and its slope t_j = α·sinθ_j − β·cosθ_j (lower gap;
+    /// −t_j upper), and the derivatives of its static pressure integrals P_F = ∫p_s·r dr,
+    /// P_M = ∫p_s·r² dr with respect to offset and slope are those of one film for all strips.
+    /// They come from central differences of that one film (steps 1e-3·h₀ in offset, 1e-3·h₀/r_o
+    /// in slope, the steps of §5.1), solved without (M2); the dynamic pressure is linear in the
+    /// rates and in the wedge term ω_m·(α·cosθ_j + β·sinθ_j), so its part of K and all of C are
+    /// exact from the squeeze integrals of the equilibrium films. With (A, B) the sums over both
+    /// gaps of (∂P_F, ∂P_M), (F₀, M₀, F₁, M₁) those of the squeeze integrals (uniform and linear
+    /// source), strip j contributes Δθ times
+    ///
+    /// ```text
+    /// ∂net_F/∂(z, α, β) = (A_h, A_s·s + ω_m·F₁·c, −A_s·c + ω_m·F₁·s)
+    /// ∂net_M/∂(z, α, β) = (B_h, B_s·s + ω_m·M₁·c, −B_s·c + ω_m·M₁·s)
+    /// ∂net_F/∂(ż, α̇, β̇) = (F₀, F₁·s, −F₁·c),   ∂net_M/∂(ż, α̇, β̇) = (M₀, M₁·s, −M₁·c)
+    /// ```
+    ///
+    /// to the F_z row, s times the net moment's to M_x and −c times it to M_y (s, c = sin, cos θ_j).
+    /// This differs from the strip-by-strip central differences
+    /// ([`Self::stiffness_damping_by_differences`], the reference) only in that strip j's slope
+    /// difference uses the step 1e-3·h₀/r_o instead of 1e-3·h₀/r_o·|sinθ_j| (or |cosθ_j|):
+    /// O(step²) apart where the film is smooth in its slope. Six film solves without (M2) and the
+    /// two equilibrium films replace about 40 full solves.
     pub fn stiffness_damping(
+        &mut self,
+        z_eq: f64,
+        clearance_scale_m: f64,
+        outer_radius_m: f64,
+    ) -> (Matrix3<f64>, Matrix3<f64>) {
+        let offset_step = 1e-3 * clearance_scale_m;
+        let slope_step = 1e-3 * clearance_scale_m / outer_radius_m;
+        let (lower_gap, upper_gap) = self.axisymmetric_gaps(z_eq);
+        let lower = self.film(lower_gap);
+        let upper = self.film(upper_gap);
+        // (∂P_F/∂offset, ∂P_M/∂offset, ∂P_F/∂slope, ∂P_M/∂slope) of one film at zero slope.
+        let mut derivatives = |h: Clearance| -> [f64; 4] {
+            let shifted = |d_offset: f64, d_slope: f64| Clearance {
+                offset_m: h.offset_m + d_offset,
+                slope: h.slope + d_slope,
+            };
+            let op = self.static_film(shifted(offset_step, 0.0));
+            let om = self.static_film(shifted(-offset_step, 0.0));
+            let sp = self.static_film(shifted(0.0, slope_step));
+            let sm = self.static_film(shifted(0.0, -slope_step));
+            [
+                (op.pressure_force - om.pressure_force) / (2.0 * offset_step),
+                (op.pressure_moment - om.pressure_moment) / (2.0 * offset_step),
+                (sp.pressure_force - sm.pressure_force) / (2.0 * slope_step),
+                (sp.pressure_moment - sm.pressure_moment) / (2.0 * slope_step),
+            ]
+        };
+        let dl = derivatives(lower_gap);
+        let du = derivatives(upper_gap);
+        // The upper gap's offset and slope are −z and −t_j, and its pressure pushes down: both
+        // signs cancel, so the two gaps add.
+        let (a_h, b_h, a_s, b_s) = (dl[0] + du[0], dl[1] + du[1], dl[2] + du[2], dl[3] + du[3]);
+        let (ls, us) = (lower.squeeze, upper.squeeze);
+        let f0 = ls.uniform_force + us.uniform_force;
+        let m0 = ls.uniform_moment + us.uniform_moment;
+        let f1 = ls.linear_force + us.linear_force;
+        let m1 = ls.linear_moment + us.linear_moment;
+        let w = self.mean_speed_rad_s;
+        let d_theta = TAU / self.angles.len() as f64;
+        let mut k = Matrix3::zeros();
+        let mut c = Matrix3::zeros();
+        for &(s, co) in self.angles {
+            let force_q = [a_h, a_s * s + w * f1 * co, -a_s * co + w * f1 * s];
+            let moment_q = [b_h, b_s * s + w * m1 * co, -b_s * co + w * m1 * s];
+            let force_rate = [f0, f1 * s, -f1 * co];
+            let moment_rate = [m0, m1 * s, -m1 * co];
+            for j in 0..3 {
+                k[(0, j)] -= force_q[j] * d_theta;
+                k[(1, j)] -= moment_q[j] * s * d_theta;
+                k[(2, j)] += moment_q[j] * co * d_theta;
+                c[(0, j)] -= force_rate[j] * d_theta;
+                c[(1, j)] -= moment_rate[j] * s * d_theta;
+                c[(2, j)] += moment_rate[j] * co * d_theta;
+            }
+        }
+        (k, c)
+    }
+
+    /// The reference of [`Self::stiffness_damping`]: K_ij = −∂F_i/∂q_j by central differences
+    /// of the strip-wise forces (steps 1e-3·h₀ in z, 1e-3·h₀/r_o in tilt) and
+    /// C_ij = −∂F_i/∂q̇_j from unit-velocity squeeze solves, at q_eq = (z_eq, 0, 0) (§5.1).
+    #[cfg(test)]
+    pub(crate) fn stiffness_damping_by_differences(
         &mut self,
         z_eq: f64,
         clearance_scale_m: f64,
@@ -202,7 +313,7 @@ impl<'a> PlateFluid<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::film::RadialGrid;
+    use crate::film::{FilmRegime, RadialGrid};
 
     const R_I: f64 = 0.070;
     const R_O: f64 = 0.100;
@@ -294,6 +405,71 @@ mod tests {
             assert!(
                 k[(0, 1)].abs() <= 1e-9 * scale && k[(1, 0)].abs() <= 1e-9 * scale,
                 "{k}"
+            );
+        }
+    }
+
+    /// The fast K and C (one film's derivatives, §5.1) against the strip-by-strip central
+    /// differences they replace, in every film state and with unequal clearances, away from a
+    /// change of film state. C is exact in both (linear in the rates): equal to rounding. K
+    /// differs by two truncations, each at a relative clearance step of at most 10⁻³ at the rim:
+    /// the static slope differences, whose steps differ by the factor |sin θ_j| ≤ 1, err by
+    /// (step²/6)·|f‴| with f‴/f′ = 20/h² for a pressure that scales like h⁻³, i.e.
+    /// ≤ 3.3·10⁻⁶; and the reference's wedge term, which takes the mean of the ± films'
+    /// squeeze integrals (∝ h⁻³, f″/f = 12/h²) instead of the equilibrium film's, errs by
+    /// ½·12·10⁻⁶ times the mean sin² of ½, i.e. ≈ 3·10⁻⁶ (what the aerated cases show, where
+    /// the wedge term is all of K). The bound asserted is 10⁻⁵ of the matrix's largest entry.
+    #[test]
+    fn fast_stiffness_and_damping_equal_the_strip_differences() {
+        let groove =
+            crate::groove::GrooveShape::new(&crate::design::Grooves::radial(), R_I, R_O).unwrap();
+        let grooved = RadialGrid::new(R_I, R_O, 201, Some(groove));
+        let smooth = RadialGrid::new(R_I, R_O, 201, None);
+        let angles = strip_angles(36);
+        let mut regimes = Vec::new();
+        for (grid, rpm, gaps) in [
+            (&smooth, 300.0, (H, H)),
+            (&smooth, 1000.0, (H, H)),
+            (&smooth, 1400.0, (H, H)),
+            (&smooth, 1500.0, (H, H)),
+            (&smooth, 1600.0, (H, H)),
+            (&smooth, 1700.0, (H, H)),
+            (&smooth, 2500.0, (H, H)),
+            (&smooth, 5000.0, (H, H)),
+            (&grooved, 610.0, (H, H)),
+            (&grooved, 622.0, (H, H)),
+            (&grooved, 700.0, (H, H)),
+            (&grooved, 400.0, (H, H)),
+            (&grooved, 900.0, (H, H)),
+            (&grooved, 5000.0, (H, H)),
+            (&grooved, 900.0, (0.15e-3, 0.25e-3)),
+            (&smooth, 500.0, (0.15e-3, 0.25e-3)),
+        ] {
+            let mut plate = reference_plate(grid, rpm, gaps, &angles);
+            let z_eq = plate.equilibrium_z(H);
+            let (k_ref, c_ref) = plate.stiffness_damping_by_differences(z_eq, H, R_O);
+            let (k, c) = plate.stiffness_damping(z_eq, H, R_O);
+            let (lower, upper) = plate.axisymmetric_gaps(z_eq);
+            regimes.push((plate.film(lower).regime, plate.film(upper).regime));
+            let k_scale = k_ref.abs().max();
+            let c_scale = c_ref.abs().max();
+            let (dk, dc) = ((k - k_ref).abs().max(), (c - c_ref).abs().max());
+            println!(
+                "{rpm} rpm {gaps:?} {:?}: |ΔK|/max {:.2e}, |ΔC|/max {:.2e}",
+                regimes.last(),
+                dk / k_scale,
+                dc / c_scale
+            );
+            assert!(dk <= 1e-5 * k_scale, "{rpm} rpm {gaps:?}: K {k} vs {k_ref}");
+            assert!(
+                dc <= 1e-12 * c_scale,
+                "{rpm} rpm {gaps:?}: C {c} vs {c_ref}"
+            );
+        }
+        for regime in [FilmRegime::Full, FilmRegime::Ruptured, FilmRegime::Aerated] {
+            assert!(
+                regimes.iter().any(|&(l, u)| l == regime || u == regime),
+                "no case in {regime:?}: {regimes:?}"
             );
         }
     }
