@@ -167,6 +167,20 @@ pub struct FilmScratch {
     shear: Vec<f64>,
     conductance: Vec<f64>,
     squeeze: SqueezeScratch,
+    d_source: Vec<f64>,
+    d_resistance: Vec<f64>,
+    d_p0: Vec<f64>,
+    d_big_r: Vec<f64>,
+}
+
+/// Derivatives of a film's static pressure integrals ∫p_s·r dr and ∫p_s·r² dr with respect to
+/// the offset and the slope of its clearance h(r) = offset + slope·r (docs/model.md §5.1).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PressureDerivatives {
+    pub force_offset: f64,
+    pub force_slope: f64,
+    pub moment_offset: f64,
+    pub moment_slope: f64,
 }
 
 /// Solves one gap (docs/model.md §3–§4) and the unit squeeze problems (§5.1) for it.
@@ -234,6 +248,16 @@ impl FilmSolver<'_> {
         scratch: &mut FilmScratch,
         with_squeeze: bool,
     ) -> FilmSolution {
+        self.solve_inner(h, scratch, with_squeeze).0
+    }
+
+    /// The solve, and the node below r_e (the cell that r_e splits).
+    fn solve_inner(
+        &self,
+        h: Clearance,
+        scratch: &mut FilmScratch,
+        with_squeeze: bool,
+    ) -> (FilmSolution, usize) {
         let r = &self.grid.r;
         let n = r.len();
         let dr = self.grid.dr;
@@ -250,6 +274,7 @@ impl FilmSolver<'_> {
             shear,
             conductance,
             squeeze,
+            ..
         } = scratch;
         for buf in [
             &mut *source,
@@ -398,7 +423,7 @@ impl FilmSolver<'_> {
         } else {
             SqueezeIntegrals::default()
         };
-        FilmSolution {
+        let solution = FilmSolution {
             regime,
             rupture_radius_m: r_e,
             inlet_pressure_pa: p_in,
@@ -408,7 +433,180 @@ impl FilmSolver<'_> {
             pressure_force,
             pressure_moment,
             squeeze,
+        };
+        (solution, cell)
+    }
+
+    /// ∂(dP₀/dr)/∂h and ∂(dR/dr)/∂h at radius r with land clearance h: the derivatives of
+    /// [`Self::local`]'s source and resistance with respect to the clearance (both h₁ = h and
+    /// h₂ = h + depth move with it), term by term (docs/model.md §3).
+    fn local_clearance_derivative(&self, r: f64, h: f64, g: GrooveLocal) -> (f64, f64) {
+        let c = &self.conditions;
+        let mu = c.viscosity_pa_s;
+        let gamma = g.fraction;
+        let land = 1.0 - gamma;
+        let h1 = h;
+        let h2 = h + self.grid.depth();
+        let (inv1, inv2) = (1.0 / h1, 1.0 / h2);
+        let (inv1_sq, inv2_sq) = (inv1 * inv1, inv2 * inv2);
+        let (inv1_cu, inv2_cu) = (inv1_sq * inv1, inv2_sq * inv2);
+        let parallel = (land * h1 * h1 * h1 + gamma * h2 * h2 * h2) / (12.0 * mu);
+        let d_parallel = 3.0 * (land * h1 * h1 + gamma * h2 * h2) / (12.0 * mu);
+        let inv3 = land * inv1_cu + gamma * inv2_cu;
+        let d_inv3 = -3.0 * (land * inv1_cu * inv1 + gamma * inv2_cu * inv2);
+        let series = 1.0 / (12.0 * mu * inv3);
+        let d_series = -series * d_inv3 / inv3;
+        let (sin_b, cos_b) = (g.sin_beta, g.cos_beta);
+        let conductance = parallel * cos_b * cos_b + series * sin_b * sin_b;
+        let d_conductance = d_parallel * cos_b * cos_b + d_series * sin_b * sin_b;
+        let inv_conductance = 1.0 / conductance;
+        let d_inv_conductance = -d_conductance * inv_conductance * inv_conductance;
+        let mean_h = land * h1 + gamma * h2;
+        let d_mean_h = land + gamma;
+        let inv2_mean = land * inv1_sq + gamma * inv2_sq;
+        let d_inv2_mean = -2.0 * (land * inv1_cu + gamma * inv2_cu);
+        let pumping_film = mean_h - inv2_mean / inv3;
+        let d_pumping_film = d_mean_h - (d_inv2_mean * inv3 - inv2_mean * d_inv3) / (inv3 * inv3);
+        let u = (c.steel_speed_rad_s - c.plate_speed_rad_s) * r;
+        let d_source = 0.5
+            * c.pump_coefficient
+            * u
+            * sin_b
+            * cos_b
+            * (d_pumping_film * inv_conductance + pumping_film * d_inv_conductance);
+        (d_source, d_inv_conductance / (TAU * r))
+    }
+
+    /// [`Self::solve`] and the exact derivatives of its static pressure integrals
+    /// [`FilmSolution::pressure_force`] and [`FilmSolution::pressure_moment`] with respect to the
+    /// clearance's offset and slope (docs/model.md §5.1, stiffness), by forward differentiation
+    /// of the discrete solve: the cumulative sums P₀ and R node by node, the inlet pressure of a
+    /// full film, and in a ruptured film the rupture radius by the implicit function theorem on
+    /// its balance Q_r(r_e) = Q (dr_e = −∂_θf/∂_xf, with ∂_xf a central difference inside the
+    /// cell, where f is smooth). The film state and the cell of r_e are held: this is the
+    /// derivative of the state the film is in (an aerated film's static pressure is zero, and so
+    /// are its derivatives).
+    pub fn solve_with_derivatives(
+        &self,
+        h: Clearance,
+        scratch: &mut FilmScratch,
+    ) -> (FilmSolution, PressureDerivatives) {
+        let (solution, cell) = self.solve_inner(h, scratch, true);
+        let mut out = PressureDerivatives::default();
+        if solution.regime == FilmRegime::Aerated {
+            return (solution, out);
         }
+        let r = &self.grid.r;
+        let n = r.len();
+        let dr = self.grid.dr;
+        let q = self.conditions.flow_m3_s;
+        let sigma = self.conditions.meniscus_coefficient_n_m;
+        // ∂p_σ/∂h = 2σcos θ_c / h².
+        let d_meniscus = |x: f64| sigma / (h.at(x) * h.at(x));
+        let FilmScratch {
+            source,
+            resistance,
+            p0,
+            big_r,
+            d_source,
+            d_resistance,
+            d_p0,
+            d_big_r,
+            ..
+        } = scratch;
+        d_source.clear();
+        d_resistance.clear();
+        for (&rj, &groove) in r.iter().zip(&self.grid.nodes) {
+            let (ds, dres) = self.local_clearance_derivative(rj, h.at(rj), groove);
+            d_source.push(ds);
+            d_resistance.push(dres);
+        }
+        // ∂h(r)/∂offset = 1, ∂h(r)/∂slope = r.
+        let lever = |param: usize, x: f64| if param == 0 { 1.0 } else { x };
+        let r_e = solution.rupture_radius_m;
+        for param in 0..2 {
+            d_p0.clear();
+            d_big_r.clear();
+            d_p0.push(0.0);
+            d_big_r.push(0.0);
+            for j in 1..n {
+                let (ea, eb) = (lever(param, r[j - 1]), lever(param, r[j]));
+                d_p0.push(d_p0[j - 1] + 0.5 * (d_source[j - 1] * ea + d_source[j] * eb) * dr);
+                d_big_r.push(
+                    d_big_r[j - 1] + 0.5 * (d_resistance[j - 1] * ea + d_resistance[j] * eb) * dr,
+                );
+            }
+            let (d_p_in, d_r_e, d_pe) = if solution.regime == FilmRegime::Full {
+                // p_in = Q·R(r_o) − P₀(r_o) + p_σ(h(r_o)).
+                let d_p_in = q * d_big_r[n - 1] - d_p0[n - 1]
+                    + d_meniscus(r[n - 1]) * lever(param, r[n - 1]);
+                (d_p_in, 0.0, d_p_in + d_p0[n - 1] - q * d_big_r[n - 1])
+            } else {
+                // f(x) = (P(x) − p_σ(h(x)))/R(x) − Q with P, R one trapezoid beyond node j.
+                let j = cell;
+                let g = local_groove(self.grid.groove.as_ref(), r_e);
+                let between = |x: f64| {
+                    let local = self.local(x, h.at(x), local_groove(self.grid.groove.as_ref(), x));
+                    let w = x - r[j];
+                    (
+                        p0[j] + 0.5 * (source[j] + local.source) * w,
+                        big_r[j] + 0.5 * (resistance[j] + local.resistance) * w,
+                    )
+                };
+                let f = |x: f64| {
+                    let (p, big) = between(x);
+                    (p + sigma / h.at(x)) / big
+                };
+                let w = r_e - r[j];
+                let (p, big) = between(r_e);
+                let (ds_e, dres_e) = self.local_clearance_derivative(r_e, h.at(r_e), g);
+                let e_e = lever(param, r_e);
+                let d_p = d_p0[j] + 0.5 * (d_source[j] * lever(param, r[j]) + ds_e * e_e) * w;
+                let d_big =
+                    d_big_r[j] + 0.5 * (d_resistance[j] * lever(param, r[j]) + dres_e * e_e) * w;
+                // p_σ = −2σcos θ_c/h, so P − p_σ = P + 2σcos θ_c/h.
+                let num = p + sigma / h.at(r_e);
+                let d_num = d_p - d_meniscus(r_e) * e_e;
+                let f_theta = d_num / big - num * d_big / (big * big);
+                let eps = 1e-4 * (r[j + 1] - r[j]);
+                let (xa, xb) = ((r_e - eps).max(r[j]), (r_e + eps).min(r[j + 1]));
+                let f_x = (f(xb) - f(xa)) / (xb - xa);
+                let d_r_e = -f_theta / f_x;
+                // p_e = p_σ(h(r_e)): through h and through r_e.
+                let d_pe = d_meniscus(r_e) * (e_e + h.slope * d_r_e);
+                (0.0, d_r_e, d_pe)
+            };
+            let d_static = |j: usize| d_p_in + d_p0[j] - q * d_big_r[j];
+            let static_pressure = |j: usize| solution.inlet_pressure_pa + p0[j] - q * big_r[j];
+            let (mut d_force, mut d_moment) = (0.0, 0.0);
+            for j in 0..cell {
+                let (da, db) = (d_static(j), d_static(j + 1));
+                d_force += 0.5 * (da * r[j] + db * r[j + 1]) * dr;
+                d_moment += 0.5 * (da * r[j] * r[j] + db * r[j + 1] * r[j + 1]) * dr;
+            }
+            // The split cell [r_cell, r_e]: 0.5·(p_a·r_c + p_e·r_e)·w and its r² twin.
+            let rc = r[cell];
+            let w = r_e - rc;
+            let pa = static_pressure(cell);
+            let da = d_static(cell);
+            let pe = if solution.regime == FilmRegime::Full {
+                static_pressure(n - 1)
+            } else {
+                -sigma / h.at(r_e)
+            };
+            d_force +=
+                0.5 * (da * rc + d_pe * r_e + pe * d_r_e) * w + 0.5 * (pa * rc + pe * r_e) * d_r_e;
+            d_moment += 0.5 * (da * rc * rc + d_pe * r_e * r_e + pe * 2.0 * r_e * d_r_e) * w
+                + 0.5 * (pa * rc * rc + pe * r_e * r_e) * d_r_e;
+            if param == 0 {
+                out.force_offset = d_force;
+                out.moment_offset = d_moment;
+            } else {
+                out.force_slope = d_force;
+                out.moment_slope = d_moment;
+            }
+        }
+        (solution, out)
     }
 }
 
@@ -645,6 +843,76 @@ mod tests {
         );
         // Trailing spirals (β < 0) pump outward: they need more flow and rupture earlier.
         assert!(pa < p0);
+    }
+
+    /// The forward-differentiated pressure integrals (§5.1, stiffness) against central
+    /// differences of the solve itself, in all three film states, on a smooth and a grooved
+    /// plate, at zero and non-zero slope (a tilted strip).
+    #[test]
+    fn pressure_derivatives_equal_central_differences() {
+        let groove = GrooveShape::new(&Grooves::radial(), R_I, R_O).unwrap();
+        let grooved = RadialGrid::new(R_I, R_O, 201, Some(groove));
+        let smooth = RadialGrid::new(R_I, R_O, 201, None);
+        let mut seen = Vec::new();
+        let mut scratch = FilmScratch::default();
+        for (grid, rpm) in [
+            (&smooth, 300.0),
+            (&smooth, 1550.0),
+            (&smooth, 3000.0),
+            (&grooved, 400.0),
+            (&grooved, 622.0),
+            (&grooved, 2000.0),
+        ] {
+            let solver = FilmSolver {
+                grid,
+                conditions: reference_conditions(rpm),
+            };
+            for slope in [0.0, 2e-4] {
+                let h = Clearance {
+                    offset_m: H - slope * R_O,
+                    slope,
+                };
+                let (base, d) = solver.solve_with_derivatives(h, &mut scratch);
+                seen.push(base.regime);
+                let (eo, es) = (1e-5 * H, 1e-5 * H / R_O);
+                let at = |offset: f64, sl: f64| {
+                    solver.solve_static(
+                        Clearance {
+                            offset_m: h.offset_m + offset,
+                            slope: h.slope + sl,
+                        },
+                        &mut FilmScratch::default(),
+                    )
+                };
+                let (op, om, sp, sm) = (at(eo, 0.0), at(-eo, 0.0), at(0.0, es), at(0.0, -es));
+                let fd = [
+                    (op.pressure_force - om.pressure_force) / (2.0 * eo),
+                    (sp.pressure_force - sm.pressure_force) / (2.0 * es),
+                    (op.pressure_moment - om.pressure_moment) / (2.0 * eo),
+                    (sp.pressure_moment - sm.pressure_moment) / (2.0 * es),
+                ];
+                let exact = [
+                    d.force_offset,
+                    d.force_slope,
+                    d.moment_offset,
+                    d.moment_slope,
+                ];
+                // Central differences at a relative step of 10⁻⁵: truncation (step²/6)·|f‴/f′|
+                // ~ 10⁻¹⁰ × O(10) for a pressure like h⁻³ (more where r_e moves fast), and the
+                // rupture root's tolerance 10⁻⁹·r divided by the step; measured ≤ 4·10⁻⁸.
+                let scale = fd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                for (a, b) in exact.iter().zip(&fd) {
+                    assert!(
+                        (a - b).abs() <= 1e-6 * b.abs() || (a - b).abs() <= 1e-12 * scale,
+                        "{rpm} rpm, slope {slope}, {:?}: {exact:?} vs {fd:?}",
+                        base.regime
+                    );
+                }
+            }
+        }
+        for regime in [FilmRegime::Full, FilmRegime::Ruptured, FilmRegime::Aerated] {
+            assert!(seen.contains(&regime), "no {regime:?} in {seen:?}");
+        }
     }
 
     #[test]

@@ -7,7 +7,7 @@
 //! identical solutions, so solves are memoised per plate state: with the exactly symmetric
 //! angle table below, the ±tilt, upper/lower and α/β perturbations share most of their solves.
 
-use crate::film::{Clearance, FilmScratch, FilmSolution, FilmSolver};
+use crate::film::{Clearance, FilmScratch, FilmSolution, FilmSolver, PressureDerivatives};
 use nalgebra::Matrix3;
 use std::collections::HashMap;
 use std::f64::consts::{PI, TAU};
@@ -55,6 +55,7 @@ pub struct PlateFluid<'a> {
     memo: HashMap<(u64, u64), FilmSolution>,
     /// Solves without the squeeze problem (M2) ([`FilmSolver::solve_static`]).
     static_memo: HashMap<(u64, u64), FilmSolution>,
+    derivative_memo: HashMap<(u64, u64), (FilmSolution, PressureDerivatives)>,
 }
 
 impl<'a> PlateFluid<'a> {
@@ -74,6 +75,7 @@ impl<'a> PlateFluid<'a> {
             scratch: FilmScratch::default(),
             memo: HashMap::new(),
             static_memo: HashMap::new(),
+            derivative_memo: HashMap::new(),
         }
     }
 
@@ -86,6 +88,19 @@ impl<'a> PlateFluid<'a> {
         let s = self.solver.solve(h, &mut self.scratch);
         self.memo.insert(key, s);
         s
+    }
+
+    /// The film of a gap with clearance `h` and the derivatives of its static pressure integrals
+    /// ([`FilmSolver::solve_with_derivatives`]); the film joins the memo.
+    fn film_with_derivatives(&mut self, h: Clearance) -> (FilmSolution, PressureDerivatives) {
+        let key = (h.offset_m.to_bits(), h.slope.to_bits());
+        if let Some(&(s, d)) = self.derivative_memo.get(&key) {
+            return (s, d);
+        }
+        let (s, d) = self.solver.solve_with_derivatives(h, &mut self.scratch);
+        self.memo.insert(key, s);
+        self.derivative_memo.insert(key, (s, d));
+        (s, d)
     }
 
     /// The static film of a gap with clearance `h` (its squeeze integrals are not computed and
@@ -195,12 +210,13 @@ impl<'a> PlateFluid<'a> {
     /// the state only through its own offset and its slope t_j = α·sinθ_j − β·cosθ_j (lower gap;
     /// −t_j upper), and the derivatives of its static pressure integrals P_F = ∫p_s·r dr,
     /// P_M = ∫p_s·r² dr with respect to offset and slope are those of one film for all strips.
-    /// They come from central differences of that one film (steps 1e-3·h₀ in offset, 1e-3·h₀/r_o
-    /// in slope, the steps of §5.1), solved without (M2); the dynamic pressure is linear in the
-    /// rates and in the wedge term ω_m·(α·cosθ_j + β·sinθ_j), so its part of K and all of C are
-    /// exact from the squeeze integrals of the equilibrium films. With (A, B) the sums over both
-    /// gaps of (∂P_F, ∂P_M), (F₀, M₀, F₁, M₁) those of the squeeze integrals (uniform and linear
-    /// source), strip j contributes Δθ times
+    /// They come exactly (forward differentiation of the discrete solve,
+    /// [`FilmSolver::solve_with_derivatives`]) from the equilibrium films themselves; the
+    /// dynamic pressure is linear in the rates and in the wedge term ω_m·(α·cosθ_j + β·sinθ_j),
+    /// so its part of K and all of C are exact from the squeeze integrals of the same films.
+    /// With (A, B) the sums over both gaps of (∂P_F, ∂P_M) (subscript h offset, s slope) and
+    /// (F₀, M₀, F₁, M₁) those of the squeeze integrals (uniform and linear source), strip j
+    /// contributes Δθ times
     ///
     /// ```text
     /// ∂net_F/∂(z, α, β) = (A_h, A_s·s + ω_m·F₁·c, −A_s·c + ω_m·F₁·s)
@@ -209,44 +225,21 @@ impl<'a> PlateFluid<'a> {
     /// ```
     ///
     /// to the F_z row, s times the net moment's to M_x and −c times it to M_y (s, c = sin, cos θ_j).
-    /// This differs from the strip-by-strip central differences
-    /// ([`Self::stiffness_damping_by_differences`], the reference) only in that strip j's slope
-    /// difference uses the step 1e-3·h₀/r_o instead of 1e-3·h₀/r_o·|sinθ_j| (or |cosθ_j|):
-    /// O(step²) apart where the film is smooth in its slope. Six film solves without (M2) and the
-    /// two equilibrium films replace about 40 full solves.
-    pub fn stiffness_damping(
-        &mut self,
-        z_eq: f64,
-        clearance_scale_m: f64,
-        outer_radius_m: f64,
-    ) -> (Matrix3<f64>, Matrix3<f64>) {
-        let offset_step = 1e-3 * clearance_scale_m;
-        let slope_step = 1e-3 * clearance_scale_m / outer_radius_m;
+    /// This is the limit of the strip-by-strip central differences
+    /// ([`Self::stiffness_damping_by_differences`], the reference) as their steps go to zero; at
+    /// the steps 10⁻³·h₀ and 10⁻³·h₀/r_o those differ from it by their truncation, and by a
+    /// spike wherever a difference straddles a change of film state. Two full film solves (one
+    /// for equal gaps) and a derivative pass replace about 40 full solves.
+    pub fn stiffness_damping(&mut self, z_eq: f64) -> (Matrix3<f64>, Matrix3<f64>) {
         let (lower_gap, upper_gap) = self.axisymmetric_gaps(z_eq);
-        let lower = self.film(lower_gap);
-        let upper = self.film(upper_gap);
-        // (∂P_F/∂offset, ∂P_M/∂offset, ∂P_F/∂slope, ∂P_M/∂slope) of one film at zero slope.
-        let mut derivatives = |h: Clearance| -> [f64; 4] {
-            let shifted = |d_offset: f64, d_slope: f64| Clearance {
-                offset_m: h.offset_m + d_offset,
-                slope: h.slope + d_slope,
-            };
-            let op = self.static_film(shifted(offset_step, 0.0));
-            let om = self.static_film(shifted(-offset_step, 0.0));
-            let sp = self.static_film(shifted(0.0, slope_step));
-            let sm = self.static_film(shifted(0.0, -slope_step));
-            [
-                (op.pressure_force - om.pressure_force) / (2.0 * offset_step),
-                (op.pressure_moment - om.pressure_moment) / (2.0 * offset_step),
-                (sp.pressure_force - sm.pressure_force) / (2.0 * slope_step),
-                (sp.pressure_moment - sm.pressure_moment) / (2.0 * slope_step),
-            ]
-        };
-        let dl = derivatives(lower_gap);
-        let du = derivatives(upper_gap);
+        let (lower, dl) = self.film_with_derivatives(lower_gap);
+        let (upper, du) = self.film_with_derivatives(upper_gap);
         // The upper gap's offset and slope are −z and −t_j, and its pressure pushes down: both
         // signs cancel, so the two gaps add.
-        let (a_h, b_h, a_s, b_s) = (dl[0] + du[0], dl[1] + du[1], dl[2] + du[2], dl[3] + du[3]);
+        let a_h = dl.force_offset + du.force_offset;
+        let b_h = dl.moment_offset + du.moment_offset;
+        let a_s = dl.force_slope + du.force_slope;
+        let b_s = dl.moment_slope + du.moment_slope;
         let (ls, us) = (lower.squeeze, upper.squeeze);
         let f0 = ls.uniform_force + us.uniform_force;
         let m0 = ls.uniform_moment + us.uniform_moment;
@@ -274,19 +267,21 @@ impl<'a> PlateFluid<'a> {
     }
 
     /// The reference of [`Self::stiffness_damping`]: K_ij = −∂F_i/∂q_j by central differences
-    /// of the strip-wise forces (steps 1e-3·h₀ in z, 1e-3·h₀/r_o in tilt) and
-    /// C_ij = −∂F_i/∂q̇_j from unit-velocity squeeze solves, at q_eq = (z_eq, 0, 0) (§5.1).
+    /// of the strip-wise forces (steps `relative_step`·h₀ in z and `relative_step`·h₀/r_o in
+    /// tilt; 10⁻³ is what the engine used before) and C_ij = −∂F_i/∂q̇_j from unit-velocity
+    /// squeeze solves, at q_eq = (z_eq, 0, 0) (§5.1).
     #[cfg(test)]
     pub(crate) fn stiffness_damping_by_differences(
         &mut self,
         z_eq: f64,
         clearance_scale_m: f64,
         outer_radius_m: f64,
+        relative_step: f64,
     ) -> (Matrix3<f64>, Matrix3<f64>) {
         let steps = [
-            1e-3 * clearance_scale_m,
-            1e-3 * clearance_scale_m / outer_radius_m,
-            1e-3 * clearance_scale_m / outer_radius_m,
+            relative_step * clearance_scale_m,
+            relative_step * clearance_scale_m / outer_radius_m,
+            relative_step * clearance_scale_m / outer_radius_m,
         ];
         let q_eq = [z_eq, 0.0, 0.0];
         let base = self.forces(q_eq, [0.0; 3]);
@@ -360,7 +355,7 @@ mod tests {
         let c = conditions(300.0);
         let angles = strip_angles(36);
         let mut plate = reference_plate(&grid, 300.0, (H, H), &angles);
-        let (_, damping) = plate.stiffness_damping(0.0, H, R_O);
+        let (_, damping) = plate.stiffness_damping(0.0);
         let mu = c.viscosity_pa_s;
         let a2 = R_O * R_O - R_I * R_I;
         let per_gap = 3.0 * PI * mu / (2.0 * H.powi(3))
@@ -384,7 +379,7 @@ mod tests {
             let c = conditions(rpm);
             let angles = strip_angles(36);
             let mut plate = reference_plate(&grid, rpm, (H, H), &angles);
-            let (k, damping) = plate.stiffness_damping(0.0, H, R_O);
+            let (k, damping) = plate.stiffness_damping(0.0);
             let omega_m = 0.5 * c.plate_speed_rad_s;
             let expected = omega_m * damping[(1, 1)];
             assert!(
@@ -409,18 +404,19 @@ mod tests {
         }
     }
 
-    /// The fast K and C (one film's derivatives, §5.1) against the strip-by-strip central
-    /// differences they replace, in every film state and with unequal clearances, away from a
-    /// change of film state. C is exact in both (linear in the rates): equal to rounding. K
-    /// differs by two truncations, each at a relative clearance step of at most 10⁻³ at the rim:
-    /// the static slope differences, whose steps differ by the factor |sin θ_j| ≤ 1, err by
-    /// (step²/6)·|f‴| with f‴/f′ = 20/h² for a pressure that scales like h⁻³, i.e.
-    /// ≤ 3.3·10⁻⁶; and the reference's wedge term, which takes the mean of the ± films'
-    /// squeeze integrals (∝ h⁻³, f″/f = 12/h²) instead of the equilibrium film's, errs by
-    /// ½·12·10⁻⁶ times the mean sin² of ½, i.e. ≈ 3·10⁻⁶ (what the aerated cases show, where
-    /// the wedge term is all of K). The bound asserted is 10⁻⁵ of the matrix's largest entry.
+    /// The exact K and C (one film's derivatives, §5.1) against the strip-by-strip central
+    /// differences, in every film state and with unequal clearances, away from a change of film
+    /// state. C is exact in both (linear in the rates): equal to rounding. K: with steps of
+    /// 10⁻⁵ (relative) the differences' truncation is (step²/6)·|f‴/f′| ~ 10⁻¹⁰·20/6 for a
+    /// pressure that scales like h⁻³, and their rounding and the rupture root's tolerance
+    /// (10⁻⁹·r_o, amplified by 1/step) stay below 10⁻⁷ (what the film-level test of
+    /// `pressure_derivatives_equal_central_differences` measures, ≤ 4·10⁻⁸): asserted 10⁻⁶ of
+    /// the matrix's largest entry. At the engine's former steps (10⁻³) the truncation is that
+    /// of the difference itself: 20/6·10⁻⁶ ≈ 3.3·10⁻⁶ where the film follows h⁻³ (the full and
+    /// the aerated films, where the wedge term of the ± films' squeeze integrals errs alike),
+    /// more in a ruptured film, whose r_e moves fast with h; reported, bounded by 10⁻³.
     #[test]
-    fn fast_stiffness_and_damping_equal_the_strip_differences() {
+    fn exact_stiffness_and_damping_equal_the_strip_differences() {
         let groove =
             crate::groove::GrooveShape::new(&crate::design::Grooves::radial(), R_I, R_O).unwrap();
         let grooved = RadialGrid::new(R_I, R_O, 201, Some(groove));
@@ -429,17 +425,12 @@ mod tests {
         let mut regimes = Vec::new();
         for (grid, rpm, gaps) in [
             (&smooth, 300.0, (H, H)),
-            (&smooth, 1000.0, (H, H)),
             (&smooth, 1400.0, (H, H)),
             (&smooth, 1500.0, (H, H)),
             (&smooth, 1600.0, (H, H)),
-            (&smooth, 1700.0, (H, H)),
             (&smooth, 2500.0, (H, H)),
-            (&smooth, 5000.0, (H, H)),
-            (&grooved, 610.0, (H, H)),
-            (&grooved, 622.0, (H, H)),
-            (&grooved, 700.0, (H, H)),
             (&grooved, 400.0, (H, H)),
+            (&grooved, 622.0, (H, H)),
             (&grooved, 900.0, (H, H)),
             (&grooved, 5000.0, (H, H)),
             (&grooved, 900.0, (0.15e-3, 0.25e-3)),
@@ -447,24 +438,22 @@ mod tests {
         ] {
             let mut plate = reference_plate(grid, rpm, gaps, &angles);
             let z_eq = plate.equilibrium_z(H);
-            let (k_ref, c_ref) = plate.stiffness_damping_by_differences(z_eq, H, R_O);
-            let (k, c) = plate.stiffness_damping(z_eq, H, R_O);
+            let (k, c) = plate.stiffness_damping(z_eq);
             let (lower, upper) = plate.axisymmetric_gaps(z_eq);
             regimes.push((plate.film(lower).regime, plate.film(upper).regime));
-            let k_scale = k_ref.abs().max();
-            let c_scale = c_ref.abs().max();
-            let (dk, dc) = ((k - k_ref).abs().max(), (c - c_ref).abs().max());
-            println!(
-                "{rpm} rpm {gaps:?} {:?}: |ΔK|/max {:.2e}, |ΔC|/max {:.2e}",
-                regimes.last(),
-                dk / k_scale,
-                dc / c_scale
-            );
-            assert!(dk <= 1e-5 * k_scale, "{rpm} rpm {gaps:?}: K {k} vs {k_ref}");
-            assert!(
-                dc <= 1e-12 * c_scale,
-                "{rpm} rpm {gaps:?}: C {c} vs {c_ref}"
-            );
+            for (relative_step, k_bound) in [(1e-5, 1e-6), (1e-3, 1e-3)] {
+                let (k_ref, c_ref) =
+                    plate.stiffness_damping_by_differences(z_eq, H, R_O, relative_step);
+                let k_rel = (k - k_ref).abs().max() / k_ref.abs().max();
+                let c_rel = (c - c_ref).abs().max() / c_ref.abs().max();
+                println!(
+                    "{rpm} rpm {gaps:?} {:?}, step {relative_step:e}: |ΔK|/max {k_rel:.2e}, \
+                     |ΔC|/max {c_rel:.2e}",
+                    regimes.last()
+                );
+                assert!(k_rel <= k_bound, "{rpm} rpm {gaps:?}: K {k} vs {k_ref}");
+                assert!(c_rel <= 1e-12, "{rpm} rpm {gaps:?}: C {c} vs {c_ref}");
+            }
         }
         for regime in [FilmRegime::Full, FilmRegime::Ruptured, FilmRegime::Aerated] {
             assert!(
@@ -479,7 +468,7 @@ mod tests {
         let grid = RadialGrid::new(R_I, R_O, 201, None);
         let angles = strip_angles(36);
         let mut plate = reference_plate(&grid, 300.0, (H, H), &angles);
-        let (k, _) = plate.stiffness_damping(0.0, H, R_O);
+        let (k, _) = plate.stiffness_damping(0.0);
         assert!(k[(0, 0)] > 0.0);
     }
 

@@ -203,7 +203,7 @@ impl Pack {
         let h0 = self.clearance_scale_m;
         let r_o = d.geometry.outer_radius_m;
         let z_eq = fluid.equilibrium_z(h0);
-        let (k, c) = fluid.stiffness_damping(z_eq, h0, r_o);
+        let (k, c) = fluid.stiffness_damping(z_eq);
         let (lower_gap, upper_gap) = fluid.axisymmetric_gaps(z_eq);
         let lower = fluid.film(lower_gap);
         let upper = fluid.film(upper_gap);
