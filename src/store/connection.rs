@@ -1,9 +1,9 @@
 //! The connections the shared statements run on, for either backend: a pooled reader
 //! ([`Pooled`]), the writer of one write ([`WriteConn`]) and a transaction on either
 //! ([`AnyTx`]). Each is one enum over the two backends' sqlx types, implementing the traits of
-//! [`super::statements`], so the statements of `store/` are written once; the steps that
-//! differ by dialect are dispatched here to `sqlite/` or `postgres/`, and the deletions, whose
-//! whole order of statements differs, too.
+//! [`super::statements`], so the statements of `store/` are written once; the few steps that
+//! differ by dialect are dispatched here to `sqlite/` or `postgres/`, as are the deletions,
+//! whose whole order of statements differs.
 
 use std::sync::Arc;
 
@@ -23,32 +23,41 @@ pub(crate) enum Pooled {
     Postgres(PoolConnection<Postgres>),
 }
 
-impl Statements for Pooled {
-    fn dialect(&self) -> Dialect {
-        match self {
-            Pooled::Sqlite(_) => Dialect::Sqlite,
-            Pooled::Postgres(_) => Dialect::Postgres,
-        }
-    }
+/// [`Statements`] for an enum over the two backends' connections: each call runs on the
+/// connection its variant holds.
+macro_rules! statements_by_variant {
+    ($enum:ident $(<$lt:lifetime>)?) => {
+        impl Statements for $enum$(<$lt>)? {
+            fn dialect(&self) -> Dialect {
+                match self {
+                    $enum::Sqlite(_) => Dialect::Sqlite,
+                    $enum::Postgres(_) => Dialect::Postgres,
+                }
+            }
 
-    async fn execute_expanded(&mut self, sql: &str, binds: &[Bind<'_>]) -> StoreResult<u64> {
-        match self {
-            Pooled::Sqlite(c) => c.execute_expanded(sql, binds).await,
-            Pooled::Postgres(c) => c.execute_expanded(sql, binds).await,
-        }
-    }
+            async fn execute_expanded(&mut self, sql: &str, binds: &[Bind<'_>]) -> StoreResult<u64> {
+                match self {
+                    $enum::Sqlite(c) => c.execute_expanded(sql, binds).await,
+                    $enum::Postgres(c) => c.execute_expanded(sql, binds).await,
+                }
+            }
 
-    async fn fetch_expanded<T: Record>(
-        &mut self,
-        sql: &str,
-        binds: &[Bind<'_>],
-    ) -> StoreResult<Vec<T>> {
-        match self {
-            Pooled::Sqlite(c) => c.fetch_expanded(sql, binds).await,
-            Pooled::Postgres(c) => c.fetch_expanded(sql, binds).await,
+            async fn fetch_expanded<T: Record>(
+                &mut self,
+                sql: &str,
+                binds: &[Bind<'_>],
+            ) -> StoreResult<Vec<T>> {
+                match self {
+                    $enum::Sqlite(c) => c.fetch_expanded(sql, binds).await,
+                    $enum::Postgres(c) => c.fetch_expanded(sql, binds).await,
+                }
+            }
         }
-    }
+    };
 }
+
+statements_by_variant!(Pooled);
+statements_by_variant!(AnyTx<'_>);
 
 impl Transactional for Pooled {
     type Tx<'c> = AnyTx<'c>;
@@ -155,33 +164,6 @@ pub(crate) enum AnyTx<'c> {
     Postgres(SqlxTransaction<'c, Postgres>),
 }
 
-impl Statements for AnyTx<'_> {
-    fn dialect(&self) -> Dialect {
-        match self {
-            AnyTx::Sqlite(_) => Dialect::Sqlite,
-            AnyTx::Postgres(_) => Dialect::Postgres,
-        }
-    }
-
-    async fn execute_expanded(&mut self, sql: &str, binds: &[Bind<'_>]) -> StoreResult<u64> {
-        match self {
-            AnyTx::Sqlite(t) => t.execute_expanded(sql, binds).await,
-            AnyTx::Postgres(t) => t.execute_expanded(sql, binds).await,
-        }
-    }
-
-    async fn fetch_expanded<T: Record>(
-        &mut self,
-        sql: &str,
-        binds: &[Bind<'_>],
-    ) -> StoreResult<Vec<T>> {
-        match self {
-            AnyTx::Sqlite(t) => t.fetch_expanded(sql, binds).await,
-            AnyTx::Postgres(t) => t.fetch_expanded(sql, binds).await,
-        }
-    }
-}
-
 impl Transaction for AnyTx<'_> {
     async fn commit(self) -> StoreResult<()> {
         match self {
@@ -197,14 +179,6 @@ impl Transaction for AnyTx<'_> {
             AnyTx::Postgres(t) => t.rollback().await?,
         }
         Ok(())
-    }
-
-    /// The JSON functions and the locking differ by dialect.
-    async fn end_optimisation_of_failed_part(&mut self, id: &str) -> StoreResult<()> {
-        match self {
-            AnyTx::Sqlite(t) => sqlite::fan_out::end_optimisation_of_failed_part(t, id).await,
-            AnyTx::Postgres(t) => postgres::fan_out::end_optimisation_of_failed_part(t, id).await,
-        }
     }
 
     /// SQLite has no row locks: its single writer already serialises every write.

@@ -18,9 +18,7 @@
 //! - Part jobs are internal: listings, lookups by id, counts by state and the queue bound leave
 //!   them out, and they are deleted with their optimisation (the stored batches too).
 //!
-//! The statements are shared by both backends ([`super::statements`]) but the one that ends
-//! an optimisation when its part fails, whose JSON functions and locking are each dialect's
-//! own (`sqlite/fan_out.rs`, `postgres/fan_out.rs`).
+//! The statements are shared by both backends ([`super::statements`]).
 //!
 //! [`Store::suspend`]: super::Store::suspend
 
@@ -84,6 +82,49 @@ pub struct StoredBatch {
     pub ordinal: i64,
     pub batch: String,
     pub parts: Vec<String>,
+}
+
+/// Run in every verdict's transaction (and the rescuer's): if job `id` is a part that has
+/// just failed for good, fails its optimisation and cancels the part's queued siblings that no
+/// claim is taking at this moment (a sibling being claimed, or running, stops at its next
+/// heartbeat, which sees its optimisation ended). On PostgreSQL rows are locked part first,
+/// then optimisation, as everywhere else, so this never deadlocks with a cancellation.
+pub(super) async fn end_optimisation_of_failed_part(
+    tx: &mut impl Transaction,
+    id: &str,
+) -> StoreResult<()> {
+    let dialect = tx.dialect();
+    let failed = run(
+        tx,
+        &format!(
+            "UPDATE jobs SET state = 'failed', pending_parts = 0, finished_at = {{now}}, \
+                 updated_at = {{now}}, progress_message = 'failed', error = {error} \
+             WHERE state = 'queued' AND pending_parts > 0 \
+               AND id = (SELECT parent_id FROM jobs WHERE id = $1 AND state = 'failed')",
+            error = dialect.json_error(&format!(
+                "'an evaluation part of this optimisation failed: ' || COALESCE({}, 'unknown error')",
+                dialect.json_message_of("(SELECT error FROM jobs WHERE id = $1)")
+            )),
+        ),
+        binds![id],
+    )
+    .await?;
+    if failed == 1 {
+        let skip_locked = tx.skip_locked();
+        run(
+            tx,
+            &format!(
+                "UPDATE jobs SET state = 'cancelled', cancel_requested = TRUE, finished_at = {{now}}, \
+                     updated_at = {{now}}, \
+                     progress_message = 'cancelled: another part of its optimisation failed' \
+                 WHERE seq IN (SELECT seq FROM jobs WHERE state = 'queued' \
+                               AND parent_id = (SELECT parent_id FROM jobs WHERE id = $1){skip_locked})"
+            ),
+            binds![id],
+        )
+        .await?;
+    }
+    Ok(())
 }
 
 /// Suspends a running optimisation at a batch fanned out as part jobs, in one transaction;

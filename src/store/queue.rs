@@ -35,6 +35,7 @@
 use sqlx::FromRow;
 
 use super::error::StoreResult;
+use super::fan_out::end_optimisation_of_failed_part;
 use super::jobs::JobError;
 pub use super::lease::{Claimed, RetryBackoff};
 use super::lease::{HELD, RESUMED};
@@ -294,7 +295,7 @@ pub(super) async fn transition(
     if let Some(results) = verdict.results {
         results.write(&mut tx, &job.id, job.attempt).await?;
     }
-    tx.end_optimisation_of_failed_part(&job.id).await?;
+    end_optimisation_of_failed_part(&mut tx, &job.id).await?;
     run(
         &mut tx,
         "UPDATE job_attempts SET finished_at = {now}, outcome = $1, error = $2 \
@@ -376,7 +377,7 @@ pub(super) async fn reap(
             binds![id, *attempt],
         )
         .await?;
-        tx.end_optimisation_of_failed_part(id).await?;
+        end_optimisation_of_failed_part(&mut tx, id).await?;
     }
     tx.commit().await?;
     Ok(expired.len() as u64)

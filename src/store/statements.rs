@@ -54,6 +54,22 @@ impl Dialect {
         }
     }
 
+    /// The `message` of the JSON error document in the text expression `error`.
+    pub(crate) fn json_message_of(self, error: &str) -> String {
+        match self {
+            Dialect::Sqlite => format!("json_extract({error}, '$.message')"),
+            Dialect::Postgres => format!("(({error})::json ->> 'message')"),
+        }
+    }
+
+    /// A JSON error document (text) whose `message` is the text expression `message`.
+    pub(crate) fn json_error(self, message: &str) -> String {
+        match self {
+            Dialect::Sqlite => format!("json_object('message', {message})"),
+            Dialect::Postgres => format!("json_build_object('message', {message})::text"),
+        }
+    }
+
     /// `sql` with the dialect's expressions in place of the tokens.
     pub(crate) fn expand(self, sql: &str) -> String {
         sql.replace("{now_ms}", self.now_ms())
@@ -187,13 +203,6 @@ pub(crate) trait Transaction: Statements + Sized {
             }
         }
     }
-
-    /// If job `id` is a part that has just failed for good, fails its optimisation and
-    /// cancels its queued siblings (see [`super::fan_out`]).
-    fn end_optimisation_of_failed_part(
-        &mut self,
-        id: &str,
-    ) -> impl Future<Output = StoreResult<()>> + Send;
 
     /// Locks the unfinished evaluation parts of optimisation `id` before the optimisation's
     /// own row is written, the order a part's verdict locks them in.

@@ -16,7 +16,6 @@
 //! transaction's `COMMIT` is awaited and checked; a failed transaction is rolled back on drop.
 
 pub(crate) mod deletion;
-pub(crate) mod fan_out;
 pub(crate) mod jobs;
 pub(crate) mod maintenance;
 

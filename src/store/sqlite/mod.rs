@@ -8,7 +8,6 @@
 //! WAL lets run alongside it.
 
 pub(crate) mod deletion;
-pub(crate) mod fan_out;
 mod maintenance;
 
 use std::str::FromStr;
