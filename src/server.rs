@@ -32,12 +32,11 @@ fn default_workers() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
-/// Configuration of `wetclutch serve`; every flag is also a `WETCLUTCH_*` environment variable.
-#[derive(Debug, Clone, clap::Args)]
-pub struct ServeConfig {
-    /// Address to listen on.
-    #[arg(long, env = "WETCLUTCH_LISTEN", default_value = "127.0.0.1:8080")]
-    pub listen: String,
+/// The database a node shares with every other node, and this node's use of it: flags of both
+/// `wetclutch serve` and `wetclutch worker` (flattened into each), declared once here. The
+/// evaluation parts are jobs in that database, which any node's workers claim.
+#[derive(Debug, Clone, PartialEq, clap::Args)]
+pub struct DatabaseArgs {
     /// Database URL: `sqlite://path.db` (the file is created if missing) or
     /// `postgres://user:password@host:port/database` (the database must exist; several nodes
     /// may share it).
@@ -58,9 +57,33 @@ pub struct ServeConfig {
     /// that runs the optimisation. Default: 16 on PostgreSQL, 0 on SQLite.
     #[arg(long, env = "WETCLUTCH_EVALUATION_PART_SIZE", value_parser = clap::value_parser!(u64).range(0..=100_000))]
     pub evaluation_part_size: Option<u64>,
-    /// Number of job workers (default: number of cores; 0: serve the API only).
-    #[arg(long, env = "WETCLUTCH_WORKERS", default_value_t = default_workers())]
-    pub workers: usize,
+}
+
+impl DatabaseArgs {
+    /// Opens the database (running migrations) with `read_connections` for SQLite's readers.
+    async fn open(&self, read_connections: u32) -> anyhow::Result<Store> {
+        Store::open_with(
+            &self.database,
+            &StoreOptions {
+                read_connections,
+                pool_size: self.db_pool_size,
+                statement_timeout: Duration::from_millis(self.db_statement_timeout_ms),
+            },
+        )
+        .await
+        .with_context(|| format!("opening {}", redacted_url(&self.database)))
+    }
+
+    /// The executors of every job kind, with the evaluation part size resolved for `store`.
+    fn executors(&self, store: &Store) -> Executors {
+        Executors::standard(store.evaluation_part_size(self.evaluation_part_size))
+    }
+}
+
+/// How a node's workers hold their jobs and give them back: flags of both `wetclutch serve`
+/// and `wetclutch worker` (flattened into each), declared once here.
+#[derive(Debug, Clone, PartialEq, clap::Args)]
+pub struct JobArgs {
     /// Seconds running jobs may take to finish at shutdown before they are released.
     #[arg(long, env = "WETCLUTCH_SHUTDOWN_GRACE_S", default_value_t = 30)]
     pub shutdown_grace_s: u64,
@@ -71,6 +94,52 @@ pub struct ServeConfig {
     /// lease); each further retry waits twice as long, at most a minute. 0: retry at once.
     #[arg(long, env = "WETCLUTCH_RETRY_BACKOFF_S", default_value_t = 1.0, value_parser = parse_backoff_s)]
     pub retry_backoff_s: f64,
+}
+
+impl JobArgs {
+    /// The retry backoff of `--retry-backoff-s`: `seconds` first, doubling, at most a minute.
+    pub fn retry_backoff(&self) -> RetryBackoff {
+        let first = Duration::from_secs_f64(self.retry_backoff_s);
+        RetryBackoff {
+            first,
+            max: RetryBackoff::default().max.max(first),
+        }
+    }
+
+    /// The rescuer of a node: it looks for expired leases a few times per lease.
+    fn rescuer(&self) -> rescuer::RescuerConfig {
+        rescuer::RescuerConfig {
+            interval: Duration::from_secs(self.lease_s.clamp(1, 5)),
+            backoff: self.retry_backoff(),
+            ..rescuer::RescuerConfig::default()
+        }
+    }
+
+    /// The configuration of a pool of `workers` job workers.
+    fn workers(&self, workers: usize) -> WorkerConfig {
+        WorkerConfig {
+            workers,
+            lease: Duration::from_secs(self.lease_s.max(1)),
+            shutdown_grace: Duration::from_secs(self.shutdown_grace_s),
+            retry_backoff: self.retry_backoff(),
+            ..WorkerConfig::default()
+        }
+    }
+}
+
+/// Configuration of `wetclutch serve`; every flag is also a `WETCLUTCH_*` environment variable.
+#[derive(Debug, Clone, PartialEq, clap::Args)]
+pub struct ServeConfig {
+    /// Address to listen on.
+    #[arg(long, env = "WETCLUTCH_LISTEN", default_value = "127.0.0.1:8080")]
+    pub listen: String,
+    #[command(flatten)]
+    pub store: DatabaseArgs,
+    /// Number of job workers (default: number of cores; 0: serve the API only).
+    #[arg(long, env = "WETCLUTCH_WORKERS", default_value_t = default_workers())]
+    pub workers: usize,
+    #[command(flatten)]
+    pub jobs: JobArgs,
     /// Attempts per job before it is marked failed.
     #[arg(long, env = "WETCLUTCH_MAX_ATTEMPTS", default_value_t = 3, value_parser = clap::value_parser!(i64).range(1..=100))]
     pub max_attempts: i64,
@@ -129,56 +198,35 @@ fn parse_backoff_s(s: &str) -> Result<f64, String> {
     }
 }
 
-/// The retry backoff of `--retry-backoff-s`: `seconds` first, doubling, at most a minute.
-fn retry_backoff(seconds: f64) -> RetryBackoff {
-    let first = Duration::from_secs_f64(seconds);
-    RetryBackoff {
-        first,
-        max: RetryBackoff::default().max.max(first),
-    }
-}
-
-/// The rescuer of a node: it looks for expired leases a few times per lease.
-fn rescuer_config(lease_s: u64, backoff: RetryBackoff) -> rescuer::RescuerConfig {
-    rescuer::RescuerConfig {
-        interval: Duration::from_secs(lease_s.clamp(1, 5)),
-        backoff,
-        ..rescuer::RescuerConfig::default()
-    }
-}
-
 impl ServeConfig {
     /// The retry backoff of `--retry-backoff-s`.
     pub fn retry_backoff(&self) -> RetryBackoff {
-        retry_backoff(self.retry_backoff_s)
+        self.jobs.retry_backoff()
     }
 
-    /// Defaults with the given database and listen address (used by tests and tools).
+    /// The declared defaults with the given database and listen address (used by tests and
+    /// tools).
     pub fn new(database: impl Into<String>, listen: impl Into<String>) -> Self {
+        let defaults: Self = declared_defaults();
         Self {
             listen: listen.into(),
-            database: database.into(),
-            db_pool_size: 10,
-            db_statement_timeout_ms: 30_000,
-            evaluation_part_size: None,
-            workers: default_workers(),
-            shutdown_grace_s: 30,
-            lease_s: 30,
-            retry_backoff_s: 1.0,
-            max_attempts: 3,
-            cors_origins: vec![],
-            request_timeout_s: 30,
-            api_tokens: vec![],
-            api_tokens_file: None,
-            insecure_public: false,
-            max_queued: 1000,
-            max_queued_per_token: None,
-            evaluate_timeout_s: 10,
-            retain_days: None,
-            header_timeout_s: 10,
-            max_connections: 4096,
+            store: DatabaseArgs {
+                database: database.into(),
+                ..defaults.store
+            },
+            ..defaults
         }
     }
+}
+
+/// The flags of `T` as clap declares their defaults: `T` parsed from an empty command line
+/// with the environment ignored, so that no default is copied by hand.
+pub(crate) fn declared_defaults<T: clap::Args + clap::FromArgMatches>() -> T {
+    let command = T::augment_args(clap::Command::new("wetclutch")).mut_args(|arg| arg.env(None));
+    let matches = command
+        .try_get_matches_from(["wetclutch"])
+        .expect("every flag of a node's configuration has a default");
+    T::from_arg_matches(&matches).expect("the matches are those of the same arguments")
 }
 
 /// A bound, ready-to-run service.
@@ -208,17 +256,8 @@ impl Application {
                 cfg.listen
             );
         }
-        let store = Store::open_with(
-            &cfg.database,
-            &StoreOptions {
-                read_connections: 8,
-                pool_size: cfg.db_pool_size,
-                statement_timeout: Duration::from_millis(cfg.db_statement_timeout_ms),
-            },
-        )
-        .await
-        .with_context(|| format!("opening {}", redacted_url(&cfg.database)))?;
-        let rescue = rescuer_config(cfg.lease_s, cfg.retry_backoff());
+        let store = cfg.store.open(8).await?;
+        let rescue = cfg.jobs.rescuer();
         let rescued = rescuer::run_once(&store, &rescue).await?;
         if rescued > 0 {
             tracing::info!(
@@ -226,17 +265,10 @@ impl Application {
                 "requeued jobs whose lease expired before this start"
             );
         }
-        let workers = WorkerConfig {
-            workers: cfg.workers,
-            lease: Duration::from_secs(cfg.lease_s.max(1)),
-            shutdown_grace: Duration::from_secs(cfg.shutdown_grace_s),
-            retry_backoff: cfg.retry_backoff(),
-            ..WorkerConfig::default()
-        };
         let pool = WorkerPool::start(
             store.clone(),
-            Executors::standard(store.evaluation_part_size(cfg.evaluation_part_size)),
-            workers,
+            cfg.store.executors(&store),
+            cfg.jobs.workers(cfg.workers),
         );
         let (shutdown, shutdown_rx) = watch::channel(false);
         rescuer::spawn(store.clone(), rescue, pool.notifier(), shutdown.subscribe());

@@ -39,7 +39,7 @@ async fn a_full_disk_loses_no_acknowledged_job_and_recovers_by_itself() {
     let db_url = fs.db_url("full.db");
     let app = spawn_app_on(&db_url, |c| {
         c.workers = 2;
-        c.lease_s = 2;
+        c.jobs.lease_s = 2;
     })
     .await;
 

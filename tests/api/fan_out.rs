@@ -63,12 +63,12 @@ async fn a_fanned_out_optimisation_is_byte_identical_to_one_evaluated_in_one_wor
     let in_one = FreshDatabase::sqlite();
     let reference = spawn_app_on(&in_one.url, |c| {
         c.workers = 1;
-        c.evaluation_part_size = Some(0);
+        c.store.evaluation_part_size = Some(0);
     })
     .await;
     let fanned = spawn_app_on(&db.url, |c| {
         c.workers = 2;
-        c.evaluation_part_size = Some(3);
+        c.store.evaluation_part_size = Some(3);
     })
     .await;
     let (a, b) = tokio::join!(submit(&reference, &body), submit(&fanned, &body));
@@ -106,7 +106,7 @@ async fn cancelling_a_waiting_optimisation_cancels_its_parts(db: FreshDatabase) 
     // One worker and parts of one design: the run waits on many parts at every generation.
     let app = spawn_app_on(&db.url, |c| {
         c.workers = 1;
-        c.evaluation_part_size = Some(1);
+        c.store.evaluation_part_size = Some(1);
     })
     .await;
     let id = submit(&app, &direct_run(32, 400)).await;

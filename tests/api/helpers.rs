@@ -48,8 +48,8 @@ async fn spawn_app_in(
     wetclutch::telemetry::init_test_logs();
     let mut cfg = ServeConfig::new(db_url.clone(), "127.0.0.1:0");
     cfg.workers = 2;
-    cfg.lease_s = 5;
-    cfg.shutdown_grace_s = 5;
+    cfg.jobs.lease_s = 5;
+    cfg.jobs.shutdown_grace_s = 5;
     configure(&mut cfg);
     let app = Application::build(&cfg).await.expect("build app");
     let base = format!("http://{}", app.local_addr());

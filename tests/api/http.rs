@@ -73,7 +73,7 @@ async fn request_ids_cors_and_compression() {
 async fn shutdown_releases_a_job_that_outlives_the_grace_period() {
     let app = spawn_app_with(|c| {
         c.workers = 1;
-        c.shutdown_grace_s = 1;
+        c.jobs.shutdown_grace_s = 1;
     })
     .await;
     let id = app
@@ -105,7 +105,7 @@ async fn shutdown_releases_a_job_that_outlives_the_grace_period() {
     store.close().await;
 
     // The next start on the same database picks it up again.
-    let app = spawn_app_with(|c| c.database = db_url.clone()).await;
+    let app = spawn_app_with(|c| c.store.database = db_url.clone()).await;
     let v = app
         .wait_job(&id, Duration::from_secs(30), |v| v["state"] == "running")
         .await;
