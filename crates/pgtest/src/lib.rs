@@ -16,22 +16,22 @@
 //! Without binaries, starting gives [`PgError::Unavailable`], and [`shared_or_skip`] prints a
 //! loud `SKIPPED` line and lets the test return; under `CI=true` it is an error instead.
 //!
-//! The crate depends on nothing but `libc`: it speaks just enough of the wire protocol to
-//! check readiness and run simple statements ([`wire`]).
+//! Readiness checks and statements go through sqlx, the service's own PostgreSQL driver, on a
+//! small runtime of their own, so the crate's API stays synchronous ([`client`]).
 
 pub mod account;
 pub mod binaries;
+pub mod client;
 mod error;
 mod server;
 mod stale;
-pub mod wire;
 
 use std::io::Write;
 use std::sync::OnceLock;
 
+pub use client::Row;
 pub use error::PgError;
 pub use server::{in_ci, PgServer, TestDatabase, DIR_PREFIX, SUPERUSER};
-pub use wire::Row;
 
 static SHARED: OnceLock<Result<PgServer, PgError>> = OnceLock::new();
 

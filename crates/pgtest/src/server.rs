@@ -14,9 +14,9 @@ use std::time::{Duration, Instant};
 
 use crate::account::Account;
 use crate::binaries;
+use crate::client::{simple_query, Row};
 use crate::error::{failed, PgError};
 use crate::stale;
-use crate::wire::{simple_query, Row};
 
 /// The superuser `initdb` creates, and the user of every URL.
 pub const SUPERUSER: &str = "postgres";
@@ -169,7 +169,7 @@ impl PgServer {
     }
 
     /// Runs `sql` in `database` as the superuser (the simple query protocol) and returns the
-    /// rows of its last statement, every value as text.
+    /// rows its statements give, every value as text.
     pub fn query(&self, database: &str, sql: &str) -> Result<Vec<Row>, PgError> {
         simple_query(self.port, SUPERUSER, database, sql)
     }

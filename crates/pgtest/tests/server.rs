@@ -1,4 +1,4 @@
-//! The throwaway server against a real PostgreSQL: it starts, answers our wire client and
+//! The throwaway server against a real PostgreSQL: it starts, answers our client (sqlx) and
 //! `psql`, runs as an unprivileged account when the tests run as root, serves independent
 //! databases, runs twice at once, and leaves nothing behind after a drop, a panic, a process
 //! exit or a killed process. Without server binaries these tests fail: they are the crate's
@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use wetclutch_pgtest::wire::simple_query;
+use wetclutch_pgtest::client::simple_query;
 use wetclutch_pgtest::{binaries, shared, PgError, PgServer, SUPERUSER};
 
 fn start() -> PgServer {
