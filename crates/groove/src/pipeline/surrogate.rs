@@ -5,8 +5,8 @@
 use wetclutch_engine::Pack;
 use wetclutch_optim::{
     dominates, evaluate_each, island_ga, optimal_latin_hypercube, random_latin_hypercube,
-    sensitivity, Control, Evaluation, EvaluationError, IslandConfig, LhsConfig, Problem,
-    Scalarisation, Surrogate, SurrogateConfig, Variable,
+    sensitivity, Control, Evaluation, EvaluationError, IslandConfig, LhsConfig, OptimError,
+    Problem, Scalarisation, Surrogate, SurrogateConfig, Variable,
 };
 
 use super::{
@@ -105,6 +105,38 @@ impl SurrogateGrooveProblem<'_> {
         }
         (figures, cautious)
     }
+
+    /// A candidate of the stage: `design` as the true model gave it, beside what the
+    /// surrogates predict for its stage vector `x` (objectives, their relative error, the
+    /// rubbing figures).
+    fn candidate(
+        &self,
+        design: EvaluatedGroove,
+        x: &[f64],
+        rank: usize,
+        crowding: f64,
+        origin: CandidateOrigin,
+    ) -> Result<ParetoDesign, PipelineError> {
+        let outputs = self.surrogate.predict(x)?;
+        let k = self.formulation().objectives.len();
+        let predicted = outputs[..k].to_vec();
+        let (rubbing, _) = self.rubbing(&outputs);
+        let relative_error = design
+            .objectives
+            .as_ref()
+            .map(|t| predicted.iter().zip(t).map(|(p, t)| (p - t) / t).collect());
+        Ok(ParetoDesign {
+            design,
+            surrogate_objectives: Some(predicted),
+            relative_error,
+            surrogate_rubbing_rpm: Some(rubbing),
+            rank,
+            crowding,
+            rejected: None,
+            dominates_base: false,
+            origin,
+        })
+    }
 }
 
 impl Problem for SurrogateGrooveProblem<'_> {
@@ -147,43 +179,12 @@ pub(super) fn search(
     let r = run.request;
     let f = run.formulation;
     let at = |fraction: f64| span.0 + (span.1 - span.0) * fraction;
-    // 1. Optimal Latin hypercube on the true model. Designs whose formulas break (γ ≥ 1:
-    // grooves that overlap) cannot be evaluated; they are screened out by geometry alone
-    // (microseconds) and further, plain Latin hypercubes are drawn until `samples` valid designs
-    // are found (docs/model.md's ±45° offsets make most random profiles of many wide grooves
-    // overlap: for 36 × 4 mm grooves only about one profile in a hundred is valid).
+    // 1. Optimal Latin hypercube on the true model.
     run.observer.progress(
         at(0.0),
         &format!("{name}: Latin hypercube of {} samples", r.samples),
     );
-    let mut xs: Vec<Vec<f64>> = Vec::with_capacity(r.samples);
-    let mut drawn = 0;
-    // The base design is the first sample where it is a point of the stage (docs/model.md §7).
-    if let Some(x) = run.stage_seed(&problem.stage) {
-        if Pack::new(&problem.design(&x)).is_ok() {
-            drawn += 1;
-            xs.push(x);
-        }
-    }
-    for batch in 0..MAX_SAMPLE_BATCHES as u64 {
-        if xs.len() >= r.samples {
-            break;
-        }
-        run.check_cancel()?;
-        let unit = if batch == 0 {
-            optimal_latin_hypercube(&LhsConfig::new(r.samples, names.len(), seed))?.points
-        } else {
-            random_latin_hypercube(r.samples, names.len(), seed.wrapping_add(batch))?
-        };
-        let vars = problem.variables();
-        for u in unit {
-            let x: Vec<f64> = u.iter().zip(vars).map(|(&u, v)| v.from_unit(u)).collect();
-            drawn += 1;
-            if xs.len() < r.samples && Pack::new(&problem.design(&x)).is_ok() {
-                xs.push(x);
-            }
-        }
-    }
+    let (xs, drawn) = draw_samples(run, problem, names.len(), seed)?;
     let samples = run.evaluate_all(
         name,
         BatchStep::Samples,
@@ -192,42 +193,16 @@ pub(super) fn search(
         (at(0.0), at(0.45)),
         &format!("{name} samples"),
     )?;
-    // Training data: the objectives, then the rubbing speeds the constraints limit.
-    let rubbing_names = f.rubbing.names();
-    let max_rpm = f.settings.max_rpm;
-    let (train_x, train_y): (Vec<Vec<f64>>, Vec<Vec<f64>>) = xs
-        .iter()
-        .zip(&samples)
-        .filter_map(|(x, s)| {
-            let m = s.metrics.as_ref()?;
-            let mut y = f.values(m);
-            y.extend(rubbing_names.iter().map(|n| rubbing_output(n, m, max_rpm)));
-            Some((x.clone(), y))
-        })
-        .unzip();
+    let (train_x, train_y) = training_data(f, &xs, &samples);
     if train_x.len() < 10 {
-        return Err(Halt::Failed(PipelineError::Invalid {
-            field: "bounds".into(),
-            reason: format!(
-                "{name}: only {} of {drawn} sampled designs can be evaluated ({}); narrow the offset bounds or use fewer or narrower grooves",
-                train_x.len(),
-                samples
-                    .iter()
-                    .find_map(|s| s.error.clone())
-                    .unwrap_or_else(|| "grooves overlap".into())
-            ),
-        }));
+        return Err(Halt::Failed(too_few_valid(
+            name,
+            train_x.len(),
+            drawn,
+            &samples,
+        )));
     }
-    let output_names: Vec<String> = f
-        .objectives
-        .iter()
-        .map(|o| o.column().to_string())
-        .chain(
-            rubbing_names
-                .iter()
-                .map(|n| rubbing_output_name(n).to_string()),
-        )
-        .collect();
+    let output_names = output_names(f);
     // 2. Sensitivity of every output.
     let sensitivity_report = SensitivityReport {
         variables: names.to_vec(),
@@ -238,26 +213,10 @@ pub(super) fn search(
     run.check_cancel()?;
     run.observer
         .progress(at(0.45), &format!("{name}: fitting the surrogates"));
-    let config = SurrogateConfig {
-        seed,
-        ..SurrogateConfig::default()
-    };
-    let surrogate = Surrogate::fit(problem.variables(), &train_x, &train_y, &config)?;
+    let (surrogate, surrogate_report) =
+        fit_surrogates(problem, &train_x, &train_y, &output_names, f, seed)?;
+    // 4. NSGA-II on the surrogates with the exact geometry constraints, and the island GA.
     let k = f.objectives.len();
-    let surrogate_report = SurrogateReport {
-        outputs: output_names
-            .iter()
-            .zip(&surrogate.quality)
-            .enumerate()
-            .map(|(i, (name, quality))| SurrogateOutput {
-                name: name.clone(),
-                role: if i < k { "objective" } else { "constraint" }.into(),
-                quality: quality.clone(),
-            })
-            .collect(),
-        training_samples: train_x.len(),
-    };
-    // 4. NSGA-II on the surrogates with the exact geometry constraints.
     let train_min: Vec<Vec<f64>> = train_y.iter().map(|y| f.minimised(&y[..k])).collect();
     let reference = hypervolume_reference(&train_min);
     let on_surrogate = SurrogateGrooveProblem {
@@ -274,34 +233,7 @@ pub(super) fn search(
         (at(0.5), at(0.65)),
         name,
     )?;
-    // Scalarisations by the island GA: each objective alone, and all with equal weights.
-    let mut weights: Vec<Vec<f64>> = (0..k)
-        .map(|i| (0..k).map(|j| f64::from(u8::from(i == j))).collect())
-        .collect();
-    weights.push(vec![1.0 / k as f64; k]);
-    let mut scalar_runs = Vec::new();
-    for (j, w) in weights.iter().enumerate() {
-        run.check_cancel()?;
-        let s = Scalarisation::from_samples(w.clone(), &train_min)?;
-        let islands = IslandConfig {
-            islands: r.islands.islands,
-            island_population: (r.population / r.islands.islands.max(1)).max(4),
-            generations: r.generations,
-            migration_interval: r.islands.migration_interval,
-            migration_rate: r.islands.migration_rate,
-            seed: seed.wrapping_add(101 + j as u64),
-            ..IslandConfig::default()
-        };
-        let best = island_ga(&on_surrogate, &s, &islands, &mut |_| {
-            if run.observer.cancelled() {
-                Control::Cancel
-            } else {
-                Control::Continue
-            }
-        })?
-        .best;
-        scalar_runs.push((w.clone(), best.x));
-    }
+    let scalar_runs = scalarise(run, &on_surrogate, &train_min, seed)?;
     // 5. Verification on the true model.
     let verified = run.evaluate_all(
         name,
@@ -311,85 +243,21 @@ pub(super) fn search(
         (at(0.65), at(0.95)),
         &format!("{name} front verification"),
     )?;
-    let prediction = |x: &[f64]| -> Result<Vec<f64>, PipelineError> { Ok(surrogate.predict(x)?) };
-    let candidates = front
+    let mut candidates = front
         .iter()
         .zip(verified)
         .map(|(ind, design)| {
-            let outputs = prediction(&ind.x)?;
-            let predicted = outputs[..k].to_vec();
-            let (rubbing, _) = on_surrogate.rubbing(&outputs);
-            let relative_error = design
-                .objectives
-                .as_ref()
-                .map(|t| predicted.iter().zip(t).map(|(p, t)| (p - t) / t).collect());
-            Ok(ParetoDesign {
+            on_surrogate.candidate(
                 design,
-                surrogate_objectives: Some(predicted),
-                relative_error,
-                surrogate_rubbing_rpm: Some(rubbing),
-                rank: ind.rank,
-                crowding: ind.crowding,
-                rejected: None,
-                dominates_base: false,
-                origin: CandidateOrigin::Search,
-            })
+                &ind.x,
+                ind.rank,
+                ind.crowding,
+                CandidateOrigin::Search,
+            )
         })
         .collect::<Result<Vec<_>, PipelineError>>()?;
-    // The samples are true-model evaluations already: the feasible ones that no other feasible
-    // sample dominates are candidates too (the base design, the first sample, among them when
-    // it is one), so that a surrogate's error at a constraint's boundary — the transient width
-    // above all, which jumps from a few rpm to hundreds — cannot hide a feasible design the run
-    // has already found (docs/model.md §7 stage 5).
-    let mut candidates = candidates;
-    for (x, sample) in best_samples(f, &xs, &samples) {
-        if candidates
-            .iter()
-            .any(|c| c.design.variables == sample.variables)
-        {
-            continue;
-        }
-        let outputs = prediction(x)?;
-        let (rubbing, _) = on_surrogate.rubbing(&outputs);
-        let predicted = outputs[..k].to_vec();
-        let relative_error = sample
-            .objectives
-            .as_ref()
-            .map(|t| predicted.iter().zip(t).map(|(p, t)| (p - t) / t).collect());
-        candidates.push(ParetoDesign {
-            design: sample.clone(),
-            surrogate_objectives: Some(predicted),
-            relative_error,
-            surrogate_rubbing_rpm: Some(rubbing),
-            rank: 0,
-            crowding: 0.0,
-            rejected: None,
-            dominates_base: false,
-            origin: CandidateOrigin::Sample,
-        });
-    }
-    let scalar_true: Vec<EvaluatedGroove> = run.evaluate_all(
-        name,
-        BatchStep::Scalarised,
-        scalar_runs
-            .iter()
-            .map(|s| problem.stage.full(&s.1))
-            .collect(),
-        Detail::Search,
-        (at(0.95), at(1.0)),
-        &format!("{name} scalarised optima"),
-    )?;
-    let scalarised = scalar_runs
-        .into_iter()
-        .zip(scalar_true)
-        .map(|((weights, x), design)| {
-            Ok(ScalarisedOptimum {
-                weights,
-                surrogate_objectives: prediction(&x)?[..k].to_vec(),
-                design,
-            })
-        })
-        .collect::<Result<Vec<_>, PipelineError>>()?;
+    add_best_samples(&mut candidates, &on_surrogate, f, &xs, &samples)?;
+    let scalarised = scalarised_optima(run, &on_surrogate, name, scalar_runs, (at(0.95), at(1.0)))?;
     Ok(StageSearch {
         samples,
         screened_out: drawn - xs.len(),
@@ -400,6 +268,241 @@ pub(super) fn search(
         hypervolume_reference: reference,
         scalarised,
     })
+}
+
+/// The stage vectors of stage 1's samples, and how many points were drawn for them. Designs
+/// whose formulas break (γ ≥ 1: grooves that overlap) cannot be evaluated; they are screened
+/// out by geometry alone (microseconds) and further, plain Latin hypercubes are drawn until
+/// `samples` valid designs are found (docs/model.md's ±45° offsets make most random profiles of
+/// many wide grooves overlap: for 36 × 4 mm grooves only about one profile in a hundred is
+/// valid).
+fn draw_samples(
+    run: &Run,
+    problem: &GrooveProblem,
+    dimensions: usize,
+    seed: u64,
+) -> Result<(Vec<Vec<f64>>, usize), Halt> {
+    let r = run.request;
+    let mut xs: Vec<Vec<f64>> = Vec::with_capacity(r.samples);
+    let mut drawn = 0;
+    // The base design is the first sample where it is a point of the stage (docs/model.md §7).
+    if let Some(x) = run.stage_seed(&problem.stage) {
+        if Pack::new(&problem.design(&x)).is_ok() {
+            drawn += 1;
+            xs.push(x);
+        }
+    }
+    for batch in 0..MAX_SAMPLE_BATCHES as u64 {
+        if xs.len() >= r.samples {
+            break;
+        }
+        run.check_cancel()?;
+        let unit = if batch == 0 {
+            optimal_latin_hypercube(&LhsConfig::new(r.samples, dimensions, seed))?.points
+        } else {
+            random_latin_hypercube(r.samples, dimensions, seed.wrapping_add(batch))?
+        };
+        let vars = problem.variables();
+        for u in unit {
+            let x: Vec<f64> = u.iter().zip(vars).map(|(&u, v)| v.from_unit(u)).collect();
+            drawn += 1;
+            if xs.len() < r.samples && Pack::new(&problem.design(&x)).is_ok() {
+                xs.push(x);
+            }
+        }
+    }
+    Ok((xs, drawn))
+}
+
+/// The surrogates' training data: the stage vectors of the samples the model evaluated, and
+/// their outputs (the objectives, then the figures the rubbing constraints limit).
+fn training_data(
+    f: &Formulation,
+    xs: &[Vec<f64>],
+    samples: &[EvaluatedGroove],
+) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    let rubbing_names = f.rubbing.names();
+    let max_rpm = f.settings.max_rpm;
+    xs.iter()
+        .zip(samples)
+        .filter_map(|(x, s)| {
+            let m = s.metrics.as_ref()?;
+            let mut y = f.values(m);
+            y.extend(rubbing_names.iter().map(|n| rubbing_output(n, m, max_rpm)));
+            Some((x.clone(), y))
+        })
+        .unzip()
+}
+
+/// Why a stage cannot fit its surrogates: only `valid` of the `drawn` designs could be
+/// evaluated, with the model's first refusal as the example.
+fn too_few_valid(
+    name: &str,
+    valid: usize,
+    drawn: usize,
+    samples: &[EvaluatedGroove],
+) -> PipelineError {
+    PipelineError::Invalid {
+        field: "bounds".into(),
+        reason: format!(
+            "{name}: only {valid} of {drawn} sampled designs can be evaluated ({}); narrow the offset bounds or use fewer or narrower grooves",
+            samples
+                .iter()
+                .find_map(|s| s.error.clone())
+                .unwrap_or_else(|| "grooves overlap".into())
+        ),
+    }
+}
+
+/// The names of the surrogate outputs: the objectives' columns, then the rubbing figures.
+fn output_names(f: &Formulation) -> Vec<String> {
+    f.objectives
+        .iter()
+        .map(|o| o.column().to_string())
+        .chain(
+            f.rubbing
+                .names()
+                .iter()
+                .map(|n| rubbing_output_name(n).to_string()),
+        )
+        .collect()
+}
+
+/// Stage 3: the surrogates fitted on the training data, and their report (each output's
+/// role and cross-validated quality).
+fn fit_surrogates(
+    problem: &GrooveProblem,
+    train_x: &[Vec<f64>],
+    train_y: &[Vec<f64>],
+    output_names: &[String],
+    f: &Formulation,
+    seed: u64,
+) -> Result<(Surrogate, SurrogateReport), OptimError> {
+    let config = SurrogateConfig {
+        seed,
+        ..SurrogateConfig::default()
+    };
+    let surrogate = Surrogate::fit(problem.variables(), train_x, train_y, &config)?;
+    let k = f.objectives.len();
+    let report = SurrogateReport {
+        outputs: output_names
+            .iter()
+            .zip(&surrogate.quality)
+            .enumerate()
+            .map(|(i, (name, quality))| SurrogateOutput {
+                name: name.clone(),
+                role: if i < k { "objective" } else { "constraint" }.into(),
+                quality: quality.clone(),
+            })
+            .collect(),
+        training_samples: train_x.len(),
+    };
+    Ok((surrogate, report))
+}
+
+/// A scalarisation's weights, and the best stage vector the island GA found for it.
+type ScalarRun = (Vec<f64>, Vec<f64>);
+
+/// Scalarisations by the island GA on the surrogates: each objective alone, and all with
+/// equal weights. Returns each one's weights and best stage vector.
+fn scalarise(
+    run: &Run,
+    on_surrogate: &SurrogateGrooveProblem,
+    train_min: &[Vec<f64>],
+    seed: u64,
+) -> Result<Vec<ScalarRun>, Halt> {
+    let r = run.request;
+    let k = on_surrogate.formulation().objectives.len();
+    let mut weights: Vec<Vec<f64>> = (0..k)
+        .map(|i| (0..k).map(|j| f64::from(u8::from(i == j))).collect())
+        .collect();
+    weights.push(vec![1.0 / k as f64; k]);
+    let mut scalar_runs = Vec::new();
+    for (j, w) in weights.iter().enumerate() {
+        run.check_cancel()?;
+        let s = Scalarisation::from_samples(w.clone(), train_min)?;
+        let islands = IslandConfig {
+            islands: r.islands.islands,
+            island_population: (r.population / r.islands.islands.max(1)).max(4),
+            generations: r.generations,
+            migration_interval: r.islands.migration_interval,
+            migration_rate: r.islands.migration_rate,
+            seed: seed.wrapping_add(101 + j as u64),
+            ..IslandConfig::default()
+        };
+        let best = island_ga(on_surrogate, &s, &islands, &mut |_| {
+            if run.observer.cancelled() {
+                Control::Cancel
+            } else {
+                Control::Continue
+            }
+        })?
+        .best;
+        scalar_runs.push((w.clone(), best.x));
+    }
+    Ok(scalar_runs)
+}
+
+/// The samples are true-model evaluations already: the feasible ones that no other feasible
+/// sample dominates are candidates too (the base design, the first sample, among them when
+/// it is one), so that a surrogate's error at a constraint's boundary — the transient width
+/// above all, which jumps from a few rpm to hundreds — cannot hide a feasible design the run
+/// has already found (docs/model.md §7 stage 5).
+fn add_best_samples(
+    candidates: &mut Vec<ParetoDesign>,
+    on_surrogate: &SurrogateGrooveProblem,
+    f: &Formulation,
+    xs: &[Vec<f64>],
+    samples: &[EvaluatedGroove],
+) -> Result<(), PipelineError> {
+    for (x, sample) in best_samples(f, xs, samples) {
+        if candidates
+            .iter()
+            .any(|c| c.design.variables == sample.variables)
+        {
+            continue;
+        }
+        candidates.push(on_surrogate.candidate(
+            sample.clone(),
+            x,
+            0,
+            0.0,
+            CandidateOrigin::Sample,
+        )?);
+    }
+    Ok(())
+}
+
+/// The scalarised optima verified on the true model, beside their predicted objectives.
+fn scalarised_optima(
+    run: &Run,
+    on_surrogate: &SurrogateGrooveProblem,
+    name: &str,
+    scalar_runs: Vec<ScalarRun>,
+    span: (f64, f64),
+) -> Result<Vec<ScalarisedOptimum>, Halt> {
+    let stage = on_surrogate.problem.stage;
+    let scalar_true: Vec<EvaluatedGroove> = run.evaluate_all(
+        name,
+        BatchStep::Scalarised,
+        scalar_runs.iter().map(|s| stage.full(&s.1)).collect(),
+        Detail::Search,
+        span,
+        &format!("{name} scalarised optima"),
+    )?;
+    let k = on_surrogate.formulation().objectives.len();
+    let scalarised = scalar_runs
+        .into_iter()
+        .zip(scalar_true)
+        .map(|((weights, x), design)| {
+            Ok(ScalarisedOptimum {
+                weights,
+                surrogate_objectives: on_surrogate.surrogate.predict(&x)?[..k].to_vec(),
+                design,
+            })
+        })
+        .collect::<Result<Vec<_>, PipelineError>>()?;
+    Ok(scalarised)
 }
 
 /// The feasible samples that no other feasible sample dominates on the true model, with their
