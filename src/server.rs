@@ -1,6 +1,10 @@
-//! `wetclutch serve`: the HTTP server and the worker pool on one SQLite database, with graceful
-//! shutdown (stop claiming, let running jobs finish within the grace period, release the rest).
-//! [`connections`]: the accept loop with its header timeout and connection limit.
+//! `wetclutch serve`: the HTTP API and a worker pool on one database (SQLite, or PostgreSQL
+//! shared with other nodes), with the rescuer of expired leases, the cleaner when finished jobs
+//! are retained for a while only, and graceful shutdown (stop claiming, let running jobs finish
+//! within the grace period, release the rest). [`worker_node`]: `wetclutch worker`, a node that
+//! runs jobs and serves no HTTP; the flags the two commands share are declared once, in
+//! [`DatabaseArgs`] and [`JobArgs`]. [`connections`]: the accept loop with its header timeout
+//! and connection limit.
 
 mod connections;
 pub mod worker_node;
