@@ -225,7 +225,7 @@ impl ServeConfig {
 
 /// The flags of `T` as clap declares their defaults: `T` parsed from an empty command line
 /// with the environment ignored, so that no default is copied by hand.
-pub(crate) fn declared_defaults<T: clap::Args + clap::FromArgMatches>() -> T {
+fn declared_defaults<T: clap::Args + clap::FromArgMatches>() -> T {
     let command = T::augment_args(clap::Command::new("wetclutch")).mut_args(|arg| arg.env(None));
     let matches = command
         .try_get_matches_from(["wetclutch"])
