@@ -99,9 +99,12 @@ pub(crate) fn uncertainty(
                 for (a, &ka) in sensitive.iter().enumerate() {
                     standard_errors[ka] =
                         Some((residual_variance * inverse[(a, a)]).sqrt() * scale[a]);
-                    for (b, &kb) in sensitive.iter().enumerate() {
-                        correlation[ka][kb] =
-                            Some(inverse[(a, b)] / (inverse[(a, a)] * inverse[(b, b)]).sqrt());
+                    // The inverse of a symmetric matrix is symmetric; the Cholesky inverse is
+                    // only to rounding, so one triangle is computed and mirrored.
+                    for (b, &kb) in sensitive.iter().enumerate().skip(a) {
+                        let rho = inverse[(a, b)] / (inverse[(a, a)] * inverse[(b, b)]).sqrt();
+                        correlation[ka][kb] = Some(rho);
+                        correlation[kb][ka] = Some(rho);
                     }
                 }
             }
@@ -224,6 +227,34 @@ mod tests {
         assert_eq!(u.residual_variance, s2);
         // |ρ| = 0.88 here: no warning of any kind.
         assert!(u.warnings.is_empty(), "{:?}", u.warnings);
+    }
+
+    /// A correlation matrix is symmetric, exactly: a client comparing ρ_ab with ρ_ba must not
+    /// see the last bit of the Cholesky inverse's rounding.
+    #[test]
+    fn the_correlation_matrix_is_exactly_symmetric() {
+        let j = DMatrix::from_fn(12, 3, |i, c| {
+            let t = 0.37 + i as f64 * 0.61;
+            match c {
+                0 => t.sin() + 0.3,
+                1 => (0.7 * t).cos() * t,
+                _ => (t * 1.3).exp().ln_1p(),
+            }
+        });
+        let params = [
+            param(Parameter::PumpCoefficient, -100.0, 100.0),
+            param(Parameter::FrictionCoefficient, -100.0, 100.0),
+            param(Parameter::WobbleMrad, -100.0, 100.0),
+        ];
+        let u = uncertainty(&j, 0.7, 9, 12.0, &params, &[1.0, 1.0, 1.0]);
+        for a in 0..3 {
+            assert_eq!(u.correlation[a][a], Some(1.0));
+            for b in 0..3 {
+                let (ab, ba) = (u.correlation[a][b], u.correlation[b][a]);
+                assert!(ab.is_some(), "{a} {b}");
+                assert_eq!(ab.map(f64::to_bits), ba.map(f64::to_bits), "{a} {b}");
+            }
+        }
     }
 
     #[test]
