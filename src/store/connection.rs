@@ -185,7 +185,7 @@ impl Transaction for AnyTx<'_> {
     async fn lock_parts_of(&mut self, id: &str) -> StoreResult<()> {
         match self {
             AnyTx::Sqlite(_) => Ok(()),
-            AnyTx::Postgres(t) => postgres::jobs::lock_parts_of(t, id).await,
+            AnyTx::Postgres(t) => postgres::locks::lock_parts_of(t, id).await,
         }
     }
 
@@ -194,7 +194,7 @@ impl Transaction for AnyTx<'_> {
     async fn lead(&mut self, key: i64) -> StoreResult<bool> {
         match self {
             AnyTx::Sqlite(_) => Ok(true),
-            AnyTx::Postgres(t) => postgres::maintenance::lead(t, key).await,
+            AnyTx::Postgres(t) => postgres::locks::lead(t, key).await,
         }
     }
 

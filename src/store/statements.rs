@@ -1,10 +1,11 @@
 //! Statements written once for both backends. SQL whose text is the same on SQLite and
-//! PostgreSQL once placeholders are numbered (`$1`, `$2`, …, which both accept; number them in
-//! order of first use) and a few expressions are the dialect's own (the `{now}`, `{now_ms}` and
-//! `{json}` tokens, see [`Dialect`]) is written once, in the module of its table, and runs on
-//! any connection that implements [`Statements`]. What cannot be written so (the queue's claims
-//! and reaper, JSON functions, the deletions' locking) lives in `sqlite/` and `postgres/`, each
-//! with the reason beside it.
+//! PostgreSQL once placeholders are numbered (`$1`, `$2`, …, which both accept, by number) and
+//! a few expressions are the dialect's own (the `{now}`, `{now_ms}` and `{json}` tokens, and
+//! [`Dialect`]'s JSON functions) is written once, in the module of its table, and runs on any
+//! connection that implements [`Statements`] (a transaction: [`Transaction`], whose few
+//! dialect steps, such as `FOR UPDATE SKIP LOCKED` or the maintenance lock, `connection.rs`
+//! implements). What cannot be written so, the deletions' order of statements, lives in
+//! `sqlite/` and `postgres/`, with the reason beside it.
 
 use std::future::Future;
 

@@ -1,19 +1,9 @@
-//! PostgreSQL's start-up schema check, and the advisory lock that lets one node at a time run
-//! a maintenance pass.
+//! PostgreSQL's start-up schema check: its catalogue is `to_regclass`.
 
 use sqlx::PgConnection;
 
 use crate::store::error::StoreResult;
 use crate::store::maintenance::newer_schema_error;
-
-/// Takes the transaction-level advisory lock `key` if no other session holds it: true means
-/// this node runs the pass, and the lock is released at the transaction's end, whatever it is.
-pub(crate) async fn lead(conn: &mut PgConnection, key: i64) -> StoreResult<bool> {
-    Ok(sqlx::query_scalar("SELECT pg_try_advisory_xact_lock($1)")
-        .bind(key)
-        .fetch_one(conn)
-        .await?)
-}
 
 /// Refuses a database migrated by a newer wetclutch (see the SQLite check of the same name).
 pub(super) async fn check_not_newer(conn: &mut PgConnection) -> StoreResult<()> {

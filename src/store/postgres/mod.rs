@@ -7,7 +7,7 @@
 //! - Idle workers and event streams are woken by `LISTEN/NOTIFY` (the `jobs` trigger of the
 //!   migration), not by polling; their slow polls remain as a safety net.
 //! - The rescuer and the cleaner run on one node at a time: each pass holds a transaction-level
-//!   advisory lock ([`maintenance::lead`]), and a node that does not get it skips the pass.
+//!   advisory lock ([`locks::lead`]), and a node that does not get it skips the pass.
 //! - Deletions and cancellations lock rows in a fixed order (parts before their optimisation).
 //! - One pool serves reads and writes; its size and the statement timeout are flags.
 //!
@@ -16,8 +16,8 @@
 //! transaction's `COMMIT` is awaited and checked; a failed transaction is rolled back on drop.
 
 pub(crate) mod deletion;
-pub(crate) mod jobs;
-pub(crate) mod maintenance;
+pub(crate) mod locks;
+mod maintenance;
 
 use std::str::FromStr;
 use std::sync::Arc;
