@@ -5,8 +5,8 @@ Runs the same sweep, optimisation and calibration through two wetclutch binaries
 release builds of the commit before and after a restructure), by the CLI and over HTTP (each
 binary serving its own temporary SQLite database), and compares every artefact byte for byte:
 the CLI's CSV and JSON, and each result route's JSON, CSV and SVG. In the HTTP answers the job
-ids (which are new on every run) are replaced by a placeholder first; nothing else is
-normalised. Prints one line per artefact and exits non-zero if any differs.
+ids (which are new on every run; the charts' titles show their first 13 characters) are
+replaced by a placeholder first; nothing else is normalised. Prints one line per artefact and exits non-zero if any differs.
 
 Standard library only; the budgets are small (coarse model), so both binaries take a minute or
 two on two cores.
@@ -58,7 +58,7 @@ def cli_artefacts(binary: str, work: Path) -> dict[str, bytes]:
     design.write_text(json.dumps({"model": COARSE}))
     runs = {
         "cli sweep.csv": ["sweep", "--preset", "radial", "--format", "csv"],
-        "cli sweep.json": ["sweep", "--preset", "smooth", "--design", str(design), "--format", "json"],
+        "cli sweep.json": ["sweep", "--design", str(design), "--format", "json"],
         "cli optimize.json": [
             "optimize", "--design", str(design), "--strategy", "joint", "--samples", "16",
             "--population", "16", "--generations", "4", "--seed", "3", "--format", "json",
@@ -150,7 +150,9 @@ def http_artefacts(binary: str, work: Path) -> dict[str, bytes]:
                 status, answer = request(base, "GET", path)
                 if status != 200:
                     raise SystemExit(f"GET {path} answered {status}: {answer[:500]!r}")
-                out[f"http {kind}{suffix or ' (JSON)'}"] = answer.replace(job.encode(), b"{id}")
+                # The charts' titles name the job by its first 13 characters.
+                answer = answer.replace(job.encode(), b"{id}").replace(job[:13].encode(), b"{id}")
+                out[f"http {kind}{suffix or ' (JSON)'}"] = answer
         return out
     finally:
         server.terminate()
