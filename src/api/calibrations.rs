@@ -7,10 +7,13 @@ use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 use serde::{Deserialize, Serialize};
-use utoipa::openapi::schema::{ObjectBuilder, Schema, Type};
+use utoipa::openapi::schema::{Object, Schema};
 use utoipa::openapi::RefOr;
 use utoipa::ToSchema;
-use wetclutch_calibrate::{CalibrationResult, Parameter};
+use wetclutch_calibrate::{
+    CalibrationResult, Candidate, Convergence, ExperimentFit, FittedParameter, JacobianDiagnostics,
+    LocalFitRecord, ResidualSummary, Warning,
+};
 
 use super::auth::Caller;
 use super::blocking::run_blocking;
@@ -21,7 +24,6 @@ use super::submit::{idempotency_key, submit};
 use super::succeeded::succeeded_job;
 use super::views::DesignView;
 use super::AppState;
-use crate::report::calibration::FilmState;
 use crate::schema::calibration::fitted_design_spec;
 use crate::schema::{
     CalibrationJobRequest, CalibrationRequestBody, DesignSource, DesignSpec, FieldError, JobKind,
@@ -102,149 +104,50 @@ async fn resolve_designs(
     Ok((designs, errors))
 }
 
-/// A coefficient a calibration can fit, by the name requests and results use (the keys of a
-/// request's `parameters`): the library's [`Parameter`], its schema listing [`Parameter::ALL`]
-/// (the schema's description is written in `schema` below).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(transparent)]
-pub struct ParameterName(pub Parameter);
-
-impl utoipa::PartialSchema for ParameterName {
-    fn schema() -> RefOr<Schema> {
-        ObjectBuilder::new()
-            .schema_type(Type::String)
-            .enum_values(Some(Parameter::ALL.iter().map(|p| p.name())))
-            .description(Some(
-                "A coefficient a calibration can fit (a key of the request's `parameters`).",
-            ))
-            .into()
-    }
-}
-
-impl ToSchema for ParameterName {}
-
-/// A fitted coefficient, in its unit (`wobble_mrad` in mrad, `contact_angle_deg` in degrees).
-#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
-pub struct FittedParameterView {
-    pub name: ParameterName,
-    pub value: f64,
-    /// One standard error, linearised at the optimum; null where the data cannot determine
-    /// the parameter (see the warnings).
-    pub standard_error: Option<f64>,
-    pub lower: f64,
-    pub upper: f64,
-    pub start: f64,
-    /// RMS relative change of the model across the whole range [lower, upper], linearised.
-    pub sensitivity: f64,
-    /// False when a `not_identifiable` warning names the parameter.
-    pub identifiable: bool,
-}
-
-/// The weighted sum of squares of the relative residuals at the optimum.
-#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
-pub struct ResidualSummaryView {
-    pub weighted_rss: f64,
-    /// Points with positive weight.
-    pub points: usize,
-    pub degrees_of_freedom: usize,
-    /// s² = weighted_rss / degrees_of_freedom.
-    pub residual_variance: f64,
-}
-
-/// Model against measurement at one measured speed.
-#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
-pub struct PointFitView {
-    pub speed_rpm: f64,
-    pub measured_nm: f64,
-    pub model_nm: f64,
-    /// model − measured [N·m].
-    pub residual_nm: f64,
-    /// (model − measured) / measured, the measured torque floored at 1 % of the curve's
-    /// largest.
-    pub relative_residual: f64,
-    pub weight: f64,
-    /// The film of the first gap (docs/model.md §4).
-    pub film: FilmState,
-    /// The plate rubs at this speed in the fitted model.
-    pub contact: bool,
-}
-
-/// The fitted model at one speed of the plotting grid.
-#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
-pub struct CurvePointView {
-    pub speed_rpm: f64,
-    pub torque_nm: f64,
-    pub film: FilmState,
-    pub contact: bool,
-}
-
-/// The fit of one measured curve.
-#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+/// The fit of one measured curve: the library's [`ExperimentFit`] (its fields and their
+/// descriptions) with where the experiment's design came from beside them.
+#[derive(Debug, Clone, Serialize)]
 pub struct ExperimentFitView {
+    #[serde(flatten)]
+    pub source: ExperimentSource,
+    #[serde(flatten)]
+    pub fit: ExperimentFit,
+}
+
+/// Where an experiment's design came from, as its request named it.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct ExperimentSource {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub preset: Option<Preset>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub design_id: Option<String>,
-    /// RMS of model − measured over the curve's points [N·m] (weights ignored).
-    pub rms_residual_nm: f64,
-    /// RMS of the relative residuals over the curve's points (weights ignored).
-    pub rms_relative_residual: f64,
-    /// Every measured point, in measurement order.
-    pub points: Vec<PointFitView>,
-    /// The fitted model on an even grid over the measured speeds.
-    pub curve: Vec<CurvePointView>,
 }
 
-/// What a calibration warns about before its numbers are trusted.
-// `wetclutch_calibrate::WarningKind` with a schema: the same variants and words (the
-// conversion is exhaustive, and a test compares the words).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
-#[serde(rename_all = "snake_case")]
-pub enum WarningKind {
-    /// The data cannot determine the parameter (or the parameters only in combination).
-    NotIdentifiable,
-    /// |correlation| > 0.95.
-    StronglyCorrelated,
-    /// The value ended on a bound.
-    AtBound,
-    /// The best local fit did not meet its convergence tests.
-    NotConverged,
-    /// An experiment's RMS relative residual stays above
-    /// `wetclutch_calibrate::POOR_FIT_RELATIVE_RESIDUAL`: most often the measurements are in
-    /// other units (N·mm for N·m, rad/s for rpm).
-    PoorFit,
-}
-
-impl From<wetclutch_calibrate::WarningKind> for WarningKind {
-    fn from(kind: wetclutch_calibrate::WarningKind) -> Self {
-        use wetclutch_calibrate::WarningKind as Library;
-        match kind {
-            Library::NotIdentifiable => WarningKind::NotIdentifiable,
-            Library::StronglyCorrelated => WarningKind::StronglyCorrelated,
-            Library::AtBound => WarningKind::AtBound,
-            Library::NotConverged => WarningKind::NotConverged,
-            Library::PoorFit => WarningKind::PoorFit,
-        }
+// One object with the properties of both parts (a derive would make the flattened fields an
+// `allOf`): the fit's description and required fields, the source's two optional ones.
+impl utoipa::PartialSchema for ExperimentFitView {
+    fn schema() -> RefOr<Schema> {
+        let mut fit = object(ExperimentFit::schema());
+        let source = object(ExperimentSource::schema());
+        fit.properties.extend(source.properties);
+        fit.required.extend(source.required);
+        Schema::Object(fit).into()
     }
 }
 
-/// Something to know before trusting the numbers.
-#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
-pub struct WarningView {
-    pub kind: WarningKind,
-    /// The parameters it concerns (`poor_fit`: every fitted one, none of which can help).
-    pub parameters: Vec<ParameterName>,
-    pub message: String,
+impl ToSchema for ExperimentFitView {
+    fn schemas(schemas: &mut Vec<(String, RefOr<Schema>)>) {
+        ExperimentFit::schemas(schemas);
+        ExperimentSource::schemas(schemas);
+    }
 }
 
-#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
-pub struct ConvergenceView {
-    pub converged: bool,
-    /// Why the best local fit stopped, in words for people (not a closed set: some reasons
-    /// carry the optimiser's own detail).
-    pub termination: String,
-    /// Jacobians of the best local fit.
-    pub iterations: usize,
+/// The object schema of a derived struct (always an inline object).
+fn object(schema: RefOr<Schema>) -> Object {
+    match schema {
+        RefOr::T(Schema::Object(object)) => object,
+        _ => unreachable!("a derived struct's schema is an inline object"),
+    }
 }
 
 /// Links to a calibration's artefacts.
@@ -260,20 +163,22 @@ pub struct CalibrationLinks {
 }
 
 /// A finished calibration.
-#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+// The library's `CalibrationResult` field by field (destructured in `new`, so a field it adds
+// or renames fails to compile here), with the id, the experiments' design sources and links.
+#[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct CalibrationView {
-    #[serde(default)]
+    #[schema(required = false)]
     pub id: String,
     /// The fitted parameters, in request order.
-    pub parameters: Vec<FittedParameterView>,
+    pub parameters: Vec<FittedParameter>,
     /// Correlation matrix in the order of `parameters`; null in the rows and columns of a
     /// parameter without a standard error.
     pub correlation: Vec<Vec<Option<f64>>>,
-    pub residuals: ResidualSummaryView,
+    pub residuals: ResidualSummary,
     /// One per experiment, in request order.
     pub experiments: Vec<ExperimentFitView>,
-    pub warnings: Vec<WarningView>,
-    pub convergence: ConvergenceView,
+    pub warnings: Vec<Warning>,
+    pub convergence: Convergence,
     /// Engine speed-point evaluations, all stages together.
     pub engine_evaluations: usize,
     /// Of those, the ones where the plate rubs (the costly ones).
@@ -282,21 +187,32 @@ pub struct CalibrationView {
     pub iterations: usize,
     /// The candidates of the global start, best first: `[{values, weighted_rss}]`.
     #[schema(value_type = Object)]
-    pub global_start: serde_json::Value,
+    #[serde(serialize_with = "sorted_keys")]
+    pub global_start: Vec<Candidate>,
     /// Every Levenberg–Marquardt run: `[{start, start_weighted_rss, values, weighted_rss,
     /// iterations, converged, termination}]`.
     #[schema(value_type = Object)]
-    pub local_fits: serde_json::Value,
+    #[serde(serialize_with = "sorted_keys")]
+    pub local_fits: Vec<LocalFitRecord>,
     /// How the Jacobian at the optimum treated the jumps of the model: `{relative_step,
     /// one_sided_entries, excluded_entries}`.
     #[schema(value_type = Object)]
-    pub jacobian: serde_json::Value,
-    #[serde(default = "no_links")]
+    #[serde(serialize_with = "sorted_keys")]
+    pub jacobian: JacobianDiagnostics,
+    #[schema(required = false)]
     pub links: CalibrationLinks,
 }
 
-fn no_links() -> CalibrationLinks {
-    links("")
+/// Serialises `value` through a `serde_json::Value`, whose objects sort their keys: the order
+/// in which the API has always answered with the diagnostics the document leaves open (the
+/// CLI prints them in the library's field order).
+fn sorted_keys<T: Serialize, S: serde::Serializer>(
+    value: &T,
+    serializer: S,
+) -> Result<S::Ok, S::Error> {
+    serde_json::to_value(value)
+        .map_err(serde::ser::Error::custom)?
+        .serialize(serializer)
 }
 
 fn links(id: &str) -> CalibrationLinks {
@@ -311,23 +227,49 @@ fn links(id: &str) -> CalibrationLinks {
 }
 
 impl CalibrationView {
-    /// The view of a stored result (the fitter's field names are the view's) on its request.
-    fn new(
-        id: &str,
-        result: &CalibrationResult,
-        request: &CalibrationJobRequest,
-    ) -> ApiResult<Self> {
-        let value = serde_json::to_value(result)
-            .map_err(|e| ApiError::Internal(format!("calibration result: {e}")))?;
-        let mut view: CalibrationView = serde_json::from_value(value)
-            .map_err(|e| ApiError::Internal(format!("calibration view: {e}")))?;
-        for (fit, experiment) in view.experiments.iter_mut().zip(&request.experiments) {
-            fit.preset = experiment.preset;
-            fit.design_id = experiment.design_id.clone();
+    /// The view of a stored result on its request (each experiment's design source).
+    fn new(id: &str, result: CalibrationResult, request: &CalibrationJobRequest) -> Self {
+        let CalibrationResult {
+            parameters,
+            correlation,
+            residuals,
+            experiments,
+            warnings,
+            convergence,
+            engine_evaluations,
+            engine_rubbing_evaluations,
+            iterations,
+            global_start,
+            local_fits,
+            jacobian,
+        } = result;
+        let experiments = experiments
+            .into_iter()
+            .zip(&request.experiments)
+            .map(|(fit, experiment)| ExperimentFitView {
+                source: ExperimentSource {
+                    preset: experiment.preset,
+                    design_id: experiment.design_id.clone(),
+                },
+                fit,
+            })
+            .collect();
+        CalibrationView {
+            id: id.to_string(),
+            parameters,
+            correlation,
+            residuals,
+            experiments,
+            warnings,
+            convergence,
+            engine_evaluations,
+            engine_rubbing_evaluations,
+            iterations,
+            global_start,
+            local_fits,
+            jacobian,
+            links: links(id),
         }
-        view.id = id.to_string();
-        view.links = links(id);
-        Ok(view)
     }
 }
 
@@ -375,7 +317,7 @@ pub async fn get_calibration(
     Path(id): Path<String>,
 ) -> ApiResult<Json<CalibrationView>> {
     let (result, request) = load(&state, &id).await?;
-    Ok(Json(CalibrationView::new(&id, &result, &request)?))
+    Ok(Json(CalibrationView::new(&id, result, &request)))
 }
 
 async fn artefact(state: &AppState, id: &str, what: CalibrationArtefact) -> ApiResult<String> {
@@ -490,36 +432,4 @@ pub async fn save_calibrated_design(
         headers.insert(header::LOCATION, v);
     }
     Ok((StatusCode::CREATED, headers, Json(row.into())))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_warning_kind_has_the_libraries_word() {
-        use wetclutch_calibrate::WarningKind as Library;
-        for kind in [
-            Library::NotIdentifiable,
-            Library::StronglyCorrelated,
-            Library::AtBound,
-            Library::NotConverged,
-            Library::PoorFit,
-        ] {
-            assert_eq!(
-                serde_json::to_value(kind).unwrap(),
-                serde_json::to_value(WarningKind::from(kind)).unwrap()
-            );
-        }
-    }
-
-    #[test]
-    fn a_parameter_name_is_the_word_its_schema_lists() {
-        for p in Parameter::ALL {
-            let word = serde_json::to_value(ParameterName(p)).unwrap();
-            assert_eq!(word, p.name());
-            let back: ParameterName = serde_json::from_value(word).unwrap();
-            assert_eq!(back, ParameterName(p));
-        }
-    }
 }

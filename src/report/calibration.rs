@@ -4,45 +4,9 @@
 
 use std::fmt::Write;
 
-use serde::{Deserialize, Serialize};
-use utoipa::ToSchema;
 use wetclutch_calibrate::CalibrationResult;
 
 use super::plots::fit_svg;
-
-/// The film of a point's first gap (docs/model.md §4): `full` (r_e = r_o), `ruptured`
-/// (r_i < r_e < r_o) or `aerated` (r_e = r_i, the whole gap two-phase).
-// `wetclutch_calibrate::FilmState` with a schema: the same variants and words (the conversion
-// below is exhaustive, and a test compares the words), so that the fit CSV, the calibration
-// view and the document name the film alike.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
-#[serde(rename_all = "snake_case")]
-pub enum FilmState {
-    Full,
-    Ruptured,
-    Aerated,
-}
-
-impl FilmState {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            FilmState::Full => "full",
-            FilmState::Ruptured => "ruptured",
-            FilmState::Aerated => "aerated",
-        }
-    }
-}
-
-impl From<wetclutch_calibrate::FilmState> for FilmState {
-    fn from(film: wetclutch_calibrate::FilmState) -> Self {
-        use wetclutch_calibrate::FilmState as Library;
-        match film {
-            Library::Full => FilmState::Full,
-            Library::Ruptured => FilmState::Ruptured,
-            Library::Aerated => FilmState::Aerated,
-        }
-    }
-}
 
 /// What a calibration job stores: the fitter's result and the rendered artefacts.
 #[derive(Debug, Clone)]
@@ -74,10 +38,6 @@ impl CalibrationArtefacts {
 pub const FIT_CSV_HEADER: &str =
     "experiment,series,speed_rpm,measured_nm,model_nm,residual_nm,relative_residual,weight,film,contact";
 
-fn film_name(film: wetclutch_calibrate::FilmState) -> &'static str {
-    FilmState::from(film).as_str()
-}
-
 /// Per experiment, every measured point (`series` = `measured`: the model at its speed and the
 /// residuals) and then the fitted curve on its plotting grid (`series` = `fit`: the measured,
 /// residual and weight cells empty). Numbers in Rust's shortest round-trip form.
@@ -95,7 +55,7 @@ pub fn fit_csv(result: &CalibrationResult) -> String {
                 p.residual_nm,
                 p.relative_residual,
                 p.weight,
-                film_name(p.film),
+                p.film.name(),
                 u8::from(p.contact)
             );
         }
@@ -105,28 +65,10 @@ pub fn fit_csv(result: &CalibrationResult) -> String {
                 "{k},fit,{},,{},,,,{},{}",
                 c.speed_rpm,
                 c.torque_nm,
-                film_name(c.film),
+                c.film.name(),
                 u8::from(c.contact)
             );
         }
     }
     out
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_film_has_the_libraries_words() {
-        use wetclutch_calibrate::FilmState as Library;
-        for film in [Library::Full, Library::Ruptured, Library::Aerated] {
-            let ours = FilmState::from(film);
-            assert_eq!(
-                serde_json::to_value(film).unwrap(),
-                serde_json::to_value(ours).unwrap()
-            );
-            assert_eq!(serde_json::to_value(ours).unwrap(), ours.as_str());
-        }
-    }
 }

@@ -73,6 +73,9 @@
 //! - `global`, `local`: the Latin hypercube start and Levenberg–Marquardt.
 //! - `uncertainty`: standard errors, correlations, identifiability.
 //! - [`result`]: the serialisable result and the fitted designs.
+//!
+//! Feature `schema`: OpenAPI schemas (utoipa) of the result types the service serves as they
+//! are, as `wetclutch-groove` does for its own.
 
 mod bounds;
 mod calibrate;
@@ -101,21 +104,3 @@ pub use result::{
     POOR_FIT_RELATIVE_RESIDUAL,
 };
 pub use uncertainty::{CORRELATION_THRESHOLD, SENSITIVITY_THRESHOLD};
-
-#[cfg(test)]
-mod tests {
-    use serde::{de::DeserializeOwned, Serialize};
-
-    /// Compile-time check that everything the service stores can be written as JSON.
-    fn storable<T: Serialize + DeserializeOwned + Clone + std::fmt::Debug>() {}
-
-    #[test]
-    fn result_types_are_storable() {
-        storable::<super::CalibrationResult>();
-        storable::<super::Measurement>();
-        storable::<super::ParameterSpec>();
-        storable::<super::CalibrationOptions>();
-        storable::<super::FieldError>();
-        storable::<super::Stage>();
-    }
-}

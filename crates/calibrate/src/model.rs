@@ -17,8 +17,11 @@ use crate::error::CalibrationError;
 use crate::observer::CalibrationObserver;
 use crate::validate::Problem;
 
-/// State of the film of a point's first gap at equilibrium (docs/model.md §4).
+/// The film of a point's first gap (docs/model.md §4): `full` (r_e = r_o), `ruptured`
+/// (r_i < r_e < r_o) or `aerated` (r_e = r_i, the whole gap two-phase).
+// At equilibrium; the same words in results, the fit CSV and the service's document.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum FilmState {
     /// r_e = r_o: full film.
@@ -27,6 +30,17 @@ pub enum FilmState {
     Ruptured,
     /// r_e = r_i: the whole gap is two-phase.
     Aerated,
+}
+
+impl FilmState {
+    /// The word results use (the serde name).
+    pub fn name(self) -> &'static str {
+        match self {
+            FilmState::Full => "full",
+            FilmState::Ruptured => "ruptured",
+            FilmState::Aerated => "aerated",
+        }
+    }
 }
 
 /// What the model is doing at a point: the torque is smooth in the parameters while the
@@ -186,5 +200,18 @@ impl<'a> Model<'a> {
                     .collect()
             })
             .collect())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::FilmState;
+
+    #[test]
+    fn a_films_name_is_its_serde_word() {
+        for film in [FilmState::Full, FilmState::Ruptured, FilmState::Aerated] {
+            let word = serde_json::to_value(film).expect("serialisable");
+            assert_eq!(word, film.name());
+        }
     }
 }

@@ -9,7 +9,18 @@ use serde::{Deserialize, Serialize};
 use wetclutch_engine::Design;
 
 /// A coefficient of the model that no drawing gives and a rig measurement can.
+///
+/// Its word in requests and results is [`Parameter::name`]; the service's document calls the
+/// schema `ParameterName`, the description below (the doc comment here says more).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(
+    feature = "schema",
+    derive(utoipa::ToSchema),
+    schema(
+        as = ParameterName,
+        description = "A coefficient a calibration can fit (a key of the request's `parameters`)."
+    )
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Parameter {
     /// c_pump of docs/model.md §3 (`design.model.pump_coefficient`).

@@ -1,5 +1,10 @@
 //! What a calibration returns: plain, serde-serialisable data the service stores as JSON.
 //! Values are in each parameter's own unit (see [`Parameter`]); torques in N·m.
+//!
+//! With the `schema` feature the types the service serves carry their OpenAPI schemas, under
+//! the component names the service's document has always used (`FittedParameterView`, …); their
+//! doc comments are the document's descriptions, so a text only for Rust readers is a plain
+//! comment.
 
 use serde::{Deserialize, Serialize};
 use wetclutch_engine::Design;
@@ -35,13 +40,14 @@ pub struct CalibrationResult {
     pub jacobian: JacobianDiagnostics,
 }
 
-/// A fitted parameter.
+/// A fitted coefficient, in its unit (`wobble_mrad` in mrad, `contact_angle_deg` in degrees).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema), schema(as = FittedParameterView))]
 pub struct FittedParameter {
     pub name: Parameter,
     pub value: f64,
-    /// One standard error, linearised at the optimum; `None` where the data cannot
-    /// determine the parameter (see the warnings).
+    /// One standard error, linearised at the optimum; null where the data cannot determine
+    /// the parameter (see the warnings).
     pub standard_error: Option<f64>,
     pub lower: f64,
     pub upper: f64,
@@ -54,48 +60,59 @@ pub struct FittedParameter {
 
 /// The weighted sum of squares of the relative residuals at the optimum.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema), schema(as = ResidualSummaryView))]
 pub struct ResidualSummary {
-    /// Σ w_i·((T_model − T_meas)/s_i)².
+    // Σ w_i·((T_model − T_meas)/s_i)².
     pub weighted_rss: f64,
     /// Points with positive weight.
     pub points: usize,
-    /// points − parameters.
+    // points − parameters.
     pub degrees_of_freedom: usize,
-    /// s² = weighted_rss / degrees_of_freedom; √s² is the relative scatter of a unit-weight
-    /// point about the fitted curve.
+    /// s² = weighted_rss / degrees_of_freedom.
+    // √s² is the relative scatter of a unit-weight point about the fitted curve.
     pub residual_variance: f64,
 }
 
 /// The fit of one measured curve.
+// The service serves it inside its `ExperimentFitView`, with the experiment's design source
+// beside these fields.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 pub struct ExperimentFit {
-    /// RMS of T_model − T_meas over the experiment's points (weights ignored).
+    /// RMS of model − measured over the curve's points [N·m] (weights ignored).
     pub rms_residual_nm: f64,
-    /// RMS of (T_model − T_meas)/s_i over the experiment's points (weights ignored).
+    /// RMS of the relative residuals over the curve's points (weights ignored).
     pub rms_relative_residual: f64,
-    /// Model against measurement at every measured speed, in measurement order.
+    /// Every measured point, in measurement order.
     pub points: Vec<PointFit>,
-    /// The fitted model on an even grid over the measured speed range, for plotting.
+    /// The fitted model on an even grid over the measured speeds.
+    // For plotting.
     pub curve: Vec<CurvePoint>,
 }
 
 /// Model against measurement at one measured speed.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema), schema(as = PointFitView))]
 pub struct PointFit {
     pub speed_rpm: f64,
     pub measured_nm: f64,
     pub model_nm: f64,
-    /// model − measured.
+    /// model − measured [N·m].
     pub residual_nm: f64,
-    /// (model − measured)/s_i, s_i the measured torque floored at 1 % of the curve's largest.
+    /// (model − measured) / measured, the measured torque floored at 1 % of the curve's
+    /// largest.
+    // That is (model − measured)/s_i, s_i the floored measured torque (see `residuals`).
     pub relative_residual: f64,
     pub weight: f64,
+    /// The film of the first gap (docs/model.md §4).
     pub film: FilmState,
+    /// The plate rubs at this speed in the fitted model.
     pub contact: bool,
 }
 
 /// The fitted model at one speed of the plotting grid.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema), schema(as = CurvePointView))]
 pub struct CurvePoint {
     pub speed_rpm: f64,
     pub torque_nm: f64,
@@ -103,7 +120,9 @@ pub struct CurvePoint {
     pub contact: bool,
 }
 
+/// What a calibration warns about before its numbers are trusted.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum WarningKind {
     /// The data cannot determine the parameter (or the parameters only in combination).
@@ -125,10 +144,12 @@ pub enum WarningKind {
 /// optimiser says.
 pub const POOR_FIT_RELATIVE_RESIDUAL: f64 = 0.5;
 
-/// Something the user should know before trusting the numbers.
+/// Something to know before trusting the numbers.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema), schema(as = WarningView))]
 pub struct Warning {
     pub kind: WarningKind,
+    /// The parameters it concerns (`poor_fit`: every fitted one, none of which can help).
     pub parameters: Vec<Parameter>,
     pub message: String,
 }
@@ -143,11 +164,13 @@ impl Warning {
     }
 }
 
-/// How the best local fit ended.
+// How the best local fit ended (no description in the document).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema), schema(as = ConvergenceView))]
 pub struct Convergence {
     pub converged: bool,
-    /// Why it stopped, in words.
+    /// Why the best local fit stopped, in words for people (not a closed set: some reasons
+    /// carry the optimiser's own detail).
     pub termination: String,
     /// Jacobians of the best local fit.
     pub iterations: usize,
