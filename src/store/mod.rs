@@ -6,8 +6,9 @@
 //! methods are listed below, each with what it promises. A statement whose SQL is the same on
 //! both dialects is written once, in the module of its table ([`jobs`], [`queue`],
 //! [`fan_out`], [`designs`], each kind's results module, …), against the connections of
-//! [`connection`]; the few that are a dialect's own are in `sqlite/` and `postgres/` (the same
-//! modules in each), with the reason beside them, as are each backend's connections.
+//! [`connection`]. `sqlite/` and `postgres/` hold each backend's connections and what is its
+//! own, with the reason beside it: the deletions' order of statements, the start-up schema
+//! check, and PostgreSQL's locks.
 //!
 //! Every write reports its commit's outcome (see [`writes`] for the rule and why), and its
 //! failures are counted by kind for `/metrics`.
