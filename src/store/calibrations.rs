@@ -4,7 +4,7 @@
 use wetclutch_calibrate::CalibrationResult;
 
 use super::error::{StoreError, StoreResult};
-use super::statements::{binds, fetch_optional, run, Statements, Transactional};
+use super::statements::{binds, fetch_at_most_one, run, Statements, Transactional};
 use crate::report::calibration::CalibrationArtefacts;
 
 /// Writes a calibration's artefacts inside the caller's transaction, on either backend. A
@@ -62,7 +62,7 @@ pub(super) async fn get_calibration_result(
     conn: &mut impl Transactional,
     job_id: &str,
 ) -> StoreResult<Option<CalibrationResult>> {
-    let row: Option<(String,)> = fetch_optional(
+    let row: Option<(String,)> = fetch_at_most_one(
         conn,
         "SELECT result FROM calibration_results WHERE job_id = $1",
         binds![job_id],
@@ -81,7 +81,7 @@ pub(super) async fn get_calibration_artefact(
     job_id: &str,
     what: CalibrationArtefact,
 ) -> StoreResult<Option<String>> {
-    let row: Option<(String,)> = fetch_optional(
+    let row: Option<(String,)> = fetch_at_most_one(
         conn,
         &format!(
             "SELECT {} FROM calibration_results WHERE job_id = $1",

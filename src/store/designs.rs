@@ -3,7 +3,7 @@
 use sqlx::FromRow;
 
 use super::error::{StoreError, StoreResult};
-use super::statements::{binds, fetch_all, fetch_one, fetch_optional, Transactional};
+use super::statements::{binds, fetch_all, fetch_at_most_one, fetch_exactly_one, Transactional};
 use super::writes::WriteOutcome;
 use crate::schema::DesignSpec;
 
@@ -60,7 +60,7 @@ pub(super) async fn insert_design(
     submitted_by: Option<&str>,
 ) -> StoreResult<DesignRow> {
     let id = uuid::Uuid::now_v7().to_string();
-    fetch_one(
+    fetch_exactly_one(
         conn,
         "INSERT INTO designs (id, name, spec, created_at, submitted_by) \
          VALUES ($1, $2, $3{json}, {now}, $4) RETURNING *",
@@ -80,7 +80,7 @@ pub(super) async fn save_front_design(
 ) -> StoreResult<SavedFrontDesign> {
     let id = uuid::Uuid::now_v7().to_string();
     let index = source.index as i64;
-    let inserted: Option<DesignRow> = fetch_optional(
+    let inserted: Option<DesignRow> = fetch_at_most_one(
         conn,
         "INSERT INTO designs (id, name, spec, created_at, source_job_id, source_front_index, submitted_by) \
          VALUES ($1, $2, $3{json}, {now}, $4, $5, $6) \
@@ -92,7 +92,7 @@ pub(super) async fn save_front_design(
     if let Some(row) = inserted {
         return Ok(SavedFrontDesign { row, created: true });
     }
-    let row = fetch_optional(
+    let row = fetch_at_most_one(
         conn,
         "SELECT * FROM designs WHERE source_job_id = $1 AND source_front_index = $2",
         binds![source.job_id, index],
@@ -109,7 +109,7 @@ pub(super) async fn get_design(
     conn: &mut impl Transactional,
     id: &str,
 ) -> StoreResult<Option<DesignRow>> {
-    fetch_optional(conn, "SELECT * FROM designs WHERE id = $1", binds![id]).await
+    fetch_at_most_one(conn, "SELECT * FROM designs WHERE id = $1", binds![id]).await
 }
 
 /// Newest first; `before_seq` is the cursor (exclusive); only those `submitted_by` a token if

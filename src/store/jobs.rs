@@ -8,8 +8,8 @@ use utoipa::ToSchema;
 
 use super::error::{StoreError, StoreResult};
 use super::statements::{
-    binds, fetch_all, fetch_one, fetch_optional, run, Statements, Transaction, Transactional,
-    TOP_LEVEL,
+    binds, fetch_all, fetch_at_most_one, fetch_exactly_one, run, Statements, Transaction,
+    Transactional, TOP_LEVEL,
 };
 use super::writes::WriteOutcome;
 use crate::schema::{FieldError, JobKind};
@@ -217,7 +217,7 @@ pub(super) async fn enqueue(
     job: &NewJob<'_>,
 ) -> StoreResult<Enqueued> {
     let id = uuid::Uuid::now_v7().to_string();
-    let created: Option<JobRow> = fetch_optional(
+    let created: Option<JobRow> = fetch_at_most_one(
         conn,
         &format!(
             "INSERT INTO jobs (id, kind, state, priority, request, design_id, max_attempts, idempotency_key, \
@@ -247,7 +247,7 @@ pub(super) async fn enqueue(
     let JobWithRequest {
         job: existing,
         request,
-    } = fetch_one(
+    } = fetch_exactly_one(
         conn,
         &format!("SELECT {JOB_COLUMNS}, request FROM jobs WHERE idempotency_key = $1"),
         binds![key],
@@ -266,7 +266,7 @@ pub(super) async fn enqueue(
 
 /// A job users see (not an evaluation part).
 pub(super) async fn get_job(conn: &mut impl Statements, id: &str) -> StoreResult<Option<JobRow>> {
-    fetch_optional(
+    fetch_at_most_one(
         conn,
         &format!("SELECT {JOB_COLUMNS} FROM jobs WHERE id = $1 AND {TOP_LEVEL}"),
         binds![id],
@@ -280,7 +280,7 @@ pub(super) async fn get_job_request(
     id: &str,
 ) -> StoreResult<Option<String>> {
     let row: Option<(String,)> =
-        fetch_optional(conn, "SELECT request FROM jobs WHERE id = $1", binds![id]).await?;
+        fetch_at_most_one(conn, "SELECT request FROM jobs WHERE id = $1", binds![id]).await?;
     Ok(row.map(|(request,)| request))
 }
 
@@ -316,7 +316,7 @@ pub(super) async fn cancel_job(
 ) -> StoreResult<CancelOutcome> {
     let mut tx = conn.begin().await?;
     tx.lock_parts_of(id).await?;
-    let queued: Option<JobRow> = fetch_optional(
+    let queued: Option<JobRow> = fetch_at_most_one(
         &mut tx,
         &format!(
             "UPDATE jobs SET state = 'cancelled', cancel_requested = TRUE, finished_at = {{now}}, \
@@ -329,7 +329,7 @@ pub(super) async fn cancel_job(
     let outcome = match queued {
         Some(row) => CancelOutcome::Cancelled(row),
         None => {
-            let running: Option<JobRow> = fetch_optional(
+            let running: Option<JobRow> = fetch_at_most_one(
                 &mut tx,
                 &format!(
                     "UPDATE jobs SET cancel_requested = TRUE, updated_at = {{now}} \

@@ -3,8 +3,8 @@
 
 use super::error::{StoreError, StoreResult};
 use super::statements::{
-    binds, fetch_one, fetch_optional, run, Dialect, Statements, Transaction, Transactional,
-    TOP_LEVEL,
+    binds, fetch_at_most_one, fetch_exactly_one, run, Dialect, Statements, Transaction,
+    Transactional, TOP_LEVEL,
 };
 
 /// PostgreSQL advisory lock keys (`pg_try_advisory_xact_lock`) of the maintenance passes: a
@@ -18,7 +18,7 @@ pub mod advisory_locks {
 
 /// Jobs waiting for a worker (served by the `jobs_claim` index).
 pub(super) async fn count_queued(conn: &mut impl Transactional) -> StoreResult<i64> {
-    let (n,): (i64,) = fetch_one(
+    let (n,): (i64,) = fetch_exactly_one(
         conn,
         &format!("SELECT COUNT(*) FROM jobs WHERE state = 'queued' AND {TOP_LEVEL}"),
         &[],
@@ -32,7 +32,7 @@ pub(super) async fn count_queued_by(
     conn: &mut impl Transactional,
     submitted_by: &str,
 ) -> StoreResult<i64> {
-    let (n,): (i64,) = fetch_one(
+    let (n,): (i64,) = fetch_exactly_one(
         conn,
         &format!(
             "SELECT COUNT(*) FROM jobs WHERE submitted_by = $1 AND state = 'queued' AND {TOP_LEVEL}"
@@ -51,7 +51,7 @@ pub(super) async fn sweep_results_problem(
     conn: &mut impl Transactional,
     job_id: &str,
 ) -> StoreResult<Option<String>> {
-    let counts: Option<(i64, i64)> = fetch_optional(
+    let counts: Option<(i64, i64)> = fetch_at_most_one(
         conn,
         "SELECT r.point_count AS expected, \
                 (SELECT COUNT(*) FROM sweep_points p WHERE p.job_id = r.job_id) AS stored \

@@ -6,7 +6,7 @@ use sqlx::FromRow;
 
 use super::error::{StoreError, StoreResult};
 use super::rows::{corrupt, StoreRow};
-use super::statements::{binds, fetch_all, fetch_optional, run, Statements, Transactional};
+use super::statements::{binds, fetch_all, fetch_at_most_one, run, Statements, Transactional};
 use crate::report::pareto::{Artefacts, OptimizationSummary};
 
 /// Writes an optimisation's artefacts inside the caller's transaction, on either backend. A
@@ -176,7 +176,7 @@ pub(super) async fn get_optimization_summary(
     conn: &mut impl Transactional,
     job_id: &str,
 ) -> StoreResult<Option<OptimizationSummary>> {
-    let row: Option<(String,)> = fetch_optional(
+    let row: Option<(String,)> = fetch_at_most_one(
         conn,
         "SELECT summary FROM optimization_results WHERE job_id = $1",
         binds![job_id],
@@ -195,7 +195,7 @@ pub(super) async fn get_optimization_artefact(
     job_id: &str,
     what: RunArtefact,
 ) -> StoreResult<Option<String>> {
-    let row: Option<(String,)> = fetch_optional(
+    let row: Option<(String,)> = fetch_at_most_one(
         conn,
         &format!(
             "SELECT {} FROM optimization_results WHERE job_id = $1",

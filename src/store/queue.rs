@@ -41,7 +41,9 @@ pub use super::lease::{Claimed, RetryBackoff};
 use super::lease::{HELD, RESUMED};
 use super::maintenance::advisory_locks;
 pub use super::results::JobResults;
-use super::statements::{binds, fetch_all, fetch_optional, run, Bind, Transaction, Transactional};
+use super::statements::{
+    binds, fetch_all, fetch_at_most_one, run, Bind, Transaction, Transactional,
+};
 use super::writes::WriteOutcome;
 use crate::schema::JobKind;
 
@@ -207,7 +209,7 @@ pub(super) async fn claim(
     );
     let mut values: Vec<Bind<'_>> = binds![owner, lease_ms].to_vec();
     values.extend(kinds.iter().map(|k| Bind::from(k.as_str())));
-    let Some(row) = fetch_optional::<ClaimedRow, _>(&mut tx, &sql, &values).await? else {
+    let Some(row) = fetch_at_most_one::<ClaimedRow, _>(&mut tx, &sql, &values).await? else {
         tx.rollback().await?;
         return Ok(None);
     };
@@ -243,7 +245,7 @@ pub(super) async fn heartbeat(
     fraction: f64,
     message: &str,
 ) -> StoreResult<Beat> {
-    let row: Option<(bool,)> = fetch_optional(
+    let row: Option<(bool,)> = fetch_at_most_one(
         conn,
         &format!(
             "UPDATE jobs SET lease_until = {{now_ms}} + $4, progress = $5, progress_message = $6, \

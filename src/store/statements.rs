@@ -149,8 +149,8 @@ impl<T> Record for T where
 }
 
 /// A connection (or transaction) of either backend that runs shared statements. Use the free
-/// functions [`run`], [`fetch_all`], [`fetch_optional`] and [`fetch_one`], which expand the
-/// dialect's tokens first.
+/// functions [`run`], [`fetch_all`], [`fetch_at_most_one`] and [`fetch_exactly_one`], which
+/// expand the dialect's tokens first.
 pub(crate) trait Statements: Send {
     /// The connection's dialect.
     fn dialect(&self) -> Dialect;
@@ -236,8 +236,11 @@ pub(crate) async fn fetch_all<T: Record, C: Statements>(
     conn.fetch_expanded(&sql, binds).await
 }
 
-/// The row of a shared statement that returns at most one (corrupt data if more).
-pub(crate) async fn fetch_optional<T: Record, C: Statements>(
+/// The row of a shared statement that returns at most one (corrupt data if more). Unlike
+/// sqlx's `fetch_optional`, which resets a statement after its first row and so drops the error
+/// of an autocommit's commit (sqlx #2099), this reads the statement to its end
+/// ([`fetch_all`]): a write's `RETURNING` row is only ever seen once its commit succeeded.
+pub(crate) async fn fetch_at_most_one<T: Record, C: Statements>(
     conn: &mut C,
     sql: &str,
     binds: &[Bind<'_>],
@@ -252,13 +255,14 @@ pub(crate) async fn fetch_optional<T: Record, C: Statements>(
     Ok(rows.pop())
 }
 
-/// The one row of a shared statement that always returns one.
-pub(crate) async fn fetch_one<T: Record, C: Statements>(
+/// The one row of a shared statement that always returns one, read to the statement's end as
+/// [`fetch_at_most_one`] is.
+pub(crate) async fn fetch_exactly_one<T: Record, C: Statements>(
     conn: &mut C,
     sql: &str,
     binds: &[Bind<'_>],
 ) -> StoreResult<T> {
-    fetch_optional(conn, sql, binds)
+    fetch_at_most_one(conn, sql, binds)
         .await?
         .ok_or_else(|| StoreError::Corrupt("a statement returned no row".into()))
 }

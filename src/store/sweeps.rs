@@ -6,7 +6,7 @@ use sqlx::FromRow;
 use super::error::{StoreError, StoreResult};
 use super::rows::{corrupt, StoreRow};
 use super::statements::{
-    binds, fetch_all, fetch_optional, run, values_list, Bind, Statements, Transaction,
+    binds, fetch_all, fetch_at_most_one, run, values_list, Bind, Statements, Transaction,
     Transactional,
 };
 use crate::report::{
@@ -159,7 +159,7 @@ pub(super) async fn get_sweep_report(
     job_id: &str,
 ) -> StoreResult<Option<SweepReport>> {
     let mut tx = conn.snapshot().await?;
-    let Some(stored) = fetch_optional::<StoredSummary, _>(
+    let Some(stored) = fetch_at_most_one::<StoredSummary, _>(
         &mut tx,
         "SELECT * FROM sweep_results WHERE job_id = $1",
         binds![job_id],

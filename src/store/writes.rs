@@ -6,9 +6,10 @@
 //! then). sqlx's `fetch_one`/`fetch_optional` return the first row of `INSERT/UPDATE …
 //! RETURNING` and reset the statement without finishing it, dropping the commit's error (sqlx
 //! issue #2099): the caller sees a row that was never stored. So a writing statement that
-//! returns rows is always read to its end (the shared statements' `fetch_*` read every row,
-//! [`super::statements`]), and a write of several statements runs in a transaction whose
-//! `commit` is awaited and checked, on a [`super::connection::WriteConn`].
+//! returns rows is always read to its end (the shared statements' `fetch_all`,
+//! `fetch_at_most_one` and `fetch_exactly_one` read every row, [`super::statements`]), and a
+//! write of several statements runs in a transaction whose `commit` is awaited and checked, on
+//! a [`super::connection::WriteConn`].
 //!
 //! **Failed transactions.** When a COMMIT fails for lack of space, SQLite has already rolled
 //! the transaction back, so the ROLLBACK sqlx issues when the transaction is dropped fails too,
