@@ -50,7 +50,7 @@ use serde_json::{json, Value};
 
 use wetclutch::jobs::optimization::OptimizationExecutor;
 use wetclutch::jobs::sweep::SweepExecutor;
-use wetclutch::jobs::{JobExecutor, Progress};
+use wetclutch::jobs::{JobExecutor, JobRun, Progress};
 use wetclutch::schema::{JobRequest, SweepJobRequest, SweepPlan};
 use wetclutch::store::Store;
 use wetclutch_pgtest::PgServer;
@@ -658,7 +658,7 @@ fn sweep_plan(request: &str) -> SweepPlan {
 /// Time of `executor` on a stored request, as a worker runs it but without the database [ms].
 fn executor_ms(executor: &dyn JobExecutor, request: &str) -> f64 {
     let t = Instant::now();
-    if let Err(e) = executor.execute(request, &Progress::default()) {
+    if let Err(e) = executor.execute(&JobRun::fresh("bench", request), &Progress::default()) {
         panic!("the executor failed: {e:?}");
     }
     t.elapsed().as_secs_f64() * 1e3

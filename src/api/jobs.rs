@@ -275,6 +275,7 @@ impl Follow {
                 "state"
             } else if row.progress != last.progress
                 || row.progress_message != last.progress_message
+                || row.progress_detail != last.progress_detail
                 || row.attempt != last.attempt
             {
                 "progress"

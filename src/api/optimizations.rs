@@ -55,6 +55,12 @@ pub struct OptimizationLinks {
 pub struct OptimizationView {
     pub id: String,
     pub state: JobState,
+    /// The request the run ran, as stored: its base design complete, where that came from
+    /// (`preset` or `design_id`, neither for an inline design) and the settings with every
+    /// default filled in. Absent only for a run stored by a version whose request this one
+    /// cannot read.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub request: Option<OptimizationJobRequest>,
     #[serde(flatten)]
     pub summary: OptimizationSummary,
     pub links: OptimizationLinks,
@@ -171,9 +177,15 @@ pub async fn get_optimization(
         .as_ref()
         .and_then(|k| k.index)
         .map(|k| format!("/v1/optimizations/{id}/pareto/{k}/design"));
+    let request = state
+        .store
+        .get_job_request(&id)
+        .await?
+        .and_then(|text| serde_json::from_str(&text).ok());
     Ok(Json(OptimizationView {
         id,
         state: job_state,
+        request,
         summary,
         links,
     }))

@@ -6,7 +6,7 @@ use utoipa::ToSchema;
 use crate::report::{PointRecord, SummaryRecord};
 use crate::schema::{DesignPatch, DesignSpec, JobKind, Preset};
 use crate::store::designs::DesignRow;
-use crate::store::jobs::{JobError, JobRow, JobState};
+use crate::store::jobs::{JobError, JobRow, JobState, ProgressDetail};
 
 /// `POST /v1/evaluate`: one design at one speed, answered synchronously.
 #[derive(Debug, Clone, Deserialize, ToSchema)]
@@ -82,7 +82,12 @@ pub struct PresetView {
 pub struct ProgressView {
     /// Completed fraction in [0, 1].
     pub fraction: f64,
+    /// What is running, for people. Programs read the same from the fields beside it.
     pub message: String,
+    /// The message's parts as data: `stage`, `step` of `of`, `hypervolume`, each present
+    /// only where the running job says it.
+    #[serde(flatten)]
+    pub detail: ProgressDetail,
 }
 
 /// Hypermedia links of a job.
@@ -155,6 +160,7 @@ impl From<&JobRow> for JobView {
             progress: ProgressView {
                 fraction: r.progress,
                 message: r.progress_message.clone(),
+                detail: r.progress_detail.clone(),
             },
             attempt: r.attempt,
             max_attempts: r.max_attempts,

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-use wetclutch_groove::{Mode, Objective, PipelineError, PipelineObserver, Strategy};
+use wetclutch_groove::{Mode, Objective, PipelineError, PipelineObserver, Report, Strategy};
 
 use super::{CliError, Format};
 use crate::report::pareto::pareto_csv;
@@ -129,7 +129,8 @@ struct StderrProgress {
 }
 
 impl PipelineObserver for StderrProgress {
-    fn progress(&self, fraction: f64, message: &str) {
+    fn progress(&self, fraction: f64, report: &Report<'_>) {
+        let message = report.message;
         let Ok(mut last) = self.last.lock() else {
             return;
         };

@@ -7,7 +7,9 @@ use std::sync::Mutex;
 use wetclutch_calibrate::{CalibrationError, CalibrationObserver, Stage};
 use wetclutch_engine::SweepError;
 
-use super::{prepare_stored, JobError, JobExecutor, JobFailure, JobResults, Progress};
+use super::{
+    prepare_stored, JobError, JobExecutor, JobFailure, JobResults, JobRun, Progress, ProgressDetail,
+};
 use crate::report::calibration::CalibrationArtefacts;
 use crate::schema::calibration::CalibrationExperiment;
 use crate::schema::{CalibrationJobRequest, FieldError, JobKind};
@@ -26,6 +28,23 @@ fn stage_fraction(stage: Stage) -> f64 {
     }
 }
 
+/// The stage as data: its name for programs and, for a local fit, its start of how many.
+fn stage_detail(stage: Stage) -> ProgressDetail {
+    let (name, step) = match stage {
+        Stage::GlobalStart { .. } => ("global", None),
+        Stage::LocalFit { start, starts } => ("local", Some((start as i64, starts as i64))),
+        Stage::Uncertainty => ("uncertainty", None),
+        Stage::Curves => ("curves", None),
+    };
+    ProgressDetail {
+        stage: Some(name.into()),
+        step: step.map(|s| s.0),
+        of: step.map(|s| s.1),
+        unit: step.map(|_| "fit".into()),
+        hypervolume: None,
+    }
+}
+
 fn stage_name(stage: Stage) -> String {
     match stage {
         Stage::GlobalStart { candidates } => format!("global start ({candidates} candidates)"),
@@ -39,7 +58,7 @@ fn stage_name(stage: Stage) -> String {
 /// the fitter.
 struct ProgressObserver<'a> {
     progress: &'a Progress,
-    stage: Mutex<(f64, String)>,
+    stage: Mutex<(f64, String, ProgressDetail)>,
     evaluations: AtomicUsize,
 }
 
@@ -47,8 +66,11 @@ impl ProgressObserver<'_> {
     fn report(&self) {
         if let Ok(stage) = self.stage.lock() {
             let done = self.evaluations.load(Ordering::Relaxed);
-            self.progress
-                .set_fraction(stage.0, &format!("{}: {done} engine evaluations", stage.1));
+            self.progress.report(
+                stage.0,
+                &format!("{}: {done} engine evaluations", stage.1),
+                stage.2.clone(),
+            );
         }
     }
 }
@@ -56,7 +78,11 @@ impl ProgressObserver<'_> {
 impl CalibrationObserver for ProgressObserver<'_> {
     fn stage_started(&self, stage: Stage) {
         if let Ok(mut s) = self.stage.lock() {
-            *s = (stage_fraction(stage), stage_name(stage));
+            *s = (
+                stage_fraction(stage),
+                stage_name(stage),
+                stage_detail(stage),
+            );
         }
         self.report();
     }
@@ -85,16 +111,16 @@ impl JobExecutor for CalibrationExecutor {
         JobKind::Calibration
     }
 
-    fn execute(&self, request: &str, progress: &Progress) -> Result<JobResults, JobFailure> {
+    fn execute(&self, run: &JobRun<'_>, progress: &Progress) -> Result<JobResults, JobFailure> {
         let (stored, plan) =
-            prepare_stored::<CalibrationJobRequest>(request, "invalid calibration request")?;
+            prepare_stored::<CalibrationJobRequest>(run.request, "invalid calibration request")?;
         let permanent = |message: String, errors: Vec<FieldError>| {
             JobFailure::Permanent(JobError::invalid(message, errors))
         };
         progress.set_fraction(0.0, "starting");
         let observer = ProgressObserver {
             progress,
-            stage: Mutex::new((0.0, "starting".into())),
+            stage: Mutex::new((0.0, "starting".into(), ProgressDetail::default())),
             evaluations: AtomicUsize::new(0),
         };
         match wetclutch_calibrate::calibrate(&plan, &observer) {
@@ -145,7 +171,7 @@ mod tests {
         let progress = Progress::default();
         let observer = ProgressObserver {
             progress: &progress,
-            stage: Mutex::new((0.0, String::new())),
+            stage: Mutex::new((0.0, String::new(), ProgressDetail::default())),
             evaluations: AtomicUsize::new(0),
         };
         observer.stage_started(Stage::LocalFit {
@@ -154,12 +180,15 @@ mod tests {
         });
         observer.evaluations_done(120);
         observer.evaluations_done(90);
-        let (fraction, message) = progress.snapshot();
-        assert_eq!(fraction, 0.15 + 0.75 * 0.5);
+        let report = progress.snapshot();
+        assert_eq!(report.fraction, 0.15 + 0.75 * 0.5);
         assert_eq!(
-            message,
+            report.message,
             "Levenberg–Marquardt fit 2 of 2: 120 engine evaluations"
         );
+        assert_eq!(report.detail.stage.as_deref(), Some("local"));
+        assert_eq!((report.detail.step, report.detail.of), (Some(2), Some(2)));
+        assert_eq!(report.detail.unit.as_deref(), Some("fit"));
         assert!(!observer.cancelled());
         progress.request_cancel();
         assert!(observer.cancelled());
@@ -187,11 +216,11 @@ mod tests {
         let text = serde_json::to_string(&request).unwrap();
         let progress = Progress::default();
         progress.request_cancel();
-        let outcome = CalibrationExecutor.execute(&text, &progress);
+        let outcome = CalibrationExecutor.execute(&JobRun::fresh("test", &text), &progress);
         assert!(matches!(outcome, Err(JobFailure::Cancelled)), "{outcome:?}");
         let aborted = Progress::default();
         aborted.request_abort();
-        let outcome = CalibrationExecutor.execute(&text, &aborted);
+        let outcome = CalibrationExecutor.execute(&JobRun::fresh("test", &text), &aborted);
         assert!(matches!(outcome, Err(JobFailure::Aborted)), "{outcome:?}");
     }
 }

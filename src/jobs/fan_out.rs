@@ -18,7 +18,8 @@ use wetclutch_groove::{
 };
 
 use super::{
-    prepare_stored, JobError, JobExecutor, JobFailure, JobResults, Progress, ProgressObserver,
+    prepare_stored, JobError, JobExecutor, JobFailure, JobResults, JobRun, Progress,
+    ProgressObserver,
 };
 use crate::schema::JobKind;
 use crate::schema::OptimizationJobRequest;
@@ -90,6 +91,7 @@ pub fn fan_out(
         progress_from: suspension.progress_from,
         progress_to: suspension.progress_to,
         message: suspension.message.clone(),
+        stage: batch.id.stage.clone(),
     })
 }
 
@@ -101,9 +103,9 @@ impl JobExecutor for EvaluationExecutor {
         JobKind::Evaluation
     }
 
-    fn execute(&self, request: &str, progress: &Progress) -> Result<JobResults, JobFailure> {
+    fn execute(&self, run: &JobRun<'_>, progress: &Progress) -> Result<JobResults, JobFailure> {
         let part: PartRequest =
-            serde_json::from_str(request).map_err(|e| unreadable("the part request", e))?;
+            serde_json::from_str(run.request).map_err(|e| unreadable("the part request", e))?;
         let (_, pipeline): (_, OptimizationRequest) = prepare_stored::<OptimizationJobRequest>(
             &part.request,
             "invalid optimisation request",

@@ -20,7 +20,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
 use crate::schema::{FieldError, JobKind, JobRequest};
-pub use crate::store::jobs::JobError;
+pub use crate::store::jobs::{JobError, ProgressDetail, ProgressReport};
 pub use crate::store::queue::JobResults;
 
 /// Shared between a running job's engine thread and its heartbeat: progress out, stop in.
@@ -32,6 +32,8 @@ pub struct Progress {
     /// Progress of a job not counted in speed points (an optimisation): a fraction in [0, 1]
     /// that replaces `done / total` and the speed-point wording of the message.
     fraction: Mutex<Option<f64>>,
+    /// The last report's parts as data (its stage, step, hypervolume), with the fraction.
+    detail: Mutex<ProgressDetail>,
     /// The user asked to cancel (set by the heartbeat from `jobs.cancel_requested`).
     cancel: AtomicBool,
     /// The worker must stop without a verdict (shutdown past its grace, or the lease was lost).
@@ -48,29 +50,48 @@ impl Progress {
         self.total.store(total, Ordering::Relaxed);
     }
 
-    pub fn set_message(&self, msg: impl Into<String>) {
+    fn set_message(&self, msg: impl Into<String>) {
         if let Ok(mut m) = self.message.lock() {
             *m = msg.into();
         }
     }
 
-    /// Reports progress as a fraction with its message. Reports from parallel threads may
-    /// arrive out of order, so the fraction never goes back.
+    /// Reports progress as a fraction with its message alone.
     pub fn set_fraction(&self, fraction: f64, msg: &str) {
+        self.report(fraction, msg, ProgressDetail::default());
+    }
+
+    /// Reports progress as a fraction with its message and the message's parts as data.
+    /// Reports from parallel threads may arrive out of order, so the fraction never goes back
+    /// (a late report is dropped whole, its detail with its message).
+    pub fn report(&self, fraction: f64, msg: &str, detail: ProgressDetail) {
         if let Ok(mut f) = self.fraction.lock() {
             let next = fraction.clamp(0.0, 1.0);
             if f.is_none_or(|prev| next >= prev) {
                 *f = Some(next);
                 self.set_message(msg);
+                if let Ok(mut d) = self.detail.lock() {
+                    *d = detail;
+                }
             }
         }
     }
 
-    /// Fraction in [0, 1] and a human-readable message.
-    pub fn snapshot(&self) -> (f64, String) {
-        if let Some(fraction) = self.fraction.lock().ok().and_then(|f| *f) {
-            let msg = self.message.lock().map(|m| m.clone()).unwrap_or_default();
-            return (fraction, msg);
+    /// The fraction in [0, 1], a message for people and its parts as data. A job counted
+    /// in speed points is at step `done` of `total`.
+    pub fn snapshot(&self) -> ProgressReport {
+        // Read under the fraction's lock, which every report holds while it writes, so that
+        // the message and its detail are of the same report.
+        if let Ok(guard) = self.fraction.lock() {
+            if let Some(fraction) = *guard {
+                let message = self.message.lock().map(|m| m.clone()).unwrap_or_default();
+                let detail = self.detail.lock().map(|d| d.clone()).unwrap_or_default();
+                return ProgressReport {
+                    fraction,
+                    message,
+                    detail,
+                };
+            }
         }
         let done = self.done.load(Ordering::Relaxed);
         let total = self.total.load(Ordering::Relaxed);
@@ -80,14 +101,24 @@ impl Progress {
             (done as f64 / total as f64).clamp(0.0, 1.0)
         };
         let extra = self.message.lock().map(|m| m.clone()).unwrap_or_default();
-        let msg = if total == 0 {
+        let message = if total == 0 {
             extra
         } else if extra.is_empty() {
             format!("{done}/{total} speed points")
         } else {
             format!("{done}/{total} speed points; {extra}")
         };
-        (fraction, msg)
+        let detail = ProgressDetail {
+            step: (total > 0).then_some(done as i64),
+            of: (total > 0).then_some(total as i64),
+            unit: (total > 0).then(|| "speed_point".into()),
+            ..ProgressDetail::default()
+        };
+        ProgressReport {
+            fraction,
+            message,
+            detail,
+        }
     }
 
     pub fn request_cancel(&self) {
@@ -138,8 +169,15 @@ impl wetclutch_engine::SweepObserver for ProgressObserver<'_> {
 }
 
 impl wetclutch_groove::PipelineObserver for ProgressObserver<'_> {
-    fn progress(&self, fraction: f64, message: &str) {
-        self.0.set_fraction(fraction, message);
+    fn progress(&self, fraction: f64, report: &wetclutch_groove::Report<'_>) {
+        let detail = ProgressDetail {
+            stage: report.stage.map(str::to_string),
+            step: report.step.map(|s| s as i64),
+            of: report.of.map(|s| s as i64),
+            unit: report.unit.map(str::to_string),
+            hypervolume: report.hypervolume,
+        };
+        self.0.report(fraction, report.message, detail);
     }
     fn cancelled(&self) -> bool {
         self.0.should_stop()
@@ -180,30 +218,40 @@ pub fn prepare_stored<R: JobRequest>(
     Ok((req, plan))
 }
 
+/// What one run of a job is given: its id, its stored request and, for a kind that resumes
+/// (see [`JobExecutor::resumes`]), the evaluations stored for it so far.
+#[derive(Clone, Copy, Debug)]
+pub struct JobRun<'a> {
+    pub job_id: &'a str,
+    pub request: &'a str,
+    /// `Some` exactly when the executor [`resumes`](JobExecutor::resumes): what other workers
+    /// evaluated for this job so far (empty on its first run).
+    pub resume: Option<&'a [crate::store::fan_out::StoredBatch]>,
+}
+
+impl<'a> JobRun<'a> {
+    /// A first run of `request`, with nothing to resume from.
+    pub fn fresh(job_id: &'a str, request: &'a str) -> Self {
+        JobRun {
+            job_id,
+            request,
+            resume: None,
+        }
+    }
+}
+
 /// Runs jobs of one kind. `execute` is synchronous and CPU-bound: the worker calls it on a
 /// blocking thread, inside `catch_unwind`.
 pub trait JobExecutor: Send + Sync + 'static {
     fn kind(&self) -> JobKind;
-    fn execute(&self, request: &str, progress: &Progress) -> Result<JobResults, JobFailure>;
 
     /// Whether a run of this kind continues from the evaluations stored for its job (a
-    /// fanned-out optimisation): the worker then reads them and calls
-    /// [`JobExecutor::execute_resumed`] instead of [`JobExecutor::execute`].
+    /// fanned-out optimisation): the worker then reads them into [`JobRun::resume`].
     fn resumes(&self) -> bool {
         false
     }
 
-    /// Runs the job of `job_id` given the evaluations stored for it so far.
-    fn execute_resumed(
-        &self,
-        job_id: &str,
-        request: &str,
-        evaluations: &[crate::store::fan_out::StoredBatch],
-        progress: &Progress,
-    ) -> Result<JobResults, JobFailure> {
-        let _ = (job_id, evaluations);
-        self.execute(request, progress)
-    }
+    fn execute(&self, run: &JobRun<'_>, progress: &Progress) -> Result<JobResults, JobFailure>;
 }
 
 /// The registry of executors by kind.

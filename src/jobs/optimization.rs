@@ -5,14 +5,13 @@ use wetclutch_engine::SweepError;
 use wetclutch_groove::{PipelineError, RunOutcome};
 
 use super::{
-    fan_out, prepare_stored, JobError, JobExecutor, JobFailure, JobResults, Progress,
+    fan_out, prepare_stored, JobError, JobExecutor, JobFailure, JobResults, JobRun, Progress,
     ProgressObserver,
 };
 use crate::report::pareto::Artefacts;
 use crate::schema::optimization::pipeline_field_error;
 use crate::schema::JobKind;
 use crate::schema::{FieldError, OptimizationJobRequest};
-use crate::store::fan_out::StoredBatch;
 
 pub struct OptimizationExecutor {
     /// Designs per evaluation part when the run's batches are fanned out to any worker;
@@ -25,38 +24,29 @@ impl JobExecutor for OptimizationExecutor {
         JobKind::Optimization
     }
 
-    fn execute(&self, request: &str, progress: &Progress) -> Result<JobResults, JobFailure> {
-        let (_, pipeline) =
-            prepare_stored::<OptimizationJobRequest>(request, "invalid optimisation request")?;
-        progress.set_fraction(0.0, "starting");
-        let outcome = wetclutch_groove::optimize(&pipeline, &ProgressObserver(progress))
-            .map(|r| RunOutcome::Finished(Box::new(r)));
-        finish(outcome, progress)
-    }
-
     fn resumes(&self) -> bool {
         self.evaluation_part_size.is_some()
     }
 
-    /// Runs the pipeline from the start with the stored batch results; at the first batch
-    /// without one, the run suspends and the batch is fanned out.
-    fn execute_resumed(
-        &self,
-        job_id: &str,
-        request: &str,
-        evaluations: &[StoredBatch],
-        progress: &Progress,
-    ) -> Result<JobResults, JobFailure> {
-        let Some(part_size) = self.evaluation_part_size else {
-            return self.execute(request, progress);
-        };
+    /// Runs the pipeline; fanned out, it runs from the start with the stored batch results
+    /// and, at the first batch without one, suspends and fans the batch out.
+    fn execute(&self, run: &JobRun<'_>, progress: &Progress) -> Result<JobResults, JobFailure> {
         let (_, pipeline) =
-            prepare_stored::<OptimizationJobRequest>(request, "invalid optimisation request")?;
+            prepare_stored::<OptimizationJobRequest>(run.request, "invalid optimisation request")?;
+        let observer = ProgressObserver(progress);
+        let (Some(part_size), Some(evaluations)) = (self.evaluation_part_size, run.resume) else {
+            progress.set_fraction(0.0, "starting");
+            let outcome = wetclutch_groove::optimize(&pipeline, &observer)
+                .map(|r| RunOutcome::Finished(Box::new(r)));
+            return finish(outcome, progress);
+        };
         let stored = fan_out::batch_results(evaluations)?;
-        let outcome = wetclutch_groove::resume(&pipeline, &stored, &ProgressObserver(progress));
-        match outcome {
+        match wetclutch_groove::resume(&pipeline, &stored, &observer) {
             Ok(RunOutcome::Suspended(s)) => Err(JobFailure::Suspended(Box::new(fan_out::fan_out(
-                job_id, request, &s, part_size,
+                run.job_id,
+                run.request,
+                &s,
+                part_size,
             )?))),
             other => finish(other, progress),
         }

@@ -3,7 +3,8 @@
 use wetclutch_engine::SweepError;
 
 use super::{
-    prepare_stored, JobError, JobExecutor, JobFailure, JobResults, Progress, ProgressObserver,
+    prepare_stored, JobError, JobExecutor, JobFailure, JobResults, JobRun, Progress,
+    ProgressObserver,
 };
 use crate::report::SweepReport;
 use crate::schema::{FieldError, JobKind, SweepJobRequest, SweepPlan};
@@ -15,9 +16,9 @@ impl JobExecutor for SweepExecutor {
         JobKind::Sweep
     }
 
-    fn execute(&self, request: &str, progress: &Progress) -> Result<JobResults, JobFailure> {
+    fn execute(&self, run: &JobRun<'_>, progress: &Progress) -> Result<JobResults, JobFailure> {
         let (_, SweepPlan { design, speeds_rpm }) =
-            prepare_stored::<SweepJobRequest>(request, "invalid sweep request")?;
+            prepare_stored::<SweepJobRequest>(run.request, "invalid sweep request")?;
         let permanent = |message: String| JobFailure::Permanent(JobError::message(message));
         progress.set_total(speeds_rpm.len());
         match wetclutch_engine::sweep(&design, &speeds_rpm, &ProgressObserver(progress)) {

@@ -19,7 +19,7 @@ use tokio::task::JoinHandle;
 use tracing::{error, info, warn, Instrument};
 
 use super::lease::{Backoff, LeaseClock};
-use super::{Executors, JobError, JobFailure, JobResults, Progress};
+use super::{Executors, JobError, JobFailure, JobResults, JobRun, Progress, ProgressReport};
 use crate::schema::JobKind;
 use crate::store::queue::{Beat, Claimed, RetryBackoff};
 use crate::store::{now_ms, Store, StoreError, StoreResult, WriteFailureKind};
@@ -226,20 +226,28 @@ async fn run_job(ctx: &Ctx, job: Claimed, lease: Arc<LeaseClock>) {
         Some(exec) => {
             // A resumed run reads what other workers evaluated for it so far.
             let evaluations = if exec.resumes() {
-                ctx.store.get_evaluations(&job.id).await.map_err(|e| {
-                    JobFailure::Transient(format!("reading the stored evaluations: {e}"))
-                })
+                ctx.store
+                    .get_evaluations(&job.id)
+                    .await
+                    .map(Some)
+                    .map_err(|e| {
+                        JobFailure::Transient(format!("reading the stored evaluations: {e}"))
+                    })
             } else {
-                Ok(vec![])
+                Ok(None)
             };
             let p = progress.clone();
             let request = job.request.clone();
             let job_id = job.id.clone();
             let joined = tokio::task::spawn_blocking(move || {
-                std::panic::catch_unwind(AssertUnwindSafe(|| match evaluations {
-                    Err(e) => Err(e),
-                    Ok(_) if !exec.resumes() => exec.execute(&request, &p),
-                    Ok(stored) => exec.execute_resumed(&job_id, &request, &stored, &p),
+                std::panic::catch_unwind(AssertUnwindSafe(|| {
+                    let stored = evaluations?;
+                    let run = JobRun {
+                        job_id: &job_id,
+                        request: &request,
+                        resume: stored.as_deref(),
+                    };
+                    exec.execute(&run, &p)
                 }))
             })
             .await;
@@ -314,7 +322,11 @@ async fn record_verdict(
         let until = now_ms() + lease.lease_ms();
         match ctx
             .store
-            .heartbeat(job, lease.lease_ms(), 1.0, "storing the results")
+            .heartbeat(
+                job,
+                lease.lease_ms(),
+                &ProgressReport::says(1.0, "storing the results"),
+            )
             .await
         {
             Ok(Beat::Held { .. }) => lease.confirm(until),
@@ -382,13 +394,9 @@ async fn heartbeat_loop(ctx: Ctx, job: Claimed, progress: Arc<Progress>, lease: 
                 continue;
             }
         }
-        let (fraction, message) = progress.snapshot();
+        let report = progress.snapshot();
         let until = now_ms() + lease.lease_ms();
-        match ctx
-            .store
-            .heartbeat(&job, lease.lease_ms(), fraction, &message)
-            .await
-        {
+        match ctx.store.heartbeat(&job, lease.lease_ms(), &report).await {
             Ok(Beat::Held { cancel }) => {
                 lease.confirm(until);
                 if cancel && !progress.cancel_requested() {

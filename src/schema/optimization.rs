@@ -295,7 +295,7 @@ impl Default for IslandsSpec {
 }
 
 /// The optimisation settings apart from the base design, every default filled in.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct OptimizationSettings {
     pub bounds: BoundsSpec,
@@ -329,8 +329,9 @@ impl Default for OptimizationSettings {
 }
 
 /// The stored, normalised request of an optimisation job: the resolved base design, where it
-/// came from, and the settings with every default filled in.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// came from, and the settings with every default filled in. The optimisation view serves it
+/// back, so that a client need not keep what it submitted.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct OptimizationJobRequest {
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -23,6 +23,7 @@
 //! [`Store::suspend`]: super::Store::suspend
 
 use super::error::{StoreError, StoreResult};
+use super::jobs::NO_PROGRESS_DETAIL;
 use super::lease::{Claimed, HELD};
 use super::statements::{binds, fetch_all, run, Statements, Transaction, Transactional};
 use crate::schema::JobKind;
@@ -41,6 +42,8 @@ pub struct FanOut {
     pub progress_to: f64,
     /// What the batch is, for the optimisation's progress message.
     pub message: String,
+    /// The run's stage the batch belongs to, for the optimisation's progress detail.
+    pub stage: String,
 }
 
 impl FanOut {
@@ -98,7 +101,8 @@ pub(super) async fn end_optimisation_of_failed_part(
         tx,
         &format!(
             "UPDATE jobs SET state = 'failed', pending_parts = 0, finished_at = {{now}}, \
-                 updated_at = {{now}}, progress_message = 'failed', error = {error} \
+                 updated_at = {{now}}, progress_message = 'failed', error = {error}, \
+                 {NO_PROGRESS_DETAIL} \
              WHERE state = 'queued' AND pending_parts > 0 \
                AND id = (SELECT parent_id FROM jobs WHERE id = $1 AND state = 'failed')",
             error = dialect.json_error(&format!(
@@ -116,7 +120,8 @@ pub(super) async fn end_optimisation_of_failed_part(
             &format!(
                 "UPDATE jobs SET state = 'cancelled', cancel_requested = TRUE, finished_at = {{now}}, \
                      updated_at = {{now}}, \
-                     progress_message = 'cancelled: another part of its optimisation failed' \
+                     progress_message = 'cancelled: another part of its optimisation failed', \
+                     {NO_PROGRESS_DETAIL} \
                  WHERE seq IN (SELECT seq FROM jobs WHERE state = 'queued' \
                                AND parent_id = (SELECT parent_id FROM jobs WHERE id = $1){skip_locked})"
             ),
@@ -199,7 +204,8 @@ async fn write_suspension(
         conn,
         &format!(
             "UPDATE jobs SET state = 'cancelled', progress_message = 'cancelled while running', \
-                finished_at = {{now}}, lease_owner = NULL, lease_until = NULL, updated_at = {{now}} \
+                finished_at = {{now}}, lease_owner = NULL, lease_until = NULL, updated_at = {{now}}, \
+                {NO_PROGRESS_DETAIL} \
          WHERE {HELD} AND cancel_requested = TRUE"
         ),
         held,
@@ -221,11 +227,21 @@ async fn write_suspension(
         conn,
         &format!(
             "UPDATE jobs SET state = 'queued', pending_parts = $4, progress = $5, progress_message = $6, \
+                progress_stage = $7, progress_step = 0, progress_of = $4, progress_unit = 'part', \
+                progress_hypervolume = NULL, \
                 attempt = CASE WHEN attempt > 0 THEN attempt - 1 ELSE 0 END, run_after = NULL, \
                 lease_owner = NULL, lease_until = NULL, updated_at = {{now}} \
              WHERE {HELD}"
         ),
-        binds![&job.id, &job.owner, job.attempt, count, progress, &message],
+        binds![
+            &job.id,
+            &job.owner,
+            job.attempt,
+            count,
+            progress,
+            &message,
+            &fan_out.stage
+        ],
     )
     .await?;
     if updated != 1 {
@@ -321,6 +337,10 @@ pub(super) async fn write_evaluation_part(
                 progress_message = (SELECT message || ': ' || parts_done || ' of ' || part_count \
                                            || ' evaluation parts done' \
                                     FROM evaluation_batches WHERE job_id = $1 AND ordinal = $2), \
+                progress_step = (SELECT parts_done FROM evaluation_batches \
+                                 WHERE job_id = $1 AND ordinal = $2), \
+                progress_of = (SELECT part_count FROM evaluation_batches \
+                               WHERE job_id = $1 AND ordinal = $2), \
                 updated_at = {now} \
          WHERE id = $1 AND state = 'queued' AND pending_parts > 0",
         key,

@@ -82,6 +82,8 @@ pub struct JobRow {
     pub design_id: Option<String>,
     pub progress: f64,
     pub progress_message: String,
+    #[sqlx(flatten)]
+    pub progress_detail: ProgressDetail,
     pub attempt: i64,
     pub max_attempts: i64,
     pub cancel_requested: bool,
@@ -97,9 +99,67 @@ pub struct JobRow {
 
 /// The columns of [`JobRow`].
 pub(crate) const JOB_COLUMNS: &str =
-    "seq, id, kind, state, design_id, progress, progress_message, attempt, \
-     max_attempts, cancel_requested, error, created_at, started_at, finished_at, updated_at, \
-     submitted_by";
+    "seq, id, kind, state, design_id, progress, progress_message, progress_stage, progress_step, \
+     progress_of, progress_unit, progress_hypervolume, attempt, max_attempts, cancel_requested, error, \
+     created_at, started_at, finished_at, updated_at, submitted_by";
+
+/// The assignments that clear a job's [`ProgressDetail`]: every write that ends a run, or
+/// puts the job back in the queue, says the job is no longer at any step.
+pub(super) const NO_PROGRESS_DETAIL: &str = "progress_stage = NULL, progress_step = NULL, \
+     progress_of = NULL, progress_unit = NULL, progress_hypervolume = NULL";
+
+/// What a heartbeat stores of a running job's progress.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ProgressReport {
+    /// Completed fraction in [0, 1].
+    pub fraction: f64,
+    /// What is running, for people.
+    pub message: String,
+    /// The message's parts as data.
+    pub detail: ProgressDetail,
+}
+
+impl ProgressReport {
+    /// A report that is only a fraction and a sentence.
+    pub fn says(fraction: f64, message: impl Into<String>) -> Self {
+        ProgressReport {
+            fraction,
+            message: message.into(),
+            detail: ProgressDetail::default(),
+        }
+    }
+}
+
+/// A running job's progress as data, beside its sentence (`progress_message`), so that no
+/// client parses the sentence: the stage it is in, the step it has reached of how many, and
+/// figures of its kind (an optimisation's hypervolume). Each part is absent where the job does
+/// not say; a job that is not running says none.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, FromRow, ToSchema)]
+pub struct ProgressDetail {
+    /// The stage of the run (an optimisation's `structure`, `profile` or `joint`; a
+    /// calibration's `global` or `local`).
+    #[sqlx(rename = "progress_stage")]
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stage: Option<String>,
+    /// The count the current step has reached: a speed point, a generation, a design on the
+    /// true model, an evaluation part.
+    #[sqlx(rename = "progress_step")]
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub step: Option<i64>,
+    /// … out of this many.
+    #[sqlx(rename = "progress_of")]
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub of: Option<i64>,
+    /// What `step` counts: `speed_point`, `generation`, `design`, `part` (of a fanned-out
+    /// batch) or `fit` (a calibration's local fits).
+    #[sqlx(rename = "progress_unit")]
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub unit: Option<String>,
+    /// The hypervolume of an optimisation's front after its last NSGA-II generation.
+    #[sqlx(rename = "progress_hypervolume")]
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hypervolume: Option<f64>,
+}
 
 /// The stored error of a failed job: a message and, for invalid input, the fields.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
@@ -320,7 +380,8 @@ pub(super) async fn cancel_job(
         &mut tx,
         &format!(
             "UPDATE jobs SET state = 'cancelled', cancel_requested = TRUE, finished_at = {{now}}, \
-                    updated_at = {{now}}, progress_message = 'cancelled before it started' \
+                    updated_at = {{now}}, progress_message = 'cancelled before it started', \
+                    {NO_PROGRESS_DETAIL} \
              WHERE id = $1 AND state = 'queued' AND {TOP_LEVEL} RETURNING {JOB_COLUMNS}"
         ),
         binds![id],

@@ -164,10 +164,9 @@ impl Store {
         &self,
         job: &queue::Claimed,
         lease_ms: i64,
-        fraction: f64,
-        message: &str,
+        progress: &jobs::ProgressReport,
     ) -> StoreResult<queue::Beat> {
-        self.write(async |c| queue::heartbeat(c, job, lease_ms, fraction, message).await)
+        self.write(async |c| queue::heartbeat(c, job, lease_ms, progress).await)
             .await
     }
 

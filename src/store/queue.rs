@@ -36,7 +36,7 @@ use sqlx::FromRow;
 
 use super::error::StoreResult;
 use super::fan_out::end_optimisation_of_failed_part;
-use super::jobs::JobError;
+use super::jobs::{JobError, ProgressReport, NO_PROGRESS_DETAIL};
 pub use super::lease::{Claimed, RetryBackoff};
 use super::lease::{HELD, RESUMED};
 use super::maintenance::advisory_locks;
@@ -82,9 +82,10 @@ impl<'a> Verdict<'a> {
     /// Succeeded, with its results.
     pub(super) fn succeeded(results: &'a JobResults) -> Self {
         Verdict {
-            set: "state = 'succeeded', progress = 1, progress_message = 'done', error = NULL, \
-                  finished_at = {now}"
-                .into(),
+            set: format!(
+                "state = 'succeeded', progress = 1, progress_message = 'done', error = NULL, \
+                 finished_at = {{now}}, {NO_PROGRESS_DETAIL}"
+            ),
             text: None,
             backoff: None,
             attempt: AttemptEnd {
@@ -98,8 +99,10 @@ impl<'a> Verdict<'a> {
     /// Failed with `error_json` (a [`JobError`]'s column).
     pub(super) fn failed(error_json: &'a str) -> Self {
         Verdict {
-            set: "state = 'failed', progress_message = 'failed', error = $4, finished_at = {now}"
-                .into(),
+            set: format!(
+                "state = 'failed', progress_message = 'failed', error = $4, \
+                 finished_at = {{now}}, {NO_PROGRESS_DETAIL}"
+            ),
             text: Some(error_json),
             backoff: None,
             attempt: AttemptEnd {
@@ -113,9 +116,10 @@ impl<'a> Verdict<'a> {
     /// Cancelled at its user's request, once its run stopped.
     pub(super) fn cancelled() -> Self {
         Verdict {
-            set: "state = 'cancelled', progress_message = 'cancelled while running', \
-                  error = NULL, finished_at = {now}"
-                .into(),
+            set: format!(
+                "state = 'cancelled', progress_message = 'cancelled while running', \
+                 error = NULL, finished_at = {{now}}, {NO_PROGRESS_DETAIL}"
+            ),
             text: None,
             backoff: None,
             attempt: AttemptEnd {
@@ -131,7 +135,8 @@ impl<'a> Verdict<'a> {
     pub(super) fn retried(message: &'a str, progress: &'a str, backoff: RetryBackoff) -> Self {
         Verdict {
             set: format!(
-                "state = 'queued', progress = 0, progress_message = $4, run_after = {}",
+                "state = 'queued', progress = 0, progress_message = $4, run_after = {}, \
+                 {NO_PROGRESS_DETAIL}",
                 RetryBackoff::run_after(5)
             ),
             text: Some(progress),
@@ -147,11 +152,12 @@ impl<'a> Verdict<'a> {
     /// Given back at shutdown without counting the attempt, or cancelled if its user asked.
     pub(super) fn released() -> Self {
         Verdict {
-            set: "state = CASE WHEN cancel_requested = TRUE THEN 'cancelled' ELSE 'queued' END, \
-                  finished_at = CASE WHEN cancel_requested = TRUE THEN {now} ELSE NULL END, \
-                  attempt = CASE WHEN attempt > 0 THEN attempt - 1 ELSE 0 END, progress = 0, \
-                  progress_message = 'released at shutdown'"
-                .into(),
+            set: format!(
+                "state = CASE WHEN cancel_requested = TRUE THEN 'cancelled' ELSE 'queued' END, \
+                 finished_at = CASE WHEN cancel_requested = TRUE THEN {{now}} ELSE NULL END, \
+                 attempt = CASE WHEN attempt > 0 THEN attempt - 1 ELSE 0 END, progress = 0, \
+                 progress_message = 'released at shutdown', {NO_PROGRESS_DETAIL}"
+            ),
             text: None,
             backoff: None,
             attempt: AttemptEnd {
@@ -198,6 +204,11 @@ pub(super) async fn claim(
                 started_at = COALESCE(started_at, {{now}}), updated_at = {{now}}, \
                 progress = CASE WHEN {RESUMED} THEN progress ELSE 0 END, \
                 progress_message = CASE WHEN {RESUMED} THEN progress_message ELSE 'started' END, \
+                progress_stage = CASE WHEN {RESUMED} THEN progress_stage ELSE NULL END, \
+                progress_step = CASE WHEN {RESUMED} THEN progress_step ELSE NULL END, \
+                progress_of = CASE WHEN {RESUMED} THEN progress_of ELSE NULL END, \
+                progress_unit = CASE WHEN {RESUMED} THEN progress_unit ELSE NULL END, \
+                progress_hypervolume = CASE WHEN {RESUMED} THEN progress_hypervolume ELSE NULL END, \
                 error = NULL, run_after = NULL \
          WHERE seq = (SELECT seq FROM jobs WHERE state = 'queued' AND pending_parts = 0 \
                       AND kind IN ({kinds}) \
@@ -242,14 +253,15 @@ pub(super) async fn heartbeat(
     conn: &mut impl Transactional,
     job: &Claimed,
     lease_ms: i64,
-    fraction: f64,
-    message: &str,
+    progress: &ProgressReport,
 ) -> StoreResult<Beat> {
+    let detail = &progress.detail;
     let row: Option<(bool,)> = fetch_at_most_one(
         conn,
         &format!(
             "UPDATE jobs SET lease_until = {{now_ms}} + $4, progress = $5, progress_message = $6, \
-                    updated_at = {{now}} \
+                    progress_stage = $7, progress_step = $8, progress_of = $9, \
+                    progress_unit = $10, progress_hypervolume = $11, updated_at = {{now}} \
              WHERE {HELD} RETURNING (cancel_requested = TRUE OR EXISTS (SELECT 1 FROM jobs p \
                  WHERE p.id = jobs.parent_id AND p.state IN ('failed', 'cancelled'))) AS cancel"
         ),
@@ -258,8 +270,13 @@ pub(super) async fn heartbeat(
             &job.owner,
             job.attempt,
             lease_ms,
-            fraction,
-            message
+            progress.fraction,
+            &progress.message,
+            detail.stage.as_deref(),
+            detail.step,
+            detail.of,
+            detail.unit.as_deref(),
+            detail.hypervolume
         ],
     )
     .await?;
@@ -362,7 +379,7 @@ pub(super) async fn reap(
                                     ELSE 'requeued after an expired lease' END, \
             run_after = CASE WHEN cancel_requested = FALSE AND attempt < max_attempts \
                              THEN {run_after} ELSE NULL END, \
-            lease_owner = NULL, lease_until = NULL, updated_at = {{now}} \
+            lease_owner = NULL, lease_until = NULL, updated_at = {{now}}, {NO_PROGRESS_DETAIL} \
          WHERE seq IN (SELECT seq FROM jobs WHERE state = 'running' AND lease_until < {{now_ms}} \
                        ORDER BY lease_until LIMIT $1{skip_locked}) \
          RETURNING id, attempt",

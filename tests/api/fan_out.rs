@@ -163,7 +163,9 @@ crate::on_both_backends!(
 mod store {
     use wetclutch::schema::JobKind;
     use wetclutch::store::fan_out::{EvaluatedPart, FanOut};
-    use wetclutch::store::jobs::{CancelOutcome, Enqueued, JobError, JobState, NewJob};
+    use wetclutch::store::jobs::{
+        CancelOutcome, Enqueued, JobError, JobState, NewJob, ProgressDetail, ProgressReport,
+    };
     use wetclutch::store::queue::{Beat, Claimed, JobResults, RetryBackoff};
     use wetclutch::store::Store;
 
@@ -195,6 +197,7 @@ mod store {
             progress_from: 0.2,
             progress_to: 0.6,
             message: "generation 1".into(),
+            stage: "structure".into(),
         };
         assert!(store.suspend(&parent, &fan_out).await.unwrap());
         parent
@@ -216,6 +219,15 @@ mod store {
         assert_eq!(row.state, JobState::Queued);
         assert_eq!(row.attempt, 0, "a suspension spends no attempt");
         assert_eq!(row.progress, 0.2);
+        // As data: the batch's stage, at part 0 of 2.
+        let at = |stage: &str, step, of| ProgressDetail {
+            stage: Some(stage.into()),
+            step: Some(step),
+            of: Some(of),
+            unit: Some("part".into()),
+            hypervolume: None,
+        };
+        assert_eq!(row.progress_detail, at("structure", 0, 2));
         // The waiting optimisation counts against the queue bound; its parts do not.
         assert_eq!(store.count_queued().await.unwrap(), 1);
         // Parts first (one priority above), and the waiting optimisation is never claimed.
@@ -231,6 +243,7 @@ mod store {
             "{}",
             row.progress_message
         );
+        assert_eq!(row.progress_detail, at("structure", 1, 2));
         assert!(store.claim(&KINDS, "w3", 60_000).await.unwrap().is_none());
         assert!(store.succeed(&b, &part_result(&parent, 1)).await.unwrap());
         let resumed = store.claim(&KINDS, "w3", 60_000).await.unwrap().unwrap();
@@ -246,6 +259,7 @@ mod store {
             "{}",
             row.progress_message
         );
+        assert_eq!(row.progress_detail, at("structure", 2, 2));
         let stored = store.get_evaluations(&parent.id).await.unwrap();
         assert_eq!(stored.len(), 1);
         assert_eq!(stored[0].parts, vec!["{\"start\":0}", "{\"start\":1}"]);
@@ -274,7 +288,10 @@ mod store {
         // The queued sibling is cancelled; the running one is told to stop at its heartbeat.
         assert!(store.claim(&KINDS, "w3", 60_000).await.unwrap().is_none());
         assert_eq!(
-            store.heartbeat(&running, 60_000, 0.5, "x").await.unwrap(),
+            store
+                .heartbeat(&running, 60_000, &ProgressReport::says(0.5, "x"))
+                .await
+                .unwrap(),
             Beat::Held { cancel: true }
         );
         assert!(store.cancel_running(&running).await.unwrap());
@@ -310,6 +327,7 @@ mod store {
             progress_from: 0.1,
             progress_to: 0.2,
             message: "samples".into(),
+            stage: "structure".into(),
         };
         assert!(store.suspend(&running, &fan_out).await.unwrap());
         let row = store.get_job(&row.id).await.unwrap().unwrap();

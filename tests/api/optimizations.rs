@@ -74,6 +74,18 @@ async fn problem(resp: reqwest::Response, status: u16) -> Value {
     resp.json().await.expect("problem json")
 }
 
+/// Every leaf of `sent` is in `served` at the same path with the same value.
+fn assert_leaves_equal(sent: &Value, served: &Value, path: &str) {
+    match sent {
+        Value::Object(fields) => {
+            for (key, value) in fields {
+                assert_leaves_equal(value, &served[key], &format!("{path}.{key}"));
+            }
+        }
+        leaf => assert_eq!(leaf, served, "{path}"),
+    }
+}
+
 /// The SVG is well-formed XML with an `svg` root.
 fn assert_svg(text: &str) {
     let doc = roxmltree::Document::parse(text).expect("SVG parses as XML");
@@ -132,6 +144,28 @@ async fn a_small_optimisation_completes_and_every_artefact_agrees(db: FreshDatab
     assert_eq!(stages.len(), 2);
     assert_eq!(stages[0]["name"], "structure");
     assert_eq!(stages[1]["name"], "profile");
+    // It serves back the request it ran: the settings as sent, the others filled in, and the
+    // base design complete with the sent fields laid over the reference design.
+    let ran = &s["request"];
+    for key in [
+        "strategy",
+        "mode",
+        "samples",
+        "population",
+        "generations",
+        "seed",
+    ] {
+        assert_eq!(ran["settings"][key], body[key], "settings.{key}");
+    }
+    assert!(ran["settings"]["islands"]["islands"].is_u64(), "{ran}");
+    assert!(ran["settings"]["bounds"].is_object(), "{ran}");
+    assert_leaves_equal(&body["design"], &ran["design"], "design");
+    for section in ["geometry", "oil", "operation", "dynamics", "model"] {
+        assert!(
+            ran["design"][section].is_object(),
+            "design.{section}: {ran}"
+        );
+    }
     // The default rubbing limit is the base design's own sustained rubbing speed.
     assert_eq!(s["rubbing_limits"]["sustained_source"], "base_design");
     assert_eq!(
@@ -792,6 +826,21 @@ async fn a_running_optimisation_can_be_cancelled(db: FreshDatabase) {
         .await;
     let message = v["progress"]["message"].as_str().unwrap();
     assert!(message.contains("structure"), "{message}");
+    // The progress as data: the stage the message names and, once a batch of designs is on
+    // the true model, its step of how many.
+    let v = app
+        .wait_job(&id, Duration::from_secs(60), |v| {
+            v["progress"]["step"].is_u64() || v["state"] != "running"
+        })
+        .await;
+    let p = &v["progress"];
+    assert_eq!(p["stage"], "structure", "{p}");
+    // Designs evaluated here, or evaluation parts where the app fans its batches out.
+    assert!(p["unit"] == "design" || p["unit"] == "part", "{p}");
+    let (step, of) = (p["step"].as_u64().unwrap(), p["of"].as_u64().unwrap());
+    assert!(1 <= step && step <= of, "{p}");
+    let message = p["message"].as_str().unwrap();
+    assert!(message.contains(&format!("{step} of {of}")), "{message}");
     let resp = app
         .client
         .post(app.url(&format!("/v1/jobs/{id}/cancel")))

@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 
 use sqlx::{Connection, PgConnection};
 use wetclutch::jobs::worker::{WorkerConfig, WorkerPool};
-use wetclutch::jobs::{Executors, JobExecutor, JobFailure, JobResults, Progress};
+use wetclutch::jobs::{Executors, JobExecutor, JobFailure, JobResults, JobRun, Progress};
 use wetclutch::schema::JobKind;
 use wetclutch::store::jobs::{Enqueued, JobState, NewJob};
 use wetclutch::store::queue::RetryBackoff;
@@ -21,7 +21,7 @@ impl JobExecutor for Succeeds {
     fn kind(&self) -> JobKind {
         JobKind::Sweep
     }
-    fn execute(&self, _: &str, _: &Progress) -> Result<JobResults, JobFailure> {
+    fn execute(&self, _: &JobRun<'_>, _: &Progress) -> Result<JobResults, JobFailure> {
         Ok(JobResults::Nothing)
     }
 }

@@ -6,9 +6,11 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use wetclutch::jobs::worker::{WorkerConfig, WorkerPool};
-use wetclutch::jobs::{Executors, JobExecutor, JobFailure, JobResults, Progress};
+use wetclutch::jobs::{Executors, JobExecutor, JobFailure, JobResults, JobRun, Progress};
 use wetclutch::schema::JobKind;
-use wetclutch::store::jobs::{Enqueued, JobError, JobState, NewJob};
+use wetclutch::store::jobs::{
+    Enqueued, JobError, JobState, NewJob, ProgressDetail, ProgressReport,
+};
 use wetclutch::store::queue::{Beat, RetryBackoff};
 use wetclutch::store::Store;
 
@@ -20,7 +22,7 @@ impl JobExecutor for Panics {
     fn kind(&self) -> JobKind {
         JobKind::Calibration
     }
-    fn execute(&self, _: &str, _: &Progress) -> Result<JobResults, JobFailure> {
+    fn execute(&self, _: &JobRun<'_>, _: &Progress) -> Result<JobResults, JobFailure> {
         panic!("deliberate test panic")
     }
 }
@@ -31,7 +33,7 @@ impl JobExecutor for Succeeds {
     fn kind(&self) -> JobKind {
         JobKind::Sweep
     }
-    fn execute(&self, _: &str, _: &Progress) -> Result<JobResults, JobFailure> {
+    fn execute(&self, _: &JobRun<'_>, _: &Progress) -> Result<JobResults, JobFailure> {
         Ok(JobResults::Nothing)
     }
 }
@@ -144,12 +146,15 @@ async fn a_worker_that_lost_its_lease_cannot_record_a_verdict(db: FreshDatabase)
         .unwrap()
         .unwrap();
     assert_eq!(
-        store.heartbeat(&stale, 10_000, 0.5, "x").await.unwrap(),
+        store
+            .heartbeat(&stale, 10_000, &ProgressReport::says(0.5, "x"))
+            .await
+            .unwrap(),
         Beat::Lost
     );
     assert_eq!(
         store
-            .heartbeat(&fresh, 10_000, 0.5, "halfway")
+            .heartbeat(&fresh, 10_000, &ProgressReport::says(0.5, "halfway"))
             .await
             .unwrap(),
         Beat::Held { cancel: false }
@@ -316,13 +321,26 @@ async fn a_change_feed_sees_the_commits_of_another_node(db: FreshDatabase) {
         }
     };
     assert_eq!(until(&mut rx, "started").await.state, JobState::Running);
-    worker
-        .heartbeat(&job, 60_000, 0.5, "halfway")
-        .await
-        .unwrap();
-    assert_eq!(until(&mut rx, "halfway").await.progress, 0.5);
+    // The progress travels as data beside its sentence, and a verdict clears it.
+    let detail = ProgressDetail {
+        stage: Some("structure".into()),
+        step: Some(3),
+        of: Some(20),
+        unit: Some("generation".into()),
+        hypervolume: Some(0.25),
+    };
+    let report = ProgressReport {
+        detail: detail.clone(),
+        ..ProgressReport::says(0.5, "halfway")
+    };
+    worker.heartbeat(&job, 60_000, &report).await.unwrap();
+    let halfway = until(&mut rx, "halfway").await;
+    assert_eq!(halfway.progress, 0.5);
+    assert_eq!(halfway.progress_detail, detail);
     assert!(worker.succeed(&job, &JobResults::Nothing).await.unwrap());
-    assert_eq!(until(&mut rx, "done").await.state, JobState::Succeeded);
+    let done = until(&mut rx, "done").await;
+    assert_eq!(done.state, JobState::Succeeded);
+    assert_eq!(done.progress_detail, ProgressDetail::default());
 }
 
 crate::on_both_backends!(

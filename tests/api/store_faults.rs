@@ -12,7 +12,7 @@
 
 use sqlx::Row;
 use wetclutch::schema::JobKind;
-use wetclutch::store::jobs::{CancelOutcome, Enqueued, JobState, NewJob};
+use wetclutch::store::jobs::{CancelOutcome, Enqueued, JobState, NewJob, ProgressReport};
 use wetclutch::store::queue::{Beat, JobResults};
 use wetclutch::store::{Store, StoreError, Writability, WriteFailureKind};
 
@@ -127,7 +127,9 @@ async fn every_returning_write_reports_a_failed_commit_and_leaves_nothing_behind
     );
     assert_full(
         "heartbeat",
-        store.heartbeat(&running, 60_000, 0.5, "half").await,
+        store
+            .heartbeat(&running, 60_000, &ProgressReport::says(0.5, "half"))
+            .await,
     );
 
     assert_full(
@@ -167,7 +169,7 @@ async fn every_returning_write_reports_a_failed_commit_and_leaves_nothing_behind
     assert_eq!(store.writability().await, Writability::Writable);
     assert_eq!(
         store
-            .heartbeat(&running, 60_000, 0.5, "half")
+            .heartbeat(&running, 60_000, &ProgressReport::says(0.5, "half"))
             .await
             .unwrap(),
         Beat::Held { cancel: false }

@@ -26,7 +26,7 @@ use wetclutch::schema::JobKind;
 use wetclutch::jobs::maintenance::rescuer::{self, RescuerConfig};
 use wetclutch::jobs::sweep::SweepExecutor;
 use wetclutch::jobs::worker::{WorkerConfig, WorkerPool};
-use wetclutch::jobs::{Executors, JobExecutor, JobFailure, JobResults, Progress};
+use wetclutch::jobs::{Executors, JobExecutor, JobFailure, JobResults, JobRun, Progress};
 use wetclutch::schema::{DesignSpec, SweepJobRequest};
 use wetclutch::store::jobs::{Enqueued, JobState, NewJob};
 use wetclutch::store::queue::RetryBackoff;
@@ -103,12 +103,13 @@ impl JobExecutor for Instrumented {
         JobKind::Sweep
     }
 
-    fn execute(&self, request: &str, progress: &Progress) -> Result<JobResults, JobFailure> {
+    fn execute(&self, run: &JobRun<'_>, progress: &Progress) -> Result<JobResults, JobFailure> {
+        let request = run.request;
         if self.held_before.iter().any(|r| r == request) {
             self.before.pass();
         }
         let start = Instant::now();
-        let out = SweepExecutor.execute(request, progress);
+        let out = SweepExecutor.execute(run, progress);
         self.gate.pass();
         self.runs
             .lock()

@@ -106,6 +106,8 @@ test("a small optimisation: its front, a design picked, saved and swept", async 
   assert.ok(Number.isInteger(count), `groove_count ${count} is an integer`);
   const facts = await page.locator("#selection-facts").textContent();
   assert.ok(facts.includes(`Grooves N_g${count}`), facts);
+  // Its grooves are drawn on the run's own base design, served back with the run's request.
+  await page.getByText("Drawn on the base design “the design submitted”.").waitFor();
   // The groove-angle constraint is shown in degrees against the request's default limit, 80°.
   const angle = expected.metrics.constraints.find((c) => c.name === "groove_angle_max_deg");
   assert.equal(angle.limit, 80);
@@ -183,6 +185,8 @@ test("the small run's outcome, charts and downloads follow the rules of docs/mod
   const samples = (await api("GET", `/v1/optimizations/${id}/samples`)).body.stages.at(-1).samples;
   const comparison = (await api("GET", `/v1/optimizations/${id}/comparison`)).body.comparison;
   const [ox, oy] = summary.objectives.map((o) => METRIC[o]);
+  // The run serves back the base design it ran: the form's coarse radial plate.
+  for (const [key, value] of Object.entries(COARSE)) assert.equal(summary.request.design.model[key], value, key);
   const page = await open(`#/optimise/${id}`);
   const chart = page.locator("#pareto-chart");
   await chart.locator('svg[aria-label^="Pareto front"]').waitFor();

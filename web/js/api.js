@@ -405,20 +405,17 @@ export async function submitOptimisation(source, settings) {
 }
 
 /**
- * The progress message of an optimisation, read: `{stage, generation, generations, hypervolume}`
- * (each null when the message does not say). The messages are "structure: NSGA-II generation 3
- * of 20", "profile: 12 of 40 designs on the true model", …; a hypervolume is read if the
- * message carries one ("hypervolume 0.123").
+ * Where an optimisation is, from its job's progress as the API gives it as data:
+ * `{stage, generation, generations, hypervolume}`, each null when the job does not say (the
+ * generation only while an NSGA-II generation is what the job counts).
  */
-export function readOptimisationProgress(message) {
-  const stage = /^(\w+):/.exec(message ?? "")?.[1] ?? null;
-  const gen = /generation (\d+) of (\d+)/.exec(message ?? "");
-  const hv = /hypervolume ([-+0-9.eE]+)/.exec(message ?? "");
+export function optimisationProgress(progress) {
+  const generation = progress?.unit === "generation";
   return {
-    stage,
-    generation: gen ? Number(gen[1]) : null,
-    generations: gen ? Number(gen[2]) : null,
-    hypervolume: hv ? Number(hv[1]) : null,
+    stage: progress?.stage ?? null,
+    generation: generation ? progress.step : null,
+    generations: generation ? progress.of : null,
+    hypervolume: progress?.hypervolume ?? null,
   };
 }
 

@@ -27,7 +27,7 @@ pub use pipeline::{
     ComparisonEntry, ContentHash, CurvePoint, Evaluated, EvaluatedGroove, EvaluationBatch,
     Evaluator, GrooveSource, InProcess, IslandSettings, LimitRequest, LimitSource, Mode,
     ModelFailure, NoFeasibleHint, OptimizationRequest, OptimizationResult, Outcome, ParetoDesign,
-    PipelineError, PipelineObserver, Rejection, Replay, RubbingLimitsReport, RunOutcome,
+    PipelineError, PipelineObserver, Rejection, Replay, Report, RubbingLimitsReport, RunOutcome,
     ScalarisedOptimum, SensitivityReport, StageResult, Strategy, SurrogateOutput, SurrogateReport,
     Suspension, VerificationSummary,
 };

@@ -11,7 +11,7 @@ use wetclutch_groove::variables::GrooveVector;
 use wetclutch_groove::{
     optimize, optimize_with, BatchResult, BatchStep, Evaluator, GrooveSource, InProcess,
     LimitRequest, LimitSource, Mode, Objective, OptimizationRequest, OptimizationResult, Outcome,
-    PipelineError, PipelineObserver, Rejection, RunOutcome, Strategy,
+    PipelineError, PipelineObserver, Rejection, Report, RunOutcome, Strategy,
 };
 use wetclutch_optim::dominates;
 
@@ -471,7 +471,7 @@ struct CancelAfter {
 }
 
 impl PipelineObserver for CancelAfter {
-    fn progress(&self, _: f64, _: &str) {
+    fn progress(&self, _: f64, _: &Report<'_>) {
         if self.calls.fetch_add(1, Ordering::Relaxed) + 1 >= self.after {
             self.fired.store(true, Ordering::Relaxed);
         }

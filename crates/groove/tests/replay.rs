@@ -14,7 +14,7 @@ use std::sync::OnceLock;
 use wetclutch_groove::{
     evaluate_part, optimize, resume, BatchPart, BatchResult, BatchStep, ContentHash,
     EvaluationBatch, GrooveSource, OptimizationRequest, OptimizationResult, PipelineError,
-    PipelineObserver, RunOutcome, Suspension,
+    PipelineObserver, Report, RunOutcome, Suspension,
 };
 
 /// Designs per part: a surrogate run's 40 samples become 14 parts.
@@ -275,8 +275,8 @@ impl CancelAfterBatches {
 }
 
 impl PipelineObserver for CancelAfterBatches {
-    fn progress(&self, _: f64, message: &str) {
-        if message.ends_with("evaluated earlier")
+    fn progress(&self, _: f64, report: &Report<'_>) {
+        if report.message.ends_with("evaluated earlier")
             && self.answered.fetch_add(1, Ordering::Relaxed) + 1 >= self.after
         {
             self.cancel.store(true, Ordering::Relaxed);

@@ -39,8 +39,15 @@ const LABELS = {
 /** The budget rule that JSON Schema cannot state (the API checks it; this only explains it). */
 const PRODUCT_LIMIT = { surrogate: 200_000, direct: 20_000 };
 
-/** Where the base design of a run submitted from this tab is remembered (the API does not serve it). */
-const BASE_KEY = (id) => `wetclutch-base-${id}`;
+/**
+ * The base design of a run, from the request the optimisation view serves back: its complete
+ * design and a label saying where it came from. `null` for a run whose request is not served.
+ */
+function baseOf(request) {
+  if (!request?.design) return null;
+  const label = request.preset ? `preset ${request.preset}` : request.design_id ? `stored design ${request.design_id}` : "the design submitted";
+  return { label, design: request.design };
+}
 
 /** W_t of a design's metrics for people: "≥ …" where it is only a lower bound, "–" where not computed. */
 function transientWidth(m) {
@@ -226,7 +233,7 @@ export function optimiseView(section) {
 
   const stageBars = new Map();
   function stageProgress(job) {
-    const p = api.readOptimisationProgress(job.progress?.message);
+    const p = api.optimisationProgress(job.progress);
     if (!p.stage || p.generation === null) return;
     let entry = stageBars.get(p.stage);
     if (!entry) {
@@ -265,7 +272,6 @@ export function optimiseView(section) {
     try {
       const source = w.design_id ? { design_id: w.design_id } : { design: w.design };
       const job = await api.submitOptimisation(source, settings);
-      sessionStorage.setItem(BASE_KEY(job.id), JSON.stringify({ label: w.label, design: w.complete }));
       const final = await followWithProgress(progressSlot, job, { title: `Optimisation of ${w.label}`, onEvent: stageProgress });
       if (final.state === "succeeded") location.hash = `#/optimise/${final.id}`;
     } catch (e) {
@@ -301,8 +307,7 @@ export function optimiseView(section) {
         api.sensitivity(id),
         api.comparison(id),
       ]);
-      const remembered = JSON.parse(sessionStorage.getItem(BASE_KEY(id)) ?? "null");
-      renderResults(id, { summary: summaryBody, fronts, samples, hist, sens, comp, base: remembered });
+      renderResults(id, { summary: summaryBody, fronts, samples, hist, sens, comp, base: baseOf(summaryBody.request) });
       loadStatus.replaceChildren();
     } catch (e) {
       shown = null;
@@ -318,7 +323,7 @@ export function optimiseView(section) {
     const finalStage = r.fronts.at(-1)?.stage;
     const finalDesigns = r.fronts.at(-1)?.designs ?? [];
     const base = r.base?.design ?? withDefaults(designTree, {});
-    const baseNote = r.base ? `on the base design “${r.base.label}”` : "on the reference annulus (the base design of a run submitted elsewhere is not known to this page)";
+    const baseNote = r.base ? `on the base design “${r.base.label}”` : "on the reference annulus (this run's request is not served, so its base design is not known)";
     const hasOptimum = r.comp.some((c) => c.label === "optimum");
     const randoms = r.comp.filter((c) => c.label.startsWith("random")).length;
     const randomsText = randoms ? ` and ${randoms} random designs` : "";

@@ -48,6 +48,7 @@ impl Batches<'_> {
         let scoped = SpanObserver {
             run: self.observer,
             span,
+            stage,
             what,
         };
         match self.evaluator.answer(self.request, &batch, &scoped)? {

@@ -12,6 +12,7 @@
 use std::collections::{BTreeMap, HashMap};
 
 use super::batch::{BatchId, BatchResult, EvaluationBatch};
+use super::progress::Report;
 use super::worker::evaluate_part;
 use super::{OptimizationRequest, PipelineError, PipelineObserver};
 
@@ -75,7 +76,7 @@ impl Evaluator for Replay<'_> {
     ) -> Result<Option<BatchResult>, PipelineError> {
         let found = self.0.lookup(&batch.id);
         if found.is_some() {
-            observer.progress(1.0, "evaluated earlier");
+            observer.progress(1.0, &Report::says("evaluated earlier"));
         }
         Ok(found)
     }

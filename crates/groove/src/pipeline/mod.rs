@@ -68,7 +68,7 @@ pub use batch::{
 };
 pub use error::PipelineError;
 pub use evaluator::{BatchStore, Evaluator, InProcess, Replay};
-pub use progress::PipelineObserver;
+pub use progress::{PipelineObserver, Report};
 pub use request::{validate, IslandSettings, LimitRequest, Mode, OptimizationRequest, Strategy};
 pub use results::{
     BaseCandidate, CandidateOrigin, ChangePct, ComparisonEntry, CurvePoint, EvaluatedGroove,

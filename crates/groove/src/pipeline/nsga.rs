@@ -7,6 +7,7 @@ use wetclutch_optim::{
     Nsga2Config, Problem,
 };
 
+use super::progress::Report;
 use super::run::Halt;
 use super::stage::Run;
 use crate::problem::Stage;
@@ -38,8 +39,18 @@ impl Run<'_> {
         let generations = r.generations as f64;
         let result = nsga2_batched(problem, &config, evaluate, &mut |g| {
             let f = span.0 + (span.1 - span.0) * g.generation as f64 / generations;
-            self.observer
-                .progress(f, &generation_message(name, g, r.generations));
+            let message = generation_message(name, g, r.generations);
+            self.observer.progress(
+                f,
+                &Report {
+                    hypervolume: g.hypervolume,
+                    ..Report::says(&message).in_stage(name).at(
+                        g.generation,
+                        r.generations,
+                        "generation",
+                    )
+                },
+            );
             if self.observer.cancelled() {
                 Control::Cancel
             } else {

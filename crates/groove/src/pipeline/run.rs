@@ -9,6 +9,7 @@ use wetclutch_optim::OptimError;
 use super::base;
 use super::batches::Batches;
 use super::comparison;
+use super::progress::Report;
 use super::request::{rubbing_limits, validate};
 use super::stage::Run;
 use super::{
@@ -88,7 +89,7 @@ fn run(
     observer: &dyn PipelineObserver,
 ) -> Result<OptimizationResult, Halt> {
     validate(request)?;
-    observer.progress(0.0, "the base design with its own grooves");
+    observer.progress(0.0, &Report::says("the base design with its own grooves"));
     let batches = Batches {
         request,
         evaluator,
@@ -156,10 +157,12 @@ fn run(
     };
     observer.progress(
         0.9,
-        "comparison with the base design, radial, spiral70 and random feasible designs",
+        &Report::says(
+            "comparison with the base design, radial, spiral70 and random feasible designs",
+        ),
     );
     let comparison = comparison::compare(&run, knee.as_ref(), &stages)?;
-    observer.progress(1.0, "done");
+    observer.progress(1.0, &Report::says("done"));
     let base_candidate = base::candidate(&base_point, request.strategy);
     Ok(OptimizationResult {
         strategy: request.strategy,

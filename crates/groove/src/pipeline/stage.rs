@@ -6,6 +6,7 @@
 use super::base;
 use super::batches::Batches;
 use super::front;
+use super::progress::Report;
 use super::run::Halt;
 use super::{
     direct, surrogate, BatchStep, Evaluated, EvaluatedGroove, GrooveSource, Mode,
@@ -174,7 +175,7 @@ impl Run<'_> {
         // The designs the stage reports as its answer get the reporting sweep.
         self.observer.progress(
             span.1,
-            &format!("{name}: contact bands of the front designs"),
+            &Report::says(&format!("{name}: contact bands of the front designs")).in_stage(name),
         );
         let with_sweep = |designs: &mut Vec<ParetoDesign>, step: BatchStep| -> Result<(), Halt> {
             let variables = designs.iter().map(|p| p.design.variables).collect();

@@ -9,6 +9,7 @@ use wetclutch_optim::{
     Problem, Scalarisation, Surrogate, SurrogateConfig, Variable,
 };
 
+use super::progress::Report;
 use super::{
     hypervolume_reference, BatchStep, CandidateOrigin, EvaluatedGroove, Halt, ParetoDesign,
     PipelineError, Run, ScalarisedOptimum, SensitivityReport, StageSearch, SurrogateOutput,
@@ -182,7 +183,7 @@ pub(super) fn search(
     // 1. Optimal Latin hypercube on the true model.
     run.observer.progress(
         at(0.0),
-        &format!("{name}: Latin hypercube of {} samples", r.samples),
+        &Report::says(&format!("{name}: Latin hypercube of {} samples", r.samples)).in_stage(name),
     );
     let (xs, drawn) = draw_samples(run, problem, names.len(), seed)?;
     let samples = run.evaluate_all(
@@ -211,8 +212,10 @@ pub(super) fn search(
     };
     // 3. Surrogates.
     run.check_cancel()?;
-    run.observer
-        .progress(at(0.45), &format!("{name}: fitting the surrogates"));
+    run.observer.progress(
+        at(0.45),
+        &Report::says(&format!("{name}: fitting the surrogates")).in_stage(name),
+    );
     let (surrogate, surrogate_report) =
         fit_surrogates(problem, &train_x, &train_y, &output_names, f, seed)?;
     // 4. NSGA-II on the surrogates with the exact geometry constraints, and the island GA.

@@ -10,6 +10,7 @@ use rayon::prelude::*;
 use wetclutch_engine::{Design, Pack, SweepError};
 
 use super::batch::{BatchPart, BatchResult, Evaluated, EvaluationBatch, ModelFailure};
+use super::progress::Report;
 use super::{CurvePoint, OptimizationRequest, PipelineError, PipelineObserver};
 use crate::metrics::evaluate_metrics;
 
@@ -60,7 +61,8 @@ pub fn evaluate_part(
             let k = done.fetch_add(1, Ordering::Relaxed) + 1;
             observer.progress(
                 k as f64 / total as f64,
-                &format!("{k} of {total} designs on the true model"),
+                &Report::says(&format!("{k} of {total} designs on the true model"))
+                    .at(k, total, "design"),
             );
             Ok(item)
         })
