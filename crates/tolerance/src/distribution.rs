@@ -12,8 +12,8 @@ use crate::normal;
 #[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 #[serde(tag = "distribution", rename_all = "snake_case")]
 pub enum Distribution {
-    /// Normal(mean, sd) truncated to [low, high] (either may be infinite; the mean must lie
-    /// inside): the density is the normal's, renormalised over the interval.
+    /// Normal(mean, sd) truncated to [low, high] (either may be infinite): the density is the
+    /// normal's, renormalised over the interval.
     Normal {
         mean: f64,
         sd: f64,
@@ -72,9 +72,9 @@ fn ordered(low: f64, high: f64) -> Result<(), DistributionError> {
 impl Distribution {
     /// Checks every parameter: finite numbers (a normal's `low`/`high` may be ∓∞, not NaN),
     /// `sd >= 0`, `low <= high`, `low <= mode <= high`, `median > 0`, `sigma_log >= 0`, and
-    /// for the normal `low <= mean <= high` (a truncation that cuts the mean away describes a
-    /// different distribution than the one named) with a probability mass the arithmetic can
-    /// hold. The error names the parameter.
+    /// for the normal a truncation interval whose probability is a normal f64 (at least
+    /// 2.2·10⁻³⁰⁸: the interval may lie in a far tail, even away from the mean, but not
+    /// beyond about 37 sd). The error names the parameter.
     pub fn validate(&self) -> Result<(), DistributionError> {
         match *self {
             Distribution::Normal {
@@ -101,18 +101,21 @@ impl Distribution {
                     ));
                 }
                 ordered(low, high)?;
-                if mean < low || mean > high {
+                if self.fixed_value().is_none()
+                    && truncated_mass(mean, sd, low, high) < f64::MIN_POSITIVE
+                {
+                    // Name the end that cuts the mass away: the interval lies far above the
+                    // mean (low), far below it (high), or is too narrow for the spread (sd).
+                    let parameter = if low > mean {
+                        "low"
+                    } else if high < mean {
+                        "high"
+                    } else {
+                        "sd"
+                    };
                     return Err(error(
-                        "mean",
-                        format!(
-                            "must lie inside the truncation interval [{low}, {high}], got {mean}"
-                        ),
-                    ));
-                }
-                if self.fixed_value().is_none() && truncated_mass(mean, sd, low, high) <= 0.0 {
-                    return Err(error(
-                        "sd",
-                        format!("the interval [{low}, {high}] is too narrow for sd {sd}: it holds no probability the arithmetic can represent"),
+                        parameter,
+                        format!("[{low}, {high}] holds no probability the arithmetic can represent under a normal of mean {mean} and sd {sd}"),
                     ));
                 }
                 Ok(())
@@ -289,7 +292,25 @@ mod tests {
                 Distribution::Normal {
                     mean: 1.0,
                     sd: 0.1,
-                    low: 1.5,
+                    low: 5.0,
+                    high: 6.0,
+                },
+                "low",
+            ),
+            (
+                Distribution::Normal {
+                    mean: 1.0,
+                    sd: 0.1,
+                    low: -6.0,
+                    high: -5.0,
+                },
+                "high",
+            ),
+            (
+                Distribution::Normal {
+                    mean: f64::INFINITY,
+                    sd: 0.1,
+                    low: 0.0,
                     high: 2.0,
                 },
                 "mean",

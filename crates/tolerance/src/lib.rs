@@ -51,8 +51,9 @@
 //! - `SaltelliPlan` also has `dims()` and `factors()`; the plan's "rows of A alone" is
 //!   `rows()[..n()]`, which equals `unit_sample(method, dims, n, seed)` exactly (samples fill
 //!   dimension by dimension), so a study with sensitivity shares its plain sample.
-//! - `Distribution` is `Copy`, serialises with the tag `distribution`, and the normal's
-//!   `validate` requires `low <= mean <= high`.
+//! - `Distribution` is `Copy` and serialises with the tag `distribution`. The normal's
+//!   truncation interval may lie anywhere its probability is representable (≥ 2.2·10⁻³⁰⁸),
+//!   also away from the mean: the service checks the mean against the input's valid range.
 //! - `Method` derives `Default` (Sobol, MODEL.md §10's default).
 //! - `StatisticsError::NotFinite` is what `indices` returns for a non-finite output (MODEL.md
 //!   §10: a rubbing speed enters the indices capped at the top speed, so the caller caps it).

@@ -218,3 +218,91 @@ pub(crate) fn quantile(p: f64) -> f64 {
 fn polynomial(coefficients: &[f64], x: f64) -> f64 {
     coefficients.iter().rev().fold(0.0, |acc, &c| acc * x + c)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// |got − want| ≤ tol·|want|.
+    fn close(got: f64, want: f64, tol: f64) -> bool {
+        (got - want).abs() <= tol * want.abs()
+    }
+
+    /// Φ(x) to 60 digits by mpmath 1.4.1 (`mp.dps = 60; mp.ncdf(mpf(x))`), rounded to 20: on
+    /// both sides of each of Cody's breakpoints (0.66291, √32 ≈ 5.657) and deep in the tail.
+    #[test]
+    fn cdf_matches_mpmath_to_full_precision_in_both_tails() {
+        let reference = [
+            (-37.0, 5.725_571_222_524_576_822_7e-300),
+            (-35.0, 1.124_910_706_472_406_244e-268),
+            (-30.0, 4.906_713_927_148_187_059_5e-198),
+            (-20.0, 2.753_624_118_606_233_695_1e-89),
+            (-10.0, 7.619_853_024_160_526_066e-24),
+            (-6.5, 4.016_000_583_859_117_808_3e-11),
+            (-5.7, 5.990_371_401_063_528_187_8e-9),
+            (-5.656, 7.747_073_323_749_067_710_2e-9),
+            (-5.0, 2.866_515_718_791_939_116_7e-7),
+            (-2.0, 0.022_750_131_948_179_207_2),
+            (-1.0, 0.158_655_253_931_457_051_41),
+            (-0.66, 0.254_626_914_671_336_137_64),
+            (-0.5, 0.308_537_538_725_986_896_36),
+            (-0.1, 0.460_172_162_722_971_016_33),
+            (0.0, 0.5),
+            (0.3, 0.617_911_422_188_952_633_07),
+            (0.67, 0.748_571_104_904_689_898_45),
+            (1.0, 0.841_344_746_068_542_948_59),
+            (3.0, 0.998_650_101_968_369_905_47),
+        ];
+        for (x, want) in reference {
+            let got = cdf(x);
+            assert!(close(got, want, 1e-15), "Φ({x}) = {got:e}, mpmath {want:e}");
+        }
+        // Above the mean, Φ is 1 − (a small tail): within an ulp of 1 at x = 8.
+        assert!((cdf(8.0) - 0.999_999_999_999_999_377_9).abs() <= f64::EPSILON);
+        assert_eq!(cdf(f64::NEG_INFINITY), 0.0);
+        assert_eq!(cdf(f64::INFINITY), 1.0);
+        assert!(cdf(f64::NAN).is_nan());
+    }
+
+    /// Φ⁻¹(p) of the exact binary value of each p, to 60 digits by mpmath 1.4.1
+    /// (`findroot(lambda x: ncdf(x) - mpf(p), start)`), rounded to 20 digits.
+    #[test]
+    fn quantile_matches_mpmath_to_full_precision() {
+        let reference = [
+            (1e-300, -37.047_096_299_361_199_237),
+            (1e-100, -21.273_453_560_965_324_294),
+            (1e-20, -9.262_340_089_798_407_579_6),
+            (1e-10, -6.361_340_902_404_056_199_1),
+            (1e-5, -4.264_890_793_922_824_610_2),
+            (0.001, -3.090_232_306_167_813_535_4),
+            (0.025, -1.959_963_984_540_054_211_8),
+            (0.1, -1.281_551_565_544_600_435_3),
+            (0.3, -0.524_400_512_708_040_815_97),
+            (0.45, -0.125_661_346_855_074_006_16),
+            (0.6, 0.253_347_103_135_799_741_32),
+            (0.9, 1.281_551_565_544_600_593_5),
+            (0.975, 1.959_963_984_540_053_855_6),
+            (0.999, 3.090_232_306_167_813_277_8),
+        ];
+        for (p, want) in reference {
+            let got = quantile(p);
+            assert!(close(got, want, 1e-15), "Φ⁻¹({p:e}) = {got}, mpmath {want}");
+        }
+        assert_eq!(quantile(0.5), 0.0);
+        assert_eq!(quantile(0.0), f64::NEG_INFINITY);
+        assert_eq!(quantile(1.0), f64::INFINITY);
+        assert!(quantile(-0.1).is_nan() && quantile(1.5).is_nan() && quantile(f64::NAN).is_nan());
+    }
+
+    /// The two functions invert each other across the range, tails included.
+    #[test]
+    fn quantile_inverts_cdf() {
+        for &x in &[-36.0, -25.0, -12.5, -7.0, -3.3, -1.2, -0.4, 0.0, 0.2] {
+            let back = quantile(cdf(x));
+            assert!(
+                (back - x).abs() <= 1e-14 * x.abs().max(1.0),
+                "x = {x}: {back}"
+            );
+        }
+    }
+}
