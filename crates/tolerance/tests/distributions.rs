@@ -1,5 +1,8 @@
 //! The inverse CDFs (MODEL.md §10 "Inputs") against closed forms and high-precision values.
 
+// The reference values keep the 20 digits mpmath printed, so that they can be checked.
+#![allow(clippy::excessive_precision)]
+
 use wetclutch_tolerance::Distribution;
 
 /// |got − want| ≤ tol·max(|want|, floor).
