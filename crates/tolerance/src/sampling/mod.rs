@@ -86,28 +86,17 @@ pub fn unit_sample(
             if !n.is_power_of_two() {
                 return Err(SamplingError::NotPowerOfTwo { n });
             }
-            Ok(rows_of(
-                &SobolSequence::new(dims)?.scrambled_columns(n, seed),
-            ))
+            Ok(SobolSequence::new(dims)?.scrambled(n, seed))
         }
         Method::Random => {
             let mut rng = Rng::new(seed);
-            let columns: Vec<Vec<f64>> = (0..dims)
-                .map(|_| {
-                    (0..n)
-                        .map(|_| ((rng.next_u64() >> 11) as f64 + 0.5) / (1u64 << 53) as f64)
-                        .collect()
-                })
-                .collect();
-            Ok(rows_of(&columns))
+            let mut rows = vec![vec![0.0; dims]; n];
+            for j in 0..dims {
+                for row in rows.iter_mut() {
+                    row[j] = ((rng.next_u64() >> 11) as f64 + 0.5) / (1u64 << 53) as f64;
+                }
+            }
+            Ok(rows)
         }
     }
-}
-
-/// The rows (points) of a sample stored by columns (dimensions).
-fn rows_of(columns: &[Vec<f64>]) -> Vec<Vec<f64>> {
-    let n = columns.first().map_or(0, Vec::len);
-    (0..n)
-        .map(|i| columns.iter().map(|column| column[i]).collect())
-        .collect()
 }

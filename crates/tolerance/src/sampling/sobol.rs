@@ -56,28 +56,29 @@ impl SobolSequence {
 
     /// n points of the seeded scrambled sequence (see the module doc), each coordinate
     /// strictly inside (0, 1): the 32-bit value plus half a cell, (x + ½)·2⁻³², so that
-    /// inverse CDFs stay finite. Column j is dimension j + 1, entry i point i. The caller
-    /// checks n ≤ 2³².
-    pub(super) fn scrambled_columns(&self, n: usize, seed: u64) -> Vec<Vec<f64>> {
+    /// inverse CDFs stay finite. Row i is point i. The caller checks n ≤ 2³².
+    pub(super) fn scrambled(&self, n: usize, seed: u64) -> Vec<Vec<f64>> {
         let mut rng = Rng::new(seed);
-        let mut columns = Vec::with_capacity(self.directions.len());
+        let mut directions = Vec::with_capacity(self.directions.len());
+        let mut x = Vec::with_capacity(self.directions.len());
         for v in &self.directions {
             let matrix = lower_triangular(&mut rng);
-            let shift = (rng.next_u64() >> 32) as u32;
-            let scrambled: Vec<u32> = v.iter().map(|&vk| multiply(&matrix, vk)).collect();
-            // Gray-code order: point i differs from point i − 1 by the direction number of
-            // the lowest set bit of i.
-            let mut x = shift;
-            let mut column = Vec::with_capacity(n);
-            for i in 0..n {
-                if i > 0 {
-                    x ^= scrambled[i.trailing_zeros() as usize];
-                }
-                column.push(to_unit(x));
-            }
-            columns.push(column);
+            x.push((rng.next_u64() >> 32) as u32);
+            directions.push(v.map(|vk| multiply(&matrix, vk)));
         }
-        columns
+        let mut rows = Vec::with_capacity(n);
+        for i in 0..n {
+            // Gray-code order: point i differs from point i − 1 by the direction number of
+            // the lowest set bit of i; point 0 is the shift.
+            if i > 0 {
+                let k = i.trailing_zeros() as usize;
+                for (xj, v) in x.iter_mut().zip(&directions) {
+                    *xj ^= v[k];
+                }
+            }
+            rows.push(x.iter().map(|&xj| to_unit(xj)).collect());
+        }
+        rows
     }
 }
 
