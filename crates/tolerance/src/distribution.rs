@@ -74,7 +74,8 @@ impl Distribution {
     /// `sd >= 0`, `low <= high`, `low <= mode <= high`, `median > 0`, `sigma_log >= 0`, and
     /// for the normal a truncation interval whose probability is a normal f64 (at least
     /// 2.2·10⁻³⁰⁸: the interval may lie in a far tail, even away from the mean, but not
-    /// beyond about 37 sd). The error names the parameter.
+    /// beyond about 37 sd; with sd = 0 the mean must lie in it). The error names the
+    /// parameter.
     pub fn validate(&self) -> Result<(), DistributionError> {
         match *self {
             Distribution::Normal {
@@ -101,6 +102,12 @@ impl Distribution {
                     ));
                 }
                 ordered(low, high)?;
+                if sd == 0.0 && !(low..=high).contains(&mean) {
+                    return Err(error(
+                        "mean",
+                        format!("with sd 0 the value is the mean, which must lie inside [{low}, {high}], got {mean}"),
+                    ));
+                }
                 if self.fixed_value().is_none()
                     && truncated_mass(mean, sd, low, high) < f64::MIN_POSITIVE
                 {
