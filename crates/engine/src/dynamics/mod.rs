@@ -52,6 +52,7 @@
 //! Module map: [`linear`] (steps 1–2), [`rub`] (step 3, the simulation), [`whirl`] (step 3a,
 //! the steady-whirl fast path).
 
+mod contact_gradient;
 mod linear;
 mod orbit;
 mod rub;

@@ -18,8 +18,8 @@
 //! revolutions) in the orbit's frame. For the autonomous case the period is estimated from that
 //! run (the first return of the state close to its end, [`estimate_period`]) and the phase is
 //! fixed by a Poincaré section through the start on the coordinate that moves fastest there.
-//! Newton on the period map ([`crate::numerics::shooting`]) with finite-difference monodromy
-//! converges to a scaled residual ≤ 1e-8 (the state scale of step 3: h₀, h₀/r_o and ω₂ times
+//! Newton on the period map ([`crate::numerics::shooting`]) with the monodromy matrix from the
+//! variational equations of the discrete period map converges to a scaled residual ≤ 1e-8 (the state scale of step 3: h₀, h₀/r_o and ω₂ times
 //! those); the orbit is accepted only if every Floquet multiplier but the trivial one of the
 //! autonomous case has |μ| < 1 − 1e-6, and only if the orbit moves at all (an orbit that is a
 //! fixed point is step 3a's business: a marginal fixed point is not a stable orbit). Then T_c is
@@ -29,8 +29,8 @@
 //!
 //! *Implementation choice (cost).* Shooting is tried only where the start run has brought the
 //! state within 1e-2 (scaled) of its return after one period, and Newton is given 6 iterations:
-//! a monodromy matrix costs seven period maps, so an orbit that needs several of them costs more
-//! than the 40 revolutions of step 3 (measured at the rupture folds of `spiral70` and `smooth`,
+//! a monodromy matrix costs about three period maps, so an orbit that needs several of them costs
+//! more than the 40 revolutions of step 3 (measured at the rupture folds of `spiral70` and `smooth`,
 //! where the cycle takes two revolutions and four revolutions of step 3 leave the state 0.5 from
 //! it).
 //!
@@ -38,9 +38,14 @@
 //! at rtol [`RTOL_ORBIT`] with the atol scale and the step caps of step 3 (a tenth of the
 //! contact period in contact, half the time to close the gap outside): tight enough that the
 //! contact-free forced response agrees with step 1's complex amplitude to 1e-9. The monodromy
-//! columns are forward differences with relative step 1e-6 of the scaled state, integrated on
-//! the step sequence of the nominal trajectory (internal numerical differentiation), which keeps
-//! the period map a smooth function of the start; Newton adapts the step sequence anew after
+//! matrix and ∂x(T)/∂(ln T) are the exact derivatives of the period map integrated on the step
+//! sequence of the nominal trajectory (internal numerical differentiation), which keeps the
+//! period map a smooth function of the start: the variational equations of each Dormand–Prince
+//! stage are integrated with it in one pass ([`dopri5_replay_tangent`]), with the contact law's
+//! Jacobian of [`super::contact_gradient`] (the law is a penalty force, so there is no impact
+//! to locate; its kinks are crossed within a step as by the period map itself). This is the
+//! limit of the forward differences used before (tested against them) at the cost of about
+//! three replays instead of seven. Newton adapts the step sequence anew after
 //! every step larger than 1e-5 (scaled) and converges on one fixed sequence at the end.
 
 use std::cell::Cell;
@@ -52,7 +57,9 @@ use super::rub::{
 };
 use super::whirl::TurningFrame;
 use super::{axial_frequency, PlateDynamicsInput};
-use crate::numerics::ode::{dopri5, dopri5_replay, Dopri5Options, Dopri5Status};
+use crate::numerics::ode::{
+    dopri5, dopri5_replay, dopri5_replay_tangent, Dopri5Options, Dopri5Status, Linearised,
+};
 use crate::numerics::shooting::{
     shoot, PeriodMap, PeriodicSolution, ShootingFailure, ShootingOptions,
 };
@@ -77,11 +84,9 @@ const FLOQUET_MARGIN: f64 = 1e-6;
 /// Newton iterations before the orbit is given up.
 const MAX_NEWTON: usize = 6;
 /// Shooting is tried only from a start run that ends within this scaled distance of its own
-/// return after one period: farther away, Newton needs several monodromy matrices (seven period
-/// maps each) and costs more than the simulation it would replace (module docs).
+/// return after one period: farther away, Newton needs several monodromy matrices (about three
+/// period maps each) and costs more than the simulation it would replace (module docs).
 const MAX_START_RESIDUAL: f64 = 1e-2;
-/// Relative step of the monodromy's difference quotients.
-const DIFFERENCE_STEP: f64 = 1e-6;
 /// An orbit must move by at least this much (scaled) over its period to be one.
 const MIN_EXCURSION: f64 = 1e-6;
 
@@ -140,6 +145,14 @@ impl Equations {
         }
     }
 
+    /// [`Self::rhs`] with its derivatives (the variational equations of step 3b).
+    fn linearised(&self, t: f64, y: &[f64; 6]) -> Linearised<6> {
+        match self {
+            Equations::Turning(f) => f.linearised(t, y),
+            Equations::Stationary(p) => p.linearised(t, y),
+        }
+    }
+
     /// Step 3's step cap with the cap `in_contact` in contact and the approach to a contact
     /// resolved down to `floor`.
     fn max_step(&self, y: &[f64; 6], in_contact: f64, floor: f64) -> f64 {
@@ -190,6 +203,21 @@ impl PeriodMap<6> for OrbitMap<'_> {
         let eq = &self.problem.equations;
         dopri5_replay(
             |t, y| eq.rhs(t, y),
+            self.t0,
+            *x0,
+            fractions.iter().map(|f| self.t0 + f * period),
+        )
+    }
+
+    fn monodromy(
+        &self,
+        x0: &[f64; 6],
+        period: f64,
+        fractions: &[f64],
+    ) -> Option<([f64; 6], [[f64; 6]; 6], [f64; 6])> {
+        let eq = &self.problem.equations;
+        dopri5_replay_tangent(
+            |t, y| eq.linearised(t, y),
             self.t0,
             *x0,
             fractions.iter().map(|f| self.t0 + f * period),
@@ -340,7 +368,6 @@ pub(super) fn periodic_orbit(
         scale,
         tolerance: RESIDUAL_TOL,
         max_iterations: MAX_NEWTON,
-        difference_step: DIFFERENCE_STEP,
         section,
         max_start_residual: MAX_START_RESIDUAL,
     };
@@ -619,6 +646,146 @@ mod tests {
             "return-map contraction {ratio} vs |μ₁| = {} ({d:?})",
             moduli[0]
         );
+    }
+
+    /// Central differences of the orbit equations' right-hand side in y_k (step relative to the
+    /// state scale) and in t.
+    fn rhs_differences(
+        eq: &Equations,
+        scale: &[f64; 6],
+        t: f64,
+        y: &[f64; 6],
+    ) -> ([[f64; 6]; 6], [f64; 6]) {
+        let mut jac = [[0.0; 6]; 6];
+        for k in 0..6 {
+            let h = 1e-7 * scale[k];
+            let (mut yp, mut ym) = (*y, *y);
+            yp[k] += h;
+            ym[k] -= h;
+            let (fp, fm) = (eq.rhs(t, &yp), eq.rhs(t, &ym));
+            for i in 0..6 {
+                jac[i][k] = (fp[i] - fm[i]) / (2.0 * h);
+            }
+        }
+        let dt = 1e-9;
+        let (fp, fm) = (eq.rhs(t + dt, y), eq.rhs(t - dt, y));
+        (jac, std::array::from_fn(|i| (fp[i] - fm[i]) / (2.0 * dt)))
+    }
+
+    #[test]
+    fn variational_equations_are_the_derivatives_of_the_right_hand_sides() {
+        // Both frames (isotropic: turning; anisotropic: stationary), with axial forcing, at
+        // states off contact, on either steel plate and on both, with tilt: the analytic
+        // ∂f/∂y and ∂f/∂t against central differences of f (states away from the law's kinks).
+        let iso = forced_rubbing_plate();
+        let mut aniso = iso.clone();
+        aniso.stiffness[(1, 2)] *= 1.1;
+        aniso.damping[(1, 1)] *= 1.3;
+        let h = iso.upper_clearance_m;
+        let tilt = h / iso.outer_radius_m;
+        let states = [
+            [0.1 * h, 0.2 * tilt, -0.1 * tilt, 0.01, 0.3, -0.2],
+            [0.6 * h, 0.5 * tilt, 0.3 * tilt, 0.02, 0.4, 0.1],
+            [-0.7 * h, -0.4 * tilt, 0.35 * tilt, -0.01, -0.2, 0.5],
+            [0.05 * h, 0.9 * tilt, 0.6 * tilt, 0.003, 0.3, -0.4],
+        ];
+        let mut contacts = [0usize; 3];
+        for p in [&iso, &aniso] {
+            let problem = OrbitProblem::new(p).expect("periodic");
+            let scale = state_scale(p);
+            for y in &states {
+                let t = 0.013;
+                let lin = problem.equations.linearised(t, y);
+                assert_eq!(lin.f, problem.equations.rhs(t, y));
+                let (fu, fl) = match &problem.frame {
+                    Some(f) => f.contact_forces(y),
+                    None => (problem.plate.torque_at(y), 0.0),
+                };
+                contacts[usize::from(fu > 0.0) + usize::from(fl > 0.0)] += 1;
+                let (jac, f_t) = rhs_differences(&problem.equations, &scale, t, y);
+                for i in 3..6 {
+                    // Row scale: the largest term of the row in scaled units.
+                    let row = (0..6)
+                        .map(|k| (jac[i][k] * scale[k]).abs())
+                        .fold(0.0, f64::max);
+                    for k in 0..6 {
+                        let err = (lin.jacobian[i][k] - jac[i][k]).abs() * scale[k];
+                        assert!(
+                            err <= 1e-6 * row,
+                            "{:?} ∂f{i}/∂y{k}: {} vs {}",
+                            problem.kind,
+                            lin.jacobian[i][k],
+                            jac[i][k]
+                        );
+                    }
+                    assert!(
+                        (lin.f_t[i] - f_t[i]).abs() <= 1e-5 * f_t[i].abs().max(1e-3 * row),
+                        "∂f{i}/∂t: {} vs {}",
+                        lin.f_t[i],
+                        f_t[i]
+                    );
+                }
+                for i in 0..3 {
+                    let want: [f64; 6] = std::array::from_fn(|k| f64::from(u8::from(k == i + 3)));
+                    assert_eq!(lin.jacobian[i], want);
+                }
+            }
+        }
+        assert!(contacts.iter().all(|&n| n > 0), "{contacts:?}");
+    }
+
+    #[test]
+    fn monodromy_of_the_variational_equations_equals_difference_quotients_of_the_period_map() {
+        // The reference of the monodromy before the variational equations: forward
+        // differences of the replayed period map (relative step 1e-6 of the scaled state), on a
+        // rubbing orbit in each frame.
+        let iso = forced_rubbing_plate();
+        let mut aniso = iso.clone();
+        aniso.stiffness[(1, 2)] *= 1.1;
+        for p in [&iso, &aniso] {
+            let lin = linear_response(p);
+            let orbit = periodic_orbit(p, &lin).expect("a stable forced orbit");
+            assert!(orbit.contact);
+            let problem = OrbitProblem::new(p).expect("periodic");
+            let map = OrbitMap {
+                problem: &problem,
+                t0: orbit.start_time_s,
+                opts: integrator_options(p, RTOL_STEP3),
+            };
+            let sol = &orbit.solution;
+            let scale = state_scale(p);
+            let (end, phi, d_ln_t) = map
+                .monodromy(&sol.start, sol.period, &sol.fractions)
+                .expect("finite");
+            let base = map
+                .replay(&sol.start, sol.period, &sol.fractions)
+                .expect("finite");
+            assert_eq!(end, base, "the same discrete map");
+            let eps = 1e-6;
+            let mut worst: f64 = 0.0;
+            for j in 0..7 {
+                let end = if j < 6 {
+                    let mut x = sol.start;
+                    x[j] += eps * scale[j];
+                    map.replay(&x, sol.period, &sol.fractions)
+                } else {
+                    map.replay(&sol.start, sol.period * (1.0 + eps), &sol.fractions)
+                }
+                .expect("finite");
+                for i in 0..6 {
+                    let fd = (end[i] - base[i]) / (eps * scale[i]);
+                    let exact = if j < 6 {
+                        phi[i][j] * scale[j] / scale[i]
+                    } else {
+                        d_ln_t[i] / scale[i]
+                    };
+                    worst = worst.max((exact - fd).abs());
+                }
+            }
+            // Forward differences are first-order: their error is of the order of the step
+            // times the curvature, 1e-6 relative to the entries (of order 1 in scaled units).
+            assert!(worst <= 1e-4, "{:?}: {worst:e}", orbit.kind);
+        }
     }
 
     #[test]

@@ -4,11 +4,12 @@
 use std::cell::Cell;
 use std::ops::ControlFlow;
 
+use super::contact_gradient::Rim;
 use super::linear::LinearResponse;
 use super::{
     axial_frequency, gyroscopic, mass_diagonal, unbalance_couple, Detail, PlateDynamicsInput,
 };
-use crate::numerics::ode::{dopri5, dopri5_until, Dopri5Options, Dopri5Report};
+use crate::numerics::ode::{dopri5, dopri5_until, Dopri5Options, Dopri5Report, Linearised};
 
 /// Relative tolerance of the rub-impact simulation (docs/model.md §5.3 step 3).
 const RTOL: f64 = 1e-6;
@@ -195,6 +196,50 @@ impl Plate {
             out[3 + i] = f * self.inv_mass[i];
         }
         out
+    }
+
+    /// [`Self::rhs`] with its derivatives in y and t (docs/model.md §5.3 step 3b: the
+    /// variational equations of the period map): the contact law's by [`Rim::gradient`],
+    /// −M⁻¹K and −M⁻¹(C+G), and ∂/∂t of the excitation (with exact sin/cos).
+    pub(super) fn linearised(&self, t: f64, y: &[f64; 6]) -> Linearised<6> {
+        let rim = Rim {
+            r_o: self.r_o,
+            h_upper: self.h_upper,
+            h_lower: self.h_lower,
+            k_s: self.k_s,
+            c_s: self.c_s,
+        };
+        let g = rim.gradient(y);
+        // Generalised contact forces (F_c,l − F_c,u, −m_α, −m_β).
+        let contact = [g.axial, g.moment[0].map(|v| -v), g.moment[1].map(|v| -v)];
+        let mut jacobian = [[0.0; 6]; 6];
+        for i in 0..3 {
+            jacobian[i][3 + i] = 1.0;
+            for k in 0..3 {
+                jacobian[3 + i][k] = (contact[i][k] - self.stiffness[i][k]) * self.inv_mass[i];
+                jacobian[3 + i][3 + k] =
+                    (contact[i][3 + k] - self.damping_gyro[i][k]) * self.inv_mass[i];
+            }
+        }
+        let (s, c) = (self.omega * t).sin_cos();
+        let axial = if self.f_a != 0.0 {
+            self.f_a * self.omega_a * (self.omega_a * t).cos()
+        } else {
+            0.0
+        };
+        let f_t = [
+            0.0,
+            0.0,
+            0.0,
+            axial * self.inv_mass[0],
+            -self.m_c * self.omega * s * self.inv_mass[1],
+            self.m_c * self.omega * c * self.inv_mass[2],
+        ];
+        Linearised {
+            f: self.rhs(t, y),
+            jacobian,
+            f_t,
+        }
     }
 
     /// Step cap at the current state (module docs): a tenth of the contact period while in

@@ -30,9 +30,11 @@
 
 use nalgebra::{Complex, Matrix3};
 
+use super::contact_gradient::Rim;
 use super::linear::LinearResponse;
 use super::{axial_frequency, unbalance_couple, PlateDynamicsInput, UNSTABLE_REL};
 use crate::numerics::eigen::real_eigenvalues;
+use crate::numerics::ode::Linearised;
 
 /// Isotropy tolerance of step 3a, relative to the largest entry of K or of C.
 const ISOTROPY_REL: f64 = 1e-9;
@@ -457,6 +459,50 @@ impl TurningFrame {
         let psi_acc =
             (self.m_c - self.b * psi_dot - self.d * psi - moment) / self.diametral_inertia_kg_m2;
         [y[3], y[4], y[5], z_acc, psi_acc.re, psi_acc.im]
+    }
+
+    /// [`Self::rhs`] with its derivatives in y and t (docs/model.md §5.3 step 3b: the
+    /// variational equations of the period map): the contact law's by [`Rim::gradient`], the
+    /// linear terms' from their coefficients, and ∂/∂t of the axial excitation.
+    pub(super) fn linearised(&self, t: f64, y: &[f64; 6]) -> Linearised<6> {
+        let rim = Rim {
+            r_o: self.r_o,
+            h_upper: self.h_upper,
+            h_lower: self.h_lower,
+            k_s: self.k_s,
+            c_s: self.c_s,
+        };
+        let g = rim.gradient(y);
+        let mut jacobian = [[0.0; 6]; 6];
+        for i in 0..3 {
+            jacobian[i][3 + i] = 1.0;
+        }
+        jacobian[3] = g.axial.map(|v| v / self.mass_kg);
+        jacobian[4] = g.moment[0].map(|v| -v / self.diametral_inertia_kg_m2);
+        jacobian[5] = g.moment[1].map(|v| -v / self.diametral_inertia_kg_m2);
+        jacobian[3][0] -= self.k_zz / self.mass_kg;
+        jacobian[3][3] -= self.c_zz / self.mass_kg;
+        // −(Dψ + Bψ̇) with ψ = u + iv: Re = −(D_r u − D_i v) − (B_r u̇ − B_i v̇),
+        // Im = −(D_r v + D_i u) − (B_r v̇ + B_i u̇).
+        let (d, b, inertia) = (self.d, self.b, self.diametral_inertia_kg_m2);
+        for (k, re, im) in [
+            (1, -d.re, -d.im),
+            (2, d.im, -d.re),
+            (4, -b.re, -b.im),
+            (5, b.im, -b.re),
+        ] {
+            jacobian[4][k] += re / inertia;
+            jacobian[5][k] += im / inertia;
+        }
+        let mut f_t = [0.0; 6];
+        if self.f_a != 0.0 {
+            f_t[3] = self.f_a * self.omega_a * (self.omega_a * t).cos() / self.mass_kg;
+        }
+        Linearised {
+            f: self.rhs(t, y),
+            jacobian,
+            f_t,
+        }
     }
 
     /// Step cap at y, as in step 3 (docs/model.md §5.3 step 3): `in_contact` while a rim

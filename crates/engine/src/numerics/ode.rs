@@ -431,6 +431,118 @@ where
     Some(y)
 }
 
+/// The right-hand side f(t, y) with its Jacobian ∂f/∂y (`jacobian[i][j] = ∂f_i/∂y_j`) and its
+/// time derivative ∂f/∂t, as [`dopri5_replay_tangent`] needs them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Linearised<const N: usize> {
+    pub f: [f64; N],
+    pub jacobian: [[f64; N]; N],
+    pub f_t: [f64; N],
+}
+
+/// [`dopri5_replay`] with the derivatives of its end state: with `times` given as
+/// `t_k = t0 + φ_k·T`, returns y(t_n), ∂y(t_n)/∂y0 (`[i][j] = ∂y_i/∂y0_j`) and ∂y(t_n)/∂(ln T)
+/// at fixed fractions φ_k, or `None` when a state or derivative is not finite.
+///
+/// These are the exact derivatives of the discrete map that [`dopri5_replay`] computes, not an
+/// approximation of the flow's: each stage `Y_i = y + h·Σ a_ij k_j`, `k_i = f(t + c_i h, Y_i)`
+/// is differentiated alongside (`dk_i = ∂f/∂y·dY_i + ∂f/∂t·(dt + c_i dh)`, with dt = t − t0 and
+/// dh = h for the ln T direction, 0 for the start directions), the forward-mode form of the
+/// internal numerical differentiation of Bock (1981): the limit of its difference quotients,
+/// in one pass instead of N + 1 replays. `rhs` must be differentiable where it is evaluated
+/// (a contact law is differentiated on the side of its kink that it evaluates).
+#[allow(clippy::type_complexity)]
+pub fn dopri5_replay_tangent<const N: usize, F>(
+    mut rhs: F,
+    t0: f64,
+    y0: [f64; N],
+    times: impl IntoIterator<Item = f64>,
+) -> Option<([f64; N], [[f64; N]; N], [f64; N])>
+where
+    F: FnMut(f64, &[f64; N]) -> Linearised<N>,
+{
+    use tableau::*;
+    const C: [f64; 6] = [0.0, C2, C3, C4, C5, 1.0];
+    const A: [[f64; 5]; 6] = [
+        [0.0; 5],
+        [A21, 0.0, 0.0, 0.0, 0.0],
+        [A31, A32, 0.0, 0.0, 0.0],
+        [A41, A42, A43, 0.0, 0.0],
+        [A51, A52, A53, A54, 0.0],
+        [A61, A62, A63, A64, A65],
+    ];
+    const B: [f64; 6] = [B1, 0.0, B3, B4, B5, B6];
+    let (mut t, mut y) = (t0, y0);
+    // Tangent columns: the N start directions, then ln T; column-major, d[j][i] = ∂y_i/∂p_j.
+    let mut d: Vec<[f64; N]> = (0..=N)
+        .map(|j| std::array::from_fn(|i| f64::from(u8::from(i == j))))
+        .collect();
+    let mut k = [[0.0; N]; 6];
+    let mut dk: Vec<[[f64; N]; 6]> = vec![[[0.0; N]; 6]; N + 1];
+    for t_next in times {
+        let h = t_next - t;
+        for s in 0..6 {
+            let mut ys = y;
+            for (i, v) in ys.iter_mut().enumerate() {
+                let mut acc = 0.0;
+                for r in 0..s {
+                    acc += A[s][r] * k[r][i];
+                }
+                *v += h * acc;
+            }
+            let lin = rhs(t + C[s] * h, &ys);
+            k[s] = lin.f;
+            for (j, (dj, dkj)) in d.iter().zip(dk.iter_mut()).enumerate() {
+                // (dt, dh) of this direction: 0 for a start component, (t − t0, h) for ln T.
+                let (dt, dh) = if j == N { (t - t0, h) } else { (0.0, 0.0) };
+                let mut dys = *dj;
+                for (i, v) in dys.iter_mut().enumerate() {
+                    let mut acc = 0.0;
+                    let mut acc_d = 0.0;
+                    for r in 0..s {
+                        acc += A[s][r] * k[r][i];
+                        acc_d += A[s][r] * dkj[r][i];
+                    }
+                    *v += dh * acc + h * acc_d;
+                }
+                let dts = dt + C[s] * dh;
+                for (out, (row, f_t)) in dkj[s].iter_mut().zip(lin.jacobian.iter().zip(&lin.f_t)) {
+                    let mut acc = f_t * dts;
+                    for (jac, dy) in row.iter().zip(&dys) {
+                        acc += jac * dy;
+                    }
+                    *out = acc;
+                }
+            }
+        }
+        for (i, v) in y.iter_mut().enumerate() {
+            let mut acc = 0.0;
+            for s in 0..6 {
+                acc += B[s] * k[s][i];
+            }
+            *v += h * acc;
+        }
+        for (j, (dj, dkj)) in d.iter_mut().zip(&dk).enumerate() {
+            let dh = if j == N { h } else { 0.0 };
+            for (i, v) in dj.iter_mut().enumerate() {
+                let mut acc = 0.0;
+                let mut acc_d = 0.0;
+                for s in 0..6 {
+                    acc += B[s] * k[s][i];
+                    acc_d += B[s] * dkj[s][i];
+                }
+                *v += dh * acc + h * acc_d;
+            }
+        }
+        if !all_finite(&y) || !d.iter().all(all_finite) {
+            return None;
+        }
+        t = t_next;
+    }
+    let phi = std::array::from_fn(|i| std::array::from_fn(|j| d[j][i]));
+    Some((y, phi, d[N]))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -606,6 +718,61 @@ mod tests {
         let b = dopri5_replay(rhs, 0.5, [0.0, -1.0], times.iter().copied()).expect("finite");
         for i in 0..2 {
             assert!((a[i] - b[i] - 2.0 * y[i]).abs() <= 1e-12 * w);
+        }
+    }
+
+    #[test]
+    fn tangent_replay_matches_difference_quotients_of_the_replay() {
+        // Forced Duffing oscillator x″ + 0.2x′ + x + x³ = 0.8·cos(1.3t): nonlinear and
+        // time-dependent, so every term of the tangent (∂f/∂y, ∂f/∂t, the ln T direction) is
+        // exercised. Reference: central differences of dopri5_replay itself.
+        let f = |t: f64, y: &[f64; 2]| {
+            [
+                y[1],
+                0.8 * (1.3 * t).cos() - 0.2 * y[1] - y[0] - y[0].powi(3),
+            ]
+        };
+        let lin = |t: f64, y: &[f64; 2]| Linearised {
+            f: f(t, y),
+            jacobian: [[0.0, 1.0], [-1.0 - 3.0 * y[0] * y[0], -0.2]],
+            f_t: [0.0, -0.8 * 1.3 * (1.3 * t).sin()],
+        };
+        let (t0, period) = (0.4, 5.0);
+        let opts = Dopri5Options::new(1e-8, [1e-10; 2]);
+        let mut fractions = Vec::new();
+        dopri5(f, t0, [1.1, -0.3], t0 + period, &opts, no_cap, |t, _| {
+            fractions.push((t - t0) / period)
+        });
+        let times = |p: f64| fractions.iter().map(move |q| t0 + q * p);
+        let y0 = [1.1, -0.3];
+        let (end, phi, d_ln_t) = dopri5_replay_tangent(lin, t0, y0, times(period)).expect("finite");
+        let plain = dopri5_replay(f, t0, y0, times(period)).expect("finite");
+        assert_eq!(end, plain, "the same discrete map");
+        let eps = 1e-6;
+        for j in 0..2 {
+            let (mut yp, mut ym) = (y0, y0);
+            yp[j] += eps;
+            ym[j] -= eps;
+            let a = dopri5_replay(f, t0, yp, times(period)).expect("finite");
+            let b = dopri5_replay(f, t0, ym, times(period)).expect("finite");
+            for i in 0..2 {
+                let fd = (a[i] - b[i]) / (2.0 * eps);
+                assert!(
+                    (phi[i][j] - fd).abs() <= 1e-6 * (1.0 + fd.abs()),
+                    "Φ[{i}][{j}] = {} vs {fd}",
+                    phi[i][j]
+                );
+            }
+        }
+        let a = dopri5_replay(f, t0, y0, times(period * (1.0 + eps))).expect("finite");
+        let b = dopri5_replay(f, t0, y0, times(period * (1.0 - eps))).expect("finite");
+        for i in 0..2 {
+            let fd = (a[i] - b[i]) / (2.0 * eps);
+            assert!(
+                (d_ln_t[i] - fd).abs() <= 1e-6 * (1.0 + fd.abs()),
+                "∂/∂lnT[{i}] = {} vs {fd}",
+                d_ln_t[i]
+            );
         }
     }
 }

@@ -1,24 +1,24 @@
 //! Periodic solutions of ordinary differential equations by single shooting: Newton's method on
-//! the period map with its Jacobian, the monodromy matrix, from finite differences
+//! the period map with its Jacobian, the monodromy matrix, from the map's own derivatives
 //! (docs/model.md §5.3 step 3b).
 //!
 //! References: Seydel, *Practical Bifurcation and Stability Analysis*, 3rd ed., §7.3 (shooting
 //! for periodic orbits, phase condition by a Poincaré section, Floquet multipliers as the
 //! eigenvalues of the monodromy matrix); Bock, "Numerical treatment of inverse problems in
-//! chemical reaction kinetics" (1981) for internal numerical differentiation: the perturbed
-//! trajectories of a finite difference are integrated on the step sequence of the nominal one,
-//! so that the difference quotient is that of one smooth discrete map and not of two different
-//! adaptive step sequences.
+//! chemical reaction kinetics" (1981) for internal numerical differentiation: the derivatives
+//! are those of the integration on the step sequence of the nominal trajectory, so that they
+//! belong to one smooth discrete map and not to two different adaptive step sequences.
 //!
 //! Unknowns are the start state x₀ and, for an autonomous system, the period T. The residual
 //! is `(x(T; x₀) − x₀)/s` in the caller's state scale s. An autonomous orbit can be shifted
 //! along itself, so one coordinate k of x₀ is held fixed (the Poincaré section x_k = x₀,k through
-//! the start) and its place among the unknowns is taken by T. Columns of the monodromy matrix
-//! Φ = ∂x(T)/∂x₀ are difference quotients with relative step `difference_step` of the scaled
-//! state; ∂x(T)/∂T likewise. A Newton step that does not reduce the residual is halved. The
-//! Jacobian is reused while it reduces the residual tenfold per step (chord Newton: each
-//! Jacobian costs N + 1 integrations, a step one); the Floquet multipliers come from a Jacobian
-//! computed within 1e-3 (scaled) of the solution, or computed there anew.
+//! the start) and its place among the unknowns is taken by T. The monodromy matrix
+//! Φ = ∂x(T)/∂x₀ and ∂x(T)/∂(ln T) are the exact derivatives of the map on the frozen step
+//! sequence ([`PeriodMap::monodromy`], in one pass with the variational equations of the
+//! discrete map). A Newton step that does not reduce the residual is halved. The Jacobian is
+//! reused while it reduces the residual tenfold per step (chord Newton: a Jacobian costs a few
+//! integrations, a step one); the Floquet multipliers come from a Jacobian computed within 1e-3
+//! (scaled) of the solution, or computed there anew.
 
 use nalgebra::{Complex, DMatrix, DVector};
 
@@ -34,6 +34,16 @@ pub trait PeriodMap<const N: usize> {
     /// Integrates from `x0` with one fixed step to each `fractions[i]·period`: the end state, or
     /// `None` when the integration fails.
     fn replay(&self, x0: &[f64; N], period: f64, fractions: &[f64]) -> Option<[f64; N]>;
+
+    /// [`Self::replay`] with its derivatives: the end state, ∂x(T)/∂x₀ (`[i][j] = ∂x_i/∂x₀_j`)
+    /// and ∂x(T)/∂(ln T) at fixed fractions, or `None` when the integration fails.
+    #[allow(clippy::type_complexity)]
+    fn monodromy(
+        &self,
+        x0: &[f64; N],
+        period: f64,
+        fractions: &[f64],
+    ) -> Option<([f64; N], [[f64; N]; N], [f64; N])>;
 }
 
 /// Settings of [`shoot`].
@@ -45,8 +55,6 @@ pub struct ShootingOptions<const N: usize> {
     pub tolerance: f64,
     /// Newton iterations before giving up.
     pub max_iterations: usize,
-    /// Step of the difference quotients, relative to the scale (and to T).
-    pub difference_step: f64,
     /// `Some(k)`: autonomous, T unknown, x₀,k held fixed (the phase condition); `None`: the
     /// period is known.
     pub section: Option<usize>,
@@ -286,7 +294,7 @@ fn apply<const N: usize>(
 }
 
 /// The monodromy matrix Φ in scaled coordinates (Φ_ij = ∂(x_i(T)/s_i)/∂(x₀,j/s_j)) and
-/// ∂(x(T)/s)/∂(ln T), by forward differences on the frozen step sequence.
+/// ∂(x(T)/s)/∂(ln T), from the derivatives of the map on the frozen step sequence.
 #[allow(clippy::type_complexity)]
 fn jacobian<const N: usize, M: PeriodMap<N>>(
     map: &M,
@@ -295,45 +303,41 @@ fn jacobian<const N: usize, M: PeriodMap<N>>(
     fractions: &[f64],
     opts: &ShootingOptions<N>,
 ) -> Result<([[f64; N]; N], [f64; N]), ShootingFailure> {
-    let eps = opts.difference_step;
-    let base = map
-        .replay(x, period, fractions)
+    let (_, phi, d_ln_t) = map
+        .monodromy(x, period, fractions)
         .ok_or(ShootingFailure::Integration)?;
-    let mut phi = [[0.0; N]; N];
-    for j in 0..N {
-        let mut xp = *x;
-        xp[j] += eps * opts.scale[j];
-        let end = map
-            .replay(&xp, period, fractions)
-            .ok_or(ShootingFailure::Integration)?;
-        for i in 0..N {
-            phi[i][j] = (end[i] - base[i]) / (eps * opts.scale[i]);
-        }
-    }
-    let mut d_period = [0.0; N];
-    if opts.section.is_some() {
-        let end = map
-            .replay(x, period * (1.0 + eps), fractions)
-            .ok_or(ShootingFailure::Integration)?;
-        for i in 0..N {
-            d_period[i] = (end[i] - base[i]) / (eps * opts.scale[i]);
-        }
-    }
+    let scale = &opts.scale;
+    let phi = std::array::from_fn(|i| std::array::from_fn(|j| phi[i][j] * scale[j] / scale[i]));
+    let d_period = if opts.section.is_some() {
+        std::array::from_fn(|i| d_ln_t[i] / scale[i])
+    } else {
+        [0.0; N]
+    };
     Ok((phi, d_period))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::numerics::ode::{dopri5, dopri5_replay, Dopri5Options};
+    use crate::numerics::ode::{
+        dopri5, dopri5_replay, dopri5_replay_tangent, Dopri5Options, Linearised,
+    };
 
-    /// A planar ODE given by its right-hand side, integrated with DOPRI5.
-    struct Planar<F: Fn(f64, &[f64; 2]) -> [f64; 2]> {
+    /// ∂f/∂y and ∂f/∂t of a planar ODE.
+    type PlanarJacobian = ([[f64; 2]; 2], [f64; 2]);
+
+    /// A planar ODE given by its right-hand side and their derivatives, integrated with DOPRI5.
+    struct Planar<F: Fn(f64, &[f64; 2]) -> [f64; 2], J: Fn(f64, &[f64; 2]) -> PlanarJacobian> {
         rhs: F,
+        jac: J,
         rtol: f64,
     }
 
-    impl<F: Fn(f64, &[f64; 2]) -> [f64; 2]> PeriodMap<2> for Planar<F> {
+    impl<F, J> PeriodMap<2> for Planar<F, J>
+    where
+        F: Fn(f64, &[f64; 2]) -> [f64; 2],
+        J: Fn(f64, &[f64; 2]) -> PlanarJacobian,
+    {
         fn flow(&self, x0: &[f64; 2], period: f64) -> Option<([f64; 2], Vec<f64>)> {
             let opts = Dopri5Options::new(self.rtol, [self.rtol; 2]);
             let mut fractions = Vec::new();
@@ -352,6 +356,23 @@ mod tests {
         fn replay(&self, x0: &[f64; 2], period: f64, fractions: &[f64]) -> Option<[f64; 2]> {
             dopri5_replay(&self.rhs, 0.0, *x0, fractions.iter().map(|f| f * period))
         }
+
+        fn monodromy(
+            &self,
+            x0: &[f64; 2],
+            period: f64,
+            fractions: &[f64],
+        ) -> Option<([f64; 2], [[f64; 2]; 2], [f64; 2])> {
+            let lin = |t: f64, y: &[f64; 2]| {
+                let (jacobian, f_t) = (self.jac)(t, y);
+                Linearised {
+                    f: (self.rhs)(t, y),
+                    jacobian,
+                    f_t,
+                }
+            };
+            dopri5_replay_tangent(lin, 0.0, *x0, fractions.iter().map(|f| f * period))
+        }
     }
 
     #[test]
@@ -363,6 +384,12 @@ mod tests {
             rhs: move |t: f64, y: &[f64; 2]| {
                 [y[1], (big * t).cos() - 2.0 * zeta * w * y[1] - w * w * y[0]]
             },
+            jac: move |t: f64, _: &[f64; 2]| {
+                (
+                    [[0.0, 1.0], [-w * w, -2.0 * zeta * w]],
+                    [0.0, -big * (big * t).sin()],
+                )
+            },
             rtol: 1e-11,
         };
         let period = std::f64::consts::TAU / big;
@@ -370,7 +397,6 @@ mod tests {
             scale: [1.0, 1.0],
             tolerance: 1e-10,
             max_iterations: 10,
-            difference_step: 1e-6,
             section: None,
             max_start_residual: f64::INFINITY,
         };
@@ -392,13 +418,21 @@ mod tests {
         let mu = 1.0;
         let sys = Planar {
             rhs: move |_: f64, y: &[f64; 2]| [y[1], mu * (1.0 - y[0] * y[0]) * y[1] - y[0]],
+            jac: move |_: f64, y: &[f64; 2]| {
+                (
+                    [
+                        [0.0, 1.0],
+                        [-2.0 * mu * y[0] * y[1] - 1.0, mu * (1.0 - y[0] * y[0])],
+                    ],
+                    [0.0, 0.0],
+                )
+            },
             rtol: 1e-11,
         };
         let opts = ShootingOptions {
             scale: [1.0, 1.0],
             tolerance: 1e-10,
             max_iterations: 20,
-            difference_step: 1e-6,
             section: Some(1),
             max_start_residual: f64::INFINITY,
         };
