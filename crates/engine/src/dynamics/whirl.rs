@@ -419,7 +419,11 @@ impl TurningFrame {
     /// δ̇_{u,l} = ±ż + r_o·(ψ·ψ̇)/|ψ| (|φ| = |ψ|, so the rim rate is the stationary one); below a
     /// tilt of 1e-12 rad the rim term of the rate is 0.
     pub(super) fn contact_forces(&self, y: &[f64; 6]) -> (f64, f64) {
-        let tilt = y[1].hypot(y[2]);
+        self.contact_forces_at(y, tilt_of(y))
+    }
+
+    /// [`Self::contact_forces`] with the tilt |ψ| of y already computed.
+    fn contact_forces_at(&self, y: &[f64; 6], tilt: f64) -> (f64, f64) {
         let (du, dl) = self.approaches(y[0], tilt);
         let rim_rate = if tilt >= TILT_EPS {
             self.r_o * (y[1] * y[4] + y[2] * y[5]) / tilt
@@ -442,8 +446,8 @@ impl TurningFrame {
     pub(super) fn rhs(&self, t: f64, y: &[f64; 6]) -> [f64; 6] {
         let psi = Complex::new(y[1], y[2]);
         let psi_dot = Complex::new(y[4], y[5]);
-        let tilt = psi.norm();
-        let (fu, fl) = self.contact_forces(y);
+        let tilt = tilt_of(y);
+        let (fu, fl) = self.contact_forces_at(y, tilt);
         let axial = if self.f_a != 0.0 {
             self.f_a * (self.omega_a * t).sin()
         } else {
@@ -509,7 +513,7 @@ impl TurningFrame {
     /// touches, otherwise half the time to close the nearer gap at the current approach
     /// rate, but not less than `floor` (step 3: both a tenth of the contact period).
     pub(super) fn max_step(&self, y: &[f64; 6], in_contact: f64, floor: f64) -> f64 {
-        let tilt = y[1].hypot(y[2]);
+        let tilt = tilt_of(y);
         let (du, dl) = self.approaches(y[0], tilt);
         if du > 0.0 || dl > 0.0 {
             return in_contact;
@@ -527,6 +531,13 @@ impl TurningFrame {
         }
         h.max(floor)
     }
+}
+
+/// The tilt |ψ| = √(u² + v²) of a turning-frame state, by the plain formula as in the stationary
+/// frame of step 3 (not `hypot`, whose overflow guard made it a fifth of the time of the period
+/// maps; the tilt is of order h₀/r_o, far from overflow and underflow).
+fn tilt_of(y: &[f64; 6]) -> f64 {
+    (y[1] * y[1] + y[2] * y[2]).sqrt()
 }
 
 /// Solves the 3×3 system `a·x = b` by Gaussian elimination with partial pivoting; `None` when
