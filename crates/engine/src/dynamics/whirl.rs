@@ -30,9 +30,11 @@
 
 use nalgebra::{Complex, Matrix3};
 
+use super::contact_gradient::Rim;
 use super::linear::LinearResponse;
 use super::{axial_frequency, unbalance_couple, PlateDynamicsInput, UNSTABLE_REL};
 use crate::numerics::eigen::real_eigenvalues;
+use crate::numerics::ode::Linearised;
 
 /// Isotropy tolerance of step 3a, relative to the largest entry of K or of C.
 const ISOTROPY_REL: f64 = 1e-9;
@@ -417,7 +419,11 @@ impl TurningFrame {
     /// δ̇_{u,l} = ±ż + r_o·(ψ·ψ̇)/|ψ| (|φ| = |ψ|, so the rim rate is the stationary one); below a
     /// tilt of 1e-12 rad the rim term of the rate is 0.
     pub(super) fn contact_forces(&self, y: &[f64; 6]) -> (f64, f64) {
-        let tilt = y[1].hypot(y[2]);
+        self.contact_forces_at(y, tilt_of(y))
+    }
+
+    /// [`Self::contact_forces`] with the tilt |ψ| of y already computed.
+    fn contact_forces_at(&self, y: &[f64; 6], tilt: f64) -> (f64, f64) {
         let (du, dl) = self.approaches(y[0], tilt);
         let rim_rate = if tilt >= TILT_EPS {
             self.r_o * (y[1] * y[4] + y[2] * y[5]) / tilt
@@ -440,8 +446,8 @@ impl TurningFrame {
     pub(super) fn rhs(&self, t: f64, y: &[f64; 6]) -> [f64; 6] {
         let psi = Complex::new(y[1], y[2]);
         let psi_dot = Complex::new(y[4], y[5]);
-        let tilt = psi.norm();
-        let (fu, fl) = self.contact_forces(y);
+        let tilt = tilt_of(y);
+        let (fu, fl) = self.contact_forces_at(y, tilt);
         let axial = if self.f_a != 0.0 {
             self.f_a * (self.omega_a * t).sin()
         } else {
@@ -459,11 +465,55 @@ impl TurningFrame {
         [y[3], y[4], y[5], z_acc, psi_acc.re, psi_acc.im]
     }
 
+    /// [`Self::rhs`] with its derivatives in y and t (docs/model.md §5.3 step 3b: the
+    /// variational equations of the period map): the contact law's by [`Rim::gradient`], the
+    /// linear terms' from their coefficients, and ∂/∂t of the axial excitation.
+    pub(super) fn linearised(&self, t: f64, y: &[f64; 6]) -> Linearised<6> {
+        let rim = Rim {
+            r_o: self.r_o,
+            h_upper: self.h_upper,
+            h_lower: self.h_lower,
+            k_s: self.k_s,
+            c_s: self.c_s,
+        };
+        let g = rim.gradient(y);
+        let mut jacobian = [[0.0; 6]; 6];
+        for i in 0..3 {
+            jacobian[i][3 + i] = 1.0;
+        }
+        jacobian[3] = g.axial.map(|v| v / self.mass_kg);
+        jacobian[4] = g.moment[0].map(|v| -v / self.diametral_inertia_kg_m2);
+        jacobian[5] = g.moment[1].map(|v| -v / self.diametral_inertia_kg_m2);
+        jacobian[3][0] -= self.k_zz / self.mass_kg;
+        jacobian[3][3] -= self.c_zz / self.mass_kg;
+        // −(Dψ + Bψ̇) with ψ = u + iv: Re = −(D_r u − D_i v) − (B_r u̇ − B_i v̇),
+        // Im = −(D_r v + D_i u) − (B_r v̇ + B_i u̇).
+        let (d, b, inertia) = (self.d, self.b, self.diametral_inertia_kg_m2);
+        for (k, re, im) in [
+            (1, -d.re, -d.im),
+            (2, d.im, -d.re),
+            (4, -b.re, -b.im),
+            (5, b.im, -b.re),
+        ] {
+            jacobian[4][k] += re / inertia;
+            jacobian[5][k] += im / inertia;
+        }
+        let mut f_t = [0.0; 6];
+        if self.f_a != 0.0 {
+            f_t[3] = self.f_a * self.omega_a * (self.omega_a * t).cos() / self.mass_kg;
+        }
+        Linearised {
+            f: self.rhs(t, y),
+            jacobian,
+            f_t,
+        }
+    }
+
     /// Step cap at y, as in step 3 (docs/model.md §5.3 step 3): `in_contact` while a rim
     /// touches, otherwise half the time to close the nearer gap at the current approach
     /// rate, but not less than `floor` (step 3: both a tenth of the contact period).
     pub(super) fn max_step(&self, y: &[f64; 6], in_contact: f64, floor: f64) -> f64 {
-        let tilt = y[1].hypot(y[2]);
+        let tilt = tilt_of(y);
         let (du, dl) = self.approaches(y[0], tilt);
         if du > 0.0 || dl > 0.0 {
             return in_contact;
@@ -481,6 +531,13 @@ impl TurningFrame {
         }
         h.max(floor)
     }
+}
+
+/// The tilt |ψ| = √(u² + v²) of a turning-frame state, by the plain formula as in the stationary
+/// frame of step 3 (not `hypot`, whose overflow guard made it a fifth of the time of the period
+/// maps; the tilt is of order h₀/r_o, far from overflow and underflow).
+fn tilt_of(y: &[f64; 6]) -> f64 {
+    (y[1] * y[1] + y[2] * y[2]).sqrt()
 }
 
 /// Solves the 3×3 system `a·x = b` by Gaussian elimination with partial pivoting; `None` when
