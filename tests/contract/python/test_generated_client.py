@@ -42,7 +42,7 @@ from wetclutch_client.api.optimizations import (
 from wetclutch_client.api.sweeps import create_sweep, evaluate, get_sweep, get_sweep_csv
 from wetclutch_client.models import (
     CandidateOrigin,
-    ConstraintsSpec,
+    ConstraintsPatch,
     CreateDesignRequest,
     DesignPatch,
     DesignSpec,
@@ -55,6 +55,7 @@ from wetclutch_client.models import (
     GroovesSpec,
     JobState,
     JobView,
+    OptimizationJobRequest,
     ModelPatch,
     ModelSpec,
     OilPatch,
@@ -208,7 +209,7 @@ def finished_optimization(client: AuthenticatedClient) -> JobView:
         client=client,
         body=OptimizationRequestBody(
             design=DesignPatch(model=coarse_model()),
-            constraints=ConstraintsSpec(transient_contact_max_rpm=None),
+            constraints=ConstraintsPatch(transient_contact_max_rpm=None),
             strategy=Strategy.JOINT,
             samples=16,
             population=24,
@@ -486,6 +487,20 @@ def test_an_optimisation_front_reads_through_typed_models(
 ) -> None:
     summary = get_optimization.sync(id=finished_optimization.id, client=client)
     assert isinstance(summary, OptimizationView), summary
+    # The summary serves back the request it ran, typed: the settings as sent, the guard off
+    # (null, not unset), and the coarse model of the base design.
+    ran = summary.request
+    assert isinstance(ran, OptimizationJobRequest), ran
+    assert (ran.settings.samples, ran.settings.population, ran.settings.generations) == (16, 24, 10)
+    assert ran.settings.seed == 1 and ran.settings.strategy == Strategy.JOINT
+    assert ran.settings.constraints.transient_contact_max_rpm is None
+    model = ran.design.model
+    assert isinstance(model, ModelSpec), model
+    assert (model.radial_nodes, model.strips, model.revolutions) == (
+        COARSE["radial_nodes"],
+        COARSE["strips"],
+        COARSE["revolutions"],
+    )
     pareto = get_pareto.sync(id=finished_optimization.id, client=client)
     assert isinstance(pareto, ParetoView), pareto
     stage = pareto.stages[-1]
