@@ -10,7 +10,7 @@ use super::extract::ApiJson;
 use super::views::{EvaluateRequest, EvaluateResponse};
 use super::AppState;
 use crate::report::PointRecord;
-use crate::schema::validate::limits::MAX_SPEED_RPM;
+use crate::schema::validate::check_evaluation_speed;
 use crate::schema::{DesignSource, FieldError};
 use crate::telemetry::metrics;
 
@@ -28,15 +28,7 @@ pub async fn evaluate(
     ApiJson(req): ApiJson<EvaluateRequest>,
 ) -> ApiResult<Json<EvaluateResponse>> {
     let rpm = req.speed_rpm;
-    let speed_error = if !rpm.is_finite() {
-        Some("must be a finite number".to_string())
-    } else if rpm <= 0.0 || rpm > MAX_SPEED_RPM {
-        Some(format!(
-            "must be greater than 0 and at most {MAX_SPEED_RPM}"
-        ))
-    } else {
-        None
-    };
+    let speed_error = check_evaluation_speed(rpm).err();
     let resolved = match DesignSource::from_fields(req.design, req.design_id, req.preset) {
         Ok(source) => resolve(&state, source).await,
         Err(errors) => Err(ApiError::Invalid(errors)),
@@ -44,9 +36,9 @@ pub async fn evaluate(
     let design = resolved.and_then(|r| r.design.engine_design().map_err(ApiError::Invalid));
     let design = match (design, speed_error) {
         (Ok(d), None) => d,
-        (Ok(_), Some(msg)) => return Err(ApiError::invalid_field("speed_rpm", msg)),
-        (Err(ApiError::Invalid(mut errs)), Some(msg)) => {
-            errs.push(FieldError::new("speed_rpm", msg));
+        (Ok(_), Some(error)) => return Err(ApiError::Invalid(vec![error])),
+        (Err(ApiError::Invalid(mut errs)), Some(error)) => {
+            errs.push(error);
             return Err(ApiError::Invalid(errs));
         }
         (Err(e), _) => return Err(e),

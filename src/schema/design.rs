@@ -54,7 +54,7 @@ pub struct GeometrySpec {
     #[schema(default = 100.0)]
     pub outer_radius_mm: f64,
     /// Number of friction plates N_f (1..=20); the pack has 2·N_f gaps.
-    #[schema(default = 2, minimum = 1, maximum = 20)]
+    #[schema(default = 2)]
     pub friction_plates: u32,
     /// Mean clearance h₀ of every gap [mm].
     #[schema(default = 0.2)]
@@ -89,7 +89,7 @@ impl Default for GeometrySpec {
 #[serde(deny_unknown_fields, default)]
 pub struct GroovesSpec {
     /// Number of grooves N_g (1..=200).
-    #[schema(default = 18, minimum = 1, maximum = 200)]
+    #[schema(default = 18)]
     pub count: u32,
     /// Groove depth h_g [mm].
     #[schema(default = 0.5)]
@@ -240,13 +240,13 @@ pub struct ModelSpec {
     #[schema(default = 0.06)]
     pub pump_coefficient: f64,
     /// Radial grid nodes N_r (3..=4001).
-    #[schema(default = 201, minimum = 3, maximum = 4001)]
+    #[schema(default = 201)]
     pub radial_nodes: u32,
     /// Circumferential strips N_θ (4..=720).
-    #[schema(default = 36, minimum = 4, maximum = 720)]
+    #[schema(default = 36)]
     pub strips: u32,
     /// Revolutions N_rev of the rub-impact simulation (1..=1000).
-    #[schema(default = 40, minimum = 1, maximum = 1000)]
+    #[schema(default = 40)]
     pub revolutions: u32,
     /// Upper end of the dedicated low-speed peak scan T_s [rpm].
     #[schema(default = 2000.0)]

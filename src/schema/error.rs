@@ -6,6 +6,8 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 use wetclutch_engine::DesignError;
 
+use super::ranges::{Scope, RANGES};
+
 /// One invalid field: its path in the request and what is wrong with it.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
 pub struct FieldError {
@@ -84,31 +86,22 @@ impl FieldError {
     }
 }
 
-/// The integer fields of a design whose range the validator decides, with that range: a
-/// type error names it rather than the range of the integer type (`grooves.count` is 1–200,
-/// not 0–4294967295).
-const INTEGER_RANGES: [(&str, (u32, u32)); 5] = {
-    use super::validate::limits::*;
-    [
-        ("grooves.count", GROOVE_COUNT),
-        ("geometry.friction_plates", FRICTION_PLATES),
-        ("model.radial_nodes", RADIAL_NODES),
-        ("model.strips", STRIPS),
-        ("model.revolutions", REVOLUTIONS),
-    ]
-};
-
 /// How an integer field at `path` is described: its validated range when it has one, else
 /// the sign the type admits.
 fn integer_words(path: &str, expected: &str) -> Option<String> {
     if !matches!(expected, "u8" | "u16" | "u32" | "u64" | "usize") {
         return None;
     }
-    let known = INTEGER_RANGES
-        .iter()
-        .find(|(field, _)| path == *field || path.ends_with(&format!(".{field}")));
+    // The design's counts, wherever the design sits in the request (`design.grooves.count`):
+    // a type error names the validated range rather than the integer type's (`grooves.count`
+    // is 1–200, not 0–4294967295).
+    let known = RANGES.iter().find(|r| {
+        r.scope == Scope::Design
+            && r.integer
+            && (path == r.path || path.ends_with(&format!(".{}", r.path)))
+    });
     Some(match known {
-        Some((_, (lo, hi))) => format!("an integer from {lo} to {hi}"),
+        Some(r) => format!("an integer from {} to {}", r.min(), r.max()),
         None => "a non-negative integer".into(),
     })
 }

@@ -4,7 +4,8 @@
 //! - where a request's design comes from ([`DesignSource`]);
 //! - the sweep and optimisation requests: the bodies as posted, and the stored, normalised
 //!   requests the jobs run ([`SweepJobRequest`], [`OptimizationJobRequest`]);
-//! - the one validator of user ranges ([`validate`]) and its error, [`FieldError`];
+//! - the one table of field ranges ([`ranges`]), the one validator of them ([`validate`]) and
+//!   its error, [`FieldError`];
 //! - the one conversion to the engine's SI types, and the engine's verdict on a design.
 //!
 //! Defaults live in the library types (`wetclutch_engine::Design::default()`,
@@ -17,6 +18,7 @@ mod error;
 mod kind;
 pub mod optimization;
 mod profile;
+pub mod ranges;
 mod source;
 pub mod speeds;
 pub mod sweep;

@@ -368,14 +368,11 @@ pub struct OptimizationRequestBody {
     pub mode: Option<Mode>,
     /// Latin-hypercube samples per stage, 10…1000 (default 150); true-model evaluations.
     /// Surrogate mode only: with `mode: "direct"` it is a 422.
-    #[schema(minimum = 10, maximum = 1000)]
     pub samples: Option<u32>,
     /// NSGA-II population, 4…500 (default 100).
-    #[schema(minimum = 4, maximum = 500)]
     pub population: Option<u32>,
     /// NSGA-II generations, 1…1000 (default 200); population × generations ≤ 200 000
     /// (surrogate mode) or ≤ 20 000 (direct mode).
-    #[schema(minimum = 1, maximum = 1000)]
     pub generations: Option<u32>,
     /// Seed of every random choice (default 1): the same request and seed give the same numbers.
     pub seed: Option<u64>,

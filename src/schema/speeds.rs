@@ -3,7 +3,8 @@
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::validate::{limits::MAX_SPEED_RPM, Errors};
+use super::ranges::field_range;
+use super::validate::Errors;
 use super::FieldError;
 
 /// At most this many speed points per sweep.
@@ -111,7 +112,11 @@ impl SpeedSpec {
                 );
             } else {
                 for (i, &v) in list.iter().enumerate() {
-                    e.number(&format!("{}[{i}]", n.list), v, 0.0, true, MAX_SPEED_RPM);
+                    e.number(
+                        &format!("{}[{i}]", n.list),
+                        v,
+                        field_range!(Sweep, "speeds_rpm"),
+                    );
                 }
                 if e.0.is_empty() {
                     let mut sorted: Vec<(f64, usize)> = list.iter().copied().zip(0..).collect();
@@ -135,9 +140,9 @@ impl SpeedSpec {
             to_rpm: to_rpm.unwrap_or(DEFAULT_RANGE.to_rpm),
             step_rpm: step_rpm.unwrap_or(DEFAULT_RANGE.step_rpm),
         };
-        let from_ok = e.number(n.from, r.from_rpm, 0.0, true, MAX_SPEED_RPM);
-        let to_ok = e.number(n.to, r.to_rpm, 0.0, true, MAX_SPEED_RPM);
-        let step_ok = e.number(n.step, r.step_rpm, 0.0, true, MAX_SPEED_RPM);
+        let from_ok = e.number(n.from, r.from_rpm, field_range!(Sweep, "from_rpm"));
+        let to_ok = e.number(n.to, r.to_rpm, field_range!(Sweep, "to_rpm"));
+        let step_ok = e.number(n.step, r.step_rpm, field_range!(Sweep, "step_rpm"));
         if from_ok && to_ok && r.to_rpm < r.from_rpm {
             e.push(n.to, format!("must not be less than {}", n.from));
         }

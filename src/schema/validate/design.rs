@@ -6,95 +6,39 @@
 //! call, reported as `wetclutch_engine::DesignError` with a field in the same terms.
 
 use super::{limits, Errors};
+use crate::schema::ranges::{design_range, FieldRange, High, Low, PROFILE_NODE};
 use crate::schema::{DesignSpec, FieldError, InitialProfileSpec};
-
-/// A field's unit as its messages name it, and the units a value 1000× too large or too
-/// small was most likely given in (µm or m for a millimetre field).
-#[derive(Clone, Copy)]
-struct Unit {
-    symbol: &'static str,
-    /// The unit 1000× smaller (a value 1000× too large was probably given in it).
-    milli: Option<&'static str>,
-    /// The unit 1000× larger (a value 1000× too small was probably given in it).
-    kilo: Option<&'static str>,
-}
-
-const fn unit(symbol: &'static str) -> Unit {
-    Unit {
-        symbol,
-        milli: None,
-        kilo: None,
-    }
-}
-
-const MM: Unit = Unit {
-    symbol: "mm",
-    milli: Some("µm"),
-    kilo: Some("m"),
-};
-const PA_S: Unit = Unit {
-    symbol: "Pa·s",
-    milli: Some("mPa·s"),
-    kilo: None,
-};
-const KG_M3: Unit = unit("kg/m³");
-const DEG_C: Unit = unit("°C");
-const DEG: Unit = unit("°");
-const MM2_S: Unit = unit("mm²/s");
-const N_M: Unit = unit("N/m");
-const L_MIN: Unit = unit("L/min");
-const RPM: Unit = unit("rpm");
-const MRAD: Unit = unit("mrad");
-const NEWTON: Unit = unit("N");
-const N_S_M: Unit = unit("N·s/m");
-/// A pure number (a ratio, an order, a coefficient).
-const RATIO: Unit = unit("(dimensionless)");
 
 /// A number with 12 significant digits at most, so that 0.07 × 1000 reads 70.
 fn tidy(x: f64) -> f64 {
     format!("{x:.11e}").parse().unwrap_or(x)
 }
 
-/// A finite number within [min, max] in `unit` (`open_min` makes the lower bound strict, a
-/// strict 0 being [`limits::POSITIVE_FLOOR`]), its message naming the unit; a value that
+/// The field of `r` checked against its range, its message naming the unit; a value that
 /// would be in range 1000× smaller or larger gets the unit it was probably given in
 /// ("must be at most 10 mm; did you mean 0.2 mm (200 µm)?"). Returns whether it passed.
-fn quantity(
-    e: &mut Errors,
-    field: &str,
-    v: f64,
-    min: f64,
-    open_min: bool,
-    max: f64,
-    unit: Unit,
-) -> bool {
-    let u = unit.symbol;
-    let floor = if open_min && min == 0.0 {
-        limits::POSITIVE_FLOOR
-    } else {
-        min
-    };
-    let fits = |x: f64| {
-        x <= max
-            && if open_min && min != 0.0 {
-                x > min
-            } else {
-                x >= floor
-            }
-    };
+fn quantity(e: &mut Errors, r: &FieldRange, v: f64) -> bool {
+    quantity_at(e, r.path, r, v)
+}
+
+/// [`quantity`] for the field `field` (an item of the list `r` bounds).
+fn quantity_at(e: &mut Errors, field: &str, r: &FieldRange, v: f64) -> bool {
+    let u = r.unit.symbol;
+    let fits = |x: f64| r.contains(x);
     let message = if !v.is_finite() {
         format!("must be a finite number ({u})")
     } else if !fits(v) {
-        let bound = if v > max {
-            format!("must be at most {max} {u}")
-        } else if open_min && min == 0.0 {
-            format!("must be positive, at least {floor} {u}")
-        } else if open_min {
-            format!("must be greater than {min} {u}")
-        } else {
-            format!("must be at least {min} {u}")
+        let above = v > r.max() || (matches!(r.high, High::Below(_)) && v >= r.max());
+        let bound = match (above, r.high, r.low) {
+            (true, High::At(max), _) => format!("must be at most {max} {u}"),
+            (true, High::Below(max), _) => format!("must be less than {max} {u}"),
+            (false, _, Low::Positive) => {
+                format!("must be positive, at least {} {u}", limits::POSITIVE_FLOOR)
+            }
+            (false, _, Low::Above(min)) => format!("must be greater than {min} {u}"),
+            (false, _, Low::At(min)) => format!("must be at least {min} {u}"),
         };
-        let guess = match (v > max, unit.milli, unit.kilo) {
+        let guess = match (above, r.unit.milli, r.unit.kilo) {
             (true, Some(milli), _) if fits(v / 1e3) => {
                 Some(format!("{} {u} ({v} {milli})", tidy(v / 1e3)))
             }
@@ -117,26 +61,18 @@ fn quantity(
 impl DesignSpec {
     /// Checks every field; paths are relative to the design object (`geometry.clearance_mm`).
     pub fn validate(&self) -> Result<(), Vec<FieldError>> {
-        use limits::*;
+        use limits::FRICTION_PLATES;
         let mut e = Errors::default();
         let g = &self.geometry;
         let ri_ok = quantity(
             &mut e,
-            "geometry.inner_radius_mm",
+            design_range!("geometry.inner_radius_mm"),
             g.inner_radius_mm,
-            MIN_RADIUS_MM,
-            false,
-            MAX_RADIUS_MM,
-            MM,
         );
         let ro_ok = quantity(
             &mut e,
-            "geometry.outer_radius_mm",
+            design_range!("geometry.outer_radius_mm"),
             g.outer_radius_mm,
-            MIN_RADIUS_MM,
-            false,
-            MAX_RADIUS_MM,
-            MM,
         );
         let radii_ok = ri_ok && ro_ok && {
             if g.outer_radius_mm <= g.inner_radius_mm {
@@ -152,20 +88,11 @@ impl DesignSpec {
                 true
             }
         };
-        let plates_ok = e.count(
-            "geometry.friction_plates",
-            g.friction_plates,
-            FRICTION_PLATES.0,
-            FRICTION_PLATES.1,
-        );
+        let plates_ok = e.count(design_range!("geometry.friction_plates"), g.friction_plates);
         quantity(
             &mut e,
-            "geometry.clearance_mm",
+            design_range!("geometry.clearance_mm"),
             g.clearance_mm,
-            0.0,
-            true,
-            MAX_CLEARANCE_MM,
-            MM,
         );
         if let Some(list) = &g.clearances_mm {
             if plates_ok && list.len() != 2 * g.friction_plates as usize {
@@ -183,66 +110,26 @@ impl DesignSpec {
                 .enumerate()
                 .take(2 * FRICTION_PLATES.1 as usize + 1)
             {
-                quantity(
-                    &mut e,
-                    &format!("geometry.clearances_mm[{i}]"),
-                    h,
-                    0.0,
-                    true,
-                    MAX_CLEARANCE_MM,
-                    MM,
-                );
+                let clearances = design_range!("geometry.clearances_mm");
+                quantity_at(&mut e, &format!("{}[{i}]", clearances.path), clearances, h);
             }
         }
         quantity(
             &mut e,
-            "geometry.plate_thickness_mm",
+            design_range!("geometry.plate_thickness_mm"),
             g.plate_thickness_mm,
-            0.0,
-            true,
-            1000.0,
-            MM,
         );
         quantity(
             &mut e,
-            "geometry.plate_density_kg_m3",
+            design_range!("geometry.plate_density_kg_m3"),
             g.plate_density_kg_m3,
-            0.0,
-            true,
-            50_000.0,
-            KG_M3,
         );
 
         if let Some(gr) = &self.grooves {
-            e.count("grooves.count", gr.count, GROOVE_COUNT.0, GROOVE_COUNT.1);
-            quantity(
-                &mut e,
-                "grooves.depth_mm",
-                gr.depth_mm,
-                0.0,
-                true,
-                100.0,
-                MM,
-            );
-            let width_ok = quantity(
-                &mut e,
-                "grooves.width_mm",
-                gr.width_mm,
-                0.0,
-                true,
-                1000.0,
-                MM,
-            );
-            // At most 0.95: the groove's profile nodes must stay apart in r (docs/model.md §2).
-            let dam_ok = quantity(
-                &mut e,
-                "grooves.dam_ratio",
-                gr.dam_ratio,
-                0.0,
-                false,
-                MAX_DAM_RATIO,
-                RATIO,
-            );
+            e.count(design_range!("grooves.count"), gr.count);
+            quantity(&mut e, design_range!("grooves.depth_mm"), gr.depth_mm);
+            let width_ok = quantity(&mut e, design_range!("grooves.width_mm"), gr.width_mm);
+            let dam_ok = quantity(&mut e, design_range!("grooves.dam_ratio"), gr.dam_ratio);
             if radii_ok && dam_ok {
                 let r_g =
                     g.inner_radius_mm + gr.dam_ratio * (g.outer_radius_mm - g.inner_radius_mm);
@@ -263,200 +150,94 @@ impl DesignSpec {
                 validate_nodes(&mut e, nodes, f64::NAN, f64::NAN);
             }
             for (i, &phi) in gr.profile.offsets_deg.iter().enumerate() {
-                quantity(
-                    &mut e,
-                    &format!("grooves.profile.offsets_deg[{i}]"),
-                    phi,
-                    -180.0,
-                    false,
-                    180.0,
-                    DEG,
-                );
+                let offsets = design_range!("grooves.profile.offsets_deg");
+                quantity_at(&mut e, &format!("{}[{i}]", offsets.path), offsets, phi);
             }
         }
 
         let o = &self.oil;
-        quantity(
-            &mut e,
-            "oil.temperature_c",
-            o.temperature_c,
-            -60.0,
-            false,
-            400.0,
-            DEG_C,
-        );
-        // Walther's log10(log10(ν + 0.7)) needs ν + 0.7 > 1.
-        let nu40_ok = quantity(
-            &mut e,
-            "oil.nu40_mm2_s",
-            o.nu40_mm2_s,
-            0.3,
-            true,
-            1e6,
-            MM2_S,
-        );
-        let nu100_ok = quantity(
-            &mut e,
-            "oil.nu100_mm2_s",
-            o.nu100_mm2_s,
-            0.3,
-            true,
-            1e6,
-            MM2_S,
-        );
+        quantity(&mut e, design_range!("oil.temperature_c"), o.temperature_c);
+        let nu40_ok = quantity(&mut e, design_range!("oil.nu40_mm2_s"), o.nu40_mm2_s);
+        let nu100_ok = quantity(&mut e, design_range!("oil.nu100_mm2_s"), o.nu100_mm2_s);
         if nu40_ok && nu100_ok && o.nu100_mm2_s >= o.nu40_mm2_s {
             e.push("oil.nu100_mm2_s", "must be less than oil.nu40_mm2_s");
         }
         quantity(
             &mut e,
-            "oil.density15_kg_m3",
+            design_range!("oil.density15_kg_m3"),
             o.density15_kg_m3,
-            0.0,
-            true,
-            5000.0,
-            KG_M3,
         );
         if let Some(mu) = o.viscosity_pa_s {
-            quantity(&mut e, "oil.viscosity_pa_s", mu, 0.0, true, 1e3, PA_S);
+            quantity(&mut e, design_range!("oil.viscosity_pa_s"), mu);
         }
         if let Some(rho) = o.density_kg_m3 {
-            quantity(&mut e, "oil.density_kg_m3", rho, 0.0, true, 5000.0, KG_M3);
+            quantity(&mut e, design_range!("oil.density_kg_m3"), rho);
         }
         quantity(
             &mut e,
-            "oil.surface_tension_n_m",
+            design_range!("oil.surface_tension_n_m"),
             o.surface_tension_n_m,
-            0.0,
-            false,
-            10.0,
-            N_M,
         );
         quantity(
             &mut e,
-            "oil.contact_angle_deg",
+            design_range!("oil.contact_angle_deg"),
             o.contact_angle_deg,
-            0.0,
-            false,
-            180.0,
-            DEG,
         );
         quantity(
             &mut e,
-            "oil.air_viscosity_pa_s",
+            design_range!("oil.air_viscosity_pa_s"),
             o.air_viscosity_pa_s,
-            0.0,
-            true,
-            1.0,
-            PA_S,
         );
 
         let op = &self.operation;
         quantity(
             &mut e,
-            "operation.supply_flow_l_min",
+            design_range!("operation.supply_flow_l_min"),
             op.supply_flow_l_min,
-            MIN_SUPPLY_FLOW_L_MIN,
-            false,
-            1e4,
-            L_MIN,
         );
         quantity(
             &mut e,
-            "operation.steel_speed_rpm",
+            design_range!("operation.steel_speed_rpm"),
             op.steel_speed_rpm,
-            -MAX_SPEED_RPM,
-            false,
-            MAX_SPEED_RPM,
-            RPM,
         );
 
         let d = &self.dynamics;
+        quantity(&mut e, design_range!("dynamics.wobble_mrad"), d.wobble_mrad);
         quantity(
             &mut e,
-            "dynamics.wobble_mrad",
-            d.wobble_mrad,
-            0.0,
-            false,
-            1000.0,
-            MRAD,
-        );
-        quantity(
-            &mut e,
-            "dynamics.axial_force_n",
+            design_range!("dynamics.axial_force_n"),
             d.axial_force_n,
-            0.0,
-            false,
-            1e7,
-            NEWTON,
         );
+        quantity(&mut e, design_range!("dynamics.axial_order"), d.axial_order);
         quantity(
             &mut e,
-            "dynamics.axial_order",
-            d.axial_order,
-            0.0,
-            true,
-            100.0,
-            RATIO,
-        );
-        quantity(
-            &mut e,
-            "dynamics.contact_stiffness_n_m",
+            design_range!("dynamics.contact_stiffness_n_m"),
             d.contact_stiffness_n_m,
-            0.0,
-            true,
-            1e13,
-            N_M,
         );
         quantity(
             &mut e,
-            "dynamics.contact_damping_n_s_m",
+            design_range!("dynamics.contact_damping_n_s_m"),
             d.contact_damping_n_s_m,
-            0.0,
-            false,
-            1e10,
-            N_S_M,
         );
         quantity(
             &mut e,
-            "dynamics.friction_coefficient",
+            design_range!("dynamics.friction_coefficient"),
             d.friction_coefficient,
-            0.0,
-            false,
-            10.0,
-            RATIO,
         );
 
         let m = &self.model;
         quantity(
             &mut e,
-            "model.pump_coefficient",
+            design_range!("model.pump_coefficient"),
             m.pump_coefficient,
-            0.0,
-            false,
-            100.0,
-            RATIO,
         );
-        e.count(
-            "model.radial_nodes",
-            m.radial_nodes,
-            RADIAL_NODES.0,
-            RADIAL_NODES.1,
-        );
-        e.count("model.strips", m.strips, STRIPS.0, STRIPS.1);
-        e.count(
-            "model.revolutions",
-            m.revolutions,
-            REVOLUTIONS.0,
-            REVOLUTIONS.1,
-        );
+        e.count(design_range!("model.radial_nodes"), m.radial_nodes);
+        e.count(design_range!("model.strips"), m.strips);
+        e.count(design_range!("model.revolutions"), m.revolutions);
         quantity(
             &mut e,
-            "model.low_speed_max_rpm",
+            design_range!("model.low_speed_max_rpm"),
             m.low_speed_max_rpm,
-            10.0,
-            false,
-            MAX_SPEED_RPM,
-            RPM,
         );
 
         if e.0.is_empty() {
@@ -499,24 +280,8 @@ fn validate_nodes(e: &mut Errors, nodes: &[[f64; 2]], r_g: f64, r_o: f64) {
     }
     let mut ok = true;
     for (i, n) in nodes.iter().enumerate() {
-        ok &= quantity(
-            e,
-            &format!("{field}[{i}][0]"),
-            n[0],
-            0.0,
-            true,
-            limits::MAX_RADIUS_MM,
-            MM,
-        );
-        ok &= quantity(
-            e,
-            &format!("{field}[{i}][1]"),
-            n[1],
-            -36_000.0,
-            false,
-            36_000.0,
-            DEG,
-        );
+        ok &= quantity_at(e, &format!("{field}[{i}][0]"), &PROFILE_NODE[0], n[0]);
+        ok &= quantity_at(e, &format!("{field}[{i}][1]"), &PROFILE_NODE[1], n[1]);
     }
     if !ok {
         return;

@@ -9,6 +9,7 @@
 mod design;
 mod optimization;
 
+use super::ranges::{field_range, FieldRange, High, Low};
 use super::{DesignSpec, FieldError};
 
 /// Collects field errors while walking a request.
@@ -20,51 +21,43 @@ impl Errors {
         self.0.push(FieldError::new(field, message));
     }
 
-    /// A finite number within [min, max] (inclusive bounds; `open_min` makes the lower bound
-    /// strict, and a strict lower bound of 0 is [`limits::POSITIVE_FLOOR`]). Returns whether the
-    /// value passed.
-    pub(crate) fn number(
-        &mut self,
-        field: &str,
-        v: f64,
-        min: f64,
-        open_min: bool,
-        max: f64,
-    ) -> bool {
+    /// A finite number within the range `r` (for `field`, `r`'s path or an item of it), with a
+    /// message that gives the bound it broke. Returns whether the value passed.
+    pub(crate) fn number(&mut self, field: &str, v: f64, r: &FieldRange) -> bool {
         if !v.is_finite() {
             self.push(field, "must be a finite number");
-            false
-        } else if open_min && min == 0.0 && v < limits::POSITIVE_FLOOR {
-            self.push(
-                field,
-                format!("must be positive, at least {}", limits::POSITIVE_FLOOR),
-            );
-            false
-        } else if open_min && v <= min {
-            self.push(field, format!("must be greater than {min}"));
-            false
-        } else if !open_min && v < min {
-            self.push(field, format!("must be at least {min}"));
-            false
-        } else if v > max {
-            self.push(field, format!("must be at most {max}"));
-            false
-        } else {
-            true
+            return false;
         }
+        if r.contains(v) {
+            return true;
+        }
+        let message = match (r.low, r.high) {
+            (_, High::At(max)) if v > max => format!("must be at most {max}"),
+            (_, High::Below(max)) if v >= max => format!("must be less than {max}"),
+            (Low::Positive, _) => format!("must be positive, at least {}", limits::POSITIVE_FLOOR),
+            (Low::Above(min), _) => format!("must be greater than {min}"),
+            (Low::At(min), _) => format!("must be at least {min}"),
+        };
+        self.push(field, message);
+        false
     }
 
-    pub(crate) fn count(&mut self, field: &str, v: u32, min: u32, max: u32) -> bool {
-        if v < min || v > max {
-            self.push(field, format!("must be between {min} and {max}"));
-            false
-        } else {
+    /// A count within the range `r` (the field is `r`'s path).
+    pub(crate) fn count(&mut self, r: &FieldRange, v: u32) -> bool {
+        if r.contains(f64::from(v)) {
             true
+        } else {
+            self.push(
+                r.path,
+                format!("must be between {} and {}", r.min(), r.max()),
+            );
+            false
         }
     }
 }
 
-/// Upper bounds that keep a single evaluation's cost and the formulas sane.
+/// The named ends of ranges, from which `schema::ranges::RANGES` is built (with its doc the
+/// reason for the value), and the limits of a job's cost.
 pub mod limits {
     /// The smallest value of a quantity that must be positive (a width, a viscosity, a speed):
     /// a floor instead of "greater than 0", because a positive value as small as 5e-324 is 0
@@ -97,6 +90,21 @@ pub mod limits {
     /// Smallest supply flow [L/min]: a flow closer to zero converts to 0 m³/s, which the engine
     /// cannot run (a microlitre a minute is far below any pack's supply).
     pub const MIN_SUPPLY_FLOW_L_MIN: f64 = 1e-6;
+}
+
+/// The speed of an evaluation, `speed_rpm`, against its range.
+pub fn check_evaluation_speed(rpm: f64) -> Result<(), FieldError> {
+    let r = field_range!(Evaluate, "speed_rpm");
+    if !rpm.is_finite() {
+        Err(FieldError::new(r.path, "must be a finite number"))
+    } else if !r.contains(rpm) {
+        Err(FieldError::new(
+            r.path,
+            format!("must be greater than 0 and at most {}", r.max()),
+        ))
+    } else {
+        Ok(())
+    }
 }
 
 /// The grid budget of a sweep of `points` speeds on `design`'s grid.

@@ -2,10 +2,8 @@
 
 use wetclutch_groove::objectives::validate_objectives;
 
-use crate::schema::optimization::{
-    OptimizationSettings, MAX_DIRECT_BUDGET, MAX_GENERATIONS, MAX_ISLANDS, MAX_POPULATION,
-    MAX_SAMPLES, MAX_SURROGATE_BUDGET,
-};
+use crate::schema::optimization::{OptimizationSettings, MAX_DIRECT_BUDGET, MAX_SURROGATE_BUDGET};
+use crate::schema::ranges::{field_range, FieldRange};
 use crate::schema::FieldError;
 
 impl OptimizationSettings {
@@ -13,29 +11,33 @@ impl OptimizationSettings {
     pub fn validate(&self) -> Vec<FieldError> {
         let mut errors = Vec::new();
         let surrogate = self.mode == wetclutch_groove::Mode::Surrogate;
-        if surrogate && !(10..=MAX_SAMPLES).contains(&self.samples) {
+        let samples = field_range!(Optimization, "samples");
+        // Direct mode draws no samples: only the upper end applies there.
+        if surrogate && !samples.contains(f64::from(self.samples)) {
             errors.push(FieldError::new(
-                "samples",
-                format!("must be between 10 and {MAX_SAMPLES} in surrogate mode"),
+                samples.path,
+                format!(
+                    "must be between {} and {} in surrogate mode",
+                    samples.min(),
+                    samples.max()
+                ),
             ));
-        } else if self.samples > MAX_SAMPLES {
+        } else if f64::from(self.samples) > samples.max() {
             errors.push(FieldError::new(
-                "samples",
-                format!("must be at most {MAX_SAMPLES}"),
-            ));
-        }
-        if !(4..=MAX_POPULATION).contains(&self.population) {
-            errors.push(FieldError::new(
-                "population",
-                format!("must be between 4 and {MAX_POPULATION}"),
-            ));
-        }
-        if !(1..=MAX_GENERATIONS).contains(&self.generations) {
-            errors.push(FieldError::new(
-                "generations",
-                format!("must be between 1 and {MAX_GENERATIONS}"),
+                samples.path,
+                format!("must be at most {}", samples.max()),
             ));
         }
+        check_count(
+            &mut errors,
+            field_range!(Optimization, "population"),
+            self.population,
+        );
+        check_count(
+            &mut errors,
+            field_range!(Optimization, "generations"),
+            self.generations,
+        );
         let budget = u64::from(self.population) * u64::from(self.generations);
         let (limit, what) = if surrogate {
             (
@@ -56,17 +58,13 @@ impl OptimizationSettings {
         let c = &self.constraints;
         check_range(
             &mut errors,
-            "constraints.contact_area_min",
+            field_range!(Optimization, "constraints.contact_area_min"),
             c.contact_area_min,
-            0.0,
-            1.0,
         );
         check_range(
             &mut errors,
-            "constraints.contact_area_max",
+            field_range!(Optimization, "constraints.contact_area_max"),
             c.contact_area_max,
-            0.0,
-            1.0,
         );
         if c.contact_area_min >= c.contact_area_max {
             errors.push(FieldError::new(
@@ -74,32 +72,30 @@ impl OptimizationSettings {
                 "must be greater than constraints.contact_area_min",
             ));
         }
-        if !(c.groove_fraction_max > 0.0 && c.groove_fraction_max <= 1.0) {
+        let fraction = field_range!(Optimization, "constraints.groove_fraction_max");
+        if !fraction.contains(c.groove_fraction_max) {
             errors.push(FieldError::new(
-                "constraints.groove_fraction_max",
-                "must be greater than 0 and at most 1",
+                fraction.path,
+                format!("must be greater than 0 and at most {}", fraction.max()),
             ));
         }
-        if !(c.groove_angle_max_deg > 0.0 && c.groove_angle_max_deg < 90.0) {
+        let angle = field_range!(Optimization, "constraints.groove_angle_max_deg");
+        if !angle.contains(c.groove_angle_max_deg) {
             errors.push(FieldError::new(
-                "constraints.groove_angle_max_deg",
-                "must be between 0 and 90 degrees (exclusive)",
+                angle.path,
+                format!("must be between 0 and {} degrees (exclusive)", angle.max()),
             ));
         }
         let o = &self.objectives;
         check_range(
             &mut errors,
-            "objectives.low_speed_max_rpm",
+            field_range!(Optimization, "objectives.low_speed_max_rpm"),
             o.low_speed_max_rpm,
-            10.0,
-            20_000.0,
         );
         check_range(
             &mut errors,
-            "objectives.max_rpm",
+            field_range!(Optimization, "objectives.max_rpm"),
             o.max_rpm,
-            100.0,
-            20_000.0,
         );
         if let Err(reason) = validate_objectives(&o.names) {
             errors.push(FieldError::new("objectives.names", reason));
@@ -137,24 +133,23 @@ impl OptimizationSettings {
             }
         }
         let i = &self.islands;
-        if !(1..=MAX_ISLANDS).contains(&i.islands) {
+        check_count(
+            &mut errors,
+            field_range!(Optimization, "islands.islands"),
+            i.islands,
+        );
+        // Its upper end is the type's: only the lower one can be broken.
+        let interval = field_range!(Optimization, "islands.migration_interval");
+        if f64::from(i.migration_interval) < interval.min() {
             errors.push(FieldError::new(
-                "islands.islands",
-                format!("must be between 1 and {MAX_ISLANDS}"),
-            ));
-        }
-        if i.migration_interval == 0 {
-            errors.push(FieldError::new(
-                "islands.migration_interval",
-                "must be at least 1",
+                interval.path,
+                format!("must be at least {}", interval.min()),
             ));
         }
         check_range(
             &mut errors,
-            "islands.migration_rate",
+            field_range!(Optimization, "islands.migration_rate"),
             i.migration_rate,
-            0.0,
-            1.0,
         );
         if let Err((field, reason)) = self.groove_bounds().validate() {
             errors.push(FieldError::new(format!("bounds.{field}"), reason));
@@ -163,12 +158,22 @@ impl OptimizationSettings {
     }
 }
 
-/// `value` must lie in `[lo, hi]` (finite).
-fn check_range(errors: &mut Vec<FieldError>, field: &str, value: f64, lo: f64, hi: f64) {
-    if !(value.is_finite() && (lo..=hi).contains(&value)) {
+/// `value` must lie in the closed range `r`.
+fn check_range(errors: &mut Vec<FieldError>, r: &FieldRange, value: f64) {
+    if !r.contains(value) {
         errors.push(FieldError::new(
-            field,
-            format!("must be between {lo} and {hi}, got {value}"),
+            r.path,
+            format!("must be between {} and {}, got {value}", r.min(), r.max()),
+        ));
+    }
+}
+
+/// The count `value` must lie in `r`.
+fn check_count(errors: &mut Vec<FieldError>, r: &FieldRange, value: u32) {
+    if !r.contains(f64::from(value)) {
+        errors.push(FieldError::new(
+            r.path,
+            format!("must be between {} and {}", r.min(), r.max()),
         ));
     }
 }
