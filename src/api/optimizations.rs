@@ -71,7 +71,7 @@ pub struct OptimizationView {
         (status = 413, body = Problem, content_type = "application/problem+json"),
         (status = 415, body = Problem, content_type = "application/problem+json"),
         (status = 422, body = Problem, content_type = "application/problem+json",
-            description = "Invalid field or budget limit exceeded (samples ≤ 1000, population ≤ 500, generations ≤ 1000, population × generations ≤ 200 000 in surrogate mode and ≤ 20 000 in direct mode)"),
+            description = crate::schema::optimization::limits_description()),
         (status = 503, body = Problem, content_type = "application/problem+json",
             description = "The database cannot take the job now (disk full, I/O errors, locked); nothing was queued",
             headers(("Retry-After" = String, description = "Seconds to wait before retrying"))),

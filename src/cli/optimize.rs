@@ -12,13 +12,19 @@ use super::{CliError, Format};
 use crate::report::pareto::pareto_csv;
 use crate::schema::optimization::{
     pipeline_field_error, BaseDesignLimit, ConstraintsSpec, ObjectivesSpec, OptimizationSettings,
-    SustainedLimitSpec, TransientLimitSpec,
+    SustainedLimitSpec, TransientLimitSpec, MAX_DIRECT_BUDGET, MAX_SURROGATE_BUDGET,
 };
+use crate::schema::ranges::{field_range, FieldRange};
 use crate::schema::{FieldError, Preset};
 
 /// The library's defaults, which the flags show and fall back to.
 fn defaults() -> OptimizationSettings {
     OptimizationSettings::default()
+}
+
+/// A count range as the help writes it, `4..=500`.
+fn span(r: &FieldRange) -> String {
+    format!("{}..={}", r.min(), r.max())
 }
 
 /// Arguments of `wetclutch optimize`; every flag is also a `WETCLUTCH_*` environment variable.
@@ -36,14 +42,18 @@ pub struct OptimizeArgs {
     /// surrogate (LHS → surrogate → NSGA-II → verification) or direct (NSGA-II on the true model).
     #[arg(long, env = "WETCLUTCH_MODE", value_enum, default_value_t = defaults().mode)]
     pub mode: Mode,
-    /// Latin-hypercube samples per stage (10..=1000; surrogate mode).
-    #[arg(long, env = "WETCLUTCH_SAMPLES", default_value_t = defaults().samples)]
+    // Latin-hypercube samples per stage (the range from schema::ranges; surrogate mode).
+    #[arg(long, env = "WETCLUTCH_SAMPLES", default_value_t = defaults().samples,
+        help = format!("Latin-hypercube samples per stage ({}; surrogate mode)", span(field_range!(Optimization, "samples"))))]
     pub samples: u32,
-    /// NSGA-II population (4..=500).
-    #[arg(long, env = "WETCLUTCH_POPULATION", default_value_t = defaults().population)]
+    // NSGA-II population (the range from schema::ranges).
+    #[arg(long, env = "WETCLUTCH_POPULATION", default_value_t = defaults().population,
+        help = format!("NSGA-II population ({})", span(field_range!(Optimization, "population"))))]
     pub population: u32,
-    /// NSGA-II generations (1..=1000; population × generations ≤ 200000 surrogate, ≤ 20000 direct).
-    #[arg(long, env = "WETCLUTCH_GENERATIONS", default_value_t = defaults().generations)]
+    // NSGA-II generations (the range from schema::ranges, the budget from schema::optimization).
+    #[arg(long, env = "WETCLUTCH_GENERATIONS", default_value_t = defaults().generations,
+        help = format!("NSGA-II generations ({}; population × generations ≤ {MAX_SURROGATE_BUDGET} surrogate, ≤ {MAX_DIRECT_BUDGET} direct)",
+            span(field_range!(Optimization, "generations"))))]
     pub generations: u32,
     /// Seed of every random choice.
     #[arg(long, env = "WETCLUTCH_SEED", default_value_t = defaults().seed)]

@@ -35,6 +35,40 @@ pub const MAX_DIRECT_BUDGET: u64 = 20_000;
 /// Most islands of the island GA.
 pub const MAX_ISLANDS: u32 = 16;
 
+/// `n` with its thousands set apart by spaces (`200 000`), as the prose of the limits writes
+/// them.
+pub fn spaced(n: u64) -> String {
+    let digits = n.to_string();
+    let mut out = String::new();
+    for (i, c) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i).is_multiple_of(3) {
+            out.push(' ');
+        }
+        out.push(c);
+    }
+    out
+}
+
+/// The budget rule in words, from the limits: `population × generations ≤ 200 000 (surrogate
+/// mode) or ≤ 20 000 (direct mode)`.
+pub fn budget_rule() -> String {
+    format!(
+        "population × generations ≤ {} (surrogate mode) or ≤ {} (direct mode)",
+        spaced(MAX_SURROGATE_BUDGET),
+        spaced(MAX_DIRECT_BUDGET)
+    )
+}
+
+/// Why an optimisation request is answered 422, with every count limit and the budget.
+pub fn limits_description() -> String {
+    format!(
+        "Invalid field or budget limit exceeded (samples ≤ {MAX_SAMPLES}, population ≤ {MAX_POPULATION}, \
+         generations ≤ {MAX_GENERATIONS}, population × generations ≤ {} in surrogate mode and ≤ {} in direct mode)",
+        spaced(MAX_SURROGATE_BUDGET),
+        spaced(MAX_DIRECT_BUDGET)
+    )
+}
+
 /// Bounds `[lower, upper]` of the groove variables (docs/model.md §7 defaults).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields, default)]
@@ -521,5 +555,20 @@ pub fn pipeline_field_error(e: &PipelineError) -> FieldError {
     match e {
         PipelineError::Invalid { field, reason } => FieldError::new(field.clone(), reason.clone()),
         other => FieldError::new("request", other.to_string()),
+    }
+}
+
+#[cfg(test)]
+mod prose_tests {
+    use super::*;
+
+    #[test]
+    fn spaced_groups_thousands() {
+        assert_eq!(spaced(0), "0");
+        assert_eq!(spaced(999), "999");
+        assert_eq!(spaced(1000), "1 000");
+        assert_eq!(spaced(20_000), "20 000");
+        assert_eq!(spaced(200_000), "200 000");
+        assert_eq!(spaced(1_234_567), "1 234 567");
     }
 }

@@ -16,6 +16,7 @@
 use serde_json::{json, Map, Value};
 
 use super::{ranges, requests, rules};
+use crate::schema::optimization::budget_rule;
 
 pub(super) fn make_exact(doc: &mut Value) {
     walk(doc, &mut strip_default_beside_ref);
@@ -161,18 +162,26 @@ const RULES: &[(&str, &str)] = &[
         "Rules between fields (422 naming the field): `design_id` and `preset` exclude each other \
          (`design` is laid over either); a `design_id` must name a stored design.",
     ),
-    (
-        "OptimizationRequestBody",
-        "Rules between fields (422 naming the field): `design_id` and `preset` exclude each other \
-         (`design` is laid over either); population × generations ≤ 200 000 (surrogate mode) or ≤ 20 000 \
-         (direct mode); constraints.contact_area_min < contact_area_max; the rubbing limits are at most \
-         objectives.max_rpm; every bound has lower < upper (groove_count: an integer between them); \
-         design.model.radial_nodes × strips × (objectives.max_rpm / 100) ≤ 10⁸.",
-    ),
 ];
 
+/// The rules of an optimisation request, its budget from the limits.
+fn optimization_rule() -> String {
+    format!(
+        "Rules between fields (422 naming the field): `design_id` and `preset` exclude each other \
+         (`design` is laid over either); {}; constraints.contact_area_min < contact_area_max; the rubbing limits are at most \
+         objectives.max_rpm; every bound has lower < upper (groove_count: an integer between them); \
+         design.model.radial_nodes × strips × (objectives.max_rpm / 100) ≤ 10⁸.",
+        budget_rule()
+    )
+}
+
 fn cross_field_rules(doc: &mut Value) {
-    for (schema, rule) in RULES {
+    let optimization = optimization_rule();
+    let rules = RULES
+        .iter()
+        .copied()
+        .chain([("OptimizationRequestBody", optimization.as_str())]);
+    for (schema, rule) in rules {
         let Some(s) = doc.pointer_mut(&format!("/components/schemas/{schema}")) else {
             continue;
         };
