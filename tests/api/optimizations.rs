@@ -563,6 +563,53 @@ fn bad(name: &'static str, body: Value, field: &'static str) -> Bad {
     }
 }
 
+/// The budget the document states as data (`x-budget`, which the workbench's budget line
+/// reads) is the one the validator applies: at it a request is queued, one generation over it
+/// is refused naming the field.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_documented_budget_is_the_one_applied() {
+    let app = spawn_app().await;
+    let doc = app.get_json("/openapi.json").await;
+    let budget = &doc["components"]["schemas"]["OptimizationRequestBody"]["x-budget"];
+    for (mode, population, field) in [
+        ("surrogate", 500, "generations"),
+        ("direct", 100, "population"),
+    ] {
+        let limit = budget[mode]
+            .as_u64()
+            .unwrap_or_else(|| panic!("x-budget.{mode}: {budget}"));
+        let generations = limit / population;
+        assert_eq!(
+            generations * population,
+            limit,
+            "{mode}: a budget {population} divides"
+        );
+        let over = json!({"mode": mode, "population": population, "generations": generations + 1});
+        let p = problem(submit(&app, &over, None).await, 422).await;
+        let named = p["errors"]
+            .as_array()
+            .is_some_and(|e| e.iter().any(|e| e["field"] == field));
+        assert!(named, "{mode}: {field} not named in {p}");
+        let at = json!({"mode": mode, "population": population, "generations": generations});
+        let resp = submit(&app, &at, None).await;
+        assert_eq!(resp.status(), 202, "{mode} at its budget");
+        let id = resp.json::<Value>().await.unwrap()["id"]
+            .as_str()
+            .unwrap()
+            .to_string();
+        let cancel = app
+            .client
+            .post(app.url(&format!("/v1/jobs/{id}/cancel")))
+            .send()
+            .await
+            .unwrap();
+        assert!(cancel.status().is_success(), "{}", cancel.status());
+        let job = app.wait_terminal(&id).await;
+        assert_eq!(job["state"], "cancelled", "{job}");
+    }
+    app.stop().await;
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn bad_optimisation_requests_name_the_field() {
     let app = spawn_app().await;

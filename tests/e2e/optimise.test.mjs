@@ -75,6 +75,9 @@ test("a small optimisation: its front, a design picked, saved and swept", async 
   await coarseRadial(page);
   await page.click('nav a[data-view="optimise"]');
   await fillSettings(page, SMALL);
+  // The budget line states the limit the API's document gives as data (`x-budget`).
+  const budget = (await api("GET", "/openapi.json")).body.components.schemas.OptimizationRequestBody["x-budget"];
+  await page.getByText(`at most ${budget.surrogate.toLocaleString("en")} in surrogate mode`).waitFor();
   await page.click("#run-optimisation");
 
   // The job runs to its end, then the results are shown.

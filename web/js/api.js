@@ -235,6 +235,15 @@ export async function optimisationTree() {
   return fieldTree(await openapi(), "OptimizationRequestBody", { skip: ["design", "design_id", "preset"] });
 }
 
+/**
+ * population × generations at most per optimisation mode, `{surrogate, direct}`, as the API's
+ * document states the rule it applies (`x-budget`, a rule JSON Schema cannot state).
+ */
+export async function optimisationBudget() {
+  const b = (await openapi()).components.schemas.OptimizationRequestBody?.["x-budget"] ?? {};
+  return { surrogate: b.surrogate ?? null, direct: b.direct ?? null };
+}
+
 // ---------------------------------------------------------------------------------------------
 // Designs and presets.
 

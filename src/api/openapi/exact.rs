@@ -16,7 +16,7 @@
 use serde_json::{json, Map, Value};
 
 use super::{ranges, requests, rules};
-use crate::schema::optimization::budget_rule;
+use crate::schema::optimization::{budget_rule, MAX_DIRECT_BUDGET, MAX_SURROGATE_BUDGET};
 
 pub(super) fn make_exact(doc: &mut Value) {
     walk(doc, &mut strip_default_beside_ref);
@@ -190,6 +190,15 @@ fn cross_field_rules(doc: &mut Value) {
             None => rule.to_string(),
         };
         s["description"] = json!(text);
+    }
+    // The budget as data too, so that a client (the workbench's budget line) checks a
+    // request against the limits the validator applies instead of a copy of them.
+    if let Some(s) = doc.pointer_mut("/components/schemas/OptimizationRequestBody") {
+        s["x-budget"] = json!({
+            "description": "population × generations at most, per mode",
+            "surrogate": MAX_SURROGATE_BUDGET,
+            "direct": MAX_DIRECT_BUDGET,
+        });
     }
 }
 

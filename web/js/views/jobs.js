@@ -56,10 +56,16 @@ export function jobsView(section) {
   let timer = null;
   let visible = false;
 
+  /** The number of the latest load: an earlier one still in flight (a refresh that the user's
+   * click on "Older" overtook) is dropped when it answers, so it cannot draw a stale page. */
+  let latest = 0;
+
   async function load() {
     clearTimeout(timer);
+    const mine = ++latest;
     try {
       const page = await api.jobs({ state: stateSelect.value || undefined, kind: kindSelect.value || undefined, limit: Number(limitSelect.value), cursor: cursor ?? undefined });
+      if (mine !== latest) return;
       next = page.next;
       draw(page.items);
       newer.disabled = cursors.length === 0 && cursor === null;

@@ -36,9 +36,6 @@ const LABELS = {
   "constraints.transient_contact_max_rpm": "Transient contact W_t at most",
 };
 
-/** The budget rule that JSON Schema cannot state (the API checks it; this only explains it). */
-const PRODUCT_LIMIT = { surrogate: 200_000, direct: 20_000 };
-
 /**
  * The base design of a run, from the request the optimisation view serves back: its complete
  * design and a label saying where it came from. `null` for a run whose request is not served.
@@ -213,6 +210,8 @@ export function optimiseView(section) {
   );
 
   let tree = null;
+  /** population × generations at most per mode, from the API's document (the API checks it). */
+  let budget = {};
   let settingsForm = null;
   let shown = null;
 
@@ -222,7 +221,7 @@ export function optimiseView(section) {
     const d = withDefaults(tree, v);
     const mode = d.mode ?? "surrogate";
     const product = (d.population ?? 100) * (d.generations ?? 200);
-    const limit = PRODUCT_LIMIT[mode];
+    const limit = budget[mode];
     budgetLine.textContent = `Population × generations = ${product.toLocaleString("en")} (at most ${limit?.toLocaleString("en") ?? "?"} in ${mode} mode)${mode === "surrogate" ? `; ${d.samples ?? 150} true-model samples per stage` : "; direct mode takes no samples (leave the samples empty)"}.`;
   }
 
@@ -592,7 +591,7 @@ export function optimiseView(section) {
 
   const ready = (async () => {
     try {
-      [tree, designTree] = await Promise.all([api.optimisationTree(), api.designTree()]);
+      [tree, designTree, budget] = await Promise.all([api.optimisationTree(), api.designTree(), api.optimisationBudget()]);
       settingsForm = new SchemaForm(tree, { order: ORDER, labels: LABELS });
       settingsForm.onInput(updateBudget);
       replace(formSlot, settingsForm.element);
