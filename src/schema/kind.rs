@@ -14,6 +14,8 @@ pub enum JobKind {
     Sweep,
     Optimization,
     Calibration,
+    /// A tolerance study (docs/model.md §10): a design's inputs sampled, one sweep per sample.
+    ToleranceStudy,
     /// A part of a fanned-out optimisation's evaluations: internal, never listed or served
     /// (see [`crate::store::fan_out`]).
     Evaluation,
@@ -21,7 +23,12 @@ pub enum JobKind {
 
 impl JobKind {
     /// The kinds users submit, list and filter by.
-    pub const PUBLIC: [JobKind; 3] = [JobKind::Sweep, JobKind::Optimization, JobKind::Calibration];
+    pub const PUBLIC: [JobKind; 4] = [
+        JobKind::Sweep,
+        JobKind::Optimization,
+        JobKind::Calibration,
+        JobKind::ToleranceStudy,
+    ];
 
     /// The kind's name in the `kind` column and in the API.
     pub fn as_str(self) -> &'static str {
@@ -29,6 +36,7 @@ impl JobKind {
             JobKind::Sweep => "sweep",
             JobKind::Optimization => "optimization",
             JobKind::Calibration => "calibration",
+            JobKind::ToleranceStudy => "tolerance_study",
             JobKind::Evaluation => "evaluation",
         }
     }
@@ -39,6 +47,7 @@ impl JobKind {
             JobKind::Sweep => "sweep",
             JobKind::Optimization => "optimisation",
             JobKind::Calibration => "calibration",
+            JobKind::ToleranceStudy => "tolerance study",
             JobKind::Evaluation => "evaluation part",
         }
     }
@@ -68,6 +77,7 @@ impl TryFrom<String> for JobKind {
             JobKind::Sweep,
             JobKind::Optimization,
             JobKind::Calibration,
+            JobKind::ToleranceStudy,
             JobKind::Evaluation,
         ]
         .into_iter()

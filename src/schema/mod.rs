@@ -20,6 +20,7 @@ mod profile;
 mod source;
 pub mod speeds;
 pub mod sweep;
+pub mod tolerance_study;
 pub mod validate;
 
 pub use calibration::{CalibrationJobRequest, CalibrationRequestBody};
@@ -35,6 +36,7 @@ pub use profile::InitialProfileSpec;
 pub use source::{DesignBase, DesignPatch, DesignSource, ResolvedDesign};
 pub use speeds::{SpeedFieldNames, SpeedRange, SpeedSpec};
 pub use sweep::{SweepJobRequest, SweepPlan, SweepRequest};
+pub use tolerance_study::{ToleranceStudyJobRequest, ToleranceStudyRequestBody, TolerancePlan};
 
 use serde::de::DeserializeOwned;
 use serde::Serialize;
