@@ -32,6 +32,7 @@ mod rows;
 mod sqlite;
 mod statements;
 pub mod sweeps;
+pub mod tolerance_studies;
 pub mod writes;
 
 use std::sync::Arc;
@@ -345,6 +346,23 @@ impl Store {
         what: calibrations::CalibrationArtefact,
     ) -> StoreResult<Option<String>> {
         calibrations::get_calibration_artefact(&mut self.read_conn().await?, job_id, what).await
+    }
+
+    /// The stored result of a tolerance study, or `None` if the job has none (yet).
+    pub async fn get_tolerance_study_result(
+        &self,
+        job_id: &str,
+    ) -> StoreResult<Option<crate::report::tolerance_study::ToleranceStudyResult>> {
+        tolerance_studies::get_tolerance_study_result(&mut self.read_conn().await?, job_id).await
+    }
+
+    /// The samples table of a tolerance study as CSV text, or `None` if the job has none (yet).
+    pub async fn get_tolerance_study_samples_csv(
+        &self,
+        job_id: &str,
+    ) -> StoreResult<Option<String>> {
+        tolerance_studies::get_tolerance_study_samples_csv(&mut self.read_conn().await?, job_id)
+            .await
     }
 
     /// Suspends a running optimisation at a batch fanned out as part jobs (see [`fan_out`]);

@@ -12,19 +12,21 @@ use wetclutch::store::jobs::JobState;
 use wetclutch::store::Store;
 
 /// The migrations added since the previous release.
-const NEW_MIGRATIONS: [&str; 6] = [
+const NEW_MIGRATIONS: [&str; 7] = [
     "20261215000300_retry_backoff_and_design_sources.sql",
     "20261215000310_one_design_per_front_source.sql",
     "20261215000400_calibrations.sql",
     "20261216000100_evaluation_fan_out.sql",
     "20261222000100_periodic_orbit.sql",
     "20261222000500_submitted_by.sql",
+    "20261224000100_tolerance_studies.sql",
 ];
 
 /// The PostgreSQL migrations added since its first schema.
-const NEW_POSTGRES_MIGRATIONS: [&str; 2] = [
+const NEW_POSTGRES_MIGRATIONS: [&str; 3] = [
     "20261222000100_periodic_orbit.sql",
     "20261222000500_submitted_by.sql",
+    "20261224000100_tolerance_studies.sql",
 ];
 
 /// A directory in `dir` with the migrations of `from` but `new`.
