@@ -13,6 +13,7 @@ pub mod lease;
 pub mod maintenance;
 pub mod optimization;
 pub mod sweep;
+pub mod tolerance_study;
 pub mod worker;
 
 use std::collections::BTreeMap;
@@ -221,6 +222,7 @@ impl Executors {
             evaluation_part_size,
         }));
         e.register(Arc::new(calibration::CalibrationExecutor));
+        e.register(Arc::new(tolerance_study::ToleranceStudyExecutor));
         e.register(Arc::new(fan_out::EvaluationExecutor));
         e
     }

@@ -6,6 +6,7 @@ pub mod comparison;
 pub mod csv;
 pub mod pareto;
 pub mod plots;
+pub mod tolerance_study;
 
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
