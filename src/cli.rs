@@ -1,11 +1,12 @@
 //! `wetclutch sweep`: one sweep of a preset or a design file, written to stdout as CSV or JSON.
 //! [`optimize`]: `wetclutch optimize`; [`calibrate`]: `wetclutch calibrate`; [`backup`]:
-//! `wetclutch backup`; [`token`]: `wetclutch token new`.
+//! `wetclutch backup`; [`token`]: `wetclutch token new`; [`tolerance`]: `wetclutch tolerance`.
 
 pub mod backup;
 pub mod calibrate;
 pub mod optimize;
 pub mod token;
+pub mod tolerance;
 
 use std::path::PathBuf;
 

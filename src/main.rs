@@ -34,6 +34,9 @@ enum Command {
     Optimize(wetclutch::cli::optimize::OptimizeArgs),
     /// Fit the model's coefficients to measured drag curves and print the fit (JSON or CSV).
     Calibrate(wetclutch::cli::calibrate::CalibrateArgs),
+    /// Propagate tolerances through sweeps (docs/model.md §10) and print each metric's
+    /// statistics; `--json` and `--csv` write the whole result and the samples table.
+    Tolerance(wetclutch::cli::tolerance::ToleranceArgs),
     /// Copy a live SQLite database consistently while the service runs (restore: start `serve`
     /// on the copy).
     Backup(wetclutch::cli::backup::BackupArgs),
@@ -53,6 +56,7 @@ fn main() {
         Command::Sweep(args) => emit(wetclutch::cli::run_sweep(&args)),
         Command::Optimize(args) => emit(wetclutch::cli::optimize::run_optimize(&args)),
         Command::Calibrate(args) => emit(wetclutch::cli::calibrate::run_calibrate(&args)),
+        Command::Tolerance(args) => emit(wetclutch::cli::tolerance::run_tolerance(&args)),
         Command::Backup(args) => emit(wetclutch::cli::backup::run_backup(&args)),
         Command::Token(args) => emit(wetclutch::cli::token::run_token(&args)),
         Command::Openapi => {

@@ -20,7 +20,12 @@ use super::AppState;
 use crate::store::StoreResult;
 
 /// Routes (templates) whose POST queues a job.
-pub const ENQUEUE_ROUTES: [&str; 3] = ["/v1/sweeps", "/v1/optimizations", "/v1/calibrations"];
+pub const ENQUEUE_ROUTES: [&str; 4] = [
+    "/v1/sweeps",
+    "/v1/optimizations",
+    "/v1/calibrations",
+    "/v1/tolerance-studies",
+];
 
 /// Seconds a client is told to wait when the queue is full.
 pub const QUEUE_FULL_RETRY_AFTER_S: u64 = 5;

@@ -24,6 +24,7 @@ pub mod presets;
 mod submit;
 mod succeeded;
 pub mod sweeps;
+pub mod tolerance_studies;
 pub mod views;
 mod workbench;
 
@@ -112,6 +113,12 @@ fn api_router() -> OpenApiRouter<AppState> {
         .routes(routes!(calibrations::get_fit_csv))
         .routes(routes!(calibrations::get_fit_svg))
         .routes(routes!(calibrations::save_calibrated_design))
+        .routes(routes!(tolerance_studies::create_tolerance_study))
+        .routes(routes!(tolerance_studies::get_tolerance_study))
+        .routes(routes!(tolerance_studies::get_samples_csv))
+        .routes(routes!(tolerance_studies::get_fan_svg))
+        .routes(routes!(tolerance_studies::get_contact_svg))
+        .routes(routes!(tolerance_studies::get_tornado_svg))
 }
 
 async fn not_found() -> ApiError {

@@ -34,6 +34,7 @@ use super::limits::ENQUEUE_ROUTES;
         (name = "jobs", description = "Durable jobs of every kind"),
         (name = "optimizations", description = "Groove optimisation jobs (docs/model.md §7) and their stored artefacts"),
         (name = "calibrations", description = "Calibration jobs: the model's coefficients fitted to measured drag curves, with uncertainty"),
+        (name = "tolerance-studies", description = "Tolerance studies (docs/model.md §10): a design's tolerances and uncertain coefficients sampled, one sweep per sample; statistics, bands, Sobol' indices"),
     ),
     components(schemas(super::error::Problem, crate::schema::FieldError))
 )]
@@ -241,12 +242,19 @@ const CALIBRATION_LINKS: [(&str, &str); 3] = [
     ("GetFitSvg", "get_fit_svg"),
 ];
 
+const TOLERANCE_STUDY_LINKS: [(&str, &str); 3] = [
+    ("GetToleranceStudy", "get_tolerance_study"),
+    ("GetSamplesCsv", "get_samples_csv"),
+    ("GetFanSvg", "get_fan_svg"),
+];
+
 fn document_links_and_events(doc: &mut utoipa::openapi::OpenApi) {
     for (path, method, op) in operations_mut(doc) {
         let specific: &[(&str, &str)] = match (method, path) {
             ("post", "/v1/sweeps") => &SWEEP_LINKS,
             ("post", "/v1/optimizations") => &OPTIMIZATION_LINKS,
             ("post", "/v1/calibrations") => &CALIBRATION_LINKS,
+            ("post", "/v1/tolerance-studies") => &TOLERANCE_STUDY_LINKS,
             ("get", "/v1/jobs/{id}/events") => {
                 describe_events(op);
                 continue;

@@ -145,6 +145,11 @@ impl From<&JobRow> for JobView {
                 Some(format!("/v1/calibrations/{}/fit.csv", r.id)),
                 Some(format!("/v1/calibrations/{}/fit.svg", r.id)),
             ),
+            (JobKind::ToleranceStudy, true) => (
+                Some(format!("/v1/tolerance-studies/{}", r.id)),
+                Some(format!("/v1/tolerance-studies/{}/samples.csv", r.id)),
+                Some(format!("/v1/tolerance-studies/{}/fan.svg", r.id)),
+            ),
             _ => (None, None, None),
         };
         let error = r.error.as_deref().map(JobError::from_column);
