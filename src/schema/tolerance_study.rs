@@ -460,18 +460,23 @@ fn plan_input(
     let mut out = Vec::with_capacity(targets.len());
     for (nominal, shift, which) in targets {
         let d = library_distribution(spec, nominal, range, shift);
-        if let Err(e) = d.validate() {
-            errors.push(FieldError::new(format!("{field}.{}", e.parameter), e.message));
-            break;
-        }
+        // A normal's mean first: outside the range, the truncation interval is what the
+        // library would blame, and the request has no such parameter.
         if let Distribution::Normal { mean, .. } = d {
             if !(range.0..=range.1).contains(&mean) {
                 errors.push(FieldError::new(
                     format!("{field}.mean"),
-                    format!("{mean}{which} is outside the input's valid range [{}, {}]", range.0, range.1),
+                    format!(
+                        "{mean}{which} is outside the input's valid range [{}, {}]",
+                        range.0, range.1
+                    ),
                 ));
                 break;
             }
+        }
+        if let Err(e) = d.validate() {
+            errors.push(FieldError::new(format!("{field}.{}", e.parameter), e.message));
+            break;
         }
         let (lo, hi) = drawn_support(&d);
         if lo < range.0 || hi > range.1 {

@@ -364,7 +364,7 @@ async fn every_bad_input_is_a_422_naming_its_field(db: FreshDatabase) {
         ),
         (
             with(json!({"oil.temperature_c": {"distribution": "uniform", "low": 45.0, "high": 35.0}}), json!({})),
-            "inputs.oil.temperature_c.low",
+            "inputs.oil.temperature_c.high",
             "",
         ),
         (
@@ -433,8 +433,8 @@ async fn every_bad_input_is_a_422_naming_its_field(db: FreshDatabase) {
         ),
         (
             with(json!({"oil.temperature_c": {"distribution": "gamma", "k": 2.0}}), json!({})),
-            "inputs.oil.temperature_c",
-            "",
+            "inputs.oil.temperature_c.distribution",
+            "must be one of",
         ),
         (with(json!({"oil.temperature_c": temperature}), json!({"method": "latin"})), "method", ""),
     ];
