@@ -149,7 +149,9 @@ impl ToleranceStudyView {
 }
 
 fn missing(id: &str) -> ApiError {
-    ApiError::Internal(format!("succeeded tolerance study {id} has no stored results"))
+    ApiError::Internal(format!(
+        "succeeded tolerance study {id} has no stored results"
+    ))
 }
 
 /// The stored result of a succeeded study: 404 without such a study, 409 until it succeeded.
@@ -239,7 +241,11 @@ pub async fn get_fan_svg(
     Path(id): Path<String>,
 ) -> ApiResult<Response> {
     let result = load(&state, &id).await?;
-    let title = format!("Drag torque over {} samples, study {}", result.samples, short(&id));
+    let title = format!(
+        "Drag torque over {} samples, study {}",
+        result.samples,
+        short(&id)
+    );
     let body = run_blocking("rendering the fan chart", move || fan_svg(&result, &title))
         .await?
         .map_err(ApiError::Internal)?;
@@ -306,8 +312,10 @@ pub async fn get_tornado_svg(
         )));
     };
     let title = format!("Total Sobol' indices of {metric}, study {}", short(&id));
-    let body = run_blocking("rendering the tornado", move || tornado_svg(&indices, &title))
-        .await?
-        .map_err(ApiError::Internal)?;
+    let body = run_blocking("rendering the tornado", move || {
+        tornado_svg(&indices, &title)
+    })
+    .await?
+    .map_err(ApiError::Internal)?;
     Ok(svg(body))
 }

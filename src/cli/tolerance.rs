@@ -207,9 +207,8 @@ pub fn run_tolerance(args: &ToleranceArgs) -> Result<String, CliError> {
         StudyError::Failed(m) => CliError::Engine(m),
     })?;
     let write = |path: &PathBuf, text: &str| {
-        std::fs::write(path, text).map_err(|e| {
-            CliError::Engine(format!("writing {}: {e}", path.display()))
-        })
+        std::fs::write(path, text)
+            .map_err(|e| CliError::Engine(format!("writing {}: {e}", path.display())))
     };
     if let Some(path) = &args.json {
         let mut text = serde_json::to_string_pretty(&artefacts.result)
@@ -235,7 +234,8 @@ pub fn run_tolerance(args: &ToleranceArgs) -> Result<String, CliError> {
                 cell(s.p05),
                 cell(s.p50),
                 cell(s.p95),
-                s.no_rubbing_probability.map_or(String::new(), |p| p.to_string()),
+                s.no_rubbing_probability
+                    .map_or(String::new(), |p| p.to_string()),
             );
         }
     }

@@ -86,7 +86,10 @@ fn unit_rows(plan: &TolerancePlan) -> Result<(Vec<Vec<f64>>, Option<SaltelliPlan
 
 /// Runs the study of `plan`, reporting progress in sweeps done and stopping between samples
 /// when `progress` says so. The same plan gives the same result on any number of threads.
-pub fn run_study(plan: &TolerancePlan, progress: &Progress) -> Result<ToleranceArtefacts, StudyError> {
+pub fn run_study(
+    plan: &TolerancePlan,
+    progress: &Progress,
+) -> Result<ToleranceArtefacts, StudyError> {
     let (rows, saltelli) = unit_rows(plan).map_err(failed)?;
     let total = rows.len() + 1;
     let done = AtomicUsize::new(0);
@@ -144,7 +147,11 @@ pub fn run_study(plan: &TolerancePlan, progress: &Progress) -> Result<ToleranceA
             }
         }
     }
-    let top_rpm = plan.speeds_rpm.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let top_rpm = plan
+        .speeds_rpm
+        .iter()
+        .copied()
+        .fold(f64::NEG_INFINITY, f64::max);
     let sensitivity = match &saltelli {
         Some(s) => Some(sensitivity(plan, s, &samples, top_rpm).map_err(failed)?),
         None => None,

@@ -834,7 +834,13 @@ pub fn fan_svg(result: &ToleranceStudyResult, title: &str) -> Result<String, Str
     let y1 = bands
         .iter()
         .map(|b| finite(b.torque_total_nm.p95))
-        .chain(result.nominal.points.iter().map(|p| finite(p.torque_total_nm)))
+        .chain(
+            result
+                .nominal
+                .points
+                .iter()
+                .map(|p| finite(p.torque_total_nm)),
+        )
         .fold(0.0_f64, f64::max)
         .max(1e-6)
         * 1.08;
@@ -851,15 +857,24 @@ pub fn fan_svg(result: &ToleranceStudyResult, title: &str) -> Result<String, Str
     render(frame, |chart, _| {
         type Edge = fn(&SpeedBand) -> (f64, f64);
         let shades: [(&str, f64, Edge); 2] = [
-            ("p05–p95", 0.25, |b| (b.torque_total_nm.p05, b.torque_total_nm.p95)),
-            ("p25–p75", 0.45, |b| (b.torque_total_nm.p25, b.torque_total_nm.p75)),
+            ("p05–p95", 0.25, |b| {
+                (b.torque_total_nm.p05, b.torque_total_nm.p95)
+            }),
+            ("p25–p75", 0.45, |b| {
+                (b.torque_total_nm.p25, b.torque_total_nm.p75)
+            }),
         ];
         for (label, alpha, edge) in shades {
             let fill = BLUE.mix(alpha);
             let outline: Vec<(f64, f64)> = bands
                 .iter()
                 .map(|b| (finite(b.speed_rpm), finite(edge(b).1)))
-                .chain(bands.iter().rev().map(|b| (finite(b.speed_rpm), finite(edge(b).0))))
+                .chain(
+                    bands
+                        .iter()
+                        .rev()
+                        .map(|b| (finite(b.speed_rpm), finite(edge(b).0))),
+                )
                 .collect();
             chart
                 .draw_series(std::iter::once(Polygon::new(outline, fill.filled())))
@@ -967,7 +982,11 @@ pub fn tornado_svg(
             };
             let at = finite(i.total_ci.high.unwrap_or(value)).max(value) + x1 * 0.01;
             chart
-                .draw_series(std::iter::once(Text::new(text, (at, y + 0.15), font.clone())))
+                .draw_series(std::iter::once(Text::new(
+                    text,
+                    (at, y + 0.15),
+                    font.clone(),
+                )))
                 .map_err(|e| err(&e))?;
         }
         Ok(())

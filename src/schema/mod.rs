@@ -36,7 +36,7 @@ pub use profile::InitialProfileSpec;
 pub use source::{DesignBase, DesignPatch, DesignSource, ResolvedDesign};
 pub use speeds::{SpeedFieldNames, SpeedRange, SpeedSpec};
 pub use sweep::{SweepJobRequest, SweepPlan, SweepRequest};
-pub use tolerance_study::{ToleranceStudyJobRequest, ToleranceStudyRequestBody, TolerancePlan};
+pub use tolerance_study::{TolerancePlan, ToleranceStudyJobRequest, ToleranceStudyRequestBody};
 
 use serde::de::DeserializeOwned;
 use serde::Serialize;

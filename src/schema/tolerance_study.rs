@@ -87,8 +87,15 @@ pub enum DistributionSpec {
         mean: Option<f64>,
         sd: f64,
     },
-    Uniform { low: f64, high: f64 },
-    Triangular { low: f64, mode: f64, high: f64 },
+    Uniform {
+        low: f64,
+        high: f64,
+    },
+    Triangular {
+        low: f64,
+        mode: f64,
+        high: f64,
+    },
     /// Lognormal, truncated to its quantiles [1e-6, 1 − 1e-6].
     Lognormal {
         #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -315,7 +322,8 @@ impl TolerancePlan {
         let mut names = Vec::with_capacity(self.dims);
         for p in &self.inputs {
             if p.input == Input::GapClearances {
-                names.extend((0..p.distributions.len()).map(|k| format!("{}[{k}]", p.input.path())));
+                names
+                    .extend((0..p.distributions.len()).map(|k| format!("{}[{k}]", p.input.path())));
             } else {
                 names.push(p.input.path().to_string());
             }
@@ -451,7 +459,13 @@ fn plan_input(
         gap_clearances(design)
             .into_iter()
             .enumerate()
-            .map(|(k, h)| (h, Some((h - h0, h / h0)), format!(" (gap {k}, nominal {h} mm)")))
+            .map(|(k, h)| {
+                (
+                    h,
+                    Some((h - h0, h / h0)),
+                    format!(" (gap {k}, nominal {h} mm)"),
+                )
+            })
             .collect()
     } else {
         vec![(input.nominal(design), None, String::new())]
@@ -475,7 +489,10 @@ fn plan_input(
             }
         }
         if let Err(e) = d.validate() {
-            errors.push(FieldError::new(format!("{field}.{}", e.parameter), e.message));
+            errors.push(FieldError::new(
+                format!("{field}.{}", e.parameter),
+                e.message,
+            ));
             break;
         }
         let (lo, hi) = drawn_support(&d);
@@ -580,7 +597,8 @@ impl ToleranceStudyJobRequest {
 fn factors(inputs: &[PlannedInput]) -> Vec<Factor> {
     let mut out = Vec::new();
     for p in inputs {
-        let columns: Vec<usize> = (p.first_column..p.first_column + p.distributions.len()).collect();
+        let columns: Vec<usize> =
+            (p.first_column..p.first_column + p.distributions.len()).collect();
         if p.input == Input::GapClearances {
             for (k, &c) in columns.iter().enumerate() {
                 out.push(Factor {
@@ -628,7 +646,11 @@ impl JobRequest for ToleranceStudyJobRequest {
     /// nominal design.
     fn prepare(&self) -> Result<TolerancePlan, Vec<FieldError>> {
         let mut errors = Vec::new();
-        let design = self.design.engine_design().map_err(|e| errors.extend(e)).ok();
+        let design = self
+            .design
+            .engine_design()
+            .map_err(|e| errors.extend(e))
+            .ok();
         let speeds = self
             .speed_spec()
             .map_err(|e| errors.extend(e))
@@ -678,7 +700,10 @@ impl JobRequest for ToleranceStudyJobRequest {
 mod tests {
     use super::*;
 
-    fn request(inputs: &[(&str, DistributionSpec)], design: DesignSpec) -> ToleranceStudyJobRequest {
+    fn request(
+        inputs: &[(&str, DistributionSpec)],
+        design: DesignSpec,
+    ) -> ToleranceStudyJobRequest {
         ToleranceStudyJobRequest {
             preset: None,
             design_id: None,
@@ -714,7 +739,11 @@ mod tests {
         for input in Input::ALL {
             let (low, high) = input.range();
             for v in [low, high] {
-                assert!(with_value(input, v).validate().is_ok(), "{} = {v}", input.path());
+                assert!(
+                    with_value(input, v).validate().is_ok(),
+                    "{} = {v}",
+                    input.path()
+                );
             }
             // Just across each bound, the validator names the field (a list item for the gaps).
             for v in [low - low.abs().max(1e-9) * 1e-6, high * (1.0 + 1e-9)] {
@@ -732,7 +761,10 @@ mod tests {
     fn zero_width_inputs_leave_the_design_bit_for_bit() {
         let mut design = DesignSpec::default();
         design.oil.temperature_c = 0.1 + 0.2; // not a round number
-        let zero = DistributionSpec::Normal { mean: None, sd: 0.0 };
+        let zero = DistributionSpec::Normal {
+            mean: None,
+            sd: 0.0,
+        };
         for (inputs, design) in [
             (
                 vec![
@@ -741,7 +773,10 @@ mod tests {
                 ],
                 design.clone(),
             ),
-            (vec![("geometry.clearances_mm", zero.clone())], design.clone()),
+            (
+                vec![("geometry.clearances_mm", zero.clone())],
+                design.clone(),
+            ),
             (
                 vec![("geometry.clearance_mm", zero.clone())],
                 DesignSpec {
@@ -770,9 +805,12 @@ mod tests {
             low: 0.19,
             high: 0.21,
         };
-        let plan = request(&[("geometry.clearances_mm", uniform.clone())], design.clone())
-            .prepare()
-            .unwrap();
+        let plan = request(
+            &[("geometry.clearances_mm", uniform.clone())],
+            design.clone(),
+        )
+        .prepare()
+        .unwrap();
         assert_eq!(plan.dims, 4);
         let values = plan.values(&[0.0, 0.25, 0.5, 1.0]);
         let expected = [0.17, 0.195, 0.2, 0.23];
@@ -780,10 +818,15 @@ mod tests {
             assert!((v - e).abs() < 1e-12, "{values:?}");
         }
         assert_eq!(
-            plan.sample_design(&values).geometry.clearances_mm.as_deref(),
+            plan.sample_design(&values)
+                .geometry
+                .clearances_mm
+                .as_deref(),
             Some(values.as_slice())
         );
-        let plan = request(&[("geometry.clearance_mm", uniform)], design).prepare().unwrap();
+        let plan = request(&[("geometry.clearance_mm", uniform)], design)
+            .prepare()
+            .unwrap();
         assert_eq!(plan.dims, 1);
         let d = plan.sample_design(&[0.21]);
         let gaps = d.geometry.clearances_mm.unwrap();
@@ -811,8 +854,20 @@ mod tests {
     fn sensitivity_factors_are_the_inputs_each_gap_and_the_gap_group() {
         let mut r = request(
             &[
-                ("geometry.clearances_mm", DistributionSpec::Normal { mean: None, sd: 0.01 }),
-                ("oil.temperature_c", DistributionSpec::Normal { mean: None, sd: 2.0 }),
+                (
+                    "geometry.clearances_mm",
+                    DistributionSpec::Normal {
+                        mean: None,
+                        sd: 0.01,
+                    },
+                ),
+                (
+                    "oil.temperature_c",
+                    DistributionSpec::Normal {
+                        mean: None,
+                        sd: 2.0,
+                    },
+                ),
             ],
             DesignSpec::default(),
         );

@@ -23,7 +23,7 @@ mod queue;
 mod store_faults;
 mod sweeps;
 mod tmpfs;
-mod tolerance_studies;
 mod tokens;
+mod tolerance_studies;
 mod validation;
 mod worker_faults;

@@ -29,13 +29,18 @@ async fn run_study(app: &TestApp, body: &Value) -> String {
     let done = app.wait_terminal(&id).await;
     assert_eq!(done["state"], "succeeded", "{done}");
     assert_eq!(done["progress"]["fraction"], 1.0, "{done}");
-    assert_eq!(done["links"]["result"], format!("/v1/tolerance-studies/{id}"));
+    assert_eq!(
+        done["links"]["result"],
+        format!("/v1/tolerance-studies/{id}")
+    );
     id
 }
 
 /// The samples table as rows of cells, after checking its header.
 async fn samples_table(app: &TestApp, id: &str, columns: &[&str]) -> Vec<Vec<String>> {
-    let resp = app.get(&format!("/v1/tolerance-studies/{id}/samples.csv")).await;
+    let resp = app
+        .get(&format!("/v1/tolerance-studies/{id}/samples.csv"))
+        .await;
     assert_eq!(resp.status(), 200);
     assert!(resp.headers()["content-type"]
         .to_str()
@@ -108,12 +113,18 @@ async fn zero_width_inputs_give_the_nominal_sweep_bit_for_bit(db: FreshDatabase)
     let column_refs: Vec<&str> = columns.iter().map(String::as_str).collect();
     let rows = samples_table(&app, &id, &column_refs).await;
     assert_eq!(rows.len(), 16);
-    let expected_inputs = ["0.19", "0.2", "0.21", "0.2", "8", "1.5", "40", "0.06", "30", "0.12", "0.03"];
+    let expected_inputs = [
+        "0.19", "0.2", "0.21", "0.2", "8", "1.5", "40", "0.06", "30", "0.12", "0.03",
+    ];
     for (i, row) in rows.iter().enumerate() {
         assert_eq!(row[0], i.to_string());
         assert_eq!(&row[1..12], expected_inputs.as_slice(), "sample {i}");
         for (k, m) in METRICS.iter().enumerate() {
-            assert_eq!(row[12 + k], cell_of(&nominal["summary"][m]), "sample {i} {m}");
+            assert_eq!(
+                row[12 + k],
+                cell_of(&nominal["summary"][m]),
+                "sample {i} {m}"
+            );
         }
     }
     // Every quantile and band equals the nominal value exactly.
@@ -131,7 +142,11 @@ async fn zero_width_inputs_give_the_nominal_sweep_bit_for_bit(db: FreshDatabase)
     assert_eq!(bands.len(), 5);
     for (b, p) in bands.iter().zip(points) {
         assert_eq!(b["speed_rpm"], p["speed_rpm"]);
-        for col in ["torque_total_nm", "torque_viscous_nm", "torque_collision_nm"] {
+        for col in [
+            "torque_total_nm",
+            "torque_viscous_nm",
+            "torque_collision_nm",
+        ] {
             for q in ["mean", "p05", "p25", "p50", "p75", "p95"] {
                 assert_eq!(b[col][q], p[col], "{col}.{q} at {}", p["speed_rpm"]);
             }
@@ -177,7 +192,10 @@ async fn the_couette_regimes_mean_torque_is_the_closed_forms(db: FreshDatabase) 
     let (ta, t0, tb) = (smooth_torque(a), smooth_torque(h0), smooth_torque(b));
     for (t, h) in [(ta, a), (tb, b)] {
         let ratio = t * h / (t0 * h0);
-        assert!((ratio - 1.0).abs() < 1e-9, "T·h at {h} mm is {ratio} × T·h at h0");
+        assert!(
+            (ratio - 1.0).abs() < 1e-9,
+            "T·h at {h} mm is {ratio} × T·h at h0"
+        );
     }
     // E[T] = T(h0)·h0·E[1/h], E[1/h] = ln(b/a)/(b − a) for h uniform on [a, b].
     let expected = t0 * h0 * (b / a).ln() / (b - a);
@@ -198,7 +216,10 @@ async fn the_couette_regimes_mean_torque_is_the_closed_forms(db: FreshDatabase) 
         ((mean - expected) / expected).abs() < 0.005,
         "mean {mean} N·m, closed form {expected} N·m"
     );
-    assert_eq!(study["nominal"]["points"][0]["torque_total_nm"].as_f64(), Some(t0));
+    assert_eq!(
+        study["nominal"]["points"][0]["torque_total_nm"].as_f64(),
+        Some(t0)
+    );
     // The statistics of the metric of this one speed: T at the top speed.
     let s = &study["statistics"]["torque_at_max_speed_nm"];
     assert_eq!(s["mean"].as_f64(), Some(mean));
@@ -206,11 +227,20 @@ async fn the_couette_regimes_mean_torque_is_the_closed_forms(db: FreshDatabase) 
         s["mean_ci"]["low"].as_f64().unwrap(),
         s["mean_ci"]["high"].as_f64().unwrap(),
     );
-    assert!(low <= expected && expected <= high, "{expected} outside [{low}, {high}]");
+    assert!(
+        low <= expected && expected <= high,
+        "{expected} outside [{low}, {high}]"
+    );
     // The torque is monotone in h, so its extremes are those of the clearances drawn.
     let (min, max) = (s["min"].as_f64().unwrap(), s["max"].as_f64().unwrap());
-    assert!(tb <= min && max <= ta, "[{min}, {max}] outside [T(b), T(a)] = [{tb}, {ta}]");
-    assert_eq!(study["statistics"]["sustained_rubbing_rpm"]["no_rubbing_probability"], 1.0);
+    assert!(
+        tb <= min && max <= ta,
+        "[{min}, {max}] outside [T(b), T(a)] = [{tb}, {ta}]"
+    );
+    assert_eq!(
+        study["statistics"]["sustained_rubbing_rpm"]["no_rubbing_probability"],
+        1.0
+    );
 }
 
 async fn contact_probability_is_a_share_and_the_artefacts_are_served(db: FreshDatabase) {
@@ -245,25 +275,41 @@ async fn contact_probability_is_a_share_and_the_artefacts_are_served(db: FreshDa
         // The metrics follow `sample` and the two input columns.
         let column = 3 + METRICS.iter().position(|x| *x == m).unwrap();
         let never = rows.iter().filter(|r| r[column].is_empty()).count();
-        let p = study["statistics"][m]["no_rubbing_probability"].as_f64().unwrap();
+        let p = study["statistics"][m]["no_rubbing_probability"]
+            .as_f64()
+            .unwrap();
         assert_eq!(p, never as f64 / 8.0, "{m}");
     }
     // Sensitivity of every metric for each input, indices with their intervals.
     for m in METRICS {
         for input in ["dynamics.wobble_mrad", "oil.temperature_c"] {
             let s = &study["sensitivity"][m][input];
-            assert!(s.get("first_order").is_some() && s.get("total_ci").is_some(), "{m} {input}: {s}");
+            assert!(
+                s.get("first_order").is_some() && s.get("total_ci").is_some(),
+                "{m} {input}: {s}"
+            );
         }
     }
-    for chart in ["fan.svg", "contact.svg", "tornado.svg", "tornado.svg?metric=sustained_rubbing_rpm"] {
-        let resp = app.get(&format!("/v1/tolerance-studies/{id}/{chart}")).await;
+    for chart in [
+        "fan.svg",
+        "contact.svg",
+        "tornado.svg",
+        "tornado.svg?metric=sustained_rubbing_rpm",
+    ] {
+        let resp = app
+            .get(&format!("/v1/tolerance-studies/{id}/{chart}"))
+            .await;
         assert_eq!(resp.status(), 200, "{chart}");
         assert_eq!(resp.headers()["content-type"], "image/svg+xml");
         let svg = resp.text().await.unwrap();
         let doc = roxmltree::Document::parse(&svg).unwrap_or_else(|e| panic!("{chart}: {e}"));
         assert_eq!(doc.root_element().tag_name().name(), "svg");
     }
-    let resp = app.get(&format!("/v1/tolerance-studies/{id}/tornado.svg?metric=torque")).await;
+    let resp = app
+        .get(&format!(
+            "/v1/tolerance-studies/{id}/tornado.svg?metric=torque"
+        ))
+        .await;
     assert_eq!(resp.status(), 422);
     let problem: Value = resp.json().await.unwrap();
     assert_eq!(problem["errors"][0]["field"], "metric");
@@ -272,11 +318,18 @@ async fn contact_probability_is_a_share_and_the_artefacts_are_served(db: FreshDa
     let mut plain = body.clone();
     plain["sensitivity"] = json!(false);
     let plain_id = run_study(&app, &plain).await;
-    let resp = app.get(&format!("/v1/tolerance-studies/{plain_id}/tornado.svg")).await;
+    let resp = app
+        .get(&format!("/v1/tolerance-studies/{plain_id}/tornado.svg"))
+        .await;
     assert_eq!(resp.status(), 409);
     let problem: Value = resp.json().await.unwrap();
-    assert!(problem["detail"].as_str().unwrap().contains("sensitivity"), "{problem}");
-    let plain_study = app.get_json(&format!("/v1/tolerance-studies/{plain_id}")).await;
+    assert!(
+        problem["detail"].as_str().unwrap().contains("sensitivity"),
+        "{problem}"
+    );
+    let plain_study = app
+        .get_json(&format!("/v1/tolerance-studies/{plain_id}"))
+        .await;
     assert!(plain_study["sensitivity"].is_null());
     assert!(plain_study["links"].get("tornado_svg").is_none());
     // The plain study's samples are the sensitivity study's A rows: the same statistics.
@@ -300,8 +353,12 @@ async fn identical_submissions_give_identical_results(db: FreshDatabase) {
     });
     let first = run_study(&app, &body).await;
     let second = run_study(&app, &body).await;
-    let mut a = app.get_json(&format!("/v1/tolerance-studies/{first}")).await;
-    let mut b = app.get_json(&format!("/v1/tolerance-studies/{second}")).await;
+    let mut a = app
+        .get_json(&format!("/v1/tolerance-studies/{first}"))
+        .await;
+    let mut b = app
+        .get_json(&format!("/v1/tolerance-studies/{second}"))
+        .await;
     for v in [&mut a, &mut b] {
         let o = v.as_object_mut().unwrap();
         o.remove("id");
@@ -354,49 +411,77 @@ async fn every_bad_input_is_a_422_naming_its_field(db: FreshDatabase) {
         body
     };
     let cases: Vec<(Value, &str, &str)> = vec![
-        (with(json!({"oil.colour": temperature}), json!({})), "inputs.oil.colour", "unknown input"),
+        (
+            with(json!({"oil.colour": temperature}), json!({})),
+            "inputs.oil.colour",
+            "unknown input",
+        ),
         (json!({}), "inputs", "at least one"),
         (with(json!({}), json!({})), "inputs", "at least one"),
         (
-            with(json!({"oil.temperature_c": {"distribution": "normal", "sd": -1.0}}), json!({})),
+            with(
+                json!({"oil.temperature_c": {"distribution": "normal", "sd": -1.0}}),
+                json!({}),
+            ),
             "inputs.oil.temperature_c.sd",
             "",
         ),
         (
-            with(json!({"oil.temperature_c": {"distribution": "uniform", "low": 45.0, "high": 35.0}}), json!({})),
+            with(
+                json!({"oil.temperature_c": {"distribution": "uniform", "low": 45.0, "high": 35.0}}),
+                json!({}),
+            ),
             "inputs.oil.temperature_c.high",
             "",
         ),
         (
-            with(json!({"oil.temperature_c": {"distribution": "triangular", "low": 30.0, "mode": 50.0, "high": 45.0}}), json!({})),
+            with(
+                json!({"oil.temperature_c": {"distribution": "triangular", "low": 30.0, "mode": 50.0, "high": 45.0}}),
+                json!({}),
+            ),
             "inputs.oil.temperature_c.mode",
             "",
         ),
         (
-            with(json!({"dynamics.wobble_mrad": {"distribution": "lognormal", "median": -2.0, "sigma_log": 0.1}}), json!({})),
+            with(
+                json!({"dynamics.wobble_mrad": {"distribution": "lognormal", "median": -2.0, "sigma_log": 0.1}}),
+                json!({}),
+            ),
             "inputs.dynamics.wobble_mrad.median",
             "",
         ),
         // Support outside the valid range: a uniform below 0 mrad, a triangular above 180°.
         (
-            with(json!({"dynamics.wobble_mrad": {"distribution": "uniform", "low": -1.0, "high": 5.0}}), json!({})),
+            with(
+                json!({"dynamics.wobble_mrad": {"distribution": "uniform", "low": -1.0, "high": 5.0}}),
+                json!({}),
+            ),
             "inputs.dynamics.wobble_mrad.low",
             "valid range",
         ),
         (
-            with(json!({"oil.contact_angle_deg": {"distribution": "triangular", "low": 170.0, "mode": 175.0, "high": 190.0}}), json!({})),
+            with(
+                json!({"oil.contact_angle_deg": {"distribution": "triangular", "low": 170.0, "mode": 175.0, "high": 190.0}}),
+                json!({}),
+            ),
             "inputs.oil.contact_angle_deg.high",
             "valid range",
         ),
         // A lognormal's (truncated) tail past the 10 mm clearance limit.
         (
-            with(json!({"geometry.clearance_mm": {"distribution": "lognormal", "median": 5.0, "sigma_log": 1.0}}), json!({})),
+            with(
+                json!({"geometry.clearance_mm": {"distribution": "lognormal", "median": 5.0, "sigma_log": 1.0}}),
+                json!({}),
+            ),
             "inputs.geometry.clearance_mm.median",
             "valid range",
         ),
         // A normal's mean outside the range (its tails are truncated to it instead).
         (
-            with(json!({"oil.temperature_c": {"distribution": "normal", "mean": 500.0, "sd": 2.0}}), json!({})),
+            with(
+                json!({"oil.temperature_c": {"distribution": "normal", "mean": 500.0, "sd": 2.0}}),
+                json!({}),
+            ),
             "inputs.oil.temperature_c.mean",
             "valid range",
         ),
@@ -410,33 +495,73 @@ async fn every_bad_input_is_a_422_naming_its_field(db: FreshDatabase) {
             "gap 0",
         ),
         (
-            with(json!({
-                "geometry.clearance_mm": {"distribution": "uniform", "low": 0.18, "high": 0.22},
-                "geometry.clearances_mm": {"distribution": "normal", "sd": 0.01},
-            }), json!({})),
+            with(
+                json!({
+                    "geometry.clearance_mm": {"distribution": "uniform", "low": 0.18, "high": 0.22},
+                    "geometry.clearances_mm": {"distribution": "normal", "sd": 0.01},
+                }),
+                json!({}),
+            ),
             "inputs.geometry.clearances_mm",
             "not both",
         ),
-        (with(json!({"oil.temperature_c": temperature}), json!({"samples": 100})), "samples", "power of two"),
-        (with(json!({"oil.temperature_c": temperature}), json!({"samples": 8192})), "samples", "at most 4096"),
-        (with(json!({"oil.temperature_c": temperature}), json!({"samples": 8192, "method": "random"})), "samples", "at most 4096"),
+        (
+            with(
+                json!({"oil.temperature_c": temperature}),
+                json!({"samples": 100}),
+            ),
+            "samples",
+            "power of two",
+        ),
+        (
+            with(
+                json!({"oil.temperature_c": temperature}),
+                json!({"samples": 8192}),
+            ),
+            "samples",
+            "at most 4096",
+        ),
+        (
+            with(
+                json!({"oil.temperature_c": temperature}),
+                json!({"samples": 8192, "method": "random"}),
+            ),
+            "samples",
+            "at most 4096",
+        ),
         // The budget: 4096 samples × 3 factors... with sensitivity: 4096·4 + 1 sweeps × 60 speeds.
         (
-            with(json!({"oil.temperature_c": temperature, "dynamics.wobble_mrad": {"distribution": "normal", "sd": 1.0}}), json!({"samples": 4096, "sensitivity": true})),
+            with(
+                json!({"oil.temperature_c": temperature, "dynamics.wobble_mrad": {"distribution": "normal", "sd": 1.0}}),
+                json!({"samples": 4096, "sensitivity": true}),
+            ),
             "samples",
             "speed points",
         ),
         (
-            with(json!({"oil.temperature_c": {"distribution": "normal", "mean": 40.0, "sd": 2.0, "median": 3.0}}), json!({})),
+            with(
+                json!({"oil.temperature_c": {"distribution": "normal", "mean": 40.0, "sd": 2.0, "median": 3.0}}),
+                json!({}),
+            ),
             "inputs.oil.temperature_c.median",
             "unknown field",
         ),
         (
-            with(json!({"oil.temperature_c": {"distribution": "gamma", "k": 2.0}}), json!({})),
+            with(
+                json!({"oil.temperature_c": {"distribution": "gamma", "k": 2.0}}),
+                json!({}),
+            ),
             "inputs.oil.temperature_c.distribution",
             "must be one of",
         ),
-        (with(json!({"oil.temperature_c": temperature}), json!({"method": "latin"})), "method", ""),
+        (
+            with(
+                json!({"oil.temperature_c": temperature}),
+                json!({"method": "latin"}),
+            ),
+            "method",
+            "",
+        ),
     ];
     for (body, field, words) in &cases {
         let errors = rejected(&app, body).await;
@@ -446,13 +571,26 @@ async fn every_bad_input_is_a_422_naming_its_field(db: FreshDatabase) {
         );
     }
     // A random sample of any size is fine; so is a non-power of two... with `random` only.
-    let ok = with(json!({"oil.temperature_c": temperature}), json!({"samples": 100, "method": "random", "speeds_rpm": [500.0]}));
+    let ok = with(
+        json!({"oil.temperature_c": temperature}),
+        json!({"samples": 100, "method": "random", "speeds_rpm": [500.0]}),
+    );
     let resp = app.post_json("/v1/tolerance-studies", &ok).await;
     assert_eq!(resp.status(), 202);
     // The design's and the study's errors come together.
-    let both = with(json!({"oil.colour": temperature}), json!({"design": {"geometry": {"clearance_mm": -1.0}}, "samples": 3}));
-    let fields: Vec<String> = rejected(&app, &both).await.into_iter().map(|(f, _)| f).collect();
-    assert!(fields.contains(&"design.geometry.clearance_mm".to_string()), "{fields:?}");
+    let both = with(
+        json!({"oil.colour": temperature}),
+        json!({"design": {"geometry": {"clearance_mm": -1.0}}, "samples": 3}),
+    );
+    let fields: Vec<String> = rejected(&app, &both)
+        .await
+        .into_iter()
+        .map(|(f, _)| f)
+        .collect();
+    assert!(
+        fields.contains(&"design.geometry.clearance_mm".to_string()),
+        "{fields:?}"
+    );
     assert!(fields.contains(&"samples".to_string()), "{fields:?}");
 }
 
