@@ -445,6 +445,10 @@ fn range_error(spec: &DistributionSpec, low_out: bool) -> &'static str {
     }
 }
 
+/// One distribution of an input: the nominal it is centred on, the (offset, scale) that moves
+/// the stated distribution to it (a gap's), and how messages name it.
+type Target = (f64, Option<(f64, f64)>, String);
+
 /// Checks one input's distribution(s) and returns them, one per gap for the clearance list.
 fn plan_input(
     input: Input,
@@ -455,7 +459,8 @@ fn plan_input(
     let field = format!("inputs.{}", input.path());
     let range = input.range();
     let h0 = mean_clearance(design);
-    let targets: Vec<(f64, Option<(f64, f64)>, String)> = if input == Input::GapClearances {
+    // Per distribution to build: the field's nominal, the shift to it, how messages name it.
+    let targets: Vec<Target> = if input == Input::GapClearances {
         gap_clearances(design)
             .into_iter()
             .enumerate()
