@@ -55,6 +55,12 @@ pub struct OptimizationLinks {
 pub struct OptimizationView {
     pub id: String,
     pub state: JobState,
+    /// The request the run ran, as stored: its base design complete, where that came from
+    /// (`preset` or `design_id`, neither for an inline design) and the settings with every
+    /// default filled in. Absent only for a run stored by a version whose request this one
+    /// cannot read.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub request: Option<OptimizationJobRequest>,
     #[serde(flatten)]
     pub summary: OptimizationSummary,
     pub links: OptimizationLinks,
@@ -71,7 +77,7 @@ pub struct OptimizationView {
         (status = 413, body = Problem, content_type = "application/problem+json"),
         (status = 415, body = Problem, content_type = "application/problem+json"),
         (status = 422, body = Problem, content_type = "application/problem+json",
-            description = "Invalid field or budget limit exceeded (samples ≤ 1000, population ≤ 500, generations ≤ 1000, population × generations ≤ 200 000 in surrogate mode and ≤ 20 000 in direct mode)"),
+            description = crate::schema::optimization::limits_description()),
         (status = 503, body = Problem, content_type = "application/problem+json",
             description = "The database cannot take the job now (disk full, I/O errors, locked); nothing was queued",
             headers(("Retry-After" = String, description = "Seconds to wait before retrying"))),
@@ -171,9 +177,15 @@ pub async fn get_optimization(
         .as_ref()
         .and_then(|k| k.index)
         .map(|k| format!("/v1/optimizations/{id}/pareto/{k}/design"));
+    let request = state
+        .store
+        .get_job_request(&id)
+        .await?
+        .and_then(|text| serde_json::from_str(&text).ok());
     Ok(Json(OptimizationView {
         id,
         state: job_state,
+        request,
         summary,
         links,
     }))

@@ -146,8 +146,8 @@ pub fn parse_input(arg: &str) -> Result<(String, DistributionSpec), FieldError> 
 
 /// Logs the study's progress to stderr.
 fn log_progress(progress: &Progress) {
-    let (fraction, message) = progress.snapshot();
-    tracing::info!(fraction, "{message}");
+    let report = progress.snapshot();
+    tracing::info!(fraction = report.fraction, "{}", report.message);
 }
 
 /// A number of a table cell, or `—` for a null.

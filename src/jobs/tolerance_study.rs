@@ -12,7 +12,9 @@ use rayon::prelude::*;
 use wetclutch_engine::{Design, SweepError};
 use wetclutch_tolerance::{unit_sample, SaltelliPlan};
 
-use super::{prepare_stored, JobError, JobExecutor, JobFailure, JobResults, Progress};
+use super::{
+    prepare_stored, JobError, JobExecutor, JobFailure, JobResults, JobRun, Progress, ProgressDetail,
+};
 use crate::report::tolerance_study::{
     bands, capped, metrics_of, samples_csv, statistics, SampleOutcome, Sensitivity,
     ToleranceArtefacts, ToleranceStudyResult, METRICS,
@@ -93,11 +95,22 @@ pub fn run_study(
     let (rows, saltelli) = unit_rows(plan).map_err(failed)?;
     let total = rows.len() + 1;
     let done = AtomicUsize::new(0);
-    let report_done = || {
-        let k = done.fetch_add(1, Ordering::Relaxed) + 1;
-        progress.set_fraction(k as f64 / total as f64, &format!("{k}/{total} sweeps"));
+    // Progress as data: sweeps done of the study's total (the nominal one included).
+    let report = |k: usize| {
+        let detail = ProgressDetail {
+            step: Some(k as i64),
+            of: Some(total as i64),
+            unit: Some("sweep".into()),
+            ..ProgressDetail::default()
+        };
+        progress.report(
+            k as f64 / total as f64,
+            &format!("{k}/{total} sweeps"),
+            detail,
+        );
     };
-    progress.set_fraction(0.0, &format!("0/{total} sweeps"));
+    let report_done = || report(done.fetch_add(1, Ordering::Relaxed) + 1);
+    report(0);
     let nominal = sweep_report(&plan.nominal, &plan.speeds_rpm, progress).map_err(|m| {
         if progress.should_stop() {
             StudyError::Stopped
@@ -207,7 +220,8 @@ impl JobExecutor for ToleranceStudyExecutor {
         JobKind::ToleranceStudy
     }
 
-    fn execute(&self, request: &str, progress: &Progress) -> Result<JobResults, JobFailure> {
+    fn execute(&self, run: &JobRun<'_>, progress: &Progress) -> Result<JobResults, JobFailure> {
+        let request = run.request;
         let (_, plan) =
             prepare_stored::<ToleranceStudyJobRequest>(request, "invalid tolerance study request")?;
         match run_study(&plan, progress) {
