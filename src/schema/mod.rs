@@ -22,6 +22,7 @@ pub mod ranges;
 mod source;
 pub mod speeds;
 pub mod sweep;
+pub mod tolerance_study;
 pub mod validate;
 
 pub use calibration::{CalibrationJobRequest, CalibrationRequestBody};
@@ -37,6 +38,7 @@ pub use profile::InitialProfileSpec;
 pub use source::{DesignBase, DesignPatch, DesignSource, ResolvedDesign};
 pub use speeds::{SpeedFieldNames, SpeedRange, SpeedSpec};
 pub use sweep::{SweepJobRequest, SweepPlan, SweepRequest};
+pub use tolerance_study::{TolerancePlan, ToleranceStudyJobRequest, ToleranceStudyRequestBody};
 
 use serde::de::DeserializeOwned;
 use serde::Serialize;

@@ -24,5 +24,6 @@ mod store_faults;
 mod sweeps;
 mod tmpfs;
 mod tokens;
+mod tolerance_studies;
 mod validation;
 mod worker_faults;
