@@ -151,7 +151,7 @@ pub struct ProgressDetail {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub of: Option<i64>,
     /// What `step` counts: `speed_point`, `generation`, `design`, `part` (of a fanned-out
-    /// batch) or `fit` (a calibration's local fits).
+    /// batch), `fit` (a calibration's local fits) or `sweep` (a tolerance study's sweeps).
     #[sqlx(rename = "progress_unit")]
     #[serde(skip_serializing_if = "Option::is_none")]
     pub unit: Option<String>,
