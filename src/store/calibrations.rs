@@ -4,7 +4,9 @@
 use wetclutch_calibrate::CalibrationResult;
 
 use super::error::{StoreError, StoreResult};
-use super::statements::{binds, fetch_at_most_one, run, Statements, Transactional};
+use super::statements::{
+    binds, fetch_at_most_one, run, stored_json_result, Statements, Transactional,
+};
 use crate::report::calibration::CalibrationArtefacts;
 
 /// Writes a calibration's artefacts inside the caller's transaction, on either backend. A
@@ -62,17 +64,7 @@ pub(super) async fn get_calibration_result(
     conn: &mut impl Transactional,
     job_id: &str,
 ) -> StoreResult<Option<CalibrationResult>> {
-    let row: Option<(String,)> = fetch_at_most_one(
-        conn,
-        "SELECT result FROM calibration_results WHERE job_id = $1",
-        binds![job_id],
-    )
-    .await?;
-    row.map(|(text,)| {
-        serde_json::from_str(&text)
-            .map_err(|e| StoreError::Corrupt(format!("calibration {job_id} result: {e}")))
-    })
-    .transpose()
+    stored_json_result(conn, "calibration_results", "calibration", job_id).await
 }
 
 /// One rendered artefact as text, or `None` if the job has none (yet).

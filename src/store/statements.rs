@@ -9,6 +9,7 @@
 
 use std::future::Future;
 
+use serde::de::DeserializeOwned;
 use sqlx::postgres::PgRow;
 use sqlx::sqlite::SqliteRow;
 use sqlx::{FromRow, PgConnection, SqliteConnection};
@@ -323,6 +324,28 @@ pub(crate) fn values_list(first: usize, rows: usize, width: usize) -> String {
         })
         .collect::<Vec<_>>()
         .join(", ")
+}
+
+/// The JSON `result` column of `table`'s row for `job_id` (a kind that stores its result as
+/// one document), read as `T`; `None` if the job has none (yet). An unreadable document is
+/// corrupt data, named by `what` and the job.
+pub(super) async fn stored_json_result<T: DeserializeOwned>(
+    conn: &mut impl Transactional,
+    table: &'static str,
+    what: &str,
+    job_id: &str,
+) -> StoreResult<Option<T>> {
+    let row: Option<(String,)> = fetch_at_most_one(
+        conn,
+        &format!("SELECT result FROM {table} WHERE job_id = $1"),
+        binds![job_id],
+    )
+    .await?;
+    row.map(|(text,)| {
+        serde_json::from_str(&text)
+            .map_err(|e| StoreError::Corrupt(format!("{what} {job_id} result: {e}")))
+    })
+    .transpose()
 }
 
 #[cfg(test)]

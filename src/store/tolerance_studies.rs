@@ -4,7 +4,9 @@
 //! are drawn from the result when asked for.
 
 use super::error::{StoreError, StoreResult};
-use super::statements::{binds, fetch_at_most_one, run, Statements, Transactional};
+use super::statements::{
+    binds, fetch_at_most_one, run, stored_json_result, Statements, Transactional,
+};
 use crate::report::tolerance_study::{ToleranceArtefacts, ToleranceStudyResult};
 
 /// Writes a study's results inside the caller's transaction, on either backend. A retried job
@@ -46,17 +48,7 @@ pub(super) async fn get_tolerance_study_result(
     conn: &mut impl Transactional,
     job_id: &str,
 ) -> StoreResult<Option<ToleranceStudyResult>> {
-    let row: Option<(String,)> = fetch_at_most_one(
-        conn,
-        "SELECT result FROM tolerance_study_results WHERE job_id = $1",
-        binds![job_id],
-    )
-    .await?;
-    row.map(|(text,)| {
-        serde_json::from_str(&text)
-            .map_err(|e| StoreError::Corrupt(format!("tolerance study {job_id} result: {e}")))
-    })
-    .transpose()
+    stored_json_result(conn, "tolerance_study_results", "tolerance study", job_id).await
 }
 
 /// The samples table as CSV text, or `None` if the job has none (yet).
