@@ -29,6 +29,7 @@ pub use crate::store::queue::JobResults;
 pub struct Progress {
     done: AtomicUsize,
     total: AtomicUsize,
+    /// The last report's message (see [`Progress::report`]).
     message: Mutex<String>,
     /// Progress of a job not counted in speed points (an optimisation): a fraction in [0, 1]
     /// that replaces `done / total` and the speed-point wording of the message.
@@ -51,12 +52,6 @@ impl Progress {
         self.total.store(total, Ordering::Relaxed);
     }
 
-    fn set_message(&self, msg: impl Into<String>) {
-        if let Ok(mut m) = self.message.lock() {
-            *m = msg.into();
-        }
-    }
-
     /// Reports progress as a fraction with its message alone.
     pub fn set_fraction(&self, fraction: f64, msg: &str) {
         self.report(fraction, msg, ProgressDetail::default());
@@ -70,7 +65,9 @@ impl Progress {
             let next = fraction.clamp(0.0, 1.0);
             if f.is_none_or(|prev| next >= prev) {
                 *f = Some(next);
-                self.set_message(msg);
+                if let Ok(mut m) = self.message.lock() {
+                    *m = msg.to_string();
+                }
                 if let Ok(mut d) = self.detail.lock() {
                     *d = detail;
                 }
@@ -101,13 +98,11 @@ impl Progress {
         } else {
             (done as f64 / total as f64).clamp(0.0, 1.0)
         };
-        let extra = self.message.lock().map(|m| m.clone()).unwrap_or_default();
+        // Not reported as a fraction: counted in speed points (or not started).
         let message = if total == 0 {
-            extra
-        } else if extra.is_empty() {
-            format!("{done}/{total} speed points")
+            String::new()
         } else {
-            format!("{done}/{total} speed points; {extra}")
+            format!("{done}/{total} speed points")
         };
         let detail = ProgressDetail {
             step: (total > 0).then_some(done as i64),
