@@ -14,9 +14,9 @@ use utoipa::ToSchema;
 use wetclutch_engine::Design;
 use wetclutch_tolerance::Distribution;
 
+use super::ranges::{self, Scope};
 use super::source::ResolvedDesign;
 use super::validate::check_grid_budget;
-use super::validate::limits::{MAX_CLEARANCE_MM, MIN_SUPPLY_FLOW_L_MIN, POSITIVE_FLOOR};
 use super::{
     engine_verdict, DesignPatch, DesignSpec, FieldError, JobKind, JobRequest, Preset, SpeedSpec,
 };
@@ -171,21 +171,13 @@ impl Input {
         Input::ALL.into_iter().find(|i| i.path() == path)
     }
 
-    /// The closed range of values the design validator accepts for the field (a clearance's
-    /// is every gap's): a normal is truncated to it, any other distribution must lie in it.
-    /// The bounds are those of `validate/design.rs` (its named limits where it has them); a
-    /// test below holds each to the validator.
+    /// The range of values the design validator accepts for the field (a clearance's is
+    /// every gap's), read from the one range table ([`super::ranges`]): a normal is truncated
+    /// to it, any other distribution must lie in it. Every input's path has an entry (a test
+    /// below holds each to the validator), so the lookup cannot fail.
     pub fn range(self) -> (f64, f64) {
-        match self {
-            Input::CommonClearance | Input::GapClearances => (POSITIVE_FLOOR, MAX_CLEARANCE_MM),
-            Input::Wobble => (0.0, 1000.0),
-            Input::SupplyFlow => (MIN_SUPPLY_FLOW_L_MIN, 1e4),
-            Input::Temperature => (-60.0, 400.0),
-            Input::PumpCoefficient => (0.0, 100.0),
-            Input::ContactAngle => (0.0, 180.0),
-            Input::FrictionCoefficient => (0.0, 10.0),
-            Input::SurfaceTension => (0.0, 10.0),
-        }
+        let r = ranges::find(Scope::Design, self.path());
+        (r.min(), r.max())
     }
 
     /// The design's value of a scalar input (the common clearance's is h₀: the mean of the
