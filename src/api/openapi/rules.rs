@@ -119,10 +119,14 @@ mod tests {
                 "EvaluateRequest",
                 "ExperimentBody",
                 "OptimizationRequestBody",
-                "SweepRequest"
+                "SweepRequest",
+                "ToleranceStudyRequestBody"
             ]
         );
-        assert_eq!(stating(&doc, "\"speeds_rpm\""), ["SweepRequest"]);
+        assert_eq!(
+            stating(&doc, "\"speeds_rpm\""),
+            ["SweepRequest", "ToleranceStudyRequestBody"]
+        );
         assert_eq!(stating(&doc, "\"direct\""), ["OptimizationRequestBody"]);
     }
 }
