@@ -210,8 +210,10 @@ async fn a_requeued_job_waits_out_its_backoff_before_it_is_claimed_again(db: Fre
     };
     let waited = rescued.elapsed();
     assert_eq!(second.attempt, 2);
-    // run_after is kept in whole milliseconds, hence the 1 ms of slack.
-    assert!(waited >= Duration::from_millis(599), "waited {waited:?}");
+    // The lease clock is whole milliseconds (1 ms of slack), and SQLite computes it from
+    // julianday('now') in floating point, which CAST can truncate 1 ms low when the backoff is
+    // written: 2 ms of slack in all.
+    assert!(waited >= Duration::from_millis(598), "waited {waited:?}");
     // After the second attempt the wait doubles (the first delay × 2^(attempt − 1)); a
     // transient failure reported by the worker waits the same way.
     let retried = Instant::now();
