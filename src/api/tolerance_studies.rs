@@ -280,7 +280,17 @@ pub struct TornadoParams {
     /// The metric whose indices are drawn (default `peak_low_speed_torque_nm`): one of
     /// `peak_low_speed_torque_nm`, `peak_low_speed_rpm`, `torque_at_max_speed_nm`,
     /// `mean_power_loss_w`, `critical_rubbing_rpm`, `sustained_rubbing_rpm`.
+    #[param(schema_with = metric_schema)]
     pub metric: Option<String>,
+}
+
+/// The metric names as the closed set they are (from [`METRICS`]), so that a client cannot
+/// send one the route refuses.
+fn metric_schema() -> utoipa::openapi::Object {
+    utoipa::openapi::ObjectBuilder::new()
+        .schema_type(utoipa::openapi::schema::Type::String)
+        .enum_values(Some(METRICS))
+        .build()
 }
 
 /// The tornado of one metric's total Sobol' indices, largest first, each with its 90 %

@@ -144,8 +144,9 @@ def integer_written_as_float(response: Any) -> bool:
 
 
 # Exception 3 of schemathesis.toml: a calibration body's curves are checked against each other
-# and against the parameters, which rules.py does not mirror yet.
-UNMIRRORED_RULES = {("POST", "/v1/calibrations")}
+# and against the parameters, and a tolerance study's inputs against their design fields, which
+# rules.py does not mirror yet.
+UNMIRRORED_RULES = {("POST", "/v1/calibrations"), ("POST", "/v1/tolerance-studies")}
 
 
 # Exception 5 of schemathesis.toml: the event stream's `schema` is the string generated clients

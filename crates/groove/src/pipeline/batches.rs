@@ -49,6 +49,12 @@ impl Batches<'_> {
             run: self.observer,
             span,
             stage,
+            generation: match step {
+                BatchStep::Generation { generation } => {
+                    Some((generation, self.request.generations))
+                }
+                _ => None,
+            },
             what,
         };
         match self.evaluator.answer(self.request, &batch, &scoped)? {

@@ -59,11 +59,15 @@ pub trait PipelineObserver: Sync {
 impl PipelineObserver for () {}
 
 /// The run's observer as a batch sees it: the batch's fractions mapped onto its span of the
-/// run, its messages prefixed with what the batch is, its reports placed in the batch's stage.
+/// run, its messages prefixed with what the batch is, its reports placed in the batch's stage
+/// and, for a generation's batch (direct mode), counted in the run's generations, which is
+/// where a client follows a direct run (the designs within it stay in the message).
 pub(super) struct SpanObserver<'a> {
     pub(super) run: &'a dyn PipelineObserver,
     pub(super) span: (f64, f64),
     pub(super) stage: &'a str,
+    /// `(generation, generations)` when the batch is an NSGA-II generation.
+    pub(super) generation: Option<(usize, usize)>,
     pub(super) what: &'a str,
 }
 
@@ -71,14 +75,16 @@ impl PipelineObserver for SpanObserver<'_> {
     fn progress(&self, fraction: f64, report: &Report<'_>) {
         let (from, to) = self.span;
         let message = format!("{}: {}", self.what, report.message);
-        self.run.progress(
-            from + (to - from) * fraction,
-            &Report {
-                message: &message,
-                stage: report.stage.or(Some(self.stage)),
-                ..report.clone()
-            },
-        );
+        let scoped = Report {
+            message: &message,
+            stage: report.stage.or(Some(self.stage)),
+            ..report.clone()
+        };
+        let scoped = match self.generation {
+            Some((generation, generations)) => scoped.at(generation, generations, "generation"),
+            None => scoped,
+        };
+        self.run.progress(from + (to - from) * fraction, &scoped);
     }
 
     fn cancelled(&self) -> bool {

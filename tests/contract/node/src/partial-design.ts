@@ -19,7 +19,10 @@ export type Equals<A, B> =
   (<T>() => T extends A ? 1 : 2) extends <T>() => T extends B ? 1 : 2 ? true : false;
 
 // Closed sets are literal unions, so a typo is a compile error rather than an empty page.
-export const jobKindIsClosed: Equals<JobView["kind"], "sweep" | "optimization" | "calibration"> = true;
+export const jobKindIsClosed: Equals<
+  JobView["kind"],
+  "sweep" | "optimization" | "calibration" | "tolerance_study"
+> = true;
 export const jobStateIsClosed: Equals<
   JobView["state"],
   "queued" | "running" | "succeeded" | "failed" | "cancelled"
@@ -29,5 +32,5 @@ export const presetIsClosed: Equals<Schemas["Preset"], "smooth" | "radial" | "sp
 type ListJobsQuery = NonNullable<paths["/v1/jobs"]["get"]["parameters"]["query"]>;
 export const jobKindFilterIsClosed: Equals<
   NonNullable<ListJobsQuery["kind"]>,
-  "sweep" | "optimization" | "calibration"
+  "sweep" | "optimization" | "calibration" | "tolerance_study"
 > = true;
