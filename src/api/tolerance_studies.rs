@@ -299,6 +299,7 @@ fn metric_schema() -> utoipa::openapi::Object {
     params(("id" = String, Path, description = "Tolerance study (job) id"), TornadoParams),
     responses(
         (status = 200, body = String, content_type = "image/svg+xml"),
+        (status = 400, body = Problem, content_type = "application/problem+json", description = "A malformed query string (a repeated `metric`)"),
         (status = 404, body = Problem, content_type = "application/problem+json"),
         (status = 409, body = Problem, content_type = "application/problem+json", description = "Not succeeded (yet), or run without sensitivity"),
         (status = 422, body = Problem, content_type = "application/problem+json", description = "An unknown metric"),
