@@ -144,7 +144,7 @@ pub fn run_sweep(args: &SweepArgs) -> Result<String, CliError> {
     let sweep = wetclutch_engine::sweep(&design, &speeds, &()).map_err(|e| match e {
         wetclutch_engine::SweepError::Invalid(de) => CliError::Invalid {
             source_name: source_name.clone(),
-            errors: vec![FieldError::new(de.field, de.reason)],
+            errors: vec![de],
         },
         other => CliError::Engine(other.to_string()),
     })?;

@@ -29,24 +29,7 @@ pub struct Problem {
     pub detail: String,
     /// The offending fields of an invalid request.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub errors: Vec<ProblemField>,
-}
-
-/// One invalid field of a request.
-#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
-pub struct ProblemField {
-    /// Path of the field in the request, e.g. `design.geometry.outer_radius_mm`.
-    pub field: String,
-    pub message: String,
-}
-
-impl From<FieldError> for ProblemField {
-    fn from(e: FieldError) -> Self {
-        Self {
-            field: e.field,
-            message: e.message,
-        }
-    }
+    pub errors: Vec<FieldError>,
 }
 
 /// Every error a handler can answer with.
@@ -169,7 +152,7 @@ pub fn problem_response(
     slug: &str,
     title: &str,
     detail: Option<String>,
-    errors: Vec<ProblemField>,
+    errors: Vec<FieldError>,
 ) -> Response {
     let body = Problem {
         type_: format!("urn:wetclutch:problem:{slug}"),
@@ -246,13 +229,7 @@ impl IntoResponse for ApiError {
                 (Some(INTERNAL_DETAIL.to_string()), vec![])
             }
         };
-        let mut resp = problem_response(
-            status,
-            slug,
-            title,
-            detail,
-            errors.into_iter().map(ProblemField::from).collect(),
-        );
+        let mut resp = problem_response(status, slug, title, detail, errors);
         if let Some(s) = retry_after {
             resp.headers_mut()
                 .insert(header::RETRY_AFTER, HeaderValue::from(s));

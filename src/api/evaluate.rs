@@ -11,7 +11,7 @@ use super::views::{EvaluateRequest, EvaluateResponse};
 use super::AppState;
 use crate::report::PointRecord;
 use crate::schema::validate::check_evaluation_speed;
-use crate::schema::{DesignSource, FieldError};
+use crate::schema::DesignSource;
 use crate::telemetry::metrics;
 
 /// Evaluates the pack at one speed (docs/model.md §5.3, §6) and answers with the point. The engine
@@ -59,7 +59,7 @@ pub async fn evaluate(
             }
             Ok(Json(EvaluateResponse { point }))
         }
-        Err(SweepError::Invalid(e)) => Err(ApiError::Invalid(vec![FieldError::from(&e)])),
+        Err(SweepError::Invalid(e)) => Err(ApiError::Invalid(vec![e.prefixed("design")])),
         Err(e @ SweepError::NonFinite { .. }) => {
             Err(ApiError::invalid_field("design", e.to_string()))
         }

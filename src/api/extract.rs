@@ -7,7 +7,7 @@ use axum::http::request::Parts;
 use serde::de::DeserializeOwned;
 
 use super::error::ApiError;
-use crate::schema::FieldError;
+use crate::schema::{serde_field_error, FieldError};
 
 /// A JSON body. Not JSON: 400; wrong type or unknown field: 422 with the field's path.
 pub struct ApiJson<T>(pub T);
@@ -49,7 +49,7 @@ impl<S: Send + Sync, T: DeserializeOwned> FromRequest<S> for ApiJson<T> {
 pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
     let mut de = serde_json::Deserializer::from_slice(bytes);
     let value = serde_path_to_error::deserialize(&mut de).map_err(|e| {
-        let fe = FieldError::from_serde_path("", &e);
+        let fe = serde_field_error("", &e);
         use serde_json::error::Category;
         match e.inner().classify() {
             Category::Syntax | Category::Eof | Category::Io => ApiError::BadRequest {

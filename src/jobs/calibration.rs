@@ -151,9 +151,12 @@ impl JobExecutor for CalibrationExecutor {
             }) => Err(permanent(
                 format!(
                     "invalid design of experiments[{experiment}]: {}: {}",
-                    d.field, d.reason
+                    d.field, d.message
                 ),
-                vec![FieldError::from(&d).prefixed(&format!("experiments[{experiment}]"))],
+                vec![d
+                    .clone()
+                    .prefixed("design")
+                    .prefixed(&format!("experiments[{experiment}]"))],
             )),
             Err(e) => Err(permanent(e.to_string(), vec![])),
         }

@@ -77,8 +77,8 @@ fn finish(
             vec![pipeline_field_error(&e)],
         )),
         Err(PipelineError::Model(SweepError::Invalid(d))) => Err(permanent(
-            format!("invalid design: {}: {}", d.field, d.reason),
-            vec![FieldError::from(&d)],
+            format!("invalid design: {}: {}", d.field, d.message),
+            vec![d.clone().prefixed("design")],
         )),
         Err(e) => Err(permanent(e.to_string(), vec![])),
     }

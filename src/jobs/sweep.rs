@@ -7,7 +7,7 @@ use super::{
     ProgressObserver,
 };
 use crate::report::SweepReport;
-use crate::schema::{FieldError, JobKind, SweepJobRequest, SweepPlan};
+use crate::schema::{JobKind, SweepJobRequest, SweepPlan};
 
 pub struct SweepExecutor;
 
@@ -42,7 +42,7 @@ impl JobExecutor for SweepExecutor {
             Err(SweepError::Cancelled) => Err(progress.stopped()),
             Err(SweepError::Invalid(e)) => Err(JobFailure::Permanent(JobError::invalid(
                 "invalid design",
-                vec![FieldError::from(&e)],
+                vec![e.prefixed("design")],
             ))),
             Err(e @ SweepError::NonFinite { .. }) => Err(permanent(e.to_string())),
         }

@@ -64,7 +64,7 @@ fn sweep_report(
             }
         }
         Err(SweepError::Cancelled) => Err(String::new()),
-        Err(SweepError::Invalid(e)) => Err(format!("invalid design: {}: {}", e.field, e.reason)),
+        Err(SweepError::Invalid(e)) => Err(format!("invalid design: {}: {}", e.field, e.message)),
         Err(e) => Err(e.to_string()),
     }
 }

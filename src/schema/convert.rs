@@ -3,11 +3,15 @@
 
 use wetclutch_engine::oil::OilGrade;
 use wetclutch_engine::{
-    rpm_to_rad_s, Design, Dynamics, Geometry, Grooves, InitialProfile, ModelOptions, Oil,
-    Operation, SweepError,
+    rad_s_to_rpm, rpm_to_rad_s, Design, Dynamics, Geometry, Grooves, InitialProfile, ModelOptions,
+    Oil, Operation, RubSolver, SweepError, REFERENCE_CONTACT_ANGLE_DEG,
+    REFERENCE_OIL_TEMPERATURE_C,
 };
 
-use super::{DesignSpec, FieldError, InitialProfileSpec};
+use super::{
+    DesignSpec, DynamicsSpec, FieldError, GeometrySpec, GroovesSpec, InitialProfileSpec, ModelSpec,
+    OilSpec, OperationSpec, ProfileSpec, RubSolverSpec,
+};
 
 /// Speed at which the engine is asked to judge a design: low enough that nothing rubs and the
 /// evaluation is cheap. Validity of a design does not depend on speed.
@@ -18,7 +22,7 @@ const VERDICT_RPM: f64 = 10.0;
 /// Any other outcome is left for the job to report, with its speed.
 pub fn engine_verdict(design: &Design) -> Result<(), FieldError> {
     match wetclutch_engine::evaluate_speed(design, VERDICT_RPM) {
-        Err(SweepError::Invalid(e)) => Err(FieldError::from(&e)),
+        Err(SweepError::Invalid(e)) => Err(e.prefixed("design")),
         _ => Ok(()),
     }
 }
@@ -26,6 +30,8 @@ pub fn engine_verdict(design: &Design) -> Result<(), FieldError> {
 const MM: f64 = 1e-3;
 /// 1 L/min in m³/s.
 const L_MIN: f64 = 1e-3 / 60.0;
+/// 1 mrad in rad.
+const MRAD: f64 = 1e-3;
 
 impl DesignSpec {
     /// Validates and converts, with errors named as in a request (`design.…`).
@@ -110,7 +116,7 @@ impl DesignSpec {
                 steel_speed_rad_s: rpm_to_rad_s(self.operation.steel_speed_rpm),
             },
             dynamics: Dynamics {
-                wobble_rad: d.wobble_mrad * 1e-3,
+                wobble_rad: d.wobble_mrad * MRAD,
                 axial_force_n: d.axial_force_n,
                 axial_order: d.axial_order,
                 contact_stiffness_n_m: d.contact_stiffness_n_m,
@@ -129,44 +135,161 @@ impl DesignSpec {
     }
 }
 
+/// The way back, SI to user units: the schema's defaults are the engine's own reference design
+/// (docs/model.md §8) read through these, so the reference is written once, in the library.
+/// Each divides by the unit [`DesignSpec::to_engine`] multiplies by, so the reference design
+/// converts back to the engine's values exactly (tested below); angles, whose way back is not
+/// exact, come from the engine's reference in degrees.
+impl GeometrySpec {
+    pub(super) fn from_engine(g: &Geometry) -> Self {
+        Self {
+            inner_radius_mm: g.inner_radius_m / MM,
+            outer_radius_mm: g.outer_radius_m / MM,
+            friction_plates: g.friction_plates,
+            clearance_mm: g.clearance_m / MM,
+            clearances_mm: g
+                .clearances_m
+                .as_ref()
+                .map(|v| v.iter().map(|h| h / MM).collect()),
+            plate_thickness_mm: g.plate_thickness_m / MM,
+            plate_density_kg_m3: g.plate_density_kg_m3,
+        }
+    }
+}
+
+impl GroovesSpec {
+    pub(super) fn from_engine(g: &Grooves) -> Self {
+        Self {
+            count: g.count,
+            depth_mm: g.depth_m / MM,
+            width_mm: g.width_m / MM,
+            dam_ratio: g.dam_ratio,
+            profile: ProfileSpec {
+                initial: match &g.initial {
+                    InitialProfile::Radial => InitialProfileSpec::Radial,
+                    InitialProfile::Spiral70 => InitialProfileSpec::Spiral70,
+                    InitialProfile::Nodes(nodes) => InitialProfileSpec::Nodes(
+                        nodes
+                            .iter()
+                            .map(|&(r, th)| [r / MM, th.to_degrees()])
+                            .collect(),
+                    ),
+                },
+                offsets_deg: g.offsets_rad.map(f64::to_degrees),
+            },
+        }
+    }
+}
+
+impl OilSpec {
+    /// The engine's reference oil: its grade at [`REFERENCE_OIL_TEMPERATURE_C`], with the
+    /// interface properties of [`Oil::default`]. μ and ρ are left to the grade, which is how
+    /// the engine derives them too.
+    pub(super) fn from_engine_reference() -> Self {
+        let grade = OilGrade::reference();
+        let oil = Oil::default();
+        Self {
+            temperature_c: REFERENCE_OIL_TEMPERATURE_C,
+            nu40_mm2_s: grade.nu40_mm2_s,
+            nu100_mm2_s: grade.nu100_mm2_s,
+            density15_kg_m3: grade.density15_kg_m3,
+            viscosity_pa_s: None,
+            density_kg_m3: None,
+            surface_tension_n_m: oil.surface_tension_n_m,
+            // Not `oil.contact_angle_rad.to_degrees()`: 30° → rad → ° is 29.999999999999996.
+            contact_angle_deg: REFERENCE_CONTACT_ANGLE_DEG,
+            air_viscosity_pa_s: oil.air_viscosity_pa_s,
+        }
+    }
+}
+
+impl OperationSpec {
+    pub(super) fn from_engine(o: &Operation) -> Self {
+        Self {
+            supply_flow_l_min: o.supply_flow_m3_s / L_MIN,
+            steel_speed_rpm: rad_s_to_rpm(o.steel_speed_rad_s),
+        }
+    }
+}
+
+impl DynamicsSpec {
+    pub(super) fn from_engine(d: &Dynamics) -> Self {
+        Self {
+            wobble_mrad: d.wobble_rad / MRAD,
+            axial_force_n: d.axial_force_n,
+            axial_order: d.axial_order,
+            contact_stiffness_n_m: d.contact_stiffness_n_m,
+            contact_damping_n_s_m: d.contact_damping_n_s_m,
+            friction_coefficient: d.friction_coefficient,
+        }
+    }
+}
+
+impl ModelSpec {
+    pub(super) fn from_engine(m: &ModelOptions) -> Self {
+        Self {
+            pump_coefficient: m.pump_coefficient,
+            // The engine's defaults are small counts; the schema's ranges bound them far below
+            // u32::MAX, which a test of the defaults would catch first.
+            radial_nodes: m.radial_nodes as u32,
+            strips: m.strips as u32,
+            revolutions: m.revolutions,
+            low_speed_max_rpm: m.low_speed_max_rpm,
+            rub_solver: m.rub_solver.into(),
+        }
+    }
+}
+
+impl From<RubSolver> for RubSolverSpec {
+    fn from(s: RubSolver) -> Self {
+        match s {
+            RubSolver::Auto => RubSolverSpec::Auto,
+            RubSolver::Simulate => RubSolverSpec::Simulate,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::schema::Preset;
 
-    fn close(a: f64, b: f64) -> bool {
-        (a - b).abs() <= 1e-12 * a.abs().max(b.abs())
-    }
-
+    /// The schema's defaults are read from the engine, and the one conversion takes them back
+    /// to the engine's reference design exactly: every field bit for bit, the viscosity to the
+    /// last bits (the engine evaluates μ = ν·ρ in one function, the schema in two steps).
     #[test]
     fn reference_spec_converts_to_the_engine_reference_design() {
-        let ours = DesignSpec::default().to_engine().unwrap();
+        let mut ours = DesignSpec::default().to_engine().unwrap();
         let engine = Design::default();
-        assert_eq!(
-            ours.geometry.friction_plates,
-            engine.geometry.friction_plates
+        let (mu, mu_ref) = (ours.oil.viscosity_pa_s, engine.oil.viscosity_pa_s);
+        assert!(
+            (mu - mu_ref).abs() <= 4.0 * f64::EPSILON * mu_ref,
+            "{mu} vs {mu_ref}"
         );
-        assert!(close(
-            ours.geometry.inner_radius_m,
-            engine.geometry.inner_radius_m
-        ));
-        assert!(close(
-            ours.geometry.outer_radius_m,
-            engine.geometry.outer_radius_m
-        ));
-        assert!(close(
-            ours.geometry.clearance_m,
-            engine.geometry.clearance_m
-        ));
-        assert!(close(ours.oil.viscosity_pa_s, engine.oil.viscosity_pa_s));
-        assert!(close(ours.oil.density_kg_m3, engine.oil.density_kg_m3));
-        assert!(close(
-            ours.operation.supply_flow_m3_s,
-            engine.operation.supply_flow_m3_s
-        ));
-        assert!(close(ours.dynamics.wobble_rad, engine.dynamics.wobble_rad));
-        assert_eq!(ours.model, engine.model);
-        assert_eq!(ours.grooves, engine.grooves);
+        ours.oil.viscosity_pa_s = mu_ref;
+        assert_eq!(ours, engine);
+    }
+
+    /// The defaults as docs/model.md §8 prints them, in user units: the way back from SI does
+    /// not leave a trailing 0.000…01 in the OpenAPI document's defaults.
+    #[test]
+    fn reference_spec_reads_as_docs_model_section_8() {
+        let d = DesignSpec::default();
+        let g = &d.geometry;
+        assert_eq!(
+            (
+                g.inner_radius_mm,
+                g.outer_radius_mm,
+                g.clearance_mm,
+                g.plate_thickness_mm
+            ),
+            (70.0, 100.0, 0.2, 2.5)
+        );
+        let gr = d.grooves.as_ref().unwrap();
+        assert_eq!((gr.count, gr.depth_mm, gr.width_mm), (18, 0.5, 3.0));
+        assert_eq!((d.oil.temperature_c, d.oil.contact_angle_deg), (40.0, 30.0));
+        assert_eq!(d.operation.supply_flow_l_min, 1.5);
+        assert_eq!(d.dynamics.wobble_mrad, 8.0);
     }
 
     #[test]

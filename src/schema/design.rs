@@ -9,7 +9,7 @@
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::{FieldError, InitialProfileSpec};
+use super::{serde_field_error, FieldError, InitialProfileSpec};
 
 /// A complete clutch-pack design in user units. Missing fields default to docs/model.md §8.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
@@ -48,39 +48,26 @@ impl Default for DesignSpec {
 #[serde(deny_unknown_fields, default)]
 pub struct GeometrySpec {
     /// Inner radius r_i of the friction surface [mm].
-    #[schema(default = 70.0)]
     pub inner_radius_mm: f64,
     /// Outer radius r_o of the friction surface [mm].
-    #[schema(default = 100.0)]
     pub outer_radius_mm: f64,
-    /// Number of friction plates N_f (1..=20); the pack has 2·N_f gaps.
-    #[schema(default = 2)]
+    /// Number of friction plates N_f; the pack has 2·N_f gaps.
     pub friction_plates: u32,
     /// Mean clearance h₀ of every gap [mm].
-    #[schema(default = 0.2)]
     pub clearance_mm: f64,
     /// Optional measured clearances [mm], 2·N_f values read plate by plate as (lower, upper).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub clearances_mm: Option<Vec<f64>>,
     /// Friction plate thickness t_p [mm].
-    #[schema(default = 2.5)]
     pub plate_thickness_mm: f64,
     /// Friction plate density ρ_p [kg/m³].
-    #[schema(default = 7850.0)]
     pub plate_density_kg_m3: f64,
 }
 
 impl Default for GeometrySpec {
+    /// The engine's reference geometry (docs/model.md §8), in user units.
     fn default() -> Self {
-        Self {
-            inner_radius_mm: 70.0,
-            outer_radius_mm: 100.0,
-            friction_plates: 2,
-            clearance_mm: 0.2,
-            clearances_mm: None,
-            plate_thickness_mm: 2.5,
-            plate_density_kg_m3: 7850.0,
-        }
+        Self::from_engine(&wetclutch_engine::Geometry::default())
     }
 }
 
@@ -88,30 +75,21 @@ impl Default for GeometrySpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct GroovesSpec {
-    /// Number of grooves N_g (1..=200).
-    #[schema(default = 18)]
+    /// Number of grooves N_g.
     pub count: u32,
     /// Groove depth h_g [mm].
-    #[schema(default = 0.5)]
     pub depth_mm: f64,
     /// Groove width w_g across the centreline [mm].
-    #[schema(default = 3.0)]
     pub width_mm: f64,
-    /// Radial dam ratio δ_r = (r_g − r_i)/(r_o − r_i), in [0, 1).
-    #[schema(default = 0.0)]
+    /// Radial dam ratio δ_r = (r_g − r_i)/(r_o − r_i), below 1.
     pub dam_ratio: f64,
     pub profile: ProfileSpec,
 }
 
 impl Default for GroovesSpec {
+    /// The engine's `radial` preset (docs/model.md §2), in user units.
     fn default() -> Self {
-        Self {
-            count: 18,
-            depth_mm: 0.5,
-            width_mm: 3.0,
-            dam_ratio: 0.0,
-            profile: ProfileSpec::default(),
-        }
+        Self::from_engine(&wetclutch_engine::Grooves::radial())
     }
 }
 
@@ -129,16 +107,12 @@ pub struct ProfileSpec {
 #[serde(deny_unknown_fields, default)]
 pub struct OilSpec {
     /// Oil temperature [°C].
-    #[schema(default = 40.0)]
     pub temperature_c: f64,
     /// Kinematic viscosity of the grade at 40 °C [mm²/s].
-    #[schema(default = 35.0)]
     pub nu40_mm2_s: f64,
     /// Kinematic viscosity of the grade at 100 °C [mm²/s].
-    #[schema(default = 7.5)]
     pub nu100_mm2_s: f64,
     /// Density of the grade at 15 °C [kg/m³].
-    #[schema(default = 850.0)]
     pub density15_kg_m3: f64,
     /// Dynamic viscosity [Pa·s]; overrides the grade when given.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -147,30 +121,18 @@ pub struct OilSpec {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub density_kg_m3: Option<f64>,
     /// Surface tension σ of the oil [N/m].
-    #[schema(default = 0.030)]
     pub surface_tension_n_m: f64,
     /// Contact angle θ_c of oil on the friction material [deg].
-    #[schema(default = 30.0)]
     pub contact_angle_deg: f64,
     /// Viscosity of air μ_air [Pa·s].
-    #[schema(default = 1.8e-5)]
     pub air_viscosity_pa_s: f64,
 }
 
 impl Default for OilSpec {
+    /// The engine's reference oil (docs/model.md §1, §8): its grade at its temperature, with
+    /// μ and ρ left to the grade.
     fn default() -> Self {
-        let grade = wetclutch_engine::oil::OilGrade::reference();
-        Self {
-            temperature_c: 40.0,
-            nu40_mm2_s: grade.nu40_mm2_s,
-            nu100_mm2_s: grade.nu100_mm2_s,
-            density15_kg_m3: grade.density15_kg_m3,
-            viscosity_pa_s: None,
-            density_kg_m3: None,
-            surface_tension_n_m: 0.030,
-            contact_angle_deg: 30.0,
-            air_viscosity_pa_s: 1.8e-5,
-        }
+        Self::from_engine_reference()
     }
 }
 
@@ -179,19 +141,15 @@ impl Default for OilSpec {
 #[serde(deny_unknown_fields, default)]
 pub struct OperationSpec {
     /// Total supply flow Q_tot of the pack [L/min], split equally between the gaps.
-    #[schema(default = 1.5)]
     pub supply_flow_l_min: f64,
     /// Speed ω₁ of the steel plates [rpm].
-    #[schema(default = 0.0)]
     pub steel_speed_rpm: f64,
 }
 
 impl Default for OperationSpec {
+    /// The engine's reference operating point (docs/model.md §8), in user units.
     fn default() -> Self {
-        Self {
-            supply_flow_l_min: 1.5,
-            steel_speed_rpm: 0.0,
-        }
+        Self::from_engine(&wetclutch_engine::Operation::default())
     }
 }
 
@@ -200,35 +158,23 @@ impl Default for OperationSpec {
 #[serde(deny_unknown_fields, default)]
 pub struct DynamicsSpec {
     /// Inclination ε of the principal axis of inertia to the shaft [mrad].
-    #[schema(default = 8.0)]
     pub wobble_mrad: f64,
     /// Amplitude F_a of the axial excitation [N].
-    #[schema(default = 0.0)]
     pub axial_force_n: f64,
     /// Order n_a of the axial excitation (multiple of the friction-plate speed).
-    #[schema(default = 1.0)]
     pub axial_order: f64,
     /// Contact stiffness k_s [N/m].
-    #[schema(default = 5e7)]
     pub contact_stiffness_n_m: f64,
     /// Contact damping c_s [N·s/m].
-    #[schema(default = 200.0)]
     pub contact_damping_n_s_m: f64,
     /// Friction coefficient f of the rubbing contact.
-    #[schema(default = 0.12)]
     pub friction_coefficient: f64,
 }
 
 impl Default for DynamicsSpec {
+    /// The engine's reference dynamics (docs/model.md §8), in user units.
     fn default() -> Self {
-        Self {
-            wobble_mrad: 8.0,
-            axial_force_n: 0.0,
-            axial_order: 1.0,
-            contact_stiffness_n_m: 5e7,
-            contact_damping_n_s_m: 200.0,
-            friction_coefficient: 0.12,
-        }
+        Self::from_engine(&wetclutch_engine::Dynamics::default())
     }
 }
 
@@ -237,37 +183,25 @@ impl Default for DynamicsSpec {
 #[serde(deny_unknown_fields, default)]
 pub struct ModelSpec {
     /// Calibration c_pump of the narrow-groove pumping term.
-    #[schema(default = 0.06)]
     pub pump_coefficient: f64,
-    /// Radial grid nodes N_r (3..=4001).
-    #[schema(default = 201)]
+    /// Radial grid nodes N_r.
     pub radial_nodes: u32,
-    /// Circumferential strips N_θ (4..=720).
-    #[schema(default = 36)]
+    /// Circumferential strips N_θ.
     pub strips: u32,
-    /// Revolutions N_rev of the rub-impact simulation (1..=1000).
-    #[schema(default = 40)]
+    /// Revolutions N_rev of the rub-impact simulation.
     pub revolutions: u32,
     /// Upper end of the dedicated low-speed peak scan T_s [rpm].
-    #[schema(default = 2000.0)]
     pub low_speed_max_rpm: f64,
     /// How the collision torque of a point that may rub is computed (docs/model.md §5.3 steps
     /// 3–3a): `auto` solves the steady synchronous whirl directly where it applies and is
     /// stable, and simulates everywhere else; `simulate` always runs the rub-impact simulation.
-    #[schema(default = "auto")]
     pub rub_solver: RubSolverSpec,
 }
 
 impl Default for ModelSpec {
+    /// The engine's default options (docs/model.md §3–§6).
     fn default() -> Self {
-        Self {
-            pump_coefficient: 0.06,
-            radial_nodes: 201,
-            strips: 36,
-            revolutions: 40,
-            low_speed_max_rpm: 2000.0,
-            rub_solver: RubSolverSpec::Auto,
-        }
+        Self::from_engine(&wetclutch_engine::ModelOptions::default())
     }
 }
 
@@ -350,7 +284,7 @@ impl std::str::FromStr for Preset {
 /// Parses a design from JSON text, naming the offending field on a type error or unknown field.
 pub fn parse_design_json(text: &str) -> Result<DesignSpec, FieldError> {
     let de = &mut serde_json::Deserializer::from_str(text);
-    serde_path_to_error::deserialize(de).map_err(|e| FieldError::from_serde_path("", &e))
+    serde_path_to_error::deserialize(de).map_err(|e| serde_field_error("", &e))
 }
 
 #[cfg(test)]

@@ -31,7 +31,7 @@ pub use design::{
     parse_design_json, DesignSpec, DynamicsSpec, GeometrySpec, GroovesSpec, ModelSpec, OilSpec,
     OperationSpec, Preset, ProfileSpec, RubSolverSpec,
 };
-pub use error::FieldError;
+pub use error::{serde_field_error, FieldError};
 pub use kind::JobKind;
 pub use optimization::{OptimizationJobRequest, OptimizationRequestBody, OptimizationSettings};
 pub use profile::InitialProfileSpec;

@@ -6,7 +6,7 @@
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 
-use super::{DesignSpec, FieldError, Preset};
+use super::{serde_field_error, DesignSpec, FieldError, Preset};
 
 /// A `design` as sent: only the fields given, so that they can be laid over a preset (or, with
 /// no preset, over the reference design of docs/model.md §8). Its OpenAPI schema is
@@ -23,8 +23,7 @@ impl DesignPatch {
         let mut merged = serde_json::to_value(base)
             .map_err(|e| vec![FieldError::new("design", format!("cannot be encoded: {e}"))])?;
         lay_over(&mut merged, &Value::Object(self.0.clone()));
-        serde_path_to_error::deserialize(merged)
-            .map_err(|e| vec![FieldError::from_serde_path("design", &e)])
+        serde_path_to_error::deserialize(merged).map_err(|e| vec![serde_field_error("design", &e)])
     }
 }
 

@@ -2,27 +2,11 @@
 //! style (`experiments[1].measurements[3].speed_rpm`), so that the service can answer with
 //! every problem at once.
 
-use serde::{Deserialize, Serialize};
 use wetclutch_engine::SweepError;
 
-/// One rejected input field.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, thiserror::Error)]
-#[error("{field}: {message}")]
-pub struct FieldError {
-    /// Path of the field, e.g. `parameters[0].start`.
-    pub field: String,
-    /// Why it is rejected, e.g. `must be positive and finite`.
-    pub message: String,
-}
-
-impl FieldError {
-    pub fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
-        Self {
-            field: field.into(),
-            message: message.into(),
-        }
-    }
-}
+/// One rejected input field, with paths in the API's style: the workspace's one
+/// `{field, message}` type.
+pub use wetclutch_field_error::FieldError;
 
 /// Why a calibration produced no result.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -155,7 +155,7 @@ fn validate_experiments(
         if let Err(e) = Pack::new(&experiment.design) {
             errors.push(FieldError::new(
                 format!("{path}.design.{}", e.field),
-                e.reason,
+                e.message,
             ));
         }
         if experiment.measurements.is_empty() {

@@ -94,16 +94,23 @@ pub struct Oil {
     pub contact_angle_rad: f64,
 }
 
+/// Oil temperature of the reference design (docs/model.md §8) [°C]: the one temperature at
+/// which [`Oil::default`] evaluates the reference grade.
+pub const REFERENCE_OIL_TEMPERATURE_C: f64 = 40.0;
+/// Contact angle θ_c of the reference oil on the friction material (docs/model.md §1) [deg],
+/// kept in degrees so that the design schema's default reads 30 and not 29.999999999999996.
+pub const REFERENCE_CONTACT_ANGLE_DEG: f64 = 30.0;
+
 impl Default for Oil {
-    /// The reference ATF of docs/model.md §1 at 40 °C.
+    /// The reference ATF of docs/model.md §1 at [`REFERENCE_OIL_TEMPERATURE_C`].
     fn default() -> Self {
         let grade = crate::oil::OilGrade::reference();
         Self {
-            viscosity_pa_s: grade.dynamic_viscosity_pa_s(40.0),
-            density_kg_m3: grade.density_kg_m3(40.0),
+            viscosity_pa_s: grade.dynamic_viscosity_pa_s(REFERENCE_OIL_TEMPERATURE_C),
+            density_kg_m3: grade.density_kg_m3(REFERENCE_OIL_TEMPERATURE_C),
             air_viscosity_pa_s: 1.8e-5,
             surface_tension_n_m: 0.030,
-            contact_angle_rad: 30f64.to_radians(),
+            contact_angle_rad: REFERENCE_CONTACT_ANGLE_DEG.to_radians(),
         }
     }
 }

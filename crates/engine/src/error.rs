@@ -4,24 +4,9 @@
 //! same message to the user.
 
 /// A design the engine cannot evaluate (docs/model.md §2: "only a design whose formulas break is
-/// rejected as invalid").
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{field}: {reason}")]
-pub struct DesignError {
-    /// Path of the offending field in the design schema, e.g. `geometry.clearance_mm`.
-    pub field: String,
-    /// Human-readable reason, e.g. `must be greater than geometry.inner_radius_mm`.
-    pub reason: String,
-}
-
-impl DesignError {
-    pub fn new(field: impl Into<String>, reason: impl Into<String>) -> Self {
-        Self {
-            field: field.into(),
-            reason: reason.into(),
-        }
-    }
-}
+/// rejected as invalid"): the offending field in the design schema's terms and why. It is the
+/// one `{field, message}` type of every crate, so the service shows it as it shows its own.
+pub type DesignError = wetclutch_field_error::FieldError;
 
 /// Why a sweep or a speed evaluation did not produce a result.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

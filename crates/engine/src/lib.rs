@@ -32,7 +32,7 @@ pub mod sweep;
 pub use bands::{transient_width, ContactBand};
 pub use design::{
     Design, Dynamics, Geometry, Grooves, InitialProfile, ModelOptions, Oil, Operation, RubPath,
-    RubSolver,
+    RubSolver, REFERENCE_CONTACT_ANGLE_DEG, REFERENCE_OIL_TEMPERATURE_C,
 };
 pub use error::{DesignError, SweepError};
 pub use sweep::{

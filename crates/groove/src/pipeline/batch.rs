@@ -278,7 +278,7 @@ pub struct ModelFailure {
 impl From<&SweepError> for ModelFailure {
     fn from(e: &SweepError) -> Self {
         let (invalid_field, invalid_reason) = match e {
-            SweepError::Invalid(d) => (Some(d.field.clone()), Some(d.reason.clone())),
+            SweepError::Invalid(d) => (Some(d.field.clone()), Some(d.message.clone())),
             _ => (None, None),
         };
         Self {
@@ -295,12 +295,9 @@ impl ModelFailure {
     /// its message otherwise.
     pub fn into_error(self) -> PipelineError {
         match (self.invalid_field, self.invalid_reason) {
-            (Some(field), Some(reason)) => {
-                PipelineError::Model(SweepError::Invalid(wetclutch_engine::DesignError {
-                    field,
-                    reason,
-                }))
-            }
+            (Some(field), Some(reason)) => PipelineError::Model(SweepError::Invalid(
+                wetclutch_engine::DesignError::new(field, reason),
+            )),
             _ => PipelineError::ModelFailed(self.message),
         }
     }

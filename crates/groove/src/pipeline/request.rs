@@ -205,7 +205,7 @@ pub fn validate(request: &OptimizationRequest) -> Result<(), PipelineError> {
             "limits must be finite with contact_area_min < contact_area_max".into(),
         ));
     }
-    Pack::new(&request.base).map_err(|e| invalid(&format!("design.{}", e.field), e.reason))?;
+    Pack::new(&request.base).map_err(|e| invalid(&format!("design.{}", e.field), e.message))?;
     Ok(())
 }
 
