@@ -32,7 +32,11 @@
 //! a monodromy matrix costs about three period maps, so an orbit that needs several of them costs
 //! more than the 40 revolutions of step 3 (measured at the rupture folds of `spiral70` and `smooth`,
 //! where the cycle takes two revolutions and four revolutions of step 3 leave the state 0.5 from
-//! it).
+//! it). An autonomous start that is still that far from its return is run on for another
+//! [`START_REVOLUTIONS`] and shot again, once ([`START_STAGES`]): at those folds eight
+//! revolutions bring most starts close enough, and the orbit then costs less than the 40
+//! revolutions it replaces (docs/model.md §5.3 step 3b, cost); a forced start is not run on,
+//! where no such gain was measured.
 //!
 //! *Implementation choice (integration).* The period map is integrated with Dormand–Prince 5(4)
 //! at rtol [`RTOL_ORBIT`] with the atol scale and the step caps of step 3 (a tenth of the
@@ -48,7 +52,6 @@
 //! three replays instead of seven. Newton adapts the step sequence anew after
 //! every step larger than 1e-5 (scaled) and converges on one fixed sequence at the end.
 
-use std::cell::Cell;
 use std::f64::consts::TAU;
 
 use super::linear::LinearResponse;
@@ -71,6 +74,9 @@ const RTOL_SMOOTH: f64 = 1e-10;
 const RTOL_STEP3: f64 = 1e-6;
 /// Revolutions of step 3 run before shooting.
 const START_REVOLUTIONS: f64 = 4.0;
+/// Start runs of [`START_REVOLUTIONS`] an autonomous orbit may take before shooting is given
+/// up because the start is still too far from its return (module docs).
+const START_STAGES: usize = 2;
 /// The step cap out of contact, as a fraction of step 3's contact cap, below which the steps
 /// towards a contact do not shrink (step 3: 1). The contact law jumps by c_s·δ̇ where a contact
 /// begins; a step across that instant makes the period map jump by an amount that grows with
@@ -308,70 +314,27 @@ pub(super) fn periodic_orbit(
 ) -> Result<PeriodicOrbit, OrbitFailure> {
     let problem = OrbitProblem::new(p).ok_or(OrbitFailure::NoPeriod)?;
     let scale = state_scale(p);
-    let eq = &problem.equations;
-    let step = problem.contact_step;
 
     // The start: a short run of step 3 in the orbit's frame.
     let y0 = problem.to_frame(start_state(p, linear), p.plate_speed_rad_s);
-    let t_start = START_REVOLUTIONS * revolution_period(p);
     let autonomous = problem.forced_period.is_none();
-    let mut trajectory: Vec<(f64, [f64; 6])> = Vec::new();
-    let touched = Cell::new(false);
-    let start = dopri5(
-        |t, y| eq.rhs(t, y),
-        0.0,
-        y0,
-        t_start,
-        &integrator_options(p, RTOL_STEP3),
-        |_, y| eq.max_step(y, step, step),
-        |t, y| {
-            touched.set(touched.get() || problem.torque(y) > 0.0);
-            if autonomous {
-                trajectory.push((t, *y));
-            }
-        },
-    );
-    if start.status != Dopri5Status::Completed {
-        return Err(OrbitFailure::StartRun);
-    }
-    let x_start = start.y;
-
-    let (period, section) = match problem.forced_period {
-        Some(t) => (t, None),
-        None => {
-            let period =
-                estimate_period(&trajectory, &scale).ok_or(OrbitFailure::NoPeriodEstimate)?;
-            let f = eq.rhs(t_start, &x_start);
-            let section = (0..6)
-                .max_by(|&a, &b| {
-                    let va = (f[a] / scale[a]).abs();
-                    let vb = (f[b] / scale[b]).abs();
-                    va.total_cmp(&vb)
-                })
-                .unwrap_or(0);
-            (period, Some(section))
+    let mut run = StartRun {
+        t: 0.0,
+        y: y0,
+        next_step: None,
+        trajectory: Vec::new(),
+        touched: false,
+    };
+    let mut stages = 0;
+    let (map, solution) = loop {
+        run.extend(&problem, p, START_REVOLUTIONS * revolution_period(p))?;
+        stages += 1;
+        match shoot_from(&problem, p, &run, &scale) {
+            Err(OrbitFailure::Shooting(ShootingFailure::FarStart))
+                if autonomous && stages < START_STAGES => {}
+            other => break other?,
         }
     };
-    let map = OrbitMap {
-        problem: &problem,
-        t0: t_start,
-        opts: integrator_options(
-            p,
-            if touched.get() {
-                RTOL_STEP3
-            } else {
-                RTOL_SMOOTH
-            },
-        ),
-    };
-    let opts = ShootingOptions {
-        scale,
-        tolerance: RESIDUAL_TOL,
-        max_iterations: MAX_NEWTON,
-        section,
-        max_start_residual: MAX_START_RESIDUAL,
-    };
-    let solution = shoot(&map, x_start, period, &opts).map_err(OrbitFailure::Shooting)?;
     if !solution.is_stable(autonomous, FLOQUET_MARGIN) {
         return Err(OrbitFailure::Unstable);
     }
@@ -386,8 +349,99 @@ pub(super) fn periodic_orbit(
         torque_peak_nm,
         contact,
         solution,
-        start_time_s: t_start,
+        start_time_s: run.t,
     })
+}
+
+/// The start run of step 3b in the orbit's frame, extendable by further revolutions.
+struct StartRun {
+    t: f64,
+    y: [f64; 6],
+    /// The integrator's proposed step, to continue the run where it stopped.
+    next_step: Option<f64>,
+    /// Its accepted states (autonomous orbits only: the period estimate reads them).
+    trajectory: Vec<(f64, [f64; 6])>,
+    /// Whether any state touched.
+    touched: bool,
+}
+
+impl StartRun {
+    /// Continues the run by `duration` with step 3's tolerances and caps.
+    fn extend(
+        &mut self,
+        problem: &OrbitProblem,
+        p: &PlateDynamicsInput,
+        duration: f64,
+    ) -> Result<(), OrbitFailure> {
+        let eq = &problem.equations;
+        let step = problem.contact_step;
+        let autonomous = problem.forced_period.is_none();
+        let mut opts = integrator_options(p, RTOL_STEP3);
+        opts.initial_step = self.next_step;
+        let (trajectory, touched) = (&mut self.trajectory, &mut self.touched);
+        let r = dopri5(
+            |t, y| eq.rhs(t, y),
+            self.t,
+            self.y,
+            self.t + duration,
+            &opts,
+            |_, y| eq.max_step(y, step, step),
+            |t, y| {
+                *touched = *touched || problem.torque(y) > 0.0;
+                if autonomous {
+                    trajectory.push((t, *y));
+                }
+            },
+        );
+        if r.status != Dopri5Status::Completed {
+            return Err(OrbitFailure::StartRun);
+        }
+        self.t = r.t;
+        self.y = r.y;
+        self.next_step = (r.next_step.is_finite() && r.next_step > 0.0).then_some(r.next_step);
+        Ok(())
+    }
+}
+
+/// Newton on the period map from the end of the start run `run` (period estimated from the run
+/// when autonomous, with the Poincaré section on the coordinate that moves fastest there).
+fn shoot_from<'a>(
+    problem: &'a OrbitProblem,
+    p: &PlateDynamicsInput,
+    run: &StartRun,
+    scale: &[f64; 6],
+) -> Result<(OrbitMap<'a>, PeriodicSolution<6>), OrbitFailure> {
+    let eq = &problem.equations;
+    let (period, section) = match problem.forced_period {
+        Some(t) => (t, None),
+        None => {
+            let period =
+                estimate_period(&run.trajectory, scale).ok_or(OrbitFailure::NoPeriodEstimate)?;
+            let f = eq.rhs(run.t, &run.y);
+            let section = (0..6)
+                .max_by(|&a, &b| {
+                    let va = (f[a] / scale[a]).abs();
+                    let vb = (f[b] / scale[b]).abs();
+                    va.total_cmp(&vb)
+                })
+                .unwrap_or(0);
+            (period, Some(section))
+        }
+    };
+    let map = OrbitMap {
+        problem,
+        t0: run.t,
+        opts: integrator_options(p, if run.touched { RTOL_STEP3 } else { RTOL_SMOOTH }),
+    };
+    let opts = ShootingOptions {
+        scale: *scale,
+        tolerance: RESIDUAL_TOL,
+        max_iterations: MAX_NEWTON,
+        section,
+        max_start_residual: MAX_START_RESIDUAL,
+    };
+    let solution = shoot(&map, run.y, period, &opts).map_err(OrbitFailure::Shooting)?;
+    Ok((map, solution))
 }
 
 /// Mean and peak of T_c over one period (trapezoid rule over the accepted steps of the

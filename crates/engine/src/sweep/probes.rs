@@ -208,7 +208,8 @@ impl Prober for PackProber<'_> {
 
 /// Collects a pack's [`Signature`] plate by plate: every gap's film state, any plate unstable,
 /// and contact known without simulating when some plate is known to touch (the pack then
-/// touches), or when no plate needed the simulation.
+/// touches), or when no plate needed the simulation (a plate solved by step 3b's periodic orbit
+/// counts as needing it, as in pass 1, which does not shoot).
 pub(super) struct SignatureBuilder {
     regimes: Vec<FilmRegime>,
     unstable: bool,
@@ -229,7 +230,14 @@ impl SignatureBuilder {
     pub(super) fn add(&mut self, at: &PlateAtSpeed) {
         self.regimes.extend([at.lower.regime, at.upper.regime]);
         self.unstable |= at.response.unstable;
-        if at.response.rub_path == RubPath::Simulated {
+        // A periodic orbit's flag is not known without simulating either: pass 1 of the band
+        // search does not shoot (docs/model.md §5.3 step 3b), so its probes at the speeds
+        // around an orbit need the simulation, and a grid point's signature must read alike or
+        // every orbit among unsimulated neighbours would be a change to refine and simulate.
+        if matches!(
+            at.response.rub_path,
+            RubPath::Simulated | RubPath::PeriodicOrbit
+        ) {
             self.needs_simulation = true;
         } else {
             self.touches |= at.response.contact;
