@@ -468,9 +468,9 @@ pub unsafe extern "C" fn fmi2DoStep(
     let Some(i) = instance(c) else {
         return FMI2_ERROR;
     };
-    if !(communication_step_size >= 0.0) {
+    if communication_step_size.is_nan() || communication_step_size < 0.0 {
         return i.error(&format!(
-            "fmi2DoStep: communicationStepSize {communication_step_size} is negative"
+            "fmi2DoStep: communicationStepSize {communication_step_size} is not a duration"
         ));
     }
     FMI2_OK

@@ -123,7 +123,7 @@ impl Cell {
             };
         }
         let last = si(axis[n - 1]);
-        if !(x > first) {
+        if x.is_nan() || x <= first {
             return Cell {
                 lower: 0,
                 weight: 0.0,
