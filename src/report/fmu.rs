@@ -191,11 +191,12 @@ mod tests {
             for name in FMI2_CS_FUNCTIONS {
                 sym(name);
             }
-            let instantiate: Instantiate = std::mem::transmute(sym("fmi2Instantiate"));
-            let set_real: SetReal = std::mem::transmute(sym("fmi2SetReal"));
-            let get_real: GetReal = std::mem::transmute(sym("fmi2GetReal"));
-            let get_boolean: GetBoolean = std::mem::transmute(sym("fmi2GetBoolean"));
-            let free: FreeInstance = std::mem::transmute(sym("fmi2FreeInstance"));
+            let instantiate =
+                std::mem::transmute::<*mut c_void, Instantiate>(sym("fmi2Instantiate"));
+            let set_real = std::mem::transmute::<*mut c_void, SetReal>(sym("fmi2SetReal"));
+            let get_real = std::mem::transmute::<*mut c_void, GetReal>(sym("fmi2GetReal"));
+            let get_boolean = std::mem::transmute::<*mut c_void, GetBoolean>(sym("fmi2GetBoolean"));
+            let free = std::mem::transmute::<*mut c_void, FreeInstance>(sym("fmi2FreeInstance"));
             let callbacks = Fmi2CallbackFunctions {
                 logger: None,
                 allocate_memory: None,
