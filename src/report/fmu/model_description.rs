@@ -9,9 +9,12 @@ use wetclutch_fmu::variables::{
 };
 use wetclutch_fmu::DragTable;
 
-/// Each unit: name, base-unit exponents, and display units as (name, factor, offset) with
-/// `display = factor · value + offset` (FMI 2.0 §2.2.2).
-const UNITS: [(&str, &str, Option<(&str, f64, f64)>); 5] = [
+/// A display unit: name, factor and offset, with `display = factor · value + offset` (FMI 2.0
+/// §2.2.2).
+type DisplayUnit = (&'static str, f64, f64);
+
+/// Each unit: name, base-unit exponents, and its display unit.
+const UNITS: [(&str, &str, Option<DisplayUnit>); 5] = [
     (
         "rad/s",
         r#"rad="1" s="-1""#,
