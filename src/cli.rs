@@ -4,6 +4,7 @@
 
 pub mod backup;
 pub mod calibrate;
+pub mod map;
 pub mod optimize;
 pub mod token;
 pub mod tolerance;

@@ -37,6 +37,10 @@ enum Command {
     /// Propagate tolerances through sweeps (docs/model.md §10) and print each metric's
     /// statistics; `--json` and `--csv` write the whole result and the samples table.
     Tolerance(wetclutch::cli::tolerance::ToleranceArgs),
+    /// Map drag over speed × oil temperature [× supply flow] (docs/model.md §11), one sweep per
+    /// slice; `--modelica`, `--csv` and `--json` write the Modelica tables, the long-form CSV
+    /// and the whole map.
+    Map(wetclutch::cli::map::MapArgs),
     /// Copy a live SQLite database consistently while the service runs (restore: start `serve`
     /// on the copy).
     Backup(wetclutch::cli::backup::BackupArgs),
@@ -57,6 +61,7 @@ fn main() {
         Command::Optimize(args) => emit(wetclutch::cli::optimize::run_optimize(&args)),
         Command::Calibrate(args) => emit(wetclutch::cli::calibrate::run_calibrate(&args)),
         Command::Tolerance(args) => emit(wetclutch::cli::tolerance::run_tolerance(&args)),
+        Command::Map(args) => emit(wetclutch::cli::map::run_map_command(&args)),
         Command::Backup(args) => emit(wetclutch::cli::backup::run_backup(&args)),
         Command::Token(args) => emit(wetclutch::cli::token::run_token(&args)),
         Command::Openapi => {

@@ -20,11 +20,12 @@ use super::AppState;
 use crate::store::StoreResult;
 
 /// Routes (templates) whose POST queues a job.
-pub const ENQUEUE_ROUTES: [&str; 4] = [
+pub const ENQUEUE_ROUTES: [&str; 5] = [
     "/v1/sweeps",
     "/v1/optimizations",
     "/v1/calibrations",
     "/v1/tolerance-studies",
+    "/v1/maps",
 ];
 
 /// Seconds a client is told to wait when the queue is full.

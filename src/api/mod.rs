@@ -16,6 +16,7 @@ pub mod health;
 pub mod integrity;
 pub mod jobs;
 pub mod limits;
+pub mod maps;
 pub mod metrics;
 mod middleware;
 pub mod openapi;
@@ -119,6 +120,10 @@ fn api_router() -> OpenApiRouter<AppState> {
         .routes(routes!(tolerance_studies::get_fan_svg))
         .routes(routes!(tolerance_studies::get_contact_svg))
         .routes(routes!(tolerance_studies::get_tornado_svg))
+        .routes(routes!(maps::create_map))
+        .routes(routes!(maps::get_map))
+        .routes(routes!(maps::get_map_csv))
+        .routes(routes!(maps::get_modelica_tables))
 }
 
 async fn not_found() -> ApiError {

@@ -35,6 +35,7 @@ use super::limits::ENQUEUE_ROUTES;
         (name = "optimizations", description = "Groove optimisation jobs (docs/model.md §7) and their stored artefacts"),
         (name = "calibrations", description = "Calibration jobs: the model's coefficients fitted to measured drag curves, with uncertainty"),
         (name = "tolerance-studies", description = "Tolerance studies (docs/model.md §10): a design's tolerances and uncertain coefficients sampled, one sweep per sample; statistics, bands, Sobol' indices"),
+        (name = "maps", description = "Drag maps (docs/model.md §11): one sweep per (oil temperature, supply flow) slice; the map as JSON, long-form CSV and Modelica tables"),
     ),
     components(schemas(super::error::Problem, crate::schema::FieldError))
 )]
@@ -248,6 +249,12 @@ const TOLERANCE_STUDY_LINKS: [(&str, &str); 3] = [
     ("GetFanSvg", "get_fan_svg"),
 ];
 
+const MAP_LINKS: [(&str, &str); 3] = [
+    ("GetMap", "get_map"),
+    ("GetMapCsv", "get_map_csv"),
+    ("GetModelicaTables", "get_modelica_tables"),
+];
+
 fn document_links_and_events(doc: &mut utoipa::openapi::OpenApi) {
     for (path, method, op) in operations_mut(doc) {
         let specific: &[(&str, &str)] = match (method, path) {
@@ -255,6 +262,7 @@ fn document_links_and_events(doc: &mut utoipa::openapi::OpenApi) {
             ("post", "/v1/optimizations") => &OPTIMIZATION_LINKS,
             ("post", "/v1/calibrations") => &CALIBRATION_LINKS,
             ("post", "/v1/tolerance-studies") => &TOLERANCE_STUDY_LINKS,
+            ("post", "/v1/maps") => &MAP_LINKS,
             ("get", "/v1/jobs/{id}/events") => {
                 describe_events(op);
                 continue;

@@ -155,6 +155,11 @@ impl From<&JobRow> for JobView {
                 Some(format!("/v1/tolerance-studies/{}/samples.csv", r.id)),
                 Some(format!("/v1/tolerance-studies/{}/fan.svg", r.id)),
             ),
+            (JobKind::Map, true) => (
+                Some(format!("/v1/maps/{}", r.id)),
+                Some(format!("/v1/maps/{}/map.csv", r.id)),
+                None,
+            ),
             _ => (None, None, None),
         };
         let error = r.error.as_deref().map(JobError::from_column);

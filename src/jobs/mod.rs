@@ -11,6 +11,7 @@ pub mod calibration;
 pub mod fan_out;
 pub mod lease;
 pub mod maintenance;
+pub mod map;
 pub mod optimization;
 pub mod sweep;
 pub mod tolerance_study;
@@ -266,6 +267,7 @@ impl Executors {
         }));
         e.register(Arc::new(calibration::CalibrationExecutor));
         e.register(Arc::new(tolerance_study::ToleranceStudyExecutor));
+        e.register(Arc::new(map::MapExecutor));
         e.register(Arc::new(fan_out::EvaluationExecutor));
         e
     }

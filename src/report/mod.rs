@@ -4,6 +4,7 @@
 pub mod calibration;
 pub mod comparison;
 pub mod csv;
+pub mod map;
 pub mod pareto;
 pub mod plots;
 pub mod tolerance_study;

@@ -16,6 +16,8 @@ pub enum JobKind {
     Calibration,
     /// A tolerance study (docs/model.md §10): a design's inputs sampled, one sweep per sample.
     ToleranceStudy,
+    /// A drag map (docs/model.md §11): one sweep per (oil temperature, supply flow) slice.
+    Map,
     /// A part of a fanned-out optimisation's evaluations: internal, never listed or served
     /// (see [`crate::store::fan_out`]).
     Evaluation,
@@ -23,11 +25,12 @@ pub enum JobKind {
 
 impl JobKind {
     /// The kinds users submit, list and filter by.
-    pub const PUBLIC: [JobKind; 4] = [
+    pub const PUBLIC: [JobKind; 5] = [
         JobKind::Sweep,
         JobKind::Optimization,
         JobKind::Calibration,
         JobKind::ToleranceStudy,
+        JobKind::Map,
     ];
 
     /// The kind's name in the `kind` column and in the API.
@@ -37,6 +40,7 @@ impl JobKind {
             JobKind::Optimization => "optimization",
             JobKind::Calibration => "calibration",
             JobKind::ToleranceStudy => "tolerance_study",
+            JobKind::Map => "map",
             JobKind::Evaluation => "evaluation",
         }
     }
@@ -48,6 +52,7 @@ impl JobKind {
             JobKind::Optimization => "optimisation",
             JobKind::Calibration => "calibration",
             JobKind::ToleranceStudy => "tolerance study",
+            JobKind::Map => "drag map",
             JobKind::Evaluation => "evaluation part",
         }
     }
@@ -78,6 +83,7 @@ impl TryFrom<String> for JobKind {
             JobKind::Optimization,
             JobKind::Calibration,
             JobKind::ToleranceStudy,
+            JobKind::Map,
             JobKind::Evaluation,
         ]
         .into_iter()

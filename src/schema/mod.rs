@@ -16,6 +16,7 @@ mod convert;
 mod design;
 mod error;
 mod kind;
+pub mod map;
 pub mod optimization;
 mod profile;
 pub mod ranges;
@@ -33,6 +34,7 @@ pub use design::{
 };
 pub use error::FieldError;
 pub use kind::JobKind;
+pub use map::{MapJobRequest, MapPlan, MapRequestBody};
 pub use optimization::{OptimizationJobRequest, OptimizationRequestBody, OptimizationSettings};
 pub use profile::InitialProfileSpec;
 pub use source::{DesignBase, DesignPatch, DesignSource, ResolvedDesign};

@@ -151,7 +151,8 @@ pub struct ProgressDetail {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub of: Option<i64>,
     /// What `step` counts: `speed_point`, `generation`, `design`, `part` (of a fanned-out
-    /// batch), `fit` (a calibration's local fits) or `sweep` (a tolerance study's sweeps).
+    /// batch), `fit` (a calibration's local fits), `sweep` (a tolerance study's sweeps) or
+    /// `slice` (a drag map's (temperature, flow) slices).
     #[sqlx(rename = "progress_unit")]
     #[serde(skip_serializing_if = "Option::is_none")]
     pub unit: Option<String>,

@@ -24,6 +24,7 @@ mod feed;
 pub mod jobs;
 mod lease;
 mod maintenance;
+pub mod maps;
 pub mod optimizations;
 mod postgres;
 pub mod queue;
@@ -362,6 +363,15 @@ impl Store {
     ) -> StoreResult<Option<String>> {
         tolerance_studies::get_tolerance_study_samples_csv(&mut self.read_conn().await?, job_id)
             .await
+    }
+
+    /// The stored result of a drag map (its axes, slices and grid points), or `None` if the
+    /// job has none (yet).
+    pub async fn get_map_result(
+        &self,
+        job_id: &str,
+    ) -> StoreResult<Option<crate::report::map::MapResult>> {
+        maps::get_map_result(&mut self.read_conn().await?, job_id).await
     }
 
     /// Suspends a running optimisation at a batch fanned out as part jobs (see [`fan_out`]);

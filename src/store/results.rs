@@ -1,15 +1,17 @@
 //! A succeeded job's results, written in the transaction that marks it succeeded, each kind in
 //! its own tables (its module: [`super::sweeps`], [`super::optimizations`],
-//! [`super::calibrations`], [`super::tolerance_studies`], [`super::fan_out`]).
+//! [`super::calibrations`], [`super::tolerance_studies`], [`super::maps`], [`super::fan_out`]).
 
 use super::calibrations::write_calibration_results;
 use super::error::StoreResult;
 use super::fan_out::{write_evaluation_part, EvaluatedPart};
+use super::maps::write_map_results;
 use super::optimizations::write_optimization_results;
 use super::statements::Statements;
 use super::sweeps::write_sweep_results;
 use super::tolerance_studies::write_tolerance_study_results;
 use crate::report::calibration::CalibrationArtefacts;
+use crate::report::map::MapResult;
 use crate::report::pareto::Artefacts;
 use crate::report::tolerance_study::ToleranceArtefacts;
 use crate::report::SweepReport;
@@ -21,6 +23,7 @@ pub enum JobResults {
     Optimization(Box<Artefacts>),
     Calibration(Box<CalibrationArtefacts>),
     ToleranceStudy(Box<ToleranceArtefacts>),
+    Map(Box<MapResult>),
     /// An evaluation part of a fanned-out optimisation (see [`super::fan_out`]).
     EvaluationPart(EvaluatedPart),
     /// A kind with no results of its own (the success is the job's row alone).
@@ -50,6 +53,7 @@ impl JobResults {
             JobResults::ToleranceStudy(a) => {
                 write_tolerance_study_results(conn, job_id, attempt, a).await
             }
+            JobResults::Map(map) => write_map_results(conn, job_id, attempt, map).await,
             JobResults::EvaluationPart(part) => write_evaluation_part(conn, part).await,
             JobResults::Nothing => Ok(()),
         }

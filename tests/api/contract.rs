@@ -152,7 +152,7 @@ async fn an_unknown_kind_is_a_422_naming_kind() {
     assert_eq!(p["errors"][0]["field"], "kind");
     assert_eq!(
         p["errors"][0]["message"],
-        "must be one of sweep, optimization, calibration, tolerance_study"
+        "must be one of sweep, optimization, calibration, tolerance_study, map"
     );
     // Every kind of the document is accepted.
     let doc = wetclutch::api::openapi();

@@ -15,6 +15,7 @@ mod hardening;
 mod helpers;
 mod http;
 mod jobs;
+mod maps;
 mod migrations;
 mod openapi;
 mod optimizations;

@@ -12,7 +12,7 @@ use wetclutch::store::jobs::JobState;
 use wetclutch::store::Store;
 
 /// The migrations added since the previous release.
-const NEW_MIGRATIONS: [&str; 8] = [
+const NEW_MIGRATIONS: [&str; 9] = [
     "20261215000300_retry_backoff_and_design_sources.sql",
     "20261215000310_one_design_per_front_source.sql",
     "20261215000400_calibrations.sql",
@@ -21,14 +21,16 @@ const NEW_MIGRATIONS: [&str; 8] = [
     "20261222000500_submitted_by.sql",
     "20261224000200_progress_detail.sql",
     "20261224000300_tolerance_studies.sql",
+    "20261224000400_maps.sql",
 ];
 
 /// The PostgreSQL migrations added since its first schema.
-const NEW_POSTGRES_MIGRATIONS: [&str; 4] = [
+const NEW_POSTGRES_MIGRATIONS: [&str; 5] = [
     "20261222000100_periodic_orbit.sql",
     "20261222000500_submitted_by.sql",
     "20261224000200_progress_detail.sql",
     "20261224000300_tolerance_studies.sql",
+    "20261224000400_maps.sql",
 ];
 
 /// A directory in `dir` with the migrations of `from` but `new`.

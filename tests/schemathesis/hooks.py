@@ -144,9 +144,14 @@ def integer_written_as_float(response: Any) -> bool:
 
 
 # Exception 3 of schemathesis.toml: a calibration body's curves are checked against each other
-# and against the parameters, and a tolerance study's inputs against their design fields, which
-# rules.py does not mirror yet.
-UNMIRRORED_RULES = {("POST", "/v1/calibrations"), ("POST", "/v1/tolerance-studies")}
+# and against the parameters, a tolerance study's inputs against their design fields, and a
+# map's axes for order, the oil grade at each temperature and the grid budget, which rules.py
+# does not mirror yet.
+UNMIRRORED_RULES = {
+    ("POST", "/v1/calibrations"),
+    ("POST", "/v1/tolerance-studies"),
+    ("POST", "/v1/maps"),
+}
 
 
 # Exception 5 of schemathesis.toml: the event stream's `schema` is the string generated clients

@@ -16,6 +16,7 @@
 use serde_json::{json, Map, Value};
 
 use super::{ranges, requests, rules};
+use crate::schema::map::{map_budget_rule, MAX_MAP_GRID_POINTS};
 use crate::schema::optimization::{budget_rule, MAX_DIRECT_BUDGET, MAX_SURROGATE_BUDGET};
 
 pub(super) fn make_exact(doc: &mut Value) {
@@ -175,12 +176,24 @@ fn optimization_rule() -> String {
     )
 }
 
+/// The rules of a map request, its budget from the limit.
+fn map_rule() -> String {
+    format!(
+        "Rules between fields (422 naming the field): `design_id` and `preset` exclude each other \
+         (`design` is laid over either); `speeds_rpm` excludes from_rpm/to_rpm/step_rpm; speeds_rpm, \
+         oil_temperatures_c and supply_flows_l_min strictly increasing; oil_temperatures_c at least one; {}; \
+         design.model.radial_nodes × strips × speed points ≤ 10⁸.",
+        map_budget_rule()
+    )
+}
+
 fn cross_field_rules(doc: &mut Value) {
     let optimization = optimization_rule();
-    let rules = RULES
-        .iter()
-        .copied()
-        .chain([("OptimizationRequestBody", optimization.as_str())]);
+    let map = map_rule();
+    let rules = RULES.iter().copied().chain([
+        ("OptimizationRequestBody", optimization.as_str()),
+        ("MapRequestBody", map.as_str()),
+    ]);
     for (schema, rule) in rules {
         let Some(s) = doc.pointer_mut(&format!("/components/schemas/{schema}")) else {
             continue;
@@ -198,6 +211,12 @@ fn cross_field_rules(doc: &mut Value) {
             "description": "population × generations at most, per mode",
             "surrogate": MAX_SURROGATE_BUDGET,
             "direct": MAX_DIRECT_BUDGET,
+        });
+    }
+    if let Some(s) = doc.pointer_mut("/components/schemas/MapRequestBody") {
+        s["x-budget"] = json!({
+            "description": "speeds × oil temperatures × supply flows (1 without a flow axis) at most",
+            "grid_points": MAX_MAP_GRID_POINTS,
         });
     }
 }

@@ -6,7 +6,8 @@
 
 use serde_json::{json, Value};
 
-use crate::schema::ranges::{FieldRange, High, Low, PROFILE_NODE, RANGES};
+use crate::schema::map::MAX_MAP_GRID_POINTS;
+use crate::schema::ranges::{find, FieldRange, High, Low, Scope, PROFILE_NODE, RANGES};
 use crate::schema::speeds::MAX_SPEED_POINTS;
 use crate::schema::validate::limits::{FRICTION_PLATES, MAX_PROFILE_NODES};
 
@@ -21,12 +22,33 @@ pub(super) const SIZES: &[(&str, &str, usize, usize, bool)] = &[
     ),
     ("ProfileSpec", "offsets_deg", 4, 4, false),
     ("SweepRequest", "speeds_rpm", 1, MAX_SPEED_POINTS, true),
+    ("MapRequestBody", "speeds_rpm", 1, MAX_SPEED_POINTS, true),
+    ("MapRequestBody", "oil_temperatures_c", 1, MAX_MAP_GRID_POINTS, true),
+    ("MapRequestBody", "supply_flows_l_min", 1, MAX_MAP_GRID_POINTS, true),
     ("ObjectivesSpec", "names", 2, 3, true),
     ("BoundsSpec", "groove_count", 2, 2, false),
     ("BoundsSpec", "groove_depth_mm", 2, 2, false),
     ("BoundsSpec", "groove_width_mm", 2, 2, false),
     ("BoundsSpec", "dam_ratio", 2, 2, false),
     ("BoundsSpec", "offset_deg", 2, 2, false),
+];
+
+/// Properties of other requests that take an entry's range, the table's own entry read where
+/// it is (a map's axes are each a design field's values): (schema, property, the entry's
+/// scope and path, whether the range is of each item).
+const BORROWED: &[(&str, &str, Scope, &str, bool)] = &[
+    ("MapRequestBody", "speeds_rpm", Scope::Sweep, "speeds_rpm", true),
+    ("MapRequestBody", "from_rpm", Scope::Sweep, "from_rpm", false),
+    ("MapRequestBody", "to_rpm", Scope::Sweep, "to_rpm", false),
+    ("MapRequestBody", "step_rpm", Scope::Sweep, "step_rpm", false),
+    ("MapRequestBody", "oil_temperatures_c", Scope::Design, "oil.temperature_c", true),
+    (
+        "MapRequestBody",
+        "supply_flows_l_min",
+        Scope::Design,
+        "operation.supply_flow_l_min",
+        true,
+    ),
 ];
 
 /// Writes the ranges and sizes into the component schemas. An entry naming a property the
@@ -45,6 +67,16 @@ pub(super) fn apply(doc: &mut Value) {
             for key in ["minimum", "exclusiveMinimum", "maximum", "exclusiveMaximum"] {
                 obj.remove(key);
             }
+            obj.extend(keywords(r, number));
+        }
+    }
+    for &(schema, name, scope, path, items) in BORROWED {
+        let r = find(scope, path);
+        let Some(target) = property(doc, schema, name) else {
+            continue;
+        };
+        let target = if items { &mut target["items"] } else { target };
+        if let Some(obj) = target.as_object_mut() {
             obj.extend(keywords(r, number));
         }
     }
@@ -136,6 +168,12 @@ mod tests {
                 "{}.{}",
                 r.schema,
                 r.property()
+            );
+        }
+        for (schema, name, ..) in BORROWED {
+            assert!(
+                property(&mut doc, schema, name).is_some(),
+                "{schema}.{name}"
             );
         }
         for (schema, name, ..) in SIZES {

@@ -118,6 +118,7 @@ mod tests {
             [
                 "EvaluateRequest",
                 "ExperimentBody",
+                "MapRequestBody",
                 "OptimizationRequestBody",
                 "SweepRequest",
                 "ToleranceStudyRequestBody"
@@ -125,7 +126,7 @@ mod tests {
         );
         assert_eq!(
             stating(&doc, "\"speeds_rpm\""),
-            ["SweepRequest", "ToleranceStudyRequestBody"]
+            ["MapRequestBody", "SweepRequest", "ToleranceStudyRequestBody"]
         );
         assert_eq!(stating(&doc, "\"direct\""), ["OptimizationRequestBody"]);
     }

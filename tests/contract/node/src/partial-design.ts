@@ -21,7 +21,7 @@ export type Equals<A, B> =
 // Closed sets are literal unions, so a typo is a compile error rather than an empty page.
 export const jobKindIsClosed: Equals<
   JobView["kind"],
-  "sweep" | "optimization" | "calibration" | "tolerance_study"
+  "sweep" | "optimization" | "calibration" | "tolerance_study" | "map"
 > = true;
 export const jobStateIsClosed: Equals<
   JobView["state"],
@@ -32,5 +32,5 @@ export const presetIsClosed: Equals<Schemas["Preset"], "smooth" | "radial" | "sp
 type ListJobsQuery = NonNullable<paths["/v1/jobs"]["get"]["parameters"]["query"]>;
 export const jobKindFilterIsClosed: Equals<
   NonNullable<ListJobsQuery["kind"]>,
-  "sweep" | "optimization" | "calibration" | "tolerance_study"
+  "sweep" | "optimization" | "calibration" | "tolerance_study" | "map"
 > = true;

@@ -1,0 +1,205 @@
+//! Drag-map jobs (issue 24, docs/model.md §11): submission, the map as JSON (axes and one
+//! sweep per slice), the long-form CSV and the Modelica table text. A map's id is its job's id.
+
+use axum::extract::{Path, State};
+use axum::http::{header, HeaderMap, HeaderValue};
+use axum::response::{IntoResponse, Response};
+use axum::Json;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::auth::Caller;
+use super::error::{ApiError, ApiResult, Problem};
+use super::extract::ApiJson;
+use super::submit::{idempotency_key, normalise, submit};
+use super::succeeded::succeeded_job;
+use super::AppState;
+use crate::report::map::{map_csv, modelica_tables, MapResult, MapSlice};
+use crate::schema::{DesignSource, DesignSpec, JobKind, MapJobRequest, MapRequestBody, Preset};
+
+/// Queues a drag map. Answers 202 with the job and `Location: /v1/jobs/{id}`; a repeated
+/// `Idempotency-Key` with the same request answers with the existing job. Progress (slices
+/// done of the map's total) over `GET /v1/jobs/{id}/events`.
+#[utoipa::path(post, path = "/v1/maps", tag = "maps",
+    request_body = MapRequestBody,
+    params(("Idempotency-Key" = Option<String>, Header, description = "Repeat-safe submission key")),
+    responses(
+        (status = 202, body = super::views::JobView, headers(("Location" = String, description = "/v1/jobs/{id}"))),
+        (status = 400, body = Problem, content_type = "application/problem+json"),
+        (status = 413, body = Problem, content_type = "application/problem+json"),
+        (status = 415, body = Problem, content_type = "application/problem+json"),
+        (status = 422, body = Problem, content_type = "application/problem+json",
+            description = "Invalid field: an axis unsorted or with a duplicate value, no temperatures, a temperature or flow outside its design field's range (or where the oil grade has no finite viscosity), a grid above the grid-point budget, an invalid design or speeds"),
+        (status = 503, body = Problem, content_type = "application/problem+json",
+            description = "The database cannot take the job now (disk full, I/O errors, locked); nothing was queued",
+            headers(("Retry-After" = String, description = "Seconds to wait before retrying"))),
+    ))]
+pub async fn create_map(
+    State(state): State<AppState>,
+    caller: Caller,
+    headers: HeaderMap,
+    ApiJson(body): ApiJson<MapRequestBody>,
+) -> ApiResult<Response> {
+    let key = idempotency_key(&headers)?;
+    let source =
+        DesignSource::from_fields(body.design.clone(), body.design_id.clone(), body.preset);
+    let job = normalise(&state, source, |design| body.clone().normalise(design)).await?;
+    submit(&state, &headers, &caller, key, job).await
+}
+
+/// Links to a map's artefacts.
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+pub struct MapLinks {
+    #[serde(rename = "self")]
+    pub self_: String,
+    pub job: String,
+    pub map_csv: String,
+    pub modelica_txt: String,
+}
+
+/// A finished drag map: its design, its axes and one slice per (temperature, flow),
+/// temperature outer and flow inner, each a sweep's summary and points.
+// The result's fields one by one (destructured in `new`, so a field it adds fails to compile
+// here), beside the request's.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct MapView {
+    pub map_id: String,
+    /// The design every slice sweeps, its temperature and flow set by the slice.
+    pub design: DesignSpec,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub design_id: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub preset: Option<Preset>,
+    /// Speeds [rpm], strictly increasing.
+    pub speeds_rpm: Vec<f64>,
+    /// Oil temperatures [°C], strictly increasing.
+    pub oil_temperatures_c: Vec<f64>,
+    /// Supply flows [L/min], strictly increasing; null without a flow axis.
+    pub supply_flows_l_min: Option<Vec<f64>>,
+    /// Slice `k = i_t · n_f + i_f` (n_f = 1 without a flow axis).
+    pub slices: Vec<MapSlice>,
+    pub links: MapLinks,
+}
+
+impl MapView {
+    fn new(id: &str, request: MapJobRequest, result: MapResult) -> Self {
+        let MapResult {
+            speeds_rpm,
+            oil_temperatures_c,
+            supply_flows_l_min,
+            slices,
+        } = result;
+        let base = format!("/v1/maps/{id}");
+        let links = MapLinks {
+            job: format!("/v1/jobs/{id}"),
+            map_csv: format!("{base}/map.csv"),
+            modelica_txt: format!("{base}/modelica.txt"),
+            self_: base,
+        };
+        Self {
+            map_id: id.to_string(),
+            design: request.design,
+            design_id: request.design_id,
+            preset: request.preset,
+            speeds_rpm,
+            oil_temperatures_c,
+            supply_flows_l_min,
+            slices,
+            links,
+        }
+    }
+}
+
+fn missing(id: &str) -> ApiError {
+    ApiError::Internal(format!("succeeded map {id} has no stored results"))
+}
+
+/// The stored result of a succeeded map: 404 without such a map, 409 until it succeeded.
+pub async fn load_map(state: &AppState, id: &str) -> ApiResult<MapResult> {
+    succeeded_job(state, id, JobKind::Map).await?;
+    state
+        .store
+        .get_map_result(id)
+        .await?
+        .ok_or_else(|| missing(id))
+}
+
+/// A finished drag map: the axes and, per (temperature, flow) slice, the sweep's summary (T_s,
+/// contact bands, rubbing speeds) and its points, as a sweep of the design with those inputs.
+#[utoipa::path(get, path = "/v1/maps/{id}", tag = "maps",
+    params(("id" = String, Path, description = "Map (job) id")),
+    responses(
+        (status = 200, body = MapView),
+        (status = 404, body = Problem, content_type = "application/problem+json"),
+        (status = 409, body = Problem, content_type = "application/problem+json", description = "Not succeeded (yet); the detail names the state"),
+    ))]
+pub async fn get_map(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> ApiResult<Json<MapView>> {
+    let result = load_map(&state, &id).await?;
+    let request = state
+        .store
+        .get_job_request(&id)
+        .await?
+        .ok_or_else(|| missing(&id))?;
+    let request: MapJobRequest = serde_json::from_str(&request)
+        .map_err(|e| ApiError::Internal(format!("map request: {e}")))?;
+    Ok(Json(MapView::new(&id, request, result)))
+}
+
+/// A text download named `wetclutch-map-{id}.{extension}`.
+fn download(id: &str, content_type: &'static str, extension: &str, body: String) -> Response {
+    let mut resp = ([(header::CONTENT_TYPE, content_type)], body).into_response();
+    let disposition = format!("attachment; filename=\"wetclutch-map-{id}.{extension}\"");
+    if let Ok(v) = HeaderValue::from_str(&disposition) {
+        resp.headers_mut().insert(header::CONTENT_DISPOSITION, v);
+    }
+    resp
+}
+
+/// The map in long form: one row per grid point, `oil_temperature_c`, `supply_flow_l_min`,
+/// then a sweep CSV's columns (units in the names), slices in order and speeds within each.
+#[utoipa::path(get, path = "/v1/maps/{id}/map.csv", tag = "maps",
+    params(("id" = String, Path, description = "Map (job) id")),
+    responses(
+        (status = 200, body = String, content_type = "text/csv"),
+        (status = 404, body = Problem, content_type = "application/problem+json"),
+        (status = 409, body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn get_map_csv(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> ApiResult<Response> {
+    let map = load_map(&state, &id).await?;
+    Ok(download(
+        &id,
+        "text/csv; charset=utf-8",
+        "csv",
+        map_csv(&map),
+    ))
+}
+
+/// The Modelica table text file (docs/model.md §11) for `CombiTable2Ds` (`CombiTable1Ds` with
+/// one temperature): `#1`, then per supply flow `drag_torque_nm` and `power_loss_w` tables
+/// (`…_flow1`, `…_flow2`, … with a flow axis) with the speeds [rpm] in the first column and
+/// the temperatures [°C] in the first row.
+#[utoipa::path(get, path = "/v1/maps/{id}/modelica.txt", tag = "maps",
+    params(("id" = String, Path, description = "Map (job) id")),
+    responses(
+        (status = 200, body = String, content_type = "text/plain"),
+        (status = 404, body = Problem, content_type = "application/problem+json"),
+        (status = 409, body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn get_modelica_tables(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> ApiResult<Response> {
+    let map = load_map(&state, &id).await?;
+    Ok(download(
+        &id,
+        "text/plain; charset=utf-8",
+        "txt",
+        modelica_tables(&map),
+    ))
+}
