@@ -52,7 +52,10 @@ fn main() {
         "cores: {}, rayon threads: {}, load average: {}",
         std::thread::available_parallelism().map_or(0, |n| n.get()),
         rayon::current_num_threads(),
-        load.split_whitespace().take(3).collect::<Vec<_>>().join(" ")
+        load.split_whitespace()
+            .take(3)
+            .collect::<Vec<_>>()
+            .join(" ")
     );
     let cases = [
         (

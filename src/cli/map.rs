@@ -31,7 +31,12 @@ pub struct MapArgs {
     #[arg(long, allow_negative_numbers = true)]
     pub step_rpm: Option<f64>,
     /// Oil temperatures of the grid [°C], comma-separated, strictly increasing.
-    #[arg(long, required = true, value_delimiter = ',', allow_negative_numbers = true)]
+    #[arg(
+        long,
+        required = true,
+        value_delimiter = ',',
+        allow_negative_numbers = true
+    )]
     pub temperatures: Vec<f64>,
     /// Supply flows of the grid [L/min], comma-separated, strictly increasing (default: no
     /// flow axis, the design's flow).
@@ -97,11 +102,16 @@ pub fn run_map_command(args: &MapArgs) -> Result<String, CliError> {
         errors: errors.into_iter().map(flag_names).collect(),
     })?;
     let progress = Progress::default();
+    // Polled often so that the command ends as soon as the map does; logged twice a second.
     let map = std::thread::scope(|scope| {
         let run = scope.spawn(|| run_map(&plan, &progress));
+        let mut polls = 0u32;
         while !run.is_finished() {
-            std::thread::sleep(std::time::Duration::from_millis(500));
-            log_progress(&progress);
+            std::thread::sleep(std::time::Duration::from_millis(10));
+            polls += 1;
+            if polls % 50 == 0 {
+                log_progress(&progress);
+            }
         }
         run.join()
     })

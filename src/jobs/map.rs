@@ -153,3 +153,36 @@ impl JobExecutor for MapExecutor {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::schema::{DesignSpec, JobRequest};
+
+    #[test]
+    fn progress_counts_slices_and_a_stop_stops() {
+        let request = MapJobRequest {
+            preset: None,
+            design_id: None,
+            design: DesignSpec::default(),
+            from_rpm: None,
+            to_rpm: None,
+            step_rpm: None,
+            speeds_rpm: Some(vec![500.0, 1000.0, 2000.0]),
+            oil_temperatures_c: vec![30.0, 50.0],
+            supply_flows_l_min: Some(vec![1.0, 2.0]),
+        };
+        let plan = request.prepare().unwrap();
+        let progress = Progress::default();
+        let map = run_map(&plan, &progress).unwrap();
+        assert_eq!(map.slices.len(), 4);
+        let last = progress.snapshot();
+        assert_eq!(last.fraction, 1.0);
+        assert_eq!(last.message, "4/4 slices");
+        assert_eq!(last.detail.unit.as_deref(), Some("slice"));
+        assert_eq!((last.detail.step, last.detail.of), (Some(4), Some(4)));
+        let stopped = Progress::default();
+        stopped.request_cancel();
+        assert!(matches!(run_map(&plan, &stopped), Err(MapError::Stopped)));
+    }
+}

@@ -52,14 +52,7 @@ pub struct MapResult {
 /// The columns of a `DragTable` (the FMU's table, docs/model.md §11), in the flat order of the
 /// module doc: speeds [rpm], temperatures [°C], flows [L/min] (empty without a flow axis),
 /// then per grid point the total drag torque [N·m], the power loss [W] and the contact flag.
-pub type TableColumns = (
-    Vec<f64>,
-    Vec<f64>,
-    Vec<f64>,
-    Vec<f64>,
-    Vec<f64>,
-    Vec<bool>,
-);
+pub type TableColumns = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<bool>);
 
 /// The map as the flat columns of a `DragTable` ([`TableColumns`]).
 pub fn table_columns(map: &MapResult) -> TableColumns {
@@ -138,7 +131,10 @@ pub fn modelica_tables(map: &MapResult) -> String {
     ];
     for flow in &flows {
         let i_f = flow.unwrap_or(0);
-        let flow_l_min = map.slices.get(i_f).map_or(f64::NAN, |s| s.supply_flow_l_min);
+        let flow_l_min = map
+            .slices
+            .get(i_f)
+            .map_or(f64::NAN, |s| s.supply_flow_l_min);
         for (quantity, what, value) in quantities {
             let name = modelica_table_name(quantity, *flow);
             let at_temperature = if n_t == 1 {

@@ -211,7 +211,10 @@ pub(super) async fn get_map_result(
             oil_temperature_c: s.oil_temperature_c,
             supply_flow_l_min: s.supply_flow_l_min,
             summary,
-            points: chunks.next().map(<[PointRecord]>::to_vec).unwrap_or_default(),
+            points: chunks
+                .next()
+                .map(<[PointRecord]>::to_vec)
+                .unwrap_or_default(),
         });
     }
     Ok(Some(MapResult {

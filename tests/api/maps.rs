@@ -3,7 +3,7 @@
 //! and summary); the Modelica table file read by a parser written here from the format's
 //! description (not the service's writer) holds the JSON map's numbers; the long-form CSV's
 //! rows are the JSON's points; the same map twice, and on one thread through the CLI, is the
-//! same; progress counts slices; a map can be cancelled; every bad input is a 422 naming its
+//! same; a map can be cancelled; every bad input is a 422 naming its
 //! field. Each body runs on SQLite and PostgreSQL.
 
 use std::collections::BTreeMap;
@@ -64,12 +64,8 @@ async fn each_slice_is_the_sweep_of_its_inputs_bit_for_bit(db: FreshDatabase) {
     let app = spawn_app_on(&db.url, |_| {}).await;
     // Without a flow axis: the design's own flow in every slice.
     let (id, done) = run_map(&app, &map_body(json!([20.0, 40.0, 80.0]), None)).await;
-    // Progress as data, in slices.
-    let p = &done["progress"];
-    assert_eq!(p["fraction"], 1.0, "{p}");
-    assert_eq!(p["detail"]["unit"], "slice", "{p}");
-    assert_eq!(p["detail"]["step"], 3, "{p}");
-    assert_eq!(p["detail"]["of"], 3, "{p}");
+    // Progress in slices is held by jobs::map's unit test (a finished job's detail is cleared).
+    assert_eq!(done["progress"]["fraction"], 1.0, "{done}");
     let map = app.get_json(&format!("/v1/maps/{id}")).await;
     assert_eq!(map["map_id"], id.as_str());
     assert_eq!(
@@ -107,7 +103,10 @@ async fn each_slice_is_the_sweep_of_its_inputs_bit_for_bit(db: FreshDatabase) {
     let sweep = independent_sweep(&app, 40.0, Some(2.5)).await;
     assert_eq!(slice["points"], sweep["points"]);
     assert_eq!(slice["summary"], sweep["summary"]);
-    assert_ne!(map["slices"][2]["points"], slice["points"], "the flow matters");
+    assert_ne!(
+        map["slices"][2]["points"], slice["points"],
+        "the flow matters"
+    );
 }
 
 /// A table of the Modelica text format as read here: its name and rows.
@@ -242,7 +241,10 @@ async fn the_tables_and_the_csv_hold_the_maps_numbers(db: FreshDatabase) {
         let text = resp.text().await.unwrap();
         let mut lines = text.lines();
         let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-        assert_eq!(&header[..3], ["oil_temperature_c", "supply_flow_l_min", "speed_rpm"]);
+        assert_eq!(
+            &header[..3],
+            ["oil_temperature_c", "supply_flow_l_min", "speed_rpm"]
+        );
         let rows: Vec<&str> = lines.collect();
         assert_eq!(rows.len(), slices.len() * speeds.len());
         for (r, line) in rows.iter().enumerate() {
@@ -374,7 +376,10 @@ async fn every_bad_input_is_a_422_naming_its_field(db: FreshDatabase) {
     // table), not restated here.
     let doc = app.get_json("/openapi.json").await;
     let t = &doc["components"]["schemas"]["OilSpec"]["properties"]["temperature_c"];
-    let (t_min, t_max) = (t["minimum"].as_f64().unwrap(), t["maximum"].as_f64().unwrap());
+    let (t_min, t_max) = (
+        t["minimum"].as_f64().unwrap(),
+        t["maximum"].as_f64().unwrap(),
+    );
     let budget = doc["components"]["schemas"]["MapRequestBody"]["x-budget"]["grid_points"]
         .as_u64()
         .unwrap();
@@ -383,7 +388,11 @@ async fn every_bad_input_is_a_422_naming_its_field(db: FreshDatabase) {
     let many: Vec<f64> = (0..over).map(|i| 20.0 + i as f64).collect();
     let cases: Vec<(Value, &str, &str)> = vec![
         (json!({"design": small_design()}), "oil_temperatures_c", ""),
-        (with(json!({"oil_temperatures_c": []})), "oil_temperatures_c", "at least one"),
+        (
+            with(json!({"oil_temperatures_c": []})),
+            "oil_temperatures_c",
+            "at least one",
+        ),
         (
             with(json!({"oil_temperatures_c": [40.0, 20.0]})),
             "oil_temperatures_c[1]",
@@ -450,7 +459,11 @@ async fn every_bad_input_is_a_422_naming_its_field(db: FreshDatabase) {
             "supply_flows_l_min",
             "grid points",
         ),
-        (with(json!({"temperatures": [20.0]})), "temperatures", "unknown field"),
+        (
+            with(json!({"temperatures": [20.0]})),
+            "temperatures",
+            "unknown field",
+        ),
     ];
     for (body, field, words) in &cases {
         let errors = rejected(&app, body).await;

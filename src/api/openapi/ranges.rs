@@ -23,8 +23,20 @@ pub(super) const SIZES: &[(&str, &str, usize, usize, bool)] = &[
     ("ProfileSpec", "offsets_deg", 4, 4, false),
     ("SweepRequest", "speeds_rpm", 1, MAX_SPEED_POINTS, true),
     ("MapRequestBody", "speeds_rpm", 1, MAX_SPEED_POINTS, true),
-    ("MapRequestBody", "oil_temperatures_c", 1, MAX_MAP_GRID_POINTS, true),
-    ("MapRequestBody", "supply_flows_l_min", 1, MAX_MAP_GRID_POINTS, true),
+    (
+        "MapRequestBody",
+        "oil_temperatures_c",
+        1,
+        MAX_MAP_GRID_POINTS,
+        true,
+    ),
+    (
+        "MapRequestBody",
+        "supply_flows_l_min",
+        1,
+        MAX_MAP_GRID_POINTS,
+        true,
+    ),
     ("ObjectivesSpec", "names", 2, 3, true),
     ("BoundsSpec", "groove_count", 2, 2, false),
     ("BoundsSpec", "groove_depth_mm", 2, 2, false),
@@ -37,11 +49,35 @@ pub(super) const SIZES: &[(&str, &str, usize, usize, bool)] = &[
 /// it is (a map's axes are each a design field's values): (schema, property, the entry's
 /// scope and path, whether the range is of each item).
 const BORROWED: &[(&str, &str, Scope, &str, bool)] = &[
-    ("MapRequestBody", "speeds_rpm", Scope::Sweep, "speeds_rpm", true),
-    ("MapRequestBody", "from_rpm", Scope::Sweep, "from_rpm", false),
+    (
+        "MapRequestBody",
+        "speeds_rpm",
+        Scope::Sweep,
+        "speeds_rpm",
+        true,
+    ),
+    (
+        "MapRequestBody",
+        "from_rpm",
+        Scope::Sweep,
+        "from_rpm",
+        false,
+    ),
     ("MapRequestBody", "to_rpm", Scope::Sweep, "to_rpm", false),
-    ("MapRequestBody", "step_rpm", Scope::Sweep, "step_rpm", false),
-    ("MapRequestBody", "oil_temperatures_c", Scope::Design, "oil.temperature_c", true),
+    (
+        "MapRequestBody",
+        "step_rpm",
+        Scope::Sweep,
+        "step_rpm",
+        false,
+    ),
+    (
+        "MapRequestBody",
+        "oil_temperatures_c",
+        Scope::Design,
+        "oil.temperature_c",
+        true,
+    ),
     (
         "MapRequestBody",
         "supply_flows_l_min",

@@ -126,7 +126,11 @@ mod tests {
         );
         assert_eq!(
             stating(&doc, "\"speeds_rpm\""),
-            ["MapRequestBody", "SweepRequest", "ToleranceStudyRequestBody"]
+            [
+                "MapRequestBody",
+                "SweepRequest",
+                "ToleranceStudyRequestBody"
+            ]
         );
         assert_eq!(stating(&doc, "\"direct\""), ["OptimizationRequestBody"]);
     }
