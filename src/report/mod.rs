@@ -5,6 +5,7 @@ pub mod calibration;
 pub mod comparison;
 pub mod csv;
 pub mod fmu;
+pub mod map;
 pub mod pareto;
 pub mod plots;
 pub mod tolerance_study;
