@@ -573,8 +573,10 @@ export async function saveFrontDesign(id, k) {
 
 /** The media type of an artefact path by its extension (the JSON artefacts have none). */
 function artefactType(path) {
-  if (path.endsWith(".csv")) return "text/csv";
-  if (path.endsWith(".svg")) return "image/svg+xml";
+  const bare = path.split("?")[0];
+  if (bare.endsWith(".csv")) return "text/csv";
+  if (bare.endsWith(".svg")) return "image/svg+xml";
+  if (bare.endsWith(".txt")) return "text/plain";
   return "application/json";
 }
 
@@ -587,6 +589,15 @@ export async function artefactFile(path, fallback) {
   const type = artefactType(path);
   const resp = await send("GET", path, { headers: { Accept: type } });
   return { text: await resp.text(), filename: filenameOf(resp, fallback), type };
+}
+
+/**
+ * A binary artefact (a map's `drag.fmu`, a zip archive) as `{blob, filename, type}`: read as
+ * bytes, never as text, which would mangle it.
+ */
+export async function artefactBlob(path, fallback, type = "application/octet-stream") {
+  const resp = await send("GET", path, { headers: { Accept: `${type}, application/zip;q=0.9, */*;q=0.1` } });
+  return { blob: await resp.blob(), filename: filenameOf(resp, fallback), type };
 }
 
 
@@ -619,4 +630,101 @@ export async function calibrationFit(id, format) {
 /** Stores experiment `experiment`'s design with the fitted coefficients: the stored design. */
 export async function saveCalibratedDesign(id, { experiment, name }) {
   return (await postJson(`/v1/calibrations/${enc(id)}/design`, { experiment, name: name || null })).body;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Tolerance studies (docs/model.md §10).
+
+/**
+ * The inputs a study may vary, as the request's document lists them: the design fields' paths
+ * (`geometry.clearance_mm`, `oil.temperature_c`, …) named in backticks in the description of
+ * `inputs`, in its order.
+ */
+export async function toleranceInputs() {
+  const body = (await openapi()).components.schemas.ToleranceStudyRequestBody;
+  const text = body?.properties?.inputs?.description ?? "";
+  const paths = [...text.matchAll(/`([a-z]+\.[a-z_]+)`/g)].map((m) => m[1]);
+  return [...new Set(paths)];
+}
+
+/**
+ * The distributions an input may take, from `DistributionSpec`: `[{name, description,
+ * parameters: [{key, required}]}]`; a parameter that is not required (a normal's `mean`, a
+ * lognormal's `median`) is the design's own value when left out.
+ */
+export async function distributions() {
+  const doc = await openapi();
+  const spec = deref(doc, { $ref: "#/components/schemas/DistributionSpec" });
+  return (spec.oneOf ?? []).map((alt) => {
+    const a = deref(doc, alt);
+    const required = a.required ?? [];
+    const parameters = Object.keys(a.properties ?? {})
+      .filter((k) => k !== "distribution")
+      .map((key) => ({ key, required: required.includes(key) }));
+    return { name: a.properties.distribution.enum[0], description: a.description ?? "", parameters };
+  });
+}
+
+/**
+ * Queues a study of `source`: `settings` are the speeds (as a sweep's), `inputs` (keyed by
+ * path, each a distribution), `samples`, `method`, `seed` and `sensitivity`. The job.
+ */
+export async function submitToleranceStudy(source, settings) {
+  return (await postJson("/v1/tolerance-studies", { ...designSource(source), ...settings })).body;
+}
+
+/** Where a study is, from its job's progress as data: `{done, of}` sweeps, null where it does not say. */
+export function toleranceProgress(progress) {
+  const sweeps = progress?.unit === "sweep";
+  return { done: sweeps ? progress.step : null, of: sweeps ? progress.of : null };
+}
+
+/**
+ * A finished study (`GET /v1/tolerance-studies/{id}`): `inputs`, `method`, `seed`, `samples`,
+ * `sweeps`, `columns`; `nominal` (a sweep's `{summary, points}`); `statistics[metric]` with
+ * `mean, sd, min, max, p05…p95` and the 90 % intervals `mean_ci, p05_ci, p50_ci, p95_ci`
+ * (`{low, high}`), `no_rubbing_probability` for the rubbing speeds, every non-finite value
+ * null; `bands: [{speed_rpm, torque_total_nm: {mean, p05, p25, p50, p75, p95}, torque_viscous_nm,
+ * torque_collision_nm, contact_probability}]`; `sensitivity[metric][factor]` (`first_order`,
+ * `total`, their `_ci`), null without sensitivity; `links` (`samples_csv`, `fan_svg`,
+ * `contact_svg`, `tornado_svg` only with sensitivity).
+ */
+export async function toleranceStudy(id) {
+  const body = await getJson(`/v1/tolerance-studies/${enc(id)}`);
+  body.nominal.summary.contact_bands ??= [];
+  body.sensitivity ??= null;
+  return body;
+}
+
+/** The tornado's path for one metric (the route draws `peak_low_speed_torque_nm` without one). */
+export function tornadoPath(links, metric) {
+  return links.tornado_svg ? `${links.tornado_svg}?metric=${enc(metric)}` : null;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Drag maps (docs/model.md §11).
+
+/**
+ * Queues a map of `source`: `settings` are the speeds (as a sweep's), `oil_temperatures_c`
+ * and, optionally, `supply_flows_l_min`. The job.
+ */
+export async function submitMap(source, settings) {
+  return (await postJson("/v1/maps", { ...designSource(source), ...settings })).body;
+}
+
+/**
+ * A finished map (`GET /v1/maps/{id}`): the axes `speeds_rpm`, `oil_temperatures_c`,
+ * `supply_flows_l_min` (null without a flow axis) and `slices`, temperature outer and flow
+ * inner, each `{oil_temperature_c, supply_flow_l_min, summary, points}` with the summary and
+ * points of a sweep (`supply_flow_l_min` the flow used, the design's without a flow axis).
+ * `links` are the exports' paths: `map_csv`, `modelica`, `fmu`.
+ */
+export async function map(id) {
+  const body = await getJson(`/v1/maps/${enc(id)}`);
+  body.map_id ??= id;
+  body.supply_flows_l_min ??= null;
+  for (const s of body.slices) s.summary.contact_bands ??= [];
+  const base = `/v1/maps/${enc(id)}`;
+  body.links = { map_csv: `${base}/map.csv`, modelica: `${base}/modelica.txt`, fmu: `${base}/drag.fmu`, ...(body.links ?? {}) };
+  return body;
 }

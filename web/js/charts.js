@@ -170,7 +170,7 @@ export function hypervolumeChart(stages, { width = 520, height = 260 } = {}) {
  * A chart's key as a list beside the chart, never over its data: `items` are `[{symbol, label}]`
  * with `symbol` an SVG element 14 px square (see `keySymbol`).
  */
-function chartKey(label, items) {
+export function chartKey(label, items) {
   return h("ul", { class: "chart-key", "aria-label": label }, items.map((i) => h("li", {}, i.symbol, ` ${i.label}`)));
 }
 
@@ -179,7 +179,7 @@ function chartKey(label, items) {
  * radius `r`), one of Plot's symbols by name (`cross`, `star`, `diamond`, as d3 draws them) or
  * an arrow.
  */
-function keySymbol({ shape = "dot", fill = "none", stroke = "none", r = 4, strokeWidth = 1.5 }) {
+export function keySymbol({ shape = "dot", fill = "none", stroke = "none", r = 4, strokeWidth = 1.5 }) {
   const svg = (...children) => h("svg:svg", { width: 16, height: 14, viewBox: "-8 -7 16 14", "aria-hidden": "true" }, ...children);
   if (shape === "arrow") {
     return svg(h("svg:path", { d: "M-7,0H5M1,-4L6,0L1,4", fill: "none", stroke, "stroke-width": strokeWidth }));

@@ -1,5 +1,6 @@
 // The workbench's entry point: the token prompt, the views and the hash router
-// (`#/design`, `#/sweep[/id]`, `#/optimise[/id]`, `#/calibrate[/id]`, `#/jobs`).
+// (`#/design`, `#/sweep[/id]`, `#/optimise[/id]`, `#/calibrate[/id]`, `#/tolerance[/id]`,
+// `#/map[/id]`, `#/jobs`).
 
 import * as api from "./api.js";
 import { h, replace } from "./dom.js";
@@ -8,6 +9,8 @@ import { designView } from "./views/design.js";
 import { sweepView } from "./views/sweep.js";
 import { optimiseView } from "./views/optimise.js";
 import { calibrateView } from "./views/calibrate.js";
+import { toleranceView } from "./views/tolerance.js";
+import { mapView } from "./views/map.js";
 import { jobsView } from "./views/jobs.js";
 
 const dialog = document.getElementById("token-dialog");
@@ -46,6 +49,8 @@ const sections = {
   sweep: document.getElementById("view-sweep"),
   optimise: document.getElementById("view-optimise"),
   calibrate: document.getElementById("view-calibrate"),
+  tolerance: document.getElementById("view-tolerance"),
+  map: document.getElementById("view-map"),
   jobs: document.getElementById("view-jobs"),
 };
 const views = {
@@ -53,6 +58,8 @@ const views = {
   sweep: sweepView(sections.sweep),
   optimise: optimiseView(sections.optimise),
   calibrate: calibrateView(sections.calibrate),
+  tolerance: toleranceView(sections.tolerance),
+  map: mapView(sections.map),
   jobs: jobsView(sections.jobs),
 };
 

@@ -12,6 +12,8 @@ function resultLink(job) {
   if (job.kind === "sweep") return h("a", { href: `#/sweep/${job.id}` }, "curve");
   if (job.kind === "optimization") return h("a", { href: `#/optimise/${job.id}` }, "results");
   if (job.kind === "calibration") return h("a", { href: `#/calibrate/${job.id}` }, "fit");
+  if (job.kind === "tolerance_study") return h("a", { href: `#/tolerance/${job.id}` }, "study");
+  if (job.kind === "map") return h("a", { href: `#/map/${job.id}` }, "map");
   return null;
 }
 

@@ -54,14 +54,65 @@ function summaryFacts(s) {
   ];
 }
 
+/**
+ * The speeds of a request, as a sweep takes them: a range or a list, with the count of speeds
+ * they give. `name` names the radio group (and prefixes its ids), `countId` the count line.
+ * `read()` is the request's speed fields, or null when a control does not read.
+ */
+export function speedPicker({ name, countId }) {
+  const modeRange = h("input", { type: "radio", name, id: `${name}-range`, value: "range", checked: true });
+  const modeList = h("input", { type: "radio", name, id: `${name}-list`, value: "list" });
+  const form = new SchemaForm(SPEEDS_TREE, { labels: LABELS, hints: { speeds_rpm: "Comma-separated." } });
+  const countLine = h("p", { class: "hint", "aria-live": "polite", id: countId });
+  const element = h(
+    "fieldset",
+    { class: "group" },
+    h("legend", {}, "Speeds"),
+    h(
+      "div",
+      { class: "row", role: "radiogroup", "aria-label": "How the speeds are given" },
+      h("span", { class: "checkbox" }, modeRange, h("label", { for: `${name}-range` }, "A range")),
+      h("span", { class: "checkbox" }, modeList, h("label", { for: `${name}-list` }, "A list")),
+    ),
+    form.element,
+    countLine,
+  );
+  function updateCount() {
+    const v = form.peek();
+    if (v === undefined) return;
+    const n = modeList.checked ? (v.speeds_rpm ?? []).length : rangeCount(v);
+    countLine.textContent = `${n} speed${n === 1 ? "" : "s"}.`;
+  }
+  function syncMode() {
+    const list = modeList.checked;
+    for (const key of ["from_rpm", "to_rpm", "step_rpm"]) form.fields.get(key).element.hidden = list;
+    form.fields.get("speeds_rpm").element.hidden = !list;
+    updateCount();
+  }
+  modeRange.addEventListener("change", syncMode);
+  modeList.addEventListener("change", syncMode);
+  form.onInput(updateCount);
+  form.set({});
+  syncMode();
+  return {
+    element,
+    form,
+    read() {
+      const value = form.read();
+      if (value === null) return null;
+      if (modeList.checked) return { speeds_rpm: value.speeds_rpm ?? [] };
+      const { speeds_rpm, ...range } = value;
+      return range;
+    },
+  };
+}
+
 export function sweepView(section) {
   const heading = h("h2", { id: "h-sweep", tabindex: "-1" }, "Sweep");
   const designLine = h("p", { class: "design-line" });
   const sketchSlot = h("div", { class: "mini-sketch" });
-  const modeRange = h("input", { type: "radio", name: "speed-mode", id: "speed-mode-range", value: "range", checked: true });
-  const modeList = h("input", { type: "radio", name: "speed-mode", id: "speed-mode-list", value: "list" });
-  const speedsForm = new SchemaForm(SPEEDS_TREE, { labels: LABELS, hints: { speeds_rpm: "Comma-separated." } });
-  const countLine = h("p", { class: "hint", "aria-live": "polite", id: "speed-count" });
+  const picker = speedPicker({ name: "speed-mode", countId: "speed-count" });
+  const speedsForm = picker.form;
   const summary = h("div", { class: "error-summary", hidden: true, tabindex: "-1" });
   const submit = h("button", { type: "submit", class: "primary", id: "run-sweep" }, "Run sweep");
   const progressSlot = h("div", { class: "progress-slot" });
@@ -69,19 +120,7 @@ export function sweepView(section) {
     "form",
     { id: "sweep-form", novalidate: true, "aria-labelledby": "h-sweep" },
     h("div", { class: "sweep-design" }, sketchSlot, designLine),
-    h(
-      "fieldset",
-      { class: "group" },
-      h("legend", {}, "Speeds"),
-      h(
-        "div",
-        { class: "row", role: "radiogroup", "aria-label": "How the speeds are given" },
-        h("span", { class: "checkbox" }, modeRange, h("label", { for: "speed-mode-range" }, "A range")),
-        h("span", { class: "checkbox" }, modeList, h("label", { for: "speed-mode-list" }, "A list")),
-      ),
-      speedsForm.element,
-      countLine,
-    ),
+    picker.element,
     summary,
     h("div", { class: "toolbar" }, submit),
     progressSlot,
@@ -128,30 +167,7 @@ export function sweepView(section) {
   let selected = null;
   let colourIndex = 0;
 
-  function syncMode() {
-    const list = modeList.checked;
-    for (const key of ["from_rpm", "to_rpm", "step_rpm"]) speedsForm.fields.get(key).element.hidden = list;
-    speedsForm.fields.get("speeds_rpm").element.hidden = !list;
-    updateCount();
-  }
-  modeRange.addEventListener("change", syncMode);
-  modeList.addEventListener("change", syncMode);
-
-  function speedsRequest() {
-    const value = speedsForm.read();
-    if (value === null) return null;
-    if (modeList.checked) return { speeds_rpm: value.speeds_rpm ?? [] };
-    const { speeds_rpm, ...range } = value;
-    return range;
-  }
-
-  function updateCount() {
-    const v = speedsForm.peek();
-    if (v === undefined) return;
-    const n = modeList.checked ? (v.speeds_rpm ?? []).length : rangeCount(v);
-    countLine.textContent = `${n} speed${n === 1 ? "" : "s"}.`;
-  }
-  speedsForm.onInput(updateCount);
+  const speedsRequest = () => picker.read();
 
   function showDesign(w) {
     replace(designLine, "Design: ", h("strong", {}, w.label ?? "none"), w.design_id ? [" (stored, ", h("code", {}, shortId(w.design_id)), ")"] : null, " · ", h("a", { href: "#/design" }, "edit it"));
@@ -309,8 +325,6 @@ export function sweepView(section) {
     );
   }
 
-  speedsForm.set({});
-  syncMode();
   showDesign(working());
 
   return {
