@@ -53,10 +53,10 @@ test("an invalid design field shows the API's error next to it", async () => {
 test("an invalid sweep step shows the API's error next to the step", async () => {
   const page = await open("#/sweep");
   const expected = await apiMessage("/v1/sweeps", { preset: "radial", from_rpm: 100, to_rpm: 600, step_rpm: -5 }, "step_rpm");
-  await page.fill('.field[data-path="step_rpm"] input', "-5");
-  await page.fill('.field[data-path="to_rpm"] input', "600");
+  await page.fill('#view-sweep .field[data-path="step_rpm"] input', "-5");
+  await page.fill('#view-sweep .field[data-path="to_rpm"] input', "600");
   await page.click("#run-sweep");
-  const error = page.locator('.field[data-path="step_rpm"] .error');
+  const error = page.locator('#view-sweep .field[data-path="step_rpm"] .error');
   await error.waitFor();
   assert.equal(await error.textContent(), expected);
   await screenshot(page, "sweep-field-error");

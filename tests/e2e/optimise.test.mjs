@@ -40,7 +40,7 @@ async function fillSettings(page, settings) {
   await page.selectOption('.field[data-path="strategy"] select', settings.strategy);
   await page.selectOption('.field[data-path="mode"] select', settings.mode);
   for (const key of ["samples", "population", "generations", "seed"]) {
-    if (settings[key] !== undefined) await page.fill(`.field[data-path="${key}"] input`, String(settings[key]));
+    if (settings[key] !== undefined) await page.fill(`#view-optimise .field[data-path="${key}"] input`, String(settings[key]));
   }
   await page.selectOption('.field[data-path="constraints.sustained_rubbing_min_rpm"] select', "null");
   await page.selectOption('.field[data-path="constraints.transient_contact_max_rpm"] select', "null");

@@ -40,7 +40,7 @@ async function loadPresetCoarse(page, preset) {
 async function sweep(page, label) {
   await page.click('nav a[data-view="sweep"]');
   for (const [key, value] of Object.entries(SPEEDS)) {
-    await page.fill(`.field[data-path="${key}"] input`, String(value));
+    await page.fill(`#view-sweep .field[data-path="${key}"] input`, String(value));
   }
   await page.getByText(`${EXPECTED_POINTS} speeds.`).waitFor();
   const before = (await page.locator("#view-sweep .job-progress").getAttribute("data-job", { timeout: 100 }).catch(() => null)) ?? "none";
