@@ -160,3 +160,39 @@ test("a small tolerance study draws its fan chart, statistics and tornado, and i
   await view.locator("#h-tolerance-result").waitFor();
   await done(page);
 });
+
+test("a refused study shows the API's errors beside the input and the setting they name", async () => {
+  const page = await open("#/design");
+  await loadRadialCoarse(page);
+  await page.click('nav a[data-view="tolerance"]');
+  const view = page.locator("#view-tolerance");
+  const body = { preset: "radial", inputs: { "dynamics.wobble_mrad": { distribution: "uniform", low: -5, high: 10 } }, samples: 6 };
+  const refused = await api("POST", "/v1/tolerance-studies", body);
+  assert.equal(refused.status, 422);
+  const message = (field) => refused.body.errors.find((e) => e.field === field)?.message;
+  assert.ok(message("inputs.dynamics.wobble_mrad.low") && message("samples"), JSON.stringify(refused.body));
+
+  await view.locator("#tol-geometry-clearances-mm-vary").uncheck();
+  await view.locator("#tol-oil-temperature-c-vary").uncheck();
+  await view.locator("#tol-dynamics-wobble-mrad-distribution").selectOption("uniform");
+  await view.locator("#tol-dynamics-wobble-mrad-low").fill("-5");
+  await view.locator("#tol-dynamics-wobble-mrad-high").fill("10");
+  await view.locator('.field[data-path="samples"] input').fill("6");
+  await page.click("#run-tolerance");
+  const rowError = view.locator("#tol-dynamics-wobble-mrad-error");
+  await rowError.waitFor();
+  assert.ok((await rowError.textContent()).includes(`low: ${message("inputs.dynamics.wobble_mrad.low")}`));
+  assert.equal(await view.locator("#tol-dynamics-wobble-mrad-low").getAttribute("aria-invalid"), "true");
+  const summary = view.locator(".error-summary");
+  assert.equal(await summary.getAttribute("role"), "alert");
+  // Both refusals (the range, and 6 samples with Sobol') are named in the summary; the sampling one beside its field too.
+  const fields = await summary.locator("code").allTextContents();
+  assert.ok(fields.includes("inputs.dynamics.wobble_mrad.low"), fields.join(", "));
+  assert.ok(fields.includes("samples"), fields.join(", "));
+  assert.equal(await view.locator('.field[data-path="samples"] .error').textContent(), message("samples"));
+  await summary.getByRole("button", { name: "inputs.dynamics.wobble_mrad.low" }).click();
+  assert.equal(await page.evaluate(() => document.activeElement.id), "tol-dynamics-wobble-mrad-low");
+  await assertAccessible(page, "tolerance view with field errors");
+  await screenshot(page, "tolerance-field-errors");
+  await done(page);
+});

@@ -657,10 +657,11 @@ export async function distributions() {
   const spec = deref(doc, { $ref: "#/components/schemas/DistributionSpec" });
   return (spec.oneOf ?? []).map((alt) => {
     const a = deref(doc, alt);
-    const required = a.required ?? [];
-    const parameters = Object.keys(a.properties ?? {})
-      .filter((k) => k !== "distribution")
-      .map((key) => ({ key, required: required.includes(key) }));
+    // In the order people write them: the optional centre (mean, median) first, then the
+    // required ones as `required` lists them (low, mode, high); `properties` is alphabetical.
+    const required = (a.required ?? []).filter((k) => k !== "distribution");
+    const optional = Object.keys(a.properties ?? {}).filter((k) => k !== "distribution" && !required.includes(k));
+    const parameters = [...optional.map((key) => ({ key, required: false })), ...required.map((key) => ({ key, required: true }))];
     return { name: a.properties.distribution.enum[0], description: a.description ?? "", parameters };
   });
 }

@@ -150,8 +150,10 @@ function inputRow(path, kinds) {
       error.hidden = false;
       error.append(h("span", {}, `${rest ? `${rest}: ` : ""}${message} `));
     },
-    focus() {
-      (vary.checked ? [...inputs.values()][0] ?? select : vary).focus();
+    /** Focuses the control an error's `field` names (a parameter's input), else the row's first control. */
+    focus(field = "") {
+      const named = inputs.get(field.slice(`inputs.${path}.`.length));
+      (vary.checked ? named ?? [...inputs.values()][0] ?? select : vary).focus();
     },
   };
 }
@@ -301,7 +303,7 @@ export function toleranceView(section) {
     if (designErrors.length) reportDesignErrors(designErrors);
     return (field) => {
       if (field.startsWith("design")) location.hash = "#/design";
-      else if (field.startsWith("inputs")) rows.find((r) => field.startsWith(`inputs.${r.path}`))?.focus();
+      else if (field.startsWith("inputs")) rows.find((r) => field === `inputs.${r.path}` || field.startsWith(`inputs.${r.path}.`))?.focus(field);
       else (picker.form.fieldFor(field) ?? settingsForm.fieldFor(field))?.focus();
     };
   }
