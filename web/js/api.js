@@ -674,10 +674,13 @@ export async function submitToleranceStudy(source, settings) {
   return (await postJson("/v1/tolerance-studies", { ...designSource(source), ...settings })).body;
 }
 
-/** Where a study is, from its job's progress as data: `{done, of}` sweeps, null where it does not say. */
-export function toleranceProgress(progress) {
-  const sweeps = progress?.unit === "sweep";
-  return { done: sweeps ? progress.step : null, of: sweeps ? progress.of : null };
+/**
+ * Where a job is in the units it counts (a study's `sweep`s, a map's `slice`s), from its
+ * progress as data: `{done, of}`, null where it does not say (its final progress is only "done").
+ */
+export function progressCount(progress, unit) {
+  const counted = progress?.unit === unit;
+  return { done: counted ? progress.step : null, of: counted ? progress.of : null };
 }
 
 /**
@@ -718,14 +721,13 @@ export async function submitMap(source, settings) {
  * `supply_flows_l_min` (null without a flow axis) and `slices`, temperature outer and flow
  * inner, each `{oil_temperature_c, supply_flow_l_min, summary, points}` with the summary and
  * points of a sweep (`supply_flow_l_min` the flow used, the design's without a flow axis).
- * `links` are the exports' paths: `map_csv`, `modelica`, `fmu`.
+ * `links` are the exports' paths: `map_csv`, `modelica_txt` and `drag_fmu`.
  */
 export async function map(id) {
   const body = await getJson(`/v1/maps/${enc(id)}`);
-  body.map_id ??= id;
   body.supply_flows_l_min ??= null;
   for (const s of body.slices) s.summary.contact_bands ??= [];
-  const base = `/v1/maps/${enc(id)}`;
-  body.links = { map_csv: `${base}/map.csv`, modelica: `${base}/modelica.txt`, fmu: `${base}/drag.fmu`, ...(body.links ?? {}) };
+  // The FMU is served beside the tables (`drag.fmu`), linked or not.
+  body.links.drag_fmu ??= `${body.links.self}/drag.fmu`;
   return body;
 }

@@ -27,8 +27,8 @@ const AXES_TREE = {
 /** The exports: `[links key, label, file name, binary]`. */
 const EXPORTS = [
   ["map_csv", "Map (CSV)", "map.csv", false],
-  ["modelica", "Modelica tables (text)", "modelica.txt", false],
-  ["fmu", "FMU (FMI 2.0, Linux x86_64)", "drag.fmu", true],
+  ["modelica_txt", "Modelica tables (text)", "modelica.txt", false],
+  ["drag_fmu", "FMU (FMI 2.0, Linux x86_64)", "drag.fmu", true],
 ];
 
 /** Links to a map's exports; a click fetches the file with the bearer token (the FMU as bytes). */
@@ -73,6 +73,7 @@ export function mapView(section) {
   const summary = h("div", { class: "error-summary", hidden: true, tabindex: "-1" });
   const submit = h("button", { type: "submit", class: "primary", id: "run-map" }, "Run map");
   const progressSlot = h("div", { class: "progress-slot" });
+  const slicesLine = h("p", { class: "hint", id: "map-slices", "aria-live": "polite" });
   const form = h(
     "form",
     { id: "map-form", novalidate: true, "aria-labelledby": "h-map" },
@@ -82,6 +83,7 @@ export function mapView(section) {
     summary,
     h("div", { class: "toolbar" }, submit),
     progressSlot,
+    slicesLine,
   );
   const loadStatus = h("p", { class: "status", role: "status" });
   const results = h("section", { class: "results", id: "map-results", "aria-labelledby": "h-map-result", hidden: true });
@@ -102,6 +104,15 @@ export function mapView(section) {
   onWorking(showDesign);
   showDesign(working());
 
+  /** The slices done, as the running job reports them; a succeeded job ran all it reported. */
+  let slicesOf = null;
+  function showSlices(job) {
+    const p = api.progressCount(job.progress, "slice");
+    if (p.of !== null) slicesOf = p.of;
+    if (job.state === "succeeded" && slicesOf !== null) slicesLine.textContent = `${slicesOf} of ${slicesOf} slices done.`;
+    else if (p.done !== null) slicesLine.textContent = `${p.done} of ${p.of} slices done.`;
+  }
+
   form.addEventListener("submit", async (ev) => {
     ev.preventDefault();
     clearSummary(summary);
@@ -113,10 +124,12 @@ export function mapView(section) {
     const w = working();
     if (!w.design && !w.design_id) return;
     submit.disabled = true;
+    slicesLine.textContent = "";
+    slicesOf = null;
     try {
       const source = w.design_id ? { design_id: w.design_id } : { design: w.design };
       const job = await api.submitMap(source, { ...speeds, ...axes });
-      const final = await followWithProgress(progressSlot, job, { title: `Map of ${w.label}` });
+      const final = await followWithProgress(progressSlot, job, { title: `Map of ${w.label}`, onEvent: showSlices });
       if (final.state === "succeeded") location.hash = `#/map/${final.id}`;
     } catch (e) {
       if (e instanceof api.ProblemError) {

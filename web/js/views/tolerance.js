@@ -314,7 +314,7 @@ export function toleranceView(section) {
    */
   let sweepsOf = null;
   function showSweeps(job) {
-    const p = api.toleranceProgress(job.progress);
+    const p = api.progressCount(job.progress, "sweep");
     if (p.of !== null) sweepsOf = p.of;
     if (job.state === "succeeded" && sweepsOf !== null) sweepsLine.textContent = `${sweepsOf} of ${sweepsOf} sweeps done.`;
     else if (p.done !== null) sweepsLine.textContent = `${p.done} of ${p.of} sweeps done.`;
