@@ -14,7 +14,7 @@ use super::extract::ApiJson;
 use super::submit::{idempotency_key, normalise, submit};
 use super::succeeded::succeeded_job;
 use super::AppState;
-use crate::report::map::{map_csv, modelica_tables, MapResult, MapSlice};
+use crate::report::map::{map_csv, map_fmu, modelica_tables, MapResult, MapSlice};
 use crate::schema::{DesignSource, DesignSpec, JobKind, MapJobRequest, MapRequestBody, Preset};
 
 /// Queues a drag map. Answers 202 with the job and `Location: /v1/jobs/{id}`; a repeated
@@ -55,6 +55,7 @@ pub struct MapLinks {
     pub job: String,
     pub map_csv: String,
     pub modelica_txt: String,
+    pub drag_fmu: String,
 }
 
 /// A finished drag map: its design, its axes and one slice per (temperature, flow),
@@ -94,6 +95,7 @@ impl MapView {
             job: format!("/v1/jobs/{id}"),
             map_csv: format!("{base}/map.csv"),
             modelica_txt: format!("{base}/modelica.txt"),
+            drag_fmu: format!("{base}/drag.fmu"),
             self_: base,
         };
         Self {
@@ -138,18 +140,27 @@ pub async fn get_map(
     Path(id): Path<String>,
 ) -> ApiResult<Json<MapView>> {
     let result = load_map(&state, &id).await?;
-    let request = state
-        .store
-        .get_job_request(&id)
-        .await?
-        .ok_or_else(|| missing(&id))?;
-    let request: MapJobRequest = serde_json::from_str(&request)
-        .map_err(|e| ApiError::Internal(format!("map request: {e}")))?;
+    let request = load_request(&state, &id).await?;
     Ok(Json(MapView::new(&id, request, result)))
 }
 
-/// A text download named `wetclutch-map-{id}.{extension}`.
-fn download(id: &str, content_type: &'static str, extension: &str, body: String) -> Response {
+/// The stored request of a map whose result was loaded.
+async fn load_request(state: &AppState, id: &str) -> ApiResult<MapJobRequest> {
+    let request = state
+        .store
+        .get_job_request(id)
+        .await?
+        .ok_or_else(|| missing(id))?;
+    serde_json::from_str(&request).map_err(|e| ApiError::Internal(format!("map request: {e}")))
+}
+
+/// A download named `wetclutch-map-{id}.{extension}`.
+fn download(
+    id: &str,
+    content_type: &'static str,
+    extension: &str,
+    body: impl IntoResponse,
+) -> Response {
     let mut resp = ([(header::CONTENT_TYPE, content_type)], body).into_response();
     let disposition = format!("attachment; filename=\"wetclutch-map-{id}.{extension}\"");
     if let Ok(v) = HeaderValue::from_str(&disposition) {
@@ -202,4 +213,28 @@ pub async fn get_modelica_tables(
         "txt",
         modelica_tables(&map),
     ))
+}
+
+/// The map as an FMI 2.0 co-simulation unit (docs/model.md §11), model identifier
+/// `wetclutch_drag`, for x86_64 Linux: inputs `speed` [rad/s] and `oil_temperature` [K]
+/// (parameter `supply_flow` [m³/s] with a flow axis), outputs `drag_torque` [N·m],
+/// `power_loss` [W], `in_contact` and `out_of_range`; bilinear (trilinear with flow) between
+/// grid points, clamped to the grid's edge outside it, T(−ω) = −T(ω). Its table, the design
+/// and the provenance are under `resources/`.
+#[utoipa::path(get, path = "/v1/maps/{id}/drag.fmu", tag = "maps",
+    params(("id" = String, Path, description = "Map (job) id")),
+    responses(
+        (status = 200, description = "The FMU (a zip archive)", content_type = "application/octet-stream"),
+        (status = 404, body = Problem, content_type = "application/problem+json"),
+        (status = 409, body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn get_drag_fmu(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> ApiResult<Response> {
+    let map = load_map(&state, &id).await?;
+    let request = load_request(&state, &id).await?;
+    let fmu = map_fmu(&map, &request.design, Some(&id))
+        .map_err(|e| ApiError::Internal(format!("map {id}: {e}")))?;
+    Ok(download(&id, "application/octet-stream", "fmu", fmu))
 }

@@ -124,6 +124,7 @@ fn api_router() -> OpenApiRouter<AppState> {
         .routes(routes!(maps::get_map))
         .routes(routes!(maps::get_map_csv))
         .routes(routes!(maps::get_modelica_tables))
+        .routes(routes!(maps::get_drag_fmu))
 }
 
 async fn not_found() -> ApiError {

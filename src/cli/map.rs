@@ -1,7 +1,7 @@
 //! `wetclutch map`: the drag map of `POST /v1/maps` run locally, with the same request type,
 //! validation and slices (docs/model.md §11). Stdout gets one line per slice (its inputs and
-//! sweep summary); `--modelica`, `--csv` and `--json` write the Modelica tables, the long-form
-//! CSV and the whole map.
+//! sweep summary); `--modelica`, `--fmu`, `--csv` and `--json` write the Modelica tables, the
+//! FMU, the long-form CSV and the whole map.
 
 use std::fmt::Write;
 use std::path::PathBuf;
@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use super::{load_design, CliError};
 use crate::jobs::map::{run_map, MapError};
 use crate::jobs::Progress;
-use crate::report::map::{map_csv, modelica_tables};
+use crate::report::map::{map_csv, map_fmu, modelica_tables};
 use crate::schema::{FieldError, JobRequest, MapJobRequest, Preset, SpeedFieldNames};
 
 /// Arguments of `wetclutch map`.
@@ -45,6 +45,9 @@ pub struct MapArgs {
     /// Write the Modelica table text file (CombiTable2Ds/1Ds) to this file.
     #[arg(long)]
     pub modelica: Option<PathBuf>,
+    /// Write the map as an FMI 2.0 co-simulation FMU (x86_64 Linux) to this file.
+    #[arg(long)]
+    pub fmu: Option<PathBuf>,
     /// Write the long-form CSV (one row per grid point) to this file.
     #[arg(long)]
     pub csv: Option<PathBuf>,
@@ -120,21 +123,26 @@ pub fn run_map_command(args: &MapArgs) -> Result<String, CliError> {
         MapError::Stopped => CliError::Engine("the map was stopped".into()),
         MapError::Failed(m) => CliError::Engine(m),
     })?;
-    let write = |path: &PathBuf, text: &str| {
-        std::fs::write(path, text)
+    let write = |path: &PathBuf, bytes: &[u8]| {
+        std::fs::write(path, bytes)
             .map_err(|e| CliError::Engine(format!("writing {}: {e}", path.display())))
     };
     if let Some(path) = &args.modelica {
-        write(path, &modelica_tables(&map))?;
+        write(path, modelica_tables(&map).as_bytes())?;
     }
     if let Some(path) = &args.csv {
-        write(path, &map_csv(&map))?;
+        write(path, map_csv(&map).as_bytes())?;
     }
     if let Some(path) = &args.json {
         let mut text =
             serde_json::to_string_pretty(&map).map_err(|e| CliError::Engine(e.to_string()))?;
         text.push('\n');
-        write(path, &text)?;
+        write(path, text.as_bytes())?;
+    }
+    if let Some(path) = &args.fmu {
+        let fmu = map_fmu(&map, &request.design, None)
+            .map_err(|e| CliError::Engine(format!("the FMU: {e}")))?;
+        write(path, &fmu)?;
     }
     let mut out = String::from(
         "oil_temperature_c,supply_flow_l_min,peak_low_speed_torque_nm,peak_low_speed_rpm,torque_at_max_speed_nm,mean_power_loss_w,critical_rubbing_rpm,sustained_rubbing_rpm\n",

@@ -67,7 +67,7 @@ fn sweep_slice(
         }
         Err(SweepError::Cancelled) => Err(None),
         Err(SweepError::Invalid(e)) => {
-            Err(Some(format!("invalid design: {}: {}", e.field, e.reason)))
+            Err(Some(format!("invalid design: {}: {}", e.field, e.message)))
         }
         Err(e) => Err(Some(e.to_string())),
     }

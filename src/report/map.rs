@@ -1,5 +1,5 @@
 //! A drag map's results (docs/model.md §11): the JSON shape, the long-form CSV, the Modelica
-//! table text and the flat columns of a `DragTable`.
+//! table text and the FMU's table and unit.
 //!
 //! Slices are ordered temperature outer, flow inner (slice `k = i_t · n_f + i_f`, `n_f` = 1
 //! without a flow axis) and a grid value's flat index is `k · n_s + i_s`.
@@ -9,8 +9,12 @@ use std::fmt::Write;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
+use wetclutch_fmu::DragTable;
+
 use super::csv::write_row;
+use super::fmu::{drag_fmu, FmuError, FmuProvenance};
 use super::{PointRecord, SummaryRecord, SweepReport, CSV_HEADER};
+use crate::schema::DesignSpec;
 
 /// One (temperature, flow) slice: the inputs it was swept with and its sweep (§6), exactly as
 /// a sweep of the design with those inputs reports it.
@@ -49,22 +53,37 @@ pub struct MapResult {
     pub slices: Vec<MapSlice>,
 }
 
-/// The columns of a `DragTable` (the FMU's table, docs/model.md §11), in the flat order of the
-/// module doc: speeds [rpm], temperatures [°C], flows [L/min] (empty without a flow axis),
-/// then per grid point the total drag torque [N·m], the power loss [W] and the contact flag.
-pub type TableColumns = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<bool>);
-
-/// The map as the flat columns of a `DragTable` ([`TableColumns`]).
-pub fn table_columns(map: &MapResult) -> TableColumns {
+/// The map as the FMU's table (docs/model.md §11), in the flat order of the module doc: speeds
+/// [rpm], temperatures [°C], flows [L/min] (empty without a flow axis), then per grid point the
+/// total drag torque [N·m], the power loss [W] and the contact flag.
+pub fn drag_table(map: &MapResult) -> DragTable {
     let points = || map.slices.iter().flat_map(|s| s.points.iter());
-    (
-        map.speeds_rpm.clone(),
-        map.oil_temperatures_c.clone(),
-        map.supply_flows_l_min.clone().unwrap_or_default(),
-        points().map(|p| p.torque_total_nm).collect(),
-        points().map(|p| p.power_loss_w).collect(),
-        points().map(|p| p.contact != 0).collect(),
-    )
+    DragTable {
+        speeds_rpm: map.speeds_rpm.clone(),
+        temperatures_c: map.oil_temperatures_c.clone(),
+        flows_l_min: map.supply_flows_l_min.clone().unwrap_or_default(),
+        torque_nm: points().map(|p| p.torque_total_nm).collect(),
+        power_loss_w: points().map(|p| p.power_loss_w).collect(),
+        in_contact: points().map(|p| p.contact != 0).collect(),
+    }
+}
+
+/// The map's FMU (docs/model.md §11): its table, the design every slice swept and the
+/// provenance (this service's version, the model's, the job).
+pub fn map_fmu(
+    map: &MapResult,
+    design: &DesignSpec,
+    job_id: Option<&str>,
+) -> Result<Vec<u8>, FmuError> {
+    let design_json = serde_json::to_string_pretty(design)
+        .map_err(|e| FmuError::DesignJson(format!("cannot be written: {e}")))?;
+    let provenance = FmuProvenance {
+        job_id: job_id.map(str::to_owned),
+        service_version: env!("CARGO_PKG_VERSION").to_string(),
+        model_version: wetclutch_engine::MODEL_VERSION.to_string(),
+        design_json,
+    };
+    drag_fmu(&drag_table(map), &provenance)
 }
 
 /// The long-form CSV's first two columns, before the sweep CSV's.
@@ -247,9 +266,19 @@ mod tests {
     }
 
     #[test]
-    fn table_columns_are_in_the_flat_order() {
-        let (s, t, f, torque, power, contact) = table_columns(&map(2, Some(vec![1.0, 2.0])));
-        assert_eq!((s.len(), t.len(), f.len()), (3, 2, 2));
+    fn drag_table_is_in_the_flat_order() {
+        let table = drag_table(&map(2, Some(vec![1.0, 2.0])));
+        table.validate().unwrap();
+        let (s, torque, power, contact) = (
+            &table.speeds_rpm,
+            &table.torque_nm,
+            &table.power_loss_w,
+            &table.in_contact,
+        );
+        assert_eq!(
+            (s.len(), table.temperatures_c.len(), table.flows_l_min.len()),
+            (3, 2, 2)
+        );
         // Index (k · n_s) + i_s with k = i_t · n_f + i_f.
         for i_t in 0..2 {
             for i_f in 0..2 {
@@ -261,7 +290,7 @@ mod tests {
                 }
             }
         }
-        assert!(table_columns(&map(1, None)).2.is_empty());
+        assert!(drag_table(&map(1, None)).flows_l_min.is_empty());
     }
 
     #[test]

@@ -3,8 +3,9 @@
 //! and summary); the Modelica table file read by a parser written here from the format's
 //! description (not the service's writer) holds the JSON map's numbers; the long-form CSV's
 //! rows are the JSON's points; the same map twice, and on one thread through the CLI, is the
-//! same; a map can be cancelled; every bad input is a 422 naming its
-//! field. Each body runs on SQLite and PostgreSQL.
+//! same; a map can be cancelled; every bad input is a 422 naming its field; the map is served
+//! as an FMU (which tests/fmu/service.sh holds to the map with FMPy). Each body runs on SQLite
+//! and PostgreSQL.
 
 use std::collections::BTreeMap;
 use std::process::Command;
@@ -492,7 +493,53 @@ async fn every_bad_input_is_a_422_naming_its_field(db: FreshDatabase) {
     );
 }
 
+/// Whether `needle` occurs in `haystack`.
+fn contains(haystack: &[u8], needle: &[u8]) -> bool {
+    haystack.windows(needle.len()).any(|w| w == needle)
+}
+
+/// The FMU download: a zip (stored, so its members' text is in the bytes) with the FMI model
+/// description of `wetclutch_drag`, the Linux binary, and the map's job in its provenance.
+/// FMPy validates and simulates it against the map in tests/fmu/service.sh.
+async fn the_map_is_served_as_an_fmu(db: FreshDatabase) {
+    let app = spawn_app_on(&db.url, |_| {}).await;
+    let (id, _) = run_map(&app, &map_body(json!([30.0, 60.0]), None)).await;
+    let map = app.get_json(&format!("/v1/maps/{id}")).await;
+    assert_eq!(map["links"]["drag_fmu"], format!("/v1/maps/{id}/drag.fmu"));
+    let resp = app.get(&format!("/v1/maps/{id}/drag.fmu")).await;
+    assert_eq!(resp.status(), 200);
+    assert_eq!(resp.headers()["content-type"], "application/octet-stream");
+    let disposition = resp.headers()["content-disposition"]
+        .to_str()
+        .unwrap()
+        .to_string();
+    assert!(disposition.ends_with(".fmu\""), "{disposition}");
+    let bytes = resp.bytes().await.unwrap();
+    assert_eq!(&bytes[..4], b"PK\x03\x04", "a zip's local file header");
+    for member in [
+        &b"modelDescription.xml"[..],
+        b"binaries/linux64/wetclutch_drag.so",
+        b"resources/design.json",
+        b"resources/provenance.json",
+        b"modelIdentifier=\"wetclutch_drag\"",
+        id.as_bytes(),
+    ] {
+        assert!(
+            contains(&bytes, member),
+            "{} not in the FMU",
+            String::from_utf8_lossy(member)
+        );
+    }
+    let again = app.get(&format!("/v1/maps/{id}/drag.fmu")).await;
+    assert_eq!(
+        again.bytes().await.unwrap(),
+        bytes,
+        "the same map, the same FMU"
+    );
+}
+
 crate::on_both_backends!(
+    the_map_is_served_as_an_fmu,
     each_slice_is_the_sweep_of_its_inputs_bit_for_bit,
     the_tables_and_the_csv_hold_the_maps_numbers,
     identical_maps_are_identical_on_any_thread_count,

@@ -29,6 +29,10 @@ pub mod spline;
 pub mod squeeze;
 pub mod sweep;
 
+/// The version of the model contract (MODEL.md, docs/model.md) this engine implements; results
+/// that leave the service (an FMU's provenance) carry it.
+pub const MODEL_VERSION: u32 = 4;
+
 pub use bands::{transient_width, ContactBand};
 pub use design::{
     Design, Dynamics, Geometry, Grooves, InitialProfile, ModelOptions, Oil, Operation, RubPath,
