@@ -8,6 +8,8 @@
 //! - [`metrics`]: everything reported for one groove design (objectives, contact bands and
 //!   rubbing speeds, power, ψ, constraints).
 //! - [`problem`]: the formulation and the groove problem as an `optim::Problem`.
+//! - [`robust`]: objectives as statistics over tolerance samples and the chance constraint
+//!   on sustained rubbing (docs/model.md §10).
 //! - [`pipeline`]: LHS → sensitivity → surrogates → NSGA-II → verification → comparison, with
 //!   every true-model evaluation asked of an evaluator as a batch, in process or distributed.
 
@@ -15,6 +17,7 @@ pub mod metrics;
 pub mod objectives;
 pub mod pipeline;
 pub mod problem;
+pub mod robust;
 pub mod variables;
 
 pub use metrics::{
@@ -32,4 +35,5 @@ pub use pipeline::{
     Suspension, VerificationSummary,
 };
 pub use problem::{Formulation, GrooveProblem, Stage};
+pub use robust::{RobustFigures, Robustness, Statistic};
 pub use variables::{GrooveBounds, GrooveVector, VARIABLE_NAMES};

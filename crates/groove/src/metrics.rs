@@ -13,6 +13,7 @@
 //! reports as results: the served fronts, the knee and the comparison.
 
 use serde::{Deserialize, Serialize};
+use crate::robust::RobustFigures;
 use wetclutch_engine::groove::{GrooveLimits, GrooveShape};
 use wetclutch_engine::{
     speed_grid, transient_width, ContactBand, Design, Pack, SweepError, TransientWidth,
@@ -60,6 +61,11 @@ pub struct RubbingLimits {
     /// of the contact bands that close below max_rpm.
     #[serde(default)]
     pub transient_max_rpm: Option<f64>,
+    /// The chance constraint of a robust run (docs/model.md §10): with it, the sustained limit
+    /// holds as P(sustained rubbing speed < `sustained_min_rpm`) ≤ this, over the tolerance
+    /// samples, instead of on the nominal design. Absent (and not serialised) otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sustained_probability_max: Option<f64>,
 }
 
 /// A design's rubbing figures up to max_rpm (docs/model.md §5.3 step 4); `None` where there is no
@@ -72,6 +78,8 @@ pub struct RubbingSpeeds {
     pub sustained_rpm: Option<f64>,
     /// W_t, the total width of the bands that close below max_rpm [rpm].
     pub transient_width_rpm: Option<f64>,
+    /// A robust run's share of tolerance samples that start sustained rubbing below the limit.
+    pub sustained_probability: Option<f64>,
 }
 
 /// Name of the first-contact constraint.
@@ -80,6 +88,8 @@ pub const CRITICAL_RUBBING_CONSTRAINT: &str = "critical_rubbing_min_rpm";
 pub const SUSTAINED_RUBBING_CONSTRAINT: &str = "sustained_rubbing_min_rpm";
 /// Name of the transient-contact guard.
 pub const TRANSIENT_CONTACT_CONSTRAINT: &str = "transient_contact_max_rpm";
+/// Name of the sustained-rubbing chance constraint (docs/model.md §10).
+pub const RUBBING_PROBABILITY_CONSTRAINT: &str = "rubbing_probability_max";
 
 /// The guard's floor in its default (docs/model.md §7: max(the base's own W_t, 25 rpm)), and the
 /// width a violation is measured in when the limit is smaller (a limit of 0 rpm is allowed).
@@ -103,12 +113,21 @@ impl RubbingLimits {
     pub fn names(&self) -> Vec<&'static str> {
         [
             (self.critical_min_rpm, CRITICAL_RUBBING_CONSTRAINT),
-            (self.sustained_min_rpm, SUSTAINED_RUBBING_CONSTRAINT),
+            (self.sustained_min_rpm, self.sustained_name()),
             (self.transient_max_rpm, TRANSIENT_CONTACT_CONSTRAINT),
         ]
         .into_iter()
         .filter_map(|(limit, name)| limit.map(|_| name))
         .collect()
+    }
+
+    /// The sustained limit's constraint: the chance constraint when a probability is set.
+    fn sustained_name(&self) -> &'static str {
+        if self.sustained_probability_max.is_some() {
+            RUBBING_PROBABILITY_CONSTRAINT
+        } else {
+            SUSTAINED_RUBBING_CONSTRAINT
+        }
     }
 
     /// The active constraints at the given figures: violation (limit − speed)/limit where a
@@ -124,7 +143,8 @@ impl RubbingLimits {
                 CRITICAL_RUBBING_CONSTRAINT,
             ),
             (
-                self.sustained_min_rpm,
+                self.sustained_min_rpm
+                    .filter(|_| self.sustained_probability_max.is_none()),
                 speeds.sustained_rpm,
                 SUSTAINED_RUBBING_CONSTRAINT,
             ),
@@ -140,6 +160,20 @@ impl RubbingLimits {
             })
         })
         .collect();
+        if let (Some(_), Some(p_max)) = (self.sustained_min_rpm, self.sustained_probability_max) {
+            // docs/model.md §10: P(sustained < limit) ≤ p, its violation relative to p like the
+            // speeds' to their limits. A probability not computed is a bug of the caller: a
+            // robust run computes it for every candidate checked against a sustained limit.
+            let p = speeds
+                .sustained_probability
+                .expect("a robust run's candidates carry their sustained-rubbing probability");
+            constraints.push(Constraint {
+                name: RUBBING_PROBABILITY_CONSTRAINT.to_string(),
+                value: Some(p),
+                limit: p_max,
+                violation: ((p - p_max) / p_max).max(0.0),
+            });
+        }
         if let Some(limit) = self.transient_max_rpm {
             let width = speeds
                 .transient_width_rpm
@@ -225,6 +259,10 @@ pub struct DesignMetrics {
     /// The geometric constraints, then the active rubbing constraints.
     pub constraints: Vec<Constraint>,
     pub feasible: bool,
+    /// A robust run's figures over the tolerance samples (docs/model.md §10); absent in a run
+    /// without tolerances, whose artefacts stay as they were.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robust: Option<RobustFigures>,
 }
 
 impl DesignMetrics {
@@ -290,6 +328,20 @@ pub fn evaluate_metrics(
     rubbing: &RubbingLimits,
     detail: Detail,
 ) -> Result<DesignMetrics, SweepError> {
+    evaluate_metrics_with(design, settings, limits, rubbing, detail, None)
+}
+
+/// [`evaluate_metrics`] with the share of tolerance samples that start sustained rubbing below
+/// the limit, which a robust run's chance constraint checks (docs/model.md §10; computed
+/// over the samples first, [`crate::robust`]).
+pub fn evaluate_metrics_with(
+    design: &Design,
+    settings: &ObjectiveSettings,
+    limits: &GrooveLimits,
+    rubbing: &RubbingLimits,
+    detail: Detail,
+    sustained_probability: Option<f64>,
+) -> Result<DesignMetrics, SweepError> {
     let pack = Pack::new(design)?;
     let grid = settings.report_grid();
     let (peak, peak_rpm) = pack.peak_low_speed();
@@ -331,6 +383,7 @@ pub fn evaluate_metrics(
         critical_rpm: sweep.as_ref().and_then(|s| s.critical_rubbing_rpm),
         sustained_rpm: sustained,
         transient_width_rpm: transient.map(TransientWidth::rpm),
+        sustained_probability,
     }));
     let feasible = constraints.iter().all(|c| c.violation == 0.0);
     Ok(DesignMetrics {
@@ -344,6 +397,7 @@ pub fn evaluate_metrics(
         contact_area_coefficient: pack.contact_area_coefficient(),
         constraints,
         feasible,
+        robust: None,
     })
 }
 
@@ -357,12 +411,14 @@ mod tests {
             critical_min_rpm: None,
             sustained_min_rpm: Some(3000.0),
             transient_max_rpm: None,
+            sustained_probability_max: None,
         };
         assert_eq!(limits.names(), vec![SUSTAINED_RUBBING_CONSTRAINT]);
         let speeds = |c: Option<f64>, s: Option<f64>| RubbingSpeeds {
             critical_rpm: c,
             sustained_rpm: s,
             transient_width_rpm: None,
+            sustained_probability: None,
         };
         let c = limits.constraints(speeds(Some(600.0), Some(2400.0)));
         assert_eq!(c.len(), 1);
@@ -428,6 +484,7 @@ mod tests {
             critical_min_rpm: Some(1000.0),
             sustained_min_rpm: Some(4000.0),
             transient_max_rpm: None,
+            sustained_probability_max: None,
         };
         let m = evaluate_metrics(
             &d,

@@ -187,6 +187,7 @@ mod tests {
             contact_area_coefficient: 0.8,
             constraints: Vec::new(),
             feasible: true,
+            robust: None,
         };
         let o = Objective::SustainedRubbingSpeed;
         assert!(o.is_maximised());

@@ -47,8 +47,12 @@ impl Formulation {
             .collect()
     }
 
-    /// The objectives of `m` in their units, in the run's order.
+    /// The objectives of `m` in their units, in the run's order: in a robust run, each
+    /// objective's statistic over the tolerance samples (docs/model.md §10).
     pub fn values(&self, m: &DesignMetrics) -> Vec<f64> {
+        if let Some(r) = &m.robust {
+            return r.objectives.clone();
+        }
         self.objectives
             .iter()
             .map(|o| o.value(m, self.settings.max_rpm))
@@ -200,6 +204,10 @@ impl GrooveProblem {
                     critical_rpm: m.critical_rubbing_rpm(),
                     sustained_rpm: m.sustained_rubbing_rpm,
                     transient_width_rpm: m.transient_contact_width_rpm,
+                    sustained_probability: m
+                        .robust
+                        .as_ref()
+                        .and_then(|r| r.sustained_rubbing_probability),
                 };
                 Evaluation::new(
                     f.minimised(&f.values(m)),
@@ -215,6 +223,7 @@ impl GrooveProblem {
                         // No figures: the guard counts as met, like the speeds; `valid_model`
                         // makes the design infeasible anyway.
                         transient_width_rpm: Some(0.0),
+                        sustained_probability: Some(0.0),
                         ..RubbingSpeeds::default()
                     },
                 ),
@@ -295,6 +304,7 @@ mod tests {
             critical_min_rpm: None,
             sustained_min_rpm: Some(4000.0),
             transient_max_rpm: None,
+            sustained_probability_max: None,
         };
         let p = problem(Stage::Structure, formulation(&DEFAULT_OBJECTIVES, rubbing));
         assert_eq!(p.n_constraints(), 6);

@@ -69,4 +69,4 @@ pub use sampling::{
     unit_sample, Method, SamplingError, SobolSequence, MAX_DIMENSIONS, MAX_SAMPLES,
 };
 pub use sensitivity::{FactorIndices, SaltelliPlan};
-pub use statistics::{quantile, summarize, Interval, StatisticsError, Summary};
+pub use statistics::{quantile, shifted_mean, summarize, Interval, StatisticsError, Summary};

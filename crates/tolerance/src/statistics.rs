@@ -161,7 +161,7 @@ pub fn summarize(values: &[f64], seed: u64) -> Result<Summary, StatisticsError> 
 /// otherwise x₀ + Σ(xᵢ − x₀)/n, which is exactly x₀ for a constant sample (a plain Σxᵢ/n is
 /// not: a zero-width study must reproduce the nominal value bit for bit) and loses less to
 /// cancellation when the values sit far from zero.
-pub(crate) fn shifted_mean(values: &[f64]) -> f64 {
+pub fn shifted_mean(values: &[f64]) -> f64 {
     if values.contains(&f64::INFINITY) {
         return f64::INFINITY;
     }

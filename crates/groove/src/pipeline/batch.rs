@@ -213,7 +213,13 @@ impl EvaluationBatch {
         })
         .option_f64(self.rubbing.critical_min_rpm)
         .option_f64(self.rubbing.sustained_min_rpm)
-        .option_f64(self.rubbing.transient_max_rpm)
+        .option_f64(self.rubbing.transient_max_rpm);
+        // Only a robust run's chance constraint adds to the encoding: every other batch keeps
+        // the hash it always had.
+        if let Some(p) = self.rubbing.sustained_probability_max {
+            h.u64(1).f64(p);
+        }
+        h
         .u64(u64::from(self.curves))
         .usize(self.designs.len());
         for d in &self.designs {
@@ -425,6 +431,7 @@ mod tests {
                 critical_min_rpm: None,
                 sustained_min_rpm: Some(3000.0),
                 transient_max_rpm: Some(25.0),
+                sustained_probability_max: None,
             },
             false,
             (0..designs)

@@ -132,6 +132,7 @@ mod tests {
             contact_area_coefficient: 0.8,
             constraints: Vec::new(),
             feasible: true,
+            robust: None,
         }
     }
 

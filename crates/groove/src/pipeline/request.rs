@@ -11,6 +11,7 @@ use wetclutch_engine::{Design, InitialProfile, Pack};
 use super::{LimitSource, PipelineError, RubbingLimitsReport};
 use crate::metrics::{self, DesignMetrics, ObjectiveSettings, RubbingLimits};
 use crate::objectives::{validate_objectives, Objective, DEFAULT_OBJECTIVES};
+use crate::robust::Robustness;
 use crate::variables::GrooveBounds;
 
 /// How the variables are grouped (paper §4.3).
@@ -94,6 +95,8 @@ pub struct OptimizationRequest {
     pub generations: usize,
     pub islands: IslandSettings,
     pub seed: u64,
+    /// The tolerances of a robust run (docs/model.md §10); `None`: the nominal run.
+    pub robust: Option<Robustness>,
 }
 
 impl Default for OptimizationRequest {
@@ -116,6 +119,7 @@ impl Default for OptimizationRequest {
             generations: 200,
             islands: IslandSettings::default(),
             seed: 1,
+            robust: None,
         }
     }
 }
@@ -192,6 +196,9 @@ pub fn validate(request: &OptimizationRequest) -> Result<(), PipelineError> {
             ));
         }
     }
+    if let Some(r) = &request.robust {
+        validate_robustness(r, request)?;
+    }
     let l = &request.limits;
     let finite = [
         l.contact_area_min,
@@ -206,6 +213,46 @@ pub fn validate(request: &OptimizationRequest) -> Result<(), PipelineError> {
         ));
     }
     Pack::new(&request.base).map_err(|e| invalid(&format!("design.{}", e.field), e.reason))?;
+    Ok(())
+}
+
+/// A robust run's invariants: samples to evaluate on, one statistic per objective, a
+/// probability in (0, 1) on a sustained limit that is on, every sample base a valid pack.
+fn validate_robustness(r: &Robustness, request: &OptimizationRequest) -> Result<(), PipelineError> {
+    let invalid = |field: &str, reason: String| PipelineError::Invalid {
+        field: field.into(),
+        reason,
+    };
+    if r.samples.is_empty() {
+        return Err(invalid("tolerances_samples", "must be at least 1".into()));
+    }
+    if r.statistics.len() != request.objectives.len() {
+        return Err(invalid(
+            "objectives.statistics",
+            format!(
+                "{} statistics for {} objectives",
+                r.statistics.len(),
+                request.objectives.len()
+            ),
+        ));
+    }
+    if let Some(p) = r.rubbing_probability_max {
+        if !(p > 0.0 && p < 1.0) {
+            return Err(invalid(
+                "constraints.rubbing_probability_max",
+                "must be a probability strictly between 0 and 1".into(),
+            ));
+        }
+        if request.sustained_rubbing_min_rpm == LimitRequest::Off {
+            return Err(invalid(
+                "constraints.rubbing_probability_max",
+                "needs a sustained_rubbing_min_rpm limit (it is null)".into(),
+            ));
+        }
+    }
+    for (k, sample) in r.samples.iter().enumerate() {
+        Pack::new(sample).map_err(|e| invalid(&format!("tolerances (sample {k}): design.{}", e.field), e.reason))?;
+    }
     Ok(())
 }
 
@@ -241,6 +288,10 @@ pub(super) fn rubbing_limits(
             critical_min_rpm: critical,
             sustained_min_rpm: sustained,
             transient_max_rpm: transient,
+            // The chance constraint replaces the sustained limit where there is one.
+            sustained_probability_max: sustained
+                .and(request.robust.as_ref())
+                .and_then(|r| r.rubbing_probability_max),
         },
         RubbingLimitsReport {
             critical_rubbing_min_rpm: critical,

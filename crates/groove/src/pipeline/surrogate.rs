@@ -16,7 +16,8 @@ use super::{
     SurrogateReport,
 };
 use crate::metrics::{
-    DesignMetrics, Detail, RubbingSpeeds, CRITICAL_RUBBING_CONSTRAINT, TRANSIENT_CONTACT_CONSTRAINT,
+    DesignMetrics, Detail, RubbingSpeeds, CRITICAL_RUBBING_CONSTRAINT,
+    RUBBING_PROBABILITY_CONSTRAINT, TRANSIENT_CONTACT_CONSTRAINT,
 };
 use crate::objectives::no_contact_score;
 use crate::problem::{Formulation, GrooveProblem};
@@ -41,6 +42,13 @@ fn rubbing_output(name: &str, m: &DesignMetrics, max_rpm: f64) -> f64 {
                 .expect("a guarded run's samples have their transient width searched")
                 .ln_1p()
         }
+        RUBBING_PROBABILITY_CONSTRAINT => {
+            return m
+                .robust
+                .as_ref()
+                .and_then(|r| r.sustained_rubbing_probability)
+                .expect("a robust run's samples carry their sustained-rubbing probability")
+        }
         _ => m.sustained_rubbing_rpm,
     };
     speed.unwrap_or_else(|| no_contact_score(max_rpm))
@@ -51,6 +59,7 @@ fn rubbing_output_name(constraint: &str) -> &'static str {
     match constraint {
         CRITICAL_RUBBING_CONSTRAINT => "critical_rubbing_rpm",
         TRANSIENT_CONTACT_CONSTRAINT => "transient_contact_width_log1p",
+        RUBBING_PROBABILITY_CONSTRAINT => "sustained_rubbing_probability",
         _ => "sustained_rubbing_rpm",
     }
 }
@@ -98,6 +107,12 @@ impl SurrogateGrooveProblem<'_> {
                 TRANSIENT_CONTACT_CONSTRAINT => {
                     cautious.transient_width_rpm = Some((v + margin).exp_m1().max(0.0));
                     figures.push(v.exp_m1().max(0.0));
+                    continue;
+                }
+                // The chance constraint's probability, moved up by its margin (docs/model.md §10).
+                RUBBING_PROBABILITY_CONSTRAINT => {
+                    cautious.sustained_probability = Some((v + margin).clamp(0.0, 1.0));
+                    figures.push(v.clamp(0.0, 1.0));
                     continue;
                 }
                 _ => cautious.sustained_rpm = speed,

@@ -12,7 +12,8 @@ use wetclutch_engine::{Design, Pack, SweepError};
 use super::batch::{BatchPart, BatchResult, Evaluated, EvaluationBatch, ModelFailure};
 use super::progress::Report;
 use super::{CurvePoint, OptimizationRequest, PipelineError, PipelineObserver};
-use crate::metrics::evaluate_metrics;
+use crate::metrics::{evaluate_metrics, evaluate_metrics_with, DesignMetrics};
+use crate::robust::{robust_figures, rubbing_probability, sample_metrics};
 
 /// The whole of `batch`, on the current rayon pool, without progress or cancellation.
 /// `request` is the request of the run the batch belongs to.
@@ -79,14 +80,7 @@ fn evaluate_one(
     batch: &EvaluationBatch,
     design: &Design,
 ) -> Evaluated {
-    let figures = evaluate_metrics(
-        design,
-        &request.settings,
-        &request.limits,
-        &batch.rubbing,
-        batch.detail,
-    )
-    .and_then(|m| {
+    let figures = design_metrics(request, batch, design).and_then(|m| {
         let curve = if batch.curves {
             Some(curve(design, request)?)
         } else {
@@ -104,6 +98,51 @@ fn evaluate_one(
             curve: None,
         },
     }
+}
+
+/// The figures of `design` at the batch's detail and limits; in a robust run also over the
+/// tolerance samples (docs/model.md §10), which come first, since the chance constraint checks
+/// their share of early sustained rubbing. A sample the model rejects makes the candidate
+/// fail as a whole: its statistics would describe other tolerances than those requested.
+fn design_metrics(
+    request: &OptimizationRequest,
+    batch: &EvaluationBatch,
+    design: &Design,
+) -> Result<DesignMetrics, SweepError> {
+    let Some(robustness) = &request.robust else {
+        return evaluate_metrics(
+            design,
+            &request.settings,
+            &request.limits,
+            &batch.rubbing,
+            batch.detail,
+        );
+    };
+    let samples = sample_metrics(
+        design.grooves.as_ref(),
+        &robustness.samples,
+        &request.settings,
+        &request.limits,
+        robustness.sample_detail(&request.objectives),
+    )?;
+    let probability = rubbing_probability(&samples, batch.rubbing.sustained_min_rpm);
+    let mut m = evaluate_metrics_with(
+        design,
+        &request.settings,
+        &request.limits,
+        &batch.rubbing,
+        batch.detail,
+        probability,
+    )?;
+    m.robust = Some(robust_figures(
+        robustness,
+        &request.objectives,
+        request.settings.max_rpm,
+        &m,
+        &samples,
+        probability,
+    ));
+    Ok(m)
 }
 
 /// The torque curve of `design` on the reporting grid (paper Figure 12).
