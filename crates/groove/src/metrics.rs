@@ -12,8 +12,8 @@
 //! constraints need the first contact or the mean power loss, and otherwise of the designs it
 //! reports as results: the served fronts, the knee and the comparison.
 
-use serde::{Deserialize, Serialize};
 use crate::robust::RobustFigures;
+use serde::{Deserialize, Serialize};
 use wetclutch_engine::groove::{GrooveLimits, GrooveShape};
 use wetclutch_engine::{
     speed_grid, transient_width, ContactBand, Design, Pack, SweepError, TransientWidth,

@@ -111,13 +111,7 @@ pub fn sample_metrics(
             let mut design = base.clone();
             design.grooves = grooves.cloned();
             design.model.low_speed_max_rpm = settings.low_speed_max_rpm;
-            evaluate_metrics(
-                &design,
-                settings,
-                limits,
-                &RubbingLimits::default(),
-                detail,
-            )
+            evaluate_metrics(&design, settings, limits, &RubbingLimits::default(), detail)
         })
         .collect()
 }

@@ -219,9 +219,7 @@ impl EvaluationBatch {
         if let Some(p) = self.rubbing.sustained_probability_max {
             h.u64(1).f64(p);
         }
-        h
-        .u64(u64::from(self.curves))
-        .usize(self.designs.len());
+        h.u64(u64::from(self.curves)).usize(self.designs.len());
         for d in &self.designs {
             d.encode(&mut h);
         }

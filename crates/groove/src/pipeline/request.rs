@@ -251,7 +251,12 @@ fn validate_robustness(r: &Robustness, request: &OptimizationRequest) -> Result<
         }
     }
     for (k, sample) in r.samples.iter().enumerate() {
-        Pack::new(sample).map_err(|e| invalid(&format!("tolerances (sample {k}): design.{}", e.field), e.reason))?;
+        Pack::new(sample).map_err(|e| {
+            invalid(
+                &format!("tolerances (sample {k}): design.{}", e.field),
+                e.reason,
+            )
+        })?;
     }
     Ok(())
 }
