@@ -91,12 +91,19 @@ pub async fn create_optimization(
     let key = idempotency_key(&headers)?;
     let source = DesignSource::from_fields(req.design.clone(), req.design_id.clone(), req.preset);
     let job = normalise(&state, source, |design| req.clone().normalise(design)).await;
-    let job = match (job, req.direct_samples_error()) {
-        (Ok(job), None) => job,
-        (Ok(_), Some(error)) => return Err(ApiError::Invalid(vec![error])),
-        (Err(ApiError::Invalid(mut errors)), Some(error)) => {
-            errors.insert(0, error);
-            return Err(ApiError::Invalid(errors));
+    // Fields the settings ignore in their context: a 422 before (or beside) the others.
+    let body_errors: Vec<_> = req
+        .direct_samples_error()
+        .into_iter()
+        .chain(req.tolerance_samples_errors())
+        .collect();
+    let job = match (job, body_errors.is_empty()) {
+        (Ok(job), true) => job,
+        (Ok(_), false) => return Err(ApiError::Invalid(body_errors)),
+        (Err(ApiError::Invalid(errors)), false) => {
+            return Err(ApiError::Invalid(
+                body_errors.into_iter().chain(errors).collect(),
+            ));
         }
         (Err(e), _) => return Err(e),
     };

@@ -24,7 +24,8 @@ use crate::report::tolerance_study::{
     MetricStatistics, Sensitivity, SensitivityIndices, SpeedBand, ToleranceStudyResult, METRICS,
 };
 use crate::report::SweepReport;
-use crate::schema::tolerance_study::{DistributionSpec, SamplingMethod};
+use crate::schema::tolerance_study::SamplingMethod;
+use crate::schema::tolerances::DistributionSpec;
 use crate::schema::{
     DesignSource, DesignSpec, FieldError, JobKind, Preset, ToleranceStudyJobRequest,
     ToleranceStudyRequestBody,

@@ -183,7 +183,7 @@ pub fn run_optimize(args: &OptimizeArgs) -> Result<String, CliError> {
         errs.extend(settings.validate());
         invalid(errs)
     })?;
-    let request = settings.to_pipeline(base).map_err(invalid)?;
+    let request = settings.to_pipeline(base, None).map_err(invalid)?;
     tracing::info!(
         strategy = ?request.strategy,
         mode = ?request.mode,

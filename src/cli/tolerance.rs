@@ -11,9 +11,8 @@ use super::{load_design, CliError};
 use crate::jobs::tolerance_study::{run_study, StudyError};
 use crate::jobs::Progress;
 use crate::report::tolerance_study::METRICS;
-use crate::schema::tolerance_study::{
-    DistributionSpec, SamplingMethod, DEFAULT_SAMPLES, DEFAULT_SEED,
-};
+use crate::schema::tolerance_study::{SamplingMethod, DEFAULT_SAMPLES, DEFAULT_SEED};
+use crate::schema::tolerances::DistributionSpec;
 use crate::schema::{FieldError, JobRequest, Preset, ToleranceStudyJobRequest};
 
 /// Arguments of `wetclutch tolerance`.

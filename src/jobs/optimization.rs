@@ -2,7 +2,8 @@
 //! `wetclutch_groove::optimize`, with every artefact stored for audit.
 
 use wetclutch_engine::SweepError;
-use wetclutch_groove::{PipelineError, RunOutcome};
+use wetclutch_groove::robust::study_fronts;
+use wetclutch_groove::{OptimizationRequest, OptimizationResult, PipelineError, RunOutcome};
 
 use super::{
     fan_out, prepare_stored, JobError, JobExecutor, JobFailure, JobResults, JobRun, Progress,
@@ -10,6 +11,7 @@ use super::{
 };
 use crate::report::pareto::Artefacts;
 use crate::schema::optimization::pipeline_field_error;
+use crate::schema::robust::sample_bases;
 use crate::schema::JobKind;
 use crate::schema::{FieldError, OptimizationJobRequest};
 
@@ -31,14 +33,18 @@ impl JobExecutor for OptimizationExecutor {
     /// Runs the pipeline; fanned out, it runs from the start with the stored batch results
     /// and, at the first batch without one, suspends and fans the batch out.
     fn execute(&self, run: &JobRun<'_>, progress: &Progress) -> Result<JobResults, JobFailure> {
-        let (_, pipeline) =
+        let (stored_request, pipeline) =
             prepare_stored::<OptimizationJobRequest>(run.request, "invalid optimisation request")?;
+        let studied = Studied {
+            request: &stored_request,
+            pipeline: &pipeline,
+        };
         let observer = ProgressObserver(progress);
         let (Some(part_size), Some(evaluations)) = (self.evaluation_part_size, run.resume) else {
             progress.set_fraction(0.0, "starting");
             let outcome = wetclutch_groove::optimize(&pipeline, &observer)
                 .map(|r| RunOutcome::Finished(Box::new(r)));
-            return finish(outcome, progress);
+            return finish(outcome, &studied, progress);
         };
         let stored = fan_out::batch_results(evaluations)?;
         match wetclutch_groove::resume(&pipeline, &stored, &observer) {
@@ -48,14 +54,46 @@ impl JobExecutor for OptimizationExecutor {
                 &s,
                 part_size,
             )?))),
-            other => finish(other, progress),
+            other => finish(other, &studied, progress),
         }
     }
 }
 
+/// What a finished run's front studies need: the stored request (its design and tolerances)
+/// and the pipeline's request.
+struct Studied<'a> {
+    request: &'a OptimizationJobRequest,
+    pipeline: &'a OptimizationRequest,
+}
+
+impl Studied<'_> {
+    /// A robust run's full study of every served front design (docs/model.md §10), on
+    /// `tolerances_study_samples` points of their own: seeded apart from the search's sample
+    /// ([`STUDY_SEED_SALT`]), so that the study checks the search's estimates out of sample.
+    fn study(&self, result: &mut OptimizationResult, progress: &Progress) -> Result<(), String> {
+        let Some(t) = &self.request.settings.tolerances else {
+            return Ok(());
+        };
+        progress.set_fraction(1.0, "tolerance studies of the front designs");
+        let seed = self.request.settings.seed ^ STUDY_SEED_SALT;
+        let samples = sample_bases(&t.inputs, &self.request.design, t.study_samples, seed)
+            .map_err(|errors| {
+                let first = errors
+                    .first()
+                    .map(|e| format!("{}: {}", e.field, e.message));
+                format!("the front studies' samples: {}", first.unwrap_or_default())
+            })?;
+        study_fronts(self.pipeline, result, &samples, self.request.settings.seed)
+    }
+}
+
+/// Moves the front studies' seed away from the search's (any fixed odd constant would do).
+const STUDY_SEED_SALT: u64 = 0x5354_5544_5900_0001;
+
 /// The job's verdict on a finished (or failed) run.
 fn finish(
     outcome: Result<RunOutcome, PipelineError>,
+    studied: &Studied<'_>,
     progress: &Progress,
 ) -> Result<JobResults, JobFailure> {
     let permanent = |message: String, errors: Vec<FieldError>| {
@@ -66,7 +104,10 @@ fn finish(
             format!("the run waits for batch {} where it cannot", s.batch.id),
             vec![],
         )),
-        Ok(RunOutcome::Finished(result)) => {
+        Ok(RunOutcome::Finished(mut result)) => {
+            studied
+                .study(&mut result, progress)
+                .map_err(|e| permanent(e, vec![]))?;
             let artefacts = Artefacts::new(&result)
                 .map_err(|e| permanent(format!("rendering the artefacts: {e}"), vec![]))?;
             Ok(JobResults::Optimization(Box::new(artefacts)))

@@ -19,10 +19,12 @@ mod kind;
 pub mod optimization;
 mod profile;
 pub mod ranges;
+pub mod robust;
 mod source;
 pub mod speeds;
 pub mod sweep;
 pub mod tolerance_study;
+pub mod tolerances;
 pub mod validate;
 
 pub use calibration::{CalibrationJobRequest, CalibrationRequestBody};

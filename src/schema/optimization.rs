@@ -8,6 +8,8 @@
 //! bounded: a true-model evaluation of the reference design takes tens of milliseconds, a
 //! surrogate evaluation microseconds.
 
+use std::collections::BTreeMap;
+
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 use wetclutch_engine::groove::GrooveLimits;
@@ -15,10 +17,14 @@ use wetclutch_engine::{Design, InitialProfile};
 use wetclutch_groove::metrics::REPORT_GRID_STEP_RPM;
 use wetclutch_groove::{
     GrooveBounds, IslandSettings, LimitRequest, Mode, Objective, ObjectiveSettings,
-    OptimizationRequest, PipelineError, Strategy, DEFAULT_OBJECTIVES,
+    OptimizationRequest, PipelineError, Robustness, Statistic, Strategy, DEFAULT_OBJECTIVES,
 };
 
+use super::robust::{
+    robustness, TolerancesSettings, DEFAULT_SEARCH_SAMPLES, DEFAULT_STUDY_SAMPLES,
+};
 use super::source::ResolvedDesign;
+use super::tolerances::DistributionSpec;
 use super::validate::check_grid_budget;
 use super::{engine_verdict, DesignPatch, DesignSpec, FieldError, JobKind, JobRequest, Preset};
 
@@ -259,6 +265,12 @@ pub struct ConstraintsSpec {
     pub critical_rubbing_min_rpm: Option<f64>,
     pub sustained_rubbing_min_rpm: SustainedLimitSpec,
     pub transient_contact_max_rpm: TransientLimitSpec,
+    /// With `tolerances`: the sustained-rubbing limit becomes the chance constraint
+    /// P(sustained rubbing speed < limit) ≤ this, over the tolerance samples (docs/model.md
+    /// §10), strictly between 0 and 1; default null (the limit holds on the nominal design).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable, exclusive_minimum = 0, exclusive_maximum = 1)]
+    pub rubbing_probability_max: Option<f64>,
 }
 
 impl Default for ConstraintsSpec {
@@ -272,6 +284,7 @@ impl Default for ConstraintsSpec {
             critical_rubbing_min_rpm: None,
             sustained_rubbing_min_rpm: SustainedLimitSpec::default(),
             transient_contact_max_rpm: TransientLimitSpec::default(),
+            rubbing_probability_max: None,
         }
     }
 }
@@ -292,6 +305,13 @@ pub struct ObjectivesSpec {
     /// T_high is the total torque at max_rpm [rpm], default 5000; the contact bands and the
     /// mean power loss are taken up to it.
     pub max_rpm: f64,
+    /// What each objective takes over the tolerance samples, keyed by its name: `nominal`
+    /// (the default), `mean`, `p90` or `p95` (the quantile on the objective's unfavourable
+    /// side: the 90th/95th percentile of a minimised one, the 10th/5th of a maximised one;
+    /// docs/model.md §10). Any but `nominal` needs `tolerances`.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    #[schema(value_type = Object)]
+    pub statistics: BTreeMap<String, Statistic>,
 }
 
 impl Default for ObjectivesSpec {
@@ -301,6 +321,7 @@ impl Default for ObjectivesSpec {
             names: DEFAULT_OBJECTIVES.to_vec(),
             low_speed_max_rpm: s.low_speed_max_rpm,
             max_rpm: s.max_rpm,
+            statistics: BTreeMap::new(),
         }
     }
 }
@@ -342,6 +363,9 @@ pub struct OptimizationSettings {
     pub generations: u32,
     pub seed: u64,
     pub islands: IslandsSpec,
+    /// A robust run's tolerances (docs/model.md §10); absent for a nominal run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tolerances: Option<TolerancesSettings>,
 }
 
 impl Default for OptimizationSettings {
@@ -358,6 +382,7 @@ impl Default for OptimizationSettings {
             generations: r.generations as u32,
             seed: r.seed,
             islands: IslandsSpec::default(),
+            tolerances: None,
         }
     }
 }
@@ -412,6 +437,21 @@ pub struct OptimizationRequestBody {
     /// Seed of every random choice (default 1): the same request and seed give the same numbers.
     pub seed: Option<u64>,
     pub islands: Option<IslandsSpec>,
+    /// Robust optimisation (docs/model.md §10): the inputs that vary, keyed by the design
+    /// field's path, each a distribution, exactly as a tolerance study's `inputs`. With it the
+    /// objectives may name a statistic (`objectives.statistics`) and the sustained limit may
+    /// be a chance constraint (`constraints.rubbing_probability_max`); every verified front
+    /// design also gets a full study, reported beside its search values.
+    #[serde(default)]
+    #[schema(value_type = Option<Object>)]
+    pub tolerances: Option<BTreeMap<String, DistributionSpec>>,
+    /// Sample points every candidate is evaluated on (common random numbers; a scrambled
+    /// Sobol' sample seeded by `seed`): a power of two from 2 to 256, default 32. Only with
+    /// `tolerances`.
+    pub tolerances_samples: Option<u32>,
+    /// Sample points of each verified front design's full study: a power of two from 2 to
+    /// 4096, default 256. Only with `tolerances`.
+    pub tolerances_study_samples: Option<u32>,
 }
 
 impl OptimizationRequestBody {
@@ -429,7 +469,29 @@ impl OptimizationRequestBody {
             generations: self.generations.unwrap_or(d.generations),
             seed: self.seed.unwrap_or(d.seed),
             islands: self.islands.unwrap_or(d.islands),
+            tolerances: self.tolerances.clone().map(|inputs| TolerancesSettings {
+                inputs,
+                samples: self.tolerances_samples.unwrap_or(DEFAULT_SEARCH_SAMPLES),
+                study_samples: self
+                    .tolerances_study_samples
+                    .unwrap_or(DEFAULT_STUDY_SAMPLES),
+            }),
         }
+    }
+
+    /// A sample count given without `tolerances`: a 422 rather than a silently ignored field.
+    pub fn tolerance_samples_errors(&self) -> Vec<FieldError> {
+        if self.tolerances.is_some() {
+            return Vec::new();
+        }
+        [
+            ("tolerances_samples", self.tolerances_samples),
+            ("tolerances_study_samples", self.tolerances_study_samples),
+        ]
+        .into_iter()
+        .filter(|(_, n)| n.is_some())
+        .map(|(field, _)| FieldError::new(field, "applies only with `tolerances`"))
+        .collect()
     }
 
     /// `samples` given with `mode: "direct"`: a 422 rather than a silently ignored field
@@ -467,9 +529,14 @@ impl OptimizationSettings {
         }
     }
 
-    /// The pipeline request on `base` (an engine design already validated). The optimised
-    /// grooves keep the base design's initial profile θ⁰ (radial for a smooth base).
-    pub fn to_pipeline(&self, base: Design) -> Result<OptimizationRequest, Vec<FieldError>> {
+    /// The pipeline request on `base` (an engine design already validated), with the
+    /// robustness of a run with tolerances. The optimised grooves keep the base design's
+    /// initial profile θ⁰ (radial for a smooth base).
+    pub fn to_pipeline(
+        &self,
+        base: Design,
+        robust: Option<Robustness>,
+    ) -> Result<OptimizationRequest, Vec<FieldError>> {
         let errors = self.validate();
         if !errors.is_empty() {
             return Err(errors);
@@ -510,6 +577,7 @@ impl OptimizationSettings {
                 migration_rate: self.islands.migration_rate,
             },
             seed: self.seed,
+            robust,
         };
         wetclutch_groove::validate(&request).map_err(|e| vec![pipeline_field_error(&e)])?;
         Ok(request)
@@ -547,7 +615,8 @@ impl JobRequest for OptimizationJobRequest {
             (self.settings.objectives.max_rpm / REPORT_GRID_STEP_RPM).floor() as usize;
         check_grid_budget(&self.design, report_points).map_err(|e| vec![e])?;
         engine_verdict(&base).map_err(|e| vec![e])?;
-        self.settings.to_pipeline(base)
+        let robust = robustness(&self.settings, &self.design)?;
+        self.settings.to_pipeline(base, robust)
     }
 }
 

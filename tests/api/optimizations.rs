@@ -645,6 +645,67 @@ async fn bad_optimisation_requests_name_the_field() {
             "population",
         ),
         bad("unknown strategy", json!({"strategy": "both"}), "strategy"),
+        bad(
+            "a statistic without tolerances",
+            json!({"objectives": {"statistics": {"torque_high": "p95"}}}),
+            "objectives.statistics.torque_high",
+        ),
+        bad(
+            "a statistic of an objective the run has not",
+            json!({"tolerances": {"oil.temperature_c": {"distribution": "normal", "sd": 2}},
+                   "objectives": {"statistics": {"mean_power_loss": "mean"}}}),
+            "objectives.statistics.mean_power_loss",
+        ),
+        bad(
+            "a chance constraint without tolerances",
+            json!({"constraints": {"rubbing_probability_max": 0.1}}),
+            "constraints.rubbing_probability_max",
+        ),
+        bad(
+            "a probability of one",
+            json!({"tolerances": {"oil.temperature_c": {"distribution": "normal", "sd": 2}},
+                   "constraints": {"rubbing_probability_max": 1.0}}),
+            "constraints.rubbing_probability_max",
+        ),
+        bad(
+            "a probability of zero",
+            json!({"tolerances": {"oil.temperature_c": {"distribution": "normal", "sd": 2}},
+                   "constraints": {"rubbing_probability_max": 0}}),
+            "constraints.rubbing_probability_max",
+        ),
+        bad(
+            "tolerance samples that are no power of two",
+            json!({"tolerances": {"oil.temperature_c": {"distribution": "normal", "sd": 2}},
+                   "tolerances_samples": 24}),
+            "tolerances_samples",
+        ),
+        bad(
+            "too many tolerance samples",
+            json!({"tolerances": {"oil.temperature_c": {"distribution": "normal", "sd": 2}},
+                   "tolerances_samples": 512}),
+            "tolerances_samples",
+        ),
+        bad(
+            "tolerance samples without tolerances",
+            json!({"tolerances_samples": 32}),
+            "tolerances_samples",
+        ),
+        bad(
+            "a robust budget over the limit",
+            json!({"tolerances": {"oil.temperature_c": {"distribution": "normal", "sd": 2}},
+                   "tolerances_samples": 256, "samples": 1000}),
+            "tolerances_samples",
+        ),
+        bad(
+            "an unknown tolerance input",
+            json!({"tolerances": {"oil.colour": {"distribution": "normal", "sd": 2}}}),
+            "tolerances.oil.colour",
+        ),
+        bad(
+            "a tolerance outside its input's range",
+            json!({"tolerances": {"oil.temperature_c": {"distribution": "uniform", "low": -500, "high": 40}}}),
+            "tolerances.oil.temperature_c.low",
+        ),
         bad("unknown mode", json!({"mode": "fast"}), "mode"),
         bad("seed of the wrong type", json!({"seed": "one"}), "seed"),
         bad(

@@ -159,6 +159,104 @@ pub fn robust_figures(
     }
 }
 
+/// The metrics a front design's study summarises: the run's objectives and the sustained
+/// rubbing speed (scored max_rpm without sustained rubbing, as the objective scores it).
+fn study_metrics(objectives: &[Objective]) -> Vec<Objective> {
+    let mut out = objectives.to_vec();
+    if !out.contains(&Objective::SustainedRubbingSpeed) {
+        out.push(Objective::SustainedRubbingSpeed);
+    }
+    out
+}
+
+/// A served front design's full tolerance study (docs/model.md §10): its figures over the
+/// study's sample points, beside the search's values of the same design.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DesignStudy {
+    /// Sample points of the study.
+    pub samples: usize,
+    /// Per metric, keyed by its column name (`peak_low_speed_torque_nm`, …,
+    /// `sustained_rubbing_rpm`): mean, sd, min, max, quantiles and their 90 % intervals.
+    pub statistics: std::collections::BTreeMap<String, wetclutch_tolerance::Summary>,
+    /// Each objective's statistic over the study's samples, in the run's order: what the
+    /// search's `robust.objectives` estimated on fewer samples.
+    pub objectives: Vec<f64>,
+    /// The share of the study's samples that start sustained rubbing below the run's
+    /// sustained limit; `None` without one.
+    pub sustained_rubbing_probability: Option<f64>,
+}
+
+/// The studies of every served front design of `result` (and of its knee), on `samples`, in
+/// parallel over each design's samples. Deterministic: each figure is a pure function of the
+/// design and the sample, summarised in sample order with the bootstrap seeded by `seed`.
+pub fn study_fronts(
+    request: &crate::OptimizationRequest,
+    result: &mut crate::OptimizationResult,
+    samples: &[Design],
+    seed: u64,
+) -> Result<(), String> {
+    let Some(robustness) = &request.robust else {
+        return Ok(());
+    };
+    let limit = result.rubbing_limits.sustained_rubbing_min_rpm;
+    let study = |p: &crate::ParetoDesign| -> Result<DesignStudy, String> {
+        let grooves = p.design.variables.grooves(&request.initial);
+        let nominal = p
+            .design
+            .metrics
+            .as_ref()
+            .ok_or("a served front design has metrics")?;
+        let detail = robustness.sample_detail(&request.objectives);
+        let figures = sample_metrics(
+            Some(&grooves),
+            samples,
+            &request.settings,
+            &request.limits,
+            detail,
+        )
+        .map_err(|e| format!("the study of a front design failed: {e}"))?;
+        let max_rpm = request.settings.max_rpm;
+        let mut statistics = std::collections::BTreeMap::new();
+        for o in study_metrics(&request.objectives) {
+            let values: Vec<f64> = figures.iter().map(|m| o.value(m, max_rpm)).collect();
+            let summary = wetclutch_tolerance::summarize(&values, seed)
+                .map_err(|e| format!("the study's {}: {e}", o.column()))?;
+            statistics.insert(o.column().to_string(), summary);
+        }
+        let probability = rubbing_probability(&figures, limit);
+        let r = robust_figures(
+            robustness,
+            &request.objectives,
+            max_rpm,
+            nominal,
+            &figures,
+            probability,
+        );
+        Ok(DesignStudy {
+            samples: figures.len(),
+            statistics,
+            objectives: r.objectives,
+            sustained_rubbing_probability: probability,
+        })
+    };
+    for stage in &mut result.stages {
+        for p in &mut stage.pareto {
+            p.study = Some(study(p)?);
+        }
+    }
+    // The knee is a copy of a member of the last stage's front: the same study.
+    if let (Some(knee), Some(last)) = (&mut result.knee, result.stages.last()) {
+        if let Some(p) = last
+            .pareto
+            .iter()
+            .find(|p| p.design.variables == knee.design.variables)
+        {
+            knee.study = p.study.clone();
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

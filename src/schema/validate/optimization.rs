@@ -154,6 +154,7 @@ impl OptimizationSettings {
         if let Err((field, reason)) = self.groove_bounds().validate() {
             errors.push(FieldError::new(format!("bounds.{field}"), reason));
         }
+        self.robust_errors(&mut errors);
         errors
     }
 }

@@ -94,6 +94,7 @@ pub(super) fn search(
             rejected: None,
             dominates_base: false,
             origin: CandidateOrigin::Search,
+            study: None,
         })
         .collect();
     Ok(StageSearch {

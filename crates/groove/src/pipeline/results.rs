@@ -75,6 +75,10 @@ pub struct ParetoDesign {
     /// Where the candidate came from.
     #[serde(default)]
     pub origin: CandidateOrigin,
+    /// A robust run's full tolerance study of a served front design (docs/model.md §10),
+    /// beside its search values; absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub study: Option<crate::robust::DesignStudy>,
 }
 
 /// Where a verified candidate came from (docs/model.md §7 stage 5).

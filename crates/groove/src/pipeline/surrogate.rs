@@ -151,6 +151,7 @@ impl SurrogateGrooveProblem<'_> {
             rejected: None,
             dominates_base: false,
             origin,
+            study: None,
         })
     }
 }
