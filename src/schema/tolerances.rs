@@ -194,7 +194,7 @@ pub fn sample_design(design: &DesignSpec, inputs: &[PlannedInput], values: &[f64
         let v = &values[p.first_column..p.first_column + p.distributions.len()];
         match p.input {
             Input::CommonClearance => {
-                let offset = v[0] - mean_clearance(&design);
+                let offset = v[0] - mean_clearance(design);
                 if let Some(list) = &mut d.geometry.clearances_mm {
                     if offset != 0.0 {
                         for h in list.iter_mut() {
@@ -209,7 +209,7 @@ pub fn sample_design(design: &DesignSpec, inputs: &[PlannedInput], values: &[f64
                 };
             }
             Input::GapClearances => {
-                let nominal = gap_clearances(&design);
+                let nominal = gap_clearances(design);
                 if d.geometry.clearances_mm.is_some() || v != nominal.as_slice() {
                     d.geometry.clearances_mm = Some(v.to_vec());
                 }
@@ -219,6 +219,7 @@ pub fn sample_design(design: &DesignSpec, inputs: &[PlannedInput], values: &[f64
     }
     d
 }
+
 /// The inverse CDF of `d` at `u`, a lognormal's tails cut at [`LOGNORMAL_TAIL`].
 fn value_at(d: &Distribution, u: f64) -> f64 {
     match d {
