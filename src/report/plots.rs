@@ -1070,6 +1070,7 @@ mod tests {
                 contact_area_coefficient: 0.8,
                 constraints: Vec::new(),
                 feasible: true,
+                robust: None,
             },
             curve: [(100.0, 0.5 * peak), (600.0, peak), (1000.0, 0.8 * peak)]
                 .into_iter()
