@@ -20,10 +20,12 @@ pub mod map;
 pub mod optimization;
 mod profile;
 pub mod ranges;
+pub mod robust;
 mod source;
 pub mod speeds;
 pub mod sweep;
 pub mod tolerance_study;
+pub mod tolerances;
 pub mod validate;
 
 pub use calibration::{CalibrationJobRequest, CalibrationRequestBody};

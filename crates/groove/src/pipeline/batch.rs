@@ -213,9 +213,13 @@ impl EvaluationBatch {
         })
         .option_f64(self.rubbing.critical_min_rpm)
         .option_f64(self.rubbing.sustained_min_rpm)
-        .option_f64(self.rubbing.transient_max_rpm)
-        .u64(u64::from(self.curves))
-        .usize(self.designs.len());
+        .option_f64(self.rubbing.transient_max_rpm);
+        // Only a robust run's chance constraint adds to the encoding: every other batch keeps
+        // the hash it always had.
+        if let Some(p) = self.rubbing.sustained_probability_max {
+            h.u64(1).f64(p);
+        }
+        h.u64(u64::from(self.curves)).usize(self.designs.len());
         for d in &self.designs {
             d.encode(&mut h);
         }
@@ -422,6 +426,7 @@ mod tests {
                 critical_min_rpm: None,
                 sustained_min_rpm: Some(3000.0),
                 transient_max_rpm: Some(25.0),
+                sustained_probability_max: None,
             },
             false,
             (0..designs)
