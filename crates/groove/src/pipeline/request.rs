@@ -254,7 +254,7 @@ fn validate_robustness(r: &Robustness, request: &OptimizationRequest) -> Result<
         Pack::new(sample).map_err(|e| {
             invalid(
                 &format!("tolerances (sample {k}): design.{}", e.field),
-                e.reason,
+                e.message,
             )
         })?;
     }
