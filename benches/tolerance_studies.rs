@@ -111,12 +111,14 @@ fn bench_study(name: &str, sensitivity: bool, runs: usize) {
 
 fn bench_robust(runs: usize) {
     let design = DesignSpec::default();
-    let mut settings = OptimizationSettings::default();
-    settings.tolerances = Some(TolerancesSettings {
-        inputs: inputs(&design),
-        samples: 32,
-        study_samples: DEFAULT_STUDY_SAMPLES,
-    });
+    let mut settings = OptimizationSettings {
+        tolerances: Some(TolerancesSettings {
+            inputs: inputs(&design),
+            samples: 32,
+            study_samples: DEFAULT_STUDY_SAMPLES,
+        }),
+        ..OptimizationSettings::default()
+    };
     for name in &settings.objectives.names {
         settings
             .objectives

@@ -112,7 +112,7 @@ pub fn run_map_command(args: &MapArgs) -> Result<String, CliError> {
         while !run.is_finished() {
             std::thread::sleep(std::time::Duration::from_millis(10));
             polls += 1;
-            if polls % 50 == 0 {
+            if polls.is_multiple_of(50) {
                 log_progress(&progress);
             }
         }

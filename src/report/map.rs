@@ -86,6 +86,9 @@ pub fn map_fmu(
     drag_fmu(&drag_table(map), &provenance)
 }
 
+/// One quantity of a grid point, as a table holds it.
+type PointValue = fn(&PointRecord) -> f64;
+
 /// The long-form CSV's first two columns, before the sweep CSV's.
 pub const MAP_CSV_PREFIX: &str = "oil_temperature_c,supply_flow_l_min";
 
@@ -142,7 +145,7 @@ pub fn modelica_tables(map: &MapResult) -> String {
             ""
         }
     );
-    let quantities: [(&str, &str, fn(&PointRecord) -> f64); 2] = [
+    let quantities: [(&str, &str, PointValue); 2] = [
         ("drag_torque_nm", "total drag torque [N.m]", |p| {
             p.torque_total_nm
         }),
@@ -282,10 +285,10 @@ mod tests {
         // Index (k · n_s) + i_s with k = i_t · n_f + i_f.
         for i_t in 0..2 {
             for i_f in 0..2 {
-                for i_s in 0..3 {
+                for (i_s, speed) in s.iter().enumerate() {
                     let idx = (i_t * 2 + i_f) * 3 + i_s;
                     assert_eq!(torque[idx], (100 * i_t + 10 * i_f + i_s) as f64);
-                    assert_eq!(power[idx], torque[idx] * s[i_s]);
+                    assert_eq!(power[idx], torque[idx] * speed);
                     assert_eq!(contact[idx], torque[idx] > 10.0);
                 }
             }

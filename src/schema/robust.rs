@@ -29,9 +29,9 @@ pub const DEFAULT_STUDY_SAMPLES: u32 = 256;
 pub const MAX_STUDY_SAMPLES: u32 = super::tolerance_study::MAX_SAMPLES;
 /// The largest robust budget: candidates × samples × speeds, where the candidates are the
 /// true-model evaluations a run's stages ask for (surrogate mode: its Latin-hypercube samples
-/// and one population of verified designs per stage; direct mode: population × (generations
-/// + 1) per stage), the samples those of the search plus each front design's study, and the
-/// speeds the reporting grid's. The default robust run (surrogate, sequential, 150 samples,
+/// and one population of verified designs per stage; direct mode: population times one more
+/// than the generations, per stage), the samples those of the search plus each front design's
+/// study, and the speeds the reporting grid's. The default robust run (surrogate, sequential, 150 samples,
 /// population 100, 32 + 256 samples, 50 speeds) is 2·250·32·50 + 2·100·256·50 = 3 360 000.
 pub const MAX_ROBUST_SPEED_POINTS: u64 = 5_000_000;
 
