@@ -16,8 +16,8 @@ use wetclutch_engine::groove::GrooveLimits;
 use wetclutch_engine::{Design, InitialProfile};
 use wetclutch_groove::metrics::REPORT_GRID_STEP_RPM;
 use wetclutch_groove::{
-    GrooveBounds, IslandSettings, LimitRequest, Mode, Objective, ObjectiveSettings,
-    OptimizationRequest, PipelineError, Robustness, Statistic, Strategy, DEFAULT_OBJECTIVES,
+    IslandSettings, LimitRequest, Mode, Objective, ObjectiveSettings, OptimizationRequest,
+    PipelineError, Robustness, Statistic, Strategy, DEFAULT_OBJECTIVES,
 };
 
 use super::robust::{
@@ -75,34 +75,8 @@ pub fn limits_description() -> String {
     )
 }
 
-/// Bounds `[lower, upper]` of the groove variables (docs/model.md §7 defaults).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields, default)]
-pub struct BoundsSpec {
-    /// Groove count N_g (integer), default [12, 36].
-    pub groove_count: [f64; 2],
-    /// Groove depth h_g [mm], default [0.2, 0.8].
-    pub groove_depth_mm: [f64; 2],
-    /// Groove width w_g [mm], default [1.5, 4.0].
-    pub groove_width_mm: [f64; 2],
-    /// Dam ratio δ_r, default [0, 0.5].
-    pub dam_ratio: [f64; 2],
-    /// Offsets φ₁..φ₄ of the profile nodes [deg], default [−45, 45].
-    pub offset_deg: [f64; 2],
-}
-
-impl Default for BoundsSpec {
-    fn default() -> Self {
-        let b = GrooveBounds::default();
-        Self {
-            groove_count: b.groove_count,
-            groove_depth_mm: b.groove_depth_mm,
-            groove_width_mm: b.groove_width_mm,
-            dam_ratio: b.dam_ratio,
-            offset_deg: b.offset_deg,
-        }
-    }
-}
+/// The groove variables' bounds of a request: the groove crate's own type (schema `BoundsSpec`).
+pub use wetclutch_groove::GrooveBounds as BoundsSpec;
 
 /// A rubbing limit of a request that defaults to the base design's own figure (docs/model.md
 /// §7): a number [rpm], `"base_design"`, or `null` (off). The sustained-rubbing limit and the
@@ -518,17 +492,6 @@ impl OptimizationRequestBody {
 }
 
 impl OptimizationSettings {
-    pub(crate) fn groove_bounds(&self) -> GrooveBounds {
-        let b = &self.bounds;
-        GrooveBounds {
-            groove_count: b.groove_count,
-            groove_depth_mm: b.groove_depth_mm,
-            groove_width_mm: b.groove_width_mm,
-            dam_ratio: b.dam_ratio,
-            offset_deg: b.offset_deg,
-        }
-    }
-
     /// The pipeline request on `base` (an engine design already validated), with the
     /// robustness of a run with tolerances. The optimised grooves keep the base design's
     /// initial profile θ⁰ (radial for a smooth base).
@@ -549,7 +512,7 @@ impl OptimizationSettings {
         let request = OptimizationRequest {
             base,
             initial,
-            bounds: self.groove_bounds(),
+            bounds: self.bounds,
             limits: GrooveLimits {
                 contact_area_min: c.contact_area_min,
                 contact_area_max: c.contact_area_max,

@@ -20,14 +20,22 @@ pub const VARIABLE_NAMES: [&str; 8] = [
     "offset4_deg",
 ];
 
-/// Bounds of the eight variables (docs/model.md §7 defaults). Every pair is `[lower, upper]`.
+/// Bounds `[lower, upper]` of the groove variables (docs/model.md §7 defaults). The service's
+/// optimisation request takes them as they are (schema `BoundsSpec`), a missing pair the
+/// default's.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema), schema(as = BoundsSpec))]
+#[serde(deny_unknown_fields, default)]
 pub struct GrooveBounds {
+    /// Groove count N_g (an integer variable).
     pub groove_count: [f64; 2],
+    /// Groove depth h_g [mm].
     pub groove_depth_mm: [f64; 2],
+    /// Groove width w_g [mm].
     pub groove_width_mm: [f64; 2],
+    /// Dam ratio δ_r.
     pub dam_ratio: [f64; 2],
-    /// The same bounds apply to φ₁..φ₄.
+    /// Offsets φ₁..φ₄ of the profile nodes [deg], one pair for all four.
     pub offset_deg: [f64; 2],
 }
 

@@ -151,7 +151,7 @@ impl OptimizationSettings {
             field_range!(Optimization, "islands.migration_rate"),
             i.migration_rate,
         );
-        if let Err((field, reason)) = self.groove_bounds().validate() {
+        if let Err((field, reason)) = self.bounds.validate() {
             errors.push(FieldError::new(format!("bounds.{field}"), reason));
         }
         self.robust_errors(&mut errors);
