@@ -7,6 +7,7 @@ use axum::response::{IntoResponse, Response};
 use axum::Json;
 use serde::Serialize;
 use utoipa::ToSchema;
+use wetclutch_groove::GrooveVector;
 
 use super::artefacts::{
     self, ComparisonView, HistoryView, ParetoView, SamplesView, SensitivitiesView,
@@ -379,14 +380,15 @@ fn front_design(req: &OptimizationJobRequest, x: [f64; 8]) -> DesignSpec {
         .grooves
         .as_ref()
         .map_or(InitialProfileSpec::Radial, |g| g.profile.initial.clone());
+    let groove = GrooveVector(x).values();
     design.grooves = Some(GroovesSpec {
-        count: x[0].round().max(1.0) as u32,
-        depth_mm: x[1],
-        width_mm: x[2],
-        dam_ratio: x[3],
+        count: groove.count,
+        depth_mm: groove.depth_mm,
+        width_mm: groove.width_mm,
+        dam_ratio: groove.dam_ratio,
         profile: ProfileSpec {
             initial,
-            offsets_deg: [x[4], x[5], x[6], x[7]],
+            offsets_deg: groove.offsets_deg,
         },
     });
     design.model.low_speed_max_rpm = req.settings.objectives.low_speed_max_rpm;

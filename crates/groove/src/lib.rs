@@ -36,4 +36,4 @@ pub use pipeline::{
 };
 pub use problem::{Formulation, GrooveProblem, Stage};
 pub use robust::{RobustFigures, Robustness, Statistic};
-pub use variables::{GrooveBounds, GrooveVector, VARIABLE_NAMES};
+pub use variables::{GrooveBounds, GrooveValues, GrooveVector, VARIABLE_NAMES};

@@ -117,23 +117,64 @@ impl GrooveVector {
         ])
     }
 
-    /// The engine groove for this vector on the initial profile θ⁰ (docs/model.md §2).
-    pub fn grooves(&self, initial: &InitialProfile) -> Grooves {
+    /// The groove this vector stands for, in the variables' own units: the one mapping from
+    /// the eight variables to a groove (N_g rounded to the nearest count, at least 1), which
+    /// both the engine's grooves ([`Self::grooves`]) and the service's user-unit designs read.
+    pub fn values(&self) -> GrooveValues {
         let x = self.0;
-        Grooves {
+        GrooveValues {
             count: x[0].round().max(1.0) as u32,
-            depth_m: x[1] * 1e-3,
-            width_m: x[2] * 1e-3,
+            depth_mm: x[1],
+            width_mm: x[2],
             dam_ratio: x[3],
-            initial: initial.clone(),
-            offsets_rad: [x[4], x[5], x[6], x[7]].map(f64::to_radians),
+            offsets_deg: [x[4], x[5], x[6], x[7]],
         }
     }
+
+    /// The engine groove for this vector on the initial profile θ⁰ (docs/model.md §2).
+    pub fn grooves(&self, initial: &InitialProfile) -> Grooves {
+        let v = self.values();
+        Grooves {
+            count: v.count,
+            depth_m: v.depth_mm * 1e-3,
+            width_m: v.width_mm * 1e-3,
+            dam_ratio: v.dam_ratio,
+            initial: initial.clone(),
+            offsets_rad: v.offsets_deg.map(f64::to_radians),
+        }
+    }
+}
+
+/// A groove in the variables' units (count, mm, mm, ratio, degrees), as [`GrooveVector::values`]
+/// maps the eight variables to it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GrooveValues {
+    pub count: u32,
+    pub depth_mm: f64,
+    pub width_mm: f64,
+    pub dam_ratio: f64,
+    pub offsets_deg: [f64; 4],
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn values_round_the_count_and_keep_the_rest() {
+        let v = GrooveVector([19.5, 0.4, 2.5, 0.1, -10.0, 5.0, 30.0, -45.0]).values();
+        assert_eq!(v.count, 20, "half rounds away from zero");
+        assert_eq!(
+            (v.depth_mm, v.width_mm, v.dam_ratio, v.offsets_deg),
+            (0.4, 2.5, 0.1, [-10.0, 5.0, 30.0, -45.0])
+        );
+        assert_eq!(
+            GrooveVector([0.2, 0.4, 2.5, 0.0, 0.0, 0.0, 0.0, 0.0])
+                .values()
+                .count,
+            1
+        );
+    }
 
     #[test]
     fn vector_round_trips_through_engine_grooves() {
