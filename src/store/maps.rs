@@ -11,6 +11,7 @@ use super::statements::{
     binds, fetch_all, fetch_at_most_one, run, values_list, Bind, Statements, Transaction,
     Transactional,
 };
+use super::sweeps::{point_binds, POINT_COLUMNS, POINT_COLUMN_COUNT};
 use crate::report::map::{MapResult, MapSlice};
 use crate::report::{PointRecord, SummaryRecord};
 
@@ -90,38 +91,17 @@ async fn write_points(
 ) -> StoreResult<()> {
     for (chunk_no, chunk) in points.chunks(POINTS_PER_INSERT).enumerate() {
         let sql = format!(
-            "INSERT INTO map_points (job_id, slice, idx, speed_rpm, torque_total_nm, torque_viscous_nm, \
-             torque_film_nm, torque_two_phase_nm, torque_collision_nm, torque_collision_peak_nm, power_loss_w, \
-             rupture_radius_mm, inlet_pressure_pa, air_fraction_outer, rim_approach_um, stability_margin_per_s, \
-             contact, k_zz_n_m, c_zz_n_s_m, k_aa_nm_rad, c_aa_nm_s_rad, rub_solver) VALUES {}",
-            values_list(1, chunk.len(), 22)
+            "INSERT INTO map_points (job_id, slice, idx, {POINT_COLUMNS}) VALUES {}",
+            values_list(1, chunk.len(), 3 + POINT_COLUMN_COUNT)
         );
-        let mut values: Vec<Bind<'_>> = Vec::with_capacity(chunk.len() * 22);
+        let mut values: Vec<Bind<'_>> = Vec::with_capacity(chunk.len() * (3 + POINT_COLUMN_COUNT));
         for (i, p) in chunk.iter().enumerate() {
             values.extend_from_slice(binds![
                 job_id,
                 slice,
-                (chunk_no * POINTS_PER_INSERT + i) as i64,
-                p.speed_rpm,
-                p.torque_total_nm,
-                p.torque_viscous_nm,
-                p.torque_film_nm,
-                p.torque_two_phase_nm,
-                p.torque_collision_nm,
-                p.torque_collision_peak_nm,
-                p.power_loss_w,
-                p.rupture_radius_mm,
-                p.inlet_pressure_pa,
-                p.air_fraction_outer,
-                p.rim_approach_um,
-                p.stability_margin_per_s,
-                i64::from(p.contact),
-                p.k_zz_n_m,
-                p.c_zz_n_s_m,
-                p.k_aa_nm_rad,
-                p.c_aa_nm_s_rad,
-                p.rub_solver.as_str(),
+                (chunk_no * POINTS_PER_INSERT + i) as i64
             ]);
+            values.extend(point_binds(p));
         }
         run(conn, &sql, &values).await?;
     }

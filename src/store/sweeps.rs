@@ -53,37 +53,13 @@ pub(super) async fn write_sweep_results(
     .await?;
     for (chunk_no, chunk) in report.points.chunks(POINTS_PER_INSERT).enumerate() {
         let sql = format!(
-            "INSERT INTO sweep_points (job_id, idx, speed_rpm, torque_total_nm, torque_viscous_nm, torque_film_nm, \
-             torque_two_phase_nm, torque_collision_nm, torque_collision_peak_nm, power_loss_w, rupture_radius_mm, \
-             inlet_pressure_pa, air_fraction_outer, rim_approach_um, stability_margin_per_s, contact, k_zz_n_m, \
-             c_zz_n_s_m, k_aa_nm_rad, c_aa_nm_s_rad, rub_solver) VALUES {}",
-            values_list(1, chunk.len(), 21)
+            "INSERT INTO sweep_points (job_id, idx, {POINT_COLUMNS}) VALUES {}",
+            values_list(1, chunk.len(), 2 + POINT_COLUMN_COUNT)
         );
-        let mut values: Vec<Bind<'_>> = Vec::with_capacity(chunk.len() * 21);
+        let mut values: Vec<Bind<'_>> = Vec::with_capacity(chunk.len() * (2 + POINT_COLUMN_COUNT));
         for (i, p) in chunk.iter().enumerate() {
-            values.extend_from_slice(binds![
-                job_id,
-                (chunk_no * POINTS_PER_INSERT + i) as i64,
-                p.speed_rpm,
-                p.torque_total_nm,
-                p.torque_viscous_nm,
-                p.torque_film_nm,
-                p.torque_two_phase_nm,
-                p.torque_collision_nm,
-                p.torque_collision_peak_nm,
-                p.power_loss_w,
-                p.rupture_radius_mm,
-                p.inlet_pressure_pa,
-                p.air_fraction_outer,
-                p.rim_approach_um,
-                p.stability_margin_per_s,
-                i64::from(p.contact),
-                p.k_zz_n_m,
-                p.c_zz_n_s_m,
-                p.k_aa_nm_rad,
-                p.c_aa_nm_s_rad,
-                p.rub_solver.as_str(),
-            ]);
+            values.extend_from_slice(binds![job_id, (chunk_no * POINTS_PER_INSERT + i) as i64]);
+            values.extend(point_binds(p));
         }
         run(conn, &sql, &values).await?;
     }
@@ -92,6 +68,40 @@ pub(super) async fn write_sweep_results(
 
 /// Points per multi-row insert: 21 binds each, so 840 per statement, under SQLite's limit.
 const POINTS_PER_INSERT: usize = 40;
+
+/// The columns of a stored speed point after its keys, in [`point_binds`]' order: the sweep
+/// CSV's, shared by `sweep_points` and `map_points` (read back by `PointRecord`'s `FromRow`).
+pub(super) const POINT_COLUMNS: &str = "speed_rpm, torque_total_nm, torque_viscous_nm, \
+    torque_film_nm, torque_two_phase_nm, torque_collision_nm, torque_collision_peak_nm, \
+    power_loss_w, rupture_radius_mm, inlet_pressure_pa, air_fraction_outer, rim_approach_um, \
+    stability_margin_per_s, contact, k_zz_n_m, c_zz_n_s_m, k_aa_nm_rad, c_aa_nm_s_rad, rub_solver";
+/// How many columns [`POINT_COLUMNS`] names.
+pub(super) const POINT_COLUMN_COUNT: usize = 19;
+
+/// A point's values in [`POINT_COLUMNS`]' order.
+pub(super) fn point_binds(p: &PointRecord) -> [Bind<'_>; POINT_COLUMN_COUNT] {
+    [
+        Bind::from(p.speed_rpm),
+        Bind::from(p.torque_total_nm),
+        Bind::from(p.torque_viscous_nm),
+        Bind::from(p.torque_film_nm),
+        Bind::from(p.torque_two_phase_nm),
+        Bind::from(p.torque_collision_nm),
+        Bind::from(p.torque_collision_peak_nm),
+        Bind::from(p.power_loss_w),
+        Bind::from(p.rupture_radius_mm),
+        Bind::from(p.inlet_pressure_pa),
+        Bind::from(p.air_fraction_outer),
+        Bind::from(p.rim_approach_um),
+        Bind::from(p.stability_margin_per_s),
+        Bind::from(i64::from(p.contact)),
+        Bind::from(p.k_zz_n_m),
+        Bind::from(p.c_zz_n_s_m),
+        Bind::from(p.k_aa_nm_rad),
+        Bind::from(p.c_aa_nm_s_rad),
+        Bind::from(p.rub_solver.as_str()),
+    ]
+}
 
 /// A `sweep_results` row: the summary (its per-path counts left for the points to give) and
 /// how many points it has.
