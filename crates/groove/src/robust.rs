@@ -40,15 +40,17 @@ impl Statistic {
     /// the shifted mean, exact on a constant sample ([`wetclutch_tolerance::shifted_mean`]).
     /// `nominal` is the nominal design's value.
     pub fn of(self, values: &[f64], maximised: bool, nominal: f64) -> f64 {
-        let level = match self {
+        // The unfavourable side's probability as a literal on either side: 1 − 0.9 in floating
+        // point is 0.09999999999999998, which numpy's 10th percentile is not.
+        let (upper, lower) = match self {
             Statistic::Nominal => return nominal,
             Statistic::Mean => return wetclutch_tolerance::shifted_mean(values),
-            Statistic::P90 => 0.90,
-            Statistic::P95 => 0.95,
+            Statistic::P90 => (0.90, 0.10),
+            Statistic::P95 => (0.95, 0.05),
         };
         let mut sorted = values.to_vec();
         sorted.sort_by(f64::total_cmp);
-        let p = if maximised { 1.0 - level } else { level };
+        let p = if maximised { lower } else { upper };
         wetclutch_tolerance::quantile(&sorted, p)
     }
 }
