@@ -34,7 +34,6 @@ from schemathesis.openapi.checks import RejectedPositiveData
 
 from rules import violations
 
-SUBMISSIONS = ("/v1/sweeps", "/v1/optimizations")
 # The pass run.sh runs: with `read` the only token has the read scope.
 READ_ONLY = os.environ.get("WETCLUTCH_PASS") == "read"
 _accepted_keys: dict[str, tuple[str, str]] = {}
@@ -72,10 +71,12 @@ def _path(case: Any) -> str:
 
 @schemathesis.hook
 def after_call(context: Any, case: Any, response: Any) -> None:
-    """Records which request each accepted Idempotency-Key belongs to."""
+    """Records which request each accepted Idempotency-Key belongs to: a key is the server's
+    across every submission route (a 202 answers only a submission), so a key first accepted
+    by POST /v1/maps and reused on POST /v1/sweeps is the same exception."""
     path = _path(case)
     key = response.request.headers.get("Idempotency-Key")
-    if path in SUBMISSIONS and key and response.status_code == 202:
+    if key and response.status_code == 202:
         with _lock:
             _accepted_keys.setdefault(key, (path, _canonical(_sent_body(response.request))))
 
@@ -114,7 +115,7 @@ def explained_rejection(case: Any, response: Any) -> bool:
         response.request, body.get("design_id")
     ):
         expected.add("design_id")
-    if "Idempotency-Key" in named and path in SUBMISSIONS and _key_reused(path, response.request):
+    if "Idempotency-Key" in named and _key_reused(path, response.request):
         expected.add("Idempotency-Key")
     return named <= expected
 
