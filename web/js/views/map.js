@@ -104,13 +104,14 @@ export function mapView(section) {
   onWorking(showDesign);
   showDesign(working());
 
-  /** The slices done, as the running job reports them; a succeeded job ran all it reported. */
-  let slicesOf = null;
+  /**
+   * The slices done, as the running job reports them. The finished count is the stored map's
+   * own (see showResults): a finished job's progress has no counts, and a map that ends before
+   * the first event shows no running count at all.
+   */
   function showSlices(job) {
     const p = api.progressCount(job.progress, "slice");
-    if (p.of !== null) slicesOf = p.of;
-    if (job.state === "succeeded" && slicesOf !== null) slicesLine.textContent = `${slicesOf} of ${slicesOf} slices done.`;
-    else if (p.done !== null) slicesLine.textContent = `${p.done} of ${p.of} slices done.`;
+    if (p.done !== null) slicesLine.textContent = `${p.done} of ${p.of} slices done.`;
   }
 
   form.addEventListener("submit", async (ev) => {
@@ -125,7 +126,6 @@ export function mapView(section) {
     if (!w.design && !w.design_id) return;
     submit.disabled = true;
     slicesLine.textContent = "";
-    slicesOf = null;
     try {
       const source = w.design_id ? { design_id: w.design_id } : { design: w.design };
       const job = await api.submitMap(source, { ...speeds, ...axes });
@@ -189,6 +189,7 @@ export function mapView(section) {
       const map = await api.map(id);
       if (shown !== id) return;
       render(map);
+      slicesLine.textContent = `${map.slices.length} of ${map.slices.length} slices done.`;
       status(loadStatus, "ok", `Map ${shortId(id)}.`);
     } catch (e) {
       shown = null;

@@ -309,15 +309,13 @@ export function toleranceView(section) {
   }
 
   /**
-   * The sweeps done, as the running job reports them. A succeeded job ran every one of the
-   * total it reported (its final progress is only "done", without the counts).
+   * The sweeps done, as the running job reports them. The finished count is the stored study's
+   * own (see showResults): a finished job's progress is only "done", without the counts, and a
+   * study that ends before the first event shows no running count at all.
    */
-  let sweepsOf = null;
   function showSweeps(job) {
     const p = api.progressCount(job.progress, "sweep");
-    if (p.of !== null) sweepsOf = p.of;
-    if (job.state === "succeeded" && sweepsOf !== null) sweepsLine.textContent = `${sweepsOf} of ${sweepsOf} sweeps done.`;
-    else if (p.done !== null) sweepsLine.textContent = `${p.done} of ${p.of} sweeps done.`;
+    if (p.done !== null) sweepsLine.textContent = `${p.done} of ${p.of} sweeps done.`;
   }
 
   form.addEventListener("submit", async (ev) => {
@@ -331,7 +329,6 @@ export function toleranceView(section) {
     const inputs = Object.fromEntries(rows.map((r) => [r.path, r.read()]).filter(([, d]) => d !== undefined));
     submit.disabled = true;
     sweepsLine.textContent = "";
-    sweepsOf = null;
     try {
       const source = w.design_id ? { design_id: w.design_id } : { design: w.design };
       const job = await api.submitToleranceStudy(source, { ...speeds, ...settings, inputs, sensitivity: sensitivity.checked });
@@ -408,6 +405,7 @@ export function toleranceView(section) {
       const study = await api.toleranceStudy(id);
       if (shown !== id) return;
       render(study);
+      sweepsLine.textContent = `${study.sweeps} of ${study.sweeps} sweeps done.`;
       status(loadStatus, "ok", `Tolerance study ${shortId(id)}.`);
     } catch (e) {
       shown = null;
