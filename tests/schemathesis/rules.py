@@ -382,6 +382,39 @@ def optimization_fields(body: Mapping[str, Any]) -> Fields:
         fields += grid_budget_fields(
             resolve_design(body), math.floor(max_rpm / REPORT_GRID_STEP_RPM)
         )
+    return fields + robust_fields(body, objectives, constraints)
+
+
+def robust_fields(
+    body: Mapping[str, Any], objectives: Mapping[str, Any], constraints: Mapping[str, Any]
+) -> Fields:
+    """Robust optimisation's rules (src/schema/robust.rs, optimization.rs). Without `tolerances`:
+    a sample count applies only with them, a statistic other than `nominal` and the chance
+    constraint need them. With `tolerances`, the inputs' own rules (names, ranges, Sobol' sizes,
+    the robust budget) are not mirrored: any robust field may be named, as for the tolerance
+    study's `inputs` (README "Contract exceptions")."""
+    statistics = objectives.get("statistics") or {}
+    if body.get("tolerances") is not None:
+        return [
+            "tolerances",
+            "tolerances_samples",
+            "tolerances_study_samples",
+            "constraints.rubbing_probability_max",
+            *(f"objectives.statistics.{name}" for name in statistics),
+        ] + [f"tolerances.{path}" for path in body["tolerances"] if isinstance(body["tolerances"], dict)]
+    fields: Fields = [
+        name
+        for name in ("tolerances_samples", "tolerances_study_samples")
+        if body.get(name) is not None
+    ]
+    if isinstance(statistics, Mapping):
+        fields += [
+            f"objectives.statistics.{name}"
+            for name, statistic in statistics.items()
+            if statistic != "nominal"
+        ]
+    if constraints.get("rubbing_probability_max") is not None:
+        fields.append("constraints.rubbing_probability_max")
     return fields
 
 
