@@ -3,10 +3,12 @@
 //!
 //! - [`eigen`]: eigenvalues of small dense real matrices (balancing, Hessenberg, Francis QR).
 //! - [`ode`]: adaptive Dormand–Prince 5(4).
+//! - [`rosenbrock`]: adaptive linearly implicit RODAS3 (L-stable), and its replay with derivatives.
 //! - [`roots`]: Brent's bracketed root finder.
 //! - [`shooting`]: periodic solutions by Newton shooting on the period map.
 
 pub mod eigen;
 pub mod ode;
 pub mod roots;
+pub mod rosenbrock;
 pub mod shooting;
