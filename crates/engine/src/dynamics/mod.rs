@@ -55,6 +55,7 @@
 mod contact_gradient;
 mod linear;
 mod orbit;
+mod polar;
 mod rub;
 mod whirl;
 

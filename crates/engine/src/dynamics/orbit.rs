@@ -55,13 +55,18 @@
 use std::f64::consts::TAU;
 
 use super::linear::LinearResponse;
+use super::polar;
 use super::rub::{
     contact_period, integrator_options, revolution_period, start_state, state_scale, Plate,
 };
 use super::whirl::TurningFrame;
 use super::{axial_frequency, PlateDynamicsInput};
 use crate::numerics::ode::{
-    dopri5, dopri5_replay, dopri5_replay_tangent, Dopri5Options, Dopri5Status, Linearised,
+    dopri5, dopri5_replay, dopri5_replay_tangent, Dopri5Options, Dopri5Report, Dopri5Status,
+    Linearised,
+};
+use crate::numerics::rosenbrock::{
+    rosenbrock, rosenbrock_replay, rosenbrock_replay_tangent, RosenbrockOptions,
 };
 use crate::numerics::shooting::{
     shoot, PeriodMap, PeriodicSolution, ShootingFailure, ShootingOptions,
@@ -181,38 +186,103 @@ struct OrbitProblem {
     frame: Option<TurningFrame>,
 }
 
+/// The integrator of a period map (module docs, integration).
+#[derive(Debug, Clone, Copy)]
+enum Scheme {
+    /// Dormand–Prince 5(4): contact-free orbits, at a tolerance fine enough for step 1's
+    /// complex amplitude to 1e-9.
+    Explicit(Dopri5Options<6>),
+    /// RODAS3: orbits that touch, whose contact and squeeze modes would hold an explicit
+    /// method to steps far below the orbit's own time scale.
+    Implicit(RosenbrockOptions<6>),
+}
+
 /// The period map from the time `t0` on (the forced equations depend on the phase).
 struct OrbitMap<'a> {
     problem: &'a OrbitProblem,
     t0: f64,
-    opts: Dopri5Options<6>,
+    scheme: Scheme,
+}
+
+impl OrbitMap<'_> {
+    /// Integrates adaptively from (t0, x0) over `period`, calling `observer` at every accepted
+    /// step; `None` when the integration does not complete.
+    fn integrate(
+        &self,
+        x0: &[f64; 6],
+        period: f64,
+        observer: impl FnMut(f64, &[f64; 6]),
+    ) -> Option<[f64; 6]> {
+        let eq = &self.problem.equations;
+        let (in_contact, floor) = self.problem.map_caps();
+        let end = self.t0 + period;
+        let r = match &self.scheme {
+            Scheme::Explicit(opts) => dopri5(
+                |t, y| eq.rhs(t, y),
+                self.t0,
+                *x0,
+                end,
+                opts,
+                |_, y| eq.max_step(y, in_contact, floor),
+                observer,
+            ),
+            Scheme::Implicit(opts) => {
+                return implicit_run(eq, self.t0, x0, end, opts, floor, observer)
+                    .filter(|r| r.status == Dopri5Status::Completed)
+                    .map(|r| polar::cartesian(&r.y));
+            }
+        };
+        (r.status == Dopri5Status::Completed).then_some(r.y)
+    }
+}
+
+/// RODAS3 in polar tilt coordinates ([`polar`]) from the Cartesian state `x0` at `t0` to
+/// `t_end`, with the observer seeing Cartesian states; `None` at zero tilt. In contact there
+/// is no step cap: the implicit method damps the contact modes that the cap resolves for the
+/// explicit one; the approach to a contact stays resolved down to `floor`.
+fn implicit_run(
+    eq: &Equations,
+    t0: f64,
+    x0: &[f64; 6],
+    t_end: f64,
+    opts: &RosenbrockOptions<6>,
+    floor: f64,
+    mut observer: impl FnMut(f64, &[f64; 6]),
+) -> Option<Dopri5Report<6>> {
+    let p0 = polar::polar(x0)?;
+    Some(rosenbrock(
+        |t, p| polar::rhs(|t, y| eq.rhs(t, y), t, p),
+        |t, p| polar::linearised(|t, y| eq.linearised(t, y), t, p),
+        t0,
+        p0,
+        t_end,
+        opts,
+        |_, p| eq.max_step(&polar::cartesian(p), f64::INFINITY, floor),
+        |t, p| observer(t, &polar::cartesian(p)),
+    ))
 }
 
 impl PeriodMap<6> for OrbitMap<'_> {
     fn flow(&self, x0: &[f64; 6], period: f64) -> Option<([f64; 6], Vec<f64>)> {
-        let eq = &self.problem.equations;
-        let (in_contact, floor) = self.problem.map_caps();
         let mut fractions = Vec::new();
-        let r = dopri5(
-            |t, y| eq.rhs(t, y),
-            self.t0,
-            *x0,
-            self.t0 + period,
-            &self.opts,
-            |_, y| eq.max_step(y, in_contact, floor),
-            |t, _| fractions.push((t - self.t0) / period),
-        );
-        (r.status == Dopri5Status::Completed).then_some((r.y, fractions))
+        let end = self.integrate(x0, period, |t, _| fractions.push((t - self.t0) / period))?;
+        Some((end, fractions))
     }
 
     fn replay(&self, x0: &[f64; 6], period: f64, fractions: &[f64]) -> Option<[f64; 6]> {
         let eq = &self.problem.equations;
-        dopri5_replay(
-            |t, y| eq.rhs(t, y),
-            self.t0,
-            *x0,
-            fractions.iter().map(|f| self.t0 + f * period),
-        )
+        let times = fractions.iter().map(|f| self.t0 + f * period);
+        match &self.scheme {
+            Scheme::Explicit(_) => dopri5_replay(|t, y| eq.rhs(t, y), self.t0, *x0, times),
+            Scheme::Implicit(_) => rosenbrock_replay(
+                |t, p| polar::rhs(|t, y| eq.rhs(t, y), t, p),
+                |t, p| polar::linearised(|t, y| eq.linearised(t, y), t, p),
+                self.t0,
+                polar::polar(x0)?,
+                times,
+            )
+            .map(|p| polar::cartesian(&p)),
+        }
     }
 
     fn monodromy(
@@ -222,12 +292,32 @@ impl PeriodMap<6> for OrbitMap<'_> {
         fractions: &[f64],
     ) -> Option<([f64; 6], [[f64; 6]; 6], [f64; 6])> {
         let eq = &self.problem.equations;
-        dopri5_replay_tangent(
-            |t, y| eq.linearised(t, y),
-            self.t0,
-            *x0,
-            fractions.iter().map(|f| self.t0 + f * period),
-        )
+        let times = fractions.iter().map(|f| self.t0 + f * period);
+        match &self.scheme {
+            Scheme::Explicit(_) => {
+                dopri5_replay_tangent(|t, y| eq.linearised(t, y), self.t0, *x0, times)
+            }
+            Scheme::Implicit(opts) => {
+                // Φ = ∂y/∂p(end)·Φ_p·∂p/∂y(start), and likewise ∂x(T)/∂ln T.
+                let into = polar::polar_derivative(x0)?;
+                let (end, phi_p, d_p) = rosenbrock_replay_tangent(
+                    |t, p| polar::linearised(|t, y| eq.linearised(t, y), t, p),
+                    self.t0,
+                    polar::polar(x0)?,
+                    times,
+                    opts,
+                )?;
+                let out = polar::cartesian_derivative(&end);
+                let mul = |a: &[[f64; 6]; 6], b: &[[f64; 6]; 6]| -> [[f64; 6]; 6] {
+                    std::array::from_fn(|i| {
+                        std::array::from_fn(|j| (0..6).map(|k| a[i][k] * b[k][j]).sum())
+                    })
+                };
+                let phi = mul(&mul(&out, &phi_p), &into);
+                let d = std::array::from_fn(|i| (0..6).map(|k| out[i][k] * d_p[k]).sum());
+                Some((polar::cartesian(&end), phi, d))
+            }
+        }
     }
 }
 
@@ -366,7 +456,8 @@ struct StartRun {
 }
 
 impl StartRun {
-    /// Continues the run by `duration` with step 3's tolerances and caps.
+    /// Continues the run by `duration` with RODAS3 at step 3's tolerances (module docs,
+    /// integration).
     fn extend(
         &mut self,
         problem: &OrbitProblem,
@@ -374,30 +465,29 @@ impl StartRun {
         duration: f64,
     ) -> Result<(), OrbitFailure> {
         let eq = &problem.equations;
-        let step = problem.contact_step;
         let autonomous = problem.forced_period.is_none();
-        let mut opts = integrator_options(p, RTOL_STEP3);
+        let mut opts = implicit_options(p, &self.y);
         opts.initial_step = self.next_step;
+        let (_, floor) = problem.map_caps();
         let (trajectory, touched) = (&mut self.trajectory, &mut self.touched);
-        let r = dopri5(
-            |t, y| eq.rhs(t, y),
+        let r = implicit_run(
+            eq,
             self.t,
-            self.y,
+            &self.y,
             self.t + duration,
             &opts,
-            |_, y| eq.max_step(y, step, step),
+            floor,
             |t, y| {
                 *touched = *touched || problem.torque(y) > 0.0;
                 if autonomous {
                     trajectory.push((t, *y));
                 }
             },
-        );
-        if r.status != Dopri5Status::Completed {
-            return Err(OrbitFailure::StartRun);
-        }
+        )
+        .filter(|r| r.status == Dopri5Status::Completed)
+        .ok_or(OrbitFailure::StartRun)?;
         self.t = r.t;
-        self.y = r.y;
+        self.y = polar::cartesian(&r.y);
         self.next_step = (r.next_step.is_finite() && r.next_step > 0.0).then_some(r.next_step);
         Ok(())
     }
@@ -431,7 +521,11 @@ fn shoot_from<'a>(
     let map = OrbitMap {
         problem,
         t0: run.t,
-        opts: integrator_options(p, if run.touched { RTOL_STEP3 } else { RTOL_SMOOTH }),
+        scheme: match (run.touched, problem.kind) {
+            (false, _) => Scheme::Explicit(integrator_options(p, RTOL_SMOOTH)),
+            (true, OrbitKind::Autonomous) => Scheme::Implicit(implicit_options(p, &run.y)),
+            (true, _) => Scheme::Explicit(integrator_options(p, RTOL_STEP3)),
+        },
     };
     let opts = ShootingOptions {
         scale: *scale,
@@ -444,6 +538,23 @@ fn shoot_from<'a>(
     Ok((map, solution))
 }
 
+/// RODAS3 at step 3's tolerances and attempt budget in the polar coordinates of [`polar`] from
+/// the Cartesian state `y` on (module docs, integration): the angle and its rate get the tilt's
+/// absolute tolerances over the tilt magnitude (at least h₀/r_o), so that an error of the angle
+/// is measured by the displacement of the rim it makes.
+fn implicit_options(p: &PlateDynamicsInput, y: &[f64; 6]) -> RosenbrockOptions<6> {
+    let dp = integrator_options(p, RTOL_STEP3);
+    let tilt = (y[1] * y[1] + y[2] * y[2])
+        .sqrt()
+        .max(p.clearance_scale_m / p.outer_radius_m);
+    let mut atol = dp.atol;
+    atol[2] = atol[1] / tilt;
+    atol[5] = atol[4] / tilt;
+    let mut opts = RosenbrockOptions::new(dp.rtol, atol);
+    opts.max_attempts = dp.max_attempts;
+    opts
+}
+
 /// Mean and peak of T_c over one period (trapezoid rule over the accepted steps of the
 /// adaptive period map, as step 3), any contact, and the largest scaled distance from the start.
 fn orbit_statistics(
@@ -452,35 +563,23 @@ fn orbit_statistics(
     solution: &PeriodicSolution<6>,
     scale: &[f64; 6],
 ) -> (f64, f64, bool, f64) {
-    let eq = &problem.equations;
     let x0 = solution.start;
     let t0 = map.t0;
     let mut prev = (t0, problem.torque(&x0));
     let (mut integral, mut peak, mut contact) = (0.0, prev.1, prev.1 > 0.0);
     let mut excursion: f64 = 0.0;
-    dopri5(
-        |t, y| eq.rhs(t, y),
-        t0,
-        x0,
-        t0 + solution.period,
-        &map.opts,
-        |_, y| {
-            let (in_contact, floor) = problem.map_caps();
-            eq.max_step(y, in_contact, floor)
-        },
-        |t, y| {
-            let torque = problem.torque(y);
-            integral += 0.5 * (t - prev.0) * (prev.1 + torque);
-            peak = peak.max(torque);
-            contact |= torque > 0.0;
-            prev = (t, torque);
-            let d = (0..6)
-                .map(|i| ((y[i] - x0[i]) / scale[i]).powi(2))
-                .sum::<f64>()
-                .sqrt();
-            excursion = excursion.max(d);
-        },
-    );
+    map.integrate(&x0, solution.period, |t, y| {
+        let torque = problem.torque(y);
+        integral += 0.5 * (t - prev.0) * (prev.1 + torque);
+        peak = peak.max(torque);
+        contact |= torque > 0.0;
+        prev = (t, torque);
+        let d = (0..6)
+            .map(|i| ((y[i] - x0[i]) / scale[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        excursion = excursion.max(d);
+    });
     (integral / solution.period, peak, contact, excursion)
 }
 
@@ -804,7 +903,7 @@ mod tests {
             let map = OrbitMap {
                 problem: &problem,
                 t0: orbit.start_time_s,
-                opts: integrator_options(p, RTOL_STEP3),
+                scheme: Scheme::Explicit(integrator_options(p, RTOL_STEP3)),
             };
             let sol = &orbit.solution;
             let scale = state_scale(p);
@@ -840,6 +939,68 @@ mod tests {
             // times the curvature, 1e-6 relative to the entries (of order 1 in scaled units).
             assert!(worst <= 1e-4, "{:?}: {worst:e}", orbit.kind);
         }
+    }
+
+    #[test]
+    fn implicit_monodromy_of_a_fold_cycle_equals_difference_quotients_of_its_period_map() {
+        // The `radial` rupture-fold limit cycle (autonomous, pressed into both steel plates):
+        // shot with RODAS3 in polar tilt coordinates. Its Φ and ∂x(T)/∂ln T, mapped back to
+        // the Cartesian turning frame, against central differences of the replayed map (relative
+        // step 1e-6 of the scaled state).
+        let design = crate::Design {
+            grooves: Some(crate::Grooves::radial()),
+            ..crate::Design::default()
+        };
+        let p = crate::Pack::new(&design)
+            .expect("valid")
+            .first_plate_input(620.0);
+        let lin = linear_response(&p);
+        let orbit = periodic_orbit(&p, &lin).expect("a stable limit cycle");
+        assert_eq!(orbit.kind, OrbitKind::Autonomous);
+        assert!(orbit.contact);
+        let problem = OrbitProblem::new(&p).expect("periodic");
+        let sol = &orbit.solution;
+        let map = OrbitMap {
+            problem: &problem,
+            t0: orbit.start_time_s,
+            scheme: Scheme::Implicit(implicit_options(&p, &sol.start)),
+        };
+        let scale = state_scale(&p);
+        let (end, phi, d_ln_t) = map
+            .monodromy(&sol.start, sol.period, &sol.fractions)
+            .expect("finite");
+        let base = map
+            .replay(&sol.start, sol.period, &sol.fractions)
+            .expect("finite");
+        for i in 0..6 {
+            assert!(((end[i] - base[i]) / scale[i]).abs() <= 1e-12, "the same map");
+        }
+        let eps = 1e-6;
+        let mut worst: f64 = 0.0;
+        for j in 0..7 {
+            let run = |s: f64| {
+                if j < 6 {
+                    let mut x = sol.start;
+                    x[j] += s * eps * scale[j];
+                    map.replay(&x, sol.period, &sol.fractions)
+                } else {
+                    map.replay(&sol.start, sol.period * (1.0 + s * eps), &sol.fractions)
+                }
+                .expect("finite")
+            };
+            let (a, b) = (run(1.0), run(-1.0));
+            for i in 0..6 {
+                let fd = (a[i] - b[i]) / (2.0 * eps * scale[i]);
+                let exact = if j < 6 {
+                    phi[i][j] * scale[j] / scale[i]
+                } else {
+                    d_ln_t[i] / scale[i]
+                };
+                worst = worst.max((exact - fd).abs());
+            }
+        }
+        // Entries of order 1 (scaled); central differences are accurate to ≈ 1e-8 here.
+        assert!(worst <= 1e-5, "{worst:e}");
     }
 
     #[test]

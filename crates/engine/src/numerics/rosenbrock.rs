@@ -124,11 +124,13 @@ impl<const N: usize> Lu<N> {
             if d == 0.0 || !d.is_finite() {
                 return None;
             }
-            for i in k + 1..N {
-                let l = a[i][k] / d;
-                a[i][k] = l;
-                for j in k + 1..N {
-                    a[i][j] -= l * a[k][j];
+            let (top, bottom) = a.split_at_mut(k + 1);
+            let pivot_row = &top[k];
+            for row in bottom {
+                let l = row[k] / d;
+                row[k] = l;
+                for (x, p) in row[k + 1..].iter_mut().zip(&pivot_row[k + 1..]) {
+                    *x -= l * p;
                 }
             }
         }
@@ -148,11 +150,12 @@ impl<const N: usize> Lu<N> {
             }
         }
         for k in (0..N).rev() {
-            let mut s = b[k];
-            for j in k + 1..N {
-                s -= self.lu[k][j] * b[j];
-            }
-            b[k] = s / self.lu[k][k];
+            let upper: f64 = self.lu[k][k + 1..]
+                .iter()
+                .zip(&b[k + 1..])
+                .map(|(u, x)| u * x)
+                .sum();
+            b[k] = (b[k] - upper) / self.lu[k][k];
         }
         b
     }
@@ -229,6 +232,8 @@ fn stage_state<const N: usize>(y: &[f64; N], a: &[f64; S], k: &[[f64; N]; S]) ->
 /// singular iteration matrix shrinks the step, a non-finite state, budget exhaustion or step
 /// underflow stop the run ([`Dopri5Status`]); `evaluations` counts evaluations of f, those of
 /// `linearised` included.
+// The arguments of `dopri5` and the Jacobian: grouping them would only rename them.
+#[allow(clippy::too_many_arguments)]
 pub fn rosenbrock<const N: usize, F, L, H, O>(
     mut rhs: F,
     mut linearised: L,
