@@ -140,11 +140,10 @@ pub fn plate_response_with(input: &PlateDynamicsInput, detail: Detail) -> PlateD
             result.rub_path = RubPath::SteadyWhirl;
             return result;
         }
-        // Step 3b only where the whole answer is wanted: a contact flag alone costs a
-        // contact-only simulation, which stops early in its last half and is cheaper than
-        // shooting, and the band search's first pass simulates nothing (docs/model.md §5.3
-        // step 3b, cost).
-        let orbit = (detail == Detail::Full)
+        // Step 3b wherever step 3 would run: an accepted orbit is step 3's answer, flag
+        // included, at a fraction of a contact-only simulation's cost (docs/model.md §5.3 step
+        // 4); the band search's first pass shoots nothing, as it simulates nothing.
+        let orbit = (detail != Detail::NoSimulation)
             .then(|| periodic_orbit(input, &linear).ok())
             .flatten();
         if let Some(orbit) = orbit {

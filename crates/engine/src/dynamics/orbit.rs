@@ -14,8 +14,8 @@
 //!   with period T = 2π/ω₂ (n_a an integer; otherwise there is no common period and step 3
 //!   decides).
 //!
-//! The start is a short run of step 3 (its start state and tolerances, [`START_REVOLUTIONS`]
-//! revolutions) in the orbit's frame. For the autonomous case the period is estimated from that
+//! The start is a short run from step 3's start state at its tolerances ([`START_REVOLUTIONS`]
+//! revolutions, with the integrator of the orbit's period maps, below) in the orbit's frame. For the autonomous case the period is estimated from that
 //! run (the first return of the state close to its end, [`estimate_period`]) and the phase is
 //! fixed by a Poincaré section through the start on the coordinate that moves fastest there.
 //! Newton on the period map ([`crate::numerics::shooting`]) with the monodromy matrix from the
@@ -33,24 +33,38 @@
 //! more than the 40 revolutions of step 3 (measured at the rupture folds of `spiral70` and `smooth`,
 //! where the cycle takes two revolutions and four revolutions of step 3 leave the state 0.5 from
 //! it). An autonomous start that is still that far from its return is run on for another
-//! [`START_REVOLUTIONS`] and shot again, once ([`START_STAGES`]): at those folds eight
-//! revolutions bring most starts close enough, and the orbit then costs less than the 40
-//! revolutions it replaces (docs/model.md §5.3 step 3b, cost); a forced start is not run on,
+//! [`START_REVOLUTIONS`] and shot again, up to [`START_STAGES`] runs in all: with the implicit
+//! integrator a stage costs a fraction of a millisecond, and `smooth` at 1600 rpm needs more
+//! than eight revolutions (docs/model.md §5.3 step 3b, cost); a forced start is not run on,
 //! where no such gain was measured.
 //!
-//! *Implementation choice (integration).* The period map is integrated with Dormand–Prince 5(4)
-//! at rtol [`RTOL_ORBIT`] with the atol scale and the step caps of step 3 (a tenth of the
-//! contact period in contact, half the time to close the gap outside): tight enough that the
-//! contact-free forced response agrees with step 1's complex amplitude to 1e-9. The monodromy
-//! matrix and ∂x(T)/∂(ln T) are the exact derivatives of the period map integrated on the step
-//! sequence of the nominal trajectory (internal numerical differentiation), which keeps the
-//! period map a smooth function of the start: the variational equations of each Dormand–Prince
-//! stage are integrated with it in one pass ([`dopri5_replay_tangent`]), with the contact law's
-//! Jacobian of [`super::contact_gradient`] (the law is a penalty force, so there is no impact
-//! to locate; its kinks are crossed within a step as by the period map itself). This is the
-//! limit of the forward differences used before (tested against them) at the cost of about
-//! three replays instead of seven. Newton adapts the step sequence anew after
-//! every step larger than 1e-5 (scaled) and converges on one fixed sequence at the end.
+//! *Implementation choice (integration).* A limit cycle that touches is integrated — start run,
+//! period maps, monodromy matrix and statistics — with the L-stable linearly implicit RODAS3
+//! ([`crate::numerics::rosenbrock`]) at step 3's rtol [`RTOL_STEP3`] and atol scale, in the
+//! polar tilt coordinates of [`super::polar`] (in Cartesian coordinates the stiff radial
+//! direction of a touching rim turns within every step, and the steps stayed at 1.7e-5 s), with
+//! no step cap in contact (the method damps the contact and squeeze modes that the cap resolves
+//! for an explicit method) and the approach to a contact resolved as below. At the `radial`
+//! fold a period map then takes 48 steps instead of about 6 700. The monodromy matrix and
+//! ∂x(T)/∂(ln T) are the exact derivatives of that discrete map on the frozen step sequence
+//! ([`rosenbrock_replay_tangent`], its second-derivative terms from central differences of the
+//! analytic Jacobian), carried to the Cartesian turning frame by the chain rule. Being the
+//! discrete map's, its multipliers damp the modes faster than its steps (L-stability): for a
+//! limit cycle that is harmless, every non-trivial multiplier is tiny (≈ 1e-19 at the folds).
+//! Forced orbits and contact-free orbits keep Dormand–Prince 5(4) with step 3's caps (a tenth
+//! of the contact period in contact, half the time to close the gap outside), at rtol
+//! [`RTOL_STEP3`] when the start run touched and [`RTOL_SMOOTH`] otherwise (tight enough that the
+//! contact-free forced response agrees with step 1's complex amplitude to 1e-9): a forced
+//! orbit's slowest mode is often the lightly damped contact mode (|μ| ≈ 0.012 per period at
+//! 4000 rpm with 5 N of axial force), which the implicit map would damp to 0.0017, and its
+//! start run with RODAS3 made the orbit ten times slower. Dormand–Prince's monodromy matrix is
+//! the exact derivative of its period map on the step sequence of the nominal trajectory, the
+//! variational equations of each stage integrated with it in one pass
+//! ([`dopri5_replay_tangent`]), with the contact law's Jacobian of
+//! [`super::contact_gradient`] (the law is a penalty force, so there is no impact to locate; its
+//! kinks are crossed within a step as by the period map itself). Newton adapts the step
+//! sequence anew after every step larger than 1e-2 (scaled) and converges on one fixed sequence
+//! at the end.
 
 use std::f64::consts::TAU;
 
@@ -80,8 +94,9 @@ const RTOL_STEP3: f64 = 1e-6;
 /// Revolutions of step 3 run before shooting.
 const START_REVOLUTIONS: f64 = 4.0;
 /// Start runs of [`START_REVOLUTIONS`] an autonomous orbit may take before shooting is given
-/// up because the start is still too far from its return (module docs).
-const START_STAGES: usize = 2;
+/// up because the start is still too far from its return (module docs): with RODAS3 a stage
+/// costs about 0.3 ms, so six are cheap next to the simulation they may save.
+const START_STAGES: usize = 6;
 /// The step cap out of contact, as a fraction of step 3's contact cap, below which the steps
 /// towards a contact do not shrink (step 3: 1). The contact law jumps by c_s·δ̇ where a contact
 /// begins; a step across that instant makes the period map jump by an amount that grows with
@@ -466,28 +481,50 @@ impl StartRun {
     ) -> Result<(), OrbitFailure> {
         let eq = &problem.equations;
         let autonomous = problem.forced_period.is_none();
-        let mut opts = implicit_options(p, &self.y);
-        opts.initial_step = self.next_step;
-        let (_, floor) = problem.map_caps();
         let (trajectory, touched) = (&mut self.trajectory, &mut self.touched);
-        let r = implicit_run(
-            eq,
-            self.t,
-            &self.y,
-            self.t + duration,
-            &opts,
-            floor,
-            |t, y| {
-                *touched = *touched || problem.torque(y) > 0.0;
-                if autonomous {
-                    trajectory.push((t, *y));
-                }
-            },
-        )
+        let observer = |t: f64, y: &[f64; 6]| {
+            *touched = *touched || problem.torque(y) > 0.0;
+            if autonomous {
+                trajectory.push((t, *y));
+            }
+        };
+        // A limit cycle's start runs as its period maps, with RODAS3; a forced orbit's as step
+        // 3 (its period maps are Dormand–Prince's, module docs).
+        let r = if autonomous {
+            let mut opts = implicit_options(p, &self.y);
+            opts.initial_step = self.next_step;
+            let (_, floor) = problem.map_caps();
+            implicit_run(
+                eq,
+                self.t,
+                &self.y,
+                self.t + duration,
+                &opts,
+                floor,
+                observer,
+            )
+            .map(|mut r| {
+                r.y = polar::cartesian(&r.y);
+                r
+            })
+        } else {
+            let step = problem.contact_step;
+            let mut opts = integrator_options(p, RTOL_STEP3);
+            opts.initial_step = self.next_step;
+            Some(dopri5(
+                |t, y| eq.rhs(t, y),
+                self.t,
+                self.y,
+                self.t + duration,
+                &opts,
+                |_, y| eq.max_step(y, step, step),
+                observer,
+            ))
+        }
         .filter(|r| r.status == Dopri5Status::Completed)
         .ok_or(OrbitFailure::StartRun)?;
         self.t = r.t;
-        self.y = polar::cartesian(&r.y);
+        self.y = r.y;
         self.next_step = (r.next_step.is_finite() && r.next_step > 0.0).then_some(r.next_step);
         Ok(())
     }
@@ -973,7 +1010,10 @@ mod tests {
             .replay(&sol.start, sol.period, &sol.fractions)
             .expect("finite");
         for i in 0..6 {
-            assert!(((end[i] - base[i]) / scale[i]).abs() <= 1e-12, "the same map");
+            assert!(
+                ((end[i] - base[i]) / scale[i]).abs() <= 1e-12,
+                "the same map"
+            );
         }
         let eps = 1e-6;
         let mut worst: f64 = 0.0;

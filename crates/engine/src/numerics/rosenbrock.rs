@@ -20,8 +20,9 @@
 //! solvers for atmospheric chemistry problems II: Rosenbrock solvers", *Atmospheric Environment*
 //! 31 (1997) 3459–3472, Table 3; the coefficients as published there and in KPP's `Rodas3`):
 //! four stages, three evaluations of f, order 3, stiffly accurate (y_{n+1} is the last stage's
-//! state), hence L-stable, with an embedded method of order 2. It was chosen over RODAS4
-//! (Hairer & Wanner's six-stage order-4 method) by measurement (docs/model.md §5.3 step 3b).
+//! state), hence L-stable, with an embedded method of order 2: the fewest evaluations per step
+//! among the L-stable third-order methods of that paper, at the tolerance of step 3 (10⁻⁶), where
+//! a higher order gains little (the `radial` fold cycle takes 48 steps per period map).
 //!
 //! Error control as in [`super::ode`]: `err = sqrt((1/N)·Σ (e_i/sc_i)²)`,
 //! `sc_i = atol_i + rtol·max(|y_i(t)|, |y_i(t+h)|)`, accepted when err ≤ 1; the next step
