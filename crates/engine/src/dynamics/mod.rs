@@ -86,8 +86,8 @@ pub enum Detail {
 
 /// The per-speed plate dynamics of docs/model.md §5.3 steps 1–3b for one friction plate: with
 /// [`RubSolver::Auto`] a point that may rub takes the steady whirl of step 3a where it applies
-/// and is stable, else the periodic orbit of step 3b where one is found and stable (for
-/// [`Detail::Full`] only), and the simulation of step 3 otherwise; [`RubSolver::Simulate`]
+/// and is stable, else the periodic orbit of step 3b where one is found and stable (not for
+/// [`Detail::NoSimulation`]), and the simulation of step 3 otherwise; [`RubSolver::Simulate`]
 /// always simulates.
 ///
 /// Never panics, allocates nothing per integration step, and is deterministic (no threads, no

@@ -77,12 +77,12 @@ impl TransientWidth {
 impl Pack {
     /// The contact bands of a sweep of `speeds_rpm` (docs/model.md §5.3 step 4) without the
     /// torques: every speed is probed for its film states, stability and contact flag alone (a
-    /// simulated plate stops at its first contact of the last half, and no periodic orbit is
-    /// solved), then the band search runs as in [`Self::sweep`]. A band's ends come from the
-    /// same refinement, so the bands are those of the sweep wherever step 3b and the
-    /// contact-only simulation agree on a grid speed's flag (checked over the presets and
-    /// random designs in the tests); it costs a fraction of the sweep where the plate rubs over
-    /// wide bands, because a touching point is known after its first contact.
+    /// periodic orbit of step 3b where one is accepted, as in the sweep; otherwise a simulated
+    /// plate stops at its first contact of the last half), then the band search runs as in
+    /// [`Self::sweep`]. A band's ends come from the same refinement, so the bands are those of
+    /// the sweep (checked over the presets and random designs in the tests); it costs a fraction
+    /// of the sweep where the plate rubs over wide bands, because a touching point is known
+    /// after its first contact.
     pub fn contact_bands(
         &self,
         speeds_rpm: &[f64],
