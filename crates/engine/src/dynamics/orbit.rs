@@ -558,10 +558,14 @@ fn shoot_from<'a>(
     let map = OrbitMap {
         problem,
         t0: run.t,
-        scheme: match (run.touched, problem.kind) {
-            (false, _) => Scheme::Explicit(integrator_options(p, RTOL_SMOOTH)),
-            (true, OrbitKind::Autonomous) => Scheme::Implicit(implicit_options(p, &run.y)),
-            (true, _) => Scheme::Explicit(integrator_options(p, RTOL_STEP3)),
+        // A limit cycle always touches: without contact the autonomous equations are linear
+        // and have no isolated cycle, so its maps are implicit even before the start run has
+        // touched (a contact-free Dormand–Prince map at rtol 1e-10 only to find the start far
+        // cost `smooth` at 1600 rpm 9 ms).
+        scheme: match (problem.kind, run.touched) {
+            (OrbitKind::Autonomous, _) => Scheme::Implicit(implicit_options(p, &run.y)),
+            (_, false) => Scheme::Explicit(integrator_options(p, RTOL_SMOOTH)),
+            (_, true) => Scheme::Explicit(integrator_options(p, RTOL_STEP3)),
         },
     };
     let opts = ShootingOptions {
