@@ -38,8 +38,9 @@
 //! than eight revolutions (docs/model.md §5.3 step 3b, cost); a forced start is not run on,
 //! where no such gain was measured.
 //!
-//! *Implementation choice (integration).* A limit cycle that touches is integrated — start run,
-//! period maps, monodromy matrix and statistics — with the L-stable linearly implicit RODAS3
+//! *Implementation choice (integration).* A limit cycle — which always touches: without contact
+//! the autonomous equations are linear and have no isolated cycle — is integrated (start run,
+//! period maps, monodromy matrix and statistics) with the L-stable linearly implicit RODAS3
 //! ([`crate::numerics::rosenbrock`]) at step 3's rtol [`RTOL_STEP3`] and atol scale, in the
 //! polar tilt coordinates of [`super::polar`] (in Cartesian coordinates the stiff radial
 //! direction of a touching rim turns within every step, and the steps stayed at 1.7e-5 s), with

@@ -390,7 +390,7 @@ const SECOND_ORDER_STEP: f64 = 100.0;
 /// with dY_i = dy + Σ a_ij dK_j, dt = t − t0 and dh = h in the ln T direction and 0 in those
 /// of y0. dJ and df_t, the changes of ∂f/∂y and ∂f/∂t at the step's start along (dy, dt), are
 /// the only second derivatives of f the map has; they come from central differences of
-/// `linearised` ([`SECOND_ORDER_STEP`]), so the result is the map's derivative to the accuracy
+/// `linearised` (a step of 100 error-control scales, or 1e-3 of the step in time), so the result is the map's derivative to the accuracy
 /// of those differences (≈ 1e-8 relative on a smooth f). `linearised` must be differentiable
 /// where it is evaluated (a contact law on the side of its kink that it evaluates).
 #[allow(clippy::type_complexity)]
