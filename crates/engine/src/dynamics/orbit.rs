@@ -15,17 +15,18 @@
 //!   decides).
 //!
 //! The start is a short run from step 3's start state at its tolerances ([`START_REVOLUTIONS`]
-//! revolutions, with the integrator of the orbit's period maps, below) in the orbit's frame. For the autonomous case the period is estimated from that
-//! run (the first return of the state close to its end, [`estimate_period`]) and the phase is
-//! fixed by a Poincaré section through the start on the coordinate that moves fastest there.
-//! Newton on the period map ([`crate::numerics::shooting`]) with the monodromy matrix from the
-//! variational equations of the discrete period map converges to a scaled residual ≤ 1e-8 (the state scale of step 3: h₀, h₀/r_o and ω₂ times
-//! those); the orbit is accepted only if every Floquet multiplier but the trivial one of the
-//! autonomous case has |μ| < 1 − 1e-6, and only if the orbit moves at all (an orbit that is a
-//! fixed point is step 3a's business: a marginal fixed point is not a stable orbit). Then T_c is
-//! the time-mean of f·(F_c,u + F_c,l)·r_o over one period (trapezoid rule over the accepted
-//! steps, as step 3), T_c,peak its maximum and contact = any contact on the orbit.
-//! Everything else returns an [`OrbitFailure`] and the caller runs step 3 unchanged.
+//! revolutions, with the integrator of the orbit's period maps, below) in the orbit's frame. For
+//! the autonomous case the period is estimated from that run (the first return of the state close
+//! to its end, [`estimate_period`]) and the phase is fixed by a Poincaré section through the start
+//! on the coordinate that moves fastest there. Newton on the period map
+//! ([`crate::numerics::shooting`]) with the monodromy matrix from the variational equations of the
+//! discrete period map converges to a scaled residual ≤ 1e-8 (the state scale of step 3: h₀, h₀/r_o
+//! and ω₂ times those); the orbit is accepted only if every Floquet multiplier but the trivial one
+//! of the autonomous case has |μ| < 1 − 1e-6, and only if the orbit moves at all (an orbit that is
+//! a fixed point is step 3a's business: a marginal fixed point is not a stable orbit). Then T_c is
+//! the time-mean of f·(F_c,u + F_c,l)·r_o over one period (trapezoid rule over the accepted steps,
+//! as step 3), T_c,peak its maximum and contact = any contact on the orbit. Everything else returns
+//! an [`OrbitFailure`] and the caller runs step 3 unchanged.
 //!
 //! *Implementation choice (cost).* Shooting is tried only where the start run has brought the
 //! state within 1e-2 (scaled) of its return after one period, and Newton is given 6 iterations:
@@ -52,7 +53,7 @@
 //! analytic Jacobian), carried to the Cartesian turning frame by the chain rule. Being the
 //! discrete map's, its multipliers damp the modes faster than its steps (L-stability): for a
 //! limit cycle that is harmless, every non-trivial multiplier is tiny (≈ 1e-19 at the folds).
-//! Forced orbits and contact-free orbits keep Dormand–Prince 5(4) with step 3's caps (a tenth
+//! Forced orbits keep Dormand–Prince 5(4) with step 3's caps (a tenth
 //! of the contact period in contact, half the time to close the gap outside), at rtol
 //! [`RTOL_STEP3`] when the start run touched and [`RTOL_SMOOTH`] otherwise (tight enough that the
 //! contact-free forced response agrees with step 1's complex amplitude to 1e-9): a forced
@@ -205,11 +206,10 @@ struct OrbitProblem {
 /// The integrator of a period map (module docs, integration).
 #[derive(Debug, Clone, Copy)]
 enum Scheme {
-    /// Dormand–Prince 5(4): contact-free orbits, at a tolerance fine enough for step 1's
-    /// complex amplitude to 1e-9.
+    /// Dormand–Prince 5(4): forced orbits, whose multipliers must resolve the contact mode.
     Explicit(Dopri5Options<6>),
-    /// RODAS3: orbits that touch, whose contact and squeeze modes would hold an explicit
-    /// method to steps far below the orbit's own time scale.
+    /// RODAS3 in polar tilt coordinates: limit cycles, whose contact and squeeze modes would
+    /// hold an explicit method to steps far below the orbit's own time scale.
     Implicit(RosenbrockOptions<6>),
 }
 

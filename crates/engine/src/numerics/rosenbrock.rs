@@ -387,12 +387,12 @@ const SECOND_ORDER_STEP: f64 = 100.0;
 ///          + Σ (c_ij/h)·dK_j − Σ (c_ij dh/h²)·K_j + γ_i (dh·f_t + h·df_t)
 /// ```
 ///
-/// with dY_i = dy + Σ a_ij dK_j, dt = t − t0 and dh = h in the ln T direction and 0 in those
-/// of y0. dJ and df_t, the changes of ∂f/∂y and ∂f/∂t at the step's start along (dy, dt), are
-/// the only second derivatives of f the map has; they come from central differences of
-/// `linearised` (a step of 100 error-control scales, or 1e-3 of the step in time), so the result is the map's derivative to the accuracy
-/// of those differences (≈ 1e-8 relative on a smooth f). `linearised` must be differentiable
-/// where it is evaluated (a contact law on the side of its kink that it evaluates).
+/// with dY_i = dy + Σ a_ij dK_j, dt = t − t0 and dh = h in the ln T direction and 0 in those of y0.
+/// dJ and df_t, the changes of ∂f/∂y and ∂f/∂t at the step's start along (dy, dt), are the only
+/// second derivatives of f the map has; they come from central differences of `linearised` (a step
+/// of 100 error-control scales, or 1e-3 of the step in time), so the result is the map's derivative
+/// to the accuracy of those differences (≈ 1e-8 relative on a smooth f). `linearised` must be
+/// differentiable where it is evaluated (a contact law on the side of its kink that it evaluates).
 #[allow(clippy::type_complexity)]
 pub fn rosenbrock_replay_tangent<const N: usize, L>(
     mut linearised: L,
