@@ -55,6 +55,7 @@
 mod contact_gradient;
 mod linear;
 mod orbit;
+mod polar;
 mod rub;
 mod whirl;
 
@@ -85,8 +86,8 @@ pub enum Detail {
 
 /// The per-speed plate dynamics of docs/model.md §5.3 steps 1–3b for one friction plate: with
 /// [`RubSolver::Auto`] a point that may rub takes the steady whirl of step 3a where it applies
-/// and is stable, else the periodic orbit of step 3b where one is found and stable (for
-/// [`Detail::Full`] only), and the simulation of step 3 otherwise; [`RubSolver::Simulate`]
+/// and is stable, else the periodic orbit of step 3b where one is found and stable (not for
+/// [`Detail::NoSimulation`]), and the simulation of step 3 otherwise; [`RubSolver::Simulate`]
 /// always simulates.
 ///
 /// Never panics, allocates nothing per integration step, and is deterministic (no threads, no
@@ -139,11 +140,10 @@ pub fn plate_response_with(input: &PlateDynamicsInput, detail: Detail) -> PlateD
             result.rub_path = RubPath::SteadyWhirl;
             return result;
         }
-        // Step 3b only where the whole answer is wanted: a contact flag alone costs a
-        // contact-only simulation, which stops early in its last half and is cheaper than
-        // shooting, and the band search's first pass simulates nothing (docs/model.md §5.3
-        // step 3b, cost).
-        let orbit = (detail == Detail::Full)
+        // Step 3b wherever step 3 would run: an accepted orbit is step 3's answer, flag
+        // included, at a fraction of a contact-only simulation's cost (docs/model.md §5.3 step
+        // 4); the band search's first pass shoots nothing, as it simulates nothing.
+        let orbit = (detail != Detail::NoSimulation)
             .then(|| periodic_orbit(input, &linear).ok())
             .flatten();
         if let Some(orbit) = orbit {

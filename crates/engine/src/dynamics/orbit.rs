@@ -14,18 +14,19 @@
 //!   with period T = 2π/ω₂ (n_a an integer; otherwise there is no common period and step 3
 //!   decides).
 //!
-//! The start is a short run of step 3 (its start state and tolerances, [`START_REVOLUTIONS`]
-//! revolutions) in the orbit's frame. For the autonomous case the period is estimated from that
-//! run (the first return of the state close to its end, [`estimate_period`]) and the phase is
-//! fixed by a Poincaré section through the start on the coordinate that moves fastest there.
-//! Newton on the period map ([`crate::numerics::shooting`]) with the monodromy matrix from the
-//! variational equations of the discrete period map converges to a scaled residual ≤ 1e-8 (the state scale of step 3: h₀, h₀/r_o and ω₂ times
-//! those); the orbit is accepted only if every Floquet multiplier but the trivial one of the
-//! autonomous case has |μ| < 1 − 1e-6, and only if the orbit moves at all (an orbit that is a
-//! fixed point is step 3a's business: a marginal fixed point is not a stable orbit). Then T_c is
-//! the time-mean of f·(F_c,u + F_c,l)·r_o over one period (trapezoid rule over the accepted
-//! steps, as step 3), T_c,peak its maximum and contact = any contact on the orbit.
-//! Everything else returns an [`OrbitFailure`] and the caller runs step 3 unchanged.
+//! The start is a short run from step 3's start state at its tolerances ([`START_REVOLUTIONS`]
+//! revolutions, with the integrator of the orbit's period maps, below) in the orbit's frame. For
+//! the autonomous case the period is estimated from that run (the first return of the state close
+//! to its end, [`estimate_period`]) and the phase is fixed by a Poincaré section through the start
+//! on the coordinate that moves fastest there. Newton on the period map
+//! ([`crate::numerics::shooting`]) with the monodromy matrix from the variational equations of the
+//! discrete period map converges to a scaled residual ≤ 1e-8 (the state scale of step 3: h₀, h₀/r_o
+//! and ω₂ times those); the orbit is accepted only if every Floquet multiplier but the trivial one
+//! of the autonomous case has |μ| < 1 − 1e-6, and only if the orbit moves at all (an orbit that is
+//! a fixed point is step 3a's business: a marginal fixed point is not a stable orbit). Then T_c is
+//! the time-mean of f·(F_c,u + F_c,l)·r_o over one period (trapezoid rule over the accepted steps,
+//! as step 3), T_c,peak its maximum and contact = any contact on the orbit. Everything else returns
+//! an [`OrbitFailure`] and the caller runs step 3 unchanged.
 //!
 //! *Implementation choice (cost).* Shooting is tried only where the start run has brought the
 //! state within 1e-2 (scaled) of its return after one period, and Newton is given 6 iterations:
@@ -33,35 +34,55 @@
 //! more than the 40 revolutions of step 3 (measured at the rupture folds of `spiral70` and `smooth`,
 //! where the cycle takes two revolutions and four revolutions of step 3 leave the state 0.5 from
 //! it). An autonomous start that is still that far from its return is run on for another
-//! [`START_REVOLUTIONS`] and shot again, once ([`START_STAGES`]): at those folds eight
-//! revolutions bring most starts close enough, and the orbit then costs less than the 40
-//! revolutions it replaces (docs/model.md §5.3 step 3b, cost); a forced start is not run on,
+//! [`START_REVOLUTIONS`] and shot again, up to [`START_STAGES`] runs in all: with the implicit
+//! integrator a stage costs a fraction of a millisecond, and `smooth` at 1600 rpm needs more
+//! than eight revolutions (docs/model.md §5.3 step 3b, cost); a forced start is not run on,
 //! where no such gain was measured.
 //!
-//! *Implementation choice (integration).* The period map is integrated with Dormand–Prince 5(4)
-//! at rtol [`RTOL_ORBIT`] with the atol scale and the step caps of step 3 (a tenth of the
-//! contact period in contact, half the time to close the gap outside): tight enough that the
-//! contact-free forced response agrees with step 1's complex amplitude to 1e-9. The monodromy
-//! matrix and ∂x(T)/∂(ln T) are the exact derivatives of the period map integrated on the step
-//! sequence of the nominal trajectory (internal numerical differentiation), which keeps the
-//! period map a smooth function of the start: the variational equations of each Dormand–Prince
-//! stage are integrated with it in one pass ([`dopri5_replay_tangent`]), with the contact law's
-//! Jacobian of [`super::contact_gradient`] (the law is a penalty force, so there is no impact
-//! to locate; its kinks are crossed within a step as by the period map itself). This is the
-//! limit of the forward differences used before (tested against them) at the cost of about
-//! three replays instead of seven. Newton adapts the step sequence anew after
-//! every step larger than 1e-5 (scaled) and converges on one fixed sequence at the end.
+//! *Implementation choice (integration).* A limit cycle — which always touches: without contact
+//! the autonomous equations are linear and have no isolated cycle — is integrated (start run,
+//! period maps, monodromy matrix and statistics) with the L-stable linearly implicit RODAS3
+//! ([`crate::numerics::rosenbrock`]) at step 3's rtol [`RTOL_STEP3`] and atol scale, in the
+//! polar tilt coordinates of [`super::polar`] (in Cartesian coordinates the stiff radial
+//! direction of a touching rim turns within every step, and the steps stayed at 1.7e-5 s), with
+//! no step cap in contact (the method damps the contact and squeeze modes that the cap resolves
+//! for an explicit method) and the approach to a contact resolved as below. At the `radial`
+//! fold a period map then takes 48 steps instead of about 6 700. The monodromy matrix and
+//! ∂x(T)/∂(ln T) are the exact derivatives of that discrete map on the frozen step sequence
+//! ([`rosenbrock_replay_tangent`], its second-derivative terms from central differences of the
+//! analytic Jacobian), carried to the Cartesian turning frame by the chain rule. Being the
+//! discrete map's, its multipliers damp the modes faster than its steps (L-stability): for a
+//! limit cycle that is harmless, every non-trivial multiplier is tiny (≈ 1e-19 at the folds).
+//! Forced orbits keep Dormand–Prince 5(4) with step 3's caps (a tenth
+//! of the contact period in contact, half the time to close the gap outside), at rtol
+//! [`RTOL_STEP3`] when the start run touched and [`RTOL_SMOOTH`] otherwise (tight enough that the
+//! contact-free forced response agrees with step 1's complex amplitude to 1e-9): a forced
+//! orbit's slowest mode is often the lightly damped contact mode (|μ| ≈ 0.012 per period at
+//! 4000 rpm with 5 N of axial force), which the implicit map would damp to 0.0017, and its
+//! start run with RODAS3 made the orbit ten times slower. Dormand–Prince's monodromy matrix is
+//! the exact derivative of its period map on the step sequence of the nominal trajectory, the
+//! variational equations of each stage integrated with it in one pass
+//! ([`dopri5_replay_tangent`]), with the contact law's Jacobian of
+//! [`super::contact_gradient`] (the law is a penalty force, so there is no impact to locate; its
+//! kinks are crossed within a step as by the period map itself). Newton adapts the step
+//! sequence anew after every step larger than 1e-2 (scaled) and converges on one fixed sequence
+//! at the end.
 
 use std::f64::consts::TAU;
 
 use super::linear::LinearResponse;
+use super::polar;
 use super::rub::{
     contact_period, integrator_options, revolution_period, start_state, state_scale, Plate,
 };
 use super::whirl::TurningFrame;
 use super::{axial_frequency, PlateDynamicsInput};
 use crate::numerics::ode::{
-    dopri5, dopri5_replay, dopri5_replay_tangent, Dopri5Options, Dopri5Status, Linearised,
+    dopri5, dopri5_replay, dopri5_replay_tangent, Dopri5Options, Dopri5Report, Dopri5Status,
+    Linearised,
+};
+use crate::numerics::rosenbrock::{
+    rosenbrock, rosenbrock_replay, rosenbrock_replay_tangent, RosenbrockOptions,
 };
 use crate::numerics::shooting::{
     shoot, PeriodMap, PeriodicSolution, ShootingFailure, ShootingOptions,
@@ -75,8 +96,9 @@ const RTOL_STEP3: f64 = 1e-6;
 /// Revolutions of step 3 run before shooting.
 const START_REVOLUTIONS: f64 = 4.0;
 /// Start runs of [`START_REVOLUTIONS`] an autonomous orbit may take before shooting is given
-/// up because the start is still too far from its return (module docs).
-const START_STAGES: usize = 2;
+/// up because the start is still too far from its return (module docs): with RODAS3 a stage
+/// costs about 0.3 ms, so six are cheap next to the simulation they may save.
+const START_STAGES: usize = 6;
 /// The step cap out of contact, as a fraction of step 3's contact cap, below which the steps
 /// towards a contact do not shrink (step 3: 1). The contact law jumps by c_s·δ̇ where a contact
 /// begins; a step across that instant makes the period map jump by an amount that grows with
@@ -181,38 +203,102 @@ struct OrbitProblem {
     frame: Option<TurningFrame>,
 }
 
+/// The integrator of a period map (module docs, integration).
+#[derive(Debug, Clone, Copy)]
+enum Scheme {
+    /// Dormand–Prince 5(4): forced orbits, whose multipliers must resolve the contact mode.
+    Explicit(Dopri5Options<6>),
+    /// RODAS3 in polar tilt coordinates: limit cycles, whose contact and squeeze modes would
+    /// hold an explicit method to steps far below the orbit's own time scale.
+    Implicit(RosenbrockOptions<6>),
+}
+
 /// The period map from the time `t0` on (the forced equations depend on the phase).
 struct OrbitMap<'a> {
     problem: &'a OrbitProblem,
     t0: f64,
-    opts: Dopri5Options<6>,
+    scheme: Scheme,
+}
+
+impl OrbitMap<'_> {
+    /// Integrates adaptively from (t0, x0) over `period`, calling `observer` at every accepted
+    /// step; `None` when the integration does not complete.
+    fn integrate(
+        &self,
+        x0: &[f64; 6],
+        period: f64,
+        observer: impl FnMut(f64, &[f64; 6]),
+    ) -> Option<[f64; 6]> {
+        let eq = &self.problem.equations;
+        let (in_contact, floor) = self.problem.map_caps();
+        let end = self.t0 + period;
+        let r = match &self.scheme {
+            Scheme::Explicit(opts) => dopri5(
+                |t, y| eq.rhs(t, y),
+                self.t0,
+                *x0,
+                end,
+                opts,
+                |_, y| eq.max_step(y, in_contact, floor),
+                observer,
+            ),
+            Scheme::Implicit(opts) => {
+                return implicit_run(eq, self.t0, x0, end, opts, floor, observer)
+                    .filter(|r| r.status == Dopri5Status::Completed)
+                    .map(|r| polar::cartesian(&r.y));
+            }
+        };
+        (r.status == Dopri5Status::Completed).then_some(r.y)
+    }
+}
+
+/// RODAS3 in polar tilt coordinates ([`polar`]) from the Cartesian state `x0` at `t0` to
+/// `t_end`, with the observer seeing Cartesian states; `None` at zero tilt. In contact there
+/// is no step cap: the implicit method damps the contact modes that the cap resolves for the
+/// explicit one; the approach to a contact stays resolved down to `floor`.
+fn implicit_run(
+    eq: &Equations,
+    t0: f64,
+    x0: &[f64; 6],
+    t_end: f64,
+    opts: &RosenbrockOptions<6>,
+    floor: f64,
+    mut observer: impl FnMut(f64, &[f64; 6]),
+) -> Option<Dopri5Report<6>> {
+    let p0 = polar::polar(x0)?;
+    Some(rosenbrock(
+        |t, p| polar::rhs(|t, y| eq.rhs(t, y), t, p),
+        |t, p| polar::linearised(|t, y| eq.linearised(t, y), t, p),
+        t0,
+        p0,
+        t_end,
+        opts,
+        |_, p| eq.max_step(&polar::cartesian(p), f64::INFINITY, floor),
+        |t, p| observer(t, &polar::cartesian(p)),
+    ))
 }
 
 impl PeriodMap<6> for OrbitMap<'_> {
     fn flow(&self, x0: &[f64; 6], period: f64) -> Option<([f64; 6], Vec<f64>)> {
-        let eq = &self.problem.equations;
-        let (in_contact, floor) = self.problem.map_caps();
         let mut fractions = Vec::new();
-        let r = dopri5(
-            |t, y| eq.rhs(t, y),
-            self.t0,
-            *x0,
-            self.t0 + period,
-            &self.opts,
-            |_, y| eq.max_step(y, in_contact, floor),
-            |t, _| fractions.push((t - self.t0) / period),
-        );
-        (r.status == Dopri5Status::Completed).then_some((r.y, fractions))
+        let end = self.integrate(x0, period, |t, _| fractions.push((t - self.t0) / period))?;
+        Some((end, fractions))
     }
 
     fn replay(&self, x0: &[f64; 6], period: f64, fractions: &[f64]) -> Option<[f64; 6]> {
         let eq = &self.problem.equations;
-        dopri5_replay(
-            |t, y| eq.rhs(t, y),
-            self.t0,
-            *x0,
-            fractions.iter().map(|f| self.t0 + f * period),
-        )
+        let times = fractions.iter().map(|f| self.t0 + f * period);
+        match &self.scheme {
+            Scheme::Explicit(_) => dopri5_replay(|t, y| eq.rhs(t, y), self.t0, *x0, times),
+            Scheme::Implicit(_) => rosenbrock_replay(
+                |t, p| polar::rhs(|t, y| eq.rhs(t, y), t, p),
+                |t, p| polar::linearised(|t, y| eq.linearised(t, y), t, p),
+                self.t0,
+                polar::polar(x0)?,
+                times,
+            )
+            .map(|p| polar::cartesian(&p)),
+        }
     }
 
     fn monodromy(
@@ -222,12 +308,32 @@ impl PeriodMap<6> for OrbitMap<'_> {
         fractions: &[f64],
     ) -> Option<([f64; 6], [[f64; 6]; 6], [f64; 6])> {
         let eq = &self.problem.equations;
-        dopri5_replay_tangent(
-            |t, y| eq.linearised(t, y),
-            self.t0,
-            *x0,
-            fractions.iter().map(|f| self.t0 + f * period),
-        )
+        let times = fractions.iter().map(|f| self.t0 + f * period);
+        match &self.scheme {
+            Scheme::Explicit(_) => {
+                dopri5_replay_tangent(|t, y| eq.linearised(t, y), self.t0, *x0, times)
+            }
+            Scheme::Implicit(opts) => {
+                // Φ = ∂y/∂p(end)·Φ_p·∂p/∂y(start), and likewise ∂x(T)/∂ln T.
+                let into = polar::polar_derivative(x0)?;
+                let (end, phi_p, d_p) = rosenbrock_replay_tangent(
+                    |t, p| polar::linearised(|t, y| eq.linearised(t, y), t, p),
+                    self.t0,
+                    polar::polar(x0)?,
+                    times,
+                    opts,
+                )?;
+                let out = polar::cartesian_derivative(&end);
+                let mul = |a: &[[f64; 6]; 6], b: &[[f64; 6]; 6]| -> [[f64; 6]; 6] {
+                    std::array::from_fn(|i| {
+                        std::array::from_fn(|j| (0..6).map(|k| a[i][k] * b[k][j]).sum())
+                    })
+                };
+                let phi = mul(&mul(&out, &phi_p), &into);
+                let d = std::array::from_fn(|i| (0..6).map(|k| out[i][k] * d_p[k]).sum());
+                Some((polar::cartesian(&end), phi, d))
+            }
+        }
     }
 }
 
@@ -366,7 +472,8 @@ struct StartRun {
 }
 
 impl StartRun {
-    /// Continues the run by `duration` with step 3's tolerances and caps.
+    /// Continues the run by `duration` with RODAS3 at step 3's tolerances (module docs,
+    /// integration).
     fn extend(
         &mut self,
         problem: &OrbitProblem,
@@ -374,28 +481,49 @@ impl StartRun {
         duration: f64,
     ) -> Result<(), OrbitFailure> {
         let eq = &problem.equations;
-        let step = problem.contact_step;
         let autonomous = problem.forced_period.is_none();
-        let mut opts = integrator_options(p, RTOL_STEP3);
-        opts.initial_step = self.next_step;
         let (trajectory, touched) = (&mut self.trajectory, &mut self.touched);
-        let r = dopri5(
-            |t, y| eq.rhs(t, y),
-            self.t,
-            self.y,
-            self.t + duration,
-            &opts,
-            |_, y| eq.max_step(y, step, step),
-            |t, y| {
-                *touched = *touched || problem.torque(y) > 0.0;
-                if autonomous {
-                    trajectory.push((t, *y));
-                }
-            },
-        );
-        if r.status != Dopri5Status::Completed {
-            return Err(OrbitFailure::StartRun);
+        let observer = |t: f64, y: &[f64; 6]| {
+            *touched = *touched || problem.torque(y) > 0.0;
+            if autonomous {
+                trajectory.push((t, *y));
+            }
+        };
+        // A limit cycle's start runs as its period maps, with RODAS3; a forced orbit's as step
+        // 3 (its period maps are Dormand–Prince's, module docs).
+        let r = if autonomous {
+            let mut opts = implicit_options(p, &self.y);
+            opts.initial_step = self.next_step;
+            let (_, floor) = problem.map_caps();
+            implicit_run(
+                eq,
+                self.t,
+                &self.y,
+                self.t + duration,
+                &opts,
+                floor,
+                observer,
+            )
+            .map(|mut r| {
+                r.y = polar::cartesian(&r.y);
+                r
+            })
+        } else {
+            let step = problem.contact_step;
+            let mut opts = integrator_options(p, RTOL_STEP3);
+            opts.initial_step = self.next_step;
+            Some(dopri5(
+                |t, y| eq.rhs(t, y),
+                self.t,
+                self.y,
+                self.t + duration,
+                &opts,
+                |_, y| eq.max_step(y, step, step),
+                observer,
+            ))
         }
+        .filter(|r| r.status == Dopri5Status::Completed)
+        .ok_or(OrbitFailure::StartRun)?;
         self.t = r.t;
         self.y = r.y;
         self.next_step = (r.next_step.is_finite() && r.next_step > 0.0).then_some(r.next_step);
@@ -431,7 +559,15 @@ fn shoot_from<'a>(
     let map = OrbitMap {
         problem,
         t0: run.t,
-        opts: integrator_options(p, if run.touched { RTOL_STEP3 } else { RTOL_SMOOTH }),
+        // A limit cycle always touches: without contact the autonomous equations are linear
+        // and have no isolated cycle, so its maps are implicit even before the start run has
+        // touched (a contact-free Dormand–Prince map at rtol 1e-10 only to find the start far
+        // cost `smooth` at 1600 rpm 9 ms).
+        scheme: match (problem.kind, run.touched) {
+            (OrbitKind::Autonomous, _) => Scheme::Implicit(implicit_options(p, &run.y)),
+            (_, false) => Scheme::Explicit(integrator_options(p, RTOL_SMOOTH)),
+            (_, true) => Scheme::Explicit(integrator_options(p, RTOL_STEP3)),
+        },
     };
     let opts = ShootingOptions {
         scale: *scale,
@@ -444,6 +580,23 @@ fn shoot_from<'a>(
     Ok((map, solution))
 }
 
+/// RODAS3 at step 3's tolerances and attempt budget in the polar coordinates of [`polar`] from
+/// the Cartesian state `y` on (module docs, integration): the angle and its rate get the tilt's
+/// absolute tolerances over the tilt magnitude (at least h₀/r_o), so that an error of the angle
+/// is measured by the displacement of the rim it makes.
+fn implicit_options(p: &PlateDynamicsInput, y: &[f64; 6]) -> RosenbrockOptions<6> {
+    let dp = integrator_options(p, RTOL_STEP3);
+    let tilt = (y[1] * y[1] + y[2] * y[2])
+        .sqrt()
+        .max(p.clearance_scale_m / p.outer_radius_m);
+    let mut atol = dp.atol;
+    atol[2] = atol[1] / tilt;
+    atol[5] = atol[4] / tilt;
+    let mut opts = RosenbrockOptions::new(dp.rtol, atol);
+    opts.max_attempts = dp.max_attempts;
+    opts
+}
+
 /// Mean and peak of T_c over one period (trapezoid rule over the accepted steps of the
 /// adaptive period map, as step 3), any contact, and the largest scaled distance from the start.
 fn orbit_statistics(
@@ -452,35 +605,23 @@ fn orbit_statistics(
     solution: &PeriodicSolution<6>,
     scale: &[f64; 6],
 ) -> (f64, f64, bool, f64) {
-    let eq = &problem.equations;
     let x0 = solution.start;
     let t0 = map.t0;
     let mut prev = (t0, problem.torque(&x0));
     let (mut integral, mut peak, mut contact) = (0.0, prev.1, prev.1 > 0.0);
     let mut excursion: f64 = 0.0;
-    dopri5(
-        |t, y| eq.rhs(t, y),
-        t0,
-        x0,
-        t0 + solution.period,
-        &map.opts,
-        |_, y| {
-            let (in_contact, floor) = problem.map_caps();
-            eq.max_step(y, in_contact, floor)
-        },
-        |t, y| {
-            let torque = problem.torque(y);
-            integral += 0.5 * (t - prev.0) * (prev.1 + torque);
-            peak = peak.max(torque);
-            contact |= torque > 0.0;
-            prev = (t, torque);
-            let d = (0..6)
-                .map(|i| ((y[i] - x0[i]) / scale[i]).powi(2))
-                .sum::<f64>()
-                .sqrt();
-            excursion = excursion.max(d);
-        },
-    );
+    map.integrate(&x0, solution.period, |t, y| {
+        let torque = problem.torque(y);
+        integral += 0.5 * (t - prev.0) * (prev.1 + torque);
+        peak = peak.max(torque);
+        contact |= torque > 0.0;
+        prev = (t, torque);
+        let d = (0..6)
+            .map(|i| ((y[i] - x0[i]) / scale[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        excursion = excursion.max(d);
+    });
     (integral / solution.period, peak, contact, excursion)
 }
 
@@ -804,7 +945,7 @@ mod tests {
             let map = OrbitMap {
                 problem: &problem,
                 t0: orbit.start_time_s,
-                opts: integrator_options(p, RTOL_STEP3),
+                scheme: Scheme::Explicit(integrator_options(p, RTOL_STEP3)),
             };
             let sol = &orbit.solution;
             let scale = state_scale(p);
@@ -840,6 +981,71 @@ mod tests {
             // times the curvature, 1e-6 relative to the entries (of order 1 in scaled units).
             assert!(worst <= 1e-4, "{:?}: {worst:e}", orbit.kind);
         }
+    }
+
+    #[test]
+    fn implicit_monodromy_of_a_fold_cycle_equals_difference_quotients_of_its_period_map() {
+        // The `radial` rupture-fold limit cycle (autonomous, pressed into both steel plates):
+        // shot with RODAS3 in polar tilt coordinates. Its Φ and ∂x(T)/∂ln T, mapped back to
+        // the Cartesian turning frame, against central differences of the replayed map (relative
+        // step 1e-6 of the scaled state).
+        let design = crate::Design {
+            grooves: Some(crate::Grooves::radial()),
+            ..crate::Design::default()
+        };
+        let p = crate::Pack::new(&design)
+            .expect("valid")
+            .first_plate_input(620.0);
+        let lin = linear_response(&p);
+        let orbit = periodic_orbit(&p, &lin).expect("a stable limit cycle");
+        assert_eq!(orbit.kind, OrbitKind::Autonomous);
+        assert!(orbit.contact);
+        let problem = OrbitProblem::new(&p).expect("periodic");
+        let sol = &orbit.solution;
+        let map = OrbitMap {
+            problem: &problem,
+            t0: orbit.start_time_s,
+            scheme: Scheme::Implicit(implicit_options(&p, &sol.start)),
+        };
+        let scale = state_scale(&p);
+        let (end, phi, d_ln_t) = map
+            .monodromy(&sol.start, sol.period, &sol.fractions)
+            .expect("finite");
+        let base = map
+            .replay(&sol.start, sol.period, &sol.fractions)
+            .expect("finite");
+        for i in 0..6 {
+            assert!(
+                ((end[i] - base[i]) / scale[i]).abs() <= 1e-12,
+                "the same map"
+            );
+        }
+        let eps = 1e-6;
+        let mut worst: f64 = 0.0;
+        for j in 0..7 {
+            let run = |s: f64| {
+                if j < 6 {
+                    let mut x = sol.start;
+                    x[j] += s * eps * scale[j];
+                    map.replay(&x, sol.period, &sol.fractions)
+                } else {
+                    map.replay(&sol.start, sol.period * (1.0 + s * eps), &sol.fractions)
+                }
+                .expect("finite")
+            };
+            let (a, b) = (run(1.0), run(-1.0));
+            for i in 0..6 {
+                let fd = (a[i] - b[i]) / (2.0 * eps * scale[i]);
+                let exact = if j < 6 {
+                    phi[i][j] * scale[j] / scale[i]
+                } else {
+                    d_ln_t[i] / scale[i]
+                };
+                worst = worst.max((exact - fd).abs());
+            }
+        }
+        // Entries of order 1 (scaled); central differences are accurate to ≈ 1e-8 here.
+        assert!(worst <= 1e-5, "{worst:e}");
     }
 
     #[test]
