@@ -4,7 +4,7 @@
 
 use axum::extract::{Path, State};
 use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
-use axum::response::{IntoResponse, Response};
+use axum::response::Response;
 use axum::Json;
 use serde::{Deserialize, Serialize};
 use utoipa::openapi::schema::{Object, Schema};
@@ -18,6 +18,7 @@ use wetclutch_calibrate::{
 use super::auth::Caller;
 use super::blocking::run_blocking;
 use super::design_source::resolve;
+use super::download::{self, attachment};
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::ApiJson;
 use super::submit::{idempotency_key, submit};
@@ -344,12 +345,11 @@ pub async fn get_fit_csv(
     Path(id): Path<String>,
 ) -> ApiResult<Response> {
     let csv = artefact(&state, &id, CalibrationArtefact::FitCsv).await?;
-    let mut resp = ([(header::CONTENT_TYPE, "text/csv; charset=utf-8")], csv).into_response();
-    if let Ok(v) = HeaderValue::from_str(&format!("attachment; filename=\"calibration-{id}.csv\""))
-    {
-        resp.headers_mut().insert(header::CONTENT_DISPOSITION, v);
-    }
-    Ok(resp)
+    Ok(attachment(
+        "text/csv; charset=utf-8",
+        &format!("calibration-{id}.csv"),
+        csv,
+    ))
 }
 
 /// The fitted curves (lines) against the measurements (circles), one colour per experiment.
@@ -365,7 +365,7 @@ pub async fn get_fit_svg(
     Path(id): Path<String>,
 ) -> ApiResult<Response> {
     let svg = artefact(&state, &id, CalibrationArtefact::FitSvg).await?;
-    Ok(([(header::CONTENT_TYPE, "image/svg+xml")], svg).into_response())
+    Ok(download::svg(svg))
 }
 
 /// `POST /v1/calibrations/{id}/design`.

@@ -13,6 +13,7 @@ use serde::Deserialize;
 use utoipa::ToSchema;
 
 use super::blocking::run_blocking;
+use super::download::{self, attachment};
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::ApiJson;
 use super::sweeps::{stored_sweep, StoredSweepJob};
@@ -122,25 +123,16 @@ pub async fn create_comparison(
     })?;
     Ok(match Representation::of(&headers) {
         Representation::Json => Json(comparison).into_response(),
-        Representation::Csv => {
-            let csv = comparison.to_csv();
-            (
-                [
-                    (header::CONTENT_TYPE, "text/csv; charset=utf-8"),
-                    (
-                        header::CONTENT_DISPOSITION,
-                        "attachment; filename=\"comparison.csv\"",
-                    ),
-                ],
-                csv,
-            )
-                .into_response()
-        }
+        Representation::Csv => attachment(
+            "text/csv; charset=utf-8",
+            "comparison.csv",
+            comparison.to_csv(),
+        ),
         Representation::Svg => {
             let svg = run_blocking("rendering the comparison", move || comparison.to_svg())
                 .await?
                 .map_err(ApiError::Internal)?;
-            ([(header::CONTENT_TYPE, "image/svg+xml")], svg).into_response()
+            download::svg(svg)
         }
     })
 }

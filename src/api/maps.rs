@@ -2,13 +2,14 @@
 //! sweep per slice), the long-form CSV and the Modelica table text. A map's id is its job's id.
 
 use axum::extract::{Path, State};
-use axum::http::{header, HeaderMap, HeaderValue};
-use axum::response::{IntoResponse, Response};
+use axum::http::HeaderMap;
+use axum::response::Response;
 use axum::Json;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::auth::Caller;
+use super::download::attachment;
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::ApiJson;
 use super::submit::{idempotency_key, normalise, submit};
@@ -154,19 +155,9 @@ async fn load_request(state: &AppState, id: &str) -> ApiResult<MapJobRequest> {
     serde_json::from_str(&request).map_err(|e| ApiError::Internal(format!("map request: {e}")))
 }
 
-/// A download named `wetclutch-map-{id}.{extension}`.
-fn download(
-    id: &str,
-    content_type: &'static str,
-    extension: &str,
-    body: impl IntoResponse,
-) -> Response {
-    let mut resp = ([(header::CONTENT_TYPE, content_type)], body).into_response();
-    let disposition = format!("attachment; filename=\"wetclutch-map-{id}.{extension}\"");
-    if let Ok(v) = HeaderValue::from_str(&disposition) {
-        resp.headers_mut().insert(header::CONTENT_DISPOSITION, v);
-    }
-    resp
+/// The name a map's download is saved under.
+fn filename(id: &str, extension: &str) -> String {
+    format!("wetclutch-map-{id}.{extension}")
 }
 
 /// The map in long form: one row per grid point, `oil_temperature_c`, `supply_flow_l_min`,
@@ -183,10 +174,9 @@ pub async fn get_map_csv(
     Path(id): Path<String>,
 ) -> ApiResult<Response> {
     let map = load_map(&state, &id).await?;
-    Ok(download(
-        &id,
+    Ok(attachment(
         "text/csv; charset=utf-8",
-        "csv",
+        &filename(&id, "csv"),
         map_csv(&map),
     ))
 }
@@ -207,10 +197,9 @@ pub async fn get_modelica_tables(
     Path(id): Path<String>,
 ) -> ApiResult<Response> {
     let map = load_map(&state, &id).await?;
-    Ok(download(
-        &id,
+    Ok(attachment(
         "text/plain; charset=utf-8",
-        "txt",
+        &filename(&id, "txt"),
         modelica_tables(&map),
     ))
 }
@@ -236,5 +225,9 @@ pub async fn get_drag_fmu(
     let request = load_request(&state, &id).await?;
     let fmu = map_fmu(&map, &request.design, Some(&id))
         .map_err(|e| ApiError::Internal(format!("map {id}: {e}")))?;
-    Ok(download(&id, "application/octet-stream", "fmu", fmu))
+    Ok(attachment(
+        "application/octet-stream",
+        &filename(&id, "fmu"),
+        fmu,
+    ))
 }

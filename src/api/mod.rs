@@ -9,6 +9,7 @@ pub mod calibrations;
 pub mod comparisons;
 pub mod design_source;
 pub mod designs;
+mod download;
 pub mod error;
 pub mod evaluate;
 pub mod extract;

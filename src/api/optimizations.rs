@@ -3,7 +3,7 @@
 
 use axum::extract::{Path, State};
 use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
-use axum::response::{IntoResponse, Response};
+use axum::response::Response;
 use axum::Json;
 use serde::Serialize;
 use utoipa::ToSchema;
@@ -14,6 +14,7 @@ use super::artefacts::{
 };
 use super::auth::Caller;
 use super::blocking::run_blocking;
+use super::download::{self, attachment};
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::ApiJson;
 use super::submit::{idempotency_key, normalise, submit};
@@ -304,16 +305,6 @@ pub async fn get_comparison(
     Ok(Json(ComparisonView { id, comparison }))
 }
 
-fn text_response(body: String, content_type: &'static str, filename: Option<String>) -> Response {
-    let mut resp = ([(header::CONTENT_TYPE, content_type)], body).into_response();
-    if let Some(v) =
-        filename.and_then(|f| HeaderValue::from_str(&format!("attachment; filename=\"{f}\"")).ok())
-    {
-        resp.headers_mut().insert(header::CONTENT_DISPOSITION, v);
-    }
-    resp
-}
-
 /// Every stage's front as CSV, one row per design in the order of `/pareto`: stage, index, the
 /// eight variables, true and surrogate T_s and T_high with relative errors (empty in direct
 /// mode), constraint values, rank, crowding (`inf` at the ends), n_c (empty if none), mean
@@ -330,10 +321,10 @@ pub async fn get_pareto_csv(
     Path(id): Path<String>,
 ) -> ApiResult<Response> {
     let csv = run_artefact(&state, &id, RunArtefact::ParetoCsv).await?;
-    Ok(text_response(
-        csv,
+    Ok(attachment(
         "text/csv; charset=utf-8",
-        Some(format!("pareto-{id}.csv")),
+        &format!("pareto-{id}.csv"),
+        csv,
     ))
 }
 
@@ -351,7 +342,7 @@ pub async fn get_pareto_svg(
     Path(id): Path<String>,
 ) -> ApiResult<Response> {
     let svg = run_artefact(&state, &id, RunArtefact::ParetoSvg).await?;
-    Ok(text_response(svg, "image/svg+xml", None))
+    Ok(download::svg(svg))
 }
 
 /// Total drag torque against speed of the optimum, `radial`, `spiral70` and the random
@@ -368,7 +359,7 @@ pub async fn get_comparison_svg(
     Path(id): Path<String>,
 ) -> ApiResult<Response> {
     let svg = run_artefact(&state, &id, RunArtefact::ComparisonSvg).await?;
-    Ok(text_response(svg, "image/svg+xml", None))
+    Ok(download::svg(svg))
 }
 
 /// The base design with the grooves of an eight-variable vector (docs/model.md §7 units), the

@@ -1,12 +1,13 @@
 //! Sweep jobs: submission and results (JSON, CSV, SVG). A sweep's id is its job's id.
 
 use axum::extract::{Path, State};
-use axum::http::{header, HeaderMap, HeaderValue};
-use axum::response::{IntoResponse, Response};
+use axum::http::HeaderMap;
+use axum::response::Response;
 use axum::Json;
 
 use super::auth::Caller;
 use super::blocking::run_blocking;
+use super::download::{self, attachment};
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::ApiJson;
 use super::submit::{idempotency_key, normalise, submit};
@@ -121,16 +122,11 @@ pub async fn get_sweep_csv(
     Path(id): Path<String>,
 ) -> ApiResult<Response> {
     let (_, report) = load(&state, &id).await?;
-    let disposition = format!("attachment; filename=\"sweep-{id}.csv\"");
-    let mut resp = (
-        [(header::CONTENT_TYPE, "text/csv; charset=utf-8")],
+    Ok(attachment(
+        "text/csv; charset=utf-8",
+        &format!("sweep-{id}.csv"),
         to_csv(&report.points),
-    )
-        .into_response();
-    if let Ok(v) = HeaderValue::from_str(&disposition) {
-        resp.headers_mut().insert(header::CONTENT_DISPOSITION, v);
-    }
-    Ok(resp)
+    ))
 }
 
 /// The curve as SVG: total, viscous and collision torque against speed, n_c marked.
@@ -152,5 +148,5 @@ pub async fn get_sweep_svg(
     })
     .await?
     .map_err(ApiError::Internal)?;
-    Ok(([(header::CONTENT_TYPE, "image/svg+xml")], svg).into_response())
+    Ok(download::svg(svg))
 }

@@ -6,14 +6,15 @@
 use std::collections::BTreeMap;
 
 use axum::extract::{Path, State};
-use axum::http::{header, HeaderMap, HeaderValue};
-use axum::response::{IntoResponse, Response};
+use axum::http::HeaderMap;
+use axum::response::Response;
 use axum::Json;
 use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
 
 use super::auth::Caller;
 use super::blocking::run_blocking;
+use super::download::{attachment, svg};
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::{ApiJson, ApiQuery};
 use super::submit::{idempotency_key, normalise, submit};
@@ -211,16 +212,11 @@ pub async fn get_samples_csv(
         .get_tolerance_study_samples_csv(&id)
         .await?
         .ok_or_else(|| missing(&id))?;
-    let mut resp = ([(header::CONTENT_TYPE, "text/csv; charset=utf-8")], csv).into_response();
-    let disposition = format!("attachment; filename=\"tolerance-study-{id}.csv\"");
-    if let Ok(v) = HeaderValue::from_str(&disposition) {
-        resp.headers_mut().insert(header::CONTENT_DISPOSITION, v);
-    }
-    Ok(resp)
-}
-
-fn svg(body: String) -> Response {
-    ([(header::CONTENT_TYPE, "image/svg+xml")], body).into_response()
+    Ok(attachment(
+        "text/csv; charset=utf-8",
+        &format!("tolerance-study-{id}.csv"),
+        csv,
+    ))
 }
 
 /// The chart title's short name of a study.

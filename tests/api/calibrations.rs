@@ -15,7 +15,7 @@ use wetclutch::schema::{DesignSpec, Preset};
 use wetclutch_optim::Rng;
 
 use crate::backends::FreshDatabase;
-use crate::helpers::{follow_events, spawn_app, spawn_app_on, TestApp};
+use crate::helpers::{assert_attachment, follow_events, spawn_app, spawn_app_on, TestApp};
 
 /// The coefficients the synthetic rig really has (engine defaults: 0.06 and 8 mrad).
 const TRUE_PUMP: f64 = 0.09;
@@ -224,11 +224,8 @@ async fn a_calibration_recovers_the_rigs_coefficients_and_saves_them_as_a_design
 
     // The fit as CSV: the points of the JSON view, then the fitted curve.
     let resp = app.get(&format!("/v1/calibrations/{id}/fit.csv")).await;
-    assert_eq!(resp.status(), 200);
-    assert!(resp.headers()["content-type"]
-        .to_str()
-        .unwrap()
-        .starts_with("text/csv"));
+    let name = format!("calibration-{id}.csv");
+    assert_attachment(&resp, "text/csv; charset=utf-8", &name);
     let csv = resp.text().await.unwrap();
     let mut lines = csv.lines();
     assert_eq!(lines.next(), Some(FIT_CSV_HEADER));

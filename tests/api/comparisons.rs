@@ -5,7 +5,7 @@
 use serde_json::{json, Value};
 
 use crate::backends::FreshDatabase;
-use crate::helpers::{small_design, spawn_app_on, TestApp};
+use crate::helpers::{assert_attachment, small_design, spawn_app_on, TestApp};
 
 /// Runs a sweep of `body` to success; returns its id.
 async fn sweep(app: &TestApp, body: Value) -> String {
@@ -123,11 +123,7 @@ async fn sweeps_compare_on_their_common_speeds(db: FreshDatabase) {
 
     // The CSV says exactly what the JSON says, row by row.
     let resp = compare(&app, &[&radial, &spiral], "text/csv").await;
-    assert_eq!(resp.status(), 200);
-    assert!(resp.headers()["content-type"]
-        .to_str()
-        .unwrap()
-        .starts_with("text/csv"));
+    assert_attachment(&resp, "text/csv; charset=utf-8", "comparison.csv");
     let csv = resp.text().await.unwrap();
     let mut lines = csv.lines();
     assert_eq!(

@@ -142,6 +142,27 @@ impl TestApp {
     }
 }
 
+/// Asserts that `resp` is a download as every artefact route answers it: 200, exactly
+/// `content_type`, and `Content-Disposition: attachment; filename="{filename}"`, byte for byte
+/// (browsers and `curl -OJ` save under that name).
+pub fn assert_attachment(resp: &reqwest::Response, content_type: &str, filename: &str) {
+    assert_eq!(resp.status(), 200, "{}", resp.url());
+    let header = |name: &str| resp.headers().get(name).map(|v| v.as_bytes().to_vec());
+    assert_eq!(
+        header("content-type"),
+        Some(content_type.as_bytes().to_vec()),
+        "{}",
+        resp.url()
+    );
+    let disposition = format!("attachment; filename=\"{filename}\"");
+    assert_eq!(
+        header("content-disposition"),
+        Some(disposition.into_bytes()),
+        "{}",
+        resp.url()
+    );
+}
+
 pub fn is_terminal(v: &Value) -> bool {
     matches!(
         v["state"].as_str(),

@@ -13,7 +13,7 @@ use std::process::Command;
 use serde_json::{json, Value};
 
 use crate::backends::FreshDatabase;
-use crate::helpers::{small_design, spawn_app_on, TestApp};
+use crate::helpers::{assert_attachment, small_design, spawn_app_on, TestApp};
 
 /// Submits a map and waits for it to succeed; returns its id and its finished job.
 async fn run_map(app: &TestApp, body: &Value) -> (String, Value) {
@@ -186,11 +186,8 @@ async fn the_tables_and_the_csv_hold_the_maps_numbers(db: FreshDatabase) {
         let slices = map["slices"].as_array().unwrap();
 
         let resp = app.get(&format!("/v1/maps/{id}/modelica.txt")).await;
-        assert_eq!(resp.status(), 200);
-        assert!(resp.headers()["content-type"]
-            .to_str()
-            .unwrap()
-            .starts_with("text/plain"));
+        let name = format!("wetclutch-map-{id}.txt");
+        assert_attachment(&resp, "text/plain; charset=utf-8", &name);
         let tables = parse_modelica(&resp.text().await.unwrap());
         assert_eq!(tables.len(), 2 * n_f, "{:?}", tables.keys());
         for i_f in 0..n_f {
@@ -234,11 +231,8 @@ async fn the_tables_and_the_csv_hold_the_maps_numbers(db: FreshDatabase) {
         // The long-form CSV: one row per grid point, slice order then speed order, every
         // column the JSON point's field of its name (or the slice's inputs).
         let resp = app.get(&format!("/v1/maps/{id}/map.csv")).await;
-        assert_eq!(resp.status(), 200);
-        assert!(resp.headers()["content-type"]
-            .to_str()
-            .unwrap()
-            .starts_with("text/csv"));
+        let name = format!("wetclutch-map-{id}.csv");
+        assert_attachment(&resp, "text/csv; charset=utf-8", &name);
         let text = resp.text().await.unwrap();
         let mut lines = text.lines();
         let header: Vec<&str> = lines.next().unwrap().split(',').collect();
@@ -507,13 +501,8 @@ async fn the_map_is_served_as_an_fmu(db: FreshDatabase) {
     let map = app.get_json(&format!("/v1/maps/{id}")).await;
     assert_eq!(map["links"]["drag_fmu"], format!("/v1/maps/{id}/drag.fmu"));
     let resp = app.get(&format!("/v1/maps/{id}/drag.fmu")).await;
-    assert_eq!(resp.status(), 200);
-    assert_eq!(resp.headers()["content-type"], "application/octet-stream");
-    let disposition = resp.headers()["content-disposition"]
-        .to_str()
-        .unwrap()
-        .to_string();
-    assert!(disposition.ends_with(".fmu\""), "{disposition}");
+    let name = format!("wetclutch-map-{id}.fmu");
+    assert_attachment(&resp, "application/octet-stream", &name);
     let bytes = resp.bytes().await.unwrap();
     assert_eq!(&bytes[..4], b"PK\x03\x04", "a zip's local file header");
     for member in [

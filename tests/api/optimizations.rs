@@ -10,7 +10,7 @@ use wetclutch::report::pareto::pareto_csv_header;
 use wetclutch_groove::DEFAULT_OBJECTIVES;
 
 use crate::backends::FreshDatabase;
-use crate::helpers::{spawn_app, spawn_app_on, TestApp};
+use crate::helpers::{assert_attachment, spawn_app, spawn_app_on, TestApp};
 
 /// A coarse model so that a small optimisation runs in seconds in the dev profile.
 fn coarse_design() -> Value {
@@ -228,12 +228,10 @@ async fn a_small_optimisation_completes_and_every_artefact_agrees(db: FreshDatab
     );
 
     // Pareto CSV agrees with the JSON row by row.
-    let csv = get_text(
-        &app,
-        &format!("/v1/optimizations/{id}/pareto.csv"),
-        "text/csv",
-    )
-    .await;
+    let resp = app.get(&format!("/v1/optimizations/{id}/pareto.csv")).await;
+    let name = format!("pareto-{id}.csv");
+    assert_attachment(&resp, "text/csv; charset=utf-8", &name);
+    let csv = resp.text().await.unwrap();
     let mut lines = csv.lines();
     let header = pareto_csv_header(&DEFAULT_OBJECTIVES);
     assert_eq!(lines.next(), Some(header.as_str()));

@@ -5,7 +5,7 @@ use serde_json::{json, Value};
 use wetclutch::report::{csv::to_csv, SweepReport, CSV_HEADER};
 
 use crate::backends::FreshDatabase;
-use crate::helpers::{follow_events, small_design, spawn_app_on};
+use crate::helpers::{assert_attachment, follow_events, small_design, spawn_app_on};
 
 async fn sweep_runs_to_completion_and_its_csv_matches_the_engine(db: FreshDatabase) {
     let app = spawn_app_on(&db.url, |_| {}).await;
@@ -65,11 +65,7 @@ async fn sweep_runs_to_completion_and_its_csv_matches_the_engine(db: FreshDataba
 
     // CSV: byte-equal to the engine's sweep of the same design through the same writer.
     let resp = app.get(&format!("/v1/sweeps/{id}/curve.csv")).await;
-    assert_eq!(resp.status(), 200);
-    assert!(resp.headers()["content-type"]
-        .to_str()
-        .unwrap()
-        .starts_with("text/csv"));
+    assert_attachment(&resp, "text/csv; charset=utf-8", &format!("sweep-{id}.csv"));
     let csv = resp.text().await.unwrap();
     assert_eq!(csv.lines().next(), Some(CSV_HEADER));
     let spec = wetclutch::schema::parse_design_json(&design.to_string()).unwrap();

@@ -6,7 +6,7 @@
 use serde_json::{json, Value};
 
 use crate::backends::FreshDatabase;
-use crate::helpers::{small_design, spawn_app_on, TestApp};
+use crate::helpers::{assert_attachment, small_design, spawn_app_on, TestApp};
 
 const METRICS: [&str; 6] = [
     "peak_low_speed_torque_nm",
@@ -41,11 +41,8 @@ async fn samples_table(app: &TestApp, id: &str, columns: &[&str]) -> Vec<Vec<Str
     let resp = app
         .get(&format!("/v1/tolerance-studies/{id}/samples.csv"))
         .await;
-    assert_eq!(resp.status(), 200);
-    assert!(resp.headers()["content-type"]
-        .to_str()
-        .unwrap()
-        .starts_with("text/csv"));
+    let name = format!("tolerance-study-{id}.csv");
+    assert_attachment(&resp, "text/csv; charset=utf-8", &name);
     let text = resp.text().await.unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
