@@ -16,7 +16,7 @@ use serde_json::Value;
 use utoipa::ToSchema;
 use wetclutch_groove::{
     CandidateOrigin, ChangePct, ComparisonEntry, Constraint, CurvePoint, DesignMetrics,
-    EvaluatedGroove, ParetoDesign, Rejection, ScalarisedOptimum, SensitivityReport,
+    EvaluatedGroove, GrooveVector, ParetoDesign, Rejection, ScalarisedOptimum, SensitivityReport,
 };
 use wetclutch_optim::operators::BOUNDARY_CROWDING;
 use wetclutch_optim::GenerationRecord;
@@ -24,6 +24,9 @@ use wetclutch_optim::GenerationRecord;
 use super::error::ApiError;
 use crate::report::pareto::{GrooveVariables, StageName};
 use crate::report::ContactBandRecord;
+use crate::schema::{
+    DesignSpec, GroovesSpec, InitialProfileSpec, OptimizationJobRequest, ProfileSpec,
+};
 use crate::store::optimizations::StageRow;
 
 /// The library's name of the groove-angle constraint, whose value and limit are radians.
@@ -165,6 +168,13 @@ impl From<&EvaluatedGroove> for EvaluatedDesignView {
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 pub struct FrontDesignView {
     pub variables: GrooveVariables,
+    /// The whole design the variables stand for: the run's base design with their groove, its
+    /// initial profile and the objectives' low-speed scan, exactly what
+    /// `POST /v1/optimizations/{id}/pareto/{k}/design` stores for a design of the final front
+    /// (so a client draws or sweeps it without mapping the variables itself). Null only for a
+    /// run stored by a version whose request this one cannot read.
+    #[schema(required = true)]
+    pub design: Option<DesignSpec>,
     #[schema(required = true)]
     pub metrics: Option<DesignMetricsView>,
     #[schema(required = true)]
@@ -196,11 +206,13 @@ pub struct FrontDesignView {
     pub origin: CandidateOrigin,
 }
 
-impl From<&ParetoDesign> for FrontDesignView {
-    fn from(p: &ParetoDesign) -> Self {
+impl FrontDesignView {
+    /// The view of `p`, a design of a run that ran `request` (`None`: not readable).
+    fn new(p: &ParetoDesign, request: Option<&OptimizationJobRequest>) -> Self {
         let d = EvaluatedDesignView::from(&p.design);
         Self {
             variables: d.variables,
+            design: request.map(|r| front_design(r, p.design.variables)),
             metrics: d.metrics,
             objectives: d.objectives,
             error: d.error,
@@ -492,10 +504,42 @@ pub fn sensitivity(row: StageRow) -> Result<StageSensitivity, ApiError> {
     })
 }
 
-pub fn front(row: StageRow) -> Result<StageFront, ApiError> {
+/// The base design of `req` with the groove of `x` (docs/model.md §7 units, mapped by
+/// [`GrooveVector::values`], the one mapping), the base's initial profile, and the objectives'
+/// low-speed scan, so that a sweep of it reproduces the stored T_s.
+pub fn front_design(req: &OptimizationJobRequest, x: GrooveVector) -> DesignSpec {
+    let mut design = req.design.clone();
+    let initial = design
+        .grooves
+        .as_ref()
+        .map_or(InitialProfileSpec::Radial, |g| g.profile.initial.clone());
+    let groove = x.values();
+    design.grooves = Some(GroovesSpec {
+        count: groove.count,
+        depth_mm: groove.depth_mm,
+        width_mm: groove.width_mm,
+        dam_ratio: groove.dam_ratio,
+        profile: ProfileSpec {
+            initial,
+            offsets_deg: groove.offsets_deg,
+        },
+    });
+    design.model.low_speed_max_rpm = req.settings.objectives.low_speed_max_rpm;
+    design
+}
+
+/// The stored front of one stage of a run that ran `request` (`None`: not readable), each
+/// design with the whole design it stands for.
+pub fn front(
+    row: StageRow,
+    request: Option<&OptimizationJobRequest>,
+) -> Result<StageFront, ApiError> {
     let designs = |value: Value, what| -> Result<Vec<FrontDesignView>, ApiError> {
         let designs: Vec<ParetoDesign> = stored(value, what)?;
-        Ok(designs.iter().map(FrontDesignView::from).collect())
+        Ok(designs
+            .iter()
+            .map(|p| FrontDesignView::new(p, request))
+            .collect())
     };
     let extra = row
         .extra

@@ -7,7 +7,6 @@ use axum::response::Response;
 use axum::Json;
 use serde::Serialize;
 use utoipa::ToSchema;
-use wetclutch_groove::GrooveVector;
 
 use super::artefacts::{
     self, ComparisonView, HistoryView, ParetoView, SamplesView, SensitivitiesView,
@@ -23,10 +22,7 @@ use super::views::DesignView;
 use super::AppState;
 use crate::report::pareto::OptimizationSummary;
 use crate::schema::JobKind;
-use crate::schema::{
-    DesignSource, DesignSpec, GroovesSpec, InitialProfileSpec, OptimizationJobRequest,
-    OptimizationRequestBody, ProfileSpec,
-};
+use crate::schema::{DesignSource, OptimizationJobRequest, OptimizationRequestBody};
 use crate::store::designs::FrontDesignSource;
 use crate::store::jobs::JobRow;
 use crate::store::jobs::JobState;
@@ -139,6 +135,13 @@ async fn stages(state: &AppState, id: &str, what: StageArtefact) -> ApiResult<Ve
     Ok(rows)
 }
 
+/// The request run `id` ran, as stored; `None` for a run stored by a version whose request this
+/// one cannot read (its views leave out what needs it).
+async fn stored_request(state: &AppState, id: &str) -> ApiResult<Option<OptimizationJobRequest>> {
+    let text = state.store.get_job_request(id).await?;
+    Ok(text.and_then(|text| serde_json::from_str(&text).ok()))
+}
+
 fn links(id: &str) -> OptimizationLinks {
     let base = format!("/v1/optimizations/{id}");
     OptimizationLinks {
@@ -186,11 +189,7 @@ pub async fn get_optimization(
         .as_ref()
         .and_then(|k| k.index)
         .map(|k| format!("/v1/optimizations/{id}/pareto/{k}/design"));
-    let request = state
-        .store
-        .get_job_request(&id)
-        .await?
-        .and_then(|text| serde_json::from_str(&text).ok());
+    let request = stored_request(&state, &id).await?;
     Ok(Json(OptimizationView {
         id,
         state: job_state,
@@ -258,9 +257,10 @@ pub async fn get_pareto(
     Path(id): Path<String>,
 ) -> ApiResult<Json<ParetoView>> {
     let rows = stages(&state, &id, StageArtefact::Pareto).await?;
+    let request = stored_request(&state, &id).await?;
     let stages = rows
         .into_iter()
-        .map(artefacts::front)
+        .map(|row| artefacts::front(row, request.as_ref()))
         .collect::<Result<_, _>>()?;
     Ok(Json(ParetoView { id, stages }))
 }
@@ -362,30 +362,6 @@ pub async fn get_comparison_svg(
     Ok(download::svg(svg))
 }
 
-/// The base design with the grooves of an eight-variable vector (docs/model.md §7 units), the
-/// initial profile of the base and the objectives' low-speed scan, so that a sweep of the
-/// saved design reproduces the stored T_s.
-fn front_design(req: &OptimizationJobRequest, x: [f64; 8]) -> DesignSpec {
-    let mut design = req.design.clone();
-    let initial = design
-        .grooves
-        .as_ref()
-        .map_or(InitialProfileSpec::Radial, |g| g.profile.initial.clone());
-    let groove = GrooveVector(x).values();
-    design.grooves = Some(GroovesSpec {
-        count: groove.count,
-        depth_mm: groove.depth_mm,
-        width_mm: groove.width_mm,
-        dam_ratio: groove.dam_ratio,
-        profile: ProfileSpec {
-            initial,
-            offsets_deg: groove.offsets_deg,
-        },
-    });
-    design.model.low_speed_max_rpm = req.settings.objectives.low_speed_max_rpm;
-    design
-}
-
 /// Saves design `k` of the final stage's front (the base design with that groove) as a stored
 /// design, which can then be swept with `POST /v1/sweeps {"design_id": …}`. Saving the same
 /// front design again answers 200 with the design stored the first time.
@@ -406,29 +382,22 @@ pub async fn save_front_design(
     Path((id, k)): Path<(String, String)>,
 ) -> ApiResult<(StatusCode, HeaderMap, Json<DesignView>)> {
     let rows = stages(&state, &id, StageArtefact::Pareto).await?;
-    let last = rows.last().ok_or_else(|| missing(&id))?;
-    let front = last.value.as_array().map_or(&[][..], Vec::as_slice);
+    let last = rows.into_iter().last().ok_or_else(|| missing(&id))?;
+    let stage = last.name.clone();
+    let request = stored_request(&state, &id).await?;
+    // The design served in `/pareto`, read the same way.
+    let front = artefacts::front(last, request.as_ref())?.pareto;
     if front.is_empty() {
         return Err(ApiError::Conflict(format!(
-            "the front of stage {} of optimisation `{id}` is empty: no verified design met every \
-             constraint (outcome no_feasible_design), so there is no front design to save; the \
-             summary's hint is the least-violating design",
-            last.name
+            "the front of stage {stage} of optimisation `{id}` is empty: no verified design met \
+             every constraint (outcome no_feasible_design), so there is no front design to save; \
+             the summary's hint is the least-violating design"
         )));
     }
     let out_of_range = || ApiError::NotFound(format!("front design `{k}` of optimisation `{id}`"));
     let index: usize = k.parse().map_err(|_| out_of_range())?;
-    let entry = front.get(index).ok_or_else(out_of_range)?;
-    let x: [f64; 8] = serde_json::from_value(entry["variables"].clone())
-        .map_err(|e| ApiError::Internal(format!("stored front variables: {e}")))?;
-    let request = state
-        .store
-        .get_job_request(&id)
-        .await?
-        .ok_or_else(|| missing(&id))?;
-    let request: OptimizationJobRequest = serde_json::from_str(&request)
-        .map_err(|e| ApiError::Internal(format!("optimisation request: {e}")))?;
-    let design = front_design(&request, x);
+    let entry = front.into_iter().nth(index).ok_or_else(out_of_range)?;
+    let design = entry.design.ok_or_else(|| missing(&id))?;
     let checked = design.clone();
     run_blocking("the engine", move || checked.checked_engine_design())
         .await?

@@ -226,6 +226,33 @@ async fn a_small_optimisation_completes_and_every_artefact_agrees(db: FreshDatab
         knee_entry["metrics"]["peak_low_speed_torque_nm"],
         knee["metrics"]["peak_low_speed_torque_nm"]
     );
+    // Every verified design of every stage carries the whole design it stands for: the base
+    // design as the run served it back, with the variables' groove (count, mm, ratio, degrees)
+    // and the objectives' low-speed scan.
+    for st in pstages {
+        let verified = st["pareto"].as_array().unwrap().iter();
+        for d in verified.chain(st["rejected"].as_array().unwrap()) {
+            let (v, design) = (&d["variables"], &d["design"]);
+            let g = &design["grooves"];
+            assert_eq!(g["count"], v["groove_count"], "{d}");
+            assert_eq!(g["depth_mm"], v["groove_depth_mm"], "{d}");
+            assert_eq!(g["width_mm"], v["groove_width_mm"], "{d}");
+            assert_eq!(g["dam_ratio"], v["dam_ratio"], "{d}");
+            let offsets: Vec<&Value> = (1..=4).map(|k| &v[format!("offset{k}_deg")]).collect();
+            assert_eq!(g["profile"]["offsets_deg"], json!(offsets), "{d}");
+            assert_eq!(
+                g["profile"]["initial"], ran["design"]["grooves"]["profile"]["initial"],
+                "{d}"
+            );
+            for section in ["geometry", "oil", "operation", "dynamics"] {
+                assert_eq!(design[section], ran["design"][section], "{section}: {d}");
+            }
+            assert_eq!(
+                design["model"]["low_speed_max_rpm"],
+                ran["settings"]["objectives"]["low_speed_max_rpm"]
+            );
+        }
+    }
 
     // Pareto CSV agrees with the JSON row by row.
     let resp = app.get(&format!("/v1/optimizations/{id}/pareto.csv")).await;
@@ -479,6 +506,8 @@ async fn a_small_optimisation_completes_and_every_artefact_agrees(db: FreshDatab
     let design: Value = resp.json().await.unwrap();
     let design_id = design["id"].as_str().unwrap();
     assert_eq!(loc, format!("/v1/designs/{design_id}"));
+    // The stored design is the one `/pareto` serves for the knee, field for field.
+    assert_eq!(design["design"], knee_entry["design"]);
     let grooves = &design["design"]["grooves"];
     assert_eq!(grooves["count"], knee["variables"]["groove_count"]);
     assert_eq!(grooves["depth_mm"], knee["variables"]["groove_depth_mm"]);

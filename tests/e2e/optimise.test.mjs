@@ -109,7 +109,7 @@ test("a small optimisation: its front, a design picked, saved and swept", async 
   assert.ok(Number.isInteger(count), `groove_count ${count} is an integer`);
   const facts = await page.locator("#selection-facts").textContent();
   assert.ok(facts.includes(`Grooves N_g${count}`), facts);
-  // Its grooves are drawn on the run's own base design, served back with the run's request.
+  // Its grooves are drawn from the design /pareto serves for it: the run's own base design with its groove.
   await page.getByText("Drawn on the base design “the design submitted”.").waitFor();
   // The groove-angle constraint is shown in degrees against the request's default limit, 80°.
   const angle = expected.metrics.constraints.find((c) => c.name === "groove_angle_max_deg");
@@ -140,6 +140,8 @@ test("a small optimisation: its front, a design picked, saved and swept", async 
   const stored = await api("GET", `/v1/designs/${designId}`);
   assert.equal(stored.status, 200);
   assert.equal(stored.body.design.grooves.count, count);
+  // The design drawn is the one served in /pareto, and it is the one stored.
+  assert.deepEqual(stored.body.design, expected.design);
 
   // Sweep it: the sweep view runs the stored design over the default speeds (100…6000 rpm, 60 points).
   await page.click("#sweep-front-design");

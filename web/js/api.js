@@ -469,7 +469,9 @@ function constraintOf(c) {
  * (`transient_contact_width_rpm`, null where it was not computed) and
  * `transient_contact_width_is_bound` (W_t is only a lower bound, already above the guard);
  * `violated` names the constraints it breaks; `dominatesBase` (front designs only) says
- * whether it beats the base design on every objective.
+ * whether it beats the base design on every objective; `design` (front designs only, null for a
+ * run whose request is not served) is the whole design the API serves for it: the base design
+ * with its groove, the one "Save as design" stores.
  */
 function designOf(d, index) {
   const metrics = metricsOf(d.metrics);
@@ -477,6 +479,7 @@ function designOf(d, index) {
   return {
     index,
     variables: d.variables,
+    design: d.design ?? null,
     objectives: d.objectives ?? null,
     surrogate: d.surrogate_objectives ?? null,
     relativeError: d.relative_error ?? null,

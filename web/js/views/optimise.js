@@ -152,24 +152,6 @@ function downloads(id, links, statusLine) {
   return h("ul", { class: "downloads", id: "optimisation-downloads", "aria-label": "Downloads" }, files.map(link));
 }
 
-function designFor(base, variables) {
-  const grooves = base.grooves ?? {};
-  return {
-    ...base,
-    grooves: {
-      ...grooves,
-      count: variables.groove_count,
-      depth_mm: variables.groove_depth_mm,
-      width_mm: variables.groove_width_mm,
-      dam_ratio: variables.dam_ratio,
-      profile: {
-        initial: grooves.profile?.initial ?? "radial",
-        offsets_deg: [1, 2, 3, 4].map((k) => variables[`offset${k}_deg`]),
-      },
-    },
-  };
-}
-
 export function optimiseView(section) {
   const heading = h("h2", { id: "h-optimise", tabindex: "-1" }, "Optimise");
   const baseLine = h("p", { class: "design-line" });
@@ -291,8 +273,6 @@ export function optimiseView(section) {
     }
   });
 
-  let designTree = null;
-
   async function showResults(id) {
     if (shown === id) return;
     shown = id;
@@ -321,8 +301,7 @@ export function optimiseView(section) {
     const labels = { x: axis(objectives[0]), y: axis(objectives[1]), z: objectives[2] ? axis(objectives[2]) : null };
     const finalStage = r.fronts.at(-1)?.stage;
     const finalDesigns = r.fronts.at(-1)?.designs ?? [];
-    const base = r.base?.design ?? withDefaults(designTree, {});
-    const baseNote = r.base ? `on the base design “${r.base.label}”` : "on the reference annulus (this run's request is not served, so its base design is not known)";
+    const baseNote = r.base ? `Drawn on the base design “${r.base.label}”.` : "Not drawn: this run's request is not served, so its base design is not known.";
     const hasOptimum = r.comp.some((c) => c.label === "optimum");
     const randoms = r.comp.filter((c) => c.label.startsWith("random")).length;
     const randomsText = randoms ? ` and ${randoms} random designs` : "";
@@ -451,8 +430,9 @@ export function optimiseView(section) {
       replace(
         selectionSlot,
         h("h3", { id: "h-selection" }, `Front design ${d.index}${d.index === f.knee ? " (the knee)" : ""}`),
-        grooveSketch(designFor(base, v), { size: 220, label: `Grooves of front design ${d.index}` }),
-        h("p", { class: "hint" }, `Drawn ${baseNote}.`),
+        // The design the API serves for it, the one "Save as design" stores.
+        d.design ? grooveSketch(d.design, { size: 220, label: `Grooves of front design ${d.index}` }) : null,
+        h("p", { class: "hint" }, baseNote),
         definitionList([
           ["Grooves N_g", String(v.groove_count)],
           ["Depth h_g", `${fmt(v.groove_depth_mm)} mm`],
@@ -591,7 +571,7 @@ export function optimiseView(section) {
 
   const ready = (async () => {
     try {
-      [tree, designTree, budget] = await Promise.all([api.optimisationTree(), api.designTree(), api.optimisationBudget()]);
+      [tree, budget] = await Promise.all([api.optimisationTree(), api.optimisationBudget()]);
       settingsForm = new SchemaForm(tree, { order: ORDER, labels: LABELS });
       settingsForm.onInput(updateBudget);
       replace(formSlot, settingsForm.element);
