@@ -41,6 +41,7 @@ const ASSETS: &[Asset] = &[
     asset!("js/api.js"),
     asset!("js/charts.js"),
     asset!("js/dom.js"),
+    asset!("js/downloads.js"),
     asset!("js/fit-charts.js"),
     asset!("js/form.js"),
     asset!("js/main.js"),

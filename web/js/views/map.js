@@ -6,13 +6,14 @@
 
 import * as api from "../api.js";
 import { figure } from "../charts.js";
-import { download, fmt, h, replace, shortId, status, table } from "../dom.js";
+import { fmt, h, replace, shortId, status, table } from "../dom.js";
 import { SchemaForm } from "../form.js";
 import { heatMap, sliceCurves, slicesOfFlow } from "../map-charts.js";
+import { downloadList } from "../downloads.js";
 import { followWithProgress } from "../progress.js";
 import { onWorking, reportDesignErrors, working } from "../state.js";
 import { clearSummary, errorSummary } from "./problems.js";
-import { speedPicker } from "./sweep.js";
+import { showWorkingDesign, speedPicker } from "./sweep.js";
 
 /** The map's own axes (the speeds are a sweep's). */
 const AXES_TREE = {
@@ -24,26 +25,17 @@ const AXES_TREE = {
   ],
 };
 
-/** The exports: `[links key, label, file name, binary]`. */
+/** The exports: `[links key, label, file name, binary]` (the FMU is bytes). */
 const EXPORTS = [
   ["map_csv", "Map (CSV)", "map.csv", false],
   ["modelica_txt", "Modelica tables (text)", "modelica.txt", false],
   ["drag_fmu", "FMU (FMI 2.0, Linux x86_64)", "drag.fmu", true],
 ];
 
-/** Links to a map's exports; a click fetches the file with the bearer token (the FMU as bytes). */
+/** Links to a map's exports. */
 function downloads(map, statusLine) {
-  const link = ([key, label, file, binary]) => {
-    const path = map.links[key];
-    const name = `map-${map.map_id}-${file}`;
-    const save = (ev) => {
-      ev.preventDefault();
-      const fetched = binary ? api.artefactBlob(path, name).then((f) => download(f.blob, f.filename, f.type)) : api.artefactFile(path, name).then((f) => download(f.text, f.filename, f.type));
-      fetched.catch((e) => status(statusLine, "error", `Could not download ${label}: ${e.message}`));
-    };
-    return h("li", {}, h("a", { href: path, download: name, onclick: save, "data-file": file }, label));
-  };
-  return h("ul", { class: "downloads", id: "map-downloads", "aria-label": "Downloads" }, EXPORTS.map(link));
+  const files = EXPORTS.map(([key, label, file, binary]) => [map.links[key], label, file, binary]);
+  return downloadList("map-downloads", `map-${map.map_id}`, files, statusLine);
 }
 
 /** Every slice's sweep summary, one row each. */
@@ -98,11 +90,8 @@ export function mapView(section) {
 
   let shown = null;
 
-  function showDesign(w) {
-    replace(designLine, "Design: ", h("strong", {}, w.label ?? "none"), w.design_id ? [" (stored, ", h("code", {}, shortId(w.design_id)), ")"] : null, " · ", h("a", { href: "#/design" }, "edit it"));
-  }
-  onWorking(showDesign);
-  showDesign(working());
+  onWorking((w) => showWorkingDesign(designLine, w));
+  showWorkingDesign(designLine, working());
 
   /**
    * The slices done, as the running job reports them. The finished count is the stored map's

@@ -9,8 +9,9 @@
 
 import * as api from "../api.js";
 import { comparisonChart, figure, hypervolumeChart, paretoChart, sensitivityChart } from "../charts.js";
-import { definitionList, download, fmt, fmtAtLeast, h, pct, replace, shortId, status, table } from "../dom.js";
+import { definitionList, fmt, fmtAtLeast, h, pct, replace, shortId, status, table } from "../dom.js";
 import { SchemaForm, withDefaults } from "../form.js";
+import { downloadList } from "../downloads.js";
 import { followWithProgress } from "../progress.js";
 import { grooveSketch } from "../sketch.js";
 import { onWorking, reportDesignErrors, requestSweep, setWorking, working } from "../state.js";
@@ -138,18 +139,7 @@ function downloads(id, links, statusLine) {
     [links.pareto_svg, "Pareto chart (SVG)", "pareto.svg"],
     [links.comparison_svg, "Comparison chart (SVG)", "comparison.svg"],
   ];
-  const link = ([path, label, file]) => {
-    const name = `optimisation-${id}-${file}`;
-    const save = (ev) => {
-      ev.preventDefault();
-      api
-        .artefactFile(path, name)
-        .then((f) => download(f.text, f.filename, f.type))
-        .catch((e) => status(statusLine, "error", `Could not download ${label}: ${e.message}`));
-    };
-    return h("li", {}, h("a", { href: path, download: name, onclick: save }, label));
-  };
-  return h("ul", { class: "downloads", id: "optimisation-downloads", "aria-label": "Downloads" }, files.map(link));
+  return downloadList("optimisation-downloads", `optimisation-${id}`, files, statusLine);
 }
 
 export function optimiseView(section) {

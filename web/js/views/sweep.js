@@ -55,6 +55,14 @@ function summaryFacts(s) {
 }
 
 /**
+ * Names the working design `w` in `line`, as every view that runs it does: its label, its id
+ * while it is an unmodified stored design, and a link to edit it.
+ */
+export function showWorkingDesign(line, w) {
+  replace(line, "Design: ", h("strong", {}, w.label ?? "none"), w.design_id ? [" (stored, ", h("code", {}, shortId(w.design_id)), ")"] : null, " · ", h("a", { href: "#/design" }, "edit it"));
+}
+
+/**
  * The speeds of a request, as a sweep takes them: a range or a list, with the count of speeds
  * they give. `name` names the radio group (and prefixes its ids), `countId` the count line.
  * `read()` is the request's speed fields, or null when a control does not read.
@@ -170,7 +178,7 @@ export function sweepView(section) {
   const speedsRequest = () => picker.read();
 
   function showDesign(w) {
-    replace(designLine, "Design: ", h("strong", {}, w.label ?? "none"), w.design_id ? [" (stored, ", h("code", {}, shortId(w.design_id)), ")"] : null, " · ", h("a", { href: "#/design" }, "edit it"));
+    showWorkingDesign(designLine, w);
     replace(sketchSlot, w.complete ? grooveSketch(w.complete, { size: 96, label: "Groove sketch of the design to sweep" }) : "");
   }
   onWorking(showDesign);

@@ -7,13 +7,14 @@
 
 import * as api from "../api.js";
 import { figure } from "../charts.js";
-import { definitionList, download, fmt, h, replace, shortId, status, table } from "../dom.js";
+import { definitionList, fmt, h, replace, shortId, status, table } from "../dom.js";
 import { SchemaForm, labelOf, unitOf } from "../form.js";
+import { downloadList } from "../downloads.js";
 import { followWithProgress } from "../progress.js";
 import { contactChart, fanChart, tornadoChart } from "../tolerance-charts.js";
 import { onWorking, reportDesignErrors, working } from "../state.js";
 import { clearSummary, errorSummary } from "./problems.js";
-import { speedPicker } from "./sweep.js";
+import { showWorkingDesign, speedPicker } from "./sweep.js";
 
 /** The request fields this view draws itself (the design source, the speeds, the inputs, the sensitivity switch). */
 const OWN_FIELDS = ["design", "design_id", "preset", "from_rpm", "to_rpm", "step_rpm", "speeds_rpm", "inputs", "sensitivity"];
@@ -170,18 +171,7 @@ function downloads(study, metric, statusLine) {
     [links.contact_svg, "P_contact(n) (SVG)", "contact.svg"],
     metric ? [api.tornadoPath(links, metric), `Tornado of ${metric} (SVG)`, `tornado-${metric}.svg`] : null,
   ].filter((f) => f && f[0]);
-  const link = ([path, label, file]) => {
-    const name = `tolerance-study-${study.id}-${file}`;
-    const save = (ev) => {
-      ev.preventDefault();
-      api
-        .artefactFile(path, name)
-        .then((f) => download(f.text, f.filename, f.type))
-        .catch((e) => status(statusLine, "error", `Could not download ${label}: ${e.message}`));
-    };
-    return h("li", {}, h("a", { href: path, download: name, onclick: save, "data-file": file }, label));
-  };
-  return h("ul", { class: "downloads", id: "tolerance-downloads", "aria-label": "Downloads" }, files.map(link));
+  return downloadList("tolerance-downloads", `tolerance-study-${study.id}`, files, statusLine);
 }
 
 /** The statistics table: per metric the nominal value, mean, sd, quantiles with intervals, range and P(no rubbing). */
@@ -269,11 +259,8 @@ export function toleranceView(section) {
   let settingsForm = null;
   let shown = null;
 
-  function showDesign(w) {
-    replace(designLine, "Design: ", h("strong", {}, w.label ?? "none"), w.design_id ? [" (stored, ", h("code", {}, shortId(w.design_id)), ")"] : null, " · ", h("a", { href: "#/design" }, "edit it"));
-  }
-  onWorking(showDesign);
-  showDesign(working());
+  onWorking((w) => showWorkingDesign(designLine, w));
+  showWorkingDesign(designLine, working());
 
   const ready = Promise.all([api.toleranceInputs(), api.distributions(), api.openapi()])
     .then(([paths, kinds, doc]) => {
