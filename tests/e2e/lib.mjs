@@ -22,6 +22,21 @@ const AXE_SOURCE = readFileSync(require.resolve("axe-core/axe.min.js"), "utf8");
 
 let browser = null;
 
+/** A coarse model grid (seconds per sweep), for tests of what the views do with a result. */
+export const COARSE = { radial_nodes: 61, strips: 12, revolutions: 12 };
+
+/** Loads the `radial` preset in the Design view as the working design, on the COARSE grid. */
+export async function loadRadialCoarse(page) {
+  await page.click('nav a[data-view="design"]');
+  await page.selectOption("#start-from", "preset:radial");
+  await page.click("#load-design");
+  await page.getByText("Loaded radial.").waitFor();
+  for (const [key, value] of Object.entries(COARSE)) {
+    await page.fill(`.field[data-path="model.${key}"] input`, String(value));
+  }
+  await page.locator("#working-name").getByText("radial (edited)").waitFor();
+}
+
 export async function launch() {
   browser ??= await chromium.launch({ executablePath: env("E2E_CHROMIUM"), headless: true, args: ["--no-sandbox"] });
   return browser;

@@ -7,25 +7,13 @@
 import { after, test } from "node:test";
 import assert from "node:assert/strict";
 import { readFileSync } from "node:fs";
-import { api, assertAccessible, close, done, open, screenshot, vertices, waitForJob } from "./lib.mjs";
+import { api, assertAccessible, close, COARSE, done, loadRadialCoarse, open, screenshot, vertices, waitForJob } from "./lib.mjs";
 
 after(close);
 
-const COARSE = { radial_nodes: 61, strips: 12, revolutions: 12 };
 const SPEEDS = { from_rpm: 400, to_rpm: 5200, step_rpm: 800 };
 const SPEED_COUNT = 7; // 400, 1200, …, 5200
 const TEMPERATURES = [30, 50, 70];
-
-async function loadRadialCoarse(page) {
-  await page.click('nav a[data-view="design"]');
-  await page.selectOption("#start-from", "preset:radial");
-  await page.click("#load-design");
-  await page.getByText("Loaded radial.").waitFor();
-  for (const [key, value] of Object.entries(COARSE)) {
-    await page.fill(`.field[data-path="model.${key}"] input`, String(value));
-  }
-  await page.locator("#working-name").getByText("radial (edited)").waitFor();
-}
 
 test("a small drag map draws its heat map and slices, and its downloads work", async () => {
   const page = await open("#/design");

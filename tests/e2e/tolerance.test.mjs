@@ -7,27 +7,15 @@
 import { after, test } from "node:test";
 import assert from "node:assert/strict";
 import { readFileSync } from "node:fs";
-import { api, assertAccessible, close, done, open, screenshot, vertices } from "./lib.mjs";
+import { api, assertAccessible, close, done, loadRadialCoarse, open, screenshot, vertices } from "./lib.mjs";
 
 after(close);
 
-const COARSE = { radial_nodes: 61, strips: 12, revolutions: 12 };
 const SPEEDS = { from_rpm: 400, to_rpm: 5200, step_rpm: 800 };
 const SPEED_COUNT = 7; // 400, 1200, …, 5200
 const SAMPLES = 8;
 const WOBBLE = { low: 6, high: 10 };
 const TEMPERATURE_SD = 2;
-
-async function loadRadialCoarse(page) {
-  await page.click('nav a[data-view="design"]');
-  await page.selectOption("#start-from", "preset:radial");
-  await page.click("#load-design");
-  await page.getByText("Loaded radial.").waitFor();
-  for (const [key, value] of Object.entries(COARSE)) {
-    await page.fill(`.field[data-path="model.${key}"] input`, String(value));
-  }
-  await page.locator("#working-name").getByText("radial (edited)").waitFor();
-}
 
 /**
  * The data values of the points of an SVG path drawn by Plot inside `chart`, through the
