@@ -12,7 +12,7 @@ use super::auth::Caller;
 use super::download::attachment;
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::ApiJson;
-use super::submit::{idempotency_key, normalise, submit};
+use super::submit::submit_on_design;
 use super::succeeded::succeeded_job;
 use super::AppState;
 use crate::report::map::{map_csv, map_fmu, modelica_tables, MapResult, MapSlice};
@@ -41,11 +41,12 @@ pub async fn create_map(
     headers: HeaderMap,
     ApiJson(body): ApiJson<MapRequestBody>,
 ) -> ApiResult<Response> {
-    let key = idempotency_key(&headers)?;
     let source =
         DesignSource::from_fields(body.design.clone(), body.design_id.clone(), body.preset);
-    let job = normalise(&state, source, |design| body.clone().normalise(design)).await?;
-    submit(&state, &headers, &caller, key, job).await
+    submit_on_design(&state, &headers, &caller, source, |design| {
+        body.clone().normalise(design)
+    })
+    .await
 }
 
 /// Links to a map's artefacts.

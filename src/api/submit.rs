@@ -65,6 +65,21 @@ pub async fn normalise<R: JobRequest>(
     }
 }
 
+/// Queues the job that a body naming one design (`source`) normalises to: the
+/// `Idempotency-Key` checked first, then [`normalise`] and [`submit`]. Every kind whose body has
+/// `design`, `design_id` and `preset` submits this way.
+pub async fn submit_on_design<R: JobRequest>(
+    state: &AppState,
+    headers: &HeaderMap,
+    caller: &Caller,
+    source: Result<DesignSource, Vec<FieldError>>,
+    to_job: impl Fn(ResolvedDesign) -> R,
+) -> ApiResult<Response> {
+    let key = idempotency_key(headers)?;
+    let job = normalise(state, source, to_job).await?;
+    submit(state, headers, caller, key, job).await
+}
+
 /// Prepares `job` as its worker will and queues it under the idempotency `key` (see the
 /// module's notes); `headers` give the request id the job keeps, `caller` its `submitted_by`.
 pub async fn submit<R: JobRequest>(

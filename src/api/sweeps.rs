@@ -10,7 +10,7 @@ use super::blocking::run_blocking;
 use super::download::{self, attachment};
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::ApiJson;
-use super::submit::{idempotency_key, normalise, submit};
+use super::submit::submit_on_design;
 use super::succeeded::{find, no_results, KindJob};
 use super::views::{JobView, SweepView};
 use super::AppState;
@@ -38,10 +38,11 @@ pub async fn create_sweep(
     headers: HeaderMap,
     ApiJson(req): ApiJson<SweepRequest>,
 ) -> ApiResult<Response> {
-    let key = idempotency_key(&headers)?;
     let source = DesignSource::from_fields(req.design.clone(), req.design_id.clone(), req.preset);
-    let job = normalise(&state, source, |design| req.clone().normalise(design)).await?;
-    submit(&state, &headers, &caller, key, job).await
+    submit_on_design(&state, &headers, &caller, source, |design| {
+        req.clone().normalise(design)
+    })
+    .await
 }
 
 /// A sweep job's stored request and results, or why it has none to give.

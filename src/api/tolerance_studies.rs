@@ -17,7 +17,7 @@ use super::blocking::run_blocking;
 use super::download::{attachment, svg};
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::{ApiJson, ApiQuery};
-use super::submit::{idempotency_key, normalise, submit};
+use super::submit::submit_on_design;
 use super::succeeded::succeeded_job;
 use super::AppState;
 use crate::report::plots::{contact_svg, fan_svg, tornado_svg};
@@ -55,11 +55,12 @@ pub async fn create_tolerance_study(
     headers: HeaderMap,
     ApiJson(body): ApiJson<ToleranceStudyRequestBody>,
 ) -> ApiResult<Response> {
-    let key = idempotency_key(&headers)?;
     let source =
         DesignSource::from_fields(body.design.clone(), body.design_id.clone(), body.preset);
-    let job = normalise(&state, source, |design| body.clone().normalise(design)).await?;
-    submit(&state, &headers, &caller, key, job).await
+    submit_on_design(&state, &headers, &caller, source, |design| {
+        body.clone().normalise(design)
+    })
+    .await
 }
 
 /// Links to a study's artefacts.
