@@ -1,15 +1,16 @@
 //! Sweep jobs: submission and results (JSON, CSV, SVG). A sweep's id is its job's id.
 
 use axum::extract::{Path, State};
-use axum::http::{header, HeaderMap, HeaderValue};
-use axum::response::{IntoResponse, Response};
+use axum::http::HeaderMap;
+use axum::response::Response;
 use axum::Json;
 
 use super::auth::Caller;
 use super::blocking::run_blocking;
+use super::download::{self, attachment};
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::ApiJson;
-use super::submit::{idempotency_key, normalise, submit};
+use super::submit::submit_on_design;
 use super::succeeded::{find, no_results, KindJob};
 use super::views::{JobView, SweepView};
 use super::AppState;
@@ -37,10 +38,11 @@ pub async fn create_sweep(
     headers: HeaderMap,
     ApiJson(req): ApiJson<SweepRequest>,
 ) -> ApiResult<Response> {
-    let key = idempotency_key(&headers)?;
     let source = DesignSource::from_fields(req.design.clone(), req.design_id.clone(), req.preset);
-    let job = normalise(&state, source, |design| req.clone().normalise(design)).await?;
-    submit(&state, &headers, &caller, key, job).await
+    submit_on_design(&state, &headers, &caller, source, |design| {
+        req.clone().normalise(design)
+    })
+    .await
 }
 
 /// A sweep job's stored request and results, or why it has none to give.
@@ -121,16 +123,11 @@ pub async fn get_sweep_csv(
     Path(id): Path<String>,
 ) -> ApiResult<Response> {
     let (_, report) = load(&state, &id).await?;
-    let disposition = format!("attachment; filename=\"sweep-{id}.csv\"");
-    let mut resp = (
-        [(header::CONTENT_TYPE, "text/csv; charset=utf-8")],
+    Ok(attachment(
+        "text/csv; charset=utf-8",
+        &format!("sweep-{id}.csv"),
         to_csv(&report.points),
-    )
-        .into_response();
-    if let Ok(v) = HeaderValue::from_str(&disposition) {
-        resp.headers_mut().insert(header::CONTENT_DISPOSITION, v);
-    }
-    Ok(resp)
+    ))
 }
 
 /// The curve as SVG: total, viscous and collision torque against speed, n_c marked.
@@ -152,5 +149,5 @@ pub async fn get_sweep_svg(
     })
     .await?
     .map_err(ApiError::Internal)?;
-    Ok(([(header::CONTENT_TYPE, "image/svg+xml")], svg).into_response())
+    Ok(download::svg(svg))
 }

@@ -9,8 +9,9 @@
 
 import * as api from "../api.js";
 import { comparisonChart, figure, hypervolumeChart, paretoChart, sensitivityChart } from "../charts.js";
-import { definitionList, download, fmt, fmtAtLeast, h, pct, replace, shortId, status, table } from "../dom.js";
+import { definitionList, fmt, fmtAtLeast, h, pct, replace, shortId, status, table } from "../dom.js";
 import { SchemaForm, withDefaults } from "../form.js";
+import { downloadList } from "../downloads.js";
 import { followWithProgress } from "../progress.js";
 import { grooveSketch } from "../sketch.js";
 import { onWorking, reportDesignErrors, requestSweep, setWorking, working } from "../state.js";
@@ -138,36 +139,7 @@ function downloads(id, links, statusLine) {
     [links.pareto_svg, "Pareto chart (SVG)", "pareto.svg"],
     [links.comparison_svg, "Comparison chart (SVG)", "comparison.svg"],
   ];
-  const link = ([path, label, file]) => {
-    const name = `optimisation-${id}-${file}`;
-    const save = (ev) => {
-      ev.preventDefault();
-      api
-        .artefactFile(path, name)
-        .then((f) => download(f.text, f.filename, f.type))
-        .catch((e) => status(statusLine, "error", `Could not download ${label}: ${e.message}`));
-    };
-    return h("li", {}, h("a", { href: path, download: name, onclick: save }, label));
-  };
-  return h("ul", { class: "downloads", id: "optimisation-downloads", "aria-label": "Downloads" }, files.map(link));
-}
-
-function designFor(base, variables) {
-  const grooves = base.grooves ?? {};
-  return {
-    ...base,
-    grooves: {
-      ...grooves,
-      count: variables.groove_count,
-      depth_mm: variables.groove_depth_mm,
-      width_mm: variables.groove_width_mm,
-      dam_ratio: variables.dam_ratio,
-      profile: {
-        initial: grooves.profile?.initial ?? "radial",
-        offsets_deg: [1, 2, 3, 4].map((k) => variables[`offset${k}_deg`]),
-      },
-    },
-  };
+  return downloadList("optimisation-downloads", `optimisation-${id}`, files, statusLine);
 }
 
 export function optimiseView(section) {
@@ -291,8 +263,6 @@ export function optimiseView(section) {
     }
   });
 
-  let designTree = null;
-
   async function showResults(id) {
     if (shown === id) return;
     shown = id;
@@ -321,8 +291,7 @@ export function optimiseView(section) {
     const labels = { x: axis(objectives[0]), y: axis(objectives[1]), z: objectives[2] ? axis(objectives[2]) : null };
     const finalStage = r.fronts.at(-1)?.stage;
     const finalDesigns = r.fronts.at(-1)?.designs ?? [];
-    const base = r.base?.design ?? withDefaults(designTree, {});
-    const baseNote = r.base ? `on the base design “${r.base.label}”` : "on the reference annulus (this run's request is not served, so its base design is not known)";
+    const baseNote = r.base ? `Drawn on the base design “${r.base.label}”.` : "Not drawn: this run's request is not served, so its base design is not known.";
     const hasOptimum = r.comp.some((c) => c.label === "optimum");
     const randoms = r.comp.filter((c) => c.label.startsWith("random")).length;
     const randomsText = randoms ? ` and ${randoms} random designs` : "";
@@ -451,8 +420,9 @@ export function optimiseView(section) {
       replace(
         selectionSlot,
         h("h3", { id: "h-selection" }, `Front design ${d.index}${d.index === f.knee ? " (the knee)" : ""}`),
-        grooveSketch(designFor(base, v), { size: 220, label: `Grooves of front design ${d.index}` }),
-        h("p", { class: "hint" }, `Drawn ${baseNote}.`),
+        // The design the API serves for it, the one "Save as design" stores.
+        d.design ? grooveSketch(d.design, { size: 220, label: `Grooves of front design ${d.index}` }) : null,
+        h("p", { class: "hint" }, baseNote),
         definitionList([
           ["Grooves N_g", String(v.groove_count)],
           ["Depth h_g", `${fmt(v.groove_depth_mm)} mm`],
@@ -591,7 +561,7 @@ export function optimiseView(section) {
 
   const ready = (async () => {
     try {
-      [tree, designTree, budget] = await Promise.all([api.optimisationTree(), api.designTree(), api.optimisationBudget()]);
+      [tree, budget] = await Promise.all([api.optimisationTree(), api.optimisationBudget()]);
       settingsForm = new SchemaForm(tree, { order: ORDER, labels: LABELS });
       settingsForm.onInput(updateBudget);
       replace(formSlot, settingsForm.element);
