@@ -19,6 +19,8 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from tolerance_rules import factor_count, input_fields
+
 REFERENCE_DESIGN: dict[str, Any] = {
     "geometry": {
         "inner_radius_mm": 70.0,
@@ -41,8 +43,12 @@ REFERENCE_DESIGN: dict[str, Any] = {
         "density15_kg_m3": 850.0,
         "viscosity_pa_s": None,
         "density_kg_m3": None,
+        "surface_tension_n_m": 0.03,
+        "contact_angle_deg": 30.0,
     },
-    "model": {"radial_nodes": 201, "strips": 36},
+    "model": {"radial_nodes": 201, "strips": 36, "pump_coefficient": 0.06},
+    "dynamics": {"wobble_mrad": 8.0, "friction_coefficient": 0.12},
+    "operation": {"supply_flow_l_min": 1.5},
 }
 
 # MODEL.md §2: smooth has no grooves; spiral70 is radial's groove on the 70° log spiral.
@@ -68,6 +74,9 @@ OPTIMIZATION_DEFAULTS = {
     "contact_area_max": 0.9,
 }
 MAX_BUDGET = {"surrogate": 200_000, "direct": 20_000}
+STUDY_DEFAULTS = {"samples": 256, "method": "sobol"}
+MAX_STUDY_SPEED_POINTS = 250_000
+MAX_MAP_GRID_POINTS = 50_000
 BOUND_NAMES = ("groove_count", "groove_depth_mm", "groove_width_mm", "dam_ratio", "offset_deg")
 # γ is sampled along the groove here and in the engine; a design this close to γ = 1 is judged
 # by the engine's sampling, not this one.
@@ -103,7 +112,7 @@ def resolve_design(body: Mapping[str, Any]) -> dict[str, Any] | None:
     given = body.get("design")
     given = given if isinstance(given, Mapping) else {}
     design: dict[str, Any] = {}
-    for name in ("geometry", "oil", "model"):
+    for name in ("geometry", "oil", "model", "dynamics", "operation"):
         design[name] = section(given.get(name), base[name])
     if "grooves" in given:
         grooves = given["grooves"]
@@ -323,6 +332,22 @@ def range_points(start: float, stop: float, step: float) -> int:
     return math.floor((stop - start) / step + 1e-9) + 1
 
 
+def speed_count(body: Mapping[str, Any]) -> int | None:
+    """The number of speed points of a request's speeds, None when they break a rule."""
+    speeds = body.get("speeds_rpm")
+    if isinstance(speeds, list):
+        return len(speeds)
+    values = {k: body.get(k) if body.get(k) is not None else v
+              for k, v in SPEED_RANGE_DEFAULTS.items()}
+    start, stop, step = values["from_rpm"], values["to_rpm"], values["step_rpm"]
+    if not (finite(start, stop, step) and start > 0 and stop >= start and step > 0):
+        return None
+    if not math.isfinite((stop - start) / step):
+        return None
+    points = range_points(start, stop, step)
+    return points if points <= MAX_SPEED_POINTS else None
+
+
 def sweep_fields(body: Mapping[str, Any]) -> Fields:
     fields: Fields = []
     speeds = body.get("speeds_rpm")
@@ -418,12 +443,87 @@ def robust_fields(
     return fields
 
 
+def tolerance_study_fields(body: Mapping[str, Any]) -> Fields:
+    """A tolerance study's rules (src/schema/tolerance_study.rs): its speeds as a sweep's, a
+    power-of-two sample count with `sobol`, its inputs (tolerance_rules.py) on a valid design,
+    and (N, or N·(factors + 2) with sensitivity, + 1 nominal sweep) × speeds ≤ 250 000, named
+    `samples`."""
+    fields = sweep_fields(body)
+    samples = body.get("samples")
+    samples = STUDY_DEFAULTS["samples"] if samples is None else samples
+    method = body.get("method") or STUDY_DEFAULTS["method"]
+    if method == "sobol" and isinstance(samples, int) and samples & (samples - 1) != 0:
+        fields.append("samples")
+    design = resolve_design(body)
+    inputs = body.get("inputs")
+    if design is not None and design_fields(design):
+        return fields
+    fields += input_fields(inputs, design, "inputs")
+    points = speed_count(body)
+    if points is None or not isinstance(samples, int) or not isinstance(inputs, Mapping):
+        return fields
+    sweeps = samples
+    if body.get("sensitivity"):
+        if design is None:
+            # The factors count each gap of a stored design, unknown here.
+            return fields + ["samples"]
+        sweeps = samples * (factor_count(inputs, design) + 2)
+    if (sweeps + 1) * points > MAX_STUDY_SPEED_POINTS:
+        fields.append("samples")
+    return fields
+
+
+def first_not_increasing(values: object) -> int | None:
+    """The first index whose value is not above the one before it."""
+    if not isinstance(values, list):
+        return None
+    return next((i for i in range(1, len(values)) if values[i] <= values[i - 1]), None)
+
+
+def map_fields(body: Mapping[str, Any]) -> Fields:
+    """A drag map's rules (src/schema/map.rs, MODEL.md §11): its speeds as a sweep's, every axis
+    strictly increasing (naming the first item that is not), speeds × temperatures × flows ≤
+    50 000 (named after the last axis given), and the oil grade finite at every temperature of
+    the grid (MODEL.md §1; named after that temperature)."""
+    fields = sweep_fields(body)
+    for axis in ("speeds_rpm", "oil_temperatures_c", "supply_flows_l_min"):
+        bad = first_not_increasing(body.get(axis))
+        if bad is not None:
+            fields.append(f"{axis}[{bad}]")
+    temperatures = body.get("oil_temperatures_c")
+    temperatures = temperatures if isinstance(temperatures, list) else []
+    flows = body.get("supply_flows_l_min")
+    points = speed_count(body)
+    if points is not None:
+        count = points * len(temperatures) * (len(flows) if isinstance(flows, list) else 1)
+        if count > MAX_MAP_GRID_POINTS:
+            fields.append("supply_flows_l_min" if isinstance(flows, list) else "oil_temperatures_c")
+    design = resolve_design(body)
+    for i, t in enumerate(temperatures):
+        if design is None:
+            # A stored design's grade is unknown here: any temperature may be the one.
+            fields.append(f"oil_temperatures_c[{i}]")
+        elif oil_grade_fields({**design["oil"], "temperature_c": t}):
+            fields.append(f"oil_temperatures_c[{i}]")
+    return fields
+
+
+DESIGN_ROUTES = (
+    "/v1/designs",
+    "/v1/evaluate",
+    "/v1/sweeps",
+    "/v1/optimizations",
+    "/v1/tolerance-studies",
+    "/v1/maps",
+)
+
+
 def violations(path: str, body: object) -> set[str]:
     """The fields of a POST body to `path` that break a rule JSON Schema cannot express."""
     if not isinstance(body, Mapping):
         return set()
     fields: Fields = []
-    if path in ("/v1/designs", "/v1/evaluate", "/v1/sweeps", "/v1/optimizations"):
+    if path in DESIGN_ROUTES:
         design = resolve_design(body)
         if design is not None:
             fields += [f"design.{f}" for f in design_fields(design)]
@@ -431,4 +531,8 @@ def violations(path: str, body: object) -> set[str]:
         fields += sweep_fields(body)
     elif path == "/v1/optimizations":
         fields += optimization_fields(body)
+    elif path == "/v1/tolerance-studies":
+        fields += tolerance_study_fields(body)
+    elif path == "/v1/maps":
+        fields += map_fields(body)
     return set(fields)

@@ -12,6 +12,7 @@ from rules import (
     violations,
     walther_viscosity_mm2_s,
 )
+from tolerance_rules import LOGNORMAL_Z
 
 
 def test_the_reference_design_and_the_presets_break_no_rule() -> None:
@@ -141,3 +142,139 @@ def test_a_band_too_narrow_for_distinct_nodes_is_left_to_the_server() -> None:
     grooves = {"count": 1, "width_mm": 1.0, "dam_ratio": 1.0 - 1e-16,
                "profile": {"initial": "radial", "offsets_deg": [0.0, 0.0, 0.0, 0.0]}}
     assert max_groove_fraction(grooves, 70.0, 100.0) is None
+
+
+# Tolerance studies (MODEL.md §10; src/schema/tolerance_study.rs, tolerances.rs).
+
+STUDY = "/v1/tolerance-studies"
+
+
+def study(inputs: dict, **rest: object) -> set[str]:
+    return violations(STUDY, {"inputs": inputs, **rest})
+
+
+def test_a_distributions_parameters_are_ordered() -> None:
+    t = "oil.temperature_c"
+    assert study({t: {"distribution": "uniform", "low": 35, "high": 45}}) == set()
+    # Zero width is a fixed value, which the server accepts.
+    assert study({t: {"distribution": "uniform", "low": 45, "high": 45}}) == set()
+    assert study({t: {"distribution": "uniform", "low": 45, "high": 35}}) == {f"inputs.{t}.high"}
+    tri = {"distribution": "triangular", "low": 35, "mode": 50, "high": 45}
+    assert study({t: tri}) == {f"inputs.{t}.mode"}
+    tri = {"distribution": "triangular", "low": 45, "mode": 40, "high": 35}
+    assert study({t: tri}) == {f"inputs.{t}.high"}
+
+
+def test_the_lognormal_reach_is_the_median_times_exp_of_4_7534_sigma() -> None:
+    # Φ⁻¹(10⁻⁶) = −4.753424308822899 (published tables); the wobble's range is [0, 1000]
+    # mrad, so a median of 8 mrad reaches 1000 at σ* = ln(125)/4.7534243.
+    assert math.isclose(LOGNORMAL_Z[0], -4.753424308822899, rel_tol=1e-12)
+    assert math.isclose(LOGNORMAL_Z[1], 4.753424308822899, rel_tol=1e-11)
+    edge = math.log(1000 / 8) / 4.753424308822899
+    w = "dynamics.wobble_mrad"
+    assert study({w: {"distribution": "lognormal", "sigma_log": 0.99 * edge}}) == set()
+    assert study({w: {"distribution": "lognormal", "sigma_log": 1.01 * edge}}) == {
+        f"inputs.{w}.median"
+    }
+    # The temperature's range [−60, 400] °C: a lognormal of median 40 °C reaches 400 at
+    # σ* = ln(10)/4.7534243; its lower tail stays positive, inside the range.
+    t = "oil.temperature_c"
+    edge = math.log(10) / 4.753424308822899
+    assert study({t: {"distribution": "lognormal", "sigma_log": 0.99 * edge}}) == set()
+    assert study({t: {"distribution": "lognormal", "sigma_log": 1.01 * edge}}) == {
+        f"inputs.{t}.median"
+    }
+
+
+def test_each_gap_carries_the_stated_distribution_by_its_offset_from_h0() -> None:
+    # Gaps 0.05, 0.35, 0.2, 0.2: h₀ = 0.2, offsets −0.15, +0.15, 0, 0. A uniform stated on
+    # [0.1, 0.3] is [−0.05, 0.15] on gap 0, below the range's 1e-9 mm.
+    geometry = {"design": {"geometry": {"clearances_mm": [0.05, 0.35, 0.2, 0.2]}}}
+    g = "geometry.clearances_mm"
+    wide = {"distribution": "uniform", "low": 0.1, "high": 0.3}
+    assert study({g: wide}, **geometry) == {f"inputs.{g}.low"}
+    narrow = {"distribution": "uniform", "low": 0.16, "high": 0.24}
+    assert study({g: narrow}, **geometry) == set()
+    # The common mode moves every gap by one offset, checked on h₀ alone.
+    assert study({"geometry.clearance_mm": wide}, **geometry) == set()
+    # A stated mean is moved too: 0.1 on gap 0 is −0.05.
+    normal = {"distribution": "normal", "mean": 0.1, "sd": 0.01}
+    assert study({g: normal}, **geometry) == {f"inputs.{g}.mean"}
+    # A gap near the 10 mm top: gaps 9.9, 0.1, 0.2, 0.2, h₀ = 2.6; [2.5, 2.75] is
+    # [9.8, 10.05] on gap 0.
+    near_top = {"design": {"geometry": {"clearances_mm": [9.9, 0.1, 0.2, 0.2]}}}
+    high = {"distribution": "uniform", "low": 2.5, "high": 2.75}
+    assert study({g: high}, **near_top) == {f"inputs.{g}.high"}
+    # A lognormal is scaled by h/h₀ instead: a median of 2.6 is each gap's own clearance.
+    lognormal = {"distribution": "lognormal", "median": 2.6, "sigma_log": 0.0}
+    assert study({g: lognormal}, **near_top) == set()
+
+
+def test_sobol_samples_are_a_power_of_two() -> None:
+    t = {"oil.temperature_c": {"distribution": "normal", "sd": 2}}
+    assert study(t, samples=24) == {"samples"}
+    assert study(t, samples=24, method="random") == set()
+    assert study(t, samples=32) == set()
+
+
+def test_the_study_budget_counts_every_sweep_and_speed() -> None:
+    t = {"oil.temperature_c": {"distribution": "normal", "sd": 2}}
+    # 4096 samples + the nominal sweep over the default 60 speeds: 245 820 ≤ 250 000.
+    assert study(t, samples=4096) == set()
+    # With 250 speeds: 4097 × 250 > 250 000.
+    speeds = [float(s) for s in range(10, 2510, 10)]
+    assert study(t, samples=4096, method="random", speeds_rpm=speeds) == {"samples"}
+    # Sensitivity: N·(factors + 2) + 1 sweeps, a factor per input, per gap and for the gaps.
+    others = {
+        p: {"distribution": "normal", "sd": 0.0}
+        for p in (
+            "dynamics.wobble_mrad", "operation.supply_flow_l_min", "oil.temperature_c",
+            "model.pump_coefficient", "oil.contact_angle_deg", "dynamics.friction_coefficient",
+            "oil.surface_tension_n_m",
+        )
+    }
+    inputs = {**others, "geometry.clearances_mm": {"distribution": "normal", "sd": 0.0}}
+    # 3 plates: 6 gaps + the group + 7 = 14 factors, (256·16 + 1)·60 = 245 820.
+    three = {"design": {"geometry": {"friction_plates": 3}}}
+    assert study(inputs, sensitivity=True, **three) == set()
+    # 4 plates: 16 factors, (256·18 + 1)·60 = 276 540.
+    four = {"design": {"geometry": {"friction_plates": 4}}}
+    assert study(inputs, sensitivity=True, **four) == {"samples"}
+    assert study(inputs, sensitivity=False, **four) == set()
+
+
+def test_a_stored_designs_inputs_may_name_any_of_their_parameters() -> None:
+    body = {"design_id": "x", "inputs": {"oil.temperature_c": {"distribution": "normal", "sd": 1}}}
+    assert violations(STUDY, body) == {"inputs.oil.temperature_c.mean", "inputs.oil.temperature_c.sd"}
+
+
+# Drag maps (MODEL.md §11; src/schema/map.rs).
+
+MAP = "/v1/maps"
+
+
+def test_map_axes_strictly_increase() -> None:
+    assert violations(MAP, {"oil_temperatures_c": [20, 40, 80]}) == set()
+    assert violations(MAP, {"oil_temperatures_c": [20, 80, 40]}) == {"oil_temperatures_c[2]"}
+    body = {"oil_temperatures_c": [40], "supply_flows_l_min": [2, 1], "speeds_rpm": [100, 300, 200]}
+    assert violations(MAP, body) == {"supply_flows_l_min[1]", "speeds_rpm[2]"}
+
+
+def test_the_map_grid_budget_multiplies_its_axes() -> None:
+    # 60 default speeds × 833 temperatures = 49 980 ≤ 50 000 < 60 × 834.
+    temperatures = [-60 + 0.5 * i for i in range(834)]
+    assert violations(MAP, {"oil_temperatures_c": temperatures[:833]}) == set()
+    assert violations(MAP, {"oil_temperatures_c": temperatures}) == {"oil_temperatures_c"}
+    # With a flow axis the budget names it: 60 × 100 × 9 = 54 000.
+    body = {"oil_temperatures_c": temperatures[:100], "supply_flows_l_min": list(range(1, 10))}
+    assert violations(MAP, body) == {"supply_flows_l_min"}
+
+
+def test_every_map_temperature_needs_a_finite_viscosity() -> None:
+    # Walther (MODEL.md §1) for ν₄₀ = 10⁶, ν₁₀₀ = 1 mm²/s overflows below 0 °C (inf at −20 °C,
+    # 1.4·10⁷⁶ mm²/s at 0 °C), as walther_viscosity_mm2_s computes it.
+    oil = {"design": {"oil": {"nu40_mm2_s": 1e6, "nu100_mm2_s": 1}}}
+    assert math.isinf(walther_viscosity_mm2_s(1e6, 1, -20))
+    assert math.isfinite(walther_viscosity_mm2_s(1e6, 1, 0))
+    body = {**oil, "oil_temperatures_c": [-40, -20, 0, 20]}
+    assert violations(MAP, body) == {"oil_temperatures_c[0]", "oil_temperatures_c[1]"}
