@@ -10,6 +10,7 @@ mod exact;
 mod ranges;
 mod requests;
 mod rules;
+mod tolerances;
 
 use serde_json::Value;
 use utoipa::openapi::link::LinkBuilder;

@@ -19,6 +19,8 @@ from typing import Any
 import jsonschema_rs
 import pytest
 
+from tolerance_rules import INPUT_RANGES
+
 COMMITTED = Path(__file__).resolve().parents[2] / "openapi" / "openapi.json"
 DOCUMENT: dict[str, Any] = json.loads(
     Path(os.environ.get("WETCLUTCH_OPENAPI", COMMITTED)).read_text(encoding="utf-8")
@@ -75,3 +77,59 @@ def test_the_event_stream_is_text_of_events_carrying_jobs() -> None:
         "application/json",
         {"$ref": "#/components/schemas/JobView"},
     )
+
+
+def study(inputs: object) -> bool:
+    return valid("ToleranceStudyRequestBody", {"inputs": inputs})
+
+
+def test_tolerance_inputs_are_the_nine_paths_each_a_tagged_distribution() -> None:
+    # src/schema/tolerances.rs: unknown keys, an empty set and both clearance inputs are refused
+    # (422 naming `inputs…`), and DistributionSpec denies unknown fields.
+    normal = {"distribution": "normal", "sd": 1.0}
+    assert study({"oil.temperature_c": normal})
+    assert study({"oil.temperature_c": {"distribution": "normal", "mean": None, "sd": 1.0}})
+    assert not study({})
+    assert not study({"oil.colour": normal})
+    assert not study({"geometry.clearance_mm": normal, "geometry.clearances_mm": normal})
+    assert study({"geometry.clearances_mm": normal})
+    assert not study({"oil.temperature_c": {"distribution": "normal", "sd": 1.0, "low": 0}})
+    assert not study({"oil.temperature_c": {"distribution": "beta", "a": 1.0}})
+    assert not study({"oil.temperature_c": {"distribution": "uniform", "low": 30.0}})
+    assert study({"oil.temperature_c": {"distribution": "triangular", "low": 30, "mode": 40, "high": 50}})
+    # The robust optimisation's `tolerances` are the same object, or null.
+    assert valid("OptimizationRequestBody", {"tolerances": {"oil.temperature_c": normal}})
+    assert valid("OptimizationRequestBody", {"tolerances": None})
+    assert not valid("OptimizationRequestBody", {"tolerances": {}})
+
+
+def test_each_parameter_lies_in_its_fields_range_as_tolerance_rules_says() -> None:
+    for path, (low, high) in INPUT_RANGES.items():
+        assert study({path: {"distribution": "uniform", "low": low, "high": high}}), path
+        assert not study({path: {"distribution": "uniform", "low": low - 1.0, "high": high}}), path
+        assert not study({path: {"distribution": "triangular", "low": low, "mode": high,
+                                 "high": high * 2.0}}), path
+        assert not study({path: {"distribution": "normal", "mean": high * 2.0, "sd": 1.0}}), path
+        assert not study({path: {"distribution": "normal", "sd": -1.0}}), path
+        # A lognormal's median is positive, whatever the range's low end.
+        assert not study({path: {"distribution": "lognormal", "median": 0.0, "sigma_log": 0.1}})
+        assert study({path: {"distribution": "lognormal", "median": high, "sigma_log": 0.0}})
+        assert not study({path: {"distribution": "lognormal", "sigma_log": -0.1}}), path
+
+
+def test_sample_counts_are_bounded() -> None:
+    inputs = {"oil.temperature_c": {"distribution": "normal", "sd": 1.0}}
+    body = "ToleranceStudyRequestBody"
+    assert valid(body, {"inputs": inputs, "samples": 4096})
+    assert not valid(body, {"inputs": inputs, "samples": 8192})
+    assert not valid(body, {"inputs": inputs, "samples": 1})
+
+
+def test_tolerance_rules_ranges_are_the_documents() -> None:
+    inputs = DOCUMENT["components"]["schemas"]["ToleranceInputs"]["properties"]
+    stated = {}
+    for path, schema in inputs.items():
+        uniform = next(b for b in schema["oneOf"] if b["properties"]["distribution"]["enum"] == ["uniform"])
+        low = uniform["properties"]["low"]
+        stated[path] = (float(low["minimum"]), float(low["maximum"]))
+    assert stated == INPUT_RANGES

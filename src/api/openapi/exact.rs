@@ -5,6 +5,7 @@
 //! - no `default` beside a `$ref` (utoipa copies a container's `#[serde(default)]` there, and
 //!   generators then drop the referenced schema);
 //! - the validator's ranges and array sizes ([`super::ranges`]);
+//! - the tolerance inputs' keys and distributions ([`super::tolerances`]);
 //! - `format: date-time` on every timestamp (`…_at`, RFC 3339 UTC);
 //! - the header and query formats the handlers check (`Idempotency-Key`, `cursor`);
 //! - the rules between fields, in the descriptions ([`super::rules`] states as keywords those
@@ -15,14 +16,16 @@
 
 use serde_json::{json, Map, Value};
 
-use super::{ranges, requests, rules};
+use super::{ranges, requests, rules, tolerances};
 use crate::schema::map::{map_budget_rule, MAX_MAP_GRID_POINTS};
 use crate::schema::optimization::{budget_rule, MAX_DIRECT_BUDGET, MAX_SURROGATE_BUDGET};
+use crate::schema::tolerance_study::MAX_STUDY_SPEED_POINTS;
 
 pub(super) fn make_exact(doc: &mut Value) {
     walk(doc, &mut strip_default_beside_ref);
     walk(doc, &mut rename_link_operation_id);
     ranges::apply(doc);
+    tolerances::apply(doc);
     timestamps(doc);
     parameter_formats(doc);
     whole_u64_seed(doc);
@@ -187,12 +190,26 @@ fn map_rule() -> String {
     )
 }
 
+/// The rules of a tolerance study, its budget from the limit.
+fn tolerance_study_rule() -> String {
+    format!(
+        "Rules between fields (422 naming the field): `design_id` and `preset` exclude each other \
+         (`design` is laid over either); `speeds_rpm` excludes from_rpm/to_rpm/step_rpm; to_rpm ≥ from_rpm; \
+         at most 10 000 speed points; `samples` a power of two with method `sobol` (the default); \
+         the inputs' distributions as `ToleranceInputs` says; (samples, or samples × (factors + 2) with \
+         sensitivity, a factor per input and per gap of geometry.clearances_mm, + 1) × speed points \
+         ≤ {MAX_STUDY_SPEED_POINTS} (named `samples`); design.model.radial_nodes × strips × speed points ≤ 10⁸."
+    )
+}
+
 fn cross_field_rules(doc: &mut Value) {
     let optimization = optimization_rule();
     let map = map_rule();
+    let study = tolerance_study_rule();
     let rules = RULES.iter().copied().chain([
         ("OptimizationRequestBody", optimization.as_str()),
         ("MapRequestBody", map.as_str()),
+        ("ToleranceStudyRequestBody", study.as_str()),
     ]);
     for (schema, rule) in rules {
         let Some(s) = doc.pointer_mut(&format!("/components/schemas/{schema}")) else {

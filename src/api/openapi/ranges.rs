@@ -24,6 +24,13 @@ pub(super) const SIZES: &[(&str, &str, usize, usize, bool)] = &[
     ("SweepRequest", "speeds_rpm", 1, MAX_SPEED_POINTS, true),
     ("MapRequestBody", "speeds_rpm", 1, MAX_SPEED_POINTS, true),
     (
+        "ToleranceStudyRequestBody",
+        "speeds_rpm",
+        1,
+        MAX_SPEED_POINTS,
+        true,
+    ),
+    (
         "MapRequestBody",
         "oil_temperatures_c",
         1,
@@ -46,9 +53,38 @@ pub(super) const SIZES: &[(&str, &str, usize, usize, bool)] = &[
 ];
 
 /// Properties of other requests that take an entry's range, the table's own entry read where
-/// it is (a map's axes are each a design field's values): (schema, property, the entry's
-/// scope and path, whether the range is of each item).
+/// it is (a map's axes are each a design field's values; a map's and a tolerance study's speeds
+/// are a sweep's): (schema, property, the entry's scope and path, whether the range is of each
+/// item).
 const BORROWED: &[(&str, &str, Scope, &str, bool)] = &[
+    (
+        "ToleranceStudyRequestBody",
+        "speeds_rpm",
+        Scope::Sweep,
+        "speeds_rpm",
+        true,
+    ),
+    (
+        "ToleranceStudyRequestBody",
+        "from_rpm",
+        Scope::Sweep,
+        "from_rpm",
+        false,
+    ),
+    (
+        "ToleranceStudyRequestBody",
+        "to_rpm",
+        Scope::Sweep,
+        "to_rpm",
+        false,
+    ),
+    (
+        "ToleranceStudyRequestBody",
+        "step_rpm",
+        Scope::Sweep,
+        "step_rpm",
+        false,
+    ),
     (
         "MapRequestBody",
         "speeds_rpm",
@@ -130,7 +166,7 @@ pub(super) fn apply(doc: &mut Value) {
 }
 
 /// The JSON Schema keywords of a range, its ends written by `number`.
-fn keywords(r: &FieldRange, number: fn(f64) -> Value) -> serde_json::Map<String, Value> {
+pub(super) fn keywords(r: &FieldRange, number: fn(f64) -> Value) -> serde_json::Map<String, Value> {
     let low = match r.low {
         Low::At(_) | Low::Positive => ("minimum", number(r.min())),
         Low::Above(v) => ("exclusiveMinimum", number(v)),
@@ -146,7 +182,7 @@ fn keywords(r: &FieldRange, number: fn(f64) -> Value) -> serde_json::Map<String,
 }
 
 /// An integer-valued bound as an integer (`maximum: 20`), any other as a number.
-fn number(v: f64) -> Value {
+pub(super) fn number(v: f64) -> Value {
     if v.fract() == 0.0 && v.abs() < 1e15 {
         json!(v as i64)
     } else {
