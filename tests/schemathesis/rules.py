@@ -19,7 +19,7 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from tolerance_rules import factor_count, input_fields
+from tolerance_rules import INPUT_RANGES, LOGNORMAL_Z, factor_count, input_fields
 
 REFERENCE_DESIGN: dict[str, Any] = {
     "geometry": {
@@ -72,7 +72,13 @@ OPTIMIZATION_DEFAULTS = {
     "max_rpm": 5000.0,
     "contact_area_min": 0.6,
     "contact_area_max": 0.9,
+    "samples": 150,
+    "objectives": ["peak_low_speed_torque", "torque_high"],
 }
+ROBUST_DEFAULTS = {"samples": 32, "study_samples": 256}
+MAX_SEARCH_SAMPLES = 256
+MAX_STUDY_SAMPLES = 4096
+MAX_ROBUST_SPEED_POINTS = 5_000_000
 MAX_BUDGET = {"surrogate": 200_000, "direct": 20_000}
 STUDY_DEFAULTS = {"samples": 256, "method": "sobol"}
 MAX_STUDY_SPEED_POINTS = 250_000
@@ -410,24 +416,89 @@ def optimization_fields(body: Mapping[str, Any]) -> Fields:
     return fields + robust_fields(body, objectives, constraints)
 
 
+def sobol_size(n: object, most: int) -> bool:
+    """A scrambled Sobol' sample's size: a power of two from 2 to `most`."""
+    return isinstance(n, int) and 2 <= n <= most and n & (n - 1) == 0
+
+
+def robust_budget(body: Mapping[str, Any], samples: int, study_samples: int) -> int:
+    """src/schema/robust.rs: (candidates × samples + stages × population × study samples) ×
+    speeds, the candidates those of surrogate mode (its samples and one verified population per
+    stage) or direct mode (population × (generations + 1) per stage), the speeds the 100 rpm
+    reporting grid's up to max_rpm."""
+    stages = 1 if body.get("strategy") == "joint" else 2
+    population = body.get("population") or OPTIMIZATION_DEFAULTS["population"]
+    if (body.get("mode") or OPTIMIZATION_DEFAULTS["mode"]) == "direct":
+        generations = body.get("generations") or OPTIMIZATION_DEFAULTS["generations"]
+        candidates = stages * population * (generations + 1)
+    else:
+        candidates = stages * ((body.get("samples") or OPTIMIZATION_DEFAULTS["samples"]) + population)
+    objectives = body.get("objectives") or {}
+    max_rpm = objectives.get("max_rpm", OPTIMIZATION_DEFAULTS["max_rpm"])
+    speeds = max(math.floor(max_rpm / REPORT_GRID_STEP_RPM), 0)
+    return (candidates * samples + stages * population * study_samples) * speeds
+
+
+def coldest_temperature(spec: Mapping[str, Any], design: Mapping[str, Any]) -> float | None:
+    """The lowest oil temperature a distribution of `oil.temperature_c` may draw [°C] (a
+    normal is truncated to the field's range only, so it may reach the range's end)."""
+    low, _ = INPUT_RANGES["oil.temperature_c"]
+    kind = spec.get("distribution")
+    if kind in ("uniform", "triangular"):
+        return spec.get("low")
+    if kind == "normal":
+        return low if spec.get("sd") else (spec.get("mean") or design["oil"]["temperature_c"])
+    if kind == "lognormal":
+        median = spec.get("median") or design["oil"]["temperature_c"]
+        sigma = spec.get("sigma_log")
+        return median * math.exp(LOGNORMAL_Z[0] * sigma) if finite(median, sigma) else None
+    return None
+
+
 def robust_fields(
     body: Mapping[str, Any], objectives: Mapping[str, Any], constraints: Mapping[str, Any]
 ) -> Fields:
     """Robust optimisation's rules (src/schema/robust.rs, optimization.rs). Without `tolerances`:
     a sample count applies only with them, a statistic other than `nominal` and the chance
-    constraint need them. With `tolerances`, the inputs' own rules (names, ranges, Sobol' sizes,
-    the robust budget) are not mirrored: any robust field may be named, as for the tolerance
-    study's `inputs` (README "Contract exceptions")."""
+    constraint need them. With them: a statistic names one of the run's objectives, the chance
+    constraint needs a sustained limit, both sample counts are Sobol' sizes and then the robust
+    budget holds (named `tolerances_samples`), the inputs as a study's (tolerance_rules.py,
+    named under `tolerances`), and every sample design valid: a drawn oil temperature where the
+    grade has no finite viscosity is named `tolerances`."""
     statistics = objectives.get("statistics") or {}
-    if body.get("tolerances") is not None:
-        return [
-            "tolerances",
-            "tolerances_samples",
-            "tolerances_study_samples",
-            "constraints.rubbing_probability_max",
-            *(f"objectives.statistics.{name}" for name in statistics),
-        ] + [f"tolerances.{path}" for path in body["tolerances"] if isinstance(body["tolerances"], dict)]
-    fields: Fields = [
+    tolerances = body.get("tolerances")
+    if tolerances is not None:
+        fields: Fields = []
+        names = objectives.get("names") or OPTIMIZATION_DEFAULTS["objectives"]
+        if isinstance(statistics, Mapping):
+            fields += [f"objectives.statistics.{n}" for n in statistics if n not in names]
+        if constraints.get("rubbing_probability_max") is not None and (
+            "sustained_rubbing_min_rpm" in constraints
+            and constraints["sustained_rubbing_min_rpm"] is None
+        ):
+            fields.append("constraints.rubbing_probability_max")
+        samples = body.get("tolerances_samples")
+        samples = ROBUST_DEFAULTS["samples"] if samples is None else samples
+        study_samples = body.get("tolerances_study_samples")
+        study_samples = ROBUST_DEFAULTS["study_samples"] if study_samples is None else study_samples
+        sizes_ok = True
+        if not sobol_size(samples, MAX_SEARCH_SAMPLES):
+            fields.append("tolerances_samples")
+            sizes_ok = False
+        if not sobol_size(study_samples, MAX_STUDY_SAMPLES):
+            fields.append("tolerances_study_samples")
+            sizes_ok = False
+        if sizes_ok and robust_budget(body, samples, study_samples) > MAX_ROBUST_SPEED_POINTS:
+            fields.append("tolerances_samples")
+        design = resolve_design(body)
+        fields += input_fields(tolerances, design, "tolerances")
+        spec = tolerances.get("oil.temperature_c") if isinstance(tolerances, Mapping) else None
+        if isinstance(spec, Mapping):
+            coldest = None if design is None else coldest_temperature(spec, design)
+            if coldest is None or oil_grade_fields({**design["oil"], "temperature_c": coldest}):
+                fields.append("tolerances")
+        return fields
+    fields = [
         name
         for name in ("tolerances_samples", "tolerances_study_samples")
         if body.get(name) is not None

@@ -9,6 +9,7 @@ from rules import (
     max_groove_fraction,
     oil_density_kg_m3,
     resolve_design,
+    robust_budget,
     violations,
     walther_viscosity_mm2_s,
 )
@@ -278,3 +279,54 @@ def test_every_map_temperature_needs_a_finite_viscosity() -> None:
     assert math.isfinite(walther_viscosity_mm2_s(1e6, 1, 0))
     body = {**oil, "oil_temperatures_c": [-40, -20, 0, 20]}
     assert violations(MAP, body) == {"oil_temperatures_c[0]", "oil_temperatures_c[1]"}
+
+
+# Robust optimisation with tolerances (MODEL.md §10; src/schema/robust.rs).
+
+OPT = "/v1/optimizations"
+T = {"oil.temperature_c": {"distribution": "normal", "sd": 2.0}}
+
+
+def test_the_robust_budget_counts_candidates_samples_and_studies() -> None:
+    # Surrogate, sequential: 2·(150 + 100) candidates × 32 samples + 2·100 designs × 256 study
+    # samples, over 50 reporting speeds: 3 360 000 ≤ 5 000 000.
+    assert robust_budget({}, 32, 256) == 3_360_000
+    assert violations(OPT, {"tolerances": T}) == set()
+    # 128 samples: 2·250·128·50 + 2·100·256·50 = 5 760 000.
+    assert violations(OPT, {"tolerances": T, "tolerances_samples": 128}) == {"tolerances_samples"}
+    # Direct, joint: 1·8·(4 + 1) candidates × 256 + 8 × 4096, × 50 = 2 150 400.
+    direct = {"mode": "direct", "strategy": "joint", "population": 8, "generations": 4}
+    assert robust_budget(direct, 256, 4096) == 2_150_400
+
+
+def test_robust_sample_counts_are_sobol_sizes() -> None:
+    assert violations(OPT, {"tolerances": T, "tolerances_samples": 24}) == {"tolerances_samples"}
+    assert violations(OPT, {"tolerances": T, "tolerances_study_samples": 100}) == {
+        "tolerances_study_samples"
+    }
+    assert violations(OPT, {"tolerances": T, "tolerances_samples": 16}) == set()
+
+
+def test_robust_statistics_and_the_chance_constraint() -> None:
+    body = {"tolerances": T, "objectives": {"statistics": {"mean_power_loss": "mean"}}}
+    assert violations(OPT, body) == {"objectives.statistics.mean_power_loss"}
+    body = {"tolerances": T, "objectives": {"statistics": {"torque_high": "p95"}}}
+    assert violations(OPT, body) == set()
+    off = {"rubbing_probability_max": 0.1, "sustained_rubbing_min_rpm": None}
+    assert violations(OPT, {"tolerances": T, "constraints": off}) == {
+        "constraints.rubbing_probability_max"
+    }
+    assert violations(OPT, {"tolerances": T, "constraints": {"rubbing_probability_max": 0.1}}) == set()
+
+
+def test_robust_inputs_are_named_under_tolerances() -> None:
+    t = "oil.temperature_c"
+    bad = {t: {"distribution": "uniform", "low": 45, "high": 35}}
+    assert violations(OPT, {"tolerances": bad}) == {f"tolerances.{t}.high"}
+    # A sample drawn where the grade has no finite viscosity (ν₄₀ = 10⁶, ν₁₀₀ = 1 mm²/s is
+    # infinite at −20 °C, MODEL.md §1) is a sample design the server refuses.
+    cold = {t: {"distribution": "uniform", "low": -20, "high": 40}}
+    oil = {"design": {"oil": {"nu40_mm2_s": 1e6, "nu100_mm2_s": 1, "temperature_c": 40}}}
+    assert violations(OPT, {"tolerances": cold, **oil}) == {"tolerances"}
+    warm = {t: {"distribution": "uniform", "low": 20, "high": 40}}
+    assert violations(OPT, {"tolerances": warm, **oil}) == set()
