@@ -90,6 +90,7 @@ def test_tolerance_inputs_are_the_nine_paths_each_a_tagged_distribution() -> Non
     assert study({"oil.temperature_c": normal})
     assert study({"oil.temperature_c": {"distribution": "normal", "mean": None, "sd": 1.0}})
     assert not study({})
+    assert not valid("ToleranceStudyRequestBody", {"to_rpm": None})
     assert not study({"oil.colour": normal})
     assert not study({"geometry.clearance_mm": normal, "geometry.clearances_mm": normal})
     assert study({"geometry.clearances_mm": normal})

@@ -59,6 +59,13 @@ pub(super) fn apply(doc: &mut Value) {
         return;
     };
     schemas.insert(INPUTS.into(), inputs_schema());
+    // A study without `inputs` is refused (at least one input), though serde defaults the field.
+    if let Some(body) = schemas
+        .get_mut("ToleranceStudyRequestBody")
+        .and_then(Value::as_object_mut)
+    {
+        body.insert("required".into(), json!(["inputs"]));
+    }
     for &(schema, name, nullable) in HOLDERS {
         let Some(target) = property(doc, schema, name) else {
             continue;
@@ -254,6 +261,11 @@ mod tests {
             s["ToleranceStudyView"]["properties"]["inputs"]["$ref"],
             reference
         );
+        // A study must name its inputs (the server refuses a body without them).
+        assert_eq!(
+            s["ToleranceStudyRequestBody"]["required"],
+            json!(["inputs"])
+        );
     }
 
     #[test]
@@ -356,8 +368,14 @@ mod tests {
         let doc = document();
         let s = &doc["components"]["schemas"];
         let samples = &s["ToleranceStudyRequestBody"]["properties"]["samples"];
-        assert_eq!((&samples["minimum"], &samples["maximum"]), (&json!(2), &json!(4096)));
+        assert_eq!(
+            (&samples["minimum"], &samples["maximum"]),
+            (&json!(2), &json!(4096))
+        );
         let search = &s["OptimizationRequestBody"]["properties"]["tolerances_samples"];
-        assert_eq!((&search["minimum"], &search["maximum"]), (&json!(2), &json!(256)));
+        assert_eq!(
+            (&search["minimum"], &search["maximum"]),
+            (&json!(2), &json!(256))
+        );
     }
 }
