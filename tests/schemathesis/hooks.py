@@ -7,7 +7,8 @@ fields of that rule, as computed independently here:
 
 1. cross-field and physics rules of the request itself (rules.py: r_i < r_o, the groove's
    fraction γ < 1 along its centreline, a speed range's ends and size, the budgets that multiply
-   fields, increasing bounds, the oil grade's viscosity at the temperature);
+   fields, increasing bounds, the oil grade's viscosity at the temperature; a tolerance study's
+   distributions, tolerance_rules.py; a map's increasing axes and its grade at each temperature);
 2. `design_id` naming no stored design (checked here with GET /v1/designs/{id} → 404);
 3. an `Idempotency-Key` that this run already had accepted for a different request (this file
    records every accepted submission).
@@ -145,13 +146,9 @@ def integer_written_as_float(response: Any) -> bool:
 
 
 # Exception 3 of schemathesis.toml: a calibration body's curves are checked against each other
-# and against the parameters, a tolerance study's inputs against their design fields, and a
-# map's axes for order, the oil grade at each temperature and the grid budget, which rules.py
-# does not mirror yet.
+# and against the parameters, which rules.py does not mirror yet.
 UNMIRRORED_RULES = {
     ("POST", "/v1/calibrations"),
-    ("POST", "/v1/tolerance-studies"),
-    ("POST", "/v1/maps"),
 }
 
 
