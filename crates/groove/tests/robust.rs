@@ -1,8 +1,8 @@
 //! Robust optimisation (docs/model.md §10) end to end on small runs: zero-width tolerances give the
 //! nominal run bit for bit; a candidate's `mean` and `p95` objectives and its chance-constraint
 //! probability equal what the engine gives on each sample, computed here without the crate's
-//! robust code; and the robust optimum's p95 is no worse than the nominal optimum's on the same
-//! samples.
+//! robust code; the robust optimum's p95 is no worse than the nominal optimum's on the same
+//! samples; and a robust run is bit-identical on one and two threads.
 
 mod common;
 
@@ -263,4 +263,43 @@ fn the_robust_optimum_has_a_p95_no_worse_than_the_nominal_optimum() {
     println!("best p95 T_s: nominal optimum {n} N·m, robust optimum {r} N·m");
     assert!(n.is_finite() && r.is_finite());
     assert!(r <= n, "robust {r} > nominal {n}");
+}
+
+#[test]
+fn a_robust_run_is_bit_identical_on_one_and_two_threads() {
+    // Each candidate on four sample bases, with a statistic per objective and the chance
+    // constraint: every robust reduction (mean, quantile, rubbing share) runs on each thread
+    // count, in both modes.
+    let samples: Vec<Design> = samples().into_iter().take(4).collect();
+    for nominal in [common::surrogate_sequential(), common::direct_joint()] {
+        let request = robust(
+            nominal,
+            samples.clone(),
+            [Statistic::Mean, Statistic::P95],
+            Some(0.5),
+        );
+        let run = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("a thread pool")
+                .install(|| optimize(&request, &()).expect("the robust run completes"))
+        };
+        let (one, two) = (run(1), run(2));
+        assert!(
+            verified(&one).iter().all(|d| d
+                .metrics
+                .as_ref()
+                .and_then(|m| m.robust.as_ref())
+                .is_some_and(|r| r.samples == 4)),
+            "{:?} mode: every evaluated design carries robust figures",
+            request.mode
+        );
+        assert_eq!(
+            serde_json::to_string(&one).unwrap(),
+            serde_json::to_string(&two).unwrap(),
+            "{:?} mode",
+            request.mode
+        );
+    }
 }
