@@ -19,6 +19,8 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from tolerance_rules import INPUT_RANGES, LOGNORMAL_Z, factor_count, input_fields
+
 REFERENCE_DESIGN: dict[str, Any] = {
     "geometry": {
         "inner_radius_mm": 70.0,
@@ -41,8 +43,12 @@ REFERENCE_DESIGN: dict[str, Any] = {
         "density15_kg_m3": 850.0,
         "viscosity_pa_s": None,
         "density_kg_m3": None,
+        "surface_tension_n_m": 0.03,
+        "contact_angle_deg": 30.0,
     },
-    "model": {"radial_nodes": 201, "strips": 36},
+    "model": {"radial_nodes": 201, "strips": 36, "pump_coefficient": 0.06},
+    "dynamics": {"wobble_mrad": 8.0, "friction_coefficient": 0.12},
+    "operation": {"supply_flow_l_min": 1.5},
 }
 
 # MODEL.md §2: smooth has no grooves; spiral70 is radial's groove on the 70° log spiral.
@@ -66,8 +72,17 @@ OPTIMIZATION_DEFAULTS = {
     "max_rpm": 5000.0,
     "contact_area_min": 0.6,
     "contact_area_max": 0.9,
+    "samples": 150,
+    "objectives": ["peak_low_speed_torque", "torque_high"],
 }
+ROBUST_DEFAULTS = {"samples": 32, "study_samples": 256}
+MAX_SEARCH_SAMPLES = 256
+MAX_STUDY_SAMPLES = 4096
+MAX_ROBUST_SPEED_POINTS = 5_000_000
 MAX_BUDGET = {"surrogate": 200_000, "direct": 20_000}
+STUDY_DEFAULTS = {"samples": 256, "method": "sobol"}
+MAX_STUDY_SPEED_POINTS = 250_000
+MAX_MAP_GRID_POINTS = 50_000
 BOUND_NAMES = ("groove_count", "groove_depth_mm", "groove_width_mm", "dam_ratio", "offset_deg")
 # γ is sampled along the groove here and in the engine; a design this close to γ = 1 is judged
 # by the engine's sampling, not this one.
@@ -103,7 +118,7 @@ def resolve_design(body: Mapping[str, Any]) -> dict[str, Any] | None:
     given = body.get("design")
     given = given if isinstance(given, Mapping) else {}
     design: dict[str, Any] = {}
-    for name in ("geometry", "oil", "model"):
+    for name in ("geometry", "oil", "model", "dynamics", "operation"):
         design[name] = section(given.get(name), base[name])
     if "grooves" in given:
         grooves = given["grooves"]
@@ -323,6 +338,22 @@ def range_points(start: float, stop: float, step: float) -> int:
     return math.floor((stop - start) / step + 1e-9) + 1
 
 
+def speed_count(body: Mapping[str, Any]) -> int | None:
+    """The number of speed points of a request's speeds, None when they break a rule."""
+    speeds = body.get("speeds_rpm")
+    if isinstance(speeds, list):
+        return len(speeds)
+    values = {k: body.get(k) if body.get(k) is not None else v
+              for k, v in SPEED_RANGE_DEFAULTS.items()}
+    start, stop, step = values["from_rpm"], values["to_rpm"], values["step_rpm"]
+    if not (finite(start, stop, step) and start > 0 and stop >= start and step > 0):
+        return None
+    if not math.isfinite((stop - start) / step):
+        return None
+    points = range_points(start, stop, step)
+    return points if points <= MAX_SPEED_POINTS else None
+
+
 def sweep_fields(body: Mapping[str, Any]) -> Fields:
     fields: Fields = []
     speeds = body.get("speeds_rpm")
@@ -385,24 +416,89 @@ def optimization_fields(body: Mapping[str, Any]) -> Fields:
     return fields + robust_fields(body, objectives, constraints)
 
 
+def sobol_size(n: object, most: int) -> bool:
+    """A scrambled Sobol' sample's size: a power of two from 2 to `most`."""
+    return isinstance(n, int) and 2 <= n <= most and n & (n - 1) == 0
+
+
+def robust_budget(body: Mapping[str, Any], samples: int, study_samples: int) -> int:
+    """src/schema/robust.rs: (candidates × samples + stages × population × study samples) ×
+    speeds, the candidates those of surrogate mode (its samples and one verified population per
+    stage) or direct mode (population × (generations + 1) per stage), the speeds the 100 rpm
+    reporting grid's up to max_rpm."""
+    stages = 1 if body.get("strategy") == "joint" else 2
+    population = body.get("population") or OPTIMIZATION_DEFAULTS["population"]
+    if (body.get("mode") or OPTIMIZATION_DEFAULTS["mode"]) == "direct":
+        generations = body.get("generations") or OPTIMIZATION_DEFAULTS["generations"]
+        candidates = stages * population * (generations + 1)
+    else:
+        candidates = stages * ((body.get("samples") or OPTIMIZATION_DEFAULTS["samples"]) + population)
+    objectives = body.get("objectives") or {}
+    max_rpm = objectives.get("max_rpm", OPTIMIZATION_DEFAULTS["max_rpm"])
+    speeds = max(math.floor(max_rpm / REPORT_GRID_STEP_RPM), 0)
+    return (candidates * samples + stages * population * study_samples) * speeds
+
+
+def coldest_temperature(spec: Mapping[str, Any], design: Mapping[str, Any]) -> float | None:
+    """The lowest oil temperature a distribution of `oil.temperature_c` may draw [°C] (a
+    normal is truncated to the field's range only, so it may reach the range's end)."""
+    low, _ = INPUT_RANGES["oil.temperature_c"]
+    kind = spec.get("distribution")
+    if kind in ("uniform", "triangular"):
+        return spec.get("low")
+    if kind == "normal":
+        return low if spec.get("sd") else (spec.get("mean") or design["oil"]["temperature_c"])
+    if kind == "lognormal":
+        median = spec.get("median") or design["oil"]["temperature_c"]
+        sigma = spec.get("sigma_log")
+        return median * math.exp(LOGNORMAL_Z[0] * sigma) if finite(median, sigma) else None
+    return None
+
+
 def robust_fields(
     body: Mapping[str, Any], objectives: Mapping[str, Any], constraints: Mapping[str, Any]
 ) -> Fields:
     """Robust optimisation's rules (src/schema/robust.rs, optimization.rs). Without `tolerances`:
     a sample count applies only with them, a statistic other than `nominal` and the chance
-    constraint need them. With `tolerances`, the inputs' own rules (names, ranges, Sobol' sizes,
-    the robust budget) are not mirrored: any robust field may be named, as for the tolerance
-    study's `inputs` (README "Contract exceptions")."""
+    constraint need them. With them: a statistic names one of the run's objectives, the chance
+    constraint needs a sustained limit, both sample counts are Sobol' sizes and then the robust
+    budget holds (named `tolerances_samples`), the inputs as a study's (tolerance_rules.py,
+    named under `tolerances`), and every sample design valid: a drawn oil temperature where the
+    grade has no finite viscosity is named `tolerances`."""
     statistics = objectives.get("statistics") or {}
-    if body.get("tolerances") is not None:
-        return [
-            "tolerances",
-            "tolerances_samples",
-            "tolerances_study_samples",
-            "constraints.rubbing_probability_max",
-            *(f"objectives.statistics.{name}" for name in statistics),
-        ] + [f"tolerances.{path}" for path in body["tolerances"] if isinstance(body["tolerances"], dict)]
-    fields: Fields = [
+    tolerances = body.get("tolerances")
+    if tolerances is not None:
+        fields: Fields = []
+        names = objectives.get("names") or OPTIMIZATION_DEFAULTS["objectives"]
+        if isinstance(statistics, Mapping):
+            fields += [f"objectives.statistics.{n}" for n in statistics if n not in names]
+        if constraints.get("rubbing_probability_max") is not None and (
+            "sustained_rubbing_min_rpm" in constraints
+            and constraints["sustained_rubbing_min_rpm"] is None
+        ):
+            fields.append("constraints.rubbing_probability_max")
+        samples = body.get("tolerances_samples")
+        samples = ROBUST_DEFAULTS["samples"] if samples is None else samples
+        study_samples = body.get("tolerances_study_samples")
+        study_samples = ROBUST_DEFAULTS["study_samples"] if study_samples is None else study_samples
+        sizes_ok = True
+        if not sobol_size(samples, MAX_SEARCH_SAMPLES):
+            fields.append("tolerances_samples")
+            sizes_ok = False
+        if not sobol_size(study_samples, MAX_STUDY_SAMPLES):
+            fields.append("tolerances_study_samples")
+            sizes_ok = False
+        if sizes_ok and robust_budget(body, samples, study_samples) > MAX_ROBUST_SPEED_POINTS:
+            fields.append("tolerances_samples")
+        design = resolve_design(body)
+        fields += input_fields(tolerances, design, "tolerances")
+        spec = tolerances.get("oil.temperature_c") if isinstance(tolerances, Mapping) else None
+        if isinstance(spec, Mapping):
+            coldest = None if design is None else coldest_temperature(spec, design)
+            if coldest is None or oil_grade_fields({**design["oil"], "temperature_c": coldest}):
+                fields.append("tolerances")
+        return fields
+    fields = [
         name
         for name in ("tolerances_samples", "tolerances_study_samples")
         if body.get(name) is not None
@@ -418,12 +514,87 @@ def robust_fields(
     return fields
 
 
+def tolerance_study_fields(body: Mapping[str, Any]) -> Fields:
+    """A tolerance study's rules (src/schema/tolerance_study.rs): its speeds as a sweep's, a
+    power-of-two sample count with `sobol`, its inputs (tolerance_rules.py) on a valid design,
+    and (N, or N·(factors + 2) with sensitivity, + 1 nominal sweep) × speeds ≤ 250 000, named
+    `samples`."""
+    fields = sweep_fields(body)
+    samples = body.get("samples")
+    samples = STUDY_DEFAULTS["samples"] if samples is None else samples
+    method = body.get("method") or STUDY_DEFAULTS["method"]
+    if method == "sobol" and isinstance(samples, int) and samples & (samples - 1) != 0:
+        fields.append("samples")
+    design = resolve_design(body)
+    inputs = body.get("inputs")
+    if design is not None and design_fields(design):
+        return fields
+    fields += input_fields(inputs, design, "inputs")
+    points = speed_count(body)
+    if points is None or not isinstance(samples, int) or not isinstance(inputs, Mapping):
+        return fields
+    sweeps = samples
+    if body.get("sensitivity"):
+        if design is None:
+            # The factors count each gap of a stored design, unknown here.
+            return fields + ["samples"]
+        sweeps = samples * (factor_count(inputs, design) + 2)
+    if (sweeps + 1) * points > MAX_STUDY_SPEED_POINTS:
+        fields.append("samples")
+    return fields
+
+
+def first_not_increasing(values: object) -> int | None:
+    """The first index whose value is not above the one before it."""
+    if not isinstance(values, list):
+        return None
+    return next((i for i in range(1, len(values)) if values[i] <= values[i - 1]), None)
+
+
+def map_fields(body: Mapping[str, Any]) -> Fields:
+    """A drag map's rules (src/schema/map.rs, MODEL.md §11): its speeds as a sweep's, every axis
+    strictly increasing (naming the first item that is not), speeds × temperatures × flows ≤
+    50 000 (named after the last axis given), and the oil grade finite at every temperature of
+    the grid (MODEL.md §1; named after that temperature)."""
+    fields = sweep_fields(body)
+    for axis in ("speeds_rpm", "oil_temperatures_c", "supply_flows_l_min"):
+        bad = first_not_increasing(body.get(axis))
+        if bad is not None:
+            fields.append(f"{axis}[{bad}]")
+    temperatures = body.get("oil_temperatures_c")
+    temperatures = temperatures if isinstance(temperatures, list) else []
+    flows = body.get("supply_flows_l_min")
+    points = speed_count(body)
+    if points is not None:
+        count = points * len(temperatures) * (len(flows) if isinstance(flows, list) else 1)
+        if count > MAX_MAP_GRID_POINTS:
+            fields.append("supply_flows_l_min" if isinstance(flows, list) else "oil_temperatures_c")
+    design = resolve_design(body)
+    for i, t in enumerate(temperatures):
+        if design is None:
+            # A stored design's grade is unknown here: any temperature may be the one.
+            fields.append(f"oil_temperatures_c[{i}]")
+        elif oil_grade_fields({**design["oil"], "temperature_c": t}):
+            fields.append(f"oil_temperatures_c[{i}]")
+    return fields
+
+
+DESIGN_ROUTES = (
+    "/v1/designs",
+    "/v1/evaluate",
+    "/v1/sweeps",
+    "/v1/optimizations",
+    "/v1/tolerance-studies",
+    "/v1/maps",
+)
+
+
 def violations(path: str, body: object) -> set[str]:
     """The fields of a POST body to `path` that break a rule JSON Schema cannot express."""
     if not isinstance(body, Mapping):
         return set()
     fields: Fields = []
-    if path in ("/v1/designs", "/v1/evaluate", "/v1/sweeps", "/v1/optimizations"):
+    if path in DESIGN_ROUTES:
         design = resolve_design(body)
         if design is not None:
             fields += [f"design.{f}" for f in design_fields(design)]
@@ -431,4 +602,8 @@ def violations(path: str, body: object) -> set[str]:
         fields += sweep_fields(body)
     elif path == "/v1/optimizations":
         fields += optimization_fields(body)
+    elif path == "/v1/tolerance-studies":
+        fields += tolerance_study_fields(body)
+    elif path == "/v1/maps":
+        fields += map_fields(body)
     return set(fields)
