@@ -11,9 +11,12 @@
 //! Every field is always present (`null` where there is no value), and the schemas say so, so
 //! that generated clients need not tell a missing field from a null one.
 
+use std::collections::BTreeMap;
+
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use utoipa::ToSchema;
+use wetclutch_groove::robust::DesignStudy;
 use wetclutch_groove::{
     CandidateOrigin, ChangePct, ComparisonEntry, Constraint, CurvePoint, DesignMetrics,
     EvaluatedGroove, GrooveVector, ParetoDesign, Rejection, ScalarisedOptimum, SensitivityReport,
@@ -23,6 +26,7 @@ use wetclutch_optim::GenerationRecord;
 
 use super::error::ApiError;
 use crate::report::pareto::{GrooveVariables, StageName};
+use crate::report::tolerance_study::MetricStatistics;
 use crate::report::ContactBandRecord;
 use crate::schema::{
     DesignSpec, GroovesSpec, InitialProfileSpec, OptimizationJobRequest, ProfileSpec,
@@ -204,6 +208,45 @@ pub struct FrontDesignView {
     /// `search`: the stage's NSGA-II front, re-evaluated on the true model; `sample`: a feasible
     /// Latin-hypercube sample no other feasible sample dominates (rank and crowding 0).
     pub origin: CandidateOrigin,
+    /// A robust run's full tolerance study of this design (docs/model.md §10), beside its search
+    /// values; null without `tolerances`.
+    #[schema(required = true)]
+    pub study: Option<FrontDesignStudy>,
+}
+
+/// A served front design's tolerance study: the statistics of the study's metrics as a
+/// tolerance study serves them (a value that is not finite, a rubbing speed that never occurs,
+/// is null), and the run's objectives' statistics over the study's samples.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct FrontDesignStudy {
+    /// Sample points of the study (`tolerances_study_samples`).
+    pub samples: usize,
+    /// Per metric (`peak_low_speed_torque_nm`, …, `sustained_rubbing_rpm`).
+    pub statistics: BTreeMap<String, MetricStatistics>,
+    /// Each objective's statistic over the study's samples, in the run's order: what the
+    /// search estimated on its `tolerances_samples`.
+    pub objectives: Vec<f64>,
+    /// The share of the study's samples that start sustained rubbing below the run's sustained
+    /// limit; null without one.
+    #[schema(required = true)]
+    pub sustained_rubbing_probability: Option<f64>,
+}
+
+impl From<&DesignStudy> for FrontDesignStudy {
+    fn from(s: &DesignStudy) -> Self {
+        Self {
+            samples: s.samples,
+            statistics: s
+                .statistics
+                .iter()
+                .map(|(metric, summary)| {
+                    (metric.clone(), MetricStatistics::new(summary.clone(), None))
+                })
+                .collect(),
+            objectives: s.objectives.clone(),
+            sustained_rubbing_probability: s.sustained_rubbing_probability,
+        }
+    }
 }
 
 impl FrontDesignView {
@@ -224,6 +267,7 @@ impl FrontDesignView {
             rejected: p.rejected,
             dominates_base: p.dominates_base,
             origin: p.origin,
+            study: p.study.as_ref().map(FrontDesignStudy::from),
         }
     }
 }
@@ -576,6 +620,31 @@ pub fn comparison(text: &str) -> Result<Vec<ComparisonEntryView>, ApiError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A robust run's front-design study as it is stored (serde's JSON, +∞ as null) reads back
+    /// and is served with the tolerance study's statistics: a rubbing speed that some samples
+    /// never reach has a null mean, max and p95 and its finite min.
+    #[test]
+    fn a_stored_front_design_study_with_a_rubbing_speed_that_never_occurs_is_served() {
+        let inf = f64::INFINITY;
+        let summary = wetclutch_tolerance::summarize(&[3000.0, 3400.0, inf, inf], 5).unwrap();
+        let study = DesignStudy {
+            samples: 4,
+            statistics: BTreeMap::from([("sustained_rubbing_rpm".to_string(), summary)]),
+            objectives: vec![4.1, 1.2],
+            sustained_rubbing_probability: Some(0.25),
+        };
+        let stored = serde_json::to_value(&study).unwrap();
+        let read: DesignStudy =
+            serde_json::from_value(stored).expect("the stored study reads back");
+        let served = serde_json::to_value(FrontDesignStudy::from(&read)).unwrap();
+        let rubbing = &served["statistics"]["sustained_rubbing_rpm"];
+        assert_eq!(rubbing["min"], 3000.0);
+        assert!(rubbing["mean"].is_null() && rubbing["max"].is_null() && rubbing["p95"].is_null());
+        assert_eq!(served["samples"], 4);
+        assert_eq!(served["objectives"], serde_json::json!([4.1, 1.2]));
+        assert_eq!(served["sustained_rubbing_probability"], 0.25);
+    }
 
     #[test]
     fn the_groove_angle_is_reported_in_the_degrees_of_its_request_field() {

@@ -86,7 +86,9 @@ pub struct MetricStatistics {
 }
 
 impl MetricStatistics {
-    fn new(s: Summary, no_rubbing_probability: Option<f64>) -> Self {
+    /// The view of `s`; `no_rubbing_probability` for the rubbing speeds of a study that has
+    /// its samples.
+    pub fn new(s: Summary, no_rubbing_probability: Option<f64>) -> Self {
         Self {
             mean: finite(s.mean),
             sd: finite(s.sd),

@@ -13,11 +13,21 @@ pub const BOOTSTRAP_RESAMPLES: usize = 1000;
 /// the 5 % and 95 % percentiles of the bootstrap distribution, a 90 % confidence level.
 pub const CONFIDENCE_TAIL: f64 = 0.05;
 
+/// Reads a number that JSON wrote as `null`, as +∞. A metric that does not occur is +∞ (the
+/// module docs), JSON has no infinity, and `serde_json` writes every non-finite number as
+/// `null`; +∞ is the only non-finite value a summary holds (NaN and −∞ are refused by
+/// [`summarize`]), so a stored summary reads back as it was written.
+fn null_is_infinite<'de, D: serde::Deserializer<'de>>(deserializer: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(deserializer)?.unwrap_or(f64::INFINITY))
+}
+
 /// A closed interval [low, high].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 pub struct Interval {
+    #[serde(deserialize_with = "null_is_infinite")]
     pub low: f64,
+    #[serde(deserialize_with = "null_is_infinite")]
     pub high: f64,
 }
 
@@ -26,17 +36,26 @@ pub struct Interval {
 #[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 pub struct Summary {
     /// The arithmetic mean (+∞ if any value is).
+    #[serde(deserialize_with = "null_is_infinite")]
     pub mean: f64,
     /// The sample standard deviation with Bessel's correction (ddof = 1, numpy's
     /// `std(ddof=1)`): the estimate of the population's spread; 0 for a single value, +∞ if
     /// any value is +∞.
+    #[serde(deserialize_with = "null_is_infinite")]
     pub sd: f64,
+    #[serde(deserialize_with = "null_is_infinite")]
     pub min: f64,
+    #[serde(deserialize_with = "null_is_infinite")]
     pub max: f64,
+    #[serde(deserialize_with = "null_is_infinite")]
     pub p05: f64,
+    #[serde(deserialize_with = "null_is_infinite")]
     pub p25: f64,
+    #[serde(deserialize_with = "null_is_infinite")]
     pub p50: f64,
+    #[serde(deserialize_with = "null_is_infinite")]
     pub p75: f64,
+    #[serde(deserialize_with = "null_is_infinite")]
     pub p95: f64,
     /// 90 % confidence intervals: percentile bootstrap over [`BOOTSTRAP_RESAMPLES`] seeded
     /// resamples (with replacement, of the sample's size).

@@ -53,6 +53,20 @@ fn quantile_with_infinity() {
     assert_eq!(quantile(&[inf, inf], 0.5), inf);
 }
 
+/// A stored summary reads back as it was written, +∞ included: JSON writes +∞ as `null` (a
+/// robust run stores its front designs' studies, whose rubbing speeds may never occur).
+#[test]
+fn a_summary_with_infinity_survives_json() {
+    let inf = f64::INFINITY;
+    let s = summarize(&[3000.0, 3500.0, inf, inf], 1).unwrap();
+    assert_eq!((s.mean, s.max, s.p95, s.p95_ci.high), (inf, inf, inf, inf));
+    assert_eq!(s.min, 3000.0);
+    let text = serde_json::to_string(&s).unwrap();
+    assert!(text.contains("\"max\":null"), "{text}");
+    let back: Summary = serde_json::from_str(&text).unwrap();
+    assert_eq!(back, s);
+}
+
 /// [1, 2, 3, 4]: mean 2.5, sd with ddof = 1 √(5/3) (Σ(x − 2.5)² = 5 over n − 1 = 3).
 #[test]
 fn summary_by_hand() {
