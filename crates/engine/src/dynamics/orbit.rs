@@ -929,6 +929,53 @@ mod tests {
         assert!(contacts.iter().all(|&n| n > 0), "{contacts:?}");
     }
 
+    /// The end state of `map`'s period map at `sol` from its monodromy pass and from a plain
+    /// replay (one discrete map: they must agree), and the largest difference, in scaled units,
+    /// between its exact derivatives (Φ and ∂x(T)/∂ln T) and difference quotients of the
+    /// replayed map with a step of 1e-6 of the scaled state: forward, or central if `central`.
+    fn derivative_error(
+        map: &OrbitMap,
+        sol: &PeriodicSolution<6>,
+        scale: &[f64; 6],
+        central: bool,
+    ) -> ([f64; 6], [f64; 6], f64) {
+        let (end, phi, d_ln_t) = map
+            .monodromy(&sol.start, sol.period, &sol.fractions)
+            .expect("finite");
+        let base = map
+            .replay(&sol.start, sol.period, &sol.fractions)
+            .expect("finite");
+        let eps = 1e-6;
+        let mut worst: f64 = 0.0;
+        for j in 0..7 {
+            let run = |s: f64| {
+                if j < 6 {
+                    let mut x = sol.start;
+                    x[j] += s * eps * scale[j];
+                    map.replay(&x, sol.period, &sol.fractions)
+                } else {
+                    map.replay(&sol.start, sol.period * (1.0 + s * eps), &sol.fractions)
+                }
+                .expect("finite")
+            };
+            let (ahead, behind, width) = if central {
+                (run(1.0), run(-1.0), 2.0 * eps)
+            } else {
+                (run(1.0), base, eps)
+            };
+            for i in 0..6 {
+                let fd = (ahead[i] - behind[i]) / (width * scale[i]);
+                let exact = if j < 6 {
+                    phi[i][j] * scale[j] / scale[i]
+                } else {
+                    d_ln_t[i] / scale[i]
+                };
+                worst = worst.max((exact - fd).abs());
+            }
+        }
+        (end, base, worst)
+    }
+
     #[test]
     fn monodromy_of_the_variational_equations_equals_difference_quotients_of_the_period_map() {
         // The reference of the monodromy before the variational equations: forward
@@ -948,35 +995,8 @@ mod tests {
                 scheme: Scheme::Explicit(integrator_options(p, RTOL_STEP3)),
             };
             let sol = &orbit.solution;
-            let scale = state_scale(p);
-            let (end, phi, d_ln_t) = map
-                .monodromy(&sol.start, sol.period, &sol.fractions)
-                .expect("finite");
-            let base = map
-                .replay(&sol.start, sol.period, &sol.fractions)
-                .expect("finite");
+            let (end, base, worst) = derivative_error(&map, sol, &state_scale(p), false);
             assert_eq!(end, base, "the same discrete map");
-            let eps = 1e-6;
-            let mut worst: f64 = 0.0;
-            for j in 0..7 {
-                let end = if j < 6 {
-                    let mut x = sol.start;
-                    x[j] += eps * scale[j];
-                    map.replay(&x, sol.period, &sol.fractions)
-                } else {
-                    map.replay(&sol.start, sol.period * (1.0 + eps), &sol.fractions)
-                }
-                .expect("finite");
-                for i in 0..6 {
-                    let fd = (end[i] - base[i]) / (eps * scale[i]);
-                    let exact = if j < 6 {
-                        phi[i][j] * scale[j] / scale[i]
-                    } else {
-                        d_ln_t[i] / scale[i]
-                    };
-                    worst = worst.max((exact - fd).abs());
-                }
-            }
             // Forward differences are first-order: their error is of the order of the step
             // times the curvature, 1e-6 relative to the entries (of order 1 in scaled units).
             assert!(worst <= 1e-4, "{:?}: {worst:e}", orbit.kind);
@@ -1008,41 +1028,12 @@ mod tests {
             scheme: Scheme::Implicit(implicit_options(&p, &sol.start)),
         };
         let scale = state_scale(&p);
-        let (end, phi, d_ln_t) = map
-            .monodromy(&sol.start, sol.period, &sol.fractions)
-            .expect("finite");
-        let base = map
-            .replay(&sol.start, sol.period, &sol.fractions)
-            .expect("finite");
+        let (end, base, worst) = derivative_error(&map, sol, &scale, true);
         for i in 0..6 {
             assert!(
                 ((end[i] - base[i]) / scale[i]).abs() <= 1e-12,
                 "the same map"
             );
-        }
-        let eps = 1e-6;
-        let mut worst: f64 = 0.0;
-        for j in 0..7 {
-            let run = |s: f64| {
-                if j < 6 {
-                    let mut x = sol.start;
-                    x[j] += s * eps * scale[j];
-                    map.replay(&x, sol.period, &sol.fractions)
-                } else {
-                    map.replay(&sol.start, sol.period * (1.0 + s * eps), &sol.fractions)
-                }
-                .expect("finite")
-            };
-            let (a, b) = (run(1.0), run(-1.0));
-            for i in 0..6 {
-                let fd = (a[i] - b[i]) / (2.0 * eps * scale[i]);
-                let exact = if j < 6 {
-                    phi[i][j] * scale[j] / scale[i]
-                } else {
-                    d_ln_t[i] / scale[i]
-                };
-                worst = worst.max((exact - fd).abs());
-            }
         }
         // Entries of order 1 (scaled); central differences are accurate to ≈ 1e-8 here.
         assert!(worst <= 1e-5, "{worst:e}");

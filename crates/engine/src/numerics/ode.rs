@@ -93,6 +93,21 @@ pub struct Dopri5Report<const N: usize> {
     pub next_step: f64,
 }
 
+impl<const N: usize> Dopri5Report<N> {
+    /// The report of a run that has not taken a step yet: completed, at (t0, y0).
+    pub(super) fn at_start(t0: f64, y0: [f64; N]) -> Self {
+        Self {
+            status: Dopri5Status::Completed,
+            t: t0,
+            y: y0,
+            accepted_steps: 0,
+            rejected_steps: 0,
+            evaluations: 0,
+            next_step: 0.0,
+        }
+    }
+}
+
 /// Dormand–Prince 5(4) tableau (Hairer–Nørsett–Wanner I, Table II.5.2).
 mod tableau {
     pub const C2: f64 = 1.0 / 5.0;
@@ -255,15 +270,7 @@ where
     O: FnMut(f64, &[f64; N]) -> ControlFlow<()>,
 {
     use tableau::*;
-    let mut report = Dopri5Report {
-        status: Dopri5Status::Completed,
-        t: t0,
-        y: y0,
-        accepted_steps: 0,
-        rejected_steps: 0,
-        evaluations: 0,
-        next_step: 0.0,
-    };
+    let mut report = Dopri5Report::at_start(t0, y0);
     if t_end.is_nan() || t0.is_nan() || t_end <= t0 {
         return report;
     }
@@ -276,6 +283,11 @@ where
         return report;
     }
     let span = t_end - t0;
+    let control = StepControl {
+        t_end,
+        span,
+        max_attempts: opts.max_attempts,
+    };
     let mut h = match opts.initial_step {
         Some(h0) => h0,
         None => {
@@ -293,26 +305,9 @@ where
             report.status = Dopri5Status::Completed;
             break;
         }
-        if attempts >= opts.max_attempts {
-            report.status = Dopri5Status::StepBudgetExhausted;
+        let Some(last) = control.next(&mut report, &mut h, t, max_step(t, &y), attempts) else {
             break;
-        }
-        let cap = max_step(t, &y);
-        h = h.min(cap);
-        if !(h.is_finite() && h > 0.0) {
-            report.status = Dopri5Status::NonFinite;
-            break;
-        }
-        // Land exactly on t_end, and avoid a sliver of a last step.
-        let remaining = t_end - t;
-        let last = h >= remaining || (1.01 * h >= remaining && remaining <= cap);
-        if last {
-            h = remaining;
-        }
-        if h <= 1e-14 * t.abs().max(span) {
-            report.status = Dopri5Status::StepSizeUnderflow;
-            break;
-        }
+        };
         attempts += 1;
         let y2 = stage(&y, h, [A21], [&k1]);
         let k2 = rhs(t + C2 * h, &y2);
@@ -541,6 +536,52 @@ where
     }
     let phi = std::array::from_fn(|i| std::array::from_fn(|j| d[j][i]));
     Some((y, phi, d[N]))
+}
+
+/// What ends an adaptive run, fixed for the run, and the size of each next step. Shared by
+/// Dormand–Prince and [`super::rosenbrock`], so that both controllers end a run for the same
+/// reasons.
+pub(super) struct StepControl {
+    pub t_end: f64,
+    /// The whole interval, t_end − t0.
+    pub span: f64,
+    pub max_attempts: usize,
+}
+
+impl StepControl {
+    /// The next step from `t`, written into `h` (the proposed step on entry): at most `cap`,
+    /// landing exactly on `t_end` and avoiding a sliver of a last step; `Some(true)` if it is
+    /// the last. `None`, with the reason in `report.status`, where the run ends instead: the
+    /// step budget spent, a step that is not a positive number, or one below rounding of `t`.
+    pub(super) fn next<const N: usize>(
+        &self,
+        report: &mut Dopri5Report<N>,
+        h: &mut f64,
+        t: f64,
+        cap: f64,
+        attempts: usize,
+    ) -> Option<bool> {
+        let stop = |report: &mut Dopri5Report<N>, status| {
+            report.status = status;
+            None
+        };
+        if attempts >= self.max_attempts {
+            return stop(report, Dopri5Status::StepBudgetExhausted);
+        }
+        *h = h.min(cap);
+        if !(h.is_finite() && *h > 0.0) {
+            return stop(report, Dopri5Status::NonFinite);
+        }
+        let remaining = self.t_end - t;
+        let last = *h >= remaining || (1.01 * *h >= remaining && remaining <= cap);
+        if last {
+            *h = remaining;
+        }
+        if *h <= 1e-14 * t.abs().max(self.span) {
+            return stop(report, Dopri5Status::StepSizeUnderflow);
+        }
+        Some(last)
+    }
 }
 
 #[cfg(test)]

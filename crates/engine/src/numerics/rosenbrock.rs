@@ -33,7 +33,7 @@
 //! [`rosenbrock_replay_tangent`] gives the exact derivatives of that discrete map (module docs
 //! there), so that Newton's method on a period map sees one smooth map and its own Jacobian.
 
-use super::ode::{Dopri5Report, Dopri5Status, Linearised};
+use super::ode::{Dopri5Report, Dopri5Status, Linearised, StepControl};
 
 /// Number of stages of the method.
 const S: usize = 4;
@@ -251,20 +251,17 @@ where
     H: FnMut(f64, &[f64; N]) -> f64,
     O: FnMut(f64, &[f64; N]),
 {
-    let mut report = Dopri5Report {
-        status: Dopri5Status::Completed,
-        t: t0,
-        y: y0,
-        accepted_steps: 0,
-        rejected_steps: 0,
-        evaluations: 0,
-        next_step: 0.0,
-    };
+    let mut report = Dopri5Report::at_start(t0, y0);
     if t_end.is_nan() || t0.is_nan() || t_end <= t0 {
         return report;
     }
     let (mut t, mut y) = (t0, y0);
     let span = t_end - t0;
+    let control = StepControl {
+        t_end,
+        span,
+        max_attempts: opts.max_attempts,
+    };
     let mut h = opts.initial_step.unwrap_or(1e-3 * span);
     let mut last_rejected = false;
     let mut attempts = 0usize;
@@ -278,25 +275,9 @@ where
             report.status = Dopri5Status::NonFinite;
             break;
         }
-        if attempts >= opts.max_attempts {
-            report.status = Dopri5Status::StepBudgetExhausted;
+        let Some(last) = control.next(&mut report, &mut h, t, max_step(t, &y), attempts) else {
             break;
-        }
-        let cap = max_step(t, &y);
-        h = h.min(cap);
-        if !(h.is_finite() && h > 0.0) {
-            report.status = Dopri5Status::NonFinite;
-            break;
-        }
-        let remaining = t_end - t;
-        let last = h >= remaining || (1.01 * h >= remaining && remaining <= cap);
-        if last {
-            h = remaining;
-        }
-        if h <= 1e-14 * t.abs().max(span) {
-            report.status = Dopri5Status::StepSizeUnderflow;
-            break;
-        }
+        };
         attempts += 1;
         let Some(k) = stages(&mut rhs, &at, t, &y, h) else {
             h *= FAC_MIN;
