@@ -4,8 +4,7 @@
 use wetclutch_engine::oil::OilGrade;
 use wetclutch_engine::{
     rad_s_to_rpm, rpm_to_rad_s, Design, Dynamics, Geometry, Grooves, InitialProfile, ModelOptions,
-    Oil, Operation, RubSolver, SweepError, REFERENCE_CONTACT_ANGLE_DEG,
-    REFERENCE_OIL_TEMPERATURE_C,
+    Oil, Operation, Pack, RubSolver, REFERENCE_CONTACT_ANGLE_DEG, REFERENCE_OIL_TEMPERATURE_C,
 };
 
 use super::{
@@ -13,18 +12,16 @@ use super::{
     OilSpec, OperationSpec, ProfileSpec, RubSolverSpec,
 };
 
-/// Speed at which the engine is asked to judge a design: low enough that nothing rubs and the
-/// evaluation is cheap. Validity of a design does not depend on speed.
-const VERDICT_RPM: f64 = 10.0;
-
 /// The engine's verdict on a converted design: only an explicit `DesignError` (the formulas
 /// are undefined for it, e.g. γ ≥ 1 along a curved groove) rejects it, named in request terms.
-/// Any other outcome is left for the job to report, with its speed.
+/// Every such error comes from setting up the pack (its checks and its grooves), before any
+/// speed is evaluated, so the verdict evaluates none: it costs microseconds whatever the
+/// design's speeds and dynamics (an evaluation, even at 10 rpm, could run a rub simulation of
+/// seconds). Anything an evaluation finds is left for the job to report, with its speed.
 pub fn engine_verdict(design: &Design) -> Result<(), FieldError> {
-    match wetclutch_engine::evaluate_speed(design, VERDICT_RPM) {
-        Err(SweepError::Invalid(e)) => Err(e.prefixed("design")),
-        _ => Ok(()),
-    }
+    Pack::new(design)
+        .map(|_| ())
+        .map_err(|e| e.prefixed("design"))
 }
 
 const MM: f64 = 1e-3;

@@ -524,3 +524,52 @@ async fn design_mistakes_name_their_units_and_the_likely_unit() {
     );
     app.stop().await;
 }
+
+/// The engine's verdict on a stored design (POST /v1/designs): spiral grooves (`spiral70`,
+/// whose local angle β stays within 69.4°…70.4°, docs/model.md §2) whose straight width fits
+/// the circumference but whose fraction γ = N_g·w_g/(2π·r·cos β) reaches 1 are refused naming
+/// the width, with a γ whose cos β lies in that range at the radius the message names; a
+/// design whose plate rubs at once (the steel turning at a high speed, a starved gap) is
+/// stored, since only the pack's own checks, not an evaluation, judge a design.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_engine_judges_a_stored_design_by_its_pack_alone() {
+    let app = spawn_app().await;
+    let (count, width_mm) = (60_u32, 3.0);
+    let resp = app
+        .post_json(
+            "/v1/designs",
+            &json!({
+                "preset": "spiral70",
+                "design": {"grooves": {"count": count, "width_mm": width_mm}}
+            }),
+        )
+        .await;
+    assert_eq!(resp.status(), 422);
+    let problem: Value = resp.json().await.unwrap();
+    let error = &problem["errors"][0];
+    assert_eq!(error["field"], "design.grooves.width_mm", "{problem}");
+    let message = error["message"].as_str().unwrap();
+    let number_after = |key: &str| -> f64 {
+        let rest = &message[message.find(key).unwrap_or_else(|| panic!("{message}")) + key.len()..];
+        let end = rest
+            .find(|c: char| c != '.' && !c.is_ascii_digit())
+            .unwrap();
+        rest[..end].parse().unwrap()
+    };
+    let (gamma, r_mm) = (number_after("γ = "), number_after("at r = "));
+    let cos_beta = f64::from(count) * width_mm / (2.0 * std::f64::consts::PI * r_mm * gamma);
+    let (low, high) = (70.4_f64.to_radians().cos(), 69.4_f64.to_radians().cos());
+    // γ is printed to 3 decimals: cos β to about 1e-3 of itself.
+    let slack = 1e-3;
+    assert!(
+        gamma >= 1.0 && (low - slack..=high + slack).contains(&cos_beta),
+        "{message}: cos β = {cos_beta}"
+    );
+
+    let rubbing = json!({"design": {
+        "operation": {"steel_speed_rpm": 99999.0, "supply_flow_l_min": 1e-6}
+    }});
+    let resp = app.post_json("/v1/designs", &rubbing).await;
+    assert_eq!(resp.status(), 201, "{}", resp.text().await.unwrap());
+    app.stop().await;
+}
