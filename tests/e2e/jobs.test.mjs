@@ -96,7 +96,9 @@ test("the job list pages through every job exactly once", async () => {
   }
   const page = await open("#/jobs");
   await page.selectOption("#jobs-limit", "10");
-  await page.locator("#jobs-list tbody tr").nth(9).waitFor();
+  // Wait for the page of 10 itself: the first load's page of 20 (all 16 jobs) may still be on
+  // screen when the limit changes, and reading it would count the second page twice.
+  await page.waitForFunction(() => document.querySelectorAll("#jobs-list tbody tr").length === 10);
   const seen = [];
   for (;;) {
     seen.push(...(await page.locator("#jobs-list tbody tr").evaluateAll((rows) => rows.map((r) => r.dataset.job))));
