@@ -22,7 +22,7 @@ use super::download::{self, attachment};
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::ApiJson;
 use super::submit::{idempotency_key, submit};
-use super::succeeded::succeeded_job;
+use super::succeeded::{lost_results, stored_request, succeeded_job};
 use super::views::DesignView;
 use super::AppState;
 use crate::schema::calibration::fitted_design_spec;
@@ -281,10 +281,6 @@ async fn succeeded(state: &AppState, id: &str) -> ApiResult<()> {
         .map(drop)
 }
 
-fn missing(id: &str) -> ApiError {
-    ApiError::Internal(format!("succeeded calibration {id} has no stored results"))
-}
-
 /// The stored result and request of a succeeded calibration.
 async fn load(state: &AppState, id: &str) -> ApiResult<(CalibrationResult, CalibrationJobRequest)> {
     succeeded(state, id).await?;
@@ -292,14 +288,8 @@ async fn load(state: &AppState, id: &str) -> ApiResult<(CalibrationResult, Calib
         .store
         .get_calibration_result(id)
         .await?
-        .ok_or_else(|| missing(id))?;
-    let request = state
-        .store
-        .get_job_request(id)
-        .await?
-        .ok_or_else(|| missing(id))?;
-    let request: CalibrationJobRequest = serde_json::from_str(&request)
-        .map_err(|e| ApiError::Internal(format!("calibration request: {e}")))?;
+        .ok_or_else(|| lost_results(id, JobKind::Calibration))?;
+    let request: CalibrationJobRequest = stored_request(state, id, JobKind::Calibration).await?;
     Ok((result, request))
 }
 
@@ -327,7 +317,7 @@ async fn artefact(state: &AppState, id: &str, what: CalibrationArtefact) -> ApiR
         .store
         .get_calibration_artefact(id, what)
         .await?
-        .ok_or_else(|| missing(id))
+        .ok_or_else(|| lost_results(id, JobKind::Calibration))
 }
 
 /// The fit as CSV: `experiment,series,speed_rpm,measured_nm,model_nm,residual_nm,

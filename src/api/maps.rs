@@ -13,7 +13,7 @@ use super::download::attachment;
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::ApiJson;
 use super::submit::submit_on_design;
-use super::succeeded::succeeded_job;
+use super::succeeded::{lost_results, stored_request, succeeded_job};
 use super::AppState;
 use crate::report::map::{map_csv, map_fmu, modelica_tables, MapResult, MapSlice};
 use crate::schema::{DesignSource, DesignSpec, JobKind, MapJobRequest, MapRequestBody, Preset};
@@ -114,10 +114,6 @@ impl MapView {
     }
 }
 
-fn missing(id: &str) -> ApiError {
-    ApiError::Internal(format!("succeeded map {id} has no stored results"))
-}
-
 /// The stored result of a succeeded map: 404 without such a map, 409 until it succeeded.
 pub async fn load_map(state: &AppState, id: &str) -> ApiResult<MapResult> {
     succeeded_job(state, id, JobKind::Map).await?;
@@ -125,7 +121,7 @@ pub async fn load_map(state: &AppState, id: &str) -> ApiResult<MapResult> {
         .store
         .get_map_result(id)
         .await?
-        .ok_or_else(|| missing(id))
+        .ok_or_else(|| lost_results(id, JobKind::Map))
 }
 
 /// A finished drag map: the axes and, per (temperature, flow) slice, the sweep's summary (T_s,
@@ -142,18 +138,8 @@ pub async fn get_map(
     Path(id): Path<String>,
 ) -> ApiResult<Json<MapView>> {
     let result = load_map(&state, &id).await?;
-    let request = load_request(&state, &id).await?;
+    let request: MapJobRequest = stored_request(&state, &id, JobKind::Map).await?;
     Ok(Json(MapView::new(&id, request, result)))
-}
-
-/// The stored request of a map whose result was loaded.
-async fn load_request(state: &AppState, id: &str) -> ApiResult<MapJobRequest> {
-    let request = state
-        .store
-        .get_job_request(id)
-        .await?
-        .ok_or_else(|| missing(id))?;
-    serde_json::from_str(&request).map_err(|e| ApiError::Internal(format!("map request: {e}")))
 }
 
 /// The name a map's download is saved under.
@@ -223,7 +209,7 @@ pub async fn get_drag_fmu(
     Path(id): Path<String>,
 ) -> ApiResult<Response> {
     let map = load_map(&state, &id).await?;
-    let request = load_request(&state, &id).await?;
+    let request: MapJobRequest = stored_request(&state, &id, JobKind::Map).await?;
     let fmu = map_fmu(&map, &request.design, Some(&id))
         .map_err(|e| ApiError::Internal(format!("map {id}: {e}")))?;
     Ok(attachment(

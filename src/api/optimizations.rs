@@ -17,7 +17,7 @@ use super::download::{self, attachment};
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::ApiJson;
 use super::submit::{idempotency_key, normalise, submit};
-use super::succeeded::succeeded_job;
+use super::succeeded::{lost_results, readable_request, succeeded_job};
 use super::views::DesignView;
 use super::AppState;
 use crate::report::pareto::OptimizationSummary;
@@ -113,33 +113,22 @@ async fn succeeded(state: &AppState, id: &str) -> ApiResult<JobRow> {
     succeeded_job(state, id, JobKind::Optimization).await
 }
 
-fn missing(id: &str) -> ApiError {
-    ApiError::Internal(format!("succeeded optimisation {id} has no stored results"))
-}
-
 async fn run_artefact(state: &AppState, id: &str, what: RunArtefact) -> ApiResult<String> {
     succeeded(state, id).await?;
     state
         .store
         .get_optimization_artefact(id, what)
         .await?
-        .ok_or_else(|| missing(id))
+        .ok_or_else(|| lost_results(id, JobKind::Optimization))
 }
 
 async fn stages(state: &AppState, id: &str, what: StageArtefact) -> ApiResult<Vec<StageRow>> {
     succeeded(state, id).await?;
     let rows = state.store.get_optimization_stages(id, what).await?;
     if rows.is_empty() {
-        return Err(missing(id));
+        return Err(lost_results(id, JobKind::Optimization));
     }
     Ok(rows)
-}
-
-/// The request run `id` ran, as stored; `None` for a run stored by a version whose request this
-/// one cannot read (its views leave out what needs it).
-async fn stored_request(state: &AppState, id: &str) -> ApiResult<Option<OptimizationJobRequest>> {
-    let text = state.store.get_job_request(id).await?;
-    Ok(text.and_then(|text| serde_json::from_str(&text).ok()))
 }
 
 fn links(id: &str) -> OptimizationLinks {
@@ -178,7 +167,7 @@ pub async fn get_optimization(
         .store
         .get_optimization_summary(&id)
         .await?
-        .ok_or_else(|| missing(&id))?;
+        .ok_or_else(|| lost_results(&id, JobKind::Optimization))?;
     let hinted = summary.hint.iter_mut().flat_map(|h| h.violated.iter_mut());
     for name in summary.constraints.iter_mut().chain(hinted) {
         *name = artefacts::constraint_name(name);
@@ -189,7 +178,7 @@ pub async fn get_optimization(
         .as_ref()
         .and_then(|k| k.index)
         .map(|k| format!("/v1/optimizations/{id}/pareto/{k}/design"));
-    let request = stored_request(&state, &id).await?;
+    let request: Option<OptimizationJobRequest> = readable_request(&state, &id).await?;
     Ok(Json(OptimizationView {
         id,
         state: job_state,
@@ -257,7 +246,7 @@ pub async fn get_pareto(
     Path(id): Path<String>,
 ) -> ApiResult<Json<ParetoView>> {
     let rows = stages(&state, &id, StageArtefact::Pareto).await?;
-    let request = stored_request(&state, &id).await?;
+    let request: Option<OptimizationJobRequest> = readable_request(&state, &id).await?;
     let stages = rows
         .into_iter()
         .map(|row| artefacts::front(row, request.as_ref()))
@@ -382,9 +371,12 @@ pub async fn save_front_design(
     Path((id, k)): Path<(String, String)>,
 ) -> ApiResult<(StatusCode, HeaderMap, Json<DesignView>)> {
     let rows = stages(&state, &id, StageArtefact::Pareto).await?;
-    let last = rows.into_iter().last().ok_or_else(|| missing(&id))?;
+    let last = rows
+        .into_iter()
+        .last()
+        .ok_or_else(|| lost_results(&id, JobKind::Optimization))?;
     let stage = last.name.clone();
-    let request = stored_request(&state, &id).await?;
+    let request: Option<OptimizationJobRequest> = readable_request(&state, &id).await?;
     // The design served in `/pareto`, read the same way.
     let front = artefacts::front(last, request.as_ref())?.pareto;
     if front.is_empty() {
@@ -397,7 +389,9 @@ pub async fn save_front_design(
     let out_of_range = || ApiError::NotFound(format!("front design `{k}` of optimisation `{id}`"));
     let index: usize = k.parse().map_err(|_| out_of_range())?;
     let entry = front.into_iter().nth(index).ok_or_else(out_of_range)?;
-    let design = entry.design.ok_or_else(|| missing(&id))?;
+    let design = entry
+        .design
+        .ok_or_else(|| lost_results(&id, JobKind::Optimization))?;
     let checked = design.clone();
     run_blocking("the engine", move || checked.checked_engine_design())
         .await?

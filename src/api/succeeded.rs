@@ -5,6 +5,7 @@ use super::error::{ApiError, ApiResult};
 use super::AppState;
 use crate::schema::JobKind;
 use crate::store::jobs::{JobRow, JobState};
+use serde::de::DeserializeOwned;
 
 /// A job of one kind, by id, as a result route sees it.
 pub(super) enum KindJob {
@@ -54,4 +55,39 @@ pub(super) fn no_results(id: &str, kind: JobKind, state: Option<JobState>) -> Ap
 /// The succeeded job of `kind` with `id` (see [`KindJob::succeeded`]).
 pub(super) async fn succeeded_job(state: &AppState, id: &str, kind: JobKind) -> ApiResult<JobRow> {
     find(state, id, kind).await?.succeeded(id, kind)
+}
+
+/// A succeeded job of `kind` whose stored results are not there: the job wrote them in the
+/// transaction that made it succeed, so the store lost them, which is the server's fault (500).
+pub(super) fn lost_results(id: &str, kind: JobKind) -> ApiError {
+    ApiError::Internal(format!(
+        "succeeded {} {id} has no stored results",
+        kind.noun()
+    ))
+}
+
+/// The request job `id` of `kind` ran, as stored, read as `R`. Every job stores its request
+/// when it is submitted, so a missing or unreadable one is a 500 naming the kind.
+pub(super) async fn stored_request<R: DeserializeOwned>(
+    state: &AppState,
+    id: &str,
+    kind: JobKind,
+) -> ApiResult<R> {
+    let text = state
+        .store
+        .get_job_request(id)
+        .await?
+        .ok_or_else(|| lost_results(id, kind))?;
+    serde_json::from_str(&text)
+        .map_err(|e| ApiError::Internal(format!("{} request of `{id}`: {e}", kind.noun())))
+}
+
+/// [`stored_request`] for views that can do without it: `None` when the request is missing or
+/// was stored by a version whose request this one cannot read.
+pub(super) async fn readable_request<R: DeserializeOwned>(
+    state: &AppState,
+    id: &str,
+) -> ApiResult<Option<R>> {
+    let text = state.store.get_job_request(id).await?;
+    Ok(text.and_then(|text| serde_json::from_str(&text).ok()))
 }

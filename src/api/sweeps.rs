@@ -11,7 +11,7 @@ use super::download::{self, attachment};
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::ApiJson;
 use super::submit::submit_on_design;
-use super::succeeded::{find, no_results, KindJob};
+use super::succeeded::{find, no_results, stored_request, KindJob};
 use super::views::{JobView, SweepView};
 use super::AppState;
 use crate::report::{csv::to_csv, plots::curve_svg, SweepReport};
@@ -70,9 +70,7 @@ pub(super) async fn stored_sweep(state: &AppState, id: &str) -> ApiResult<Stored
         .get_sweep_report(id)
         .await?
         .ok_or_else(|| ApiError::Conflict(format!("sweep `{id}` has no stored results")))?;
-    let request = state.store.get_job_request(id).await?.unwrap_or_default();
-    let request: SweepJobRequest = serde_json::from_str(&request)
-        .map_err(|e| ApiError::Internal(format!("sweep request: {e}")))?;
+    let request: SweepJobRequest = stored_request(state, id, JobKind::Sweep).await?;
     Ok(StoredSweepJob::Done(Box::new((request, report))))
 }
 

@@ -18,7 +18,7 @@ use super::download::{attachment, svg};
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::{ApiJson, ApiQuery};
 use super::submit::submit_on_design;
-use super::succeeded::succeeded_job;
+use super::succeeded::{lost_results, stored_request, succeeded_job};
 use super::AppState;
 use crate::report::plots::{contact_svg, fan_svg, tornado_svg};
 use crate::report::tolerance_study::{
@@ -151,12 +151,6 @@ impl ToleranceStudyView {
     }
 }
 
-fn missing(id: &str) -> ApiError {
-    ApiError::Internal(format!(
-        "succeeded tolerance study {id} has no stored results"
-    ))
-}
-
 /// The stored result of a succeeded study: 404 without such a study, 409 until it succeeded.
 async fn load(state: &AppState, id: &str) -> ApiResult<ToleranceStudyResult> {
     succeeded_job(state, id, JobKind::ToleranceStudy).await?;
@@ -164,7 +158,7 @@ async fn load(state: &AppState, id: &str) -> ApiResult<ToleranceStudyResult> {
         .store
         .get_tolerance_study_result(id)
         .await?
-        .ok_or_else(|| missing(id))
+        .ok_or_else(|| lost_results(id, JobKind::ToleranceStudy))
 }
 
 /// A finished tolerance study: the nominal sweep; per metric (T_s and its rpm, T at the top
@@ -184,13 +178,8 @@ pub async fn get_tolerance_study(
     Path(id): Path<String>,
 ) -> ApiResult<Json<ToleranceStudyView>> {
     let result = load(&state, &id).await?;
-    let request = state
-        .store
-        .get_job_request(&id)
-        .await?
-        .ok_or_else(|| missing(&id))?;
-    let request: ToleranceStudyJobRequest = serde_json::from_str(&request)
-        .map_err(|e| ApiError::Internal(format!("tolerance study request: {e}")))?;
+    let request: ToleranceStudyJobRequest =
+        stored_request(&state, &id, JobKind::ToleranceStudy).await?;
     Ok(Json(ToleranceStudyView::new(&id, request, result)))
 }
 
@@ -212,7 +201,7 @@ pub async fn get_samples_csv(
         .store
         .get_tolerance_study_samples_csv(&id)
         .await?
-        .ok_or_else(|| missing(&id))?;
+        .ok_or_else(|| lost_results(&id, JobKind::ToleranceStudy))?;
     Ok(attachment(
         "text/csv; charset=utf-8",
         &format!("tolerance-study-{id}.csv"),

@@ -299,6 +299,36 @@ async fn a_succeeded_sweep_without_its_rows_is_reported_failed() {
     app.stop().await;
 }
 
+/// A stored request this version cannot read (a hand edit, or a version whose request shape
+/// differs) is the server's fault for views that need it: a 500 problem, never a guess.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_succeeded_sweep_whose_request_cannot_be_read_is_a_500() {
+    let app = spawn_app_with(|_| {}).await;
+    let id = app
+        .submit_sweep(&json!({"design": small_design(), "speeds_rpm": [400.0]}))
+        .await;
+    assert_eq!(app.wait_terminal(&id).await["state"], "succeeded");
+    assert_eq!(app.get(&format!("/v1/sweeps/{id}")).await.status(), 200);
+    let store = crate::helpers::raw_db(&app.db_url).await;
+    sqlx::query("UPDATE jobs SET request = '{\"speeds_rpm\": \"fast\"}' WHERE id = ?")
+        .bind(&id)
+        .execute(&store)
+        .await
+        .expect("update");
+    let resp = app.get(&format!("/v1/sweeps/{id}")).await;
+    assert_eq!(resp.status(), 500);
+    let problem: Value = resp.json().await.expect("problem json");
+    assert_eq!(problem["status"], 500, "{problem}");
+    assert_eq!(
+        app.get(&format!("/v1/sweeps/{id}/curve.csv"))
+            .await
+            .status(),
+        500
+    );
+    store.close().await;
+    app.stop().await;
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_database_from_a_newer_binary_is_refused() {
     let app = spawn_app_with(|_| {}).await;
