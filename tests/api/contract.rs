@@ -150,16 +150,22 @@ async fn an_unknown_kind_is_a_422_naming_kind() {
     let app = spawn_app().await;
     let p = problem_of(app.get("/v1/jobs?kind=sweeps").await).await;
     assert_eq!(p["errors"][0]["field"], "kind");
+    // The message lists the document's kinds, in its order.
+    let doc = wetclutch::api::openapi();
+    let kinds = doc["components"]["schemas"]["JobKind"]["enum"]
+        .as_array()
+        .unwrap();
+    let names: Vec<&str> = kinds.iter().map(|k| k.as_str().unwrap()).collect();
+    assert!(
+        names.contains(&"calibration") && names.len() >= 5,
+        "{names:?}"
+    );
     assert_eq!(
         p["errors"][0]["message"],
-        "must be one of sweep, optimization, calibration, tolerance_study, map"
+        format!("must be one of {}", names.join(", "))
     );
     // Every kind of the document is accepted.
-    let doc = wetclutch::api::openapi();
-    for kind in doc["components"]["schemas"]["JobKind"]["enum"]
-        .as_array()
-        .unwrap()
-    {
+    for kind in kinds {
         let resp = app
             .get(&format!("/v1/jobs?kind={}", kind.as_str().unwrap()))
             .await;

@@ -18,11 +18,16 @@ export const coarseOnly: DesignPatch = { model: { radial_nodes: 61 } };
 export type Equals<A, B> =
   (<T>() => T extends A ? 1 : 2) extends <T>() => T extends B ? 1 : 2 ? true : false;
 
-// Closed sets are literal unions, so a typo is a compile error rather than an empty page.
-export const jobKindIsClosed: Equals<
-  JobView["kind"],
+// Closed sets are literal unions, so a typo is a compile error rather than an empty page. The
+// kinds are the document's one `JobKind` enum (the server's list, not a copy here): the view and
+// the filter use it, and it is a union of literals, not `string`.
+type JobKind = Schemas["JobKind"];
+export const jobKindIsClosed: Equals<string extends JobKind ? "open" : "closed", "closed"> = true;
+export const jobKindIncludesEveryKindAClientStarts: Equals<
+  Extract<JobKind, "sweep" | "optimization" | "calibration" | "tolerance_study" | "map">,
   "sweep" | "optimization" | "calibration" | "tolerance_study" | "map"
 > = true;
+export const jobViewKindIsJobKind: Equals<JobView["kind"], JobKind> = true;
 export const jobStateIsClosed: Equals<
   JobView["state"],
   "queued" | "running" | "succeeded" | "failed" | "cancelled"
@@ -30,7 +35,4 @@ export const jobStateIsClosed: Equals<
 export const presetIsClosed: Equals<Schemas["Preset"], "smooth" | "radial" | "spiral70"> = true;
 
 type ListJobsQuery = NonNullable<paths["/v1/jobs"]["get"]["parameters"]["query"]>;
-export const jobKindFilterIsClosed: Equals<
-  NonNullable<ListJobsQuery["kind"]>,
-  "sweep" | "optimization" | "calibration" | "tolerance_study" | "map"
-> = true;
+export const jobKindFilterIsJobKind: Equals<NonNullable<ListJobsQuery["kind"]>, JobKind> = true;
