@@ -49,10 +49,12 @@
 //! tilt chatters about 0 at the tolerance level and the step count grows by an order of
 //! magnitude (the 5-million-attempt guard bounds it).
 
-//! Module map: [`linear`] (steps 1–2), [`rub`] (step 3, the simulation), [`whirl`] (step 3a,
-//! the steady-whirl fast path).
+//! Module map: [`linear`] (steps 1–2), [`rub`] (step 3, the simulation), [`free_flight`]
+//! (step 3's contact-free start in closed form), [`whirl`] (step 3a, the steady-whirl fast
+//! path), [`orbit`] (step 3b, periodic orbits).
 
 mod contact_gradient;
+mod free_flight;
 mod linear;
 mod orbit;
 mod polar;
@@ -62,6 +64,7 @@ mod whirl;
 use nalgebra::Matrix3;
 
 use crate::design::{Dynamics, RubPath, RubSolver};
+use free_flight::{free_flight, FreeFlight};
 use linear::{linear_response, stability};
 use orbit::periodic_orbit;
 use rub::simulate;
@@ -139,6 +142,25 @@ pub fn plate_response_with(input: &PlateDynamicsInput, detail: Detail) -> PlateD
             result.collision_torque_peak_nm = torque;
             result.rub_path = RubPath::SteadyWhirl;
             return result;
+        }
+        // An unstable point whose motion provably stays clear of the steel plates, or first
+        // touches in the last half, has step 3's answer (or a contact-only probe's flag)
+        // without integrating (docs/model.md §5.3 step 3, the contact-free start). Step 3b
+        // could not accept an orbit there: off contact the equations are linear and unstable,
+        // so no orbit of them is stable.
+        if unstable && detail != Detail::NoSimulation {
+            match (free_flight(input, &linear), detail) {
+                (FreeFlight::Untouched, _) => {
+                    result.rub_path = RubPath::Simulated;
+                    return result;
+                }
+                (FreeFlight::TouchesInLastHalf, Detail::ContactOnly) => {
+                    result.contact = true;
+                    result.rub_path = RubPath::Simulated;
+                    return result;
+                }
+                _ => {}
+            }
         }
         // Step 3b wherever step 3 would run: an accepted orbit is step 3's answer, flag
         // included, at a fraction of a contact-only simulation's cost (docs/model.md §5.3 step

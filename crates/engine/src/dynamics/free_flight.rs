@@ -1,0 +1,386 @@
+//! Step 3's motion before its first contact, in closed form (docs/model.md §5.3 step 3,
+//! *implementation choice: the contact-free start*).
+//!
+//! Until the rim first reaches a steel plate the equations of step 3 are linear,
+//! `M q̈ + (C+G) q̇ + K (q − q_eq) = F_exc(t)`, and step 3 starts from step 1's steady response
+//! plus the tilt kick. So the motion up to the first contact is exactly
+//! `y(t) = y_p(t) + e^{At}·δ`: the periodic steady response of step 1 (its harmonics) plus the
+//! free motion of the kick δ under the first-order matrix A of step 2. This module samples that
+//! motion over the N_rev revolutions of step 3, on a step fine enough to resolve every
+//! oscillation of it, with the one-step propagator e^{Ah} (scaling and squaring of its Taylor
+//! series), and reads off the two answers that need no integration:
+//!
+//! - the rim stays clear of both steel plates for the whole run, by at least [`MARGIN`] of the
+//!   larger clearance at every sample: step 3 would integrate a motion that never touches, so
+//!   T_c = T_c,peak = 0 and no contact, exactly what the simulation reports (its torque
+//!   integral is a sum of zeros);
+//! - the rim stays clear by the margin through the first half and beyond, and then, still in
+//!   the last half, the closed-form motion overshoots a clearance by the margin: the
+//!   simulation's motion equals it until its own first contact, which therefore lies between
+//!   the last clear sample and that overshoot, in the last half; so its contact flag is set,
+//!   which is all a contact-only probe of the band search asks.
+//!
+//! Anything else — a contact in the first half, a sample within the margin of a clearance, a
+//! motion too fast to sample within [`MAX_SAMPLES`], a singular forcing — is undecided, and step
+//! 3 runs as before. The margin (2 % of the clearance) is far above both the sampling error
+//! (below 0.5 % of the amplitude: at least [`SAMPLES_PER_PERIOD`] samples per period of the
+//! fastest oscillation and growth of at most [`MAX_GROWTH`] per sample) and the simulation's own
+//! error at rtol 1e-6, so that the simulation meets the same side of the clearance as the
+//! closed form (checked against it over the presets and random designs in the tests).
+//!
+//! Why: the band search and the transient-contact guard probe every unstable grid speed for its
+//! contact flag, and most unstable speeds of a grooved design never touch in 40 revolutions (a
+//! slowly growing whirl): their simulations were most of a direct optimisation's time (about
+//! 13 ms each, stiff squeeze modes holding Dormand–Prince's steps down), where the closed form
+//! costs a fraction of a millisecond.
+
+use nalgebra::Complex;
+
+use super::linear::{eigenvalues, LinearResponse};
+use super::rub::{revolution_period, start_state};
+use super::{gyroscopic, mass_diagonal, PlateDynamicsInput};
+
+/// Clearance margin of a decision, as a fraction of the larger nominal clearance (module docs).
+const MARGIN: f64 = 0.02;
+/// Samples per period of the fastest oscillation of the motion: the maximum of a sampled
+/// sinusoid is then within 1 − cos(π/32) < 0.5 % of its amplitude.
+const SAMPLES_PER_PERIOD: f64 = 32.0;
+/// Largest growth of the free motion between two samples (e^{Re λ·h} − 1 ≤ 0.5 %).
+const MAX_GROWTH: f64 = 0.005;
+/// Above this many samples the closed form is left to the simulation (module docs).
+const MAX_SAMPLES: usize = 200_000;
+
+/// What the contact-free start decides about step 3 (module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum FreeFlight {
+    /// The motion never comes within the margin of a steel plate: T_c = 0, no contact.
+    Untouched,
+    /// Clear through the first half, then in contact within the last half: the contact flag.
+    TouchesInLastHalf,
+    /// Step 3 decides.
+    Undecided,
+}
+
+/// The contact-free start of step 3 for the plate `p` with step 1's response `linear` (module
+/// docs).
+pub(super) fn free_flight(p: &PlateDynamicsInput, linear: &LinearResponse) -> FreeFlight {
+    let Some(mut motion) = Motion::new(p, linear) else {
+        return FreeFlight::Undecided;
+    };
+    let (h_u, h_l, r_o) = (p.upper_clearance_m, p.lower_clearance_m, p.outer_radius_m);
+    let margin = MARGIN * h_u.max(h_l);
+    let half = motion.half;
+    // Whether a sample has come within the margin (in the last half).
+    let mut near = false;
+    for k in 0..=2 * half {
+        let q = motion.positions();
+        let rim = r_o * (q[1] * q[1] + q[2] * q[2]).sqrt();
+        let approach = (q[0] + rim - h_u).max(-q[0] + rim - h_l);
+        if approach > -margin && !near {
+            // Clear by the margin up to the previous sample: decided only if that was at or
+            // after the middle of the run.
+            if k <= half {
+                return FreeFlight::Undecided;
+            }
+            near = true;
+        }
+        if near && approach >= margin {
+            // The motion equals this linear one until its first contact, so it touched at the
+            // latest here, and not before the previous clear sample: in the last half.
+            return FreeFlight::TouchesInLastHalf;
+        }
+        motion.advance();
+    }
+    if near {
+        FreeFlight::Undecided
+    } else {
+        FreeFlight::Untouched
+    }
+}
+
+/// The contact-free motion y_p(t) + e^{At}·δ of step 3's start, sampled every `h` seconds.
+struct Motion<'a> {
+    linear: &'a LinearResponse,
+    z_eq: f64,
+    /// Samples in half the run (the run has 2·half steps of h).
+    half: usize,
+    #[cfg_attr(not(test), allow(dead_code))]
+    h: f64,
+    /// e^{Ah}.
+    step: [[f64; 6]; 6],
+    /// e^{At}·δ at the current sample.
+    free: [f64; 6],
+    /// e^{iΩt} of each active harmonic, and its turn e^{iΩh} per sample (rotated, not
+    /// re-evaluated: the rounding over 2·10⁵ samples stays near 1e-11 of the amplitude).
+    phases: [(Complex<f64>, Complex<f64>); 2],
+}
+
+impl<'a> Motion<'a> {
+    /// The sampling of the N_rev revolutions of step 3 (module docs), or `None` when there is
+    /// none: a singular forcing, no revolutions, an eigenvalue solver that failed, or more than
+    /// [`MAX_SAMPLES`] samples.
+    fn new(p: &PlateDynamicsInput, linear: &'a LinearResponse) -> Option<Self> {
+        if !linear.rim_approach_m.is_finite() || p.revolutions == 0 {
+            return None;
+        }
+        let lambda = eigenvalues(p)?;
+        let t_end = f64::from(p.revolutions) * revolution_period(p);
+        // The fastest oscillation: the free modes and the forcings' frequencies.
+        let omega_fast = lambda
+            .iter()
+            .map(|l| l.im.abs())
+            .chain(linear.harmonics.iter().flatten().map(|h| h.omega.abs()))
+            .fold(0.0, f64::max);
+        let growth = lambda.iter().map(|l| l.re).fold(0.0, f64::max);
+        let mut h = t_end;
+        if omega_fast > 0.0 {
+            h = h.min(std::f64::consts::TAU / (SAMPLES_PER_PERIOD * omega_fast));
+        }
+        if growth > 0.0 {
+            h = h.min(MAX_GROWTH / growth);
+        }
+        // An even number of samples, so that the middle of the run is one of them.
+        let half = (0.5 * t_end / h).ceil();
+        if !(half.is_finite() && 2.0 * half <= MAX_SAMPLES as f64) {
+            return None;
+        }
+        let half = half.max(1.0) as usize;
+        let h = 0.5 * t_end / half as f64;
+        // δ = y(0) − y_p(0): step 3's start less the steady response at t = 0 (the kick).
+        let y0 = start_state(p, linear);
+        let y_p = steady(p, linear, 0.0);
+        let one = Complex::new(1.0, 0.0);
+        let turn = |k: usize| {
+            linear.harmonics[k].map_or((one, one), |hm| {
+                (one, Complex::from_polar(1.0, hm.omega * h))
+            })
+        };
+        Some(Self {
+            linear,
+            z_eq: p.equilibrium_z_m,
+            half,
+            h,
+            step: propagator(&first_order_matrix(p), h),
+            free: std::array::from_fn(|i| y0[i] - y_p[i]),
+            phases: [turn(0), turn(1)],
+        })
+    }
+
+    /// q = (z, α, β) at the current sample.
+    fn positions(&self) -> [f64; 3] {
+        let mut q = [self.z_eq + self.free[0], self.free[1], self.free[2]];
+        for (hm, (e, _)) in self.linear.harmonics.iter().zip(&self.phases) {
+            if let Some(hm) = hm {
+                for (qi, xi) in q.iter_mut().zip(hm.x.iter()) {
+                    *qi += (xi * e).re;
+                }
+            }
+        }
+        q
+    }
+
+    /// On to the next sample.
+    fn advance(&mut self) {
+        self.free = mat_vec(&self.step, &self.free);
+        for (e, turn) in self.phases.iter_mut() {
+            *e *= *turn;
+        }
+    }
+}
+
+/// The state of step 1's steady response at time t: q_eq + Σ Re(X e^{iΩt}) and its rate.
+fn steady(p: &PlateDynamicsInput, linear: &LinearResponse, t: f64) -> [f64; 6] {
+    let mut y = [p.equilibrium_z_m, 0.0, 0.0, 0.0, 0.0, 0.0];
+    for hm in linear.harmonics.iter().flatten() {
+        let e = Complex::from_polar(1.0, hm.omega * t);
+        for i in 0..3 {
+            y[i] += (hm.x[i] * e).re;
+            y[3 + i] += (hm.x[i] * e * Complex::new(0.0, hm.omega)).re;
+        }
+    }
+    y
+}
+
+/// A = [[0, I], [−M⁻¹K, −M⁻¹(C+G)]] (docs/model.md §5.3 step 2).
+fn first_order_matrix(p: &PlateDynamicsInput) -> [[f64; 6]; 6] {
+    let m = mass_diagonal(p);
+    let cg = p.damping + gyroscopic(p);
+    std::array::from_fn(|i| {
+        std::array::from_fn(|j| match (i < 3, j < 3) {
+            (true, true) => 0.0,
+            (true, false) => f64::from(u8::from(j - 3 == i)),
+            (false, true) => -p.stiffness[(i - 3, j)] / m[i - 3],
+            (false, false) => -cg[(i - 3, j - 3)] / m[i - 3],
+        })
+    })
+}
+
+/// e^{Ah} by scaling and squaring: the Taylor series of e^{Ah/2^s} to degree 18 with
+/// ‖Ah/2^s‖_∞ ≤ 1/2 (truncation below 2⁻¹⁹/19! ≈ 1.6e-23 relative), squared s times.
+fn propagator(a: &[[f64; 6]; 6], h: f64) -> [[f64; 6]; 6] {
+    let norm = a
+        .iter()
+        .map(|row| row.iter().map(|x| x.abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+        * h;
+    let squarings = if norm > 0.5 {
+        (norm / 0.5).log2().ceil() as i32
+    } else {
+        0
+    };
+    let scale = h / 2f64.powi(squarings);
+    let x: [[f64; 6]; 6] = std::array::from_fn(|i| std::array::from_fn(|j| a[i][j] * scale));
+    let mut term = identity();
+    let mut sum = identity();
+    for k in 1..=18 {
+        term = mat_mul(&term, &x);
+        for row in term.iter_mut() {
+            for v in row.iter_mut() {
+                *v /= f64::from(k);
+            }
+        }
+        for (s, t) in sum.iter_mut().zip(&term) {
+            for (sv, tv) in s.iter_mut().zip(t) {
+                *sv += tv;
+            }
+        }
+    }
+    for _ in 0..squarings {
+        sum = mat_mul(&sum, &sum);
+    }
+    sum
+}
+
+fn identity() -> [[f64; 6]; 6] {
+    std::array::from_fn(|i| std::array::from_fn(|j| f64::from(u8::from(i == j))))
+}
+
+fn mat_mul(a: &[[f64; 6]; 6], b: &[[f64; 6]; 6]) -> [[f64; 6]; 6] {
+    std::array::from_fn(|i| std::array::from_fn(|j| (0..6).map(|k| a[i][k] * b[k][j]).sum()))
+}
+
+fn mat_vec(a: &[[f64; 6]; 6], x: &[f64; 6]) -> [f64; 6] {
+    std::array::from_fn(|i| (0..6).map(|k| a[i][k] * x[k]).sum())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::design::{Grooves, InitialProfile, RubSolver};
+    use crate::dynamics::linear::{linear_response, stability};
+    use crate::dynamics::rub::{integrator_options, simulate, Plate};
+    use crate::dynamics::test_support::{diag, plate};
+    use crate::dynamics::Detail;
+    use crate::numerics::ode::dopri5;
+
+    #[test]
+    fn the_sampled_motion_equals_an_integration_of_the_contact_free_equations() {
+        // An unstable tilt (negative damping) under both forcings, far from the steel: the
+        // closed form must follow Dormand–Prince at rtol 1e-10 through every sample.
+        let mut p = plate();
+        p.upper_clearance_m = 1.0;
+        p.lower_clearance_m = 1.0;
+        p.equilibrium_z_m = 1e-5;
+        p.dynamics.axial_force_n = 20.0;
+        p.dynamics.axial_order = 3.0;
+        p.damping = diag(50.0, -2e-3, -2e-3);
+        p.revolutions = 4;
+        assert!(stability(&p).1, "the test plate must be unstable");
+        let lin = linear_response(&p);
+        let mut motion = Motion::new(&p, &lin).expect("sampled");
+        let plate_eq = Plate::new(&p, f64::INFINITY);
+        let opts = integrator_options(&p, 1e-10);
+        let mut t = 0.0;
+        let mut y = start_state(&p, &lin);
+        let (mut worst, mut largest): (f64, f64) = (0.0, 0.0);
+        for _ in 0..2 * motion.half {
+            motion.advance();
+            let r = dopri5(
+                |t, y| plate_eq.rhs(t, y),
+                t,
+                y,
+                t + motion.h,
+                &opts,
+                |_, _| f64::INFINITY,
+                |_, _| {},
+            );
+            (t, y) = (r.t, r.y);
+            let q = motion.positions();
+            let scale = [1.0, p.outer_radius_m, p.outer_radius_m];
+            for i in 0..3 {
+                worst = worst.max(((q[i] - y[i]) * scale[i]).abs());
+                largest = largest.max((y[i] * scale[i]).abs());
+            }
+        }
+        assert!(worst <= 1e-7 * largest, "worst {worst:e} of {largest:e}");
+        // And it grew: the kick is not what dominates at the end.
+        assert!(largest > 10.0 * 0.01 * p.clearance_scale_m);
+    }
+
+    /// Seeded random groove designs within the optimiser's default bounds (count 12–36, depth
+    /// 0.2–0.8 mm, width 1.5–4 mm, dam 0–0.5, offsets ±45°; docs/model.md §7), on the radial
+    /// profile, and every unstable speed of theirs on a 50 rpm grid to 3000 rpm.
+    fn unstable_plates() -> Vec<(String, PlateDynamicsInput)> {
+        let mut state = 7_u64;
+        let mut uniform = |lo: f64, hi: f64| {
+            // SplitMix64 (Steele, Lea & Flood 2014).
+            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            lo + (hi - lo) * (((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        let mut out = Vec::new();
+        let mut designs = 0;
+        while designs < 40 {
+            let d = crate::Design {
+                grooves: Some(Grooves {
+                    count: uniform(12.0, 36.0).round() as u32,
+                    depth_m: uniform(0.2e-3, 0.8e-3),
+                    width_m: uniform(1.5e-3, 4e-3),
+                    dam_ratio: uniform(0.0, 0.5),
+                    initial: InitialProfile::Radial,
+                    offsets_rad: [(); 4].map(|_| uniform(-45.0, 45.0).to_radians()),
+                }),
+                ..crate::Design::default()
+            };
+            let Ok(pack) = crate::Pack::new(&d) else {
+                continue;
+            };
+            designs += 1;
+            for k in 1..=60 {
+                let rpm = 50.0 * f64::from(k);
+                let mut p = pack.first_plate_input(rpm);
+                p.rub_solver = RubSolver::Simulate;
+                if stability(&p).1 {
+                    out.push((format!("design {designs} at {rpm} rpm"), p));
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn its_decisions_are_those_of_the_simulation() {
+        let (mut untouched, mut touches, mut undecided) = (0, 0, 0);
+        for (what, p) in unstable_plates() {
+            let lin = linear_response(&p);
+            match free_flight(&p, &lin) {
+                FreeFlight::Untouched => {
+                    untouched += 1;
+                    let sim = simulate(&p, &lin, Detail::Full);
+                    assert!(!sim.contact(), "{what}: the simulation touches");
+                    assert_eq!((sim.torque_mean(), sim.torque_peak()), (0.0, 0.0), "{what}");
+                }
+                FreeFlight::TouchesInLastHalf => {
+                    touches += 1;
+                    let sim = simulate(&p, &lin, Detail::ContactOnly);
+                    assert!(sim.contact(), "{what}: the simulation does not touch");
+                }
+                FreeFlight::Undecided => undecided += 1,
+            }
+        }
+        eprintln!("free flight: {untouched} untouched, {touches} touch in the last half, {undecided} undecided");
+        assert!(untouched >= 3 && touches >= 1, "{untouched} {touches}");
+    }
+}
