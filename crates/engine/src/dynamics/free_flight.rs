@@ -20,13 +20,25 @@
 //!   the last clear sample and that overshoot, in the last half; so its contact flag is set,
 //!   which is all a contact-only probe of the band search asks.
 //!
+//! *Where it runs* ([`super::plate_response_with`]): at unstable points, after step 3a.
+//! Step 3b keeps its answers: an orbit it accepts is the point's answer even where step 3's
+//! 40 revolutions would not touch yet (its start runs may look further; with N_rev = 12 it
+//! finds fold cycles that the simulation has not reached). So the closed form is taken before
+//! step 3b only where step 3b could accept nothing else: the motion stays clear over all of
+//! step 3b's start runs and one period map beyond ([`super::orbit::HORIZON_REVOLUTIONS`], at
+//! least N_rev) and step 1's equilibrium is clear of the steel — off contact the equations
+//! are linear and unstable, so Newton finds no stable orbit there (checked in the tests) — or
+//! the motion touches in the last half and step 3b would look for a limit cycle, which always
+//! touches (the same flag). Elsewhere it is taken after step 3b has declined, before the
+//! simulation.
+//!
 //! Anything else — a contact in the first half, a sample within the margin of a clearance, a
 //! motion too fast to sample within [`MAX_SAMPLES`], a singular forcing — is undecided, and step
 //! 3 runs as before. The margin (2 % of the clearance) is far above both the sampling error
 //! (below 0.5 % of the amplitude: at least [`SAMPLES_PER_PERIOD`] samples per period of the
 //! fastest oscillation and growth of at most [`MAX_GROWTH`] per sample) and the simulation's own
 //! error at rtol 1e-6, so that the simulation meets the same side of the clearance as the
-//! closed form (checked against it over the presets and random designs in the tests).
+//! closed form (checked against it over seeded designs from the optimiser's bounds in the tests).
 //!
 //! Why: the band search and the transient-contact guard probe every unstable grid speed for its
 //! contact flag, and most unstable speeds of a grooved design never touch in 40 revolutions (a
@@ -53,8 +65,11 @@ const MAX_SAMPLES: usize = 200_000;
 /// What the contact-free start decides about step 3 (module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) enum FreeFlight {
-    /// The motion never comes within the margin of a steel plate: T_c = 0, no contact.
+    /// The motion never comes within the margin of a steel plate over step 3's run nor over the
+    /// horizon asked for beyond it: T_c = 0, no contact.
     Untouched,
+    /// As [`FreeFlight::Untouched`] over step 3's run, but not over the whole horizon.
+    UntouchedInRun,
     /// Clear through the first half, then in contact within the last half: the contact flag.
     TouchesInLastHalf,
     /// Step 3 decides.
@@ -62,40 +77,56 @@ pub(super) enum FreeFlight {
 }
 
 /// The contact-free start of step 3 for the plate `p` with step 1's response `linear` (module
-/// docs).
-pub(super) fn free_flight(p: &PlateDynamicsInput, linear: &LinearResponse) -> FreeFlight {
+/// docs), followed on to `horizon_revolutions` when that is longer than step 3's N_rev.
+pub(super) fn free_flight(
+    p: &PlateDynamicsInput,
+    linear: &LinearResponse,
+    horizon_revolutions: f64,
+) -> FreeFlight {
     let Some(mut motion) = Motion::new(p, linear) else {
         return FreeFlight::Undecided;
     };
     let (h_u, h_l, r_o) = (p.upper_clearance_m, p.lower_clearance_m, p.outer_radius_m);
     let margin = MARGIN * h_u.max(h_l);
     let half = motion.half;
-    // Whether a sample has come within the margin (in the last half).
+    // Samples of step 3's run, and of the horizon (at least the run).
+    let run = 2 * half;
+    let horizon = (horizon_revolutions * revolution_period(p) / motion.h).ceil();
+    if horizon.is_nan() || horizon > MAX_SAMPLES as f64 {
+        return FreeFlight::Undecided;
+    }
+    let horizon = (horizon as usize).max(run);
+    // Whether a sample of the last half has come within the margin.
     let mut near = false;
-    for k in 0..=2 * half {
+    for k in 0..=horizon {
         let q = motion.positions();
         let rim = r_o * (q[1] * q[1] + q[2] * q[2]).sqrt();
         let approach = (q[0] + rim - h_u).max(-q[0] + rim - h_l);
-        if approach > -margin && !near {
-            // Clear by the margin up to the previous sample: decided only if that was at or
-            // after the middle of the run.
-            if k <= half {
+        if k > run {
+            if approach > -margin {
+                return FreeFlight::UntouchedInRun;
+            }
+        } else {
+            if approach > -margin && !near {
+                // Clear by the margin up to the previous sample: decided only if that was at
+                // or after the middle of the run.
+                if k <= half {
+                    return FreeFlight::Undecided;
+                }
+                near = true;
+            }
+            if near && approach >= margin {
+                // The motion equals this linear one until its first contact, so it touched at
+                // the latest here, and not before the previous clear sample: in the last half.
+                return FreeFlight::TouchesInLastHalf;
+            }
+            if near && k == run {
                 return FreeFlight::Undecided;
             }
-            near = true;
-        }
-        if near && approach >= margin {
-            // The motion equals this linear one until its first contact, so it touched at the
-            // latest here, and not before the previous clear sample: in the last half.
-            return FreeFlight::TouchesInLastHalf;
         }
         motion.advance();
     }
-    if near {
-        FreeFlight::Undecided
-    } else {
-        FreeFlight::Untouched
-    }
+    FreeFlight::Untouched
 }
 
 /// The contact-free motion y_p(t) + e^{At}·δ of step 3's start, sampled every `h` seconds.
@@ -268,6 +299,7 @@ mod tests {
     use super::*;
     use crate::design::{Grooves, InitialProfile, RubSolver};
     use crate::dynamics::linear::{linear_response, stability};
+    use crate::dynamics::orbit::{periodic_orbit, HORIZON_REVOLUTIONS};
     use crate::dynamics::rub::{integrator_options, simulate, Plate};
     use crate::dynamics::test_support::{diag, plate};
     use crate::dynamics::Detail;
@@ -361,16 +393,23 @@ mod tests {
     }
 
     #[test]
-    fn its_decisions_are_those_of_the_simulation() {
-        let (mut untouched, mut touches, mut undecided) = (0, 0, 0);
+    fn its_decisions_are_those_of_the_simulation_and_leave_step_3b_nothing() {
+        let (mut untouched, mut in_run, mut touches, mut undecided) = (0, 0, 0, 0);
         for (what, p) in unstable_plates() {
             let lin = linear_response(&p);
-            match free_flight(&p, &lin) {
-                FreeFlight::Untouched => {
-                    untouched += 1;
+            let decision = free_flight(&p, &lin, HORIZON_REVOLUTIONS);
+            match decision {
+                FreeFlight::Untouched | FreeFlight::UntouchedInRun => {
                     let sim = simulate(&p, &lin, Detail::Full);
                     assert!(!sim.contact(), "{what}: the simulation touches");
                     assert_eq!((sim.torque_mean(), sim.torque_peak()), (0.0, 0.0), "{what}");
+                    if decision == FreeFlight::Untouched {
+                        untouched += 1;
+                        // Taken before step 3b: step 3b must have nothing to accept there.
+                        assert!(periodic_orbit(&p, &lin).is_err(), "{what}: an orbit");
+                    } else {
+                        in_run += 1;
+                    }
                 }
                 FreeFlight::TouchesInLastHalf => {
                     touches += 1;
@@ -380,7 +419,10 @@ mod tests {
                 FreeFlight::Undecided => undecided += 1,
             }
         }
-        eprintln!("free flight: {untouched} untouched, {touches} touch in the last half, {undecided} undecided");
+        eprintln!(
+            "free flight: {untouched} untouched over step 3b's horizon, {in_run} over the run \
+             only, {touches} touch in the last half, {undecided} undecided"
+        );
         assert!(untouched >= 3 && touches >= 1, "{untouched} {touches}");
     }
 }

@@ -134,6 +134,8 @@ pub fn plate_response_with(input: &PlateDynamicsInput, detail: Detail) -> PlateD
         // docs/model.md §5.3 step 3: nothing to simulate.
         return result;
     }
+    // The contact-free start's decision, once made (below).
+    let mut free = None;
     if input.rub_solver == RubSolver::Auto {
         if let Some(whirl) = steady_whirl(input, &linear) {
             let torque = whirl.collision_torque_nm(input);
@@ -143,24 +145,23 @@ pub fn plate_response_with(input: &PlateDynamicsInput, detail: Detail) -> PlateD
             result.rub_path = RubPath::SteadyWhirl;
             return result;
         }
-        // An unstable point whose motion provably stays clear of the steel plates, or first
-        // touches in the last half, has step 3's answer (or a contact-only probe's flag)
-        // without integrating (docs/model.md §5.3 step 3, the contact-free start). Step 3b
-        // could not accept an orbit there: off contact the equations are linear and unstable,
-        // so no orbit of them is stable.
-        if unstable && detail != Detail::NoSimulation {
-            match (free_flight(input, &linear), detail) {
-                (FreeFlight::Untouched, _) => {
-                    result.rub_path = RubPath::Simulated;
-                    return result;
-                }
-                (FreeFlight::TouchesInLastHalf, Detail::ContactOnly) => {
-                    result.contact = true;
-                    result.rub_path = RubPath::Simulated;
-                    return result;
-                }
-                _ => {}
+        // The contact-free start (docs/model.md §5.3 step 3): an unstable point whose motion
+        // provably stays clear of the steel plates, or first touches in the last half, has
+        // step 3's answer (a contact-only probe's flag) without integrating. Before step 3b
+        // only where step 3b could accept nothing else: the motion stays clear over all that
+        // step 3b looks at, from an equilibrium clear of the steel (off contact the equations
+        // are linear and unstable, so no orbit of them is stable), or it touches and step 3b
+        // would look for a limit cycle, which always touches.
+        free = (unstable && detail != Detail::NoSimulation)
+            .then(|| free_flight(input, &linear, orbit::HORIZON_REVOLUTIONS));
+        match (free, detail) {
+            (Some(FreeFlight::Untouched), _) if no_contact => return untouched(result),
+            (Some(FreeFlight::TouchesInLastHalf), Detail::ContactOnly)
+                if orbit::is_autonomous(input) =>
+            {
+                return touches(result)
             }
+            _ => {}
         }
         // Step 3b wherever step 3 would run: an accepted orbit is step 3's answer, flag
         // included, at a fraction of a contact-only simulation's cost (docs/model.md §5.3 step
@@ -176,6 +177,12 @@ pub fn plate_response_with(input: &PlateDynamicsInput, detail: Detail) -> PlateD
             return result;
         }
     }
+    // After step 3b: the contact-free start wherever it decided step 3's answer.
+    match (free, detail) {
+        (Some(FreeFlight::Untouched | FreeFlight::UntouchedInRun), _) => return untouched(result),
+        (Some(FreeFlight::TouchesInLastHalf), Detail::ContactOnly) => return touches(result),
+        _ => {}
+    }
     result.rub_path = RubPath::Simulated;
     if detail == Detail::NoSimulation {
         result.collision_torque_mean_nm = f64::NAN;
@@ -186,6 +193,21 @@ pub fn plate_response_with(input: &PlateDynamicsInput, detail: Detail) -> PlateD
     result.contact = sim.contact();
     result.collision_torque_mean_nm = sim.torque_mean();
     result.collision_torque_peak_nm = sim.torque_peak();
+    result
+}
+
+/// Step 3's answer for a motion that never touches (the contact-free start): T_c = 0, no
+/// contact, as the simulation reports it.
+fn untouched(mut result: PlateDynamicsResult) -> PlateDynamicsResult {
+    result.rub_path = RubPath::Simulated;
+    result
+}
+
+/// A contact-only probe's flag for a motion that first touches in step 3's last half (the
+/// contact-free start); its torques are those of the motion until then, which never touched.
+fn touches(mut result: PlateDynamicsResult) -> PlateDynamicsResult {
+    result.contact = true;
+    result.rub_path = RubPath::Simulated;
     result
 }
 

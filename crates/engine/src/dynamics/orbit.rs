@@ -118,6 +118,18 @@ const MAX_START_RESIDUAL: f64 = 1e-2;
 /// An orbit must move by at least this much (scaled) over its period to be one.
 const MIN_EXCURSION: f64 = 1e-6;
 
+/// Revolutions of the motion from step 3's start that step 3b can look at before it gives up:
+/// its start runs and one period map from their end (a period estimate is at most the run's
+/// length). A motion that stays clear of the steel over them leaves step 3b nothing to accept
+/// (docs/model.md §5.3 step 3, the contact-free start).
+pub(super) const HORIZON_REVOLUTIONS: f64 = 2.0 * START_STAGES as f64 * START_REVOLUTIONS;
+
+/// Whether step 3b would look for a limit cycle (not a forced orbit) at `p` (module docs): an
+/// accepted limit cycle always touches.
+pub(super) fn is_autonomous(p: &PlateDynamicsInput) -> bool {
+    OrbitProblem::new(p).is_some_and(|o| o.kind == OrbitKind::Autonomous)
+}
+
 /// Which kind of periodic steady state (module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) enum OrbitKind {
