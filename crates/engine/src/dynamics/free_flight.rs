@@ -34,10 +34,10 @@
 //!
 //! Anything else — a contact in the first half, a sample within the margin of a clearance, a
 //! motion too fast to sample within [`MAX_SAMPLES`], a singular forcing — is undecided, and step
-//! 3 runs as before. The margin (2 % of the clearance) is far above both the sampling error
-//! (below 0.5 % of the amplitude: at least [`SAMPLES_PER_PERIOD`] samples per period of the
-//! fastest oscillation and growth of at most [`MAX_GROWTH`] per sample) and the simulation's own
-//! error at rtol 1e-6, so that the simulation meets the same side of the clearance as the
+//! 3 runs as before. The margin (0.5 % of the clearance) is above both the sampling error
+//! (below 0.12 % of the amplitude: at least [`SAMPLES_PER_PERIOD`] samples per period of the
+//! fastest oscillation, and growth of at most [`MAX_GROWTH`] per sample) and the simulation's
+//! own error at rtol 1e-6, so that the simulation meets the same side of the clearance as the
 //! closed form (checked against it over seeded designs from the optimiser's bounds in the tests).
 //!
 //! Why: the band search and the transient-contact guard probe every unstable grid speed for its
@@ -52,13 +52,15 @@ use super::linear::{eigenvalues, LinearResponse};
 use super::rub::{revolution_period, start_state};
 use super::{gyroscopic, mass_diagonal, PlateDynamicsInput};
 
-/// Clearance margin of a decision, as a fraction of the larger nominal clearance (module docs).
-const MARGIN: f64 = 0.02;
+/// Clearance margin of a decision, as a fraction of the larger nominal clearance (module docs):
+/// above the sampling error (0.12 %), the growth between samples (0.1 %) and the simulation's
+/// own error. 2 % left twice as many grazing motions to the simulation in the direct run.
+const MARGIN: f64 = 0.005;
 /// Samples per period of the fastest oscillation of the motion: the maximum of a sampled
-/// sinusoid is then within 1 − cos(π/32) < 0.5 % of its amplitude.
-const SAMPLES_PER_PERIOD: f64 = 32.0;
-/// Largest growth of the free motion between two samples (e^{Re λ·h} − 1 ≤ 0.5 %).
-const MAX_GROWTH: f64 = 0.005;
+/// sinusoid is then within 1 − cos(π/64) < 0.12 % of its amplitude.
+const SAMPLES_PER_PERIOD: f64 = 64.0;
+/// Largest growth of the free motion between two samples (e^{Re λ·h} − 1 ≤ 0.1 %).
+const MAX_GROWTH: f64 = 0.001;
 /// Above this many samples the closed form is left to the simulation (module docs).
 const MAX_SAMPLES: usize = 200_000;
 
