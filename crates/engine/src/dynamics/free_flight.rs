@@ -137,7 +137,6 @@ struct Motion<'a> {
     z_eq: f64,
     /// Samples in half the run (the run has 2·half steps of h).
     half: usize,
-    #[cfg_attr(not(test), allow(dead_code))]
     h: f64,
     /// e^{Ah}.
     step: [[f64; 6]; 6],
