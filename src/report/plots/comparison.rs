@@ -3,7 +3,7 @@
 
 use plotters::prelude::*;
 
-use super::{err, finite, render, Frame, Legend, LegendEntry, Mark, LEGEND_PANEL};
+use super::{err, finite, render, Frame, LegendEntry, Mark};
 use wetclutch_groove::ComparisonEntry;
 
 /// Colour and line width of a comparison curve.
@@ -82,16 +82,17 @@ pub fn comparison_svg(entries: &[ComparisonEntry], title: &str) -> Result<String
             Mark::Triangle,
         ));
     }
-    let frame = Frame {
-        size: (900 + LEGEND_PANEL, 560),
+    // 20 px taller than the other speed charts, for the off-scale marks at the top; the
+    // legend's corner is unused: it sits beside the chart.
+    let mut frame = Frame::against_speed(
         title,
         x,
-        y: (0.0, y1),
-        x_desc: "friction plate speed [rpm]".into(),
-        y_desc: "total drag torque [N·m]".into(),
-        legend: Legend::Beside(legend),
-        side_panel: LEGEND_PANEL,
-    };
+        (0.0, y1),
+        "total drag torque [N·m]",
+        SeriesLabelPosition::UpperRight,
+    )
+    .with_legend_beside(legend);
+    frame.size.1 = 560;
     render(frame, |chart, _| {
         // Random designs first, so the optimum and the references are drawn on top.
         let order = entries

@@ -2,7 +2,7 @@
 
 use plotters::prelude::*;
 
-use super::{err, finite, line, render, Frame, Legend};
+use super::{err, finite, line, render, Frame};
 use crate::report::{PointRecord, SummaryRecord};
 
 /// The drag-torque curve of a sweep: total, viscous and collision torque against speed, the
@@ -31,16 +31,13 @@ pub fn curve_svg(
         .fold(0.0_f64, f64::max)
         .max(1e-6)
         * 1.08;
-    let frame = Frame {
-        size: (900, 540),
+    let frame = Frame::against_speed(
         title,
-        x: (x0, x1),
-        y: (0.0, y1),
-        x_desc: "friction plate speed [rpm]".into(),
-        y_desc: "drag torque [N·m]".into(),
-        legend: Legend::Inside(SeriesLabelPosition::UpperRight),
-        side_panel: 0,
-    };
+        (x0, x1),
+        (0.0, y1),
+        "drag torque [N·m]",
+        SeriesLabelPosition::UpperRight,
+    );
     render(frame, |chart, _| {
         // Contact bands behind the curves; a band a few rpm wide still gets a visible sliver.
         let band_fill = RGBColor(255, 170, 170).mix(0.45);

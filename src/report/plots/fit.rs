@@ -2,7 +2,7 @@
 
 use plotters::prelude::*;
 
-use super::{err, finite, render, Frame, Legend, LegendEntry, Mark, LEGEND_PANEL};
+use super::{err, finite, render, Frame, LegendEntry, Mark};
 use wetclutch_calibrate::CalibrationResult;
 
 /// Colours of a calibration's experiments, in turn.
@@ -75,16 +75,15 @@ pub fn fit_svg(
             ]
         })
         .collect();
-    let frame = Frame {
-        size: (900 + LEGEND_PANEL, 540),
+    // The legend's corner is unused: it sits beside the chart.
+    let frame = Frame::against_speed(
         title,
         x,
-        y: (0.0, y1),
-        x_desc: "friction plate speed [rpm]".into(),
-        y_desc: "drag torque [N·m]".into(),
-        legend: Legend::Beside(legend),
-        side_panel: LEGEND_PANEL,
-    };
+        (0.0, y1),
+        "drag torque [N·m]",
+        SeriesLabelPosition::UpperRight,
+    )
+    .with_legend_beside(legend);
     render(frame, |chart, _| {
         for (k, e) in result.experiments.iter().enumerate() {
             let colour = colour(k);

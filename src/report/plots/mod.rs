@@ -44,6 +44,42 @@ struct Frame<'t> {
     side_panel: u32,
 }
 
+/// The x axis of every chart against speed.
+const SPEED_AXIS: &str = "friction plate speed [rpm]";
+
+impl<'t> Frame<'t> {
+    /// A 900 × 540 chart of `y_desc` against the friction plate's speed over `x`, with its legend
+    /// inside the plotting area at `corner`: the curve, the fit and a study's charts share it.
+    fn against_speed(
+        title: &'t str,
+        x: (f64, f64),
+        y: (f64, f64),
+        y_desc: &str,
+        corner: SeriesLabelPosition,
+    ) -> Self {
+        Frame {
+            size: (900, 540),
+            title,
+            x,
+            y,
+            x_desc: SPEED_AXIS.into(),
+            y_desc: y_desc.into(),
+            legend: Legend::Inside(corner),
+            side_panel: 0,
+        }
+    }
+
+    /// The same chart with its legend in a panel beside it ([`Legend::Beside`]).
+    fn with_legend_beside(self, legend: Vec<LegendEntry>) -> Self {
+        Frame {
+            size: (self.size.0 + LEGEND_PANEL, self.size.1),
+            legend: Legend::Beside(legend),
+            side_panel: LEGEND_PANEL,
+            ..self
+        }
+    }
+}
+
 /// Where a chart's legend goes.
 enum Legend {
     /// In a corner of the plotting area, from the series' labels.

@@ -37,16 +37,13 @@ pub fn fan_svg(result: &ToleranceStudyResult, title: &str) -> Result<String, Str
         .fold(0.0_f64, f64::max)
         .max(1e-6)
         * 1.08;
-    let frame = Frame {
-        size: (900, 540),
+    let frame = Frame::against_speed(
         title,
         x,
-        y: (0.0, y1),
-        x_desc: "friction plate speed [rpm]".into(),
-        y_desc: "drag torque [N·m]".into(),
-        legend: Legend::Inside(SeriesLabelPosition::UpperRight),
-        side_panel: 0,
-    };
+        (0.0, y1),
+        "drag torque [N·m]",
+        SeriesLabelPosition::UpperRight,
+    );
     render(frame, |chart, _| {
         type Edge = fn(&SpeedBand) -> (f64, f64);
         let shades: [(&str, f64, Edge); 2] = [
@@ -94,16 +91,13 @@ pub fn fan_svg(result: &ToleranceStudyResult, title: &str) -> Result<String, Str
 
 /// `P_contact(n)` of a tolerance study: the share of samples in contact at each sweep speed.
 pub fn contact_svg(result: &ToleranceStudyResult, title: &str) -> Result<String, String> {
-    let frame = Frame {
-        size: (900, 540),
+    let frame = Frame::against_speed(
         title,
-        x: speed_range(&result.bands),
-        y: (0.0, 1.05),
-        x_desc: "friction plate speed [rpm]".into(),
-        y_desc: "share of samples in contact".into(),
-        legend: Legend::Inside(SeriesLabelPosition::UpperLeft),
-        side_panel: 0,
-    };
+        speed_range(&result.bands),
+        (0.0, 1.05),
+        "share of samples in contact",
+        SeriesLabelPosition::UpperLeft,
+    );
     render(frame, |chart, _| {
         let points = result
             .bands
