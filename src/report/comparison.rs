@@ -271,29 +271,14 @@ impl Comparison {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::report::RubSolverUsed;
 
     fn point(speed_rpm: f64, torque_total_nm: f64) -> PointRecord {
         PointRecord {
-            speed_rpm,
             torque_total_nm,
             torque_viscous_nm: torque_total_nm,
-            torque_film_nm: 0.0,
-            torque_two_phase_nm: 0.0,
-            torque_collision_nm: 0.0,
-            torque_collision_peak_nm: 0.0,
             power_loss_w: 1.0,
             rupture_radius_mm: 100.0,
-            inlet_pressure_pa: 0.0,
-            air_fraction_outer: 0.0,
-            rim_approach_um: 0.0,
-            stability_margin_per_s: 0.0,
-            contact: 0,
-            k_zz_n_m: 0.0,
-            c_zz_n_s_m: 0.0,
-            k_aa_nm_rad: 0.0,
-            c_aa_nm_s_rad: 0.0,
-            rub_solver: RubSolverUsed::None,
+            ..PointRecord::zero_at(speed_rpm)
         }
     }
 

@@ -197,29 +197,15 @@ pub fn modelica_tables(map: &MapResult) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::report::{RubSolverCounts, RubSolverUsed};
+    use crate::report::RubSolverCounts;
 
     fn point(speed: f64, torque: f64) -> PointRecord {
         PointRecord {
-            speed_rpm: speed,
             torque_total_nm: torque,
             torque_viscous_nm: torque,
-            torque_film_nm: 0.0,
-            torque_two_phase_nm: 0.0,
-            torque_collision_nm: 0.0,
-            torque_collision_peak_nm: 0.0,
             power_loss_w: torque * speed,
-            rupture_radius_mm: 0.0,
-            inlet_pressure_pa: 0.0,
-            air_fraction_outer: 0.0,
-            rim_approach_um: 0.0,
-            stability_margin_per_s: 0.0,
             contact: u8::from(torque > 10.0),
-            k_zz_n_m: 0.0,
-            c_zz_n_s_m: 0.0,
-            k_aa_nm_rad: 0.0,
-            c_aa_nm_s_rad: 0.0,
-            rub_solver: RubSolverUsed::None,
+            ..PointRecord::zero_at(speed)
         }
     }
 

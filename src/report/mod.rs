@@ -43,6 +43,35 @@ pub struct PointRecord {
     pub rub_solver: RubSolverUsed,
 }
 
+#[cfg(test)]
+impl PointRecord {
+    /// A point at `speed_rpm` with every quantity zero, no contact and no rub path: the base of
+    /// the unit tests' points, each of which sets what its test reads.
+    pub(crate) fn zero_at(speed_rpm: f64) -> Self {
+        PointRecord {
+            speed_rpm,
+            torque_total_nm: 0.0,
+            torque_viscous_nm: 0.0,
+            torque_film_nm: 0.0,
+            torque_two_phase_nm: 0.0,
+            torque_collision_nm: 0.0,
+            torque_collision_peak_nm: 0.0,
+            power_loss_w: 0.0,
+            rupture_radius_mm: 0.0,
+            inlet_pressure_pa: 0.0,
+            air_fraction_outer: 0.0,
+            rim_approach_um: 0.0,
+            stability_margin_per_s: 0.0,
+            contact: 0,
+            k_zz_n_m: 0.0,
+            c_zz_n_s_m: 0.0,
+            k_aa_nm_rad: 0.0,
+            c_aa_nm_s_rad: 0.0,
+            rub_solver: RubSolverUsed::None,
+        }
+    }
+}
+
 /// Which path of docs/model.md §5.3 produced a point's collision torque: `none` (no contact by the
 /// linear response and stable: nothing to compute), `steady_whirl` (the fixed point of step
 /// 3a), `periodic_orbit` (the periodic orbit of step 3b, solved by shooting) or `simulated`

@@ -97,7 +97,7 @@ pub fn curve_svg(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::report::{ContactBandRecord, RubSolverCounts, RubSolverUsed};
+    use crate::report::{ContactBandRecord, RubSolverCounts};
 
     #[test]
     fn the_curve_renders_with_bands_and_both_rubbing_speeds() {
@@ -124,25 +124,12 @@ mod tests {
         let pts: Vec<PointRecord> = [100.0, 200.0, 400.0]
             .iter()
             .map(|&s| PointRecord {
-                speed_rpm: s,
                 torque_total_nm: s / 100.0,
                 torque_viscous_nm: s / 200.0,
-                torque_film_nm: 0.0,
-                torque_two_phase_nm: 0.0,
                 torque_collision_nm: 0.1,
                 torque_collision_peak_nm: 0.2,
-                power_loss_w: 0.0,
                 rupture_radius_mm: 100.0,
-                inlet_pressure_pa: 0.0,
-                air_fraction_outer: 0.0,
-                rim_approach_um: 0.0,
-                stability_margin_per_s: 0.0,
-                contact: 0,
-                k_zz_n_m: 0.0,
-                c_zz_n_s_m: 0.0,
-                k_aa_nm_rad: 0.0,
-                c_aa_nm_s_rad: 0.0,
-                rub_solver: RubSolverUsed::None,
+                ..PointRecord::zero_at(s)
             })
             .collect();
         let svg = curve_svg(&pts, &summary, "test").unwrap();
