@@ -298,11 +298,10 @@ fn mat_vec(a: &[[f64; 6]; 6], x: &[f64; 6]) -> [f64; 6] {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::design::{Grooves, InitialProfile, RubSolver};
     use crate::dynamics::linear::{linear_response, stability};
     use crate::dynamics::orbit::{periodic_orbit, HORIZON_REVOLUTIONS};
     use crate::dynamics::rub::{integrator_options, simulate, Plate};
-    use crate::dynamics::test_support::{diag, plate};
+    use crate::dynamics::test_support::{diag, plate, unstable_plates};
     use crate::dynamics::Detail;
     use crate::numerics::ode::dopri5;
 
@@ -348,49 +347,6 @@ mod tests {
         assert!(worst <= 1e-7 * largest, "worst {worst:e} of {largest:e}");
         // And it grew: the kick is not what dominates at the end.
         assert!(largest > 10.0 * 0.01 * p.clearance_scale_m);
-    }
-
-    /// Seeded random groove designs within the optimiser's default bounds (count 12–36, depth
-    /// 0.2–0.8 mm, width 1.5–4 mm, dam 0–0.5, offsets ±45°; docs/model.md §7), on the radial
-    /// profile, and every unstable speed of theirs on a 50 rpm grid to 3000 rpm.
-    fn unstable_plates() -> Vec<(String, PlateDynamicsInput)> {
-        let mut state = 7_u64;
-        let mut uniform = |lo: f64, hi: f64| {
-            // SplitMix64 (Steele, Lea & Flood 2014).
-            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = state;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            lo + (hi - lo) * (((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64)
-        };
-        let mut out = Vec::new();
-        let mut designs = 0;
-        while designs < 40 {
-            let d = crate::Design {
-                grooves: Some(Grooves {
-                    count: uniform(12.0, 36.0).round() as u32,
-                    depth_m: uniform(0.2e-3, 0.8e-3),
-                    width_m: uniform(1.5e-3, 4e-3),
-                    dam_ratio: uniform(0.0, 0.5),
-                    initial: InitialProfile::Radial,
-                    offsets_rad: [(); 4].map(|_| uniform(-45.0, 45.0).to_radians()),
-                }),
-                ..crate::Design::default()
-            };
-            let Ok(pack) = crate::Pack::new(&d) else {
-                continue;
-            };
-            designs += 1;
-            for k in 1..=60 {
-                let rpm = 50.0 * f64::from(k);
-                let mut p = pack.first_plate_input(rpm);
-                p.rub_solver = RubSolver::Simulate;
-                if stability(&p).1 {
-                    out.push((format!("design {designs} at {rpm} rpm"), p));
-                }
-            }
-        }
-        out
     }
 
     #[test]

@@ -350,6 +350,49 @@ pub(crate) mod test_support {
         }
     }
 
+    /// Seeded random groove designs within the optimiser's default bounds (count 12–36, depth
+    /// 0.2–0.8 mm, width 1.5–4 mm, dam 0–0.5, offsets ±45°; docs/model.md §7), on the radial
+    /// profile, and every unstable speed of theirs on a 50 rpm grid to 3000 rpm.
+    pub(crate) fn unstable_plates() -> Vec<(String, PlateDynamicsInput)> {
+        let mut state = 7_u64;
+        let mut uniform = |lo: f64, hi: f64| {
+            // SplitMix64 (Steele, Lea & Flood 2014).
+            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            lo + (hi - lo) * (((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        let mut out = Vec::new();
+        let mut designs = 0;
+        while designs < 40 {
+            let d = crate::Design {
+                grooves: Some(crate::design::Grooves {
+                    count: uniform(12.0, 36.0).round() as u32,
+                    depth_m: uniform(0.2e-3, 0.8e-3),
+                    width_m: uniform(1.5e-3, 4e-3),
+                    dam_ratio: uniform(0.0, 0.5),
+                    initial: crate::design::InitialProfile::Radial,
+                    offsets_rad: [(); 4].map(|_| uniform(-45.0, 45.0).to_radians()),
+                }),
+                ..crate::Design::default()
+            };
+            let Ok(pack) = crate::Pack::new(&d) else {
+                continue;
+            };
+            designs += 1;
+            for k in 1..=60 {
+                let rpm = 50.0 * f64::from(k);
+                let mut p = pack.first_plate_input(rpm);
+                p.rub_solver = RubSolver::Simulate;
+                if linear::stability(&p).1 {
+                    out.push((format!("design {designs} at {rpm} rpm"), p));
+                }
+            }
+        }
+        out
+    }
+
     pub(crate) fn diag(a: f64, b: f64, c: f64) -> Matrix3<f64> {
         Matrix3::from_diagonal(&Vector3::new(a, b, c))
     }

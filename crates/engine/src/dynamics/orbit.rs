@@ -37,7 +37,10 @@
 //! [`START_REVOLUTIONS`] and shot again, up to [`START_STAGES`] runs in all: with the implicit
 //! integrator a stage costs a fraction of a millisecond, and `smooth` at 1600 rpm needs more
 //! than eight revolutions (docs/model.md §5.3 step 3b, cost); a forced start is not run on,
-//! where no such gain was measured.
+//! where no such gain was measured. A limit-cycle start that has not touched is not iterated
+//! on ([`newton_budget`]): it lies on the contact-free linear motion, Newton from there was
+//! measured never to reach an accepted cycle, and in a direct optimisation such starts were
+//! 1 572 of its 1 818 failing shootings, about 2.4 ms of Newton each.
 //!
 //! *Implementation choice (integration).* A limit cycle — which always touches: without contact
 //! the autonomous equations are linear and have no isolated cycle — is integrated (start run,
@@ -447,7 +450,7 @@ pub(super) fn periodic_orbit(
     let (map, solution) = loop {
         run.extend(&problem, p, START_REVOLUTIONS * revolution_period(p))?;
         stages += 1;
-        match shoot_from(&problem, p, &run, &scale) {
+        match shoot_from(&problem, p, &run, &scale, newton_budget(&problem, &run)) {
             Err(OrbitFailure::Shooting(ShootingFailure::FarStart))
                 if autonomous && stages < START_STAGES => {}
             other => break other?,
@@ -543,6 +546,21 @@ impl StartRun {
     }
 }
 
+/// Newton iterations allowed from the start run `run`: none for a limit cycle whose start has
+/// not touched (module docs, cost). Such a start is still on the contact-free motion of the
+/// linear equations, whose period map has no fixed point on the section but the equilibrium
+/// (and that only where the section passes through it), and an accepted limit cycle always
+/// touches; Newton from it was measured never to reach one (docs/model.md §5.3 step 3b, cost).
+/// A start already within the tolerance, or far from its return (and so run on), is treated
+/// exactly as before.
+fn newton_budget(problem: &OrbitProblem, run: &StartRun) -> usize {
+    if problem.kind == OrbitKind::Autonomous && !run.touched {
+        0
+    } else {
+        MAX_NEWTON
+    }
+}
+
 /// Newton on the period map from the end of the start run `run` (period estimated from the run
 /// when autonomous, with the Poincaré section on the coordinate that moves fastest there).
 fn shoot_from<'a>(
@@ -550,6 +568,7 @@ fn shoot_from<'a>(
     p: &PlateDynamicsInput,
     run: &StartRun,
     scale: &[f64; 6],
+    max_iterations: usize,
 ) -> Result<(OrbitMap<'a>, PeriodicSolution<6>), OrbitFailure> {
     let eq = &problem.equations;
     let (period, section) = match problem.forced_period {
@@ -584,7 +603,7 @@ fn shoot_from<'a>(
     let opts = ShootingOptions {
         scale: *scale,
         tolerance: RESIDUAL_TOL,
-        max_iterations: MAX_NEWTON,
+        max_iterations,
         section,
         max_start_residual: MAX_START_RESIDUAL,
     };
@@ -669,7 +688,7 @@ mod tests {
     use super::*;
     use crate::design::{RubPath, RubSolver};
     use crate::dynamics::linear::linear_response;
-    use crate::dynamics::test_support::{diag, plate};
+    use crate::dynamics::test_support::{diag, plate, unstable_plates};
     use nalgebra::{Complex, Matrix3};
 
     /// The state of step 1's linear steady response at time t in the orbit's frame.
@@ -1049,6 +1068,54 @@ mod tests {
         }
         // Entries of order 1 (scaled); central differences are accurate to ≈ 1e-8 here.
         assert!(worst <= 1e-5, "{worst:e}");
+    }
+
+    /// The reference for [`newton_budget`]: from every limit-cycle start that has not touched
+    /// and is near enough to be shot, at the unstable speeds of the seeded designs, Newton with
+    /// the full budget accepts no orbit either (it fails, or its orbit is unstable or does not
+    /// move), so giving it no iterations there changes no answer.
+    #[test]
+    fn newton_from_an_untouched_limit_cycle_start_accepts_nothing() {
+        let (mut untouched, mut touched) = (0, 0);
+        for (what, p) in unstable_plates() {
+            let Some(problem) = OrbitProblem::new(&p) else {
+                continue;
+            };
+            let lin = linear_response(&p);
+            let scale = state_scale(&p);
+            let mut run = StartRun {
+                t: 0.0,
+                y: problem.to_frame(start_state(&p, &lin), p.plate_speed_rad_s),
+                next_step: None,
+                trajectory: Vec::new(),
+                touched: false,
+            };
+            if run
+                .extend(&problem, &p, START_REVOLUTIONS * revolution_period(&p))
+                .is_err()
+            {
+                continue;
+            }
+            if run.touched {
+                touched += 1;
+                continue;
+            }
+            assert_eq!(newton_budget(&problem, &run), 0, "{what}");
+            let full = shoot_from(&problem, &p, &run, &scale, MAX_NEWTON);
+            if matches!(full, Err(OrbitFailure::Shooting(ShootingFailure::FarStart))) {
+                continue;
+            }
+            untouched += 1;
+            if let Ok((map, solution)) = full {
+                let excursion = orbit_statistics(&problem, &map, &solution, &scale).3;
+                assert!(
+                    !solution.is_stable(true, FLOQUET_MARGIN) || excursion < MIN_EXCURSION,
+                    "{what}: Newton from an untouched start accepts an orbit"
+                );
+            }
+        }
+        eprintln!("{untouched} untouched limit-cycle starts shot, {touched} touched");
+        assert!(untouched >= 20, "{untouched}");
     }
 
     #[test]
