@@ -28,8 +28,10 @@
 //! step 3b's start runs and one period map beyond ([`super::orbit::HORIZON_REVOLUTIONS`], at
 //! least N_rev) and step 1's equilibrium is clear of the steel — off contact the equations
 //! are linear and unstable, so Newton finds no stable orbit there (checked in the tests) — or
-//! the motion touches in the last half and step 3b would look for a limit cycle, which always
-//! touches (the same flag). Elsewhere it is taken after step 3b has declined, before the
+//! step 3b would look for a limit cycle, the motion stays clear through step 3's run and that
+//! run covers step 3b's start runs (a limit cycle is shot only from a start run that has
+//! touched, [`super::orbit::accepts_nothing_while_clear`]), or the motion touches in the last
+//! half and step 3b would look for a limit cycle, which always touches (the same flag). Elsewhere it is taken after step 3b has declined, before the
 //! simulation.
 //!
 //! Anything else — a contact in the first half, a sample within the margin of a clearance, a
@@ -299,7 +301,9 @@ fn mat_vec(a: &[[f64; 6]; 6], x: &[f64; 6]) -> [f64; 6] {
 mod tests {
     use super::*;
     use crate::dynamics::linear::{linear_response, stability};
-    use crate::dynamics::orbit::{periodic_orbit, HORIZON_REVOLUTIONS};
+    use crate::dynamics::orbit::{
+        accepts_nothing_while_clear, periodic_orbit, HORIZON_REVOLUTIONS,
+    };
     use crate::dynamics::rub::{integrator_options, simulate, Plate};
     use crate::dynamics::test_support::{diag, plate, unstable_plates};
     use crate::dynamics::Detail;
@@ -352,6 +356,7 @@ mod tests {
     #[test]
     fn its_decisions_are_those_of_the_simulation_and_leave_step_3b_nothing() {
         let (mut untouched, mut in_run, mut touches, mut undecided) = (0, 0, 0, 0);
+        let mut in_run_before_3b = 0;
         for (what, p) in unstable_plates() {
             let lin = linear_response(&p);
             let decision = free_flight(&p, &lin, HORIZON_REVOLUTIONS);
@@ -366,6 +371,12 @@ mod tests {
                         assert!(periodic_orbit(&p, &lin).is_err(), "{what}: an orbit");
                     } else {
                         in_run += 1;
+                        // Taken before step 3b for a limit cycle whose start runs lie within
+                        // the run: step 3b must have nothing to accept there either.
+                        if accepts_nothing_while_clear(&p) {
+                            in_run_before_3b += 1;
+                            assert!(periodic_orbit(&p, &lin).is_err(), "{what}: an orbit");
+                        }
                     }
                 }
                 FreeFlight::TouchesInLastHalf => {
@@ -378,8 +389,10 @@ mod tests {
         }
         eprintln!(
             "free flight: {untouched} untouched over step 3b's horizon, {in_run} over the run \
-             only, {touches} touch in the last half, {undecided} undecided"
+             only ({in_run_before_3b} of them taken before step 3b), {touches} touch in the last \
+             half, {undecided} undecided"
         );
         assert!(untouched >= 3 && touches >= 1, "{untouched} {touches}");
+        assert!(in_run_before_3b >= 3, "{in_run_before_3b}");
     }
 }

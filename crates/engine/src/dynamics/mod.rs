@@ -151,11 +151,18 @@ pub fn plate_response_with(input: &PlateDynamicsInput, detail: Detail) -> PlateD
         // only where step 3b could accept nothing else: the motion stays clear over all that
         // step 3b looks at, from an equilibrium clear of the steel (off contact the equations
         // are linear and unstable, so no orbit of them is stable), or it touches and step 3b
-        // would look for a limit cycle, which always touches.
+        // would look for a limit cycle, which always touches. A limit cycle's start runs are
+        // shot only once they have touched, so a motion clear through step 3's run (which
+        // covers them) leaves step 3b nothing either.
         free = (unstable && detail != Detail::NoSimulation)
             .then(|| free_flight(input, &linear, orbit::HORIZON_REVOLUTIONS));
         match (free, detail) {
             (Some(FreeFlight::Untouched), _) if no_contact => return untouched(result),
+            (Some(FreeFlight::UntouchedInRun), _)
+                if no_contact && orbit::accepts_nothing_while_clear(input) =>
+            {
+                return untouched(result)
+            }
             (Some(FreeFlight::TouchesInLastHalf), Detail::ContactOnly)
                 if orbit::is_autonomous(input) =>
             {

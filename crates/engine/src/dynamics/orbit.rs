@@ -133,6 +133,13 @@ pub(super) fn is_autonomous(p: &PlateDynamicsInput) -> bool {
     OrbitProblem::new(p).is_some_and(|o| o.kind == OrbitKind::Autonomous)
 }
 
+/// Whether step 3b can accept nothing at `p` when step 3's motion stays clear of the steel
+/// through its N_rev revolutions: a limit cycle is shot only from a start run that has touched
+/// ([`newton_budget`]), and all its start runs lie within those revolutions.
+pub(super) fn accepts_nothing_while_clear(p: &PlateDynamicsInput) -> bool {
+    is_autonomous(p) && f64::from(p.revolutions) >= START_STAGES as f64 * START_REVOLUTIONS
+}
+
 /// Which kind of periodic steady state (module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) enum OrbitKind {
@@ -156,6 +163,9 @@ pub(super) enum OrbitFailure {
     Unstable,
     /// The orbit does not move: a fixed point, not a cycle.
     Degenerate,
+    /// A limit cycle's start run has not touched, and a limit cycle always touches
+    /// ([`newton_budget`]).
+    UntouchedStart,
 }
 
 /// A stable periodic steady state and its collision torque.
@@ -453,6 +463,8 @@ pub(super) fn periodic_orbit(
         match shoot_from(&problem, p, &run, &scale, newton_budget(&problem, &run)) {
             Err(OrbitFailure::Shooting(ShootingFailure::FarStart))
                 if autonomous && stages < START_STAGES => {}
+            // Not even a start within the tolerance: an untouched start is no limit cycle.
+            Ok(_) if autonomous && !run.touched => return Err(OrbitFailure::UntouchedStart),
             other => break other?,
         }
     };
@@ -551,8 +563,8 @@ impl StartRun {
 /// linear equations, whose period map has no fixed point on the section but the equilibrium
 /// (and that only where the section passes through it), and an accepted limit cycle always
 /// touches; Newton from it was measured never to reach one (docs/model.md §5.3 step 3b, cost).
-/// A start already within the tolerance, or far from its return (and so run on), is treated
-/// exactly as before.
+/// A start far from its return is run on as before; any other untouched start is given up
+/// ([`OrbitFailure::UntouchedStart`] when it already returns within the tolerance).
 fn newton_budget(problem: &OrbitProblem, run: &StartRun) -> usize {
     if problem.kind == OrbitKind::Autonomous && !run.touched {
         0
