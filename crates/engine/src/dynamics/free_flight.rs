@@ -28,8 +28,10 @@
 //! step 3b's start runs and one period map beyond ([`super::orbit::HORIZON_REVOLUTIONS`], at
 //! least N_rev) and step 1's equilibrium is clear of the steel — off contact the equations
 //! are linear and unstable, so Newton finds no stable orbit there (checked in the tests) — or
-//! the motion touches in the last half and step 3b would look for a limit cycle, which always
-//! touches (the same flag). Elsewhere it is taken after step 3b has declined, before the
+//! step 3b would look for a limit cycle, the motion stays clear through step 3's run and that
+//! run covers step 3b's start runs (a limit cycle is shot only from a start run that has
+//! touched, [`super::orbit::accepts_nothing_while_clear`]), or the motion touches in the last
+//! half and step 3b would look for a limit cycle, which always touches (the same flag). Elsewhere it is taken after step 3b has declined, before the
 //! simulation.
 //!
 //! Anything else — a contact in the first half, a sample within the margin of a clearance, a
@@ -298,11 +300,12 @@ fn mat_vec(a: &[[f64; 6]; 6], x: &[f64; 6]) -> [f64; 6] {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::design::{Grooves, InitialProfile, RubSolver};
     use crate::dynamics::linear::{linear_response, stability};
-    use crate::dynamics::orbit::{periodic_orbit, HORIZON_REVOLUTIONS};
+    use crate::dynamics::orbit::{
+        accepts_nothing_while_clear, periodic_orbit, HORIZON_REVOLUTIONS,
+    };
     use crate::dynamics::rub::{integrator_options, simulate, Plate};
-    use crate::dynamics::test_support::{diag, plate};
+    use crate::dynamics::test_support::{diag, plate, unstable_plates};
     use crate::dynamics::Detail;
     use crate::numerics::ode::dopri5;
 
@@ -350,52 +353,10 @@ mod tests {
         assert!(largest > 10.0 * 0.01 * p.clearance_scale_m);
     }
 
-    /// Seeded random groove designs within the optimiser's default bounds (count 12–36, depth
-    /// 0.2–0.8 mm, width 1.5–4 mm, dam 0–0.5, offsets ±45°; docs/model.md §7), on the radial
-    /// profile, and every unstable speed of theirs on a 50 rpm grid to 3000 rpm.
-    fn unstable_plates() -> Vec<(String, PlateDynamicsInput)> {
-        let mut state = 7_u64;
-        let mut uniform = |lo: f64, hi: f64| {
-            // SplitMix64 (Steele, Lea & Flood 2014).
-            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = state;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            lo + (hi - lo) * (((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64)
-        };
-        let mut out = Vec::new();
-        let mut designs = 0;
-        while designs < 40 {
-            let d = crate::Design {
-                grooves: Some(Grooves {
-                    count: uniform(12.0, 36.0).round() as u32,
-                    depth_m: uniform(0.2e-3, 0.8e-3),
-                    width_m: uniform(1.5e-3, 4e-3),
-                    dam_ratio: uniform(0.0, 0.5),
-                    initial: InitialProfile::Radial,
-                    offsets_rad: [(); 4].map(|_| uniform(-45.0, 45.0).to_radians()),
-                }),
-                ..crate::Design::default()
-            };
-            let Ok(pack) = crate::Pack::new(&d) else {
-                continue;
-            };
-            designs += 1;
-            for k in 1..=60 {
-                let rpm = 50.0 * f64::from(k);
-                let mut p = pack.first_plate_input(rpm);
-                p.rub_solver = RubSolver::Simulate;
-                if stability(&p).1 {
-                    out.push((format!("design {designs} at {rpm} rpm"), p));
-                }
-            }
-        }
-        out
-    }
-
     #[test]
     fn its_decisions_are_those_of_the_simulation_and_leave_step_3b_nothing() {
         let (mut untouched, mut in_run, mut touches, mut undecided) = (0, 0, 0, 0);
+        let mut in_run_before_3b = 0;
         for (what, p) in unstable_plates() {
             let lin = linear_response(&p);
             let decision = free_flight(&p, &lin, HORIZON_REVOLUTIONS);
@@ -410,6 +371,12 @@ mod tests {
                         assert!(periodic_orbit(&p, &lin).is_err(), "{what}: an orbit");
                     } else {
                         in_run += 1;
+                        // Taken before step 3b for a limit cycle whose start runs lie within
+                        // the run: step 3b must have nothing to accept there either.
+                        if accepts_nothing_while_clear(&p) {
+                            in_run_before_3b += 1;
+                            assert!(periodic_orbit(&p, &lin).is_err(), "{what}: an orbit");
+                        }
                     }
                 }
                 FreeFlight::TouchesInLastHalf => {
@@ -422,8 +389,10 @@ mod tests {
         }
         eprintln!(
             "free flight: {untouched} untouched over step 3b's horizon, {in_run} over the run \
-             only, {touches} touch in the last half, {undecided} undecided"
+             only ({in_run_before_3b} of them taken before step 3b), {touches} touch in the last \
+             half, {undecided} undecided"
         );
         assert!(untouched >= 3 && touches >= 1, "{untouched} {touches}");
+        assert!(in_run_before_3b >= 3, "{in_run_before_3b}");
     }
 }
