@@ -305,7 +305,7 @@ mod tests {
         accepts_nothing_while_clear, periodic_orbit, HORIZON_REVOLUTIONS,
     };
     use crate::dynamics::rub::{integrator_options, simulate, Plate};
-    use crate::dynamics::test_support::{diag, plate, unstable_plates};
+    use crate::dynamics::test_support::{diag, far_from_the_steel, unstable_plates};
     use crate::dynamics::Detail;
     use crate::numerics::ode::dopri5;
 
@@ -313,12 +313,7 @@ mod tests {
     fn the_sampled_motion_equals_an_integration_of_the_contact_free_equations() {
         // An unstable tilt (negative damping) under both forcings, far from the steel: the
         // closed form must follow Dormand–Prince at rtol 1e-10 through every sample.
-        let mut p = plate();
-        p.upper_clearance_m = 1.0;
-        p.lower_clearance_m = 1.0;
-        p.equilibrium_z_m = 1e-5;
-        p.dynamics.axial_force_n = 20.0;
-        p.dynamics.axial_order = 3.0;
+        let mut p = far_from_the_steel();
         p.damping = diag(50.0, -2e-3, -2e-3);
         p.revolutions = 4;
         assert!(stability(&p).1, "the test plate must be unstable");

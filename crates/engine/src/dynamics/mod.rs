@@ -357,6 +357,19 @@ pub(crate) mod test_support {
         }
     }
 
+    /// [`plate`] a metre from either steel plate, slightly off centre and under both forcings
+    /// (the unbalance and a 20 N axial force of order 3): its motion never touches, so step 3's
+    /// equations stay linear and their solutions are closed forms.
+    pub(crate) fn far_from_the_steel() -> PlateDynamicsInput {
+        let mut p = plate();
+        p.upper_clearance_m = 1.0;
+        p.lower_clearance_m = 1.0;
+        p.equilibrium_z_m = 1e-5;
+        p.dynamics.axial_force_n = 20.0;
+        p.dynamics.axial_order = 3.0;
+        p
+    }
+
     /// Seeded random groove designs within the optimiser's default bounds (count 12–36, depth
     /// 0.2–0.8 mm, width 1.5–4 mm, dam 0–0.5, offsets ±45°; docs/model.md §7), on the radial
     /// profile, and every unstable speed of theirs on a 50 rpm grid to 3000 rpm.

@@ -493,7 +493,7 @@ mod tests {
     use super::*;
     use crate::dynamics::linear::linear_response;
     use crate::dynamics::plate_response;
-    use crate::dynamics::test_support::{diag, plate};
+    use crate::dynamics::test_support::{diag, far_from_the_steel, plate};
     use nalgebra::{Complex, Matrix3};
     use std::f64::consts::TAU;
 
@@ -511,12 +511,7 @@ mod tests {
 
     #[test]
     fn simulation_without_contact_converges_to_linear_response() {
-        let mut p = plate();
-        p.upper_clearance_m = 1.0;
-        p.lower_clearance_m = 1.0;
-        p.equilibrium_z_m = 1e-5;
-        p.dynamics.axial_force_n = 20.0;
-        p.dynamics.axial_order = 3.0;
+        let mut p = far_from_the_steel();
         p.plate_speed_rad_s = 451.0;
         p.stiffness = Matrix3::new(2e5, 30.0, -20.0, 5.0, 300.0, 80.0, -3.0, -80.0, 300.0);
         p.damping = diag(80.0, 0.5, 0.5);
