@@ -1,5 +1,6 @@
 //! The one way a result route finds its job: the job of the route's kind with the path's id,
-//! once it has succeeded.
+//! once it has succeeded; the request it ran, read back as the kind's type; and the one error
+//! for a succeeded job whose stored results the store has lost.
 
 use super::error::{ApiError, ApiResult};
 use super::AppState;
