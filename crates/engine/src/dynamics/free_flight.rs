@@ -50,9 +50,9 @@
 
 use nalgebra::Complex;
 
-use super::linear::{eigenvalues, LinearResponse};
+use super::linear::{eigenvalues, plate_first_order, LinearResponse};
 use super::rub::{revolution_period, start_state};
-use super::{gyroscopic, mass_diagonal, PlateDynamicsInput};
+use super::PlateDynamicsInput;
 
 /// Clearance margin of a decision, as a fraction of the larger nominal clearance (module docs):
 /// above the sampling error (0.12 %), the growth between samples (0.1 %) and the simulation's
@@ -194,7 +194,7 @@ impl<'a> Motion<'a> {
             z_eq: p.equilibrium_z_m,
             half,
             h,
-            step: propagator(&first_order_matrix(p), h),
+            step: propagator(&plate_first_order(p), h),
             free: std::array::from_fn(|i| y0[i] - y_p[i]),
             phases: [turn(0), turn(1)],
         })
@@ -233,20 +233,6 @@ fn steady(p: &PlateDynamicsInput, linear: &LinearResponse, t: f64) -> [f64; 6] {
         }
     }
     y
-}
-
-/// A = [[0, I], [−M⁻¹K, −M⁻¹(C+G)]] (docs/model.md §5.3 step 2).
-fn first_order_matrix(p: &PlateDynamicsInput) -> [[f64; 6]; 6] {
-    let m = mass_diagonal(p);
-    let cg = p.damping + gyroscopic(p);
-    std::array::from_fn(|i| {
-        std::array::from_fn(|j| match (i < 3, j < 3) {
-            (true, true) => 0.0,
-            (true, false) => f64::from(u8::from(j - 3 == i)),
-            (false, true) => -p.stiffness[(i - 3, j)] / m[i - 3],
-            (false, false) => -cg[(i - 3, j - 3)] / m[i - 3],
-        })
-    })
 }
 
 /// e^{Ah} by scaling and squaring: the Taylor series of e^{Ah/2^s} to degree 18 with

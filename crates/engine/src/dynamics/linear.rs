@@ -96,6 +96,35 @@ pub(super) fn linear_response(p: &PlateDynamicsInput) -> LinearResponse {
     out
 }
 
+/// The first-order matrix `[[0, I], [−M⁻¹K, −M⁻¹D]]` of `M q̈ + D q̇ + K q = f(t)` with the
+/// diagonal mass `m`, K and D given entry by entry (docs/model.md §5.3 step 2; step 3a's
+/// Jacobian at the fixed point has the same form).
+pub(super) fn first_order(
+    m: [f64; 3],
+    k: impl Fn(usize, usize) -> f64,
+    d: impl Fn(usize, usize) -> f64,
+) -> [[f64; 6]; 6] {
+    std::array::from_fn(|i| {
+        std::array::from_fn(|j| match (i < 3, j < 3) {
+            (true, true) => 0.0,
+            (true, false) => f64::from(u8::from(j - 3 == i)),
+            (false, true) => -k(i - 3, j) / m[i - 3],
+            (false, false) => -d(i - 3, j - 3) / m[i - 3],
+        })
+    })
+}
+
+/// The plate's first-order matrix `A = [[0, I], [−M⁻¹K, −M⁻¹(C+G)]]` (docs/model.md §5.3 step
+/// 2): step 2's eigenvalues and the contact-free motion e^{At} of step 3's start.
+pub(super) fn plate_first_order(p: &PlateDynamicsInput) -> [[f64; 6]; 6] {
+    let cg = p.damping + gyroscopic(p);
+    first_order(
+        mass_diagonal(p),
+        |i, j| p.stiffness[(i, j)],
+        |i, j| cg[(i, j)],
+    )
+}
+
 /// Eigenvalues of the 6×6 first-order matrix `[[0, I], [−M⁻¹K, −M⁻¹(C+G)]]`
 /// (docs/model.md §5.3 step 2); `None` if the QR iteration does not converge.
 ///
@@ -105,23 +134,15 @@ pub(super) fn linear_response(p: &PlateDynamicsInput) -> LinearResponse {
 /// gyroscopic matrix (purely imaginary spectrum) it fails to converge, and its
 /// `complex_eigenvalues` then loops forever.
 pub(super) fn eigenvalues(p: &PlateDynamicsInput) -> Option<[Complex<f64>; 6]> {
-    let m = mass_diagonal(p);
-    let cg = p.damping + gyroscopic(p);
     let mut out = [Complex::new(0.0, 0.0); 6];
     if p.stiffness.iter().all(|&k| k == 0.0) {
+        let m = mass_diagonal(p);
+        let cg = p.damping + gyroscopic(p);
         let a: [[f64; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| -cg[(i, j)] / m[i]));
         out[..3].copy_from_slice(&real_eigenvalues(a)?);
         return Some(out);
     }
-    let a: [[f64; 6]; 6] = std::array::from_fn(|i| {
-        std::array::from_fn(|j| match (i < 3, j < 3) {
-            (true, true) => 0.0,
-            (true, false) => f64::from(u8::from(j - 3 == i)),
-            (false, true) => -p.stiffness[(i - 3, j)] / m[i - 3],
-            (false, false) => -cg[(i - 3, j - 3)] / m[i - 3],
-        })
-    });
-    out.copy_from_slice(&real_eigenvalues(a)?);
+    out.copy_from_slice(&real_eigenvalues(plate_first_order(p))?);
     Some(out)
 }
 

@@ -31,7 +31,7 @@
 use nalgebra::{Complex, Matrix3};
 
 use super::contact_gradient::Rim;
-use super::linear::LinearResponse;
+use super::linear::{first_order, LinearResponse};
 use super::{axial_frequency, unbalance_couple, PlateDynamicsInput, UNSTABLE_REL};
 use crate::numerics::eigen::real_eigenvalues;
 use crate::numerics::ode::Linearised;
@@ -382,15 +382,7 @@ impl TurningFrame {
             self.diametral_inertia_kg_m2,
             self.diametral_inertia_kg_m2,
         ];
-        let a: [[f64; 6]; 6] = std::array::from_fn(|i| {
-            std::array::from_fn(|j| match (i < 3, j < 3) {
-                (true, true) => 0.0,
-                (true, false) => f64::from(u8::from(j - 3 == i)),
-                (false, true) => -jq[i - 3][j] / mass[i - 3],
-                (false, false) => -jv[i - 3][j - 3] / mass[i - 3],
-            })
-        });
-        real_eigenvalues(a)
+        real_eigenvalues(first_order(mass, |i, j| jq[i][j], |i, j| jv[i][j]))
     }
 
     /// Asymptotically stable: every eigenvalue has `Re λ < −1e-9·max|λ|` (docs/model.md §5.3
