@@ -51,7 +51,7 @@
 use nalgebra::Complex;
 
 use super::linear::{eigenvalues, plate_first_order, LinearResponse};
-use super::rub::{revolution_period, start_state};
+use super::rub::{revolution_period, start_state, steady_start};
 use super::PlateDynamicsInput;
 
 /// Clearance margin of a decision, as a fraction of the larger nominal clearance (module docs):
@@ -182,7 +182,7 @@ impl<'a> Motion<'a> {
         let h = 0.5 * t_end / half as f64;
         // δ = y(0) − y_p(0): step 3's start less the steady response at t = 0 (the kick).
         let y0 = start_state(p, linear);
-        let y_p = steady(p, linear, 0.0);
+        let y_p = steady_start(p, linear);
         let one = Complex::new(1.0, 0.0);
         let turn = |k: usize| {
             linear.harmonics[k].map_or((one, one), |hm| {
@@ -220,19 +220,6 @@ impl<'a> Motion<'a> {
             *e *= *turn;
         }
     }
-}
-
-/// The state of step 1's steady response at time t: q_eq + Σ Re(X e^{iΩt}) and its rate.
-fn steady(p: &PlateDynamicsInput, linear: &LinearResponse, t: f64) -> [f64; 6] {
-    let mut y = [p.equilibrium_z_m, 0.0, 0.0, 0.0, 0.0, 0.0];
-    for hm in linear.harmonics.iter().flatten() {
-        let e = Complex::from_polar(1.0, hm.omega * t);
-        for i in 0..3 {
-            y[i] += (hm.x[i] * e).re;
-            y[3 + i] += (hm.x[i] * e * Complex::new(0.0, hm.omega)).re;
-        }
-    }
-    y
 }
 
 /// e^{Ah} by scaling and squaring: the Taylor series of e^{Ah/2^s} to degree 18 with

@@ -394,18 +394,25 @@ pub(super) fn revolution_period(p: &PlateDynamicsInput) -> f64 {
     }
 }
 
-/// The start of step 3 at t = 0: q = q_eq + Σ Re X, q̇ = Σ Re(iΩX) = −Σ Ω·Im X, plus the tilt
-/// kick δα = 0.01·h₀/r_o (docs/model.md §5.3 step 3).
+/// The start of step 3 at t = 0: step 1's steady response there ([`steady_start`]) plus the
+/// tilt kick δα = 0.01·h₀/r_o (docs/model.md §5.3 step 3).
 pub(super) fn start_state(p: &PlateDynamicsInput, linear: &LinearResponse) -> [f64; 6] {
-    let mut y0 = [p.equilibrium_z_m, 0.0, 0.0, 0.0, 0.0, 0.0];
-    for h in linear.harmonics.iter().flatten() {
-        for i in 0..3 {
-            y0[i] += h.x[i].re;
-            y0[3 + i] -= h.omega * h.x[i].im;
-        }
-    }
+    let mut y0 = steady_start(p, linear);
     y0[1] += KICK * p.clearance_scale_m / p.outer_radius_m;
     y0
+}
+
+/// Step 1's steady response at t = 0 as a first-order state: q = q_eq + Σ Re X,
+/// q̇ = Σ Re(iΩX) = −Σ Ω·Im X (docs/model.md §5.3 steps 1 and 3).
+pub(super) fn steady_start(p: &PlateDynamicsInput, linear: &LinearResponse) -> [f64; 6] {
+    let mut y = [p.equilibrium_z_m, 0.0, 0.0, 0.0, 0.0, 0.0];
+    for h in linear.harmonics.iter().flatten() {
+        for i in 0..3 {
+            y[i] += h.x[i].re;
+            y[3 + i] -= h.omega * h.x[i].im;
+        }
+    }
+    y
 }
 
 /// The scale of the state in step 3: (h₀, h₀/r_o, h₀/r_o) for the positions and 2π/period
