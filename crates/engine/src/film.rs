@@ -929,4 +929,37 @@ mod tests {
             );
         }
     }
+
+    /// `solve_static` is `solve` without the squeeze problem, bit for bit, in all three film
+    /// states and with buffers left over from another gap (the T_s scan reuses them, §6).
+    #[test]
+    fn static_solve_equals_the_full_solve_bit_for_bit() {
+        let groove = GrooveShape::new(&Grooves::radial(), R_I, R_O).unwrap();
+        let grid = RadialGrid::new(R_I, R_O, 201, Some(groove));
+        let mut reused = FilmScratch::default();
+        let mut regimes = Vec::new();
+        for rpm in [100.0, 400.0, 622.0, 2000.0, 5000.0] {
+            for h in [0.5 * H, H, 2.0 * H] {
+                let solver = FilmSolver {
+                    grid: &grid,
+                    conditions: reference_conditions(rpm),
+                };
+                let full = solver.solve(Clearance::uniform(h), &mut FilmScratch::default());
+                let fast = solver.solve_static(Clearance::uniform(h), &mut reused);
+                regimes.push(full.regime);
+                assert_eq!(fast.squeeze, SqueezeIntegrals::default());
+                assert_eq!(
+                    FilmSolution {
+                        squeeze: SqueezeIntegrals::default(),
+                        ..full
+                    },
+                    fast,
+                    "{rpm} rpm, h = {h}"
+                );
+            }
+        }
+        for regime in [FilmRegime::Full, FilmRegime::Ruptured, FilmRegime::Aerated] {
+            assert!(regimes.contains(&regime), "{regime:?} not covered");
+        }
+    }
 }

@@ -120,22 +120,29 @@ impl Pack {
     /// Viscous torque N_f·(T_v,u + T_v,l) of the pack at the nominal clearances (§6), the
     /// quantity whose peak is T_s.
     pub fn viscous_torque_nominal(&self, rpm: f64) -> f64 {
+        self.viscous_torque_nominal_with(rpm, &mut FilmScratch::default())
+    }
+
+    /// [`Self::viscous_torque_nominal`] in the buffers of `scratch`. The torque needs no
+    /// dynamic pressure, so the solves leave out the squeeze problem (M2) (`solve_static`, the
+    /// same torques bit for bit, §5.1); with the buffers kept across the speeds of
+    /// [`Self::peak_low_speed`], these two savings are most of the scan's cost.
+    fn viscous_torque_nominal_with(&self, rpm: f64, scratch: &mut FilmScratch) -> f64 {
         let solver = FilmSolver {
             grid: &self.grid,
             conditions: self.conditions(rpm),
         };
-        let mut scratch = FilmScratch::default();
         self.plates
             .iter()
             .map(|p| {
                 let lower = solver
-                    .solve(Clearance::uniform(p.lower_m), &mut scratch)
+                    .solve_static(Clearance::uniform(p.lower_m), scratch)
                     .torque_nm();
                 let upper = if p.upper_m == p.lower_m {
                     lower
                 } else {
                     solver
-                        .solve(Clearance::uniform(p.upper_m), &mut scratch)
+                        .solve_static(Clearance::uniform(p.upper_m), scratch)
                         .torque_nm()
                 };
                 f64::from(p.count) * (lower + upper)
@@ -152,9 +159,9 @@ impl Pack {
             .max(1.0) as usize;
         let torques: Vec<(f64, f64)> = (1..=n)
             .into_par_iter()
-            .map(|k| {
+            .map_init(FilmScratch::default, |scratch, k| {
                 let rpm = k as f64 * PEAK_SCAN_STEP_RPM;
-                (self.viscous_torque_nominal(rpm), rpm)
+                (self.viscous_torque_nominal_with(rpm, scratch), rpm)
             })
             .collect();
         torques
