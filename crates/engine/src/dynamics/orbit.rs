@@ -37,7 +37,11 @@
 //! [`START_REVOLUTIONS`] and shot again, up to [`START_STAGES`] runs in all: with the implicit
 //! integrator a stage costs a fraction of a millisecond, and `smooth` at 1600 rpm needs more
 //! than eight revolutions (docs/model.md §5.3 step 3b, cost); a forced start is not run on,
-//! where no such gain was measured. A limit-cycle start that has not touched is not iterated
+//! where no such gain was measured. So is an autonomous start that shows no return to estimate
+//! a period from ([`estimate_period`]): its motion is still growing towards its first contact,
+//! or has only just touched. In a direct optimisation 455 contact-only probes went to the
+//! simulation that way (8.5 s of a 17 s run on one thread), each a rim that first touched
+//! between 3.5 and 6 revolutions and then stayed in contact: run on, step 3b finds their orbits. A limit-cycle start that has not touched is not iterated
 //! on ([`newton_budget`]): it lies on the contact-free linear motion, Newton from there was
 //! measured never to reach an accepted cycle, and in a direct optimisation such starts were
 //! 1 572 of its 1 818 failing shootings, about 2.4 ms of Newton each.
@@ -463,6 +467,9 @@ pub(super) fn periodic_orbit(
         match shoot_from(&problem, p, &run, &scale, newton_budget(&problem, &run)) {
             Err(OrbitFailure::Shooting(ShootingFailure::FarStart))
                 if autonomous && stages < START_STAGES => {}
+            // No return yet: a motion still growing towards its first contact, or one that has
+            // only just touched (module docs, cost).
+            Err(OrbitFailure::NoPeriodEstimate) if autonomous && stages < START_STAGES => {}
             // Not even a start within the tolerance: an untouched start is no limit cycle.
             Ok(_) if autonomous && !run.touched => return Err(OrbitFailure::UntouchedStart),
             other => break other?,
@@ -1128,6 +1135,84 @@ mod tests {
         }
         eprintln!("{untouched} untouched limit-cycle starts shot, {touched} touched");
         assert!(untouched >= 20, "{untouched}");
+    }
+
+    /// |a/b − 1|, zero where both are equal (both zero included).
+    fn relative(a: f64, b: f64) -> f64 {
+        if a == b {
+            0.0
+        } else {
+            (a / b - 1.0).abs()
+        }
+    }
+
+    #[test]
+    fn a_start_without_a_return_is_run_on_and_its_orbit_agrees_with_the_simulation() {
+        // Unstable speeds of the seeded designs whose first start run shows no return to
+        // estimate a period from (still growing towards the first contact, or only just
+        // touched): step 3b runs on, and every orbit it then accepts is step 3's answer wherever
+        // step 3's last half has settled (T_c within 0.5 %, its peak within 1 %, equal flags).
+        use crate::dynamics::rub::simulate;
+        use crate::dynamics::Detail;
+        let (mut no_return, mut accepted, mut compared) = (0, 0, 0);
+        for (what, p) in unstable_plates() {
+            let Some(problem) = OrbitProblem::new(&p) else {
+                continue;
+            };
+            if problem.kind != OrbitKind::Autonomous {
+                continue;
+            }
+            let lin = linear_response(&p);
+            let scale = state_scale(&p);
+            let mut run = StartRun {
+                t: 0.0,
+                y: problem.to_frame(start_state(&p, &lin), p.plate_speed_rad_s),
+                next_step: None,
+                trajectory: Vec::new(),
+                touched: false,
+            };
+            if run
+                .extend(&problem, &p, START_REVOLUTIONS * revolution_period(&p))
+                .is_err()
+            {
+                continue;
+            }
+            let first = shoot_from(&problem, &p, &run, &scale, newton_budget(&problem, &run));
+            if !matches!(first, Err(OrbitFailure::NoPeriodEstimate)) {
+                continue;
+            }
+            no_return += 1;
+            let Ok(orbit) = periodic_orbit(&p, &lin) else {
+                continue;
+            };
+            accepted += 1;
+            assert!(
+                orbit.start_time_s > START_REVOLUTIONS * revolution_period(&p),
+                "{what}: accepted from the first start run"
+            );
+            let sim = simulate(&p, &lin, Detail::Full);
+            let mut twice = p.clone();
+            twice.revolutions *= 2;
+            let long = simulate(&twice, &lin, Detail::Full);
+            if relative(sim.torque_mean(), long.torque_mean()) >= 1e-4 {
+                continue;
+            }
+            compared += 1;
+            let mean = relative(orbit.torque_mean_nm, sim.torque_mean());
+            let peak = relative(orbit.torque_peak_nm, sim.torque_peak());
+            assert!(
+                mean <= 5e-3 && peak <= 1e-2 && orbit.contact == sim.contact(),
+                "{what}: T_c {} vs {}, peak {} vs {}, contact {} vs {}",
+                orbit.torque_mean_nm,
+                sim.torque_mean(),
+                orbit.torque_peak_nm,
+                sim.torque_peak(),
+                orbit.contact,
+                sim.contact()
+            );
+        }
+        eprintln!("{no_return} starts without a return, {accepted} orbits accepted after running on, {compared} compared with a settled simulation");
+        assert!(compared >= 5, "{no_return} / {accepted} / {compared}");
     }
 
     #[test]
