@@ -10,7 +10,7 @@
 //! oscillation of it, with the one-step propagator e^{Ah} (scaling and squaring of its Taylor
 //! series), and reads off the two answers that need no integration:
 //!
-//! - the rim stays clear of both steel plates for the whole run, by at least [`MARGIN`] of the
+//! - the rim stays clear of both steel plates for the whole run, by at least a margin of the
 //!   larger clearance at every sample: step 3 would integrate a motion that never touches, so
 //!   T_c = T_c,peak = 0 and no contact, exactly what the simulation reports (its torque
 //!   integral is a sum of zeros);
@@ -36,11 +36,20 @@
 //!
 //! Anything else — a contact in the first half, a sample within the margin of a clearance, a
 //! motion too fast to sample within [`MAX_SAMPLES`], a singular forcing — is undecided, and step
-//! 3 runs as before. The margin (0.5 % of the clearance) is above both the sampling error
-//! (below 0.12 % of the amplitude: at least [`SAMPLES_PER_PERIOD`] samples per period of the
-//! fastest oscillation, and growth of at most [`MAX_GROWTH`] per sample) and the simulation's
-//! own error at rtol 1e-6, so that the simulation meets the same side of the clearance as the
-//! closed form (checked against it over seeded designs from the optimiser's bounds in the tests).
+//! 3 runs as before. The margin (0.5 % of the clearance, [`COARSE`]) is above both the sampling
+//! error (below 0.12 % of the amplitude: 64 samples per period of the fastest oscillation, and
+//! growth of at most 0.1 % per sample) and the simulation's own error at rtol 1e-6, so that the
+//! simulation meets the same side of the clearance as the closed form (checked against it over
+//! seeded designs from the optimiser's bounds in the tests).
+//!
+//! *Grazing motions.* A motion that comes within that margin in the last half without
+//! overshooting it is sampled once more, eight times as finely, with a tenth of the margin
+//! ([`FINE`]): the sampling error shrinks with the step, and the simulation's own error is far
+//! below either margin (2.5e-6 of the clearance at most, measured at the end of the run of
+//! every grazing point of a direct optimisation). Grazing is what the band search's
+//! bisection produces at the edge of a band of unstable speeds: there the first contact moves
+//! past the end of the run, and in a direct optimisation 209 such probes were decided by the
+//! simulation alone (3.7 s of a 13 s run on one thread, 19 ms each).
 //!
 //! Why: the band search and the transient-contact guard probe every unstable grid speed for its
 //! contact flag, and most unstable speeds of a grooved design never touch in 40 revolutions (a
@@ -54,15 +63,39 @@ use super::linear::{eigenvalues, plate_first_order, LinearResponse};
 use super::rub::{revolution_period, start_state, steady_start};
 use super::PlateDynamicsInput;
 
-/// Clearance margin of a decision, as a fraction of the larger nominal clearance (module docs):
-/// above the sampling error (0.12 %), the growth between samples (0.1 %) and the simulation's
-/// own error. 2 % left twice as many grazing motions to the simulation in the direct run.
-const MARGIN: f64 = 0.005;
-/// Samples per period of the fastest oscillation of the motion: the maximum of a sampled
-/// sinusoid is then within 1 − cos(π/64) < 0.12 % of its amplitude.
-const SAMPLES_PER_PERIOD: f64 = 64.0;
-/// Largest growth of the free motion between two samples (e^{Re λ·h} − 1 ≤ 0.1 %).
-const MAX_GROWTH: f64 = 0.001;
+/// How finely a pass samples the motion, and the margin its decisions keep (module docs).
+#[derive(Debug, Clone, Copy)]
+struct Resolution {
+    /// Clearance margin of a decision, as a fraction of the larger nominal clearance: above
+    /// the sampling error (1 − cos(π/samples_per_period) of the amplitude), the growth between
+    /// samples and the simulation's own error.
+    margin: f64,
+    /// Samples per period of the fastest oscillation of the motion: the maximum of a sampled
+    /// sinusoid is within 1 − cos(π/samples_per_period) of its amplitude.
+    samples_per_period: f64,
+    /// Largest growth of the free motion between two samples (e^{Re λ·h} − 1 at most this).
+    max_growth: f64,
+}
+
+/// The first pass: a 0.5 % margin over a sampling error below 0.12 % and a growth of 0.1 % per
+/// sample. A 2 % margin left twice as many grazing motions to the simulation in the direct run.
+const COARSE: Resolution = Resolution {
+    margin: 0.005,
+    samples_per_period: 64.0,
+    max_growth: 0.001,
+};
+
+/// The second pass, for a motion that comes within [`COARSE`]'s margin in the last half and
+/// never overshoots it: a 0.05 % margin over a sampling error below 0.002 % and a growth of
+/// 0.0125 % per sample. The simulation's own error is far below it: at the grazing points of
+/// a direct optimisation its rim approach at the end of the run differed from the closed
+/// form's by at most 2.5e-6 of the clearance.
+const FINE: Resolution = Resolution {
+    margin: 0.0005,
+    samples_per_period: 512.0,
+    max_growth: 1.25e-4,
+};
+
 /// Above this many samples the closed form is left to the simulation (module docs).
 const MAX_SAMPLES: usize = 200_000;
 
@@ -87,17 +120,43 @@ pub(super) fn free_flight(
     linear: &LinearResponse,
     horizon_revolutions: f64,
 ) -> FreeFlight {
-    let Some(mut motion) = Motion::new(p, linear) else {
-        return FreeFlight::Undecided;
+    match pass(p, linear, horizon_revolutions, &COARSE) {
+        Pass::Decided(decision) => decision,
+        Pass::Grazes => match pass(p, linear, horizon_revolutions, &FINE) {
+            Pass::Decided(decision) => decision,
+            Pass::Grazes => FreeFlight::Undecided,
+        },
+    }
+}
+
+/// The outcome of one sampling pass of [`free_flight`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Pass {
+    Decided(FreeFlight),
+    /// Within the pass's margin of a steel plate in the last half, and never beyond it: a
+    /// finer pass may decide.
+    Grazes,
+}
+
+/// One pass of [`free_flight`] at `resolution` (module docs).
+fn pass(
+    p: &PlateDynamicsInput,
+    linear: &LinearResponse,
+    horizon_revolutions: f64,
+    resolution: &Resolution,
+) -> Pass {
+    let undecided = Pass::Decided(FreeFlight::Undecided);
+    let Some(mut motion) = Motion::new(p, linear, resolution) else {
+        return undecided;
     };
     let (h_u, h_l, r_o) = (p.upper_clearance_m, p.lower_clearance_m, p.outer_radius_m);
-    let margin = MARGIN * h_u.max(h_l);
+    let margin = resolution.margin * h_u.max(h_l);
     let half = motion.half;
     // Samples of step 3's run, and of the horizon (at least the run).
     let run = 2 * half;
     let horizon = (horizon_revolutions * revolution_period(p) / motion.h).ceil();
     if horizon.is_nan() || horizon > MAX_SAMPLES as f64 {
-        return FreeFlight::Undecided;
+        return undecided;
     }
     let horizon = (horizon as usize).max(run);
     // Whether a sample of the last half has come within the margin.
@@ -108,29 +167,29 @@ pub(super) fn free_flight(
         let approach = (q[0] + rim - h_u).max(-q[0] + rim - h_l);
         if k > run {
             if approach > -margin {
-                return FreeFlight::UntouchedInRun;
+                return Pass::Decided(FreeFlight::UntouchedInRun);
             }
         } else {
             if approach > -margin && !near {
                 // Clear by the margin up to the previous sample: decided only if that was at
                 // or after the middle of the run.
                 if k <= half {
-                    return FreeFlight::Undecided;
+                    return undecided;
                 }
                 near = true;
             }
             if near && approach >= margin {
                 // The motion equals this linear one until its first contact, so it touched at
                 // the latest here, and not before the previous clear sample: in the last half.
-                return FreeFlight::TouchesInLastHalf;
+                return Pass::Decided(FreeFlight::TouchesInLastHalf);
             }
             if near && k == run {
-                return FreeFlight::Undecided;
+                return Pass::Grazes;
             }
         }
         motion.advance();
     }
-    FreeFlight::Untouched
+    Pass::Decided(FreeFlight::Untouched)
 }
 
 /// The contact-free motion y_p(t) + e^{At}·δ of step 3's start, sampled every `h` seconds.
@@ -153,7 +212,11 @@ impl<'a> Motion<'a> {
     /// The sampling of the N_rev revolutions of step 3 (module docs), or `None` when there is
     /// none: a singular forcing, no revolutions, an eigenvalue solver that failed, or more than
     /// [`MAX_SAMPLES`] samples.
-    fn new(p: &PlateDynamicsInput, linear: &'a LinearResponse) -> Option<Self> {
+    fn new(
+        p: &PlateDynamicsInput,
+        linear: &'a LinearResponse,
+        resolution: &Resolution,
+    ) -> Option<Self> {
         if !linear.rim_approach_m.is_finite() || p.revolutions == 0 {
             return None;
         }
@@ -168,10 +231,10 @@ impl<'a> Motion<'a> {
         let growth = lambda.iter().map(|l| l.re).fold(0.0, f64::max);
         let mut h = t_end;
         if omega_fast > 0.0 {
-            h = h.min(std::f64::consts::TAU / (SAMPLES_PER_PERIOD * omega_fast));
+            h = h.min(std::f64::consts::TAU / (resolution.samples_per_period * omega_fast));
         }
         if growth > 0.0 {
-            h = h.min(MAX_GROWTH / growth);
+            h = h.min(resolution.max_growth / growth);
         }
         // An even number of samples, so that the middle of the run is one of them.
         let half = (0.5 * t_end / h).ceil();
@@ -285,17 +348,24 @@ mod tests {
     #[test]
     fn the_sampled_motion_equals_an_integration_of_the_contact_free_equations() {
         // An unstable tilt (negative damping) under both forcings, far from the steel: the
-        // closed form must follow Dormand–Prince at rtol 1e-10 through every sample.
+        // closed form must follow Dormand–Prince at rtol 1e-10 through every sample, at both
+        // resolutions.
         let mut p = far_from_the_steel();
         p.damping = diag(50.0, -2e-3, -2e-3);
         p.revolutions = 4;
         assert!(stability(&p).1, "the test plate must be unstable");
         let lin = linear_response(&p);
-        let mut motion = Motion::new(&p, &lin).expect("sampled");
-        let plate_eq = Plate::new(&p, f64::INFINITY);
-        let opts = integrator_options(&p, 1e-10);
+        for resolution in [COARSE, FINE] {
+            follows_the_integration(&p, &lin, &resolution);
+        }
+    }
+
+    fn follows_the_integration(p: &PlateDynamicsInput, lin: &LinearResponse, res: &Resolution) {
+        let mut motion = Motion::new(p, lin, res).expect("sampled");
+        let plate_eq = Plate::new(p, f64::INFINITY);
+        let opts = integrator_options(p, 1e-10);
         let mut t = 0.0;
-        let mut y = start_state(&p, &lin);
+        let mut y = start_state(p, lin);
         let (mut worst, mut largest): (f64, f64) = (0.0, 0.0);
         for _ in 0..2 * motion.half {
             motion.advance();
@@ -316,7 +386,10 @@ mod tests {
                 largest = largest.max((y[i] * scale[i]).abs());
             }
         }
-        assert!(worst <= 1e-7 * largest, "worst {worst:e} of {largest:e}");
+        assert!(
+            worst <= 1e-7 * largest,
+            "{res:?}: worst {worst:e} of {largest:e}"
+        );
         // And it grew: the kick is not what dominates at the end.
         assert!(largest > 10.0 * 0.01 * p.clearance_scale_m);
     }
@@ -362,5 +435,94 @@ mod tests {
         );
         assert!(untouched >= 3 && touches >= 1, "{untouched} {touches}");
         assert!(in_run_before_3b >= 3, "{in_run_before_3b}");
+    }
+
+    /// The largest rim approach over the first half of step 3's run and over the whole run, on
+    /// a sampling 32 times finer than [`COARSE`]'s, or `None` when it would take too many samples.
+    fn largest_approach(p: &PlateDynamicsInput, lin: &LinearResponse) -> Option<(f64, f64)> {
+        let reference = Resolution {
+            margin: 0.0,
+            samples_per_period: 32.0 * COARSE.samples_per_period,
+            max_growth: COARSE.max_growth / 32.0,
+        };
+        let mut motion = Motion::new(p, lin, &reference)?;
+        let (mut first_half, mut run) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+        for k in 0..=2 * motion.half {
+            let q = motion.positions();
+            let rim = p.outer_radius_m * q[1].hypot(q[2]);
+            let approach =
+                (q[0] + rim - p.upper_clearance_m).max(-q[0] + rim - p.lower_clearance_m);
+            if k <= motion.half {
+                first_half = first_half.max(approach);
+            }
+            run = run.max(approach);
+            motion.advance();
+        }
+        Some((first_half, run))
+    }
+
+    #[test]
+    fn grazing_motions_are_decided_by_the_fine_pass_as_the_simulation_decides_them() {
+        // The seeded unstable plates with both steel plates moved by the same distance, so
+        // that the largest rim approach of the run is a chosen fraction ε of the clearance,
+        // inside the coarse margin but outside the fine one (the motion does not depend on
+        // where the steel is: the clearances only place the contacts). The coarse pass must
+        // find each grazing, and the fine pass must decide it as the simulation does:
+        // clear for ε < 0, touching in the last half for ε > 0.
+        let fractions = [-0.004, -0.0015, 0.0015, 0.004];
+        let (mut clear, mut touching) = (0, 0);
+        for (what, p) in unstable_plates() {
+            let lin = linear_response(&p);
+            let Some((first_half, run)) = largest_approach(&p, &lin) else {
+                continue;
+            };
+            for epsilon in fractions {
+                // Shift s of both clearances: run − s = ε·(max(h_u, h_l) + s).
+                let larger = p.upper_clearance_m.max(p.lower_clearance_m);
+                let shift = (run - epsilon * larger) / (1.0 + epsilon);
+                let mut q = p.clone();
+                q.upper_clearance_m += shift;
+                q.lower_clearance_m += shift;
+                let clearance = larger + shift;
+                // Clear of both steel plates at the start and by twice the coarse margin
+                // through the first half, so that only the last half can decide.
+                if q.upper_clearance_m <= 0.0
+                    || q.lower_clearance_m <= 0.0
+                    || first_half - shift > -2.0 * COARSE.margin * clearance
+                {
+                    continue;
+                }
+                assert_eq!(
+                    pass(&q, &lin, HORIZON_REVOLUTIONS, &COARSE),
+                    Pass::Grazes,
+                    "{what}, ε = {epsilon}"
+                );
+                let decision = free_flight(&q, &lin, HORIZON_REVOLUTIONS);
+                if epsilon < 0.0 {
+                    assert!(
+                        matches!(decision, FreeFlight::Untouched | FreeFlight::UntouchedInRun),
+                        "{what}, ε = {epsilon}: {decision:?}"
+                    );
+                    let sim = simulate(&q, &lin, Detail::Full);
+                    assert!(
+                        !sim.contact(),
+                        "{what}, ε = {epsilon}: the simulation touches"
+                    );
+                    assert_eq!((sim.torque_mean(), sim.torque_peak()), (0.0, 0.0));
+                    clear += 1;
+                } else {
+                    assert_eq!(
+                        decision,
+                        FreeFlight::TouchesInLastHalf,
+                        "{what}, ε = {epsilon}"
+                    );
+                    let sim = simulate(&q, &lin, Detail::ContactOnly);
+                    assert!(sim.contact(), "{what}, ε = {epsilon}: no contact");
+                    touching += 1;
+                }
+            }
+        }
+        eprintln!("grazing motions: {clear} clear, {touching} touching, all decided");
+        assert!(clear >= 10 && touching >= 10, "{clear} {touching}");
     }
 }
