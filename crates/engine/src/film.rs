@@ -157,6 +157,28 @@ struct Local {
     shear: f64,
 }
 
+/// The part of a node's averaged properties that does not depend on the speeds (§3).
+#[derive(Debug, Clone, Copy)]
+struct NodeGeometry {
+    conductance: f64,
+    /// 1/k_r.
+    inv_conductance: f64,
+    resistance: f64,
+    shear: f64,
+    /// h̄ − ⟨1/h²⟩/⟨1/h³⟩, the film factor of the pumping term.
+    pumping_film: f64,
+    sin_b: f64,
+    cos_b: f64,
+}
+
+/// A gap's speed-independent node properties ([`FilmSolver::gap_nodes`]).
+#[derive(Debug, Clone)]
+pub struct GapNodes {
+    clearance: Clearance,
+    viscosity_pa_s: f64,
+    nodes: Vec<NodeGeometry>,
+}
+
 /// Reusable buffers for film solves: one per worker thread, never per radial node.
 #[derive(Debug, Default, Clone)]
 pub struct FilmScratch {
@@ -171,6 +193,29 @@ pub struct FilmScratch {
     d_resistance: Vec<f64>,
     d_p0: Vec<f64>,
     d_big_r: Vec<f64>,
+}
+
+impl FilmScratch {
+    /// Buffers for solves on `grid`, allocated once: a fresh default scratch grows every buffer
+    /// node by node in its first solve, which was about 5 % of a direct optimisation (a plate's
+    /// K and C solve in a scratch of their own at every speed).
+    pub fn for_grid(grid: &RadialGrid) -> Self {
+        let n = grid.r.len();
+        let buffer = || Vec::with_capacity(n);
+        Self {
+            source: buffer(),
+            resistance: buffer(),
+            p0: buffer(),
+            big_r: buffer(),
+            shear: buffer(),
+            conductance: buffer(),
+            squeeze: SqueezeScratch::for_nodes(n),
+            d_source: buffer(),
+            d_resistance: buffer(),
+            d_p0: buffer(),
+            d_big_r: buffer(),
+        }
+    }
 }
 
 /// Derivatives of a film's static pressure integrals ∫p_s·r dr and ∫p_s·r² dr with respect to
@@ -190,11 +235,15 @@ pub struct FilmSolver<'a> {
 }
 
 impl FilmSolver<'_> {
-    /// Local averaged properties at radius r with land clearance h (docs/model.md §3). Written with
-    /// the reciprocals 1/h₁, 1/h₂ and 1/k_r, so that a node costs four divisions.
+    /// Local averaged properties at radius r with land clearance h (docs/model.md §3).
     fn local(&self, r: f64, h: f64, g: GrooveLocal) -> Local {
-        let c = &self.conditions;
-        let mu = c.viscosity_pa_s;
+        self.local_at_speed(r, &self.geometry(r, h, g))
+    }
+
+    /// The part of [`Self::local`] that does not depend on the speeds (docs/model.md §3). Written
+    /// with the reciprocals 1/h₁, 1/h₂ and 1/k_r, so that a node costs four divisions.
+    fn geometry(&self, r: f64, h: f64, g: GrooveLocal) -> NodeGeometry {
+        let mu = self.conditions.viscosity_pa_s;
         let gamma = g.fraction;
         let land = 1.0 - gamma;
         let h1 = h;
@@ -211,16 +260,65 @@ impl FilmSolver<'_> {
         let inv_conductance = 1.0 / conductance;
         let mean_h = land * h1 + gamma * h2;
         let inv2_mean = land * inv1_sq + gamma * inv2_sq;
-        let pumping_film = mean_h - inv2_mean / inv3;
+        NodeGeometry {
+            conductance,
+            inv_conductance,
+            resistance: inv_conductance / (TAU * r),
+            shear: land * inv1 + gamma * inv2,
+            pumping_film: mean_h - inv2_mean / inv3,
+            sin_b,
+            cos_b,
+        }
+    }
+
+    /// [`Self::local`] from its speed-independent part: the source dP₀/dr at this solver's
+    /// speeds (docs/model.md §3).
+    fn local_at_speed(&self, r: f64, geometry: &NodeGeometry) -> Local {
+        let c = &self.conditions;
+        let NodeGeometry {
+            conductance,
+            inv_conductance,
+            resistance,
+            shear,
+            pumping_film,
+            sin_b,
+            cos_b,
+        } = *geometry;
         let u = (c.steel_speed_rad_s - c.plate_speed_rad_s) * r;
         let source = c.density_kg_m3 * c.inertia() * r / 10.0
             + 0.5 * c.pump_coefficient * u * sin_b * cos_b * pumping_film * inv_conductance;
         Local {
             conductance,
             source,
-            resistance: inv_conductance / (TAU * r),
-            shear: land * inv1 + gamma * inv2,
+            resistance,
+            shear,
         }
+    }
+
+    /// The speed-independent node properties of the gap with clearance `h`, for solving it at
+    /// many speeds with [`Self::solve_static_gap`] (the T_s scan of docs/model.md §6).
+    pub fn gap_nodes(&self, h: Clearance) -> GapNodes {
+        GapNodes {
+            clearance: h,
+            viscosity_pa_s: self.conditions.viscosity_pa_s,
+            nodes: self
+                .grid
+                .r
+                .iter()
+                .zip(&self.grid.nodes)
+                .map(|(&r, &g)| self.geometry(r, h.at(r), g))
+                .collect(),
+        }
+    }
+
+    /// [`Self::solve_static`] of the gap of `gap` (made by [`Self::gap_nodes`] on the same grid
+    /// and oil, at any speeds): the same solution bit for bit, without recomputing the nodes'
+    /// speed-independent properties, most of a static solve.
+    pub fn solve_static_gap(&self, gap: &GapNodes, scratch: &mut FilmScratch) -> FilmSolution {
+        debug_assert_eq!(gap.nodes.len(), self.grid.r.len());
+        debug_assert_eq!(gap.viscosity_pa_s, self.conditions.viscosity_pa_s);
+        self.solve_inner(gap.clearance, scratch, false, Some(&gap.nodes))
+            .0
     }
 
     /// Meniscus pressure p_σ = −2σcos θ_c / h at the interface (§4, paper Eq. 8).
@@ -248,15 +346,17 @@ impl FilmSolver<'_> {
         scratch: &mut FilmScratch,
         with_squeeze: bool,
     ) -> FilmSolution {
-        self.solve_inner(h, scratch, with_squeeze).0
+        self.solve_inner(h, scratch, with_squeeze, None).0
     }
 
-    /// The solve, and the node below r_e (the cell that r_e splits).
+    /// The solve, and the node below r_e (the cell that r_e splits); with `nodes` the nodes'
+    /// speed-independent properties are taken from there ([`Self::gap_nodes`] of `h`).
     fn solve_inner(
         &self,
         h: Clearance,
         scratch: &mut FilmScratch,
         with_squeeze: bool,
+        nodes: Option<&[NodeGeometry]>,
     ) -> (FilmSolution, usize) {
         let r = &self.grid.r;
         let n = r.len();
@@ -286,8 +386,11 @@ impl FilmSolver<'_> {
         ] {
             buf.clear();
         }
-        for (&rj, &groove) in r.iter().zip(&self.grid.nodes) {
-            let local = self.local(rj, h.at(rj), groove);
+        for (j, (&rj, &groove)) in r.iter().zip(&self.grid.nodes).enumerate() {
+            let local = match nodes {
+                Some(nodes) => self.local_at_speed(rj, &nodes[j]),
+                None => self.local(rj, h.at(rj), groove),
+            };
             source.push(local.source);
             resistance.push(local.resistance);
             shear.push(local.shear);
@@ -491,7 +594,7 @@ impl FilmSolver<'_> {
         h: Clearance,
         scratch: &mut FilmScratch,
     ) -> (FilmSolution, PressureDerivatives) {
-        let (solution, cell) = self.solve_inner(h, scratch, true);
+        let (solution, cell) = self.solve_inner(h, scratch, true, None);
         let mut out = PressureDerivatives::default();
         if solution.regime == FilmRegime::Aerated {
             return (solution, out);
@@ -931,21 +1034,41 @@ mod tests {
     }
 
     /// `solve_static` is `solve` without the squeeze problem, bit for bit, in all three film
-    /// states and with buffers left over from another gap (the T_s scan reuses them, §6).
+    /// states and with buffers left over from another gap (the T_s scan reuses them, §6); so is
+    /// `solve_static_gap` with the nodes of `gap_nodes` made at another speed, for uniform and
+    /// tilted gaps.
     #[test]
     fn static_solve_equals_the_full_solve_bit_for_bit() {
         let groove = GrooveShape::new(&Grooves::radial(), R_I, R_O).unwrap();
         let grid = RadialGrid::new(R_I, R_O, 201, Some(groove));
         let mut reused = FilmScratch::default();
         let mut regimes = Vec::new();
+        let clearances: Vec<Clearance> = [0.5 * H, H, 2.0 * H]
+            .into_iter()
+            .map(Clearance::uniform)
+            .chain([Clearance {
+                offset_m: H - 2e-4 * R_O,
+                slope: 2e-4,
+            }])
+            .collect();
+        let elsewhere = FilmSolver {
+            grid: &grid,
+            conditions: reference_conditions(1000.0),
+        };
+        let gaps: Vec<GapNodes> = clearances.iter().map(|&h| elsewhere.gap_nodes(h)).collect();
         for rpm in [100.0, 400.0, 622.0, 2000.0, 5000.0] {
-            for h in [0.5 * H, H, 2.0 * H] {
+            for (&h, gap) in clearances.iter().zip(&gaps) {
                 let solver = FilmSolver {
                     grid: &grid,
                     conditions: reference_conditions(rpm),
                 };
-                let full = solver.solve(Clearance::uniform(h), &mut FilmScratch::default());
-                let fast = solver.solve_static(Clearance::uniform(h), &mut reused);
+                let full = solver.solve(h, &mut FilmScratch::default());
+                let fast = solver.solve_static(h, &mut reused);
+                assert_eq!(
+                    solver.solve_static_gap(gap, &mut reused),
+                    fast,
+                    "{rpm} rpm, {h:?}"
+                );
                 regimes.push(full.regime);
                 assert_eq!(fast.squeeze, SqueezeIntegrals::default());
                 assert_eq!(
@@ -954,7 +1077,7 @@ mod tests {
                         ..full
                     },
                     fast,
-                    "{rpm} rpm, h = {h}"
+                    "{rpm} rpm, {h:?}"
                 );
             }
         }

@@ -68,11 +68,11 @@ impl<'a> PlateFluid<'a> {
         let c = solver.conditions;
         Self {
             mean_speed_rad_s: 0.5 * (c.steel_speed_rad_s + c.plate_speed_rad_s),
+            scratch: FilmScratch::for_grid(solver.grid),
             solver,
             lower_clearance_m,
             upper_clearance_m,
             angles,
-            scratch: FilmScratch::default(),
             memo: HashMap::new(),
             static_memo: HashMap::new(),
             derivative_memo: HashMap::new(),

@@ -36,6 +36,18 @@ pub struct SqueezeScratch {
     rhs_linear: Vec<f64>,
 }
 
+impl SqueezeScratch {
+    /// Buffers for a grid of `nodes` radial nodes, allocated once.
+    pub fn for_nodes(nodes: usize) -> Self {
+        Self {
+            face: Vec::with_capacity(nodes),
+            diag: Vec::with_capacity(nodes),
+            rhs_uniform: Vec::with_capacity(nodes),
+            rhs_linear: Vec::with_capacity(nodes),
+        }
+    }
+}
+
 /// Solves (M2) for both unit sources on the uniform grid `r` with nodal conductances `k_r`
 /// (local viscosity already applied), by the conservative three-point scheme of §5.1: the face
 /// coefficient r·k_r is the arithmetic mean of its two nodes. Thomas algorithm.

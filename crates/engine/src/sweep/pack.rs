@@ -8,7 +8,9 @@ use crate::bands::Probe;
 use crate::design::{Design, RubPath};
 use crate::dynamics::{plate_response_with, Detail, PlateDynamicsInput};
 use crate::error::{DesignError, SweepError};
-use crate::film::{Clearance, FilmConditions, FilmScratch, FilmSolution, FilmSolver, RadialGrid};
+use crate::film::{
+    Clearance, FilmConditions, FilmScratch, FilmSolution, FilmSolver, GapNodes, RadialGrid,
+};
 use crate::fluid::{strip_angles, PlateFluid};
 use crate::groove::GrooveShape;
 use crate::rpm_to_rad_s;
@@ -120,32 +122,52 @@ impl Pack {
     /// Viscous torque N_f·(T_v,u + T_v,l) of the pack at the nominal clearances (§6), the
     /// quantity whose peak is T_s.
     pub fn viscous_torque_nominal(&self, rpm: f64) -> f64 {
-        self.viscous_torque_nominal_with(rpm, &mut FilmScratch::default())
+        let gaps = self.nominal_gaps();
+        self.viscous_torque_of_gaps(rpm, &gaps, &mut FilmScratch::for_grid(&self.grid))
     }
 
-    /// [`Self::viscous_torque_nominal`] in the buffers of `scratch`. The torque needs no
-    /// dynamic pressure, so the solves leave out the squeeze problem (M2) (`solve_static`, the
-    /// same torques bit for bit, §5.1); with the buffers kept across the speeds of
-    /// [`Self::peak_low_speed`], these two savings are most of the scan's cost.
-    fn viscous_torque_nominal_with(&self, rpm: f64, scratch: &mut FilmScratch) -> f64 {
+    /// Every distinct plate's count and its (lower, upper) gaps at the nominal clearances, as
+    /// speed-independent node properties ([`FilmSolver::gap_nodes`]; the upper gap `None`
+    /// where it equals the lower).
+    fn nominal_gaps(&self) -> Vec<(u32, GapNodes, Option<GapNodes>)> {
         let solver = FilmSolver {
             grid: &self.grid,
-            conditions: self.conditions(rpm),
+            conditions: self.conditions(0.0),
         };
         self.plates
             .iter()
             .map(|p| {
-                let lower = solver
-                    .solve_static(Clearance::uniform(p.lower_m), scratch)
-                    .torque_nm();
-                let upper = if p.upper_m == p.lower_m {
-                    lower
-                } else {
-                    solver
-                        .solve_static(Clearance::uniform(p.upper_m), scratch)
-                        .torque_nm()
+                let lower = solver.gap_nodes(Clearance::uniform(p.lower_m));
+                let upper = (p.upper_m != p.lower_m)
+                    .then(|| solver.gap_nodes(Clearance::uniform(p.upper_m)));
+                (p.count, lower, upper)
+            })
+            .collect()
+    }
+
+    /// [`Self::viscous_torque_nominal`] of the gaps of [`Self::nominal_gaps`], in the buffers
+    /// of `scratch`. The torque needs no dynamic pressure, so the solves leave out the squeeze
+    /// problem (M2), and the nodes' speed-independent properties are computed once for all the
+    /// speeds of [`Self::peak_low_speed`]: the same torques bit for bit (§5.1, §6), at a
+    /// fraction of the cost.
+    fn viscous_torque_of_gaps(
+        &self,
+        rpm: f64,
+        gaps: &[(u32, GapNodes, Option<GapNodes>)],
+        scratch: &mut FilmScratch,
+    ) -> f64 {
+        let solver = FilmSolver {
+            grid: &self.grid,
+            conditions: self.conditions(rpm),
+        };
+        gaps.iter()
+            .map(|(count, lower, upper)| {
+                let lower = solver.solve_static_gap(lower, scratch).torque_nm();
+                let upper = match upper {
+                    Some(upper) => solver.solve_static_gap(upper, scratch).torque_nm(),
+                    None => lower,
                 };
-                f64::from(p.count) * (lower + upper)
+                f64::from(*count) * (lower + upper)
             })
             .sum()
     }
@@ -157,12 +179,16 @@ impl Pack {
         let n = (self.design.model.low_speed_max_rpm / PEAK_SCAN_STEP_RPM)
             .floor()
             .max(1.0) as usize;
+        let gaps = self.nominal_gaps();
         let torques: Vec<(f64, f64)> = (1..=n)
             .into_par_iter()
-            .map_init(FilmScratch::default, |scratch, k| {
-                let rpm = k as f64 * PEAK_SCAN_STEP_RPM;
-                (self.viscous_torque_nominal_with(rpm, scratch), rpm)
-            })
+            .map_init(
+                || FilmScratch::for_grid(&self.grid),
+                |scratch, k| {
+                    let rpm = k as f64 * PEAK_SCAN_STEP_RPM;
+                    (self.viscous_torque_of_gaps(rpm, &gaps, scratch), rpm)
+                },
+            )
             .collect();
         torques
             .into_iter()
