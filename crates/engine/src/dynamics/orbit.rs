@@ -451,15 +451,8 @@ pub(super) fn periodic_orbit(
     let scale = state_scale(p);
 
     // The start: a short run of step 3 in the orbit's frame.
-    let y0 = problem.to_frame(start_state(p, linear), p.plate_speed_rad_s);
     let autonomous = problem.forced_period.is_none();
-    let mut run = StartRun {
-        t: 0.0,
-        y: y0,
-        next_step: None,
-        trajectory: Vec::new(),
-        touched: false,
-    };
+    let mut run = StartRun::new(&problem, p, linear);
     let mut stages = 0;
     let (map, solution) = loop {
         run.extend(&problem, p, START_REVOLUTIONS * revolution_period(p))?;
@@ -506,6 +499,17 @@ struct StartRun {
 }
 
 impl StartRun {
+    /// A run not yet begun, at step 3's start state in the orbit's frame.
+    fn new(problem: &OrbitProblem, p: &PlateDynamicsInput, linear: &LinearResponse) -> Self {
+        Self {
+            t: 0.0,
+            y: problem.to_frame(start_state(p, linear), p.plate_speed_rad_s),
+            next_step: None,
+            trajectory: Vec::new(),
+            touched: false,
+        }
+    }
+
     /// Continues the run by `duration` with RODAS3 at step 3's tolerances (module docs,
     /// integration).
     fn extend(
@@ -1102,13 +1106,7 @@ mod tests {
             };
             let lin = linear_response(&p);
             let scale = state_scale(&p);
-            let mut run = StartRun {
-                t: 0.0,
-                y: problem.to_frame(start_state(&p, &lin), p.plate_speed_rad_s),
-                next_step: None,
-                trajectory: Vec::new(),
-                touched: false,
-            };
+            let mut run = StartRun::new(&problem, &p, &lin);
             if run
                 .extend(&problem, &p, START_REVOLUTIONS * revolution_period(&p))
                 .is_err()
@@ -1164,13 +1162,7 @@ mod tests {
             }
             let lin = linear_response(&p);
             let scale = state_scale(&p);
-            let mut run = StartRun {
-                t: 0.0,
-                y: problem.to_frame(start_state(&p, &lin), p.plate_speed_rad_s),
-                next_step: None,
-                trajectory: Vec::new(),
-                touched: false,
-            };
+            let mut run = StartRun::new(&problem, &p, &lin);
             if run
                 .extend(&problem, &p, START_REVOLUTIONS * revolution_period(&p))
                 .is_err()
