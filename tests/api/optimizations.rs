@@ -961,8 +961,8 @@ async fn a_running_optimisation_can_be_cancelled(db: FreshDatabase) {
         .await;
     let message = v["progress"]["message"].as_str().unwrap();
     assert!(message.contains("structure"), "{message}");
-    // The progress as data: the stage the message names and, once a batch of designs is on
-    // the true model, its step of how many.
+    // The progress as data: the stage the message names and, once the stage counts something,
+    // its step of how many.
     let v = app
         .wait_job(&id, Duration::from_secs(60), |v| {
             v["progress"]["step"].is_u64() || v["state"] != "running"
@@ -970,8 +970,13 @@ async fn a_running_optimisation_can_be_cancelled(db: FreshDatabase) {
         .await;
     let p = &v["progress"];
     assert_eq!(p["stage"], "structure", "{p}");
-    // Designs evaluated here, or evaluation parts where the app fans its batches out.
-    assert!(p["unit"] == "design" || p["unit"] == "part", "{p}");
+    // Designs on the true model, evaluation parts where the app fans its batches out, or the
+    // surrogate's NSGA-II generations: with a fast engine the first batch may be done before
+    // the first poll that sees a step.
+    assert!(
+        ["design", "part", "generation"].contains(&p["unit"].as_str().unwrap_or("")),
+        "{p}"
+    );
     let (step, of) = (p["step"].as_u64().unwrap(), p["of"].as_u64().unwrap());
     assert!(1 <= step && step <= of, "{p}");
     let message = p["message"].as_str().unwrap();
