@@ -1093,6 +1093,22 @@ mod tests {
         assert!(worst <= 1e-5, "{worst:e}");
     }
 
+    /// The unstable seeded plates that have an orbit problem, each with its first start run
+    /// of [`START_REVOLUTIONS`] (those whose run fails are left out).
+    fn first_start_runs() -> Vec<(String, PlateDynamicsInput, OrbitProblem, StartRun)> {
+        unstable_plates()
+            .into_iter()
+            .filter_map(|(what, p)| {
+                let problem = OrbitProblem::new(&p)?;
+                let lin = linear_response(&p);
+                let mut run = StartRun::new(&problem, &p, &lin);
+                run.extend(&problem, &p, START_REVOLUTIONS * revolution_period(&p))
+                    .ok()?;
+                Some((what, p, problem, run))
+            })
+            .collect()
+    }
+
     /// The reference for [`newton_budget`]: from every limit-cycle start that has not touched
     /// and is near enough to be shot, at the unstable speeds of the seeded designs, Newton with
     /// the full budget accepts no orbit either (it fails, or its orbit is unstable or does not
@@ -1100,19 +1116,8 @@ mod tests {
     #[test]
     fn newton_from_an_untouched_limit_cycle_start_accepts_nothing() {
         let (mut untouched, mut touched) = (0, 0);
-        for (what, p) in unstable_plates() {
-            let Some(problem) = OrbitProblem::new(&p) else {
-                continue;
-            };
-            let lin = linear_response(&p);
+        for (what, p, problem, run) in first_start_runs() {
             let scale = state_scale(&p);
-            let mut run = StartRun::new(&problem, &p, &lin);
-            if run
-                .extend(&problem, &p, START_REVOLUTIONS * revolution_period(&p))
-                .is_err()
-            {
-                continue;
-            }
             if run.touched {
                 touched += 1;
                 continue;
@@ -1153,22 +1158,12 @@ mod tests {
         use crate::dynamics::rub::simulate;
         use crate::dynamics::Detail;
         let (mut no_return, mut accepted, mut compared) = (0, 0, 0);
-        for (what, p) in unstable_plates() {
-            let Some(problem) = OrbitProblem::new(&p) else {
-                continue;
-            };
+        for (what, p, problem, run) in first_start_runs() {
             if problem.kind != OrbitKind::Autonomous {
                 continue;
             }
             let lin = linear_response(&p);
             let scale = state_scale(&p);
-            let mut run = StartRun::new(&problem, &p, &lin);
-            if run
-                .extend(&problem, &p, START_REVOLUTIONS * revolution_period(&p))
-                .is_err()
-            {
-                continue;
-            }
             let first = shoot_from(&problem, &p, &run, &scale, newton_budget(&problem, &run));
             if !matches!(first, Err(OrbitFailure::NoPeriodEstimate)) {
                 continue;
