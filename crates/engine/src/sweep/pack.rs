@@ -130,6 +130,7 @@ impl Pack {
     /// speed-independent node properties ([`FilmSolver::gap_nodes`]; the upper gap `None`
     /// where it equals the lower).
     fn nominal_gaps(&self) -> Vec<(u32, GapNodes, Option<GapNodes>)> {
+        // The node properties depend on the oil and the clearance, not on the speed.
         let solver = FilmSolver {
             grid: &self.grid,
             conditions: self.conditions(0.0),
