@@ -264,6 +264,12 @@ async fn metrics_count_requests_by_route_template_and_jobs_by_state() {
     app.stop().await;
 }
 
+/// Runs `sql`, with the job `id` as its one parameter, on the database file directly: the
+/// hand edits and losses these tests inflict on stored jobs.
+async fn for_job(store: &sqlx::SqlitePool, sql: &str, id: &str) {
+    sqlx::query(sql).bind(id).execute(store).await.expect(sql);
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_succeeded_sweep_without_its_rows_is_reported_failed() {
     let app = spawn_app_with(|_| {}).await;
@@ -272,11 +278,12 @@ async fn a_succeeded_sweep_without_its_rows_is_reported_failed() {
         .await;
     assert_eq!(app.wait_terminal(&id).await["state"], "succeeded");
     let store = crate::helpers::raw_db(&app.db_url).await;
-    sqlx::query("DELETE FROM sweep_points WHERE job_id = ? AND idx = 1")
-        .bind(&id)
-        .execute(&store)
-        .await
-        .expect("delete");
+    for_job(
+        &store,
+        "DELETE FROM sweep_points WHERE job_id = ? AND idx = 1",
+        &id,
+    )
+    .await;
     let v = app.get_json(&format!("/v1/jobs/{id}")).await;
     assert_eq!(v["state"], "failed", "{v}");
     assert!(
@@ -287,11 +294,7 @@ async fn a_succeeded_sweep_without_its_rows_is_reported_failed() {
         "{v}"
     );
     assert_eq!(app.get(&format!("/v1/sweeps/{id}")).await.status(), 409);
-    sqlx::query("DELETE FROM sweep_results WHERE job_id = ?")
-        .bind(&id)
-        .execute(&store)
-        .await
-        .expect("delete");
+    for_job(&store, "DELETE FROM sweep_results WHERE job_id = ?", &id).await;
     let v = app.get_json(&format!("/v1/jobs/{id}")).await;
     assert_eq!(v["state"], "failed", "{v}");
     assert!(v["links"]["csv"].is_null(), "{v}");
@@ -310,11 +313,8 @@ async fn a_succeeded_sweep_whose_request_cannot_be_read_is_a_500() {
     assert_eq!(app.wait_terminal(&id).await["state"], "succeeded");
     assert_eq!(app.get(&format!("/v1/sweeps/{id}")).await.status(), 200);
     let store = crate::helpers::raw_db(&app.db_url).await;
-    sqlx::query("UPDATE jobs SET request = '{\"speeds_rpm\": \"fast\"}' WHERE id = ?")
-        .bind(&id)
-        .execute(&store)
-        .await
-        .expect("update");
+    let unreadable = "UPDATE jobs SET request = '{\"speeds_rpm\": \"fast\"}' WHERE id = ?";
+    for_job(&store, unreadable, &id).await;
     let resp = app.get(&format!("/v1/sweeps/{id}")).await;
     assert_eq!(resp.status(), 500);
     let problem: Value = resp.json().await.expect("problem json");
@@ -517,11 +517,8 @@ async fn retention_prunes_old_finished_jobs_but_keeps_saved_fronts_and_live_jobs
             .await
             .expect("age");
     }
-    sqlx::query("UPDATE jobs SET state = 'failed', finished_at = strftime('%Y-%m-%dT%H:%M:%fZ','now') WHERE id = ?")
-        .bind(&ids[2])
-        .execute(&db)
-        .await
-        .expect("recent");
+    let recent = "UPDATE jobs SET state = 'failed', finished_at = strftime('%Y-%m-%dT%H:%M:%fZ','now') WHERE id = ?";
+    for_job(&db, recent, &ids[2]).await;
     store
         .save_front_design(
             "a saved front design",
